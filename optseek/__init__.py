@@ -1,0 +1,80 @@
+"""optseek: settle-time-optimal rest-to-rest motions of discrete-time linear systems.
+
+The public API (see README):
+
+>>> import optseek
+>>> pb = optseek.load_problem("stw")
+>>> inv = optseek.inverses.zero_order(pb.system)
+>>> res = optseek.simulate(pb.system, inv, optseek.bang_bang(1))
+>>> res.ks
+5
+"""
+
+from __future__ import annotations
+
+from . import errors, inverses
+from .errors import (
+    ContinuousTimeError,
+    ImproperSystemError,
+    InvalidSystemError,
+    InverseError,
+    NonFiniteError,
+    NotSISOError,
+    OptseekError,
+    ProblemFileError,
+    SettleError,
+    SettleNotCertifiedError,
+    TrajectoryError,
+    UnboundedInputWarning,
+    UnitCircleZeroError,
+    UnstableSystemError,
+    VerificationError,
+)
+from .loops import Loop, margins
+from .problem import Problem, list_problems, load_problem
+from .settle import Band, TailCertificate
+from .simulate import SeekResult, simulate
+from .study import Sweep, sweep
+from .systems import Factorization, System, as_system
+from .trajectories import Trajectory, bang_bang, bang_bang_family, trajectory_settle
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Band",
+    "ContinuousTimeError",
+    "Factorization",
+    "ImproperSystemError",
+    "InvalidSystemError",
+    "InverseError",
+    "Loop",
+    "NonFiniteError",
+    "NotSISOError",
+    "OptseekError",
+    "Problem",
+    "ProblemFileError",
+    "SeekResult",
+    "SettleError",
+    "SettleNotCertifiedError",
+    "Sweep",
+    "System",
+    "TailCertificate",
+    "Trajectory",
+    "TrajectoryError",
+    "UnboundedInputWarning",
+    "UnitCircleZeroError",
+    "UnstableSystemError",
+    "VerificationError",
+    "__version__",
+    "as_system",
+    "bang_bang",
+    "bang_bang_family",
+    "errors",
+    "inverses",
+    "list_problems",
+    "load_problem",
+    "margins",
+    "simulate",
+    "sweep",
+    "trajectory_settle",
+]

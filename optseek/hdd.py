@@ -1,0 +1,148 @@
+"""The IEEJ/MSS hard-disk-drive benchmark plant and a stabilizing compensator.
+
+The plant is the public IEEJ "HDD benchmark" voice-coil-motor model: a sum
+of second-order modes ``Kp * sum_i k_i / (s^2 + 2 zeta_i w_i s + w_i^2)``
+with ``Kp = Kf / (m * track_pitch)`` (input in A, output in tracks), an
+input delay, sampled by a zero-order hold at ``Ts = 60 / rpm / sectors``.
+The fractional input delay is discretized exactly by augmenting one state
+(the previous input).
+
+The compensator is ours: a discrete PID-type lead-lag with a notch on the
+first butterfly mode, designed by :func:`design_compensator` and documented
+there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.signal as sig
+
+from .errors import InvalidSystemError
+from .loops import Loop
+from .systems import System
+
+__all__ = ["HDDPlantParams", "CompensatorParams", "hdd_plant", "design_compensator", "hdd_loop"]
+
+
+@dataclass(frozen=True)
+class HDDPlantParams:
+    """Physical parameters of the benchmark (defaults: the nominal IEEJ values)."""
+
+    mass: float = 1e-3
+    force_constant: float = 0.9512
+    track_pitch: float = 2.54e-7
+    rpm: float = 7200.0
+    sectors: int = 220
+    input_delay: float = 10e-6
+    freqs_hz: tuple[float, ...] = (90.0, 4100.0, 8200.0, 12300.0, 16400.0, 3000.0, 5000.0)
+    damping: tuple[float, ...] = (0.5, 0.02, 0.02, 0.02, 0.02, 0.005, 0.001)
+    gains: tuple[float, ...] = (1.0, -1.0, 1.0, -1.0, 1.0, 0.01, 0.03)
+
+    @property
+    def dt(self) -> float:
+        """Sample time ``60 / rpm / sectors`` in seconds."""
+        return 60.0 / self.rpm / self.sectors
+
+    def __post_init__(self) -> None:
+        if not (len(self.freqs_hz) == len(self.damping) == len(self.gains) and self.freqs_hz):
+            raise InvalidSystemError("freqs_hz, damping and gains must be non-empty lists of equal length")
+        if not 0 <= self.input_delay < self.dt:
+            raise InvalidSystemError(f"the input delay must lie in [0, Ts={self.dt:g}) s")
+
+
+def _zoh_with_delay(A: np.ndarray, B: np.ndarray, T: float, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Exact ZOH sampling of ``x' = A x + B u(t - tau)``, ``0 <= tau < T``.
+
+    Returns ``Phi, G0, G1`` with ``x(k+1) = Phi x(k) + G0 u(k) + G1 u(k-1)``.
+    """
+    n = A.shape[0]
+
+    def integral(h: float) -> tuple[np.ndarray, np.ndarray]:
+        M = np.zeros((n + 1, n + 1))
+        M[:n, :n] = A
+        M[:n, n:] = B
+        E = sla.expm(M * h)
+        return E[:n, :n], E[:n, n:]
+
+    Phi, _ = integral(T)
+    E1, G_tail = integral(T - tau)  # e^{A(T-tau)} and int_0^{T-tau} e^{As} ds B
+    _, G_head = integral(tau)
+    return Phi, G_tail, E1 @ G_head
+
+
+def hdd_plant(params: HDDPlantParams | None = None) -> System:
+    """The discrete benchmark plant from current [A] to position [tracks]."""
+    p = params or HDDPlantParams()
+    kp = p.force_constant / (p.mass * p.track_pitch)
+    blocks_A, blocks_B, blocks_C = [], [], []
+    for f, z, g in zip(p.freqs_hz, p.damping, p.gains, strict=True):
+        w = 2 * np.pi * f
+        blocks_A.append(np.array([[0.0, 1.0], [-w * w, -2 * z * w]]))
+        blocks_B.append(np.array([[0.0], [g]]))
+        blocks_C.append(np.array([[1.0, 0.0]]))
+    A = sla.block_diag(*blocks_A)
+    B = np.vstack(blocks_B) * kp
+    C = np.hstack(blocks_C)
+    Phi, G0, G1 = _zoh_with_delay(A, B, p.dt, p.input_delay)
+    n = A.shape[0]
+    # Augmented state [x; u(k-1)].
+    Ad = np.block([[Phi, G1], [np.zeros((1, n)), np.zeros((1, 1))]])
+    Bd = np.vstack([G0, [[1.0]]])
+    Cd = np.hstack([C, [[0.0]]])
+    num, den = sig.ss2tf(Ad, Bd, Cd, np.zeros((1, 1)))
+    return System(num[0], den, p.dt, name="IEEJ HDD plant")
+
+
+@dataclass(frozen=True)
+class CompensatorParams:
+    """Parameters of the discrete PID-type compensator of :func:`design_compensator`."""
+
+    crossover_hz: float = 700.0
+    lead_ratio: float = 4.0
+    integral_ratio: float = 0.1
+    notch_hz: float = 4100.0
+    notch_width: float = 0.5
+    notch_depth: float = 0.05
+
+
+def design_compensator(plant: System, params: CompensatorParams | None = None) -> System:
+    """A discrete PID-type compensator (lead + integral + notch).
+
+    ``C(s) = K (1 + w_i/s) (1 + s/w_z)/(1 + s/w_p) N(s)`` with the lead
+    centred on the crossover ``w_c`` (``w_z = w_c / lead_ratio``,
+    ``w_p = w_c * lead_ratio``), ``w_i = integral_ratio * w_c``, a damped
+    notch ``N`` at the first butterfly mode (4.1 kHz: zeros damped by
+    ``notch_depth * notch_width`` so they stay strictly inside the unit
+    circle and the loop is invertible).  ``C(s)`` is biproper, so Tustin
+    adds no zero at ``z = -1`` (which would sit on the unit circle).  It is
+    discretized by Tustin with pre-warping at the crossover, and ``K`` is
+    chosen so that ``|P C| = 1`` at ``w_c`` on the discrete plant.
+    """
+    q = params or CompensatorParams()
+    wc = 2 * np.pi * q.crossover_hz
+    wz, wp, wi = wc / q.lead_ratio, wc * q.lead_ratio, wc * q.integral_ratio
+    wn = 2 * np.pi * q.notch_hz
+    num = np.polymul([1 / wz, 1.0], [1.0, wi])  # lead zero and PI
+    den = np.polymul([1 / wp, 1.0], [1.0, 0.0])
+    num = np.polymul(num, [1.0, 2 * q.notch_depth * q.notch_width * wn, wn * wn])
+    den = np.polymul(den, [1.0, 2 * q.notch_width * wn, wn * wn])
+    numd, dend = sig.bilinear(num, den, fs=_prewarp_fs(wc, plant.dt))
+    C0 = System(np.ravel(numd), dend, plant.dt)
+    zc = np.exp(1j * wc * plant.dt)
+    mag = abs(np.polyval(plant.num, zc) / np.polyval(plant.den, zc) * np.polyval(C0.num, zc) / np.polyval(C0.den, zc))
+    return System(C0.num / mag, C0.den, plant.dt, name="PID-lead-notch compensator")
+
+
+def _prewarp_fs(w: float, dt: float) -> float:
+    # Tustin with pre-warping: s = w / tan(w dt / 2) * (z-1)/(z+1) maps jw exactly.
+    return w / np.tan(w * dt / 2) / 2
+
+
+def hdd_loop(plant: HDDPlantParams | None = None, compensator: CompensatorParams | None = None) -> Loop:
+    """The benchmark plant closed by :func:`design_compensator`."""
+    P = hdd_plant(plant)
+    C = design_compensator(P, compensator)
+    return Loop(P, C, name="ieej_hdd")

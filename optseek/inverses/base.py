@@ -1,0 +1,143 @@
+"""The inverse objects every inversion method returns.
+
+Each method of Fig. 12 produces an :class:`Inverse`: it knows the system it
+inverts, its filter ``num/den`` in ``z`` (the causal ``H^-1`` of eq. 13 with
+its ``z^-kp``), its preactuation ``kp``, its order and its name, and
+:meth:`Inverse.apply` turns any trajectory ``y_d`` into loop inputs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import cached_property
+from types import MappingProxyType
+from typing import Any, Literal
+
+import numpy as np
+
+from ..lti import StateSpace, filter_tf, realize, simulate_ss
+from ..signals import LoopInput, stack_generators
+from ..systems import Factorization, System
+from ..trajectories import Trajectory
+
+__all__ = ["Inverse", "FilterInverse", "Route", "filter_from_bn_inverse", "passthrough"]
+
+Route = Literal["ss", "tf"]
+
+
+@dataclass(frozen=True, eq=False)
+class Inverse:
+    """Common interface of every dynamic inverse.
+
+    Attributes
+    ----------
+    name : str
+        The method's name as the CLI spells it (``"zpetc"``, ...).
+    method : int
+        The method number of Fig. 12.
+    system : System
+        The system inverted (``H_CL`` for FFCLI, the plant ``P`` for FFPI).
+    num, den : ndarray
+        The causal inverse filter in ``z`` (for Methods 2-5 the exact
+        inverse of eq. 22, used with a preload strategy).
+    kp : int or None
+        Preactuation in samples; ``None`` means infinite (Method 3).
+    order : int
+        Order of the inverse filter.
+    bounded : bool
+        False when the loop input grows without bound (Method 1).
+    options : Mapping
+        The method's options (``k0``, ``order``, ``gamma`` ...).
+    """
+
+    name: str
+    method: int
+    system: System
+    num: np.ndarray
+    den: np.ndarray
+    kp: int | None
+    order: int
+    bounded: bool = True
+    options: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "options", MappingProxyType(dict(self.options)))
+
+    @property
+    def label(self) -> str:
+        """A human-readable label including the options."""
+        if not self.options:
+            return self.name
+        opts = ", ".join(f"{k}={v}" for k, v in self.options.items())
+        return f"{self.name}({opts})"
+
+    def apply(self, yd: Trajectory, length: int, *, route: Route = "ss") -> LoopInput:
+        """Loop inputs for ``yd`` on a window that ends at sample ``length - 1``.
+
+        Parameters
+        ----------
+        yd : Trajectory
+            The desired output.
+        length : int
+            The window covers time indices up to ``length - 1`` (it may start
+            before 0 for preactuation).
+        route : {"ss", "tf"}
+            ``"ss"``: state-space recursion (returns the tail generator too);
+            ``"tf"``: transfer-function filtering.
+        """
+        raise NotImplementedError
+
+    def tracking_map(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The ``y_d -> y`` transfer function (eq. 16), when the method is LTI."""
+        return None
+
+
+def filter_from_bn_inverse(f: Factorization, n_tilde: np.ndarray, d_tilde: np.ndarray,
+                           kp: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Eq. (13): ``H^-1 = A_CL Btilde_n^-1 / (z^kp B_mCL)`` and eq. (16): ``B_n Btilde_n^-1 / z^kp``.
+
+    ``Btilde_n^-1 = n_tilde / d_tilde``.  Returns ``(num, den, track_num, track_den)``.
+    """
+    zkp = np.concatenate([[1.0], np.zeros(kp)])
+    num = np.polymul(f.a, n_tilde)
+    den = np.polymul(zkp, np.polymul(f.bm_with_gain, d_tilde))
+    track_num = np.polymul(f.bn, n_tilde)
+    track_den = np.polymul(zkp, d_tilde)
+    return num, den, track_num, track_den
+
+
+@dataclass(frozen=True, eq=False)
+class FilterInverse(Inverse):
+    """An LTI inverse ``r = Q(z) y_d`` (Methods 1, 6-9)."""
+
+    track_num: np.ndarray = field(default_factory=lambda: np.ones(1))
+    track_den: np.ndarray = field(default_factory=lambda: np.ones(1))
+
+    @cached_property
+    def realization(self) -> StateSpace:
+        """State-space form of ``Q`` (balanced when stable)."""
+        return realize(self.num, self.den, balanced=True)
+
+    def tracking_map(self) -> tuple[np.ndarray, np.ndarray]:
+        """``y_d -> y`` of FFCLI, eq. (16), with the cancellations done exactly."""
+        return self.track_num, self.track_den
+
+    def apply(self, yd: Trajectory, length: int, *, route: Route = "ss") -> LoopInput:
+        """Filter ``y_d`` through ``Q`` (see :meth:`Inverse.apply`)."""
+        u = yd.padded(length)
+        if route == "tf":
+            r = filter_tf(self.num, self.den, u)
+            return LoopInput(0, r, np.zeros_like(r))
+        ss = self.realization
+        r, x = simulate_ss(ss, u)
+        tail = stack_generators((ss, x), None, u=yd.final)
+        return LoopInput(0, r, np.zeros_like(r), tail)
+
+
+def passthrough(system: System) -> FilterInverse:
+    """No inverse: ``r = y_d`` (the ``H_CL`` curve of Fig. 14a; a step gives the step response)."""
+    return FilterInverse(
+        name="none", method=0, system=system, num=np.ones(1), den=np.ones(1), kp=0, order=0,
+        track_num=np.asarray(system.num), track_den=np.asarray(system.den),
+    )

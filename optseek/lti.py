@@ -1,0 +1,151 @@
+"""Small numerical kernels for discrete SISO LTI systems.
+
+Polynomials are numpy arrays of coefficients in *descending* powers of ``z``
+(the convention of numpy, scipy and python-control).  Two simulation routes
+live here on purpose, so that every settle time can be computed twice:
+
+* :func:`simulate_ss` -- state-space recursion in a balanced realization;
+* :func:`filter_tf` -- direct-form transfer-function filtering
+  (:func:`scipy.signal.lfilter`) on the polynomial coefficients.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.signal as sig
+
+__all__ = [
+    "StateSpace",
+    "realize",
+    "balance",
+    "simulate_ss",
+    "filter_tf",
+    "steady_state",
+    "poly_trim",
+    "poly_from_roots",
+    "reverse_poly",
+]
+
+#: Leading coefficients smaller than this (relative to the largest) are zeros.
+POLY_TRIM_RTOL = 1e-13
+
+
+def poly_trim(c: np.ndarray, rtol: float = POLY_TRIM_RTOL) -> np.ndarray:
+    """Strip negligible leading coefficients of a polynomial."""
+    c = np.atleast_1d(np.asarray(c, dtype=float))
+    if c.size == 0:
+        return np.zeros(1)
+    scale = np.max(np.abs(c))
+    if scale == 0.0:
+        return np.zeros(1)
+    nz = np.nonzero(np.abs(c) > rtol * scale)[0]
+    return c[nz[0] :].copy()
+
+
+def poly_from_roots(roots: np.ndarray) -> np.ndarray:
+    """Monic real polynomial with the given (conjugate-closed) roots."""
+    if len(roots) == 0:
+        return np.ones(1)
+    return np.real(np.poly(roots))
+
+
+def reverse_poly(c: np.ndarray) -> np.ndarray:
+    """Coefficients of ``z^m c(1/z)``: the zeros reflected about the unit circle."""
+    return np.asarray(c, dtype=float)[::-1].copy()
+
+
+@dataclass(frozen=True, eq=False)
+class StateSpace:
+    """A discrete SISO realization ``x+ = A x + B u``, ``y = C x + D u``."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: float
+
+    @property
+    def order(self) -> int:
+        """Number of states."""
+        return self.A.shape[0]
+
+
+def realize(num: np.ndarray, den: np.ndarray, *, balanced: bool = True) -> StateSpace:
+    """A state-space realization of ``num/den``.
+
+    The controllable canonical form from :func:`scipy.signal.tf2ss` is badly
+    conditioned for NMP and high-order systems, so a stable system is
+    transformed to balanced coordinates (its Gramians equal and diagonal)
+    whenever ``balanced`` is true and the realization is minimal.
+    """
+    num = poly_trim(num)
+    den = poly_trim(den)
+    if len(den) == 1:
+        return StateSpace(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), float(num[-1] / den[0]))
+    A, B, C, D = sig.tf2ss(num, den)
+    ss = StateSpace(A, B, C, float(D[0, 0]))
+    if balanced and np.all(np.abs(np.linalg.eigvals(A)) < 1.0):
+        ss = balance(ss)
+    return ss
+
+
+def balance(ss: StateSpace) -> StateSpace:
+    """Balanced realization of a stable, minimal system (square-root method).
+
+    Returns ``ss`` unchanged when a Gramian is numerically singular (a
+    non-minimal realization), rather than dividing by a vanishing singular value.
+    """
+    A, B, C = ss.A, ss.B, ss.C
+    Wc = sla.solve_discrete_lyapunov(A, B @ B.T)
+    Wo = sla.solve_discrete_lyapunov(A.T, C.T @ C)
+    try:
+        Lc = np.linalg.cholesky((Wc + Wc.T) / 2)
+        Lo = np.linalg.cholesky((Wo + Wo.T) / 2)
+    except np.linalg.LinAlgError:
+        return ss
+    U, s, Vt = np.linalg.svd(Lo.T @ Lc)
+    if s[-1] <= 1e-14 * s[0]:
+        return ss
+    sq = np.sqrt(s)
+    T = Lc @ Vt.T / sq  # columns scaled by s^-1/2
+    Tinv = (U.T @ Lo.T) / sq[:, None]
+    return StateSpace(Tinv @ A @ T, Tinv @ B, C @ T, ss.D)
+
+
+def simulate_ss(ss: StateSpace, u: np.ndarray, x0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Route A: run the state recursion; return the output and the final state."""
+    u = np.asarray(u, dtype=float)
+    n = ss.order
+    x = np.zeros(n) if x0 is None else np.array(x0, dtype=float)
+    y = np.empty(u.size)
+    A, b, c, d = ss.A, ss.B[:, 0], ss.C[0, :], ss.D
+    for k in range(u.size):
+        y[k] = c @ x + d * u[k]
+        x = A @ x + b * u[k]
+    return y, x
+
+
+def filter_tf(num: np.ndarray, den: np.ndarray, u: np.ndarray, *, initial_input: float = 0.0) -> np.ndarray:
+    """Route B: transfer-function filtering of ``u`` by ``num/den``.
+
+    ``initial_input`` starts the filter in the steady state of a constant
+    input of that value held since ``k = -inf``.
+    """
+    num = poly_trim(num)
+    den = poly_trim(den)
+    # lfilter works in powers of z^-1: pad num to den's length (relative degree).
+    b = np.concatenate([np.zeros(len(den) - len(num)), num])
+    a = den
+    if initial_input == 0.0 or max(len(a), len(b)) == 1:
+        return sig.lfilter(b, a, u)
+    zi = sig.lfilter_zi(b, a) * initial_input
+    y, _ = sig.lfilter(b, a, u, zi=zi)
+    return y
+
+
+def steady_state(ss: StateSpace, u: float) -> np.ndarray:
+    """State of a stable system held at the constant input ``u``."""
+    n = ss.order
+    return np.linalg.solve(np.eye(n) - ss.A, ss.B[:, 0] * u)

@@ -1,0 +1,194 @@
+"""Problems as data: loading the TOML files of ``problems/``.
+
+A problem file needs at least ``num``, ``den`` and ``dt`` (the closed loop
+``H_CL`` in descending powers of ``z``); optional keys are ``name``,
+``title``, ``band`` (half-width as a fraction of ``step``), ``band_below`` /
+``band_above`` (absolute, for an asymmetric band), ``step``, ``d_range``,
+``normalize_dc`` and ``[reference]`` (paper values kept for comparison).
+Instead of ``num``/``den`` a file may give ``gain``, ``num_factors`` and
+``den_factors``, or a ``[loop]`` table naming a builder (``"ieej_hdd"``).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from .errors import ProblemFileError
+from .loops import Loop
+from .settle import Band
+from .systems import System
+from .trajectories import Trajectory, bang_bang_family
+
+__all__ = ["Problem", "load_problem", "list_problems"]
+
+_KEYS = {
+    "name", "title", "description", "dt", "num", "den", "gain", "num_factors", "den_factors", "normalize_dc",
+    "band", "band_below", "band_above", "step", "d_range", "loop", "reference",
+}
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """A seek problem: the closed loop, its band and its trajectory family.
+
+    Attributes
+    ----------
+    name, title : str
+    system : System
+        ``H_CL`` as used (DC-normalized when ``normalized``).
+    raw_system : System
+        ``H_CL`` as written in the file.
+    dt : float
+    band : Band
+    d_range : tuple of int
+        Inclusive range of the bang-bang parameter ``d``.
+    loop : Loop or None
+        Plant and compensator, when the file defines them (FFPI/FFMPI need it).
+    normalized : bool
+    reference : Mapping
+        Published values, for comparison only.
+    path : Path or None
+    """
+
+    name: str
+    title: str
+    system: System
+    raw_system: System
+    band: Band
+    d_range: tuple[int, int]
+    loop: Loop | None = None
+    normalized: bool = False
+    reference: Mapping[str, Any] = field(default_factory=dict)
+    path: Path | None = None
+
+    @property
+    def dt(self) -> float:
+        """Sample time in seconds."""
+        return self.system.dt
+
+    def trajectories(self) -> list[Trajectory]:
+        """The bang-bang family ``d = d_min .. d_max`` scaled to the step."""
+        return bang_bang_family(self.d_range, final=self.band.target)
+
+
+def list_problems() -> list[str]:
+    """Names of the problems shipped with optseek."""
+    return sorted(p.name[:-5] for p in resources.files("optseek.problems").iterdir() if p.name.endswith(".toml"))
+
+
+def _read(name_or_path: str | Path) -> tuple[dict[str, Any], Path | None]:
+    p = Path(name_or_path)
+    if p.suffix == ".toml" or p.exists():
+        if not p.is_file():
+            raise ProblemFileError(f"problem file {str(p)!r} does not exist")
+        try:
+            return tomllib.loads(p.read_text()), p
+        except tomllib.TOMLDecodeError as e:
+            raise ProblemFileError(f"{p}: not valid TOML ({e})") from None
+    res = resources.files("optseek.problems") / f"{name_or_path}.toml"
+    if not res.is_file():
+        raise ProblemFileError(
+            f"no problem named {str(name_or_path)!r}; shipped problems: {', '.join(list_problems())}, "
+            "or give the path of a .toml file"
+        )
+    return tomllib.loads(res.read_text()), None
+
+
+def _poly(data: dict[str, Any], where: str) -> tuple[np.ndarray, np.ndarray]:
+    try:
+        if "num" in data or "den" in data:
+            if "num" not in data or "den" not in data:
+                raise ProblemFileError(f"{where}: give both num and den")
+            return np.asarray(data["num"], dtype=float), np.asarray(data["den"], dtype=float)
+        if "num_factors" in data and "den_factors" in data:
+            num = np.asarray([float(data.get("gain", 1.0))])
+            for f in data["num_factors"]:
+                num = np.polymul(num, np.asarray(f, dtype=float))
+            den = np.ones(1)
+            for f in data["den_factors"]:
+                den = np.polymul(den, np.asarray(f, dtype=float))
+            return num, den
+    except (TypeError, ValueError) as e:
+        raise ProblemFileError(f"{where}: coefficients must be lists of numbers ({e})") from None
+    raise ProblemFileError(f"{where}: define the system with num and den (or num_factors/den_factors, or a [loop])")
+
+
+def _build_loop(spec: dict[str, Any], where: str) -> Loop:
+    from .hdd import CompensatorParams, HDDPlantParams, hdd_loop
+
+    builder = spec.get("builder")
+    if builder != "ieej_hdd":
+        raise ProblemFileError(f"{where}: [loop] builder must be 'ieej_hdd', got {builder!r}")
+    try:
+        plant = HDDPlantParams(**{k: tuple(v) if isinstance(v, list) else v for k, v in spec.get("plant", {}).items()})
+        comp = CompensatorParams(**spec.get("compensator", {}))
+    except TypeError as e:
+        raise ProblemFileError(f"{where}: unknown parameter in [loop] ({e})") from None
+    return hdd_loop(plant, comp)
+
+
+def load_problem(name_or_path: str | Path, *, normalize_dc: bool | None = None) -> Problem:
+    """Load a problem by name (``"stw"``, ``"ieej_hdd"``) or from a TOML file.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A shipped problem's name (see :func:`list_problems`) or a file path.
+    normalize_dc : bool, optional
+        Rescale ``H_CL`` to unity DC gain; ``None`` uses the file's
+        ``normalize_dc`` (default false).
+
+    Raises
+    ------
+    ProblemFileError
+        For a missing file, bad TOML, unknown keys or missing fields.
+    InvalidSystemError
+        For a system optseek cannot use (continuous, improper, unstable ...).
+    """
+    data, path = _read(name_or_path)
+    where = str(path) if path else f"problem {name_or_path!r}"
+    unknown = set(data) - _KEYS
+    if unknown:
+        raise ProblemFileError(f"{where}: unknown keys {sorted(unknown)}; allowed: {sorted(_KEYS)}")
+    name = str(data.get("name", Path(str(name_or_path)).stem))
+    loop = None
+    if "loop" in data:
+        loop = _build_loop(data["loop"], where)
+        raw = loop.closed_loop
+    else:
+        if "dt" not in data:
+            raise ProblemFileError(f"{where}: dt (sample time in seconds) is required")
+        num, den = _poly(data, where)
+        raw = System(num, den, data["dt"], name=name)
+    raw.require_stable(f"closed loop of {where}")
+    norm = bool(data.get("normalize_dc", False)) if normalize_dc is None else bool(normalize_dc)
+    system = raw.normalized() if norm else raw
+    if norm and loop is not None and abs(raw.dc_gain - 1.0) > 1e-9:
+        raise ProblemFileError(f"{where}: normalize_dc would detach H_CL from its [loop]; its DC gain is {raw.dc_gain}")
+    system = System(system.num, system.den, system.dt, name=name)
+    step = float(data.get("step", 1.0))
+    try:
+        if "band_below" in data or "band_above" in data:
+            band = Band(step, float(data.get("band_below", 0.05 * step)), float(data.get("band_above", 0.05 * step)))
+        else:
+            band = Band.fraction(float(data.get("band", 0.05)), step=step)
+        d_lo, d_hi = (int(v) for v in data.get("d_range", [1, 50]))
+    except (TypeError, ValueError) as e:
+        raise ProblemFileError(f"{where}: bad band, step or d_range ({e})") from None
+    if not 1 <= d_lo <= d_hi:
+        raise ProblemFileError(f"{where}: d_range must be [d_min, d_max] with 1 <= d_min <= d_max")
+    ref = data.get("reference", {})
+    return Problem(
+        name=name, title=str(data.get("title", name)), system=system, raw_system=raw, band=band,
+        d_range=(d_lo, d_hi), loop=loop, normalized=norm, reference=MappingProxyType(ref), path=path,
+    )
+
+

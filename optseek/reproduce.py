@@ -1,0 +1,260 @@
+"""Reproduction of the paper's Table I and Figs. 9, 13-16.
+
+Everything here is computed; the paper's values come only from the
+problem file's ``[reference]`` table and are printed *beside* the results.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import inverses as inv
+from .errors import UnboundedInputWarning
+from .inverses.base import passthrough
+from .inverses.exact import DEFAULT_GAMMA, Gamma
+from .problem import Problem, load_problem
+from .simulate import SeekResult, simulate
+from .study import Sweep, sweep
+from .trajectories import Trajectory
+
+__all__ = ["TableRow", "Reproduction", "reproduce", "TABLE_METHODS", "write_figures"]
+
+#: Table I rows in the paper's order (the H-infinity row comes with its own issue).
+TABLE_METHODS: tuple[str, ...] = ("state_transfer", "x0_zero", "zpetc", "zmetc", "zero_order")
+#: The methods whose result depends on the gamma convention of eqs. (30)/(35).
+_GAMMA_METHODS: tuple[str, ...] = ("state_transfer", "x0_zero")
+
+
+@dataclass(frozen=True)
+class TableRow:
+    """One row of Table I: computed values beside the paper's."""
+
+    method: str
+    label: str
+    min_ts_ms: float
+    min_ks: int
+    d: int | None
+    kp: int | None
+    order: int
+    peak_r: float
+    paper_ts_ms: float | None
+    paper_kp: int | None
+    gamma: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON fields ``method``, ``min_ts_ms``, ``min_ks``, ``d``, ``kp``, ``order``, ``paper_ts_ms`` (+ extras)."""
+        return {
+            "method": self.method,
+            "min_ts_ms": self.min_ts_ms,
+            "min_ks": self.min_ks,
+            "d": self.d,
+            "kp": self.kp,
+            "order": self.order,
+            "paper_ts_ms": self.paper_ts_ms,
+            "paper_kp": self.paper_kp,
+            "peak_r": self.peak_r,
+            "gamma": self.gamma,
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class Reproduction:
+    """Everything ``optseek reproduce`` reports."""
+
+    problem: Problem
+    gamma: str
+    rows: tuple[TableRow, ...]
+    alternative: tuple[TableRow, ...]
+    sweeps: dict[str, Sweep]
+    step: SeekResult
+    truncated: tuple[TableRow, ...]
+    taylor: tuple[TableRow, ...]
+    architectures: tuple[dict[str, Any], ...] = field(default=())
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (``rows`` is Table I)."""
+        ref = self.problem.reference.get("hcl_step_ts_ms")
+        return {
+            "problem": self.problem.name,
+            "normalized": self.problem.normalized,
+            "gamma": self.gamma,
+            "rows": [r.to_dict() for r in self.rows],
+            "gamma_alternative": [r.to_dict() for r in self.alternative],
+            "hcl_step": {"ks": self.step.ks, "ts_ms": self.step.ts_ms, "paper_ts_ms": ref},
+            "fig13": {
+                "truncated_preactuation": [r.to_dict() | {"k0": r.kp - (self.truncated[0].kp or 0)} for r in self.truncated],
+                "taylor": [r.to_dict() | {"series_order": i} for i, r in enumerate(self.taylor)],
+            },
+            "architectures": list(self.architectures),
+        }
+
+    def format_table(self) -> str:
+        """Table I as text."""
+        head = f"{'method':<18}{'gamma':<12}{'min ts [ms]':>12}{'ks':>5}{'d':>5}{'kp':>5}{'order':>7}{'peak|r|':>9}{'paper ts':>10}{'paper kp':>10}"
+        lines = [f"Table I - {self.problem.title} ({'DC-normalized' if self.problem.normalized else 'raw'} model, "
+                 f"gamma={self.gamma})", head, "-" * len(head)]
+        lines += [_fmt(r) for r in self.rows]
+        lines.append("")
+        lines.append("The other gamma convention (eqs. 30/35):")
+        lines += [_fmt(r) for r in self.alternative]
+        ref = self.problem.reference.get("hcl_step_ts_ms")
+        lines.append("")
+        lines.append(f"H_CL step response: ts = {self.step.ts_ms:.3f} ms ({self.step.ks} samples); paper: {ref} ms")
+        lines.append("")
+        lines.append("Fig. 13 - min ts vs preactuation tp:")
+        lines.append("  truncated preactuation: " + ", ".join(f"kp={r.kp}:{r.min_ts_ms:.3f}" for r in self.truncated))
+        lines.append("  Taylor series mT=0..:   " + ", ".join(f"kp={r.kp}:{r.min_ts_ms:.3f}" for r in self.taylor))
+        if self.architectures:
+            lines.append("")
+            lines.append("Fig. 9 - architectures with ZPETC on the IEEJ HDD loop:")
+            lines += [f"  {a['architecture']:<6} min ts = {a['min_ts_ms']:.3f} ms ({a['min_ks']} samples, d={a['d']})"
+                      for a in self.architectures]
+        return "\n".join(lines)
+
+
+def _fmt(r: TableRow) -> str:
+    def opt(v: Any, f: str) -> str:
+        return "-" if v is None else format(v, f)
+
+    return (f"{r.method:<18}{r.gamma or '':<12}{r.min_ts_ms:>12.3f}{r.min_ks:>5}{opt(r.d, 'd'):>5}{opt(r.kp, 'd'):>5}{r.order:>7}"
+            f"{r.peak_r:>9.3g}{opt(r.paper_ts_ms, '.3f'):>10}{opt(r.paper_kp, 'd'):>10}")
+
+
+def _row(name: str, s: Sweep, problem: Problem, gamma: str | None = None) -> TableRow:
+    ref = problem.reference.get("table1", {}).get(name, {})
+    b = s.best
+    return TableRow(method=name, label=s.method, min_ts_ms=b.ts_ms,
+                    min_ks=b.ks, d=b.d, kp=s.kp, order=s.order, peak_r=b.peak_r, paper_ts_ms=ref.get("ts_ms"),
+                    paper_kp=ref.get("kp"), gamma=gamma)
+
+
+def _make(name: str, system: Any, gamma: str) -> inv.Inverse:
+    if name in _GAMMA_METHODS:
+        return inv.METHODS[name](system, gamma=gamma)
+    return inv.METHODS[name](system)
+
+
+def reproduce(problem: Problem | str = "stw", *, gamma: Gamma = DEFAULT_GAMMA, architectures: bool = True) -> Reproduction:
+    """Compute Table I, the step response, Fig. 13's data and Fig. 9's comparison."""
+    pb = load_problem(problem) if isinstance(problem, str) else problem
+    H, fam = pb.system, pb.trajectories()
+    other = "folded" if gamma == "own_sample" else "own_sample"
+    sweeps = {name: sweep(H, _make(name, H, gamma), fam, band=pb.band) for name in TABLE_METHODS}
+    rows = tuple(_row(n, s, pb, gamma=gamma if n in _GAMMA_METHODS else None) for n, s in sweeps.items())
+    alt = tuple(
+        _row(n, sweep(H, _make(n, H, g), fam, band=pb.band), pb, gamma=g)
+        for n in _GAMMA_METHODS for g in (gamma, other)
+    )
+    sweeps["none"] = sweep(H, passthrough(H), fam, band=pb.band)
+    step = simulate(H, passthrough(H), Trajectory(np.array([0.0, pb.band.target]), name="step"), band=pb.band)
+    trunc = tuple(_row("preact_truncated", sweep(H, inv.preact_truncated(H, k0=k), fam, band=pb.band), pb)
+                  for k in range(7))
+    tay = tuple(_row("taylor", sweep(H, inv.taylor(H, order=m), fam, band=pb.band), pb) for m in range(7))
+    arch: tuple[dict[str, Any], ...] = ()
+    if architectures:
+        arch = architecture_comparison()
+    return Reproduction(problem=pb, gamma=gamma, rows=rows, alternative=alt, sweeps=sweeps, step=step,
+                        truncated=trunc, taylor=tay, architectures=arch)
+
+
+def architecture_comparison(problem: str = "ieej_hdd", method: str = "zpetc") -> tuple[dict[str, Any], ...]:
+    """Fig. 9: FFCLI, FFPI and FFMPI with the same approximate inverse on a real loop."""
+    pb = load_problem(problem)
+    assert pb.loop is not None
+    f = inv.METHODS[method]
+    out = []
+    for arch in ("ffcli", "ffpi", "ffmpi"):
+        target = pb.system if arch == "ffcli" else pb.loop.plant
+        s = sweep(pb.loop, f(target), pb.trajectories(), band=pb.band, architecture=arch)
+        b = s.best
+        out.append({"architecture": arch, "method": method, "min_ks": b.ks, "min_ts_ms": b.ts_ms, "d": b.d,
+                    "peak_r": b.peak_r})
+    return tuple(out)
+
+
+def write_figures(rep: Reproduction, directory: str | Path) -> list[Path]:
+    """Write the PNG figures (Figs. 9, 13, 14a/b, 15a/b, 16) into ``directory``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+    pb, H = rep.problem, rep.problem.system
+    dt_ms = 1e3 * pb.dt
+    paths: list[Path] = []
+
+    def save(fig: Any, name: str) -> None:
+        p = out / name
+        fig.tight_layout()
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        paths.append(p)
+
+    def ts_vs_td(names: list[str], title: str, fname: str) -> None:
+        fig, ax = plt.subplots(figsize=(5.5, 4))
+        td_max = max(rep.sweeps[names[0]].td) * dt_ms
+        ax.plot([0, td_max], [0, td_max], "k:", label="ideal")
+        for n in names:
+            rep.sweeps[n].plot(ax, label=n)
+        ax.set_xlim(0, 2)
+        ax.set_ylim(0, 2)
+        ax.set_title(title)
+        ax.legend()
+        save(fig, fname)
+
+    def outputs(names: list[str], title: str, fname: str, signal: str = "y") -> None:
+        fig, ax = plt.subplots(figsize=(5.5, 4))
+        yd = min(pb.trajectories(), key=lambda t: t.d or 0)
+        for n in names:
+            res = rep.sweeps[n].results[0] if rep.sweeps[n].results[0].d == yd.d else simulate(H, _make(n, H, rep.gamma), yd)
+            res.plot(ax, signal=signal, label=n)
+        if signal == "y":
+            ax.set_ylim(0.8, 1.15)
+        ax.set_xlim(-0.7, 1.5)
+        ax.set_title(title)
+        ax.legend()
+        save(fig, fname)
+
+    ts_vs_td(["none", "state_transfer", "x0_zero"], "Fig. 14a: exact inversion", "fig14a_ts_vs_td_exact.png")
+    outputs(["state_transfer", "x0_zero"], "Fig. 14b: most aggressive $y_d$", "fig14b_outputs_exact.png")
+    ts_vs_td(["zpetc", "zmetc", "zero_order"], "Fig. 15a: stable approximations", "fig15a_ts_vs_td_approx.png")
+    outputs(["zpetc", "zmetc", "zero_order"], "Fig. 15b: most aggressive $y_d$", "fig15b_outputs_approx.png")
+    outputs(["x0_zero", "zpetc", "zmetc", "zero_order"], "Fig. 16: loop input r", "fig16_inputs.png", signal="r")
+
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    for rows, lab in ((rep.truncated, "truncated preactuation"), (rep.taylor, "Taylor series")):
+        ax.plot([r.kp * dt_ms for r in rows], [r.min_ts_ms for r in rows], marker="o", label=lab)
+    for r in rep.rows:
+        if r.kp is not None:
+            ax.plot(r.kp * dt_ms, r.min_ts_ms, "x", ms=9, label=r.method)
+    ax.set_xlabel("$t_p$ [ms]")
+    ax.set_ylabel("min $t_s$ [ms]")
+    ax.set_title("Fig. 13: min settle time vs preactuation")
+    ax.legend(fontsize=8)
+    save(fig, "fig13_min_ts_vs_tp.png")
+
+    if rep.architectures:
+        hdd = load_problem("ieej_hdd")
+        assert hdd.loop is not None
+        d = min(a["d"] for a in rep.architectures)
+        yd = next(t for t in hdd.trajectories() if t.d == d)
+        fig, ax = plt.subplots(figsize=(5.5, 4))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UnboundedInputWarning)
+            for arch in ("ffpi", "ffcli", "ffmpi"):
+                target = hdd.system if arch == "ffcli" else hdd.loop.plant
+                res = simulate(hdd.loop, inv.zpetc(target), yd, architecture=arch)
+                res.plot(ax, label=arch.upper(), ls="--" if arch == "ffmpi" else "-")
+        ax.set_ylim(0.8, 1.15)
+        ax.set_xlim(0, 2)
+        ax.set_title(f"Fig. 9: architectures, ZPETC, IEEJ HDD loop (d={d})")
+        ax.legend()
+        save(fig, "fig09_architectures.png")
+    return paths

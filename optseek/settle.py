@@ -1,0 +1,155 @@
+"""The settle metric of Section II-A.
+
+``k_s`` counts samples from the first change of the loop inputs ``(r, u_ff)``
+(the start of preactuation) until the output enters the band and stays there
+*for the infinite future*.  The finite-window part is :func:`settle_sample`;
+the proof for the future is :func:`certify_tail`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import SettleError
+__all__ = ["Band", "BAND_ATOL", "settle_sample", "first_change", "certify_tail", "TailCertificate"]
+
+#: Samples this close to the band edge count as inside (floating-point slack).
+BAND_ATOL = 1e-12
+#: A loop input differing from rest by more than this counts as a change.
+CHANGE_ATOL = 1e-14
+
+
+@dataclass(frozen=True)
+class Band:
+    """The settle band ``[target - below, target + above]``.
+
+    The paper's band is ``Band.fraction(0.05)``: +/-5% of a one-track step.
+    """
+
+    target: float = 1.0
+    below: float = 0.05
+    above: float = 0.05
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.target) and self.below >= 0 and self.above >= 0):
+            raise ValueError(f"a band needs a finite target and non-negative widths, got {self}")
+        if self.below + self.above == 0:
+            raise ValueError("a band of zero width can never be entered in floating point; give a positive width")
+
+    @classmethod
+    def fraction(cls, width: float, *, step: float = 1.0) -> Band:
+        """A symmetric band of ``+/- width * step`` around ``step``."""
+        if not np.isfinite(width) or width <= 0:
+            raise ValueError(f"band width must be positive, got {width!r}")
+        return cls(target=step, below=abs(width * step), above=abs(width * step))
+
+    def inside(self, y: np.ndarray) -> np.ndarray:
+        """Boolean mask of samples inside the band (edges included)."""
+        y = np.asarray(y, dtype=float)
+        return (y >= self.target - self.below - BAND_ATOL) & (y <= self.target + self.above + BAND_ATOL)
+
+    def margin(self, y_ss: float) -> float:
+        """Room between the steady state and the nearer band edge (negative if outside)."""
+        return min(y_ss - (self.target - self.below), (self.target + self.above) - y_ss)
+
+
+def first_change(*signals: np.ndarray) -> int | None:
+    """Index of the first sample where any signal leaves its initial rest value 0."""
+    idx = [np.nonzero(np.abs(s) > CHANGE_ATOL)[0] for s in signals]
+    found = [int(i[0]) for i in idx if i.size]
+    return min(found) if found else None
+
+
+def settle_sample(y: np.ndarray, band: Band) -> int:
+    """Array index of the first sample after the last one outside ``band``.
+
+    Returns ``len(y)`` when the last sample is outside.
+    """
+    out = np.nonzero(~band.inside(y))[0]
+    return int(out[-1] + 1) if out.size else 0
+
+
+@dataclass(frozen=True)
+class TailCertificate:
+    """Proof that ``y`` stays in the band for every ``k >= start``, or the sample where it leaves.
+
+    The tail is an autonomous stable LTI system around its steady state,
+    ``y(start + j) - y_ss = C A^j e``.  The samples ``j < horizon`` are
+    evaluated exactly; for ``j >= horizon`` the deviation is at most
+    ``bound = ||e|| * max_{horizon <= i < horizon + J0} ||C A^i||``, where
+    ``||A^J0|| <= 1`` makes that finite maximum cover the whole future.
+    """
+
+    start: int
+    y_ss: float
+    bound: float
+    horizon: int
+    margin: float
+    exit_at: int | None = None
+
+    @property
+    def holds(self) -> bool:
+        """True when the output provably never leaves the band after ``start``."""
+        return self.exit_at is None and self.bound <= self.margin
+
+
+#: Longest horizon evaluated explicitly by :func:`certify_tail`.
+MAX_HORIZON = 1 << 18
+#: Relative floating-point slack added to the tail bound.
+CERT_RTOL = 1e-10
+
+
+def _contractive_power(A: np.ndarray) -> int:
+    """Smallest power of two ``J0`` with ``||A^J0||_2 <= 1``."""
+    J, P = 1, A.copy()
+    while np.linalg.norm(P, 2) > 1.0:
+        if J >= MAX_HORIZON:
+            raise SettleError("the tail dynamics are not contractive within the horizon: is the loop stable?")
+        P, J = P @ P, 2 * J
+    return J
+
+
+def certify_tail(A: np.ndarray, C: np.ndarray, x: np.ndarray, x_ss: np.ndarray, y_ss: float, band: Band,
+                 start: int) -> TailCertificate:
+    """Prove (or refute) that ``x+ = A x + b``, ``y = C x + d`` stays in ``band`` from ``start`` on.
+
+    Raises
+    ------
+    SettleError
+        If ``y_ss`` lies outside the band (the output never settles) or the
+        dynamics are not stable.
+    """
+    margin = band.margin(y_ss)
+    if margin < 0:
+        raise SettleError(
+            f"the steady-state output {y_ss:.6g} lies outside the band [{band.target - band.below:.6g}, "
+            f"{band.target + band.above:.6g}]: this input never settles (check the DC gain of the inverse)"
+        )
+    e = np.asarray(x, dtype=float) - np.asarray(x_ss, dtype=float)
+    enorm = float(np.linalg.norm(e))
+    if A.shape[0] == 0 or enorm == 0.0:
+        return TailCertificate(start, y_ss, 0.0, 0, margin)
+    J0 = _contractive_power(A)
+    rows = np.atleast_2d(C).astype(float)  # C A^i for i < N, built by doubling
+    P = A.copy()
+    while True:
+        rows = np.vstack([rows, rows @ P])
+        P = P @ P
+        N = rows.shape[0]
+        if N >= 2 * J0:
+            norms = np.linalg.norm(rows, axis=1)
+            # sup_{i >= j} ||C A^i|| <= max over the window [j, j + J0).
+            win = np.lib.stride_tricks.sliding_window_view(norms, J0).max(axis=1)
+            tail = enorm * win * (1.0 + CERT_RTOL) + CERT_RTOL
+            ok = np.nonzero(tail <= margin)[0]
+            if ok.size or N >= MAX_HORIZON:
+                break
+    horizon = int(ok[0]) if ok.size else int(win.size - 1)
+    bound = float(tail[horizon])
+    dev = rows[:horizon] @ e
+    y = y_ss + dev
+    out = np.nonzero(~band.inside(y))[0]
+    exit_at = int(start + out[-1]) if out.size else None
+    return TailCertificate(start, y_ss, bound, horizon, margin, exit_at=exit_at)

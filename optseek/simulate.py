@@ -1,0 +1,301 @@
+"""Seek simulation with the settle metric, computed by two independent routes.
+
+Route A runs state recursions (the inverse's and the loop's balanced
+realizations); route B filters transfer-function coefficients.  Both must
+give the same output and the same ``k_s``, or :class:`VerificationError`
+is raised.  The settle time is then proved for the infinite future by
+:func:`optseek.settle.certify_tail` on route A's final state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .architectures import ARCHITECTURES, loop_inputs
+from .errors import InverseError, SettleNotCertifiedError, VerificationError
+from .inverses.base import Inverse
+from .loops import Loop, LoopRealization, closed_loop_realization
+from .lti import filter_tf, realize, simulate_ss, steady_state
+from .settle import Band, TailCertificate, certify_tail, first_change, settle_sample
+from .signals import LoopInput, TailGenerator
+from .systems import System, as_system
+from .trajectories import Trajectory
+
+__all__ = ["SeekResult", "simulate", "ROUTE_RTOL", "MAX_WINDOW"]
+
+#: Routes A and B must agree to this fraction of the largest signal.
+ROUTE_RTOL = 1e-7
+#: The window is doubled until the tail is certified, up to this many samples.
+MAX_WINDOW = 1 << 15
+#: With an unbounded input, y may drift from the exact tracking map by this fraction of the band.
+UNBOUNDED_YTOL = 1e-3
+#: Samples simulated past the end of ``y_d`` in the first window.
+FIRST_MARGIN = 64
+
+
+@dataclass(frozen=True, eq=False)
+class SeekResult:
+    """One simulated seek and its settle metric.
+
+    Attributes
+    ----------
+    method, architecture : str
+        The inverse's label and the feedforward architecture.
+    k : ndarray
+        Time indices of the window (``k < 0`` is preactuation before ``y_d`` starts).
+    yd, r, u_ff, y : ndarray
+        Desired output, loop inputs and output on the window (route A).
+    ks : int
+        Settle time in samples, from the first change of ``(r, u_ff)``.
+    ts : float
+        ``ks * dt`` in seconds.
+    kp : int or None
+        The inverse's preactuation (``None``: infinite).
+    k_first, k_settle : int
+        First change of the loop inputs, and first sample from which ``y``
+        stays in the band.
+    peak_r : float
+        ``max |r|``.
+    r_dev_l2 : float
+        ``||r - r_ss||_2`` over the window (the window runs until the tail is
+        certified, so the remainder is bounded by the certificate).
+    route_gap : float
+        Largest difference between routes A and B in ``y``.
+    certificate : TailCertificate
+        The proof that ``y`` stays in the band after the window.
+    """
+
+    method: str
+    architecture: str
+    dt: float
+    band: Band
+    d: int | None
+    k: np.ndarray
+    yd: np.ndarray
+    r: np.ndarray
+    u_ff: np.ndarray
+    y: np.ndarray
+    ks: int
+    kp: int | None
+    k_first: int
+    k_settle: int
+    peak_r: float
+    r_dev_l2: float
+    route_gap: float
+    certificate: TailCertificate
+    bounded: bool = True
+
+    @property
+    def ts(self) -> float:
+        """Settle time in seconds."""
+        return self.ks * self.dt
+
+    @property
+    def ts_ms(self) -> float:
+        """Settle time in milliseconds."""
+        return 1e3 * self.ts
+
+    def summary(self) -> dict[str, Any]:
+        """The scalar results as a JSON-ready dict (``d``, ``ks``, ``ts_ms``, ``peak_r`` ...)."""
+        return {
+            "d": self.d,
+            "ks": self.ks,
+            "ts_ms": self.ts_ms,
+            "peak_r": self.peak_r,
+            "r_dev_l2": self.r_dev_l2,
+            "k_first": self.k_first,
+            "k_settle": self.k_settle,
+        }
+
+    def to_pandas(self) -> Any:
+        """The signals as a ``pandas.DataFrame`` indexed by sample ``k``."""
+        import pandas as pd
+
+        return pd.DataFrame(
+            {"t": self.k * self.dt, "yd": self.yd, "r": self.r, "u_ff": self.u_ff, "y": self.y},
+            index=pd.Index(self.k, name="k"),
+        )
+
+    def plot(self, ax: Any = None, *, signal: str = "y", **kwargs: Any) -> Any:
+        """Plot ``y`` (or ``r``, ``u_ff``, ``yd``) against time in ms, with the band for ``y``."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots()
+        t = 1e3 * self.k * self.dt
+        ax.plot(t, getattr(self, signal), label=kwargs.pop("label", self.method), **kwargs)
+        if signal == "y":
+            for edge in (self.band.target - self.band.below, self.band.target + self.band.above):
+                ax.axhline(edge, color="k", lw=0.6, ls="--")
+        ax.set_xlabel("time [ms]")
+        ax.set_ylabel(signal)
+        return ax
+
+
+def _model(target: System | Loop, architecture: str):
+    if architecture == "ffcli":
+        hcl = target.closed_loop if isinstance(target, Loop) else as_system(target)
+        hcl.require_stable()
+        return closed_loop_realization(hcl), (hcl.num, hcl.den), None, hcl.dt
+    if not isinstance(target, Loop):
+        raise InverseError(f"{architecture.upper()} needs a Loop (plant and compensator), not a closed loop alone")
+    T, PS = target.closed_loop, target.input_sensitivity
+    return target.realization, (T.num, T.den), (PS.num, PS.den), target.dt
+
+
+def _run_ss(m: LoopRealization, inp: LoopInput) -> tuple[np.ndarray, np.ndarray]:
+    x = np.zeros(m.A.shape[0])
+    y = np.empty(inp.r.size)
+    for k in range(inp.r.size):
+        u = np.array([inp.r[k], inp.u_ff[k]])
+        y[k] = m.C @ x + m.D @ u
+        x = m.A @ x + m.B @ u
+    return y, x
+
+
+def _certify(m: LoopRealization, g: TailGenerator, x_loop: np.ndarray, band: Band, start: int) -> TailCertificate:
+    ng, nl = g.A.shape[0], m.A.shape[0]
+    A = np.block([[g.A, np.zeros((ng, nl))], [m.B @ g.C, m.A]])
+    u_in = g.D * g.u + g.offset
+    b = np.concatenate([g.B * g.u, m.B @ u_in])
+    C = np.concatenate([m.D @ g.C, m.C])
+    X = np.concatenate([g.x, x_loop])
+    X_ss = np.linalg.solve(np.eye(ng + nl) - A, b)
+    y_ss = float(C @ X_ss + m.D @ u_in)
+    return certify_tail(A, C[None, :], X, X_ss, y_ss, band, start)
+
+
+def _certify_tracking(inverse: Inverse, yd: Trajectory, length: int, band: Band, start: int, y: np.ndarray,
+                      k: np.ndarray) -> TailCertificate:
+    # An unbounded inverse (Method 1): its unstable modes cancel exactly in y (eq. 23),
+    # so the tail is proved on the cancelled y_d -> y map instead of the chain.
+    tm = inverse.tracking_map()
+    if tm is None:
+        raise SettleNotCertifiedError(f"{inverse.name}: unstable loop input and no closed-form y_d -> y map")
+    ss = realize(*tm, balanced=True)
+    y_map, x = simulate_ss(ss, yd.padded(length))
+    gap = float(np.max(np.abs(y[k >= 0] - y_map)))
+    if gap > UNBOUNDED_YTOL * (band.below + band.above):
+        raise VerificationError(
+            f"{inverse.label}: the simulated output drifts {gap:.3g} from the exact y_d -> y map "
+            "(the unbounded input has lost precision); shorten y_d"
+        )
+    x_ss = steady_state(ss, yd.final)
+    y_ss = float(ss.C[0] @ x_ss + ss.D * yd.final)
+    return certify_tail(ss.A, ss.C, x, x_ss, y_ss, band, start)
+
+
+def simulate(target: System | Loop | Any, inverse: Inverse, yd: Trajectory, *, band: Band | None = None,
+             architecture: str = "ffcli", max_window: int = MAX_WINDOW) -> SeekResult:
+    """Simulate one seek and measure its settle time (Section II-A).
+
+    Parameters
+    ----------
+    target : System or Loop
+        The closed loop ``H_CL`` (FFCLI) or a :class:`~optseek.loops.Loop`
+        (required for FFPI/FFMPI).  Anything :func:`~optseek.as_system` takes works.
+    inverse : Inverse
+        The dynamic inverse: of ``H_CL`` for FFCLI, of the plant for FFPI/FFMPI.
+    yd : Trajectory
+        The desired output.
+    band : Band, optional
+        Settle band; +/-5% of ``yd.final`` by default.
+    architecture : {"ffcli", "ffpi", "ffmpi"}
+        Feedforward architecture (Section III).
+    max_window : int
+        Longest window tried while certifying the tail.
+
+    Returns
+    -------
+    SeekResult
+
+    Raises
+    ------
+    VerificationError
+        If the two simulation routes disagree.
+    SettleNotCertifiedError
+        If staying in the band cannot be proved within ``max_window`` samples.
+    """
+    if architecture not in ARCHITECTURES:
+        raise InverseError(f"unknown architecture {architecture!r}; choose one of {', '.join(ARCHITECTURES)}")
+    if not isinstance(target, Loop):
+        target = as_system(target)
+    band = band or Band.fraction(0.05, step=yd.final)
+    m, t_tf, ps_tf, dt = _model(target, architecture)
+    # An unbounded inverse's r grows geometrically, so keep its window short:
+    # its tracking map is FIR and needs only p + order samples past y_d.
+    margin = FIRST_MARGIN if inverse.bounded else inverse.order + 8
+    length = yd.last_change + margin
+    while True:
+        a = loop_inputs(architecture, inverse, yd, length, route="ss")
+        b = loop_inputs(architecture, inverse, yd, length, route="tf")
+        if a.k_start != b.k_start or a.r.size != b.r.size:
+            raise VerificationError("the two routes produced loop inputs on different windows")
+        scale = max(1.0, float(np.max(np.abs(a.r))), float(np.max(np.abs(a.u_ff))))
+        in_gap = max(float(np.max(np.abs(a.r - b.r))), float(np.max(np.abs(a.u_ff - b.u_ff))))
+        if in_gap > ROUTE_RTOL * scale:
+            raise VerificationError(f"{inverse.label}: loop inputs differ by {in_gap:.3g} between routes")
+        y_a, x_loop = _run_ss(m, a)
+        y_b = filter_tf(*t_tf, b.r)
+        if ps_tf is not None:
+            y_b = y_b + filter_tf(*ps_tf, b.u_ff)
+        gap = float(np.max(np.abs(y_a - y_b)))
+        if gap > ROUTE_RTOL * scale:
+            raise VerificationError(
+                f"{inverse.label}: outputs differ by {gap:.3g} between state-space and transfer-function routes"
+            )
+        k = np.arange(a.k_start, a.k_start + a.r.size)
+        i_a, i_b = settle_sample(y_a, band), settle_sample(y_b, band)
+        if i_a != i_b:
+            raise VerificationError(
+                f"{inverse.label}: the routes disagree on the settle sample ({k[0] + i_a} vs {k[0] + i_b}); "
+                "the output grazes the band edge"
+            )
+        end = int(k[-1] + 1)
+        assert a.tail is not None
+        if a.tail.stable:
+            cert = _certify(m, a.tail, x_loop, band, end)
+        else:
+            cert = _certify_tracking(inverse, yd, end, band, end, y_a, k)
+        if cert.holds and i_a < a.r.size:
+            break
+        if length >= max_window or not a.tail.stable:
+            raise SettleNotCertifiedError(
+                f"{inverse.label}: could not prove that y stays in the band within {max_window} samples "
+                f"(tail bound {cert.bound:.3g} > margin {cert.margin:.3g}); raise max_window"
+            )
+        # Grow the window past a predicted exit so both routes see the last one.
+        need = (cert.exit_at - a.k_start + 16) if cert.exit_at is not None else 2 * length
+        length = min(max_window, max(2 * length, length + need))
+    k_first = first_change(a.r, a.u_ff)
+    if k_first is None:
+        raise InverseError(f"{inverse.label}: the loop inputs never change; nothing to settle")
+    k_first = int(k[k_first])
+    k_settle = int(k[i_a])
+    r_ss = float(a.tail.C[0] @ np.linalg.solve(np.eye(a.tail.A.shape[0]) - a.tail.A, a.tail.B * a.tail.u)
+                 + a.tail.D[0] * a.tail.u + a.tail.offset[0]) if a.tail.stable else float("nan")
+    yd_k = np.where(k >= 0, yd.padded(int(k[-1]) + 1)[np.clip(k, 0, None)], 0.0)
+    return SeekResult(
+        method=inverse.label,
+        architecture=architecture,
+        dt=dt,
+        band=band,
+        d=yd.d,
+        k=k,
+        yd=yd_k,
+        r=a.r,
+        u_ff=a.u_ff,
+        y=y_a,
+        ks=k_settle - k_first,
+        kp=inverse.kp,
+        k_first=k_first,
+        k_settle=k_settle,
+        peak_r=float(np.max(np.abs(a.r))),
+        r_dev_l2=float(np.linalg.norm(a.r - r_ss)) if np.isfinite(r_ss) else float("inf"),
+        route_gap=gap,
+        certificate=cert,
+        bounded=inverse.bounded,
+    )

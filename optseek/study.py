@@ -1,0 +1,104 @@
+"""Design studies: one inverse over a family of trajectories.
+
+:func:`sweep` evaluates an inverse on every ``y_d`` of a family and returns
+a :class:`Sweep` with the settle time against ``t_d`` (Figs. 14a, 15a) and
+the best trajectory.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .inverses.base import Inverse
+from .loops import Loop
+from .settle import Band
+from .simulate import SeekResult, simulate
+from .systems import System
+from .trajectories import Trajectory, trajectory_settle
+
+__all__ = ["Sweep", "sweep"]
+
+
+@dataclass(frozen=True, eq=False)
+class Sweep:
+    """Settle results of one inverse over a trajectory family.
+
+    Attributes
+    ----------
+    method : str
+        The inverse's label.
+    kp : int or None
+    order : int
+    results : tuple of SeekResult
+        One per trajectory, in the family's order.
+    td : tuple of int
+        Each trajectory's own settle time in samples.
+    """
+
+    method: str
+    name: str
+    kp: int | None
+    order: int
+    results: tuple[SeekResult, ...]
+    td: tuple[int, ...]
+
+    @property
+    def best(self) -> SeekResult:
+        """The result with the smallest ``k_s`` (ties: smaller peak ``|r|``, then smaller ``d``)."""
+        return min(self.results, key=lambda r: (r.ks, r.peak_r, r.d if r.d is not None else 0))
+
+    @property
+    def ks(self) -> np.ndarray:
+        """``k_s`` per trajectory."""
+        return np.array([r.ks for r in self.results])
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary: ``method``, ``kp``, ``order``, ``best`` and ``by_d``."""
+        b = self.best
+        return {
+            "method": self.name,
+            "label": self.method,
+            "kp": self.kp,
+            "order": self.order,
+            "best": {"d": b.d, "ks": b.ks, "ts_ms": b.ts_ms, "peak_r": b.peak_r},
+            "by_d": [
+                {"d": r.d, "ks": r.ks, "ts_ms": r.ts_ms, "peak_r": r.peak_r, "td": td}
+                for r, td in zip(self.results, self.td, strict=True)
+            ],
+        }
+
+    def to_pandas(self) -> Any:
+        """One row per trajectory: ``d``, ``td``, ``ks``, ``ts_ms``, ``peak_r``, ``r_dev_l2``."""
+        import pandas as pd
+
+        return pd.DataFrame(
+            [{"d": r.d, "td": td, "ks": r.ks, "ts_ms": r.ts_ms, "peak_r": r.peak_r, "r_dev_l2": r.r_dev_l2}
+             for r, td in zip(self.results, self.td, strict=True)]
+        )
+
+    def plot(self, ax: Any = None, **kwargs: Any) -> Any:
+        """``t_s`` against ``t_d`` in ms (Figs. 14a, 15a)."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots()
+        dt = self.results[0].dt
+        ax.plot(1e3 * dt * np.array(self.td), 1e3 * dt * self.ks, marker=".", label=kwargs.pop("label", self.method),
+                **kwargs)
+        ax.set_xlabel("$t_d$ [ms]")
+        ax.set_ylabel("$t_s$ [ms]")
+        return ax
+
+
+def sweep(target: System | Loop, inverse: Inverse, trajectories: Sequence[Trajectory], *, band: Band | None = None,
+          architecture: str = "ffcli") -> Sweep:
+    """Simulate ``inverse`` on every trajectory (see :func:`~optseek.simulate`)."""
+    if not trajectories:
+        raise ValueError("give at least one trajectory")
+    results = tuple(simulate(target, inverse, yd, band=band, architecture=architecture) for yd in trajectories)
+    tds = tuple(trajectory_settle(yd, results[0].band) for yd in trajectories)
+    return Sweep(method=inverse.label, name=inverse.name, kp=inverse.kp, order=inverse.order, results=results, td=tds)

@@ -1,0 +1,309 @@
+"""Discrete SISO systems and their factorization (paper eqs. 7, 10-15).
+
+:class:`System` is the one LTI object of optseek: a transfer function
+``num(z)/den(z)`` with a sample time.  :func:`as_system` turns what users
+already have (python-control, scipy, arrays) into one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+
+from .errors import (
+    ContinuousTimeError,
+    ImproperSystemError,
+    InvalidSystemError,
+    NonFiniteError,
+    NotSISOError,
+    UnitCircleZeroError,
+    UnstableSystemError,
+)
+from .lti import StateSpace, poly_from_roots, poly_trim, realize
+
+__all__ = ["System", "Factorization", "as_system", "UNIT_CIRCLE_TOL", "STABILITY_TOL"]
+
+#: A zero with ``| |z| - 1 | <= UNIT_CIRCLE_TOL`` counts as on the unit circle.
+UNIT_CIRCLE_TOL = 1e-6
+#: A pole counts as stable when ``|z| < 1 - STABILITY_TOL``.
+STABILITY_TOL = 1e-9
+
+
+def _as_coeffs(x: Any, what: str) -> np.ndarray:
+    arr = np.asarray(x, dtype=float)
+    if arr.ndim == 2 and 1 in arr.shape:
+        arr = arr.ravel()
+    if arr.ndim != 1:
+        raise NotSISOError(f"{what} must be a 1-D coefficient array (SISO); got shape {arr.shape}")
+    if arr.size == 0:
+        raise InvalidSystemError(f"{what} is empty; give coefficients in descending powers of z")
+    if not np.all(np.isfinite(arr)):
+        raise NonFiniteError(f"{what} has NaN or infinite coefficients: {arr.tolist()}")
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class Factorization:
+    """``H = gain * Bm * Bn / A`` with ``Bm``, ``Bn``, ``A`` monic (eqs. 7, 10, 14-15).
+
+    Attributes
+    ----------
+    gain : float
+        Leading coefficient of the numerator.
+    bm : ndarray
+        Monic minimum-phase numerator part (zeros with ``|z| < 1``).
+    bn : ndarray
+        Monic nonminimum-phase part (zeros with ``|z| > 1``), eq. (37).
+    a : ndarray
+        Monic denominator ``A`` (``A_CL`` for a closed loop).
+    n, p, mn : int
+        Order, relative degree and number of NMP zeros.
+    """
+
+    gain: float
+    bm: np.ndarray
+    bn: np.ndarray
+    a: np.ndarray
+    n: int
+    p: int
+    mn: int
+    nmp_zeros: np.ndarray
+    mp_zeros: np.ndarray
+
+    @property
+    def bm_with_gain(self) -> np.ndarray:
+        """``B_m`` including the gain, as the paper writes it."""
+        return self.gain * self.bm
+
+    @property
+    def bn_at_one(self) -> float:
+        """``B_n(1)``, the DC value used by the approximate inverses."""
+        return float(np.polyval(self.bn, 1.0))
+
+
+@dataclass(frozen=True, eq=False)
+class System:
+    """A discrete-time SISO transfer function ``num(z)/den(z)``.
+
+    Parameters
+    ----------
+    num, den : array_like
+        Coefficients in descending powers of ``z``.  ``den`` is made monic.
+    dt : float
+        Sample time in seconds (must be positive: continuous-time systems are
+        rejected).
+    name : str, optional
+        A label used in reports.
+
+    Raises
+    ------
+    ContinuousTimeError, ImproperSystemError, NonFiniteError, NotSISOError
+        For the corresponding bad input.
+
+    Examples
+    --------
+    >>> sys = System([0.5], [1.0, -0.5], dt=1e-3)
+    >>> sys.dc_gain
+    1.0
+    """
+
+    num: np.ndarray
+    den: np.ndarray
+    dt: float
+    name: str = field(default="")
+
+    def __post_init__(self) -> None:
+        num = poly_trim(_as_coeffs(self.num, "num"))
+        den = poly_trim(_as_coeffs(self.den, "den"))
+        if self.dt is None or isinstance(self.dt, bool):
+            raise ContinuousTimeError("a sample time dt is required (optseek handles discrete-time systems only)")
+        try:
+            dt = float(self.dt)
+        except (TypeError, ValueError):
+            raise ContinuousTimeError(f"dt must be a positive number of seconds, got {self.dt!r}") from None
+        if not np.isfinite(dt) or dt <= 0:
+            raise ContinuousTimeError(
+                f"dt must be a positive, finite sample time in seconds, got {self.dt!r}; "
+                "discretize continuous-time models first (e.g. control.sample_system)"
+            )
+        if den[0] == 0.0:
+            raise InvalidSystemError("the denominator is identically zero")
+        if len(num) > len(den):
+            raise ImproperSystemError(
+                f"improper (non-causal) transfer function: numerator degree {len(num) - 1} exceeds "
+                f"denominator degree {len(den) - 1}; add delay z^-{len(num) - len(den)} to make it causal"
+            )
+        lead = den[0]
+        object.__setattr__(self, "num", num / lead)
+        object.__setattr__(self, "den", den / lead)
+        object.__setattr__(self, "dt", dt)
+
+    # -- construction ---------------------------------------------------
+    @classmethod
+    def from_lti(cls, obj: Any, *, dt: float | None = None, name: str = "") -> System:
+        """Build a :class:`System` from a python-control or scipy LTI object.
+
+        Accepts ``control.TransferFunction``, ``control.StateSpace``,
+        ``scipy.signal.dlti`` (any of its forms) and another :class:`System`.
+        """
+        if isinstance(obj, System):
+            return obj
+        try:
+            import control
+        except ImportError:  # pragma: no cover - control is a required dependency
+            control = None
+        import scipy.signal as sig
+
+        if control is not None and isinstance(obj, (control.TransferFunction, control.StateSpace)):
+            if obj.ninputs != 1 or obj.noutputs != 1:
+                raise NotSISOError(
+                    f"optseek handles SISO systems; this one has {obj.ninputs} inputs and {obj.noutputs} outputs"
+                )
+            sdt = obj.dt
+            if sdt is None or sdt is True or sdt == 0:
+                sdt = dt
+            if sdt in (None, 0, True):
+                raise ContinuousTimeError(
+                    "this python-control system is continuous-time or has no numeric dt; "
+                    "sample it first (control.sample_system) or pass dt="
+                )
+            tf = control.tf(obj) if isinstance(obj, control.StateSpace) else obj
+            num = np.asarray(tf.num[0][0], dtype=float)
+            den = np.asarray(tf.den[0][0], dtype=float)
+            return cls(num, den, float(sdt), name=name)
+        if isinstance(obj, sig.dlti):
+            tf = obj.to_tf()
+            num = np.atleast_2d(tf.num)
+            if num.shape[0] != 1:
+                raise NotSISOError(f"optseek handles SISO systems; this dlti has {num.shape[0]} outputs")
+            sdt = obj.dt if obj.dt not in (None, True) else dt
+            if sdt in (None, True):
+                raise ContinuousTimeError("this scipy dlti has no numeric dt; pass dt=")
+            return cls(num[0], tf.den, float(sdt), name=name)
+        if isinstance(obj, sig.lti):
+            raise ContinuousTimeError("scipy continuous-time lti given; discretize it first (scipy.signal.cont2discrete)")
+        raise InvalidSystemError(
+            f"cannot make a System from {type(obj).__name__}; pass num, den, dt arrays, "
+            "a python-control TransferFunction/StateSpace or a scipy dlti"
+        )
+
+    # -- basic properties -------------------------------------------------
+    @property
+    def order(self) -> int:
+        """Order ``n`` (degree of the denominator)."""
+        return len(self.den) - 1
+
+    @property
+    def relative_degree(self) -> int:
+        """Relative degree ``p`` = deg den - deg num."""
+        return len(self.den) - len(self.num)
+
+    @cached_property
+    def poles(self) -> np.ndarray:
+        """Roots of the denominator."""
+        return np.roots(self.den)
+
+    @cached_property
+    def zeros(self) -> np.ndarray:
+        """Roots of the numerator."""
+        return np.roots(self.num) if len(self.num) > 1 else np.zeros(0, dtype=complex)
+
+    @property
+    def is_stable(self) -> bool:
+        """True when every pole lies strictly inside the unit circle."""
+        return bool(np.all(np.abs(self.poles) < 1.0 - STABILITY_TOL))
+
+    @property
+    def dc_gain(self) -> float:
+        """``H(1)``; infinite for a pole at ``z = 1``."""
+        d = np.polyval(self.den, 1.0)
+        if d == 0.0:
+            return float("inf")
+        return float(np.polyval(self.num, 1.0) / d)
+
+    def require_stable(self, what: str = "closed loop") -> System:
+        """Return ``self`` or raise :class:`UnstableSystemError` naming the bad poles."""
+        if not self.is_stable:
+            bad = self.poles[np.abs(self.poles) >= 1.0 - STABILITY_TOL]
+            raise UnstableSystemError(
+                f"the {what} {self.name or ''} is not stable: poles {np.round(bad, 6).tolist()} lie on or "
+                "outside the unit circle; optseek needs a stabilized loop (close the loop with a stabilizing "
+                "compensator first)"
+            )
+        return self
+
+    # -- factorization (eqs. 7, 10-15) -------------------------------------
+    def factor(self, *, unit_circle_tol: float = UNIT_CIRCLE_TOL) -> Factorization:
+        """Split the numerator into minimum-phase and NMP parts (eq. 7 / eqs. 10-15).
+
+        Raises
+        ------
+        UnitCircleZeroError
+            If a zero lies within ``unit_circle_tol`` of the unit circle: the
+            exact inverse would then have a marginally stable pole, and none of
+            the inversion formulas of Section V is defined.
+        """
+        z = self.zeros
+        on = np.abs(np.abs(z) - 1.0) <= unit_circle_tol
+        if np.any(on):
+            raise UnitCircleZeroError(
+                f"zeros {np.round(z[on], 8).tolist()} lie on the unit circle (within {unit_circle_tol:g}); "
+                "exact inversion is undefined there (the inverse has an undamped pole). Move or remove "
+                "these zeros from the model before inverting it"
+            )
+        nmp = z[np.abs(z) > 1.0]
+        mp = z[np.abs(z) < 1.0]
+        return Factorization(
+            gain=float(self.num[0]),
+            bm=poly_from_roots(mp),
+            bn=poly_from_roots(nmp),
+            a=self.den.copy(),
+            n=self.order,
+            p=self.relative_degree,
+            mn=len(nmp),
+            nmp_zeros=nmp,
+            mp_zeros=mp,
+        )
+
+    # -- conversions ------------------------------------------------------
+    def normalized(self) -> System:
+        """The same system scaled to unity DC gain."""
+        g = self.dc_gain
+        if not np.isfinite(g) or g == 0.0:
+            raise InvalidSystemError(f"cannot normalize the DC gain of {self.name or 'this system'}: it is {g}")
+        return System(self.num / g, self.den, self.dt, name=self.name)
+
+    @cached_property
+    def realization(self) -> StateSpace:
+        """A well-conditioned state-space realization (balanced when stable)."""
+        return realize(self.num, self.den, balanced=True)
+
+    def to_control(self) -> Any:
+        """The system as a ``control.TransferFunction``."""
+        import control
+
+        return control.tf(self.num, self.den, self.dt)
+
+    def __repr__(self) -> str:
+        return (
+            f"System(name={self.name!r}, order={self.order}, relative_degree={self.relative_degree}, "
+            f"dt={self.dt:g}, dc_gain={self.dc_gain:.6g})"
+        )
+
+
+def as_system(obj: Any, *, dt: float | None = None, name: str = "") -> System:
+    """Coerce ``obj`` to a :class:`System`.
+
+    ``obj`` may be a :class:`System`, a python-control or scipy LTI object, or
+    a ``(num, den)`` / ``(num, den, dt)`` tuple.
+    """
+    if isinstance(obj, tuple):
+        if len(obj) == 3:
+            return System(obj[0], obj[1], obj[2], name=name)
+        if len(obj) == 2:
+            return System(obj[0], obj[1], dt, name=name)  # type: ignore[arg-type]
+        raise InvalidSystemError("a tuple system must be (num, den) or (num, den, dt)")
+    return System.from_lti(obj, dt=dt, name=name)

@@ -1,0 +1,1 @@
+"""Problem definitions as data: one TOML file per problem (see README)."""
