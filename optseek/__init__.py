@@ -33,7 +33,7 @@ from .errors import (
 from .loops import Loop, margins
 from .problem import Problem, list_problems, load_problem
 from .settle import Band, TailCertificate
-from .simulate import SeekResult, simulate
+from .simulation import SeekResult, simulate
 from .study import Sweep, sweep
 from .systems import Factorization, System, as_system
 from .trajectories import Trajectory, bang_bang, bang_bang_family, trajectory_settle

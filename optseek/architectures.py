@@ -18,7 +18,7 @@ from .lti import filter_tf, realize, simulate_ss
 from .signals import LoopInput, stack_generators
 from .trajectories import Trajectory
 
-__all__ = ["Architecture", "ARCHITECTURES", "loop_inputs"]
+__all__ = ["ARCHITECTURES", "Architecture", "loop_inputs"]
 
 Architecture = Literal["ffcli", "ffpi", "ffmpi"]
 ARCHITECTURES: tuple[str, ...] = ("ffcli", "ffpi", "ffmpi")

@@ -9,21 +9,21 @@ errors also derive from :class:`ValueError` so that generic callers that catch
 from __future__ import annotations
 
 __all__ = [
-    "OptseekError",
-    "InvalidSystemError",
     "ContinuousTimeError",
     "ImproperSystemError",
-    "UnstableSystemError",
+    "InvalidSystemError",
+    "InverseError",
     "NonFiniteError",
     "NotSISOError",
-    "UnitCircleZeroError",
+    "OptseekError",
     "ProblemFileError",
-    "TrajectoryError",
     "SettleError",
     "SettleNotCertifiedError",
-    "VerificationError",
-    "InverseError",
+    "TrajectoryError",
     "UnboundedInputWarning",
+    "UnitCircleZeroError",
+    "UnstableSystemError",
+    "VerificationError",
 ]
 
 

@@ -24,7 +24,7 @@ from .errors import InvalidSystemError
 from .loops import Loop
 from .systems import System
 
-__all__ = ["HDDPlantParams", "CompensatorParams", "hdd_plant", "design_compensator", "hdd_loop"]
+__all__ = ["CompensatorParams", "HDDPlantParams", "design_compensator", "hdd_loop", "hdd_plant"]
 
 
 @dataclass(frozen=True)

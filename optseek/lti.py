@@ -19,14 +19,14 @@ import scipy.signal as sig
 
 __all__ = [
     "StateSpace",
-    "realize",
     "balance",
-    "simulate_ss",
     "filter_tf",
-    "steady_state",
-    "poly_trim",
     "poly_from_roots",
+    "poly_trim",
+    "realize",
     "reverse_poly",
+    "simulate_ss",
+    "steady_state",
 ]
 
 #: Leading coefficients smaller than this (relative to the largest) are zeros.

@@ -27,11 +27,26 @@ from .settle import Band
 from .systems import System
 from .trajectories import Trajectory, bang_bang_family
 
-__all__ = ["Problem", "load_problem", "list_problems"]
+__all__ = ["Problem", "list_problems", "load_problem"]
 
 _KEYS = {
-    "name", "title", "description", "dt", "num", "den", "gain", "num_factors", "den_factors", "normalize_dc",
-    "band", "band_below", "band_above", "step", "d_range", "loop", "reference",
+    "name",
+    "title",
+    "description",
+    "dt",
+    "num",
+    "den",
+    "gain",
+    "num_factors",
+    "den_factors",
+    "normalize_dc",
+    "band",
+    "band_below",
+    "band_above",
+    "step",
+    "d_range",
+    "loop",
+    "reference",
 }
 
 
@@ -187,8 +202,14 @@ def load_problem(name_or_path: str | Path, *, normalize_dc: bool | None = None) 
         raise ProblemFileError(f"{where}: d_range must be [d_min, d_max] with 1 <= d_min <= d_max")
     ref = data.get("reference", {})
     return Problem(
-        name=name, title=str(data.get("title", name)), system=system, raw_system=raw, band=band,
-        d_range=(d_lo, d_hi), loop=loop, normalized=norm, reference=MappingProxyType(ref), path=path,
+        name=name,
+        title=str(data.get("title", name)),
+        system=system,
+        raw_system=raw,
+        band=band,
+        d_range=(d_lo, d_hi),
+        loop=loop,
+        normalized=norm,
+        reference=MappingProxyType(ref),
+        path=path,
     )
-
-

@@ -18,11 +18,11 @@ from .errors import UnboundedInputWarning
 from .inverses.base import passthrough
 from .inverses.exact import DEFAULT_GAMMA, Gamma
 from .problem import Problem, load_problem
-from .simulate import SeekResult, simulate
+from .simulation import SeekResult, simulate
 from .study import Sweep, sweep
 from .trajectories import Trajectory
 
-__all__ = ["TableRow", "Reproduction", "reproduce", "TABLE_METHODS", "write_figures"]
+__all__ = ["TABLE_METHODS", "Reproduction", "TableRow", "reproduce", "write_figures"]
 
 #: Table I rows in the paper's order (the H-infinity row comes with its own issue).
 TABLE_METHODS: tuple[str, ...] = ("state_transfer", "x0_zero", "zpetc", "zmetc", "zero_order")
@@ -87,7 +87,9 @@ class Reproduction:
             "gamma_alternative": [r.to_dict() for r in self.alternative],
             "hcl_step": {"ks": self.step.ks, "ts_ms": self.step.ts_ms, "paper_ts_ms": ref},
             "fig13": {
-                "truncated_preactuation": [r.to_dict() | {"k0": r.kp - (self.truncated[0].kp or 0)} for r in self.truncated],
+                "truncated_preactuation": [
+                    r.to_dict() | {"k0": r.kp - (self.truncated[0].kp or 0)} for r in self.truncated
+                ],
                 "taylor": [r.to_dict() | {"series_order": i} for i, r in enumerate(self.taylor)],
             },
             "architectures": list(self.architectures),
@@ -95,9 +97,13 @@ class Reproduction:
 
     def format_table(self) -> str:
         """Table I as text."""
-        head = f"{'method':<18}{'gamma':<12}{'min ts [ms]':>12}{'ks':>5}{'d':>5}{'kp':>5}{'order':>7}{'peak|r|':>9}{'paper ts':>10}{'paper kp':>10}"
-        lines = [f"Table I - {self.problem.title} ({'DC-normalized' if self.problem.normalized else 'raw'} model, "
-                 f"gamma={self.gamma})", head, "-" * len(head)]
+        head = "".join(format(name, spec) for name, spec in _COLUMNS)
+        lines = [
+            f"Table I - {self.problem.title} ({'DC-normalized' if self.problem.normalized else 'raw'} model, "
+            f"gamma={self.gamma})",
+            head,
+            "-" * len(head),
+        ]
         lines += [_fmt(r) for r in self.rows]
         lines.append("")
         lines.append("The other gamma convention (eqs. 30/35):")
@@ -105,6 +111,18 @@ class Reproduction:
         ref = self.problem.reference.get("hcl_step_ts_ms")
         lines.append("")
         lines.append(f"H_CL step response: ts = {self.step.ts_ms:.3f} ms ({self.step.ks} samples); paper: {ref} ms")
+        y_last_out = self.step.y[self.step.k_settle - 1 - self.step.k[0]]
+        edge = y_last_out - self.problem.band.target
+        lines.append(
+            f"  the last sample outside the band is y({self.step.k_settle - 1}) = {y_last_out:.4f}, "
+            f"{abs(edge) - self.problem.band.above:.4f} beyond the edge; the paper's 1.6 ms is read off Fig. 11b "
+            f"and is no multiple of T = {1e3 * self.problem.dt:.3f} ms"
+        )
+        if not self.problem.normalized:
+            lines.append(
+                f"  raw model: y settles to its DC gain {self.problem.system.dc_gain:.4f}, leaving less room "
+                "in the band"
+            )
         lines.append("")
         lines.append("Fig. 13 - min ts vs preactuation tp:")
         lines.append("  truncated preactuation: " + ", ".join(f"kp={r.kp}:{r.min_ts_ms:.3f}" for r in self.truncated))
@@ -112,8 +130,10 @@ class Reproduction:
         if self.architectures:
             lines.append("")
             lines.append("Fig. 9 - architectures with ZPETC on the IEEJ HDD loop:")
-            lines += [f"  {a['architecture']:<6} min ts = {a['min_ts_ms']:.3f} ms ({a['min_ks']} samples, d={a['d']})"
-                      for a in self.architectures]
+            lines += [
+                f"  {a['architecture']:<6} min ts = {a['min_ts_ms']:.3f} ms ({a['min_ks']} samples, d={a['d']})"
+                for a in self.architectures
+            ]
         return "\n".join(lines)
 
 
@@ -121,16 +141,51 @@ def _fmt(r: TableRow) -> str:
     def opt(v: Any, f: str) -> str:
         return "-" if v is None else format(v, f)
 
-    return (f"{r.method:<18}{r.gamma or '':<12}{r.min_ts_ms:>12.3f}{r.min_ks:>5}{opt(r.d, 'd'):>5}{opt(r.kp, 'd'):>5}{r.order:>7}"
-            f"{r.peak_r:>9.3g}{opt(r.paper_ts_ms, '.3f'):>10}{opt(r.paper_kp, 'd'):>10}")
+    values = (
+        r.method,
+        r.gamma or "",
+        f"{r.min_ts_ms:.3f}",
+        r.min_ks,
+        opt(r.d, "d"),
+        opt(r.kp, "d"),
+        r.order,
+        f"{r.peak_r:.3g}",
+        opt(r.paper_ts_ms, ".3f"),
+        opt(r.paper_kp, "d"),
+    )
+    return "".join(format(str(v), spec) for v, (_, spec) in zip(values, _COLUMNS, strict=True))
+
+
+_COLUMNS = (
+    ("method", "<18"),
+    ("gamma", "<12"),
+    ("min ts [ms]", ">12"),
+    ("ks", ">5"),
+    ("d", ">5"),
+    ("kp", ">5"),
+    ("order", ">7"),
+    ("peak|r|", ">9"),
+    ("paper ts", ">10"),
+    ("paper kp", ">10"),
+)
 
 
 def _row(name: str, s: Sweep, problem: Problem, gamma: str | None = None) -> TableRow:
     ref = problem.reference.get("table1", {}).get(name, {})
     b = s.best
-    return TableRow(method=name, label=s.method, min_ts_ms=b.ts_ms,
-                    min_ks=b.ks, d=b.d, kp=s.kp, order=s.order, peak_r=b.peak_r, paper_ts_ms=ref.get("ts_ms"),
-                    paper_kp=ref.get("kp"), gamma=gamma)
+    return TableRow(
+        method=name,
+        label=s.method,
+        min_ts_ms=b.ts_ms,
+        min_ks=b.ks,
+        d=b.d,
+        kp=s.kp,
+        order=s.order,
+        peak_r=b.peak_r,
+        paper_ts_ms=ref.get("ts_ms"),
+        paper_kp=ref.get("kp"),
+        gamma=gamma,
+    )
 
 
 def _make(name: str, system: Any, gamma: str) -> inv.Inverse:
@@ -139,7 +194,9 @@ def _make(name: str, system: Any, gamma: str) -> inv.Inverse:
     return inv.METHODS[name](system)
 
 
-def reproduce(problem: Problem | str = "stw", *, gamma: Gamma = DEFAULT_GAMMA, architectures: bool = True) -> Reproduction:
+def reproduce(
+    problem: Problem | str = "stw", *, gamma: Gamma = DEFAULT_GAMMA, architectures: bool = True
+) -> Reproduction:
     """Compute Table I, the step response, Fig. 13's data and Fig. 9's comparison."""
     pb = load_problem(problem) if isinstance(problem, str) else problem
     H, fam = pb.system, pb.trajectories()
@@ -148,18 +205,29 @@ def reproduce(problem: Problem | str = "stw", *, gamma: Gamma = DEFAULT_GAMMA, a
     rows = tuple(_row(n, s, pb, gamma=gamma if n in _GAMMA_METHODS else None) for n, s in sweeps.items())
     alt = tuple(
         _row(n, sweep(H, _make(n, H, g), fam, band=pb.band), pb, gamma=g)
-        for n in _GAMMA_METHODS for g in (gamma, other)
+        for n in _GAMMA_METHODS
+        for g in (gamma, other)
     )
     sweeps["none"] = sweep(H, passthrough(H), fam, band=pb.band)
     step = simulate(H, passthrough(H), Trajectory(np.array([0.0, pb.band.target]), name="step"), band=pb.band)
-    trunc = tuple(_row("preact_truncated", sweep(H, inv.preact_truncated(H, k0=k), fam, band=pb.band), pb)
-                  for k in range(7))
+    trunc = tuple(
+        _row("preact_truncated", sweep(H, inv.preact_truncated(H, k0=k), fam, band=pb.band), pb) for k in range(7)
+    )
     tay = tuple(_row("taylor", sweep(H, inv.taylor(H, order=m), fam, band=pb.band), pb) for m in range(7))
     arch: tuple[dict[str, Any], ...] = ()
     if architectures:
         arch = architecture_comparison()
-    return Reproduction(problem=pb, gamma=gamma, rows=rows, alternative=alt, sweeps=sweeps, step=step,
-                        truncated=trunc, taylor=tay, architectures=arch)
+    return Reproduction(
+        problem=pb,
+        gamma=gamma,
+        rows=rows,
+        alternative=alt,
+        sweeps=sweeps,
+        step=step,
+        truncated=trunc,
+        taylor=tay,
+        architectures=arch,
+    )
 
 
 def architecture_comparison(problem: str = "ieej_hdd", method: str = "zpetc") -> tuple[dict[str, Any], ...]:
@@ -172,8 +240,9 @@ def architecture_comparison(problem: str = "ieej_hdd", method: str = "zpetc") ->
         target = pb.system if arch == "ffcli" else pb.loop.plant
         s = sweep(pb.loop, f(target), pb.trajectories(), band=pb.band, architecture=arch)
         b = s.best
-        out.append({"architecture": arch, "method": method, "min_ks": b.ks, "min_ts_ms": b.ts_ms, "d": b.d,
-                    "peak_r": b.peak_r})
+        out.append(
+            {"architecture": arch, "method": method, "min_ks": b.ks, "min_ts_ms": b.ts_ms, "d": b.d, "peak_r": b.peak_r}
+        )
     return tuple(out)
 
 
@@ -213,7 +282,11 @@ def write_figures(rep: Reproduction, directory: str | Path) -> list[Path]:
         fig, ax = plt.subplots(figsize=(5.5, 4))
         yd = min(pb.trajectories(), key=lambda t: t.d or 0)
         for n in names:
-            res = rep.sweeps[n].results[0] if rep.sweeps[n].results[0].d == yd.d else simulate(H, _make(n, H, rep.gamma), yd)
+            res = (
+                rep.sweeps[n].results[0]
+                if rep.sweeps[n].results[0].d == yd.d
+                else simulate(H, _make(n, H, rep.gamma), yd)
+            )
             res.plot(ax, signal=signal, label=n)
         if signal == "y":
             ax.set_ylim(0.8, 1.15)

@@ -13,7 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import SettleError
-__all__ = ["Band", "BAND_ATOL", "settle_sample", "first_change", "certify_tail", "TailCertificate"]
+
+__all__ = ["BAND_ATOL", "Band", "TailCertificate", "certify_tail", "first_change", "settle_sample"]
 
 #: Samples this close to the band edge count as inside (floating-point slack).
 BAND_ATOL = 1e-12
@@ -111,8 +112,9 @@ def _contractive_power(A: np.ndarray) -> int:
     return J
 
 
-def certify_tail(A: np.ndarray, C: np.ndarray, x: np.ndarray, x_ss: np.ndarray, y_ss: float, band: Band,
-                 start: int) -> TailCertificate:
+def certify_tail(
+    A: np.ndarray, C: np.ndarray, x: np.ndarray, x_ss: np.ndarray, y_ss: float, band: Band, start: int
+) -> TailCertificate:
     """Prove (or refute) that ``x+ = A x + b``, ``y = C x + d`` stays in ``band`` from ``start`` on.
 
     Raises

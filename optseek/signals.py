@@ -15,7 +15,7 @@ import numpy as np
 
 from .lti import StateSpace
 
-__all__ = ["TailGenerator", "LoopInput", "stack_generators", "constant_generator"]
+__all__ = ["LoopInput", "TailGenerator", "constant_generator", "stack_generators"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,13 +55,22 @@ class LoopInput:
 def constant_generator(r_ss: float, u_ss: float = 0.0) -> TailGenerator:
     """A generator with no state: the inputs simply hold ``(r_ss, u_ss)``."""
     return TailGenerator(
-        A=np.zeros((0, 0)), B=np.zeros(0), C=np.zeros((2, 0)), D=np.zeros(2), x=np.zeros(0), u=0.0,
+        A=np.zeros((0, 0)),
+        B=np.zeros(0),
+        C=np.zeros((2, 0)),
+        D=np.zeros(2),
+        x=np.zeros(0),
+        u=0.0,
         offset=np.array([r_ss, u_ss], dtype=float),
     )
 
 
-def stack_generators(r_part: tuple[StateSpace, np.ndarray] | None, u_part: tuple[StateSpace, np.ndarray] | None,
-                     u: float, offset: tuple[float, float] = (0.0, 0.0)) -> TailGenerator:
+def stack_generators(
+    r_part: tuple[StateSpace, np.ndarray] | None,
+    u_part: tuple[StateSpace, np.ndarray] | None,
+    u: float,
+    offset: tuple[float, float] = (0.0, 0.0),
+) -> TailGenerator:
     """Join an ``r`` generator and a ``u_ff`` generator driven by the same input ``u``.
 
     Each part is ``(realization, state)``; ``None`` means that input is constant

@@ -16,7 +16,7 @@ import numpy as np
 from .inverses.base import Inverse
 from .loops import Loop
 from .settle import Band
-from .simulate import SeekResult, simulate
+from .simulation import SeekResult, simulate
 from .systems import System
 from .trajectories import Trajectory, trajectory_settle
 
@@ -76,8 +76,10 @@ class Sweep:
         import pandas as pd
 
         return pd.DataFrame(
-            [{"d": r.d, "td": td, "ks": r.ks, "ts_ms": r.ts_ms, "peak_r": r.peak_r, "r_dev_l2": r.r_dev_l2}
-             for r, td in zip(self.results, self.td, strict=True)]
+            [
+                {"d": r.d, "td": td, "ks": r.ks, "ts_ms": r.ts_ms, "peak_r": r.peak_r, "r_dev_l2": r.r_dev_l2}
+                for r, td in zip(self.results, self.td, strict=True)
+            ]
         )
 
     def plot(self, ax: Any = None, **kwargs: Any) -> Any:
@@ -87,15 +89,26 @@ class Sweep:
         if ax is None:
             _, ax = plt.subplots()
         dt = self.results[0].dt
-        ax.plot(1e3 * dt * np.array(self.td), 1e3 * dt * self.ks, marker=".", label=kwargs.pop("label", self.method),
-                **kwargs)
+        ax.plot(
+            1e3 * dt * np.array(self.td),
+            1e3 * dt * self.ks,
+            marker=".",
+            label=kwargs.pop("label", self.method),
+            **kwargs,
+        )
         ax.set_xlabel("$t_d$ [ms]")
         ax.set_ylabel("$t_s$ [ms]")
         return ax
 
 
-def sweep(target: System | Loop, inverse: Inverse, trajectories: Sequence[Trajectory], *, band: Band | None = None,
-          architecture: str = "ffcli") -> Sweep:
+def sweep(
+    target: System | Loop,
+    inverse: Inverse,
+    trajectories: Sequence[Trajectory],
+    *,
+    band: Band | None = None,
+    architecture: str = "ffcli",
+) -> Sweep:
     """Simulate ``inverse`` on every trajectory (see :func:`~optseek.simulate`)."""
     if not trajectories:
         raise ValueError("give at least one trajectory")

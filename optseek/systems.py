@@ -24,7 +24,7 @@ from .errors import (
 )
 from .lti import StateSpace, poly_from_roots, poly_trim, realize
 
-__all__ = ["System", "Factorization", "as_system", "UNIT_CIRCLE_TOL", "STABILITY_TOL"]
+__all__ = ["STABILITY_TOL", "UNIT_CIRCLE_TOL", "Factorization", "System", "as_system"]
 
 #: A zero with ``| |z| - 1 | <= UNIT_CIRCLE_TOL`` counts as on the unit circle.
 UNIT_CIRCLE_TOL = 1e-6
@@ -184,7 +184,9 @@ class System:
                 raise ContinuousTimeError("this scipy dlti has no numeric dt; pass dt=")
             return cls(num[0], tf.den, float(sdt), name=name)
         if isinstance(obj, sig.lti):
-            raise ContinuousTimeError("scipy continuous-time lti given; discretize it first (scipy.signal.cont2discrete)")
+            raise ContinuousTimeError(
+                "scipy continuous-time lti given; discretize it first (scipy.signal.cont2discrete)"
+            )
         raise InvalidSystemError(
             f"cannot make a System from {type(obj).__name__}; pass num, den, dt arrays, "
             "a python-control TransferFunction/StateSpace or a scipy dlti"

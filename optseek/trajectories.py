@@ -43,9 +43,7 @@ class Trajectory:
         if not np.all(np.isfinite(s)):
             raise TrajectoryError("trajectory samples must be finite")
         if s[0] != 0.0:
-            raise TrajectoryError(
-                f"a seek starts at rest: y_d(0) must be 0, got {s[0]!r}; prepend a zero sample"
-            )
+            raise TrajectoryError(f"a seek starts at rest: y_d(0) must be 0, got {s[0]!r}; prepend a zero sample")
         object.__setattr__(self, "samples", s)
 
     @property

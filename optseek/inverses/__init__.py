@@ -30,19 +30,19 @@ from .zmetc import zmetc
 from .zpetc import zpetc
 
 __all__ = [
-    "Inverse",
+    "METHODS",
     "FilterInverse",
+    "Inverse",
     "PreloadedInverse",
     "exact",
-    "state_transfer",
     "preact_infinite",
     "preact_truncated",
-    "x0_zero",
-    "zpetc",
-    "zmetc",
+    "state_transfer",
     "taylor",
+    "x0_zero",
     "zero_order",
-    "METHODS",
+    "zmetc",
+    "zpetc",
 ]
 
 #: CLI name -> method function.

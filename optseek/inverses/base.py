@@ -21,7 +21,7 @@ from ..signals import LoopInput, stack_generators
 from ..systems import Factorization, System
 from ..trajectories import Trajectory
 
-__all__ = ["Inverse", "FilterInverse", "Route", "filter_from_bn_inverse", "passthrough"]
+__all__ = ["FilterInverse", "Inverse", "Route", "filter_from_bn_inverse", "passthrough"]
 
 Route = Literal["ss", "tf"]
 
@@ -93,8 +93,9 @@ class Inverse:
         return None
 
 
-def filter_from_bn_inverse(f: Factorization, n_tilde: np.ndarray, d_tilde: np.ndarray,
-                           kp: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def filter_from_bn_inverse(
+    f: Factorization, n_tilde: np.ndarray, d_tilde: np.ndarray, kp: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Eq. (13): ``H^-1 = A_CL Btilde_n^-1 / (z^kp B_mCL)`` and eq. (16): ``B_n Btilde_n^-1 / z^kp``.
 
     ``Btilde_n^-1 = n_tilde / d_tilde``.  Returns ``(num, den, track_num, track_den)``.
@@ -138,6 +139,13 @@ class FilterInverse(Inverse):
 def passthrough(system: System) -> FilterInverse:
     """No inverse: ``r = y_d`` (the ``H_CL`` curve of Fig. 14a; a step gives the step response)."""
     return FilterInverse(
-        name="none", method=0, system=system, num=np.ones(1), den=np.ones(1), kp=0, order=0,
-        track_num=np.asarray(system.num), track_den=np.asarray(system.den),
+        name="none",
+        method=0,
+        system=system,
+        num=np.ones(1),
+        den=np.ones(1),
+        kp=0,
+        order=0,
+        track_num=np.asarray(system.num),
+        track_den=np.asarray(system.den),
     )

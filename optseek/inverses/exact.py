@@ -41,15 +41,15 @@ from ..trajectories import Trajectory
 from .base import FilterInverse, Inverse, Route, filter_from_bn_inverse
 
 __all__ = [
+    "DEFAULT_GAMMA",
+    "TRUNCATION_RTOL",
+    "Gamma",
+    "PreloadedInverse",
     "exact",
-    "state_transfer",
     "preact_infinite",
     "preact_truncated",
+    "state_transfer",
     "x0_zero",
-    "PreloadedInverse",
-    "Gamma",
-    "TRUNCATION_RTOL",
-    "DEFAULT_GAMMA",
 ]
 
 Gamma = Literal["own_sample", "folded"]
@@ -86,8 +86,16 @@ def exact(system: System, *, warn: bool = True) -> FilterInverse:
             stacklevel=2,
         )
     return FilterInverse(
-        name="exact", method=1, system=system, num=num, den=den, kp=f.p, order=len(den) - 1,
-        bounded=bounded, track_num=tn, track_den=td,
+        name="exact",
+        method=1,
+        system=system,
+        num=num,
+        den=den,
+        kp=f.p,
+        order=len(den) - 1,
+        bounded=bounded,
+        track_num=tn,
+        track_den=td,
     )
 
 
@@ -136,7 +144,9 @@ class PreloadedInverse(Inverse):
         V = v.real
         w, rem = np.polydiv(np.polysub(f.a, np.polymul(V, zpb)), f.bn)
         if np.max(np.abs(rem)) > SPLIT_RTOL * np.max(np.abs(f.a)):
-            raise InverseError("the partial-fraction split of the exact inverse lost accuracy (NMP zeros too clustered)")
+            raise InverseError(
+                "the partial-fraction split of the exact inverse lost accuracy (NMP zeros too clustered)"
+            )
         return w, zpb, V, f.bn
 
     @cached_property
@@ -231,14 +241,32 @@ class PreloadedInverse(Inverse):
         return LoopInput(k_start, r, np.zeros_like(r), tail)
 
 
-def _preloaded(system: System, *, name: str, method: int, kp: int | None, k0: int | None, preload: bool,
-               gamma: Gamma, options: dict) -> PreloadedInverse:
+def _preloaded(
+    system: System,
+    *,
+    name: str,
+    method: int,
+    kp: int | None,
+    k0: int | None,
+    preload: bool,
+    gamma: Gamma,
+    options: dict,
+) -> PreloadedInverse:
     system = as_system(system)
     f = system.factor()
     num, den, _, _ = filter_from_bn_inverse(f, [1.0], f.bn, f.p)
     inv = PreloadedInverse(
-        name=name, method=method, system=system, num=num, den=den, kp=kp, order=f.n, options=options,
-        k0=k0, preload=preload, gamma=gamma,
+        name=name,
+        method=method,
+        system=system,
+        num=num,
+        den=den,
+        kp=kp,
+        order=f.n,
+        options=options,
+        k0=k0,
+        preload=preload,
+        gamma=gamma,
     )
     inv._split  # noqa: B018 - fail at construction, not at first use
     return inv
@@ -254,8 +282,9 @@ def state_transfer(system: System, *, gamma: Gamma = DEFAULT_GAMMA) -> Preloaded
     gamma = _check_gamma(gamma)
     f = as_system(system).factor()
     kp = f.n + f.p + (1 if gamma == "own_sample" else 0)
-    return _preloaded(system, name="state_transfer", method=2, kp=kp, k0=None, preload=True, gamma=gamma,
-                      options={"gamma": gamma})
+    return _preloaded(
+        system, name="state_transfer", method=2, kp=kp, k0=None, preload=True, gamma=gamma, options={"gamma": gamma}
+    )
 
 
 def preact_infinite(system: System) -> PreloadedInverse:
@@ -264,8 +293,9 @@ def preact_infinite(system: System) -> PreloadedInverse:
     Exact delayed tracking with infinite preactuation (``kp = None``); the
     sequence is kept down to :data:`TRUNCATION_RTOL` of its size.
     """
-    return _preloaded(system, name="preact_infinite", method=3, kp=None, k0=None, preload=False,
-                      gamma=DEFAULT_GAMMA, options={})
+    return _preloaded(
+        system, name="preact_infinite", method=3, kp=None, k0=None, preload=False, gamma=DEFAULT_GAMMA, options={}
+    )
 
 
 def preact_truncated(system: System, *, k0: int) -> PreloadedInverse:
@@ -277,8 +307,16 @@ def preact_truncated(system: System, *, k0: int) -> PreloadedInverse:
     if isinstance(k0, bool) or int(k0) != k0 or k0 < 0:
         raise InverseError(f"k0 must be a non-negative integer number of samples, got {k0!r}")
     f = as_system(system).factor()
-    return _preloaded(system, name="preact_truncated", method=4, kp=int(k0) + f.p, k0=int(k0), preload=False,
-                      gamma=DEFAULT_GAMMA, options={"k0": int(k0)})
+    return _preloaded(
+        system,
+        name="preact_truncated",
+        method=4,
+        kp=int(k0) + f.p,
+        k0=int(k0),
+        preload=False,
+        gamma=DEFAULT_GAMMA,
+        options={"k0": int(k0)},
+    )
 
 
 def x0_zero(system: System, *, gamma: Gamma = DEFAULT_GAMMA) -> PreloadedInverse:
@@ -290,5 +328,13 @@ def x0_zero(system: System, *, gamma: Gamma = DEFAULT_GAMMA) -> PreloadedInverse
     gamma = _check_gamma(gamma)
     f = as_system(system).factor()
     own = gamma == "own_sample"
-    return _preloaded(system, name="x0_zero", method=5, kp=f.p + (1 if own else 0), k0=1 if own else 0,
-                      preload=False, gamma=gamma, options={"gamma": gamma})
+    return _preloaded(
+        system,
+        name="x0_zero",
+        method=5,
+        kp=f.p + (1 if own else 0),
+        k0=1 if own else 0,
+        preload=False,
+        gamma=gamma,
+        options={"gamma": gamma},
+    )

@@ -8,7 +8,7 @@ from ..errors import InverseError
 from ..systems import System, as_system
 from .base import FilterInverse, filter_from_bn_inverse
 
-__all__ = ["taylor", "zero_order", "taylor_coefficients"]
+__all__ = ["taylor", "taylor_coefficients", "zero_order"]
 
 
 def taylor_coefficients(bn: np.ndarray, order: int) -> np.ndarray:
@@ -48,13 +48,23 @@ def taylor(system: System, *, order: int) -> FilterInverse:
     alpha = taylor_coefficients(f.bn, order)
     s = float(np.sum(alpha))
     if abs(s) < 1e-14 * float(np.max(np.abs(alpha))):
-        raise InverseError(f"the Taylor coefficients of order {order} sum to zero; the DC normalization of eq. (42) fails")
+        raise InverseError(
+            f"the Taylor coefficients of order {order} sum to zero; the DC normalization of eq. (42) fails"
+        )
     kp = f.p + f.mn + order
     n_tilde = alpha[::-1] / (f.bn_at_one * s)  # descending powers of z
     num, den, tn, td = filter_from_bn_inverse(f, n_tilde, [1.0], kp)
     return FilterInverse(
-        name="taylor", method=8, system=system, num=num, den=den, kp=kp, order=len(den) - 1,
-        options={"order": order}, track_num=tn, track_den=td,
+        name="taylor",
+        method=8,
+        system=system,
+        num=num,
+        den=den,
+        kp=kp,
+        order=len(den) - 1,
+        options={"order": order},
+        track_num=tn,
+        track_den=td,
     )
 
 
@@ -69,6 +79,13 @@ def zero_order(system: System) -> FilterInverse:
     kp = f.p + f.mn
     num, den, tn, td = filter_from_bn_inverse(f, [1.0 / f.bn_at_one], [1.0], kp)
     return FilterInverse(
-        name="zero_order", method=9, system=system, num=num, den=den, kp=kp, order=len(den) - 1,
-        track_num=tn, track_den=td,
+        name="zero_order",
+        method=9,
+        system=system,
+        num=num,
+        den=den,
+        kp=kp,
+        order=len(den) - 1,
+        track_num=tn,
+        track_den=td,
     )

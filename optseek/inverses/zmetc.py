@@ -21,6 +21,13 @@ def zmetc(system: System) -> FilterInverse:
     kp = f.p
     num, den, tn, td = filter_from_bn_inverse(f, [1.0], reverse_poly(f.bn), kp)
     return FilterInverse(
-        name="zmetc", method=7, system=system, num=num, den=den, kp=kp, order=len(den) - 1,
-        track_num=tn, track_den=td,
+        name="zmetc",
+        method=7,
+        system=system,
+        num=num,
+        den=den,
+        kp=kp,
+        order=len(den) - 1,
+        track_num=tn,
+        track_den=td,
     )

@@ -31,6 +31,13 @@ def zpetc(system: System) -> FilterInverse:
     kp = f.p + 2 * f.mn
     num, den, tn, td = filter_from_bn_inverse(f, reverse_poly(f.bn) / f.bn_at_one**2, [1.0], kp)
     return FilterInverse(
-        name="zpetc", method=6, system=system, num=num, den=den, kp=kp, order=len(den) - 1,
-        track_num=tn, track_den=td,
+        name="zpetc",
+        method=6,
+        system=system,
+        num=num,
+        den=den,
+        kp=kp,
+        order=len(den) - 1,
+        track_num=tn,
+        track_den=td,
     )

@@ -24,7 +24,7 @@ from .signals import LoopInput, TailGenerator
 from .systems import System, as_system
 from .trajectories import Trajectory
 
-__all__ = ["SeekResult", "simulate", "ROUTE_RTOL", "MAX_WINDOW"]
+__all__ = ["MAX_WINDOW", "ROUTE_RTOL", "SeekResult", "simulate"]
 
 #: Routes A and B must agree to this fraction of the largest signal.
 ROUTE_RTOL = 1e-7
@@ -168,8 +168,9 @@ def _certify(m: LoopRealization, g: TailGenerator, x_loop: np.ndarray, band: Ban
     return certify_tail(A, C[None, :], X, X_ss, y_ss, band, start)
 
 
-def _certify_tracking(inverse: Inverse, yd: Trajectory, length: int, band: Band, start: int, y: np.ndarray,
-                      k: np.ndarray) -> TailCertificate:
+def _certify_tracking(
+    inverse: Inverse, yd: Trajectory, length: int, band: Band, start: int, y: np.ndarray, k: np.ndarray
+) -> TailCertificate:
     # An unbounded inverse (Method 1): its unstable modes cancel exactly in y (eq. 23),
     # so the tail is proved on the cancelled y_d -> y map instead of the chain.
     tm = inverse.tracking_map()
@@ -188,8 +189,15 @@ def _certify_tracking(inverse: Inverse, yd: Trajectory, length: int, band: Band,
     return certify_tail(ss.A, ss.C, x, x_ss, y_ss, band, start)
 
 
-def simulate(target: System | Loop | Any, inverse: Inverse, yd: Trajectory, *, band: Band | None = None,
-             architecture: str = "ffcli", max_window: int = MAX_WINDOW) -> SeekResult:
+def simulate(
+    target: System | Loop | Any,
+    inverse: Inverse,
+    yd: Trajectory,
+    *,
+    band: Band | None = None,
+    architecture: str = "ffcli",
+    max_window: int = MAX_WINDOW,
+) -> SeekResult:
     """Simulate one seek and measure its settle time (Section II-A).
 
     Parameters
@@ -275,8 +283,15 @@ def simulate(target: System | Loop | Any, inverse: Inverse, yd: Trajectory, *, b
         raise InverseError(f"{inverse.label}: the loop inputs never change; nothing to settle")
     k_first = int(k[k_first])
     k_settle = int(k[i_a])
-    r_ss = float(a.tail.C[0] @ np.linalg.solve(np.eye(a.tail.A.shape[0]) - a.tail.A, a.tail.B * a.tail.u)
-                 + a.tail.D[0] * a.tail.u + a.tail.offset[0]) if a.tail.stable else float("nan")
+    r_ss = (
+        float(
+            a.tail.C[0] @ np.linalg.solve(np.eye(a.tail.A.shape[0]) - a.tail.A, a.tail.B * a.tail.u)
+            + a.tail.D[0] * a.tail.u
+            + a.tail.offset[0]
+        )
+        if a.tail.stable
+        else float("nan")
+    )
     yd_k = np.where(k >= 0, yd.padded(int(k[-1]) + 1)[np.clip(k, 0, None)], 0.0)
     return SeekResult(
         method=inverse.label,

@@ -1,0 +1,207 @@
+"""The ``optseek`` command line.
+
+``optseek inverse METHOD --problem NAME|PATH`` evaluates one inversion method
+over a problem's trajectory family; ``optseek reproduce`` prints the paper's
+Table I and writes its figures; ``optseek problems`` lists shipped problems.
+Results go to standard output (``--json`` for machines); messages go to
+standard error.  Exit status: 0 success, 1 an optseek error (bad input,
+verification failure), 2 a usage error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from collections.abc import Sequence
+from typing import Any
+
+from . import __version__
+from .errors import OptseekError, UnboundedInputWarning
+from .inverses import METHODS
+from .inverses.exact import DEFAULT_GAMMA
+from .problem import list_problems, load_problem
+from .study import sweep
+from .trajectories import bang_bang
+
+__all__ = ["build_parser", "main"]
+
+
+def _nonneg_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {v}")
+    return v
+
+
+def _pos_int(text: str) -> int:
+    v = _nonneg_int(text)
+    if v < 1:
+        raise argparse.ArgumentTypeError("expected a positive integer")
+    return v
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (exposed for documentation and tests)."""
+    p = argparse.ArgumentParser(prog="optseek", description="Settle-time-optimal seeks: dynamic inverses and bounds.")
+    p.add_argument("--version", action="version", version=f"optseek {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def common(q: argparse.ArgumentParser, default_problem: str | None) -> None:
+        q.add_argument(
+            "--problem",
+            default=default_problem,
+            required=default_problem is None,
+            metavar="NAME|PATH",
+            help="a shipped problem name or a .toml file"
+            + (f" (default: {default_problem})" if default_problem else ""),
+        )
+        q.add_argument("--raw", action="store_true", help="use the model as printed, without DC normalization")
+        q.add_argument("--json", action="store_true", help="print JSON instead of text")
+
+    q = sub.add_parser(
+        "inverse",
+        help="evaluate one inversion method over a problem's y_d family",
+        description="Evaluate one inversion method over the problem's d family (or one d).",
+    )
+    q.add_argument("method", choices=sorted(METHODS), metavar="METHOD", help=", ".join(sorted(METHODS)))
+    common(q, None)
+    q.add_argument("--d", type=_pos_int, help="evaluate a single bang-bang trajectory of this d")
+    q.add_argument("--k0", type=_nonneg_int, help="preactuation samples (preact_truncated)")
+    q.add_argument("--order", type=_nonneg_int, help="series order mT (taylor)")
+    q.add_argument(
+        "--gamma",
+        choices=("own_sample", "folded"),
+        help=f"gamma convention (state_transfer, x0_zero; default {DEFAULT_GAMMA})",
+    )
+    q.add_argument(
+        "--architecture",
+        choices=("ffcli", "ffpi", "ffmpi"),
+        default="ffcli",
+        help="feedforward architecture (ffpi/ffmpi need a problem with a [loop])",
+    )
+
+    r = sub.add_parser(
+        "reproduce",
+        help="reproduce the paper's Table I and figures",
+        description="Print Table I (computed, beside the paper's values) and write figures.",
+    )
+    common(r, "stw")
+    r.add_argument(
+        "--gamma",
+        choices=("own_sample", "folded"),
+        default=DEFAULT_GAMMA,
+        help=f"gamma convention for Table I (default {DEFAULT_GAMMA}); both are shown",
+    )
+    r.add_argument("--plots", metavar="DIR", help="write PNG figures (Figs. 9, 13-16) into DIR")
+    r.add_argument("--no-architectures", action="store_true", help="skip the FFPI/FFCLI/FFMPI comparison (Fig. 9)")
+
+    sub.add_parser("problems", help="list the shipped problems")
+    return p
+
+
+_OPTION_OF = {"k0": "preact_truncated", "order": "taylor"}
+
+
+def _method_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    kw: dict[str, Any] = {}
+    for opt, method in _OPTION_OF.items():
+        val = getattr(args, opt)
+        if val is not None and args.method != method:
+            raise OptseekError(f"--{opt} applies to {method} only, not {args.method}")
+        if val is None and args.method == method:
+            raise OptseekError(f"{method} needs --{opt}")
+        if val is not None:
+            kw[opt] = val
+    if args.gamma is not None:
+        if args.method not in ("state_transfer", "x0_zero"):
+            raise OptseekError(f"--gamma applies to state_transfer and x0_zero only, not {args.method}")
+        kw["gamma"] = args.gamma
+    return kw
+
+
+def _cmd_inverse(args: argparse.Namespace) -> int:
+    pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
+    kw = _method_kwargs(args)
+    if args.architecture == "ffcli":
+        target, inverted = pb.system, pb.system
+    else:
+        if pb.loop is None:
+            raise OptseekError(
+                f"--architecture {args.architecture} needs a problem with a [loop] (plant and "
+                f"compensator); {pb.name} defines only H_CL"
+            )
+        target, inverted = pb.loop, pb.loop.plant
+    inv = METHODS[args.method](inverted, **kw)
+    fam = [bang_bang(args.d, final=pb.band.target)] if args.d else pb.trajectories()
+    s = sweep(target, inv, fam, band=pb.band, architecture=args.architecture)
+    out = s.to_dict() | {
+        "problem": pb.name,
+        "architecture": args.architecture,
+        "options": dict(inv.options),
+        "dt": pb.dt,
+    }
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    b = out["best"]
+    kp = "inf" if s.kp is None else s.kp
+    print(f"{s.method} on {pb.name} ({args.architecture}): kp={kp}, order={s.order}")
+    print(f"best: d={b['d']}  ks={b['ks']}  ts={b['ts_ms']:.3f} ms  peak|r|={b['peak_r']:.4g}")
+    if len(fam) > 1:
+        print(f"{'d':>4}{'td':>5}{'ks':>5}{'ts [ms]':>9}{'peak|r|':>10}")
+        for row in out["by_d"]:
+            print(f"{row['d']:>4}{row['td']:>5}{row['ks']:>5}{row['ts_ms']:>9.3f}{row['peak_r']:>10.4g}")
+    return 0
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from .reproduce import reproduce, write_figures
+
+    pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
+    rep = reproduce(pb, gamma=args.gamma, architectures=not args.no_architectures)
+    if args.json:
+        print(json.dumps(rep.to_dict(), indent=2))
+    else:
+        print(rep.format_table())
+    if args.plots:
+        paths = write_figures(rep, args.plots)
+        print(f"optseek: wrote {len(paths)} figures to {args.plots}", file=sys.stderr)
+    return 0
+
+
+def _cmd_problems(args: argparse.Namespace) -> int:
+    for name in list_problems():
+        pb = load_problem(name)
+        print(f"{name:<12}{pb.title}")
+    return 0
+
+
+def _warn(
+    message: Any, category: type[Warning], filename: str, lineno: int, file: Any = None, line: str | None = None
+) -> None:
+    print(f"optseek: warning: {message}", file=sys.stderr)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``optseek`` console script; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    handlers = {"inverse": _cmd_inverse, "reproduce": _cmd_reproduce, "problems": _cmd_problems}
+    with warnings.catch_warnings():
+        warnings.simplefilter("default", UnboundedInputWarning)
+        warnings.showwarning = _warn
+        try:
+            return handlers[args.command](args)
+        except OptseekError as e:
+            print(f"optseek: error: {e}", file=sys.stderr)
+            return 1
+        except BrokenPipeError:  # e.g. `optseek ... | head`
+            return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

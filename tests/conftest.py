@@ -1,0 +1,42 @@
+"""Shared fixtures: the paper's model and a deterministic hypothesis profile."""
+
+from __future__ import annotations
+
+import warnings
+
+import pytest
+from hypothesis import HealthCheck, settings
+
+import optseek
+
+# Deterministic: the same examples on every run and machine, no deadline on a shared box.
+settings.register_profile(
+    "optseek", derandomize=True, max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)
+settings.load_profile("optseek")
+
+
+@pytest.fixture(scope="session")
+def stw() -> optseek.Problem:
+    """The STW closed loop of eq. (21), DC-normalized (the reproduction's default)."""
+    return optseek.load_problem("stw")
+
+
+@pytest.fixture(scope="session")
+def stw_raw() -> optseek.Problem:
+    """The STW closed loop with the printed coefficients (DC gain 0.9838)."""
+    return optseek.load_problem("stw", normalize_dc=False)
+
+
+@pytest.fixture(scope="session")
+def hdd() -> optseek.Problem:
+    """The IEEJ HDD benchmark loop with optseek's compensator."""
+    return optseek.load_problem("ieej_hdd")
+
+
+@pytest.fixture(autouse=True)
+def _no_unbounded_noise():
+    # Method 1 warns by design; tests that care assert the warning explicitly.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optseek.UnboundedInputWarning)
+        yield

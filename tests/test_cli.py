@@ -1,0 +1,105 @@
+"""The optseek command line: output contracts, errors and exit codes."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from optseek.cli import main
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_inverse_json_fields(capsys):
+    code, out, _ = run(capsys, "inverse", "zero_order", "--problem", "stw", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert {"method", "kp", "order", "best", "by_d"} <= set(data)
+    assert data["method"] == "zero_order" and data["kp"] == 4 and data["order"] == 7
+    assert set(data["best"]) >= {"d", "ks", "ts_ms", "peak_r"}
+    assert data["best"]["ks"] == 5 and len(data["by_d"]) == 50
+    assert all({"d", "ks", "ts_ms", "peak_r"} <= set(row) for row in data["by_d"])
+
+
+def test_inverse_single_d_and_options(capsys):
+    code, out, _ = run(capsys, "inverse", "preact_truncated", "--problem", "stw", "--k0", "3", "--d", "2", "--json")
+    data = json.loads(out)
+    assert code == 0 and data["kp"] == 5 and [r["d"] for r in data["by_d"]] == [2]
+    code, out, _ = run(capsys, "inverse", "taylor", "--problem", "stw", "--order", "2", "--d", "1", "--json")
+    assert json.loads(out)["kp"] == 6
+
+
+def test_user_problem_file(capsys, tmp_path):
+    p = tmp_path / "mine.toml"
+    p.write_text("num = [0.3, 0.6]\nden = [1.0, -0.6, 0.1]\ndt = 1e-4\nd_range = [1, 3]\n")
+    code, out, _ = run(capsys, "inverse", "zpetc", "--problem", str(p), "--json")
+    assert code == 0 and len(json.loads(out)["by_d"]) == 3
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["inverse", "taylor", "--problem", "stw"], "taylor needs --order"),
+        (["inverse", "zpetc", "--problem", "stw", "--k0", "2"], "--k0 applies to preact_truncated"),
+        (["inverse", "zpetc", "--problem", "stw", "--gamma", "folded"], "--gamma applies"),
+        (["inverse", "zpetc", "--problem", "nope"], "no problem named"),
+        (["inverse", "zpetc", "--problem", "stw", "--architecture", "ffpi"], "needs a problem with a \\[loop\\]"),
+    ],
+)
+def test_errors_exit_1_with_a_message_and_no_traceback(capsys, argv, match):
+    import re
+
+    code, out, err = run(capsys, *argv)
+    assert code == 1 and out == ""
+    assert err.startswith("optseek: error:") and re.search(match, err)
+    assert "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["inverse", "bogus", "--problem", "stw"],
+        ["inverse", "zpetc"],
+        ["frobnicate"],
+        ["inverse", "zpetc", "--problem", "stw", "--d", "0"],
+    ],
+)
+def test_usage_errors_exit_2(capsys, argv):
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    assert info.value.code == 2
+
+
+def test_exact_warns_on_stderr(capsys):
+    code, _out, err = run(capsys, "inverse", "exact", "--problem", "stw", "--d", "2")
+    assert code == 0 and "optseek: warning:" in err and "without bound" in err
+
+
+def test_problems_lists(capsys):
+    code, out, _ = run(capsys, "problems")
+    assert code == 0 and "stw" in out and "ieej_hdd" in out
+
+
+def test_reproduce_json_and_plots(capsys, tmp_path):
+    code, out, _err = run(capsys, "reproduce", "--json", "--plots", str(tmp_path))
+    assert code == 0
+    data = json.loads(out)
+    rows = {r["method"]: r for r in data["rows"]}
+    assert list(rows) == ["state_transfer", "x0_zero", "zpetc", "zmetc", "zero_order"]
+    for r in data["rows"]:
+        assert {"method", "min_ts_ms", "min_ks", "d", "kp", "order", "paper_ts_ms"} <= set(r)
+    assert rows["zero_order"]["min_ts_ms"] == pytest.approx(0.340, abs=1e-9)
+    pngs = sorted(p.name for p in tmp_path.glob("*.png"))
+    assert {
+        "fig13_min_ts_vs_tp.png",
+        "fig14a_ts_vs_td_exact.png",
+        "fig15b_outputs_approx.png",
+        "fig16_inputs.png",
+        "fig09_architectures.png",
+    } <= set(pngs)
+    assert all((tmp_path / p).stat().st_size > 5000 for p in pngs)

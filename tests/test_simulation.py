@@ -1,0 +1,55 @@
+"""optseek.simulate: the two routes and what happens when they disagree."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import optseek
+import optseek.simulation as sim
+from optseek import inverses as inv
+from optseek.errors import SettleNotCertifiedError, VerificationError
+
+
+def test_route_disagreement_is_an_error(stw, monkeypatch):
+    real = sim.filter_tf
+
+    def skewed(num, den, u, **kw):
+        return real(num, den, u, **kw) * (1 + 1e-4)
+
+    monkeypatch.setattr(sim, "filter_tf", skewed)
+    with pytest.raises(VerificationError, match="differ"):
+        optseek.simulate(stw.system, inv.zpetc(stw.system), optseek.bang_bang(2))
+
+
+def test_settle_not_certified_within_a_short_window():
+    H = optseek.System([1 - 0.999], [1, -0.999], 1.0)
+    with pytest.raises(SettleNotCertifiedError, match="max_window"):
+        optseek.simulate(H, inv.base.passthrough(H), optseek.Trajectory([0.0, 1.0]), max_window=128)
+
+
+def test_result_fields_and_pandas(stw):
+    res = optseek.simulate(stw.system, inv.zero_order(stw.system), optseek.bang_bang(1))
+    assert (res.ks, res.kp, res.k_first) == (5, 4, 1)
+    assert res.ts == pytest.approx(5 * 68e-6)
+    df = res.to_pandas()
+    assert list(df.columns) == ["t", "yd", "r", "u_ff", "y"]
+    assert df.index.name == "k"
+    r_ss = 1.0  # unity DC gain
+    assert res.r_dev_l2 == pytest.approx(float(np.linalg.norm(res.r - r_ss)))
+    assert res.peak_r == pytest.approx(float(np.max(np.abs(res.r))))
+
+
+def test_preactuation_starts_the_clock(stw):
+    res = optseek.simulate(stw.system, inv.state_transfer(stw.system, gamma="folded"), optseek.bang_bang(1))
+    assert res.k_first == -6  # n = 7 transfer samples on k = -6 .. 0
+    assert res.ks == res.k_settle - res.k_first == 10
+
+
+def test_plot_returns_axes(stw):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    res = optseek.simulate(stw.system, inv.zero_order(stw.system), optseek.bang_bang(1))
+    ax = res.plot()
+    assert ax.get_xlabel() == "time [ms]"
