@@ -87,9 +87,7 @@ class Reproduction:
             "gamma_alternative": [r.to_dict() for r in self.alternative],
             "hcl_step": {"ks": self.step.ks, "ts_ms": self.step.ts_ms, "paper_ts_ms": ref},
             "fig13": {
-                "truncated_preactuation": [
-                    r.to_dict() | {"k0": r.kp - (self.truncated[0].kp or 0)} for r in self.truncated
-                ],
+                "truncated_preactuation": [r.to_dict() | {"k0": k0} for k0, r in enumerate(self.truncated)],
                 "taylor": [r.to_dict() | {"series_order": i} for i, r in enumerate(self.taylor)],
             },
             "architectures": list(self.architectures),
@@ -112,10 +110,11 @@ class Reproduction:
         lines.append("")
         lines.append(f"H_CL step response: ts = {self.step.ts_ms:.3f} ms ({self.step.ks} samples); paper: {ref} ms")
         y_last_out = self.step.y[self.step.k_settle - 1 - self.step.k[0]]
-        edge = y_last_out - self.problem.band.target
+        b = self.problem.band
+        outside = max(b.target - b.below - y_last_out, y_last_out - b.target - b.above)
         lines.append(
             f"  the last sample outside the band is y({self.step.k_settle - 1}) = {y_last_out:.4f}, "
-            f"{abs(edge) - self.problem.band.above:.4f} beyond the edge; the paper's 1.6 ms is read off Fig. 11b "
+            f"{outside:.4f} beyond the edge; the paper's 1.6 ms is read off Fig. 11b "
             f"and is no multiple of T = {1e3 * self.problem.dt:.3f} ms"
         )
         if not self.problem.normalized:
