@@ -270,7 +270,7 @@ def write_figures(rep: Reproduction, directory: str | Path) -> list[Path]:
         td_max = max(rep.sweeps[names[0]].td) * dt_ms
         ax.plot([0, td_max], [0, td_max], "k:", label="ideal")
         for n in names:
-            rep.sweeps[n].plot(ax, label=n)
+            rep.sweeps[n].plot(ax, label="H_CL (no inverse)" if n == "none" else n)
         ax.set_xlim(0, 2)
         ax.set_ylim(0, 2)
         ax.set_title(title)

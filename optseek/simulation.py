@@ -146,6 +146,31 @@ def _model(target: System | Loop, architecture: str):
     return target.realization, (T.num, T.den), (PS.num, PS.den), target.dt
 
 
+def _same(a: System, b: System) -> bool:
+    return (
+        a.num.shape == b.num.shape
+        and a.den.shape == b.den.shape
+        and np.allclose(a.num, b.num, rtol=1e-9, atol=0)
+        and np.allclose(a.den, b.den, rtol=1e-9, atol=0)
+        and np.isclose(a.dt, b.dt, rtol=1e-12)
+    )
+
+
+def _check_inverts(target: System | Loop, inverse: Inverse, architecture: str) -> None:
+    # An inverse designed for another system gives a plausible but wrong seek: refuse it.
+    if architecture == "ffcli":
+        want, what = (target.closed_loop if isinstance(target, Loop) else target), "the closed loop H_CL"
+    elif isinstance(target, Loop):
+        want, what = target.plant, "the plant P"
+    else:
+        return
+    if not _same(inverse.system, want):
+        raise InverseError(
+            f"{inverse.label} was designed for {inverse.system!r}, but {architecture.upper()} needs an inverse of "
+            f"{what} {want!r}; build the inverse from that system"
+        )
+
+
 def _run_ss(m: LoopRealization, inp: LoopInput) -> tuple[np.ndarray, np.ndarray]:
     x = np.zeros(m.A.shape[0])
     y = np.empty(inp.r.size)
@@ -232,6 +257,7 @@ def simulate(
     if not isinstance(target, Loop):
         target = as_system(target)
     band = band or Band.fraction(0.05, step=yd.final)
+    _check_inverts(target, inverse, architecture)
     m, t_tf, ps_tf, dt = _model(target, architecture)
     # An unbounded inverse's r grows geometrically, so keep its window short:
     # its tracking map is FIR and needs only p + order samples past y_d.

@@ -11,6 +11,8 @@ import optseek
 from optseek import inverses as inv
 from optseek.errors import InverseError
 
+from .strategies import stable_nmp_systems
+
 
 def test_compensator_stabilizes_with_margins(hdd):
     m = optseek.margins(hdd.loop)
@@ -54,3 +56,32 @@ def test_ffpi_refuses_preloaded_inverses(hdd):
 def test_unknown_architecture(stw):
     with pytest.raises(InverseError, match="unknown architecture"):
         optseek.simulate(stw.system, inv.zpetc(stw.system), optseek.bang_bang(2), architecture="ff")
+
+
+def test_an_inverse_of_another_system_is_refused(stw, hdd):
+    with pytest.raises(InverseError, match="designed for"):
+        optseek.simulate(hdd.loop, inv.zpetc(hdd.system), optseek.bang_bang(2), architecture="ffpi")
+    with pytest.raises(InverseError, match="designed for"):
+        optseek.simulate(stw.system, inv.zpetc(hdd.system), optseek.bang_bang(2))
+
+
+@st.composite
+def small_gain_loops(draw):
+    """A stable NMP plant closed by a static gain small enough for stability (small-gain theorem)."""
+    H = draw(stable_nmp_systems())
+    z = np.exp(1j * np.linspace(0, np.pi, 2048))
+    peak = float(np.max(np.abs(np.polyval(H.num, z) / np.polyval(H.den, z))))
+    k = draw(st.floats(0.1, 0.9)) / peak
+    return optseek.Loop(H, optseek.System([k], [1.0], H.dt))
+
+
+@given(small_gain_loops())
+def test_ffmpi_equals_ffcli_over_random_loops(loop):
+    yd = optseek.bang_bang(3)
+    for method in ("zero_order", "zpetc", "zmetc"):
+        f = inv.METHODS[method]
+        a = optseek.simulate(loop, f(loop.closed_loop), yd, architecture="ffcli")
+        b = optseek.simulate(loop, f(loop.plant), yd, architecture="ffmpi")
+        n = min(a.y.size, b.y.size)
+        np.testing.assert_allclose(a.y[:n], b.y[:n], atol=1e-8)
+        assert a.ks == b.ks

@@ -21,7 +21,7 @@ from ..signals import LoopInput, stack_generators
 from ..systems import Factorization, System
 from ..trajectories import Trajectory
 
-__all__ = ["FilterInverse", "Inverse", "Route", "filter_from_bn_inverse", "passthrough"]
+__all__ = ["FilterInverse", "Inverse", "Route", "bn_inverse", "filter_from_bn_inverse", "passthrough"]
 
 Route = Literal["ss", "tf"]
 
@@ -134,6 +134,33 @@ class FilterInverse(Inverse):
         r, x = simulate_ss(ss, u)
         tail = stack_generators((ss, x), None, u=yd.final)
         return LoopInput(0, r, np.zeros_like(r), tail)
+
+
+def bn_inverse(
+    system: System,
+    *,
+    name: str,
+    method: int,
+    n_tilde: np.ndarray | list[float],
+    d_tilde: np.ndarray | list[float],
+    kp: int,
+    options: Mapping[str, Any] | None = None,
+) -> FilterInverse:
+    """The LTI inverse of eq. (13) for ``Btilde_n^-1 = n_tilde / d_tilde`` (shared by Methods 6-9)."""
+    f = system.factor()
+    num, den, tn, td = filter_from_bn_inverse(f, np.asarray(n_tilde, float), np.asarray(d_tilde, float), kp)
+    return FilterInverse(
+        name=name,
+        method=method,
+        system=system,
+        num=num,
+        den=den,
+        kp=kp,
+        order=len(den) - 1,
+        options=options or {},
+        track_num=tn,
+        track_den=td,
+    )
 
 
 def passthrough(system: System) -> FilterInverse:

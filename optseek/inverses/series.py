@@ -6,7 +6,7 @@ import numpy as np
 
 from ..errors import InverseError
 from ..systems import System, as_system
-from .base import FilterInverse, filter_from_bn_inverse
+from .base import FilterInverse, bn_inverse
 
 __all__ = ["taylor", "taylor_coefficients", "zero_order"]
 
@@ -53,19 +53,7 @@ def taylor(system: System, *, order: int) -> FilterInverse:
         )
     kp = f.p + f.mn + order
     n_tilde = alpha[::-1] / (f.bn_at_one * s)  # descending powers of z
-    num, den, tn, td = filter_from_bn_inverse(f, n_tilde, [1.0], kp)
-    return FilterInverse(
-        name="taylor",
-        method=8,
-        system=system,
-        num=num,
-        den=den,
-        kp=kp,
-        order=len(den) - 1,
-        options={"order": order},
-        track_num=tn,
-        track_den=td,
-    )
+    return bn_inverse(system, name="taylor", method=8, n_tilde=n_tilde, d_tilde=[1.0], kp=kp, options={"order": order})
 
 
 def zero_order(system: System) -> FilterInverse:
@@ -76,16 +64,4 @@ def zero_order(system: System) -> FilterInverse:
     """
     system = as_system(system)
     f = system.factor()
-    kp = f.p + f.mn
-    num, den, tn, td = filter_from_bn_inverse(f, [1.0 / f.bn_at_one], [1.0], kp)
-    return FilterInverse(
-        name="zero_order",
-        method=9,
-        system=system,
-        num=num,
-        den=den,
-        kp=kp,
-        order=len(den) - 1,
-        track_num=tn,
-        track_den=td,
-    )
+    return bn_inverse(system, name="zero_order", method=9, n_tilde=[1.0 / f.bn_at_one], d_tilde=[1.0], kp=f.p + f.mn)

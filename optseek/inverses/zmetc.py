@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..lti import reverse_poly
 from ..systems import System, as_system
-from .base import FilterInverse, filter_from_bn_inverse
+from .base import FilterInverse, bn_inverse
 
 __all__ = ["zmetc"]
 
@@ -18,16 +18,4 @@ def zmetc(system: System) -> FilterInverse:
     """
     system = as_system(system)
     f = system.factor()
-    kp = f.p
-    num, den, tn, td = filter_from_bn_inverse(f, [1.0], reverse_poly(f.bn), kp)
-    return FilterInverse(
-        name="zmetc",
-        method=7,
-        system=system,
-        num=num,
-        den=den,
-        kp=kp,
-        order=len(den) - 1,
-        track_num=tn,
-        track_den=td,
-    )
+    return bn_inverse(system, name="zmetc", method=7, n_tilde=[1.0], d_tilde=reverse_poly(f.bn), kp=f.p)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..lti import reverse_poly
 from ..systems import System, as_system
-from .base import FilterInverse, filter_from_bn_inverse
+from .base import FilterInverse, bn_inverse
 
 __all__ = ["zpetc"]
 
@@ -28,16 +28,6 @@ def zpetc(system: System) -> FilterInverse:
     """
     system = as_system(system)
     f = system.factor()
-    kp = f.p + 2 * f.mn
-    num, den, tn, td = filter_from_bn_inverse(f, reverse_poly(f.bn) / f.bn_at_one**2, [1.0], kp)
-    return FilterInverse(
-        name="zpetc",
-        method=6,
-        system=system,
-        num=num,
-        den=den,
-        kp=kp,
-        order=len(den) - 1,
-        track_num=tn,
-        track_den=td,
+    return bn_inverse(
+        system, name="zpetc", method=6, n_tilde=reverse_poly(f.bn) / f.bn_at_one**2, d_tilde=[1.0], kp=f.p + 2 * f.mn
     )
