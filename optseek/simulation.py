@@ -262,7 +262,7 @@ def simulate(
     # An unbounded inverse's r grows geometrically, so keep its window short:
     # its tracking map is FIR and needs only p + order samples past y_d.
     margin = FIRST_MARGIN if inverse.bounded else inverse.order + 8
-    length = yd.last_change + margin
+    length = max(yd.last_change, inverse.min_length) + margin
     while True:
         a = loop_inputs(architecture, inverse, yd, length, route="ss")
         b = loop_inputs(architecture, inverse, yd, length, route="tf")

@@ -17,11 +17,20 @@ from typing import Any, Literal
 import numpy as np
 
 from ..lti import StateSpace, filter_tf, realize, simulate_ss
-from ..signals import LoopInput, stack_generators
+from ..signals import LoopInput, constant_generator, stack_generators
 from ..systems import Factorization, System
 from ..trajectories import Trajectory
 
-__all__ = ["FilterInverse", "Inverse", "Route", "bn_inverse", "filter_from_bn_inverse", "passthrough"]
+__all__ = [
+    "FilterInverse",
+    "Inverse",
+    "Route",
+    "SequenceInput",
+    "bn_inverse",
+    "filter_from_bn_inverse",
+    "passthrough",
+    "sequence_input",
+]
 
 Route = Literal["ss", "tf"]
 
@@ -92,6 +101,11 @@ class Inverse:
         """The ``y_d -> y`` transfer function (eq. 16), when the method is LTI."""
         return None
 
+    @property
+    def min_length(self) -> int:
+        """Shortest window that covers the inverse's own finite data (0 for filters)."""
+        return 0
+
 
 def filter_from_bn_inverse(
     f: Factorization, n_tilde: np.ndarray, d_tilde: np.ndarray, kp: int
@@ -160,6 +174,40 @@ def bn_inverse(
         options=options or {},
         track_num=tn,
         track_den=td,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class SequenceInput(Inverse):
+    """A given loop-input sequence: ``r(k)`` for ``k < len(r)``, then ``r_final`` forever.
+
+    Used to re-simulate inputs returned by the optimization programs through
+    the same two-route settle metric as the inverses.
+    """
+
+    r: np.ndarray = field(default_factory=lambda: np.zeros(1))
+    r_final: float = 0.0
+
+    @property
+    def min_length(self) -> int:
+        """The given samples must all be inside the window."""
+        return int(self.r.size)
+
+    def apply(self, yd: Trajectory, length: int, *, route: Route = "ss") -> LoopInput:
+        """The sequence on ``[0, length)`` (``yd`` only sets the window)."""
+        n = max(length, self.r.size)
+        r = np.concatenate([self.r, np.full(n - self.r.size, self.r_final)])
+        tail = constant_generator(self.r_final) if route == "ss" else None
+        return LoopInput(0, r, np.zeros_like(r), tail)
+
+
+def sequence_input(system: System, r: np.ndarray, *, r_final: float, name: str = "program") -> SequenceInput:
+    """Wrap a loop-input sequence so :func:`optseek.simulate` can measure its settle time."""
+    r = np.asarray(r, dtype=float).ravel()
+    if not np.all(np.isfinite(r)) or not np.isfinite(r_final):
+        raise ValueError("the input sequence must be finite")
+    return SequenceInput(
+        name=name, method=-1, system=system, num=np.ones(1), den=np.ones(1), kp=0, order=0, r=r, r_final=float(r_final)
     )
 
 

@@ -1,0 +1,110 @@
+"""HiGHS through highspy: one model per program, bounds changed between probes.
+
+The dual simplex keeps its basis across probes, so a re-solve after a bound
+change is a warm start.  Presolve is off so that infeasible probes come back
+with a dual ray (a Farkas certificate candidate).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from typing import ClassVar
+
+import highspy
+import numpy as np
+
+from ...settle import Band
+from ..formulation import SparseProgram
+from .base import Backend, ProbeAnswer
+
+__all__ = ["HighsBackend"]
+
+_BANNER_SHOWN = False
+
+
+def _new_highs() -> highspy.Highs:
+    """A silent Highs object (the first construction prints a banner on the C stdout)."""
+    global _BANNER_SHOWN
+    if _BANNER_SHOWN:
+        h = highspy.Highs()
+    else:
+        sys.stdout.flush()
+        saved = os.dup(1)
+        try:
+            with open(os.devnull, "w") as null:
+                os.dup2(null.fileno(), 1)
+                h = highspy.Highs()
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)
+        _BANNER_SHOWN = True
+    h.setOptionValue("output_flag", False)
+    h.setOptionValue("presolve", "off")
+    return h
+
+
+class HighsBackend(Backend):
+    """HiGHS dual simplex (LP) and active-set QP, compiled once, warm-started."""
+
+    name: ClassVar[str] = "highs"
+    decides_infeasibility: ClassVar[bool] = True
+    objectives: ClassVar[frozenset[str]] = frozenset({"feasibility", "energy", "peak", "slew"})
+
+    def __init__(self, program: SparseProgram) -> None:
+        super().__init__(program)
+        A = program.matrix
+        P, q = program.objective()
+        lo, hi, clo, chi = program.bounds(program.spec.horizon, program.spec.band, None, None)
+        lp = highspy.HighsLp()
+        lp.num_col_, lp.num_row_ = A.shape[1], A.shape[0]
+        lp.col_cost_ = q
+        lp.col_lower_, lp.col_upper_ = _finite(clo), _finite(chi)
+        lp.row_lower_, lp.row_upper_ = _finite(lo), _finite(hi)
+        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+        lp.a_matrix_.start_ = A.indptr
+        lp.a_matrix_.index_ = A.indices
+        lp.a_matrix_.value_ = A.data
+        self.h = _new_highs()
+        self.h.passModel(lp)
+        if P is not None:
+            T = _lower_triangle(P)
+            hess = highspy.HighsHessian()
+            hess.dim_ = P.shape[0]
+            hess.format_ = highspy.HessianFormat.kTriangular
+            hess.start_, hess.index_, hess.value_ = T.indptr, T.indices, T.data
+            self.h.passHessian(hess)
+        self._inf = self.h.getInfinity()
+        self._rows = np.arange(A.shape[0], dtype=np.int32)
+        self._cols = np.arange(A.shape[1], dtype=np.int32)
+
+    def solve(self, ks: int, band: Band, r_max: float | None, slew_max: float | None) -> ProbeAnswer:
+        """One warm-started re-solve after a bound update."""
+        lo, hi, clo, chi = self.program.bounds(ks, band, r_max, slew_max)
+        h = self.h
+        h.changeRowsBounds(self._rows.size, self._rows, self._inf_of(lo), self._inf_of(hi))
+        h.changeColsBounds(self._cols.size, self._cols, self._inf_of(clo), self._inf_of(chi))
+        h.run()
+        st = h.getModelStatus()
+        name = h.modelStatusToString(st)
+        if st == highspy.HighsModelStatus.kOptimal:
+            x = np.asarray(h.getSolution().col_value)
+            return ProbeAnswer("feasible", name, r=x[: self.program.spec.horizon].copy(),
+                               objective=float(h.getInfo().objective_function_value))
+        if st == highspy.HighsModelStatus.kInfeasible:
+            _, has_ray, ray = h.getDualRay()
+            return ProbeAnswer("infeasible", name, ray=np.asarray(ray).copy() if has_ray else None)
+        return ProbeAnswer("unknown", name)
+
+    def _inf_of(self, v: np.ndarray) -> np.ndarray:
+        return np.clip(v, -self._inf, self._inf)
+
+
+def _finite(v: np.ndarray) -> np.ndarray:
+    return np.clip(v, -highspy.kHighsInf, highspy.kHighsInf)
+
+
+def _lower_triangle(P):
+    import scipy.sparse as sp
+
+    return sp.tril(P, format="csc")

@@ -1,0 +1,174 @@
+"""The sparse formulation: states as variables, dynamics as equalities.
+
+In a balanced realization this is well conditioned and its size grows
+linearly with the horizon; the condensed form ``y = G r`` is not (its
+Toeplitz ``G`` has condition number about ``|z_nmp|^M``).  Rows are stored
+once; a probe only changes row bounds (:meth:`SparseProgram.bounds`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..settle import Band
+from .spec import ProgramSpec
+
+__all__ = ["SparseProgram", "BAND_SHRINK"]
+
+#: Solvers see the band shrunk by this fraction of its width, so that their
+#: feasibility tolerance cannot push a returned output outside the true band.
+BAND_SHRINK = 1e-6
+
+
+@dataclass(frozen=True, eq=False)
+class SparseProgram:
+    """Rows ``lo <= A z <= hi`` and column bounds for one :class:`ProgramSpec`.
+
+    Variables ``z = [r(0..M-1), (t), x^1(1..M), ..., x^P(1..M)]`` where ``t``
+    is the peak variable of the ``"peak"`` objective.
+    """
+
+    spec: ProgramSpec
+
+    @cached_property
+    def layout(self) -> dict[str, object]:
+        """Index ranges of variables and row blocks."""
+        s = self.spec
+        M = s.horizon
+        col = M + (1 if s.objective == "peak" else 0)
+        xcols, row = [], 0
+        dyn, term, band = [], [], []
+        for p in s.plants:
+            n = p.realization.order
+            xcols.append(col)
+            col += n * M
+            dyn.append(row)
+            row += n * M
+            term.append(row)
+            row += n
+            band.append(row)
+            row += M
+        slew = row
+        row += M + 1
+        peak = row
+        if s.objective == "peak":
+            row += 2 * M
+        return {"ncol": col, "nrow": row, "xcols": xcols, "dyn": dyn, "term": term, "band": band, "slew": slew,
+                "peak": peak}
+
+    @cached_property
+    def matrix(self) -> sp.csc_matrix:
+        """The constraint matrix (built once per spec)."""
+        s, L = self.spec, self.layout
+        M = s.horizon
+        rows, cols, vals = [], [], []
+
+        def put(r: np.ndarray, c: np.ndarray, v: np.ndarray) -> None:
+            rows.append(np.ravel(r))
+            cols.append(np.ravel(c))
+            vals.append(np.ravel(v))
+
+        for i, p in enumerate(s.plants):
+            ss = p.realization
+            n, A, B, C, D = ss.order, ss.A, ss.B[:, 0], ss.C[0], ss.D
+            x0, d0, b0 = L["xcols"][i], L["dyn"][i], L["band"][i]
+            for k in range(M):  # x_{k+1} - A x_k - B r_k = 0
+                rr = d0 + k * n + np.arange(n)
+                put(rr, x0 + k * n + np.arange(n), np.ones(n))
+                if k > 0:
+                    put(np.repeat(rr, n), np.tile(x0 + (k - 1) * n + np.arange(n), n), -A)
+                put(rr, np.full(n, k), -B)
+            put(L["term"][i] + np.arange(n), x0 + (M - 1) * n + np.arange(n), np.ones(n))
+            for k in range(M):  # y_k = C x_k + D r_k
+                if k > 0:
+                    put(np.full(n, b0 + k), x0 + (k - 1) * n + np.arange(n), C)
+                if D != 0.0:
+                    put(np.array([b0 + k]), np.array([k]), np.array([D]))
+        sl = L["slew"]
+        put(sl + np.arange(M), np.arange(M), np.ones(M))  # r_k - r_{k-1}, r_{-1} = 0
+        put(sl + 1 + np.arange(M - 1), np.arange(M - 1), -np.ones(M - 1))
+        put(np.array([sl + M]), np.array([M - 1]), np.array([-1.0]))  # r_ss - r_{M-1}
+        if s.objective == "peak":
+            pk, t = L["peak"], M
+            put(pk + np.arange(M), np.arange(M), np.ones(M))  # t + r_k >= 0
+            put(pk + np.arange(M), np.full(M, t), np.ones(M))
+            put(pk + M + np.arange(M), np.arange(M), -np.ones(M))  # t - r_k >= 0
+            put(pk + M + np.arange(M), np.full(M, t), np.ones(M))
+        return sp.csc_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(L["nrow"], L["ncol"])
+        )
+
+    @cached_property
+    def x_ss(self) -> list[np.ndarray]:
+        """Each plant's steady state for ``r = r_ss`` (eq. 50)."""
+        out = []
+        for p in self.spec.plants:
+            ss = p.realization
+            out.append(np.linalg.solve(np.eye(ss.order) - ss.A, ss.B[:, 0] * self.spec.r_ss))
+        return out
+
+    def y_ss(self) -> np.ndarray:
+        """Each plant's final output ``H_i(1) r_ss``."""
+        return np.array([p.dc_gain * self.spec.r_ss for p in self.spec.plants])
+
+    def bounds(self, ks: int, band: Band, r_max: float | None, slew_max: float | None, *,
+               shrink: float = BAND_SHRINK) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(row_lo, row_hi, col_lo, col_hi)`` for settling by ``ks`` in ``band``."""
+        s, L = self.spec, self.layout
+        M = s.horizon
+        lo = np.full(L["nrow"], -np.inf)
+        hi = np.full(L["nrow"], np.inf)
+        eps = shrink * (band.below + band.above)
+        for i, p in enumerate(s.plants):
+            n = p.realization.order
+            d0 = L["dyn"][i]
+            lo[d0 : d0 + n * M] = 0.0
+            hi[d0 : d0 + n * M] = 0.0
+            t0 = L["term"][i]
+            lo[t0 : t0 + n] = self.x_ss[i]
+            hi[t0 : t0 + n] = self.x_ss[i]
+            b0 = L["band"][i]
+            lo[b0 + ks : b0 + M] = band.target - band.below + eps
+            hi[b0 + ks : b0 + M] = band.target + band.above - eps
+        if slew_max is not None:
+            sl = L["slew"]
+            lo[sl : sl + M + 1] = -slew_max
+            hi[sl : sl + M + 1] = slew_max
+            lo[sl + M] -= s.r_ss
+            hi[sl + M] -= s.r_ss
+        if s.objective == "peak":
+            pk = L["peak"]
+            lo[pk : pk + 2 * M] = 0.0
+        col_lo = np.full(L["ncol"], -np.inf)
+        col_hi = np.full(L["ncol"], np.inf)
+        if r_max is not None:
+            col_lo[:M] = -r_max
+            col_hi[:M] = r_max
+        if s.objective == "peak":
+            col_lo[M] = abs(s.r_ss)  # the input holds r_ss forever
+        return lo, hi, col_lo, col_hi
+
+    def objective(self) -> tuple[sp.csc_matrix | None, np.ndarray]:
+        """``(P, q)`` of ``0.5 z'Pz + q'z`` (``P`` is ``None`` for an LP)."""
+        s, L = self.spec, self.layout
+        M, N = s.horizon, L["ncol"]
+        q = np.zeros(N)
+        if s.objective == "feasibility":
+            return None, q
+        if s.objective == "peak":
+            q[M] = 1.0
+            return None, q
+        if s.objective == "energy":
+            P = sp.diags(np.concatenate([2.0 * np.ones(M), np.zeros(N - M)]), format="csc")
+            q[:M] = -2.0 * s.r_ss
+            return P, q
+        # slew: sum_k (r_k - r_{k-1})^2 with r_{-1} = 0 and r_M = r_ss
+        Dm = sp.diags([np.ones(M), -np.ones(M - 1)], [0, -1], shape=(M + 1, M), format="csc")
+        Dm = sp.vstack([Dm[:M], sp.csc_matrix(([-1.0], ([0], [M - 1])), shape=(1, M))]).tocsc()
+        P = sp.block_diag([2.0 * (Dm.T @ Dm), sp.csc_matrix((N - M, N - M))], format="csc")
+        q[M - 1] = -2.0 * s.r_ss
+        return P, q
