@@ -119,12 +119,13 @@ def simulate_ss(ss: StateSpace, u: np.ndarray, x0: np.ndarray | None = None) -> 
     u = np.asarray(u, dtype=float)
     n = ss.order
     x = np.zeros(n) if x0 is None else np.array(x0, dtype=float)
-    y = np.empty(u.size)
-    A, b, c, d = ss.A, ss.B[:, 0], ss.C[0, :], ss.D
+    drive = np.outer(u, ss.B[:, 0])
+    X = np.empty((u.size, n))
+    A = ss.A
     for k in range(u.size):
-        y[k] = c @ x + d * u[k]
-        x = A @ x + b * u[k]
-    return y, x
+        X[k] = x
+        x = A @ x + drive[k]
+    return X @ ss.C[0] + ss.D * u, x
 
 
 def filter_tf(num: np.ndarray, den: np.ndarray, u: np.ndarray, *, initial_input: float = 0.0) -> np.ndarray:

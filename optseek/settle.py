@@ -55,6 +55,11 @@ class Band:
         """Room between the steady state and the nearer band edge (negative if outside)."""
         return min(y_ss - (self.target - self.below), (self.target + self.above) - y_ss)
 
+    def margin_array(self, y: np.ndarray) -> np.ndarray:
+        """:meth:`margin` for each element of ``y``."""
+        y = np.asarray(y, dtype=float)
+        return np.minimum(y - (self.target - self.below), (self.target + self.above) - y)
+
 
 def first_change(*signals: np.ndarray) -> int | None:
     """Index of the first sample where any signal leaves its initial rest value 0."""

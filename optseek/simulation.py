@@ -172,13 +172,15 @@ def _check_inverts(target: System | Loop, inverse: Inverse, architecture: str) -
 
 
 def _run_ss(m: LoopRealization, inp: LoopInput) -> tuple[np.ndarray, np.ndarray]:
+    U = np.column_stack([inp.r, inp.u_ff])
+    drive = U @ m.B.T  # B u(k) for every k, so the recursion does one product per step
+    X = np.empty((U.shape[0], m.A.shape[0]))
     x = np.zeros(m.A.shape[0])
-    y = np.empty(inp.r.size)
-    for k in range(inp.r.size):
-        u = np.array([inp.r[k], inp.u_ff[k]])
-        y[k] = m.C @ x + m.D @ u
-        x = m.A @ x + m.B @ u
-    return y, x
+    A = m.A
+    for k in range(U.shape[0]):
+        X[k] = x
+        x = A @ x + drive[k]
+    return X @ m.C + U @ m.D, x
 
 
 def _certify(m: LoopRealization, g: TailGenerator, x_loop: np.ndarray, band: Band, start: int) -> TailCertificate:

@@ -218,7 +218,7 @@ class System:
         """True when every pole lies strictly inside the unit circle."""
         return bool(np.all(np.abs(self.poles) < 1.0 - STABILITY_TOL))
 
-    @property
+    @cached_property
     def dc_gain(self) -> float:
         """``H(1)``; infinite for a pole at ``z = 1``."""
         d = np.polyval(self.den, 1.0)

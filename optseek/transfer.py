@@ -26,7 +26,7 @@ from .simulation import SeekResult, simulate
 from .systems import System, as_system
 from .trajectories import Trajectory
 
-__all__ = ["TransferResult", "min_energy_transfer", "observable_canonical", "input_to_state_map"]
+__all__ = ["TransferResult", "input_to_state_map", "min_energy_transfer", "observable_canonical"]
 
 Realization = Literal["observable", "balanced"]
 
@@ -101,8 +101,9 @@ class TransferResult:
         return float(np.max(np.abs(self.seek.y)))
 
 
-def min_energy_transfer(system: System, ell: int, *, band: Band | None = None, target: float = 1.0,
-                        realization: Realization = "balanced") -> TransferResult:
+def min_energy_transfer(
+    system: System, ell: int, *, band: Band | None = None, target: float = 1.0, realization: Realization = "balanced"
+) -> TransferResult:
     """Minimum-``||r||_2`` ``l``-step rest-to-rest transfer (eqs. 46-50).
 
     Parameters
@@ -135,7 +136,12 @@ def min_energy_transfer(system: System, ell: int, *, band: Band | None = None, t
     residual = float(np.linalg.norm(L @ r - x_ss))
     cond = float(sv[0] / sv[-1]) if sv.size and sv[-1] > 0 else float("inf")
     exact = bool(rank == ss.order and residual <= 1e-9 * max(1.0, float(np.linalg.norm(x_ss))))
-    seek = simulate(system, sequence_input(system, r, r_final=r_ss, name=f"min_energy(l={ell})"),
-                    Trajectory(np.array([0.0, target])), band=band)
-    return TransferResult(ell=ell, realization=realization, r=r, r_final=r_ss, exact=exact, residual=residual,
-                          cond=cond, seek=seek)
+    seek = simulate(
+        system,
+        sequence_input(system, r, r_final=r_ss, name=f"min_energy(l={ell})"),
+        Trajectory(np.array([0.0, target])),
+        band=band,
+    )
+    return TransferResult(
+        ell=ell, realization=realization, r=r, r_final=r_ss, exact=exact, residual=residual, cond=cond, seek=seek
+    )

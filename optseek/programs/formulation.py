@@ -17,7 +17,7 @@ import scipy.sparse as sp
 from ..settle import Band
 from .spec import ProgramSpec
 
-__all__ = ["SparseProgram", "BAND_SHRINK"]
+__all__ = ["BAND_SHRINK", "SparseProgram"]
 
 #: Solvers see the band shrunk by this fraction of its width, so that their
 #: feasibility tolerance cannot push a returned output outside the true band.
@@ -57,8 +57,16 @@ class SparseProgram:
         peak = row
         if s.objective == "peak":
             row += 2 * M
-        return {"ncol": col, "nrow": row, "xcols": xcols, "dyn": dyn, "term": term, "band": band, "slew": slew,
-                "peak": peak}
+        return {
+            "ncol": col,
+            "nrow": row,
+            "xcols": xcols,
+            "dyn": dyn,
+            "term": term,
+            "band": band,
+            "slew": slew,
+            "peak": peak,
+        }
 
     @cached_property
     def matrix(self) -> sp.csc_matrix:
@@ -115,8 +123,9 @@ class SparseProgram:
         """Each plant's final output ``H_i(1) r_ss``."""
         return np.array([p.dc_gain * self.spec.r_ss for p in self.spec.plants])
 
-    def bounds(self, ks: int, band: Band, r_max: float | None, slew_max: float | None, *,
-               shrink: float = BAND_SHRINK) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def bounds(
+        self, ks: int, band: Band, r_max: float | None, slew_max: float | None, *, shrink: float = BAND_SHRINK
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(row_lo, row_hi, col_lo, col_hi)`` for settling by ``ks`` in ``band``."""
         s, L = self.spec, self.layout
         M = s.horizon
@@ -146,7 +155,7 @@ class SparseProgram:
         col_lo = np.full(L["ncol"], -np.inf)
         col_hi = np.full(L["ncol"], np.inf)
         if r_max is not None:
-            col_lo[:M] = -r_max
+            col_lo[:M] = -r_max  # not shrunk: r_max = r_ss is a common, feasible choice
             col_hi[:M] = r_max
         if s.objective == "peak":
             col_lo[M] = abs(s.r_ss)  # the input holds r_ss forever
@@ -167,8 +176,7 @@ class SparseProgram:
             q[:M] = -2.0 * s.r_ss
             return P, q
         # slew: sum_k (r_k - r_{k-1})^2 with r_{-1} = 0 and r_M = r_ss
-        Dm = sp.diags([np.ones(M), -np.ones(M - 1)], [0, -1], shape=(M + 1, M), format="csc")
-        Dm = sp.vstack([Dm[:M], sp.csc_matrix(([-1.0], ([0], [M - 1])), shape=(1, M))]).tocsc()
+        Dm = (sp.eye(M + 1, M) - sp.eye(M + 1, M, k=-1)).tocsc()  # rows r_k - r_{k-1}, last row -r_{M-1}
         P = sp.block_diag([2.0 * (Dm.T @ Dm), sp.csc_matrix((N - M, N - M))], format="csc")
         q[M - 1] = -2.0 * s.r_ss
         return P, q

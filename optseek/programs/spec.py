@@ -10,6 +10,7 @@ slew_max`` (with ``r(-1) = 0`` and ``r(M) = r_ss``).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
@@ -18,7 +19,7 @@ from ..errors import OptseekError
 from ..settle import Band
 from ..systems import System, as_system
 
-__all__ = ["ProgramSpec", "Objective", "OBJECTIVES", "ProgramError"]
+__all__ = ["OBJECTIVES", "Objective", "ProgramError", "ProgramSpec"]
 
 Objective = Literal["feasibility", "energy", "peak", "slew"]
 
@@ -81,7 +82,7 @@ class ProgramSpec:
         """Sample time."""
         return self.plants[0].dt
 
-    @property
+    @cached_property
     def r_ss(self) -> float:
         """The final input: the set-point over the nominal (first) plant's DC gain."""
         return self.band.target / self.plants[0].dc_gain

@@ -26,6 +26,18 @@ def _highs() -> type[Backend]:
     return HighsBackend
 
 
+def _clarabel() -> type[Backend]:
+    from .clarabel_direct import ClarabelBackend
+
+    return ClarabelBackend
+
+
+def _daqp() -> type[Backend]:
+    from .daqp_dense import DaqpBackend
+
+    return DaqpBackend
+
+
 def _cvxpy_clarabel() -> type[Backend]:
     from .cvxpy_backend import CvxpyClarabel
 
@@ -41,6 +53,8 @@ def _cvxpy_osqp() -> type[Backend]:
 #: Backend name -> (loader, pip package that provides it).
 BACKENDS: dict[str, tuple[Callable[[], type[Backend]], str]] = {
     "highs": (_highs, "highspy"),
+    "clarabel": (_clarabel, "clarabel"),
+    "daqp": (_daqp, "daqp"),
     "cvxpy-clarabel": (_cvxpy_clarabel, "cvxpy clarabel"),
     "cvxpy-osqp": (_cvxpy_osqp, "cvxpy osqp"),
 }
@@ -62,5 +76,3 @@ def get_backend(name: str) -> type[Backend]:
         return loader()
     except ImportError as e:
         raise SolverNotFound(f"solver {name!r} needs {package}: pip install {package} ({e})") from None
-
-

@@ -27,7 +27,9 @@ class ProbeAnswer:
     status: str
     r: np.ndarray | None = None
     objective: float | None = None
-    ray: np.ndarray | None = None  # row multipliers proving infeasibility, when the solver gives them
+    ray: np.ndarray | None = None  # row multipliers of the sparse program proving infeasibility
+    #: condensed multipliers ``(mu per plant, v, lam per plant)`` (see certificates.check_multipliers)
+    multipliers: tuple | None = None
 
 
 class Backend(abc.ABC):

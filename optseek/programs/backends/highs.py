@@ -41,6 +41,7 @@ def _new_highs() -> highspy.Highs:
         _BANNER_SHOWN = True
     h.setOptionValue("output_flag", False)
     h.setOptionValue("presolve", "off")
+    h.setOptionValue("primal_feasibility_tolerance", 1e-9)
     return h
 
 
@@ -89,8 +90,12 @@ class HighsBackend(Backend):
         name = h.modelStatusToString(st)
         if st == highspy.HighsModelStatus.kOptimal:
             x = np.asarray(h.getSolution().col_value)
-            return ProbeAnswer("feasible", name, r=x[: self.program.spec.horizon].copy(),
-                               objective=float(h.getInfo().objective_function_value))
+            return ProbeAnswer(
+                "feasible",
+                name,
+                r=x[: self.program.spec.horizon].copy(),
+                objective=float(h.getInfo().objective_function_value),
+            )
         if st == highspy.HighsModelStatus.kInfeasible:
             _, has_ray, ray = h.getDualRay()
             return ProbeAnswer("infeasible", name, ray=np.asarray(ray).copy() if has_ray else None)

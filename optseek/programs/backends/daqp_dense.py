@@ -1,0 +1,125 @@
+"""DAQP, a dual active-set QP solver, on the condensed program (small horizons).
+
+The condensed program has only ``r`` as variables: band rows ``S_i r``,
+rest rows ``E_i r = x_ss,i`` and slew rows ``D r``.  It is tiny and dense,
+which an active-set method solves in microseconds; its matrices are built
+once per program.  Its conditioning degrades like ``|z_nmp|^M``, so it is
+used only up to :data:`DENSE_MAX_HORIZON` and every answer is verified.
+
+An infeasible probe is answered with multipliers from a phase-1 QP (the
+least band violation, with a tiny proximal term on ``r``); its optimality
+conditions give a Farkas certificate whose residual is the proximal term.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import daqp
+import numpy as np
+
+from ...settle import Band
+from ..certificates import condensed_rows
+from ..formulation import BAND_SHRINK, SparseProgram
+from .base import Backend, ProbeAnswer
+
+__all__ = ["DENSE_MAX_HORIZON", "DaqpBackend"]
+
+#: Longest horizon for which the condensed form is used.
+DENSE_MAX_HORIZON = 200
+#: Proximal weight of the phase-1 QP (it bounds the certificate's residual).
+PHASE1_PROX = 1e-9
+#: DAQP's primal feasibility tolerance, well inside the band shrink and BOUND_RTOL.
+PRIMAL_TOL = 1e-10
+_INF = 1e30
+_EQ, _SOFT = 5, 0
+
+
+class DaqpBackend(Backend):
+    """Condensed QP ``min ||r - r_ss||^2`` (feasibility and energy) by DAQP."""
+
+    name: ClassVar[str] = "daqp"
+    decides_infeasibility: ClassVar[bool] = True
+    objectives: ClassVar[frozenset[str]] = frozenset({"feasibility", "energy"})
+
+    def __init__(self, program: SparseProgram) -> None:
+        super().__init__(program)
+        spec = program.spec
+        if spec.horizon > DENSE_MAX_HORIZON:
+            raise ValueError(f"the condensed form is for horizons up to {DENSE_MAX_HORIZON}")
+        self.S, self.E, self.xs, self.D = condensed_rows(spec)
+        self.M = spec.horizon
+        self.H = 2.0 * np.eye(self.M)
+        self.f = -2.0 * spec.r_ss * np.ones(self.M)
+
+    def _rows(self, ks: int, band: Band, r_max: float | None, slew_max: float | None, shrink: float):
+        M, s = self.M, self.program.spec
+        eps = shrink * (band.below + band.above)
+        blocks, up, lo, sense = [], [], [], []
+        for S in self.S:
+            blocks.append(S[ks:])
+            up.append(np.full(M - ks, band.target + band.above - eps))
+            lo.append(np.full(M - ks, band.target - band.below + eps))
+            sense.append(np.zeros(M - ks, dtype=np.int32))
+        for E, x in zip(self.E, self.xs, strict=True):
+            blocks.append(E)
+            up.append(x)
+            lo.append(x)
+            sense.append(np.full(x.size, _EQ, dtype=np.int32))
+        if slew_max is not None:
+            u = np.full(M + 1, slew_max)
+            lw = -u.copy()
+            u[M] -= s.r_ss
+            lw[M] -= s.r_ss
+            blocks.append(self.D)
+            up.append(u)
+            lo.append(lw)
+            sense.append(np.zeros(M + 1, dtype=np.int32))
+        rb = r_max if r_max is not None else _INF
+        A = np.vstack(blocks)
+        bu = np.concatenate([np.full(M, rb), *up])
+        bl = np.concatenate([np.full(M, -rb), *lo])
+        sn = np.concatenate([np.zeros(M, dtype=np.int32), *sense])
+        return A, bu, bl, sn
+
+    def solve(self, ks: int, band: Band, r_max: float | None, slew_max: float | None) -> ProbeAnswer:
+        """One DAQP solve; on infeasibility, a phase-1 solve for the certificate."""
+        A, bu, bl, sn = self._rows(ks, band, r_max, slew_max, BAND_SHRINK)
+        x, fval, flag, _ = daqp.solve(self.H, self.f, A, bu, bl, sn, primal_tol=PRIMAL_TOL)
+        if flag in (1, 2):  # optimal / soft-optimal
+            return ProbeAnswer("feasible", f"daqp exitflag {flag}", r=np.asarray(x).copy(), objective=float(fval))
+        if flag == -1:
+            return ProbeAnswer(
+                "infeasible", "daqp exitflag -1 (infeasible)", multipliers=self._phase1(ks, band, r_max, slew_max)
+            )
+        return ProbeAnswer("unknown", f"daqp exitflag {flag}")
+
+    def _phase1(self, ks: int, band: Band, r_max: float | None, slew_max: float | None) -> tuple | None:
+        """Multipliers of ``min 0.5||v||^2 + 0.5 eps ||r||^2`` s.t. the band rows hold up to ``v``."""
+        M, P = self.M, len(self.S)
+        A, bu, bl, sn = self._rows(ks, band, r_max, slew_max, 0.0)
+        nb = P * (M - ks)
+        # Variables [r, v]: the band rows read S r - v; v is free.
+        V = np.zeros((A.shape[0], nb))
+        V[:nb, :] = -np.eye(nb)
+        A1 = np.hstack([A, V])
+        H1 = np.diag(np.concatenate([np.full(M, PHASE1_PROX), np.ones(nb)]))
+        f1 = np.concatenate([-PHASE1_PROX * self.program.spec.r_ss * np.ones(M), np.zeros(nb)])
+        bu1 = np.concatenate([bu[:M], np.full(nb, _INF), bu[M:]])
+        bl1 = np.concatenate([bl[:M], np.full(nb, -_INF), bl[M:]])
+        sn1 = np.concatenate([sn[:M], np.zeros(nb, dtype=np.int32), sn[M:]])
+        _, _, flag, info = daqp.solve(H1, f1, A1, bu1, bl1, sn1, primal_tol=PRIMAL_TOL)
+        if flag != 1:
+            return None
+        lam = np.asarray(info["lam"])[M + nb :]  # multipliers of the general rows
+        mus, lams, i = [], [], 0
+        for _ in range(P):
+            m = np.zeros(M)
+            m[ks:] = lam[i : i + M - ks]
+            mus.append(m)
+            i += M - ks
+        for x in self.xs:
+            lams.append(lam[i : i + x.size])
+            i += x.size
+        v = lam[i : i + M + 1] if slew_max is not None else None
+        return mus, v, lams

@@ -1,0 +1,268 @@
+"""Infeasibility certificates for settle programs, checked without the solver.
+
+A solver's Farkas ray is reduced to multipliers on the *condensed*
+constraints, which are rebuilt here from the transfer functions:
+
+* band rows ``L <= (S_i r)_k <= U`` for ``k >= k_s`` (``S_i``: the impulse-
+  response Toeplitz matrix of plant ``i``, computed by filtering);
+* slew rows ``L_j <= (D r)_j <= U_j``;
+* rest at the end, ``E_i r = x_ss,i`` (``E_i``: the ``M``-step input-to-state map).
+
+For multipliers ``mu, v, lam`` let ``w = sum S_i' mu_i + D' v + sum E_i' lam_i``
+and ``phi = sum phi(mu) + sum phi(v) + sum lam_i' x_ss,i`` with
+``phi(m) = m L`` for ``m > 0`` and ``m U`` for ``m < 0``.  Every feasible ``r``
+has ``w' r >= phi`` and ``w' r <= ||w||_1 ||r||_inf``; so no input with
+``||r||_inf <= phi / ||w||_1`` is feasible.  That radius is the certificate's
+reach: with ``r_max`` it must cover ``r_max``; without, it is reported.
+Computing ``w`` and ``phi`` needs products only, no solves, so the
+ill-conditioning of ``S_i`` does not enter.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..lti import filter_tf
+from ..settle import Band
+from .formulation import SparseProgram
+from .spec import ProgramSpec
+
+__all__ = [
+    "MIN_RADIUS",
+    "InfeasibilityCertificate",
+    "best_of_signs",
+    "certificate_from_ray",
+    "check_multipliers",
+    "condensed_rows",
+    "trivial_certificate",
+]
+
+#: Without ``r_max``, a certificate must exclude at least ``|r| <= MIN_RADIUS * |r_ss|``.
+MIN_RADIUS = 1e6
+#: Relative floating-point safety of the certificate inequality.
+CHECK_RTOL = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class InfeasibilityCertificate:
+    """A checked proof that no input settles by ``ks`` within ``horizon``.
+
+    Attributes
+    ----------
+    ks, horizon : int
+        The settle time shown impossible and the program's ``M``.
+    kind : str
+        ``"farkas"`` (multipliers), ``"relative_degree"`` (``y(k) = 0`` for
+        ``k < p``) or ``"steady_state"`` (the final output is outside the band).
+    phi, residual_l1 : float
+        The certificate's value and ``||w||_1`` (see the module docstring).
+    radius : float
+        Inputs with ``||r||_inf <= radius`` are all excluded (``inf``: all inputs).
+    checked : bool
+        True when the inequality holds for every input the program allows.
+    """
+
+    ks: int
+    horizon: int
+    kind: str
+    phi: float
+    residual_l1: float
+    radius: float
+    checked: bool
+    r_max: float | None = None
+    slew_max: float | None = None
+    band_multipliers: tuple[np.ndarray, ...] = field(default=())
+
+    @property
+    def covers(self) -> str:
+        """What the certificate proves, in words."""
+        scope = f"within the horizon M = {self.horizon}, for every plant"
+        if self.radius == np.inf:
+            who = "no input"
+        elif self.r_max is not None and self.radius >= self.r_max:
+            who = f"no input with |r| <= r_max = {self.r_max:g}"
+        else:
+            who = f"no input with |r| <= {self.radius:.3g}"
+        extra = f", |dr| <= {self.slew_max:g}" if self.slew_max is not None else ""
+        return f"{who}{extra} settles in {self.ks} samples (rest at k = M), {scope}"
+
+    def to_dict(self) -> dict[str, object]:
+        """JSON-ready summary."""
+        return {
+            "ks": self.ks,
+            "horizon": self.horizon,
+            "kind": self.kind,
+            "phi": self.phi,
+            "residual_l1": self.residual_l1,
+            "radius": self.radius,
+            "checked": self.checked,
+            "covers": self.covers,
+        }
+
+
+def _toeplitz_rows(num: np.ndarray, den: np.ndarray, M: int) -> np.ndarray:
+    imp = np.zeros(M)
+    imp[0] = 1.0
+    h = filter_tf(num, den, imp)
+    S = np.zeros((M, M))
+    for j in range(M):
+        S[j:, j] = h[: M - j]
+    return S
+
+
+def condensed_rows(spec: ProgramSpec) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray], np.ndarray]:
+    """``(S_i, E_i, x_ss_i, D)``: the condensed constraint data, rebuilt from the transfer functions."""
+    M = spec.horizon
+    Ss, Es, xs = [], [], []
+    for p in spec.plants:
+        Ss.append(_toeplitz_rows(p.num, p.den, M))
+        ss = p.realization
+        cols = [ss.B[:, 0]]
+        for _ in range(M - 1):
+            cols.append(ss.A @ cols[-1])
+        Es.append(np.column_stack(cols[::-1]))
+        xs.append(np.linalg.solve(np.eye(ss.order) - ss.A, ss.B[:, 0] * spec.r_ss))
+    D = np.eye(M + 1, M) - np.eye(M + 1, M, -1)
+    D[M, M - 1] = -1.0
+    return Ss, Es, xs, D
+
+
+def _phi(m: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
+    with np.errstate(invalid="ignore"):
+        val = np.where(m > 0, m * lo, np.where(m < 0, m * hi, 0.0))
+    if not np.all(np.isfinite(val)):
+        return -np.inf  # a multiplier on an unbounded side proves nothing
+    return float(np.sum(val))
+
+
+def check_multipliers(
+    spec: ProgramSpec,
+    ks: int,
+    band: Band,
+    r_max: float | None,
+    slew_max: float | None,
+    mu: list[np.ndarray],
+    v: np.ndarray | None,
+    lam: list[np.ndarray] | None = None,
+    data: tuple | None = None,
+) -> InfeasibilityCertificate:
+    """Check candidate multipliers (refining the free ``lam`` by least squares); see the module docstring."""
+    M = spec.horizon
+    Ss, Es, xs, D = data if data is not None else condensed_rows(spec)
+    lo_b, hi_b = band.target - band.below, band.target + band.above
+    mu = [np.where(np.arange(M) >= ks, m, 0.0) for m in mu]  # rows before ks are no constraints
+    w = sum(S.T @ m for S, m in zip(Ss, mu, strict=True))
+    phi = sum(_phi(m, np.full(M, lo_b), np.full(M, hi_b)) for m in mu)
+    if slew_max is not None and v is not None:
+        lo_s = np.full(M + 1, -slew_max)
+        hi_s = np.full(M + 1, slew_max)
+        lo_s[M] -= spec.r_ss
+        hi_s[M] -= spec.r_ss
+        w = w + D.T @ v
+        phi += _phi(v, lo_s, hi_s)
+    # The rest constraints are equalities: their multipliers are free, pick the best.
+    E = np.vstack(Es)
+    lam0 = np.concatenate(lam) if lam is not None else np.zeros(E.shape[0])
+    corr, *_ = np.linalg.lstsq(E.T, -(w + E.T @ lam0), rcond=None)
+    lam_all = lam0 + corr
+    w = w + E.T @ lam_all
+    phi += float(lam_all @ np.concatenate(xs))
+    res = float(np.sum(np.abs(w)))
+    scale = 1.0 + sum(float(np.sum(np.abs(m))) for m in mu)
+    margin = phi - CHECK_RTOL * scale
+    radius = np.inf if res == 0.0 and margin > 0 else (margin / res if margin > 0 else 0.0)
+    need = r_max if r_max is not None else MIN_RADIUS * max(1.0, abs(spec.r_ss))
+    return InfeasibilityCertificate(
+        ks=ks,
+        horizon=M,
+        kind="farkas",
+        phi=float(phi),
+        residual_l1=res,
+        radius=float(radius),
+        checked=bool(radius >= need),
+        r_max=r_max,
+        slew_max=slew_max,
+        band_multipliers=tuple(mu),
+    )
+
+
+def certificate_from_ray(
+    program: SparseProgram,
+    ray: np.ndarray,
+    ks: int,
+    band: Band,
+    r_max: float | None,
+    slew_max: float | None,
+    data: tuple | None = None,
+) -> InfeasibilityCertificate:
+    """Reduce a solver's row ray to condensed multipliers and check it (both signs are tried)."""
+    spec, L = program.spec, program.layout
+    M = spec.horizon
+    mu = [ray[b : b + M] for b in L["band"]]
+    v = ray[L["slew"] : L["slew"] + M + 1] if slew_max is not None else None
+    lam = [ray[t : t + p.realization.order] for t, p in zip(L["term"], spec.plants, strict=True)]
+    return best_of_signs(spec, ks, band, r_max, slew_max, (mu, v, lam), data)
+
+
+def best_of_signs(
+    spec: ProgramSpec,
+    ks: int,
+    band: Band,
+    r_max: float | None,
+    slew_max: float | None,
+    multipliers: tuple,
+    data: tuple | None = None,
+) -> InfeasibilityCertificate:
+    """Check condensed multipliers ``(mu, v, lam)`` with both sign conventions; keep the better."""
+    mu, v, lam = multipliers
+    best = None
+    for sg in (1.0, -1.0):
+        cert = check_multipliers(
+            spec,
+            ks,
+            band,
+            r_max,
+            slew_max,
+            [sg * m for m in mu],
+            None if v is None else sg * v,
+            [sg * x for x in lam],
+            data,
+        )
+        if best is None or cert.radius > best.radius:
+            best = cert
+    assert best is not None
+    return best
+
+
+def trivial_certificate(
+    spec: ProgramSpec, ks: int, band: Band, r_max: float | None, slew_max: float | None
+) -> InfeasibilityCertificate | None:
+    """Certificates that need no solver: ``k_s < p`` or a steady state outside the band."""
+    y_ss = np.array([p.dc_gain * spec.r_ss for p in spec.plants])
+    if np.any(band.margin_array(y_ss) < 0):
+        return InfeasibilityCertificate(
+            ks, spec.horizon, "steady_state", float("nan"), 0.0, np.inf, True, r_max, slew_max
+        )
+    p = spec.lower_bound
+    if ks < p and band.target - band.below > 0:
+        # y(p-1) = 0 for every input, and 0 lies below the band: multiplier 1 on that row.
+        M = spec.horizon
+        i = int(np.argmax([q.relative_degree for q in spec.plants]))
+        mu = [np.zeros(M) for _ in spec.plants]
+        mu[i][p - 1] = 1.0
+        cert = check_multipliers(spec, ks, band, r_max, slew_max, mu, None)
+        return InfeasibilityCertificate(
+            ks,
+            M,
+            "relative_degree",
+            cert.phi,
+            cert.residual_l1,
+            cert.radius,
+            cert.checked,
+            r_max,
+            slew_max,
+            cert.band_multipliers,
+        )
+    return None
