@@ -22,6 +22,9 @@ from .errors import OptseekError, UnboundedInputWarning
 from .inverses import METHODS
 from .inverses.exact import DEFAULT_GAMMA
 from .problem import list_problems, load_problem
+from .programs.backends import BACKENDS
+from .programs.spec import OBJECTIVES
+from .settle import Band
 from .study import sweep
 from .trajectories import bang_bang
 
@@ -35,6 +38,16 @@ def _nonneg_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
     if v < 0:
         raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {v}")
+    return v
+
+
+def _pos_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not (v > 0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
     return v
 
 
@@ -99,6 +112,38 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument("--plots", metavar="DIR", help="write PNG figures (Figs. 9, 13-16) into DIR")
     r.add_argument("--no-architectures", action="store_true", help="skip the FFPI/FFCLI/FFMPI comparison (Fig. 9)")
+
+    m = sub.add_parser(
+        "min-ks",
+        help="certified minimum settle time of any input (QP/LP programs)",
+        description="Search the minimum k_s of any input, re-simulate it and certify k_s - 1.",
+    )
+    common(m, None)
+    m.add_argument("--r-max", type=_pos_float, help="bound on |r|")
+    m.add_argument("--slew-max", type=_pos_float, help="bound on |r(k) - r(k-1)|")
+    m.add_argument("--band", type=_pos_float, help="band half-width as a fraction of the step (default: the problem's)")
+    m.add_argument(
+        "--objective",
+        choices=sorted(OBJECTIVES),
+        default="feasibility",
+        help="what to minimize at the minimum k_s (default feasibility)",
+    )
+    m.add_argument("--horizon", type=_pos_int, help="free input samples M (default 100)")
+    m.add_argument("--solver", choices=sorted(BACKENDS), help="primary solver (default: daqp for M <= 200, else highs)")
+
+    t = sub.add_parser(
+        "tradeoff",
+        help="settle time against peak |r| and ||r - r_ss||: the Pareto frontier",
+        description="Frontiers of k_s against effort, with the closed-form inverses as points.",
+    )
+    common(t, None)
+    t.add_argument("--horizon", type=_pos_int, default=100, help="program horizon M (default 100)")
+    t.add_argument("--ks-max", type=_pos_int, default=12, help="last k_s of the frontier (default 12)")
+    t.add_argument("--plot", metavar="FILE", help="write the trade-off plot (PNG)")
+
+    b = sub.add_parser("bench", help="benchmark the min-k_s search: fast path against a naive cvxpy rebuild")
+    b.add_argument("--quick", action="store_true", help="fewer repetitions and M = 100 only")
+    b.add_argument("--json", action="store_true", help="print JSON instead of text")
 
     sub.add_parser("problems", help="list the shipped problems")
     return p
@@ -174,6 +219,104 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _band_of(pb: Any, width: float | None) -> Band:
+    return pb.band if width is None else Band.fraction(width, step=pb.band.target)
+
+
+def _cmd_min_ks(args: argparse.Namespace) -> int:
+    from .programs import min_settle_time
+
+    pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
+    res = min_settle_time(
+        pb.system,
+        band=_band_of(pb, args.band),
+        r_max=args.r_max,
+        slew_max=args.slew_max,
+        horizon=args.horizon,
+        objective=args.objective,
+        solver=args.solver,
+    )
+    out = res.to_dict() | {"problem": pb.name, "dt": pb.dt}
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    if res.ks is None:
+        print(f"{pb.name}: no input settles within the horizon M = {res.spec.horizon} ({res.status})")
+    else:
+        print(f"{pb.name}: minimum ks = {res.ks} samples ({1e3 * res.ts:.3f} ms), status {res.status}")
+        print(
+            f"  input: peak |r| = {res.peak_r:.4g}, r_ss = {res.r_final:.4g}, objective {args.objective}"
+            + (f" = {res.objective_value:.6g}" if res.objective_value is not None else "")
+            + ("" if res.objective_status in ("none", "optimal") else f" ({res.objective_status})")
+        )
+        print(f"  re-simulated (two routes): ks = {max(s.ks for s in res.seeks)}")
+    if res.certificate is not None:
+        c = res.certificate
+        print(f"  certificate for ks = {c.ks}: {'checked' if c.checked else 'NOT checked'} ({c.kind}); {c.covers}")
+    print(
+        "  probes: " + ", ".join(f"{p.ks}:{p.verdict}" for p in res.probes) + f"; {1e3 * res.timings['total_s']:.1f} ms"
+    )
+    return 0 if res.status != "unverified" else 1
+
+
+def _cmd_tradeoff(args: argparse.Namespace) -> int:
+    from .tradeoff import settle_tradeoff
+
+    pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
+    tr = settle_tradeoff(pb.system, band=pb.band, horizon=args.horizon, ks_max=args.ks_max)
+    if args.plot:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        axes = tr.plot()
+        axes[0].figure.tight_layout()
+        axes[0].figure.savefig(args.plot, dpi=110)
+        plt.close(axes[0].figure)
+        print(f"optseek: wrote {args.plot}", file=sys.stderr)
+    if args.json:
+        print(json.dumps(tr.to_dict(), indent=2))
+        return 0
+    print(f"{pb.name}: frontier from ks = {tr.min_ks} (horizon M = {tr.horizon})")
+    print(f"{'ks':>4}{'ts [ms]':>9}{'min peak|r|':>13}{'min ||r-r_ss||':>16}")
+    for k, p, e in zip(tr.ks, tr.peak_frontier, tr.energy_frontier, strict=True):
+        print(f"{k:>4}{1e3 * k * pb.dt:>9.3f}{p:>13.4g}{e:>16.4g}")
+    print("methods:")
+    for pt in tr.points:
+        print(f"  {pt.label:<18} ks={pt.ks:<4} peak|r|={pt.peak_r:<10.4g} ||r-r_ss||={pt.energy:.4g}")
+    beyond = tr.beyond()
+    print("no method lies beyond the frontier" if not beyond else f"BEYOND THE FRONTIER: {[p.label for p in beyond]}")
+    return 0 if not beyond else 1
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import machine, run_benchmark, verdict_sweep
+
+    horizons = (100,) if args.quick else (100, 1000)
+    results = run_benchmark(horizons, runs=5 if args.quick else 21)
+    sweep_out = verdict_sweep()
+    if args.json:
+        print(
+            json.dumps(
+                {"machine": machine(), "results": [r.to_dict() for r in results], "verdicts": sweep_out}, indent=2
+            )
+        )
+        return 0
+    print(f"min-ks search, STW model, |r| <= 2 ({machine()})")
+    print(f"{'M':>6}{'ks':>4}{'fast median':>14}{'naive median':>15}{'ratio':>8}  fast status")
+    for r in results:
+        print(
+            f"{r.horizon:>6}{r.ks:>4}{1e3 * r.fast_median_s:>11.2f} ms{1e3 * r.naive_median_s:>12.2f} ms"
+            f"{r.ratio:>8.1f}  {r.fast_status}"
+        )
+    print(
+        f"verdict sweep: {sweep_out['wrong']} wrong of {sweep_out['probes']} probes "
+        f"(ks 3-12 x 10 band widths; {sweep_out['fast_undecided']} left to the fallback)"
+    )
+    return 0
+
+
 def _cmd_problems(args: argparse.Namespace) -> int:
     for name in list_problems():
         pb = load_problem(name)
@@ -190,7 +333,14 @@ def _warn(
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``optseek`` console script; returns the exit status."""
     args = build_parser().parse_args(argv)
-    handlers = {"inverse": _cmd_inverse, "reproduce": _cmd_reproduce, "problems": _cmd_problems}
+    handlers = {
+        "inverse": _cmd_inverse,
+        "reproduce": _cmd_reproduce,
+        "problems": _cmd_problems,
+        "min-ks": _cmd_min_ks,
+        "tradeoff": _cmd_tradeoff,
+        "bench": _cmd_bench,
+    }
     with warnings.catch_warnings():
         warnings.simplefilter("default", UnboundedInputWarning)
         warnings.showwarning = _warn

@@ -183,7 +183,13 @@ class SettleSearch:
     """
 
     def __init__(
-        self, spec: ProgramSpec, *, solver: str | None = None, fallback: str | None = "clarabel", verify: bool = True
+        self,
+        spec: ProgramSpec,
+        *,
+        solver: str | None = None,
+        fallback: str | None = "clarabel",
+        verify: bool = True,
+        short_horizon: bool = True,
     ) -> None:
         self.spec = spec
         feas = spec.with_(objective="feasibility")
@@ -192,6 +198,7 @@ class SettleSearch:
         self.solver = solver or default_solver(spec.horizon)
         self.fallback, self.verify = fallback, verify
         self._short: SettleSearch | None = None
+        self.short_horizon = short_horizon
         self._data: tuple | None = None
         self.solve_seconds = 0.0
         self.verify_seconds = 0.0
@@ -294,7 +301,7 @@ class SettleSearch:
     def _short_feasible(self, ks: int, band: Band, r_max: float | None, slew_max: float | None):
         """Try a short horizon first: its input, held at ``r_ss``, is feasible for every longer one."""
         M = self.spec.horizon
-        if M <= SHORT_HORIZON or ks >= SHORT_HORIZON:
+        if not self.short_horizon or M <= SHORT_HORIZON or ks >= SHORT_HORIZON:
             return None
         if self._short is None:
             self._short = SettleSearch(self.spec.with_(horizon=SHORT_HORIZON), fallback=None, verify=False)
@@ -481,10 +488,10 @@ def min_settle_time(
 
 
 def default_solver(horizon: int) -> str:
-    """DAQP on the condensed form for short horizons, Clarabel on the sparse form otherwise."""
+    """DAQP on the condensed form for short horizons, warm-started HiGHS on the sparse form otherwise."""
     from .backends.daqp_dense import DENSE_MAX_HORIZON
 
-    return "daqp" if horizon <= DENSE_MAX_HORIZON else "clarabel"
+    return "daqp" if horizon <= DENSE_MAX_HORIZON else "highs"
 
 
 def _optimize(

@@ -1,0 +1,179 @@
+"""The settle-time / effort trade-off: Pareto frontiers and the methods against them.
+
+For every ``k_s`` from the minimum on, the least peak ``|r|`` (an LP) and the
+least ``||r - r_ss||_2`` (a QP) of any input that settles by ``k_s`` and rests
+at the horizon; each frontier input is re-simulated like any program answer.
+The closed-form inverses (at their best ``d``) and the minimum-energy
+transfers are then placed against the frontiers: no method may beat them.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from . import inverses as inv
+from .programs.formulation import SparseProgram
+from .programs.search import SettleSearch, min_settle_time
+from .programs.spec import ProgramSpec
+from .settle import Band
+from .study import sweep
+from .systems import System, as_system
+from .trajectories import bang_bang_family
+from .transfer import min_energy_transfer
+
+__all__ = ["FRONTIER_RTOL", "Tradeoff", "TradeoffPoint", "settle_tradeoff"]
+
+#: A method "beats" the frontier only by more than this relative margin.
+FRONTIER_RTOL = 1e-6
+
+
+@dataclass(frozen=True)
+class TradeoffPoint:
+    """One input: its settle time and efforts."""
+
+    label: str
+    ks: int
+    peak_r: float
+    energy: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return {"label": self.label, "ks": self.ks, "peak_r": self.peak_r, "energy": self.energy}
+
+
+@dataclass(frozen=True, eq=False)
+class Tradeoff:
+    """Frontiers (by ``k_s``) and the points of the methods.
+
+    ``peak_frontier[i]`` / ``energy_frontier[i]`` are the least peak ``|r|`` and
+    ``||r - r_ss||_2`` for ``ks[i]``.
+    """
+
+    system: System
+    horizon: int
+    ks: np.ndarray
+    peak_frontier: np.ndarray
+    energy_frontier: np.ndarray
+    points: tuple[TradeoffPoint, ...]
+    min_ks: int
+
+    def beyond(self) -> list[TradeoffPoint]:
+        """Points that beat a frontier (must be empty; a non-empty list means a bug or a horizon effect)."""
+        out = []
+        for p in self.points:
+            if p.ks < self.min_ks:
+                out.append(p)
+                continue
+            i = np.searchsorted(self.ks, min(p.ks, int(self.ks[-1])))
+            if p.peak_r < self.peak_frontier[i] * (1 - FRONTIER_RTOL) or p.energy < self.energy_frontier[i] * (
+                1 - FRONTIER_RTOL
+            ):
+                out.append(p)
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return {
+            "horizon": self.horizon,
+            "min_ks": self.min_ks,
+            "frontier": [
+                {"ks": int(k), "ts_ms": 1e3 * int(k) * self.system.dt, "peak_r": float(p), "energy": float(e)}
+                for k, p, e in zip(self.ks, self.peak_frontier, self.energy_frontier, strict=True)
+            ],
+            "points": [p.to_dict() for p in self.points],
+            "beyond_frontier": [p.label for p in self.beyond()],
+        }
+
+    def plot(self, axes: Any = None) -> Any:
+        """Two panels: ``k_s`` against peak ``|r|`` and against ``||r - r_ss||_2``."""
+        import matplotlib.pyplot as plt
+
+        if axes is None:
+            _, axes = plt.subplots(1, 2, figsize=(10, 4))
+        dt = 1e3 * self.system.dt
+        for ax, front, attr, name in (
+            (axes[0], self.peak_frontier, "peak_r", "peak |r|"),
+            (axes[1], self.energy_frontier, "energy", "$||r - r_{ss}||_2$"),
+        ):
+            ax.plot(front, self.ks * dt, "k.-", drawstyle="steps-post", label="frontier (least effort, any input)")
+            for p in self.points:
+                ax.plot(getattr(p, attr), p.ks * dt, "o", label=p.label)
+            ax.set_xscale("log")
+            ax.set_xlabel(name)
+            ax.set_ylabel("$t_s$ [ms]")
+        axes[0].legend(fontsize=7)
+        return axes
+
+
+def _frontier(search: SettleSearch, objective: str, ks: int, band: Band) -> tuple[float, np.ndarray]:
+    spec = search.spec.with_(objective=objective)
+    prog = SparseProgram(spec)
+    for name in ("daqp", "highs", "clarabel"):
+        cls_ok = (
+            objective in __import__("optseek.programs.backends", fromlist=["get_backend"]).get_backend(name).objectives
+        )
+        if not cls_ok or (name == "daqp" and spec.horizon > 200):
+            continue
+        ans = search.backend(name, prog).solve(ks, band, None, None)
+        if ans.verdict == "feasible" and ans.r is not None:
+            ok, _, _ = search.check_input(ans.r, ks, band, None, None)
+            if ok:
+                r = ans.r
+                value = (
+                    float(max(np.max(np.abs(r)), abs(spec.r_ss)))
+                    if objective == "peak"
+                    else float(np.linalg.norm(r - spec.r_ss))
+                )
+                return value, r
+    raise RuntimeError(f"no verified {objective} frontier point at ks = {ks}")
+
+
+def settle_tradeoff(
+    system: Any,
+    *,
+    band: Band | float | None = None,
+    horizon: int = 100,
+    ks_max: int = 12,
+    d_range: tuple[int, int] = (1, 20),
+) -> Tradeoff:
+    """Pareto frontiers of ``k_s`` against peak ``|r|`` and ``||r - r_ss||_2``, with the methods as points.
+
+    Parameters
+    ----------
+    system : System
+        The closed loop.
+    band : Band or float, optional
+        The band (default +/-5% of a unit step).
+    horizon : int
+        Program horizon ``M``.
+    ks_max : int
+        Last ``k_s`` of the frontier.
+    d_range : tuple of int
+        Trajectories over which each closed-form inverse's best ``d`` is taken.
+    """
+    H = as_system(system)
+    if isinstance(band, (int, float)) and not isinstance(band, bool):
+        band = Band.fraction(float(band))
+    band = band or Band.fraction(0.05)
+    bound = min_settle_time(H, band=band, horizon=horizon, incumbent=False)
+    if bound.ks is None:
+        raise RuntimeError("no input settles within the horizon")
+    search = SettleSearch(ProgramSpec((H,), horizon, band))
+    ks = np.arange(bound.ks, max(bound.ks, ks_max) + 1)
+    peak = np.array([_frontier(search, "peak", int(k), band)[0] for k in ks])
+    energy = np.array([_frontier(search, "energy", int(k), band)[0] for k in ks])
+    points = []
+    fam = bang_bang_family(d_range, final=band.target)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for name in ("state_transfer", "x0_zero", "zpetc", "zmetc", "zero_order"):
+            b = sweep(H, inv.METHODS[name](H), fam, band=band).best
+            points.append(TradeoffPoint(name, b.ks, b.peak_r, b.r_dev_l2))
+    for ell in (H.order, H.order + 2):
+        t = min_energy_transfer(H, ell, band=band)
+        points.append(TradeoffPoint(f"min_energy(l={ell})", t.ks, t.seek.peak_r, t.seek.r_dev_l2))
+    return Tradeoff(H, horizon, ks, peak, energy, tuple(points), bound.ks)
