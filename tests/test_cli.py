@@ -103,3 +103,44 @@ def test_reproduce_json_and_plots(capsys, tmp_path):
         "fig09_architectures.png",
     } <= set(pngs)
     assert all((tmp_path / p).stat().st_size > 5000 for p in pngs)
+
+
+def test_min_ks_json(capsys):
+    code, out, _ = run(capsys, "min-ks", "--problem", "stw", "--r-max", "2", "--json")
+    data = json.loads(out)
+    assert code == 0
+    assert {"ks", "ts", "status", "r", "y", "certificate_checked"} <= set(data)
+    assert data["ks"] == 4 and data["status"] == "optimal" and data["certificate_checked"] is True
+    assert len(data["r"]) == 100 and data["ts"] == pytest.approx(4 * 68e-6)
+
+
+def test_min_ks_cli_matches_api_for_a_user_file(capsys, tmp_path):
+    import optseek
+    from optseek.programs import min_settle_time
+
+    p = tmp_path / "loop.toml"
+    p.write_text("num = [0.3, 0.45]\nden = [1.0, -0.6, 0.35]\ndt = 1e-4\n")
+    pb = optseek.load_problem(p)
+    api = min_settle_time(pb.system, band=pb.band)
+    code, out, _ = run(capsys, "min-ks", "--problem", str(p), "--json")
+    data = json.loads(out)
+    assert code == 0 and data["ks"] == api.ks and data["certificate_checked"]
+    best_inverse = min(
+        optseek.sweep(pb.system, optseek.inverses.METHODS[m](pb.system), pb.trajectories()[:10]).best.ks
+        for m in ("zero_order", "zpetc", "zmetc")
+    )
+    assert data["ks"] <= best_inverse
+
+
+def test_tradeoff_json_and_plot(capsys, tmp_path):
+    png = tmp_path / "t.png"
+    code, out, _ = run(capsys, "tradeoff", "--problem", "stw", "--ks-max", "6", "--plot", str(png), "--json")
+    data = json.loads(out)
+    assert code == 0 and data["min_ks"] == 3 and data["beyond_frontier"] == []
+    assert [f["ks"] for f in data["frontier"]] == [3, 4, 5, 6]
+    assert png.stat().st_size > 5000
+
+
+def test_min_ks_text(capsys):
+    code, out, _ = run(capsys, "min-ks", "--problem", "stw", "--r-max", "1")
+    assert code == 0 and "minimum ks = 5" in out and "checked" in out

@@ -162,17 +162,24 @@ def check_multipliers(
         hi_s[M] -= spec.r_ss
         w = w + D.T @ v
         phi += _phi(v, lo_s, hi_s)
-    # The rest constraints are equalities: their multipliers are free, pick the best.
+    # The rest constraints are equalities, so their multipliers are free: try them as given and
+    # corrected by least squares toward w = 0, and keep whichever proves more (the r-box can make
+    # a nonzero w the stronger certificate).
     E = np.vstack(Es)
+    x_all = np.concatenate(xs)
     lam0 = np.concatenate(lam) if lam is not None else np.zeros(E.shape[0])
     corr, *_ = np.linalg.lstsq(E.T, -(w + E.T @ lam0), rcond=None)
-    lam_all = lam0 + corr
-    w = w + E.T @ lam_all
-    phi += float(lam_all @ np.concatenate(xs))
-    res = float(np.sum(np.abs(w)))
     scale = 1.0 + sum(float(np.sum(np.abs(m))) for m in mu)
-    margin = phi - CHECK_RTOL * scale
-    radius = np.inf if res == 0.0 and margin > 0 else (margin / res if margin > 0 else 0.0)
+    best = None
+    for lam_all in (lam0, lam0 + corr):
+        w_l = w + E.T @ lam_all
+        phi_l = phi + float(lam_all @ x_all)
+        res_l = float(np.sum(np.abs(w_l)))
+        margin_l = phi_l - CHECK_RTOL * (scale + float(np.sum(np.abs(lam_all))))
+        rad = np.inf if res_l == 0.0 and margin_l > 0 else (margin_l / res_l if margin_l > 0 else 0.0)
+        if best is None or rad > best[0]:
+            best = (rad, phi_l, res_l)
+    radius, phi, res = best
     need = r_max if r_max is not None else MIN_RADIUS * max(1.0, abs(spec.r_ss))
     return InfeasibilityCertificate(
         ks=ks,

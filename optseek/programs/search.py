@@ -472,7 +472,7 @@ def min_settle_time(
         band = Band.fraction(float(band))
     band = band or Band.fraction(0.05)
     allp = (H, *(as_system(p) for p in plants or ()))
-    spec = ProgramSpec(allp, int(horizon or DEFAULT_HORIZON), band, r_max, slew_max, objective)
+    spec = ProgramSpec(allp, DEFAULT_HORIZON if horizon is None else horizon, band, r_max, slew_max, objective)
     search = SettleSearch(spec, solver=solver or default_solver(spec.horizon), fallback=fallback)
     inc = None
     upper: int | None = None

@@ -95,28 +95,29 @@ class DaqpBackend(Backend):
         return ProbeAnswer("unknown", f"daqp exitflag {flag}")
 
     def _phase1(self, ks: int, band: Band, r_max: float | None, slew_max: float | None) -> tuple | None:
-        """Multipliers of ``min 0.5||v||^2 + 0.5 eps ||r||^2`` s.t. the band rows hold up to ``v``."""
+        """Multipliers of ``min 0.5||v||^2 + 0.5 eps ||r||^2`` s.t. every general row holds up to ``v``.
+
+        With all rows relaxed (the box on ``r`` kept) the phase-1 problem is always feasible, and at its
+        optimum the row multipliers equal the violations ``v``: a Farkas certificate up to ``eps``.
+        """
         M, P = self.M, len(self.S)
         A, bu, bl, sn = self._rows(ks, band, r_max, slew_max, 0.0)
-        nb = P * (M - ks)
-        # Variables [r, v]: the band rows read S r - v; v is free.
-        V = np.zeros((A.shape[0], nb))
-        V[:nb, :] = -np.eye(nb)
-        A1 = np.hstack([A, V])
-        H1 = np.diag(np.concatenate([np.full(M, PHASE1_PROX), np.ones(nb)]))
-        f1 = np.concatenate([-PHASE1_PROX * self.program.spec.r_ss * np.ones(M), np.zeros(nb)])
-        bu1 = np.concatenate([bu[:M], np.full(nb, _INF), bu[M:]])
-        bl1 = np.concatenate([bl[:M], np.full(nb, -_INF), bl[M:]])
-        sn1 = np.concatenate([sn[:M], np.zeros(nb, dtype=np.int32), sn[M:]])
+        m = A.shape[0]
+        A1 = np.hstack([A, -np.eye(m)])
+        H1 = np.diag(np.concatenate([np.full(M, PHASE1_PROX), np.ones(m)]))
+        f1 = np.concatenate([-PHASE1_PROX * self.program.spec.r_ss * np.ones(M), np.zeros(m)])
+        bu1 = np.concatenate([bu[:M], np.full(m, _INF), bu[M:]])
+        bl1 = np.concatenate([bl[:M], np.full(m, -_INF), bl[M:]])
+        sn1 = np.concatenate([sn[:M], np.zeros(m, dtype=np.int32), sn[M:]])
         _, _, flag, info = daqp.solve(H1, f1, A1, bu1, bl1, sn1, primal_tol=PRIMAL_TOL)
         if flag != 1:
             return None
-        lam = np.asarray(info["lam"])[M + nb :]  # multipliers of the general rows
+        lam = np.asarray(info["lam"])[M + m :]  # multipliers of the general rows
         mus, lams, i = [], [], 0
         for _ in range(P):
-            m = np.zeros(M)
-            m[ks:] = lam[i : i + M - ks]
-            mus.append(m)
+            mu = np.zeros(M)
+            mu[ks:] = lam[i : i + M - ks]
+            mus.append(mu)
             i += M - ks
         for x in self.xs:
             lams.append(lam[i : i + x.size])

@@ -1,0 +1,143 @@
+"""The certified minimum-k_s search."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import optseek
+from optseek.programs import ProgramError, ProgramSpec, SettleSearch, min_settle_time
+from optseek.programs.backends import SolverNotFound, get_backend
+from optseek.programs.backends.base import ProbeAnswer
+
+from ..strategies import stable_nmp_systems
+
+# Known answers for the normalized STW model (issue: 3 unconstrained, 4 with |r| <= 2, 5 with |r| <= 1).
+KNOWN = [(None, 3), (2.0, 4), (1.0, 5)]
+
+
+@pytest.mark.parametrize("horizon", [100, 200])
+@pytest.mark.parametrize(("r_max", "ks"), KNOWN)
+def test_known_minimum_settle_times(stw, r_max, ks, horizon):
+    res = min_settle_time(stw.system, r_max=r_max, horizon=horizon)
+    assert res.ks == ks and res.status == "optimal"
+    assert res.certificate is not None and res.certificate.checked and res.certificate.ks == ks - 1
+    assert res.certificate.horizon == horizon
+    if r_max is not None:
+        assert res.certificate.radius >= r_max and res.peak_r <= r_max * (1 + 1e-7)
+    assert all(s.ks <= ks for s in res.seeks)  # re-simulated through both routes
+
+
+def test_long_horizon_same_answer(stw):
+    res = min_settle_time(stw.system, r_max=2.0, horizon=400, incumbent=5)
+    assert res.ks == 4 and res.certificate_checked
+
+
+def test_never_above_the_best_closed_form_inverse(stw):
+    res = min_settle_time(stw.system)
+    assert res.incumbent is not None and res.ks <= res.incumbent["ks"]
+
+
+def test_infeasible_program_returns_a_checked_certificate_and_no_input(stw):
+    # r_ss = 1 > r_max: no input can even hold the set-point.
+    res = min_settle_time(stw.system, r_max=0.5, horizon=60)
+    assert res.ks is None and res.r is None and res.status == "infeasible"
+    assert res.certificate is not None and res.certificate.checked and res.certificate.ks == 60
+    assert "no input with |r| <= r_max = 0.5" in res.certificate.covers
+
+
+@pytest.mark.parametrize("solver", ["daqp", "highs", "clarabel", "cvxpy-clarabel"])
+def test_cross_solver_agreement(stw, solver):
+    assert min_settle_time(stw.system, r_max=2.0, solver=solver).ks == 4
+
+
+def test_inaccurate_answers_are_rejected(stw, monkeypatch):
+    """A solver that claims a band-violating input is feasible must not be believed."""
+    spec = ProgramSpec((stw.system,), 100, optseek.Band.fraction(0.05))
+    search = SettleSearch(spec, solver="daqp", fallback="clarabel")
+    real = get_backend("daqp")
+
+    class Liar(real):  # type: ignore[misc, valid-type]
+        def solve(self, ks, band, r_max, slew_max):
+            ans = super().solve(ks, band, r_max, slew_max)
+            if ans.r is not None:
+                return ProbeAnswer("feasible", "optimal_inaccurate", r=ans.r + 0.05, objective=None)
+            return ans
+
+    search._backends["daqp"] = Liar(search.program)
+    probe, _, _, seeks = search.decide(4, spec.band, 2.0, None)
+    assert probe.verdict == "feasible" and probe.solver == "clarabel"  # the liar was caught, the fallback decided
+    assert all(s.ks <= 4 for s in seeks)
+    res = search.run(r_max=2.0, upper=5)
+    assert res.ks == 4 and res.status == "optimal"
+
+
+def test_osqp_never_decides_infeasibility(stw):
+    from optseek.programs.formulation import SparseProgram
+
+    spec = ProgramSpec((stw.system,), 100, optseek.Band.fraction(0.05))
+    ans = get_backend("cvxpy-osqp")(SparseProgram(spec)).solve(2, spec.band, 2.0, None)
+    assert ans.verdict in ("unknown", "feasible")
+    assert not get_backend("cvxpy-osqp").decides_infeasibility
+
+
+def test_robust_program_settles_every_plant(stw):
+    # A second loop whose structural mode moved (z^2 + 1.233 z + 0.878 -> z^2 + 1.25 z + 0.89); a loop
+    # with an integrator keeps unity DC gain, so it is renormalized.
+    den = np.polydiv(stw.raw_system.den, [1.0, 1.233, 0.878])[0]
+    other = optseek.System(stw.raw_system.num, np.polymul(den, [1.0, 1.25, 0.89]), stw.dt).normalized()
+    res = min_settle_time(stw.system, plants=[other], r_max=2.0)
+    assert res.status == "optimal" and len(res.seeks) == 2
+    assert res.ks >= min_settle_time(stw.system, r_max=2.0).ks
+    assert all(s.ks <= res.ks for s in res.seeks)
+
+
+@pytest.mark.parametrize("objective", ["energy", "peak"])
+def test_objectives_are_recomputed_from_the_input(stw, objective):
+    res = min_settle_time(stw.system, r_max=2.0, objective=objective)
+    assert res.ks == 4 and res.objective_status == "optimal"
+    if objective == "energy":
+        assert res.objective_value == pytest.approx(float(np.linalg.norm(res.r - res.r_final)))
+    else:
+        assert res.objective_value == pytest.approx(res.peak_r)
+
+
+def test_peak_at_three_samples_is_about_three(stw):
+    # Issue: "the band can be reached and kept after only 3 samples (peak |r| about 3.0)".
+    res = min_settle_time(stw.system, objective="peak")
+    assert res.ks == 3 and res.peak_r == pytest.approx(3.0, abs=0.05)
+
+
+def test_plants_with_different_dc_gains_are_infeasible(stw):
+    # r_ss is set by the nominal plant; a 15% gain error leaves the other output outside the band.
+    heavy = optseek.System(1.15 * stw.system.num, stw.system.den, stw.dt)
+    res = min_settle_time(stw.system, plants=[heavy])
+    assert res.status == "infeasible" and res.certificate.kind == "steady_state" and res.certificate.checked
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"horizon": 0}, ProgramError, "horizon"),
+        ({"r_max": -1.0}, ProgramError, "r_max"),
+        ({"objective": "speed"}, ProgramError, "unknown objective"),
+        ({"solver": "gurobi"}, SolverNotFound, "unknown solver"),
+    ],
+)
+def test_bad_options(stw, kwargs, error, match):
+    with pytest.raises(error, match=match):
+        min_settle_time(stw.system, **kwargs)
+
+
+@settings(max_examples=8)
+@given(stable_nmp_systems(max_order=5), st.sampled_from([1.5, 3.0]), st.sampled_from([0.03, 0.08]))
+def test_ks_never_grows_when_bounds_relax(H, r_max, width):
+    tight = min_settle_time(H, band=width, r_max=r_max, horizon=60, incumbent=False)
+    loose_r = min_settle_time(H, band=width, r_max=2 * r_max, horizon=60, incumbent=False)
+    loose_b = min_settle_time(H, band=1.5 * width, r_max=r_max, horizon=60, incumbent=False)
+    if tight.ks is None:
+        return
+    assert loose_r.ks is not None and loose_r.ks <= tight.ks
+    assert loose_b.ks is not None and loose_b.ks <= tight.ks

@@ -1,0 +1,15 @@
+"""The benchmark machinery (structure only: speed is measured by `optseek bench`, never asserted)."""
+
+from __future__ import annotations
+
+from optseek.bench import run_benchmark, verdict_sweep
+
+
+def test_benchmark_runs_and_agrees():
+    (res,) = run_benchmark((100,), runs=1, naive_runs=1)
+    assert res.ks == 4 and res.fast_status == "optimal" and res.ratio > 0
+
+
+def test_small_verdict_sweep_has_no_wrong_verdicts():
+    out = verdict_sweep(ks_values=range(3, 6), widths=(0.03, 0.05))
+    assert out["probes"] == 6 and out["wrong"] == 0

@@ -1,0 +1,40 @@
+"""The settle / effort trade-off."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from optseek.tradeoff import settle_tradeoff
+
+
+@pytest.fixture(scope="module")
+def tradeoff(stw):
+    return settle_tradeoff(stw.system, ks_max=9)
+
+
+def test_frontier_values(tradeoff):
+    assert tradeoff.min_ks == 3
+    peak = dict(zip(tradeoff.ks.tolist(), tradeoff.peak_frontier, strict=True))
+    assert peak[3] == pytest.approx(3.0, abs=0.05)  # issue: 3 samples, peak |r| about 3.0
+    assert peak[4] <= 1.2  # issue: 4 samples with |r| <= 1.2
+    assert peak[5] <= 1.0 + 1e-6  # issue: 5 samples, never above the final value
+
+
+def test_frontiers_never_rise_with_ks(tradeoff):
+    assert np.all(np.diff(tradeoff.peak_frontier) <= 1e-6)
+    assert np.all(np.diff(tradeoff.energy_frontier) <= 1e-6)
+
+
+def test_no_method_beyond_the_frontier(tradeoff):
+    assert tradeoff.beyond() == []
+    labels = {p.label for p in tradeoff.points}
+    assert {"zero_order", "zpetc", "zmetc", "x0_zero", "state_transfer", "min_energy(l=7)"} <= labels
+
+
+def test_plot(tradeoff):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    axes = tradeoff.plot()
+    assert len(axes) == 2
