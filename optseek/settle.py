@@ -107,13 +107,23 @@ MAX_HORIZON = 1 << 18
 CERT_RTOL = 1e-10
 
 
+_POWER_CACHE: dict[bytes, int] = {}
+
+
 def _contractive_power(A: np.ndarray) -> int:
-    """Smallest power of two ``J0`` with ``||A^J0||_2 <= 1``."""
+    """Smallest power of two ``J0`` with ``||A^J0||_2 <= 1`` (cached: the same loop is certified often)."""
+    key = A.tobytes() + str(A.shape).encode()
+    hit = _POWER_CACHE.get(key)
+    if hit is not None:
+        return hit
+    if len(_POWER_CACHE) > 256:
+        _POWER_CACHE.clear()
     J, P = 1, A.copy()
     while np.linalg.norm(P, 2) > 1.0:
         if J >= MAX_HORIZON:
             raise SettleError("the tail dynamics are not contractive within the horizon: is the loop stable?")
         P, J = P @ P, 2 * J
+    _POWER_CACHE[key] = J
     return J
 
 

@@ -147,6 +147,8 @@ def _model(target: System | Loop, architecture: str):
 
 
 def _same(a: System, b: System) -> bool:
+    if a is b:
+        return True
     return (
         a.num.shape == b.num.shape
         and a.den.shape == b.den.shape
@@ -263,7 +265,9 @@ def simulate(
     m, t_tf, ps_tf, dt = _model(target, architecture)
     # An unbounded inverse's r grows geometrically, so keep its window short:
     # its tracking map is FIR and needs only p + order samples past y_d.
-    margin = FIRST_MARGIN if inverse.bounded else inverse.order + 8
+    # A given finite sequence ends in a constant: its tail is certified from the state, so a
+    # short margin suffices.
+    margin = (8 if inverse.min_length else FIRST_MARGIN) if inverse.bounded else inverse.order + 8
     length = max(yd.last_change, inverse.min_length) + margin
     while True:
         a = loop_inputs(architecture, inverse, yd, length, route="ss")

@@ -23,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg as sla
 
 from ..lti import filter_tf
 from ..settle import Band
@@ -129,6 +130,23 @@ def condensed_rows(spec: ProgramSpec) -> tuple[list[np.ndarray], list[np.ndarray
     return Ss, Es, xs, D
 
 
+_QR_CACHE: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+
+def _least_squares(E: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``argmin ||E' x - b||`` by a QR factorization of ``E'`` (cached per matrix: one per program)."""
+    key = id(E)
+    hit = _QR_CACHE.get(key)
+    if hit is None or hit[0] is not E:
+        Q, R = np.linalg.qr(E.T)
+        if len(_QR_CACHE) > 64:
+            _QR_CACHE.clear()
+        hit = (E, Q, R)
+        _QR_CACHE[key] = hit
+    _, Q, R = hit
+    return sla.solve_triangular(R, Q.T @ b) if R.size and abs(R[-1, -1]) > 0 else np.linalg.lstsq(E.T, b, rcond=None)[0]
+
+
 def _phi(m: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
     with np.errstate(invalid="ignore"):
         val = np.where(m > 0, m * lo, np.where(m < 0, m * hi, 0.0))
@@ -165,10 +183,10 @@ def check_multipliers(
     # The rest constraints are equalities, so their multipliers are free: try them as given and
     # corrected by least squares toward w = 0, and keep whichever proves more (the r-box can make
     # a nonzero w the stronger certificate).
-    E = np.vstack(Es)
+    E = Es[0] if len(Es) == 1 else np.vstack(Es)
     x_all = np.concatenate(xs)
     lam0 = np.concatenate(lam) if lam is not None else np.zeros(E.shape[0])
-    corr, *_ = np.linalg.lstsq(E.T, -(w + E.T @ lam0), rcond=None)
+    corr = _least_squares(E, -(w + E.T @ lam0))
     scale = 1.0 + sum(float(np.sum(np.abs(m))) for m in mu)
     best = None
     for lam_all in (lam0, lam0 + corr):

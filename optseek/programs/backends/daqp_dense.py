@@ -89,10 +89,44 @@ class DaqpBackend(Backend):
         if flag in (1, 2):  # optimal / soft-optimal
             return ProbeAnswer("feasible", f"daqp exitflag {flag}", r=np.asarray(x).copy(), objective=float(fval))
         if flag == -1:
-            return ProbeAnswer(
-                "infeasible", "daqp exitflag -1 (infeasible)", multipliers=self._phase1(ks, band, r_max, slew_max)
-            )
+            mult = self._window_certificate(ks, band, r_max) if r_max is not None and slew_max is None else None
+            if mult is None:
+                mult = self._phase1(ks, band, r_max, slew_max)
+            return ProbeAnswer("infeasible", "daqp exitflag -1 (infeasible)", multipliers=mult)
         return ProbeAnswer("unknown", f"daqp exitflag {flag}")
+
+    def _window_certificate(self, ks: int, band: Band, r_max: float) -> tuple | None:
+        """Phase 1 on the first ``W`` band rows only, with ``|r| <= r_max`` kept.
+
+        Dropping constraints relaxes the program, so multipliers proving the
+        relaxation infeasible prove the program infeasible; the relaxation
+        involves only ``r(0 .. ks + W - 1)`` (the band rows are causal), a QP of
+        a few dozen variables.  ``W`` doubles until the window is infeasible.
+        """
+        M, P = self.M, len(self.S)
+        W = 8
+        while ks + W <= M:
+            n = ks + W
+            A = np.vstack([S[ks:n, :n] for S in self.S])
+            m = A.shape[0]
+            A1 = np.hstack([A, -np.eye(m)])
+            H1 = np.diag(np.concatenate([np.full(n, PHASE1_PROX), np.ones(m)]))
+            f1 = np.concatenate([-PHASE1_PROX * self.program.spec.r_ss * np.ones(n), np.zeros(m)])
+            bu1 = np.concatenate([np.full(n, r_max), np.full(m, _INF), np.full(m, band.target + band.above)])
+            bl1 = np.concatenate([np.full(n, -r_max), np.full(m, -_INF), np.full(m, band.target - band.below)])
+            _, _, flag, info = daqp.solve(
+                H1, f1, A1, bu1, bl1, np.zeros(n + 2 * m, dtype=np.int32), primal_tol=PRIMAL_TOL
+            )
+            lam = np.asarray(info["lam"])[n + m :]
+            if flag == 1 and np.max(np.abs(lam)) > 1e-9:
+                mus = []
+                for i in range(P):
+                    mu = np.zeros(M)
+                    mu[ks:n] = lam[i * W : (i + 1) * W]
+                    mus.append(mu)
+                return mus, None, [np.zeros(x.size) for x in self.xs]
+            W *= 2
+        return None
 
     def _phase1(self, ks: int, band: Band, r_max: float | None, slew_max: float | None) -> tuple | None:
         """Multipliers of ``min 0.5||v||^2 + 0.5 eps ||r||^2`` s.t. every general row holds up to ``v``.
