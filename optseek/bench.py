@@ -5,8 +5,10 @@ In one process, on the STW model with ``|r| <= 2``:
 * the fast path: a :class:`~optseek.programs.search.SettleSearch` compiled
   once (DAQP on the condensed form for ``M <= 200``, warm-started HiGHS on
   the sparse form beyond), every answer verified and ``k_s - 1`` certified;
-* the naive baseline: cvxpy + Clarabel rebuilt for every probe, answers
-  unverified (so the baseline does strictly less work).
+* two naive baselines, cvxpy + Clarabel rebuilt for every probe with answers
+  unverified (so they do strictly less work): the program modelled step by
+  step, as a user first writes it, and the same program handed to cvxpy as
+  optseek's pre-assembled sparse matrix (the faster, more conservative one).
 
 Both start from the same bracket (the closed-form incumbent).  Medians over
 repeated searches are printed with their ratio; absolute times on a shared
@@ -35,20 +37,26 @@ __all__ = ["BenchResult", "run_benchmark", "verdict_sweep"]
 
 @dataclass(frozen=True)
 class BenchResult:
-    """Medians (seconds) of the fast and naive searches for one horizon."""
+    """Medians (seconds) of the fast search and the two naive ones for one horizon."""
 
     horizon: int
     ks: int | None
     fast_median_s: float
     naive_median_s: float
+    matrix_median_s: float
     fast_runs: int
     naive_runs: int
     fast_status: str
 
     @property
     def ratio(self) -> float:
-        """Naive median over fast median."""
+        """Step-by-step naive median over fast median."""
         return self.naive_median_s / self.fast_median_s
+
+    @property
+    def matrix_ratio(self) -> float:
+        """Matrix-form naive median over fast median."""
+        return self.matrix_median_s / self.fast_median_s
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
@@ -58,6 +66,8 @@ class BenchResult:
             "fast_median_ms": 1e3 * self.fast_median_s,
             "naive_median_ms": 1e3 * self.naive_median_s,
             "ratio": self.ratio,
+            "naive_matrix_median_ms": 1e3 * self.matrix_median_s,
+            "matrix_ratio": self.matrix_ratio,
             "fast_runs": self.fast_runs,
             "naive_runs": self.naive_runs,
             "fast_status": self.fast_status,
@@ -89,10 +99,12 @@ def run_benchmark(
         spec = ProgramSpec((H,), M, Band.fraction(0.05))
         fast = SettleSearch(spec)
         naive = SettleSearch(spec, solver="cvxpy-clarabel", fallback=None, verify=False, short_horizon=False)
+        matrix = SettleSearch(spec, solver="cvxpy-clarabel-matrix", fallback=None, verify=False, short_horizon=False)
         tf, res = _median_time(lambda f=fast: f.run(r_max=r_max, upper=upper), runs)
         nr = naive_runs if naive_runs is not None else (5 if M <= 200 else 1)
         tn, _ = _median_time(lambda n=naive: n.run(r_max=r_max, upper=upper), nr)
-        out.append(BenchResult(M, res.ks, tf, tn, runs, nr, res.status))
+        tm, _ = _median_time(lambda n=matrix: n.run(r_max=r_max, upper=upper), nr)
+        out.append(BenchResult(M, res.ks, tf, tn, tm, runs, nr, res.status))
     return out
 
 

@@ -304,11 +304,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         )
         return 0
     print(f"min-ks search, STW model, |r| <= 2 ({machine()})")
-    print(f"{'M':>6}{'ks':>4}{'fast median':>14}{'naive median':>15}{'ratio':>8}  fast status")
+    print("fast: compiled once, verified, certified; naive: cvxpy+Clarabel rebuilt per probe, unverified")
+    print(f"{'M':>6}{'ks':>4}{'fast':>11}{'naive step':>14}{'ratio':>8}{'naive matrix':>15}{'ratio':>8}  fast status")
     for r in results:
         print(
-            f"{r.horizon:>6}{r.ks:>4}{1e3 * r.fast_median_s:>11.2f} ms{1e3 * r.naive_median_s:>12.2f} ms"
-            f"{r.ratio:>8.1f}  {r.fast_status}"
+            f"{r.horizon:>6}{r.ks:>4}{1e3 * r.fast_median_s:>8.2f} ms{1e3 * r.naive_median_s:>11.1f} ms"
+            f"{r.ratio:>8.1f}{1e3 * r.matrix_median_s:>12.1f} ms{r.matrix_ratio:>8.1f}  {r.fast_status}"
         )
     print(
         f"verdict sweep: {sweep_out['wrong']} wrong of {sweep_out['probes']} probes "

@@ -8,7 +8,7 @@ its closed loop ``T = H_CL``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -29,8 +29,9 @@ class LoopRealization:
     D: np.ndarray  # (2,)
 
 
+@lru_cache(maxsize=128)
 def closed_loop_realization(hcl: System) -> LoopRealization:
-    """The FFCLI view of a closed loop: ``u_ff`` does not enter."""
+    """The FFCLI view of a closed loop: ``u_ff`` does not enter (cached per system)."""
     ss = hcl.realization
     B = np.column_stack([ss.B[:, 0], np.zeros(ss.order)])
     return LoopRealization(ss.A, B, ss.C[0, :], np.array([ss.D, 0.0]))

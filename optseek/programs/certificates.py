@@ -243,7 +243,12 @@ def best_of_signs(
     """Check condensed multipliers ``(mu, v, lam)`` with both sign conventions; keep the better."""
     mu, v, lam = multipliers
     best = None
-    for sg in (1.0, -1.0):
+    # The sign whose band terms are positive is tried first; the other only if it fails.
+    lo = band.target - band.below
+    first = 1.0 if sum(float(np.sum(m[ks:])) for m in mu) * lo >= 0 else -1.0
+    for sg in (first, -first):
+        if best is not None and best.checked:
+            break
         cert = check_multipliers(
             spec,
             ks,

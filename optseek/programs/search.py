@@ -359,20 +359,34 @@ class SettleSearch:
         # If that fails, the search is repeated with every feasible verdict proved.
         for lazy in (True, False) if self.verify else (False,):
             found.clear()
+            verify = not lazy and self.verify
             lo = spec.lower_bound - 1  # infeasible: y(p-1) = 0 for every input
-            hi = max(spec.lower_bound, min(upper if upper is not None else spec.lower_bound, M))
-            while ask(hi, not lazy and self.verify) != "feasible":  # gallop upward
-                lo = max(lo, hi)
-                if hi >= M:
-                    cert = certs.get(hi)
-                    status = "infeasible" if cert is not None and cert.checked else "unverified"
-                    return SettleBound(
-                        spec, None, status, None, spec.r_ss, (), cert, tuple(probes), None, None, timings()
-                    )
-                hi = min(M, max(hi + 1, 2 * hi))
+            hint = upper if upper is not None else spec.lower_bound
+            hi = max(spec.lower_bound, min(hint, M))
+            # The incumbent is a hint: the program usually beats it by a little, so gallop down
+            # from one sample below it (steps 1, 1, 2, 4, ...) before bisecting.
+            step, taken = 1, 0
+            while upper is not None and hi - step > lo:
+                if ask(hi - step, verify) == "feasible":
+                    hi -= step
+                    taken += 1
+                    step = 1 if taken < 2 else 2 * step
+                else:
+                    lo = hi - step
+                    break
+            if hi not in found:
+                while ask(hi, verify) != "feasible":  # gallop upward
+                    lo = max(lo, hi)
+                    if hi >= M:
+                        cert = certs.get(hi)
+                        status = "infeasible" if cert is not None and cert.checked else "unverified"
+                        return SettleBound(
+                            spec, None, status, None, spec.r_ss, (), cert, tuple(probes), None, None, timings()
+                        )
+                    hi = min(M, max(hi + 1, 2 * hi))
             while hi - lo > 1:
                 mid = (lo + hi) // 2
-                if ask(mid, not lazy and self.verify) == "feasible":
+                if ask(mid, verify) == "feasible":
                     hi = mid
                 else:
                     lo = mid

@@ -44,6 +44,12 @@ def _cvxpy_clarabel() -> type[Backend]:
     return CvxpyClarabel
 
 
+def _cvxpy_matrix() -> type[Backend]:
+    from .cvxpy_backend import CvxpyClarabelMatrix
+
+    return CvxpyClarabelMatrix
+
+
 def _cvxpy_osqp() -> type[Backend]:
     from .cvxpy_backend import CvxpyOSQP
 
@@ -57,6 +63,7 @@ BACKENDS: dict[str, tuple[Callable[[], type[Backend]], str]] = {
     "daqp": (_daqp, "daqp"),
     "cvxpy-clarabel": (_cvxpy_clarabel, "cvxpy clarabel"),
     "cvxpy-osqp": (_cvxpy_osqp, "cvxpy osqp"),
+    "cvxpy-clarabel-matrix": (_cvxpy_matrix, "cvxpy clarabel"),
 }
 
 

@@ -1,7 +1,9 @@
-"""cvxpy, rebuilt for every probe: the naive baseline and a cross-check.
+"""cvxpy, modelled step by step and rebuilt for every probe: the naive baseline and a cross-check.
 
-This is what a user would write first.  It is kept as the benchmark's
-baseline and to check that another solver reaches the same ``k_s``; OSQP's
+This is the program as a user would first write it in cvxpy: a state
+variable per plant, one dynamics constraint per step, the band as
+``abs(y - target)`` constraints, and the whole problem rebuilt for each probe.
+It is the benchmark's baseline and a second opinion on ``k_s``; OSQP's
 infeasibility verdicts are never trusted (``decides_infeasibility = False``).
 """
 
@@ -15,7 +17,7 @@ import numpy as np
 from ...settle import Band
 from .base import Backend, ProbeAnswer
 
-__all__ = ["CvxpyClarabel", "CvxpyOSQP"]
+__all__ = ["CvxpyClarabel", "CvxpyClarabelMatrix", "CvxpyOSQP"]
 
 
 class _Cvxpy(Backend):
@@ -23,35 +25,39 @@ class _Cvxpy(Backend):
 
     def solve(self, ks: int, band: Band, r_max: float | None, slew_max: float | None) -> ProbeAnswer:
         """Build the cvxpy problem from scratch and solve it."""
-        prog = self.program
-        A = prog.matrix.tocsr()
-        lo, hi, clo, chi = prog.bounds(ks, band, r_max, slew_max)
-        z = cp.Variable(A.shape[1])
+        spec = self.program.spec
+        M, r_ss = spec.horizon, spec.r_ss
+        r = cp.Variable(M)
         cons = []
-        eq = np.isfinite(lo) & (lo == hi)
-        if eq.any():
-            cons.append(A[eq] @ z == lo[eq])
-        up, dn = np.isfinite(hi) & ~eq, np.isfinite(lo) & ~eq
-        if up.any():
-            cons.append(A[up] @ z <= hi[up])
-        if dn.any():
-            cons.append(A[dn] @ z >= lo[dn])
-        fin_u, fin_l = np.isfinite(chi), np.isfinite(clo)
-        if fin_u.any():
-            cons.append(z[np.nonzero(fin_u)[0]] <= chi[fin_u])
-        if fin_l.any():
-            cons.append(z[np.nonzero(fin_l)[0]] >= clo[fin_l])
-        P, q = prog.objective()
-        obj = q @ z + (0.5 * cp.quad_form(z, P, assume_PSD=True) if P is not None else 0)
-        problem = cp.Problem(cp.Minimize(obj), cons)
+        mid = band.target + (band.above - band.below) / 2
+        half = (band.above + band.below) / 2
+        for p, x_ss in zip(spec.plants, self.program.x_ss, strict=True):
+            ss = p.realization
+            x = cp.Variable((M + 1, ss.order))
+            cons.append(x[0] == 0)
+            for k in range(M):
+                cons.append(x[k + 1] == ss.A @ x[k] + ss.B[:, 0] * r[k])
+                if k >= ks:
+                    cons.append(cp.abs(ss.C[0] @ x[k] + ss.D * r[k] - mid) <= half)
+            cons.append(x[M] == x_ss)
+        if r_max is not None:
+            cons.append(cp.abs(r) <= r_max)
+        if slew_max is not None:
+            cons.append(cp.abs(cp.diff(cp.hstack([0.0, r, r_ss]))) <= slew_max)
+        objective = {
+            "feasibility": cp.Minimize(0),
+            "energy": cp.Minimize(cp.sum_squares(r - r_ss)),
+            "peak": cp.Minimize(cp.maximum(cp.max(cp.abs(r)), abs(r_ss))),
+            "slew": cp.Minimize(cp.sum_squares(cp.diff(cp.hstack([0.0, r, r_ss])))),
+        }[spec.objective]
+        problem = cp.Problem(objective, cons)
         try:
             problem.solve(solver=self.solver)
         except cp.error.SolverError as e:
             return ProbeAnswer("unknown", f"solver error: {e}")
         st = problem.status
-        M = prog.spec.horizon
-        if st in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
-            return ProbeAnswer("feasible", st, r=np.asarray(z.value[:M]).copy(), objective=float(problem.value))
+        if st in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) and r.value is not None:
+            return ProbeAnswer("feasible", st, r=np.asarray(r.value).copy(), objective=float(problem.value))
         if st in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE) and self.decides_infeasibility:
             return ProbeAnswer("infeasible", st)
         return ProbeAnswer("unknown", st)
@@ -73,3 +79,44 @@ class CvxpyOSQP(_Cvxpy):
     solver: ClassVar[str] = "OSQP"
     decides_infeasibility: ClassVar[bool] = False
     objectives: ClassVar[frozenset[str]] = frozenset({"feasibility", "energy", "peak", "slew"})
+
+
+class CvxpyClarabelMatrix(Backend):
+    """cvxpy with Clarabel on optseek's pre-assembled sparse matrix, rebuilt per probe.
+
+    A faster baseline than the step-by-step model: cvxpy sees one matrix
+    constraint instead of one constraint per step.
+    """
+
+    name: ClassVar[str] = "cvxpy-clarabel-matrix"
+    decides_infeasibility: ClassVar[bool] = True
+    objectives: ClassVar[frozenset[str]] = frozenset({"feasibility", "energy", "peak", "slew"})
+
+    def solve(self, ks: int, band: Band, r_max: float | None, slew_max: float | None) -> ProbeAnswer:
+        """Build ``lo <= A z <= hi`` in cvxpy and solve it with Clarabel."""
+        prog = self.program
+        A = prog.matrix.tocsr()
+        lo, hi, clo, chi = prog.bounds(ks, band, r_max, slew_max)
+        z = cp.Variable(A.shape[1])
+        eq = np.isfinite(lo) & (lo == hi)
+        up, dn = np.isfinite(hi) & ~eq, np.isfinite(lo) & ~eq
+        cons = [A[eq] @ z == lo[eq], A[up] @ z <= hi[up], A[dn] @ z >= lo[dn]]
+        fu, fl = np.isfinite(chi), np.isfinite(clo)
+        if fu.any():
+            cons.append(z[np.nonzero(fu)[0]] <= chi[fu])
+        if fl.any():
+            cons.append(z[np.nonzero(fl)[0]] >= clo[fl])
+        P, q = prog.objective()
+        obj = q @ z + (0.5 * cp.quad_form(z, P, assume_PSD=True) if P is not None else 0)
+        problem = cp.Problem(cp.Minimize(obj), cons)
+        try:
+            problem.solve(solver="CLARABEL")
+        except cp.error.SolverError as e:
+            return ProbeAnswer("unknown", f"solver error: {e}")
+        st = problem.status
+        M = prog.spec.horizon
+        if st in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) and z.value is not None:
+            return ProbeAnswer("feasible", st, r=np.asarray(z.value[:M]).copy(), objective=float(problem.value))
+        if st in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+            return ProbeAnswer("infeasible", st)
+        return ProbeAnswer("unknown", st)
