@@ -1,0 +1,16 @@
+"""The README's Python examples run as pasted (one session, in order)."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+
+def test_readme_python_blocks_run():
+    text = (Path(__file__).parents[1] / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert len(blocks) >= 2
+    namespace: dict = {}
+    for block in blocks:
+        exec(compile(block, "README.md", "exec"), namespace)
+    assert namespace["res"].ks == 4 and namespace["res"].status == "optimal"
