@@ -12,7 +12,7 @@ The public API (see README):
 
 from __future__ import annotations
 
-from . import errors, inverses
+from . import errors, inverses, programs
 from .errors import (
     ContinuousTimeError,
     ImproperSystemError,
@@ -32,11 +32,14 @@ from .errors import (
 )
 from .loops import Loop, margins
 from .problem import Problem, list_problems, load_problem
+from .programs import InfeasibilityCertificate, SettleBound, SettleSearch, min_settle_time
 from .settle import Band, TailCertificate
 from .simulation import SeekResult, simulate
 from .study import Sweep, sweep
 from .systems import Factorization, System, as_system
+from .tradeoff import Tradeoff, settle_tradeoff
 from .trajectories import Trajectory, bang_bang, bang_bang_family, trajectory_settle
+from .transfer import TransferResult, min_energy_transfer
 
 __version__ = "0.1.0"
 
@@ -45,6 +48,7 @@ __all__ = [
     "ContinuousTimeError",
     "Factorization",
     "ImproperSystemError",
+    "InfeasibilityCertificate",
     "InvalidSystemError",
     "InverseError",
     "Loop",
@@ -54,13 +58,17 @@ __all__ = [
     "Problem",
     "ProblemFileError",
     "SeekResult",
+    "SettleBound",
     "SettleError",
     "SettleNotCertifiedError",
+    "SettleSearch",
     "Sweep",
     "System",
     "TailCertificate",
+    "Tradeoff",
     "Trajectory",
     "TrajectoryError",
+    "TransferResult",
     "UnboundedInputWarning",
     "UnitCircleZeroError",
     "UnstableSystemError",
@@ -74,6 +82,10 @@ __all__ = [
     "list_problems",
     "load_problem",
     "margins",
+    "min_energy_transfer",
+    "min_settle_time",
+    "programs",
+    "settle_tradeoff",
     "simulate",
     "sweep",
     "trajectory_settle",

@@ -138,7 +138,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     common(t, None)
     t.add_argument("--horizon", type=_pos_int, default=100, help="program horizon M (default 100)")
-    t.add_argument("--ks-max", type=_pos_int, default=12, help="last k_s of the frontier (default 12)")
+    t.add_argument("--ks-max", type=_pos_int, help="last k_s of the frontier (default: the methods' largest, <= 24)")
     t.add_argument("--plot", metavar="FILE", help="write the trade-off plot (PNG)")
 
     b = sub.add_parser("bench", help="benchmark the min-k_s search: fast path against a naive cvxpy rebuild")
@@ -284,7 +284,7 @@ def _cmd_tradeoff(args: argparse.Namespace) -> int:
         print(f"{k:>4}{1e3 * k * pb.dt:>9.3f}{p:>13.4g}{e:>16.4g}")
     print("methods:")
     for pt in tr.points:
-        print(f"  {pt.label:<18} ks={pt.ks:<4} peak|r|={pt.peak_r:<10.4g} ||r-r_ss||={pt.energy:.4g}")
+        print(f"  {pt.label:<34} ks={pt.ks:<4} peak|r|={pt.peak_r:<10.4g} ||r-r_ss||={pt.energy:.4g}")
     beyond = tr.beyond()
     print("no method lies beyond the frontier" if not beyond else f"BEYOND THE FRONTIER: {[p.label for p in beyond]}")
     return 0 if not beyond else 1

@@ -27,6 +27,8 @@ from .transfer import min_energy_transfer
 
 __all__ = ["FRONTIER_RTOL", "Tradeoff", "TradeoffPoint", "settle_tradeoff"]
 
+#: Default last k_s of the frontiers.
+KS_MAX_DEFAULT = 24
 #: A method "beats" the frontier only by more than this relative margin.
 FRONTIER_RTOL = 1e-6
 
@@ -68,7 +70,9 @@ class Tradeoff:
             if p.ks < self.min_ks:
                 out.append(p)
                 continue
-            i = np.searchsorted(self.ks, min(p.ks, int(self.ks[-1])))
+            if p.ks > int(self.ks[-1]):
+                continue  # beyond the computed range: not compared (see settle_tradeoff's ks_max)
+            i = int(np.searchsorted(self.ks, p.ks))
             if p.peak_r < self.peak_frontier[i] * (1 - FRONTIER_RTOL) or p.energy < self.energy_frontier[i] * (
                 1 - FRONTIER_RTOL
             ):
@@ -150,8 +154,9 @@ def settle_tradeoff(
         The band (default +/-5% of a unit step).
     horizon : int
         Program horizon ``M``.
-    ks_max : int
-        Last ``k_s`` of the frontier.
+    ks_max : int, optional
+        Last ``k_s`` of the frontier; by default the largest ``k_s`` of the methods,
+        up to :data:`KS_MAX_DEFAULT` (methods beyond the range are not compared).
     d_range : tuple of int
         Trajectories over which each closed-form inverse's best ``d`` is taken.
     """
@@ -162,18 +167,25 @@ def settle_tradeoff(
     bound = min_settle_time(H, band=band, horizon=horizon, incumbent=False)
     if bound.ks is None:
         raise RuntimeError("no input settles within the horizon")
-    search = SettleSearch(ProgramSpec((H,), horizon, band))
-    ks = np.arange(bound.ks, max(bound.ks, ks_max) + 1)
-    peak = np.array([_frontier(search, "peak", int(k), band)[0] for k in ks])
-    energy = np.array([_frontier(search, "energy", int(k), band)[0] for k in ks])
     points = []
     fam = bang_bang_family(d_range, final=band.target)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        for name in ("state_transfer", "x0_zero", "zpetc", "zmetc", "zero_order"):
-            b = sweep(H, inv.METHODS[name](H), fam, band=band).best
-            points.append(TradeoffPoint(name, b.ks, b.peak_r, b.r_dev_l2))
+        # Every bounded closed-form inverse (Method 1's r is unbounded; Method 3's preactuation is
+        # truncated at machine precision, so it enters as the long-preactuation point it is).
+        methods = [
+            inv.METHODS[n](H) for n in ("state_transfer", "preact_infinite", "x0_zero", "zpetc", "zmetc", "zero_order")
+        ]
+        methods += [inv.preact_truncated(H, k0=k) for k in (2, 4)] + [inv.taylor(H, order=m) for m in (1, 2, 4)]
+        for method in methods:
+            b = sweep(H, method, fam, band=band).best
+            points.append(TradeoffPoint(method.label, b.ks, b.peak_r, b.r_dev_l2))
     for ell in (H.order, H.order + 2):
         t = min_energy_transfer(H, ell, band=band)
         points.append(TradeoffPoint(f"min_energy(l={ell})", t.ks, t.seek.peak_r, t.seek.r_dev_l2))
+    search = SettleSearch(ProgramSpec((H,), horizon, band))
+    last = ks_max if ks_max is not None else min(KS_MAX_DEFAULT, max(p.ks for p in points))
+    ks = np.arange(bound.ks, max(bound.ks, last) + 1)
+    peak = np.array([_frontier(search, "peak", int(k), band)[0] for k in ks])
+    energy = np.array([_frontier(search, "energy", int(k), band)[0] for k in ks])
     return Tradeoff(H, horizon, ks, peak, energy, tuple(points), bound.ks)

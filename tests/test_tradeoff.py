@@ -28,8 +28,17 @@ def test_frontiers_never_rise_with_ks(tradeoff):
 
 def test_no_method_beyond_the_frontier(tradeoff):
     assert tradeoff.beyond() == []
-    labels = {p.label for p in tradeoff.points}
-    assert {"zero_order", "zpetc", "zmetc", "x0_zero", "state_transfer", "min_energy(l=7)"} <= labels
+    names = {p.label.split("(")[0] for p in tradeoff.points}
+    assert {
+        "zero_order",
+        "zpetc",
+        "zmetc",
+        "x0_zero",
+        "state_transfer",
+        "taylor",
+        "preact_truncated",
+        "min_energy",
+    } <= names
 
 
 def test_plot(tradeoff):
