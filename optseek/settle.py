@@ -46,6 +46,17 @@ class Band:
             raise ValueError(f"band width must be positive, got {width!r}")
         return cls(target=step, below=abs(width * step), above=abs(width * step))
 
+    @classmethod
+    def coerce(cls, band: Band | float | None, *, step: float = 1.0) -> Band:
+        """``None`` -> the paper's +/-5% band; a number -> that half-width fraction; a Band -> itself."""
+        if band is None:
+            return cls.fraction(0.05, step=step)
+        if isinstance(band, Band):
+            return band
+        if isinstance(band, bool) or not isinstance(band, (int, float)):
+            raise ValueError(f"band must be a Band or a half-width fraction, got {band!r}")
+        return cls.fraction(float(band), step=step)
+
     def inside(self, y: np.ndarray) -> np.ndarray:
         """Boolean mask of samples inside the band (edges included)."""
         y = np.asarray(y, dtype=float)

@@ -16,6 +16,8 @@ from typing import Any
 import numpy as np
 
 from . import inverses as inv
+from .programs.backends import get_backend
+from .programs.backends.daqp_dense import DENSE_MAX_HORIZON
 from .programs.formulation import SparseProgram
 from .programs.search import SettleSearch, min_settle_time
 from .programs.spec import ProgramSpec
@@ -117,10 +119,7 @@ def _frontier(search: SettleSearch, objective: str, ks: int, band: Band) -> tupl
     spec = search.spec.with_(objective=objective)
     prog = SparseProgram(spec)
     for name in ("daqp", "highs", "clarabel"):
-        cls_ok = (
-            objective in __import__("optseek.programs.backends", fromlist=["get_backend"]).get_backend(name).objectives
-        )
-        if not cls_ok or (name == "daqp" and spec.horizon > 200):
+        if objective not in get_backend(name).objectives or (name == "daqp" and spec.horizon > DENSE_MAX_HORIZON):
             continue
         ans = search.backend(name, prog).solve(ks, band, None, None)
         if ans.verdict == "feasible" and ans.r is not None:
@@ -161,9 +160,7 @@ def settle_tradeoff(
         Trajectories over which each closed-form inverse's best ``d`` is taken.
     """
     H = as_system(system)
-    if isinstance(band, (int, float)) and not isinstance(band, bool):
-        band = Band.fraction(float(band))
-    band = band or Band.fraction(0.05)
+    band = Band.coerce(band)
     bound = min_settle_time(H, band=band, horizon=horizon, incumbent=False)
     if bound.ks is None:
         raise RuntimeError("no input settles within the horizon")

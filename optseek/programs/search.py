@@ -482,9 +482,7 @@ def min_settle_time(
     """
     t_start = time.perf_counter()
     H = as_system(system)
-    if isinstance(band, (int, float)) and not isinstance(band, bool):
-        band = Band.fraction(float(band))
-    band = band or Band.fraction(0.05)
+    band = Band.coerce(band)
     allp = (H, *(as_system(p) for p in plants or ()))
     spec = ProgramSpec(allp, DEFAULT_HORIZON if horizon is None else horizon, band, r_max, slew_max, objective)
     search = SettleSearch(spec, solver=solver or default_solver(spec.horizon), fallback=fallback)
