@@ -250,6 +250,8 @@ def _cmd_min_ks(args: argparse.Namespace) -> int:
             + ("" if res.objective_status in ("none", "optimal") else f" ({res.objective_status})")
         )
         print(f"  re-simulated (two routes): ks = {max(s.ks for s in res.seeks)}")
+    if res.note:
+        print(f"  note: {res.note}")
     if res.certificate is not None:
         c = res.certificate
         print(f"  certificate for ks = {c.ks}: {'checked' if c.checked else 'NOT checked'} ({c.kind}); {c.covers}")

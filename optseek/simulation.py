@@ -209,9 +209,11 @@ def _certify_tracking(
     y_map, x = simulate_ss(ss, yd.padded(length))
     gap = float(np.max(np.abs(y[k >= 0] - y_map)))
     if gap > UNBOUNDED_YTOL * (band.below + band.above):
+        rho = max(abs(np.roots(inverse.den))) if len(inverse.den) > 1 else 1.0
         raise VerificationError(
-            f"{inverse.label}: the simulated output drifts {gap:.3g} from the exact y_d -> y map "
-            "(the unbounded input has lost precision); shorten y_d"
+            f"{inverse.label}: the input grows like {rho:.3g}^k and has lost precision over {length} samples "
+            f"(the output drifts {gap:.3g} from the exact y_d -> y map); Method 1 is unusable for this system "
+            "and y_d: use a bounded method (x0_zero, zpetc, zmetc, zero_order, ...)"
         )
     x_ss = steady_state(ss, yd.final)
     y_ss = float(ss.C[0] @ x_ss + ss.D * yd.final)

@@ -49,6 +49,8 @@ __all__ = ["BOUND_RTOL", "DEFAULT_HORIZON", "Probe", "SettleBound", "SettleSearc
 
 #: Horizon used when none is given.
 DEFAULT_HORIZON = 100
+#: Without an explicit horizon, M doubles up to this while the closed-form incumbent settles sooner.
+AUTO_HORIZON_MAX = 400
 #: Feasibility is tried on this horizon first (its inputs, held at r_ss, fit any longer one).
 SHORT_HORIZON = 100
 #: Returned inputs may exceed r_max / slew_max by this relative amount (solver tolerance).
@@ -118,6 +120,8 @@ class SettleBound:
     incumbent: dict[str, Any] | None
     timings: dict[str, float] = field(default_factory=dict)
     objective_status: str = "none"
+    horizons_tried: tuple[int, ...] = ()
+    note: str = ""
 
     @property
     def ts(self) -> float | None:
@@ -154,6 +158,8 @@ class SettleBound:
             "objective": s.objective,
             "objective_value": self.objective_value,
             "objective_status": self.objective_status,
+            "horizons_tried": list(self.horizons_tried),
+            "note": self.note,
             "certificate_checked": self.certificate_checked,
             "certificate": None if self.certificate is None else self.certificate.to_dict(),
             "horizon": s.horizon,
@@ -462,7 +468,9 @@ def min_settle_time(
     r_max, slew_max : float, optional
         Bounds on ``|r|`` and ``|r(k) - r(k-1)|``.
     horizon : int, optional
-        ``M`` free input samples (default 100); rest is required at ``M``.
+        ``M`` free input samples; rest is required at ``M``.  By default 100,
+        doubled up to :data:`AUTO_HORIZON_MAX` while the best closed-form
+        inverse settles sooner than the program (see ``SettleBound.note``).
     objective : {"feasibility", "energy", "peak", "slew"}
         What to minimize among the inputs that settle in the minimum time.
     plants : list, optional
@@ -484,8 +492,6 @@ def min_settle_time(
     H = as_system(system)
     band = Band.coerce(band)
     allp = (H, *(as_system(p) for p in plants or ()))
-    spec = ProgramSpec(allp, DEFAULT_HORIZON if horizon is None else horizon, band, r_max, slew_max, objective)
-    search = SettleSearch(spec, solver=solver or default_solver(spec.horizon), fallback=fallback)
     inc = None
     upper: int | None = None
     if incumbent is True:
@@ -495,8 +501,34 @@ def min_settle_time(
         upper = inc["ks"] if inc else None
     elif incumbent is not False:
         upper = int(incumbent)
-    res = search.run(band=band, r_max=r_max, slew_max=slew_max, upper=upper, objective=objective)
-    return dataclasses.replace(res, incumbent=inc, timings=res.timings | {"total_s": time.perf_counter() - t_start})
+    # Rest at k = M is what makes the band hold forever exactly, but an input may need longer
+    # to rest than to settle (lightly damped modes).  Without an explicit horizon, M doubles
+    # while the program cannot match the closed-form incumbent, up to AUTO_HORIZON_MAX.
+    M = DEFAULT_HORIZON if horizon is None else horizon
+    tried = []
+    while True:
+        spec = ProgramSpec(allp, M, band, r_max, slew_max, objective)
+        search = SettleSearch(spec, solver=solver or default_solver(M), fallback=fallback)
+        res = search.run(band=band, r_max=r_max, slew_max=slew_max, upper=upper, objective=objective)
+        tried.append(M)
+        behind = upper is not None and (res.ks is None or res.ks > upper)
+        if horizon is not None or not behind or M >= AUTO_HORIZON_MAX:
+            break
+        M *= 2
+    note = ""
+    if behind and inc is not None:
+        note = (
+            f"the closed-form incumbent ({inc['method']}, d={inc['d']}) settles in {inc['ks']} samples but does "
+            f"not rest by k = {M}; with rest required at M = {M} the minimum is {res.ks}. A longer horizon "
+            "may lower it (the certificate covers this horizon only)"
+        )
+    return dataclasses.replace(
+        res,
+        incumbent=inc,
+        horizons_tried=tuple(tried),
+        note=note,
+        timings=res.timings | {"total_s": time.perf_counter() - t_start},
+    )
 
 
 def default_solver(horizon: int) -> str:
