@@ -85,7 +85,9 @@ def build_parser() -> argparse.ArgumentParser:
     common(q, None)
     q.add_argument("--d", type=_pos_int, help="evaluate a single bang-bang trajectory of this d")
     q.add_argument("--k0", type=_nonneg_int, help="preactuation samples (preact_truncated)")
-    q.add_argument("--order", type=_nonneg_int, help="series order mT (taylor)")
+    q.add_argument("--order", type=_nonneg_int, help="series order mT (taylor) or filter order (hinf, default 13)")
+    q.add_argument("--delta", type=_nonneg_int, help="target delay (hinf; without it a settle-aware search picks it)")
+    q.add_argument("--normalize-dc", action="store_true", help="scale the hinf design to unity DC gain")
     q.add_argument(
         "--gamma",
         choices=("own_sample", "folded"),
@@ -154,6 +156,16 @@ _OPTION_OF = {"k0": "preact_truncated", "order": "taylor"}
 
 def _method_kwargs(args: argparse.Namespace) -> dict[str, Any]:
     kw: dict[str, Any] = {}
+    if args.method == "hinf":
+        if args.k0 is not None or args.gamma is not None:
+            raise OptseekError("hinf takes --delta, --order and --normalize-dc only")
+        return {
+            "order": 13 if args.order is None else args.order,
+            "delta": args.delta,
+            "normalize_dc": args.normalize_dc,
+        }
+    if args.delta is not None or args.normalize_dc:
+        raise OptseekError(f"--delta and --normalize-dc apply to hinf only, not {args.method}")
     for opt, method in _OPTION_OF.items():
         val = getattr(args, opt)
         if val is not None and args.method != method:
@@ -181,21 +193,44 @@ def _cmd_inverse(args: argparse.Namespace) -> int:
                 f"compensator); {pb.name} defines only H_CL"
             )
         target, inverted = pb.loop, pb.loop.plant
-    inv = METHODS[args.method](inverted, **kw)
     fam = [bang_bang(args.d, final=pb.band.target)] if args.d else pb.trajectories()
+    extra: dict[str, Any] = {}
+    if args.method == "hinf":
+        from .inverses.hinf import hinf_design, hinf_search
+
+        if kw["delta"] is None:
+            found = hinf_search(inverted, fam, order=kw["order"], normalize_dc=kw["normalize_dc"], band=pb.band)
+            design = found.design
+            extra["hinf_search"] = list(found.tried)
+        else:
+            design = hinf_design(inverted, delta=kw["delta"], order=kw["order"], normalize_dc=kw["normalize_dc"])
+        inv = design.inverse
+        extra["hinf"] = design.to_dict()
+    else:
+        inv = METHODS[args.method](inverted, **kw)
     s = sweep(target, inv, fam, band=pb.band, architecture=args.architecture)
-    out = s.to_dict() | {
-        "problem": pb.name,
-        "architecture": args.architecture,
-        "options": dict(inv.options),
-        "dt": pb.dt,
-    }
+    out = (
+        s.to_dict()
+        | {
+            "problem": pb.name,
+            "architecture": args.architecture,
+            "options": dict(inv.options),
+            "dt": pb.dt,
+        }
+        | extra
+    )
     if args.json:
         print(json.dumps(out, indent=2))
         return 0
     b = out["best"]
     kp = "inf" if s.kp is None else s.kp
     print(f"{s.method} on {pb.name} ({args.architecture}): kp={kp}, order={s.order}")
+    if "hinf" in extra:
+        h = extra["hinf"]
+        print(
+            f"H-inf error norm: grid {h['grid_norm']:.6g}, exact {h['exact_norm']:.6g}; minimal order "
+            f"{h['minimal_order']}; DC gain as designed {h['dc_gain']:.4f}"
+        )
     print(f"best: d={b['d']}  ks={b['ks']}  ts={b['ts_ms']:.3f} ms  peak|r|={b['peak_r']:.4g}")
     if len(fam) > 1:
         print(f"{'d':>4}{'td':>5}{'ks':>5}{'ts [ms]':>9}{'peak|r|':>10}")

@@ -75,6 +75,7 @@ class Reproduction:
     truncated: tuple[TableRow, ...]
     taylor: tuple[TableRow, ...]
     architectures: tuple[dict[str, Any], ...] = field(default=())
+    hinf: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (``rows`` is Table I)."""
@@ -91,6 +92,7 @@ class Reproduction:
                 "taylor": [r.to_dict() | {"series_order": i} for i, r in enumerate(self.taylor)],
             },
             "architectures": list(self.architectures),
+            "hinf": self.hinf,
         }
 
     def format_table(self) -> str:
@@ -126,6 +128,23 @@ class Reproduction:
         lines.append("Fig. 13 - min ts vs preactuation tp:")
         lines.append("  truncated preactuation: " + ", ".join(f"kp={r.kp}:{r.min_ts_ms:.3f}" for r in self.truncated))
         lines.append("  Taylor series mT=0..:   " + ", ".join(f"kp={r.kp}:{r.min_ts_ms:.3f}" for r in self.taylor))
+        if self.hinf:
+            h, c = self.hinf["designed"], self.hinf["classical"]
+            n = self.hinf["normalized"]
+            lines.append("")
+            lines.append(
+                f"H-infinity (Method 10): order {h['order']} (minimal {h['minimal_order']}), kp {h['kp']}, "
+                f"delta {h['delta']}, W order {h['weight_order']}, bandwidth {h['bandwidth']}, effort {h['effort']}"
+            )
+            lines.append(
+                f"  error norm: grid {h['grid_norm']:.6g}, exact {h['exact_norm']:.6g}; classical synthesis "
+                f"(sb10dd) {c['classical_norm']:.6g}; convex FIR-60 {c['fir60_exact_norm']:.6g} "
+                f"(+{100 * c['fir60_over_classical']:.2f}%)"
+            )
+            lines.append(
+                f"  DC normalized to unity: min ts {n['min_ts_ms']:.3f} ms ({n['min_ks']} samples, "
+                f"d={n['d']}, peak|r| {n['peak_r']:.3g}, delta {n['delta']}, W order {n['weight_order']})"
+            )
         if self.architectures:
             lines.append("")
             lines.append("Fig. 9 - architectures with ZPETC on the IEEJ HDD loop:")
@@ -213,6 +232,9 @@ def reproduce(
         _row("preact_truncated", sweep(H, inv.preact_truncated(H, k0=k), fam, band=pb.band), pb) for k in range(7)
     )
     tay = tuple(_row("taylor", sweep(H, inv.taylor(H, order=m), fam, band=pb.band), pb) for m in range(7))
+    hinf_row, hinf_info, hinf_sweep = _hinf(pb)
+    rows = (*rows, hinf_row)
+    sweeps["hinf"] = hinf_sweep
     arch: tuple[dict[str, Any], ...] = ()
     if architectures:
         arch = architecture_comparison()
@@ -226,7 +248,59 @@ def reproduce(
         truncated=trunc,
         taylor=tay,
         architectures=arch,
+        hinf=hinf_info,
     )
+
+
+def _hinf(pb: Problem) -> tuple[TableRow, dict[str, Any], Sweep]:
+    """Method 10: the settle-aware H-infinity design (DC as designed and normalized), its norms and the
+    classical synthesis with the same weights (compared with a long-FIR convex design)."""
+    from .inverses.hinf import classical_hinf, hinf_design, hinf_search
+
+    H, fam = pb.system, pb.trajectories()
+    info: dict[str, Any] = {}
+    chosen = None
+    for normalize in (False, True):
+        found = hinf_search(H, fam, normalize_dc=normalize, band=pb.band)
+        d = found.design
+        info["normalized" if normalize else "designed"] = d.to_dict() | {
+            "min_ks": found.ks,
+            "min_ts_ms": 1e3 * found.ks * pb.dt,
+            "d": found.d,
+            "peak_r": found.peak_r,
+        }
+        if not normalize:
+            chosen = (found, d)
+    assert chosen is not None
+    found, d = chosen
+    o = d.options
+    weights = {k: o[k] for k in ("delta", "weight_order", "bandwidth", "effort")}
+    classical = classical_hinf(H, **weights)
+    long_fir = hinf_design(H, **weights, parametrization="fir", order=60)
+    info["classical"] = {
+        "weights": weights,
+        "classical_norm": classical,
+        "fir60_grid_norm": long_fir.grid_norm,
+        "fir60_exact_norm": long_fir.exact_norm,
+        "fir60_over_classical": long_fir.exact_norm / classical - 1.0,
+        "order13_over_classical": d.exact_norm / classical - 1.0,
+    }
+    s = sweep(H, d.inverse, fam, band=pb.band)
+    ref = pb.reference.get("table1", {}).get("hinf", {})
+    b = s.best
+    row = TableRow(
+        method="hinf",
+        label=s.method,
+        min_ts_ms=b.ts_ms,
+        min_ks=b.ks,
+        d=b.d,
+        kp=s.kp,
+        order=s.order,
+        peak_r=b.peak_r,
+        paper_ts_ms=ref.get("ts_ms"),
+        paper_kp=ref.get("kp"),
+    )
+    return row, info, s
 
 
 def architecture_comparison(problem: str = "ieej_hdd", method: str = "zpetc") -> tuple[dict[str, Any], ...]:

@@ -177,6 +177,17 @@ def settle_tradeoff(
         for method in methods:
             b = sweep(H, method, fam, band=band).best
             points.append(TradeoffPoint(method.label, b.ks, b.peak_r, b.r_dev_l2))
+        # Method 10, the settle-aware H-infinity design, with its DC gain as designed and normalized.
+        from .errors import OptseekError
+        from .inverses.hinf import hinf_search
+
+        for normalize in (False, True):
+            try:
+                found = hinf_search(H, fam, normalize_dc=normalize, band=band)
+            except OptseekError:
+                continue
+            b = sweep(H, found.design.inverse, fam, band=band).best
+            points.append(TradeoffPoint("hinf" + ("(dc=1)" if normalize else ""), b.ks, b.peak_r, b.r_dev_l2))
     for ell in (H.order, H.order + 2):
         t = min_energy_transfer(H, ell, band=band)
         points.append(TradeoffPoint(f"min_energy(l={ell})", t.ks, t.seek.peak_r, t.seek.r_dev_l2))

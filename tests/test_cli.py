@@ -90,7 +90,10 @@ def test_reproduce_json_and_plots(capsys, tmp_path):
     assert code == 0
     data = json.loads(out)
     rows = {r["method"]: r for r in data["rows"]}
-    assert list(rows) == ["state_transfer", "x0_zero", "zpetc", "zmetc", "zero_order"]
+    assert list(rows) == ["state_transfer", "x0_zero", "zpetc", "zmetc", "zero_order", "hinf"]
+    h = rows["hinf"]
+    assert (h["min_ks"], h["kp"], h["order"], h["paper_ts_ms"]) == (5, 0, 13, 0.340)
+    assert data["hinf"]["designed"]["exact_norm"] >= data["hinf"]["designed"]["grid_norm"] * (1 - 1e-6)
     for r in data["rows"]:
         assert {"method", "min_ts_ms", "min_ks", "d", "kp", "order", "paper_ts_ms"} <= set(r)
     assert rows["zero_order"]["min_ts_ms"] == pytest.approx(0.340, abs=1e-9)
@@ -144,3 +147,15 @@ def test_tradeoff_json_and_plot(capsys, tmp_path):
 def test_min_ks_text(capsys):
     code, out, _ = run(capsys, "min-ks", "--problem", "stw", "--r-max", "1")
     assert code == 0 and "minimum ks = 5" in out and "checked" in out
+
+
+def test_inverse_hinf_json(capsys):
+    code, out, _ = run(capsys, "inverse", "hinf", "--problem", "stw", "--delta", "3", "--order", "13", "--json")
+    data = json.loads(out)
+    assert code == 0 and data["kp"] == 0 and data["order"] == 13 and data["best"]["ks"] == 5
+    assert {"grid_norm", "exact_norm", "minimal_order", "dc_gain"} <= set(data["hinf"])
+
+
+def test_hinf_options_only_for_hinf(capsys):
+    code, _, err = run(capsys, "inverse", "zpetc", "--problem", "stw", "--delta", "2")
+    assert code == 1 and "--delta" in err

@@ -38,7 +38,7 @@ def test_dc_gain_raw_and_normalized(stw, stw_raw):
     ids=["control.tf", "control.ss", "scipy.dlti", "tuple"],
 )
 def test_accepts_common_lti_objects(make):
-    num, den = [0.5, -0.2], [1.0, -0.9, 0.2]
+    num, den = [0.5, -0.1], [1.0, -0.9, 0.2]  # no pole-zero cancellation (slycot would remove it)
     s = optseek.as_system(make(num, den, 0.01))
     np.testing.assert_allclose(s.num, num, atol=1e-12)
     np.testing.assert_allclose(s.den, den, atol=1e-12)

@@ -14,6 +14,7 @@ function              method  reference
 :func:`zmetc`         7       eq. (40)
 :func:`taylor`        8       eq. (42)
 :func:`zero_order`    9       eq. (44)
+:func:`hinf`          10      H-infinity model matching (SOCP)
 ====================  ======  ==========================================
 
 :data:`METHODS` maps each CLI name to its function.
@@ -25,6 +26,7 @@ from collections.abc import Callable
 
 from .base import FilterInverse, Inverse
 from .exact import PreloadedInverse, exact, preact_infinite, preact_truncated, state_transfer, x0_zero
+from .hinf import hinf
 from .series import taylor, zero_order
 from .zmetc import zmetc
 from .zpetc import zpetc
@@ -56,4 +58,5 @@ METHODS: dict[str, Callable[..., Inverse]] = {
     "zmetc": zmetc,
     "taylor": taylor,
     "zero_order": zero_order,
+    "hinf": hinf,
 }

@@ -1,0 +1,516 @@
+"""Method 10: H-infinity model matching, as a convex program (SOCP).
+
+Find a stable, causal ``Q`` (the ``H_CL^-1`` of FFCLI) minimizing
+``|| [ W (z^-delta - H_CL Q) ; eps Q ] ||_inf`` with a low-frequency weight
+``W(z) = ((1 - a) / (1 - a z^-1))^m``, ``a = exp(-w_b T)``.  ``Q`` enters
+linearly, so on a frequency grid the problem is one second-order cone per
+frequency (cvxpy + Clarabel):
+
+* ``parametrization="fixed_denominator"`` (default):
+  ``Q = A_CL N(z) / (z^k B_mCL)`` with ``N`` free.  Then
+  ``H_CL Q = B_n N / z^k`` is FIR (like eqs. 39, 43, 45) and the design
+  chooses the FIR taps; its order is ``k + deg B_mCL``.
+* ``parametrization="fir"``: ``Q = sum q_i z^-i``, any stable causal
+  filter for long enough ``Q`` (used to compare with the classical synthesis).
+
+The grid starts from a uniform grid plus points clustered at the angles of
+the system's poles and zeros, and is refined where the error peaks on a
+dense check grid.  After solving, the true H-infinity norm of the error
+system is computed (SLICOT ``ab13dd`` through python-control) and reported
+beside the grid value; the classical synthesis (SLICOT ``sb10dd``,
+bisection on gamma) gives the reference the convex design is compared with.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from ..errors import InverseError
+from ..systems import System, as_system
+from .base import FilterInverse
+
+__all__ = [
+    "GRID_RTOL",
+    "HinfDesign",
+    "HinfSearch",
+    "classical_hinf",
+    "hinf",
+    "hinf_design",
+    "hinf_search",
+]
+
+#: The dense check may exceed the grid optimum by at most this fraction before refinement stops.
+GRID_RTOL = 1e-3
+#: Grid refinement rounds.
+MAX_REFINEMENTS = 8
+#: Dense check grid size.
+CHECK_POINTS = 20000
+#: Hankel singular values below this fraction of the largest count as numerically inert states.
+INERT_HSV_RTOL = 1e-8
+
+Parametrization = Literal["fixed_denominator", "fir"]
+
+
+@dataclass(frozen=True, eq=False)
+class HinfDesign:
+    """An H-infinity model-matching design and its checks.
+
+    Attributes
+    ----------
+    inverse : FilterInverse
+        The inverse (``kp = 0``: causal as designed, no delay added).
+    grid_norm : float
+        Optimal value of the gridded SOCP (a lower bound of the true norm).
+    exact_norm : float
+        H-infinity norm of the achieved error system (SLICOT ``ab13dd``).
+    grid_points, refinements : int
+    status : str
+        The SOCP's status (``"optimal"``, or ``"optimal_inaccurate"`` accepted only
+        because ``exact_norm`` confirmed the value).
+    order, minimal_order : int
+        Structural order and the order after removing numerically inert states
+        (balanced truncation at :data:`INERT_HSV_RTOL`).
+    dc_gain : float
+        ``H_CL(1) Q(1)`` as designed (before any normalization).
+    normalized : bool
+    """
+
+    inverse: FilterInverse
+    grid_norm: float
+    exact_norm: float
+    grid_points: int
+    refinements: int
+    status: str
+    order: int
+    minimal_order: int
+    dc_gain: float
+    normalized: bool
+    options: dict[str, Any]
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary."""
+        return {
+            "grid_norm": self.grid_norm,
+            "exact_norm": self.exact_norm,
+            "grid_points": self.grid_points,
+            "refinements": self.refinements,
+            "status": self.status,
+            "order": self.order,
+            "minimal_order": self.minimal_order,
+            "dc_gain": self.dc_gain,
+            "normalized": self.normalized,
+            "kp": self.inverse.kp,
+            **self.options,
+        }
+
+
+def _weight(a: float, m: int, z: np.ndarray) -> np.ndarray:
+    return ((1.0 - a) / (1.0 - a / z)) ** m
+
+
+def _basis(system: System, parametrization: str, order: int):
+    """Per-frequency maps ``z -> (H Q basis, Q basis)`` and the filter for coefficients ``c``."""
+    f = system.factor()
+    if parametrization == "fir":
+        L = order + 1
+
+        def maps(z: np.ndarray):
+            Phi = z[:, None] ** (-np.arange(L)[None, :])
+            Hz = np.polyval(system.num, z) / np.polyval(system.den, z)
+            return Hz[:, None] * Phi, Phi
+
+        def filt(c: np.ndarray):
+            return c.copy(), np.concatenate([[1.0], np.zeros(L - 1)])
+
+        return L, maps, filt
+    if parametrization != "fixed_denominator":
+        raise InverseError(f"parametrization must be 'fixed_denominator' or 'fir', got {parametrization!r}")
+    k = order - (len(f.bm) - 1)
+    nN = k - f.p - f.mn + 1
+    if nN < 1:
+        raise InverseError(
+            f"order {order} is too low for the fixed-denominator H-infinity inverse of this system: it needs "
+            f"order >= {f.p + f.mn + len(f.bm) - 1} (relative degree + NMP zeros + minimum-phase zeros)"
+        )
+    zk = np.concatenate([[1.0], np.zeros(k)])
+
+    def maps(z: np.ndarray):
+        Zp = z[:, None] ** (nN - 1 - np.arange(nN)[None, :])
+        hq = (np.polyval(f.bn, z) * z ** (-k))[:, None] * Zp
+        q = (np.polyval(f.a, z) / (z**k * np.polyval(f.bm_with_gain, z)))[:, None] * Zp
+        return hq, q
+
+    def filt(c: np.ndarray):
+        return np.polymul(f.a, c), np.polymul(zk, f.bm_with_gain)
+
+    return nN, maps, filt
+
+
+def _grid(system: System, points: int) -> np.ndarray:
+    base = np.linspace(0.0, np.pi, points)
+    angles = np.abs(np.angle(np.concatenate([system.poles, system.zeros])))
+    near = [np.clip(a + np.linspace(-0.05, 0.05, 21), 0.0, np.pi) for a in angles]
+    return np.unique(np.concatenate([base, *near]))
+
+
+def _solve(maps, n: int, w: np.ndarray, W: np.ndarray, delta: int, eps: float):
+    import cvxpy as cp
+
+    z = np.exp(1j * w)
+    hq, q = maps(z)
+    E = W[:, None] * hq
+    tgt = W * z ** (-delta)
+    c = cp.Variable(n)
+    t = cp.Variable()
+    X = cp.vstack(
+        [np.real(tgt) - np.real(E) @ c, np.imag(tgt) - np.imag(E) @ c, eps * (np.real(q) @ c), eps * (np.imag(q) @ c)]
+    )
+    prob = cp.Problem(cp.Minimize(t), [cp.SOC(t * np.ones(w.size), X, axis=0)])
+    try:
+        prob.solve(solver="CLARABEL")
+    except cp.error.SolverError as e:
+        raise InverseError(f"the H-infinity SOCP could not be solved ({e}); check the weights") from None
+    return (
+        prob.status,
+        (None if c.value is None else np.asarray(c.value)),
+        (None if t.value is None else float(t.value)),
+    )
+
+
+def _error_on(maps, c: np.ndarray, w: np.ndarray, a: float, m: int, delta: int, eps: float) -> np.ndarray:
+    z = np.exp(1j * w)
+    hq, q = maps(z)
+    W = _weight(a, m, z)
+    e1 = W * (z ** (-delta) - hq @ c)
+    e2 = eps * (q @ c)
+    return np.sqrt(np.abs(e1) ** 2 + np.abs(e2) ** 2)
+
+
+def _error_system(system: System, num: np.ndarray, den: np.ndarray, a: float, m: int, delta: int, eps: float):
+    """The 2x1 error system ``[W (z^-delta - H Q); eps Q]``, built in state space (no polynomial products)."""
+    import control
+
+    from ..lti import realize
+
+    dt = system.dt
+
+    def ss_of(nm, dn, balanced=True):
+        r = realize(nm, dn, balanced=balanced)
+        return control.ss(r.A, r.B, r.C, r.D, dt)
+
+    W = control.ss([], [], [], [[1.0]], dt)
+    for _ in range(m):  # (1 - a) z / (z - a)
+        W = control.series(W, ss_of([1.0 - a, 0.0], [1.0, -a]))
+    Dl = (
+        ss_of([1.0], np.concatenate([[1.0], np.zeros(delta)]), balanced=False)
+        if delta
+        else control.ss([], [], [], [[1.0]], dt)
+    )
+    Hs = control.ss(system.realization.A, system.realization.B, system.realization.C, system.realization.D, dt)
+    Qs = ss_of(num, den)
+    e1 = control.series(control.parallel(Dl, -control.series(Qs, Hs)), W)
+    A = np.block([[e1.A, np.zeros((e1.nstates, Qs.nstates))], [np.zeros((Qs.nstates, e1.nstates)), Qs.A]])
+    B = np.vstack([e1.B, Qs.B])
+    C = np.block([[e1.C, np.zeros((1, Qs.nstates))], [np.zeros((1, e1.nstates)), eps * Qs.C]])
+    D = np.vstack([e1.D, eps * Qs.D])
+    return control.ss(A, B, C, D, dt)
+
+
+def _exact_norm(system: System, num, den, a, m, delta, eps) -> float:
+    import control
+
+    return float(control.norm(_error_system(system, num, den, a, m, delta, eps), p="inf", tol=1e-10))
+
+
+def _minimal_order(num: np.ndarray, den: np.ndarray) -> int:
+    from ..lti import realize
+
+    ss = realize(num, den, balanced=False)
+    if ss.order == 0:
+        return 0
+    import scipy.linalg as sla
+
+    Wc = sla.solve_discrete_lyapunov(ss.A, ss.B @ ss.B.T)
+    Wo = sla.solve_discrete_lyapunov(ss.A.T, ss.C.T @ ss.C)
+    hsv = np.sqrt(np.abs(np.linalg.eigvals(Wc @ Wo)))
+    return int(np.sum(hsv > INERT_HSV_RTOL * np.max(hsv)))
+
+
+def hinf_design(
+    system: Any,
+    *,
+    delta: int = 3,
+    weight_order: int = 2,
+    bandwidth: float = 0.05,
+    effort: float = 0.01,
+    order: int = 13,
+    parametrization: Parametrization = "fixed_denominator",
+    normalize_dc: bool = False,
+    grid_points: int = 600,
+) -> HinfDesign:
+    """Design the H-infinity model-matching inverse (Method 10) by SOCP.
+
+    Parameters
+    ----------
+    system : System
+        The stable closed loop ``H_CL``.
+    delta : int
+        Target delay ``z^-delta`` of ``H_CL Q``.
+    weight_order : int
+        Order ``m`` of the low-frequency weight ``W``.
+    bandwidth : float
+        Weight corner ``w_b`` as a fraction of the Nyquist frequency, in (0, 1).
+    effort : float
+        Weight ``eps >= 0`` on ``Q`` itself.
+    order : int
+        Order of ``Q``.
+    parametrization : {"fixed_denominator", "fir"}
+        How ``Q`` is parametrized (module docstring).
+    normalize_dc : bool
+        Rescale ``Q`` so that ``H_CL(1) Q(1) = 1`` (as the paper does for the other approximations).
+    grid_points : int
+        Size of the initial uniform frequency grid.
+
+    Raises
+    ------
+    InverseError
+        For ill-posed weights or delays, or a program the solver cannot solve.
+    """
+    H = as_system(system).require_stable()
+    if isinstance(delta, bool) or int(delta) != delta or delta < 0:
+        raise InverseError(f"delta must be a non-negative integer delay, got {delta!r}")
+    if isinstance(weight_order, bool) or int(weight_order) != weight_order or weight_order < 0:
+        raise InverseError(f"weight_order must be a non-negative integer, got {weight_order!r}")
+    if not (0.0 < bandwidth < 1.0):
+        raise InverseError(f"bandwidth is a fraction of Nyquist in (0, 1), got {bandwidth!r}")
+    if not (np.isfinite(effort) and effort >= 0.0):
+        raise InverseError(f"effort must be a finite non-negative weight, got {effort!r}")
+    if isinstance(order, bool) or int(order) != order or order < 0:
+        raise InverseError(f"order must be a non-negative integer, got {order!r}")
+    delta, m, order = int(delta), int(weight_order), int(order)
+    if parametrization == "fir" and delta > order + H.order:
+        raise InverseError(f"delta = {delta} is beyond what an order-{order} FIR inverse can match; lower it")
+    a = float(np.exp(-bandwidth * np.pi))  # w_b T = bandwidth * pi
+    n, maps, filt = _basis(H, parametrization, order)
+    w = _grid(H, grid_points)
+    dense = np.linspace(0.0, np.pi, CHECK_POINTS)
+    status, c, t = "unsolved", None, None
+    rounds = 0
+    while rounds < MAX_REFINEMENTS:
+        rounds += 1
+        status, c, t = _solve(maps, n, w, _weight(a, m, np.exp(1j * w)), delta, effort)
+        if c is None or t is None or status not in ("optimal", "optimal_inaccurate"):
+            raise InverseError(
+                f"the H-infinity program is ill-posed or failed (status {status}) for delta={delta}, m={m}, "
+                f"bandwidth={bandwidth}, effort={effort}; change the weights"
+            )
+        err = _error_on(maps, c, dense, a, m, delta, effort)
+        if err.max() <= t * (1.0 + GRID_RTOL):
+            break
+        w = np.unique(np.concatenate([w, dense[np.argsort(err)[-40:]]]))
+    assert c is not None and t is not None
+    num, den = filt(c)
+    dc = float(np.polyval(num, 1.0) / np.polyval(den, 1.0) * H.dc_gain)
+    exact = _exact_norm(H, num, den, a, m, delta, effort)
+    if status == "optimal_inaccurate" and exact > t * (1.0 + 10 * GRID_RTOL):
+        raise InverseError(f"the SOCP returned an inaccurate answer (grid {t:.4g}, exact {exact:.4g}); refused")
+    if normalize_dc:
+        if abs(dc) < 1e-12:
+            raise InverseError("the design has zero DC gain; it cannot be normalized")
+        num = num / dc
+    opts = {
+        "delta": delta,
+        "weight_order": m,
+        "bandwidth": bandwidth,
+        "effort": effort,
+        "parametrization": parametrization,
+        "normalize_dc": normalize_dc,
+    }
+    inv = FilterInverse(
+        name="hinf",
+        method=10,
+        system=H,
+        num=num,
+        den=den,
+        kp=0,
+        order=len(den) - 1,
+        options={"delta": delta, "order": order} | ({"normalize_dc": True} if normalize_dc else {}),
+        track_num=np.polymul(H.num, num),
+        track_den=np.polymul(H.den, den),
+    )
+    return HinfDesign(
+        inverse=inv,
+        grid_norm=t,
+        exact_norm=exact,
+        grid_points=int(w.size),
+        refinements=rounds,
+        status=status,
+        order=len(den) - 1,
+        minimal_order=_minimal_order(num, den),
+        dc_gain=dc,
+        normalized=normalize_dc,
+        options=opts,
+    )
+
+
+def hinf(
+    system: Any,
+    *,
+    delta: int = 3,
+    order: int = 13,
+    weight_order: int = 2,
+    bandwidth: float = 0.05,
+    effort: float = 0.01,
+    normalize_dc: bool = False,
+) -> FilterInverse:
+    """Method 10: the H-infinity model-matching inverse (see :func:`hinf_design`); ``kp = 0``."""
+    return hinf_design(
+        system,
+        delta=delta,
+        order=order,
+        weight_order=weight_order,
+        bandwidth=bandwidth,
+        effort=effort,
+        normalize_dc=normalize_dc,
+    ).inverse
+
+
+def classical_hinf(
+    system: Any,
+    *,
+    delta: int = 3,
+    weight_order: int = 2,
+    bandwidth: float = 0.05,
+    effort: float = 0.01,
+    rtol: float = 1e-4,
+) -> float:
+    """The optimal H-infinity level over all stable causal ``Q`` (SLICOT ``sb10dd``, bisection on gamma).
+
+    The generalized plant maps ``(y_d, r)`` to ``(W (z^-delta y_d - H r), eps r, y_d)``; the
+    controller from ``y_d`` to ``r`` is ``Q``.  ``effort`` must be positive (``D12`` full rank).
+    """
+    from slycot import sb10dd
+
+    H = as_system(system).require_stable()
+    if effort <= 0:
+        raise InverseError("the classical synthesis needs effort > 0 (D12 must have full column rank)")
+    a = float(np.exp(-bandwidth * np.pi))
+    hs = H.realization
+    nh, m, d = hs.order, int(weight_order), int(delta)
+    # W = ((1-a) z / (z - a))^m as a cascade of first-order sections, fed by e.
+    nw = m
+    n = nh + d + nw
+    A = np.zeros((n, n))
+    B = np.zeros((n, 2))  # columns: y_d, r
+    C = np.zeros((3, n))
+    D = np.zeros((3, 2))
+    A[:nh, :nh] = hs.A
+    B[:nh, 1] = hs.B[:, 0]
+    # delay line of y_d
+    for i in range(d):
+        if i == 0:
+            B[nh, 0] = 1.0
+        else:
+            A[nh + i, nh + i - 1] = 1.0
+    # e = z^-d y_d - H r  (H strictly proper: no feedthrough of r)
+    e_state = np.zeros(n)
+    e_direct = np.zeros(2)
+    if d > 0:
+        e_state[nh + d - 1] = 1.0
+    else:
+        e_direct[0] = 1.0
+    e_state[:nh] -= hs.C[0]
+    e_direct[1] -= hs.D
+    # each section: s+ = a s + (1-a) u_in ; out = a s + (1-a) u_in  (i.e. (1-a) z/(z-a))
+    u_state, u_direct = e_state, e_direct
+    for i in range(nw):
+        j = nh + d + i
+        A[j, :] += (1 - a) * u_state
+        A[j, j] += a
+        B[j, :] += (1 - a) * u_direct
+        out_state = (1 - a) * u_state.copy()
+        out_state[j] += a
+        out_direct = (1 - a) * u_direct
+        u_state, u_direct = out_state, out_direct
+    C[0], D[0] = u_state, u_direct
+    D[1, 1] = effort
+    D[2, 0] = 1.0
+
+    def feasible(g: float) -> bool:
+        try:
+            sb10dd(n, 2, 3, 1, 1, g, A, B, C, D)
+            return True
+        except Exception:  # SLICOT signals "no solution for this gamma" by an error code
+            return False
+
+    lo, hi = 0.0, 1.0
+    while not feasible(hi):
+        hi *= 2.0
+        if hi > 1e6:
+            raise InverseError("the classical H-infinity synthesis found no stabilizing solution")
+    while hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if feasible(mid) else (mid, hi)
+    return hi
+
+
+@dataclass(frozen=True, eq=False)
+class HinfSearch:
+    """The settle-aware choice among H-infinity designs (:func:`hinf_search`)."""
+
+    design: HinfDesign
+    ks: int
+    d: int | None
+    peak_r: float
+    tried: tuple[dict[str, Any], ...]
+
+
+def hinf_search(
+    system: Any,
+    trajectories: Any,
+    *,
+    order: int = 13,
+    normalize_dc: bool = False,
+    deltas: tuple[int, ...] = (2, 3, 4),
+    weight_orders: tuple[int, ...] = (1, 2, 3),
+    bandwidths: tuple[float, ...] = (0.05, 0.2),
+    effort: float = 0.01,
+    band: Any = None,
+) -> HinfSearch:
+    """Pick the H-infinity design with the lowest ``k_s`` over ``trajectories`` (ties: lower peak ``|r|``).
+
+    Designs whose output never settles (a DC gain far from one, left as designed) are kept in
+    ``tried`` with ``ks = None``.
+    """
+    from ..errors import OptseekError
+    from ..study import sweep
+
+    best, tried = None, []
+    for delta in deltas:
+        for m in weight_orders:
+            for bw in bandwidths:
+                entry: dict[str, Any] = {"delta": delta, "weight_order": m, "bandwidth": bw, "effort": effort}
+                try:
+                    des = hinf_design(
+                        system,
+                        delta=delta,
+                        weight_order=m,
+                        bandwidth=bw,
+                        effort=effort,
+                        order=order,
+                        normalize_dc=normalize_dc,
+                    )
+                    b = sweep(system, des.inverse, trajectories, band=band).best
+                except OptseekError as e:
+                    tried.append(entry | {"ks": None, "why": str(e)[:120]})
+                    continue
+                tried.append(entry | {"ks": b.ks, "d": b.d, "peak_r": b.peak_r, "exact_norm": des.exact_norm})
+                if best is None or (b.ks, b.peak_r) < (best[1].ks, best[1].peak_r):
+                    best = (des, b)
+    if best is None:
+        raise InverseError("no H-infinity design in the search settles; widen the search")
+    des, b = best
+    return HinfSearch(design=des, ks=b.ks, d=b.d, peak_r=b.peak_r, tried=tuple(tried))

@@ -1,0 +1,76 @@
+"""Method 10: the H-infinity model-matching inverse as an SOCP."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import optseek
+from optseek.errors import InverseError
+from optseek.inverses.hinf import GRID_RTOL, classical_hinf, hinf_design, hinf_search
+
+
+@pytest.fixture(scope="module")
+def searched(stw):
+    return hinf_search(stw.system, stw.trajectories())
+
+
+@pytest.fixture(scope="module")
+def searched_dc(stw):
+    return hinf_search(stw.system, stw.trajectories(), normalize_dc=True)
+
+
+def test_table_i_row(searched):
+    # Paper Table I: H-infinity model matching, 0.340 ms, kp = 0, order 13 (exact in samples).
+    d = searched.design
+    assert searched.ks == 5 and d.inverse.kp == 0 and d.order == 13
+    assert 1e3 * searched.ks * 68e-6 == pytest.approx(0.340, abs=1e-9)
+
+
+def test_dc_normalized_option_reaches_lower(searched, searched_dc):
+    assert searched_dc.design.normalized and searched_dc.ks <= searched.ks
+    assert searched_dc.peak_r > 0
+
+
+@pytest.mark.parametrize("kw", [{}, {"delta": 2, "weight_order": 1}, {"parametrization": "fir", "order": 30}])
+def test_exact_norm_against_grid(stw, kw):
+    d = hinf_design(stw.system, **kw)
+    assert d.exact_norm <= d.grid_norm * (1 + GRID_RTOL)  # the grid was refined until this holds
+    assert d.grid_norm <= d.exact_norm * (1 + 1e-6)  # a max over a grid cannot exceed the sup (solver tolerance)
+
+
+@pytest.mark.parametrize("kw", [{}, {"parametrization": "fir", "order": 20}])
+def test_design_is_stable_and_causal(stw, kw):
+    inv = hinf_design(stw.system, **kw).inverse
+    assert np.all(np.abs(np.roots(inv.den)) < 1.0)
+    assert len(inv.num) <= len(inv.den) and inv.kp == 0
+
+
+def test_convex_design_within_a_few_percent_of_classical_synthesis(stw):
+    g = classical_hinf(stw.system)
+    fir = hinf_design(stw.system, parametrization="fir", order=60)
+    # Stated margin: a 60-tap FIR reaches the optimal (full-order) level within 2%.
+    assert g <= fir.exact_norm * (1 + 1e-6) and fir.exact_norm <= 1.02 * g
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"bandwidth": 0.0}, "bandwidth"),
+        ({"bandwidth": 1.5}, "bandwidth"),
+        ({"delta": -1}, "delta"),
+        ({"effort": -1.0}, "effort"),
+        ({"order": 3}, "too low"),
+        ({"parametrization": "fir", "order": 3, "delta": 40}, "delta"),
+        ({"parametrization": "poles"}, "parametrization"),
+    ],
+)
+def test_ill_posed_designs_are_refused(stw, kw, match):
+    with pytest.raises(InverseError, match=match):
+        hinf_design(stw.system, **kw)
+
+
+def test_registered_like_the_other_methods(stw):
+    inv = optseek.inverses.METHODS["hinf"](stw.system)
+    res = optseek.simulate(stw.system, inv, optseek.bang_bang(1))
+    assert res.ks == 5 and inv.name == "hinf" and inv.method == 10
