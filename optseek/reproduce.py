@@ -285,21 +285,8 @@ def _hinf(pb: Problem) -> tuple[TableRow, dict[str, Any], Sweep]:
         "fir60_over_classical": long_fir.exact_norm / classical - 1.0,
         "order13_over_classical": d.exact_norm / classical - 1.0,
     }
-    s = sweep(H, d.inverse, fam, band=pb.band)
-    ref = pb.reference.get("table1", {}).get("hinf", {})
-    b = s.best
-    row = TableRow(
-        method="hinf",
-        label=s.method,
-        min_ts_ms=b.ts_ms,
-        min_ks=b.ks,
-        d=b.d,
-        kp=s.kp,
-        order=s.order,
-        peak_r=b.peak_r,
-        paper_ts_ms=ref.get("ts_ms"),
-        paper_kp=ref.get("kp"),
-    )
+    s = found.sweep
+    row = _row("hinf", s, pb)
     return row, info, s
 
 

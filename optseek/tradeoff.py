@@ -186,7 +186,7 @@ def settle_tradeoff(
                 found = hinf_search(H, fam, normalize_dc=normalize, band=band)
             except OptseekError:
                 continue
-            b = sweep(H, found.design.inverse, fam, band=band).best
+            b = found.sweep.best
             points.append(TradeoffPoint("hinf" + ("(dc=1)" if normalize else ""), b.ks, b.peak_r, b.r_dev_l2))
     for ell in (H.order, H.order + 2):
         t = min_energy_transfer(H, ell, band=band)

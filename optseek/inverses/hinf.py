@@ -466,6 +466,7 @@ class HinfSearch:
     d: int | None
     peak_r: float
     tried: tuple[dict[str, Any], ...]
+    sweep: Any = None  # the chosen design's Sweep over the trajectories
 
 
 def hinf_search(
@@ -503,14 +504,16 @@ def hinf_search(
                         order=order,
                         normalize_dc=normalize_dc,
                     )
-                    b = sweep(system, des.inverse, trajectories, band=band).best
+                    sw = sweep(system, des.inverse, trajectories, band=band)
+                    b = sw.best
                 except OptseekError as e:
                     tried.append(entry | {"ks": None, "why": str(e)[:120]})
                     continue
                 tried.append(entry | {"ks": b.ks, "d": b.d, "peak_r": b.peak_r, "exact_norm": des.exact_norm})
-                if best is None or (b.ks, b.peak_r) < (best[1].ks, best[1].peak_r):
-                    best = (des, b)
+                if best is None or (b.ks, b.peak_r) < (best[1].best.ks, best[1].best.peak_r):
+                    best = (des, sw)
     if best is None:
         raise InverseError("no H-infinity design in the search settles; widen the search")
-    des, b = best
-    return HinfSearch(design=des, ks=b.ks, d=b.d, peak_r=b.peak_r, tried=tuple(tried))
+    des, sw = best
+    b = sw.best
+    return HinfSearch(design=des, ks=b.ks, d=b.d, peak_r=b.peak_r, tried=tuple(tried), sweep=sw)
