@@ -14,10 +14,11 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
-## make test: set everything up, lint, and run the test suite (CI runs this).
+## make test: set everything up, lint, type-check and run the test suite (CI runs this).
 test: $(STAMP)
 	$(BIN)/ruff check optseek tests
 	$(BIN)/ruff format --check optseek tests
+	$(BIN)/mypy optseek
 	$(BIN)/python -m pytest -q
 
 ## make reproduce: set everything up and reproduce Table I and the figures into figures/.

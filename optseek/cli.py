@@ -19,13 +19,15 @@ from typing import Any
 
 from . import __version__
 from .errors import OptseekError, UnboundedInputWarning
-from .inverses import METHODS
+from .inverses import METHODS, Inverse
 from .inverses.exact import DEFAULT_GAMMA
+from .loops import Loop
 from .problem import list_problems, load_problem
 from .programs.backends import BACKENDS
 from .programs.spec import OBJECTIVES
 from .settle import Band
 from .study import sweep
+from .systems import System
 from .trajectories import bang_bang
 
 __all__ = ["build_parser", "main"]
@@ -184,6 +186,7 @@ def _method_kwargs(args: argparse.Namespace) -> dict[str, Any]:
 def _cmd_inverse(args: argparse.Namespace) -> int:
     pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
     kw = _method_kwargs(args)
+    target: System | Loop
     if args.architecture == "ffcli":
         target, inverted = pb.system, pb.system
     else:
@@ -195,6 +198,7 @@ def _cmd_inverse(args: argparse.Namespace) -> int:
         target, inverted = pb.loop, pb.loop.plant
     fam = [bang_bang(args.d, final=pb.band.target)] if args.d else pb.trajectories()
     extra: dict[str, Any] = {}
+    inv: Inverse
     if args.method == "hinf":
         from .inverses.hinf import hinf_design, hinf_search
 
@@ -278,7 +282,7 @@ def _cmd_min_ks(args: argparse.Namespace) -> int:
     if res.ks is None:
         print(f"{pb.name}: no input settles within the horizon M = {res.spec.horizon} ({res.status})")
     else:
-        print(f"{pb.name}: minimum ks = {res.ks} samples ({1e3 * res.ts:.3f} ms), status {res.status}")
+        print(f"{pb.name}: minimum ks = {res.ks} samples ({1e3 * res.ks * pb.dt:.3f} ms), status {res.status}")
         print(
             f"  input: peak |r| = {res.peak_r:.4g}, r_ss = {res.r_final:.4g}, objective {args.objective}"
             + (f" = {res.objective_value:.6g}" if res.objective_value is not None else "")

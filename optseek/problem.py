@@ -143,7 +143,8 @@ def _build_loop(spec: dict[str, Any], where: str) -> Loop:
     if builder != "ieej_hdd":
         raise ProblemFileError(f"{where}: [loop] builder must be 'ieej_hdd', got {builder!r}")
     try:
-        plant = HDDPlantParams(**{k: tuple(v) if isinstance(v, list) else v for k, v in spec.get("plant", {}).items()})
+        plant_kw: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in spec.get("plant", {}).items()}
+        plant = HDDPlantParams(**plant_kw)
         comp = CompensatorParams(**spec.get("compensator", {}))
     except TypeError as e:
         raise ProblemFileError(f"{where}: unknown parameter in [loop] ({e})") from None

@@ -363,7 +363,7 @@ def write_figures(rep: Reproduction, directory: str | Path) -> list[Path]:
 
     fig, ax = plt.subplots(figsize=(5.5, 4))
     for rows, lab in ((rep.truncated, "truncated preactuation"), (rep.taylor, "Taylor series")):
-        ax.plot([r.kp * dt_ms for r in rows], [r.min_ts_ms for r in rows], marker="o", label=lab)
+        ax.plot([(r.kp or 0) * dt_ms for r in rows], [r.min_ts_ms for r in rows], marker="o", label=lab)
     for r in rep.rows:
         if r.kp is not None:
             ax.plot(r.kp * dt_ms, r.min_ts_ms, "x", ms=9, label=r.method)

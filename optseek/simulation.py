@@ -149,7 +149,7 @@ def _model(target: System | Loop, architecture: str):
 def _same(a: System, b: System) -> bool:
     if a is b:
         return True
-    return (
+    return bool(
         a.num.shape == b.num.shape
         and a.den.shape == b.den.shape
         and np.allclose(a.num, b.num, rtol=1e-9, atol=0)
@@ -281,9 +281,9 @@ def simulate(
         if in_gap > ROUTE_RTOL * scale:
             raise VerificationError(f"{inverse.label}: loop inputs differ by {in_gap:.3g} between routes")
         y_a, x_loop = _run_ss(m, a)
-        y_b = filter_tf(*t_tf, b.r)
+        y_b = filter_tf(t_tf[0], t_tf[1], b.r)
         if ps_tf is not None:
-            y_b = y_b + filter_tf(*ps_tf, b.u_ff)
+            y_b = y_b + filter_tf(ps_tf[0], ps_tf[1], b.u_ff)
         gap = float(np.max(np.abs(y_a - y_b)))
         if gap > ROUTE_RTOL * scale:
             raise VerificationError(

@@ -15,6 +15,7 @@ from types import MappingProxyType
 from typing import Any, Literal
 
 import numpy as np
+import numpy.typing as npt
 
 from ..lti import StateSpace, filter_tf, realize, simulate_ss
 from ..signals import LoopInput, constant_generator, stack_generators
@@ -108,12 +109,14 @@ class Inverse:
 
 
 def filter_from_bn_inverse(
-    f: Factorization, n_tilde: np.ndarray, d_tilde: np.ndarray, kp: int
+    f: Factorization, n_tilde: npt.ArrayLike, d_tilde: npt.ArrayLike, kp: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Eq. (13): ``H^-1 = A_CL Btilde_n^-1 / (z^kp B_mCL)`` and eq. (16): ``B_n Btilde_n^-1 / z^kp``.
 
     ``Btilde_n^-1 = n_tilde / d_tilde``.  Returns ``(num, den, track_num, track_den)``.
     """
+    n_tilde = np.asarray(n_tilde, dtype=float)
+    d_tilde = np.asarray(d_tilde, dtype=float)
     zkp = np.concatenate([[1.0], np.zeros(kp)])
     num = np.polymul(f.a, n_tilde)
     den = np.polymul(zkp, np.polymul(f.bm_with_gain, d_tilde))

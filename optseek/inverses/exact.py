@@ -211,7 +211,7 @@ class PreloadedInverse(Inverse):
             cols.append(ss.A @ cols[-1])
         L = np.column_stack(cols[::-1])  # [A^{n-1}B ... AB B], eq. (46) with l = n
         r, *_ = np.linalg.lstsq(L, x_target, rcond=None)
-        if np.linalg.norm(L @ r - x_target) > 1e-8 * max(1.0, np.linalg.norm(x_target)):
+        if float(np.linalg.norm(L @ r - x_target)) > 1e-8 * max(1.0, float(np.linalg.norm(x_target))):
             raise InverseError("the loop is not controllable enough to preload x(k0) in n samples")
         return r
 

@@ -117,15 +117,15 @@ def _basis(system: System, parametrization: str, order: int):
     if parametrization == "fir":
         L = order + 1
 
-        def maps(z: np.ndarray):
+        def fir_maps(z: np.ndarray):
             Phi = z[:, None] ** (-np.arange(L)[None, :])
             Hz = np.polyval(system.num, z) / np.polyval(system.den, z)
             return Hz[:, None] * Phi, Phi
 
-        def filt(c: np.ndarray):
+        def fir_filter(c: np.ndarray):
             return c.copy(), np.concatenate([[1.0], np.zeros(L - 1)])
 
-        return L, maps, filt
+        return L, fir_maps, fir_filter
     if parametrization != "fixed_denominator":
         raise InverseError(f"parametrization must be 'fixed_denominator' or 'fir', got {parametrization!r}")
     k = order - (len(f.bm) - 1)

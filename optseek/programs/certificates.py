@@ -197,6 +197,7 @@ def check_multipliers(
         rad = np.inf if res_l == 0.0 and margin_l > 0 else (margin_l / res_l if margin_l > 0 else 0.0)
         if best is None or rad > best[0]:
             best = (rad, phi_l, res_l)
+    assert best is not None
     radius, phi, res = best
     need = r_max if r_max is not None else MIN_RADIUS * max(1.0, abs(spec.r_ss))
     return InfeasibilityCertificate(
@@ -225,9 +226,9 @@ def certificate_from_ray(
     """Reduce a solver's row ray to condensed multipliers and check it (both signs are tried)."""
     spec, L = program.spec, program.layout
     M = spec.horizon
-    mu = [ray[b : b + M] for b in L["band"]]
-    v = ray[L["slew"] : L["slew"] + M + 1] if slew_max is not None else None
-    lam = [ray[t : t + p.realization.order] for t, p in zip(L["term"], spec.plants, strict=True)]
+    mu = [ray[b : b + M] for b in L.band]
+    v = ray[L.slew : L.slew + M + 1] if slew_max is not None else None
+    lam = [ray[t : t + p.realization.order] for t, p in zip(L.term, spec.plants, strict=True)]
     return best_of_signs(spec, ks, band, r_max, slew_max, (mu, v, lam), data)
 
 

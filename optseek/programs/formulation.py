@@ -24,6 +24,20 @@ __all__ = ["BAND_SHRINK", "SparseProgram"]
 BAND_SHRINK = 1e-6
 
 
+@dataclass(frozen=True)
+class Layout:
+    """Where each variable block and row block of a :class:`SparseProgram` starts."""
+
+    ncol: int
+    nrow: int
+    xcols: tuple[int, ...]  # first state column of each plant
+    dyn: tuple[int, ...]  # first dynamics row of each plant
+    term: tuple[int, ...]  # first rest (x(M) = x_ss) row of each plant
+    band: tuple[int, ...]  # first band row of each plant
+    slew: int  # first slew row
+    peak: int  # first peak row
+
+
 @dataclass(frozen=True, eq=False)
 class SparseProgram:
     """Rows ``lo <= A z <= hi`` and column bounds for one :class:`ProgramSpec`.
@@ -35,7 +49,7 @@ class SparseProgram:
     spec: ProgramSpec
 
     @cached_property
-    def layout(self) -> dict[str, object]:
+    def layout(self) -> Layout:
         """Index ranges of variables and row blocks."""
         s = self.spec
         M = s.horizon
@@ -57,16 +71,16 @@ class SparseProgram:
         peak = row
         if s.objective == "peak":
             row += 2 * M
-        return {
-            "ncol": col,
-            "nrow": row,
-            "xcols": xcols,
-            "dyn": dyn,
-            "term": term,
-            "band": band,
-            "slew": slew,
-            "peak": peak,
-        }
+        return Layout(
+            ncol=col,
+            nrow=row,
+            xcols=tuple(xcols),
+            dyn=tuple(dyn),
+            term=tuple(term),
+            band=tuple(band),
+            slew=slew,
+            peak=peak,
+        )
 
     @cached_property
     def matrix(self) -> sp.csc_matrix:
@@ -83,31 +97,31 @@ class SparseProgram:
         for i, p in enumerate(s.plants):
             ss = p.realization
             n, A, B, C, D = ss.order, ss.A, ss.B[:, 0], ss.C[0], ss.D
-            x0, d0, b0 = L["xcols"][i], L["dyn"][i], L["band"][i]
+            x0, d0, b0 = L.xcols[i], L.dyn[i], L.band[i]
             for k in range(M):  # x_{k+1} - A x_k - B r_k = 0
                 rr = d0 + k * n + np.arange(n)
                 put(rr, x0 + k * n + np.arange(n), np.ones(n))
                 if k > 0:
                     put(np.repeat(rr, n), np.tile(x0 + (k - 1) * n + np.arange(n), n), -A)
                 put(rr, np.full(n, k), -B)
-            put(L["term"][i] + np.arange(n), x0 + (M - 1) * n + np.arange(n), np.ones(n))
+            put(L.term[i] + np.arange(n), x0 + (M - 1) * n + np.arange(n), np.ones(n))
             for k in range(M):  # y_k = C x_k + D r_k
                 if k > 0:
                     put(np.full(n, b0 + k), x0 + (k - 1) * n + np.arange(n), C)
                 if D != 0.0:
                     put(np.array([b0 + k]), np.array([k]), np.array([D]))
-        sl = L["slew"]
+        sl = L.slew
         put(sl + np.arange(M), np.arange(M), np.ones(M))  # r_k - r_{k-1}, r_{-1} = 0
         put(sl + 1 + np.arange(M - 1), np.arange(M - 1), -np.ones(M - 1))
         put(np.array([sl + M]), np.array([M - 1]), np.array([-1.0]))  # r_ss - r_{M-1}
         if s.objective == "peak":
-            pk, t = L["peak"], M
+            pk, t = L.peak, M
             put(pk + np.arange(M), np.arange(M), np.ones(M))  # t + r_k >= 0
             put(pk + np.arange(M), np.full(M, t), np.ones(M))
             put(pk + M + np.arange(M), np.arange(M), -np.ones(M))  # t - r_k >= 0
             put(pk + M + np.arange(M), np.full(M, t), np.ones(M))
         return sp.csc_matrix(
-            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(L["nrow"], L["ncol"])
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(L.nrow, L.ncol)
         )
 
     @cached_property
@@ -129,31 +143,31 @@ class SparseProgram:
         """``(row_lo, row_hi, col_lo, col_hi)`` for settling by ``ks`` in ``band``."""
         s, L = self.spec, self.layout
         M = s.horizon
-        lo = np.full(L["nrow"], -np.inf)
-        hi = np.full(L["nrow"], np.inf)
+        lo = np.full(L.nrow, -np.inf)
+        hi = np.full(L.nrow, np.inf)
         eps = shrink * (band.below + band.above)
         for i, p in enumerate(s.plants):
             n = p.realization.order
-            d0 = L["dyn"][i]
+            d0 = L.dyn[i]
             lo[d0 : d0 + n * M] = 0.0
             hi[d0 : d0 + n * M] = 0.0
-            t0 = L["term"][i]
+            t0 = L.term[i]
             lo[t0 : t0 + n] = self.x_ss[i]
             hi[t0 : t0 + n] = self.x_ss[i]
-            b0 = L["band"][i]
+            b0 = L.band[i]
             lo[b0 + ks : b0 + M] = band.target - band.below + eps
             hi[b0 + ks : b0 + M] = band.target + band.above - eps
         if slew_max is not None:
-            sl = L["slew"]
+            sl = L.slew
             lo[sl : sl + M + 1] = -slew_max
             hi[sl : sl + M + 1] = slew_max
             lo[sl + M] -= s.r_ss
             hi[sl + M] -= s.r_ss
         if s.objective == "peak":
-            pk = L["peak"]
+            pk = L.peak
             lo[pk : pk + 2 * M] = 0.0
-        col_lo = np.full(L["ncol"], -np.inf)
-        col_hi = np.full(L["ncol"], np.inf)
+        col_lo = np.full(L.ncol, -np.inf)
+        col_hi = np.full(L.ncol, np.inf)
         if r_max is not None:
             col_lo[:M] = -r_max  # not shrunk: r_max = r_ss is a common, feasible choice
             col_hi[:M] = r_max
@@ -164,7 +178,7 @@ class SparseProgram:
     def objective(self) -> tuple[sp.csc_matrix | None, np.ndarray]:
         """``(P, q)`` of ``0.5 z'Pz + q'z`` (``P`` is ``None`` for an LP)."""
         s, L = self.spec, self.layout
-        M, N = s.horizon, L["ncol"]
+        M, N = s.horizon, L.ncol
         q = np.zeros(N)
         if s.objective == "feasibility":
             return None, q

@@ -429,7 +429,7 @@ def _incumbent(system: System, band: Band, r_max: float | None) -> dict[str, Any
     from .. import inverses as inv
     from ..trajectories import bang_bang
 
-    best = None
+    best: dict[str, Any] | None = None
     for name in ("zero_order", "zmetc", "x0_zero", "zpetc"):
         try:
             i = inv.METHODS[name](system)
@@ -439,7 +439,7 @@ def _incumbent(system: System, band: Band, r_max: float | None) -> dict[str, Any
             res = simulate(system, i, bang_bang(d, final=band.target), band=band)
             if r_max is not None and res.peak_r > r_max:
                 continue
-            if best is None or res.ks < best["ks"]:
+            if best is None or res.ks < int(best["ks"]):
                 best = {"method": name, "d": d, "ks": res.ks, "peak_r": res.peak_r, "kp": i.kp}
     return best
 

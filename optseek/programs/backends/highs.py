@@ -83,7 +83,7 @@ class HighsBackend(Backend):
         """One warm-started re-solve after a bound update."""
         lo, hi, clo, chi = self.program.bounds(ks, band, r_max, slew_max)
         h = self.h
-        h.changeRowsBounds(self._rows.size, self._rows, self._inf_of(lo), self._inf_of(hi))
+        h.changeRowsBounds(self._rows.size, self._rows, self._inf_of(lo), self._inf_of(hi))  # type: ignore[attr-defined]
         h.changeColsBounds(self._cols.size, self._cols, self._inf_of(clo), self._inf_of(chi))
         h.run()
         st = h.getModelStatus()
@@ -97,7 +97,7 @@ class HighsBackend(Backend):
                 objective=float(h.getInfo().objective_function_value),
             )
         if st == highspy.HighsModelStatus.kInfeasible:
-            _, has_ray, ray = h.getDualRay()
+            _, has_ray, ray = h.getDualRay()  # type: ignore[attr-defined]
             return ProbeAnswer("infeasible", name, ray=np.asarray(ray).copy() if has_ray else None)
         return ProbeAnswer("unknown", name)
 
