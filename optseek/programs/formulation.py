@@ -24,6 +24,12 @@ __all__ = ["BAND_SHRINK", "SparseProgram"]
 BAND_SHRINK = 1e-6
 
 
+def row_kinds(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Masks of equality rows (``lo == hi``), finite upper sides and finite lower sides of ``lo <= A z <= hi``."""
+    eq = np.isfinite(lo) & (lo == hi)
+    return eq, np.isfinite(hi) & ~eq, np.isfinite(lo) & ~eq
+
+
 @dataclass(frozen=True)
 class Layout:
     """Where each variable block and row block of a :class:`SparseProgram` starts."""

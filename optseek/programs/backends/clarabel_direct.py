@@ -15,6 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ...settle import Band
+from ..formulation import row_kinds
 from .base import Backend, ProbeAnswer
 
 __all__ = ["ClarabelBackend"]
@@ -39,9 +40,7 @@ class ClarabelBackend(Backend):
         n = A.shape[1]
         rows = sp.vstack([A, sp.identity(n, format="csr")]).tocsr()
         lo_all, hi_all = np.concatenate([lo, clo]), np.concatenate([hi, chi])
-        eq = np.isfinite(lo_all) & (lo_all == hi_all)
-        up = np.isfinite(hi_all) & ~eq
-        dn = np.isfinite(lo_all) & ~eq
+        eq, up, dn = row_kinds(lo_all, hi_all)
         Acone = sp.vstack([rows[eq], rows[up], -rows[dn]]).tocsc()
         b = np.concatenate([lo_all[eq], hi_all[up], -lo_all[dn]])
         cones = [clarabel.ZeroConeT(int(eq.sum())), clarabel.NonnegativeConeT(int(up.sum() + dn.sum()))]

@@ -15,6 +15,7 @@ import cvxpy as cp
 import numpy as np
 
 from ...settle import Band
+from ..formulation import row_kinds
 from .base import Backend, ProbeAnswer
 
 __all__ = ["CvxpyClarabel", "CvxpyClarabelMatrix", "CvxpyOSQP"]
@@ -98,8 +99,7 @@ class CvxpyClarabelMatrix(Backend):
         A = prog.matrix.tocsr()
         lo, hi, clo, chi = prog.bounds(ks, band, r_max, slew_max)
         z = cp.Variable(A.shape[1])
-        eq = np.isfinite(lo) & (lo == hi)
-        up, dn = np.isfinite(hi) & ~eq, np.isfinite(lo) & ~eq
+        eq, up, dn = row_kinds(lo, hi)
         cons = [A[eq] @ z == lo[eq], A[up] @ z <= hi[up], A[dn] @ z >= lo[dn]]
         fu, fl = np.isfinite(chi), np.isfinite(clo)
         if fu.any():
