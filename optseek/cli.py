@@ -3,16 +3,17 @@
 ``optseek inverse METHOD --problem NAME|PATH`` evaluates one inversion method
 over a problem's trajectory family; ``optseek reproduce`` prints the paper's
 Table I and writes its figures; ``optseek problems`` lists shipped problems.
-Results go to standard output (``--json`` for machines); messages go to
-standard error.  Exit status: 0 success, 1 an optseek error (bad input,
-verification failure), 2 a usage error.
+Results go to standard output (``--json`` for machines, strict JSON);
+messages go to standard error.  Exit status: 0 success, 1 an optseek error
+(bad input, verification failure, an unproved bound), 2 a usage error,
+3 an internal error (a bug: please report it).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
+import traceback
 import warnings
 from collections.abc import Sequence
 from typing import Any
@@ -21,16 +22,22 @@ from . import __version__
 from .errors import OptseekError, UnboundedInputWarning
 from .inverses import METHODS, Inverse
 from .inverses.exact import DEFAULT_GAMMA
+from .jsonio import dumps
 from .loops import Loop
 from .problem import list_problems, load_problem
-from .programs.backends import BACKENDS
+from .programs.backends import BACKENDS, DEFAULT_TIME_LIMIT
 from .programs.spec import OBJECTIVES
 from .settle import Band
+from .simulation import MAX_WINDOW
 from .study import sweep
 from .systems import System
 from .trajectories import bang_bang
 
-__all__ = ["build_parser", "main"]
+__all__ = ["EXIT_ERROR", "EXIT_INTERNAL", "EXIT_OK", "EXIT_USAGE", "build_parser", "main"]
+
+EXIT_OK, EXIT_ERROR, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
+#: Where to report an internal error.
+REPORT = "please report it with the command line and this message to the optseek maintainers"
 
 
 def _nonneg_int(text: str) -> int:
@@ -58,6 +65,21 @@ def _pos_int(text: str) -> int:
     if v < 1:
         raise argparse.ArgumentTypeError("expected a positive integer")
     return v
+
+
+def _gain_list(text: str) -> list[float]:
+    if text.strip().lower() in ("", "none", "off"):
+        return []
+    try:
+        vals = [float(t) for t in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers like 0.001,0.01, got {text!r}") from None
+    if not all(-1 < v < float("inf") for v in vals):
+        raise argparse.ArgumentTypeError(f"gain changes must be finite and > -1, got {text!r}")
+    out = []
+    for v in vals:  # each magnitude is tried both ways
+        out += [-abs(v), abs(v)] if v != 0 else [0.0]
+    return sorted(set(out))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -101,6 +123,13 @@ def build_parser() -> argparse.ArgumentParser:
         default="ffcli",
         help="feedforward architecture (ffpi/ffmpi need a problem with a [loop])",
     )
+    q.add_argument(
+        "--max-window",
+        type=_pos_int,
+        default=MAX_WINDOW,
+        metavar="SAMPLES",
+        help=f"longest window for proving a tail (default {MAX_WINDOW})",
+    )
 
     r = sub.add_parser(
         "reproduce",
@@ -132,8 +161,41 @@ def build_parser() -> argparse.ArgumentParser:
         default="feasibility",
         help="what to minimize at the minimum k_s (default feasibility)",
     )
-    m.add_argument("--horizon", type=_pos_int, help="free input samples M (default 100)")
-    m.add_argument("--solver", choices=sorted(BACKENDS), help="primary solver (default: daqp for M <= 200, else highs)")
+    m.add_argument("--horizon", type=_pos_int, help="free input samples M (default 100, doubled up to 400 if needed)")
+    m.add_argument(
+        "--solver",
+        choices=sorted(BACKENDS),
+        help="primary solver (default: daqp for M <= 200, else highs, else clarabel)",
+    )
+    m.add_argument(
+        "--time-limit",
+        type=_pos_float,
+        default=DEFAULT_TIME_LIMIT,
+        metavar="SECONDS",
+        help=f"limit of each solver call; past it the fallback decides (default {DEFAULT_TIME_LIMIT:g})",
+    )
+    m.add_argument("--no-incumbent", action="store_true", help="do not seed the search with the closed-form inverses")
+    m.add_argument(
+        "--max-window",
+        type=_pos_int,
+        default=MAX_WINDOW,
+        metavar="SAMPLES",
+        help=f"longest window for proving a tail (default {MAX_WINDOW})",
+    )
+    m.add_argument(
+        "--band-margin",
+        type=float,
+        default=0.0,
+        metavar="FRACTION",
+        help="solve with each band half-width tightened by this fraction, verify on the real band (default 0)",
+    )
+    m.add_argument(
+        "--sensitivity",
+        type=_gain_list,
+        default="0.001,0.01",
+        metavar="GAINS",
+        help="relative loop-gain changes to re-simulate the input at, each both ways (default 0.001,0.01; off)",
+    )
 
     t = sub.add_parser(
         "tradeoff",
@@ -212,7 +274,7 @@ def _cmd_inverse(args: argparse.Namespace) -> int:
         extra["hinf"] = design.to_dict()
     else:
         inv = METHODS[args.method](inverted, **kw)
-    s = sweep(target, inv, fam, band=pb.band, architecture=args.architecture)
+    s = sweep(target, inv, fam, band=pb.band, architecture=args.architecture, max_window=args.max_window)
     out = (
         s.to_dict()
         | {
@@ -224,7 +286,7 @@ def _cmd_inverse(args: argparse.Namespace) -> int:
         | extra
     )
     if args.json:
-        print(json.dumps(out, indent=2))
+        print(dumps(out))
         return 0
     b = out["best"]
     kp = "inf" if s.kp is None else s.kp
@@ -249,7 +311,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
     rep = reproduce(pb, gamma=args.gamma, architectures=not args.no_architectures)
     if args.json:
-        print(json.dumps(rep.to_dict(), indent=2))
+        print(dumps(rep.to_dict()))
     else:
         print(rep.format_table())
     if args.plots:
@@ -274,11 +336,26 @@ def _cmd_min_ks(args: argparse.Namespace) -> int:
         horizon=args.horizon,
         objective=args.objective,
         solver=args.solver,
+        time_limit=args.time_limit,
+        incumbent=not args.no_incumbent,
+        max_window=args.max_window,
+        band_margin=args.band_margin,
+        sensitivity_gains=args.sensitivity,
     )
     out = res.to_dict() | {"problem": pb.name, "dt": pb.dt}
+    code = EXIT_OK if res.status != "unverified" else EXIT_ERROR
+    if res.fragile:
+        worst = ", ".join(f"{s.gain_change:+.2%}: {s.ks if s.ks is not None else 'never'}" for s in res.sensitivity)
+        print(
+            f"optseek: warning: the optimum is fragile: ks = {res.ks} nominally, but with the loop gain changed by "
+            f"{worst}; try --objective energy or --band-margin 0.2",
+            file=sys.stderr,
+        )
+    if res.hint:
+        print(f"optseek: hint: {res.hint}", file=sys.stderr)
     if args.json:
-        print(json.dumps(out, indent=2))
-        return 0
+        print(dumps(out))
+        return code
     if res.ks is None:
         print(f"{pb.name}: no input settles within the horizon M = {res.spec.horizon} ({res.status})")
     else:
@@ -289,6 +366,11 @@ def _cmd_min_ks(args: argparse.Namespace) -> int:
             + ("" if res.objective_status in ("none", "optimal") else f" ({res.objective_status})")
         )
         print(f"  re-simulated (two routes): ks = {max(s.ks for s in res.seeks)}")
+        if res.sensitivity:
+            print(
+                "  nearby loop gains: "
+                + ", ".join(f"{s.gain_change:+.2%} -> {s.ks if s.ks is not None else 'never'}" for s in res.sensitivity)
+            )
     if res.note:
         print(f"  note: {res.note}")
     if res.certificate is not None:
@@ -297,7 +379,7 @@ def _cmd_min_ks(args: argparse.Namespace) -> int:
     print(
         "  probes: " + ", ".join(f"{p.ks}:{p.verdict}" for p in res.probes) + f"; {1e3 * res.timings['total_s']:.1f} ms"
     )
-    return 0 if res.status != "unverified" else 1
+    return code
 
 
 def _cmd_tradeoff(args: argparse.Namespace) -> int:
@@ -317,7 +399,7 @@ def _cmd_tradeoff(args: argparse.Namespace) -> int:
         plt.close(axes[0].figure)
         print(f"optseek: wrote {args.plot}", file=sys.stderr)
     if args.json:
-        print(json.dumps(tr.to_dict(), indent=2))
+        print(dumps(tr.to_dict()))
         return 0
     print(f"{pb.name}: frontier from ks = {tr.min_ks} (horizon M = {tr.horizon})")
     print(f"{'ks':>4}{'ts [ms]':>9}{'min peak|r|':>13}{'min ||r-r_ss||':>16}")
@@ -338,11 +420,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     results = run_benchmark(horizons, runs=5 if args.quick else 21)
     sweep_out = verdict_sweep()
     if args.json:
-        print(
-            json.dumps(
-                {"machine": machine(), "results": [r.to_dict() for r in results], "verdicts": sweep_out}, indent=2
-            )
-        )
+        print(dumps({"machine": machine(), "results": [r.to_dict() for r in results], "verdicts": sweep_out}))
         return 0
     print(f"min-ks search, STW model, |r| <= 2 ({machine()})")
     print("fast: compiled once, verified, certified; naive: cvxpy+Clarabel rebuilt per probe, unverified")
@@ -390,9 +468,22 @@ def main(argv: Sequence[str] | None = None) -> int:
             return handlers[args.command](args)
         except OptseekError as e:
             print(f"optseek: error: {e}", file=sys.stderr)
-            return 1
+            return EXIT_ERROR
         except BrokenPipeError:  # e.g. `optseek ... | head`
-            return 0
+            return EXIT_OK
+        except KeyboardInterrupt:
+            print("optseek: interrupted", file=sys.stderr)
+            return 130
+        except MemoryError:
+            print("optseek: error: out of memory; lower --horizon, --max-window or the problem size", file=sys.stderr)
+            return EXIT_ERROR
+        except Exception as e:  # a bug: no traceback for the user, but everything needed to report it
+            where = traceback.extract_tb(e.__traceback__)[-1]
+            print(
+                f"optseek: internal error: {type(e).__name__}: {e} (at {where.filename}:{where.lineno}); {REPORT}",
+                file=sys.stderr,
+            )
+            return EXIT_INTERNAL
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -9,16 +9,21 @@ errors also derive from :class:`ValueError` so that generic callers that catch
 from __future__ import annotations
 
 __all__ = [
+    "BandError",
     "ContinuousTimeError",
     "ImproperSystemError",
+    "InputError",
     "InvalidSystemError",
     "InverseError",
+    "LimitError",
     "NonFiniteError",
     "NotSISOError",
     "OptseekError",
     "ProblemFileError",
+    "ProgramError",
     "SettleError",
     "SettleNotCertifiedError",
+    "SolverNotFound",
     "TrajectoryError",
     "UnboundedInputWarning",
     "UnitCircleZeroError",
@@ -31,7 +36,11 @@ class OptseekError(Exception):
     """Base class of every error optseek raises deliberately."""
 
 
-class InvalidSystemError(OptseekError, ValueError):
+class InputError(OptseekError, ValueError):
+    """A parameter given to optseek is invalid; the message names it and what to change."""
+
+
+class InvalidSystemError(InputError):
     """A system given to optseek cannot be used as it is."""
 
 
@@ -59,16 +68,32 @@ class UnitCircleZeroError(InvalidSystemError):
     """A zero lies on the unit circle, so the exact inverse has a marginal pole."""
 
 
-class ProblemFileError(OptseekError, ValueError):
+class ProblemFileError(InputError):
     """A problem definition (TOML) is missing, unreadable or incomplete."""
 
 
-class TrajectoryError(OptseekError, ValueError):
+class TrajectoryError(InputError):
     """A desired-output trajectory is not a valid rest-to-rest motion."""
 
 
-class InverseError(OptseekError, ValueError):
+class InverseError(InputError):
     """An inversion method cannot be applied with the given options."""
+
+
+class BandError(InputError):
+    """A settle band is empty, negative, or contains the starting position (nothing to settle)."""
+
+
+class ProgramError(InputError):
+    """A settle program was specified with bad options."""
+
+
+class SolverNotFound(ProgramError):
+    """The requested solver is unknown, not installed, or cannot take this program."""
+
+
+class LimitError(InputError):
+    """A request exceeds a stated cap (memory, window, order, duration); the message names the flag."""
 
 
 class SettleError(OptseekError):

@@ -100,6 +100,10 @@ def list_problems() -> list[str]:
 
 
 def _read(name_or_path: str | Path) -> tuple[dict[str, Any], Path | None]:
+    if not isinstance(name_or_path, (str, Path)) or not str(name_or_path):
+        raise ProblemFileError(
+            f"a problem is a shipped name ({', '.join(list_problems())}) or a .toml path, got {name_or_path!r}"
+        )
     p = Path(name_or_path)
     if p.suffix == ".toml" or p.exists():
         if not p.is_file():
@@ -108,6 +112,8 @@ def _read(name_or_path: str | Path) -> tuple[dict[str, Any], Path | None]:
             return tomllib.loads(p.read_text()), p
         except tomllib.TOMLDecodeError as e:
             raise ProblemFileError(f"{p}: not valid TOML ({e})") from None
+        except (OSError, UnicodeDecodeError) as e:
+            raise ProblemFileError(f"{p}: cannot be read ({e})") from None
     res = resources.files("optseek.problems") / f"{name_or_path}.toml"
     if not res.is_file():
         raise ProblemFileError(
@@ -146,8 +152,8 @@ def _build_loop(spec: dict[str, Any], where: str) -> Loop:
         plant_kw: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in spec.get("plant", {}).items()}
         plant = HDDPlantParams(**plant_kw)
         comp = CompensatorParams(**spec.get("compensator", {}))
-    except TypeError as e:
-        raise ProblemFileError(f"{where}: unknown parameter in [loop] ({e})") from None
+    except (TypeError, AttributeError) as e:
+        raise ProblemFileError(f"{where}: unknown or malformed parameter in [loop] ({e})") from None
     return hdd_loop(plant, comp)
 
 

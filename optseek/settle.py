@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import SettleError
+from .errors import BandError, SettleError
 
 __all__ = ["BAND_ATOL", "Band", "TailCertificate", "certify_tail", "first_change", "settle_sample"]
 
@@ -27,6 +27,16 @@ class Band:
     """The settle band ``[target - below, target + above]``.
 
     The paper's band is ``Band.fraction(0.05)``: +/-5% of a one-track step.
+    A seek starts at rest at 0, so the band must contain its target and not
+    the start: ``0 < target - below`` for a positive target (mirrored for a
+    negative one).  A band that contained 0 would count the output as settled
+    before the seek began.
+
+    Raises
+    ------
+    BandError
+        For a non-numeric, non-finite or zero target, a negative or zero
+        width, or a band that contains the starting position 0.
     """
 
     target: float = 1.0
@@ -34,16 +44,41 @@ class Band:
     above: float = 0.05
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.target) and self.below >= 0 and self.above >= 0):
-            raise ValueError(f"a band needs a finite target and non-negative widths, got {self}")
-        if self.below + self.above == 0:
-            raise ValueError("a band of zero width can never be entered in floating point; give a positive width")
+        vals = {}
+        for name in ("target", "below", "above"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+                raise BandError(f"band {name} must be a real number, got {v!r}")
+            if not np.isfinite(v):
+                raise BandError(f"band {name} must be finite, got {v!r}")
+            vals[name] = float(v)
+            object.__setattr__(self, name, float(v))
+        t, lo, hi = vals["target"], vals["below"], vals["above"]
+        if lo < 0 or hi < 0:
+            raise BandError(
+                f"band widths must be non-negative (the band must contain its target), got below={lo:g}, above={hi:g}"
+            )
+        if lo + hi == 0:
+            raise BandError("a band of zero width can never be entered in floating point; give a positive width")
+        if t == 0:
+            raise BandError("the band's target (the step) is 0: a seek must move; give a non-zero step")
+        if (t > 0 and t - lo <= 0) or (t < 0 and t + hi >= 0):
+            raise BandError(
+                f"the band [{t - lo:g}, {t + hi:g}] contains the start 0 of the seek, so the output would count as "
+                f"settled before it moves; give a band narrower than the step (half-width fraction < 1, e.g. 0.05)"
+            )
 
     @classmethod
     def fraction(cls, width: float, *, step: float = 1.0) -> Band:
         """A symmetric band of ``+/- width * step`` around ``step``."""
+        if isinstance(width, bool) or not isinstance(width, (int, float, np.integer, np.floating)):
+            raise BandError(f"band width must be a number (a half-width fraction of the step), got {width!r}")
         if not np.isfinite(width) or width <= 0:
-            raise ValueError(f"band width must be positive, got {width!r}")
+            raise BandError(f"band width must be a positive fraction of the step (e.g. 0.05), got {width!r}")
+        if width >= 1:
+            raise BandError(
+                f"band half-width {width:g} is at least the step: the band would contain the start; give a fraction < 1"
+            )
         return cls(target=step, below=abs(width * step), above=abs(width * step))
 
     @classmethod
@@ -53,8 +88,8 @@ class Band:
             return cls.fraction(0.05, step=step)
         if isinstance(band, Band):
             return band
-        if isinstance(band, bool) or not isinstance(band, (int, float)):
-            raise ValueError(f"band must be a Band or a half-width fraction, got {band!r}")
+        if isinstance(band, bool) or not isinstance(band, (int, float, np.integer, np.floating)):
+            raise BandError(f"band must be a Band or a half-width fraction of the step (e.g. 0.05), got {band!r}")
         return cls.fraction(float(band), step=step)
 
     def inside(self, y: np.ndarray) -> np.ndarray:

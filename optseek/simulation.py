@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from .architectures import ARCHITECTURES, loop_inputs
-from .errors import InverseError, SettleNotCertifiedError, VerificationError
+from .errors import InverseError, LimitError, SettleNotCertifiedError, TrajectoryError, VerificationError
 from .inverses.base import Inverse
 from .loops import Loop, LoopRealization, closed_loop_realization
 from .lti import filter_tf, realize, simulate_ss, steady_state
@@ -24,12 +24,14 @@ from .signals import LoopInput, TailGenerator
 from .systems import System, as_system
 from .trajectories import Trajectory
 
-__all__ = ["MAX_WINDOW", "ROUTE_RTOL", "SeekResult", "simulate"]
+__all__ = ["MAX_WINDOW", "MAX_WINDOW_CAP", "ROUTE_RTOL", "SeekResult", "simulate"]
 
 #: Routes A and B must agree to this fraction of the largest signal.
 ROUTE_RTOL = 1e-7
 #: The window is doubled until the tail is certified, up to this many samples.
 MAX_WINDOW = 1 << 15
+#: Largest ``max_window`` accepted (a window is simulated sample by sample, twice).
+MAX_WINDOW_CAP = 1 << 20
 #: With an unbounded input, y may drift from the exact tracking map by this fraction of the band.
 UNBOUNDED_YTOL = 1e-3
 #: Samples simulated past the end of ``y_d`` in the first window.
@@ -258,11 +260,21 @@ def simulate(
     SettleNotCertifiedError
         If staying in the band cannot be proved within ``max_window`` samples.
     """
-    if architecture not in ARCHITECTURES:
+    if not isinstance(architecture, str) or architecture not in ARCHITECTURES:
         raise InverseError(f"unknown architecture {architecture!r}; choose one of {', '.join(ARCHITECTURES)}")
+    if not isinstance(inverse, Inverse):
+        raise InverseError(
+            f"inverse must be an optseek Inverse (e.g. optseek.inverses.zero_order(H)), got {type(inverse).__name__}"
+        )
+    if not isinstance(yd, Trajectory):
+        raise TrajectoryError(f"yd must be a Trajectory (e.g. optseek.bang_bang(1)), got {type(yd).__name__}")
+    if isinstance(max_window, bool) or not isinstance(max_window, (int, np.integer)) or max_window < 16:
+        raise LimitError(f"max_window must be an integer number of samples >= 16, got {max_window!r}")
+    if max_window > MAX_WINDOW_CAP:
+        raise LimitError(f"max_window = {max_window} exceeds the cap {MAX_WINDOW_CAP}; lower --max-window")
     if not isinstance(target, Loop):
         target = as_system(target)
-    band = band or Band.fraction(0.05, step=yd.final)
+    band = Band.coerce(band, step=yd.final)
     _check_inverts(target, inverse, architecture)
     m, t_tf, ps_tf, dt = _model(target, architecture)
     # An unbounded inverse's r grows geometrically, so keep its window short:

@@ -13,10 +13,11 @@ from typing import Any
 
 import numpy as np
 
+from .errors import TrajectoryError
 from .inverses.base import Inverse
 from .loops import Loop
 from .settle import Band
-from .simulation import SeekResult, simulate
+from .simulation import MAX_WINDOW, SeekResult, simulate
 from .systems import System
 from .trajectories import Trajectory, trajectory_settle
 
@@ -108,10 +109,14 @@ def sweep(
     *,
     band: Band | None = None,
     architecture: str = "ffcli",
+    max_window: int = MAX_WINDOW,
 ) -> Sweep:
     """Simulate ``inverse`` on every trajectory (see :func:`~optseek.simulate`)."""
     if not trajectories:
-        raise ValueError("give at least one trajectory")
-    results = tuple(simulate(target, inverse, yd, band=band, architecture=architecture) for yd in trajectories)
+        raise TrajectoryError("give at least one trajectory")
+    results = tuple(
+        simulate(target, inverse, yd, band=band, architecture=architecture, max_window=max_window)
+        for yd in trajectories
+    )
     tds = tuple(trajectory_settle(yd, results[0].band) for yd in trajectories)
     return Sweep(method=inverse.label, name=inverse.name, kp=inverse.kp, order=inverse.order, results=results, td=tds)

@@ -33,7 +33,20 @@ STABILITY_TOL = 1e-9
 
 
 def _as_coeffs(x: Any, what: str) -> np.ndarray:
-    arr = np.asarray(x, dtype=float)
+    try:
+        raw = np.asarray(x)
+    except (TypeError, ValueError) as e:  # ragged nested lists
+        raise InvalidSystemError(f"{what} must be a 1-D array of real numbers; got {x!r} ({e})") from None
+    if np.iscomplexobj(raw):
+        if np.any(np.imag(raw) != 0):
+            raise InvalidSystemError(
+                f"{what} has complex coefficients; optseek handles real systems: give real coefficients "
+                "(a complex zero needs its conjugate, which makes the polynomial real)"
+            )
+        raw = np.real(raw)
+    if raw.dtype.kind not in "biuf":
+        raise InvalidSystemError(f"{what} must be an array of real numbers, got dtype {raw.dtype} ({x!r})")
+    arr = raw.astype(float)
     if arr.ndim == 2 and 1 in arr.shape:
         arr = arr.ravel()
     if arr.ndim != 1:
@@ -131,14 +144,25 @@ class System:
             )
         if den[0] == 0.0:
             raise InvalidSystemError("the denominator is identically zero")
+        if num[0] == 0.0:
+            raise InvalidSystemError(
+                "the numerator is identically zero: the output never moves, so there is nothing to settle; check num"
+            )
         if len(num) > len(den):
             raise ImproperSystemError(
                 f"improper (non-causal) transfer function: numerator degree {len(num) - 1} exceeds "
                 f"denominator degree {len(den) - 1}; add delay z^-{len(num) - len(den)} to make it causal"
             )
         lead = den[0]
-        object.__setattr__(self, "num", num / lead)
-        object.__setattr__(self, "den", den / lead)
+        with np.errstate(over="ignore", under="ignore", invalid="ignore", divide="ignore"):
+            num, den = num / lead, den / lead
+        if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))) or num[0] == 0.0:
+            raise NonFiniteError(
+                "the coefficients overflow or underflow when the denominator is made monic (leading "
+                f"coefficient {lead:g}); rescale num and den to moderate magnitudes"
+            )
+        object.__setattr__(self, "num", num)
+        object.__setattr__(self, "den", den)
         object.__setattr__(self, "dt", dt)
 
     # -- construction ---------------------------------------------------

@@ -16,10 +16,10 @@ from typing import Any
 import numpy as np
 
 from . import inverses as inv
-from .programs.backends import get_backend
-from .programs.backends.daqp_dense import DENSE_MAX_HORIZON
+from .programs.backends import available_solvers, get_backend
 from .programs.formulation import SparseProgram
-from .programs.search import SettleSearch, min_settle_time
+from .programs.search import SettleSearch
+from .programs.settle_time import min_settle_time
 from .programs.spec import ProgramSpec
 from .settle import Band
 from .study import sweep
@@ -119,7 +119,10 @@ def _frontier(search: SettleSearch, objective: str, ks: int, band: Band) -> tupl
     spec = search.spec.with_(objective=objective)
     prog = SparseProgram(spec)
     for name in ("daqp", "highs", "clarabel"):
-        if objective not in get_backend(name).objectives or (name == "daqp" and spec.horizon > DENSE_MAX_HORIZON):
+        if name not in available_solvers():
+            continue
+        cls = get_backend(name)
+        if objective not in cls.objectives or (cls.max_horizon is not None and spec.horizon > cls.max_horizon):
             continue
         ans = search.backend(name, prog).solve(ks, band, None, None)
         if ans.verdict == "feasible" and ans.r is not None:

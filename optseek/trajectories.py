@@ -11,10 +11,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import TrajectoryError
+from .errors import LimitError, TrajectoryError
 from .settle import Band, first_change, settle_sample
 
-__all__ = ["Trajectory", "bang_bang", "bang_bang_family", "trajectory_settle"]
+__all__ = ["MAX_D", "Trajectory", "bang_bang", "bang_bang_family", "trajectory_settle"]
+
+#: Largest bang-bang half-duration d accepted (seeks of up to 2 * MAX_D samples).
+MAX_D = 10_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,8 +80,16 @@ def bang_bang(d: int, *, final: float = 1.0) -> Trajectory:
     final : float
         The set-point (one track by default).
     """
-    if isinstance(d, bool) or int(d) != d or d < 1:
+    if isinstance(d, bool) or not isinstance(d, (int, np.integer)) or d < 1:
         raise TrajectoryError(f"d must be a positive integer number of samples, got {d!r}")
+    if d > MAX_D:
+        raise LimitError(f"d = {d} exceeds the cap {MAX_D} (a seek of {2 * d} samples); lower --d")
+    if (
+        isinstance(final, bool)
+        or not isinstance(final, (int, float, np.integer, np.floating))
+        or not np.isfinite(final)
+    ):
+        raise TrajectoryError(f"the set-point final must be a finite number, got {final!r}")
     d = int(d)
     # Coefficients of (z+1)(sum z^i)^2: a length-2d sequence summing to 2 d^2.
     c = np.convolve([1.0, 1.0], np.convolve(np.ones(d), np.ones(d)))
@@ -90,6 +101,8 @@ def bang_bang(d: int, *, final: float = 1.0) -> Trajectory:
 def bang_bang_family(d_range: tuple[int, int] | range, *, final: float = 1.0) -> list[Trajectory]:
     """:func:`bang_bang` for every ``d`` in an inclusive range ``(d_min, d_max)`` or a ``range``."""
     ds = range(d_range[0], d_range[1] + 1) if isinstance(d_range, tuple) else d_range
+    if len(ds) > MAX_D:
+        raise LimitError(f"a family of {len(ds)} trajectories exceeds the cap {MAX_D}; narrow d_range")
     return [bang_bang(d, final=final) for d in ds]
 
 

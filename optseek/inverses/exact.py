@@ -304,9 +304,18 @@ def preact_truncated(system: System, *, k0: int) -> PreloadedInverse:
     ``k0 = 0`` leaves the loop at rest (the folded reading of Method 5);
     ``k0 = 1`` keeps only ``gamma`` (the own-sample reading of Method 5).
     """
-    if isinstance(k0, bool) or int(k0) != k0 or k0 < 0:
+    if isinstance(k0, bool) or not isinstance(k0, (int, np.integer)) or k0 < 0:
         raise InverseError(f"k0 must be a non-negative integer number of samples, got {k0!r}")
     f = as_system(system).factor()
+    inv = _preloaded(
+        system, name="preact_infinite", method=3, kp=None, k0=None, preload=False, gamma=DEFAULT_GAMMA, options={}
+    )
+    if k0 > inv._left_length:
+        raise InverseError(
+            f"k0 = {k0} exceeds the {inv._left_length} left-sided samples of eq. (36) that are not negligible "
+            f"(the rest are below {TRUNCATION_RTOL:g} of the largest); use k0 <= {inv._left_length}, "
+            "or preact_infinite"
+        )
     return _preloaded(
         system,
         name="preact_truncated",

@@ -28,7 +28,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ..errors import InverseError
+from ..errors import InverseError, LimitError, SolverNotFound
 from ..systems import System, as_system
 from .base import FilterInverse
 
@@ -50,6 +50,9 @@ MAX_REFINEMENTS = 8
 CHECK_POINTS = 20000
 #: Hankel singular values below this fraction of the largest count as numerically inert states.
 INERT_HSV_RTOL = 1e-8
+#: Largest filter order and target delay accepted (one SOCP cone per grid frequency and tap).
+MAX_HINF_ORDER = 60
+MAX_HINF_DELTA = 60
 
 Parametrization = Literal["fixed_denominator", "fir"]
 
@@ -290,6 +293,12 @@ def hinf_design(
         raise InverseError(f"effort must be a finite non-negative weight, got {effort!r}")
     if isinstance(order, bool) or int(order) != order or order < 0:
         raise InverseError(f"order must be a non-negative integer, got {order!r}")
+    if order > MAX_HINF_ORDER:
+        raise LimitError(f"H-infinity filter order {order} exceeds the cap {MAX_HINF_ORDER}; lower --order")
+    if delta > MAX_HINF_DELTA:
+        raise LimitError(f"delta = {delta} exceeds the cap {MAX_HINF_DELTA}; lower --delta")
+    if weight_order > 8:
+        raise LimitError(f"weight_order {weight_order} exceeds the cap 8")
     delta, m, order = int(delta), int(weight_order), int(order)
     if parametrization == "fir" and delta > order + H.order:
         raise InverseError(f"delta = {delta} is beyond what an order-{order} FIR inverse can match; lower it")
@@ -392,7 +401,12 @@ def classical_hinf(
     The generalized plant maps ``(y_d, r)`` to ``(W (z^-delta y_d - H r), eps r, y_d)``; the
     controller from ``y_d`` to ``r`` is ``Q``.  ``effort`` must be positive (``D12`` full rank).
     """
-    from slycot import sb10dd
+    try:
+        from slycot import sb10dd
+    except ImportError:
+        raise SolverNotFound(
+            "classical_hinf needs SLICOT: pip install slycot  (or pip install 'optseek[slicot]')"
+        ) from None
 
     H = as_system(system).require_stable()
     if effort <= 0:

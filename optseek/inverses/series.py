@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InverseError
+from ..errors import InverseError, LimitError
 from ..systems import System, as_system
 from .base import FilterInverse, bn_inverse
 
-__all__ = ["taylor", "taylor_coefficients", "zero_order"]
+__all__ = ["MAX_TAYLOR_ORDER", "taylor", "taylor_coefficients", "zero_order"]
+
+#: Largest series order mT accepted: the filter has order about mT + n and kp = p + mn + mT samples
+#: of preactuation, and the coefficients of 1/B_n shrink like |z_nmp|^-i, so higher orders add nothing.
+MAX_TAYLOR_ORDER = 200
 
 
 def taylor_coefficients(bn: np.ndarray, order: int) -> np.ndarray:
@@ -40,8 +44,10 @@ def taylor(system: System, *, order: int) -> FilterInverse:
     order : int
         Series order ``mT >= 0``; ``order=0`` is the zero-order series (Method 9).
     """
-    if isinstance(order, bool) or int(order) != order or order < 0:
+    if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 0:
         raise InverseError(f"the Taylor series order must be a non-negative integer, got {order!r}")
+    if order > MAX_TAYLOR_ORDER:
+        raise LimitError(f"Taylor order {order} exceeds the cap {MAX_TAYLOR_ORDER}; lower --order")
     order = int(order)
     system = as_system(system)
     f = system.factor()

@@ -3,11 +3,14 @@
 :func:`min_settle_time` finds the smallest ``k_s`` any input can reach, with
 a re-simulated input and a checked infeasibility certificate for
 ``k_s - 1``.  :class:`SettleSearch` is the same program compiled once for
-repeated probes.
+repeated probes.  :func:`available_solvers` lists the installed backends.
 """
 
+from .backends import SolverNotFound, available_solvers
 from .certificates import InfeasibilityCertificate
-from .search import Probe, SettleBound, SettleSearch, min_settle_time
+from .result import Probe, Sensitivity, SettleBound
+from .search import SettleSearch
+from .settle_time import min_settle_time, sensitivity
 from .spec import OBJECTIVES, ProgramError, ProgramSpec
 
 __all__ = [
@@ -16,7 +19,11 @@ __all__ = [
     "Probe",
     "ProgramError",
     "ProgramSpec",
+    "Sensitivity",
     "SettleBound",
     "SettleSearch",
+    "SolverNotFound",
+    "available_solvers",
     "min_settle_time",
+    "sensitivity",
 ]

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg as sla
 
+from ..jsonio import finite_or_none
 from ..lti import filter_tf
 from ..settle import Band
 from .formulation import SparseProgram
@@ -91,13 +92,27 @@ class InfeasibilityCertificate:
 
     def to_dict(self) -> dict[str, object]:
         """JSON-ready summary."""
+        unbounded = bool(np.isinf(self.radius) and self.radius > 0)
         return {
             "ks": self.ks,
             "horizon": self.horizon,
             "kind": self.kind,
-            "phi": self.phi,
-            "residual_l1": self.residual_l1,
-            "radius": self.radius,
+            "phi": finite_or_none(self.phi),
+            "residual_l1": finite_or_none(self.residual_l1),
+            # JSON has no infinity: an unbounded radius is null, and radius_unbounded says why.
+            "radius": finite_or_none(self.radius),
+            "radius_unbounded": unbounded,
+            "radius_note": (
+                "every input is excluded ("
+                + (
+                    "steady state outside the band"
+                    if self.kind == "steady_state"
+                    else "the multipliers' residual is exactly zero"
+                )
+                + ")"
+                if unbounded
+                else ""
+            ),
             "checked": self.checked,
             "covers": self.covers,
         }

@@ -21,20 +21,16 @@ infeasibility there implies it for every smaller ``k_s``.
 
 from __future__ import annotations
 
-import dataclasses
 import time
-import warnings
-from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
+from ..errors import SettleError, SolverNotFound
 from ..inverses.base import sequence_input
 from ..settle import Band
-from ..simulation import SeekResult, simulate
-from ..systems import System, as_system
+from ..simulation import MAX_WINDOW, SeekResult, simulate
 from ..trajectories import Trajectory
-from .backends import Backend, get_backend
+from .backends import DEFAULT_TIME_LIMIT, Backend, available_solvers, get_backend
 from .certificates import (
     InfeasibilityCertificate,
     best_of_signs,
@@ -43,134 +39,26 @@ from .certificates import (
     trivial_certificate,
 )
 from .formulation import SparseProgram
+from .result import Probe, SettleBound
 from .spec import ProgramError, ProgramSpec
 
-__all__ = ["BOUND_RTOL", "DEFAULT_HORIZON", "Probe", "SettleBound", "SettleSearch", "min_settle_time"]
+__all__ = ["BOUND_RTOL", "SettleSearch", "check_solvers", "default_solver"]
 
-#: Horizon used when none is given.
-DEFAULT_HORIZON = 100
-#: Without an explicit horizon, M doubles up to this while the closed-form incumbent settles sooner.
-AUTO_HORIZON_MAX = 400
 #: Feasibility is tried on this horizon first (its inputs, held at r_ss, fit any longer one).
 SHORT_HORIZON = 100
 #: Returned inputs may exceed r_max / slew_max by this relative amount (solver tolerance).
 BOUND_RTOL = 1e-7
 
 
-@dataclass(frozen=True)
-class Probe:
-    """One feasibility question ``can the output settle by ks?`` and how it was answered."""
-
-    ks: int
-    verdict: str  # feasible | infeasible | undecided
-    solver: str
-    status: str
-    seconds: float
-    proof: str  # "re-simulated", "certificate", "trivial", or why not
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form."""
-        return {
-            "ks": self.ks,
-            "verdict": self.verdict,
-            "solver": self.solver,
-            "status": self.status,
-            "seconds": self.seconds,
-            "proof": self.proof,
-        }
-
-
-@dataclass(frozen=True, eq=False)
-class SettleBound:
-    """The minimum settle time of a program, its input and its proof.
-
-    Attributes
-    ----------
-    ks : int
-        Minimum settle time in samples.
-    status : str
-        ``"optimal"`` (input verified and ``ks - 1`` certified infeasible),
-        ``"unverified"`` (the bound for ``ks - 1`` could not be proved) or
-        ``"infeasible"`` (no ``ks <= M`` works; the certificate is for ``M``).
-    r : ndarray or None
-        The input ``r(0..M-1)``; ``r_final`` afterwards.
-    y : ndarray or None
-        The nominal plant's re-simulated output.
-    seeks : tuple of SeekResult
-        The re-simulation for every plant.
-    certificate : InfeasibilityCertificate or None
-        Proof for ``ks - 1`` (``None`` only when ``ks - 1 < 0``).
-    probes : tuple of Probe
-    objective, objective_value : str, float or None
-    incumbent : dict or None
-        The closed-form inverse that seeded the search.
-    timings : dict
-        Seconds spent in solvers, in verification, and in total.
-    """
-
-    spec: ProgramSpec
-    ks: int | None
-    status: str
-    r: np.ndarray | None
-    r_final: float
-    seeks: tuple[SeekResult, ...]
-    certificate: InfeasibilityCertificate | None
-    probes: tuple[Probe, ...]
-    objective_value: float | None
-    incumbent: dict[str, Any] | None
-    timings: dict[str, float] = field(default_factory=dict)
-    objective_status: str = "none"
-    horizons_tried: tuple[int, ...] = ()
-    note: str = ""
-
-    @property
-    def ts(self) -> float | None:
-        """Settle time in seconds."""
-        return None if self.ks is None else self.ks * self.spec.dt
-
-    @property
-    def y(self) -> np.ndarray | None:
-        """Output of the nominal plant (re-simulated)."""
-        return self.seeks[0].y if self.seeks else None
-
-    @property
-    def peak_r(self) -> float | None:
-        """``max |r|`` including the final value."""
-        return None if self.r is None else float(max(np.max(np.abs(self.r)), abs(self.r_final)))
-
-    @property
-    def certificate_checked(self) -> bool:
-        """True when the bound for ``ks - 1`` is proved."""
-        return self.certificate is not None and self.certificate.checked
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON fields ``ks``, ``ts``, ``status``, ``r``, ``y``, ``certificate_checked`` and more."""
-        s = self.spec
-        return {
-            "ks": self.ks,
-            "ts": self.ts,
-            "ts_ms": None if self.ts is None else 1e3 * self.ts,
-            "status": self.status,
-            "r": None if self.r is None else self.r.tolist(),
-            "r_final": self.r_final,
-            "y": None if self.y is None else self.y.tolist(),
-            "peak_r": self.peak_r,
-            "objective": s.objective,
-            "objective_value": self.objective_value,
-            "objective_status": self.objective_status,
-            "horizons_tried": list(self.horizons_tried),
-            "note": self.note,
-            "certificate_checked": self.certificate_checked,
-            "certificate": None if self.certificate is None else self.certificate.to_dict(),
-            "horizon": s.horizon,
-            "band": {"target": s.band.target, "below": s.band.below, "above": s.band.above},
-            "r_max": s.r_max,
-            "slew_max": s.slew_max,
-            "plants": len(s.plants),
-            "incumbent": self.incumbent,
-            "probes": [p.to_dict() for p in self.probes],
-            "timings": self.timings,
-        }
+def check_solvers(spec: ProgramSpec, solver: str, fallback: str | None) -> None:
+    """Fail before any work if a solver is unknown, missing, or cannot take this program's horizon."""
+    for name in [solver] + ([fallback] if fallback else []):
+        cls = get_backend(name)
+        if cls.max_horizon is not None and spec.horizon > cls.max_horizon:
+            raise SolverNotFound(
+                f"solver {name!r} takes horizons up to {cls.max_horizon}, not M = {spec.horizon}; "
+                f"use --solver highs or clarabel (solver=), or --horizon {cls.max_horizon} or less"
+            )
 
 
 class SettleSearch:
@@ -186,6 +74,13 @@ class SettleSearch:
     verify : bool
         Re-simulate feasible answers (always on in :func:`min_settle_time`;
         the benchmark's naive baseline can switch it off to time solvers alone).
+    time_limit : float
+        Seconds per solver call; a solver past it is "undecided" and the fallback decides.
+    max_window : int
+        Longest window the re-simulation may use to prove the tail.
+    verify_band : Band, optional
+        Re-simulate on this band instead of the program's (``band_margin``:
+        the program's band is tightened, the answer is verified on the real one).
     """
 
     def __init__(
@@ -196,12 +91,19 @@ class SettleSearch:
         fallback: str | None = "clarabel",
         verify: bool = True,
         short_horizon: bool = True,
+        time_limit: float = DEFAULT_TIME_LIMIT,
+        max_window: int = MAX_WINDOW,
+        verify_band: Band | None = None,
     ) -> None:
         self.spec = spec
+        if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)) or not time_limit > 0:
+            raise ProgramError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
+        self.time_limit, self.max_window, self.verify_band = float(time_limit), max_window, verify_band
+        self.solver = solver or default_solver(spec.horizon)
+        check_solvers(spec, self.solver, fallback)
         feas = spec.with_(objective="feasibility")
         self.program = SparseProgram(feas)
         self._backends: dict[str, Backend] = {}
-        self.solver = solver or default_solver(spec.horizon)
         self.fallback, self.verify = fallback, verify
         self._short: SettleSearch | None = None
         self.short_horizon = short_horizon
@@ -217,7 +119,7 @@ class SettleSearch:
             prog = program or self.program
             if prog.spec.objective not in cls.objectives:
                 raise ProgramError(f"solver {name!r} cannot minimize {prog.spec.objective!r}")
-            self._backends[key] = cls(prog)
+            self._backends[key] = cls(prog, time_limit=self.time_limit)
         return self._backends[key]
 
     @property
@@ -241,8 +143,15 @@ class SettleSearch:
                 dr = np.diff(np.concatenate([[0.0], r, [s.r_ss]]))
                 if np.max(np.abs(dr)) > slew_max * (1 + BOUND_RTOL):
                     return False, (), f"|dr| = {np.max(np.abs(dr)):.6g} exceeds slew_max"
-            step = Trajectory(np.array([0.0, band.target]))
-            seeks = tuple(simulate(p, sequence_input(p, r, r_final=s.r_ss), step, band=band) for p in s.plants)
+            vb = self.verify_band or band
+            step = Trajectory(np.array([0.0, vb.target]))
+            try:
+                seeks = tuple(
+                    simulate(p, sequence_input(p, r, r_final=s.r_ss), step, band=vb, max_window=self.max_window)
+                    for p in s.plants
+                )
+            except SettleError as e:  # not settled, or not provably within max_window: not a verified answer
+                return False, (), f"re-simulation: {e}"
             bad = [sk.ks for sk in seeks if sk.ks > ks]
             if bad:
                 return False, seeks, f"re-simulated settle {max(bad)} > {ks}"
@@ -310,7 +219,9 @@ class SettleSearch:
         if not self.short_horizon or M <= SHORT_HORIZON or ks >= SHORT_HORIZON:
             return None
         if self._short is None:
-            self._short = SettleSearch(self.spec.with_(horizon=SHORT_HORIZON), fallback=None, verify=False)
+            self._short = SettleSearch(
+                self.spec.with_(horizon=SHORT_HORIZON), fallback=None, verify=False, time_limit=self.time_limit
+            )
         be = self._short.backend(self._short.solver)
         t0 = time.perf_counter()
         ans = be.solve(ks, band, r_max, slew_max)
@@ -339,7 +250,7 @@ class SettleSearch:
         t0 = time.perf_counter()
         s0, v0 = self.solve_seconds, self.verify_seconds
         spec = self.spec.with_(band=band or self.spec.band, r_max=r_max, slew_max=slew_max, objective=objective)
-        band = spec.band
+        band, r_max, slew_max = spec.band, spec.r_max, spec.slew_max  # as validated (a huge bound is no bound)
         M = spec.horizon
         probes: list[Probe] = []
         found: dict[int, tuple] = {}
@@ -424,118 +335,19 @@ class SettleSearch:
         )
 
 
-def _incumbent(system: System, band: Band, r_max: float | None) -> dict[str, Any] | None:
-    """The best closed-form inverse (zero-order series, ZPETC, ZMETC, x(k0)=0) on short trajectories."""
-    from .. import inverses as inv
-    from ..trajectories import bang_bang
-
-    best: dict[str, Any] | None = None
-    for name in ("zero_order", "zmetc", "x0_zero", "zpetc"):
-        try:
-            i = inv.METHODS[name](system)
-        except Exception:  # an inverse that does not apply (e.g. repeated NMP zeros) is no incumbent
-            continue
-        for d in range(1, 6):
-            res = simulate(system, i, bang_bang(d, final=band.target), band=band)
-            if r_max is not None and res.peak_r > r_max:
-                continue
-            if best is None or res.ks < int(best["ks"]):
-                best = {"method": name, "d": d, "ks": res.ks, "peak_r": res.peak_r, "kp": i.kp}
-    return best
-
-
-def min_settle_time(
-    system: Any,
-    *,
-    band: Band | float | None = None,
-    r_max: float | None = None,
-    slew_max: float | None = None,
-    horizon: int | None = None,
-    objective: str = "feasibility",
-    plants: list[Any] | None = None,
-    solver: str | None = None,
-    fallback: str | None = "clarabel",
-    incumbent: bool | int = True,
-) -> SettleBound:
-    """The minimum settle time of any input, with the input and a proof (Section VI, extended).
-
-    Parameters
-    ----------
-    system : System or anything :func:`~optseek.as_system` takes
-        The nominal closed loop ``H_CL``.
-    band : Band or float, optional
-        The band, or its half-width as a fraction of a unit step (default 0.05).
-    r_max, slew_max : float, optional
-        Bounds on ``|r|`` and ``|r(k) - r(k-1)|``.
-    horizon : int, optional
-        ``M`` free input samples; rest is required at ``M``.  By default 100,
-        doubled up to :data:`AUTO_HORIZON_MAX` while the best closed-form
-        inverse settles sooner than the program (see ``SettleBound.note``).
-    objective : {"feasibility", "energy", "peak", "slew"}
-        What to minimize among the inputs that settle in the minimum time.
-    plants : list, optional
-        Further closed loops the same input must settle (the robust program).
-    solver : str, optional
-        Primary backend; by default DAQP on the condensed form for horizons up
-        to 200, HiGHS on the sparse form beyond.
-    fallback : str or None
-        Backend asked when the primary cannot prove its answer (default Clarabel).
-    incumbent : bool or int
-        ``True``: seed the search with the best closed-form inverse; an int:
-        use it as the initial upper bracket; ``False``: gallop from ``p``.
-
-    Returns
-    -------
-    SettleBound
-    """
-    t_start = time.perf_counter()
-    H = as_system(system)
-    band = Band.coerce(band)
-    allp = (H, *(as_system(p) for p in plants or ()))
-    inc = None
-    upper: int | None = None
-    if incumbent is True:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            inc = _incumbent(H, band, r_max)
-        upper = inc["ks"] if inc else None
-    elif incumbent is not False:
-        upper = int(incumbent)
-    # Rest at k = M is what makes the band hold forever exactly, but an input may need longer
-    # to rest than to settle (lightly damped modes).  Without an explicit horizon, M doubles
-    # while the program cannot match the closed-form incumbent, up to AUTO_HORIZON_MAX.
-    M = DEFAULT_HORIZON if horizon is None else horizon
-    tried = []
-    while True:
-        spec = ProgramSpec(allp, M, band, r_max, slew_max, objective)
-        search = SettleSearch(spec, solver=solver or default_solver(M), fallback=fallback)
-        res = search.run(band=band, r_max=r_max, slew_max=slew_max, upper=upper, objective=objective)
-        tried.append(M)
-        behind = upper is not None and (res.ks is None or res.ks > upper)
-        if horizon is not None or not behind or M >= AUTO_HORIZON_MAX:
-            break
-        M *= 2
-    note = ""
-    if behind and inc is not None:
-        note = (
-            f"the closed-form incumbent ({inc['method']}, d={inc['d']}) settles in {inc['ks']} samples but does "
-            f"not rest by k = {M}; with rest required at M = {M} the minimum is {res.ks}. A longer horizon "
-            "may lower it (the certificate covers this horizon only)"
-        )
-    return dataclasses.replace(
-        res,
-        incumbent=inc,
-        horizons_tried=tuple(tried),
-        note=note,
-        timings=res.timings | {"total_s": time.perf_counter() - t_start},
-    )
-
-
 def default_solver(horizon: int) -> str:
-    """DAQP on the condensed form for short horizons, warm-started HiGHS on the sparse form otherwise."""
-    from .backends.daqp_dense import DENSE_MAX_HORIZON
+    """The fastest installed backend for ``horizon``.
 
-    return "daqp" if horizon <= DENSE_MAX_HORIZON else "highs"
+    DAQP on the condensed form for short horizons, warm-started HiGHS on the
+    sparse form otherwise, Clarabel when neither is installed.
+    """
+    have = available_solvers()
+    for name in ("daqp", "highs"):
+        if name in have:
+            cap = get_backend(name).max_horizon
+            if cap is None or horizon <= cap:
+                return name
+    return "clarabel"
 
 
 def _optimize(
@@ -547,8 +359,10 @@ def _optimize(
     """
     prog = SparseProgram(spec)
     names = [search.solver, search.fallback, "highs", "clarabel"]
-    for name in dict.fromkeys(n for n in names if n):
-        if spec.objective not in get_backend(name).objectives:
+    have = available_solvers()
+    for name in dict.fromkeys(n for n in names if n and n in have):
+        cls = get_backend(name)
+        if spec.objective not in cls.objectives or (cls.max_horizon is not None and spec.horizon > cls.max_horizon):
             continue
         be = search.backend(name, prog)
         t0 = time.perf_counter()
@@ -570,7 +384,3 @@ def _objective_value(spec: ProgramSpec, r: np.ndarray) -> float:
     if spec.objective == "slew":
         return float(np.linalg.norm(np.diff(np.concatenate([[0.0], r, [spec.r_ss]]))))
     return 0.0
-
-
-def _timings(search: SettleSearch, t0: float) -> dict[str, float]:
-    return {"solve_s": search.solve_seconds, "verify_s": search.verify_seconds, "total_s": time.perf_counter() - t0}

@@ -15,11 +15,21 @@ from typing import Literal
 
 import numpy as np
 
-from ..errors import OptseekError
+from ..errors import LimitError, ProgramError
 from ..settle import Band
 from ..systems import System, as_system
 
-__all__ = ["OBJECTIVES", "Objective", "ProgramError", "ProgramSpec"]
+__all__ = [
+    "BOUND_INACTIVE",
+    "DC_GAIN_ATOL",
+    "MAX_PROGRAM_BYTES",
+    "OBJECTIVES",
+    "Objective",
+    "ProgramError",
+    "ProgramSpec",
+    "estimated_bytes",
+    "min_horizon",
+]
 
 Objective = Literal["feasibility", "energy", "peak", "slew"]
 
@@ -31,9 +41,28 @@ OBJECTIVES: dict[str, str] = {
     "slew": "||r(k) - r(k-1)||_2 (QP)",
 }
 
+#: A bound on |r| or |dr| this many times max(1, |r_ss|) cannot bind any input the program
+#: would return, and is treated as no bound (it would only worsen the solvers' scaling).
+BOUND_INACTIVE = 1e12
+#: A nominal plant with |H(1)| below this has (numerically) a zero at z = 1.
+DC_GAIN_ATOL = 1e-12
+#: Largest memory a program may need (condensed certificate rows, P M^2 doubles, dominate).
+MAX_PROGRAM_BYTES = 4 << 30
 
-class ProgramError(OptseekError, ValueError):
-    """A settle program was specified with bad options."""
+
+def min_horizon(plants: tuple[System, ...]) -> int:
+    """Smallest ``M`` a program over ``plants`` can have.
+
+    Rest at ``M`` asks one input to reach every plant's steady state, an
+    ``(sum n_i)``-dimensional target, so ``M >= sum n_i``; and no output moves
+    before the relative degree, so ``M >= max p_i``.
+    """
+    return max(sum(p.order for p in plants), max(p.relative_degree for p in plants), 1)
+
+
+def estimated_bytes(n_plants: int, horizon: int, order: int) -> int:
+    """Memory a program needs: condensed rows (``n_plants`` Toeplitz ``M x M`` plus copies) and sparse rows."""
+    return 8 * (3 * n_plants * horizon * horizon + 4 * n_plants * horizon * (order + 2) ** 2)
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,12 +94,40 @@ class ProgramSpec:
         if not plants:
             raise ProgramError("give at least one plant")
         object.__setattr__(self, "plants", plants)
-        if isinstance(self.horizon, bool) or int(self.horizon) != self.horizon or self.horizon < 1:
-            raise ProgramError(f"the horizon M must be a positive integer, got {self.horizon!r}")
+        if not isinstance(self.band, Band):
+            raise ProgramError(f"band must be a Band (use Band.coerce for a half-width), got {self.band!r}")
+        g = plants[0].dc_gain
+        if abs(g) < DC_GAIN_ATOL:
+            raise ProgramError(
+                f"the nominal closed loop has DC gain {g:.3g} (a zero at z = 1): no constant input holds the output "
+                "at the target, so no input settles; remove the zero at z = 1 from the model"
+            )
+        h = self.horizon
+        if isinstance(h, bool) or not isinstance(h, (int, np.integer)) or h < 1:
+            raise ProgramError(f"the horizon M must be a positive integer, got {h!r}")
+        object.__setattr__(self, "horizon", int(h))
+        need = min_horizon(plants)
+        if self.horizon < need:
+            raise ProgramError(
+                f"horizon M = {self.horizon} is too short: rest at M for {len(plants)} plant(s) of total order "
+                f"{sum(p.order for p in plants)} needs M >= {need} (--horizon {need} or more)"
+            )
+        nbytes = estimated_bytes(len(plants), self.horizon, max(p.order for p in plants))
+        if nbytes > MAX_PROGRAM_BYTES:
+            raise LimitError(
+                f"horizon M = {self.horizon} with {len(plants)} plant(s) needs about {nbytes / 2**30:.1f} GiB "
+                f"(cap {MAX_PROGRAM_BYTES / 2**30:.0f} GiB); lower --horizon (horizon=) or the number of plants"
+            )
         for name in ("r_max", "slew_max"):
             v = getattr(self, name)
-            if v is not None and not (np.isfinite(v) and v > 0):
+            if v is None:
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
                 raise ProgramError(f"{name} must be a positive number or None, got {v!r}")
+            if not (np.isfinite(v) and v > 0):
+                raise ProgramError(f"{name} must be a positive, finite number (None for no bound), got {v!r}")
+            # A bound too large to bind behaves as none (and keeps the solvers' scaling sane).
+            object.__setattr__(self, name, None if v >= BOUND_INACTIVE * max(1.0, abs(1.0 / g)) else float(v))
         if self.objective not in OBJECTIVES:
             raise ProgramError(f"unknown objective {self.objective!r}; choose one of {', '.join(OBJECTIVES)}")
         dts = {p.dt for p in plants}

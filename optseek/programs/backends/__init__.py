@@ -3,68 +3,74 @@
 Each backend compiles a :class:`~optseek.programs.formulation.SparseProgram`
 once and answers probes ``solve(ks, band, r_max, slew_max)`` with a
 :class:`~optseek.programs.backends.base.ProbeAnswer`.  A backend declares
-what it can decide (``decides_infeasibility``) and which objectives it takes.
+what it can do (``decides_infeasibility``, ``objectives``, ``max_horizon``);
+its solver package is imported only when the backend is first used, so a
+missing optional solver costs nothing until it is asked for.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import importlib
+import importlib.util
+from dataclasses import dataclass
 
-from ..spec import ProgramError
-from .base import Backend, ProbeAnswer
+from ...errors import SolverNotFound
+from .base import DEFAULT_TIME_LIMIT, Backend, ProbeAnswer
 
-__all__ = ["BACKENDS", "Backend", "ProbeAnswer", "SolverNotFound", "get_backend"]
-
-
-class SolverNotFound(ProgramError):
-    """The requested solver is not installed or not known."""
-
-
-def _highs() -> type[Backend]:
-    from .highs import HighsBackend
-
-    return HighsBackend
-
-
-def _clarabel() -> type[Backend]:
-    from .clarabel_direct import ClarabelBackend
-
-    return ClarabelBackend
+__all__ = [
+    "BACKENDS",
+    "DEFAULT_TIME_LIMIT",
+    "Backend",
+    "BackendInfo",
+    "ProbeAnswer",
+    "SolverNotFound",
+    "available_solvers",
+    "get_backend",
+]
 
 
-def _daqp() -> type[Backend]:
-    from .daqp_dense import DaqpBackend
+@dataclass(frozen=True)
+class BackendInfo:
+    """Where a backend lives and what it needs installed."""
 
-    return DaqpBackend
+    module: str  # submodule of optseek.programs.backends
+    cls: str
+    requires: tuple[str, ...]  # import names of the packages it needs
+    pip: str  # what to pip install
 
+    def load(self) -> type[Backend]:
+        """Import the backend class (raises ``ImportError`` when a package is missing)."""
+        mod = importlib.import_module(f"{__name__}.{self.module}")
+        return getattr(mod, self.cls)
 
-def _cvxpy_clarabel() -> type[Backend]:
-    from .cvxpy_backend import CvxpyClarabel
-
-    return CvxpyClarabel
-
-
-def _cvxpy_matrix() -> type[Backend]:
-    from .cvxpy_backend import CvxpyClarabelMatrix
-
-    return CvxpyClarabelMatrix
-
-
-def _cvxpy_osqp() -> type[Backend]:
-    from .cvxpy_backend import CvxpyOSQP
-
-    return CvxpyOSQP
+    @property
+    def installed(self) -> bool:
+        """True when every package the backend needs can be imported."""
+        return all(importlib.util.find_spec(m) is not None for m in self.requires)
 
 
-#: Backend name -> (loader, pip package that provides it).
-BACKENDS: dict[str, tuple[Callable[[], type[Backend]], str]] = {
-    "highs": (_highs, "highspy"),
-    "clarabel": (_clarabel, "clarabel"),
-    "daqp": (_daqp, "daqp"),
-    "cvxpy-clarabel": (_cvxpy_clarabel, "cvxpy clarabel"),
-    "cvxpy-osqp": (_cvxpy_osqp, "cvxpy osqp"),
-    "cvxpy-clarabel-matrix": (_cvxpy_matrix, "cvxpy clarabel"),
+#: Backend name -> where it lives and what it needs.
+BACKENDS: dict[str, BackendInfo] = {
+    "daqp": BackendInfo("daqp_dense", "DaqpBackend", ("daqp",), "daqp"),
+    "highs": BackendInfo("highs", "HighsBackend", ("highspy",), "highspy"),
+    "clarabel": BackendInfo("clarabel_direct", "ClarabelBackend", ("clarabel",), "clarabel"),
+    "cvxpy-clarabel": BackendInfo("cvxpy_backend", "CvxpyClarabel", ("cvxpy", "clarabel"), "cvxpy clarabel"),
+    "cvxpy-osqp": BackendInfo("cvxpy_backend", "CvxpyOSQP", ("cvxpy", "osqp"), "cvxpy osqp"),
+    "cvxpy-clarabel-matrix": BackendInfo(
+        "cvxpy_backend", "CvxpyClarabelMatrix", ("cvxpy", "clarabel"), "cvxpy clarabel"
+    ),
 }
+
+
+def available_solvers() -> list[str]:
+    """Names of the backends whose solver packages are installed, in the registry's order.
+
+    Examples
+    --------
+    >>> "clarabel" in available_solvers()
+    True
+    """
+    return [name for name, info in BACKENDS.items() if info.installed]
 
 
 def get_backend(name: str) -> type[Backend]:
@@ -76,10 +82,18 @@ def get_backend(name: str) -> type[Backend]:
         For an unknown name, or a known one whose package is missing (with the
         ``pip install`` line that fixes it).
     """
-    if name not in BACKENDS:
-        raise SolverNotFound(f"unknown solver {name!r}; available: {', '.join(BACKENDS)}")
-    loader, package = BACKENDS[name]
+    info = BACKENDS.get(name) if isinstance(name, str) else None
+    if info is None:
+        raise SolverNotFound(
+            f"unknown solver {name!r}; choose one of {', '.join(BACKENDS)} "
+            f"(installed here: {', '.join(available_solvers())})"
+        )
+    if not info.installed:
+        raise SolverNotFound(
+            f"solver {name!r} is not installed: pip install {info.pip}  (or pip install 'optseek[solvers]'); "
+            f"installed here: {', '.join(available_solvers())}"
+        )
     try:
-        return loader()
+        return info.load()
     except ImportError as e:
-        raise SolverNotFound(f"solver {name!r} needs {package}: pip install {package} ({e})") from None
+        raise SolverNotFound(f"solver {name!r} failed to import ({e}); reinstall it: pip install {info.pip}") from None

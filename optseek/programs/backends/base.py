@@ -11,7 +11,10 @@ import numpy as np
 from ...settle import Band
 from ..formulation import SparseProgram
 
-__all__ = ["Backend", "ProbeAnswer", "Verdict"]
+__all__ = ["DEFAULT_TIME_LIMIT", "Backend", "ProbeAnswer", "Verdict"]
+
+#: Seconds one solver call may run before its answer counts as "unknown" (the fallback then decides).
+DEFAULT_TIME_LIMIT = 30.0
 
 #: ``feasible``: a candidate input (still to be verified by re-simulation);
 #: ``infeasible``: the solver claims infeasibility (to be certified);
@@ -40,9 +43,13 @@ class Backend(abc.ABC):
     decides_infeasibility: ClassVar[bool]
     #: Objectives this backend solves.
     objectives: ClassVar[frozenset[str]]
+    #: Longest horizon the backend takes (``None``: any).
+    max_horizon: ClassVar[int | None] = None
 
-    def __init__(self, program: SparseProgram) -> None:
+    def __init__(self, program: SparseProgram, *, time_limit: float = DEFAULT_TIME_LIMIT) -> None:
         self.program = program
+        #: Wall-clock seconds per solve; past it the answer is ``unknown`` with a status saying so.
+        self.time_limit = float(time_limit)
 
     @abc.abstractmethod
     def solve(self, ks: int, band: Band, r_max: float | None, slew_max: float | None) -> ProbeAnswer:

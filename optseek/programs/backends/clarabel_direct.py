@@ -48,6 +48,7 @@ class ClarabelBackend(Backend):
         P = sp.triu(P, format="csc") if P is not None else sp.csc_matrix((n, n))
         settings = clarabel.DefaultSettings()
         settings.verbose = False
+        settings.time_limit = self.time_limit
         sol = clarabel.DefaultSolver(P, q, Acone, b, cones, settings).solve()
         status = str(sol.status)
         M = prog.spec.horizon
@@ -62,4 +63,6 @@ class ClarabelBackend(Backend):
             y[up] -= z[ne : ne + nu]
             y[dn] += z[ne + nu :]
             return ProbeAnswer("infeasible", status, ray=y[: lo.size])
+        if status == "MaxTime":
+            return ProbeAnswer("unknown", f"time limit ({self.time_limit:g} s) reached")
         return ProbeAnswer("unknown", status)

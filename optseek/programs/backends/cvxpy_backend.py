@@ -53,7 +53,7 @@ class _Cvxpy(Backend):
         }[spec.objective]
         problem = cp.Problem(objective, cons)
         try:
-            problem.solve(solver=self.solver)
+            problem.solve(solver=self.solver, time_limit=self.time_limit)
         except cp.error.SolverError as e:
             return ProbeAnswer("unknown", f"solver error: {e}")
         st = problem.status
@@ -110,7 +110,7 @@ class CvxpyClarabelMatrix(Backend):
         obj = q @ z + (0.5 * cp.quad_form(z, P, assume_PSD=True) if P is not None else 0)
         problem = cp.Problem(cp.Minimize(obj), cons)
         try:
-            problem.solve(solver="CLARABEL")
+            problem.solve(solver="CLARABEL", time_limit=self.time_limit)
         except cp.error.SolverError as e:
             return ProbeAnswer("unknown", f"solver error: {e}")
         st = problem.status

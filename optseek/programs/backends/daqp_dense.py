@@ -3,8 +3,9 @@
 The condensed program has only ``r`` as variables: band rows ``S_i r``,
 rest rows ``E_i r = x_ss,i`` and slew rows ``D r``.  It is tiny and dense,
 which an active-set method solves in microseconds; its matrices are built
-once per program.  Its conditioning degrades like ``|z_nmp|^M``, so it is
-used only up to :data:`DENSE_MAX_HORIZON` and every answer is verified.
+once per program.  DAQP has no clock; its own iteration limit bounds each
+solve.  Its conditioning degrades like ``|z_nmp|^M``, so it is used only up
+to :data:`DENSE_MAX_HORIZON` and every answer is verified.
 
 An infeasible probe is answered with multipliers from a phase-1 QP (the
 least band violation, with a tiny proximal term on ``r``); its optimality
@@ -41,12 +42,11 @@ class DaqpBackend(Backend):
     name: ClassVar[str] = "daqp"
     decides_infeasibility: ClassVar[bool] = True
     objectives: ClassVar[frozenset[str]] = frozenset({"feasibility", "energy"})
+    max_horizon: ClassVar[int | None] = DENSE_MAX_HORIZON
 
-    def __init__(self, program: SparseProgram) -> None:
-        super().__init__(program)
+    def __init__(self, program: SparseProgram, **kw: float) -> None:
+        super().__init__(program, **kw)
         spec = program.spec
-        if spec.horizon > DENSE_MAX_HORIZON:
-            raise ValueError(f"the condensed form is for horizons up to {DENSE_MAX_HORIZON}")
         self.S, self.E, self.xs, self.D = condensed_rows(spec)
         self.M = spec.horizon
         self.H = 2.0 * np.eye(self.M)

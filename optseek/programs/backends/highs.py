@@ -52,8 +52,8 @@ class HighsBackend(Backend):
     decides_infeasibility: ClassVar[bool] = True
     objectives: ClassVar[frozenset[str]] = frozenset({"feasibility", "energy", "peak", "slew"})
 
-    def __init__(self, program: SparseProgram) -> None:
-        super().__init__(program)
+    def __init__(self, program: SparseProgram, **kw: float) -> None:
+        super().__init__(program, **kw)
         A = program.matrix
         P, q = program.objective()
         lo, hi, clo, chi = program.bounds(program.spec.horizon, program.spec.band, None, None)
@@ -85,6 +85,8 @@ class HighsBackend(Backend):
         h = self.h
         h.changeRowsBounds(self._rows.size, self._rows, self._inf_of(lo), self._inf_of(hi))  # type: ignore[attr-defined]
         h.changeColsBounds(self._cols.size, self._cols, self._inf_of(clo), self._inf_of(chi))
+        # HiGHS compares time_limit with the object's cumulative run time, so offset it by that.
+        h.setOptionValue("time_limit", float(h.getRunTime()) + self.time_limit)
         h.run()
         st = h.getModelStatus()
         name = h.modelStatusToString(st)
@@ -99,6 +101,8 @@ class HighsBackend(Backend):
         if st == highspy.HighsModelStatus.kInfeasible:
             _, has_ray, ray = h.getDualRay()  # type: ignore[attr-defined]
             return ProbeAnswer("infeasible", name, ray=np.asarray(ray).copy() if has_ray else None)
+        if st == highspy.HighsModelStatus.kTimeLimit:
+            return ProbeAnswer("unknown", f"time limit ({self.time_limit:g} s) reached")
         return ProbeAnswer("unknown", name)
 
     def _inf_of(self, v: np.ndarray) -> np.ndarray:

@@ -1,0 +1,195 @@
+"""What a settle program returns: its probes, its bound, its proof and how robust its input is."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..jsonio import finite_or_none
+from ..settle import Band
+from ..simulation import SeekResult
+from .certificates import InfeasibilityCertificate
+from .spec import ProgramSpec
+
+__all__ = ["FRAGILE_FACTOR", "FRAGILE_SAMPLES", "Probe", "Sensitivity", "SettleBound"]
+
+#: A nearby plant whose k_s exceeds FRAGILE_FACTOR * k_s or k_s + FRAGILE_SAMPLES marks the answer fragile.
+FRAGILE_FACTOR = 2.0
+FRAGILE_SAMPLES = 10
+
+
+@dataclass(frozen=True)
+class Probe:
+    """One feasibility question ``can the output settle by ks?`` and how it was answered."""
+
+    ks: int
+    verdict: str  # feasible | infeasible | undecided | rejected
+    solver: str
+    status: str
+    seconds: float
+    proof: str  # "re-simulated", "certificate", "trivial", or why not
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return {
+            "ks": self.ks,
+            "verdict": self.verdict,
+            "solver": self.solver,
+            "status": self.status,
+            "seconds": self.seconds,
+            "proof": self.proof,
+        }
+
+
+@dataclass(frozen=True)
+class Sensitivity:
+    """``k_s`` of the returned input on the nominal loop with its gain scaled by ``1 + gain_change``.
+
+    ``ks`` is ``None`` when the input does not settle there (``reason`` says why).
+    """
+
+    gain_change: float
+    ks: int | None
+    reason: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return {"gain_change": self.gain_change, "ks": self.ks, "reason": self.reason}
+
+
+@dataclass(frozen=True, eq=False)
+class SettleBound:
+    """The minimum settle time of a program, its input and its proof.
+
+    Attributes
+    ----------
+    spec : ProgramSpec
+        The program solved (its band is the tightened one when ``band_margin > 0``).
+    ks : int or None
+        Minimum settle time in samples (``None``: no ``ks <= M`` works).
+    status : str
+        ``"optimal"`` (input verified and ``ks - 1`` certified infeasible),
+        ``"unverified"`` (the bound for ``ks - 1`` could not be proved) or
+        ``"infeasible"`` (no ``ks <= M`` works; the certificate is for ``M``).
+    r : ndarray or None
+        The input ``r(0..M-1)``; ``r_final`` afterwards.
+    seeks : tuple of SeekResult
+        The re-simulation of ``r`` on every plant, on the real band.
+    certificate : InfeasibilityCertificate or None
+        Proof for ``ks - 1`` (``None`` only when ``ks - 1 < 0``).
+    probes : tuple of Probe
+    objective_value : float or None
+        The objective recomputed from ``r`` itself.
+    incumbent : dict or None
+        The closed-form inverse that seeded the search.
+    timings : dict
+        Seconds spent in solvers, in verification, and in total.
+    objective_status : str
+    horizons_tried : tuple of int
+    note : str
+        What the user should know (horizon effects, skipped methods).
+    hint : str
+        For an infeasible answer: whether and how a longer horizon could change it.
+    sensitivity : tuple of Sensitivity
+        ``k_s`` of ``r`` on the nominal loop with perturbed gains.
+    band_margin : float
+        Fraction by which the band was tightened for solving (0: none).
+    verify_band : Band or None
+        The real band, on which ``seeks`` and ``sensitivity`` are measured,
+        when it differs from ``spec.band`` (``band_margin > 0``).
+    skipped : tuple of str
+        Closed-form methods that could not be evaluated as incumbents, and why.
+    """
+
+    spec: ProgramSpec
+    ks: int | None
+    status: str
+    r: np.ndarray | None
+    r_final: float
+    seeks: tuple[SeekResult, ...]
+    certificate: InfeasibilityCertificate | None
+    probes: tuple[Probe, ...]
+    objective_value: float | None
+    incumbent: dict[str, Any] | None
+    timings: dict[str, float] = field(default_factory=dict)
+    objective_status: str = "none"
+    horizons_tried: tuple[int, ...] = ()
+    note: str = ""
+    hint: str = ""
+    sensitivity: tuple[Sensitivity, ...] = ()
+    band_margin: float = 0.0
+    skipped: tuple[str, ...] = ()
+    verify_band: Band | None = None
+
+    @property
+    def ts(self) -> float | None:
+        """Settle time in seconds."""
+        return None if self.ks is None else self.ks * self.spec.dt
+
+    @property
+    def y(self) -> np.ndarray | None:
+        """Output of the nominal plant (re-simulated)."""
+        return self.seeks[0].y if self.seeks else None
+
+    @property
+    def peak_r(self) -> float | None:
+        """``max |r|`` including the final value."""
+        return None if self.r is None else float(max(np.max(np.abs(self.r)), abs(self.r_final)))
+
+    @property
+    def certificate_checked(self) -> bool:
+        """True when the bound for ``ks - 1`` is proved."""
+        return self.certificate is not None and self.certificate.checked
+
+    @property
+    def fragile(self) -> bool:
+        """True when a nearby plant takes much longer to settle (see :data:`FRAGILE_FACTOR`)."""
+        if self.ks is None:
+            return False
+        limit = max(FRAGILE_FACTOR * self.ks, self.ks + FRAGILE_SAMPLES)
+        return any(s.ks is None or s.ks > limit for s in self.sensitivity)
+
+    @property
+    def worst_nearby_ks(self) -> int | None:
+        """Largest ``k_s`` over the sensitivity plants (``None`` if one does not settle or none were run)."""
+        if not self.sensitivity or any(s.ks is None for s in self.sensitivity):
+            return None
+        return max(int(s.ks) for s in self.sensitivity if s.ks is not None)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON fields ``ks``, ``ts``, ``status``, ``r``, ``y``, ``certificate_checked`` and more (strict JSON)."""
+        s = self.spec
+        band = self.verify_band or s.band
+        return {
+            "ks": self.ks,
+            "ts": self.ts,
+            "ts_ms": None if self.ts is None else 1e3 * self.ts,
+            "status": self.status,
+            "r": None if self.r is None else self.r.tolist(),
+            "r_final": finite_or_none(self.r_final),
+            "y": None if self.y is None else self.y.tolist(),
+            "peak_r": self.peak_r,
+            "objective": s.objective,
+            "objective_value": finite_or_none(self.objective_value),
+            "objective_status": self.objective_status,
+            "horizons_tried": list(self.horizons_tried),
+            "note": self.note,
+            "hint": self.hint,
+            "certificate_checked": self.certificate_checked,
+            "certificate": None if self.certificate is None else self.certificate.to_dict(),
+            "horizon": s.horizon,
+            "band": {"target": band.target, "below": band.below, "above": band.above},
+            "solve_band": {"target": s.band.target, "below": s.band.below, "above": s.band.above},
+            "band_margin": self.band_margin,
+            "r_max": s.r_max,
+            "slew_max": s.slew_max,
+            "plants": len(s.plants),
+            "incumbent": self.incumbent,
+            "skipped_methods": list(self.skipped),
+            "sensitivity": [x.to_dict() for x in self.sensitivity],
+            "fragile": self.fragile,
+            "probes": [p.to_dict() for p in self.probes],
+            "timings": self.timings,
+        }

@@ -1,0 +1,269 @@
+"""The public entry point of the programs: :func:`min_settle_time`.
+
+It seeds the search with the best closed-form inverse (any method that
+cannot be evaluated is skipped with a note), chooses the horizon, runs the
+certified search of :class:`~optseek.programs.search.SettleSearch`, and
+measures how the returned input fares on nearby plants.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+import warnings
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from ..errors import OptseekError, ProgramError
+from ..inverses.base import sequence_input
+from ..population import loop_gain
+from ..settle import Band
+from ..simulation import MAX_WINDOW, simulate
+from ..systems import System, as_system
+from ..trajectories import Trajectory, bang_bang
+from .backends import DEFAULT_TIME_LIMIT
+from .result import Sensitivity, SettleBound
+from .search import SettleSearch, check_solvers, default_solver
+from .spec import ProgramSpec, min_horizon
+
+__all__ = [
+    "AUTO_HORIZON_MAX",
+    "DEFAULT_HORIZON",
+    "DEFAULT_SENSITIVITY",
+    "INCUMBENT_METHODS",
+    "min_settle_time",
+    "sensitivity",
+]
+
+#: Horizon used when none is given.
+DEFAULT_HORIZON = 100
+#: Without an explicit horizon, M doubles up to this while the program is infeasible or the
+#: closed-form incumbent settles sooner.
+AUTO_HORIZON_MAX = 400
+#: Relative loop-gain changes at which every answer's input is re-simulated.
+DEFAULT_SENSITIVITY: tuple[float, ...] = (-0.01, -0.001, 0.001, 0.01)
+#: Closed-form methods tried as incumbents, and the bang-bang d values they are tried on.
+INCUMBENT_METHODS = ("zero_order", "zmetc", "x0_zero", "zpetc")
+INCUMBENT_D = range(1, 6)
+#: Largest band_margin (fraction of each half-width removed before solving).
+MAX_BAND_MARGIN = 0.9
+
+
+def _incumbent(
+    system: System, band: Band, r_max: float | None, max_window: int
+) -> tuple[dict[str, Any] | None, list[str]]:
+    """The best closed-form inverse on short trajectories, and the methods that could not be evaluated."""
+    from .. import inverses as inv
+
+    best: dict[str, Any] | None = None
+    skipped: list[str] = []
+    for name in INCUMBENT_METHODS:
+        try:
+            i = inv.METHODS[name](system)
+            for d in INCUMBENT_D:
+                res = simulate(system, i, bang_bang(d, final=band.target), band=band, max_window=max_window)
+                if r_max is not None and res.peak_r > r_max:
+                    continue
+                if best is None or res.ks < int(best["ks"]):
+                    best = {"method": name, "d": d, "ks": res.ks, "peak_r": res.peak_r, "kp": i.kp}
+        except OptseekError as e:  # an incumbent is a hint: a method that does not apply is skipped
+            skipped.append(f"{name}: {e}")
+    return best, skipped
+
+
+def sensitivity(
+    system: System,
+    r: np.ndarray,
+    r_final: float,
+    band: Band,
+    gain_changes: Sequence[float] = DEFAULT_SENSITIVITY,
+    *,
+    max_window: int = MAX_WINDOW,
+) -> tuple[Sensitivity, ...]:
+    """``k_s`` of the input ``r`` (then ``r_final``) on ``system`` with its loop gain scaled by ``1 + c``.
+
+    The loop gain enters as ``H_k = k H / (1 + (k - 1) H)`` (see
+    :func:`optseek.population.loop_gain`).  An input optimal for ``H`` can
+    rely on cancellations that a tiny gain change undoes; this shows it.
+    """
+    out = []
+    for c in gain_changes:
+        c = float(c)
+        if not np.isfinite(c) or c <= -1:
+            raise ProgramError(f"a sensitivity gain change must be a finite number > -1, got {c!r}")
+        try:
+            Hk = loop_gain(system, 1.0 + c).require_stable("perturbed closed loop")
+            seek = simulate(
+                Hk,
+                sequence_input(Hk, r, r_final=r_final),
+                Trajectory(np.array([0.0, band.target])),
+                band=band,
+                max_window=max_window,
+            )
+            out.append(Sensitivity(c, int(seek.ks)))
+        except OptseekError as e:
+            out.append(Sensitivity(c, None, str(e)))
+    return tuple(out)
+
+
+def _hint(res: SettleBound, explicit: bool) -> str:
+    """Whether and how a longer horizon could change an infeasible answer."""
+    cert = res.certificate
+    M = res.spec.horizon
+    if cert is not None and cert.kind == "steady_state":
+        return "no horizon helps: the steady-state output lies outside the band (check r_max against r_ss)"
+    where = f"the certificate covers M = {M} only"
+    if explicit:
+        return f"{where}; a longer horizon may give a finite bound: try --horizon {2 * M} (horizon={2 * M})"
+    return f"{where} (tried {', '.join(map(str, res.horizons_tried))}); try --horizon {2 * M} or longer"
+
+
+def min_settle_time(
+    system: Any,
+    *,
+    band: Band | float | None = None,
+    r_max: float | None = None,
+    slew_max: float | None = None,
+    horizon: int | None = None,
+    objective: str = "feasibility",
+    plants: list[Any] | None = None,
+    solver: str | None = None,
+    fallback: str | None = "clarabel",
+    incumbent: bool | int = True,
+    time_limit: float = DEFAULT_TIME_LIMIT,
+    max_window: int = MAX_WINDOW,
+    band_margin: float = 0.0,
+    sensitivity_gains: Sequence[float] | None = DEFAULT_SENSITIVITY,
+) -> SettleBound:
+    """The minimum settle time of any input, with the input and a proof (Section VI, extended).
+
+    Parameters
+    ----------
+    system : System or anything :func:`~optseek.as_system` takes
+        The nominal closed loop ``H_CL``.
+    band : Band or float, optional
+        The band, or its half-width as a fraction of a unit step (default 0.05).
+    r_max, slew_max : float, optional
+        Bounds on ``|r|`` and ``|r(k) - r(k-1)|`` (positive and finite; a bound
+        too large to bind is treated as none).
+    horizon : int, optional
+        ``M`` free input samples; rest is required at ``M``.  By default 100,
+        doubled up to :data:`AUTO_HORIZON_MAX` while the program is infeasible
+        or the best closed-form inverse settles sooner (see ``note``).
+    objective : {"feasibility", "energy", "peak", "slew"}
+        What to minimize among the inputs that settle in the minimum time.
+    plants : list, optional
+        Further closed loops the same input must settle (the robust program).
+    solver : str, optional
+        Primary backend; by default the fastest installed one (DAQP on the
+        condensed form up to M = 200, HiGHS beyond, else Clarabel).
+    fallback : str or None
+        Backend asked when the primary cannot prove its answer (default Clarabel).
+    incumbent : bool or int
+        ``True``: seed the search with the best closed-form inverse (methods
+        that cannot be evaluated are skipped, see ``skipped``); an int: use it
+        as the initial upper bracket; ``False``: gallop from ``p``.
+    time_limit : float
+        Seconds per solver call (default :data:`~optseek.programs.backends.DEFAULT_TIME_LIMIT`).
+    max_window : int
+        Longest window for proving a re-simulated tail.
+    band_margin : float
+        Solve with each half-width tightened by this fraction (``0 <= m <= 0.9``)
+        and verify on the real band: inputs that keep a margin survive small
+        model errors better (see README).
+    sensitivity_gains : sequence of float or None
+        Relative loop-gain changes at which the input is re-simulated
+        (``SettleBound.sensitivity``); ``None`` or ``()`` to skip.
+
+    Returns
+    -------
+    SettleBound
+
+    Raises
+    ------
+    ProgramError, BandError, InvalidSystemError, LimitError, SolverNotFound
+        For bad input, before any solver runs.
+    """
+    t_start = time.perf_counter()
+    H = as_system(system)
+    real_band = Band.coerce(band)
+    if plants is not None and not isinstance(plants, (list, tuple)):
+        raise ProgramError(f"plants must be a list of systems, got {type(plants).__name__}")
+    allp = (H, *(as_system(p) for p in plants or ()))
+    if (
+        isinstance(band_margin, bool)
+        or not isinstance(band_margin, (int, float))
+        or not 0 <= band_margin <= MAX_BAND_MARGIN
+    ):
+        raise ProgramError(f"band_margin must be a fraction in [0, {MAX_BAND_MARGIN}], got {band_margin!r}")
+    if isinstance(max_window, bool) or not isinstance(max_window, (int, np.integer)) or max_window < 16:
+        raise ProgramError(f"max_window must be an integer >= 16 samples, got {max_window!r}")
+    solve_band = Band(real_band.target, real_band.below * (1 - band_margin), real_band.above * (1 - band_margin))
+    M = max(DEFAULT_HORIZON, min_horizon(allp)) if horizon is None else horizon
+    # Validate everything (plants, bounds, horizon, memory, solvers) before the incumbent runs.
+    spec = ProgramSpec(allp, M, solve_band, r_max, slew_max, objective)
+    r_max, slew_max = spec.r_max, spec.slew_max
+    check_solvers(spec, solver or default_solver(M), fallback)
+    if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)) or not time_limit > 0:
+        raise ProgramError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
+    inc: dict[str, Any] | None = None
+    skipped: list[str] = []
+    upper: int | None = None
+    if incumbent is True:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            inc, skipped = _incumbent(H, solve_band, r_max, max_window)
+        upper = inc["ks"] if inc else None
+    elif incumbent is not False:
+        if isinstance(incumbent, bool) or not isinstance(incumbent, (int, np.integer)) or incumbent < 0:
+            raise ProgramError(f"incumbent must be True, False or a non-negative int, got {incumbent!r}")
+        upper = int(incumbent)
+    # Rest at k = M is what makes the band hold forever exactly, but an input may need longer
+    # to rest than to settle (lightly damped modes).  Without an explicit horizon, M doubles
+    # while the program is infeasible or behind the closed-form incumbent, up to AUTO_HORIZON_MAX.
+    tried = []
+    while True:
+        spec = ProgramSpec(allp, M, solve_band, r_max, slew_max, objective)
+        search = SettleSearch(
+            spec,
+            solver=solver or default_solver(M),
+            fallback=fallback,
+            time_limit=time_limit,
+            max_window=max_window,
+            verify_band=real_band if band_margin else None,
+        )
+        res = search.run(band=solve_band, r_max=r_max, slew_max=slew_max, upper=upper, objective=objective)
+        tried.append(M)
+        behind = upper is not None and (res.ks is None or res.ks > upper)
+        stuck = res.ks is None and not (res.certificate is not None and res.certificate.kind == "steady_state")
+        if horizon is not None or not (behind or stuck) or M >= AUTO_HORIZON_MAX:
+            break
+        M = min(2 * M, AUTO_HORIZON_MAX)
+    notes = []
+    if behind and inc is not None and res.ks is not None:
+        notes.append(
+            f"the closed-form incumbent ({inc['method']}, d={inc['d']}) settles in {inc['ks']} samples but does "
+            f"not rest by k = {M}; with rest required at M = {M} the minimum is {res.ks}. A longer horizon "
+            "may lower it (the certificate covers this horizon only)"
+        )
+    if skipped:
+        notes.append(f"skipped as incumbents: {'; '.join(s.split(':')[0] for s in skipped)} (see skipped)")
+    sens: tuple[Sensitivity, ...] = ()
+    if res.r is not None and sensitivity_gains:
+        sens = sensitivity(H, res.r, res.r_final, real_band, sensitivity_gains, max_window=max_window)
+    res = dataclasses.replace(
+        res,
+        incumbent=inc,
+        horizons_tried=tuple(tried),
+        note="; ".join(notes),
+        sensitivity=sens,
+        band_margin=float(band_margin),
+        skipped=tuple(skipped),
+        verify_band=real_band if band_margin else None,
+        timings=res.timings | {"total_s": time.perf_counter() - t_start},
+    )
+    if res.ks is None:
+        res = dataclasses.replace(res, hint=_hint(res, horizon is not None))
+    return res
