@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import optseek
-from optseek.errors import SettleError
+from optseek.errors import BandError, SettleError
 from optseek.inverses.base import passthrough
 from optseek.settle import Band, certify_tail, settle_sample
 
@@ -74,3 +74,72 @@ def test_band_validation():
         Band.fraction(0.0)
     with pytest.raises(ValueError, match="non-negative"):
         Band(1.0, -0.1, 0.1)
+
+
+@pytest.mark.parametrize(
+    ("band", "y", "inside"),
+    [
+        # Asymmetric band [0.98, 1.1]: hand-computed edges.
+        (Band(1.0, 0.02, 0.1), 1.08, True),
+        (Band(1.0, 0.02, 0.1), 1.1, True),
+        (Band(1.0, 0.02, 0.1), 1.1001, False),
+        (Band(1.0, 0.02, 0.1), 0.98, True),
+        (Band(1.0, 0.02, 0.1), 0.9799, False),
+        (Band(1.0, 0.1, 0.02), 1.05, False),
+        (Band(1.0, 0.1, 0.02), 0.91, True),
+        # Exact edges count as inside, and so does a sample within BAND_ATOL of one.
+        (Band.fraction(0.05), 0.95, True),
+        (Band.fraction(0.05), 1.05, True),
+        (Band.fraction(0.05), 1.05 + 5e-13, True),
+        (Band.fraction(0.05), 0.95 - 5e-13, True),
+        (Band.fraction(0.05), 1.05 + 1e-9, False),
+        (Band.fraction(0.05), 0.95 - 1e-9, False),
+        (Band(-2.0, 0.1, 0.3), -1.7, True),
+        (Band(-2.0, 0.1, 0.3), -2.1, True),
+        (Band(-2.0, 0.1, 0.3), -2.2, False),
+    ],
+)
+def test_band_edges(band, y, inside):
+    assert bool(band.inside(np.array([y]))[0]) is inside
+
+
+def test_band_margin_uses_each_side():
+    band = Band(1.0, 0.02, 0.1)
+    assert band.margin(1.08) == pytest.approx(0.02)  # 1.1 - 1.08
+    assert band.margin(0.99) == pytest.approx(0.01)  # 0.99 - 0.98
+    np.testing.assert_allclose(band.margin_array(np.array([1.08, 0.99, 1.2])), [0.02, 0.01, -0.1])
+
+
+def test_settle_sample_on_an_asymmetric_band():
+    band = Band(1.0, 0.02, 0.1)
+    y = np.array([0.0, 1.09, 0.97, 1.095, 1.0])
+    assert settle_sample(y, band) == 3  # 0.97 < 0.98 is the last sample outside
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"below": -1.0}, "non-negative"),
+        ({"below": 0.0, "above": 0.0}, "zero width"),
+        ({"below": 1.0}, "contains the start"),
+        ({"below": 1.5}, "contains the start"),
+        ({"target": 0.0}, "non-zero step"),
+        ({"target": float("nan")}, "finite"),
+        ({"above": "wide"}, "real number"),
+        ({"target": -1.0, "above": 1.2}, "contains the start"),
+    ],
+)
+def test_bad_bands_are_clear_errors(kwargs, match):
+    with pytest.raises(BandError, match=match):
+        Band(**kwargs)
+
+
+@pytest.mark.parametrize("width", [1.0, 1.5, 0.0, -0.1, float("inf"), float("nan")])
+def test_band_fraction_must_be_below_the_step(width):
+    with pytest.raises(BandError):
+        Band.fraction(width)
+
+
+def test_simulate_takes_a_half_width(stw):
+    res = optseek.simulate(stw.system, passthrough(stw.system), STEP, band=0.05)
+    assert res.band == Band.fraction(0.05)

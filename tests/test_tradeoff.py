@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import optseek
 from optseek.tradeoff import settle_tradeoff
 
 
@@ -47,3 +48,34 @@ def test_plot(tradeoff):
     matplotlib.use("Agg")
     axes = tradeoff.plot()
     assert len(axes) == 2
+
+
+def _synthetic(points):
+    from optseek.tradeoff import Tradeoff, TradeoffPoint
+
+    H = optseek.System([0.5], [1.0, -0.5], 1.0)
+    return Tradeoff(
+        system=H,
+        horizon=50,
+        ks=np.array([3, 4, 5]),
+        peak_frontier=np.array([3.0, 1.2, 1.0]),
+        energy_frontier=np.array([2.0, 1.0, 0.8]),
+        points=tuple(TradeoffPoint(*p) for p in points),
+        min_ks=3,
+    )
+
+
+@pytest.mark.parametrize(
+    ("point", "beyond"),
+    [
+        (("on both", 4, 1.2, 1.0), False),
+        (("beats energy only", 4, 1.5, 0.9), True),
+        (("beats peak only", 5, 0.95, 0.9), True),
+        (("worse on both", 3, 3.5, 2.5), False),
+        (("faster than the minimum", 2, 9.0, 9.0), True),
+        (("past the computed range", 9, 0.1, 0.1), False),
+    ],
+)
+def test_beyond_checks_both_frontiers(point, beyond):
+    tr = _synthetic([point])
+    assert (tr.beyond() != []) is beyond

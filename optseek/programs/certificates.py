@@ -57,7 +57,8 @@ class InfeasibilityCertificate:
         The settle time shown impossible and the program's ``M``.
     kind : str
         ``"farkas"`` (multipliers), ``"relative_degree"`` (``y(k) = 0`` for
-        ``k < p``) or ``"steady_state"`` (the final output is outside the band).
+        ``k < p``) or ``"steady_state"`` (a final output outside the band, or
+        a final input ``|r_ss| > r_max``: no horizon helps).
     phi, residual_l1 : float
         The certificate's value and ``||w||_1`` (see the module docstring).
     radius : float
@@ -287,7 +288,9 @@ def trivial_certificate(
 ) -> InfeasibilityCertificate | None:
     """Certificates that need no solver: ``k_s < p`` or a steady state outside the band."""
     y_ss = np.array([p.dc_gain * spec.r_ss for p in spec.plants])
-    if np.any(band.margin_array(y_ss) < 0):
+    # The input rests at r_ss forever after M, so |r_ss| > r_max (or a plant's steady state outside
+    # the band) rules out every input at every horizon.
+    if np.any(band.margin_array(y_ss) < 0) or (r_max is not None and abs(spec.r_ss) > r_max * (1 + CHECK_RTOL)):
         return InfeasibilityCertificate(
             ks, spec.horizon, "steady_state", float("nan"), 0.0, np.inf, True, r_max, slew_max
         )

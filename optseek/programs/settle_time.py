@@ -113,7 +113,10 @@ def _hint(res: SettleBound, explicit: bool) -> str:
     cert = res.certificate
     M = res.spec.horizon
     if cert is not None and cert.kind == "steady_state":
-        return "no horizon helps: the steady-state output lies outside the band (check r_max against r_ss)"
+        return (
+            f"no horizon helps: the input must rest at r_ss = {res.r_final:.6g} (|r_ss| within r_max) and every "
+            "plant's steady-state output must lie in the band"
+        )
     where = f"the certificate covers M = {M} only"
     if explicit:
         return f"{where}; a longer horizon may give a finite bound: try --horizon {2 * M} (horizon={2 * M})"

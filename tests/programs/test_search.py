@@ -41,11 +41,18 @@ def test_never_above_the_best_closed_form_inverse(stw):
 
 
 def test_infeasible_program_returns_a_checked_certificate_and_no_input(stw):
-    # r_ss = 1 > r_max: no input can even hold the set-point.
-    res = min_settle_time(stw.system, r_max=0.5, horizon=60)
+    # |r| <= r_ss = 1 cannot settle within M = 20 samples (a Farkas certificate, radius above r_max).
+    res = min_settle_time(stw.system, r_max=1.0, horizon=20)
     assert res.ks is None and res.r is None and res.status == "infeasible"
-    assert res.certificate is not None and res.certificate.checked and res.certificate.ks == 60
-    assert "no input with |r| <= r_max = 0.5" in res.certificate.covers
+    assert res.certificate is not None and res.certificate.checked and res.certificate.ks == 20
+    assert res.certificate.kind == "farkas"
+    assert "no input with |r| <= r_max = 1" in res.certificate.covers
+
+
+def test_final_input_beyond_r_max_is_infeasible_at_every_horizon(stw):
+    # r_ss = 1 > r_max: the input rests at r_ss forever, so no horizon helps.
+    res = min_settle_time(stw.system, r_max=0.5, horizon=60)
+    assert res.status == "infeasible" and res.certificate.kind == "steady_state"
 
 
 @pytest.mark.parametrize("solver", ["daqp", "highs", "clarabel", "cvxpy-clarabel"])
