@@ -26,7 +26,7 @@ def late_bump(rho: float = 0.985, peak: float = 0.1) -> optseek.System:
     The slow part has zero DC gain, so ``H(1) = 1``; its step response grows like
     ``k^3 rho^k`` and is still inside the band when optseek's first window ends.
     """
-    sd = np.real(np.poly([rho - 0.006, rho - 0.002, rho + 0.002, rho + 0.005]))  # distinct: well conditioned
+    sd = np.real(np.poly([rho - 0.006, rho - 0.002, rho + 0.002, rho + 0.005]))  # distinct poles
 
     def make(a: float) -> tuple[np.ndarray, np.ndarray]:
         sn = a * np.polymul([1.0, -1.0], [1.0, 0.0, 0.0])
@@ -52,6 +52,9 @@ def brute_ks(H: optseek.System, r: np.ndarray, band: Band, k_first: int) -> int:
     return int(out[-1] + 1 - k_first)
 
 
+# Four clustered slow poles make scipy's Lyapunov solve (inside the balancing) warn about conditioning;
+# the answer is checked against brute force below, which is the point of the test.
+@pytest.mark.filterwarnings("ignore::scipy.linalg.LinAlgWarning")
 def test_output_inside_at_the_window_end_that_leaves_later():
     H = late_bump()
     band = Band.fraction(0.05)

@@ -142,8 +142,10 @@ class PreloadedInverse(Inverse):
         if np.max(np.abs(v.imag)) > 1e-9 * max(1.0, np.max(np.abs(v.real))):
             raise InverseError("the NMP zeros are not closed under conjugation; the model must have real coefficients")
         V = v.real
-        w, rem = np.polydiv(np.polysub(f.a, np.polymul(V, zpb)), f.bn)
-        if np.max(np.abs(rem)) > SPLIT_RTOL * np.max(np.abs(f.a)):
+        vz = np.polymul(V, zpb)
+        w, rem = np.polydiv(np.polysub(f.a, vz), f.bn)
+        # Relative to the terms subtracted: with a large NMP zero, V z^p B_mCL dwarfs A_CL.
+        if np.max(np.abs(rem)) > SPLIT_RTOL * max(float(np.max(np.abs(f.a))), float(np.max(np.abs(vz)))):
             raise InverseError(
                 "the partial-fraction split of the exact inverse lost accuracy (NMP zeros too clustered)"
             )

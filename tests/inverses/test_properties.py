@@ -17,7 +17,8 @@ def _y_at(res: optseek.SeekResult, k: np.ndarray) -> np.ndarray:
     return res.y[k - res.k[0]]
 
 
-@given(stable_nmp_systems())
+# Method 1's input grows like |z_nmp|^k; beyond |z| = 2 it loses every digit within the window (by design an error).
+@given(stable_nmp_systems(nmp_range=(1.02, 2.0)))
 def test_exact_inverse_tracks_yd_delayed_by_p(H):
     res = optseek.simulate(H, inv.exact(H, warn=False), YD)
     p = H.relative_degree
@@ -44,8 +45,10 @@ def test_zero_order_and_zpetc_are_fir_of_the_predicted_length(H):
         assert np.allclose(den, np.concatenate([[1.0], np.zeros(delay)]))
         res = optseek.simulate(H, i, impulse)
         k = np.arange(1 + delay, 1 + delay + 20)
-        np.testing.assert_allclose(_y_at(res, k), 1.0, atol=1e-9)  # exactly at rest after kp samples
-        assert np.all(np.abs(_y_at(res, np.arange(0, 1 + f.p))) < 1e-12)  # nothing before the p-sample delay
+        # Rounding of the balanced recursion, relative to the input's size (structurally these are exact).
+        tol = 1e-10 * max(1.0, res.peak_r)
+        np.testing.assert_allclose(_y_at(res, k), 1.0, atol=tol)  # exactly at rest after kp samples
+        assert np.all(np.abs(_y_at(res, np.arange(0, 1 + f.p))) < tol)  # nothing before the p-sample delay
 
 
 @given(stable_nmp_systems())

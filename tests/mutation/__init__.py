@@ -1,0 +1,1 @@
+"""Mutation testing tools (not collected by pytest; see ``make mutate``)."""
