@@ -223,9 +223,10 @@ def _error_system(system: System, num: np.ndarray, den: np.ndarray, a: float, m:
 
 
 def _exact_norm(system: System, num, den, a, m, delta, eps) -> float:
-    import control
+    from ..hinfnorm import hinf_norm
 
-    return float(control.norm(_error_system(system, num, den, a, m, delta, eps), p="inf", tol=1e-10))
+    e = _error_system(system, num, den, a, m, delta, eps)
+    return hinf_norm(e.A, e.B, e.C, e.D, dt=system.dt)
 
 
 def _minimal_order(num: np.ndarray, den: np.ndarray) -> int:
