@@ -3,8 +3,10 @@ PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+# A second, fresh environment for the built wheel (what `pip install optseek` gives a user).
+WHEEL_VENV ?= .wheel-venv
 
-.PHONY: setup test reproduce lint bench clean
+.PHONY: setup test check lint wheel-check reproduce bench mutate planted clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -14,20 +16,48 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
-## make test: set everything up, lint, type-check and run the test suite (CI runs this).
-test: $(STAMP)
+## make test: set everything up, lint, type-check, run the test suite, then build the wheel,
+## install it in a fresh environment and run it from outside the checkout (CI runs this).
+test: lint check wheel-check
+
+## make check: the test suite alone.
+check: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+lint: $(STAMP)
 	$(BIN)/ruff check optseek tests
 	$(BIN)/ruff format --check optseek tests
 	$(BIN)/mypy optseek
-	$(BIN)/python -m pytest -q
+
+## make wheel-check: the built artefact, not the editable install: build, install, import, run.
+wheel-check: $(STAMP)
+	rm -rf dist $(WHEEL_VENV)
+	$(BIN)/python -m pip wheel --quiet --no-deps -w dist .
+	$(PYTHON) -m venv $(WHEEL_VENV)
+	$(WHEEL_VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(WHEEL_VENV)/bin/python -m pip install --quiet dist/optseek-*.whl
+	cd "$$(mktemp -d)" && \
+	  "$(CURDIR)/$(WHEEL_VENV)/bin/python" -c "import optseek, optseek.programs; print('wheel imports from', optseek.__file__); print('solvers:', optseek.programs.available_solvers())" && \
+	  "$(CURDIR)/$(WHEEL_VENV)/bin/optseek" min-ks --problem stw --json > min-ks.json && \
+	  "$(CURDIR)/$(WHEEL_VENV)/bin/optseek" reproduce --json > reproduce.json && \
+	  "$(CURDIR)/$(WHEEL_VENV)/bin/python" -c "import json; d = json.load(open('min-ks.json')); r = json.load(open('reproduce.json')); assert d['status'] == 'optimal' and d['certificate_checked'], d['status']; print('wheel: min-ks ks =', d['ks'], d['status'], '; reproduce rows:', len(r['rows']))"
 
 ## make reproduce: set everything up and reproduce Table I and the figures into figures/.
 reproduce: $(STAMP)
 	$(BIN)/optseek reproduce --plots figures
 
-lint: $(STAMP)
-	$(BIN)/ruff check optseek tests
-	$(BIN)/mypy optseek
+bench: $(STAMP)
+	$(BIN)/optseek bench
+
+## make mutate: mutation testing (development only, not in CI; takes long): mutmut over the modules
+## listed in pyproject.toml [tool.mutmut], then the planted regressions of tests/mutation/planted.py.
+mutate: $(STAMP)
+	$(BIN)/mutmut run || true
+	$(BIN)/mutmut results
+	$(BIN)/python -m tests.mutation.planted
+
+planted: $(STAMP)
+	$(BIN)/python -m tests.mutation.planted
 
 clean:
-	rm -rf $(VENV) figures .pytest_cache .ruff_cache .mypy_cache .hypothesis
+	rm -rf $(VENV) $(WHEEL_VENV) dist build mutants figures .pytest_cache .ruff_cache .mypy_cache .hypothesis

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from . import inverses as inv
-from .errors import UnboundedInputWarning
+from .errors import SolverNotFound, UnboundedInputWarning
 from .inverses.base import passthrough
 from .inverses.exact import DEFAULT_GAMMA, Gamma
 from .problem import Problem, load_problem
@@ -136,11 +136,15 @@ class Reproduction:
                 f"H-infinity (Method 10): order {h['order']} (minimal {h['minimal_order']}), kp {h['kp']}, "
                 f"delta {h['delta']}, W order {h['weight_order']}, bandwidth {h['bandwidth']}, effort {h['effort']}"
             )
-            lines.append(
-                f"  error norm: grid {h['grid_norm']:.6g}, exact {h['exact_norm']:.6g}; classical synthesis "
-                f"(sb10dd) {c['classical_norm']:.6g}; convex FIR-60 {c['fir60_exact_norm']:.6g} "
-                f"(+{100 * c['fir60_over_classical']:.2f}%)"
-            )
+            if c["classical_norm"] is None:
+                versus = f"classical synthesis skipped ({c['classical_note']})"
+                versus += f"; convex FIR-60 {c['fir60_exact_norm']:.6g}"
+            else:
+                versus = (
+                    f"classical synthesis (sb10dd) {c['classical_norm']:.6g}; convex FIR-60 "
+                    f"{c['fir60_exact_norm']:.6g} (+{100 * c['fir60_over_classical']:.2f}%)"
+                )
+            lines.append(f"  error norm: grid {h['grid_norm']:.6g}, exact {h['exact_norm']:.6g}; {versus}")
             lines.append(
                 f"  DC normalized to unity: min ts {n['min_ts_ms']:.3f} ms ({n['min_ks']} samples, "
                 f"d={n['d']}, peak|r| {n['peak_r']:.3g}, delta {n['delta']}, W order {n['weight_order']})"
@@ -275,15 +279,21 @@ def _hinf(pb: Problem) -> tuple[TableRow, dict[str, Any], Sweep]:
     found, d = chosen
     o = d.options
     weights = {k: o[k] for k in ("delta", "weight_order", "bandwidth", "effort")}
-    classical = classical_hinf(H, **weights)
     long_fir = hinf_design(H, **weights, parametrization="fir", order=60)
+    try:
+        classical: float | None = classical_hinf(H, **weights)
+    except SolverNotFound as e:  # SLICOT is optional: the reference is skipped, and the reason kept
+        classical, why = None, str(e)
+    else:
+        why = ""
     info["classical"] = {
         "weights": weights,
         "classical_norm": classical,
+        "classical_note": why,
         "fir60_grid_norm": long_fir.grid_norm,
         "fir60_exact_norm": long_fir.exact_norm,
-        "fir60_over_classical": long_fir.exact_norm / classical - 1.0,
-        "order13_over_classical": d.exact_norm / classical - 1.0,
+        "fir60_over_classical": None if classical is None else long_fir.exact_norm / classical - 1.0,
+        "order13_over_classical": None if classical is None else d.exact_norm / classical - 1.0,
     }
     s = found.sweep
     row = _row("hinf", s, pb)

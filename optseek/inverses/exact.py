@@ -143,9 +143,15 @@ class PreloadedInverse(Inverse):
             raise InverseError("the NMP zeros are not closed under conjugation; the model must have real coefficients")
         V = v.real
         vz = np.polymul(V, zpb)
-        w, rem = np.polydiv(np.polysub(f.a, vz), f.bn)
-        # Relative to the terms subtracted: with a large NMP zero, V z^p B_mCL dwarfs A_CL.
-        if np.max(np.abs(rem)) > SPLIT_RTOL * max(float(np.max(np.abs(f.a))), float(np.max(np.abs(vz)))):
+        P = np.polysub(f.a, vz)
+        # P = w B_n exactly.  Divide in ascending powers (reversed coefficients): B_n reversed has its
+        # roots at 1/zeta, inside the unit circle, where synthetic division is stable; in descending
+        # powers the rounding would grow like |zeta|^k.
+        q, _ = np.polydiv(P[::-1], f.bn[::-1])
+        w = q[::-1]
+        resid = np.polysub(P, np.polymul(w, f.bn))
+        scale = max(float(np.max(np.abs(f.a))), float(np.max(np.abs(vz))))
+        if np.max(np.abs(resid)) > SPLIT_RTOL * scale:
             raise InverseError(
                 "the partial-fraction split of the exact inverse lost accuracy (NMP zeros too clustered)"
             )
