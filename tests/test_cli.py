@@ -159,3 +159,26 @@ def test_inverse_hinf_json(capsys):
 def test_hinf_options_only_for_hinf(capsys):
     code, _, err = run(capsys, "inverse", "zpetc", "--problem", "stw", "--delta", "2")
     assert code == 1 and "--delta" in err
+
+
+def test_robustness_table_json(capsys):
+    code, out, _ = run(
+        capsys,
+        "robustness",
+        "--problem",
+        "stw",
+        "--r-max",
+        "2",
+        "--objectives",
+        "peak",
+        "--band-margins",
+        "0,0.5",
+        "--json",
+    )
+    assert code == 0
+    rows = json.loads(out)["rows"]
+    assert [(r["objective"], r["band_margin"]) for r in rows] == [("peak", 0.0), ("peak", 0.5)]
+    for r in rows:
+        ks = [r["ks"]] + [n["ks"] for n in r["nearby"]]
+        assert r["worst"] == max(ks)
+        assert [n["gain_change"] for n in r["nearby"]] == [-0.01, -0.001, 0.001, 0.01]

@@ -28,12 +28,14 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ..errors import InverseError, LimitError, SolverNotFound
+from ..errors import InverseError, LimitError
 from ..systems import System, as_system
 from .base import FilterInverse
 
 __all__ = [
     "GRID_RTOL",
+    "MAX_HINF_DELTA",
+    "MAX_HINF_ORDER",
     "HinfDesign",
     "HinfSearch",
     "classical_hinf",
@@ -388,147 +390,7 @@ def hinf(
     ).inverse
 
 
-def classical_hinf(
-    system: Any,
-    *,
-    delta: int = 3,
-    weight_order: int = 2,
-    bandwidth: float = 0.05,
-    effort: float = 0.01,
-    rtol: float = 1e-4,
-) -> float:
-    """The optimal H-infinity level over all stable causal ``Q`` (SLICOT ``sb10dd``, bisection on gamma).
-
-    The generalized plant maps ``(y_d, r)`` to ``(W (z^-delta y_d - H r), eps r, y_d)``; the
-    controller from ``y_d`` to ``r`` is ``Q``.  ``effort`` must be positive (``D12`` full rank).
-    """
-    try:
-        from slycot import sb10dd
-    except ImportError:
-        raise SolverNotFound(
-            "classical_hinf needs SLICOT: pip install slycot  (or pip install 'optseek[slicot]')"
-        ) from None
-
-    H = as_system(system).require_stable()
-    if effort <= 0:
-        raise InverseError("the classical synthesis needs effort > 0 (D12 must have full column rank)")
-    a = float(np.exp(-bandwidth * np.pi))
-    hs = H.realization
-    nh, m, d = hs.order, int(weight_order), int(delta)
-    # W = ((1-a) z / (z - a))^m as a cascade of first-order sections, fed by e.
-    nw = m
-    n = nh + d + nw
-    A = np.zeros((n, n))
-    B = np.zeros((n, 2))  # columns: y_d, r
-    C = np.zeros((3, n))
-    D = np.zeros((3, 2))
-    A[:nh, :nh] = hs.A
-    B[:nh, 1] = hs.B[:, 0]
-    # delay line of y_d
-    for i in range(d):
-        if i == 0:
-            B[nh, 0] = 1.0
-        else:
-            A[nh + i, nh + i - 1] = 1.0
-    # e = z^-d y_d - H r  (H strictly proper: no feedthrough of r)
-    e_state = np.zeros(n)
-    e_direct = np.zeros(2)
-    if d > 0:
-        e_state[nh + d - 1] = 1.0
-    else:
-        e_direct[0] = 1.0
-    e_state[:nh] -= hs.C[0]
-    e_direct[1] -= hs.D
-    # each section: s+ = a s + (1-a) u_in ; out = a s + (1-a) u_in  (i.e. (1-a) z/(z-a))
-    u_state, u_direct = e_state, e_direct
-    for i in range(nw):
-        j = nh + d + i
-        A[j, :] += (1 - a) * u_state
-        A[j, j] += a
-        B[j, :] += (1 - a) * u_direct
-        out_state = (1 - a) * u_state.copy()
-        out_state[j] += a
-        out_direct = (1 - a) * u_direct
-        u_state, u_direct = out_state, out_direct
-    C[0], D[0] = u_state, u_direct
-    D[1, 1] = effort
-    D[2, 0] = 1.0
-
-    def feasible(g: float) -> bool:
-        try:
-            sb10dd(n, 2, 3, 1, 1, g, A, B, C, D)
-            return True
-        except Exception:  # SLICOT signals "no solution for this gamma" by an error code
-            return False
-
-    lo, hi = 0.0, 1.0
-    while not feasible(hi):
-        hi *= 2.0
-        if hi > 1e6:
-            raise InverseError("the classical H-infinity synthesis found no stabilizing solution")
-    while hi - lo > rtol * hi:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if feasible(mid) else (mid, hi)
-    return hi
-
-
-@dataclass(frozen=True, eq=False)
-class HinfSearch:
-    """The settle-aware choice among H-infinity designs (:func:`hinf_search`)."""
-
-    design: HinfDesign
-    ks: int
-    d: int | None
-    peak_r: float
-    tried: tuple[dict[str, Any], ...]
-    sweep: Any = None  # the chosen design's Sweep over the trajectories
-
-
-def hinf_search(
-    system: Any,
-    trajectories: Any,
-    *,
-    order: int = 13,
-    normalize_dc: bool = False,
-    deltas: tuple[int, ...] = (2, 3, 4),
-    weight_orders: tuple[int, ...] = (1, 2, 3),
-    bandwidths: tuple[float, ...] = (0.05, 0.2),
-    effort: float = 0.01,
-    band: Any = None,
-) -> HinfSearch:
-    """Pick the H-infinity design with the lowest ``k_s`` over ``trajectories`` (ties: lower peak ``|r|``).
-
-    Designs whose output never settles (a DC gain far from one, left as designed) are kept in
-    ``tried`` with ``ks = None``.
-    """
-    from ..errors import OptseekError
-    from ..study import sweep
-
-    best, tried = None, []
-    for delta in deltas:
-        for m in weight_orders:
-            for bw in bandwidths:
-                entry: dict[str, Any] = {"delta": delta, "weight_order": m, "bandwidth": bw, "effort": effort}
-                try:
-                    des = hinf_design(
-                        system,
-                        delta=delta,
-                        weight_order=m,
-                        bandwidth=bw,
-                        effort=effort,
-                        order=order,
-                        normalize_dc=normalize_dc,
-                    )
-                    sw = sweep(system, des.inverse, trajectories, band=band)
-                    b = sw.best
-                except OptseekError as e:
-                    tried.append(entry | {"ks": None, "why": str(e)[:120]})
-                    continue
-                tried.append(entry | {"ks": b.ks, "d": b.d, "peak_r": b.peak_r, "exact_norm": des.exact_norm})
-                if best is None or (b.ks, b.peak_r) < (best[1].best.ks, best[1].best.peak_r):
-                    best = (des, sw)
-    if best is None:
-        raise InverseError("no H-infinity design in the search settles; widen the search")
-    des, sw = best
-    b = sw.best
-    return HinfSearch(design=des, ks=b.ks, d=b.d, peak_r=b.peak_r, tried=tuple(tried), sweep=sw)
+# The classical reference and the weight search live in their own modules; imported here so
+# that ``from optseek.inverses.hinf import classical_hinf, hinf_search`` keeps working.
+from .hinf_classical import classical_hinf  # noqa: E402
+from .hinf_search import HinfSearch, hinf_search  # noqa: E402

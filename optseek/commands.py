@@ -1,0 +1,297 @@
+"""The handlers of the ``optseek`` subcommands: one function per command, returning the exit status.
+
+Each takes the parsed :class:`argparse.Namespace` of :func:`optseek.cli.build_parser`,
+prints results to standard output and messages to standard error, and raises
+:class:`~optseek.OptseekError` for bad input (``optseek.cli.main`` turns it
+into ``optseek: error: ...`` and exit status 1).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+from .errors import OptseekError
+from .inverses import METHODS, Inverse
+from .jsonio import dumps
+from .loops import Loop
+from .problem import list_problems, load_problem
+from .settle import Band
+from .study import sweep
+from .systems import System
+from .trajectories import bang_bang
+
+__all__ = ["HANDLERS"]
+
+EXIT_OK, EXIT_ERROR = 0, 1
+
+_OPTION_OF = {"k0": "preact_truncated", "order": "taylor"}
+
+
+def _method_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    kw: dict[str, Any] = {}
+    if args.method == "hinf":
+        if args.k0 is not None or args.gamma is not None:
+            raise OptseekError("hinf takes --delta, --order and --normalize-dc only")
+        return {
+            "order": 13 if args.order is None else args.order,
+            "delta": args.delta,
+            "normalize_dc": args.normalize_dc,
+        }
+    if args.delta is not None or args.normalize_dc:
+        raise OptseekError(f"--delta and --normalize-dc apply to hinf only, not {args.method}")
+    for opt, method in _OPTION_OF.items():
+        val = getattr(args, opt)
+        if val is not None and args.method != method:
+            raise OptseekError(f"--{opt} applies to {method} only, not {args.method}")
+        if val is None and args.method == method:
+            raise OptseekError(f"{method} needs --{opt}")
+        if val is not None:
+            kw[opt] = val
+    if args.gamma is not None:
+        if args.method not in ("state_transfer", "x0_zero"):
+            raise OptseekError(f"--gamma applies to state_transfer and x0_zero only, not {args.method}")
+        kw["gamma"] = args.gamma
+    return kw
+
+
+def _cmd_inverse(args: argparse.Namespace) -> int:
+    pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
+    kw = _method_kwargs(args)
+    target: System | Loop
+    if args.architecture == "ffcli":
+        target, inverted = pb.system, pb.system
+    else:
+        if pb.loop is None:
+            raise OptseekError(
+                f"--architecture {args.architecture} needs a problem with a [loop] (plant and "
+                f"compensator); {pb.name} defines only H_CL"
+            )
+        target, inverted = pb.loop, pb.loop.plant
+    fam = [bang_bang(args.d, final=pb.band.target)] if args.d else pb.trajectories()
+    extra: dict[str, Any] = {}
+    inv: Inverse
+    if args.method == "hinf":
+        from .inverses.hinf import hinf_design, hinf_search
+
+        if kw["delta"] is None:
+            found = hinf_search(inverted, fam, order=kw["order"], normalize_dc=kw["normalize_dc"], band=pb.band)
+            design = found.design
+            extra["hinf_search"] = list(found.tried)
+        else:
+            design = hinf_design(inverted, delta=kw["delta"], order=kw["order"], normalize_dc=kw["normalize_dc"])
+        inv = design.inverse
+        extra["hinf"] = design.to_dict()
+    else:
+        inv = METHODS[args.method](inverted, **kw)
+    s = sweep(target, inv, fam, band=pb.band, architecture=args.architecture, max_window=args.max_window)
+    out = (
+        s.to_dict()
+        | {
+            "problem": pb.name,
+            "architecture": args.architecture,
+            "options": dict(inv.options),
+            "dt": pb.dt,
+        }
+        | extra
+    )
+    if args.json:
+        print(dumps(out))
+        return 0
+    b = out["best"]
+    kp = "inf" if s.kp is None else s.kp
+    print(f"{s.method} on {pb.name} ({args.architecture}): kp={kp}, order={s.order}")
+    if "hinf" in extra:
+        h = extra["hinf"]
+        print(
+            f"H-inf error norm: grid {h['grid_norm']:.6g}, exact {h['exact_norm']:.6g}; minimal order "
+            f"{h['minimal_order']}; DC gain as designed {h['dc_gain']:.4f}"
+        )
+    print(f"best: d={b['d']}  ks={b['ks']}  ts={b['ts_ms']:.3f} ms  peak|r|={b['peak_r']:.4g}")
+    if len(fam) > 1:
+        print(f"{'d':>4}{'td':>5}{'ks':>5}{'ts [ms]':>9}{'peak|r|':>10}")
+        for row in out["by_d"]:
+            print(f"{row['d']:>4}{row['td']:>5}{row['ks']:>5}{row['ts_ms']:>9.3f}{row['peak_r']:>10.4g}")
+    return 0
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from .reproduce import reproduce, write_figures
+
+    pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
+    rep = reproduce(pb, gamma=args.gamma, architectures=not args.no_architectures)
+    if args.json:
+        print(dumps(rep.to_dict()))
+    else:
+        print(rep.format_table())
+    if args.plots:
+        paths = write_figures(rep, args.plots)
+        print(f"optseek: wrote {len(paths)} figures to {args.plots}", file=sys.stderr)
+    return 0
+
+
+def _band_of(pb: Any, width: float | None) -> Band:
+    return pb.band if width is None else Band.fraction(width, step=pb.band.target)
+
+
+def _cmd_min_ks(args: argparse.Namespace) -> int:
+    from .programs import min_settle_time
+
+    pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
+    res = min_settle_time(
+        pb.system,
+        band=_band_of(pb, args.band),
+        r_max=args.r_max,
+        slew_max=args.slew_max,
+        horizon=args.horizon,
+        objective=args.objective,
+        solver=args.solver,
+        time_limit=args.time_limit,
+        incumbent=not args.no_incumbent,
+        max_window=args.max_window,
+        band_margin=args.band_margin,
+        sensitivity_gains=args.sensitivity,
+    )
+    out = res.to_dict() | {"problem": pb.name, "dt": pb.dt}
+    code = EXIT_OK if res.status != "unverified" else EXIT_ERROR
+    if res.fragile:
+        worst = ", ".join(f"{s.gain_change:+.2%}: {s.ks if s.ks is not None else 'never'}" for s in res.sensitivity)
+        print(
+            f"optseek: warning: the optimum is fragile: ks = {res.ks} nominally, but with the loop gain changed by "
+            f"{worst}; try --objective energy or --band-margin 0.2",
+            file=sys.stderr,
+        )
+    if res.hint:
+        print(f"optseek: hint: {res.hint}", file=sys.stderr)
+    if args.json:
+        print(dumps(out))
+        return code
+    if res.ks is None:
+        print(f"{pb.name}: no input settles within the horizon M = {res.spec.horizon} ({res.status})")
+    else:
+        print(f"{pb.name}: minimum ks = {res.ks} samples ({1e3 * res.ks * pb.dt:.3f} ms), status {res.status}")
+        print(
+            f"  input: peak |r| = {res.peak_r:.4g}, r_ss = {res.r_final:.4g}, objective {args.objective}"
+            + (f" = {res.objective_value:.6g}" if res.objective_value is not None else "")
+            + ("" if res.objective_status in ("none", "optimal") else f" ({res.objective_status})")
+        )
+        print(f"  re-simulated (two routes): ks = {max(s.ks for s in res.seeks)}")
+        if res.sensitivity:
+            print(
+                "  nearby loop gains: "
+                + ", ".join(f"{s.gain_change:+.2%} -> {s.ks if s.ks is not None else 'never'}" for s in res.sensitivity)
+            )
+    if res.note:
+        print(f"  note: {res.note}")
+    if res.certificate is not None:
+        c = res.certificate
+        print(f"  certificate for ks = {c.ks}: {'checked' if c.checked else 'NOT checked'} ({c.kind}); {c.covers}")
+    print(
+        "  probes: " + ", ".join(f"{p.ks}:{p.verdict}" for p in res.probes) + f"; {1e3 * res.timings['total_s']:.1f} ms"
+    )
+    return code
+
+
+def _cmd_robustness(args: argparse.Namespace) -> int:
+    from .programs.robustness import robustness_table
+
+    pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
+    rows = robustness_table(
+        pb.system,
+        band=pb.band,
+        r_max=args.r_max,
+        horizon=args.horizon,
+        objectives=args.objectives,
+        band_margins=args.band_margins,
+        gain_changes=args.sensitivity,
+        time_limit=args.time_limit,
+    )
+    if args.json:
+        print(dumps({"problem": pb.name, "r_max": args.r_max, "rows": [r.to_dict() for r in rows]}))
+        return EXIT_OK
+    gains = [c for c, _ in rows[0].nearby] if rows else []
+    bound = f"|r| <= {args.r_max:g}" if args.r_max is not None else "no bound on |r|"
+    print(f"{pb.name}: k_s of each min-ks answer on loops with the gain changed by ({bound})")
+    print(f"{'objective':<13}{'margin':>7}{'ks':>5}{'peak|r|':>9}" + "".join(f"{c:>+9.2%}" for c in gains) + "   worst")
+    for r in rows:
+        cells = "".join(f"{'never' if k is None else k:>9}" for _, k in r.nearby)
+        peak = "-" if r.peak_r is None else f"{r.peak_r:.3g}"
+        ks = "-" if r.ks is None else str(r.ks)
+        worst = "never" if r.worst is None else str(r.worst)
+        print(f"{r.objective:<13}{r.band_margin:>7.2f}{ks:>5}{peak:>9}{cells}   {worst}")
+    return EXIT_OK
+
+
+def _cmd_tradeoff(args: argparse.Namespace) -> int:
+    from .tradeoff import settle_tradeoff
+
+    pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
+    tr = settle_tradeoff(pb.system, band=pb.band, horizon=args.horizon, ks_max=args.ks_max)
+    if args.plot:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        axes = tr.plot()
+        axes[0].figure.tight_layout()
+        axes[0].figure.savefig(args.plot, dpi=110)
+        plt.close(axes[0].figure)
+        print(f"optseek: wrote {args.plot}", file=sys.stderr)
+    if args.json:
+        print(dumps(tr.to_dict()))
+        return 0
+    print(f"{pb.name}: frontier from ks = {tr.min_ks} (horizon M = {tr.horizon})")
+    print(f"{'ks':>4}{'ts [ms]':>9}{'min peak|r|':>13}{'min ||r-r_ss||':>16}")
+    for k, p, e in zip(tr.ks, tr.peak_frontier, tr.energy_frontier, strict=True):
+        print(f"{k:>4}{1e3 * k * pb.dt:>9.3f}{p:>13.4g}{e:>16.4g}")
+    print("methods:")
+    for pt in tr.points:
+        print(f"  {pt.label:<34} ks={pt.ks:<4} peak|r|={pt.peak_r:<10.4g} ||r-r_ss||={pt.energy:.4g}")
+    beyond = tr.beyond()
+    print("no method lies beyond the frontier" if not beyond else f"BEYOND THE FRONTIER: {[p.label for p in beyond]}")
+    return 0 if not beyond else 1
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import machine, run_benchmark, verdict_sweep
+
+    horizons = (100,) if args.quick else (100, 1000)
+    results = run_benchmark(horizons, runs=5 if args.quick else 21)
+    sweep_out = verdict_sweep()
+    if args.json:
+        print(dumps({"machine": machine(), "results": [r.to_dict() for r in results], "verdicts": sweep_out}))
+        return 0
+    print(f"min-ks search, STW model, |r| <= 2 ({machine()})")
+    print("fast: compiled once, verified, certified; naive: cvxpy+Clarabel rebuilt per probe, unverified")
+    print(f"{'M':>6}{'ks':>4}{'fast':>11}{'naive step':>14}{'ratio':>8}{'naive matrix':>15}{'ratio':>8}  fast status")
+    for r in results:
+        print(
+            f"{r.horizon:>6}{r.ks:>4}{1e3 * r.fast_median_s:>8.2f} ms{1e3 * r.naive_median_s:>11.1f} ms"
+            f"{r.ratio:>8.1f}{1e3 * r.matrix_median_s:>12.1f} ms{r.matrix_ratio:>8.1f}  {r.fast_status}"
+        )
+    print(
+        f"verdict sweep: {sweep_out['wrong']} wrong of {sweep_out['probes']} probes "
+        f"(ks 3-12 x 10 band widths; {sweep_out['fast_undecided']} left to the fallback)"
+    )
+    return 0
+
+
+def _cmd_problems(args: argparse.Namespace) -> int:
+    for name in list_problems():
+        pb = load_problem(name)
+        print(f"{name:<12}{pb.title}")
+    return 0
+
+
+#: Command name -> handler.
+HANDLERS = {
+    "inverse": _cmd_inverse,
+    "reproduce": _cmd_reproduce,
+    "problems": _cmd_problems,
+    "min-ks": _cmd_min_ks,
+    "robustness": _cmd_robustness,
+    "tradeoff": _cmd_tradeoff,
+    "bench": _cmd_bench,
+}

@@ -1,0 +1,73 @@
+"""Settle-aware choice of the H-infinity weights (Method 10): the design with the lowest ``k_s``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from ..errors import InverseError
+from .hinf import HinfDesign, hinf_design
+
+__all__ = ["HinfSearch", "hinf_search"]
+
+
+@dataclass(frozen=True, eq=False)
+class HinfSearch:
+    """The settle-aware choice among H-infinity designs (:func:`hinf_search`)."""
+
+    design: HinfDesign
+    ks: int
+    d: int | None
+    peak_r: float
+    tried: tuple[dict[str, Any], ...]
+    sweep: Any = None  # the chosen design's Sweep over the trajectories
+
+
+def hinf_search(
+    system: Any,
+    trajectories: Any,
+    *,
+    order: int = 13,
+    normalize_dc: bool = False,
+    deltas: tuple[int, ...] = (2, 3, 4),
+    weight_orders: tuple[int, ...] = (1, 2, 3),
+    bandwidths: tuple[float, ...] = (0.05, 0.2),
+    effort: float = 0.01,
+    band: Any = None,
+) -> HinfSearch:
+    """Pick the H-infinity design with the lowest ``k_s`` over ``trajectories`` (ties: lower peak ``|r|``).
+
+    Designs whose output never settles (a DC gain far from one, left as designed) are kept in
+    ``tried`` with ``ks = None``.
+    """
+    from ..errors import OptseekError
+    from ..study import sweep
+
+    best, tried = None, []
+    for delta in deltas:
+        for m in weight_orders:
+            for bw in bandwidths:
+                entry: dict[str, Any] = {"delta": delta, "weight_order": m, "bandwidth": bw, "effort": effort}
+                try:
+                    des = hinf_design(
+                        system,
+                        delta=delta,
+                        weight_order=m,
+                        bandwidth=bw,
+                        effort=effort,
+                        order=order,
+                        normalize_dc=normalize_dc,
+                    )
+                    sw = sweep(system, des.inverse, trajectories, band=band)
+                    b = sw.best
+                except OptseekError as e:
+                    tried.append(entry | {"ks": None, "why": str(e)[:120]})
+                    continue
+                tried.append(entry | {"ks": b.ks, "d": b.d, "peak_r": b.peak_r, "exact_norm": des.exact_norm})
+                if best is None or (b.ks, b.peak_r) < (best[1].best.ks, best[1].best.peak_r):
+                    best = (des, sw)
+    if best is None:
+        raise InverseError("no H-infinity design in the search settles; widen the search")
+    des, sw = best
+    b = sw.best
+    return HinfSearch(design=des, ks=b.ks, d=b.d, peak_r=b.peak_r, tried=tuple(tried), sweep=sw)
