@@ -159,7 +159,7 @@ def _cmd_min_ks(args: argparse.Namespace) -> int:
         worst = ", ".join(f"{s.gain_change:+.2%}: {s.ks if s.ks is not None else 'never'}" for s in res.sensitivity)
         print(
             f"optseek: warning: the optimum is fragile: ks = {res.ks} nominally, but with the loop gain changed by "
-            f"{worst}; try --objective energy or --band-margin 0.2",
+            f"{worst}; try --objective energy --band-margin 0.5",
             file=sys.stderr,
         )
     if res.hint:

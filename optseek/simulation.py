@@ -329,6 +329,11 @@ def simulate(
         raise InverseError(f"{inverse.label}: the loop inputs never change; nothing to settle")
     k_first = int(k[k_first])
     k_settle = int(k[i_a])
+    if k_settle < k_first:  # Band rejects bands that contain the start, so this is a defect, not bad input
+        raise VerificationError(
+            f"{inverse.label}: the output counts as settled at k = {k_settle}, before the loop inputs change at "
+            f"k = {k_first}"
+        )
     r_ss = (
         float(
             a.tail.C[0] @ np.linalg.solve(np.eye(a.tail.A.shape[0]) - a.tail.A, a.tail.B * a.tail.u)

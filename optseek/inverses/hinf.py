@@ -55,6 +55,8 @@ INERT_HSV_RTOL = 1e-8
 #: Largest filter order and target delay accepted (one SOCP cone per grid frequency and tap).
 MAX_HINF_ORDER = 60
 MAX_HINF_DELTA = 60
+#: Seconds one H-infinity SOCP solve may take (past it the status is not optimal and the design fails).
+SOCP_TIME_LIMIT = 60.0
 
 Parametrization = Literal["fixed_denominator", "fir"]
 
@@ -175,7 +177,7 @@ def _solve(maps, n: int, w: np.ndarray, W: np.ndarray, delta: int, eps: float):
     )
     prob = cp.Problem(cp.Minimize(t), [cp.SOC(t * np.ones(w.size), X, axis=0)])
     try:
-        prob.solve(solver="CLARABEL")
+        prob.solve(solver="CLARABEL", time_limit=SOCP_TIME_LIMIT)
     except cp.error.SolverError as e:
         raise InverseError(f"the H-infinity SOCP could not be solved ({e}); check the weights") from None
     return (

@@ -148,3 +148,14 @@ def test_ks_never_grows_when_bounds_relax(H, r_max, width):
         return
     assert loose_r.ks is not None and loose_r.ks <= tight.ks
     assert loose_b.ks is not None and loose_b.ks <= tight.ks
+
+
+def test_a_solver_past_its_time_limit_is_undecided_and_the_fallback_decides(stw):
+    spec = ProgramSpec((stw.system,), 300, optseek.Band.fraction(0.05), r_max=2.0)
+    search = SettleSearch(spec, solver="highs", fallback="clarabel", short_horizon=False)
+    search.backend("highs").time_limit = 1e-9  # the primary cannot finish anything
+    ans = search.backend("highs").solve(4, spec.band, 2.0, None)
+    assert ans.verdict == "unknown" and "time limit" in ans.status
+    probe, r, _, seeks = search.decide(4, spec.band, 2.0, None)
+    assert probe.verdict == "feasible" and probe.solver == "clarabel"
+    assert seeks and seeks[0].ks <= 4
