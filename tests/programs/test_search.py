@@ -156,6 +156,6 @@ def test_a_solver_past_its_time_limit_is_undecided_and_the_fallback_decides(stw)
     search.backend("highs").time_limit = 1e-9  # the primary cannot finish anything
     ans = search.backend("highs").solve(4, spec.band, 2.0, None)
     assert ans.verdict == "unknown" and "time limit" in ans.status
-    probe, r, _, seeks = search.decide(4, spec.band, 2.0, None)
+    probe, _r, _, seeks = search.decide(4, spec.band, 2.0, None)
     assert probe.verdict == "feasible" and probe.solver == "clarabel"
     assert seeks and seeks[0].ks <= 4
