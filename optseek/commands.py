@@ -155,6 +155,13 @@ def _cmd_min_ks(args: argparse.Namespace) -> int:
     )
     out = res.to_dict() | {"problem": pb.name, "dt": pb.dt}
     code = EXIT_OK if res.status != "unverified" else EXIT_ERROR
+    if code == EXIT_ERROR:
+        print(
+            f"optseek: error: the bound could not be proved (status unverified): no checked certificate for "
+            f"ks = {'-' if res.ks is None else res.ks - 1}; try --solver clarabel, a longer --time-limit, or "
+            "another --horizon",
+            file=sys.stderr,
+        )
     if res.fragile:
         worst = ", ".join(f"{s.gain_change:+.2%}: {s.ks if s.ks is not None else 'never'}" for s in res.sensitivity)
         print(

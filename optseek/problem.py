@@ -191,7 +191,10 @@ def load_problem(name_or_path: str | Path, *, normalize_dc: bool | None = None) 
         num, den = _poly(data, where)
         raw = System(num, den, data["dt"], name=name)
     raw.require_stable(f"closed loop of {where}")
-    norm = bool(data.get("normalize_dc", False)) if normalize_dc is None else bool(normalize_dc)
+    file_norm = data.get("normalize_dc", False)
+    if not isinstance(file_norm, bool):
+        raise ProblemFileError(f"{where}: normalize_dc must be true or false, got {file_norm!r}")
+    norm = file_norm if normalize_dc is None else bool(normalize_dc)
     system = raw.normalized() if norm else raw
     if norm and loop is not None and abs(raw.dc_gain - 1.0) > 1e-9:
         raise ProblemFileError(f"{where}: normalize_dc would detach H_CL from its [loop]; its DC gain is {raw.dc_gain}")

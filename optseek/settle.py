@@ -58,10 +58,10 @@ class Band:
             raise BandError(
                 f"band widths must be non-negative (the band must contain its target), got below={lo:g}, above={hi:g}"
             )
-        if lo + hi == 0:
-            raise BandError("a band of zero width can never be entered in floating point; give a positive width")
         if t == 0:
             raise BandError("the band's target (the step) is 0: a seek must move; give a non-zero step")
+        if lo + hi == 0:
+            raise BandError("a band of zero width can never be entered in floating point; give a positive width")
         if (t > 0 and t - lo <= 0) or (t < 0 and t + hi >= 0):
             raise BandError(
                 f"the band [{t - lo:g}, {t + hi:g}] contains the start 0 of the seek, so the output would count as "

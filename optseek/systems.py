@@ -46,7 +46,7 @@ def _as_coeffs(x: Any, what: str) -> np.ndarray:
         raw = np.real(raw)
     if raw.dtype.kind not in "biuf":
         raise InvalidSystemError(f"{what} must be an array of real numbers, got dtype {raw.dtype} ({x!r})")
-    arr = raw.astype(float)
+    arr = np.atleast_1d(raw.astype(float))  # a scalar is a constant polynomial
     if arr.ndim == 2 and 1 in arr.shape:
         arr = arr.ravel()
     if arr.ndim != 1:

@@ -295,12 +295,13 @@ def trivial_certificate(
             ks, spec.horizon, "steady_state", float("nan"), 0.0, np.inf, True, r_max, slew_max
         )
     p = spec.lower_bound
-    if ks < p and band.target - band.below > 0:
-        # y(p-1) = 0 for every input, and 0 lies below the band: multiplier 1 on that row.
+    below, above = band.target - band.below > 0, band.target + band.above < 0
+    if ks < p and (below or above):
+        # y(p-1) = 0 for every input, and 0 lies below (above) the band: multiplier +1 (-1) on that row.
         M = spec.horizon
         i = int(np.argmax([q.relative_degree for q in spec.plants]))
         mu = [np.zeros(M) for _ in spec.plants]
-        mu[i][p - 1] = 1.0
+        mu[i][p - 1] = 1.0 if below else -1.0
         cert = check_multipliers(spec, ks, band, r_max, slew_max, mu, None)
         return InfeasibilityCertificate(
             ks,

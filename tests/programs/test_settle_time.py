@@ -122,3 +122,12 @@ def test_strict_json_with_an_unbounded_radius(stw):
     text = optseek.jsonio.dumps(res.to_dict())
     cert = json.loads(text)["certificate"]
     assert cert["radius"] is None and cert["radius_unbounded"] is True
+
+
+def test_a_negative_step_mirrors_the_positive_one(stw):
+    # y -> -y under r -> -r: the same minimum, the input negated, both certified.
+    up = min_settle_time(stw.system, r_max=2.0, sensitivity_gains=None)
+    down = min_settle_time(stw.system, band=optseek.Band(-1.0, 0.05, 0.05), r_max=2.0, sensitivity_gains=None)
+    assert (down.ks, down.status) == (up.ks, "optimal")
+    assert down.r_final == pytest.approx(-1.0)
+    assert settle_by_filtering(stw.system, down.r, down.r_final, optseek.Band(-1.0, 0.05, 0.05)) == down.ks
