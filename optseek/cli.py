@@ -91,6 +91,37 @@ def _gain_list(text: str) -> list[float]:
     return sorted(set(out))
 
 
+def _window_flag(q: argparse.ArgumentParser) -> None:
+    q.add_argument(
+        "--max-window",
+        type=_pos_int,
+        default=MAX_WINDOW,
+        metavar="SAMPLES",
+        help=f"longest window for proving a tail (default {MAX_WINDOW})",
+    )
+
+
+def _program_flags(q: argparse.ArgumentParser) -> None:
+    """Flags shared by the commands that solve settle programs (names match min_settle_time's keywords)."""
+    q.add_argument("--r-max", type=_pos_float, help="bound on |r|")
+    q.add_argument("--horizon", type=_pos_int, help="free input samples M (default 100, doubled up to 400 if needed)")
+    q.add_argument(
+        "--time-limit",
+        type=_pos_float,
+        default=DEFAULT_TIME_LIMIT,
+        metavar="SECONDS",
+        help=f"limit of each solver call; past it the fallback decides (default {DEFAULT_TIME_LIMIT:g})",
+    )
+    q.add_argument(
+        "--sensitivity",
+        type=_gain_list,
+        default="0.001,0.01",
+        metavar="GAINS",
+        help="relative loop-gain changes to re-simulate the input at, each both ways (default 0.001,0.01; off)",
+    )
+    _window_flag(q)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
     p = argparse.ArgumentParser(prog="optseek", description="Settle-time-optimal seeks: dynamic inverses and bounds.")
@@ -132,13 +163,7 @@ def build_parser() -> argparse.ArgumentParser:
         default="ffcli",
         help="feedforward architecture (ffpi/ffmpi need a problem with a [loop])",
     )
-    q.add_argument(
-        "--max-window",
-        type=_pos_int,
-        default=MAX_WINDOW,
-        metavar="SAMPLES",
-        help=f"longest window for proving a tail (default {MAX_WINDOW})",
-    )
+    _window_flag(q)
 
     r = sub.add_parser(
         "reproduce",
@@ -161,7 +186,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Search the minimum k_s of any input, re-simulate it and certify k_s - 1.",
     )
     common(m, None)
-    m.add_argument("--r-max", type=_pos_float, help="bound on |r|")
+    _program_flags(m)
     m.add_argument("--slew-max", type=_pos_float, help="bound on |r(k) - r(k-1)|")
     m.add_argument("--band", type=_pos_float, help="band half-width as a fraction of the step (default: the problem's)")
     m.add_argument(
@@ -170,40 +195,18 @@ def build_parser() -> argparse.ArgumentParser:
         default="feasibility",
         help="what to minimize at the minimum k_s (default feasibility)",
     )
-    m.add_argument("--horizon", type=_pos_int, help="free input samples M (default 100, doubled up to 400 if needed)")
     m.add_argument(
         "--solver",
         choices=sorted(BACKENDS),
         help="primary solver (default: daqp for M <= 200, else highs, else clarabel)",
     )
-    m.add_argument(
-        "--time-limit",
-        type=_pos_float,
-        default=DEFAULT_TIME_LIMIT,
-        metavar="SECONDS",
-        help=f"limit of each solver call; past it the fallback decides (default {DEFAULT_TIME_LIMIT:g})",
-    )
     m.add_argument("--no-incumbent", action="store_true", help="do not seed the search with the closed-form inverses")
-    m.add_argument(
-        "--max-window",
-        type=_pos_int,
-        default=MAX_WINDOW,
-        metavar="SAMPLES",
-        help=f"longest window for proving a tail (default {MAX_WINDOW})",
-    )
     m.add_argument(
         "--band-margin",
         type=float,
         default=0.0,
         metavar="FRACTION",
         help="solve with each band half-width tightened by this fraction, verify on the real band (default 0)",
-    )
-    m.add_argument(
-        "--sensitivity",
-        type=_gain_list,
-        default="0.001,0.01",
-        metavar="GAINS",
-        help="relative loop-gain changes to re-simulate the input at, each both ways (default 0.001,0.01; off)",
     )
 
     rb = sub.add_parser(
@@ -212,20 +215,11 @@ def build_parser() -> argparse.ArgumentParser:
         description="Solve min-ks with each objective and band margin; re-simulate every answer on nearby loops.",
     )
     common(rb, None)
-    rb.add_argument("--r-max", type=_pos_float, help="bound on |r|")
-    rb.add_argument("--horizon", type=_pos_int, help="free input samples M (default 100, doubled up to 400 if needed)")
+    _program_flags(rb)
     rb.add_argument("--objectives", type=_objectives, default=list(OBJECTIVES), help="comma-separated (default: all)")
     rb.add_argument(
         "--band-margins", type=_fractions, default=[0.0, 0.2, 0.5], help="comma-separated (default 0,0.2,0.5)"
     )
-    rb.add_argument(
-        "--sensitivity",
-        type=_gain_list,
-        default="0.001,0.01",
-        metavar="GAINS",
-        help="gain changes (default 0.001,0.01)",
-    )
-    rb.add_argument("--time-limit", type=_pos_float, default=DEFAULT_TIME_LIMIT, metavar="SECONDS")
 
     t = sub.add_parser(
         "tradeoff",

@@ -213,6 +213,7 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
         band_margins=args.band_margins,
         gain_changes=args.sensitivity,
         time_limit=args.time_limit,
+        max_window=args.max_window,
     )
     if args.json:
         print(dumps({"problem": pb.name, "r_max": args.r_max, "rows": [r.to_dict() for r in rows]}))

@@ -16,9 +16,8 @@ from typing import Any
 import numpy as np
 
 from . import inverses as inv
-from .programs.backends import available_solvers, get_backend
-from .programs.formulation import SparseProgram
-from .programs.search import SettleSearch
+from .errors import VerificationError
+from .programs.search import SettleSearch, optimize_at
 from .programs.settle_time import min_settle_time
 from .programs.spec import ProgramSpec
 from .settle import Band
@@ -116,26 +115,13 @@ class Tradeoff:
 
 
 def _frontier(search: SettleSearch, objective: str, ks: int, band: Band) -> tuple[float, np.ndarray]:
+    """The least ``objective`` at ``ks`` (verified like any program answer)."""
     spec = search.spec.with_(objective=objective)
-    prog = SparseProgram(spec)
-    for name in ("daqp", "highs", "clarabel"):
-        if name not in available_solvers():
-            continue
-        cls = get_backend(name)
-        if objective not in cls.objectives or (cls.max_horizon is not None and spec.horizon > cls.max_horizon):
-            continue
-        ans = search.backend(name, prog).solve(ks, band, None, None)
-        if ans.verdict == "feasible" and ans.r is not None:
-            ok, _, _ = search.check_input(ans.r, ks, band, None, None)
-            if ok:
-                r = ans.r
-                value = (
-                    float(max(np.max(np.abs(r)), abs(spec.r_ss)))
-                    if objective == "peak"
-                    else float(np.linalg.norm(r - spec.r_ss))
-                )
-                return value, r
-    raise RuntimeError(f"no verified {objective} frontier point at ks = {ks}")
+    opt = optimize_at(search, spec, ks, band, None, None)
+    if opt is None:
+        raise VerificationError(f"no solver returned a verified {objective} frontier point at ks = {ks}")
+    r, _, value = opt
+    return value, r
 
 
 def settle_tradeoff(

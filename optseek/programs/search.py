@@ -42,7 +42,7 @@ from .formulation import SparseProgram
 from .result import Probe, SettleBound
 from .spec import ProgramError, ProgramSpec
 
-__all__ = ["BOUND_RTOL", "SettleSearch", "check_solvers", "default_solver"]
+__all__ = ["BOUND_RTOL", "SettleSearch", "check_solvers", "default_solver", "optimize_at"]
 
 #: Feasibility is tried on this horizon first (its inputs, held at r_ss, fit any longer one).
 SHORT_HORIZON = 100
@@ -322,7 +322,7 @@ class SettleSearch:
         r, seeks = found[ks]
         value, obj_status = None, "none"
         if objective != "feasibility":
-            opt = _optimize(self, spec, ks, band, r_max, slew_max)
+            opt = optimize_at(self, spec, ks, band, r_max, slew_max)
             if opt is None:
                 # Keep the verified feasible input, and say the objective was not optimized.
                 obj_status = "not solved: no solver returned a verified optimum; r is a feasible input"
@@ -350,7 +350,7 @@ def default_solver(horizon: int) -> str:
     return "clarabel"
 
 
-def _optimize(
+def optimize_at(
     search: SettleSearch, spec: ProgramSpec, ks: int, band: Band, r_max: float | None, slew_max: float | None
 ) -> tuple[np.ndarray, tuple[SeekResult, ...], float] | None:
     """Minimize the objective among the inputs that settle by ``ks`` (verified like any answer).
