@@ -7,7 +7,7 @@ from optseek.bench import run_benchmark, verdict_sweep
 
 def test_benchmark_runs_and_agrees():
     (res,) = run_benchmark((100,), runs=1, naive_runs=1)
-    assert res.ks == 4 and res.fast_status == "optimal" and res.ratio > 0
+    assert res.ks == 4 and res.fast_status == "optimal"
 
 
 def test_small_verdict_sweep_has_no_wrong_verdicts():

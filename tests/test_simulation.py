@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.signal as sig
 
 import optseek
 import optseek.simulation as sim
@@ -35,9 +36,14 @@ def test_result_fields_and_pandas(stw):
     df = res.to_pandas()
     assert list(df.columns) == ["t", "yd", "r", "u_ff", "y"]
     assert df.index.name == "k"
+    # The input by a second route: scipy's lfilter of the inverse's filter on y_d (descending powers of z).
+    q = inv.zero_order(stw.system)
+    b = np.concatenate([np.zeros(len(q.den) - len(q.num)), q.num])
+    r = sig.lfilter(b, q.den, optseek.bang_bang(1).padded(res.r.size))
+    np.testing.assert_allclose(res.r, r, atol=1e-12)
     r_ss = 1.0  # unity DC gain
-    assert res.r_dev_l2 == pytest.approx(float(np.linalg.norm(res.r - r_ss)))
-    assert res.peak_r == pytest.approx(float(np.max(np.abs(res.r))))
+    assert res.r_dev_l2 == pytest.approx(float(np.linalg.norm(r - r_ss)), rel=1e-9)
+    assert res.peak_r == pytest.approx(float(np.max(np.abs(r))), rel=1e-12)
 
 
 def test_preactuation_starts_the_clock(stw):

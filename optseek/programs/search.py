@@ -190,12 +190,14 @@ class SettleSearch:
             ans = be.solve(ks, band, r_max, slew_max)
             dt = time.perf_counter() - t0
             self.solve_seconds += dt
+            # A fallback's answer records what the solvers before it said (e.g. a time limit).
+            status = ans.status + (f" [after {'; '.join(notes)}]" if notes else "")
             if ans.verdict == "feasible" and ans.r is not None:
                 if not verify:
-                    return Probe(ks, "feasible", name, ans.status, dt, "deferred"), ans.r, None, ()
+                    return Probe(ks, "feasible", name, status, dt, "deferred"), ans.r, None, ()
                 ok, seeks, why = self.check_input(ans.r, ks, band, r_max, slew_max)
                 if ok:
-                    return Probe(ks, "feasible", name, ans.status, dt, why), ans.r, None, seeks
+                    return Probe(ks, "feasible", name, status, dt, why), ans.r, None, seeks
                 notes.append(f"{name}: {ans.status}, rejected ({why})")
             elif ans.verdict == "infeasible" and be.decides_infeasibility:
                 if ans.ray is not None:
@@ -206,7 +208,7 @@ class SettleSearch:
                     notes.append(f"{name}: {ans.status} without a certificate")
                     continue
                 if cert.checked:
-                    return Probe(ks, "infeasible", name, ans.status, dt, "certificate"), None, cert, ()
+                    return Probe(ks, "infeasible", name, status, dt, "certificate"), None, cert, ()
                 best_cert = cert if best_cert is None or cert.radius > best_cert.radius else best_cert
                 notes.append(f"{name}: {ans.status}, certificate failed (radius {cert.radius:.3g})")
             else:

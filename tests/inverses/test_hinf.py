@@ -29,7 +29,9 @@ def test_table_i_row(searched):
 
 def test_dc_normalized_option_reaches_lower(searched, searched_dc):
     assert searched_dc.design.normalized and searched_dc.ks <= searched.ks
-    assert searched_dc.peak_r > 0
+    # Normalized: the y_d -> y map has unity DC gain, computed from the filter by hand (Q(1) H(1)).
+    q = searched_dc.design.inverse
+    assert np.polyval(q.num, 1.0) / np.polyval(q.den, 1.0) * stw_dc_gain(searched_dc) == pytest.approx(1.0, abs=1e-9)
 
 
 @pytest.mark.parametrize("kw", [{}, {"delta": 2, "weight_order": 1}, {"parametrization": "fir", "order": 30}])
@@ -74,3 +76,8 @@ def test_registered_like_the_other_methods(stw):
     inv = optseek.inverses.METHODS["hinf"](stw.system)
     res = optseek.simulate(stw.system, inv, optseek.bang_bang(1))
     assert res.ks == 5 and inv.name == "hinf" and inv.method == 10
+
+
+def stw_dc_gain(found) -> float:
+    H = found.design.inverse.system
+    return float(np.polyval(H.num, 1.0) / np.polyval(H.den, 1.0))

@@ -75,7 +75,8 @@ def test_inaccurate_answers_are_rejected(stw, monkeypatch):
 
     search._backends["daqp"] = Liar(search.program)
     probe, _, _, seeks = search.decide(4, spec.band, 2.0, None)
-    assert probe.verdict == "feasible" and probe.solver == "clarabel"  # the liar was caught, the fallback decided
+    assert probe.verdict == "feasible" and probe.solver == "clarabel"
+    assert "daqp: optimal_inaccurate, rejected" in probe.status  # the result says why the fallback decided
     assert all(s.ks <= 4 for s in seeks)
     res = search.run(r_max=2.0, upper=5)
     assert res.ks == 4 and res.status == "optimal"
@@ -158,4 +159,5 @@ def test_a_solver_past_its_time_limit_is_undecided_and_the_fallback_decides(stw)
     assert ans.verdict == "unknown" and "time limit" in ans.status
     probe, _r, _, seeks = search.decide(4, spec.band, 2.0, None)
     assert probe.verdict == "feasible" and probe.solver == "clarabel"
+    assert "highs: time limit" in probe.status  # the result says why the fallback decided
     assert seeks and seeks[0].ks <= 4
