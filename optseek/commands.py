@@ -257,6 +257,8 @@ def _cmd_tradeoff(args: argparse.Namespace) -> int:
     print("methods:")
     for pt in tr.points:
         print(f"  {pt.label:<34} ks={pt.ks:<4} peak|r|={pt.peak_r:<10.4g} ||r-r_ss||={pt.energy:.4g}")
+    for s in tr.skipped:
+        print(f"  skipped {s}")
     beyond = tr.beyond()
     print("no method lies beyond the frontier" if not beyond else f"BEYOND THE FRONTIER: {[p.label for p in beyond]}")
     return 0 if not beyond else 1

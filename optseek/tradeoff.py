@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from . import inverses as inv
-from .errors import VerificationError
+from .errors import OptseekError, ProgramError, VerificationError
 from .programs.search import SettleSearch, optimize_at
 from .programs.settle_time import min_settle_time
 from .programs.spec import ProgramSpec
@@ -63,6 +63,8 @@ class Tradeoff:
     energy_frontier: np.ndarray
     points: tuple[TradeoffPoint, ...]
     min_ks: int
+    #: Methods that could not be evaluated on this system, and why.
+    skipped: tuple[str, ...] = ()
 
     def beyond(self) -> list[TradeoffPoint]:
         """Points that beat a frontier (must be empty; a non-empty list means a bug or a horizon effect)."""
@@ -91,6 +93,7 @@ class Tradeoff:
             ],
             "points": [p.to_dict() for p in self.points],
             "beyond_frontier": [p.label for p in self.beyond()],
+            "skipped_methods": list(self.skipped),
         }
 
     def plot(self, axes: Any = None) -> Any:
@@ -150,39 +153,52 @@ def settle_tradeoff(
     """
     H = as_system(system)
     band = Band.coerce(band)
-    bound = min_settle_time(H, band=band, horizon=horizon, incumbent=False)
+    bound = min_settle_time(H, band=band, horizon=horizon, incumbent=False, sensitivity_gains=None)
     if bound.ks is None:
-        raise RuntimeError("no input settles within the horizon")
+        raise ProgramError(f"no input settles within the horizon M = {horizon}: {bound.hint}")
     points = []
+    skipped: list[str] = []
     fam = bang_bang_family(d_range, final=band.target)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         # Every bounded closed-form inverse (Method 1's r is unbounded; Method 3's preactuation is
         # truncated at machine precision, so it enters as the long-preactuation point it is).
-        methods = [
-            inv.METHODS[n](H) for n in ("state_transfer", "preact_infinite", "x0_zero", "zpetc", "zmetc", "zero_order")
+        # A method that does not apply to this system, or cannot be evaluated, is skipped and listed.
+        makers = [
+            (n, lambda n=n: inv.METHODS[n](H))
+            for n in ("state_transfer", "preact_infinite", "x0_zero", "zpetc", "zmetc", "zero_order")
         ]
-        methods += [inv.preact_truncated(H, k0=k) for k in (2, 4)] + [inv.taylor(H, order=m) for m in (1, 2, 4)]
-        for method in methods:
-            b = sweep(H, method, fam, band=band).best
+        makers += [(f"preact_truncated(k0={k})", lambda k=k: inv.preact_truncated(H, k0=k)) for k in (2, 4)]
+        makers += [(f"taylor(order={m})", lambda m=m: inv.taylor(H, order=m)) for m in (1, 2, 4)]
+        for name, make in makers:
+            try:
+                method = make()
+                b = sweep(H, method, fam, band=band).best
+            except OptseekError as e:
+                skipped.append(f"{name}: {e}")
+                continue
             points.append(TradeoffPoint(method.label, b.ks, b.peak_r, b.r_dev_l2))
         # Method 10, the settle-aware H-infinity design, with its DC gain as designed and normalized.
-        from .errors import OptseekError
         from .inverses.hinf import hinf_search
 
         for normalize in (False, True):
             try:
                 found = hinf_search(H, fam, normalize_dc=normalize, band=band)
-            except OptseekError:
+            except OptseekError as e:
+                skipped.append(f"hinf{'(dc=1)' if normalize else ''}: {e}")
                 continue
             b = found.sweep.best
             points.append(TradeoffPoint("hinf" + ("(dc=1)" if normalize else ""), b.ks, b.peak_r, b.r_dev_l2))
     for ell in (H.order, H.order + 2):
-        t = min_energy_transfer(H, ell, band=band)
+        try:
+            t = min_energy_transfer(H, ell, band=band)
+        except OptseekError as e:
+            skipped.append(f"min_energy(l={ell}): {e}")
+            continue
         points.append(TradeoffPoint(f"min_energy(l={ell})", t.ks, t.seek.peak_r, t.seek.r_dev_l2))
     search = SettleSearch(ProgramSpec((H,), horizon, band))
     last = ks_max if ks_max is not None else min(KS_MAX_DEFAULT, max(p.ks for p in points))
     ks = np.arange(bound.ks, max(bound.ks, last) + 1)
     peak = np.array([_frontier(search, "peak", int(k), band)[0] for k in ks])
     energy = np.array([_frontier(search, "energy", int(k), band)[0] for k in ks])
-    return Tradeoff(H, horizon, ks, peak, energy, tuple(points), bound.ks)
+    return Tradeoff(H, horizon, ks, peak, energy, tuple(points), bound.ks, tuple(skipped))

@@ -182,7 +182,7 @@ class SettleSearch:
         if short is not None:
             return short
         names = [self.solver] + ([self.fallback] if self.fallback and self.fallback != self.solver else [])
-        notes = []
+        notes: list[str] = []
         best_cert: InfeasibilityCertificate | None = None
         for name in names:
             be = self.backend(name)
