@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 import optseek
+from optseek.programs import min_settle_time
 from optseek.programs.certificates import check_multipliers, trivial_certificate
 from optseek.programs.spec import ProgramSpec
 
@@ -33,3 +35,24 @@ def test_certificate_for_a_feasible_ks_cannot_check(stw):
     assert probe.verdict == "infeasible" and cert.checked
     reused = check_multipliers(spec, 4, spec.band, 2.0, None, list(cert.band_multipliers), None)
     assert not reused.checked
+
+
+@pytest.mark.parametrize("solver", ["highs", "clarabel", "daqp"])
+def test_slew_bounded_programs_are_certified_by_every_solver(stw, solver):
+    """Slew rows enter the certificate (their multipliers come from a ray, a conic dual or a phase-1 QP)."""
+    res = min_settle_time(stw.system, slew_max=0.5, horizon=60, solver=solver, fallback=None, sensitivity_gains=None)
+    assert res.status == "optimal" and res.certificate.checked and res.certificate.kind == "farkas"
+    # Three solvers, three routes to the multipliers: they must agree on the minimum.
+    assert res.ks == min_settle_time(stw.system, slew_max=0.5, horizon=60, solver="clarabel", sensitivity_gains=None).ks
+    dr = np.diff(np.concatenate([[0.0], res.r, [res.r_final]]))
+    assert np.max(np.abs(dr)) <= 0.5 * (1 + 1e-7)  # the bound, checked on the input itself
+
+
+def test_certificate_json_contract(stw):
+    res = min_settle_time(stw.system, r_max=2.0, horizon=50, sensitivity_gains=None)
+    d = res.to_dict()["certificate"]
+    c = res.certificate
+    assert (d["ks"], d["horizon"], d["kind"], d["checked"]) == (res.ks - 1, 50, "farkas", True)
+    assert d["radius"] >= 2.0 and d["radius_unbounded"] is False and d["radius_note"] == ""
+    assert d["covers"] == c.covers and "r_max = 2" in d["covers"]
+    assert d["phi"] == pytest.approx(c.phi) and d["residual_l1"] == pytest.approx(c.residual_l1)
