@@ -110,3 +110,19 @@ def brute_ks(H: optseek.System, r: np.ndarray, k: np.ndarray, extra: int = 5000)
     out = np.nonzero(~band.inside(y))[0]
     first = int(np.nonzero(np.abs(r) > 1e-14)[0][0])
     return int(out[-1] + 1 - first)
+
+
+@pytest.mark.parametrize("p", [0, 1, 3])
+@pytest.mark.parametrize("d", [1, 3])
+def test_exact_inverse_settles_p_samples_after_the_trajectory(p, d):
+    """Method 1 makes y(k) = y_d(k - p) (eq. 23), so k_s = p + t_d, with t_d read off the samples of y_d."""
+    num = np.real(np.poly([1.3, 0.2]))
+    den = np.real(np.poly([0.5, -0.3, *([0.1] * 0), *np.linspace(0.05, 0.15, p)]))
+    H = optseek.System(num, den, 1.0).normalized()
+    assert H.relative_degree == p
+    yd = optseek.bang_bang(d)
+    s = yd.samples
+    outside = np.nonzero(np.abs(s - 1.0) > 0.05)[0]
+    t_d = int(outside[-1] + 1) - 1  # y_d first moves at k = 1
+    res = optseek.simulate(H, inv.exact(H, warn=False), yd)
+    assert res.k_first == 1 and res.ks == p + t_d
