@@ -182,3 +182,16 @@ def test_robustness_table_json(capsys):
         ks = [r["ks"]] + [n["ks"] for n in r["nearby"]]
         assert r["worst"] == max(ks)
         assert [n["gain_change"] for n in r["nearby"]] == [-0.01, -0.001, 0.001, 0.01]
+
+
+def test_an_unexpected_exception_is_an_internal_error_with_exit_3(capsys, monkeypatch):
+    from optseek import commands
+
+    def broken(args):
+        raise ZeroDivisionError("planted")
+
+    monkeypatch.setitem(commands.HANDLERS, "problems", broken)
+    code, out, err = run(capsys, "problems")
+    assert code == 3 and out == ""
+    assert err.startswith("optseek: internal error: ZeroDivisionError: planted") and "report" in err
+    assert "Traceback" not in err
