@@ -141,6 +141,7 @@ def _model(target: System | Loop, architecture: str):
     if architecture == "ffcli":
         hcl = target.closed_loop if isinstance(target, Loop) else as_system(target)
         hcl.require_stable()
+        hcl.require_moderate_gain()
         return closed_loop_realization(hcl), (hcl.num, hcl.den), None, hcl.dt
     if not isinstance(target, Loop):
         raise InverseError(f"{architecture.upper()} needs a Loop (plant and compensator), not a closed loop alone")

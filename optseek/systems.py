@@ -24,12 +24,19 @@ from .errors import (
 )
 from .lti import StateSpace, poly_from_roots, poly_trim, realize
 
-__all__ = ["STABILITY_TOL", "UNIT_CIRCLE_TOL", "Factorization", "System", "as_system"]
+__all__ = ["COEFF_RANGE", "DC_GAIN_RANGE", "STABILITY_TOL", "UNIT_CIRCLE_TOL", "Factorization", "System", "as_system"]
 
 #: A zero with ``| |z| - 1 | <= UNIT_CIRCLE_TOL`` counts as on the unit circle.
 UNIT_CIRCLE_TOL = 1e-6
 #: A pole counts as stable when ``|z| < 1 - STABILITY_TOL``.
 STABILITY_TOL = 1e-9
+#: With the denominator monic, the largest coefficient magnitude of num and of den must lie in
+#: ``[1/COEFF_RANGE, COEFF_RANGE]``; beyond it Gramians (squares) and their products overflow float64.
+COEFF_RANGE = 1e50
+#: A closed loop driven to a set-point must have ``1/DC_GAIN_RANGE <= |H(1)| <= DC_GAIN_RANGE``: its
+#: input is the set-point over ``H(1)``, and the settle metric's change and route tolerances assume
+#: signals of moderate size.  A tracking loop has ``H(1)`` near 1.
+DC_GAIN_RANGE = 1e6
 
 
 def _as_coeffs(x: Any, what: str) -> np.ndarray:
@@ -161,6 +168,14 @@ class System:
                 "the coefficients overflow or underflow when the denominator is made monic (leading "
                 f"coefficient {lead:g}); rescale num and den to moderate magnitudes"
             )
+        for what, c in (("numerator", num), ("denominator", den)):
+            scale = float(np.max(np.abs(c)))
+            if not (1.0 / COEFF_RANGE <= scale <= COEFF_RANGE):
+                raise NonFiniteError(
+                    f"the {what} coefficients have magnitude {scale:.3g} once the denominator is monic, outside "
+                    f"[{1 / COEFF_RANGE:g}, {COEFF_RANGE:g}]: the realizations would overflow or lose every digit; "
+                    "rescale the model (e.g. normalize its DC gain)"
+                )
         object.__setattr__(self, "num", num)
         object.__setattr__(self, "den", den)
         object.__setattr__(self, "dt", dt)
@@ -258,6 +273,26 @@ class System:
                 f"the {what} {self.name or ''} is not stable: poles {np.round(bad, 6).tolist()} lie on or "
                 "outside the unit circle; optseek needs a stabilized loop (close the loop with a stabilizing "
                 "compensator first)"
+            )
+        return self
+
+    def require_moderate_gain(self, what: str = "closed loop") -> System:
+        """Return ``self`` or raise :class:`InvalidSystemError` when ``|H(1)|`` is outside the range a seek needs.
+
+        See :data:`DC_GAIN_RANGE`; a (numerically) zero DC gain means a zero at ``z = 1``, which no
+        constant input can hold at a set-point.
+        """
+        g = abs(self.dc_gain)
+        if g < 1.0 / DC_GAIN_RANGE:
+            raise InvalidSystemError(
+                f"the {what} {self.name or ''} has DC gain {self.dc_gain:.3g}: (numerically) a zero at z = 1, so no "
+                "constant input holds the output at the set-point; remove the zero at z = 1, or rescale the model "
+                f"(optseek needs 1/{DC_GAIN_RANGE:g} <= |H(1)| <= {DC_GAIN_RANGE:g})"
+            )
+        if g > DC_GAIN_RANGE:
+            raise InvalidSystemError(
+                f"the {what} {self.name or ''} has DC gain {self.dc_gain:.3g}, beyond {DC_GAIN_RANGE:g}: a tracking "
+                "loop has H(1) near 1; normalize it (normalize_dc = true, or System.normalized())"
             )
         return self
 

@@ -21,7 +21,6 @@ from ..systems import System, as_system
 
 __all__ = [
     "BOUND_INACTIVE",
-    "DC_GAIN_ATOL",
     "MAX_PROGRAM_BYTES",
     "OBJECTIVES",
     "Objective",
@@ -44,8 +43,6 @@ OBJECTIVES: dict[str, str] = {
 #: A bound on |r| or |dr| this many times max(1, |r_ss|) cannot bind any input the program
 #: would return, and is treated as no bound (it would only worsen the solvers' scaling).
 BOUND_INACTIVE = 1e12
-#: A nominal plant with |H(1)| below this has (numerically) a zero at z = 1.
-DC_GAIN_ATOL = 1e-12
 #: Largest memory a program may need (condensed certificate rows, P M^2 doubles, dominate).
 MAX_PROGRAM_BYTES = 4 << 30
 
@@ -96,12 +93,8 @@ class ProgramSpec:
         object.__setattr__(self, "plants", plants)
         if not isinstance(self.band, Band):
             raise ProgramError(f"band must be a Band (use Band.coerce for a half-width), got {self.band!r}")
+        plants[0].require_moderate_gain("nominal closed loop")
         g = plants[0].dc_gain
-        if abs(g) < DC_GAIN_ATOL:
-            raise ProgramError(
-                f"the nominal closed loop has DC gain {g:.3g} (a zero at z = 1): no constant input holds the output "
-                "at the target, so no input settles; remove the zero at z = 1 from the model"
-            )
         h = self.horizon
         if isinstance(h, bool) or not isinstance(h, (int, np.integer)) or h < 1:
             raise ProgramError(f"the horizon M must be a positive integer, got {h!r}")
