@@ -112,3 +112,14 @@ def test_transient_growth_loop_against_brute_force():
     expected = brute_ks(H, np.array([0.0, 1.0]), band, k_first=1)
     res = optseek.simulate(H, passthrough(H), STEP, band=band)
     assert res.ks == expected
+
+
+@pytest.mark.parametrize(("a", "e"), [(0.9, 0.2), (0.9, 1.0), (-0.8, 0.5), (0.99, -0.3)])
+def test_first_order_tail_exit_is_the_brute_force_one(a, e):
+    """One mode: the deviation e a^j leaves the band until |e| |a|^j <= margin, counted sample by sample."""
+    band = Band.fraction(0.05)
+    cert = certify_tail(np.array([[a]]), np.array([[1.0]]), np.array([e]), np.zeros(1), 1.0, band, start=100)
+    j = np.arange(5000)
+    out = np.nonzero(np.abs(e * a**j) > 0.05 + 1e-12)[0]
+    assert cert.exit_at == 100 + int(out[-1])
+    assert cert.horizon > out[-1] and cert.bound <= cert.margin  # what follows the horizon is covered
