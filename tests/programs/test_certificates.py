@@ -56,3 +56,19 @@ def test_certificate_json_contract(stw):
     assert d["radius"] >= 2.0 and d["radius_unbounded"] is False and d["radius_note"] == ""
     assert d["covers"] == c.covers and "r_max = 2" in d["covers"]
     assert d["phi"] == pytest.approx(c.phi) and d["residual_l1"] == pytest.approx(c.residual_l1)
+
+
+@pytest.mark.parametrize(
+    ("band", "phi"),
+    [
+        (optseek.Band.fraction(0.05), 0.95),  # multiplier +1 on y(p-1) = 0 >= 0.95: phi = lower edge
+        (optseek.Band(1.0, 0.02, 0.1), 0.98),
+        (optseek.Band(-1.0, 0.05, 0.2), 0.8),  # multiplier -1 on y(p-1) = 0 <= -0.8: phi = -(upper edge)
+    ],
+)
+def test_relative_degree_certificate_value_by_hand(stw, band, phi):
+    """The certificate inequality w'r >= phi with w = 0: phi is the band edge nearest 0, exactly."""
+    spec = ProgramSpec((stw.system,), 30, band)
+    cert = trivial_certificate(spec, 1, band, None, None)
+    assert cert.checked and cert.residual_l1 == 0.0
+    assert cert.phi == pytest.approx(phi, abs=1e-12)
