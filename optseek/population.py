@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from .checks import is_real
 from .errors import InputError
 from .systems import System, as_system
 
@@ -46,7 +47,7 @@ def loop_gain(system: Any, k: float) -> System:
     >>> loop_gain(H, 2.0).dc_gain
     1.0
     """
-    if isinstance(k, bool) or not isinstance(k, (int, float, np.integer, np.floating)) or not np.isfinite(k) or k <= 0:
+    if not is_real(k) or not np.isfinite(k) or k <= 0:
         raise InputError(f"the loop-gain factor k must be a positive number, got {k!r}")
     H = as_system(system)
     k = float(k)

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .checks import is_real
 from .errors import BandError, SettleError
 
 __all__ = ["BAND_ATOL", "Band", "TailCertificate", "certify_tail", "first_change", "settle_sample"]
@@ -47,7 +48,7 @@ class Band:
         vals = {}
         for name in ("target", "below", "above"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+            if not is_real(v):
                 raise BandError(f"band {name} must be a real number, got {v!r}")
             if not np.isfinite(v):
                 raise BandError(f"band {name} must be finite, got {v!r}")
@@ -71,7 +72,7 @@ class Band:
     @classmethod
     def fraction(cls, width: float, *, step: float = 1.0) -> Band:
         """A symmetric band of ``+/- width * step`` around ``step``."""
-        if isinstance(width, bool) or not isinstance(width, (int, float, np.integer, np.floating)):
+        if not is_real(width):
             raise BandError(f"band width must be a number (a half-width fraction of the step), got {width!r}")
         if not np.isfinite(width) or width <= 0:
             raise BandError(f"band width must be a positive fraction of the step (e.g. 0.05), got {width!r}")
@@ -88,7 +89,7 @@ class Band:
             return cls.fraction(0.05, step=step)
         if isinstance(band, Band):
             return band
-        if isinstance(band, bool) or not isinstance(band, (int, float, np.integer, np.floating)):
+        if not is_real(band):
             raise BandError(f"band must be a Band or a half-width fraction of the step (e.g. 0.05), got {band!r}")
         return cls.fraction(float(band), step=step)
 

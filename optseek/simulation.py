@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from .architectures import ARCHITECTURES, loop_inputs
+from .checks import is_int
 from .errors import InverseError, LimitError, SettleNotCertifiedError, TrajectoryError, VerificationError
 from .inverses.base import Inverse
 from .loops import Loop, LoopRealization, closed_loop_realization
@@ -269,7 +270,7 @@ def simulate(
         )
     if not isinstance(yd, Trajectory):
         raise TrajectoryError(f"yd must be a Trajectory (e.g. optseek.bang_bang(1)), got {type(yd).__name__}")
-    if isinstance(max_window, bool) or not isinstance(max_window, (int, np.integer)) or max_window < 16:
+    if not is_int(max_window) or max_window < 16:
         raise LimitError(f"max_window must be an integer number of samples >= 16, got {max_window!r}")
     if max_window > MAX_WINDOW_CAP:
         raise LimitError(f"max_window = {max_window} exceeds the cap {MAX_WINDOW_CAP}; lower --max-window")

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .checks import is_int, is_real
 from .errors import LimitError, TrajectoryError
 from .settle import Band, first_change, settle_sample
 
@@ -80,15 +81,11 @@ def bang_bang(d: int, *, final: float = 1.0) -> Trajectory:
     final : float
         The set-point (one track by default).
     """
-    if isinstance(d, bool) or not isinstance(d, (int, np.integer)) or d < 1:
+    if not is_int(d) or d < 1:
         raise TrajectoryError(f"d must be a positive integer number of samples, got {d!r}")
     if d > MAX_D:
         raise LimitError(f"d = {d} exceeds the cap {MAX_D} (a seek of {2 * d} samples); lower --d")
-    if (
-        isinstance(final, bool)
-        or not isinstance(final, (int, float, np.integer, np.floating))
-        or not np.isfinite(final)
-    ):
+    if not is_real(final) or not np.isfinite(final):
         raise TrajectoryError(f"the set-point final must be a finite number, got {final!r}")
     d = int(d)
     # Coefficients of (z+1)(sum z^i)^2: a length-2d sequence summing to 2 d^2.

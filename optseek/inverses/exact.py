@@ -33,6 +33,7 @@ from typing import Literal
 
 import numpy as np
 
+from ..checks import is_int
 from ..errors import InverseError, UnboundedInputWarning
 from ..lti import StateSpace, filter_tf, realize, simulate_ss, steady_state
 from ..signals import LoopInput, stack_generators
@@ -312,7 +313,7 @@ def preact_truncated(system: System, *, k0: int) -> PreloadedInverse:
     ``k0 = 0`` leaves the loop at rest (the folded reading of Method 5);
     ``k0 = 1`` keeps only ``gamma`` (the own-sample reading of Method 5).
     """
-    if isinstance(k0, bool) or not isinstance(k0, (int, np.integer)) or k0 < 0:
+    if not is_int(k0) or k0 < 0:
         raise InverseError(f"k0 must be a non-negative integer number of samples, got {k0!r}")
     f = as_system(system).factor()
     inv = _preloaded(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..checks import is_int
 from ..errors import InverseError, LimitError
 from ..systems import System, as_system
 from .base import FilterInverse, bn_inverse
@@ -44,7 +45,7 @@ def taylor(system: System, *, order: int) -> FilterInverse:
     order : int
         Series order ``mT >= 0``; ``order=0`` is the zero-order series (Method 9).
     """
-    if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 0:
+    if not is_int(order) or order < 0:
         raise InverseError(f"the Taylor series order must be a non-negative integer, got {order!r}")
     if order > MAX_TAYLOR_ORDER:
         raise LimitError(f"Taylor order {order} exceeds the cap {MAX_TAYLOR_ORDER}; lower --order")

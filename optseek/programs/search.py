@@ -25,6 +25,7 @@ import time
 
 import numpy as np
 
+from ..checks import is_real
 from ..errors import SettleError, SolverNotFound
 from ..inverses.base import sequence_input
 from ..settle import Band
@@ -96,7 +97,7 @@ class SettleSearch:
         verify_band: Band | None = None,
     ) -> None:
         self.spec = spec
-        if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)) or not time_limit > 0:
+        if not is_real(time_limit) or not time_limit > 0:
             raise ProgramError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
         self.time_limit, self.max_window, self.verify_band = float(time_limit), max_window, verify_band
         self.solver = solver or default_solver(spec.horizon)

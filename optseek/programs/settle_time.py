@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from ..checks import is_int, is_real
 from ..errors import OptseekError, ProgramError
 from ..inverses.base import sequence_input
 from ..population import loop_gain
@@ -195,13 +196,9 @@ def min_settle_time(
     if plants is not None and not isinstance(plants, (list, tuple)):
         raise ProgramError(f"plants must be a list of systems, got {type(plants).__name__}")
     allp = (H, *(as_system(p) for p in plants or ()))
-    if (
-        isinstance(band_margin, bool)
-        or not isinstance(band_margin, (int, float))
-        or not 0 <= band_margin <= MAX_BAND_MARGIN
-    ):
+    if not is_real(band_margin) or not 0 <= band_margin <= MAX_BAND_MARGIN:
         raise ProgramError(f"band_margin must be a fraction in [0, {MAX_BAND_MARGIN}], got {band_margin!r}")
-    if isinstance(max_window, bool) or not isinstance(max_window, (int, np.integer)) or max_window < 16:
+    if not is_int(max_window) or max_window < 16:
         raise ProgramError(f"max_window must be an integer >= 16 samples, got {max_window!r}")
     solve_band = Band(real_band.target, real_band.below * (1 - band_margin), real_band.above * (1 - band_margin))
     M = max(DEFAULT_HORIZON, min_horizon(allp)) if horizon is None else horizon
@@ -209,7 +206,7 @@ def min_settle_time(
     spec = ProgramSpec(allp, M, solve_band, r_max, slew_max, objective)
     r_max, slew_max = spec.r_max, spec.slew_max
     check_solvers(spec, solver or default_solver(M), fallback)
-    if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)) or not time_limit > 0:
+    if not is_real(time_limit) or not time_limit > 0:
         raise ProgramError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
     inc: dict[str, Any] | None = None
     skipped: list[str] = []
@@ -220,7 +217,7 @@ def min_settle_time(
             inc, skipped = _incumbent(H, solve_band, r_max, max_window)
         upper = inc["ks"] if inc else None
     elif incumbent is not False:
-        if isinstance(incumbent, bool) or not isinstance(incumbent, (int, np.integer)) or incumbent < 0:
+        if not is_int(incumbent) or incumbent < 0:
             raise ProgramError(f"incumbent must be True, False or a non-negative int, got {incumbent!r}")
         upper = int(incumbent)
     # Rest at k = M is what makes the band hold forever exactly, but an input may need longer

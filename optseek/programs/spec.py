@@ -15,6 +15,7 @@ from typing import Literal
 
 import numpy as np
 
+from ..checks import is_int, is_real
 from ..errors import LimitError, ProgramError
 from ..settle import Band
 from ..systems import System, as_system
@@ -96,7 +97,7 @@ class ProgramSpec:
         plants[0].require_moderate_gain("nominal closed loop")
         g = plants[0].dc_gain
         h = self.horizon
-        if isinstance(h, bool) or not isinstance(h, (int, np.integer)) or h < 1:
+        if not is_int(h) or h < 1:
             raise ProgramError(f"the horizon M must be a positive integer, got {h!r}")
         object.__setattr__(self, "horizon", int(h))
         need = min_horizon(plants)
@@ -115,7 +116,7 @@ class ProgramSpec:
             v = getattr(self, name)
             if v is None:
                 continue
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+            if not is_real(v):
                 raise ProgramError(f"{name} must be a positive number or None, got {v!r}")
             if not (np.isfinite(v) and v > 0):
                 raise ProgramError(f"{name} must be a positive, finite number (None for no bound), got {v!r}")
