@@ -225,7 +225,8 @@ def min_settle_time(
     # while the program is infeasible or behind the closed-form incumbent, up to AUTO_HORIZON_MAX.
     tried = []
     while True:
-        spec = ProgramSpec(allp, M, solve_band, r_max, slew_max, objective)
+        if spec.horizon != M:  # the first pass reuses the spec validated above
+            spec = spec.with_(horizon=M)
         search = SettleSearch(
             spec,
             solver=solver or default_solver(M),
