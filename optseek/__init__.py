@@ -32,7 +32,7 @@ from .errors import (
 )
 from .loops import Loop, margins
 from .problem import Problem, list_problems, load_problem
-from .programs import InfeasibilityCertificate, SettleBound, SettleSearch, min_settle_time
+from .programs import InfeasibilityCertificate, SettleBound, SettleProgram, SettleSearch, min_settle_time
 from .settle import Band, TailCertificate
 from .simulation import SeekResult, simulate
 from .study import Sweep, sweep
@@ -61,6 +61,7 @@ __all__ = [
     "SettleBound",
     "SettleError",
     "SettleNotCertifiedError",
+    "SettleProgram",
     "SettleSearch",
     "Sweep",
     "System",

@@ -1,19 +1,27 @@
-"""Benchmark of the minimum-``k_s`` search (run by ``optseek bench``).
+"""Benchmark of what users call (run by ``optseek bench``).
 
 In one process, on the STW model with ``|r| <= 2``:
 
-* the fast path: a :class:`~optseek.programs.search.SettleSearch` compiled
-  once (DAQP on the condensed form for ``M <= 200``, warm-started HiGHS on
-  the sparse form beyond), every answer verified and ``k_s - 1`` certified;
-* two naive baselines, cvxpy + Clarabel rebuilt for every probe with answers
-  unverified (so they do strictly less work): the program modelled step by
-  step, as a user first writes it, and the same program handed to cvxpy as
-  optseek's pre-assembled sparse matrix (the faster, more conservative one).
+* **cold**: the public call ``min_settle_time(H_k, r_max=2, horizon=M)`` on
+  a *new* plant every time (STW with its loop gain changed by a different
+  millionth each time), so no per-system cache helps; every answer
+  verified, ``k_s - 1`` certified, sensitivity included;
+* **warm**: ``SettleProgram.min_ks`` on one compiled program with new bounds
+  and bands each time;
+* **naive**: cvxpy + Clarabel rebuilt for every probe with answers
+  unverified, on a new plant every time, from the same bracket: the program
+  modelled step by step as a user first writes it, and handed to cvxpy as
+  optseek's pre-assembled sparse matrix (the faster, more conservative one);
+* **floor**: one cold Clarabel solve of the full sparse program at ``M``;
+* the robust program over 20 members of the +-15 % loop-gain population
+  at ``M = 200``; the batch evaluation rate of the closed-form inverses
+  (:func:`optseek.batch.evaluate`) against one :func:`optseek.simulate` per
+  case, with the number of cases where the two disagree; and the CLI's
+  start-up (``optseek min-ks --problem stw --json`` in a new process).
 
-Both start from the same bracket (the closed-form incumbent).  Medians over
-repeated searches are printed with their ratio; absolute times on a shared
-machine mean little.  A verdict sweep (``k_s`` 3-12 x 10 band widths)
-counts the fast path's raw verdicts that disagree with verified ground truth.
+Medians are printed with their ratios; absolute times on a shared machine
+mean little.  A verdict sweep (``k_s`` 3-12 x 10 band widths) counts the
+fast path's raw verdicts that disagree with verified ground truth.
 """
 
 from __future__ import annotations
@@ -21,67 +29,99 @@ from __future__ import annotations
 import os
 import platform
 import statistics
+import subprocess
+import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import numpy as np
 
+from .batch import evaluate
+from .errors import OptseekError
+from .population import loop_gain
 from .problem import load_problem
+from .programs.backends import get_backend
+from .programs.formulation import SparseProgram
+from .programs.program import SettleProgram
 from .programs.search import SettleSearch
+from .programs.settle_time import min_settle_time
 from .programs.spec import ProgramSpec
 from .settle import Band
+from .simulation import simulate
 
-__all__ = ["BenchResult", "run_benchmark", "verdict_sweep"]
+__all__ = ["BenchResult", "batch_rate", "machine", "robust_case", "run_benchmark", "startup_time", "verdict_sweep"]
 
 
 @dataclass(frozen=True)
 class BenchResult:
-    """Medians (seconds) of the fast search and the two naive ones for one horizon."""
+    """Medians (seconds) of the public cold call, the warm call, the naive rebuilds and the solver floor."""
 
     horizon: int
     ks: int | None
-    fast_median_s: float
+    cold_median_s: float
+    warm_median_s: float
     naive_median_s: float
     matrix_median_s: float
-    fast_runs: int
+    floor_s: float
+    runs: int
     naive_runs: int
-    fast_status: str
+    status: str
 
     @property
     def ratio(self) -> float:
-        """Step-by-step naive median over fast median."""
-        return self.naive_median_s / self.fast_median_s
+        """Step-by-step naive median over the cold median."""
+        return self.naive_median_s / self.cold_median_s
 
     @property
     def matrix_ratio(self) -> float:
-        """Matrix-form naive median over fast median."""
-        return self.matrix_median_s / self.fast_median_s
+        """Matrix-form naive median over the cold median."""
+        return self.matrix_median_s / self.cold_median_s
+
+    @property
+    def warm_ratio(self) -> float:
+        """Matrix-form naive median over the warm median."""
+        return self.matrix_median_s / self.warm_median_s
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form."""
+        """JSON-ready form (times in ms)."""
         return {
             "horizon": self.horizon,
             "ks": self.ks,
-            "fast_median_ms": 1e3 * self.fast_median_s,
+            "cold_median_ms": 1e3 * self.cold_median_s,
+            "warm_median_ms": 1e3 * self.warm_median_s,
             "naive_median_ms": 1e3 * self.naive_median_s,
             "ratio": self.ratio,
             "naive_matrix_median_ms": 1e3 * self.matrix_median_s,
             "matrix_ratio": self.matrix_ratio,
-            "fast_runs": self.fast_runs,
+            "warm_ratio": self.warm_ratio,
+            "floor_ms": 1e3 * self.floor_s,
+            "runs": self.runs,
             "naive_runs": self.naive_runs,
-            "fast_status": self.fast_status,
+            "status": self.status,
         }
 
 
-def _median_time(fn, runs: int) -> tuple[float, Any]:
-    out = fn()  # warm-up (compiles the program)
-    times = []
-    for _ in range(runs):
+def _median(fns: list[Callable[[], Any]]) -> tuple[float, Any]:
+    times, out = [], None
+    for fn in fns:
         t0 = time.perf_counter()
         out = fn()
         times.append(time.perf_counter() - t0)
     return statistics.median(times), out
+
+
+def _solve_once(cls: Any, prog: SparseProgram, ks: int, r_max: float) -> Any:
+    """Compile a backend for ``prog`` and answer one probe (the solver floor)."""
+    return cls(prog).solve(ks, prog.spec.band, r_max, None)
+
+
+def _new_plants(n: int, start: int = 0) -> list:
+    """STW with its loop gain changed by 1e-6 (start + 1), 1e-6 (start + 2), ...: a new system every time."""
+    H = load_problem("stw").system
+    return [loop_gain(H, 1.0 + 1e-6 * (start + i + 1)) for i in range(n)]
 
 
 def run_benchmark(
@@ -92,20 +132,96 @@ def run_benchmark(
     naive_runs: int | None = None,
     upper: int = 5,
 ) -> list[BenchResult]:
-    """Time the fast and naive searches at each horizon (see the module docstring)."""
+    """Time cold, warm, naive and floor at each horizon (see the module docstring)."""
     H = load_problem("stw").system
     out = []
+    min_settle_time(_new_plants(1, 10_000)[0], r_max=r_max, horizon=100)  # imports and first-use costs
     for M in horizons:
-        spec = ProgramSpec((H,), M, Band.fraction(0.05))
-        fast = SettleSearch(spec)
-        naive = SettleSearch(spec, solver="cvxpy-clarabel", fallback=None, verify=False, short_horizon=False)
-        matrix = SettleSearch(spec, solver="cvxpy-clarabel-matrix", fallback=None, verify=False, short_horizon=False)
-        tf, res = _median_time(lambda f=fast: f.run(r_max=r_max, upper=upper), runs)
+        plants = _new_plants(runs, M)
+        tc, res = _median([partial(min_settle_time, h, r_max=r_max, horizon=M) for h in plants])
+        prog = SettleProgram(H, horizon=M)
+        prog.min_ks(r_max=r_max)
+        bounds = [(r_max * (1 - 0.002 * i), Band.fraction(0.05 - 0.0005 * (i % 3))) for i in range(runs)]
+        tw, _ = _median([partial(prog.min_ks, r_max=b[0], band=b[1]) for b in bounds])
         nr = naive_runs if naive_runs is not None else (5 if M <= 200 else 1)
-        tn, _ = _median_time(lambda n=naive: n.run(r_max=r_max, upper=upper), nr)
-        tm, _ = _median_time(lambda n=matrix: n.run(r_max=r_max, upper=upper), nr)
-        out.append(BenchResult(M, res.ks, tf, tn, tm, runs, nr, res.status))
+        naive = _new_plants(nr, 5 * M)
+
+        def rebuild(h: Any, solver: str, M: int = M) -> Any:
+            spec = ProgramSpec((h,), M, Band.fraction(0.05))
+            s = SettleSearch(spec, solver=solver, fallback=None, verify=False, short_horizon=False, window=False)
+            return s.run(r_max=r_max, upper=upper)
+
+        tn, _ = _median([partial(rebuild, h, "cvxpy-clarabel") for h in naive])
+        tm, _ = _median([partial(rebuild, h, "cvxpy-clarabel-matrix") for h in naive])
+        floor_prog = SparseProgram(ProgramSpec((plants[0],), M, Band.fraction(0.05)))
+        cls = get_backend("clarabel")
+        tf, _ = _median([partial(_solve_once, cls, floor_prog, upper, r_max) for _ in range(3)])
+        out.append(BenchResult(M, res.ks, tc, tw, tn, tm, tf, runs, nr, res.status))
     return out
+
+
+def robust_case(n_plants: int = 20, horizon: int = 200, spread: float = 0.15, r_max: float = 2.0) -> dict[str, Any]:
+    """One cold robust call over ``n_plants`` members of the +-``spread`` loop-gain population of STW."""
+    H = load_problem("stw").system
+    plants = [loop_gain(H, float(k)) for k in np.linspace(1 - spread, 1 + spread, n_plants)]
+    t0 = time.perf_counter()
+    try:
+        res = min_settle_time(plants[0], plants=plants[1:], r_max=r_max, horizon=horizon, sensitivity_gains=None)
+        ks, status = res.ks, res.status
+    except OptseekError as e:
+        ks, status = None, f"error: {e}"
+    return {"plants": n_plants, "horizon": horizon, "seconds": time.perf_counter() - t0, "ks": ks, "status": status}
+
+
+def batch_rate(problem: str, n_plants: int = 3, check_every: int = 5) -> dict[str, Any]:
+    """Cases per second of :func:`optseek.batch.evaluate` and of one ``simulate`` per case, and disagreements."""
+    from . import inverses as inv
+
+    pb = load_problem(problem)
+    H = pb.system
+    designs = [inv.METHODS[n](H) for n in ("zero_order", "zmetc", "zpetc", "x0_zero", "preact_infinite")]
+    designs += [inv.taylor(H, order=2), inv.preact_truncated(H, k0=3), inv.state_transfer(H)]
+    plants = [loop_gain(H, float(k)) for k in np.linspace(0.97, 1.03, n_plants)]
+    trajs = pb.trajectories()
+    t0 = time.perf_counter()
+    res = evaluate(plants, designs, trajs)
+    tb = time.perf_counter() - t0
+    n, wrong, t_scalar = 0, 0, 0.0
+    for i, h in enumerate(plants):
+        for j, m in enumerate(designs):
+            for k in range(0, len(trajs), check_every):
+                t1 = time.perf_counter()
+                try:
+                    ks = simulate(h, m, trajs[k], allow_mismatch=True).ks
+                except OptseekError:
+                    ks = -1
+                t_scalar += time.perf_counter() - t1
+                n += 1
+                wrong += int(ks != res.ks[i, j, k])
+    return {
+        "problem": problem,
+        "cases": res.cases,
+        "batch_per_s": res.cases / tb,
+        "scalar_per_s": n / t_scalar,
+        "speedup": (res.cases / tb) / (n / t_scalar),
+        "fallback_cases": int(res.fallback.sum()),
+        "checked": n,
+        "disagreements": wrong,
+    }
+
+
+def startup_time(runs: int = 3) -> float:
+    """Median wall time of ``optseek min-ks --problem stw --json`` in a new process."""
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        subprocess.run(
+            [sys.executable, "-m", "optseek", "min-ks", "--problem", "stw", "--json"],
+            check=True,
+            capture_output=True,
+        )
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
 
 
 def verdict_sweep(
@@ -121,8 +237,9 @@ def verdict_sweep(
         band = Band.fraction(float(w))
         for ks in ks_values:
             n += 1
-            raw, r, _, _ = fast.decide(ks, band, 2.0, None, verify=False)
-            ref, _, _, _ = truth.decide(ks, band, 2.0, None, verify=True)
+            dec = fast.decide(ks, band, 2.0, None, verify=False)
+            raw, r = dec.probe, dec.r
+            ref = truth.decide(ks, band, 2.0, None, verify=True).probe
             if ref.verdict == "undecided":
                 undecided += 1
                 continue

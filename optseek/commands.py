@@ -265,22 +265,58 @@ def _cmd_tradeoff(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from .bench import machine, run_benchmark, verdict_sweep
+    from .bench import batch_rate, machine, robust_case, run_benchmark, startup_time, verdict_sweep
 
     horizons = (100,) if args.quick else (100, 1000)
     results = run_benchmark(horizons, runs=5 if args.quick else 21)
+    robust = robust_case()
+    rates = [batch_rate(p, check_every=10 if args.quick else 5) for p in ("stw", "ieej_hdd")]
+    startup = startup_time()
     sweep_out = verdict_sweep()
     if args.json:
-        print(dumps({"machine": machine(), "results": [r.to_dict() for r in results], "verdicts": sweep_out}))
+        print(
+            dumps(
+                {
+                    "machine": machine(),
+                    "results": [r.to_dict() for r in results],
+                    "robust": robust,
+                    "batch": rates,
+                    "startup_s": startup,
+                    "verdicts": sweep_out,
+                }
+            )
+        )
         return 0
-    print(f"min-ks search, STW model, |r| <= 2 ({machine()})")
-    print("fast: compiled once, verified, certified; naive: cvxpy+Clarabel rebuilt per probe, unverified")
-    print(f"{'M':>6}{'ks':>4}{'fast':>11}{'naive step':>14}{'ratio':>8}{'naive matrix':>15}{'ratio':>8}  fast status")
+    print(f"min_settle_time(H, r_max=2, horizon=M), STW model ({machine()})")
+    print("cold: public call on a new plant each time; warm: SettleProgram.min_ks, new bounds/band;")
+    print("naive: cvxpy+Clarabel rebuilt per probe on a new plant, unverified; floor: one cold Clarabel solve at M")
+    print(
+        f"{'M':>6}{'ks':>4}{'cold':>11}{'warm':>11}{'naive step':>14}{'ratio':>8}{'naive matrix':>15}{'ratio':>8}"
+        f"{'warm ratio':>11}{'floor':>11}  status"
+    )
     for r in results:
         print(
-            f"{r.horizon:>6}{r.ks:>4}{1e3 * r.fast_median_s:>8.2f} ms{1e3 * r.naive_median_s:>11.1f} ms"
-            f"{r.ratio:>8.1f}{1e3 * r.matrix_median_s:>12.1f} ms{r.matrix_ratio:>8.1f}  {r.fast_status}"
+            f"{r.horizon:>6}{r.ks:>4}{1e3 * r.cold_median_s:>8.2f} ms{1e3 * r.warm_median_s:>8.2f} ms"
+            f"{1e3 * r.naive_median_s:>11.1f} ms{r.ratio:>8.1f}"
+            f"{1e3 * r.matrix_median_s:>12.1f} ms{r.matrix_ratio:>8.1f}"
+            f"{r.warm_ratio:>11.1f}{1e3 * r.floor_s:>8.1f} ms  {r.status}"
         )
+    if len(results) > 1:
+        print(
+            f"cold M = {results[-1].horizon} / cold M = {results[0].horizon}: "
+            f"{results[-1].cold_median_s / results[0].cold_median_s:.1f}x"
+        )
+    print(
+        f"robust: {robust['plants']} plants (+-15 % loop gain), M = {robust['horizon']}: "
+        f"{robust['seconds']:.2f} s cold, ks = {robust['ks']}, {robust['status']}"
+    )
+    for b in rates:
+        print(
+            f"batch evaluation {b['problem']}: {b['batch_per_s']:.0f} cases/s batch, {b['scalar_per_s']:.0f} cases/s "
+            f"one simulate per case ({b['speedup']:.1f}x); {b['fallback_cases']} of {b['cases']} cases by the scalar "
+            f"route; {b['disagreements']} disagreements in {b['checked']} checked"
+        )
+    print(f"start-up: optseek min-ks --problem stw --json takes {startup:.2f} s (new process, median of 3)")
     print(
         f"verdict sweep: {sweep_out['wrong']} wrong of {sweep_out['probes']} probes "
         f"(ks 3-12 x 10 band widths; {sweep_out['fast_undecided']} left to the fallback)"

@@ -173,7 +173,8 @@ def _check_inverts(target: System | Loop, inverse: Inverse, architecture: str) -
     if not _same(inverse.system, want):
         raise InverseError(
             f"{inverse.label} was designed for {inverse.system!r}, but {architecture.upper()} needs an inverse of "
-            f"{what} {want!r}; build the inverse from that system"
+            f"{what} {want!r}; build the inverse from that system, or pass allow_mismatch=True to evaluate a "
+            "design made for another model on this one"
         )
 
 
@@ -232,6 +233,7 @@ def simulate(
     band: Band | None = None,
     architecture: str = "ffcli",
     max_window: int = MAX_WINDOW,
+    allow_mismatch: bool = False,
 ) -> SeekResult:
     """Simulate one seek and measure its settle time (Section II-A).
 
@@ -250,6 +252,10 @@ def simulate(
         Feedforward architecture (Section III).
     max_window : int
         Longest window tried while certifying the tail.
+    allow_mismatch : bool
+        Run an inverse designed for another model on ``target`` (a nominal
+        design on a perturbed plant: the robustness question of Section VII).
+        Without it such a call is refused, since it is usually a slip.
 
     Returns
     -------
@@ -277,7 +283,8 @@ def simulate(
     if not isinstance(target, Loop):
         target = as_system(target)
     band = Band.coerce(band, step=yd.final)
-    _check_inverts(target, inverse, architecture)
+    if not allow_mismatch:
+        _check_inverts(target, inverse, architecture)
     m, t_tf, ps_tf, dt = _model(target, architecture)
     # An unbounded inverse's r grows geometrically, so keep its window short:
     # its tracking map is FIR and needs only p + order samples past y_d.

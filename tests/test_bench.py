@@ -7,7 +7,8 @@ from optseek.bench import run_benchmark, verdict_sweep
 
 def test_benchmark_runs_and_agrees():
     (res,) = run_benchmark((100,), runs=1, naive_runs=1)
-    assert res.ks == 4 and res.fast_status == "optimal"
+    assert res.ks == 4 and res.status == "optimal"
+    assert res.cold_median_s > 0 and res.warm_median_s > 0 and res.floor_s > 0
 
 
 def test_small_verdict_sweep_has_no_wrong_verdicts():

@@ -171,6 +171,10 @@ class PreloadedInverse(Inverse):
         return np.concatenate([V[::-1], [0.0]]), bn[::-1]
 
     @cached_property
+    def _anticausal_realization(self) -> StateSpace:
+        return realize(*self._anticausal, balanced=True)
+
+    @cached_property
     def _left_length(self) -> int:
         f = self.system.factor()
         if f.mn == 0:
@@ -204,7 +208,7 @@ class PreloadedInverse(Inverse):
         else:
             cs = self.stable_part
             c, xc = simulate_ss(cs, u[:length])
-            gs = realize(gnum, gden, balanced=True)
+            gs = self._anticausal_realization
             back, _ = simulate_ss(gs, q, steady_state(gs, y_f))
         a = np.full(top - lo, self.hu_dc * y_f)
         a[: K - lo] = back[::-1]

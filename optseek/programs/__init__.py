@@ -8,19 +8,22 @@ repeated probes.  :func:`available_solvers` lists the installed backends.
 
 from .backends import SolverNotFound, available_solvers
 from .certificates import InfeasibilityCertificate
+from .program import SettleProgram, sensitivity
 from .result import Probe, Sensitivity, SettleBound
-from .search import SettleSearch
-from .settle_time import min_settle_time, sensitivity
+from .search import Decision, SettleSearch
+from .settle_time import min_settle_time
 from .spec import OBJECTIVES, ProgramError, ProgramSpec
 
 __all__ = [
     "OBJECTIVES",
+    "Decision",
     "InfeasibilityCertificate",
     "Probe",
     "ProgramError",
     "ProgramSpec",
     "Sensitivity",
     "SettleBound",
+    "SettleProgram",
     "SettleSearch",
     "SolverNotFound",
     "available_solvers",

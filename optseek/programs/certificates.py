@@ -123,10 +123,7 @@ def _toeplitz_rows(num: np.ndarray, den: np.ndarray, M: int) -> np.ndarray:
     imp = np.zeros(M)
     imp[0] = 1.0
     h = filter_tf(num, den, imp)
-    S = np.zeros((M, M))
-    for j in range(M):
-        S[j:, j] = h[: M - j]
-    return S
+    return sla.toeplitz(h, np.zeros(M))  # S[k, j] = h[k - j]: y = S r
 
 
 def condensed_rows(spec: ProgramSpec) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray], np.ndarray]:

@@ -131,6 +131,13 @@ class SparseProgram:
         )
 
     @cached_property
+    def condensed(self) -> tuple:
+        """The condensed rows ``(S_i, E_i, x_ss_i, D)`` (built once; see :func:`~.certificates.condensed_rows`)."""
+        from .certificates import condensed_rows
+
+        return condensed_rows(self.spec)
+
+    @cached_property
     def x_ss(self) -> list[np.ndarray]:
         """Each plant's steady state for ``r = r_ss`` (eq. 50)."""
         out = []

@@ -22,6 +22,7 @@ infeasibility there implies it for every smaller ``k_s``.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -36,14 +37,14 @@ from .certificates import (
     InfeasibilityCertificate,
     best_of_signs,
     certificate_from_ray,
-    condensed_rows,
     trivial_certificate,
 )
 from .formulation import SparseProgram
 from .result import Probe, SettleBound
-from .spec import ProgramError, ProgramSpec
+from .spec import ProgramError, ProgramSpec, min_horizon
+from .window import window_certificate
 
-__all__ = ["BOUND_RTOL", "SettleSearch", "check_solvers", "default_solver", "optimize_at"]
+__all__ = ["BOUND_RTOL", "Decision", "SettleSearch", "check_solvers", "default_solver", "optimize_at"]
 
 #: Feasibility is tried on this horizon first (its inputs, held at r_ss, fit any longer one).
 SHORT_HORIZON = 100
@@ -60,6 +61,38 @@ def check_solvers(spec: ProgramSpec, solver: str, fallback: str | None) -> None:
                 f"solver {name!r} takes horizons up to {cls.max_horizon}, not M = {spec.horizon}; "
                 f"use --solver highs or clarabel (solver=), or --horizon {cls.max_horizon} or less"
             )
+
+
+@dataclass(frozen=True, eq=False)
+class Decision:
+    """The answer to one probe ``can the output settle by ks?`` with its proof.
+
+    Attributes
+    ----------
+    probe : Probe
+        What was asked, who answered and how it was proved.
+    r : ndarray or None
+        A feasible input (``None`` unless ``verdict == "feasible"``).
+    certificate : InfeasibilityCertificate or None
+        The checked proof of an infeasible verdict (or the best failed attempt).
+    seeks : tuple of SeekResult
+        The re-simulation of ``r`` on every plant (empty when deferred).
+    """
+
+    probe: Probe
+    r: np.ndarray | None = None
+    certificate: InfeasibilityCertificate | None = None
+    seeks: tuple[SeekResult, ...] = ()
+
+    @property
+    def verdict(self) -> str:
+        """``feasible``, ``infeasible`` or ``undecided``."""
+        return self.probe.verdict
+
+    @property
+    def ks(self) -> int:
+        """The settle time asked about."""
+        return self.probe.ks
 
 
 class SettleSearch:
@@ -82,6 +115,9 @@ class SettleSearch:
     verify_band : Band, optional
         Re-simulate on this band instead of the program's (``band_margin``:
         the program's band is tightened, the answer is verified on the real one).
+    window : bool
+        On large programs, try a window relaxation (:mod:`~optseek.programs.window`)
+        before the full solver on each probe (off: every probe goes to the solvers).
     """
 
     def __init__(
@@ -95,8 +131,10 @@ class SettleSearch:
         time_limit: float = DEFAULT_TIME_LIMIT,
         max_window: int = MAX_WINDOW,
         verify_band: Band | None = None,
+        window: bool = True,
     ) -> None:
         self.spec = spec
+        self.window = window
         if not is_real(time_limit) or not time_limit > 0:
             raise ProgramError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
         self.time_limit, self.max_window, self.verify_band = float(time_limit), max_window, verify_band
@@ -126,9 +164,7 @@ class SettleSearch:
     @property
     def data(self) -> tuple:
         """Condensed constraint data for the certificate check (built once)."""
-        if self._data is None:
-            self._data = condensed_rows(self.spec)
-        return self._data
+        return self.program.condensed
 
     # -- verification --------------------------------------------------------
     def check_input(
@@ -168,7 +204,7 @@ class SettleSearch:
         r_max: float | None = None,
         slew_max: float | None = None,
         verify: bool | None = None,
-    ) -> tuple[Probe, np.ndarray | None, InfeasibilityCertificate | None, tuple[SeekResult, ...]]:
+    ) -> Decision:
         """Answer ``can the output settle by ks?`` with a proof either way (or say it cannot).
 
         With ``verify=False`` a feasible answer is returned unproved (``proof="deferred"``);
@@ -178,10 +214,19 @@ class SettleSearch:
         verify = self.verify if verify is None else verify
         trivial = trivial_certificate(self.spec, ks, band, r_max, slew_max)
         if trivial is not None and trivial.checked:
-            return Probe(ks, "infeasible", "none", "trivial", 0.0, trivial.kind), None, trivial, ()
+            return Decision(Probe(ks, "infeasible", "none", "trivial", 0.0, trivial.kind), None, trivial)
         short = self._short_feasible(ks, band, r_max, slew_max)
         if short is not None:
             return short
+        if self.window and r_max is not None and (self.spec.horizon > SHORT_HORIZON or len(self.spec.plants) > 1):
+            # A large program: try to prove infeasibility on a short window first (valid for any M).
+            t0 = time.perf_counter()
+            wc = window_certificate(self.program, ks, band, r_max, slew_max, time_limit=self.time_limit)
+            dt = time.perf_counter() - t0
+            self.solve_seconds += dt
+            if wc is not None:
+                probe = Probe(ks, "infeasible", "clarabel@window", "window relaxation infeasible", dt, "certificate")
+                return Decision(probe, None, wc)
         names = [self.solver] + ([self.fallback] if self.fallback and self.fallback != self.solver else [])
         notes: list[str] = []
         best_cert: InfeasibilityCertificate | None = None
@@ -195,10 +240,10 @@ class SettleSearch:
             status = ans.status + (f" [after {'; '.join(notes)}]" if notes else "")
             if ans.verdict == "feasible" and ans.r is not None:
                 if not verify:
-                    return Probe(ks, "feasible", name, status, dt, "deferred"), ans.r, None, ()
+                    return Decision(Probe(ks, "feasible", name, status, dt, "deferred"), ans.r)
                 ok, seeks, why = self.check_input(ans.r, ks, band, r_max, slew_max)
                 if ok:
-                    return Probe(ks, "feasible", name, status, dt, why), ans.r, None, seeks
+                    return Decision(Probe(ks, "feasible", name, status, dt, why), ans.r, None, seeks)
                 notes.append(f"{name}: {ans.status}, rejected ({why})")
             elif ans.verdict == "infeasible" and be.decides_infeasibility:
                 if ans.ray is not None:
@@ -209,17 +254,19 @@ class SettleSearch:
                     notes.append(f"{name}: {ans.status} without a certificate")
                     continue
                 if cert.checked:
-                    return Probe(ks, "infeasible", name, status, dt, "certificate"), None, cert, ()
+                    return Decision(Probe(ks, "infeasible", name, status, dt, "certificate"), None, cert)
                 best_cert = cert if best_cert is None or cert.radius > best_cert.radius else best_cert
                 notes.append(f"{name}: {ans.status}, certificate failed (radius {cert.radius:.3g})")
             else:
                 notes.append(f"{name}: {ans.status}")
-        return Probe(ks, "undecided", "+".join(names), "; ".join(notes), 0.0, "none"), None, best_cert, ()
+        return Decision(Probe(ks, "undecided", "+".join(names), "; ".join(notes), 0.0, "none"), None, best_cert)
 
-    def _short_feasible(self, ks: int, band: Band, r_max: float | None, slew_max: float | None):
+    def _short_feasible(self, ks: int, band: Band, r_max: float | None, slew_max: float | None) -> Decision | None:
         """Try a short horizon first: its input, held at ``r_ss``, is feasible for every longer one."""
         M = self.spec.horizon
         if not self.short_horizon or M <= SHORT_HORIZON or ks >= SHORT_HORIZON:
+            return None
+        if min_horizon(self.spec.plants) > SHORT_HORIZON:  # rest for every plant needs a longer horizon
             return None
         if self._short is None:
             self._short = SettleSearch(
@@ -237,7 +284,7 @@ class SettleSearch:
         if not ok:
             return None
         probe = Probe(ks, "feasible", f"{be.name}@M={SHORT_HORIZON}", ans.status, dt, why)
-        return probe, r, None, seeks
+        return Decision(probe, r, None, seeks)
 
     # -- the search ---------------------------------------------------------
     def run(
@@ -260,13 +307,13 @@ class SettleSearch:
         certs: dict[int, InfeasibilityCertificate] = {}
 
         def ask(k: int, verify: bool) -> str:
-            probe, r, cert, seeks = self.decide(k, band, r_max, slew_max, verify=verify)
-            probes.append(probe)
-            if probe.verdict == "feasible":
-                found[k] = (r, seeks)
-            elif cert is not None:
-                certs[k] = cert
-            return probe.verdict
+            dec = self.decide(k, band, r_max, slew_max, verify=verify)
+            probes.append(dec.probe)
+            if dec.verdict == "feasible":
+                found[k] = (dec.r, dec.seeks)
+            elif dec.certificate is not None:
+                certs[k] = dec.certificate
+            return dec.verdict
 
         def timings() -> dict[str, float]:
             return {

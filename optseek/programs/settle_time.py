@@ -14,19 +14,17 @@ import warnings
 from collections.abc import Sequence
 from typing import Any
 
-import numpy as np
-
+from ..batch import evaluate
 from ..checks import is_int, is_real
 from ..errors import OptseekError, ProgramError
-from ..inverses.base import sequence_input
-from ..population import loop_gain
 from ..settle import Band
-from ..simulation import MAX_WINDOW, simulate
+from ..simulation import MAX_WINDOW
 from ..systems import System, as_system
-from ..trajectories import Trajectory, bang_bang
+from ..trajectories import bang_bang
 from .backends import DEFAULT_TIME_LIMIT
+from .program import DEFAULT_HORIZON, DEFAULT_SENSITIVITY, MAX_BAND_MARGIN, SettleProgram, sensitivity
 from .result import Sensitivity, SettleBound
-from .search import SettleSearch, check_solvers, default_solver
+from .search import check_solvers, default_solver
 from .spec import ProgramSpec, min_horizon
 
 __all__ = [
@@ -38,75 +36,43 @@ __all__ = [
     "sensitivity",
 ]
 
-#: Horizon used when none is given.
-DEFAULT_HORIZON = 100
 #: Without an explicit horizon, M doubles up to this while the program is infeasible or the
 #: closed-form incumbent settles sooner.
 AUTO_HORIZON_MAX = 400
-#: Relative loop-gain changes at which every answer's input is re-simulated.
-DEFAULT_SENSITIVITY: tuple[float, ...] = (-0.01, -0.001, 0.001, 0.01)
 #: Closed-form methods tried as incumbents, and the bang-bang d values they are tried on.
 INCUMBENT_METHODS = ("zero_order", "zmetc", "x0_zero", "zpetc")
 INCUMBENT_D = range(1, 6)
-#: Largest band_margin (fraction of each half-width removed before solving).
-MAX_BAND_MARGIN = 0.9
 
 
 def _incumbent(
     system: System, band: Band, r_max: float | None, max_window: int
 ) -> tuple[dict[str, Any] | None, list[str]]:
-    """The best closed-form inverse on short trajectories, and the methods that could not be evaluated."""
+    """The best closed-form inverse on short trajectories (one batch evaluation), and the methods skipped."""
     from .. import inverses as inv
 
-    best: dict[str, Any] | None = None
-    skipped: list[str] = []
+    designs, skipped = [], []
     for name in INCUMBENT_METHODS:
         try:
-            i = inv.METHODS[name](system)
-            for d in INCUMBENT_D:
-                res = simulate(system, i, bang_bang(d, final=band.target), band=band, max_window=max_window)
-                if r_max is not None and res.peak_r > r_max:
-                    continue
-                if best is None or res.ks < int(best["ks"]):
-                    best = {"method": name, "d": d, "ks": res.ks, "peak_r": res.peak_r, "kp": i.kp}
+            designs.append(inv.METHODS[name](system))
         except OptseekError as e:  # an incumbent is a hint: a method that does not apply is skipped
             skipped.append(f"{name}: {e}")
+    if not designs:
+        return None, skipped
+    trajs = [bang_bang(d, final=band.target) for d in INCUMBENT_D]
+    res = evaluate([system], designs, trajs, band=band, max_window=max_window)
+    best: dict[str, Any] | None = None
+    for j, i in enumerate(designs):
+        failed = [msg for (_, jj, _), msg in res.reasons.items() if jj == j]
+        if len(failed) == len(trajs):
+            skipped.append(f"{i.name}: {failed[0]}")
+            continue
+        for k, d in enumerate(INCUMBENT_D):
+            ks, peak = int(res.ks[0, j, k]), float(res.peak_r[0, j, k])
+            if ks < 0 or (r_max is not None and peak > r_max):
+                continue
+            if best is None or ks < int(best["ks"]):
+                best = {"method": i.name, "d": d, "ks": ks, "peak_r": peak, "kp": i.kp}
     return best, skipped
-
-
-def sensitivity(
-    system: System,
-    r: np.ndarray,
-    r_final: float,
-    band: Band,
-    gain_changes: Sequence[float] = DEFAULT_SENSITIVITY,
-    *,
-    max_window: int = MAX_WINDOW,
-) -> tuple[Sensitivity, ...]:
-    """``k_s`` of the input ``r`` (then ``r_final``) on ``system`` with its loop gain scaled by ``1 + c``.
-
-    The loop gain enters as ``H_k = k H / (1 + (k - 1) H)`` (see
-    :func:`optseek.population.loop_gain`).  An input optimal for ``H`` can
-    rely on cancellations that a tiny gain change undoes; this shows it.
-    """
-    out = []
-    for c in gain_changes:
-        c = float(c)
-        if not np.isfinite(c) or c <= -1:
-            raise ProgramError(f"a sensitivity gain change must be a finite number > -1, got {c!r}")
-        try:
-            Hk = loop_gain(system, 1.0 + c).require_stable("perturbed closed loop")
-            seek = simulate(
-                Hk,
-                sequence_input(Hk, r, r_final=r_final),
-                Trajectory(np.array([0.0, band.target])),
-                band=band,
-                max_window=max_window,
-            )
-            out.append(Sensitivity(c, int(seek.ks)))
-        except OptseekError as e:
-            out.append(Sensitivity(c, None, str(e)))
-    return tuple(out)
 
 
 def _hint(res: SettleBound, explicit: bool) -> str:
@@ -135,7 +101,7 @@ def min_settle_time(
     plants: list[Any] | None = None,
     solver: str | None = None,
     fallback: str | None = "clarabel",
-    incumbent: bool | int = True,
+    incumbent: bool | int | None = None,
     time_limit: float = DEFAULT_TIME_LIMIT,
     max_window: int = MAX_WINDOW,
     band_margin: float = 0.0,
@@ -165,10 +131,12 @@ def min_settle_time(
         condensed form up to M = 200, HiGHS beyond, else Clarabel).
     fallback : str or None
         Backend asked when the primary cannot prove its answer (default Clarabel).
-    incumbent : bool or int
+    incumbent : bool, int or None
         ``True``: seed the search with the best closed-form inverse (methods
         that cannot be evaluated are skipped, see ``skipped``); an int: use it
-        as the initial upper bracket; ``False``: gallop from ``p``.
+        as the initial upper bracket; ``False``: gallop from ``p``.  ``None``
+        (default): ``True`` when the horizon is automatic (the incumbent tells
+        whether it is too short), else ``False``.
     time_limit : float
         Seconds per solver call (default :data:`~optseek.programs.backends.DEFAULT_TIME_LIMIT`).
     max_window : int
@@ -211,6 +179,10 @@ def min_settle_time(
     inc: dict[str, Any] | None = None
     skipped: list[str] = []
     upper: int | None = None
+    if incumbent is None:
+        # The incumbent decides whether an automatic horizon is too short; with an explicit
+        # horizon the program brackets the answer itself for less than the incumbent costs.
+        incumbent = horizon is None
     if incumbent is True:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -225,17 +197,20 @@ def min_settle_time(
     # while the program is infeasible or behind the closed-form incumbent, up to AUTO_HORIZON_MAX.
     tried = []
     while True:
-        if spec.horizon != M:  # the first pass reuses the spec validated above
-            spec = spec.with_(horizon=M)
-        search = SettleSearch(
-            spec,
-            solver=solver or default_solver(M),
+        prog = SettleProgram(
+            H,
+            horizon=M,
+            plants=list(allp[1:]),
+            objective=objective,
+            band=real_band,
+            solver=solver,
             fallback=fallback,
             time_limit=time_limit,
             max_window=max_window,
-            verify_band=real_band if band_margin else None,
         )
-        res = search.run(band=solve_band, r_max=r_max, slew_max=slew_max, upper=upper, objective=objective)
+        res = prog.min_ks(
+            band=real_band, r_max=r_max, slew_max=slew_max, upper=upper, band_margin=band_margin, sensitivity_gains=None
+        )
         tried.append(M)
         behind = upper is not None and (res.ks is None or res.ks > upper)
         stuck = res.ks is None and not (res.certificate is not None and res.certificate.kind == "steady_state")

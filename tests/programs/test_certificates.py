@@ -31,7 +31,8 @@ def test_certificate_for_a_feasible_ks_cannot_check(stw):
     spec = ProgramSpec((stw.system,), 100, optseek.Band.fraction(0.05))
     search = SettleSearch(spec)
     # Multipliers from the infeasible ks = 3 (|r| <= 2) reused for ks = 4, where inputs exist.
-    probe, _, cert, _ = search.decide(3, spec.band, 2.0, None)
+    dec = search.decide(3, spec.band, 2.0, None)
+    probe, cert = dec.probe, dec.certificate
     assert probe.verdict == "infeasible" and cert.checked
     reused = check_multipliers(spec, 4, spec.band, 2.0, None, list(cert.band_multipliers), None)
     assert not reused.checked

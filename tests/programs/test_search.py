@@ -74,7 +74,8 @@ def test_inaccurate_answers_are_rejected(stw, monkeypatch):
             return ans
 
     search._backends["daqp"] = Liar(search.program)
-    probe, _, _, seeks = search.decide(4, spec.band, 2.0, None)
+    dec = search.decide(4, spec.band, 2.0, None)
+    probe, seeks = dec.probe, dec.seeks
     assert probe.verdict == "feasible" and probe.solver == "clarabel"
     assert "daqp: optimal_inaccurate, rejected" in probe.status  # the result says why the fallback decided
     assert all(s.ks <= 4 for s in seeks)
@@ -157,7 +158,8 @@ def test_a_solver_past_its_time_limit_is_undecided_and_the_fallback_decides(stw)
     search.backend("highs").time_limit = 1e-9  # the primary cannot finish anything
     ans = search.backend("highs").solve(4, spec.band, 2.0, None)
     assert ans.verdict == "unknown" and "time limit" in ans.status
-    probe, _r, _, seeks = search.decide(4, spec.band, 2.0, None)
+    dec = search.decide(4, spec.band, 2.0, None)
+    probe, seeks = dec.probe, dec.seeks
     assert probe.verdict == "feasible" and probe.solver == "clarabel"
     assert "highs: time limit" in probe.status  # the result says why the fallback decided
     assert seeks and seeks[0].ks <= 4

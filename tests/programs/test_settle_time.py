@@ -85,17 +85,20 @@ def test_band_margin_verifies_on_the_real_band(stw):
 
 
 def test_a_failing_incumbent_is_skipped_not_fatal(monkeypatch, stw):
+    from optseek import batch
     from optseek.errors import SettleNotCertifiedError
-    from optseek.programs import settle_time
 
-    real = settle_time.simulate
+    real_sim, real_lti, real_win = batch.simulate, batch._lti_input, batch._window_inputs
 
     def flaky(target, inverse, *a, **k):
         if inverse.name == "zmetc":
             raise SettleNotCertifiedError("planted: cannot prove the tail")
-        return real(target, inverse, *a, **k)
+        return real_sim(target, inverse, *a, **k)
 
-    monkeypatch.setattr(settle_time, "simulate", flaky)
+    # zmetc goes to the scalar route, which fails for it: the incumbent must skip it, not stop.
+    monkeypatch.setattr(batch, "_lti_input", lambda inv, trajs: None if inv.name == "zmetc" else real_lti(inv, trajs))
+    monkeypatch.setattr(batch, "_window_inputs", lambda inv, *a: [] if inv.name == "zmetc" else real_win(inv, *a))
+    monkeypatch.setattr(batch, "simulate", flaky)
     res = min_settle_time(stw.system, r_max=2.0, sensitivity_gains=None)
     assert res.ks == 4 and res.status == "optimal"
     assert any(s.startswith("zmetc") for s in res.skipped)

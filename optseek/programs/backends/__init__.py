@@ -45,8 +45,15 @@ class BackendInfo:
 
     @property
     def installed(self) -> bool:
-        """True when every package the backend needs can be imported."""
-        return all(importlib.util.find_spec(m) is not None for m in self.requires)
+        """True when every package the backend needs can be imported (looked up once per process)."""
+        hit = _INSTALLED.get(self.requires)
+        if hit is None:
+            hit = _INSTALLED[self.requires] = all(importlib.util.find_spec(m) is not None for m in self.requires)
+        return hit
+
+
+#: requires -> installed, so that choosing a solver costs nothing after the first call.
+_INSTALLED: dict[tuple[str, ...], bool] = {}
 
 
 #: Backend name -> where it lives and what it needs.

@@ -20,7 +20,6 @@ import daqp
 import numpy as np
 
 from ...settle import Band
-from ..certificates import condensed_rows
 from ..formulation import BAND_SHRINK, SparseProgram
 from .base import Backend, ProbeAnswer
 
@@ -47,7 +46,7 @@ class DaqpBackend(Backend):
     def __init__(self, program: SparseProgram, **kw: float) -> None:
         super().__init__(program, **kw)
         spec = program.spec
-        self.S, self.E, self.xs, self.D = condensed_rows(spec)
+        self.S, self.E, self.xs, self.D = program.condensed
         self.M = spec.horizon
         self.H = 2.0 * np.eye(self.M)
         self.f = -2.0 * spec.r_ss * np.ones(self.M)

@@ -1,0 +1,199 @@
+"""The compiled settle program: build once, then ask with new bounds, bands and margins.
+
+In the idiom of cvxportfolio, :class:`SettleProgram` compiles the program
+for a system, horizon, plant set and objective once; :meth:`~SettleProgram.min_ks`
+and :meth:`~SettleProgram.feasible` only update bounds, so a study that asks
+the same system many questions pays the compilation once.
+:func:`~optseek.programs.min_settle_time` is a thin wrapper that adds the
+closed-form incumbent and the automatic horizon.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from ..batch import evaluate
+from ..checks import is_real
+from ..errors import OptseekError, ProgramError
+from ..inverses.base import sequence_input
+from ..population import loop_gain
+from ..settle import Band
+from ..simulation import MAX_WINDOW
+from ..systems import System, as_system
+from ..trajectories import Trajectory
+from .backends import DEFAULT_TIME_LIMIT
+from .result import Sensitivity, SettleBound
+from .search import Decision, SettleSearch, check_solvers, default_solver
+from .spec import ProgramSpec
+
+__all__ = ["DEFAULT_HORIZON", "DEFAULT_SENSITIVITY", "MAX_BAND_MARGIN", "SettleProgram", "sensitivity"]
+
+#: Horizon used when none is given.
+DEFAULT_HORIZON = 100
+#: Relative loop-gain changes at which every answer's input is re-simulated.
+DEFAULT_SENSITIVITY: tuple[float, ...] = (-0.01, -0.001, 0.001, 0.01)
+#: Largest band_margin (fraction of each half-width removed before solving).
+MAX_BAND_MARGIN = 0.9
+
+
+def sensitivity(
+    system: System,
+    r: np.ndarray,
+    r_final: float,
+    band: Band,
+    gain_changes: Sequence[float] = DEFAULT_SENSITIVITY,
+    *,
+    max_window: int = MAX_WINDOW,
+) -> tuple[Sensitivity, ...]:
+    """``k_s`` of the input ``r`` (then ``r_final``) on ``system`` with its loop gain scaled by ``1 + c``.
+
+    The loop gain enters as ``H_k = k H / (1 + (k - 1) H)`` (see
+    :func:`optseek.population.loop_gain`).  An input optimal for ``H`` can
+    rely on cancellations that a tiny gain change undoes; this shows it.
+    """
+    cs = []
+    for c in gain_changes:
+        if not is_real(c) or not np.isfinite(c) or c <= -1:
+            raise ProgramError(f"a sensitivity gain change must be a finite number > -1, got {c!r}")
+        cs.append(float(c))
+    out: list[Sensitivity | None] = [None] * len(cs)
+    plants, where = [], []
+    for n, c in enumerate(cs):
+        try:
+            plants.append(loop_gain(system, 1.0 + c).require_stable("perturbed closed loop"))
+            where.append(n)
+        except OptseekError as e:
+            out[n] = Sensitivity(c, None, str(e))
+    if plants:
+        # One batch evaluation of the input on every perturbed loop (the scalar verifier decides
+        # any case the batch route cannot settle with confidence).
+        res = evaluate(
+            plants,
+            [sequence_input(system, r, r_final=r_final)],
+            [Trajectory(np.array([0.0, band.target]))],
+            band=band,
+            max_window=max_window,
+        )
+        for i, n in enumerate(where):
+            ks = int(res.ks[i, 0, 0])
+            out[n] = Sensitivity(cs[n], ks if ks >= 0 else None, res.reasons.get((i, 0, 0), ""))
+    return tuple(o for o in out if o is not None)
+
+
+class SettleProgram:
+    """A settle-constrained program compiled once for a system, horizon, plant set and objective.
+
+    Parameters
+    ----------
+    system : System or anything :func:`~optseek.as_system` takes
+        The nominal closed loop ``H_CL``.
+    horizon : int
+        ``M`` free input samples; rest is required at ``M``.
+    plants : list, optional
+        Further closed loops the same input must settle (the robust program).
+    objective : {"feasibility", "energy", "peak", "slew"}
+        What to minimize among the inputs that settle in the minimum time.
+    band : Band or float, optional
+        The default band (its target, the step, is compiled in with the rest state).
+    solver, fallback, time_limit, max_window
+        As in :func:`~optseek.programs.min_settle_time`.
+
+    Examples
+    --------
+    >>> import optseek
+    >>> prog = optseek.SettleProgram(optseek.load_problem("stw").system, horizon=100)
+    >>> prog.min_ks(r_max=2.0).ks
+    4
+    >>> prog.feasible(3, r_max=2.0).verdict
+    'infeasible'
+    """
+
+    def __init__(
+        self,
+        system: Any,
+        *,
+        horizon: int = DEFAULT_HORIZON,
+        plants: Sequence[Any] | None = None,
+        objective: str = "feasibility",
+        band: Band | float | None = None,
+        solver: str | None = None,
+        fallback: str | None = "clarabel",
+        time_limit: float = DEFAULT_TIME_LIMIT,
+        max_window: int = MAX_WINDOW,
+    ) -> None:
+        if plants is not None and not isinstance(plants, (list, tuple)):
+            raise ProgramError(f"plants must be a list of systems, got {type(plants).__name__}")
+        allp = (as_system(system), *(as_system(p) for p in plants or ()))
+        self.spec = ProgramSpec(allp, horizon, Band.coerce(band), None, None, objective)
+        self.solver = solver or default_solver(self.spec.horizon)
+        check_solvers(self.spec, self.solver, fallback)
+        self.fallback, self.time_limit, self.max_window = fallback, time_limit, max_window
+        self.search = SettleSearch(
+            self.spec, solver=self.solver, fallback=fallback, time_limit=time_limit, max_window=max_window
+        )
+
+    @property
+    def system(self) -> System:
+        """The nominal closed loop."""
+        return self.spec.plants[0]
+
+    def _params(self, band: Band | float | None, r_max: float | None, slew_max: float | None) -> ProgramSpec:
+        """The probe's bounds, validated like the program's (a bound too large to bind becomes none)."""
+        b = self.spec.band if band is None else Band.coerce(band)
+        if b.target != self.spec.band.target:  # the step sets the rest state: recompile for it
+            self.spec = self.spec.with_(band=b)
+            self.search = SettleSearch(
+                self.spec,
+                solver=self.solver,
+                fallback=self.fallback,
+                time_limit=self.time_limit,
+                max_window=self.max_window,
+            )
+        return self.spec.with_(band=b, r_max=r_max, slew_max=slew_max)
+
+    def feasible(
+        self, ks: int, *, band: Band | float | None = None, r_max: float | None = None, slew_max: float | None = None
+    ) -> Decision:
+        """Can the output settle by ``ks``?  A verified input or a checked certificate (or ``undecided``)."""
+        if not isinstance(ks, (int, np.integer)) or isinstance(ks, bool) or ks < 0:
+            raise ProgramError(f"ks must be a non-negative integer number of samples, got {ks!r}")
+        p = self._params(band, r_max, slew_max)
+        return self.search.decide(int(ks), p.band, p.r_max, p.slew_max)
+
+    def min_ks(
+        self,
+        *,
+        band: Band | float | None = None,
+        r_max: float | None = None,
+        slew_max: float | None = None,
+        upper: int | None = None,
+        band_margin: float = 0.0,
+        sensitivity_gains: Sequence[float] | None = DEFAULT_SENSITIVITY,
+    ) -> SettleBound:
+        """The certified minimum settle time under these bounds (see :func:`~optseek.programs.min_settle_time`)."""
+        t0 = time.perf_counter()
+        if not is_real(band_margin) or not 0 <= band_margin <= MAX_BAND_MARGIN:
+            raise ProgramError(f"band_margin must be a fraction in [0, {MAX_BAND_MARGIN}], got {band_margin!r}")
+        p = self._params(band, r_max, slew_max)
+        real = p.band
+        solve = Band(real.target, real.below * (1 - band_margin), real.above * (1 - band_margin))
+        self.search.verify_band = real if band_margin else None
+        res = self.search.run(
+            band=solve, r_max=p.r_max, slew_max=p.slew_max, upper=upper, objective=self.spec.objective
+        )
+        sens: tuple[Sensitivity, ...] = ()
+        if res.r is not None and sensitivity_gains:
+            sens = sensitivity(self.system, res.r, res.r_final, real, sensitivity_gains, max_window=self.max_window)
+        return dataclasses.replace(
+            res,
+            sensitivity=sens,
+            band_margin=float(band_margin),
+            verify_band=real if band_margin else None,
+            horizons_tried=(self.spec.horizon,),
+            timings=res.timings | {"total_s": time.perf_counter() - t0},
+        )

@@ -1,0 +1,93 @@
+"""Infeasibility from a short window: certificates that hold for every horizon.
+
+The band rows are causal: row ``k`` involves only ``r(0 .. k)``.  Keeping
+the first ``W`` band rows after ``k_s`` (every plant), the box ``|r| <= r_max``
+and the slew rows on ``r(0 .. k_s + W - 1)``, and dropping everything else
+(rest at ``M``, later rows), relaxes the program; multipliers proving the
+relaxation infeasible prove it for the full program, whatever ``M >= k_s + W``.
+The relaxation is a linear program of ``k_s + W`` variables, solved by
+Clarabel in a millisecond where the full program at ``M = 1000`` takes a
+solver seconds.  ``W`` doubles from :data:`FIRST_WINDOW` until the window is
+infeasible or reaches ``M``.  Every certificate is checked by
+:func:`~optseek.programs.certificates.best_of_signs` on the full program.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..settle import Band
+from .certificates import InfeasibilityCertificate, best_of_signs
+from .formulation import SparseProgram
+
+__all__ = ["FIRST_WINDOW", "window_certificate"]
+
+#: Band rows kept in the first relaxation (doubled while the relaxation is feasible).
+FIRST_WINDOW = 8
+#: Largest window tried: beyond it the relaxation is as costly as the program.
+MAX_WINDOW_ROWS = 64
+
+
+def window_certificate(
+    program: SparseProgram,
+    ks: int,
+    band: Band,
+    r_max: float | None,
+    slew_max: float | None,
+    *,
+    time_limit: float = 5.0,
+) -> InfeasibilityCertificate | None:
+    """A checked certificate that no input settles by ``ks``, from a window relaxation, or ``None``.
+
+    Needs ``r_max``: without a box, huge inputs make almost every window feasible.
+    """
+    import clarabel
+
+    spec = program.spec
+    M = spec.horizon
+    if r_max is None or ks >= M:
+        return None
+    Ss = program.condensed[0]
+    lo_b, hi_b = band.target - band.below, band.target + band.above
+    W = FIRST_WINDOW
+    while True:
+        n = min(M, ks + W)
+        rows = [S[ks:n, :n] for S in Ss]
+        B = np.vstack(rows)
+        m = B.shape[0]
+        blocks = [B, -B, np.eye(n), -np.eye(n)]
+        rhs = [np.full(m, hi_b), np.full(m, -lo_b), np.full(n, r_max), np.full(n, r_max)]
+        if slew_max is not None:
+            Dw = np.eye(n) - np.eye(n, k=-1)  # r_k - r_{k-1}, r_{-1} = 0
+            blocks += [Dw, -Dw]
+            rhs += [np.full(n, slew_max), np.full(n, slew_max)]
+        A = sp.csc_matrix(np.vstack(blocks))
+        b = np.concatenate(rhs)
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        settings.time_limit = time_limit
+        sol = clarabel.DefaultSolver(
+            sp.csc_matrix((n, n)), np.zeros(n), A, b, [clarabel.NonnegativeConeT(b.size)], settings
+        ).solve()
+        if str(sol.status) in ("PrimalInfeasible", "AlmostPrimalInfeasible"):
+            z = np.asarray(sol.z)
+            lam = z[m : 2 * m] - z[:m]  # S r >= lo gets a positive multiplier, S r <= hi a negative one
+            mus = []
+            for i in range(len(Ss)):
+                mu = np.zeros(M)
+                mu[ks:n] = lam[i * (n - ks) : (i + 1) * (n - ks)]
+                mus.append(mu)
+            v = None
+            if slew_max is not None:
+                off = 2 * m + 2 * n
+                v = np.zeros(M + 1)
+                v[:n] = z[off + n : off + 2 * n] - z[off : off + n]
+            lam_rest = [np.zeros(x.size) for x in program.condensed[2]]
+            cert = best_of_signs(spec, ks, band, r_max, slew_max, (mus, v, lam_rest), program.condensed)
+            if cert.checked:
+                return cert
+            return None
+        if n >= M or W >= MAX_WINDOW_ROWS:
+            return None
+        W *= 2
