@@ -1,0 +1,85 @@
+"""Batch evaluation against the two-route verifier (expected values from optseek.simulate, a second algorithm)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import optseek
+from optseek import inverses as inv
+from optseek.batch import evaluate, modal_form
+from optseek.errors import InverseError, OptseekError
+from optseek.inverses.base import passthrough, sequence_input
+from optseek.population import loop_gain
+
+
+def _scalar(plant, design, traj, band=None):
+    try:
+        return optseek.simulate(plant, design, traj, band=band, allow_mismatch=True).ks
+    except OptseekError:
+        return -1
+
+
+@pytest.mark.parametrize("problem", ["stw", "ieej_hdd"])
+def test_batch_ks_equal_the_two_route_verifier_on_perturbed_plants(problem):
+    pb = optseek.load_problem(problem)
+    H = pb.system
+    designs = [inv.zero_order(H), inv.zmetc(H), inv.zpetc(H), inv.taylor(H, order=2), inv.x0_zero(H)]
+    plants = [loop_gain(H, k) for k in (0.95, 1.0, 1.04)]
+    trajs = pb.trajectories()[::9]
+    res = evaluate(plants, designs, trajs)
+    assert res.ks.shape == (3, 5, len(trajs))
+    for i, p in enumerate(plants):
+        for j, d in enumerate(designs):
+            for k, t in enumerate(trajs):
+                assert res.ks[i, j, k] == _scalar(p, d, t), (i, d.label, t.d, bool(res.fallback[i, j, k]))
+    if problem == "stw":  # the fast route, not the fallback, must carry the paper's model
+        assert not res.fallback.any()
+
+
+def test_random_inputs_on_random_plants_match_the_verifier():
+    rng = np.random.default_rng(7)
+    H = optseek.load_problem("stw").system
+    band = optseek.Band.fraction(0.05)
+    step = optseek.Trajectory(np.array([0.0, 1.0]))
+    r_ss = 1.0 / H.dc_gain
+    for _ in range(20):
+        r = r_ss + rng.normal(scale=0.3, size=int(rng.integers(5, 40))) * np.exp(-0.1 * np.arange(1))
+        plants = [loop_gain(H, float(k)) for k in rng.uniform(0.9, 1.1, size=3)]
+        res = evaluate(plants, [sequence_input(H, r, r_final=r_ss)], [step], band=band)
+        for i, p in enumerate(plants):
+            assert res.ks[i, 0, 0] == _scalar(p, sequence_input(p, r, r_final=r_ss), step, band)
+
+
+def test_a_late_excursion_beyond_the_window_is_found():
+    # Poles at 0.995 exp(+-0.05j): the step response rings for hundreds of samples, long past
+    # the first window, so the settle sample must come from the modal tail.
+    rho, th = 0.995, 0.05
+    den = np.array([1.0, -2 * rho * np.cos(th), rho**2])
+    H = optseek.System([den.sum()], den, 1e-4)
+    traj = optseek.bang_bang(1)
+    res = evaluate([H], [passthrough(H)], [traj])
+    expected = _scalar(H, passthrough(H), traj)
+    assert expected > 200  # brute force agrees: see tests/test_tail.py for the lfilter check
+    assert res.ks[0, 0, 0] == expected and not res.fallback.any()
+
+
+def test_modal_form_refuses_repeated_poles():
+    H = optseek.System([0.25], [1.0, -1.0, 0.25], 1e-4)  # double pole at 0.5
+    assert modal_form(H) is None
+
+
+def test_bad_arguments_are_clear_errors():
+    H = optseek.load_problem("stw").system
+    with pytest.raises(InverseError, match="sequence of closed loops"):
+        evaluate(H, [inv.zpetc(H)], [optseek.bang_bang(1)])
+    with pytest.raises(InverseError, match="Inverse objects"):
+        evaluate([H], ["zpetc"], [optseek.bang_bang(1)])
+
+
+def test_to_pandas_has_one_row_per_case():
+    H = optseek.load_problem("stw").system
+    res = evaluate([H], [inv.zpetc(H), inv.zmetc(H)], [optseek.bang_bang(d) for d in (1, 2, 3)])
+    df = res.to_pandas()
+    assert len(df) == 6 and set(df.columns) >= {"plant", "method", "d", "ks", "ts_ms"}
+    assert res.to_dict()["ks"] == res.ks.tolist()
