@@ -5,8 +5,8 @@ trajectory) case.  It is the same metric as :func:`optseek.simulate`,
 computed another way so that thousands of cases cost little:
 
 * the loop inputs of one inverse over all trajectories are one window
-  matrix ``R`` (one :meth:`~optseek.inverses.base.Inverse.apply` per case,
-  on a common window);
+  matrix ``R`` (one filter call for an LTI inverse, one
+  :meth:`~optseek.inverses.base.Inverse.apply` per case otherwise);
 * each plant filters all of ``R`` at once (``lfilter`` along rows) and
   gives its modal state at the end of the window (``x_i = sum_k p_i^(L-1-k) r(k)``,
   one matrix product);
@@ -16,17 +16,18 @@ computed another way so that thousands of cases cost little:
   exactly.  The modal output at the last window sample must match the
   filtered one (a second route, to :data:`~optseek.simulation.ROUTE_RTOL`).
 
-A case the fast route cannot decide with confidence (a repeated or nearly
-defective mode, a sample within :data:`GRAZE_RTOL` of a band edge, an
-unstable or non-FFCLI inverse, a tail that needs more than ``max_window``
-samples) is handed to :func:`optseek.simulate` itself, so every ``k_s``
-returned is the two-route verifier's (``fallback`` records which ones).
+A case the fast route cannot decide with confidence (a repeated mode, a
+sample within :data:`GRAZE_RTOL` of a band edge, an unstable or non-FFCLI
+inverse, a tail that needs more than ``max_window`` samples) is handed to
+:func:`optseek.simulate` itself, so every ``k_s`` returned is the two-route
+verifier's (``fallback`` records which ones).
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -40,10 +41,8 @@ from .simulation import FIRST_MARGIN, MAX_WINDOW, ROUTE_RTOL, simulate
 from .systems import System, as_system
 from .trajectories import Trajectory
 
-__all__ = ["COND_MAX", "GRAZE_RTOL", "BatchResult", "Modal", "evaluate", "modal_form"]
+__all__ = ["GRAZE_RTOL", "BatchResult", "Modal", "evaluate", "modal_form"]
 
-#: Eigenvector matrices worse conditioned than this (nearly defective modes) go to the scalar route.
-COND_MAX = 1e8
 #: Samples within this fraction of the band width of an edge go to the scalar route (the two
 #: routes of :func:`optseek.simulate` may disagree on such a sample and it then refuses the case).
 GRAZE_RTOL = 1e-6
@@ -63,21 +62,34 @@ class Modal:
     D: float
     dc: float
 
+    @property
+    def h_l1(self) -> float:
+        """``|D| + sum_i |c_i| / (1 - |p_i|)``, an upper bound on ``sum_k |h(k)|``."""
+        return abs(self.D) + float(np.sum(np.abs(self.residues) / (1.0 - np.abs(self.poles))))
+
+
+def _simple(poles: np.ndarray) -> bool:
+    """True when no two poles lie within :data:`REPEATED_RTOL` of each other."""
+    if poles.size < 2:
+        return True
+    gaps = np.abs(poles[:, None] - poles[None, :])
+    np.fill_diagonal(gaps, np.inf)
+    return bool(np.min(gaps) > REPEATED_RTOL * max(1.0, float(np.max(np.abs(poles)))))
+
+
+def _residues(num: np.ndarray, den: np.ndarray, poles: np.ndarray) -> np.ndarray:
+    """Residues of ``num/den`` at its simple poles ``poles`` (``num(p) / den'(p)``)."""
+    return np.polyval(num, poles) / np.polyval(np.polyder(den), poles)
+
 
 def modal_form(system: System) -> Modal | None:
     """The partial fractions of ``system``, or ``None`` when a pole is repeated (to the scalar route)."""
     num, den = system.num / system.den[0], system.den / system.den[0]
     p = np.roots(den)
-    n = p.size
-    if n > 1:
-        gaps = np.abs(p[:, None] - p[None, :])
-        np.fill_diagonal(gaps, np.inf)
-        if np.min(gaps) <= REPEATED_RTOL * max(1.0, float(np.max(np.abs(p)))):
-            return None
+    if not _simple(p):
+        return None
     D = float(num[0]) if num.size == den.size else 0.0
-    rest = np.polysub(num, D * den)
-    dden = np.polyder(den)
-    c = np.polyval(rest, p) / np.polyval(dden, p) if n else np.zeros(0)
+    c = _residues(np.polysub(num, D * den), den, p) if p.size else np.zeros(0)
     return Modal(system, p, c, D, float(system.dc_gain))
 
 
@@ -110,7 +122,6 @@ class BatchResult:
     d: tuple[Any, ...]
     dt: float
     seconds: float = 0.0
-    extra: dict[str, Any] = field(default_factory=dict)
 
     @property
     def cases(self) -> int:
@@ -168,16 +179,13 @@ class BatchResult:
 
 
 def _generator_gain(gen: Any) -> float:
-    """``sup_j ||C_r A^j||``: how far the generator's ``r`` can move per unit of state deviation."""
-    return _generator_gain_of(gen.A, gen.C[0])
-
-
-def _generator_gain_of(A: np.ndarray, c: np.ndarray) -> float:
-    """``sup_{j >= 0} ||c A^j||`` (the max over ``j < J0`` where ``||A^J0|| <= 1``)."""
+    """``sup_{j >= 0} ||C_r A^j||`` (the max over ``j < J0`` where ``||A^J0|| <= 1``): how far the
+    generator's ``r`` can move per unit of state deviation."""
+    A = gen.A
     if A.size == 0:
         return 0.0
     J0 = _contractive_power(A)
-    row, best = np.asarray(c, dtype=float), 0.0
+    row, best = np.asarray(gen.C[0], dtype=float), 0.0
     for _ in range(J0):
         best = max(best, float(np.linalg.norm(row)))
         row = row @ A
@@ -240,6 +248,15 @@ def _window_inputs(
     return out
 
 
+def _route_check(y_last: np.ndarray, Y: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(usable, first)``: rows whose modal and filtered last samples agree and whose ``r`` moves,
+    and the index of each row's first change."""
+    scale = np.maximum(1.0, np.max(np.abs(R), axis=1))
+    moved = np.abs(R) > CHANGE_ATOL
+    usable = (np.abs(y_last - Y[:, -1]) <= ROUTE_RTOL * scale) & moved.any(axis=1)
+    return usable, np.argmax(moved, axis=1)
+
+
 def _fast_cases(
     m: Modal, R: np.ndarray, r_ss: np.ndarray, rho: np.ndarray, bands: list[Band], max_window: int
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -256,19 +273,9 @@ def _fast_cases(
     # Modal state at the end of the window, x_i(L) = sum_k p_i^(L-1-k) r(k), and at L - 1.
     W = m.poles[:, None] ** np.arange(L - 1, -1, -1)[None, :]
     Xl = W[:, 1:] @ R[:, :-1].T
-    y_last = m.D * R[:, -1] + (m.residues @ Xl).real
-    scale = np.maximum(1.0, np.max(np.abs(R), axis=1))
-    usable = np.abs(y_last - Y[:, -1]) <= ROUTE_RTOL * scale  # the two routes agree on the last sample
-    moved = np.abs(R) > CHANGE_ATOL
-    usable &= moved.any(axis=1)
-    h_l1 = abs(m.D) + float(np.sum(np.abs(m.residues) / (1.0 - np.abs(m.poles))))  # >= sum_k |h(k)|
+    usable, first = _route_check(m.D * R[:, -1] + (m.residues @ Xl).real, Y, R)
     G = m.residues[:, None] * (W @ R.T - r_ss[None, :] / (1.0 - m.poles[:, None]))
-    return _decide(Y, G, m.poles, m.dc * r_ss, bands, usable, np.argmax(moved, axis=1), max_window, ks, ok, h_l1 * rho)
-
-
-def _residues(num: np.ndarray, den: np.ndarray, poles: np.ndarray) -> np.ndarray:
-    """Residues of ``num/den`` at its simple poles ``poles`` (``num(p) / den'(p)``)."""
-    return np.polyval(num, poles) / np.polyval(np.polyder(den), poles)
+    return _decide(Y, G, m.poles, m.dc * r_ss, bands, usable, first, max_window, ks, ok, m.h_l1 * rho)
 
 
 def _split_zero_poles(den: np.ndarray) -> tuple[np.ndarray, int]:
@@ -292,12 +299,8 @@ def _product_modes(H: System, qnum: np.ndarray, qden: np.ndarray) -> tuple[np.nd
     if np.any(np.abs(ph) == 0):
         return None
     poles = np.concatenate([ph, pq])
-    n = poles.size
-    if n > 1:
-        gaps = np.abs(poles[:, None] - poles[None, :])
-        np.fill_diagonal(gaps, np.inf)
-        if np.min(gaps) <= REPEATED_RTOL * max(1.0, float(np.max(np.abs(poles)))):
-            return None
+    if not _simple(poles):
+        return None
     # Residue of G at a pole of one factor: that factor's residue times the other factor there.
     ch = _residues(hn, hd, ph) * (np.polyval(qn, ph) / np.polyval(qd0, ph))
     cq = _residues(qn, qd0, pq) * (np.polyval(hn, pq) / np.polyval(hd, pq)) if pq.size else np.zeros(0)
@@ -335,12 +338,7 @@ def _lti_cases(
     Xl = Wt[:, 1:] @ U[:, :-1].T  # x_i(L - 1)
     g1 = H.dc_gain * float(np.polyval(qnum, 1.0) / np.polyval(qden, 1.0))
     direct = g1 - np.sum(c / (1.0 - p))  # D + FIR part of G at DC
-    y_last = (direct * f + c @ Xl).real
-    scale = np.maximum(1.0, np.max(np.abs(R), axis=1))
-    usable = np.abs(y_last - Y[:, -1]) <= ROUTE_RTOL * scale  # two routes agree on the last sample
-    moved = np.abs(R) > CHANGE_ATOL
-    usable &= moved.any(axis=1)
-    first = np.argmax(moved, axis=1)
+    usable, first = _route_check((direct * f + c @ Xl).real, Y, R)
     G = c[:, None] * (X - np.outer(1.0 / (1.0 - p), f))
     return _decide(Y, G, p, g1 * f, bands, usable, first, max_window, ks, ok)
 
@@ -421,10 +419,8 @@ def evaluate(
     -------
     BatchResult
     """
-    import time
-
     t0 = time.perf_counter()
-    if isinstance(plants, (System,)) or not isinstance(plants, Sequence):
+    if isinstance(plants, System) or not isinstance(plants, Sequence):
         raise InverseError("plants must be a sequence of closed loops (e.g. [H] or a population)")
     if not all(isinstance(i, Inverse) for i in inverses):
         raise InverseError("inverses must be optseek Inverse objects (e.g. optseek.inverses.zpetc(H))")
@@ -437,13 +433,8 @@ def evaluate(
     peak = np.full((P, NI, T), np.nan)
     fb = np.zeros((P, NI, T), dtype=bool)
     reasons: dict[tuple[int, int, int], str] = {}
-    modals = [modal_form(H) for H in Hs]
-    h_l1 = max(
-        (abs(m.D) + float(np.sum(np.abs(m.residues) / (1.0 - np.abs(m.poles)))) for m in modals if m is not None),
-        default=1.0,
-    )
-    # r must have settled so well after the window that y's band decision cannot depend on it.
-    r_tol = 0.1 * GRAZE_RTOL * min(b.below + b.above for b in bands) / max(h_l1, 1.0) / 2
+    modals: list[Modal | None] | None = None  # built only if an inverse needs the generator route
+    r_tol = 0.0
     for j, inv in enumerate(inverses):
         fast = np.zeros((P, T), dtype=bool)
         lti = _lti_input(inv, trajectories)
@@ -455,6 +446,11 @@ def evaluate(
                 peak[i, j, ok] = np.max(np.abs(R[ok]), axis=1)
                 fast[i, ok] = True
         elif inv.bounded:
+            if modals is None:
+                modals = [modal_form(H) for H in Hs]
+                h_l1 = max((m.h_l1 for m in modals if m is not None), default=1.0)
+                # r must have settled so well after the window that y's band decision cannot depend on it.
+                r_tol = 0.1 * GRAZE_RTOL * min(b.below + b.above for b in bands) / max(h_l1, 1.0) / 2
             try:
                 groups = _window_inputs(inv, trajectories, r_tol, max_window)
             except OptseekError:

@@ -183,9 +183,8 @@ def batch_rate(problem: str, n_plants: int = 3, check_every: int = 5) -> dict[st
     designs += [inv.taylor(H, order=2), inv.preact_truncated(H, k0=3), inv.state_transfer(H)]
     plants = [loop_gain(H, float(k)) for k in np.linspace(0.97, 1.03, n_plants)]
     trajs = pb.trajectories()
-    t0 = time.perf_counter()
     res = evaluate(plants, designs, trajs)
-    tb = time.perf_counter() - t0
+    tb = res.seconds
     n, wrong, t_scalar = 0, 0, 0.0
     for i, h in enumerate(plants):
         for j, m in enumerate(designs):

@@ -146,7 +146,6 @@ class SettleSearch:
         self.fallback, self.verify = fallback, verify
         self._short: SettleSearch | None = None
         self.short_horizon = short_horizon
-        self._data: tuple | None = None
         self.solve_seconds = 0.0
         self.verify_seconds = 0.0
 
