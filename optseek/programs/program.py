@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..batch import evaluate
-from ..checks import is_real
+from ..checks import is_int, is_real
 from ..errors import OptseekError, ProgramError
 from ..inverses.base import sequence_input
 from ..population import loop_gain
@@ -31,7 +31,7 @@ from .result import Sensitivity, SettleBound
 from .search import Decision, SettleSearch, check_solvers, default_solver
 from .spec import ProgramSpec
 
-__all__ = ["DEFAULT_HORIZON", "DEFAULT_SENSITIVITY", "MAX_BAND_MARGIN", "SettleProgram", "sensitivity"]
+__all__ = ["DEFAULT_HORIZON", "DEFAULT_SENSITIVITY", "MAX_BAND_MARGIN", "SettleProgram", "margin_band", "sensitivity"]
 
 #: Horizon used when none is given.
 DEFAULT_HORIZON = 100
@@ -39,6 +39,13 @@ DEFAULT_HORIZON = 100
 DEFAULT_SENSITIVITY: tuple[float, ...] = (-0.01, -0.001, 0.001, 0.01)
 #: Largest band_margin (fraction of each half-width removed before solving).
 MAX_BAND_MARGIN = 0.9
+
+
+def margin_band(band: Band, band_margin: float) -> Band:
+    """``band`` with each half-width tightened by the fraction ``band_margin`` (checked first)."""
+    if not is_real(band_margin) or not 0 <= band_margin <= MAX_BAND_MARGIN:
+        raise ProgramError(f"band_margin must be a fraction in [0, {MAX_BAND_MARGIN}], got {band_margin!r}")
+    return Band(band.target, band.below * (1 - band_margin), band.above * (1 - band_margin))
 
 
 def sensitivity(
@@ -133,8 +140,15 @@ class SettleProgram:
         self.solver = solver or default_solver(self.spec.horizon)
         check_solvers(self.spec, self.solver, fallback)
         self.fallback, self.time_limit, self.max_window = fallback, time_limit, max_window
-        self.search = SettleSearch(
-            self.spec, solver=self.solver, fallback=fallback, time_limit=time_limit, max_window=max_window
+        self.search = self._compile()
+
+    def _compile(self) -> SettleSearch:
+        return SettleSearch(
+            self.spec,
+            solver=self.solver,
+            fallback=self.fallback,
+            time_limit=self.time_limit,
+            max_window=self.max_window,
         )
 
     @property
@@ -142,27 +156,24 @@ class SettleProgram:
         """The nominal closed loop."""
         return self.spec.plants[0]
 
-    def _params(self, band: Band | float | None, r_max: float | None, slew_max: float | None) -> ProgramSpec:
-        """The probe's bounds, validated like the program's (a bound too large to bind becomes none)."""
+    def probe_spec(self, band: Band | float | None, r_max: float | None, slew_max: float | None) -> ProgramSpec:
+        """The program with these bounds, validated (a bound too large to bind becomes none).
+
+        A band with another target (step) recompiles the program, since the step sets the rest state.
+        """
         b = self.spec.band if band is None else Band.coerce(band)
-        if b.target != self.spec.band.target:  # the step sets the rest state: recompile for it
+        if b.target != self.spec.band.target:
             self.spec = self.spec.with_(band=b)
-            self.search = SettleSearch(
-                self.spec,
-                solver=self.solver,
-                fallback=self.fallback,
-                time_limit=self.time_limit,
-                max_window=self.max_window,
-            )
+            self.search = self._compile()
         return self.spec.with_(band=b, r_max=r_max, slew_max=slew_max)
 
     def feasible(
         self, ks: int, *, band: Band | float | None = None, r_max: float | None = None, slew_max: float | None = None
     ) -> Decision:
         """Can the output settle by ``ks``?  A verified input or a checked certificate (or ``undecided``)."""
-        if not isinstance(ks, (int, np.integer)) or isinstance(ks, bool) or ks < 0:
+        if not is_int(ks) or ks < 0:
             raise ProgramError(f"ks must be a non-negative integer number of samples, got {ks!r}")
-        p = self._params(band, r_max, slew_max)
+        p = self.probe_spec(band, r_max, slew_max)
         return self.search.decide(int(ks), p.band, p.r_max, p.slew_max)
 
     def min_ks(
@@ -177,11 +188,9 @@ class SettleProgram:
     ) -> SettleBound:
         """The certified minimum settle time under these bounds (see :func:`~optseek.programs.min_settle_time`)."""
         t0 = time.perf_counter()
-        if not is_real(band_margin) or not 0 <= band_margin <= MAX_BAND_MARGIN:
-            raise ProgramError(f"band_margin must be a fraction in [0, {MAX_BAND_MARGIN}], got {band_margin!r}")
-        p = self._params(band, r_max, slew_max)
+        p = self.probe_spec(band, r_max, slew_max)
         real = p.band
-        solve = Band(real.target, real.below * (1 - band_margin), real.above * (1 - band_margin))
+        solve = margin_band(real, band_margin)
         self.search.verify_band = real if band_margin else None
         res = self.search.run(
             band=solve, r_max=p.r_max, slew_max=p.slew_max, upper=upper, objective=self.spec.objective

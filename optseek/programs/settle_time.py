@@ -15,17 +15,16 @@ from collections.abc import Sequence
 from typing import Any
 
 from ..batch import evaluate
-from ..checks import is_int, is_real
+from ..checks import is_int
 from ..errors import OptseekError, ProgramError
 from ..settle import Band
 from ..simulation import MAX_WINDOW
 from ..systems import System, as_system
 from ..trajectories import bang_bang
 from .backends import DEFAULT_TIME_LIMIT
-from .program import DEFAULT_HORIZON, DEFAULT_SENSITIVITY, MAX_BAND_MARGIN, SettleProgram, sensitivity
+from .program import DEFAULT_HORIZON, DEFAULT_SENSITIVITY, SettleProgram, margin_band, sensitivity
 from .result import Sensitivity, SettleBound
-from .search import check_solvers, default_solver
-from .spec import ProgramSpec, min_horizon
+from .spec import min_horizon
 
 __all__ = [
     "AUTO_HORIZON_MAX",
@@ -164,18 +163,28 @@ def min_settle_time(
     if plants is not None and not isinstance(plants, (list, tuple)):
         raise ProgramError(f"plants must be a list of systems, got {type(plants).__name__}")
     allp = (H, *(as_system(p) for p in plants or ()))
-    if not is_real(band_margin) or not 0 <= band_margin <= MAX_BAND_MARGIN:
-        raise ProgramError(f"band_margin must be a fraction in [0, {MAX_BAND_MARGIN}], got {band_margin!r}")
+    solve_band = margin_band(real_band, band_margin)
     if not is_int(max_window) or max_window < 16:
         raise ProgramError(f"max_window must be an integer >= 16 samples, got {max_window!r}")
-    solve_band = Band(real_band.target, real_band.below * (1 - band_margin), real_band.above * (1 - band_margin))
     M = max(DEFAULT_HORIZON, min_horizon(allp)) if horizon is None else horizon
-    # Validate everything (plants, bounds, horizon, memory, solvers) before the incumbent runs.
-    spec = ProgramSpec(allp, M, solve_band, r_max, slew_max, objective)
-    r_max, slew_max = spec.r_max, spec.slew_max
-    check_solvers(spec, solver or default_solver(M), fallback)
-    if not is_real(time_limit) or not time_limit > 0:
-        raise ProgramError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
+
+    def compile_at(M: int) -> SettleProgram:
+        return SettleProgram(
+            H,
+            horizon=M,
+            plants=list(allp[1:]),
+            objective=objective,
+            band=real_band,
+            solver=solver,
+            fallback=fallback,
+            time_limit=time_limit,
+            max_window=max_window,
+        )
+
+    # Validate everything (plants, horizon, memory, solvers, time limit, bounds) before the incumbent runs.
+    prog = compile_at(M)
+    bounds = prog.probe_spec(real_band, r_max, slew_max)
+    r_max, slew_max = bounds.r_max, bounds.slew_max
     inc: dict[str, Any] | None = None
     skipped: list[str] = []
     upper: int | None = None
@@ -197,17 +206,8 @@ def min_settle_time(
     # while the program is infeasible or behind the closed-form incumbent, up to AUTO_HORIZON_MAX.
     tried = []
     while True:
-        prog = SettleProgram(
-            H,
-            horizon=M,
-            plants=list(allp[1:]),
-            objective=objective,
-            band=real_band,
-            solver=solver,
-            fallback=fallback,
-            time_limit=time_limit,
-            max_window=max_window,
-        )
+        if prog.spec.horizon != M:  # the first pass reuses the program validated above
+            prog = compile_at(M)
         res = prog.min_ks(
             band=real_band, r_max=r_max, slew_max=slew_max, upper=upper, band_margin=band_margin, sensitivity_gains=None
         )
