@@ -115,7 +115,7 @@ def _median(fns: list[Callable[[], Any]]) -> tuple[float, Any]:
 
 def _solve_once(cls: Any, prog: SparseProgram, ks: int, r_max: float) -> Any:
     """Compile a backend for ``prog`` and answer one probe (the solver floor)."""
-    return cls(prog).solve(ks, prog.spec.band, r_max, None)
+    return cls(prog).solve(prog.spec.probe(ks, r_max=r_max))
 
 
 def _new_plants(n: int, start: int = 0) -> list:
@@ -236,14 +236,15 @@ def verdict_sweep(
         band = Band.fraction(float(w))
         for ks in ks_values:
             n += 1
-            dec = fast.decide(ks, band, 2.0, None, verify=False)
+            params = spec.probe(ks, band, 2.0)
+            dec = fast.decide(params, verify=False)
             raw, r = dec.probe, dec.r
-            ref = truth.decide(ks, band, 2.0, None, verify=True).probe
+            ref = truth.decide(params, verify=True).probe
             if ref.verdict == "undecided":
                 undecided += 1
                 continue
             if raw.verdict == "feasible" and r is not None:
-                ok, _, _ = truth.check_input(r, ks, band, 2.0, None)
+                ok, _, _ = truth.check_input(r, params)
                 if not ok or ref.verdict != "feasible":
                     wrong.append((ks, float(w), raw.verdict, ref.verdict))
             elif raw.verdict == "undecided":

@@ -21,6 +21,7 @@ __all__ = [
     "StateSpace",
     "balance",
     "filter_tf",
+    "input_to_state_map",
     "poly_from_roots",
     "poly_trim",
     "realize",
@@ -150,3 +151,11 @@ def steady_state(ss: StateSpace, u: float) -> np.ndarray:
     """State of a stable system held at the constant input ``u``."""
     n = ss.order
     return np.linalg.solve(np.eye(n) - ss.A, ss.B[:, 0] * u)
+
+
+def input_to_state_map(ss: StateSpace, ell: int) -> np.ndarray:
+    """``L_r = [A^(l-1) b, ..., A b, b]`` of eq. (46): ``x(l) = L_r r(0 .. l-1)`` from rest."""
+    cols = [ss.B[:, 0]]
+    for _ in range(ell - 1):
+        cols.append(ss.A @ cols[-1])
+    return np.column_stack(cols[::-1])

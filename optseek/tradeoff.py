@@ -120,7 +120,7 @@ class Tradeoff:
 def _frontier(search: SettleSearch, objective: str, ks: int, band: Band) -> tuple[float, np.ndarray]:
     """The least ``objective`` at ``ks`` (verified like any program answer)."""
     spec = search.spec.with_(objective=objective)
-    opt = optimize_at(search, spec, ks, band, None, None)
+    opt = optimize_at(search, spec, spec.probe(ks, band))
     if opt is None:
         raise VerificationError(f"no solver returned a verified {objective} frontier point at ks = {ks}")
     r, _, value = opt

@@ -20,7 +20,7 @@ import numpy as np
 
 from .errors import InvalidSystemError
 from .inverses.base import sequence_input
-from .lti import StateSpace
+from .lti import StateSpace, input_to_state_map, steady_state
 from .settle import Band
 from .simulation import SeekResult, simulate
 from .systems import System, as_system
@@ -47,14 +47,6 @@ def observable_canonical(system: System) -> StateSpace:
     C = np.zeros((1, n))
     C[0, 0] = 1.0
     return StateSpace(A, B, C, float(b0))
-
-
-def input_to_state_map(ss: StateSpace, ell: int) -> np.ndarray:
-    """``L_r = [A^(l-1) b, ..., A b, b]`` of eq. (46)."""
-    cols = [ss.B[:, 0]]
-    for _ in range(ell - 1):
-        cols.append(ss.A @ cols[-1])
-    return np.column_stack(cols[::-1])
 
 
 @dataclass(frozen=True, eq=False)
@@ -130,7 +122,7 @@ def min_energy_transfer(
     else:
         raise InvalidSystemError(f"realization must be 'balanced' or 'observable', got {realization!r}")
     r_ss = target / system.dc_gain
-    x_ss = np.linalg.solve(np.eye(ss.order) - ss.A, ss.B[:, 0] * r_ss)  # eq. (50)
+    x_ss = steady_state(ss, r_ss)  # eq. (50)
     L = input_to_state_map(ss, ell)
     r, _, rank, sv = np.linalg.lstsq(L, x_ss, rcond=None)  # eqs. (48)/(49) without forming L L^T
     residual = float(np.linalg.norm(L @ r - x_ss))

@@ -91,7 +91,57 @@ def test_registry_declares_what_each_backend_needs():
         if name in available_solvers():
             cls = get_backend(name)
             assert cls.name == name
-            assert cls.objectives
+        assert info.can.objectives and info.can.objectives <= set(optseek.programs.OBJECTIVES)
+
+
+def test_the_policy_chooses_without_importing_a_solver():
+    """Capabilities live in the registry: choosing and checking solvers imports no solver package."""
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "import sys\n"
+            "import optseek\n"
+            "from optseek.programs import policy\n"
+            "from optseek.programs.spec import ProgramSpec\n"
+            "spec = ProgramSpec((optseek.load_problem('stw').system,), 300, optseek.Band())\n"
+            "name = policy.default_solver(300)\n"
+            "policy.check_solvers(spec, name, 'clarabel')\n"
+            "policy.optimizers('peak', 300, name, 'clarabel')\n"
+            "bad = [m for m in ('daqp', 'highspy', 'clarabel', 'cvxpy', 'osqp') if m in sys.modules]\n"
+            "print(name, bad)\n",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    name, bad = proc.stdout.split(" ", 1)
+    assert name in BACKENDS and bad.strip() == "[]", proc.stdout
+
+
+def test_only_the_backends_package_imports_a_backend_module():
+    """Backend modules (and their solver packages) are reached through the registry only."""
+    import ast
+    from pathlib import Path
+
+    root = Path(optseek.__file__).parent
+    backend_modules = {info.module for info in BACKENDS.values()}
+    solvers = {"daqp", "highspy", "clarabel", "osqp"}
+    offenders = []
+    for path in root.rglob("*.py"):
+        if "backends" in path.relative_to(root).parts:
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+            for n in names:
+                parts = n.split(".")
+                if parts[0] in solvers or ("backends" in parts and set(parts) & backend_modules):
+                    offenders.append(f"{path.relative_to(root)}: {n}")
+    assert not offenders, offenders
 
 
 def test_unknown_solver_lists_the_choices():

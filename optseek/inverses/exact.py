@@ -35,7 +35,7 @@ import numpy as np
 
 from ..checks import is_int
 from ..errors import InverseError, UnboundedInputWarning
-from ..lti import StateSpace, filter_tf, realize, simulate_ss, steady_state
+from ..lti import StateSpace, filter_tf, input_to_state_map, realize, simulate_ss, steady_state
 from ..signals import LoopInput, stack_generators
 from ..systems import System, as_system
 from ..trajectories import Trajectory
@@ -218,11 +218,7 @@ class PreloadedInverse(Inverse):
         """Inputs that move the loop from rest to the state ``left`` would leave (Method 2)."""
         ss = self.system.realization
         _, x_target = simulate_ss(ss, left)
-        n = ss.order
-        cols = [ss.B[:, 0]]
-        for _ in range(n - 1):
-            cols.append(ss.A @ cols[-1])
-        L = np.column_stack(cols[::-1])  # [A^{n-1}B ... AB B], eq. (46) with l = n
+        L = input_to_state_map(ss, ss.order)  # [A^{n-1}B ... AB B], eq. (46) with l = n
         r, *_ = np.linalg.lstsq(L, x_target, rcond=None)
         if float(np.linalg.norm(L @ r - x_target)) > 1e-8 * max(1.0, float(np.linalg.norm(x_target))):
             raise InverseError("the loop is not controllable enough to preload x(k0) in n samples")

@@ -8,9 +8,10 @@ repeated probes.  :func:`available_solvers` lists the installed backends.
 
 from .backends import SolverNotFound, available_solvers
 from .certificates import InfeasibilityCertificate
+from .params import ProbeParams
 from .program import SettleProgram, sensitivity
-from .result import Probe, Sensitivity, SettleBound
-from .search import Decision, SettleSearch
+from .result import Decision, Probe, Sensitivity, SettleBound
+from .search import SettleSearch
 from .settle_time import min_settle_time
 from .spec import OBJECTIVES, ProgramError, ProgramSpec
 
@@ -19,6 +20,7 @@ __all__ = [
     "Decision",
     "InfeasibilityCertificate",
     "Probe",
+    "ProbeParams",
     "ProgramError",
     "ProgramSpec",
     "Sensitivity",

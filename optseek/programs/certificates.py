@@ -26,9 +26,10 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..jsonio import finite_or_none
-from ..lti import filter_tf
-from ..settle import Band
+from ..lti import filter_tf, input_to_state_map
 from .formulation import SparseProgram
+from .params import ProbeParams
+from .rows import slew_limits, slew_matrix
 from .spec import ProgramSpec
 
 __all__ = [
@@ -129,18 +130,9 @@ def _toeplitz_rows(num: np.ndarray, den: np.ndarray, M: int) -> np.ndarray:
 def condensed_rows(spec: ProgramSpec) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray], np.ndarray]:
     """``(S_i, E_i, x_ss_i, D)``: the condensed constraint data, rebuilt from the transfer functions."""
     M = spec.horizon
-    Ss, Es, xs = [], [], []
-    for p in spec.plants:
-        Ss.append(_toeplitz_rows(p.num, p.den, M))
-        ss = p.realization
-        cols = [ss.B[:, 0]]
-        for _ in range(M - 1):
-            cols.append(ss.A @ cols[-1])
-        Es.append(np.column_stack(cols[::-1]))
-        xs.append(np.linalg.solve(np.eye(ss.order) - ss.A, ss.B[:, 0] * spec.r_ss))
-    D = np.eye(M + 1, M) - np.eye(M + 1, M, -1)
-    D[M, M - 1] = -1.0
-    return Ss, Es, xs, D
+    Ss = [_toeplitz_rows(p.num, p.den, M) for p in spec.plants]
+    Es = [input_to_state_map(p.realization, M) for p in spec.plants]
+    return Ss, Es, list(spec.x_ss), slew_matrix(M).toarray()
 
 
 _QR_CACHE: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
@@ -170,27 +162,21 @@ def _phi(m: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
 
 def check_multipliers(
     spec: ProgramSpec,
-    ks: int,
-    band: Band,
-    r_max: float | None,
-    slew_max: float | None,
+    params: ProbeParams,
     mu: list[np.ndarray],
     v: np.ndarray | None,
     lam: list[np.ndarray] | None = None,
     data: tuple | None = None,
 ) -> InfeasibilityCertificate:
     """Check candidate multipliers (refining the free ``lam`` by least squares); see the module docstring."""
-    M = spec.horizon
+    M, ks, r_max, slew_max = spec.horizon, params.ks, params.r_max, params.slew_max
     Ss, Es, xs, D = data if data is not None else condensed_rows(spec)
-    lo_b, hi_b = band.target - band.below, band.target + band.above
+    lo_b, hi_b = params.band_limits
     mu = [np.where(np.arange(M) >= ks, m, 0.0) for m in mu]  # rows before ks are no constraints
     w = sum(S.T @ m for S, m in zip(Ss, mu, strict=True))
     phi = sum(_phi(m, np.full(M, lo_b), np.full(M, hi_b)) for m in mu)
     if slew_max is not None and v is not None:
-        lo_s = np.full(M + 1, -slew_max)
-        hi_s = np.full(M + 1, slew_max)
-        lo_s[M] -= spec.r_ss
-        hi_s[M] -= spec.r_ss
+        lo_s, hi_s = slew_limits(M, slew_max, spec.r_ss)
         w = w + D.T @ v
         phi += _phi(v, lo_s, hi_s)
     # The rest constraints are equalities, so their multipliers are free: try them as given and
@@ -228,47 +214,33 @@ def check_multipliers(
 
 
 def certificate_from_ray(
-    program: SparseProgram,
-    ray: np.ndarray,
-    ks: int,
-    band: Band,
-    r_max: float | None,
-    slew_max: float | None,
-    data: tuple | None = None,
+    program: SparseProgram, ray: np.ndarray, params: ProbeParams, data: tuple | None = None
 ) -> InfeasibilityCertificate:
     """Reduce a solver's row ray to condensed multipliers and check it (both signs are tried)."""
     spec, L = program.spec, program.layout
     M = spec.horizon
     mu = [ray[b : b + M] for b in L.band]
-    v = ray[L.slew : L.slew + M + 1] if slew_max is not None else None
+    v = ray[L.slew : L.slew + M + 1] if params.slew_max is not None else None
     lam = [ray[t : t + p.realization.order] for t, p in zip(L.term, spec.plants, strict=True)]
-    return best_of_signs(spec, ks, band, r_max, slew_max, (mu, v, lam), data)
+    return best_of_signs(spec, params, (mu, v, lam), data)
 
 
 def best_of_signs(
-    spec: ProgramSpec,
-    ks: int,
-    band: Band,
-    r_max: float | None,
-    slew_max: float | None,
-    multipliers: tuple,
-    data: tuple | None = None,
+    spec: ProgramSpec, params: ProbeParams, multipliers: tuple, data: tuple | None = None
 ) -> InfeasibilityCertificate:
     """Check condensed multipliers ``(mu, v, lam)`` with both sign conventions; keep the better."""
     mu, v, lam = multipliers
     best = None
+    ks = params.ks
     # The sign whose band terms are positive is tried first; the other only if it fails.
-    lo = band.target - band.below
+    lo = params.band_limits[0]
     first = 1.0 if sum(float(np.sum(m[ks:])) for m in mu) * lo >= 0 else -1.0
     for sg in (first, -first):
         if best is not None and best.checked:
             break
         cert = check_multipliers(
             spec,
-            ks,
-            band,
-            r_max,
-            slew_max,
+            params,
             [sg * m for m in mu],
             None if v is None else sg * v,
             [sg * x for x in lam],
@@ -280,11 +252,10 @@ def best_of_signs(
     return best
 
 
-def trivial_certificate(
-    spec: ProgramSpec, ks: int, band: Band, r_max: float | None, slew_max: float | None
-) -> InfeasibilityCertificate | None:
+def trivial_certificate(spec: ProgramSpec, params: ProbeParams) -> InfeasibilityCertificate | None:
     """Certificates that need no solver: ``k_s < p`` or a steady state outside the band."""
-    y_ss = np.array([p.dc_gain * spec.r_ss for p in spec.plants])
+    ks, band, r_max, slew_max = params.ks, params.band, params.r_max, params.slew_max
+    y_ss = spec.y_ss
     # The input rests at r_ss forever after M, so |r_ss| > r_max (or a plant's steady state outside
     # the band) rules out every input at every horizon.
     if np.any(band.margin_array(y_ss) < 0) or (r_max is not None and abs(spec.r_ss) > r_max * (1 + CHECK_RTOL)):
@@ -299,7 +270,7 @@ def trivial_certificate(
         i = int(np.argmax([q.relative_degree for q in spec.plants]))
         mu = [np.zeros(M) for _ in spec.plants]
         mu[i][p - 1] = 1.0 if below else -1.0
-        cert = check_multipliers(spec, ks, band, r_max, slew_max, mu, None)
+        cert = check_multipliers(spec, params, mu, None)
         return InfeasibilityCertificate(
             ks,
             M,

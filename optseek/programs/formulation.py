@@ -14,7 +14,8 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse as sp
 
-from ..settle import Band
+from .params import ProbeParams
+from .rows import slew_limits, slew_matrix
 from .spec import ProgramSpec
 
 __all__ = ["BAND_SHRINK", "SparseProgram"]
@@ -116,10 +117,8 @@ class SparseProgram:
                     put(np.full(n, b0 + k), x0 + (k - 1) * n + np.arange(n), C)
                 if D != 0.0:
                     put(np.array([b0 + k]), np.array([k]), np.array([D]))
-        sl = L.slew
-        put(sl + np.arange(M), np.arange(M), np.ones(M))  # r_k - r_{k-1}, r_{-1} = 0
-        put(sl + 1 + np.arange(M - 1), np.arange(M - 1), -np.ones(M - 1))
-        put(np.array([sl + M]), np.array([M - 1]), np.array([-1.0]))  # r_ss - r_{M-1}
+        Dc = slew_matrix(M).tocoo()
+        put(L.slew + Dc.row, Dc.col, Dc.data)
         if s.objective == "peak":
             pk, t = L.peak, M
             put(pk + np.arange(M), np.arange(M), np.ones(M))  # t + r_k >= 0
@@ -137,25 +136,13 @@ class SparseProgram:
 
         return condensed_rows(self.spec)
 
-    @cached_property
-    def x_ss(self) -> list[np.ndarray]:
-        """Each plant's steady state for ``r = r_ss`` (eq. 50)."""
-        out = []
-        for p in self.spec.plants:
-            ss = p.realization
-            out.append(np.linalg.solve(np.eye(ss.order) - ss.A, ss.B[:, 0] * self.spec.r_ss))
-        return out
-
-    def y_ss(self) -> np.ndarray:
-        """Each plant's final output ``H_i(1) r_ss``."""
-        return np.array([p.dc_gain * self.spec.r_ss for p in self.spec.plants])
-
     def bounds(
-        self, ks: int, band: Band, r_max: float | None, slew_max: float | None, *, shrink: float = BAND_SHRINK
+        self, params: ProbeParams, *, shrink: float = BAND_SHRINK
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """``(row_lo, row_hi, col_lo, col_hi)`` for settling by ``ks`` in ``band``."""
+        """``(row_lo, row_hi, col_lo, col_hi)`` for the probe ``params``."""
         s, L = self.spec, self.layout
         M = s.horizon
+        ks, band, r_max, slew_max = params.ks, params.band, params.r_max, params.slew_max
         lo = np.full(L.nrow, -np.inf)
         hi = np.full(L.nrow, np.inf)
         eps = shrink * (band.below + band.above)
@@ -165,17 +152,13 @@ class SparseProgram:
             lo[d0 : d0 + n * M] = 0.0
             hi[d0 : d0 + n * M] = 0.0
             t0 = L.term[i]
-            lo[t0 : t0 + n] = self.x_ss[i]
-            hi[t0 : t0 + n] = self.x_ss[i]
+            lo[t0 : t0 + n] = s.x_ss[i]
+            hi[t0 : t0 + n] = s.x_ss[i]
             b0 = L.band[i]
             lo[b0 + ks : b0 + M] = band.target - band.below + eps
             hi[b0 + ks : b0 + M] = band.target + band.above - eps
         if slew_max is not None:
-            sl = L.slew
-            lo[sl : sl + M + 1] = -slew_max
-            hi[sl : sl + M + 1] = slew_max
-            lo[sl + M] -= s.r_ss
-            hi[sl + M] -= s.r_ss
+            lo[L.slew : L.slew + M + 1], hi[L.slew : L.slew + M + 1] = slew_limits(M, slew_max, s.r_ss)
         if s.objective == "peak":
             pk = L.peak
             lo[pk : pk + 2 * M] = 0.0
@@ -203,7 +186,7 @@ class SparseProgram:
             q[:M] = -2.0 * s.r_ss
             return P, q
         # slew: sum_k (r_k - r_{k-1})^2 with r_{-1} = 0 and r_M = r_ss
-        Dm = (sp.eye(M + 1, M) - sp.eye(M + 1, M, k=-1)).tocsc()  # rows r_k - r_{k-1}, last row -r_{M-1}
+        Dm = slew_matrix(M)
         P = sp.block_diag([2.0 * (Dm.T @ Dm), sp.csc_matrix((N - M, N - M))], format="csc")
         q[M - 1] = -2.0 * s.r_ss
         return P, q

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..batch import evaluate
-from ..checks import is_int, is_real
+from ..checks import is_real
 from ..errors import OptseekError, ProgramError
 from ..inverses.base import sequence_input
 from ..population import loop_gain
@@ -27,8 +27,10 @@ from ..simulation import MAX_WINDOW
 from ..systems import System, as_system
 from ..trajectories import Trajectory
 from .backends import DEFAULT_TIME_LIMIT
-from .result import Sensitivity, SettleBound
-from .search import Decision, SettleSearch, check_solvers, default_solver
+from .params import ProbeParams
+from .policy import check_solvers, default_solver
+from .result import Decision, Sensitivity, SettleBound
+from .search import SettleSearch
 from .spec import ProgramSpec
 
 __all__ = ["DEFAULT_HORIZON", "DEFAULT_SENSITIVITY", "MAX_BAND_MARGIN", "SettleProgram", "margin_band", "sensitivity"]
@@ -51,13 +53,13 @@ def margin_band(band: Band, band_margin: float) -> Band:
 def sensitivity(
     system: System,
     r: np.ndarray,
-    r_final: float,
+    r_ss: float,
     band: Band,
     gain_changes: Sequence[float] = DEFAULT_SENSITIVITY,
     *,
     max_window: int = MAX_WINDOW,
 ) -> tuple[Sensitivity, ...]:
-    """``k_s`` of the input ``r`` (then ``r_final``) on ``system`` with its loop gain scaled by ``1 + c``.
+    """``k_s`` of the input ``r`` (then ``r_ss``) on ``system`` with its loop gain scaled by ``1 + c``.
 
     The loop gain enters as ``H_k = k H / (1 + (k - 1) H)`` (see
     :func:`optseek.population.loop_gain`).  An input optimal for ``H`` can
@@ -81,7 +83,7 @@ def sensitivity(
         # any case the batch route cannot settle with confidence).
         res = evaluate(
             plants,
-            [sequence_input(system, r, r_final=r_final)],
+            [sequence_input(system, r, r_final=r_ss)],
             [Trajectory(np.array([0.0, band.target]))],
             band=band,
             max_window=max_window,
@@ -136,7 +138,7 @@ class SettleProgram:
         if plants is not None and not isinstance(plants, (list, tuple)):
             raise ProgramError(f"plants must be a list of systems, got {type(plants).__name__}")
         allp = (as_system(system), *(as_system(p) for p in plants or ()))
-        self.spec = ProgramSpec(allp, horizon, Band.coerce(band), None, None, objective)
+        self.spec = ProgramSpec(allp, horizon, Band.coerce(band), objective)
         self.solver = solver or default_solver(self.spec.horizon)
         check_solvers(self.spec, self.solver, fallback)
         self.fallback, self.time_limit, self.max_window = fallback, time_limit, max_window
@@ -156,8 +158,10 @@ class SettleProgram:
         """The nominal closed loop."""
         return self.spec.plants[0]
 
-    def probe_spec(self, band: Band | float | None, r_max: float | None, slew_max: float | None) -> ProgramSpec:
-        """The program with these bounds, validated (a bound too large to bind becomes none).
+    def probe(
+        self, ks: int, band: Band | float | None = None, r_max: float | None = None, slew_max: float | None = None
+    ) -> ProbeParams:
+        """The validated parameters of one probe (a bound too large to bind becomes none).
 
         A band with another target (step) recompiles the program, since the step sets the rest state.
         """
@@ -165,16 +169,13 @@ class SettleProgram:
         if b.target != self.spec.band.target:
             self.spec = self.spec.with_(band=b)
             self.search = self._compile()
-        return self.spec.with_(band=b, r_max=r_max, slew_max=slew_max)
+        return self.spec.probe(ks, b, r_max, slew_max)
 
     def feasible(
         self, ks: int, *, band: Band | float | None = None, r_max: float | None = None, slew_max: float | None = None
     ) -> Decision:
         """Can the output settle by ``ks``?  A verified input or a checked certificate (or ``undecided``)."""
-        if not is_int(ks) or ks < 0:
-            raise ProgramError(f"ks must be a non-negative integer number of samples, got {ks!r}")
-        p = self.probe_spec(band, r_max, slew_max)
-        return self.search.decide(int(ks), p.band, p.r_max, p.slew_max)
+        return self.search.decide(self.probe(ks, band, r_max, slew_max))
 
     def min_ks(
         self,
@@ -188,7 +189,7 @@ class SettleProgram:
     ) -> SettleBound:
         """The certified minimum settle time under these bounds (see :func:`~optseek.programs.min_settle_time`)."""
         t0 = time.perf_counter()
-        p = self.probe_spec(band, r_max, slew_max)
+        p = self.probe(self.spec.horizon, band, r_max, slew_max)
         real = p.band
         solve = margin_band(real, band_margin)
         self.search.verify_band = real if band_margin else None
@@ -197,7 +198,7 @@ class SettleProgram:
         )
         sens: tuple[Sensitivity, ...] = ()
         if res.r is not None and sensitivity_gains:
-            sens = sensitivity(self.system, res.r, res.r_final, real, sensitivity_gains, max_window=self.max_window)
+            sens = sensitivity(self.system, res.r, res.r_ss, real, sensitivity_gains, max_window=self.max_window)
         return dataclasses.replace(
             res,
             sensitivity=sens,

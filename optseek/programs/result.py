@@ -11,9 +11,10 @@ from ..jsonio import finite_or_none
 from ..settle import Band
 from ..simulation import SeekResult
 from .certificates import InfeasibilityCertificate
+from .params import ProbeParams
 from .spec import ProgramSpec
 
-__all__ = ["FRAGILE_FACTOR", "FRAGILE_SAMPLES", "Probe", "Sensitivity", "SettleBound"]
+__all__ = ["FRAGILE_FACTOR", "FRAGILE_SAMPLES", "Decision", "Probe", "Sensitivity", "SettleBound"]
 
 #: A nearby plant whose k_s exceeds FRAGILE_FACTOR * k_s or k_s + FRAGILE_SAMPLES marks the answer fragile.
 FRAGILE_FACTOR = 2.0
@@ -43,6 +44,38 @@ class Probe:
         }
 
 
+@dataclass(frozen=True, eq=False)
+class Decision:
+    """The answer to one probe ``can the output settle by ks?`` with its proof.
+
+    Attributes
+    ----------
+    probe : Probe
+        What was asked, who answered and how it was proved.
+    r : ndarray or None
+        A feasible input (``None`` unless ``verdict == "feasible"``).
+    certificate : InfeasibilityCertificate or None
+        The checked proof of an infeasible verdict (or the best failed attempt).
+    seeks : tuple of SeekResult
+        The re-simulation of ``r`` on every plant (empty when deferred).
+    """
+
+    probe: Probe
+    r: np.ndarray | None = None
+    certificate: InfeasibilityCertificate | None = None
+    seeks: tuple[SeekResult, ...] = ()
+
+    @property
+    def verdict(self) -> str:
+        """``feasible``, ``infeasible`` or ``undecided``."""
+        return self.probe.verdict
+
+    @property
+    def ks(self) -> int:
+        """The settle time asked about."""
+        return self.probe.ks
+
+
 @dataclass(frozen=True)
 class Sensitivity:
     """``k_s`` of the returned input on the nominal loop with its gain scaled by ``1 + gain_change``.
@@ -66,7 +99,7 @@ class SettleBound:
     Attributes
     ----------
     spec : ProgramSpec
-        The program solved (its band is the tightened one when ``band_margin > 0``).
+        The program solved (plants, horizon, objective; the bounds are in ``params``).
     ks : int or None
         Minimum settle time in samples (``None``: no ``ks <= M`` works).
     status : str
@@ -74,7 +107,9 @@ class SettleBound:
         ``"unverified"`` (the bound for ``ks - 1`` could not be proved) or
         ``"infeasible"`` (no ``ks <= M`` works; the certificate is for ``M``).
     r : ndarray or None
-        The input ``r(0..M-1)``; ``r_final`` afterwards.
+        The input ``r(0..M-1)``; ``r_ss`` afterwards.
+    r_ss : float
+        The final input, held for ``k >= M``.
     seeks : tuple of SeekResult
         The re-simulation of ``r`` on every plant, on the real band.
     certificate : InfeasibilityCertificate or None
@@ -98,16 +133,19 @@ class SettleBound:
         Fraction by which the band was tightened for solving (0: none).
     verify_band : Band or None
         The real band, on which ``seeks`` and ``sensitivity`` are measured,
-        when it differs from ``spec.band`` (``band_margin > 0``).
+        when it differs from ``params.band`` (``band_margin > 0``).
     skipped : tuple of str
         Closed-form methods that could not be evaluated as incumbents, and why.
+    params : ProbeParams or None
+        The bounds the answer holds under (band solved on, ``r_max``, ``slew_max``;
+        ``ks`` the answer, or the horizon when none).
     """
 
     spec: ProgramSpec
     ks: int | None
     status: str
     r: np.ndarray | None
-    r_final: float
+    r_ss: float
     seeks: tuple[SeekResult, ...]
     certificate: InfeasibilityCertificate | None
     probes: tuple[Probe, ...]
@@ -122,6 +160,15 @@ class SettleBound:
     band_margin: float = 0.0
     skipped: tuple[str, ...] = ()
     verify_band: Band | None = None
+    params: ProbeParams | None = None
+
+    @property
+    def r_final(self) -> float:
+        """Deprecated name of :attr:`r_ss`."""
+        import warnings
+
+        warnings.warn("SettleBound.r_final is deprecated; use r_ss", DeprecationWarning, stacklevel=2)
+        return self.r_ss
 
     @property
     def ts(self) -> float | None:
@@ -136,7 +183,7 @@ class SettleBound:
     @property
     def peak_r(self) -> float | None:
         """``max |r|`` including the final value."""
-        return None if self.r is None else float(max(np.max(np.abs(self.r)), abs(self.r_final)))
+        return None if self.r is None else float(max(np.max(np.abs(self.r)), abs(self.r_ss)))
 
     @property
     def certificate_checked(self) -> bool:
@@ -161,14 +208,15 @@ class SettleBound:
     def to_dict(self) -> dict[str, Any]:
         """JSON fields ``ks``, ``ts``, ``status``, ``r``, ``y``, ``certificate_checked`` and more (strict JSON)."""
         s = self.spec
-        band = self.verify_band or s.band
+        solve_band = s.band if self.params is None else self.params.band
+        band = self.verify_band or solve_band
         return {
             "ks": self.ks,
             "ts": self.ts,
             "ts_ms": None if self.ts is None else 1e3 * self.ts,
             "status": self.status,
             "r": None if self.r is None else self.r.tolist(),
-            "r_final": finite_or_none(self.r_final),
+            "r_ss": finite_or_none(self.r_ss),
             "y": None if self.y is None else self.y.tolist(),
             "peak_r": self.peak_r,
             "objective": s.objective,
@@ -181,10 +229,10 @@ class SettleBound:
             "certificate": None if self.certificate is None else self.certificate.to_dict(),
             "horizon": s.horizon,
             "band": {"target": band.target, "below": band.below, "above": band.above},
-            "solve_band": {"target": s.band.target, "below": s.band.below, "above": s.band.above},
+            "solve_band": {"target": solve_band.target, "below": solve_band.below, "above": solve_band.above},
             "band_margin": self.band_margin,
-            "r_max": s.r_max,
-            "slew_max": s.slew_max,
+            "r_max": None if self.params is None else self.params.r_max,
+            "slew_max": None if self.params is None else self.params.slew_max,
             "plants": len(s.plants),
             "incumbent": self.incumbent,
             "skipped_methods": list(self.skipped),

@@ -22,81 +22,27 @@ infeasibility there implies it for every smaller ``k_s``.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..checks import is_real
-from ..errors import SettleError, SolverNotFound
-from ..inverses.base import sequence_input
 from ..settle import Band
-from ..simulation import MAX_WINDOW, SeekResult, simulate
-from ..trajectories import Trajectory
-from .backends import DEFAULT_TIME_LIMIT, Backend, available_solvers, get_backend
-from .certificates import (
-    InfeasibilityCertificate,
-    best_of_signs,
-    certificate_from_ray,
-    trivial_certificate,
-)
+from ..simulation import MAX_WINDOW, SeekResult
+from .backends import BACKENDS, DEFAULT_TIME_LIMIT, Backend, get_backend
+from .certificates import InfeasibilityCertificate, best_of_signs, certificate_from_ray, trivial_certificate
 from .formulation import SparseProgram
-from .result import Probe, SettleBound
-from .spec import ProgramError, ProgramSpec, min_horizon
+from .params import ProbeParams
+from .policy import SHORT_HORIZON, check_solvers, default_solver, optimizers, probe_order, use_short_horizon, use_window
+from .result import Decision, Probe, SettleBound
+from .spec import ProgramError, ProgramSpec
+from .verify import objective_value, verify_input
 from .window import window_certificate
 
-__all__ = ["BOUND_RTOL", "Decision", "SettleSearch", "check_solvers", "default_solver", "optimize_at"]
-
-#: Feasibility is tried on this horizon first (its inputs, held at r_ss, fit any longer one).
-SHORT_HORIZON = 100
-#: Returned inputs may exceed r_max / slew_max by this relative amount (solver tolerance).
-BOUND_RTOL = 1e-7
-
-
-def check_solvers(spec: ProgramSpec, solver: str, fallback: str | None) -> None:
-    """Fail before any work if a solver is unknown, missing, or cannot take this program's horizon."""
-    for name in [solver] + ([fallback] if fallback else []):
-        cls = get_backend(name)
-        if cls.max_horizon is not None and spec.horizon > cls.max_horizon:
-            raise SolverNotFound(
-                f"solver {name!r} takes horizons up to {cls.max_horizon}, not M = {spec.horizon}; "
-                f"use --solver highs or clarabel (solver=), or --horizon {cls.max_horizon} or less"
-            )
-
-
-@dataclass(frozen=True, eq=False)
-class Decision:
-    """The answer to one probe ``can the output settle by ks?`` with its proof.
-
-    Attributes
-    ----------
-    probe : Probe
-        What was asked, who answered and how it was proved.
-    r : ndarray or None
-        A feasible input (``None`` unless ``verdict == "feasible"``).
-    certificate : InfeasibilityCertificate or None
-        The checked proof of an infeasible verdict (or the best failed attempt).
-    seeks : tuple of SeekResult
-        The re-simulation of ``r`` on every plant (empty when deferred).
-    """
-
-    probe: Probe
-    r: np.ndarray | None = None
-    certificate: InfeasibilityCertificate | None = None
-    seeks: tuple[SeekResult, ...] = ()
-
-    @property
-    def verdict(self) -> str:
-        """``feasible``, ``infeasible`` or ``undecided``."""
-        return self.probe.verdict
-
-    @property
-    def ks(self) -> int:
-        """The settle time asked about."""
-        return self.probe.ks
+__all__ = ["SettleSearch", "optimize_at"]
 
 
 class SettleSearch:
-    """A settle program compiled once; ``decide(ks)`` and ``run()`` reuse it.
+    """A settle program compiled once; ``decide(params)`` and ``run()`` reuse it.
 
     Parameters
     ----------
@@ -108,6 +54,9 @@ class SettleSearch:
     verify : bool
         Re-simulate feasible answers (always on in :func:`min_settle_time`;
         the benchmark's naive baseline can switch it off to time solvers alone).
+    short_horizon : bool
+        Try feasibility on a short horizon first when the policy allows it
+        (:func:`~optseek.programs.policy.use_short_horizon`).
     time_limit : float
         Seconds per solver call; a solver past it is "undecided" and the fallback decides.
     max_window : int
@@ -116,8 +65,8 @@ class SettleSearch:
         Re-simulate on this band instead of the program's (``band_margin``:
         the program's band is tightened, the answer is verified on the real one).
     window : bool
-        On large programs, try a window relaxation (:mod:`~optseek.programs.window`)
-        before the full solver on each probe (off: every probe goes to the solvers).
+        Try a window relaxation (:mod:`~optseek.programs.window`) before the
+        full solver when the policy allows it (off: every probe goes to the solvers).
     """
 
     def __init__(
@@ -140,8 +89,7 @@ class SettleSearch:
         self.time_limit, self.max_window, self.verify_band = float(time_limit), max_window, verify_band
         self.solver = solver or default_solver(spec.horizon)
         check_solvers(spec, self.solver, fallback)
-        feas = spec.with_(objective="feasibility")
-        self.program = SparseProgram(feas)
+        self.program = SparseProgram(spec.with_(objective="feasibility"))
         self._backends: dict[str, Backend] = {}
         self.fallback, self.verify = fallback, verify
         self._short: SettleSearch | None = None
@@ -155,7 +103,7 @@ class SettleSearch:
         if key not in self._backends:
             cls = get_backend(name)
             prog = program or self.program
-            if prog.spec.objective not in cls.objectives:
+            if prog.spec.objective not in BACKENDS[name].can.objectives:
                 raise ProgramError(f"solver {name!r} cannot minimize {prog.spec.objective!r}")
             self._backends[key] = cls(prog, time_limit=self.time_limit)
         return self._backends[key]
@@ -165,74 +113,52 @@ class SettleSearch:
         """Condensed constraint data for the certificate check (built once)."""
         return self.program.condensed
 
+    def probe(
+        self, ks: int, band: Band | None = None, r_max: float | None = None, slew_max: float | None = None
+    ) -> ProbeParams:
+        """The validated parameters of a probe of this program (see :meth:`ProgramSpec.probe`)."""
+        return self.spec.probe(ks, band, r_max, slew_max)
+
     # -- verification --------------------------------------------------------
-    def check_input(
-        self, r: np.ndarray, ks: int, band: Band, r_max: float | None, slew_max: float | None
-    ) -> tuple[bool, tuple[SeekResult, ...], str]:
-        """Re-simulate ``r`` on every plant; True if it settles by ``ks`` within the bounds."""
+    def check_input(self, r: np.ndarray, params: ProbeParams) -> tuple[bool, tuple[SeekResult, ...], str]:
+        """Re-simulate ``r`` on every plant (:func:`~optseek.programs.verify.verify_input`)."""
         t0 = time.perf_counter()
         try:
-            s = self.spec
-            if r_max is not None and np.max(np.abs(r)) > r_max * (1 + BOUND_RTOL):
-                return False, (), f"|r| = {np.max(np.abs(r)):.6g} exceeds r_max"
-            if slew_max is not None:
-                dr = np.diff(np.concatenate([[0.0], r, [s.r_ss]]))
-                if np.max(np.abs(dr)) > slew_max * (1 + BOUND_RTOL):
-                    return False, (), f"|dr| = {np.max(np.abs(dr)):.6g} exceeds slew_max"
-            vb = self.verify_band or band
-            step = Trajectory(np.array([0.0, vb.target]))
-            try:
-                seeks = tuple(
-                    simulate(p, sequence_input(p, r, r_final=s.r_ss), step, band=vb, max_window=self.max_window)
-                    for p in s.plants
-                )
-            except SettleError as e:  # not settled, or not provably within max_window: not a verified answer
-                return False, (), f"re-simulation: {e}"
-            bad = [sk.ks for sk in seeks if sk.ks > ks]
-            if bad:
-                return False, seeks, f"re-simulated settle {max(bad)} > {ks}"
-            return True, seeks, "re-simulated"
+            return verify_input(self.spec, r, params, band=self.verify_band, max_window=self.max_window)
         finally:
             self.verify_seconds += time.perf_counter() - t0
 
     # -- one probe -----------------------------------------------------------
-    def decide(
-        self,
-        ks: int,
-        band: Band | None = None,
-        r_max: float | None = None,
-        slew_max: float | None = None,
-        verify: bool | None = None,
-    ) -> Decision:
-        """Answer ``can the output settle by ks?`` with a proof either way (or say it cannot).
+    def decide(self, params: ProbeParams, *, verify: bool | None = None) -> Decision:
+        """Answer ``can the output settle by params.ks?`` with a proof either way (or say it cannot).
 
         With ``verify=False`` a feasible answer is returned unproved (``proof="deferred"``);
         :meth:`run` proves the one it returns.
         """
-        band = band or self.spec.band
         verify = self.verify if verify is None else verify
-        trivial = trivial_certificate(self.spec, ks, band, r_max, slew_max)
+        ks = params.ks
+        trivial = trivial_certificate(self.spec, params)
         if trivial is not None and trivial.checked:
             return Decision(Probe(ks, "infeasible", "none", "trivial", 0.0, trivial.kind), None, trivial)
-        short = self._short_feasible(ks, band, r_max, slew_max)
+        short = self._short_feasible(params) if self.short_horizon and use_short_horizon(self.spec, params) else None
         if short is not None:
             return short
-        if self.window and r_max is not None and (self.spec.horizon > SHORT_HORIZON or len(self.spec.plants) > 1):
+        if self.window and use_window(self.spec, params):
             # A large program: try to prove infeasibility on a short window first (valid for any M).
             t0 = time.perf_counter()
-            wc = window_certificate(self.program, ks, band, r_max, slew_max, time_limit=self.time_limit)
+            wc = window_certificate(self.program, params, time_limit=self.time_limit)
             dt = time.perf_counter() - t0
             self.solve_seconds += dt
             if wc is not None:
                 probe = Probe(ks, "infeasible", "clarabel@window", "window relaxation infeasible", dt, "certificate")
                 return Decision(probe, None, wc)
-        names = [self.solver] + ([self.fallback] if self.fallback and self.fallback != self.solver else [])
+        names = probe_order(self.solver, self.fallback)
         notes: list[str] = []
         best_cert: InfeasibilityCertificate | None = None
         for name in names:
             be = self.backend(name)
             t0 = time.perf_counter()
-            ans = be.solve(ks, band, r_max, slew_max)
+            ans = be.solve(params)
             dt = time.perf_counter() - t0
             self.solve_seconds += dt
             # A fallback's answer records what the solvers before it said (e.g. a time limit).
@@ -240,15 +166,15 @@ class SettleSearch:
             if ans.verdict == "feasible" and ans.r is not None:
                 if not verify:
                     return Decision(Probe(ks, "feasible", name, status, dt, "deferred"), ans.r)
-                ok, seeks, why = self.check_input(ans.r, ks, band, r_max, slew_max)
+                ok, seeks, why = self.check_input(ans.r, params)
                 if ok:
                     return Decision(Probe(ks, "feasible", name, status, dt, why), ans.r, None, seeks)
                 notes.append(f"{name}: {ans.status}, rejected ({why})")
-            elif ans.verdict == "infeasible" and be.decides_infeasibility:
+            elif ans.verdict == "infeasible" and be.capabilities.decides_infeasibility:
                 if ans.ray is not None:
-                    cert = certificate_from_ray(self.program, ans.ray, ks, band, r_max, slew_max, self.data)
+                    cert = certificate_from_ray(self.program, ans.ray, params, self.data)
                 elif ans.multipliers is not None:
-                    cert = best_of_signs(self.spec, ks, band, r_max, slew_max, ans.multipliers, self.data)
+                    cert = best_of_signs(self.spec, params, ans.multipliers, self.data)
                 else:
                     notes.append(f"{name}: {ans.status} without a certificate")
                     continue
@@ -260,29 +186,25 @@ class SettleSearch:
                 notes.append(f"{name}: {ans.status}")
         return Decision(Probe(ks, "undecided", "+".join(names), "; ".join(notes), 0.0, "none"), None, best_cert)
 
-    def _short_feasible(self, ks: int, band: Band, r_max: float | None, slew_max: float | None) -> Decision | None:
+    def _short_feasible(self, params: ProbeParams) -> Decision | None:
         """Try a short horizon first: its input, held at ``r_ss``, is feasible for every longer one."""
         M = self.spec.horizon
-        if not self.short_horizon or M <= SHORT_HORIZON or ks >= SHORT_HORIZON:
-            return None
-        if min_horizon(self.spec.plants) > SHORT_HORIZON:  # rest for every plant needs a longer horizon
-            return None
         if self._short is None:
             self._short = SettleSearch(
                 self.spec.with_(horizon=SHORT_HORIZON), fallback=None, verify=False, time_limit=self.time_limit
             )
         be = self._short.backend(self._short.solver)
         t0 = time.perf_counter()
-        ans = be.solve(ks, band, r_max, slew_max)
+        ans = be.solve(params)
         dt = time.perf_counter() - t0
         self.solve_seconds += dt
         if ans.verdict != "feasible" or ans.r is None:
             return None
         r = np.concatenate([ans.r, np.full(M - SHORT_HORIZON, self.spec.r_ss)])
-        ok, seeks, why = self.check_input(r, ks, band, r_max, slew_max)
+        ok, seeks, why = self.check_input(r, params)
         if not ok:
             return None
-        probe = Probe(ks, "feasible", f"{be.name}@M={SHORT_HORIZON}", ans.status, dt, why)
+        probe = Probe(params.ks, "feasible", f"{be.name}@M={SHORT_HORIZON}", ans.status, dt, why)
         return Decision(probe, r, None, seeks)
 
     # -- the search ---------------------------------------------------------
@@ -298,15 +220,15 @@ class SettleSearch:
         """Bracket and bisect the minimum ``k_s`` (see the module docstring); reusable across calls."""
         t0 = time.perf_counter()
         s0, v0 = self.solve_seconds, self.verify_seconds
-        spec = self.spec.with_(band=band or self.spec.band, r_max=r_max, slew_max=slew_max, objective=objective)
-        band, r_max, slew_max = spec.band, spec.r_max, spec.slew_max  # as validated (a huge bound is no bound)
+        spec = self.spec.with_(objective=objective)
+        base = spec.probe(spec.horizon, band, r_max, slew_max)  # validated (a huge bound is no bound)
         M = spec.horizon
         probes: list[Probe] = []
         found: dict[int, tuple] = {}
         certs: dict[int, InfeasibilityCertificate] = {}
 
         def ask(k: int, verify: bool) -> str:
-            dec = self.decide(k, band, r_max, slew_max, verify=verify)
+            dec = self.decide(base.at(k), verify=verify)
             probes.append(dec.probe)
             if dec.verdict == "feasible":
                 found[k] = (dec.r, dec.seeks)
@@ -347,7 +269,18 @@ class SettleSearch:
                         cert = certs.get(hi)
                         status = "infeasible" if cert is not None and cert.checked else "unverified"
                         return SettleBound(
-                            spec, None, status, None, spec.r_ss, (), cert, tuple(probes), None, None, timings()
+                            spec,
+                            None,
+                            status,
+                            None,
+                            spec.r_ss,
+                            (),
+                            cert,
+                            tuple(probes),
+                            None,
+                            None,
+                            timings(),
+                            params=base,
                         )
                     hi = min(M, max(hi + 1, 2 * hi))
             while hi - lo > 1:
@@ -358,7 +291,7 @@ class SettleSearch:
                     lo = mid
             r, seeks = found[hi]
             if not seeks and self.verify:
-                ok, seeks, why = self.check_input(r, hi, band, r_max, slew_max)
+                ok, seeks, why = self.check_input(r, base.at(hi))
                 if not ok:
                     probes.append(Probe(hi, "rejected", probes[-1].solver, why, 0.0, "re-simulation failed"))
                     continue
@@ -367,11 +300,11 @@ class SettleSearch:
         ks = hi
         cert = certs.get(ks - 1)
         if cert is None and ks >= 1:
-            cert = trivial_certificate(spec, ks - 1, band, r_max, slew_max)
+            cert = trivial_certificate(spec, base.at(ks - 1))
         r, seeks = found[ks]
         value, obj_status = None, "none"
         if objective != "feasibility":
-            opt = optimize_at(self, spec, ks, band, r_max, slew_max)
+            opt = optimize_at(self, spec, base.at(ks))
             if opt is None:
                 # Keep the verified feasible input, and say the objective was not optimized.
                 obj_status = "not solved: no solver returned a verified optimum; r is a feasible input"
@@ -380,56 +313,37 @@ class SettleSearch:
                 obj_status = "optimal"
         status = "optimal" if ks == 0 or (cert is not None and cert.checked) else "unverified"
         return SettleBound(
-            spec, ks, status, r, spec.r_ss, seeks, cert, tuple(probes), value, None, timings(), obj_status
+            spec,
+            ks,
+            status,
+            r,
+            spec.r_ss,
+            seeks,
+            cert,
+            tuple(probes),
+            value,
+            None,
+            timings(),
+            obj_status,
+            params=base.at(ks),
         )
 
 
-def default_solver(horizon: int) -> str:
-    """The fastest installed backend for ``horizon``.
-
-    DAQP on the condensed form for short horizons, warm-started HiGHS on the
-    sparse form otherwise, Clarabel when neither is installed.
-    """
-    have = available_solvers()
-    for name in ("daqp", "highs"):
-        if name in have:
-            cap = get_backend(name).max_horizon
-            if cap is None or horizon <= cap:
-                return name
-    return "clarabel"
-
-
 def optimize_at(
-    search: SettleSearch, spec: ProgramSpec, ks: int, band: Band, r_max: float | None, slew_max: float | None
+    search: SettleSearch, spec: ProgramSpec, params: ProbeParams
 ) -> tuple[np.ndarray, tuple[SeekResult, ...], float] | None:
-    """Minimize the objective among the inputs that settle by ``ks`` (verified like any answer).
+    """Minimize ``spec.objective`` among the inputs that settle by ``params.ks`` (verified like any answer).
 
     Returns ``None`` when no solver returns a verified optimum.
     """
     prog = SparseProgram(spec)
-    names = [search.solver, search.fallback, "highs", "clarabel"]
-    have = available_solvers()
-    for name in dict.fromkeys(n for n in names if n and n in have):
-        cls = get_backend(name)
-        if spec.objective not in cls.objectives or (cls.max_horizon is not None and spec.horizon > cls.max_horizon):
-            continue
+    for name in optimizers(spec.objective, spec.horizon, search.solver, search.fallback):
         be = search.backend(name, prog)
         t0 = time.perf_counter()
-        ans = be.solve(ks, band, r_max, slew_max)
+        ans = be.solve(params)
         search.solve_seconds += time.perf_counter() - t0
         if ans.verdict == "feasible" and ans.r is not None:
-            ok, seeks, _ = search.check_input(ans.r, ks, band, r_max, slew_max)
+            ok, seeks, _ = search.check_input(ans.r, params)
             if ok:
-                return ans.r, seeks, _objective_value(spec, ans.r)
+                return ans.r, seeks, objective_value(spec, ans.r)
     return None
-
-
-def _objective_value(spec: ProgramSpec, r: np.ndarray) -> float:
-    """The objective recomputed from the input itself (not the solver's number)."""
-    if spec.objective == "energy":
-        return float(np.linalg.norm(r - spec.r_ss))
-    if spec.objective == "peak":
-        return float(max(np.max(np.abs(r)), abs(spec.r_ss)))
-    if spec.objective == "slew":
-        return float(np.linalg.norm(np.diff(np.concatenate([[0.0], r, [spec.r_ss]]))))
-    return 0.0

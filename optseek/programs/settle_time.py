@@ -80,7 +80,7 @@ def _hint(res: SettleBound, explicit: bool) -> str:
     M = res.spec.horizon
     if cert is not None and cert.kind == "steady_state":
         return (
-            f"no horizon helps: the input must rest at r_ss = {res.r_final:.6g} (|r_ss| within r_max) and every "
+            f"no horizon helps: the input must rest at r_ss = {res.r_ss:.6g} (|r_ss| within r_max) and every "
             "plant's steady-state output must lie in the band"
         )
     where = f"the certificate covers M = {M} only"
@@ -183,7 +183,7 @@ def min_settle_time(
 
     # Validate everything (plants, horizon, memory, solvers, time limit, bounds) before the incumbent runs.
     prog = compile_at(M)
-    bounds = prog.probe_spec(real_band, r_max, slew_max)
+    bounds = prog.probe(prog.spec.horizon, real_band, r_max, slew_max)
     r_max, slew_max = bounds.r_max, bounds.slew_max
     inc: dict[str, Any] | None = None
     skipped: list[str] = []
@@ -228,7 +228,7 @@ def min_settle_time(
         notes.append(f"skipped as incumbents: {'; '.join(s.split(':')[0] for s in skipped)} (see skipped)")
     sens: tuple[Sensitivity, ...] = ()
     if res.r is not None and sensitivity_gains:
-        sens = sensitivity(H, res.r, res.r_final, real_band, sensitivity_gains, max_window=max_window)
+        sens = sensitivity(H, res.r, res.r_ss, real_band, sensitivity_gains, max_window=max_window)
     res = dataclasses.replace(
         res,
         incumbent=inc,

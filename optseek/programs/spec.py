@@ -5,6 +5,10 @@ rest at the end, ``x(M) = x_ss`` for every plant, so the output equals its
 steady state exactly for ``k >= M``; the output inside the band for every
 ``k >= k_s``; optional bounds ``|r| <= r_max`` and ``|r(k) - r(k-1)| <=
 slew_max`` (with ``r(-1) = 0`` and ``r(M) = r_ss``).
+
+:class:`ProgramSpec` is what is compiled (plants, horizon, objective, and
+the step, which fixes the rest state); what a probe changes is a
+:class:`~optseek.programs.params.ProbeParams` built by :meth:`ProgramSpec.probe`.
 """
 
 from __future__ import annotations
@@ -15,10 +19,12 @@ from typing import Literal
 
 import numpy as np
 
-from ..checks import is_int, is_real
+from ..checks import is_int
 from ..errors import LimitError, ProgramError
+from ..lti import steady_state
 from ..settle import Band
 from ..systems import System, as_system
+from .params import ProbeParams
 
 __all__ = [
     "BOUND_INACTIVE",
@@ -74,8 +80,7 @@ class ProgramSpec:
     horizon : int
         ``M``, the number of free input samples.
     band : Band
-    r_max, slew_max : float or None
-        Input and slew bounds (``None``: unbounded).
+        The default band; its target (the step) sets the rest state ``x_ss``.
     objective : str
         One of :data:`OBJECTIVES`.
     """
@@ -83,8 +88,6 @@ class ProgramSpec:
     plants: tuple[System, ...]
     horizon: int
     band: Band
-    r_max: float | None = None
-    slew_max: float | None = None
     objective: str = "feasibility"
 
     def __post_init__(self) -> None:
@@ -95,7 +98,6 @@ class ProgramSpec:
         if not isinstance(self.band, Band):
             raise ProgramError(f"band must be a Band (use Band.coerce for a half-width), got {self.band!r}")
         plants[0].require_moderate_gain("nominal closed loop")
-        g = plants[0].dc_gain
         h = self.horizon
         if not is_int(h) or h < 1:
             raise ProgramError(f"the horizon M must be a positive integer, got {h!r}")
@@ -112,16 +114,6 @@ class ProgramSpec:
                 f"horizon M = {self.horizon} with {len(plants)} plant(s) needs about {nbytes / 2**30:.1f} GiB "
                 f"(cap {MAX_PROGRAM_BYTES / 2**30:.0f} GiB); lower --horizon (horizon=) or the number of plants"
             )
-        for name in ("r_max", "slew_max"):
-            v = getattr(self, name)
-            if v is None:
-                continue
-            if not is_real(v):
-                raise ProgramError(f"{name} must be a positive number or None, got {v!r}")
-            if not (np.isfinite(v) and v > 0):
-                raise ProgramError(f"{name} must be a positive, finite number (None for no bound), got {v!r}")
-            # A bound too large to bind behaves as none (and keeps the solvers' scaling sane).
-            object.__setattr__(self, name, None if v >= BOUND_INACTIVE * max(1.0, abs(1.0 / g)) else float(v))
         if self.objective not in OBJECTIVES:
             raise ProgramError(f"unknown objective {self.objective!r}; choose one of {', '.join(OBJECTIVES)}")
         dts = {p.dt for p in plants}
@@ -138,6 +130,43 @@ class ProgramSpec:
         """The final input: the set-point over the nominal (first) plant's DC gain."""
         return self.band.target / self.plants[0].dc_gain
 
+    @cached_property
+    def x_ss(self) -> tuple[np.ndarray, ...]:
+        """Each plant's rest state for ``r = r_ss`` in its balanced realization (eq. 50)."""
+        return tuple(steady_state(p.realization, self.r_ss) for p in self.plants)
+
+    @cached_property
+    def y_ss(self) -> np.ndarray:
+        """Each plant's final output ``H_i(1) r_ss``."""
+        return np.array([p.dc_gain * self.r_ss for p in self.plants])
+
+    def probe(
+        self, ks: int, band: Band | None = None, r_max: float | None = None, slew_max: float | None = None
+    ) -> ProbeParams:
+        """The parameters of one probe of this program, validated.
+
+        ``band`` defaults to the program's; its target must be the program's
+        step (another step moves the rest state: compile another program).  A
+        bound too large to bind (``>= BOUND_INACTIVE * max(1, |r_ss|)``) is
+        dropped: it would only worsen the solvers' scaling.
+        """
+        band = self.band if band is None else band
+        if isinstance(band, Band) and band.target != self.band.target:
+            raise ProgramError(
+                f"this program is compiled for the step {self.band.target:g}, not {band.target:g} "
+                "(the step sets the rest state); build a program for the new step"
+            )
+        p = ProbeParams(ks, band, r_max, slew_max)
+        inactive = BOUND_INACTIVE * max(1.0, abs(self.r_ss))
+        if (p.r_max or 0.0) < inactive and (p.slew_max or 0.0) < inactive:
+            return p
+        return ProbeParams(
+            p.ks,
+            p.band,
+            p.r_max if (p.r_max or 0.0) < inactive else None,
+            p.slew_max if (p.slew_max or 0.0) < inactive else None,
+        )
+
     @property
     def lower_bound(self) -> int:
         """No input settles before the largest relative degree: ``y(k) = 0`` for ``k < p``."""
@@ -145,6 +174,6 @@ class ProgramSpec:
 
     def with_(self, **changes: object) -> ProgramSpec:
         """A copy with some fields changed."""
-        fields = {f: getattr(self, f) for f in ("plants", "horizon", "band", "r_max", "slew_max", "objective")}
+        fields = {f: getattr(self, f) for f in ("plants", "horizon", "band", "objective")}
         fields.update(changes)
         return ProgramSpec(**fields)  # type: ignore[arg-type]

@@ -17,9 +17,12 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from ..settle import Band
+from .backends import get_backend
 from .certificates import InfeasibilityCertificate, best_of_signs
 from .formulation import SparseProgram
+from .params import ProbeParams
+from .policy import polyhedron_solver
+from .rows import slew_matrix
 
 __all__ = ["FIRST_WINDOW", "window_certificate"]
 
@@ -30,26 +33,22 @@ MAX_WINDOW_ROWS = 64
 
 
 def window_certificate(
-    program: SparseProgram,
-    ks: int,
-    band: Band,
-    r_max: float | None,
-    slew_max: float | None,
-    *,
-    time_limit: float = 5.0,
+    program: SparseProgram, params: ProbeParams, *, time_limit: float = 5.0
 ) -> InfeasibilityCertificate | None:
-    """A checked certificate that no input settles by ``ks``, from a window relaxation, or ``None``.
+    """A checked certificate that no input settles by ``params.ks``, from a window relaxation, or ``None``.
 
     Needs ``r_max``: without a box, huge inputs make almost every window feasible.
+    The relaxation is solved by a backend that declares ``polyhedra``
+    (:func:`~optseek.programs.policy.polyhedron_solver`; ``None`` when none is installed).
     """
-    import clarabel
-
     spec = program.spec
-    M = spec.horizon
-    if r_max is None or ks >= M:
+    M, ks, r_max, slew_max = spec.horizon, params.ks, params.r_max, params.slew_max
+    solver = polyhedron_solver()
+    if r_max is None or ks >= M or solver is None:
         return None
+    empty_polyhedron = get_backend(solver).empty_polyhedron
     Ss = program.condensed[0]
-    lo_b, hi_b = band.target - band.below, band.target + band.above
+    lo_b, hi_b = params.band_limits
     W = FIRST_WINDOW
     while True:
         n = min(M, ks + W)
@@ -59,19 +58,12 @@ def window_certificate(
         blocks = [B, -B, np.eye(n), -np.eye(n)]
         rhs = [np.full(m, hi_b), np.full(m, -lo_b), np.full(n, r_max), np.full(n, r_max)]
         if slew_max is not None:
-            Dw = np.eye(n) - np.eye(n, k=-1)  # r_k - r_{k-1}, r_{-1} = 0
+            Dw = slew_matrix(n).toarray()[:n]  # r_k - r_{k-1}, r_{-1} = 0
             blocks += [Dw, -Dw]
             rhs += [np.full(n, slew_max), np.full(n, slew_max)]
         A = sp.csc_matrix(np.vstack(blocks))
-        b = np.concatenate(rhs)
-        settings = clarabel.DefaultSettings()
-        settings.verbose = False
-        settings.time_limit = time_limit
-        sol = clarabel.DefaultSolver(
-            sp.csc_matrix((n, n)), np.zeros(n), A, b, [clarabel.NonnegativeConeT(b.size)], settings
-        ).solve()
-        if str(sol.status) in ("PrimalInfeasible", "AlmostPrimalInfeasible"):
-            z = np.asarray(sol.z)
+        z = empty_polyhedron(A, np.concatenate(rhs), time_limit=time_limit)
+        if z is not None:
             lam = z[m : 2 * m] - z[:m]  # S r >= lo gets a positive multiplier, S r <= hi a negative one
             mus = []
             for i in range(len(Ss)):
@@ -84,7 +76,7 @@ def window_certificate(
                 v = np.zeros(M + 1)
                 v[:n] = z[off + n : off + 2 * n] - z[off : off + n]
             lam_rest = [np.zeros(x.size) for x in program.condensed[2]]
-            cert = best_of_signs(spec, ks, band, r_max, slew_max, (mus, v, lam_rest), program.condensed)
+            cert = best_of_signs(spec, params, (mus, v, lam_rest), program.condensed)
             if cert.checked:
                 return cert
             return None

@@ -14,15 +14,15 @@ from optseek.programs.spec import ProgramSpec
 def test_random_multipliers_prove_nothing(stw):
     spec = ProgramSpec((stw.system,), 50, optseek.Band.fraction(0.05))
     rng = np.random.default_rng(1)
-    cert = check_multipliers(spec, 4, spec.band, 2.0, None, [rng.normal(size=50)], None)
+    cert = check_multipliers(spec, spec.probe(4, r_max=2.0), [rng.normal(size=50)], None)
     assert not cert.checked
 
 
 def test_relative_degree_certificate(stw):
     spec = ProgramSpec((stw.system,), 50, optseek.Band.fraction(0.05))
-    cert = trivial_certificate(spec, 1, spec.band, None, None)  # p = 2: y(1) = 0 for every input
+    cert = trivial_certificate(spec, spec.probe(1))  # p = 2: y(1) = 0 for every input
     assert cert is not None and cert.checked and cert.kind == "relative_degree" and cert.radius == np.inf
-    assert trivial_certificate(spec, 3, spec.band, None, None) is None
+    assert trivial_certificate(spec, spec.probe(3)) is None
 
 
 def test_certificate_for_a_feasible_ks_cannot_check(stw):
@@ -31,10 +31,10 @@ def test_certificate_for_a_feasible_ks_cannot_check(stw):
     spec = ProgramSpec((stw.system,), 100, optseek.Band.fraction(0.05))
     search = SettleSearch(spec)
     # Multipliers from the infeasible ks = 3 (|r| <= 2) reused for ks = 4, where inputs exist.
-    dec = search.decide(3, spec.band, 2.0, None)
+    dec = search.decide(spec.probe(3, r_max=2.0))
     probe, cert = dec.probe, dec.certificate
     assert probe.verdict == "infeasible" and cert.checked
-    reused = check_multipliers(spec, 4, spec.band, 2.0, None, list(cert.band_multipliers), None)
+    reused = check_multipliers(spec, spec.probe(4, r_max=2.0), list(cert.band_multipliers), None)
     assert not reused.checked
 
 
@@ -45,7 +45,7 @@ def test_slew_bounded_programs_are_certified_by_every_solver(stw, solver):
     assert res.status == "optimal" and res.certificate.checked and res.certificate.kind == "farkas"
     # Three solvers, three routes to the multipliers: they must agree on the minimum.
     assert res.ks == min_settle_time(stw.system, slew_max=0.5, horizon=60, solver="clarabel", sensitivity_gains=None).ks
-    dr = np.diff(np.concatenate([[0.0], res.r, [res.r_final]]))
+    dr = np.diff(np.concatenate([[0.0], res.r, [res.r_ss]]))
     assert np.max(np.abs(dr)) <= 0.5 * (1 + 1e-7)  # the bound, checked on the input itself
 
 
@@ -70,6 +70,6 @@ def test_certificate_json_contract(stw):
 def test_relative_degree_certificate_value_by_hand(stw, band, phi):
     """The certificate inequality w'r >= phi with w = 0: phi is the band edge nearest 0, exactly."""
     spec = ProgramSpec((stw.system,), 30, band)
-    cert = trivial_certificate(spec, 1, band, None, None)
+    cert = trivial_certificate(spec, spec.probe(1, band))
     assert cert.checked and cert.residual_l1 == 0.0
     assert cert.phi == pytest.approx(phi, abs=1e-12)

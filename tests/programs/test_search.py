@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 import optseek
 from optseek.programs import ProgramError, ProgramSpec, SettleSearch, min_settle_time
-from optseek.programs.backends import SolverNotFound, get_backend
+from optseek.programs.backends import BACKENDS, SolverNotFound, get_backend
 from optseek.programs.backends.base import ProbeAnswer
 
 from ..strategies import stable_nmp_systems
@@ -67,14 +67,14 @@ def test_inaccurate_answers_are_rejected(stw, monkeypatch):
     real = get_backend("daqp")
 
     class Liar(real):  # type: ignore[misc, valid-type]
-        def solve(self, ks, band, r_max, slew_max):
-            ans = super().solve(ks, band, r_max, slew_max)
+        def solve(self, params):
+            ans = super().solve(params)
             if ans.r is not None:
                 return ProbeAnswer("feasible", "optimal_inaccurate", r=ans.r + 0.05, objective=None)
             return ans
 
     search._backends["daqp"] = Liar(search.program)
-    dec = search.decide(4, spec.band, 2.0, None)
+    dec = search.decide(spec.probe(4, r_max=2.0))
     probe, seeks = dec.probe, dec.seeks
     assert probe.verdict == "feasible" and probe.solver == "clarabel"
     assert "daqp: optimal_inaccurate, rejected" in probe.status  # the result says why the fallback decided
@@ -87,9 +87,9 @@ def test_osqp_never_decides_infeasibility(stw):
     from optseek.programs.formulation import SparseProgram
 
     spec = ProgramSpec((stw.system,), 100, optseek.Band.fraction(0.05))
-    ans = get_backend("cvxpy-osqp")(SparseProgram(spec)).solve(2, spec.band, 2.0, None)
+    ans = get_backend("cvxpy-osqp")(SparseProgram(spec)).solve(spec.probe(2, r_max=2.0))
     assert ans.verdict in ("unknown", "feasible")
-    assert not get_backend("cvxpy-osqp").decides_infeasibility
+    assert not BACKENDS["cvxpy-osqp"].can.decides_infeasibility
 
 
 def test_robust_program_settles_every_plant(stw):
@@ -108,7 +108,7 @@ def test_objectives_are_recomputed_from_the_input(stw, objective):
     res = min_settle_time(stw.system, r_max=2.0, objective=objective)
     assert res.ks == 4 and res.objective_status == "optimal"
     if objective == "energy":
-        assert res.objective_value == pytest.approx(float(np.linalg.norm(res.r - res.r_final)))
+        assert res.objective_value == pytest.approx(float(np.linalg.norm(res.r - res.r_ss)))
     else:
         assert res.objective_value == pytest.approx(res.peak_r)
 
@@ -153,12 +153,12 @@ def test_ks_never_grows_when_bounds_relax(H, r_max, width):
 
 
 def test_a_solver_past_its_time_limit_is_undecided_and_the_fallback_decides(stw):
-    spec = ProgramSpec((stw.system,), 300, optseek.Band.fraction(0.05), r_max=2.0)
+    spec = ProgramSpec((stw.system,), 300, optseek.Band.fraction(0.05))
     search = SettleSearch(spec, solver="highs", fallback="clarabel", short_horizon=False)
     search.backend("highs").time_limit = 1e-9  # the primary cannot finish anything
-    ans = search.backend("highs").solve(4, spec.band, 2.0, None)
+    ans = search.backend("highs").solve(spec.probe(4, r_max=2.0))
     assert ans.verdict == "unknown" and "time limit" in ans.status
-    dec = search.decide(4, spec.band, 2.0, None)
+    dec = search.decide(spec.probe(4, r_max=2.0))
     probe, seeks = dec.probe, dec.seeks
     assert probe.verdict == "feasible" and probe.solver == "clarabel"
     assert "highs: time limit" in probe.status  # the result says why the fallback decided

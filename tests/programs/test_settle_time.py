@@ -33,9 +33,9 @@ def dc18(stw):
 def test_steady_state_input_follows_the_dc_gain(dc18):
     res = min_settle_time(dc18, r_max=2.0 / 1.8, sensitivity_gains=None)
     assert res.status == "optimal"
-    assert res.r_final == pytest.approx(1 / 1.8, rel=1e-12)  # r_ss = target / H(1)
+    assert res.r_ss == pytest.approx(1 / 1.8, rel=1e-12)  # r_ss = target / H(1)
     band = optseek.Band.fraction(0.05)
-    assert settle_by_filtering(dc18, res.r, res.r_final, band) == res.ks
+    assert settle_by_filtering(dc18, res.r, res.r_ss, band) == res.ks
 
 
 def test_dc_gain_scaling_scales_the_input_not_the_settle_time(stw, dc18):
@@ -65,7 +65,7 @@ def test_sensitivity_is_the_settle_time_on_perturbed_loops(stw):
     band = optseek.Band.fraction(0.05)
     for s in res.sensitivity:
         Hk = optseek.population.loop_gain(stw.system, 1 + s.gain_change)
-        assert s.ks == settle_by_filtering(Hk, res.r, res.r_final, band)
+        assert s.ks == settle_by_filtering(Hk, res.r, res.r_ss, band)
 
 
 def test_fragile_flag_follows_the_rule(stw):
@@ -77,10 +77,10 @@ def test_fragile_flag_follows_the_rule(stw):
 def test_band_margin_verifies_on_the_real_band(stw):
     res = min_settle_time(stw.system, r_max=2.0, band_margin=0.5, sensitivity_gains=None)
     real = optseek.Band.fraction(0.05)
-    assert res.spec.band.below == pytest.approx(0.025)
+    assert res.params.band.below == pytest.approx(0.025)  # solved on the tightened band
     # The input stays in the tightened band from ks on, so in the real band too.
-    assert settle_by_filtering(stw.system, res.r, res.r_final, optseek.Band.fraction(0.025)) <= res.ks
-    assert res.seeks[0].ks == settle_by_filtering(stw.system, res.r, res.r_final, real)
+    assert settle_by_filtering(stw.system, res.r, res.r_ss, optseek.Band.fraction(0.025)) <= res.ks
+    assert res.seeks[0].ks == settle_by_filtering(stw.system, res.r, res.r_ss, real)
     assert res.to_dict()["band"]["below"] == pytest.approx(0.05)
 
 
@@ -132,5 +132,5 @@ def test_a_negative_step_mirrors_the_positive_one(stw):
     up = min_settle_time(stw.system, r_max=2.0, sensitivity_gains=None)
     down = min_settle_time(stw.system, band=optseek.Band(-1.0, 0.05, 0.05), r_max=2.0, sensitivity_gains=None)
     assert (down.ks, down.status) == (up.ks, "optimal")
-    assert down.r_final == pytest.approx(-1.0)
-    assert settle_by_filtering(stw.system, down.r, down.r_final, optseek.Band(-1.0, 0.05, 0.05)) == down.ks
+    assert down.r_ss == pytest.approx(-1.0)
+    assert settle_by_filtering(stw.system, down.r, down.r_ss, optseek.Band(-1.0, 0.05, 0.05)) == down.ks

@@ -4,12 +4,16 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass
-from typing import ClassVar, Literal
+from typing import TYPE_CHECKING, ClassVar, Literal
 
 import numpy as np
+import scipy.sparse as sp
 
-from ...settle import Band
 from ..formulation import SparseProgram
+from ..params import ProbeParams
+
+if TYPE_CHECKING:
+    from . import Capabilities
 
 __all__ = ["DEFAULT_TIME_LIMIT", "Backend", "ProbeAnswer", "Verdict"]
 
@@ -36,15 +40,22 @@ class ProbeAnswer:
 
 
 class Backend(abc.ABC):
-    """A solver compiled for one program; probes change bounds only."""
+    """A solver compiled for one program; probes change bounds only.
 
+    What a backend can do is declared in the registry
+    (:data:`~optseek.programs.backends.BACKENDS`), not here, so that it can
+    be read without importing the solver; :attr:`capabilities` looks it up.
+    """
+
+    #: The backend's registry name.
     name: ClassVar[str]
-    #: Whether an ``infeasible`` verdict of this backend may be trusted at all.
-    decides_infeasibility: ClassVar[bool]
-    #: Objectives this backend solves.
-    objectives: ClassVar[frozenset[str]]
-    #: Longest horizon the backend takes (``None``: any).
-    max_horizon: ClassVar[int | None] = None
+
+    @property
+    def capabilities(self) -> Capabilities:
+        """This backend's :class:`~optseek.programs.backends.Capabilities`."""
+        from . import BACKENDS  # the registry imports this module, so look it up at call time
+
+        return BACKENDS[self.name].can
 
     def __init__(self, program: SparseProgram, *, time_limit: float = DEFAULT_TIME_LIMIT) -> None:
         self.program = program
@@ -52,5 +63,13 @@ class Backend(abc.ABC):
         self.time_limit = float(time_limit)
 
     @abc.abstractmethod
-    def solve(self, ks: int, band: Band, r_max: float | None, slew_max: float | None) -> ProbeAnswer:
+    def solve(self, params: ProbeParams) -> ProbeAnswer:
         """Answer one probe."""
+
+    @staticmethod
+    def empty_polyhedron(A: sp.csc_matrix, b: np.ndarray, *, time_limit: float) -> np.ndarray | None:
+        """Multipliers ``z >= 0`` with ``A' z = 0`` and ``b' z < 0`` (``{r : A r <= b}`` is empty), or ``None``.
+
+        Offered by backends whose capabilities declare ``polyhedra``.
+        """
+        raise NotImplementedError("this backend does not declare polyhedra")

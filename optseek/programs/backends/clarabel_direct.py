@@ -14,8 +14,8 @@ import clarabel
 import numpy as np
 import scipy.sparse as sp
 
-from ...settle import Band
 from ..formulation import row_kinds
+from ..params import ProbeParams
 from .base import Backend, ProbeAnswer
 
 __all__ = ["ClarabelBackend"]
@@ -29,14 +29,28 @@ class ClarabelBackend(Backend):
     """Clarabel interior point on the sparse formulation."""
 
     name: ClassVar[str] = "clarabel"
-    decides_infeasibility: ClassVar[bool] = True
-    objectives: ClassVar[frozenset[str]] = frozenset({"feasibility", "energy", "peak", "slew"})
 
-    def solve(self, ks: int, band: Band, r_max: float | None, slew_max: float | None) -> ProbeAnswer:
+    @staticmethod
+    def empty_polyhedron(A: sp.csc_matrix, b: np.ndarray, *, time_limit: float) -> np.ndarray | None:
+        """Multipliers ``z >= 0`` proving ``{r : A r <= b}`` empty, or ``None`` (not proved so).
+
+        Used by the window relaxation (:mod:`optseek.programs.window`); the
+        caller checks the multipliers itself.
+        """
+        n = A.shape[1]
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        settings.time_limit = time_limit
+        sol = clarabel.DefaultSolver(
+            sp.csc_matrix((n, n)), np.zeros(n), A, b, [clarabel.NonnegativeConeT(b.size)], settings
+        ).solve()
+        return np.asarray(sol.z) if str(sol.status) in _INFEAS else None
+
+    def solve(self, params: ProbeParams) -> ProbeAnswer:
         """Build the conic form for this probe and solve it."""
         prog = self.program
         A = prog.matrix.tocsr()
-        lo, hi, clo, chi = prog.bounds(ks, band, r_max, slew_max)
+        lo, hi, clo, chi = prog.bounds(params)
         n = A.shape[1]
         rows = sp.vstack([A, sp.identity(n, format="csr")]).tocsr()
         lo_all, hi_all = np.concatenate([lo, clo]), np.concatenate([hi, chi])

@@ -14,8 +14,9 @@ from typing import ClassVar
 import cvxpy as cp
 import numpy as np
 
-from ...settle import Band
 from ..formulation import row_kinds
+from ..params import ProbeParams
+from ..rows import slew_matrix
 from .base import Backend, ProbeAnswer
 
 __all__ = ["CvxpyClarabel", "CvxpyClarabelMatrix", "CvxpyOSQP"]
@@ -24,15 +25,18 @@ __all__ = ["CvxpyClarabel", "CvxpyClarabelMatrix", "CvxpyOSQP"]
 class _Cvxpy(Backend):
     solver: ClassVar[str]
 
-    def solve(self, ks: int, band: Band, r_max: float | None, slew_max: float | None) -> ProbeAnswer:
+    def solve(self, params: ProbeParams) -> ProbeAnswer:
         """Build the cvxpy problem from scratch and solve it."""
         spec = self.program.spec
         M, r_ss = spec.horizon, spec.r_ss
+        ks, band, r_max, slew_max = params.ks, params.band, params.r_max, params.slew_max
         r = cp.Variable(M)
+        # the increments r(k) - r(k-1), k = 0..M, with r(-1) = 0 and r(M) = r_ss
+        dr = slew_matrix(M).toarray() @ r + np.eye(M + 1)[M] * r_ss
         cons = []
         mid = band.target + (band.above - band.below) / 2
         half = (band.above + band.below) / 2
-        for p, x_ss in zip(spec.plants, self.program.x_ss, strict=True):
+        for p, x_ss in zip(spec.plants, spec.x_ss, strict=True):
             ss = p.realization
             x = cp.Variable((M + 1, ss.order))
             cons.append(x[0] == 0)
@@ -44,12 +48,12 @@ class _Cvxpy(Backend):
         if r_max is not None:
             cons.append(cp.abs(r) <= r_max)
         if slew_max is not None:
-            cons.append(cp.abs(cp.diff(cp.hstack([0.0, r, r_ss]))) <= slew_max)
+            cons.append(cp.abs(dr) <= slew_max)
         objective = {
             "feasibility": cp.Minimize(0),
             "energy": cp.Minimize(cp.sum_squares(r - r_ss)),
             "peak": cp.Minimize(cp.maximum(cp.max(cp.abs(r)), abs(r_ss))),
-            "slew": cp.Minimize(cp.sum_squares(cp.diff(cp.hstack([0.0, r, r_ss])))),
+            "slew": cp.Minimize(cp.sum_squares(dr)),
         }[spec.objective]
         problem = cp.Problem(objective, cons)
         try:
@@ -59,7 +63,7 @@ class _Cvxpy(Backend):
         st = problem.status
         if st in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) and r.value is not None:
             return ProbeAnswer("feasible", st, r=np.asarray(r.value).copy(), objective=float(problem.value))
-        if st in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE) and self.decides_infeasibility:
+        if st in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE) and self.capabilities.decides_infeasibility:
             return ProbeAnswer("infeasible", st)
         return ProbeAnswer("unknown", st)
 
@@ -69,8 +73,6 @@ class CvxpyClarabel(_Cvxpy):
 
     name: ClassVar[str] = "cvxpy-clarabel"
     solver: ClassVar[str] = "CLARABEL"
-    decides_infeasibility: ClassVar[bool] = True
-    objectives: ClassVar[frozenset[str]] = frozenset({"feasibility", "energy", "peak", "slew"})
 
 
 class CvxpyOSQP(_Cvxpy):
@@ -78,8 +80,6 @@ class CvxpyOSQP(_Cvxpy):
 
     name: ClassVar[str] = "cvxpy-osqp"
     solver: ClassVar[str] = "OSQP"
-    decides_infeasibility: ClassVar[bool] = False
-    objectives: ClassVar[frozenset[str]] = frozenset({"feasibility", "energy", "peak", "slew"})
 
 
 class CvxpyClarabelMatrix(Backend):
@@ -90,14 +90,12 @@ class CvxpyClarabelMatrix(Backend):
     """
 
     name: ClassVar[str] = "cvxpy-clarabel-matrix"
-    decides_infeasibility: ClassVar[bool] = True
-    objectives: ClassVar[frozenset[str]] = frozenset({"feasibility", "energy", "peak", "slew"})
 
-    def solve(self, ks: int, band: Band, r_max: float | None, slew_max: float | None) -> ProbeAnswer:
+    def solve(self, params: ProbeParams) -> ProbeAnswer:
         """Build ``lo <= A z <= hi`` in cvxpy and solve it with Clarabel."""
         prog = self.program
         A = prog.matrix.tocsr()
-        lo, hi, clo, chi = prog.bounds(ks, band, r_max, slew_max)
+        lo, hi, clo, chi = prog.bounds(params)
         z = cp.Variable(A.shape[1])
         eq, up, dn = row_kinds(lo, hi)
         cons = [A[eq] @ z == lo[eq], A[up] @ z <= hi[up], A[dn] @ z >= lo[dn]]

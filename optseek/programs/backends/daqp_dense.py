@@ -5,7 +5,7 @@ rest rows ``E_i r = x_ss,i`` and slew rows ``D r``.  It is tiny and dense,
 which an active-set method solves in microseconds; its matrices are built
 once per program.  DAQP has no clock; its own iteration limit bounds each
 solve.  Its conditioning degrades like ``|z_nmp|^M``, so it is used only up
-to :data:`DENSE_MAX_HORIZON` and every answer is verified.
+to :data:`~optseek.programs.backends.DENSE_MAX_HORIZON` and every answer is verified.
 
 An infeasible probe is answered with multipliers from a phase-1 QP (the
 least band violation, with a tiny proximal term on ``r``); its optimality
@@ -19,14 +19,13 @@ from typing import ClassVar
 import daqp
 import numpy as np
 
-from ...settle import Band
 from ..formulation import BAND_SHRINK, SparseProgram
+from ..params import ProbeParams
+from ..rows import slew_limits
 from .base import Backend, ProbeAnswer
 
-__all__ = ["DENSE_MAX_HORIZON", "DaqpBackend"]
+__all__ = ["DaqpBackend"]
 
-#: Longest horizon for which the condensed form is used.
-DENSE_MAX_HORIZON = 200
 #: Proximal weight of the phase-1 QP (it bounds the certificate's residual).
 PHASE1_PROX = 1e-9
 #: DAQP's primal feasibility tolerance, well inside the band shrink and BOUND_RTOL.
@@ -39,9 +38,6 @@ class DaqpBackend(Backend):
     """Condensed QP ``min ||r - r_ss||^2`` (feasibility and energy) by DAQP."""
 
     name: ClassVar[str] = "daqp"
-    decides_infeasibility: ClassVar[bool] = True
-    objectives: ClassVar[frozenset[str]] = frozenset({"feasibility", "energy"})
-    max_horizon: ClassVar[int | None] = DENSE_MAX_HORIZON
 
     def __init__(self, program: SparseProgram, **kw: float) -> None:
         super().__init__(program, **kw)
@@ -51,8 +47,9 @@ class DaqpBackend(Backend):
         self.H = 2.0 * np.eye(self.M)
         self.f = -2.0 * spec.r_ss * np.ones(self.M)
 
-    def _rows(self, ks: int, band: Band, r_max: float | None, slew_max: float | None, shrink: float):
+    def _rows(self, params: ProbeParams, shrink: float):
         M, s = self.M, self.program.spec
+        ks, band, r_max, slew_max = params.ks, params.band, params.r_max, params.slew_max
         eps = shrink * (band.below + band.above)
         blocks, up, lo, sense = [], [], [], []
         for S in self.S:
@@ -66,10 +63,7 @@ class DaqpBackend(Backend):
             lo.append(x)
             sense.append(np.full(x.size, _EQ, dtype=np.int32))
         if slew_max is not None:
-            u = np.full(M + 1, slew_max)
-            lw = -u.copy()
-            u[M] -= s.r_ss
-            lw[M] -= s.r_ss
+            lw, u = slew_limits(M, slew_max, s.r_ss)
             blocks.append(self.D)
             up.append(u)
             lo.append(lw)
@@ -81,20 +75,20 @@ class DaqpBackend(Backend):
         sn = np.concatenate([np.zeros(M, dtype=np.int32), *sense])
         return A, bu, bl, sn
 
-    def solve(self, ks: int, band: Band, r_max: float | None, slew_max: float | None) -> ProbeAnswer:
+    def solve(self, params: ProbeParams) -> ProbeAnswer:
         """One DAQP solve; on infeasibility, a phase-1 solve for the certificate."""
-        A, bu, bl, sn = self._rows(ks, band, r_max, slew_max, BAND_SHRINK)
+        A, bu, bl, sn = self._rows(params, BAND_SHRINK)
         x, fval, flag, _ = daqp.solve(self.H, self.f, A, bu, bl, sn, primal_tol=PRIMAL_TOL)
         if flag in (1, 2):  # optimal / soft-optimal
             return ProbeAnswer("feasible", f"daqp exitflag {flag}", r=np.asarray(x).copy(), objective=float(fval))
         if flag == -1:
-            mult = self._window_certificate(ks, band, r_max) if r_max is not None and slew_max is None else None
+            mult = self._window_certificate(params) if params.r_max is not None and params.slew_max is None else None
             if mult is None:
-                mult = self._phase1(ks, band, r_max, slew_max)
+                mult = self._phase1(params)
             return ProbeAnswer("infeasible", "daqp exitflag -1 (infeasible)", multipliers=mult)
         return ProbeAnswer("unknown", f"daqp exitflag {flag}")
 
-    def _window_certificate(self, ks: int, band: Band, r_max: float) -> tuple | None:
+    def _window_certificate(self, params: ProbeParams) -> tuple | None:
         """Phase 1 on the first ``W`` band rows only, with ``|r| <= r_max`` kept.
 
         Dropping constraints relaxes the program, so multipliers proving the
@@ -103,6 +97,8 @@ class DaqpBackend(Backend):
         a few dozen variables.  ``W`` doubles until the window is infeasible.
         """
         M, P = self.M, len(self.S)
+        ks, (lo_b, hi_b), r_max = params.ks, params.band_limits, params.r_max
+        assert r_max is not None  # only called with a box on r
         W = 8
         while ks + W <= M:
             n = ks + W
@@ -111,8 +107,8 @@ class DaqpBackend(Backend):
             A1 = np.hstack([A, -np.eye(m)])
             H1 = np.diag(np.concatenate([np.full(n, PHASE1_PROX), np.ones(m)]))
             f1 = np.concatenate([-PHASE1_PROX * self.program.spec.r_ss * np.ones(n), np.zeros(m)])
-            bu1 = np.concatenate([np.full(n, r_max), np.full(m, _INF), np.full(m, band.target + band.above)])
-            bl1 = np.concatenate([np.full(n, -r_max), np.full(m, -_INF), np.full(m, band.target - band.below)])
+            bu1 = np.concatenate([np.full(n, r_max), np.full(m, _INF), np.full(m, hi_b)])
+            bl1 = np.concatenate([np.full(n, -r_max), np.full(m, -_INF), np.full(m, lo_b)])
             _, _, flag, info = daqp.solve(
                 H1, f1, A1, bu1, bl1, np.zeros(n + 2 * m, dtype=np.int32), primal_tol=PRIMAL_TOL
             )
@@ -127,14 +123,14 @@ class DaqpBackend(Backend):
             W *= 2
         return None
 
-    def _phase1(self, ks: int, band: Band, r_max: float | None, slew_max: float | None) -> tuple | None:
+    def _phase1(self, params: ProbeParams) -> tuple | None:
         """Multipliers of ``min 0.5||v||^2 + 0.5 eps ||r||^2`` s.t. every general row holds up to ``v``.
 
         With all rows relaxed (the box on ``r`` kept) the phase-1 problem is always feasible, and at its
         optimum the row multipliers equal the violations ``v``: a Farkas certificate up to ``eps``.
         """
-        M, P = self.M, len(self.S)
-        A, bu, bl, sn = self._rows(ks, band, r_max, slew_max, 0.0)
+        M, P, ks = self.M, len(self.S), params.ks
+        A, bu, bl, sn = self._rows(params, 0.0)
         m = A.shape[0]
         A1 = np.hstack([A, -np.eye(m)])
         H1 = np.diag(np.concatenate([np.full(M, PHASE1_PROX), np.ones(m)]))
@@ -155,5 +151,5 @@ class DaqpBackend(Backend):
         for x in self.xs:
             lams.append(lam[i : i + x.size])
             i += x.size
-        v = lam[i : i + M + 1] if slew_max is not None else None
+        v = lam[i : i + M + 1] if params.slew_max is not None else None
         return mus, v, lams

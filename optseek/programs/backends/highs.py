@@ -14,8 +14,8 @@ from typing import ClassVar
 import highspy
 import numpy as np
 
-from ...settle import Band
 from ..formulation import SparseProgram
+from ..params import ProbeParams
 from .base import Backend, ProbeAnswer
 
 __all__ = ["HighsBackend"]
@@ -49,14 +49,12 @@ class HighsBackend(Backend):
     """HiGHS dual simplex (LP) and active-set QP, compiled once, warm-started."""
 
     name: ClassVar[str] = "highs"
-    decides_infeasibility: ClassVar[bool] = True
-    objectives: ClassVar[frozenset[str]] = frozenset({"feasibility", "energy", "peak", "slew"})
 
     def __init__(self, program: SparseProgram, **kw: float) -> None:
         super().__init__(program, **kw)
         A = program.matrix
         P, q = program.objective()
-        lo, hi, clo, chi = program.bounds(program.spec.horizon, program.spec.band, None, None)
+        lo, hi, clo, chi = program.bounds(program.spec.probe(program.spec.horizon))
         lp = highspy.HighsLp()
         lp.num_col_, lp.num_row_ = A.shape[1], A.shape[0]
         lp.col_cost_ = q
@@ -79,9 +77,9 @@ class HighsBackend(Backend):
         self._rows = np.arange(A.shape[0], dtype=np.int32)
         self._cols = np.arange(A.shape[1], dtype=np.int32)
 
-    def solve(self, ks: int, band: Band, r_max: float | None, slew_max: float | None) -> ProbeAnswer:
+    def solve(self, params: ProbeParams) -> ProbeAnswer:
         """One warm-started re-solve after a bound update."""
-        lo, hi, clo, chi = self.program.bounds(ks, band, r_max, slew_max)
+        lo, hi, clo, chi = self.program.bounds(params)
         h = self.h
         h.changeRowsBounds(self._rows.size, self._rows, self._inf_of(lo), self._inf_of(hi))  # type: ignore[attr-defined]
         h.changeColsBounds(self._cols.size, self._cols, self._inf_of(clo), self._inf_of(chi))

@@ -1,0 +1,95 @@
+"""Which backend answers which probe: the choices, made from declared capabilities alone.
+
+This module imports no solver.  It reads what each backend declares in the
+registry (:data:`~optseek.programs.backends.BACKENDS`) and which packages are
+installed, and decides: the default solver for a horizon, whether the
+chosen solvers can take a program at all, the order in which they are
+asked, which may minimize an objective, and when the cheaper routes (a
+short horizon, a window relaxation) are tried first.
+"""
+
+from __future__ import annotations
+
+from ..errors import SolverNotFound
+from .backends import BACKENDS, available_solvers, info
+from .params import ProbeParams
+from .spec import ProgramSpec, min_horizon
+
+__all__ = [
+    "SHORT_HORIZON",
+    "check_solvers",
+    "default_solver",
+    "optimizers",
+    "polyhedron_solver",
+    "probe_order",
+    "use_short_horizon",
+    "use_window",
+]
+
+#: Feasibility is tried on this horizon first (its inputs, held at r_ss, fit any longer one).
+SHORT_HORIZON = 100
+#: Solvers tried, in this order, to minimize an objective at the minimum k_s (after the search's own).
+OPTIMIZERS = ("highs", "clarabel")
+
+
+def default_solver(horizon: int) -> str:
+    """The fastest installed backend for ``horizon``.
+
+    DAQP on the condensed form for short horizons, warm-started HiGHS on the
+    sparse form otherwise, Clarabel when neither is installed.
+    """
+    have = available_solvers()
+    for name in ("daqp", "highs"):
+        if name in have:
+            cap = BACKENDS[name].can.max_horizon
+            if cap is None or horizon <= cap:
+                return name
+    return "clarabel"
+
+
+def check_solvers(spec: ProgramSpec, solver: str, fallback: str | None) -> None:
+    """Fail before any work if a solver is unknown, missing, or cannot take this program.
+
+    Raises
+    ------
+    SolverNotFound
+        With the fix: another solver or a shorter horizon.
+    """
+    for name in [solver] + ([fallback] if fallback else []):
+        can = info(name).can
+        if can.max_horizon is not None and spec.horizon > can.max_horizon:
+            raise SolverNotFound(
+                f"solver {name!r} takes horizons up to {can.max_horizon}, not M = {spec.horizon}; "
+                f"use --solver highs or clarabel (solver=), or --horizon {can.max_horizon} or less"
+            )
+
+
+def probe_order(solver: str, fallback: str | None) -> list[str]:
+    """The backends asked about a probe, in order (the fallback once, after the primary)."""
+    return [solver] + ([fallback] if fallback and fallback != solver else [])
+
+
+def optimizers(objective: str, horizon: int, solver: str, fallback: str | None) -> list[str]:
+    """Installed backends that can minimize ``objective`` at ``horizon``, the search's own first."""
+    have = set(available_solvers())
+    names = dict.fromkeys(n for n in (solver, fallback, *OPTIMIZERS) if n and n in have)
+    return [n for n in names if BACKENDS[n].can.takes(objective, horizon)]
+
+
+def polyhedron_solver() -> str | None:
+    """The first installed backend that can prove a polyhedron empty (for window relaxations), or ``None``."""
+    return next((n for n in available_solvers() if BACKENDS[n].can.polyhedra), None)
+
+
+def use_short_horizon(spec: ProgramSpec, params: ProbeParams) -> bool:
+    """Try feasibility on :data:`SHORT_HORIZON` first?  Only when it is shorter and rest fits in it."""
+    return spec.horizon > SHORT_HORIZON > params.ks and min_horizon(spec.plants) <= SHORT_HORIZON
+
+
+def use_window(spec: ProgramSpec, params: ProbeParams) -> bool:
+    """Try a window relaxation before the full solver?  On large programs with a box on ``r``.
+
+    Without ``r_max`` almost every window is feasible; on a small single-plant
+    program the full solver is as fast as the relaxation.
+    """
+    return params.r_max is not None and (spec.horizon > SHORT_HORIZON or len(spec.plants) > 1)

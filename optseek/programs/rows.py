@@ -1,0 +1,32 @@
+"""The slew rows of the settle programs, written once for every backend and check.
+
+The input is ``r(0 .. M-1)`` with ``r(-1) = 0`` (rest before the seek) and
+``r(M) = r_ss`` (held forever after), so there are ``M + 1`` increments
+``dr(k) = r(k) - r(k-1)``, ``k = 0 .. M``.  As rows on ``r`` they are
+``dr = D r + e`` with the offset ``e = r_ss`` in the last row only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+__all__ = ["increments", "slew_limits", "slew_matrix"]
+
+
+def slew_matrix(M: int) -> sp.csc_matrix:
+    """``D`` (``(M + 1) x M``, sparse): row ``k`` is ``r(k) - r(k-1)`` with ``r(-1) = 0``; the last is ``-r(M-1)``."""
+    return (sp.eye(M + 1, M, format="csc") - sp.eye(M + 1, M, k=-1, format="csc")).tocsc()
+
+
+def slew_limits(M: int, slew_max: float, r_ss: float) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds on ``D r`` that keep every increment, the final one to ``r_ss`` included, within ``slew_max``."""
+    lo, hi = np.full(M + 1, -slew_max), np.full(M + 1, slew_max)
+    lo[M] -= r_ss  # dr(M) = r_ss - r(M-1) = (D r)_M + r_ss
+    hi[M] -= r_ss
+    return lo, hi
+
+
+def increments(r: np.ndarray, r_ss: float) -> np.ndarray:
+    """``dr(0 .. M)`` of an input ``r(0 .. M-1)`` that starts from rest and ends at ``r_ss``."""
+    return np.diff(np.concatenate([[0.0], np.asarray(r, dtype=float), [r_ss]]))
