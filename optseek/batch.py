@@ -234,9 +234,8 @@ def _window_inputs(
             gain = _generator_gain(gens[0])
         r_ss, rho = np.empty(len(todo)), np.empty(len(todo))
         for c, g in enumerate(gens):
-            x_ss = np.linalg.solve(np.eye(g.A.shape[0]) - g.A, g.B * g.u) if g.A.size else np.zeros(0)
-            r_ss[c] = float(g.C[0] @ x_ss + g.D[0] * g.u + g.offset[0])
-            rho[c] = float(np.linalg.norm(g.x - x_ss)) * gain * (1 + TAIL_RTOL)
+            r_ss[c] = float(g.final[0])
+            rho[c] = float(np.linalg.norm(g.x - g.x_ss)) * gain * (1 + TAIL_RTOL)
         done = rho <= r_tol
         if np.any(done):
             idx = np.nonzero(done)[0]

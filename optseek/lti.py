@@ -21,6 +21,7 @@ __all__ = [
     "StateSpace",
     "balance",
     "filter_tf",
+    "fixed_point",
     "input_to_state_map",
     "poly_from_roots",
     "poly_trim",
@@ -147,10 +148,15 @@ def filter_tf(num: np.ndarray, den: np.ndarray, u: np.ndarray, *, initial_input:
     return y
 
 
+def fixed_point(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The rest state ``x = A x + b``, i.e. ``(I - A)^-1 b`` by a solve (``A`` without a pole at 1)."""
+    n = A.shape[0]
+    return np.linalg.solve(np.eye(n) - A, b) if n else np.zeros(0)
+
+
 def steady_state(ss: StateSpace, u: float) -> np.ndarray:
     """State of a stable system held at the constant input ``u``."""
-    n = ss.order
-    return np.linalg.solve(np.eye(n) - ss.A, ss.B[:, 0] * u)
+    return fixed_point(ss.A, ss.B[:, 0] * u)
 
 
 def input_to_state_map(ss: StateSpace, ell: int) -> np.ndarray:

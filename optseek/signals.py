@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .lti import StateSpace
+from .lti import StateSpace, fixed_point
 
 __all__ = ["LoopInput", "TailGenerator", "constant_generator", "stack_generators"]
 
@@ -37,6 +37,16 @@ class TailGenerator:
     def stable(self) -> bool:
         """True when the generator's own modes decay."""
         return bool(self.A.size == 0 or np.all(np.abs(np.linalg.eigvals(self.A)) < 1.0))
+
+    @property
+    def x_ss(self) -> np.ndarray:
+        """The generator's rest state ``(I - A)^-1 B u`` (meaningful when :attr:`stable`)."""
+        return fixed_point(self.A, self.B * self.u)
+
+    @property
+    def final(self) -> np.ndarray:
+        """The loop inputs ``[r; u_ff]`` it settles to (meaningful when :attr:`stable`)."""
+        return self.C @ self.x_ss + self.D * self.u + self.offset
 
 
 @dataclass(frozen=True, eq=False)

@@ -19,7 +19,7 @@ from .checks import is_int
 from .errors import InverseError, LimitError, SettleNotCertifiedError, TrajectoryError, VerificationError
 from .inverses.base import Inverse
 from .loops import Loop, LoopRealization, closed_loop_realization
-from .lti import filter_tf, realize, simulate_ss, steady_state
+from .lti import filter_tf, fixed_point, realize, simulate_ss, steady_state
 from .settle import Band, TailCertificate, certify_tail, first_change, settle_sample
 from .signals import LoopInput, TailGenerator
 from .systems import System, as_system
@@ -197,7 +197,7 @@ def _certify(m: LoopRealization, g: TailGenerator, x_loop: np.ndarray, band: Ban
     b = np.concatenate([g.B * g.u, m.B @ u_in])
     C = np.concatenate([m.D @ g.C, m.C])
     X = np.concatenate([g.x, x_loop])
-    X_ss = np.linalg.solve(np.eye(ng + nl) - A, b)
+    X_ss = fixed_point(A, b)
     y_ss = float(C @ X_ss + m.D @ u_in)
     return certify_tail(A, C[None, :], X, X_ss, y_ss, band, start)
 
@@ -343,15 +343,7 @@ def simulate(
             f"{inverse.label}: the output counts as settled at k = {k_settle}, before the loop inputs change at "
             f"k = {k_first}"
         )
-    r_ss = (
-        float(
-            a.tail.C[0] @ np.linalg.solve(np.eye(a.tail.A.shape[0]) - a.tail.A, a.tail.B * a.tail.u)
-            + a.tail.D[0] * a.tail.u
-            + a.tail.offset[0]
-        )
-        if a.tail.stable
-        else float("nan")
-    )
+    r_ss = float(a.tail.final[0]) if a.tail.stable else float("nan")
     yd_k = np.where(k >= 0, yd.padded(int(k[-1]) + 1)[np.clip(k, 0, None)], 0.0)
     return SeekResult(
         method=inverse.label,
