@@ -73,7 +73,8 @@ def _cmd_inverse(args: argparse.Namespace) -> int:
     extra: dict[str, Any] = {}
     inv: Inverse
     if args.method == "hinf":
-        from .inverses.hinf import hinf_design, hinf_search
+        from .hinf_search import hinf_search
+        from .inverses.hinf import hinf_design
 
         if kw["delta"] is None:
             found = hinf_search(inverted, fam, order=kw["order"], normalize_dc=kw["normalize_dc"], band=pb.band)

@@ -259,7 +259,8 @@ def reproduce(
 def _hinf(pb: Problem) -> tuple[TableRow, dict[str, Any], Sweep]:
     """Method 10: the settle-aware H-infinity design (DC as designed and normalized), its norms and the
     classical synthesis with the same weights (compared with a long-FIR convex design)."""
-    from .inverses.hinf import classical_hinf, hinf_design, hinf_search
+    from .hinf_search import hinf_search
+    from .inverses.hinf import classical_hinf, hinf_design
 
     H, fam = pb.system, pb.trajectories()
     info: dict[str, Any] = {}

@@ -179,7 +179,7 @@ def settle_tradeoff(
                 continue
             points.append(TradeoffPoint(method.label, b.ks, b.peak_r, b.r_dev_l2))
         # Method 10, the settle-aware H-infinity design, with its DC gain as designed and normalized.
-        from .inverses.hinf import hinf_search
+        from .hinf_search import hinf_search
 
         for normalize in (False, True):
             try:

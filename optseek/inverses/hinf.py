@@ -37,11 +37,9 @@ __all__ = [
     "MAX_HINF_DELTA",
     "MAX_HINF_ORDER",
     "HinfDesign",
-    "HinfSearch",
     "classical_hinf",
     "hinf",
     "hinf_design",
-    "hinf_search",
 ]
 
 #: The dense check may exceed the grid optimum by at most this fraction before refinement stops.
@@ -392,7 +390,21 @@ def hinf(
     ).inverse
 
 
-# The classical reference and the weight search live in their own modules; imported here so
-# that ``from optseek.inverses.hinf import classical_hinf, hinf_search`` keeps working.
+# The classical reference lives in its own module; imported here so that
+# ``from optseek.inverses.hinf import classical_hinf`` keeps working.
 from .hinf_classical import classical_hinf  # noqa: E402
-from .hinf_search import HinfSearch, hinf_search  # noqa: E402
+
+
+def __getattr__(name: str) -> Any:
+    """``hinf_search``/``HinfSearch`` moved to :mod:`optseek.hinf_search` (a search, not a filter design)."""
+    if name in ("hinf_search", "HinfSearch"):
+        import importlib
+        import warnings
+
+        moved = importlib.import_module("optseek.hinf_search")
+
+        warnings.warn(
+            f"optseek.inverses.hinf.{name} moved to optseek.hinf_search.{name}", DeprecationWarning, stacklevel=2
+        )
+        return getattr(moved, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

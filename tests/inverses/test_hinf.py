@@ -7,7 +7,8 @@ import pytest
 
 import optseek
 from optseek.errors import InverseError
-from optseek.inverses.hinf import GRID_RTOL, classical_hinf, hinf_design, hinf_search
+from optseek.hinf_search import hinf_search
+from optseek.inverses.hinf import GRID_RTOL, classical_hinf, hinf_design
 
 
 @pytest.fixture(scope="module")

@@ -1,12 +1,17 @@
-"""Settle-aware choice of the H-infinity weights (Method 10): the design with the lowest ``k_s``."""
+"""Settle-aware choice of the H-infinity weights (Method 10): the design with the lowest ``k_s``.
+
+A search over designs and a sweep over trajectories, so it lives above
+:mod:`optseek.inverses` (which only designs filters) beside :mod:`optseek.study`.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import InverseError
-from .hinf import HinfDesign, hinf_design
+from .errors import InverseError, OptseekError
+from .inverses.hinf import HinfDesign, hinf_design
+from .study import Sweep, sweep
 
 __all__ = ["HinfSearch", "hinf_search"]
 
@@ -20,7 +25,7 @@ class HinfSearch:
     d: int | None
     peak_r: float
     tried: tuple[dict[str, Any], ...]
-    sweep: Any = None  # the chosen design's Sweep over the trajectories
+    sweep: Sweep  # the chosen design's Sweep over the trajectories
 
 
 def hinf_search(
@@ -40,9 +45,6 @@ def hinf_search(
     Designs whose output never settles (a DC gain far from one, left as designed) are kept in
     ``tried`` with ``ks = None``.
     """
-    from ..errors import OptseekError
-    from ..study import sweep
-
     best, tried = None, []
     for delta in deltas:
         for m in weight_orders:
