@@ -34,8 +34,8 @@ import numpy as np
 
 from .errors import InverseError, OptseekError, TrajectoryError
 from .inverses.base import FilterInverse, Inverse, SequenceInput
-from .jsonio import finite_or_none
 from .lti import filter_tf
+from .results import Result
 from .settle import BAND_ATOL, CHANGE_ATOL, Band, _contractive_power
 from .simulation import FIRST_MARGIN, MAX_WINDOW, ROUTE_RTOL, simulate
 from .systems import System, as_system
@@ -94,7 +94,7 @@ def modal_form(system: System) -> Modal | None:
 
 
 @dataclass(frozen=True, eq=False)
-class BatchResult:
+class BatchResult(Result):
     """Settle times of every (plant, inverse, trajectory) case.
 
     Attributes
@@ -107,8 +107,8 @@ class BatchResult:
         Cases measured by :func:`optseek.simulate` instead of the fast route.
     reasons : dict
         ``(i, j, k) -> message`` for every case without a settle time.
-    methods : tuple of str
-        The inverses' labels.
+    methods, labels : tuple of str
+        The inverses' method names (``"zero_order"``) and labels.
     d : tuple
         The trajectories' ``d`` (or their index when they have none).
     dt : float
@@ -119,9 +119,13 @@ class BatchResult:
     fallback: np.ndarray
     reasons: dict[tuple[int, int, int], str]
     methods: tuple[str, ...]
+    labels: tuple[str, ...]
     d: tuple[Any, ...]
     dt: float
     seconds: float = 0.0
+
+    #: the per-case messages are written as "failed" ("i,j,k" -> message)
+    _exclude = frozenset({"reasons"})
 
     @property
     def cases(self) -> int:
@@ -133,21 +137,14 @@ class BatchResult:
         """Settle times in seconds (``nan`` where there is none)."""
         return np.where(self.ks >= 0, self.ks * self.dt, np.nan)
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form (``ks`` as nested lists, ``null`` where a case has no settle time)."""
+    def _derived(self) -> dict[str, Any]:
         return {
-            "methods": list(self.methods),
-            "d": list(self.d),
-            "dt": self.dt,
-            "ks": np.where(self.ks >= 0, self.ks, -1).tolist(),
-            "peak_r": [[[finite_or_none(float(v)) for v in row] for row in blk] for blk in self.peak_r],
             "fallback_cases": int(self.fallback.sum()),
             "failed": {f"{i},{j},{k}": msg for (i, j, k), msg in self.reasons.items()},
-            "seconds": self.seconds,
         }
 
     def to_pandas(self) -> Any:
-        """One row per case: ``plant``, ``method``, ``d``, ``ks``, ``ts_ms``, ``peak_r``, ``fallback``."""
+        """One row per case: ``plant``, ``method``, ``label``, ``d``, ``ks``, ``ts_ms``, ``peak_r``, ``fallback``."""
         import pandas as pd
 
         ii, jj, kk = np.indices(self.ks.shape)
@@ -156,6 +153,7 @@ class BatchResult:
             {
                 "plant": ii.ravel(),
                 "method": np.array(self.methods, dtype=object)[jj.ravel()],
+                "label": np.array(self.labels, dtype=object)[jj.ravel()],
                 "d": np.array(self.d, dtype=object)[kk.ravel()],
                 "ks": np.where(ks >= 0, ks, -1),
                 "ts_ms": np.where(ks >= 0, 1e3 * ks * self.dt, np.nan),
@@ -170,7 +168,7 @@ class BatchResult:
 
         if ax is None:
             _, ax = plt.subplots()
-        for j, m in enumerate(self.methods):
+        for j, m in enumerate(self.labels):
             ax.plot(self.d, 1e3 * self.ts[plant, j], marker=".", label=m, **kwargs)
         ax.set_xlabel("d")
         ax.set_ylabel("t_s [ms]")
@@ -474,5 +472,13 @@ def evaluate(
                     reasons[(i, j, k)] = str(e)
     d = tuple(t.d if t.d is not None else k for k, t in enumerate(trajectories))
     return BatchResult(
-        ks, peak, fb, reasons, tuple(i.label for i in inverses), d, Hs[0].dt if Hs else 0.0, time.perf_counter() - t0
+        ks,
+        peak,
+        fb,
+        reasons,
+        tuple(i.name for i in inverses),
+        tuple(i.label for i in inverses),
+        d,
+        Hs[0].dt if Hs else 0.0,
+        time.perf_counter() - t0,
     )

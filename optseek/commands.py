@@ -102,7 +102,7 @@ def _cmd_inverse(args: argparse.Namespace) -> int:
         return 0
     b = out["best"]
     kp = "inf" if s.kp is None else s.kp
-    print(f"{s.method} on {pb.name} ({args.architecture}): kp={kp}, order={s.order}")
+    print(f"{s.label} on {pb.name} ({args.architecture}): kp={kp}, order={s.order}")
     if "hinf" in extra:
         h = extra["hinf"]
         print(

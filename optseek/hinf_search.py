@@ -11,21 +11,45 @@ from typing import Any
 
 from .errors import InverseError, OptseekError
 from .inverses.hinf import HinfDesign, hinf_design
+from .results import Result
 from .study import Sweep, sweep
 
 __all__ = ["HinfSearch", "hinf_search"]
 
 
 @dataclass(frozen=True, eq=False)
-class HinfSearch:
-    """The settle-aware choice among H-infinity designs (:func:`hinf_search`)."""
+class HinfSearch(Result):
+    """The settle-aware choice among H-infinity designs (:func:`hinf_search`).
+
+    Attributes
+    ----------
+    design : HinfDesign
+        The chosen design.
+    ks, d, peak_r
+        Its best settle time, the trajectory where it occurs and its peak ``|r|``.
+    tried : tuple of dict
+        Every weight choice: ``delta``, ``weight_order``, ``bandwidth``, ``effort``, ``ks`` (``None`` and ``why``
+        for a design that failed).
+    sweep : Sweep
+        The chosen design over the trajectories.
+    """
 
     design: HinfDesign
     ks: int
     d: int | None
     peak_r: float
     tried: tuple[dict[str, Any], ...]
-    sweep: Sweep  # the chosen design's Sweep over the trajectories
+    sweep: Sweep
+
+    def to_pandas(self) -> Any:
+        """One row per weight choice tried (see ``tried``)."""
+        import pandas as pd
+
+        return pd.DataFrame(list(self.tried))
+
+    def plot(self, ax: Any = None, **kwargs: Any) -> Any:
+        """The chosen design's ``t_s`` against ``t_d`` (see :meth:`Sweep.plot`)."""
+        return self.sweep.plot(ax, **kwargs)
 
 
 def hinf_search(

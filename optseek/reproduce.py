@@ -18,6 +18,7 @@ from .errors import SolverNotFound, UnboundedInputWarning
 from .inverses.base import passthrough
 from .inverses.exact import DEFAULT_GAMMA, Gamma
 from .problem import Problem, load_problem
+from .results import Result
 from .simulation import SeekResult, simulate
 from .study import Sweep, sweep
 from .trajectories import Trajectory
@@ -31,8 +32,11 @@ _GAMMA_METHODS: tuple[str, ...] = ("state_transfer", "x0_zero")
 
 
 @dataclass(frozen=True)
-class TableRow:
-    """One row of Table I: computed values beside the paper's."""
+class TableRow(Result):
+    """One row of Table I: computed values beside the paper's.
+
+    JSON fields ``method``, ``min_ts_ms``, ``min_ks``, ``d``, ``kp``, ``order``, ``paper_ts_ms`` (and the rest).
+    """
 
     method: str
     label: str
@@ -45,21 +49,6 @@ class TableRow:
     paper_ts_ms: float | None
     paper_kp: int | None
     gamma: str | None = None
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON fields ``method``, ``min_ts_ms``, ``min_ks``, ``d``, ``kp``, ``order``, ``paper_ts_ms`` (+ extras)."""
-        return {
-            "method": self.method,
-            "min_ts_ms": self.min_ts_ms,
-            "min_ks": self.min_ks,
-            "d": self.d,
-            "kp": self.kp,
-            "order": self.order,
-            "paper_ts_ms": self.paper_ts_ms,
-            "paper_kp": self.paper_kp,
-            "peak_r": self.peak_r,
-            "gamma": self.gamma,
-        }
 
 
 @dataclass(frozen=True, eq=False)
@@ -197,7 +186,7 @@ def _row(name: str, s: Sweep, problem: Problem, gamma: str | None = None) -> Tab
     b = s.best
     return TableRow(
         method=name,
-        label=s.method,
+        label=s.label,
         min_ts_ms=b.ts_ms,
         min_ks=b.ks,
         d=b.d,

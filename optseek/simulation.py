@@ -20,6 +20,7 @@ from .errors import InverseError, LimitError, SettleNotCertifiedError, Trajector
 from .inverses.base import Inverse
 from .loops import Loop, LoopRealization, closed_loop_realization
 from .lti import filter_tf, fixed_point, realize, simulate_ss, steady_state
+from .results import Result
 from .settle import Band, TailCertificate, certify_tail, first_change, settle_sample
 from .signals import LoopInput, TailGenerator
 from .systems import System, as_system
@@ -40,13 +41,15 @@ FIRST_MARGIN = 64
 
 
 @dataclass(frozen=True, eq=False)
-class SeekResult:
+class SeekResult(Result):
     """One simulated seek and its settle metric.
 
     Attributes
     ----------
-    method, architecture : str
-        The inverse's label and the feedforward architecture.
+    method, label : str
+        The inverse's method name (``"zero_order"``) and its descriptive label.
+    architecture : str
+        The feedforward architecture.
     k : ndarray
         Time indices of the window (``k < 0`` is preactuation before ``y_d`` starts).
     yd, r, u_ff, y : ndarray
@@ -72,6 +75,7 @@ class SeekResult:
     """
 
     method: str
+    label: str
     architecture: str
     dt: float
     band: Band
@@ -101,17 +105,15 @@ class SeekResult:
         """Settle time in milliseconds."""
         return 1e3 * self.ts
 
+    def _derived(self) -> dict[str, Any]:
+        return {"ts": self.ts, "ts_ms": self.ts_ms}
+
     def summary(self) -> dict[str, Any]:
-        """The scalar results as a JSON-ready dict (``d``, ``ks``, ``ts_ms``, ``peak_r`` ...)."""
-        return {
-            "d": self.d,
-            "ks": self.ks,
-            "ts_ms": self.ts_ms,
-            "peak_r": self.peak_r,
-            "r_dev_l2": self.r_dev_l2,
-            "k_first": self.k_first,
-            "k_settle": self.k_settle,
-        }
+        """Deprecated: use :meth:`to_dict` (the same data, derived from the fields)."""
+        import warnings
+
+        warnings.warn("SeekResult.summary() is deprecated; use to_dict()", DeprecationWarning, stacklevel=2)
+        return self.to_dict()
 
     def to_pandas(self) -> Any:
         """The signals as a ``pandas.DataFrame`` indexed by sample ``k``."""
@@ -129,7 +131,7 @@ class SeekResult:
         if ax is None:
             _, ax = plt.subplots()
         t = 1e3 * self.k * self.dt
-        ax.plot(t, getattr(self, signal), label=kwargs.pop("label", self.method), **kwargs)
+        ax.plot(t, getattr(self, signal), label=kwargs.pop("label", self.label), **kwargs)
         if signal == "y":
             for edge in (self.band.target - self.band.below, self.band.target + self.band.above):
                 ax.axhline(edge, color="k", lw=0.6, ls="--")
@@ -346,7 +348,8 @@ def simulate(
     r_ss = float(a.tail.final[0]) if a.tail.stable else float("nan")
     yd_k = np.where(k >= 0, yd.padded(int(k[-1]) + 1)[np.clip(k, 0, None)], 0.0)
     return SeekResult(
-        method=inverse.label,
+        method=inverse.name,
+        label=inverse.label,
         architecture=architecture,
         dt=dt,
         band=band,

@@ -16,6 +16,7 @@ import numpy as np
 from .errors import TrajectoryError
 from .inverses.base import Inverse
 from .loops import Loop
+from .results import Result
 from .settle import Band
 from .simulation import MAX_WINDOW, SeekResult, simulate
 from .systems import System
@@ -25,13 +26,13 @@ __all__ = ["Sweep", "sweep"]
 
 
 @dataclass(frozen=True, eq=False)
-class Sweep:
+class Sweep(Result):
     """Settle results of one inverse over a trajectory family.
 
     Attributes
     ----------
-    method : str
-        The inverse's label.
+    method, label : str
+        The inverse's method name (``"zero_order"``) and its descriptive label.
     kp : int or None
     order : int
     results : tuple of SeekResult
@@ -41,7 +42,7 @@ class Sweep:
     """
 
     method: str
-    name: str
+    label: str
     kp: int | None
     order: int
     results: tuple[SeekResult, ...]
@@ -57,14 +58,13 @@ class Sweep:
         """``k_s`` per trajectory."""
         return np.array([r.ks for r in self.results])
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary: ``method``, ``kp``, ``order``, ``best`` and ``by_d``."""
+    #: the per-trajectory seeks are summarized in ``by_d`` (their signals are not written)
+    _exclude = frozenset({"results", "td"})
+
+    def _derived(self) -> dict[str, Any]:
+        """``best`` and ``by_d``: ``d``, ``ks``, ``ts_ms``, ``peak_r`` (and ``td`` per trajectory)."""
         b = self.best
         return {
-            "method": self.name,
-            "label": self.method,
-            "kp": self.kp,
-            "order": self.order,
             "best": {"d": b.d, "ks": b.ks, "ts_ms": b.ts_ms, "peak_r": b.peak_r},
             "by_d": [
                 {"d": r.d, "ks": r.ks, "ts_ms": r.ts_ms, "peak_r": r.peak_r, "td": td}
@@ -94,7 +94,7 @@ class Sweep:
             1e3 * dt * np.array(self.td),
             1e3 * dt * self.ks,
             marker=".",
-            label=kwargs.pop("label", self.method),
+            label=kwargs.pop("label", self.label),
             **kwargs,
         )
         ax.set_xlabel("$t_d$ [ms]")
@@ -119,4 +119,4 @@ def sweep(
         for yd in trajectories
     )
     tds = tuple(trajectory_settle(yd, results[0].band) for yd in trajectories)
-    return Sweep(method=inverse.label, name=inverse.name, kp=inverse.kp, order=inverse.order, results=results, td=tds)
+    return Sweep(method=inverse.name, label=inverse.label, kp=inverse.kp, order=inverse.order, results=results, td=tds)

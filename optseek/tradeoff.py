@@ -10,8 +10,9 @@ transfers are then placed against the frontiers: no method may beat them.
 from __future__ import annotations
 
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -20,6 +21,7 @@ from .errors import OptseekError, ProgramError, VerificationError
 from .programs.search import SettleSearch, optimize_at
 from .programs.settle_time import min_settle_time
 from .programs.spec import ProgramSpec
+from .results import Result
 from .settle import Band
 from .study import sweep
 from .systems import System, as_system
@@ -35,7 +37,7 @@ FRONTIER_RTOL = 1e-6
 
 
 @dataclass(frozen=True)
-class TradeoffPoint:
+class TradeoffPoint(Result):
     """One input: its settle time and efforts."""
 
     label: str
@@ -43,13 +45,9 @@ class TradeoffPoint:
     peak_r: float
     energy: float
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form."""
-        return {"label": self.label, "ks": self.ks, "peak_r": self.peak_r, "energy": self.energy}
-
 
 @dataclass(frozen=True, eq=False)
-class Tradeoff:
+class Tradeoff(Result):
     """Frontiers (by ``k_s``) and the points of the methods.
 
     ``peak_frontier[i]`` / ``energy_frontier[i]`` are the least peak ``|r|`` and
@@ -82,19 +80,24 @@ class Tradeoff:
                 out.append(p)
         return out
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form."""
-        return {
-            "horizon": self.horizon,
-            "min_ks": self.min_ks,
-            "frontier": [
-                {"ks": int(k), "ts_ms": 1e3 * int(k) * self.system.dt, "peak_r": float(p), "energy": float(e)}
-                for k, p, e in zip(self.ks, self.peak_frontier, self.energy_frontier, strict=True)
-            ],
-            "points": [p.to_dict() for p in self.points],
-            "beyond_frontier": [p.label for p in self.beyond()],
-            "skipped_methods": list(self.skipped),
-        }
+    _exclude = frozenset({"system", "ks", "peak_frontier", "energy_frontier"})  # the frontier is one table
+    _rename: ClassVar[Mapping[str, str]] = {"skipped": "skipped_methods"}
+
+    def frontier(self) -> list[dict[str, Any]]:
+        """One record per ``k_s``: ``ks``, ``ts_ms``, ``peak_r`` and ``energy`` of the frontiers."""
+        return [
+            {"ks": int(k), "ts_ms": 1e3 * int(k) * self.system.dt, "peak_r": float(p), "energy": float(e)}
+            for k, p, e in zip(self.ks, self.peak_frontier, self.energy_frontier, strict=True)
+        ]
+
+    def _derived(self) -> dict[str, Any]:
+        return {"frontier": self.frontier(), "beyond_frontier": [p.label for p in self.beyond()]}
+
+    def to_pandas(self) -> Any:
+        """The frontiers as a ``pandas.DataFrame``, one row per ``k_s`` (see :meth:`frontier`)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.frontier())
 
     def plot(self, axes: Any = None) -> Any:
         """Two panels: ``k_s`` against peak ``|r|`` and against ``||r - r_ss||_2``."""

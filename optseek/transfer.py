@@ -14,13 +14,14 @@ offered; the condition numbers of ``L_r`` in each are reported.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
 from .errors import InvalidSystemError
 from .inverses.base import sequence_input
 from .lti import StateSpace, input_to_state_map, steady_state
+from .results import Result
 from .settle import Band
 from .simulation import SeekResult, simulate
 from .systems import System, as_system
@@ -50,7 +51,7 @@ def observable_canonical(system: System) -> StateSpace:
 
 
 @dataclass(frozen=True, eq=False)
-class TransferResult:
+class TransferResult(Result):
     """A minimum-energy transfer and its settle metric.
 
     Attributes
@@ -60,9 +61,9 @@ class TransferResult:
     realization : str
         Coordinates of the least-squares problem.
     r : ndarray
-        ``r(0..l-1)``; ``r = r_final`` afterwards.
-    r_final : float
-        ``r_ss``.
+        ``r(0..l-1)``; ``r = r_ss`` afterwards.
+    r_ss : float
+        The final input ``target / H_CL(1)``.
     exact : bool
         True when ``x(l) = x_ss`` is reached (``l >= n`` and ``L_r`` of full rank).
     residual : float
@@ -76,7 +77,7 @@ class TransferResult:
     ell: int
     realization: str
     r: np.ndarray
-    r_final: float
+    r_ss: float
     exact: bool
     residual: float
     cond: float
@@ -91,6 +92,25 @@ class TransferResult:
     def peak_y(self) -> float:
         """Largest ``|y|`` of the seek (Section VI: about 40x the set-point at ``l = 7``)."""
         return float(np.max(np.abs(self.seek.y)))
+
+    @property
+    def r_final(self) -> float:
+        """Deprecated name of :attr:`r_ss`."""
+        import warnings
+
+        warnings.warn("TransferResult.r_final is deprecated; use r_ss", DeprecationWarning, stacklevel=2)
+        return self.r_ss
+
+    def _derived(self) -> dict[str, Any]:
+        return {"ks": self.ks, "ts_ms": self.seek.ts_ms, "peak_y": self.peak_y}
+
+    def to_pandas(self) -> Any:
+        """The seek's signals by sample (see :meth:`SeekResult.to_pandas`)."""
+        return self.seek.to_pandas()
+
+    def plot(self, ax: Any = None, **kwargs: Any) -> Any:
+        """The seek's output with the band (see :meth:`SeekResult.plot`)."""
+        return self.seek.plot(ax, **kwargs)
 
 
 def min_energy_transfer(
@@ -135,5 +155,5 @@ def min_energy_transfer(
         band=band,
     )
     return TransferResult(
-        ell=ell, realization=realization, r=r, r_final=r_ss, exact=exact, residual=residual, cond=cond, seek=seek
+        ell=ell, realization=realization, r=r, r_ss=r_ss, exact=exact, residual=residual, cond=cond, seek=seek
     )

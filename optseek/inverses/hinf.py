@@ -29,6 +29,7 @@ from typing import Any, Literal
 import numpy as np
 
 from ..errors import InverseError, LimitError
+from ..results import Result
 from ..systems import System, as_system
 from .base import FilterInverse
 
@@ -60,7 +61,7 @@ Parametrization = Literal["fixed_denominator", "fir"]
 
 
 @dataclass(frozen=True, eq=False)
-class HinfDesign:
+class HinfDesign(Result):
     """An H-infinity model-matching design and its checks.
 
     Attributes
@@ -95,21 +96,54 @@ class HinfDesign:
     normalized: bool
     options: dict[str, Any]
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary."""
+    #: the inverse is written as its filter (kp, num, den); the options are flattened into the dict
+    _exclude = frozenset({"inverse", "options"})
+
+    def _derived(self) -> dict[str, Any]:
         return {
-            "grid_norm": self.grid_norm,
-            "exact_norm": self.exact_norm,
-            "grid_points": self.grid_points,
-            "refinements": self.refinements,
-            "status": self.status,
-            "order": self.order,
-            "minimal_order": self.minimal_order,
-            "dc_gain": self.dc_gain,
-            "normalized": self.normalized,
             "kp": self.inverse.kp,
+            "num": self.inverse.num,
+            "den": self.inverse.den,
             **self.options,
         }
+
+    def frequency_response(self, points: int = 512) -> Any:
+        """``|Q|``, ``|H_CL Q|`` and the tracking error ``|z^-delta - H_CL Q|`` on ``0 < w <= pi`` (a DataFrame)."""
+        import pandas as pd
+
+        inv, H = self.inverse, self.inverse.system
+        w = np.linspace(np.pi / points, np.pi, points)
+        z = np.exp(1j * w)
+        q = np.polyval(inv.num, z) / np.polyval(inv.den, z)
+        hq = np.polyval(H.num, z) / np.polyval(H.den, z) * q
+        delta = int(self.options.get("delta", 0))
+        return pd.DataFrame(
+            {
+                "w": w,
+                "f_hz": w / (2 * np.pi * H.dt),
+                "q_mag": np.abs(q),
+                "hq_mag": np.abs(hq),
+                "error_mag": np.abs(z ** (-delta) - hq),
+            }
+        ).set_index("w")
+
+    def to_pandas(self) -> Any:
+        """The design's frequency response (see :meth:`frequency_response`)."""
+        return self.frequency_response()
+
+    def plot(self, ax: Any = None, **kwargs: Any) -> Any:
+        """``|H_CL Q|`` and the tracking error against frequency in Hz (log-log)."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots()
+        fr = self.frequency_response()
+        ax.loglog(fr["f_hz"], fr["hq_mag"], label="|H_CL Q|", **kwargs)
+        ax.loglog(fr["f_hz"], fr["error_mag"], label="|z^-delta - H_CL Q|", **kwargs)
+        ax.set_xlabel("frequency [Hz]")
+        ax.set_ylabel("magnitude")
+        ax.legend()
+        return ax
 
 
 def _weight(a: float, m: int, z: np.ndarray) -> np.ndarray:

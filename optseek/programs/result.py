@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
-from ..jsonio import finite_or_none
+from ..results import Result
 from ..settle import Band
 from ..simulation import SeekResult
 from .certificates import InfeasibilityCertificate
@@ -22,7 +23,7 @@ FRAGILE_SAMPLES = 10
 
 
 @dataclass(frozen=True)
-class Probe:
+class Probe(Result):
     """One feasibility question ``can the output settle by ks?`` and how it was answered."""
 
     ks: int
@@ -32,20 +33,9 @@ class Probe:
     seconds: float
     proof: str  # "re-simulated", "certificate", "trivial", or why not
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form."""
-        return {
-            "ks": self.ks,
-            "verdict": self.verdict,
-            "solver": self.solver,
-            "status": self.status,
-            "seconds": self.seconds,
-            "proof": self.proof,
-        }
-
 
 @dataclass(frozen=True, eq=False)
-class Decision:
+class Decision(Result):
     """The answer to one probe ``can the output settle by ks?`` with its proof.
 
     Attributes
@@ -77,7 +67,7 @@ class Decision:
 
 
 @dataclass(frozen=True)
-class Sensitivity:
+class Sensitivity(Result):
     """``k_s`` of the returned input on the nominal loop with its gain scaled by ``1 + gain_change``.
 
     ``ks`` is ``None`` when the input does not settle there (``reason`` says why).
@@ -87,13 +77,9 @@ class Sensitivity:
     ks: int | None
     reason: str = ""
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form."""
-        return {"gain_change": self.gain_change, "ks": self.ks, "reason": self.reason}
-
 
 @dataclass(frozen=True, eq=False)
-class SettleBound:
+class SettleBound(Result):
     """The minimum settle time of a program, its input and its proof.
 
     Attributes
@@ -205,39 +191,65 @@ class SettleBound:
             return None
         return max(int(s.ks) for s in self.sensitivity if s.ks is not None)
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON fields ``ks``, ``ts``, ``status``, ``r``, ``y``, ``certificate_checked`` and more (strict JSON)."""
+    #: the spec holds the plants; the seeks, params and verify band are written as y, r_max, band ...
+    _exclude = frozenset({"spec", "seeks", "params", "verify_band"})
+    _rename: ClassVar[Mapping[str, str]] = {"skipped": "skipped_methods"}
+
+    def _derived(self) -> dict[str, Any]:
+        """``ts``, ``ts_ms``, ``y``, ``peak_r``, the bounds and bands, ``certificate_checked``, ``fragile``."""
         s = self.spec
         solve_band = s.band if self.params is None else self.params.band
-        band = self.verify_band or solve_band
         return {
-            "ks": self.ks,
             "ts": self.ts,
             "ts_ms": None if self.ts is None else 1e3 * self.ts,
-            "status": self.status,
-            "r": None if self.r is None else self.r.tolist(),
-            "r_ss": finite_or_none(self.r_ss),
-            "y": None if self.y is None else self.y.tolist(),
+            "y": self.y,
             "peak_r": self.peak_r,
             "objective": s.objective,
-            "objective_value": finite_or_none(self.objective_value),
-            "objective_status": self.objective_status,
-            "horizons_tried": list(self.horizons_tried),
-            "note": self.note,
-            "hint": self.hint,
             "certificate_checked": self.certificate_checked,
-            "certificate": None if self.certificate is None else self.certificate.to_dict(),
             "horizon": s.horizon,
-            "band": {"target": band.target, "below": band.below, "above": band.above},
-            "solve_band": {"target": solve_band.target, "below": solve_band.below, "above": solve_band.above},
-            "band_margin": self.band_margin,
+            "band": self.verify_band or solve_band,
+            "solve_band": solve_band,
             "r_max": None if self.params is None else self.params.r_max,
             "slew_max": None if self.params is None else self.params.slew_max,
             "plants": len(s.plants),
-            "incumbent": self.incumbent,
-            "skipped_methods": list(self.skipped),
-            "sensitivity": [x.to_dict() for x in self.sensitivity],
             "fragile": self.fragile,
-            "probes": [p.to_dict() for p in self.probes],
-            "timings": self.timings,
         }
+
+    def to_pandas(self) -> Any:
+        """The input and every plant's re-simulated output by sample: ``k``, ``r``, ``y_0``, ``y_1``, ..."""
+        import pandas as pd
+
+        if self.r is None:
+            return pd.DataFrame({"k": [], "r": []})
+        n = max([self.r.size] + [int(sk.k[-1]) + 1 for sk in self.seeks])
+        cols: dict[str, Any] = {"k": np.arange(n), "r": np.concatenate([self.r, np.full(n - self.r.size, self.r_ss)])}
+        for i, sk in enumerate(self.seeks):  # each window ends where its tail is certified: hold the last value
+            y = np.full(n, sk.y[-1])
+            inside = (sk.k >= 0) & (sk.k < n)
+            y[sk.k[inside]] = sk.y[inside]
+            cols[f"y_{i}"] = y
+        return pd.DataFrame(cols).set_index("k")
+
+    def plot(self, axes: Any = None) -> Any:
+        """Two panels: the input ``r`` and every plant's output with the band."""
+        import matplotlib.pyplot as plt
+
+        if axes is None:
+            _, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
+        df = self.to_pandas()
+        dt_ms = 1e3 * self.spec.dt
+        if not df.empty:
+            t = df.index.to_numpy() * dt_ms
+            axes[0].step(t, df["r"], where="post")
+            for c in df.columns[1:]:
+                axes[1].plot(t, df[c], label=c)
+            band = self.verify_band or (self.params.band if self.params else self.spec.band)
+            for edge in (band.target - band.below, band.target + band.above):
+                axes[1].axhline(edge, color="k", lw=0.6, ls="--")
+            if self.ks is not None:
+                axes[1].axvline(self.ks * dt_ms, color="r", lw=0.6, label=f"k_s = {self.ks}")
+        axes[0].set_ylabel("r")
+        axes[1].set_ylabel("y")
+        axes[1].set_xlabel("time [ms]")
+        axes[1].legend(fontsize=7)
+        return axes

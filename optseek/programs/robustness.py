@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from ..results import Result
 from ..settle import Band
 from .settle_time import DEFAULT_SENSITIVITY, min_settle_time
 from .spec import OBJECTIVES
@@ -22,7 +23,7 @@ __all__ = ["RobustnessRow", "robustness_table"]
 
 
 @dataclass(frozen=True)
-class RobustnessRow:
+class RobustnessRow(Result):
     """One answer: its program, nominal ``k_s`` and ``k_s`` at each gain change (``None``: never settles)."""
 
     objective: str
@@ -39,18 +40,10 @@ class RobustnessRow:
         vals = [self.ks, *(k for _, k in self.nearby)]
         return None if any(v is None for v in vals) else max(v for v in vals if v is not None)
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form."""
-        return {
-            "objective": self.objective,
-            "band_margin": self.band_margin,
-            "ks": self.ks,
-            "status": self.status,
-            "peak_r": self.peak_r,
-            "nearby": [{"gain_change": c, "ks": k} for c, k in self.nearby],
-            "worst": self.worst,
-            "fragile": self.fragile,
-        }
+    _exclude = frozenset({"nearby"})
+
+    def _derived(self) -> dict[str, Any]:
+        return {"nearby": [{"gain_change": c, "ks": k} for c, k in self.nearby], "worst": self.worst}
 
 
 def robustness_table(
