@@ -161,7 +161,10 @@ def steady_state(ss: StateSpace, u: float) -> np.ndarray:
 
 def input_to_state_map(ss: StateSpace, ell: int) -> np.ndarray:
     """``L_r = [A^(l-1) b, ..., A b, b]`` of eq. (46): ``x(l) = L_r r(0 .. l-1)`` from rest."""
-    cols = [ss.B[:, 0]]
-    for _ in range(ell - 1):
-        cols.append(ss.A @ cols[-1])
-    return np.column_stack(cols[::-1])
+    # Doubling: [b, Ab, ..., A^(j-1) b] and A^j give the next j columns in one product (log2 l steps).
+    K = ss.B[:, :1].astype(float)
+    P = ss.A
+    while K.shape[1] < ell:
+        K = np.hstack([K, P @ K])
+        P = P @ P
+    return K[:, :ell][:, ::-1]

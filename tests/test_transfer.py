@@ -39,6 +39,20 @@ def test_observable_canonical_realizes_the_system(stw):
     assert input_to_state_map(ss, 3).shape == (7, 3)
 
 
+@pytest.mark.parametrize("ell", [1, 2, 5, 7, 64, 101])
+def test_input_to_state_map_is_the_state_recursion(stw, ell):
+    """x(l) = L_r r(0..l-1) from rest, against the recursion run step by step and against A^k b."""
+    ss = stw.system.realization
+    r = np.random.default_rng(ell).normal(size=ell)
+    x = np.zeros(ss.order)
+    for k in range(ell):
+        x = ss.A @ x + ss.B[:, 0] * r[k]
+    L = input_to_state_map(ss, ell)
+    np.testing.assert_allclose(L @ r, x, rtol=1e-10, atol=1e-12)
+    powers = np.column_stack([np.linalg.matrix_power(ss.A, ell - 1 - j) @ ss.B[:, 0] for j in range(ell)])
+    np.testing.assert_allclose(L, powers, rtol=1e-10, atol=1e-14)
+
+
 def test_bad_length(stw):
     with pytest.raises(InvalidSystemError, match="positive integer"):
         min_energy_transfer(stw.system, 0)

@@ -33,7 +33,15 @@ from .result import Decision, Sensitivity, SettleBound
 from .search import SettleSearch
 from .spec import ProgramSpec
 
-__all__ = ["DEFAULT_HORIZON", "DEFAULT_SENSITIVITY", "MAX_BAND_MARGIN", "SettleProgram", "margin_band", "sensitivity"]
+__all__ = [
+    "DEFAULT_HORIZON",
+    "DEFAULT_SENSITIVITY",
+    "MAX_BAND_MARGIN",
+    "SettleProgram",
+    "gain_changes",
+    "margin_band",
+    "sensitivity",
+]
 
 #: Horizon used when none is given.
 DEFAULT_HORIZON = 100
@@ -50,12 +58,22 @@ def margin_band(band: Band, band_margin: float) -> Band:
     return Band(band.target, band.below * (1 - band_margin), band.above * (1 - band_margin))
 
 
+def gain_changes(values: Sequence[float] | None) -> tuple[float, ...]:
+    """Relative loop-gain changes for :func:`sensitivity`, checked (each finite and > -1)."""
+    out = []
+    for c in values or ():
+        if not is_real(c) or not np.isfinite(c) or c <= -1:
+            raise ProgramError(f"a sensitivity gain change must be a finite number > -1, got {c!r}")
+        out.append(float(c))
+    return tuple(out)
+
+
 def sensitivity(
     system: System,
     r: np.ndarray,
     r_ss: float,
     band: Band,
-    gain_changes: Sequence[float] = DEFAULT_SENSITIVITY,
+    changes: Sequence[float] = DEFAULT_SENSITIVITY,
     *,
     max_window: int = MAX_WINDOW,
 ) -> tuple[Sensitivity, ...]:
@@ -65,11 +83,7 @@ def sensitivity(
     :func:`optseek.population.loop_gain`).  An input optimal for ``H`` can
     rely on cancellations that a tiny gain change undoes; this shows it.
     """
-    cs = []
-    for c in gain_changes:
-        if not is_real(c) or not np.isfinite(c) or c <= -1:
-            raise ProgramError(f"a sensitivity gain change must be a finite number > -1, got {c!r}")
-        cs.append(float(c))
+    cs = gain_changes(changes)
     out: list[Sensitivity | None] = [None] * len(cs)
     plants, where = [], []
     for n, c in enumerate(cs):
@@ -189,6 +203,7 @@ class SettleProgram:
     ) -> SettleBound:
         """The certified minimum settle time under these bounds (see :func:`~optseek.programs.min_settle_time`)."""
         t0 = time.perf_counter()
+        gains = gain_changes(sensitivity_gains)
         p = self.probe(self.spec.horizon, band, r_max, slew_max)
         real = p.band
         solve = margin_band(real, band_margin)
@@ -196,12 +211,10 @@ class SettleProgram:
         res = self.search.run(
             band=solve, r_max=p.r_max, slew_max=p.slew_max, upper=upper, objective=self.spec.objective
         )
-        sens: tuple[Sensitivity, ...] = ()
-        if res.r is not None and sensitivity_gains:
-            sens = sensitivity(self.system, res.r, res.r_ss, real, sensitivity_gains, max_window=self.max_window)
         return dataclasses.replace(
             res,
-            sensitivity=sens,
+            sensitivity_gains=gains,
+            max_window=self.max_window,
             band_margin=float(band_margin),
             verify_band=real if band_margin else None,
             horizons_tried=(self.spec.horizon,),

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, ClassVar
 
 import numpy as np
 
 from ..results import Result
 from ..settle import Band
-from ..simulation import SeekResult
+from ..simulation import MAX_WINDOW, SeekResult
 from .certificates import InfeasibilityCertificate
 from .params import ProbeParams
 from .spec import ProgramSpec
@@ -113,8 +114,9 @@ class SettleBound(Result):
         What the user should know (horizon effects, skipped methods).
     hint : str
         For an infeasible answer: whether and how a longer horizon could change it.
-    sensitivity : tuple of Sensitivity
-        ``k_s`` of ``r`` on the nominal loop with perturbed gains.
+    sensitivity_gains : tuple of float
+        Relative loop-gain changes at which :attr:`sensitivity` re-simulates ``r``
+        on the nominal loop (one batch evaluation, run when first read).
     band_margin : float
         Fraction by which the band was tightened for solving (0: none).
     verify_band : Band or None
@@ -142,11 +144,24 @@ class SettleBound(Result):
     horizons_tried: tuple[int, ...] = ()
     note: str = ""
     hint: str = ""
-    sensitivity: tuple[Sensitivity, ...] = ()
+    sensitivity_gains: tuple[float, ...] = ()
     band_margin: float = 0.0
     skipped: tuple[str, ...] = ()
     verify_band: Band | None = None
     params: ProbeParams | None = None
+    max_window: int = MAX_WINDOW
+
+    @cached_property
+    def sensitivity(self) -> tuple[Sensitivity, ...]:
+        """``k_s`` of ``r`` on the nominal loop at each of ``sensitivity_gains`` (computed when first read)."""
+        if self.r is None or not self.sensitivity_gains:
+            return ()
+        from .program import sensitivity  # the program module builds results: import at call time
+
+        band = self.verify_band or (self.params.band if self.params is not None else self.spec.band)
+        return sensitivity(
+            self.spec.plants[0], self.r, self.r_ss, band, self.sensitivity_gains, max_window=self.max_window
+        )
 
     @property
     def r_final(self) -> float:
@@ -212,6 +227,7 @@ class SettleBound(Result):
             "r_max": None if self.params is None else self.params.r_max,
             "slew_max": None if self.params is None else self.params.slew_max,
             "plants": len(s.plants),
+            "sensitivity": self.sensitivity,
             "fragile": self.fragile,
         }
 

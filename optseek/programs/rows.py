@@ -16,7 +16,10 @@ __all__ = ["increments", "slew_limits", "slew_matrix"]
 
 def slew_matrix(M: int) -> sp.csc_matrix:
     """``D`` (``(M + 1) x M``, sparse): row ``k`` is ``r(k) - r(k-1)`` with ``r(-1) = 0``; the last is ``-r(M-1)``."""
-    return (sp.eye(M + 1, M, format="csc") - sp.eye(M + 1, M, k=-1, format="csc")).tocsc()
+    # Column j holds +1 at row j and -1 at row j + 1 (built directly: scipy's eye is slow for this).
+    data = np.tile([1.0, -1.0], M)
+    indices = (np.arange(M)[:, None] + np.array([0, 1])).ravel()
+    return sp.csc_matrix((data, indices, 2 * np.arange(M + 1)), shape=(M + 1, M))
 
 
 def slew_limits(M: int, slew_max: float, r_ss: float) -> tuple[np.ndarray, np.ndarray]:

@@ -22,8 +22,8 @@ from ..simulation import MAX_WINDOW
 from ..systems import System, as_system
 from ..trajectories import bang_bang
 from .backends import DEFAULT_TIME_LIMIT
-from .program import DEFAULT_HORIZON, DEFAULT_SENSITIVITY, SettleProgram, margin_band, sensitivity
-from .result import Sensitivity, SettleBound
+from .program import DEFAULT_HORIZON, DEFAULT_SENSITIVITY, SettleProgram, gain_changes, margin_band, sensitivity
+from .result import SettleBound
 from .spec import min_horizon
 
 __all__ = [
@@ -146,7 +146,7 @@ def min_settle_time(
         model errors better (see README).
     sensitivity_gains : sequence of float or None
         Relative loop-gain changes at which the input is re-simulated
-        (``SettleBound.sensitivity``); ``None`` or ``()`` to skip.
+        (``SettleBound.sensitivity``, computed when first read); ``None`` or ``()`` for none.
 
     Returns
     -------
@@ -164,6 +164,7 @@ def min_settle_time(
         raise ProgramError(f"plants must be a list of systems, got {type(plants).__name__}")
     allp = (H, *(as_system(p) for p in plants or ()))
     solve_band = margin_band(real_band, band_margin)
+    gains = gain_changes(sensitivity_gains)
     if not is_int(max_window) or max_window < 16:
         raise ProgramError(f"max_window must be an integer >= 16 samples, got {max_window!r}")
     M = max(DEFAULT_HORIZON, min_horizon(allp)) if horizon is None else horizon
@@ -226,15 +227,13 @@ def min_settle_time(
         )
     if skipped:
         notes.append(f"skipped as incumbents: {'; '.join(s.split(':')[0] for s in skipped)} (see skipped)")
-    sens: tuple[Sensitivity, ...] = ()
-    if res.r is not None and sensitivity_gains:
-        sens = sensitivity(H, res.r, res.r_ss, real_band, sensitivity_gains, max_window=max_window)
     res = dataclasses.replace(
         res,
         incumbent=inc,
         horizons_tried=tuple(tried),
         note="; ".join(notes),
-        sensitivity=sens,
+        sensitivity_gains=gains,
+        max_window=max_window,
         band_margin=float(band_margin),
         skipped=tuple(skipped),
         verify_band=real_band if band_margin else None,
