@@ -5,22 +5,23 @@ trajectory) case.  It is the same metric as :func:`optseek.simulate`,
 computed another way so that thousands of cases cost little:
 
 * the loop inputs of one inverse over all trajectories are one window
-  matrix ``R`` (one filter call for an LTI inverse, one
-  :meth:`~optseek.inverses.base.Inverse.apply` per case otherwise);
-* each plant filters all of ``R`` at once (``lfilter`` along rows) and
-  gives its modal state at the end of the window (``x_i = sum_k p_i^(L-1-k) r(k)``,
-  one matrix product);
-* the tail, an autonomous stable system once the window ends, is bounded in
-  modal coordinates: ``|y(L+j) - y_ss| <= sum_i |g_i| |lambda_i|^j``, which
-  decreases in ``j``; samples before the bound fits the band are evaluated
-  exactly.  The modal output at the last window sample must match the
-  filtered one (a second route, to :data:`~optseek.simulation.ROUTE_RTOL`).
+  matrix ``R`` with the exact generator of what follows it (one filter
+  call for an LTI inverse, one :meth:`~optseek.inverses.base.Inverse.apply`
+  per trajectory otherwise, shared by every plant);
+* each plant filters all of ``R`` at once (route B, ``lfilter`` along rows)
+  and gets its state at the end of the window from the input-to-state map
+  of its balanced realization (route A, one matrix product); the two must
+  give the same last output sample (to :data:`~optseek.simulation.ROUTE_RTOL`);
+* after the window, generator and plant form one autonomous stable system,
+  whose tail is bounded for every case at once by the certificate of
+  :func:`optseek.settle.certify_tail` (:func:`~optseek.settle.tail_horizons`):
+  the samples before the bound fits the band are evaluated exactly.
 
-A case the fast route cannot decide with confidence (a repeated mode, a
-sample within :data:`GRAZE_RTOL` of a band edge, an unstable or non-FFCLI
-inverse, a tail that needs more than ``max_window`` samples) is handed to
-:func:`optseek.simulate` itself, so every ``k_s`` returned is the two-route
-verifier's (``fallback`` records which ones).
+A case the fast route cannot decide with confidence (a sample within
+:data:`GRAZE_RTOL` of a band edge, a route mismatch, an unstable or
+non-FFCLI inverse, a tail that needs more than ``max_window`` samples) is
+handed to :func:`optseek.simulate` itself, so every ``k_s`` returned is the
+two-route verifier's (``fallback`` records which ones).
 """
 
 from __future__ import annotations
@@ -34,15 +35,19 @@ import numpy as np
 
 from .errors import InverseError, OptseekError, TrajectoryError
 from .inverses.base import FilterInverse, Inverse, SequenceInput
-from .lti import filter_tf
-from .modal import GRAZE_RTOL, TAIL_RTOL, Modal, decide_settle, modal_form, product_modes
+from .lti import filter_tf, fixed_point, input_to_state_map, realize
 from .results import Result
-from .settle import CHANGE_ATOL, Band, _contractive_power
+from .settle import BAND_ATOL, CHANGE_ATOL, Band, tail_horizons
+from .signals import TailGenerator
 from .simulation import FIRST_MARGIN, MAX_WINDOW, ROUTE_RTOL, simulate
 from .systems import System, as_system
 from .trajectories import Trajectory
 
-__all__ = ["GRAZE_RTOL", "BatchResult", "Modal", "evaluate", "modal_form"]
+__all__ = ["GRAZE_RTOL", "BatchResult", "evaluate"]
+
+#: Samples within this fraction of the band width of an edge go to the scalar route (the two
+#: routes of :func:`optseek.simulate` may disagree on such a sample and it then refuses the case).
+GRAZE_RTOL = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,139 +133,130 @@ class BatchResult(Result):
         return ax
 
 
-def _generator_gain(gen: Any) -> float:
-    """``sup_{j >= 0} ||C_r A^j||`` (the max over ``j < J0`` where ``||A^J0|| <= 1``): how far the
-    generator's ``r`` can move per unit of state deviation."""
-    A = gen.A
-    if A.size == 0:
-        return 0.0
-    J0 = _contractive_power(A)
-    row, best = np.asarray(gen.C[0], dtype=float), 0.0
-    for _ in range(J0):
-        best = max(best, float(np.linalg.norm(row)))
-        row = row @ A
-    return best
+@dataclass(frozen=True, eq=False)
+class _Inputs:
+    """One inverse's loop inputs on some trajectories: the window and the exact generator of the rest.
+
+    For ``k >= L``: ``x_g+ = A x_g + B u``, ``r = C x_g + D u + offset`` (per case ``x_g``, ``u``, ``offset``).
+    """
+
+    cases: list[int]  # trajectory indices
+    R: np.ndarray  # (N, L): r(0 .. L-1)
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: float
+    X: np.ndarray  # (n_g, N): generator state at L
+    u: np.ndarray  # (N,)
+    offset: np.ndarray  # (N,)
 
 
-def _lti_input(inv: Inverse, trajs: Sequence[Trajectory]):
-    """``(q_num, q_den, U, R, last_change)`` when ``r = Q u`` with ``u`` constant after ``last_change``."""
+def _no_generator(cases: list[int], R: np.ndarray, r_ss: np.ndarray) -> _Inputs:
+    N = R.shape[0]
+    return _Inputs(cases, R, np.zeros((0, 0)), np.zeros(0), np.zeros(0), 0.0, np.zeros((0, N)), np.zeros(N), r_ss)
+
+
+def _inputs(inv: Inverse, trajs: Sequence[Trajectory], max_window: int) -> list[_Inputs]:
+    """The windows and generators of ``inv`` on ``trajs`` (trajectories it cannot give go to the scalar route)."""
+    T = list(range(len(trajs)))
     if isinstance(inv, SequenceInput):
         if len({t.final for t in trajs}) != 1:
-            return None
+            return []
         L = inv.r.size + FIRST_MARGIN
         r = np.concatenate([inv.r, np.full(L - inv.r.size, inv.r_final)])
-        U = np.tile(r, (len(trajs), 1))
-        return np.ones(1), np.ones(1), U, U, inv.r.size
+        return [_no_generator(T, np.tile(r, (len(trajs), 1)), np.full(len(trajs), inv.r_final))]
     if isinstance(inv, FilterInverse) and inv.bounded and inv.kp is not None:
-        K = max(t.last_change for t in trajs)
-        L = K + len(inv.den) + FIRST_MARGIN
+        num, den = np.asarray(inv.num, float), np.asarray(inv.den, float)
+        if len(num) > len(den):
+            return []
+        L = max(t.last_change for t in trajs) + len(den) + FIRST_MARGIN
         U = np.vstack([t.padded(L) for t in trajs])
-        R = np.atleast_2d(filter_tf(inv.num, inv.den, U))
-        return np.asarray(inv.num, float), np.asarray(inv.den, float), U, R, K
-    return None
-
-
-def _window_inputs(
-    inverse: Inverse, trajs: Sequence[Trajectory], r_tol: float, max_window: int
-) -> list[tuple[list[int], np.ndarray, np.ndarray, np.ndarray]]:
-    """Loop inputs on windows long enough that ``r`` stays within ``r_tol`` of ``r_ss`` after them.
-
-    Returns groups ``(trajectory indices, R, r_ss, rho)`` sharing one window length, where
-    ``rho`` bounds ``|r(k) - r_ss|`` for every ``k`` after the window.
-    """
-    margin = 8 if inverse.min_length else FIRST_MARGIN
-    base = max(max(t.last_change for t in trajs), inverse.min_length) + margin
-    gain: float | None = None
-    todo, length = list(range(len(trajs))), base
-    out: list[tuple[list[int], np.ndarray, np.ndarray, np.ndarray]] = []
-    while todo:
-        ins = [inverse.apply(trajs[k], length, route="ss") for k in todo]
-        if len({i.k_start for i in ins}) != 1:
-            raise InverseError(f"{inverse.label}: windows differ between trajectories")
-        gens = [i.tail for i in ins if i.tail is not None and i.tail.stable]
-        if len(gens) != len(ins):
-            return out  # the rest goes to the scalar route
-        if gain is None:
-            gain = _generator_gain(gens[0])
-        r_ss, rho = np.empty(len(todo)), np.empty(len(todo))
-        for c, g in enumerate(gens):
-            r_ss[c] = float(g.final[0])
-            rho[c] = float(np.linalg.norm(g.x - g.x_ss)) * gain * (1 + TAIL_RTOL)
-        done = rho <= r_tol
-        if np.any(done):
-            idx = np.nonzero(done)[0]
-            out.append(([todo[c] for c in idx], np.vstack([ins[c].r for c in idx]), r_ss[idx], rho[idx]))
-        todo = [k for k, d in zip(todo, done, strict=True) if not d]
-        if 2 * length > max_window:
-            break
-        length *= 2
+        R = np.atleast_2d(filter_tf(num, den, U))
+        q = realize(num, den)
+        if q.order == 0:
+            return [_no_generator(T, R, q.D * U[:, -1])]
+        X = input_to_state_map(q, L) @ U.T  # the filter's state at L (its input holds U[:, -1] from then on)
+        return [_Inputs(T, R, q.A, q.B[:, 0], q.C[0], q.D, X, U[:, -1], np.zeros(len(trajs)))]
+    if not inv.bounded:
+        return []
+    margin = 8 if inv.min_length else FIRST_MARGIN
+    L = max(max(t.last_change for t in trajs), inv.min_length) + margin
+    try:
+        ins = [inv.apply(t, L, route="ss") for t in trajs]
+    except OptseekError:
+        return []  # the scalar route reports what is wrong with this inverse
+    # Trajectories whose generators share their matrices and whose windows share their length form one
+    # group (one composite system per plant).
+    groups: dict[bytes, list[tuple[int, TailGenerator, np.ndarray]]] = {}
+    for k, i in enumerate(ins):
+        g = i.tail
+        if g is None or not g.stable:
+            continue
+        # (preactuation makes a window longer than L: rows of one group share their length)
+        key = b"".join(np.ascontiguousarray(a, dtype=float).tobytes() for a in (g.A, g.B, g.C[0], g.D[:1]))
+        key += i.r.size.to_bytes(8, "little")
+        groups.setdefault(key, []).append((k, g, i.r))
+    out = []
+    for members in groups.values():
+        g0 = members[0][1]
+        N = len(members)
+        X = np.column_stack([g.x for _, g, _ in members]) if g0.A.size else np.zeros((0, N))
+        u = np.array([g.u for _, g, _ in members])
+        off = np.array([g.offset[0] for _, g, _ in members])
+        R = np.vstack([r for _, _, r in members])
+        out.append(_Inputs([k for k, _, _ in members], R, g0.A, g0.B, g0.C[0], float(g0.D[0]), X, u, off))
     return out
 
 
-def _route_check(y_last: np.ndarray, Y: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(usable, first)``: rows whose modal and filtered last samples agree and whose ``r`` moves,
-    and the index of each row's first change."""
+def _cases(H: System, inp: _Inputs, bands: list[Band], max_window: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(ks, ok)`` for every case of ``inp`` on ``H``; cases with ``ok`` False go to the scalar route."""
+    R = inp.R
+    N, L = R.shape
+    ks, ok = np.full(N, -1), np.zeros(N, dtype=bool)
+    ss = H.realization
+    b, c, d = ss.B[:, 0], ss.C[0], ss.D
+    Y = np.atleast_2d(filter_tf(H.num, H.den, R))  # route B
+    E = input_to_state_map(ss, L)
+    x_end = E @ R.T  # route A: the plant's state at L ...
+    y_last = c @ (E[:, 1:] @ R[:, :-1].T) + d * R[:, -1]  # ... and its output at L - 1
     scale = np.maximum(1.0, np.max(np.abs(R), axis=1))
     moved = np.abs(R) > CHANGE_ATOL
     usable = (np.abs(y_last - Y[:, -1]) <= ROUTE_RTOL * scale) & moved.any(axis=1)
-    return usable, np.argmax(moved, axis=1)
-
-
-def _fast_cases(
-    m: Modal, R: np.ndarray, r_ss: np.ndarray, rho: np.ndarray, bands: list[Band], max_window: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """``(ks, ok)`` for every row of ``R`` on one plant; rows with ``ok`` False go to the scalar route.
-
-    After the window ``r`` is within ``rho`` of ``r_ss``, so ``y(L + j) = y_ss + sum_i c_i p_i^j e_i``
-    (the plant's free response from its modal state ``e``) up to ``||h||_1 rho``.
-    """
-    N, L = R.shape
-    ks, ok = np.full(N, -1), np.zeros(N, dtype=bool)
-    if np.any(np.abs(m.poles) >= 1.0):
+    first = np.argmax(moved, axis=1)
+    # After the window: generator and plant as one autonomous system driven by constants.
+    ng = inp.A.shape[0]
+    A = np.block([[inp.A, np.zeros((ng, ss.order))], [np.outer(b, inp.C), ss.A]])
+    Cc = np.concatenate([d * inp.C, c])
+    w = inp.D * inp.u + inp.offset  # the constant part of r after the window
+    X_ss = np.outer(fixed_point(A, np.concatenate([inp.B, np.zeros(ss.order)])), inp.u) + np.outer(
+        fixed_point(A, np.concatenate([np.zeros(ng), b])), w
+    )
+    e = np.vstack([inp.X, x_end]) - X_ss
+    y_ss = Cc @ X_ss + d * w
+    lo_e = np.array([bd.target - bd.below for bd in bands])
+    hi_e = np.array([bd.target + bd.above for bd in bands])
+    width = hi_e - lo_e
+    margin = np.minimum(y_ss - lo_e, hi_e - y_ss)
+    try:
+        fits, h, _, rows = tail_horizons(A, Cc, np.linalg.norm(e, axis=0), margin, max_horizon=max_window - L)
+    except OptseekError:
         return ks, ok
-    Y = np.atleast_2d(filter_tf(m.system.num, m.system.den, R))
-    # Modal state at the end of the window, x_i(L) = sum_k p_i^(L-1-k) r(k), and at L - 1.
-    W = m.poles[:, None] ** np.arange(L - 1, -1, -1)[None, :]
-    Xl = W[:, 1:] @ R[:, :-1].T
-    usable, first = _route_check(m.D * R[:, -1] + (m.residues @ Xl).real, Y, R)
-    G = m.residues[:, None] * (W @ R.T - r_ss[None, :] / (1.0 - m.poles[:, None]))
-    return decide_settle(Y, G, m.poles, m.dc * r_ss, bands, usable, first, max_window, ks, ok, m.h_l1 * rho)
-
-
-def _lti_cases(
-    H: System,
-    qnum: np.ndarray,
-    qden: np.ndarray,
-    U: np.ndarray,
-    R: np.ndarray,
-    bands: list[Band],
-    last_change: int,
-    max_window: int,
-) -> tuple[np.ndarray, np.ndarray]:
-    """``(ks, ok)`` for inputs ``r = Q u`` (one row of ``U`` per case, constant after ``last_change``) on ``H``.
-
-    ``y = G u`` with ``G = H Q``; once ``u`` has been constant for the delay order ``m``,
-    ``y(k) - y_ss = sum_i c_i (x_i(k) - x_i,ss)`` over ``G``'s non-zero simple poles.
-    """
-    N, L = U.shape
-    ks = np.full(N, -1)
-    ok = np.zeros(N, dtype=bool)
-    modes = product_modes(H, qnum, qden)
-    if modes is None:
+    usable &= fits & (L + h <= max_window)
+    cases = np.nonzero(usable)[0]
+    if cases.size == 0:
         return ks, ok
-    p, c, m = modes
-    if np.any(np.abs(p) >= 1.0) or L < last_change + m + 2:
-        return ks, ok
-    Y = np.atleast_2d(filter_tf(H.num, H.den, R))
-    f = U[:, -1]
-    Wt = p[:, None] ** np.arange(L - 1, -1, -1)[None, :]
-    X = Wt @ U.T  # x_i(L)
-    Xl = Wt[:, 1:] @ U[:, :-1].T  # x_i(L - 1)
-    g1 = H.dc_gain * float(np.polyval(qnum, 1.0) / np.polyval(qden, 1.0))
-    direct = g1 - np.sum(c / (1.0 - p))  # D + FIR part of G at DC
-    usable, first = _route_check((direct * f + c @ Xl).real, Y, R)
-    G = c[:, None] * (X - np.outer(1.0 / (1.0 - p), f))
-    return decide_settle(Y, G, p, g1 * f, bands, usable, first, max_window, ks, ok)
+    J = int(h[cases].max())
+    dev = (rows[:J] @ e[:, cases]).T
+    dev[np.arange(J)[None, :] >= h[cases][:, None]] = 0.0  # past each case's horizon the bound holds
+    y = np.hstack([Y[cases], y_ss[cases][:, None] + dev])
+    lo, hi = lo_e[cases][:, None], hi_e[cases][:, None]
+    graze = np.min(np.minimum(np.abs(y - lo), np.abs(y - hi)), axis=1) <= GRAZE_RTOL * width[cases]
+    out = (y < lo - BAND_ATOL) | (y > hi + BAND_ATOL)
+    settle = np.where(out.any(axis=1), y.shape[1] - np.argmax(out[:, ::-1], axis=1), 0)
+    fine = ~graze & (settle >= first[cases])
+    ks[cases[fine]] = settle[fine] - first[cases[fine]]
+    ok[cases[fine]] = True
+    return ks, ok
 
 
 def evaluate(
@@ -308,36 +304,16 @@ def evaluate(
     peak = np.full((P, NI, T), np.nan)
     fb = np.zeros((P, NI, T), dtype=bool)
     reasons: dict[tuple[int, int, int], str] = {}
-    modals: list[Modal | None] | None = None  # built only if an inverse needs the generator route
-    r_tol = 0.0
     for j, inv in enumerate(inverses):
         fast = np.zeros((P, T), dtype=bool)
-        lti = _lti_input(inv, trajectories)
-        if lti is not None:
-            qnum, qden, U, R, K = lti
+        for inp in _inputs(inv, trajectories, max_window):
+            sub = [bands[k] for k in inp.cases]
+            peaks = np.max(np.abs(inp.R), axis=1)
             for i, H in enumerate(Hs):
-                kk, ok = _lti_cases(H, qnum, qden, U, R, bands, K, max_window)
-                ks[i, j, ok] = kk[ok]
-                peak[i, j, ok] = np.max(np.abs(R[ok]), axis=1)
-                fast[i, ok] = True
-        elif inv.bounded:
-            if modals is None:
-                modals = [modal_form(H) for H in Hs]
-                h_l1 = max((m.h_l1 for m in modals if m is not None), default=1.0)
-                # r must have settled so well after the window that y's band decision cannot depend on it.
-                r_tol = 0.1 * GRAZE_RTOL * min(b.below + b.above for b in bands) / max(h_l1, 1.0) / 2
-            try:
-                groups = _window_inputs(inv, trajectories, r_tol, max_window)
-            except OptseekError:
-                groups = []  # the scalar route reports what is wrong with this inverse
-            for idx, R, r_ss, rho in groups:
-                for i, m in enumerate(modals):
-                    if m is None:
-                        continue
-                    kk, ok = _fast_cases(m, R, r_ss, rho, [bands[k] for k in idx], max_window)
-                    for c, k in enumerate(idx):
-                        if ok[c]:
-                            ks[i, j, k], peak[i, j, k], fast[i, k] = kk[c], float(np.max(np.abs(R[c]))), True
+                kk, ok = _cases(H, inp, sub, max_window)
+                for c in np.nonzero(ok)[0]:
+                    k = inp.cases[c]
+                    ks[i, j, k], peak[i, j, k], fast[i, k] = kk[c], peaks[c], True
         for i, H in enumerate(Hs):
             for k in range(T):
                 if fast[i, k]:

@@ -5,7 +5,8 @@ In one process, on the STW model with ``|r| <= 2``:
 * **cold**: the public call ``min_settle_time(H_k, r_max=2, horizon=M)`` on
   a *new* plant every time (STW with its loop gain changed by a different
   millionth each time), so no per-system cache helps; every answer
-  verified, ``k_s - 1`` certified, sensitivity included;
+  verified, ``k_s - 1`` certified (the sensitivity to the loop gain is
+  computed when first read, and timed on its own: **sensitivity**);
 * **warm**: ``SettleProgram.min_ks`` on one compiled program with new bounds
   and bands each time;
 * **naive**: cvxpy + Clarabel rebuilt for every probe with answers
@@ -66,6 +67,7 @@ class BenchResult:
     naive_median_s: float
     matrix_median_s: float
     floor_s: float
+    sensitivity_s: float
     runs: int
     naive_runs: int
     status: str
@@ -98,6 +100,7 @@ class BenchResult:
             "matrix_ratio": self.matrix_ratio,
             "warm_ratio": self.warm_ratio,
             "floor_ms": 1e3 * self.floor_s,
+            "sensitivity_ms": 1e3 * self.sensitivity_s,
             "runs": self.runs,
             "naive_runs": self.naive_runs,
             "status": self.status,
@@ -139,6 +142,8 @@ def run_benchmark(
     for M in horizons:
         plants = _new_plants(runs, M)
         tc, res = _median([partial(min_settle_time, h, r_max=r_max, horizon=M) for h in plants])
+        fresh = [min_settle_time(h, r_max=r_max, horizon=M) for h in _new_plants(5, 3 * M)]
+        ts, _ = _median([partial(getattr, b, "sensitivity") for b in fresh])
         prog = SettleProgram(H, horizon=M)
         prog.min_ks(r_max=r_max)
         bounds = [(r_max * (1 - 0.002 * i), Band.fraction(0.05 - 0.0005 * (i % 3))) for i in range(runs)]
@@ -156,7 +161,7 @@ def run_benchmark(
         floor_prog = SparseProgram(ProgramSpec((plants[0],), M, Band.fraction(0.05)))
         cls = get_backend("clarabel")
         tf, _ = _median([partial(_solve_once, cls, floor_prog, upper, r_max) for _ in range(3)])
-        out.append(BenchResult(M, res.ks, tc, tw, tn, tm, tf, runs, nr, res.status))
+        out.append(BenchResult(M, res.ks, tc, tw, tn, tm, tf, ts, runs, nr, res.status))
     return out
 
 
@@ -173,8 +178,13 @@ def robust_case(n_plants: int = 20, horizon: int = 200, spread: float = 0.15, r_
     return {"plants": n_plants, "horizon": horizon, "seconds": time.perf_counter() - t0, "ks": ks, "status": status}
 
 
-def batch_rate(problem: str, n_plants: int = 3, check_every: int = 5) -> dict[str, Any]:
-    """Cases per second of :func:`optseek.batch.evaluate` and of one ``simulate`` per case, and disagreements."""
+def batch_rate(problem: str, n_plants: int = 20, check_every: int = 10) -> dict[str, Any]:
+    """Cases per second of :func:`optseek.batch.evaluate` and of one ``simulate`` per case, and disagreements.
+
+    ``n_plants`` members of a +-3 % loop-gain population (a study runs hundreds: the inverses'
+    windows are computed once and shared by every plant); ``simulate`` runs on every
+    ``check_every``-th trajectory of every (plant, inverse) pair, and each of those cases is compared.
+    """
     from . import inverses as inv
 
     pb = load_problem(problem)
@@ -199,6 +209,7 @@ def batch_rate(problem: str, n_plants: int = 3, check_every: int = 5) -> dict[st
                 wrong += int(ks != res.ks[i, j, k])
     return {
         "problem": problem,
+        "plants": n_plants,
         "cases": res.cases,
         "batch_per_s": res.cases / tb,
         "scalar_per_s": n / t_scalar,

@@ -302,6 +302,10 @@ def _cmd_bench(args: argparse.Namespace) -> int:
             f"{1e3 * r.matrix_median_s:>12.1f} ms{r.matrix_ratio:>8.1f}"
             f"{r.warm_ratio:>11.1f}{1e3 * r.floor_s:>8.1f} ms  {r.status}"
         )
+    print(
+        "sensitivity (4 loop-gain changes, one batch evaluation, run when SettleBound.sensitivity is first read): "
+        + ", ".join(f"{1e3 * r.sensitivity_s:.2f} ms at M = {r.horizon}" for r in results)
+    )
     if len(results) > 1:
         print(
             f"cold M = {results[-1].horizon} / cold M = {results[0].horizon}: "
@@ -313,7 +317,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     )
     for b in rates:
         print(
-            f"batch evaluation {b['problem']}: {b['batch_per_s']:.0f} cases/s batch, {b['scalar_per_s']:.0f} cases/s "
+            f"batch evaluation {b['problem']} ({b['plants']} plants, {b['cases']} cases): "
+            f"{b['batch_per_s']:.0f} cases/s batch, {b['scalar_per_s']:.0f} cases/s "
             f"one simulate per case ({b['speedup']:.1f}x); {b['fallback_cases']} of {b['cases']} cases by the scalar "
             f"route; {b['disagreements']} disagreements in {b['checked']} checked"
         )

@@ -15,7 +15,7 @@ import numpy as np
 from .checks import is_real
 from .errors import BandError, SettleError
 
-__all__ = ["BAND_ATOL", "Band", "TailCertificate", "certify_tail", "first_change", "settle_sample"]
+__all__ = ["BAND_ATOL", "Band", "TailCertificate", "certify_tail", "first_change", "settle_sample", "tail_horizons"]
 
 #: Samples this close to the band edge count as inside (floating-point slack).
 BAND_ATOL = 1e-12
@@ -174,6 +174,59 @@ def _contractive_power(A: np.ndarray) -> int:
     return J
 
 
+def tail_horizons(
+    A: np.ndarray, C: np.ndarray, enorm: np.ndarray, margin: np.ndarray, *, max_horizon: int = MAX_HORIZON
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The tail bound of :class:`TailCertificate` for many deviations of one system at once.
+
+    For the autonomous ``e+ = A e`` observed through ``C`` and each case ``c``
+    with ``||e_c|| = enorm[c]``, the first ``h`` with
+    ``enorm[c] * sup_{i >= h} ||C A^i|| <= margin[c]`` (with floating-point slack).
+
+    Returns
+    -------
+    fits : ndarray of bool
+        Cases whose bound fits within the samples evaluated (at most ``max_horizon``).
+    horizon : ndarray of int
+        ``h`` per case (where a case does not fit: the last horizon evaluated).
+    bound : ndarray
+        The bound on ``|y - y_ss|`` from ``horizon`` on (above ``margin`` where a case does not fit).
+    rows : ndarray
+        ``C A^i`` for ``i < max(horizon)`` (or more), so that ``rows[:h] @ e`` are the exact samples.
+
+    Raises
+    ------
+    SettleError
+        When ``A`` is not contractive within :data:`MAX_HORIZON` (not stable).
+    """
+    enorm = np.asarray(enorm, dtype=float)
+    margin = np.asarray(margin, dtype=float)
+    J0 = _contractive_power(A)
+    rows = np.atleast_2d(C).astype(float)  # C A^i for i < N, built by doubling
+    P = A.copy()
+    while True:
+        rows = np.vstack([rows, rows @ P])
+        P = P @ P
+        N = rows.shape[0]
+        if N >= 2 * J0:
+            norms = np.linalg.norm(rows, axis=1)
+            # sup_{i >= j} ||C A^i|| <= max over the window [j, j + J0).
+            win = np.lib.stride_tricks.sliding_window_view(norms, J0).max(axis=1)
+            # The first j whose window fits: win need not decrease, so search its running minimum.
+            best = np.minimum.accumulate(win)
+            limit = (margin - CERT_RTOL) / (1.0 + CERT_RTOL)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                need = np.where(enorm > 0, limit / enorm, np.inf)
+            fits = (need >= best[-1]) | (enorm == 0)
+            if np.all(fits | (margin < 0)) or N >= max_horizon:
+                break
+    fits &= margin >= 0
+    h = np.searchsorted(-best, -need, side="left")  # first j with best[j] <= need
+    horizon = np.where(fits, np.where(enorm == 0, 0, np.minimum(h, win.size - 1)), win.size - 1)
+    bound = enorm * win[horizon] * (1.0 + CERT_RTOL) + CERT_RTOL
+    return fits, horizon, bound, rows
+
+
 def certify_tail(
     A: np.ndarray, C: np.ndarray, x: np.ndarray, x_ss: np.ndarray, y_ss: float, band: Band, start: int
 ) -> TailCertificate:
@@ -195,23 +248,8 @@ def certify_tail(
     enorm = float(np.linalg.norm(e))
     if A.shape[0] == 0 or enorm == 0.0:
         return TailCertificate(start, y_ss, 0.0, 0, margin)
-    J0 = _contractive_power(A)
-    rows = np.atleast_2d(C).astype(float)  # C A^i for i < N, built by doubling
-    P = A.copy()
-    while True:
-        rows = np.vstack([rows, rows @ P])
-        P = P @ P
-        N = rows.shape[0]
-        if N >= 2 * J0:
-            norms = np.linalg.norm(rows, axis=1)
-            # sup_{i >= j} ||C A^i|| <= max over the window [j, j + J0).
-            win = np.lib.stride_tricks.sliding_window_view(norms, J0).max(axis=1)
-            tail = enorm * win * (1.0 + CERT_RTOL) + CERT_RTOL
-            ok = np.nonzero(tail <= margin)[0]
-            if ok.size or N >= MAX_HORIZON:
-                break
-    horizon = int(ok[0]) if ok.size else int(win.size - 1)
-    bound = float(tail[horizon])
+    _, hs, bounds, rows = tail_horizons(A, C, np.array([enorm]), np.array([margin]))
+    horizon, bound = int(hs[0]), float(bounds[0])  # a bound that does not fit leaves holds False
     dev = rows[:horizon] @ e
     y = y_ss + dev
     out = np.nonzero(~band.inside(y))[0]

@@ -4,13 +4,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 import optseek
 from optseek import inverses as inv
-from optseek.batch import evaluate, modal_form
+from optseek.batch import evaluate
 from optseek.errors import InverseError, OptseekError
 from optseek.inverses.base import passthrough, sequence_input
 from optseek.population import loop_gain
+
+from .strategies import stable_nmp_systems
 
 
 def _scalar(plant, design, traj, band=None):
@@ -53,7 +57,7 @@ def test_random_inputs_on_random_plants_match_the_verifier():
 
 def test_a_late_excursion_beyond_the_window_is_found():
     # Poles at 0.995 exp(+-0.05j): the step response rings for hundreds of samples, long past
-    # the first window, so the settle sample must come from the modal tail.
+    # the first window, so the settle sample must come from the tail bound.
     rho, th = 0.995, 0.05
     den = np.array([1.0, -2 * rho * np.cos(th), rho**2])
     H = optseek.System([den.sum()], den, 1e-4)
@@ -64,9 +68,22 @@ def test_a_late_excursion_beyond_the_window_is_found():
     assert res.ks[0, 0, 0] == expected and not res.fallback.any()
 
 
-def test_modal_form_refuses_repeated_poles():
-    H = optseek.System([0.25], [1.0, -1.0, 0.25], 1e-4)  # double pole at 0.5
-    assert modal_form(H) is None
+@pytest.mark.parametrize(
+    "den",
+    [
+        [1.0, -1.0, 0.25],  # a double pole at 0.5: no partial-fraction form
+        np.poly([0.9, 0.9 + 1e-9, 0.3]),  # two poles a hair apart: partial fractions would cancel catastrophically
+    ],
+)
+def test_repeated_and_nearly_repeated_poles_stay_on_the_fast_route(den):
+    den = np.asarray(den, dtype=float)
+    H = optseek.System([den.sum()], den, 1e-4)
+    trajs = [optseek.bang_bang(d) for d in (1, 3, 7)]
+    res = evaluate([H, loop_gain(H, 1.05)], [passthrough(H)], trajs)
+    assert not res.fallback.any()
+    for i, p in enumerate([H, loop_gain(H, 1.05)]):
+        for k, t in enumerate(trajs):
+            assert res.ks[i, 0, k] == _scalar(p, passthrough(H), t)
 
 
 def test_bad_arguments_are_clear_errors():
@@ -83,3 +100,23 @@ def test_to_pandas_has_one_row_per_case():
     df = res.to_pandas()
     assert len(df) == 6 and set(df.columns) >= {"plant", "method", "d", "ks", "ts_ms"}
     assert res.to_dict()["ks"] == res.ks.tolist()
+
+
+@given(stable_nmp_systems(unity_dc=True), st.floats(0.9, 1.1))
+def test_batch_matches_the_verifier_on_random_systems(H, gain):
+    """Every closed-form family (filter, generator, given sequence) on a random NMP loop and a perturbed copy."""
+    Hk = loop_gain(H, gain)
+    plants = [H, Hk] if Hk.is_stable else [H]  # a gain change can destabilize a random loop
+    designs = []
+    for make in (inv.zero_order, inv.zpetc, inv.x0_zero, inv.preact_infinite, inv.state_transfer):
+        try:
+            designs.append(make(H))
+        except optseek.OptseekError:
+            continue  # a method that does not apply to this draw
+    trajs = [optseek.bang_bang(d) for d in (1, 4, 9)]
+    res = evaluate(plants, designs, trajs)
+    assert res.fallback.mean() <= 0.2  # the fast route is what is being tested, not the scalar one
+    for i, p in enumerate(plants):
+        for j, d in enumerate(designs):
+            for k, t in enumerate(trajs):
+                assert res.ks[i, j, k] == _scalar(p, d, t), (i, d.label, t.d)

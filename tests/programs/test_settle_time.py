@@ -88,7 +88,7 @@ def test_a_failing_incumbent_is_skipped_not_fatal(monkeypatch, stw):
     from optseek import batch
     from optseek.errors import SettleNotCertifiedError
 
-    real_sim, real_lti, real_win = batch.simulate, batch._lti_input, batch._window_inputs
+    real_sim, real_inputs = batch.simulate, batch._inputs
 
     def flaky(target, inverse, *a, **k):
         if inverse.name == "zmetc":
@@ -96,8 +96,7 @@ def test_a_failing_incumbent_is_skipped_not_fatal(monkeypatch, stw):
         return real_sim(target, inverse, *a, **k)
 
     # zmetc goes to the scalar route, which fails for it: the incumbent must skip it, not stop.
-    monkeypatch.setattr(batch, "_lti_input", lambda inv, trajs: None if inv.name == "zmetc" else real_lti(inv, trajs))
-    monkeypatch.setattr(batch, "_window_inputs", lambda inv, *a: [] if inv.name == "zmetc" else real_win(inv, *a))
+    monkeypatch.setattr(batch, "_inputs", lambda inv, *a: [] if inv.name == "zmetc" else real_inputs(inv, *a))
     monkeypatch.setattr(batch, "simulate", flaky)
     res = min_settle_time(stw.system, r_max=2.0, sensitivity_gains=None)
     assert res.ks == 4 and res.status == "optimal"
