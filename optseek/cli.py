@@ -200,6 +200,13 @@ def build_parser() -> argparse.ArgumentParser:
         choices=sorted(BACKENDS),
         help="primary solver (default: daqp for M <= 200, else highs, else clarabel)",
     )
+    m.add_argument(
+        "--rest",
+        choices=("auto", "exact", "tail"),
+        default="auto",
+        help="condition at the horizon: exact rest x(M) = x_ss, or a state whose free response provably stays in "
+        "the band (a relaxation); auto: exact for one plant (default)",
+    )
     m.add_argument("--no-incumbent", action="store_true", help="do not seed the search with the closed-form inverses")
     m.add_argument(
         "--band-margin",

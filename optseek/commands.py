@@ -147,6 +147,7 @@ def _cmd_min_ks(args: argparse.Namespace) -> int:
         slew_max=args.slew_max,
         horizon=args.horizon,
         objective=args.objective,
+        rest=args.rest,
         solver=args.solver,
         time_limit=args.time_limit,
         incumbent=not args.no_incumbent,

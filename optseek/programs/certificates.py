@@ -6,10 +6,11 @@ constraints, which are rebuilt here from the transfer functions:
 * band rows ``L <= (S_i r)_k <= U`` for ``k >= k_s`` (``S_i``: the impulse-
   response Toeplitz matrix of plant ``i``, computed by filtering);
 * slew rows ``L_j <= (D r)_j <= U_j``;
-* rest at the end, ``E_i r = x_ss,i`` (``E_i``: the ``M``-step input-to-state map).
+* rest at the end, ``E_i r = x_ss,i`` (``E_i``: the ``M``-step input-to-state map),
+  or ``|E_i r - x_ss,i| <= h_i`` for the tail rest condition (see :mod:`~optseek.programs.spec`).
 
 For multipliers ``mu, v, lam`` let ``w = sum S_i' mu_i + D' v + sum E_i' lam_i``
-and ``phi = sum phi(mu) + sum phi(v) + sum lam_i' x_ss,i`` with
+and ``phi = sum phi(mu) + sum phi(v) + sum phi(lam_i)`` with
 ``phi(m) = m L`` for ``m > 0`` and ``m U`` for ``m < 0``.  Every feasible ``r``
 has ``w' r >= phi`` and ``w' r <= ||w||_1 ||r||_inf``; so no input with
 ``||r||_inf <= phi / ||w||_1`` is feasible.  That radius is the certificate's
@@ -78,6 +79,8 @@ class InfeasibilityCertificate:
     r_max: float | None = None
     slew_max: float | None = None
     band_multipliers: tuple[np.ndarray, ...] = field(default=())
+    #: the program's rest condition at M ("exact" or "tail"); a "tail" certificate also holds for "exact"
+    rest: str = "exact"
 
     @property
     def covers(self) -> str:
@@ -90,7 +93,8 @@ class InfeasibilityCertificate:
         else:
             who = f"no input with |r| <= {self.radius:.3g}"
         extra = f", |dr| <= {self.slew_max:g}" if self.slew_max is not None else ""
-        return f"{who}{extra} settles in {self.ks} samples (rest at k = M), {scope}"
+        rest = "rest at k = M" if self.rest == "exact" else "state at k = M within the tail box around rest"
+        return f"{who}{extra} settles in {self.ks} samples ({rest}), {scope}"
 
     def to_dict(self) -> dict[str, object]:
         """JSON-ready summary."""
@@ -116,6 +120,7 @@ class InfeasibilityCertificate:
                 else ""
             ),
             "checked": self.checked,
+            "rest": self.rest,
             "covers": self.covers,
         }
 
@@ -184,13 +189,14 @@ def check_multipliers(
     # a nonzero w the stronger certificate).
     E = Es[0] if len(Es) == 1 else np.vstack(Es)
     x_all = np.concatenate(xs)
+    h_all = np.concatenate(spec.rest_box(params.band))  # rest rows x_ss - h <= E r <= x_ss + h (h = 0: exact)
     lam0 = np.concatenate(lam) if lam is not None else np.zeros(E.shape[0])
     corr = _least_squares(E, -(w + E.T @ lam0))
     scale = 1.0 + sum(float(np.sum(np.abs(m))) for m in mu)
     best = None
     for lam_all in (lam0, lam0 + corr):
         w_l = w + E.T @ lam_all
-        phi_l = phi + float(lam_all @ x_all)
+        phi_l = phi + _phi(lam_all, x_all - h_all, x_all + h_all)
         res_l = float(np.sum(np.abs(w_l)))
         margin_l = phi_l - CHECK_RTOL * (scale + float(np.sum(np.abs(lam_all))))
         rad = np.inf if res_l == 0.0 and margin_l > 0 else (margin_l / res_l if margin_l > 0 else 0.0)
@@ -210,6 +216,7 @@ def check_multipliers(
         r_max=r_max,
         slew_max=slew_max,
         band_multipliers=tuple(mu),
+        rest=spec.rest,
     )
 
 
@@ -260,7 +267,7 @@ def trivial_certificate(spec: ProgramSpec, params: ProbeParams) -> Infeasibility
     # the band) rules out every input at every horizon.
     if np.any(band.margin_array(y_ss) < 0) or (r_max is not None and abs(spec.r_ss) > r_max * (1 + CHECK_RTOL)):
         return InfeasibilityCertificate(
-            ks, spec.horizon, "steady_state", float("nan"), 0.0, np.inf, True, r_max, slew_max
+            ks, spec.horizon, "steady_state", float("nan"), 0.0, np.inf, True, r_max, slew_max, rest=spec.rest
         )
     p = spec.lower_bound
     below, above = band.target - band.below > 0, band.target + band.above < 0
@@ -282,5 +289,6 @@ def trivial_certificate(spec: ProgramSpec, params: ProbeParams) -> Infeasibility
             r_max,
             slew_max,
             cert.band_multipliers,
+            rest=spec.rest,
         )
     return None

@@ -39,7 +39,7 @@ class Layout:
     nrow: int
     xcols: tuple[int, ...]  # first state column of each plant
     dyn: tuple[int, ...]  # first dynamics row of each plant
-    term: tuple[int, ...]  # first rest (x(M) = x_ss) row of each plant
+    term: tuple[int, ...]  # first rest row (x(M) = x_ss, or within the tail box) of each plant
     band: tuple[int, ...]  # first band row of each plant
     slew: int  # first slew row
     peak: int  # first peak row
@@ -146,14 +146,15 @@ class SparseProgram:
         lo = np.full(L.nrow, -np.inf)
         hi = np.full(L.nrow, np.inf)
         eps = shrink * (band.below + band.above)
+        box = s.rest_box(band)
         for i, p in enumerate(s.plants):
             n = p.realization.order
             d0 = L.dyn[i]
             lo[d0 : d0 + n * M] = 0.0
             hi[d0 : d0 + n * M] = 0.0
             t0 = L.term[i]
-            lo[t0 : t0 + n] = s.x_ss[i]
-            hi[t0 : t0 + n] = s.x_ss[i]
+            lo[t0 : t0 + n] = s.x_ss[i] - box[i]
+            hi[t0 : t0 + n] = s.x_ss[i] + box[i]
             b0 = L.band[i]
             lo[b0 + ks : b0 + M] = band.target - band.below + eps
             hi[b0 + ks : b0 + M] = band.target + band.above - eps

@@ -121,6 +121,10 @@ class SettleProgram:
         Further closed loops the same input must settle (the robust program).
     objective : {"feasibility", "energy", "peak", "slew"}
         What to minimize among the inputs that settle in the minimum time.
+    rest : {"auto", "exact", "tail"}
+        The condition at ``M`` (see :data:`~optseek.programs.spec.RESTS`): exact rest, or a state
+        close enough to rest that the output provably stays in the band; ``"auto"``: exact for
+        one plant, tail for several.
     band : Band or float, optional
         The default band (its target, the step, is compiled in with the rest state).
     solver, fallback, time_limit, max_window
@@ -143,6 +147,7 @@ class SettleProgram:
         horizon: int = DEFAULT_HORIZON,
         plants: Sequence[Any] | None = None,
         objective: str = "feasibility",
+        rest: str = "auto",
         band: Band | float | None = None,
         solver: str | None = None,
         fallback: str | None = "clarabel",
@@ -152,7 +157,7 @@ class SettleProgram:
         if plants is not None and not isinstance(plants, (list, tuple)):
             raise ProgramError(f"plants must be a list of systems, got {type(plants).__name__}")
         allp = (as_system(system), *(as_system(p) for p in plants or ()))
-        self.spec = ProgramSpec(allp, horizon, Band.coerce(band), objective)
+        self.spec = ProgramSpec(allp, horizon, Band.coerce(band), objective, rest)
         self.solver = solver or default_solver(self.spec.horizon)
         check_solvers(self.spec, self.solver, fallback)
         self.fallback, self.time_limit, self.max_window = fallback, time_limit, max_window

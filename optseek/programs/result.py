@@ -220,6 +220,7 @@ class SettleBound(Result):
             "y": self.y,
             "peak_r": self.peak_r,
             "objective": s.objective,
+            "rest": s.rest,
             "certificate_checked": self.certificate_checked,
             "horizon": s.horizon,
             "band": self.verify_band or solve_band,

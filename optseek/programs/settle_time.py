@@ -98,6 +98,7 @@ def min_settle_time(
     horizon: int | None = None,
     objective: str = "feasibility",
     plants: list[Any] | None = None,
+    rest: str = "auto",
     solver: str | None = None,
     fallback: str | None = "clarabel",
     incumbent: bool | int | None = None,
@@ -125,6 +126,12 @@ def min_settle_time(
         What to minimize among the inputs that settle in the minimum time.
     plants : list, optional
         Further closed loops the same input must settle (the robust program).
+    rest : {"auto", "exact", "tail"}
+        The condition on every plant's state at ``M``: ``"exact"``, ``x(M) = x_ss`` (Section VI);
+        ``"tail"``, within a box around ``x_ss`` so small that the free response after ``M``
+        provably stays in the band (a relaxation: ``k_s`` never larger, certificates valid for
+        both).  ``"auto"`` (default): exact for one plant, tail for several, since exact rest for
+        many nearly equal plants is numerically degenerate.
     solver : str, optional
         Primary backend; by default the fastest installed one (DAQP on the
         condensed form up to M = 200, HiGHS beyond, else Clarabel).
@@ -175,6 +182,7 @@ def min_settle_time(
             horizon=M,
             plants=list(allp[1:]),
             objective=objective,
+            rest=rest,
             band=real_band,
             solver=solver,
             fallback=fallback,

@@ -6,9 +6,21 @@ steady state exactly for ``k >= M``; the output inside the band for every
 ``k >= k_s``; optional bounds ``|r| <= r_max`` and ``|r(k) - r(k-1)| <=
 slew_max`` (with ``r(-1) = 0`` and ``r(M) = r_ss``).
 
-:class:`ProgramSpec` is what is compiled (plants, horizon, objective, and
-the step, which fixes the rest state); what a probe changes is a
-:class:`~optseek.programs.params.ProbeParams` built by :meth:`ProgramSpec.probe`.
+:class:`ProgramSpec` is what is compiled (plants, horizon, objective, the
+rest condition, and the step, which fixes the rest state); what a probe
+changes is a :class:`~optseek.programs.params.ProbeParams` built by
+:meth:`ProgramSpec.probe`.
+
+The rest condition at ``M`` (:data:`RESTS`) is the paper's ``x(M) = x_ss``
+(``"exact"``) or, for ``"tail"``, each plant's state within a box around
+``x_ss`` small enough that its free response after ``M`` cannot leave the
+band: ``|x_i(M) - x_ss,i|_inf <= rho_i`` with ``rho_i = margin_i /
+(sqrt(n_i) sup_j ||C_i A_i^j||)``, so ``|y_i(M + j) - y_ss,i| <= margin_i``
+for every ``j``.  The box contains exact rest, so ``"tail"`` is a
+relaxation: its minimum ``k_s`` is never larger, and its certificates
+also hold for ``"exact"``.  Exact rest for many nearly equal plants is
+numerically degenerate (their stacked rest rows are almost dependent), which
+is why robust programs use ``"tail"`` by default.
 """
 
 from __future__ import annotations
@@ -22,7 +34,7 @@ import numpy as np
 from ..checks import is_int
 from ..errors import LimitError, ProgramError
 from ..lti import steady_state
-from ..settle import Band
+from ..settle import Band, tail_horizons
 from ..systems import System, as_system
 from .params import ProbeParams
 
@@ -30,6 +42,8 @@ __all__ = [
     "BOUND_INACTIVE",
     "MAX_PROGRAM_BYTES",
     "OBJECTIVES",
+    "RESTS",
+    "REST_SHRINK",
     "Objective",
     "ProgramError",
     "ProgramSpec",
@@ -46,6 +60,15 @@ OBJECTIVES: dict[str, str] = {
     "peak": "max |r| (LP)",
     "slew": "||r(k) - r(k-1)||_2 (QP)",
 }
+
+#: Rest condition name -> what it asks of each plant's state at M.
+RESTS: dict[str, str] = {
+    "exact": "x(M) = x_ss (paper, Section VI)",
+    "tail": "x(M) in a box around x_ss whose free response stays in the band (a relaxation)",
+    "auto": "exact for one plant, tail for several",
+}
+#: The tail box uses this fraction of each plant's margin (floating-point room for the solvers).
+REST_SHRINK = 1.0 - 1e-6
 
 #: A bound on |r| or |dr| this many times max(1, |r_ss|) cannot bind any input the program
 #: would return, and is treated as no bound (it would only worsen the solvers' scaling).
@@ -83,12 +106,15 @@ class ProgramSpec:
         The default band; its target (the step) sets the rest state ``x_ss``.
     objective : str
         One of :data:`OBJECTIVES`.
+    rest : str
+        One of :data:`RESTS` (``"auto"`` is resolved here: the field holds ``"exact"`` or ``"tail"``).
     """
 
     plants: tuple[System, ...]
     horizon: int
     band: Band
     objective: str = "feasibility"
+    rest: str = "auto"
 
     def __post_init__(self) -> None:
         plants = tuple(as_system(p).require_stable("closed loop in a settle program") for p in self.plants)
@@ -114,6 +140,10 @@ class ProgramSpec:
                 f"horizon M = {self.horizon} with {len(plants)} plant(s) needs about {nbytes / 2**30:.1f} GiB "
                 f"(cap {MAX_PROGRAM_BYTES / 2**30:.0f} GiB); lower --horizon (horizon=) or the number of plants"
             )
+        if self.rest not in RESTS:
+            raise ProgramError(f"unknown rest condition {self.rest!r}; choose one of {', '.join(RESTS)}")
+        if self.rest == "auto":
+            object.__setattr__(self, "rest", "exact" if len(plants) == 1 else "tail")
         if self.objective not in OBJECTIVES:
             raise ProgramError(f"unknown objective {self.objective!r}; choose one of {', '.join(OBJECTIVES)}")
         dts = {p.dt for p in plants}
@@ -139,6 +169,28 @@ class ProgramSpec:
     def y_ss(self) -> np.ndarray:
         """Each plant's final output ``H_i(1) r_ss``."""
         return np.array([p.dc_gain * self.r_ss for p in self.plants])
+
+    @cached_property
+    def tail_gains(self) -> np.ndarray:
+        """``g_i = sqrt(n_i) sup_j ||C_i A_i^j||``: a rest error ``|e_i|_inf <= eps`` moves ``y_i`` <= ``g_i eps``."""
+        out = []
+        for p in self.plants:
+            ss = p.realization
+            if ss.order == 0:
+                out.append(0.0)
+                continue
+            _, _, _, rows = tail_horizons(ss.A, ss.C[0], np.zeros(1), np.ones(1))  # rows cover sup_j (2 J0 of them)
+            out.append(float(np.sqrt(ss.order) * np.max(np.linalg.norm(rows, axis=1))))
+        return np.array(out)
+
+    def rest_box(self, band: Band) -> list[np.ndarray]:
+        """Half-widths of the box each plant's state at ``M`` must lie in around ``x_ss`` (zeros for exact rest)."""
+        if self.rest == "exact":
+            return [np.zeros(x.size) for x in self.x_ss]
+        margin = np.maximum(band.margin_array(self.y_ss), 0.0) * REST_SHRINK
+        with np.errstate(divide="ignore"):
+            rho = np.where(self.tail_gains > 0, margin / self.tail_gains, np.inf)
+        return [np.full(x.size, r) for x, r in zip(self.x_ss, rho, strict=True)]
 
     def probe(
         self, ks: int, band: Band | None = None, r_max: float | None = None, slew_max: float | None = None
@@ -174,6 +226,6 @@ class ProgramSpec:
 
     def with_(self, **changes: object) -> ProgramSpec:
         """A copy with some fields changed."""
-        fields = {f: getattr(self, f) for f in ("plants", "horizon", "band", "objective")}
+        fields = {f: getattr(self, f) for f in ("plants", "horizon", "band", "objective", "rest")}
         fields.update(changes)
         return ProgramSpec(**fields)  # type: ignore[arg-type]

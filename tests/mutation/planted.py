@@ -85,6 +85,13 @@ REGRESSIONS = (
         "the programs' steady-state input ignoring the DC gain",
     ),
     Regression(
+        "tail_box_no_sqrt",
+        "optseek/programs/spec.py",
+        "out.append(float(np.sqrt(ss.order) * np.max(",
+        "out.append(float(np.max(",
+        "the tail rest box sized as if |e|_2 <= |e|_inf (the sqrt(n) dropped)",
+    ),
+    Regression(
         "upper_edge",
         "optseek/settle.py",
         "(y <= self.target + self.above + BAND_ATOL)",

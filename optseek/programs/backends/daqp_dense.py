@@ -57,11 +57,11 @@ class DaqpBackend(Backend):
             up.append(np.full(M - ks, band.target + band.above - eps))
             lo.append(np.full(M - ks, band.target - band.below + eps))
             sense.append(np.zeros(M - ks, dtype=np.int32))
-        for E, x in zip(self.E, self.xs, strict=True):
+        for E, x, h in zip(self.E, self.xs, s.rest_box(band), strict=True):
             blocks.append(E)
-            up.append(x)
-            lo.append(x)
-            sense.append(np.full(x.size, _EQ, dtype=np.int32))
+            up.append(x + h)
+            lo.append(x - h)
+            sense.append(np.full(x.size, _EQ if s.rest == "exact" else _SOFT, dtype=np.int32))
         if slew_max is not None:
             lw, u = slew_limits(M, slew_max, s.r_ss)
             blocks.append(self.D)

@@ -1,0 +1,66 @@
+"""The rest condition at the horizon: exact rest, or the tail box (robust programs)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import optseek
+from optseek.errors import ProgramError
+from optseek.population import loop_gain
+from optseek.programs import min_settle_time
+from optseek.programs.spec import ProgramSpec
+
+from .test_settle_time import settle_by_filtering
+
+BAND = optseek.Band.fraction(0.05)
+
+
+@pytest.fixture(scope="module")
+def population(stw) -> list[optseek.System]:
+    """20 members of the +-15 % loop-gain population of STW."""
+    return [loop_gain(stw.system, float(k)) for k in np.linspace(0.85, 1.15, 20)]
+
+
+def test_auto_is_exact_for_one_plant_and_tail_for_several(stw, population):
+    assert ProgramSpec((stw.system,), 50, BAND).rest == "exact"
+    assert ProgramSpec(tuple(population[:2]), 50, BAND).rest == "tail"
+    assert ProgramSpec((stw.system,), 50, BAND, rest="tail").rest == "tail"
+    with pytest.raises(ProgramError, match="unknown rest condition 'loose'"):
+        ProgramSpec((stw.system,), 50, BAND, rest="loose")
+
+
+def test_the_tail_box_keeps_every_free_response_in_the_band(population):
+    """The worst state in the box, max_j rho ||C A^j||_1, found by running the recursion (not the certificate)."""
+    spec = ProgramSpec(tuple(population[::4]), 60, BAND, rest="tail")
+    for p, h, y_ss in zip(spec.plants, spec.rest_box(BAND), spec.y_ss, strict=True):
+        ss = p.realization
+        row, worst = ss.C[0].copy(), 0.0
+        for _ in range(5000):  # |C A^j| decays below 1e-12 well within 5000 samples for these loops
+            worst = max(worst, float(np.abs(row) @ h))
+            row = row @ ss.A
+        margin = BAND.margin(float(y_ss))
+        assert worst <= margin
+        assert worst >= 0.05 * margin  # the box is conservative, not vacuous
+
+
+def test_exact_rest_boxes_are_zero(stw):
+    spec = ProgramSpec((stw.system,), 50, BAND)
+    assert all(np.all(h == 0) for h in spec.rest_box(BAND))
+
+
+def test_robust_population_program_is_certified_and_settles_every_member(population):
+    res = min_settle_time(population[0], plants=population[1:], r_max=2.0, horizon=200, sensitivity_gains=None)
+    assert res.status == "optimal" and res.certificate.checked and res.spec.rest == "tail"
+    assert res.to_dict()["certificate"]["rest"] == "tail"
+    # Every member, by brute-force filtering (independent of the two-route verifier and its tail proof).
+    assert max(settle_by_filtering(p, res.r, res.r_ss, BAND) for p in population) == res.ks
+    assert np.max(np.abs(res.r)) <= 2.0 * (1 + 1e-7)
+
+
+def test_tail_never_settles_later_than_exact(stw):
+    exact = min_settle_time(stw.system, r_max=2.0, horizon=60, sensitivity_gains=None)
+    tail = min_settle_time(stw.system, r_max=2.0, horizon=60, rest="tail", sensitivity_gains=None)
+    assert tail.status == exact.status == "optimal"
+    assert tail.ks <= exact.ks
+    assert settle_by_filtering(stw.system, tail.r, tail.r_ss, BAND) == tail.ks
