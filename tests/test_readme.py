@@ -14,3 +14,4 @@ def test_readme_python_blocks_run():
     for block in blocks:
         exec(compile(block, "README.md", "exec"), namespace)
     assert namespace["res"].ks == 4 and namespace["res"].status == "optimal"
+    assert namespace["robust"].ks == 8 and namespace["robust"].status == "optimal"  # the README quotes both
