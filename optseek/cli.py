@@ -25,6 +25,7 @@ from .inverses.exact import DEFAULT_GAMMA
 from .programs.backends import BACKENDS, DEFAULT_TIME_LIMIT
 from .programs.spec import OBJECTIVES
 from .simulation import MAX_WINDOW
+from .studies.commands import add_parser as add_study_parser
 
 __all__ = ["EXIT_ERROR", "EXIT_INTERNAL", "EXIT_OK", "EXIT_USAGE", "build_parser", "main"]
 
@@ -243,6 +244,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--json", action="store_true", help="print JSON instead of text")
 
     sub.add_parser("problems", help="list the shipped problems")
+    add_study_parser(sub)
     return p
 
 

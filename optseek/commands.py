@@ -331,6 +331,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_study(args: argparse.Namespace) -> int:
+    from .studies.commands import run
+
+    return run(args)
+
+
 def _cmd_problems(args: argparse.Namespace) -> int:
     for name in list_problems():
         pb = load_problem(name)
@@ -347,4 +353,5 @@ HANDLERS = {
     "robustness": _cmd_robustness,
     "tradeoff": _cmd_tradeoff,
     "bench": _cmd_bench,
+    "study": _cmd_study,
 }

@@ -1,0 +1,115 @@
+"""``optseek study run|status|resume|export|report``: the command line of design studies."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+__all__ = ["add_parser", "run"]
+
+
+def _pos_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {v}")
+    return v
+
+
+def _executor_flags(p: argparse.ArgumentParser) -> None:
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--workers", type=_pos_int, metavar="N", help="a pool of N processes on this machine")
+    g.add_argument("--local-cluster", type=_pos_int, metavar="N", help="start a Dask LocalCluster of N workers")
+    g.add_argument("--scheduler", metavar="ADDR", help="a running Dask scheduler, e.g. tcp://host:8786")
+    p.add_argument("--json", action="store_true", help="print JSON instead of text")
+
+
+def add_parser(sub: Any) -> None:
+    """Add ``study`` and its commands to the top-level subparsers."""
+    s = sub.add_parser(
+        "study",
+        help="design studies: every method on every member of a plant population (resumable, parallel)",
+        description="Run a study spec (TOML) into a directory, then inspect, resume, export and report it.",
+    )
+    ss = s.add_subparsers(dest="study_command", required=True, metavar="COMMAND")
+    r = ss.add_parser("run", help="start (or continue) a study from a spec", description="Run SPEC into --out DIR.")
+    r.add_argument("spec", metavar="SPEC", help="the study spec (TOML)")
+    r.add_argument("--out", required=True, metavar="DIR", help="the study directory (created)")
+    _executor_flags(r)
+    st = ss.add_parser("status", help="rows done and missing")
+    st.add_argument("dir", metavar="DIR")
+    st.add_argument("--json", action="store_true", help="print JSON instead of text")
+    rs = ss.add_parser("resume", help="compute only the missing rows of a study")
+    rs.add_argument("dir", metavar="DIR")
+    _executor_flags(rs)
+    ex = ss.add_parser("export", help="write the results table to Parquet or CSV")
+    ex.add_argument("dir", metavar="DIR")
+    ex.add_argument("--to", required=True, metavar="FILE", help="FILE.parquet or FILE.csv")
+    rp = ss.add_parser("report", help="median, 90th percentile and worst k_s per method and d")
+    rp.add_argument("dir", metavar="DIR")
+    rp.add_argument("--plots", metavar="DIR", help="write t_s vs t_d and k_s distribution plots (PNG) into DIR")
+    rp.add_argument("--json", action="store_true", help="print JSON instead of text")
+
+
+def _executor(args: argparse.Namespace) -> Any:
+    from .executors import Executor
+
+    return Executor(workers=args.workers, local_cluster=args.local_cluster, scheduler=args.scheduler)
+
+
+def _print_run(out: dict[str, Any], as_json: bool) -> None:
+    from ..jsonio import dumps
+
+    if as_json:
+        print(dumps(out))
+        return
+    rate = f", {out['rows_per_s']:.0f} rows/s" if out["rows_per_s"] else ""
+    print(
+        f"{out['dir']}: {out['computed']} rows computed, {out['skipped']} already stored, {out['total']} in all "
+        f"({out['tasks']} tasks, {out['executor']}, {out['seconds']:.2f} s{rate})"
+    )
+    for info in out["robust"].values():
+        print(
+            f"  robust min_ks: design set of {info['design_size']} plants after {info['rounds']} rounds; "
+            f"design k_s {info['design_ks']}, worst verified on every member {info['worst_verified_ks']}"
+        )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Dispatch ``optseek study COMMAND``."""
+    from ..jsonio import dumps
+    from .study import Study
+
+    cmd = args.study_command
+    if cmd == "run":
+        study = Study.create(args.spec, args.out)
+        _print_run(study.run(_executor(args)), args.json)
+    elif cmd == "resume":
+        _print_run(Study(args.dir).run(_executor(args)), args.json)
+    elif cmd == "status":
+        st = Study(args.dir).status()
+        print(dumps(st) if args.json else f"{st['name']}: {st['done']} of {st['total']} rows ({st['missing']} missing)")
+    elif cmd == "export":
+        path = Study(args.dir).export(args.to)
+        print(f"wrote {path}")
+    else:
+        study = Study(args.dir)
+        rep = study.report()
+        if args.plots:
+            from .plots import write_plots
+
+            rep["plots"] = [str(p) for p in write_plots(study, Path(args.plots))]
+        if args.json:
+            print(dumps(rep))
+        else:
+            print(f"{rep['name']}: {rep['members']} members; k_s over the population (median / p90 / worst)")
+            for m in rep["methods"]:
+                b = m["best"]
+                params = json.dumps(m["params"]) if m["params"] else ""
+                where = f"best d = {b['d']}" if b["d"] is not None else "program"
+                print(f"  {m['method']:<28}{params:<24}{where:<14} {b['median']} / {b['p90']} / {b['worst']}")
+    return 0

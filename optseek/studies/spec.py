@@ -1,0 +1,241 @@
+"""What a design study asks, as data: the TOML format users script against, and the same as Python.
+
+A spec names a problem, a population of plants, a trajectory family and the
+methods to run.  Designs are made on the nominal model (``design =
+"nominal"``) and run on every member.  Everything is checked before any work
+starts, and every message names the field::
+
+    name = "stw-gain"
+    problem = "stw"                  # a shipped name or a path
+    design = "nominal"
+    [population]
+    kind = "loop_gain"               # H_k = k H / (1 + (k - 1) H), k uniform in [low, high]
+    low = 0.85
+    high = 1.15
+    count = 1000
+    seed = 7
+    [trajectories]
+    d = [1, 2, 3, 5, 8, 13, 21, 34, 50]
+    [[methods]]
+    name = "zero_order"
+    [[methods]]
+    name = "taylor"
+    order = 2
+    [[methods]]
+    name = "min_ks"                  # the settle program: per member, or robust = true for one input for all
+    r_max = 2.0
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..checks import is_int, is_real
+from ..errors import InputError, OptseekError
+from ..population import POPULATIONS, Population
+from ..trajectories import MAX_D
+
+__all__ = ["DESIGNS", "PROGRAM_OPTIONS", "MethodSpec", "StudyError", "StudySpec", "load_spec"]
+
+#: Where the closed-form inverses are designed.
+DESIGNS = ("nominal",)
+#: Options of the settle-program method ``min_ks`` and their types.
+PROGRAM_OPTIONS: dict[str, type | tuple[type, ...]] = {
+    "r_max": (int, float),
+    "slew_max": (int, float),
+    "horizon": int,
+    "objective": str,
+    "robust": bool,
+    "design_members": int,
+    "max_rounds": int,
+}
+_TOP = {"name", "problem", "design", "band", "chunk", "population", "trajectories", "methods"}
+
+
+class StudyError(InputError):
+    """A malformed study specification or study directory (the message names the field)."""
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    """One method of a study: a closed-form inverse with its options, or the settle program ``min_ks``."""
+
+    name: str
+    options: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def is_program(self) -> bool:
+        """True for the settle program (one row per member, ``d`` null)."""
+        return self.name == "min_ks"
+
+    @property
+    def params(self) -> str:
+        """The options as canonical JSON text (the store's ``params`` column)."""
+        return json.dumps(self.options, sort_keys=True)
+
+
+@dataclass(frozen=True)
+class StudySpec:
+    """A design study (see the module docstring).  ``StudySpec.from_dict`` checks a parsed TOML table."""
+
+    name: str
+    problem: str
+    population: Population
+    d: tuple[int, ...]
+    methods: tuple[MethodSpec, ...]
+    design: str = "nominal"
+    band: float | None = None
+    chunk: int = 50
+    raw: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> StudySpec:
+        """Check and build a spec from a parsed TOML table (raises :class:`StudyError` naming the field)."""
+        if not isinstance(data, dict):
+            raise StudyError("a study spec must be a table (TOML document or dict)")
+        unknown = sorted(set(data) - _TOP)
+        if unknown:
+            raise StudyError(f"unknown key {unknown[0]!r} in the study spec; allowed: {', '.join(sorted(_TOP))}")
+        name = _str(data, "name", "study")
+        problem = _str(data, "problem", None)
+        design = _str(data, "design", "nominal")
+        if design not in DESIGNS:
+            raise StudyError(f"design: {design!r} is not supported; choose one of {', '.join(DESIGNS)}")
+        band = data.get("band")
+        if band is not None and (not is_real(band) or not 0 < band < 1):
+            raise StudyError(f"band must be a half-width fraction in (0, 1), got {band!r}")
+        chunk = data.get("chunk", 50)
+        if not is_int(chunk) or chunk < 1:
+            raise StudyError(f"chunk must be a positive integer (members per task), got {chunk!r}")
+        population = _population(data.get("population"))
+        d = _trajectories(data.get("trajectories"))
+        methods = _methods(data.get("methods"))
+        return cls(name, problem, population, d, methods, design, band, int(chunk), raw=data)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The spec as a TOML-shaped dict (what :meth:`from_dict` reads back)."""
+        pop = {"kind": _kind_of(self.population)} | {
+            f.name: getattr(self.population, f.name)
+            for f in dataclasses.fields(self.population)
+            if f.init and f.name not in ("models",)
+        }
+        out: dict[str, Any] = {
+            "name": self.name,
+            "problem": self.problem,
+            "design": self.design,
+            "chunk": self.chunk,
+            "population": pop,
+            "trajectories": {"d": list(self.d)},
+            "methods": [{"name": m.name} | m.options for m in self.methods],
+        }
+        if self.band is not None:
+            out["band"] = self.band
+        return out
+
+
+def load_spec(source: str | Path | dict[str, Any]) -> StudySpec:
+    """A checked :class:`StudySpec` from a TOML file path, TOML text or a dict."""
+    if isinstance(source, dict):
+        return StudySpec.from_dict(source)
+    text = str(source)
+    path = Path(text)
+    try:
+        if "\n" not in text and path.exists():
+            text = path.read_text()
+        elif "\n" not in text and text.endswith(".toml"):
+            raise StudyError(f"study spec {text!r} not found")
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise StudyError(f"the study spec is not valid TOML: {e}") from None
+    except OSError as e:
+        raise StudyError(f"cannot read the study spec {text!r}: {e}") from None
+    return StudySpec.from_dict(data)
+
+
+def _str(data: dict[str, Any], key: str, default: str | None) -> str:
+    v = data.get(key, default)
+    if v is None:
+        raise StudyError(f'{key} is required (e.g. {key} = "stw")')
+    if not isinstance(v, str) or not v:
+        raise StudyError(f"{key} must be a non-empty string, got {v!r}")
+    return v
+
+
+def _kind_of(pop: Population) -> str:
+    return next(k for k, c in POPULATIONS.items() if isinstance(pop, c))
+
+
+def _population(table: Any) -> Population:
+    if not isinstance(table, dict):
+        raise StudyError("[population] is required: a table with kind = " + " | ".join(repr(k) for k in POPULATIONS))
+    kind = table.get("kind")
+    if kind not in POPULATIONS:
+        raise StudyError(f"population.kind must be one of {', '.join(POPULATIONS)}, got {kind!r}")
+    cls = POPULATIONS[kind]
+    allowed = {f.name for f in dataclasses.fields(cls) if f.init and f.name != "models"}
+    if kind == "models":
+        allowed -= {"count", "seed"}
+    unknown = sorted(set(table) - allowed - {"kind"})
+    if unknown:
+        raise StudyError(
+            f"unknown key population.{unknown[0]} for kind {kind!r}; allowed: {', '.join(sorted(allowed))}"
+        )
+    for k, v in table.items():
+        if k in ("count", "seed") and not is_int(v):
+            raise StudyError(f"population.{k} must be an integer, got {v!r}")
+    try:
+        return cls(**{k: v for k, v in table.items() if k != "kind"})
+    except OptseekError as e:
+        raise StudyError(str(e)) from None
+    except TypeError as e:
+        raise StudyError(f"population: {e}") from None
+
+
+def _trajectories(table: Any) -> tuple[int, ...]:
+    if not isinstance(table, dict) or "d" not in table:
+        raise StudyError("[trajectories] is required, with d = [list of bang-bang half-durations]")
+    unknown = sorted(set(table) - {"d"})
+    if unknown:
+        raise StudyError(f"unknown key trajectories.{unknown[0]}; allowed: d")
+    d = table["d"]
+    if not isinstance(d, list) or not d:
+        raise StudyError(f"trajectories.d must be a non-empty list of integers, got {d!r}")
+    for v in d:
+        if not is_int(v) or not 1 <= v <= MAX_D:
+            raise StudyError(f"trajectories.d: every d must be an integer in [1, {MAX_D}], got {v!r}")
+    if len(set(d)) != len(d):
+        raise StudyError("trajectories.d lists a value twice")
+    return tuple(int(v) for v in d)
+
+
+def _methods(entries: Any) -> tuple[MethodSpec, ...]:
+    from ..inverses import METHODS
+
+    if not isinstance(entries, list) or not entries:
+        raise StudyError('[[methods]] is required: at least one table with name = "zero_order" (or another method)')
+    out = []
+    for j, m in enumerate(entries):
+        if not isinstance(m, dict) or "name" not in m:
+            raise StudyError(f"methods[{j}] needs a name")
+        name = m["name"]
+        opts = {k: v for k, v in m.items() if k != "name"}
+        if name == "min_ks":
+            for k, v in opts.items():
+                if k not in PROGRAM_OPTIONS:
+                    raise StudyError(
+                        f"methods[{j}].{k}: unknown option of min_ks; allowed: {', '.join(sorted(PROGRAM_OPTIONS))}"
+                    )
+                if not isinstance(v, PROGRAM_OPTIONS[k]) or (PROGRAM_OPTIONS[k] is int and isinstance(v, bool)):
+                    raise StudyError(f"methods[{j}].{k} has the wrong type: {v!r}")
+        elif name not in METHODS:
+            raise StudyError(f"methods[{j}].name: unknown method {name!r}; choose one of {', '.join(METHODS)}, min_ks")
+        out.append(MethodSpec(name, opts))
+    keys = [(m.name, m.params) for m in out]
+    if len(set(keys)) != len(keys):
+        raise StudyError("methods: the same method and options are listed twice")
+    return tuple(out)

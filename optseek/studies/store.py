@@ -1,0 +1,121 @@
+"""The results of a study in SQLite: one tidy row per task key, committed in batches, resumable.
+
+The database (``study.sqlite`` in the study directory) runs in WAL mode.
+Every row has a text primary key ``member:method:d``, and rows are written
+with ``INSERT OR IGNORE`` in one transaction per finished task, so a study
+killed at any moment (SIGKILL included) loses at most the tasks in flight,
+and a resume that recomputes a task is idempotent.  Only the process that
+drives the study writes.
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+from .spec import StudyError
+
+__all__ = ["COLUMNS", "DB_NAME", "Store", "row_key"]
+
+DB_NAME = "study.sqlite"
+#: The fixed columns of the results table (a population adds its parameter columns after ``member``).
+COLUMNS = (
+    "key",
+    "member",
+    "member_params",
+    "method",
+    "params",
+    "d",
+    "ks",
+    "ts_ms",
+    "kp",
+    "peak_r",
+    "status",
+    "eval_s",
+)
+_TYPES = {
+    "member": "INTEGER",
+    "d": "INTEGER",
+    "ks": "INTEGER",
+    "kp": "INTEGER",
+    "ts_ms": "REAL",
+    "peak_r": "REAL",
+    "eval_s": "REAL",
+}
+
+
+def row_key(member: int, method_index: int, d: int | None) -> str:
+    """The primary key of a row: ``member:method_index:d`` (``-`` for programs, whose ``d`` is null)."""
+    return f"{member}:{method_index}:{'-' if d is None else d}"
+
+
+class Store:
+    """One study's SQLite database (see the module docstring)."""
+
+    def __init__(self, directory: str | Path, *, create: bool = False, extra: Sequence[str] = ()) -> None:
+        self.dir = Path(directory)
+        self.path = self.dir / DB_NAME
+        if not create and not self.path.exists():
+            raise StudyError(
+                f"{self.dir} holds no study (no {DB_NAME}); start one with optseek study run SPEC --out DIR"
+            )
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self.db = sqlite3.connect(self.path, timeout=60.0)
+        self.db.execute("PRAGMA journal_mode=WAL")
+        self.db.execute("PRAGMA synchronous=NORMAL")
+        cols = list(COLUMNS[:2]) + list(extra) + list(COLUMNS[2:])
+        decl = ", ".join(
+            f"{c} TEXT PRIMARY KEY" if c == "key" else f"{c} {_TYPES.get(c, 'REAL' if c in extra else 'TEXT')}"
+            for c in cols
+        )
+        with self.db:
+            self.db.execute(f"CREATE TABLE IF NOT EXISTS results ({decl})")
+            self.db.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
+        self.columns = [r[1] for r in self.db.execute("PRAGMA table_info(results)")]
+
+    def close(self) -> None:
+        """Close the connection."""
+        self.db.close()
+
+    # -- metadata ------------------------------------------------------------
+    def set_meta(self, **items: Any) -> None:
+        """Write metadata entries (JSON values)."""
+        with self.db:
+            self.db.executemany(
+                "INSERT OR REPLACE INTO meta (key, value) VALUES (?, ?)",
+                [(k, json.dumps(v, sort_keys=True)) for k, v in items.items()],
+            )
+
+    def meta(self) -> dict[str, Any]:
+        """All metadata entries."""
+        return {k: json.loads(v) for k, v in self.db.execute("SELECT key, value FROM meta")}
+
+    # -- rows ----------------------------------------------------------------
+    def write(self, rows: Iterable[dict[str, Any]]) -> int:
+        """Insert rows in one transaction (existing keys are kept: a resume is idempotent); returns rows new."""
+        rows = list(rows)
+        if not rows:
+            return 0
+        cols = self.columns
+        sql = f"INSERT OR IGNORE INTO results ({', '.join(cols)}) VALUES ({', '.join('?' * len(cols))})"
+        with self.db:
+            before = self.db.total_changes
+            self.db.executemany(sql, [tuple(r.get(c) for c in cols) for r in rows])
+            return self.db.total_changes - before
+
+    def keys(self) -> set[str]:
+        """Every row key stored."""
+        return {k for (k,) in self.db.execute("SELECT key FROM results")}
+
+    def count(self) -> int:
+        """Number of rows stored."""
+        return int(self.db.execute("SELECT COUNT(*) FROM results").fetchone()[0])
+
+    def to_pandas(self) -> Any:
+        """The results table as a ``pandas.DataFrame`` (ordered by member, method, d)."""
+        import pandas as pd
+
+        return pd.read_sql_query("SELECT * FROM results ORDER BY member, key", self.db)

@@ -1,0 +1,196 @@
+"""Running studies: the rows against the verifier, every executor the same table, kill and resume, the CLI."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import optseek
+from optseek import inverses as inv
+from optseek.studies import Executor, Study, StudyError, load_spec
+
+DATA = ["key", "member", "gain", "method", "params", "d", "ks", "ts_ms", "kp", "peak_r", "status"]
+
+
+def _table(study: Study):
+    return study.to_pandas()[DATA].sort_values("key").reset_index(drop=True)
+
+
+def test_rows_are_the_verifiers_settle_times(small, tmp_path, stw):
+    study = Study.create(small, tmp_path / "s")
+    out = study.run()
+    assert out["computed"] == out["total"] == 12 * 3 * 3 + 12 and out["skipped"] == 0
+    df = study.to_pandas()
+    spec = load_spec(small)
+    designs = {"zero_order": inv.zero_order(stw.system), "taylor(order=2)": inv.taylor(stw.system, order=2)}
+    designs["x0_zero(gamma=own_sample)"] = inv.x0_zero(stw.system)
+    for i in (0, 5, 11):
+        member = spec.population.member(stw, i)
+        assert df[df.member == i].gain.iloc[0] == member.params["gain"]
+        for label, design in designs.items():
+            for d in spec.d:
+                row = df[(df.member == i) & (df.method == label) & (df.d == d)]
+                expected = optseek.simulate(member.system, design, optseek.bang_bang(d), allow_mismatch=True).ks
+                assert len(row) == 1 and row.ks.iloc[0] == expected
+        prog = df[(df.member == i) & (df.method == "min_ks")]
+        bound = optseek.min_settle_time(member.system, r_max=2.0, horizon=100, sensitivity_gains=None)
+        assert prog.ks.iloc[0] == bound.ks and prog.status.iloc[0] == "optimal" and np.isnan(prog.d.iloc[0])
+
+
+def test_every_executor_gives_the_same_table(small, tmp_path):
+    serial = Study.create(small, tmp_path / "serial")
+    serial.run()
+    pool = Study.create(small, tmp_path / "pool")
+    assert pool.run(Executor(workers=2))["executor"] == "processes(2)"
+    ref = _table(serial)
+    assert _table(pool).equals(ref)
+    pytest.importorskip("dask.distributed")
+    cluster = Study.create(small, tmp_path / "dask")
+    cluster.run(Executor(local_cluster=2))  # a real LocalCluster on loopback
+    assert _table(cluster).equals(ref)
+
+
+def test_a_resumed_study_computes_only_what_is_missing(small, tmp_path):
+    study = Study.create(small, tmp_path / "s")
+    # Drop some rows as a crash would leave them (whole tasks, and a part of one).
+    study.run()
+    full = _table(study)
+    with sqlite3.connect(study.store.path) as db:
+        db.execute("DELETE FROM results WHERE member >= 8 OR key = '1:0:2'")
+    again = Study(tmp_path / "s").run()
+    assert again["skipped"] == len(full) - 4 * 10 - 1 and again["computed"] == 4 * 10 + 1
+    assert _table(Study(tmp_path / "s")).equals(full)
+    assert Study(tmp_path / "s").run()["computed"] == 0  # idempotent
+
+
+def test_a_directory_holding_another_study_is_refused(small, tmp_path):
+    Study.create(small, tmp_path / "s")
+    small["trajectories"]["d"] = [1, 3]
+    with pytest.raises(StudyError, match="holds another study"):
+        Study.create(small, tmp_path / "s")
+    with pytest.raises(StudyError, match="holds no study"):
+        Study(tmp_path / "nothing")
+
+
+def test_the_robust_program_is_verified_on_every_member(small, tmp_path, stw):
+    small["methods"] = [{"name": "zero_order"}, {"name": "min_ks", "r_max": 2.0, "horizon": 200, "robust": True}]
+    small["population"]["count"] = 30
+    study = Study.create(small, tmp_path / "s")
+    out = study.run()
+    info = out["robust"]["1"]
+    assert info["agree"] and info["worst_verified_ks"] == info["design_ks"] and info["design_size"] >= 4
+    df = study.to_pandas()
+    robust = df[df.method == "min_ks(robust)"]
+    assert len(robust) == 30 and robust.ks.max() == info["design_ks"]
+    # Beats every closed-form inverse's worst case over the same members (at its best d).
+    rep = {m["method"]: m["best"]["worst"] for m in study.report()["methods"]}
+    assert rep["min_ks(robust)"] < rep["zero_order"]
+
+
+def _cli(*args: str, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "optseek.cli", *args], capture_output=True, text=True, **kw)
+
+
+def test_the_command_line(small, tmp_path):
+    spec = tmp_path / "spec.toml"
+    lines = [
+        'name = "cli"',
+        'problem = "stw"',
+        "chunk = 4",
+        "[population]",
+        'kind = "loop_gain"',
+        "count = 8",
+        "seed = 3",
+        "[trajectories]",
+        "d = [1, 3]",
+        "[[methods]]",
+        'name = "zpetc"',
+    ]
+    spec.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "out"
+    run = _cli("study", "run", str(spec), "--out", str(out), "--json")
+    assert run.returncode == 0, run.stderr
+    assert json.loads(run.stdout)["computed"] == 16
+    status = json.loads(_cli("study", "status", str(out), "--json").stdout)
+    assert (status["total"], status["done"], status["missing"]) == (16, 16, 0)
+    resumed = json.loads(_cli("study", "resume", str(out), "--json").stdout)
+    assert (resumed["computed"], resumed["skipped"]) == (0, 16)
+    for name in ("t.csv", "t.parquet"):
+        assert _cli("study", "export", str(out), "--to", str(tmp_path / name)).returncode == 0
+    import pandas as pd
+
+    pytest.importorskip("pyarrow")
+    assert len(pd.read_parquet(tmp_path / "t.parquet")) == len(pd.read_csv(tmp_path / "t.csv")) == 16
+    rep = json.loads(_cli("study", "report", str(out), "--json", "--plots", str(tmp_path / "plots")).stdout)
+    (m,) = rep["methods"]
+    assert m["method"] == "zpetc" and [r["d"] for r in m["by_d"]] == [1, 3] and len(rep["plots"]) == 2
+    spec.write_text("\n".join(lines).replace("count = 8", "count = 0") + "\n")
+    bad = _cli("study", "run", str(spec), "--out", str(tmp_path / "bad"))
+    assert bad.returncode == 1 and "population.count must be a positive integer" in bad.stderr
+    assert "Traceback" not in bad.stderr
+
+
+def test_a_killed_study_resumes_to_the_uninterrupted_table(small, tmp_path):
+    """SIGKILL part-way, then resume: exactly the rows of an uninterrupted run, the missing ones computed."""
+    small["population"]["count"] = 160
+    small["chunk"] = 2
+    spec = tmp_path / "spec.json"
+    spec.write_text(json.dumps(small))
+    toml = tmp_path / "spec.toml"
+    toml.write_text(_to_toml(small))
+    out = tmp_path / "killed"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "optseek.cli", "study", "run", str(toml), "--out", str(out)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
+    db = Path(out) / "study.sqlite"
+    deadline = time.time() + 120
+    rows = 0
+    while time.time() < deadline and proc.poll() is None:
+        if db.exists():
+            try:
+                with sqlite3.connect(db, timeout=5) as c:
+                    rows = c.execute("SELECT COUNT(*) FROM results").fetchone()[0]
+            except sqlite3.OperationalError:
+                rows = 0
+            if rows >= 40:
+                break
+        time.sleep(0.02)
+    assert proc.poll() is None, "the study finished before it could be killed: make it larger"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    with sqlite3.connect(db) as c:
+        kept = c.execute("SELECT COUNT(*) FROM results").fetchone()[0]
+    total = 160 * 3 * 3 + 160
+    assert 0 < kept < total
+    resumed = _cli("study", "resume", str(out), "--json")
+    assert resumed.returncode == 0, resumed.stderr
+    r = json.loads(resumed.stdout)
+    assert r["skipped"] == kept and r["computed"] == total - kept
+    ref = Study.create(small, tmp_path / "whole")
+    ref.run()
+    assert _table(Study(out)).equals(_table(ref))
+
+
+def _to_toml(spec: dict) -> str:
+    def val(v):
+        return json.dumps(v)
+
+    lines = [f"{k} = {val(v)}" for k, v in spec.items() if not isinstance(v, (dict, list))]
+    for table in ("population", "trajectories"):
+        lines.append(f"[{table}]")
+        lines += [f"{k} = {val(v)}" for k, v in spec[table].items()]
+    for m in spec["methods"]:
+        lines.append("[[methods]]")
+        lines += [f"{k} = {val(v)}" for k, v in m.items()]
+    return "\n".join(lines) + "\n"
