@@ -1,7 +1,7 @@
 """Batch settle-time evaluation: many inputs on many plants, one filter call per group.
 
-:func:`evaluate` measures the FFCLI settle time of every (plant, inverse,
-trajectory) case.  It is the same metric as :func:`optseek.simulate`,
+:func:`evaluate` measures the settle time of every (plant, inverse,
+trajectory) case, in any architecture (FFCLI, FFPI, FFMPI).  It is the same metric as :func:`optseek.simulate`,
 computed another way so that thousands of cases cost little:
 
 * the loop inputs of one inverse over all trajectories are one window
@@ -33,13 +33,15 @@ from typing import Any
 
 import numpy as np
 
+from .architectures import ARCHITECTURES, loop_inputs
 from .errors import InverseError, OptseekError, TrajectoryError
 from .inverses.base import FilterInverse, Inverse, SequenceInput
-from .lti import filter_tf, fixed_point, input_to_state_map, realize
+from .loops import Loop
+from .lti import StateSpace, filter_tf, fixed_point, input_to_state_map, realize
 from .results import Result
 from .settle import BAND_ATOL, CHANGE_ATOL, Band, tail_horizons
 from .signals import TailGenerator
-from .simulation import FIRST_MARGIN, MAX_WINDOW, ROUTE_RTOL, simulate
+from .simulation import FIRST_MARGIN, MAX_WINDOW, ROUTE_RTOL, loop_model, simulate
 from .systems import System, as_system
 from .trajectories import Trajectory
 
@@ -135,104 +137,129 @@ class BatchResult(Result):
 
 @dataclass(frozen=True, eq=False)
 class _Inputs:
-    """One inverse's loop inputs on some trajectories: the window and the exact generator of the rest.
+    """One inverse's loop inputs on some trajectories: the windows and the exact generator of the rest.
 
-    For ``k >= L``: ``x_g+ = A x_g + B u``, ``r = C x_g + D u + offset`` (per case ``x_g``, ``u``, ``offset``).
+    For ``k >= L``: ``x_g+ = A x_g + B u``, ``[r; u_ff] = C x_g + D u + offset`` (per case ``x_g``, ``u``,
+    ``offset``).
     """
 
     cases: list[int]  # trajectory indices
     R: np.ndarray  # (N, L): r(0 .. L-1)
+    U: np.ndarray | None  # (N, L): u_ff(0 .. L-1), None for FFCLI
     A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: float
+    B: np.ndarray  # (n_g,)
+    C: np.ndarray  # (2, n_g)
+    D: np.ndarray  # (2,)
     X: np.ndarray  # (n_g, N): generator state at L
     u: np.ndarray  # (N,)
-    offset: np.ndarray  # (N,)
+    offset: np.ndarray  # (N, 2)
 
 
 def _no_generator(cases: list[int], R: np.ndarray, r_ss: np.ndarray) -> _Inputs:
     N = R.shape[0]
-    return _Inputs(cases, R, np.zeros((0, 0)), np.zeros(0), np.zeros(0), 0.0, np.zeros((0, N)), np.zeros(N), r_ss)
+    off = np.column_stack([r_ss, np.zeros(N)])
+    return _Inputs(
+        cases, R, None, np.zeros((0, 0)), np.zeros(0), np.zeros((2, 0)), np.zeros(2), np.zeros((0, N)), np.zeros(N), off
+    )
 
 
-def _inputs(inv: Inverse, trajs: Sequence[Trajectory], max_window: int) -> list[_Inputs]:
+def _inputs(inv: Inverse, trajs: Sequence[Trajectory], architecture: str) -> list[_Inputs]:
     """The windows and generators of ``inv`` on ``trajs`` (trajectories it cannot give go to the scalar route)."""
     T = list(range(len(trajs)))
-    if isinstance(inv, SequenceInput):
+    if architecture == "ffcli" and isinstance(inv, SequenceInput):
         if len({t.final for t in trajs}) != 1:
             return []
         L = inv.r.size + FIRST_MARGIN
         r = np.concatenate([inv.r, np.full(L - inv.r.size, inv.r_final)])
         return [_no_generator(T, np.tile(r, (len(trajs), 1)), np.full(len(trajs), inv.r_final))]
-    if isinstance(inv, FilterInverse) and inv.bounded and inv.kp is not None:
+    if architecture == "ffcli" and isinstance(inv, FilterInverse) and inv.bounded and inv.kp is not None:
         num, den = np.asarray(inv.num, float), np.asarray(inv.den, float)
         if len(num) > len(den):
             return []
         L = max(t.last_change for t in trajs) + len(den) + FIRST_MARGIN
-        U = np.vstack([t.padded(L) for t in trajs])
-        R = np.atleast_2d(filter_tf(num, den, U))
+        Yd = np.vstack([t.padded(L) for t in trajs])
+        R = np.atleast_2d(filter_tf(num, den, Yd))
         q = realize(num, den)
         if q.order == 0:
-            return [_no_generator(T, R, q.D * U[:, -1])]
-        X = input_to_state_map(q, L) @ U.T  # the filter's state at L (its input holds U[:, -1] from then on)
-        return [_Inputs(T, R, q.A, q.B[:, 0], q.C[0], q.D, X, U[:, -1], np.zeros(len(trajs)))]
+            return [_no_generator(T, R, q.D * Yd[:, -1])]
+        X = input_to_state_map(q, L) @ Yd.T  # the filter's state at L (its input holds Yd[:, -1] from then on)
+        C = np.vstack([q.C[0], np.zeros(q.order)])
+        N = len(trajs)
+        return [_Inputs(T, R, None, q.A, q.B[:, 0], C, np.array([q.D, 0.0]), X, Yd[:, -1], np.zeros((N, 2)))]
     if not inv.bounded:
         return []
     margin = 8 if inv.min_length else FIRST_MARGIN
     L = max(max(t.last_change for t in trajs), inv.min_length) + margin
     try:
-        ins = [inv.apply(t, L, route="ss") for t in trajs]
+        ins = [loop_inputs(architecture, inv, t, L, route="ss") for t in trajs]
     except OptseekError:
         return []  # the scalar route reports what is wrong with this inverse
     # Trajectories whose generators share their matrices and whose windows share their length form one
-    # group (one composite system per plant).
-    groups: dict[bytes, list[tuple[int, TailGenerator, np.ndarray]]] = {}
+    # group (one composite system per plant; preactuation makes a window longer than L).
+    groups: dict[bytes, list[tuple[int, TailGenerator, Any]]] = {}
     for k, i in enumerate(ins):
         g = i.tail
         if g is None or not g.stable:
             continue
-        # (preactuation makes a window longer than L: rows of one group share their length)
-        key = b"".join(np.ascontiguousarray(a, dtype=float).tobytes() for a in (g.A, g.B, g.C[0], g.D[:1]))
+        key = b"".join(np.ascontiguousarray(a, dtype=float).tobytes() for a in (g.A, g.B, g.C, g.D))
         key += i.r.size.to_bytes(8, "little")
-        groups.setdefault(key, []).append((k, g, i.r))
+        groups.setdefault(key, []).append((k, g, i))
     out = []
     for members in groups.values():
         g0 = members[0][1]
         N = len(members)
         X = np.column_stack([g.x for _, g, _ in members]) if g0.A.size else np.zeros((0, N))
         u = np.array([g.u for _, g, _ in members])
-        off = np.array([g.offset[0] for _, g, _ in members])
-        R = np.vstack([r for _, _, r in members])
-        out.append(_Inputs([k for k, _, _ in members], R, g0.A, g0.B, g0.C[0], float(g0.D[0]), X, u, off))
+        off = np.vstack([g.offset for _, g, _ in members])
+        R = np.vstack([i.r for _, _, i in members])
+        U = None if architecture == "ffcli" else np.vstack([i.u_ff for _, _, i in members])
+        out.append(_Inputs([k for k, _, _ in members], R, U, g0.A, g0.B, g0.C, g0.D, X, u, off))
     return out
 
 
-def _cases(H: System, inp: _Inputs, bands: list[Band], max_window: int) -> tuple[np.ndarray, np.ndarray]:
-    """``(ks, ok)`` for every case of ``inp`` on ``H``; cases with ``ok`` False go to the scalar route."""
-    R = inp.R
+def _input_map(A: np.ndarray, b: np.ndarray, L: int) -> np.ndarray:
+    return input_to_state_map(StateSpace(A, b[:, None], np.zeros((1, A.shape[0])), 0.0), L)
+
+
+def _cases(model: Any, inp: _Inputs, bands: list[Band], max_window: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(ks, ok)`` for every case of ``inp`` on one plant; cases with ``ok`` False go to the scalar route.
+
+    ``model`` is :func:`~optseek.simulation.loop_model`'s ``(realization, T, PS)`` of the plant.
+    """
+    m, t_tf, ps_tf = model
+    R, U = inp.R, inp.U
     N, L = R.shape
     ks, ok = np.full(N, -1), np.zeros(N, dtype=bool)
-    ss = H.realization
-    b, c, d = ss.B[:, 0], ss.C[0], ss.D
-    Y = np.atleast_2d(filter_tf(H.num, H.den, R))  # route B
-    E = input_to_state_map(ss, L)
-    x_end = E @ R.T  # route A: the plant's state at L ...
-    y_last = c @ (E[:, 1:] @ R[:, :-1].T) + d * R[:, -1]  # ... and its output at L - 1
+    n = m.A.shape[0]
+    Y = np.atleast_2d(filter_tf(t_tf[0], t_tf[1], R))  # route B
+    Er = _input_map(m.A, m.B[:, 0], L)
+    x_end = Er @ R.T  # route A: the plant's state at L ...
+    x_prev = Er[:, 1:] @ R[:, :-1].T
+    last = m.D[0] * R[:, -1]
+    if U is not None:
+        Y = Y + np.atleast_2d(filter_tf(ps_tf[0], ps_tf[1], U))
+        Eu = _input_map(m.A, m.B[:, 1], L)
+        x_end = x_end + Eu @ U.T
+        x_prev = x_prev + Eu[:, 1:] @ U[:, :-1].T
+        last = last + m.D[1] * U[:, -1]
+    y_last = m.C @ x_prev + last  # ... and its output at L - 1
     scale = np.maximum(1.0, np.max(np.abs(R), axis=1))
     moved = np.abs(R) > CHANGE_ATOL
+    if U is not None:
+        scale = np.maximum(scale, np.max(np.abs(U), axis=1))
+        moved |= np.abs(U) > CHANGE_ATOL
     usable = (np.abs(y_last - Y[:, -1]) <= ROUTE_RTOL * scale) & moved.any(axis=1)
     first = np.argmax(moved, axis=1)
     # After the window: generator and plant as one autonomous system driven by constants.
     ng = inp.A.shape[0]
-    A = np.block([[inp.A, np.zeros((ng, ss.order))], [np.outer(b, inp.C), ss.A]])
-    Cc = np.concatenate([d * inp.C, c])
-    w = inp.D * inp.u + inp.offset  # the constant part of r after the window
-    X_ss = np.outer(fixed_point(A, np.concatenate([inp.B, np.zeros(ss.order)])), inp.u) + np.outer(
-        fixed_point(A, np.concatenate([np.zeros(ng), b])), w
-    )
+    A = np.block([[inp.A, np.zeros((ng, n))], [m.B @ inp.C, m.A]])
+    Cc = np.concatenate([m.D @ inp.C, m.C])
+    w = np.outer(inp.u, inp.D) + inp.offset  # (N, 2): the constant part of [r; u_ff] after the window
+    F_u = fixed_point(A, np.concatenate([inp.B, np.zeros(n)]))
+    F_w = np.column_stack([fixed_point(A, np.concatenate([np.zeros(ng), m.B[:, c]])) for c in range(2)])
+    X_ss = np.outer(F_u, inp.u) + F_w @ w.T
     e = np.vstack([inp.X, x_end]) - X_ss
-    y_ss = Cc @ X_ss + d * w
+    y_ss = Cc @ X_ss + w @ m.D
     lo_e = np.array([bd.target - bd.below for bd in bands])
     hi_e = np.array([bd.target + bd.above for bd in bands])
     width = hi_e - lo_e
@@ -265,9 +292,10 @@ def evaluate(
     trajectories: Sequence[Trajectory],
     *,
     band: Band | float | None = None,
+    architecture: str = "ffcli",
     max_window: int = MAX_WINDOW,
 ) -> BatchResult:
-    """The FFCLI settle time of every inverse on every trajectory and every plant.
+    """The settle time of every inverse on every trajectory and every plant.
 
     Each inverse is evaluated on every plant as it was designed (a nominal
     design on perturbed plants is the point of a population study); the
@@ -275,14 +303,19 @@ def evaluate(
 
     Parameters
     ----------
-    plants : sequence of System (or anything :func:`~optseek.as_system` takes)
-        Closed loops ``H_CL`` the inputs are run on.
+    plants : sequence of System or Loop
+        Closed loops ``H_CL`` the inputs are run on (FFCLI), or
+        :class:`~optseek.loops.Loop` objects, whose plant is the perturbed
+        member inside the loop (required for FFPI/FFMPI).
     inverses : sequence of Inverse
-        Designs (of any model); ``sequence_input`` wraps a given ``r``.
+        Designs (of any model): of ``H_CL`` for FFCLI, of the plant for FFPI/FFMPI;
+        ``sequence_input`` wraps a given ``r``.
     trajectories : sequence of Trajectory
         Desired outputs (e.g. ``bang_bang(d)`` for a range of ``d``).
     band : Band or float, optional
         Settle band; +/-5 % of each trajectory's final value by default.
+    architecture : {"ffcli", "ffpi", "ffmpi"}
+        Feedforward architecture (Section III).
     max_window : int
         Longest window for proving a tail.
 
@@ -291,36 +324,51 @@ def evaluate(
     BatchResult
     """
     t0 = time.perf_counter()
-    if isinstance(plants, System) or not isinstance(plants, Sequence):
-        raise InverseError("plants must be a sequence of closed loops (e.g. [H] or a population)")
+    if isinstance(plants, (System, Loop)) or not isinstance(plants, Sequence):
+        raise InverseError("plants must be a sequence of closed loops or Loops (e.g. [H] or a population)")
+    if architecture not in ARCHITECTURES:
+        raise InverseError(f"unknown architecture {architecture!r}; choose one of {', '.join(ARCHITECTURES)}")
     if not all(isinstance(i, Inverse) for i in inverses):
         raise InverseError("inverses must be optseek Inverse objects (e.g. optseek.inverses.zpetc(H))")
     if not trajectories or not all(isinstance(t, Trajectory) for t in trajectories):
         raise TrajectoryError("trajectories must be a non-empty sequence of Trajectory objects")
-    Hs = [as_system(p).require_stable("closed loop in a batch evaluation") for p in plants]
+    if architecture != "ffcli" and not all(isinstance(p, Loop) for p in plants):
+        raise InverseError(f"{architecture.upper()} needs Loop plants (plant and compensator), not closed loops alone")
+    targets = [
+        p if isinstance(p, Loop) else as_system(p).require_stable("closed loop in a batch evaluation") for p in plants
+    ]
+    models = [loop_model(t, architecture)[:3] for t in targets]
     bands = [Band.coerce(band, step=t.final) if not isinstance(band, Band) else band for t in trajectories]
-    P, NI, T = len(Hs), len(inverses), len(trajectories)
+    P, NI, T = len(targets), len(inverses), len(trajectories)
     ks = np.full((P, NI, T), -1)
     peak = np.full((P, NI, T), np.nan)
     fb = np.zeros((P, NI, T), dtype=bool)
     reasons: dict[tuple[int, int, int], str] = {}
     for j, inv in enumerate(inverses):
         fast = np.zeros((P, T), dtype=bool)
-        for inp in _inputs(inv, trajectories, max_window):
+        for inp in _inputs(inv, trajectories, architecture):
             sub = [bands[k] for k in inp.cases]
             peaks = np.max(np.abs(inp.R), axis=1)
-            for i, H in enumerate(Hs):
-                kk, ok = _cases(H, inp, sub, max_window)
+            for i, model in enumerate(models):
+                kk, ok = _cases(model, inp, sub, max_window)
                 for c in np.nonzero(ok)[0]:
                     k = inp.cases[c]
                     ks[i, j, k], peak[i, j, k], fast[i, k] = kk[c], peaks[c], True
-        for i, H in enumerate(Hs):
+        for i, target in enumerate(targets):
             for k in range(T):
                 if fast[i, k]:
                     continue
                 fb[i, j, k] = True
                 try:
-                    res = simulate(H, inv, trajectories[k], band=bands[k], max_window=max_window, allow_mismatch=True)
+                    res = simulate(
+                        target,
+                        inv,
+                        trajectories[k],
+                        band=bands[k],
+                        architecture=architecture,
+                        max_window=max_window,
+                        allow_mismatch=True,
+                    )
                     ks[i, j, k], peak[i, j, k] = res.ks, res.peak_r
                 except OptseekError as e:
                     reasons[(i, j, k)] = str(e)
@@ -333,6 +381,6 @@ def evaluate(
         tuple(i.name for i in inverses),
         tuple(i.label for i in inverses),
         d,
-        Hs[0].dt if Hs else 0.0,
+        targets[0].dt if targets else 0.0,
         time.perf_counter() - t0,
     )

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from .checks import is_int, is_real
-from .errors import InputError
+from .errors import InputError, OptseekError
 from .systems import System, as_system
 
 __all__ = [
@@ -152,7 +152,10 @@ class LoopGainPopulation(Population):
         H = nominal.system if hasattr(nominal, "system") else as_system(nominal)
         loop = getattr(nominal, "loop", None)
         if loop is not None:
-            loop = dataclasses.replace(loop, plant=System(k * loop.plant.num, loop.plant.den, loop.plant.dt))
+            try:
+                loop = dataclasses.replace(loop, plant=System(k * loop.plant.num, loop.plant.den, loop.plant.dt))
+            except OptseekError:  # the scaled loop is unstable: the member stays, with no Loop to run
+                loop = None
         return Member(i, {"gain": k}, loop_gain(H, k), loop)
 
 

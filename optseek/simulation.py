@@ -26,7 +26,7 @@ from .signals import LoopInput, TailGenerator
 from .systems import System, as_system
 from .trajectories import Trajectory
 
-__all__ = ["MAX_WINDOW", "MAX_WINDOW_CAP", "ROUTE_RTOL", "SeekResult", "simulate"]
+__all__ = ["MAX_WINDOW", "MAX_WINDOW_CAP", "ROUTE_RTOL", "SeekResult", "loop_model", "simulate"]
 
 #: Routes A and B must agree to this fraction of the largest signal.
 ROUTE_RTOL = 1e-7
@@ -140,7 +140,8 @@ class SeekResult(Result):
         return ax
 
 
-def _model(target: System | Loop, architecture: str):
+def loop_model(target: System | Loop, architecture: str) -> tuple[LoopRealization, tuple, tuple | None, float]:
+    """``(realization, (T num, den), (PS num, den) or None, dt)``: what ``architecture`` drives in ``target``."""
     if architecture == "ffcli":
         hcl = target.closed_loop if isinstance(target, Loop) else as_system(target)
         hcl.require_stable()
@@ -287,7 +288,7 @@ def simulate(
     band = Band.coerce(band, step=yd.final)
     if not allow_mismatch:
         _check_inverts(target, inverse, architecture)
-    m, t_tf, ps_tf, dt = _model(target, architecture)
+    m, t_tf, ps_tf, dt = loop_model(target, architecture)
     # An unbounded inverse's r grows geometrically, so keep its window short:
     # its tracking map is FIR and needs only p + order samples past y_d.
     # A given finite sequence ends in a constant: its tail is certified from the state, so a

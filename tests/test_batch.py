@@ -120,3 +120,28 @@ def test_batch_matches_the_verifier_on_random_systems(H, gain):
         for j, d in enumerate(designs):
             for k, t in enumerate(trajs):
                 assert res.ks[i, j, k] == _scalar(p, d, t), (i, d.label, t.d)
+
+
+@pytest.mark.parametrize("architecture", ["ffpi", "ffmpi"])
+def test_plant_inverses_in_the_loop_match_the_verifier(hdd, architecture):
+    """FFPI/FFMPI: the nominal plant inverse on perturbed plants inside the nominal loop."""
+    from optseek.population import ResonancePopulation
+
+    members = ResonancePopulation(count=3, seed=5).members(hdd)
+    P = hdd.loop.plant
+    designs = [inv.zpetc(P), inv.zero_order(P)]
+    trajs = [optseek.bang_bang(d) for d in (1, 6, 15)]
+    res = evaluate([m.loop for m in members], designs, trajs, architecture=architecture)
+    assert not res.fallback.any()
+    for i, m in enumerate(members):
+        for j, d in enumerate(designs):
+            for k, t in enumerate(trajs):
+                expected = optseek.simulate(m.loop, d, t, architecture=architecture, allow_mismatch=True).ks
+                assert res.ks[i, j, k] == expected
+
+
+def test_plant_inverses_need_loops(stw):
+    with pytest.raises(InverseError, match="FFPI needs Loop plants"):
+        evaluate([stw.system], [inv.zpetc(stw.system)], [optseek.bang_bang(1)], architecture="ffpi")
+    with pytest.raises(InverseError, match="unknown architecture"):
+        evaluate([stw.system], [inv.zpetc(stw.system)], [optseek.bang_bang(1)], architecture="ff")

@@ -11,6 +11,7 @@ from .certificates import InfeasibilityCertificate
 from .params import ProbeParams
 from .program import SettleProgram, sensitivity
 from .result import Decision, Probe, Sensitivity, SettleBound
+from .robust import Verification, robust_settle_time
 from .search import SettleSearch
 from .settle_time import min_settle_time
 from .spec import OBJECTIVES, ProgramError, ProgramSpec
@@ -28,7 +29,9 @@ __all__ = [
     "SettleProgram",
     "SettleSearch",
     "SolverNotFound",
+    "Verification",
     "available_solvers",
     "min_settle_time",
+    "robust_settle_time",
     "sensitivity",
 ]

@@ -124,6 +124,8 @@ class SettleBound(Result):
         when it differs from ``params.band`` (``band_margin > 0``).
     skipped : tuple of str
         Closed-form methods that could not be evaluated as incumbents, and why.
+    verification : Verification or None
+        The input re-simulated on a verification set (:func:`~optseek.programs.robust.robust_settle_time`).
     params : ProbeParams or None
         The bounds the answer holds under (band solved on, ``r_max``, ``slew_max``;
         ``ks`` the answer, or the horizon when none).
@@ -150,6 +152,7 @@ class SettleBound(Result):
     verify_band: Band | None = None
     params: ProbeParams | None = None
     max_window: int = MAX_WINDOW
+    verification: Any = None  # a robust.Verification when the input was verified on a verification set
 
     @cached_property
     def sensitivity(self) -> tuple[Sensitivity, ...]:

@@ -14,6 +14,8 @@ import warnings
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
+
 from ..batch import evaluate
 from ..checks import is_int
 from ..errors import OptseekError, ProgramError
@@ -44,9 +46,13 @@ INCUMBENT_D = range(1, 6)
 
 
 def _incumbent(
-    system: System, band: Band, r_max: float | None, max_window: int
+    system: System, band: Band, r_max: float | None, max_window: int, plants: Sequence[System] = ()
 ) -> tuple[dict[str, Any] | None, list[str]]:
-    """The best closed-form inverse on short trajectories (one batch evaluation), and the methods skipped."""
+    """The best closed-form inverse on short trajectories (one batch evaluation), and the methods skipped.
+
+    With ``plants`` (a robust program) a design's settle time is its worst over the nominal loop
+    and every plant: the robust incumbent, against which the horizon is extended.
+    """
     from .. import inverses as inv
 
     designs, skipped = [], []
@@ -58,16 +64,17 @@ def _incumbent(
     if not designs:
         return None, skipped
     trajs = [bang_bang(d, final=band.target) for d in INCUMBENT_D]
-    res = evaluate([system], designs, trajs, band=band, max_window=max_window)
+    res = evaluate([system, *plants], designs, trajs, band=band, max_window=max_window)
     best: dict[str, Any] | None = None
     for j, i in enumerate(designs):
-        failed = [msg for (_, jj, _), msg in res.reasons.items() if jj == j]
+        failed = [msg for (pp, jj, _), msg in res.reasons.items() if jj == j and pp == 0]
         if len(failed) == len(trajs):
             skipped.append(f"{i.name}: {failed[0]}")
             continue
         for k, d in enumerate(INCUMBENT_D):
-            ks, peak = int(res.ks[0, j, k]), float(res.peak_r[0, j, k])
-            if ks < 0 or (r_max is not None and peak > r_max):
+            col = res.ks[:, j, k]
+            ks, peak = int(col.max()), float(np.max(res.peak_r[:, j, k]))
+            if np.any(col < 0) or (r_max is not None and peak > r_max):
                 continue
             if best is None or ks < int(best["ks"]):
                 best = {"method": i.name, "d": d, "ks": ks, "peak_r": peak, "kp": i.kp}
@@ -98,6 +105,7 @@ def min_settle_time(
     horizon: int | None = None,
     objective: str = "feasibility",
     plants: list[Any] | None = None,
+    verify_plants: list[Any] | None = None,
     rest: str = "auto",
     solver: str | None = None,
     fallback: str | None = "clarabel",
@@ -126,6 +134,12 @@ def min_settle_time(
         What to minimize among the inputs that settle in the minimum time.
     plants : list, optional
         Further closed loops the same input must settle (the robust program).
+    verify_plants : list, optional
+        A verification set (e.g. every member of a population): the input is designed on
+        ``system`` and ``plants`` (the design set), re-simulated on every member, and the worst
+        verified members are added to the design set until the worst verified ``k_s`` equals the
+        program's (see :func:`~optseek.programs.robust.robust_settle_time`; ``verification`` on
+        the result).
     rest : {"auto", "exact", "tail"}
         The condition on every plant's state at ``M``: ``"exact"``, ``x(M) = x_ss`` (Section VI);
         ``"tail"``, within a box around ``x_ss`` so small that the free response after ``M``
@@ -164,6 +178,15 @@ def min_settle_time(
     ProgramError, BandError, InvalidSystemError, LimitError, SolverNotFound
         For bad input, before any solver runs.
     """
+    if verify_plants is not None:
+        from .robust import robust_settle_time
+
+        kw: dict[str, Any] = dict(
+            band=band, r_max=r_max, slew_max=slew_max, horizon=horizon, objective=objective, rest=rest
+        )
+        kw |= dict(solver=solver, fallback=fallback, incumbent=incumbent, time_limit=time_limit)
+        kw |= dict(max_window=max_window, band_margin=band_margin, sensitivity_gains=sensitivity_gains)
+        return robust_settle_time(system, verify_plants, plants=plants, **kw)
     t_start = time.perf_counter()
     H = as_system(system)
     real_band = Band.coerce(band)
@@ -204,7 +227,7 @@ def min_settle_time(
     if incumbent is True:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            inc, skipped = _incumbent(H, solve_band, r_max, max_window)
+            inc, skipped = _incumbent(H, solve_band, r_max, max_window, allp[1:])
         upper = inc["ks"] if inc else None
     elif incumbent is not False:
         if not is_int(incumbent) or incumbent < 0:

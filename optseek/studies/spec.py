@@ -8,6 +8,7 @@ starts, and every message names the field::
     name = "stw-gain"
     problem = "stw"                  # a shipped name or a path
     design = "nominal"
+    architecture = "ffcli"           # or "ffpi" / "ffmpi": plant inverses, the member's plant inside the loop
     [population]
     kind = "loop_gain"               # H_k = k H / (1 + (k - 1) H), k uniform in [low, high]
     low = 0.85
@@ -35,9 +36,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..architectures import ARCHITECTURES
 from ..checks import is_int, is_real
 from ..errors import InputError, OptseekError
-from ..population import POPULATIONS, Population
+from ..population import POPULATIONS, ModelListPopulation, Population
 from ..trajectories import MAX_D
 
 __all__ = ["DESIGNS", "PROGRAM_OPTIONS", "MethodSpec", "StudyError", "StudySpec", "load_spec"]
@@ -54,7 +56,7 @@ PROGRAM_OPTIONS: dict[str, type | tuple[type, ...]] = {
     "design_members": int,
     "max_rounds": int,
 }
-_TOP = {"name", "problem", "design", "band", "chunk", "population", "trajectories", "methods"}
+_TOP = {"name", "problem", "design", "architecture", "band", "chunk", "population", "trajectories", "methods"}
 
 
 class StudyError(InputError):
@@ -89,6 +91,7 @@ class StudySpec:
     d: tuple[int, ...]
     methods: tuple[MethodSpec, ...]
     design: str = "nominal"
+    architecture: str = "ffcli"
     band: float | None = None
     chunk: int = 50
     raw: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
@@ -106,6 +109,9 @@ class StudySpec:
         design = _str(data, "design", "nominal")
         if design not in DESIGNS:
             raise StudyError(f"design: {design!r} is not supported; choose one of {', '.join(DESIGNS)}")
+        architecture = _str(data, "architecture", "ffcli")
+        if architecture not in ARCHITECTURES:
+            raise StudyError(f"architecture must be one of {', '.join(ARCHITECTURES)}, got {architecture!r}")
         band = data.get("band")
         if band is not None and (not is_real(band) or not 0 < band < 1):
             raise StudyError(f"band must be a half-width fraction in (0, 1), got {band!r}")
@@ -115,7 +121,11 @@ class StudySpec:
         population = _population(data.get("population"))
         d = _trajectories(data.get("trajectories"))
         methods = _methods(data.get("methods"))
-        return cls(name, problem, population, d, methods, design, band, int(chunk), raw=data)
+        if architecture != "ffcli" and isinstance(population, ModelListPopulation):
+            raise StudyError(
+                f"architecture = {architecture!r} needs plants in a loop; a models population lists closed loops"
+            )
+        return cls(name, problem, population, d, methods, design, architecture, band, int(chunk), raw=data)
 
     def to_dict(self) -> dict[str, Any]:
         """The spec as a TOML-shaped dict (what :meth:`from_dict` reads back)."""
@@ -128,6 +138,7 @@ class StudySpec:
             "name": self.name,
             "problem": self.problem,
             "design": self.design,
+            "architecture": self.architecture,
             "chunk": self.chunk,
             "population": pop,
             "trajectories": {"d": list(self.d)},

@@ -30,8 +30,6 @@ __all__ = ["DEFAULT_DESIGN_MEMBERS", "DEFAULT_MAX_ROUNDS", "Task", "prepare", "r
 DEFAULT_DESIGN_MEMBERS = 3
 #: Cutting-plane rounds of the robust program before it reports what it has.
 DEFAULT_MAX_ROUNDS = 8
-#: Worst verified members added to the design set per round.
-ADD_PER_ROUND = 3
 
 
 @dataclass(frozen=True)
@@ -93,13 +91,17 @@ def prepare(spec: StudySpec) -> Prepared:
     except OptseekError as e:
         raise StudyError(f"problem: {e}") from None
     band = pb.band if spec.band is None else Band.fraction(spec.band, step=pb.band.target)
+    if spec.architecture != "ffcli" and pb.loop is None:
+        raise StudyError(f"architecture = {spec.architecture!r} needs a problem with a [loop]; {pb.name} has H_CL only")
+    # What the closed-form methods invert: H_CL for FFCLI, the nominal plant for FFPI/FFMPI.
+    base = pb.system if pb.loop is None or spec.architecture == "ffcli" else pb.loop.plant
     trajs = tuple(bang_bang(d, final=band.target) for d in spec.d)
     designs = []
     for j, m in enumerate(spec.methods):
         if m.is_program:
             continue
         try:
-            designs.append((j, METHODS[m.name](pb.system, **m.options)))
+            designs.append((j, METHODS[m.name](base, **m.options)))
         except TypeError as e:
             raise StudyError(f"methods[{j}] ({m.name}): {e}") from None
         except OptseekError as e:
@@ -138,9 +140,31 @@ def _closed(prep: Prepared, task: Task) -> list[dict[str, Any]]:
     from ..batch import evaluate
 
     spec = prep.spec
-    members = spec.population.members(prep.problem, task.members)
-    res = evaluate([m.system for m in members], [d for _, d in prep.designs], list(prep.trajectories), band=prep.band)
-    rows = []
+    everyone = spec.population.members(prep.problem, task.members)
+    ffcli = spec.architecture == "ffcli"
+    members = [m for m in everyone if (m.system.is_stable if ffcli else m.loop is not None)]
+    kept = {m.index for m in members}
+    rows = [
+        _member_cols(spec, m)
+        | {"key": row_key(m.index, j, d), "method": design.label, "params": spec.methods[j].params, "d": d}
+        | {
+            "ks": None,
+            "ts_ms": None,
+            "kp": design.kp,
+            "peak_r": None,
+            "status": "failed: the member's loop is unstable",
+        }
+        for m in everyone
+        if m.index not in kept
+        for j, design in prep.designs
+        for d in spec.d
+    ]
+    if not members:
+        return rows
+    plants = [m.system if ffcli else m.loop for m in members]
+    res = evaluate(
+        plants, [d for _, d in prep.designs], list(prep.trajectories), band=prep.band, architecture=spec.architecture
+    )
     for p, m in enumerate(members):
         base = _member_cols(spec, m)
         for jj, (j, design) in enumerate(prep.designs):
@@ -188,51 +212,45 @@ def _program(prep: Prepared, task: Task) -> list[dict[str, Any]]:
 
 
 def _robust(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], dict[str, Any]]:
-    """One input for the whole population: design on a growing set, verify on every member (cutting planes)."""
-    from ..batch import evaluate
-    from ..inverses.base import sequence_input
-    from ..programs import min_settle_time
+    """One input for the whole population: designed on a growing set, verified on every member."""
+    from ..programs.robust import robust_settle_time
 
     spec, j = prep.spec, task.method
     o = spec.methods[j].options
-    members = spec.population.members(prep.problem, task.members)
+    everyone = spec.population.members(prep.problem, task.members)
+    members = [m for m in everyone if m.system.is_stable]
     H = prep.problem.system
     n = len(members)
     first = int(o.get("design_members", DEFAULT_DESIGN_MEMBERS))
-    design = sorted({round(float(x)) for x in np.linspace(0, n - 1, min(first, n))})
-    step = Trajectory(np.array([0.0, prep.band.target]))
-    rounds, res, ks_all = 0, None, np.full(n, -1)
-    for rnd in range(1, int(o.get("max_rounds", DEFAULT_MAX_ROUNDS)) + 1):
-        rounds = rnd
-        res = min_settle_time(H, plants=[members[i].system for i in design], **_program_kw(prep, j))
-        if res.r is None:
-            break
-        ev = evaluate([m.system for m in members], [sequence_input(H, res.r, r_final=res.r_ss)], [step], band=prep.band)
-        ks_all = ev.ks[:, 0, 0]
-        worst = np.where(ks_all < 0, np.iinfo(np.int64).max, ks_all)
-        if res.ks is not None and worst.max() <= res.ks:
-            break
-        order = [int(i) for i in np.argsort(-worst, kind="stable") if int(i) not in design]
-        if not order:
-            break
-        design = sorted(design + order[:ADD_PER_ROUND])
-    assert res is not None
-    verified = bool(res.ks is not None and np.all(ks_all >= 0) and ks_all.max() <= res.ks)
+    start = sorted({round(float(x)) for x in np.linspace(0, n - 1, min(first, n))})
+    res = robust_settle_time(
+        H,
+        [m.system for m in members],
+        plants=[members[i].system for i in start],
+        max_rounds=int(o.get("max_rounds", DEFAULT_MAX_ROUNDS)),
+        **_program_kw(prep, j),
+    )
+    v = res.verification
     info = {
         "method": j,
-        "rounds": rounds,
-        "design_size": len(design) + 1,  # the nominal model is always in the design set
+        "rounds": v.rounds,
+        "design_size": v.design_size,
         "design_ks": res.ks,
         "design_status": res.status,
-        "worst_verified_ks": None if np.any(ks_all < 0) else int(ks_all.max()),
-        "agree": verified,
+        "worst_verified_ks": v.worst_ks,
+        "agree": v.agree,
+        "peak_r": res.peak_r,
     }
-    status = f"robust: {res.status}, design set {len(design) + 1}, {rounds} rounds" + ("" if verified else ", disagree")
+    status = f"robust: {res.status}, design set {info['design_size']}, {v.rounds} rounds" + (
+        "" if v.agree else ", disagree"
+    )
+    ks_of = {m.index: v.ks[c] for c, m in enumerate(members)}
     rows = []
-    for i, m in enumerate(members):
-        ks = int(ks_all[i])
+    for m in everyone:
+        ks = ks_of.get(m.index)
         row = _member_cols(spec, m) | {"key": row_key(m.index, j, None), "method": "min_ks(robust)"}
-        row |= {"params": spec.methods[j].params, "d": None, "kp": None, "ks": ks if ks >= 0 else None}
-        row |= {"ts_ms": 1e3 * ks * H.dt if ks >= 0 else None, "peak_r": res.peak_r, "status": status}
+        row |= {"params": spec.methods[j].params, "d": None, "kp": None, "ks": ks}
+        row |= {"ts_ms": None if ks is None else 1e3 * ks * H.dt, "peak_r": res.peak_r}
+        row["status"] = status if m.index in ks_of else "failed: the member's loop is unstable"
         rows.append(row)
     return rows, info
