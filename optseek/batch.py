@@ -265,7 +265,7 @@ def _cases(model: Any, inp: _Inputs, bands: list[Band], max_window: int) -> tupl
     width = hi_e - lo_e
     margin = np.minimum(y_ss - lo_e, hi_e - y_ss)
     try:
-        fits, h, _, rows = tail_horizons(A, Cc, np.linalg.norm(e, axis=0), margin, max_horizon=max_window - L)
+        fits, h, _, rows = tail_horizons(A, Cc, e, margin, max_horizon=max_window - L)
     except OptseekError:
         return ks, ok
     usable &= fits & (L + h <= max_window)

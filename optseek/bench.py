@@ -53,7 +53,16 @@ from .programs.spec import ProgramSpec
 from .settle import Band
 from .simulation import simulate
 
-__all__ = ["BenchResult", "batch_rate", "machine", "robust_case", "run_benchmark", "startup_time", "verdict_sweep"]
+__all__ = [
+    "BenchResult",
+    "batch_rate",
+    "machine",
+    "robust_case",
+    "run_benchmark",
+    "startup_time",
+    "study_rate",
+    "verdict_sweep",
+]
 
 
 @dataclass(frozen=True)
@@ -218,6 +227,50 @@ def batch_rate(problem: str, n_plants: int = 20, check_every: int = 10) -> dict[
         "checked": n,
         "disagreements": wrong,
     }
+
+
+#: Options the closed-form methods need (the study uses each method once).
+REQUIRED_OPTIONS: dict[str, dict[str, int]] = {"preact_truncated": {"k0": 3}, "taylor": {"order": 2}}
+
+
+def study_rate(count: int = 1000, d: tuple[int, ...] = (1, 2, 3, 5, 8, 13, 21, 34, 50, 70)) -> dict[str, Any]:
+    """A study of ``count`` STW loop-gain members x every closed-form inverse x ``d``: serial, 2 processes, Dask.
+
+    Rows per second of each executor in the same run, and whether their tables are identical.
+    """
+    import tempfile
+
+    from .inverses import METHODS
+    from .studies import Executor, Study
+
+    spec = {
+        "name": "bench",
+        "problem": "stw",
+        "chunk": 50,
+        "population": {"kind": "loop_gain", "low": 0.85, "high": 1.15, "count": count, "seed": 7},
+        "trajectories": {"d": list(d)},
+        "methods": [{"name": n} | REQUIRED_OPTIONS.get(n, {}) for n in METHODS],
+    }
+    cols = ["key", "ks", "peak_r", "status"]
+    out: dict[str, Any] = {"members": count, "methods": len(METHODS), "d": len(d)}
+    tables = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        executors = {"serial": Executor(), "workers=2": Executor(workers=2)}
+        try:
+            import dask.distributed  # noqa: F401
+
+            executors["local_cluster=2"] = Executor(local_cluster=2)
+        except ImportError:
+            pass
+        for name, ex in executors.items():
+            study = Study.create(spec, f"{tmp}/{name}")
+            run = study.run(ex, show_progress=False)
+            out[name] = {"seconds": run["seconds"], "rows_per_s": run["rows_per_s"], "rows": run["computed"]}
+            tables[name] = study.to_pandas()[cols].sort_values("key").reset_index(drop=True)
+    ref = tables["serial"]
+    out["identical"] = all(t.equals(ref) for t in tables.values())
+    out["speedup_workers_2"] = out["workers=2"]["rows_per_s"] / out["serial"]["rows_per_s"]
+    return out
 
 
 def startup_time(runs: int = 3) -> float:

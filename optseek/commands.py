@@ -267,7 +267,7 @@ def _cmd_tradeoff(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from .bench import batch_rate, machine, robust_case, run_benchmark, startup_time, verdict_sweep
+    from .bench import batch_rate, machine, robust_case, run_benchmark, startup_time, study_rate, verdict_sweep
 
     horizons = (100,) if args.quick else (100, 1000)
     results = run_benchmark(horizons, runs=5 if args.quick else 21)
@@ -275,6 +275,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     rates = [batch_rate(p, check_every=10 if args.quick else 5) for p in ("stw", "ieej_hdd")]
     startup = startup_time()
     sweep_out = verdict_sweep()
+    study = study_rate(100 if args.quick else 1000)
     if args.json:
         print(
             dumps(
@@ -285,6 +286,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
                     "batch": rates,
                     "startup_s": startup,
                     "verdicts": sweep_out,
+                    "study": study,
                 }
             )
         )
@@ -327,6 +329,15 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     print(
         f"verdict sweep: {sweep_out['wrong']} wrong of {sweep_out['probes']} probes "
         f"(ks 3-12 x 10 band widths; {sweep_out['fast_undecided']} left to the fallback)"
+    )
+    runs = ", ".join(
+        f"{name} {study[name]['rows_per_s']:.0f} rows/s ({study[name]['seconds']:.1f} s)"
+        for name in ("serial", "workers=2", "local_cluster=2")
+        if name in study
+    )
+    print(
+        f"study: {study['members']} STW members x {study['methods']} closed-form methods x {study['d']} d: {runs}; "
+        f"workers=2 / serial {study['speedup_workers_2']:.2f}x; tables identical: {study['identical']}"
     )
     return 0
 

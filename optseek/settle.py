@@ -175,13 +175,20 @@ def _contractive_power(A: np.ndarray) -> int:
 
 
 def tail_horizons(
-    A: np.ndarray, C: np.ndarray, enorm: np.ndarray, margin: np.ndarray, *, max_horizon: int = MAX_HORIZON
+    A: np.ndarray, C: np.ndarray, E: np.ndarray, margin: np.ndarray, *, max_horizon: int = MAX_HORIZON
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The tail bound of :class:`TailCertificate` for many deviations of one system at once.
 
-    For the autonomous ``e+ = A e`` observed through ``C`` and each case ``c``
-    with ``||e_c|| = enorm[c]``, the first ``h`` with
-    ``enorm[c] * sup_{i >= h} ||C A^i|| <= margin[c]`` (with floating-point slack).
+    For the autonomous ``e+ = A e`` observed through ``C``, each column ``e`` of
+    ``E`` (a case) and the first ``h`` where one of two bounds fits ``margin``:
+
+    * ``||e|| sup_{i >= h} ||C A^i||``, or
+    * ``||A^h e|| sup_{i >= 0} ||C A^i||`` for ``h`` a power of two (the state
+      propagated exactly first: much tighter when the modes that decay slowly
+      are barely excited),
+
+    both with floating-point slack; ``sup_{i >= j}`` is a maximum over
+    ``[j, j + J0)`` with ``||A^J0|| <= 1``.
 
     Returns
     -------
@@ -199,31 +206,49 @@ def tail_horizons(
     SettleError
         When ``A`` is not contractive within :data:`MAX_HORIZON` (not stable).
     """
-    enorm = np.asarray(enorm, dtype=float)
+    E = np.asarray(E, dtype=float).reshape(A.shape[0], -1)
     margin = np.asarray(margin, dtype=float)
+    enorm = np.linalg.norm(E, axis=0)
     J0 = _contractive_power(A)
     rows = np.atleast_2d(C).astype(float)  # C A^i for i < N, built by doubling
     P = A.copy()
+    # ||A^(2^k) e|| for k = 0, 1, ... (the state propagated exactly), next to the doubling of rows.
+    powers, prop = [1], [np.linalg.norm(A @ E, axis=0)]
+    limit = (margin - CERT_RTOL) / (1.0 + CERT_RTOL)
     while True:
         rows = np.vstack([rows, rows @ P])
         P = P @ P
         N = rows.shape[0]
+        powers.append(N)  # P is now A^N
+        prop.append(np.linalg.norm(P @ E, axis=0))
         if N >= 2 * J0:
             norms = np.linalg.norm(rows, axis=1)
-            # sup_{i >= j} ||C A^i|| <= max over the window [j, j + J0).
-            win = np.lib.stride_tricks.sliding_window_view(norms, J0).max(axis=1)
+            # sup_{i >= j} ||C A^i|| <= max over the window [j, j + J0), which for j <= N - J0 equals the
+            # max over [j, N) (a superset of the window, and a subset of i >= j): a suffix maximum, O(N).
+            win = np.maximum.accumulate(norms[::-1])[::-1][: N - J0 + 1]
             # The first j whose window fits: win need not decrease, so search its running minimum.
             best = np.minimum.accumulate(win)
-            limit = (margin - CERT_RTOL) / (1.0 + CERT_RTOL)
             with np.errstate(divide="ignore", invalid="ignore"):
                 need = np.where(enorm > 0, limit / enorm, np.inf)
-            fits = (need >= best[-1]) | (enorm == 0)
+            fits_a = (need >= best[-1]) | (enorm == 0)
+            # The propagated bound at h = 2^k <= N (rows cover the exact samples before it).
+            prop_bound = np.vstack(prop) * win[0]  # (K, cases): sup_j ||C A^j|| ||A^h e||
+            fit_b = prop_bound <= limit[None, :]
+            fits = fits_a | fit_b.any(axis=0)
             if np.all(fits | (margin < 0)) or N >= max_horizon:
                 break
     fits &= margin >= 0
-    h = np.searchsorted(-best, -need, side="left")  # first j with best[j] <= need
-    horizon = np.where(fits, np.where(enorm == 0, 0, np.minimum(h, win.size - 1)), win.size - 1)
-    bound = enorm * win[horizon] * (1.0 + CERT_RTOL) + CERT_RTOL
+    h_a = np.searchsorted(-best, -need, side="left")  # first j with best[j] <= need
+    h_a = np.where(fits_a, np.where(enorm == 0, 0, np.minimum(h_a, win.size - 1)), N + 1)
+    pw = np.array(powers)
+    k_b = np.argmax(fit_b, axis=0)
+    h_b = np.where(fit_b.any(axis=0), pw[k_b], N + 1)
+    use_b = h_b < h_a
+    horizon = np.where(fits, np.minimum(h_a, h_b), win.size - 1)
+    idx = np.clip(horizon, 0, win.size - 1)
+    bound_a = enorm * win[idx] * (1.0 + CERT_RTOL) + CERT_RTOL
+    bound_b = prop_bound[k_b, np.arange(E.shape[1])] * (1.0 + CERT_RTOL) + CERT_RTOL
+    bound = np.where(fits & use_b, bound_b, bound_a)
     return fits, horizon, bound, rows
 
 
@@ -248,7 +273,7 @@ def certify_tail(
     enorm = float(np.linalg.norm(e))
     if A.shape[0] == 0 or enorm == 0.0:
         return TailCertificate(start, y_ss, 0.0, 0, margin)
-    _, hs, bounds, rows = tail_horizons(A, C, np.array([enorm]), np.array([margin]))
+    _, hs, bounds, rows = tail_horizons(A, C, e[:, None], np.array([margin]))
     horizon, bound = int(hs[0]), float(bounds[0])  # a bound that does not fit leaves holds False
     dev = rows[:horizon] @ e
     y = y_ss + dev

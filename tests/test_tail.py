@@ -123,3 +123,35 @@ def test_first_order_tail_exit_is_the_brute_force_one(a, e):
     out = np.nonzero(np.abs(e * a**j) > 0.05 + 1e-12)[0]
     assert cert.exit_at == 100 + int(out[-1])
     assert cert.horizon > out[-1] and cert.bound <= cert.margin  # what follows the horizon is covered
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_tail_horizons_bounds_hold_by_brute_force(seed):
+    """Both bounds of tail_horizons (state norm x envelope; propagated state x sup) against the recursion."""
+    from optseek.settle import tail_horizons
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 7))
+    # A stable, strongly non-normal A: slow modes behind a large coupling.
+    T = rng.normal(size=(n, n)) * np.logspace(0, 2, n)
+    lam = rng.uniform(0.6, 0.995, n)
+    A = T @ np.diag(lam) @ np.linalg.inv(T)
+    C = rng.normal(size=n)
+    E = rng.normal(size=(n, 5)) * np.logspace(-4, 0, 5)  # cases from barely to strongly excited
+    margin = np.full(5, 0.05)
+    fits, h, bound, rows = tail_horizons(A, C, E, margin)
+    for c in range(5):
+        if not fits[c]:
+            continue
+        x = np.linalg.matrix_power(A, int(h[c])) @ E[:, c]
+        worst = 0.0
+        for _ in range(20_000):
+            worst = max(worst, abs(float(C @ x)))
+            x = A @ x
+        assert worst <= bound[c] <= margin[c]
+        np.testing.assert_allclose(
+            rows[: h[c]] @ E[:, c],
+            [C @ np.linalg.matrix_power(A, i) @ E[:, c] for i in range(h[c])],
+            rtol=1e-6,
+            atol=1e-9,
+        )

@@ -154,7 +154,10 @@ def _least_squares(E: np.ndarray, b: np.ndarray) -> np.ndarray:
         hit = (E, Q, R)
         _QR_CACHE[key] = hit
     _, Q, R = hit
-    return sla.solve_triangular(R, Q.T @ b) if R.size and abs(R[-1, -1]) > 0 else np.linalg.lstsq(E.T, b, rcond=None)[0]
+    square = R.shape[0] == R.shape[1]  # more rest rows than inputs (several plants, a short horizon): not square
+    if square and R.size and abs(R[-1, -1]) > 0:
+        return sla.solve_triangular(R, Q.T @ b)
+    return np.linalg.lstsq(E.T, b, rcond=None)[0]
 
 
 def _phi(m: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:

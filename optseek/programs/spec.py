@@ -128,7 +128,12 @@ class ProgramSpec:
         if not is_int(h) or h < 1:
             raise ProgramError(f"the horizon M must be a positive integer, got {h!r}")
         object.__setattr__(self, "horizon", int(h))
-        need = min_horizon(plants)
+        if self.rest not in RESTS:
+            raise ProgramError(f"unknown rest condition {self.rest!r}; choose one of {', '.join(RESTS)}")
+        if self.rest == "auto":
+            object.__setattr__(self, "rest", "exact" if len(plants) == 1 else "tail")
+        # Exact rest pins an (sum n_i)-dimensional state; the tail box only asks the state to be near it.
+        need = min_horizon(plants) if self.rest == "exact" else max(max(p.relative_degree for p in plants), 1)
         if self.horizon < need:
             raise ProgramError(
                 f"horizon M = {self.horizon} is too short: rest at M for {len(plants)} plant(s) of total order "
@@ -140,10 +145,6 @@ class ProgramSpec:
                 f"horizon M = {self.horizon} with {len(plants)} plant(s) needs about {nbytes / 2**30:.1f} GiB "
                 f"(cap {MAX_PROGRAM_BYTES / 2**30:.0f} GiB); lower --horizon (horizon=) or the number of plants"
             )
-        if self.rest not in RESTS:
-            raise ProgramError(f"unknown rest condition {self.rest!r}; choose one of {', '.join(RESTS)}")
-        if self.rest == "auto":
-            object.__setattr__(self, "rest", "exact" if len(plants) == 1 else "tail")
         if self.objective not in OBJECTIVES:
             raise ProgramError(f"unknown objective {self.objective!r}; choose one of {', '.join(OBJECTIVES)}")
         dts = {p.dt for p in plants}
@@ -179,7 +180,7 @@ class ProgramSpec:
             if ss.order == 0:
                 out.append(0.0)
                 continue
-            _, _, _, rows = tail_horizons(ss.A, ss.C[0], np.zeros(1), np.ones(1))  # rows cover sup_j (2 J0 of them)
+            _, _, _, rows = tail_horizons(ss.A, ss.C[0], np.zeros(ss.order), np.ones(1))  # 2 J0 rows: the sup
             out.append(float(np.sqrt(ss.order) * np.max(np.linalg.norm(rows, axis=1))))
         return np.array(out)
 

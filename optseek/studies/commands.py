@@ -73,6 +73,9 @@ def _print_run(out: dict[str, Any], as_json: bool) -> None:
         f"({out['tasks']} tasks, {out['executor']}, {out['seconds']:.2f} s{rate})"
     )
     for info in out["robust"].values():
+        if "error" in info:
+            print(f"  robust min_ks failed: {info['error']}")
+            continue
         print(
             f"  robust min_ks: design set of {info['design_size']} plants after {info['rounds']} rounds; "
             f"design k_s {info['design_ks']}, worst verified on every member {info['worst_verified_ks']}"

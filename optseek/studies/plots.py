@@ -1,4 +1,14 @@
-"""The plots of a study report: t_s against t_d with the population spread, and the k_s distributions."""
+"""The plots of a study report (Figs. 18 and 20 of the paper, for a whole population).
+
+* ``ts_vs_td.png``: ``t_s`` against ``t_d`` per method, the median with a
+  10-90 % band over the members (Fig. 18 style);
+* ``ks_distribution.png``: the fraction of members settled by each ``k_s``,
+  per method at its best ``d`` (the robust program's input included);
+* ``worst_member.png``: the output of every closed-form method (at its best
+  ``d``, designed on the nominal model) on the member where the first method
+  does worst, beside the nominal loop (Fig. 20's +15 % case for a loop-gain
+  population), drawn as steps since the signals are discrete.
+"""
 
 from __future__ import annotations
 
@@ -14,50 +24,122 @@ MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*", "<", ">")
 
 
 def write_plots(study: Any, directory: Path) -> list[Path]:
-    """Write ``ts_vs_td.png`` (median and 10-90 % band per method, Fig. 18 style) and ``ks_distribution.png``."""
+    """Write the report's figures into ``directory``; returns their paths."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from ..trajectories import trajectory_settle
+    from .tasks import prepare
+
     directory.mkdir(parents=True, exist_ok=True)
+    prep = prepare(study.spec)
+    dt_ms = 1e3 * prep.problem.dt
+    td = {d: dt_ms * trajectory_settle(t, prep.band) for d, t in zip(study.spec.d, prep.trajectories, strict=True)}
     df = study.to_pandas()
+    report = study.report()
     out = []
+
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
     closed = df[df["d"].notna()]
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    top = []
     for n, ((method, _), g) in enumerate(closed.groupby(["method", "params"], sort=False)):
         stats = g.groupby("d")["ks"].agg(
             median="median", lo=lambda x: np.nanpercentile(x, 10), hi=lambda x: np.nanpercentile(x, 90)
         )
-        d = stats.index.to_numpy(dtype=float)
-        line = ax.plot(d, stats["median"], marker=MARKERS[n % len(MARKERS)], label=method)[0]
-        ax.fill_between(d, stats["lo"], stats["hi"], color=line.get_color(), alpha=0.15)
-    ax.set_xlabel("d (bang-bang half-duration, samples)")
-    ax.set_ylabel("k_s over the population (median, 10-90 %)")
+        x = np.array([td[int(d)] for d in stats.index])
+        line = ax.plot(x, dt_ms * stats["median"], marker=MARKERS[n % len(MARKERS)], label=method)[0]
+        ax.fill_between(x, dt_ms * stats["lo"], dt_ms * stats["hi"], color=line.get_color(), alpha=0.15)
+        top.append(float(np.nanmax(stats["hi"])))
+    if top:
+        ax.set_ylim(0, dt_ms * 1.1 * float(np.nanpercentile(top, 75)))  # zoom to where the methods are
+    ax.set_xlabel("$t_d$ [ms]")
+    ax.set_ylabel("$t_s$ over the population [ms] (median, 10-90 %)")
     ax.legend(fontsize=7)
     out.append(directory / "ts_vs_td.png")
     fig.savefig(out[-1], dpi=120, bbox_inches="tight")
     plt.close(fig)
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    report = study.report()
+
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
     for n, m in enumerate(report["methods"]):
         d = m["best"]["d"]
         g = df[(df["method"] == m["method"]) & ((df["d"] == d) if d is not None else df["d"].isna())]
         ks = np.sort(g["ks"].dropna().to_numpy())
         if ks.size:
             frac = np.arange(1, ks.size + 1) / ks.size
+            label = m["method"] + (f" (d = {d})" if d is not None else "")
             ax.step(
-                ks,
+                dt_ms * ks,
                 frac,
                 where="post",
                 marker=MARKERS[n % len(MARKERS)],
                 markevery=max(1, ks.size // 8),
-                label=f"{m['method']}" + (f" (d = {d})" if d is not None else ""),
+                label=label,
             )
-    ax.set_xlabel("k_s (samples)")
-    ax.set_ylabel("fraction of members settled by k_s")
+    ax.set_xlabel("$t_s$ [ms]")
+    ax.set_ylabel("fraction of members settled")
     ax.legend(fontsize=7)
     out.append(directory / "ks_distribution.png")
     fig.savefig(out[-1], dpi=120, bbox_inches="tight")
     plt.close(fig)
+
+    if prep.designs:
+        out.append(_worst_member(study, prep, report, df, directory, plt))
     return out
+
+
+def _worst_member(study: Any, prep: Any, report: dict, df: Any, directory: Path, plt: Any) -> Path:
+    from ..simulation import simulate
+
+    first_label = prep.designs[0][1].label
+    best_d = {m["method"]: m["best"]["d"] for m in report["methods"]}
+    g = df[(df["method"] == first_label) & (df["d"] == best_d.get(first_label))].dropna(subset=["ks"])
+    worst = int(g.loc[g["ks"].idxmax(), "member"]) if len(g) else 0
+    member = study.spec.population.member(prep.problem, worst)
+    arch = study.spec.architecture
+    target = member.system if arch == "ffcli" else member.loop
+    nominal = prep.problem.system if arch == "ffcli" else prep.problem.loop
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    for ax, tgt, title in (
+        (axes[0], nominal, "nominal"),
+        (
+            axes[1],
+            target,
+            f"member {worst}: " + ", ".join(f"{k} = {v:.4g}" for k, v in list(member.params.items())[:3]),
+        ),
+    ):
+        for n, (_, design) in enumerate(prep.designs):
+            d = best_d.get(design.label)
+            if d is None:
+                continue
+            try:
+                s = simulate(
+                    tgt,
+                    design,
+                    prep.trajectories[study.spec.d.index(d)],
+                    band=prep.band,
+                    architecture=arch,
+                    allow_mismatch=True,
+                )
+            except Exception:  # a method that cannot be evaluated there is left out of the figure
+                continue
+            ax.step(
+                1e3 * s.k * s.dt,
+                s.y,
+                where="post",
+                marker=MARKERS[n % len(MARKERS)],
+                markevery=4,
+                label=f"{design.label} (d = {d}, $k_s$ = {s.ks})",
+            )
+        for edge in (prep.band.target - prep.band.below, prep.band.target + prep.band.above):
+            ax.axhline(edge, color="k", lw=0.6, ls="--")
+        ax.set_xlim(0, 1e3 * prep.problem.dt * 60)
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("time [ms]")
+        ax.legend(fontsize=6)
+    axes[0].set_ylabel("y")
+    path = directory / "worst_member.png"
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return path

@@ -12,12 +12,13 @@ from __future__ import annotations
 
 import json
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from ..errors import OptseekError
+from ..errors import OptseekError, UnboundedInputWarning
 from ..problem import Problem, load_problem
 from ..settle import Band
 from ..trajectories import Trajectory, bang_bang
@@ -101,7 +102,9 @@ def prepare(spec: StudySpec) -> Prepared:
         if m.is_program:
             continue
         try:
-            designs.append((j, METHODS[m.name](base, **m.options)))
+            with warnings.catch_warnings():  # Method 1's unbounded-input warning: its rows say it fails
+                warnings.simplefilter("ignore", UnboundedInputWarning)
+                designs.append((j, METHODS[m.name](base, **m.options)))
         except TypeError as e:
             raise StudyError(f"methods[{j}] ({m.name}): {e}") from None
         except OptseekError as e:
@@ -223,13 +226,19 @@ def _robust(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], dict[str,
     n = len(members)
     first = int(o.get("design_members", DEFAULT_DESIGN_MEMBERS))
     start = sorted({round(float(x)) for x in np.linspace(0, n - 1, min(first, n))})
-    res = robust_settle_time(
-        H,
-        [m.system for m in members],
-        plants=[members[i].system for i in start],
-        max_rounds=int(o.get("max_rounds", DEFAULT_MAX_ROUNDS)),
-        **_program_kw(prep, j),
-    )
+    try:
+        res = robust_settle_time(
+            H,
+            [m.system for m in members],
+            plants=[members[i].system for i in start],
+            max_rounds=int(o.get("max_rounds", DEFAULT_MAX_ROUNDS)),
+            **_program_kw(prep, j),
+        )
+    except OptseekError as e:  # e.g. a horizon too short: every member's row says so
+        row0 = {"method": "min_ks(robust)", "params": spec.methods[j].params, "d": None, "kp": None, "ks": None}
+        row0 |= {"ts_ms": None, "peak_r": None, "status": f"failed: {e}"}
+        failed = [_member_cols(spec, m) | row0 | {"key": row_key(m.index, j, None)} for m in everyone]
+        return failed, {"method": j, "error": str(e)}
     v = res.verification
     info = {
         "method": j,

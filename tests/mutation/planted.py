@@ -52,7 +52,7 @@ REGRESSIONS = (
     Regression(
         "tail_one_sample",
         "optseek/settle.py",
-        "win = np.lib.stride_tricks.sliding_window_view(norms, J0).max(axis=1)",
+        "win = np.maximum.accumulate(norms[::-1])[::-1][: N - J0 + 1]",
         "win = norms[: norms.size - J0 + 1]",
         "the tail bound taken at one future sample instead of the maximum over the remaining horizon",
     ),
