@@ -110,9 +110,13 @@ def run(args: argparse.Namespace) -> int:
             print(dumps(rep))
         else:
             print(f"{rep['name']}: {rep['members']} members; k_s over the population (median / p90 / worst)")
+            width = max(len(m["method"]) for m in rep["methods"]) + 2
             for m in rep["methods"]:
                 b = m["best"]
-                params = json.dumps(m["params"]) if m["params"] else ""
-                where = f"best d = {b['d']}" if b["d"] is not None else "program"
-                print(f"  {m['method']:<28}{params:<24}{where:<14} {b['median']} / {b['p90']} / {b['worst']}")
+                where = f"best d = {b['d']}" if b["d"] is not None else "one input"
+                fmt = lambda v: "-" if v is None else f"{v:g}"  # noqa: E731
+                print(
+                    f"  {m['method']:<{width}}{where:<12} {fmt(b['median'])} / {fmt(b['p90'])} / {fmt(b['worst'])}"
+                    + (f"   {json.dumps(m['params'])}" if m["params"] else "")
+                )
     return 0

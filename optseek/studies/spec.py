@@ -52,6 +52,8 @@ PROGRAM_OPTIONS: dict[str, type | tuple[type, ...]] = {
     "slew_max": (int, float),
     "horizon": int,
     "objective": str,
+    "band_margin": (int, float),
+    "rest": str,
     "robust": bool,
     "design_members": int,
     "max_rounds": int,

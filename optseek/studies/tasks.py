@@ -192,7 +192,7 @@ def _closed(prep: Prepared, task: Task) -> list[dict[str, Any]]:
 
 def _program_kw(prep: Prepared, j: int) -> dict[str, Any]:
     o = prep.spec.methods[j].options
-    kw = {k: o[k] for k in ("r_max", "slew_max", "horizon", "objective") if k in o}
+    kw = {k: o[k] for k in ("r_max", "slew_max", "horizon", "objective", "band_margin", "rest") if k in o}
     return kw | {"band": prep.band, "sensitivity_gains": None}
 
 
