@@ -66,6 +66,28 @@ FILES = {
     "stw_copy": f"num = {STW_NUM}\nden = {STW_DEN}\ndt = 6.8e-5\nnormalize_dc = true\n",
 }
 
+_STUDY = """name = "fuzz"
+problem = "stw"
+chunk = 3
+[population]
+kind = "loop_gain"
+count = 4
+seed = 1
+[trajectories]
+d = [1, 2]
+[[methods]]
+name = "zpetc"
+"""
+STUDY_FILES = {
+    "study_ok": _STUDY,
+    "study_magic": _STUDY.replace('name = "zpetc"', 'name = "magic"'),
+    "study_low_high": _STUDY.replace("seed = 1", "seed = 1\nlow = 1.2\nhigh = 0.8"),
+    "study_d_zero": _STUDY.replace("d = [1, 2]", "d = [0]"),
+    "study_unknown_key": _STUDY + "colour = 3\n",
+    "study_ffpi_stw": 'architecture = "ffpi"\n' + _STUDY,
+    "study_not_toml": "name = \n[",
+}
+
 CLI_CASES: list[tuple[str, list[str]]] = [
     ("horizon_1", ["min-ks", "--problem", "stw", "--horizon", "1"]),
     ("horizon_5", ["min-ks", "--problem", "stw", "--horizon", "5"]),
@@ -155,6 +177,18 @@ CLI_CASES: list[tuple[str, list[str]]] = [
     ("tradeoff_short", ["tradeoff", "--problem", "stw", "--horizon", "5"]),
     ("problems", ["problems"]),
     ("no_command", []),
+    ("study_ok", ["study", "run", "{study_ok}", "--out", "{study_ok}.out", "--json"]),
+    ("study_magic", ["study", "run", "{study_magic}", "--out", "{study_magic}.out"]),
+    ("study_low_high", ["study", "run", "{study_low_high}", "--out", "{study_low_high}.out"]),
+    ("study_d_zero", ["study", "run", "{study_d_zero}", "--out", "{study_d_zero}.out"]),
+    ("study_unknown_key", ["study", "run", "{study_unknown_key}", "--out", "{study_unknown_key}.out"]),
+    ("study_ffpi_stw", ["study", "run", "{study_ffpi_stw}", "--out", "{study_ffpi_stw}.out"]),
+    ("study_not_toml", ["study", "run", "{study_not_toml}", "--out", "{study_not_toml}.out"]),
+    ("study_missing_spec", ["study", "run", "missing.toml", "--out", "missing.out"]),
+    ("study_status_missing", ["study", "status", "no/such/study", "--json"]),
+    ("study_export_missing", ["study", "export", "no/such/study", "--to", "x.csv"]),
+    ("study_workers_zero", ["study", "run", "{study_ok}", "--out", "{study_ok}.out", "--workers", "0"]),
+    ("study_two_executors", ["study", "resume", "x", "--workers", "2", "--local-cluster", "2"]),
 ]
 
 
@@ -180,7 +214,7 @@ def _no_negative_settle(obj: Any, where: str = "") -> None:
 def problem_files(tmp_path_factory) -> dict[str, str]:
     d = tmp_path_factory.mktemp("problems")
     out = {}
-    for name, text in FILES.items():
+    for name, text in (FILES | STUDY_FILES).items():
         p = Path(d) / f"{name}.toml"
         p.write_text(text)
         out[name] = str(p)

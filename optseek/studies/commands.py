@@ -10,17 +10,9 @@ from typing import Any
 __all__ = ["add_parser", "run"]
 
 
-def _pos_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {v}")
-    return v
-
-
 def _executor_flags(p: argparse.ArgumentParser) -> None:
+    from ..cli import _pos_int  # the CLI's argument types (imported here: the CLI imports this module)
+
     g = p.add_mutually_exclusive_group()
     g.add_argument("--workers", type=_pos_int, metavar="N", help="a pool of N processes on this machine")
     g.add_argument("--local-cluster", type=_pos_int, metavar="N", help="start a Dask LocalCluster of N workers")

@@ -18,9 +18,11 @@ from ..checks import is_int
 from .spec import StudyError
 from .tasks import Task, run_task
 
-__all__ = ["Executor", "results"]
+__all__ = ["SCHEDULER_TIMEOUT", "Executor", "progress", "results"]
 
 Result = tuple[Task, list[dict[str, Any]], dict[str, Any]]
+#: Seconds to wait for a Dask scheduler before saying it cannot be reached.
+SCHEDULER_TIMEOUT = 10
 
 
 class Executor:
@@ -95,7 +97,7 @@ def _dask(executor: Executor, spec_dict: dict[str, Any], tasks: Sequence[Task]) 
             client = Client(cluster)
         else:
             try:
-                client = Client(executor.scheduler, timeout=30)
+                client = Client(executor.scheduler, timeout=SCHEDULER_TIMEOUT)
             except OSError as e:
                 raise StudyError(f"cannot reach the Dask scheduler {executor.scheduler!r}: {e}") from None
     try:
