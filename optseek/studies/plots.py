@@ -4,6 +4,9 @@
   10-90 % band over the members (Fig. 18 style);
 * ``ks_distribution.png``: the fraction of members settled by each ``k_s``,
   per method at its best ``d`` (the robust program's input included);
+* ``robust_tradeoff.png``: worst-case ``t_s`` over the population against
+  the largest ``|r|`` it takes, one point per method and ``d`` (the robust
+  program's input as a star): what each method's robustness costs in effort;
 * ``worst_member.png``: the output of every closed-form method (at its best
   ``d``, designed on the nominal model) on the member where the first method
   does worst, beside the nominal loop (Fig. 20's +15 % case for a loop-gain
@@ -84,9 +87,37 @@ def write_plots(study: Any, directory: Path) -> list[Path]:
     fig.savefig(out[-1], dpi=120, bbox_inches="tight")
     plt.close(fig)
 
+    out.append(_tradeoff(df, dt_ms, directory, plt))
     if prep.designs:
         out.append(_worst_member(study, prep, report, df, directory, plt))
     return out
+
+
+def _tradeoff(df: Any, dt_ms: float, directory: Path, plt: Any) -> Path:
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    for n, ((method, _), g) in enumerate(df.groupby(["method", "params"], sort=False)):
+        by = g.groupby(g["d"].fillna(-1)).agg(
+            worst=("ks", "max"), failed=("ks", lambda x: x.isna().sum()), peak=("peak_r", "max")
+        )
+        by = by[by["failed"] == 0]
+        if by.empty:
+            continue
+        star = method.startswith("min_ks")
+        ax.plot(
+            by["peak"],
+            dt_ms * by["worst"],
+            ls="none",
+            marker="*" if star else MARKERS[n % len(MARKERS)],
+            ms=12 if star else 6,
+            label=method,
+        )
+    ax.set_xlabel("largest |r| over the population")
+    ax.set_ylabel("worst-case $t_s$ over the population [ms]")
+    ax.legend(fontsize=7)
+    path = directory / "robust_tradeoff.png"
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return path
 
 
 def _worst_member(study: Any, prep: Any, report: dict, df: Any, directory: Path, plt: Any) -> Path:

@@ -132,7 +132,7 @@ def test_the_command_line(small, tmp_path):
     assert len(pd.read_parquet(tmp_path / "t.parquet")) == len(pd.read_csv(tmp_path / "t.csv")) == 16
     rep = json.loads(_cli("study", "report", str(out), "--json", "--plots", str(tmp_path / "plots")).stdout)
     (m,) = rep["methods"]
-    assert m["method"] == "zpetc" and [r["d"] for r in m["by_d"]] == [1, 3] and len(rep["plots"]) == 3
+    assert m["method"] == "zpetc" and [r["d"] for r in m["by_d"]] == [1, 3] and len(rep["plots"]) == 4
     spec.write_text("\n".join(lines).replace("count = 8", "count = 0") + "\n")
     bad = _cli("study", "run", str(spec), "--out", str(tmp_path / "bad"))
     assert bad.returncode == 1 and "population.count must be a positive integer" in bad.stderr
