@@ -40,7 +40,10 @@ wheel-check: $(STAMP)
 	  "$(CURDIR)/$(WHEEL_VENV)/bin/python" -c "import optseek, optseek.programs; print('wheel imports from', optseek.__file__); print('solvers:', optseek.programs.available_solvers())" && \
 	  "$(CURDIR)/$(WHEEL_VENV)/bin/optseek" min-ks --problem stw --json > min-ks.json && \
 	  "$(CURDIR)/$(WHEEL_VENV)/bin/optseek" reproduce --json > reproduce.json && \
-	  "$(CURDIR)/$(WHEEL_VENV)/bin/python" -c "import json; d = json.load(open('min-ks.json')); r = json.load(open('reproduce.json')); assert d['status'] == 'optimal' and d['certificate_checked'], d['status']; print('wheel: min-ks ks =', d['ks'], d['status'], '; reproduce rows:', len(r['rows']))"
+	  "$(CURDIR)/$(WHEEL_VENV)/bin/python" -c "import json; d = json.load(open('min-ks.json')); r = json.load(open('reproduce.json')); assert d['status'] == 'optimal' and d['certificate_checked'], d['status']; print('wheel: min-ks ks =', d['ks'], d['status'], '; reproduce rows:', len(r['rows']))" && \
+	  "$(CURDIR)/$(WHEEL_VENV)/bin/optseek" study run "$(CURDIR)/problems/studies/smoke.toml" --out study --json > study.json && \
+	  "$(CURDIR)/$(WHEEL_VENV)/bin/optseek" study status study --json > status.json && \
+	  "$(CURDIR)/$(WHEEL_VENV)/bin/python" -c "import json; s = json.load(open('status.json')); assert s['complete'] and s['done'] == s['total'], s; print('wheel: study rows', s['done'], 'of', s['total'])"
 
 ## make reproduce: set everything up and reproduce Table I and the figures into figures/.
 reproduce: $(STAMP)
