@@ -194,3 +194,19 @@ def _to_toml(spec: dict) -> str:
         lines.append("[[methods]]")
         lines += [f"{k} = {val(v)}" for k, v in m.items()]
     return "\n".join(lines) + "\n"
+
+
+def test_metadata_and_progress(small, tmp_path, capsys):
+    from optseek.studies.executors import progress
+
+    study = Study.create(small, tmp_path / "s")
+    meta = study.store.meta()
+    assert meta["versions"]["optseek"] == optseek.__version__ and meta["spec"] == load_spec(small).to_dict()
+    assert progress(3, enabled=False)(1) is None  # silent when piped
+    pytest.importorskip("tqdm")
+    tick = progress(2, enabled=True)
+    tick(1)
+    tick(1)
+    assert "/2 [" in capsys.readouterr().err  # the bar was drawn (and cleared when done)
+    with pytest.raises(StudyError, match="choose one executor"):
+        Executor(workers=2, local_cluster=2)
