@@ -8,11 +8,15 @@ The public API (see README):
 >>> res = optseek.simulate(pb.system, inv, optseek.bang_bang(1))
 >>> res.ks
 5
+
+Subpackages: :mod:`optseek.inverses` (the closed-form methods), :mod:`optseek.programs`
+(settle programs with certificates), :mod:`optseek.batch` (many cases at once),
+:mod:`optseek.population` (plant populations) and :mod:`optseek.studies` (design studies).
 """
 
 from __future__ import annotations
 
-from . import errors, inverses, programs
+from . import batch, errors, inverses, population, programs, studies
 from .errors import (
     ContinuousTimeError,
     ImproperSystemError,
@@ -78,6 +82,7 @@ __all__ = [
     "as_system",
     "bang_bang",
     "bang_bang_family",
+    "batch",
     "errors",
     "inverses",
     "list_problems",
@@ -85,9 +90,11 @@ __all__ = [
     "margins",
     "min_energy_transfer",
     "min_settle_time",
+    "population",
     "programs",
     "settle_tradeoff",
     "simulate",
+    "studies",
     "sweep",
     "trajectory_settle",
 ]
