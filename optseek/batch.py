@@ -265,10 +265,11 @@ def _cases(model: Any, inp: _Inputs, bands: list[Band], max_window: int) -> tupl
     width = hi_e - lo_e
     margin = np.minimum(y_ss - lo_e, hi_e - y_ss)
     try:
-        fits, h, _, rows = tail_horizons(A, Cc, e, margin, max_horizon=max_window - L)
+        # As in simulate: the certificate may look far past the window; the settle sample may not.
+        fits, h, _, rows = tail_horizons(A, Cc, e, margin)
     except OptseekError:
         return ks, ok
-    usable &= fits & (L + h <= max_window)
+    usable &= fits
     cases = np.nonzero(usable)[0]
     if cases.size == 0:
         return ks, ok
@@ -280,7 +281,7 @@ def _cases(model: Any, inp: _Inputs, bands: list[Band], max_window: int) -> tupl
     graze = np.min(np.minimum(np.abs(y - lo), np.abs(y - hi)), axis=1) <= GRAZE_RTOL * width[cases]
     out = (y < lo - BAND_ATOL) | (y > hi + BAND_ATOL)
     settle = np.where(out.any(axis=1), y.shape[1] - np.argmax(out[:, ::-1], axis=1), 0)
-    fine = ~graze & (settle >= first[cases])
+    fine = ~graze & (settle >= first[cases]) & (settle < max_window)
     ks[cases[fine]] = settle[fine] - first[cases[fine]]
     ok[cases[fine]] = True
     return ks, ok

@@ -145,3 +145,17 @@ def test_plant_inverses_need_loops(stw):
         evaluate([stw.system], [inv.zpetc(stw.system)], [optseek.bang_bang(1)], architecture="ffpi")
     with pytest.raises(InverseError, match="unknown architecture"):
         evaluate([stw.system], [inv.zpetc(stw.system)], [optseek.bang_bang(1)], architecture="ff")
+
+
+def test_a_slowly_decaying_filter_on_resonant_members_stays_on_the_fast_route(hdd):
+    """Taylor on perturbed HDD modes: the tail is proved far past the window, as simulate proves it."""
+    from optseek.population import ResonancePopulation
+
+    members = [m.system for m in ResonancePopulation(count=4, seed=11).members(hdd)]
+    design = inv.taylor(hdd.system, order=2)
+    trajs = [optseek.bang_bang(d) for d in (2, 8, 20)]
+    res = evaluate(members, [design], trajs)
+    assert not res.fallback.any()
+    for i, m in enumerate(members):
+        for k, t in enumerate(trajs):
+            assert res.ks[i, 0, k] == _scalar(m, design, t)
