@@ -163,7 +163,8 @@ class Study:
         """Per method: median, 90th percentile and worst ``k_s`` over the members at each ``d``, and at the best ``d``.
 
         A member whose input never settles makes the worst case ``null`` (``failed`` counts them).
-        The best ``d`` has the smallest worst case (ties: smaller median).
+        The best ``d`` has the smallest worst case (ties: smaller median).  ``robust`` is the
+        cutting-plane record of each robust program (design set size, rounds, design and verified ``k_s``).
         """
         df = self.to_pandas()
         out = []
@@ -188,4 +189,5 @@ class Study:
                 key=lambda r: (r["worst"] is None, r["worst"] or 0, r["median"] if r["median"] is not None else 0),
             )
             out.append({"method": method, "params": json.loads(params), "by_d": by_d, "best": ranked[0]})
-        return {"name": self.spec.name, "members": self.spec.population.count, "methods": out}
+        robust = self.store.meta().get("robust", {})
+        return {"name": self.spec.name, "members": self.spec.population.count, "methods": out, "robust": robust}

@@ -92,7 +92,9 @@ def test_the_robust_program_is_verified_on_every_member(small, tmp_path, stw):
     robust = df[df.method == "min_ks(robust)"]
     assert len(robust) == 30 and robust.ks.max() == info["design_ks"]
     # Beats every closed-form inverse's worst case over the same members (at its best d).
-    rep = {m["method"]: m["best"]["worst"] for m in study.report()["methods"]}
+    report = study.report()
+    assert report["robust"]["1"] == info
+    rep = {m["method"]: m["best"]["worst"] for m in report["methods"]}
     assert rep["min_ks(robust)"] < rep["zero_order"]
 
 
