@@ -154,6 +154,16 @@ class SettleBound(Result):
     max_window: int = MAX_WINDOW
     verification: Any = None  # a robust.Verification when the input was verified on a verification set
 
+    @property
+    def solve_band(self) -> Band:
+        """The band the program was solved on (tightened by ``band_margin``)."""
+        return self.spec.band if self.params is None else self.params.band
+
+    @property
+    def band(self) -> Band:
+        """The real band, on which ``seeks`` and ``sensitivity`` are measured."""
+        return self.verify_band or self.solve_band
+
     @cached_property
     def sensitivity(self) -> tuple[Sensitivity, ...]:
         """``k_s`` of ``r`` on the nominal loop at each of ``sensitivity_gains`` (computed when first read)."""
@@ -161,9 +171,8 @@ class SettleBound(Result):
             return ()
         from .program import sensitivity  # the program module builds results: import at call time
 
-        band = self.verify_band or (self.params.band if self.params is not None else self.spec.band)
         return sensitivity(
-            self.spec.plants[0], self.r, self.r_ss, band, self.sensitivity_gains, max_window=self.max_window
+            self.spec.plants[0], self.r, self.r_ss, self.band, self.sensitivity_gains, max_window=self.max_window
         )
 
     @property
@@ -216,7 +225,6 @@ class SettleBound(Result):
     def _derived(self) -> dict[str, Any]:
         """``ts``, ``ts_ms``, ``y``, ``peak_r``, the bounds and bands, ``certificate_checked``, ``fragile``."""
         s = self.spec
-        solve_band = s.band if self.params is None else self.params.band
         return {
             "ts": self.ts,
             "ts_ms": None if self.ts is None else 1e3 * self.ts,
@@ -226,8 +234,8 @@ class SettleBound(Result):
             "rest": s.rest,
             "certificate_checked": self.certificate_checked,
             "horizon": s.horizon,
-            "band": self.verify_band or solve_band,
-            "solve_band": solve_band,
+            "band": self.band,
+            "solve_band": self.solve_band,
             "r_max": None if self.params is None else self.params.r_max,
             "slew_max": None if self.params is None else self.params.slew_max,
             "plants": len(s.plants),
@@ -263,7 +271,7 @@ class SettleBound(Result):
             axes[0].step(t, df["r"], where="post")
             for c in df.columns[1:]:
                 axes[1].plot(t, df[c], label=c)
-            band = self.verify_band or (self.params.band if self.params else self.spec.band)
+            band = self.band
             for edge in (band.target - band.below, band.target + band.above):
                 axes[1].axhline(edge, color="k", lw=0.6, ls="--")
             if self.ks is not None:

@@ -113,12 +113,6 @@ class SettleSearch:
         """Condensed constraint data for the certificate check (built once)."""
         return self.program.condensed
 
-    def probe(
-        self, ks: int, band: Band | None = None, r_max: float | None = None, slew_max: float | None = None
-    ) -> ProbeParams:
-        """The validated parameters of a probe of this program (see :meth:`ProgramSpec.probe`)."""
-        return self.spec.probe(ks, band, r_max, slew_max)
-
     # -- verification --------------------------------------------------------
     def check_input(self, r: np.ndarray, params: ProbeParams) -> tuple[bool, tuple[SeekResult, ...], str]:
         """Re-simulate ``r`` on every plant (:func:`~optseek.programs.verify.verify_input`)."""

@@ -60,9 +60,7 @@ def write_plots(study: Any, directory: Path) -> list[Path]:
     ax.set_xlabel("$t_d$ [ms]")
     ax.set_ylabel("$t_s$ over the population [ms] (median, 10-90 %)")
     ax.legend(fontsize=7)
-    out.append(directory / "ts_vs_td.png")
-    fig.savefig(out[-1], dpi=120, bbox_inches="tight")
-    plt.close(fig)
+    out.append(_save(fig, directory / "ts_vs_td.png", plt))
 
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
     for n, m in enumerate(report["methods"]):
@@ -83,14 +81,18 @@ def write_plots(study: Any, directory: Path) -> list[Path]:
     ax.set_xlabel("$t_s$ [ms]")
     ax.set_ylabel("fraction of members settled")
     ax.legend(fontsize=7)
-    out.append(directory / "ks_distribution.png")
-    fig.savefig(out[-1], dpi=120, bbox_inches="tight")
-    plt.close(fig)
+    out.append(_save(fig, directory / "ks_distribution.png", plt))
 
     out.append(_tradeoff(df, dt_ms, directory, plt))
     if prep.designs:
         out.append(_worst_member(study, prep, report, df, directory, plt))
     return out
+
+
+def _save(fig: Any, path: Path, plt: Any) -> Path:
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return path
 
 
 def _tradeoff(df: Any, dt_ms: float, directory: Path, plt: Any) -> Path:
@@ -114,10 +116,7 @@ def _tradeoff(df: Any, dt_ms: float, directory: Path, plt: Any) -> Path:
     ax.set_xlabel("largest |r| over the population")
     ax.set_ylabel("worst-case $t_s$ over the population [ms]")
     ax.legend(fontsize=7)
-    path = directory / "robust_tradeoff.png"
-    fig.savefig(path, dpi=120, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    return _save(fig, directory / "robust_tradeoff.png", plt)
 
 
 def _worst_member(study: Any, prep: Any, report: dict, df: Any, directory: Path, plt: Any) -> Path:
@@ -170,7 +169,4 @@ def _worst_member(study: Any, prep: Any, report: dict, df: Any, directory: Path,
         ax.set_xlabel("time [ms]")
         ax.legend(fontsize=6)
     axes[0].set_ylabel("y")
-    path = directory / "worst_member.png"
-    fig.savefig(path, dpi=120, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    return _save(fig, directory / "worst_member.png", plt)

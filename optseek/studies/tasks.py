@@ -25,12 +25,14 @@ from ..trajectories import Trajectory, bang_bang
 from .spec import StudyError, StudySpec
 from .store import row_key
 
-__all__ = ["DEFAULT_DESIGN_MEMBERS", "DEFAULT_MAX_ROUNDS", "Task", "prepare", "run_task", "tasks_of"]
+__all__ = ["DEFAULT_DESIGN_MEMBERS", "Task", "prepare", "run_task", "tasks_of"]
 
 #: Members in the robust program's first design set (besides the nominal model).
 DEFAULT_DESIGN_MEMBERS = 3
-#: Cutting-plane rounds of the robust program before it reports what it has.
-DEFAULT_MAX_ROUNDS = 8
+#: The status of a member whose loop is unstable (it cannot run any input).
+UNSTABLE = "failed: the member's loop is unstable"
+#: The method label of the robust settle program's rows.
+ROBUST = "min_ks(robust)"
 
 
 @dataclass(frozen=True)
@@ -115,9 +117,34 @@ def prepare(spec: StudySpec) -> Prepared:
     return out
 
 
-def _member_cols(spec: StudySpec, member: Any) -> dict[str, Any]:
+def _row(
+    prep: Prepared,
+    member: Any,
+    j: int,
+    d: int | None,
+    method: str,
+    ks: int | None,
+    status: str,
+    *,
+    kp: int | None = None,
+    peak_r: float | None = None,
+) -> dict[str, Any]:
+    """One row of the results table (``ts_ms`` from ``ks``, the key from member, method and ``d``)."""
+    spec = prep.spec
     cols = {c: member.params.get(c) for c in spec.population.columns}
-    return cols | {"member": member.index, "member_params": json.dumps(member.params, sort_keys=True)}
+    return cols | {
+        "key": row_key(member.index, j, d),
+        "member": member.index,
+        "member_params": json.dumps(member.params, sort_keys=True),
+        "method": method,
+        "params": spec.methods[j].params,
+        "d": d,
+        "ks": ks,
+        "ts_ms": None if ks is None else 1e3 * (ks * prep.problem.dt),
+        "kp": kp,
+        "peak_r": peak_r,
+        "status": status,
+    }
 
 
 def run_task(spec_dict: dict[str, Any], task: Task) -> tuple[list[dict[str, Any]], dict[str, Any]]:
@@ -148,15 +175,7 @@ def _closed(prep: Prepared, task: Task) -> list[dict[str, Any]]:
     members = [m for m in everyone if (m.system.is_stable if ffcli else m.loop is not None)]
     kept = {m.index for m in members}
     rows = [
-        _member_cols(spec, m)
-        | {"key": row_key(m.index, j, d), "method": design.label, "params": spec.methods[j].params, "d": d}
-        | {
-            "ks": None,
-            "ts_ms": None,
-            "kp": design.kp,
-            "peak_r": None,
-            "status": "failed: the member's loop is unstable",
-        }
+        _row(prep, m, j, d, design.label, None, UNSTABLE, kp=design.kp)
         for m in everyone
         if m.index not in kept
         for j, design in prep.designs
@@ -169,23 +188,23 @@ def _closed(prep: Prepared, task: Task) -> list[dict[str, Any]]:
         plants, [d for _, d in prep.designs], list(prep.trajectories), band=prep.band, architecture=spec.architecture
     )
     for p, m in enumerate(members):
-        base = _member_cols(spec, m)
         for jj, (j, design) in enumerate(prep.designs):
             for k, d in enumerate(spec.d):
                 ks = int(res.ks[p, jj, k])
+                peak = float(res.peak_r[p, jj, k])
+                status = "ok" if ks >= 0 else "failed: " + res.reasons.get((p, jj, k), "no settle time")
                 rows.append(
-                    base
-                    | {
-                        "key": row_key(m.index, j, d),
-                        "method": design.label,
-                        "params": spec.methods[j].params,
-                        "d": d,
-                        "ks": ks if ks >= 0 else None,
-                        "ts_ms": 1e3 * ks * res.dt if ks >= 0 else None,
-                        "kp": design.kp,
-                        "peak_r": float(res.peak_r[p, jj, k]) if np.isfinite(res.peak_r[p, jj, k]) else None,
-                        "status": "ok" if ks >= 0 else "failed: " + res.reasons.get((p, jj, k), "no settle time"),
-                    }
+                    _row(
+                        prep,
+                        m,
+                        j,
+                        d,
+                        design.label,
+                        ks if ks >= 0 else None,
+                        status,
+                        kp=design.kp,
+                        peak_r=peak if np.isfinite(peak) else None,
+                    )
                 )
     return rows
 
@@ -202,21 +221,17 @@ def _program(prep: Prepared, task: Task) -> list[dict[str, Any]]:
     spec, j = prep.spec, task.method
     rows = []
     for m in spec.population.members(prep.problem, task.members):
-        row = _member_cols(spec, m) | {"key": row_key(m.index, j, None), "method": "min_ks"}
-        row |= {"params": spec.methods[j].params, "d": None, "kp": None}
         try:
             res = min_settle_time(m.system, **_program_kw(prep, j))
-            row |= {"ks": res.ks, "ts_ms": None if res.ts is None else 1e3 * res.ts, "peak_r": res.peak_r}
-            row["status"] = res.status
+            rows.append(_row(prep, m, j, None, "min_ks", res.ks, res.status, peak_r=res.peak_r))
         except OptseekError as e:
-            row |= {"ks": None, "ts_ms": None, "peak_r": None, "status": f"failed: {e}"}
-        rows.append(row)
+            rows.append(_row(prep, m, j, None, "min_ks", None, f"failed: {e}"))
     return rows
 
 
 def _robust(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     """One input for the whole population: designed on a growing set, verified on every member."""
-    from ..programs.robust import robust_settle_time
+    from ..programs.robust import MAX_ROUNDS, robust_settle_time
 
     spec, j = prep.spec, task.method
     o = spec.methods[j].options
@@ -231,14 +246,11 @@ def _robust(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], dict[str,
             H,
             [m.system for m in members],
             plants=[members[i].system for i in start],
-            max_rounds=int(o.get("max_rounds", DEFAULT_MAX_ROUNDS)),
+            max_rounds=int(o.get("max_rounds", MAX_ROUNDS)),
             **_program_kw(prep, j),
         )
     except OptseekError as e:  # e.g. a horizon too short: every member's row says so
-        row0 = {"method": "min_ks(robust)", "params": spec.methods[j].params, "d": None, "kp": None, "ks": None}
-        row0 |= {"ts_ms": None, "peak_r": None, "status": f"failed: {e}"}
-        failed = [_member_cols(spec, m) | row0 | {"key": row_key(m.index, j, None)} for m in everyone]
-        return failed, {"method": j, "error": str(e)}
+        return [_row(prep, m, j, None, ROBUST, None, f"failed: {e}") for m in everyone], {"method": j, "error": str(e)}
     v = res.verification
     info = {
         "method": j,
@@ -254,12 +266,8 @@ def _robust(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], dict[str,
         "" if v.agree else ", disagree"
     )
     ks_of = {m.index: v.ks[c] for c, m in enumerate(members)}
-    rows = []
-    for m in everyone:
-        ks = ks_of.get(m.index)
-        row = _member_cols(spec, m) | {"key": row_key(m.index, j, None), "method": "min_ks(robust)"}
-        row |= {"params": spec.methods[j].params, "d": None, "kp": None, "ks": ks}
-        row |= {"ts_ms": None if ks is None else 1e3 * ks * H.dt, "peak_r": res.peak_r}
-        row["status"] = status if m.index in ks_of else "failed: the member's loop is unstable"
-        rows.append(row)
+    rows = [
+        _row(prep, m, j, None, ROBUST, ks_of.get(m.index), status if m.index in ks_of else UNSTABLE, peak_r=res.peak_r)
+        for m in everyone
+    ]
     return rows, info
