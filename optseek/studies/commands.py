@@ -18,6 +18,12 @@ def _executor_flags(p: argparse.ArgumentParser) -> None:
     g.add_argument("--local-cluster", type=_pos_int, metavar="N", help="start a Dask LocalCluster of N workers")
     g.add_argument("--scheduler", metavar="ADDR", help="a running Dask scheduler, e.g. tcp://host:8786")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
+    p.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="show a progress bar on stderr (default: only when stderr is a terminal)",
+    )
 
 
 def add_parser(sub: Any) -> None:
@@ -82,9 +88,9 @@ def run(args: argparse.Namespace) -> int:
     cmd = args.study_command
     if cmd == "run":
         study = Study.create(args.spec, args.out)
-        _print_run(study.run(_executor(args)), args.json)
+        _print_run(study.run(_executor(args), show_progress=args.progress), args.json)
     elif cmd == "resume":
-        _print_run(Study(args.dir).run(_executor(args)), args.json)
+        _print_run(Study(args.dir).run(_executor(args), show_progress=args.progress), args.json)
     elif cmd == "status":
         st = Study(args.dir).status()
         print(dumps(st) if args.json else f"{st['name']}: {st['done']} of {st['total']} rows ({st['missing']} missing)")

@@ -115,3 +115,23 @@ def test_a_resonance_population_without_spread_is_the_nominal_loop(hdd):
     np.testing.assert_allclose(resp(m.system), resp(H), rtol=1e-6, atol=1e-9)
     spread = ResonancePopulation(count=3, seed=1).member(hdd, 2)
     assert 0.95 <= spread.params["freq_1"] <= 1.05 and spread.system.is_stable
+
+
+def test_resonance_members_move_the_modes_they_report(hdd):
+    """The member plant's poles are exp(s dt) of the perturbed modes, computed here from the params alone."""
+    from optseek.hdd import HDDPlantParams
+
+    base = HDDPlantParams()
+    pop = ResonancePopulation(count=40, seed=3)
+    for i in (0, 17, 39):
+        m = pop.member(hdd, i)
+        poles = np.roots(m.loop.plant.den)
+        for j, (f0, z0) in enumerate(zip(base.freqs_hz, base.damping, strict=True)):
+            w = 2 * np.pi * f0 * m.params[f"freq_{j}"]
+            zeta = z0 * m.params[f"damping_{j}"]
+            s = -zeta * w + 1j * w * np.sqrt(1 - zeta**2)
+            assert np.min(np.abs(poles - np.exp(s * base.dt))) < 1e-6, (i, j)
+            assert abs(m.params[f"freq_{j}"] - 1) <= 0.05 and 1 / 1.5 <= m.params[f"damping_{j}"] <= 1.5
+            assert abs(m.params[f"gain_{j}"] - 1) <= 0.10
+    gains = [pop.member(hdd, i).params["freq_6"] for i in range(40)]
+    assert np.ptp(gains) > 0.05  # the members genuinely differ (40 uniform draws in +-5 %)

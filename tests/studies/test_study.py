@@ -124,8 +124,12 @@ def test_the_command_line(small, tmp_path):
     assert json.loads(run.stdout)["computed"] == 16
     status = json.loads(_cli("study", "status", str(out), "--json").stdout)
     assert (status["total"], status["done"], status["missing"]) == (16, 16, 0)
-    resumed = json.loads(_cli("study", "resume", str(out), "--json").stdout)
-    assert (resumed["computed"], resumed["skipped"]) == (0, 16)
+    resumed = _cli("study", "resume", str(out), "--json")
+    assert (json.loads(resumed.stdout)["computed"], json.loads(resumed.stdout)["skipped"]) == (0, 16)
+    assert "task/s" not in resumed.stderr  # piped: no progress bar
+    (out2 := tmp_path / "out2").mkdir()
+    forced = _cli("study", "run", str(spec), "--out", str(out2), "--json", "--progress")
+    assert forced.returncode == 0 and ("task/s" in forced.stderr or "/4 [" in forced.stderr), forced.stderr
     for name in ("t.csv", "t.parquet"):
         assert _cli("study", "export", str(out), "--to", str(tmp_path / name)).returncode == 0
     import pandas as pd
@@ -212,3 +216,34 @@ def test_metadata_and_progress(small, tmp_path, capsys):
     assert "/2 [" in capsys.readouterr().err  # the bar was drawn (and cleared when done)
     with pytest.raises(StudyError, match="choose one executor"):
         Executor(workers=2, local_cluster=2)
+
+
+@pytest.mark.parametrize("architecture", ["ffcli", "ffmpi"])
+def test_a_resonance_study_matches_the_verifier(tmp_path, hdd, architecture):
+    """Twelve perturbed HDD drives, both plant- and loop-inverse architectures, every row against simulate."""
+    spec = {
+        "name": f"hdd-{architecture}",
+        "problem": "ieej_hdd",
+        "architecture": architecture,
+        "chunk": 5,
+        "population": {"kind": "resonance", "count": 12, "seed": 11},
+        "trajectories": {"d": [4, 10]},
+        "methods": [{"name": "zpetc"}, {"name": "taylor", "order": 2}],
+    }
+    study = Study.create(spec, tmp_path / "s")
+    assert study.run()["computed"] == 12 * 2 * 2
+    df = study.to_pandas()
+    target = hdd.loop.plant if architecture == "ffmpi" else hdd.system
+    designs = {"zpetc": inv.zpetc(target), "taylor(order=2)": inv.taylor(target, order=2)}
+    pop = load_spec(spec).population
+    for i in range(12):
+        member = pop.member(hdd, i)
+        plant = member.loop if architecture == "ffmpi" else member.system
+        for label, design in designs.items():
+            for d in (4, 10):
+                row = df[(df.member == i) & (df.method == label) & (df.d == d)]
+                sim = optseek.simulate(
+                    plant, design, optseek.bang_bang(d), architecture=architecture, allow_mismatch=True
+                )
+                assert len(row) == 1 and row.ks.iloc[0] == sim.ks, (i, label, d)
+    assert df.ks.nunique() > 1  # the members differ in settle time, not one value copied
