@@ -23,6 +23,7 @@ from typing import Any
 
 from . import __version__
 from .errors import OptseekError, UnboundedInputWarning
+from .fixed_order.commands import add_parser as add_design_parser
 from .inverses import METHODS
 from .inverses.exact import DEFAULT_GAMMA
 from .programs.backends import BACKENDS, DEFAULT_TIME_LIMIT
@@ -248,6 +249,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sub.add_parser("problems", help="list the shipped problems")
     add_study_parser(sub)
+    add_design_parser(sub)
     return p
 
 

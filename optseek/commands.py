@@ -348,6 +348,12 @@ def _cmd_study(args: argparse.Namespace) -> int:
     return run(args)
 
 
+def _cmd_design_inverse(args: argparse.Namespace) -> int:
+    from .fixed_order.commands import run
+
+    return run(args)
+
+
 def _cmd_problems(args: argparse.Namespace) -> int:
     for name in list_problems():
         pb = load_problem(name)
@@ -365,4 +371,5 @@ HANDLERS = {
     "tradeoff": _cmd_tradeoff,
     "bench": _cmd_bench,
     "study": _cmd_study,
+    "design-inverse": _cmd_design_inverse,
 }

@@ -5,7 +5,7 @@ Python interface and ``optseek study --help`` for the command line.
 """
 
 from .executors import Executor
-from .spec import MethodSpec, StudyError, StudySpec, load_spec
+from .spec import MethodSpec, StudyError, StudySpec, load_population, load_spec
 from .study import Study
 
-__all__ = ["Executor", "MethodSpec", "Study", "StudyError", "StudySpec", "load_spec"]
+__all__ = ["Executor", "MethodSpec", "Study", "StudyError", "StudySpec", "load_population", "load_spec"]

@@ -71,11 +71,12 @@ def _print_run(out: dict[str, Any], as_json: bool) -> None:
         f"({out['tasks']} tasks, {out['executor']}, {out['seconds']:.2f} s{rate})"
     )
     for info in out["robust"].values():
+        what = "fixed_order" if info.get("kind") == "fixed_order" else "robust min_ks"
         if "error" in info:
-            print(f"  robust min_ks failed: {info['error']}")
+            print(f"  {what} failed: {info['error']}")
             continue
         print(
-            f"  robust min_ks: design set of {info['design_size']} plants after {info['rounds']} rounds; "
+            f"  {what}: design set of {info['design_size']} plants after {info['rounds']} rounds; "
             f"design k_s {info['design_ks']}, worst verified on every member {info['worst_verified_ks']}"
         )
 

@@ -42,7 +42,16 @@ from ..errors import InputError, OptseekError
 from ..population import POPULATIONS, ModelListPopulation, Population
 from ..trajectories import MAX_D
 
-__all__ = ["DESIGNS", "PROGRAM_OPTIONS", "MethodSpec", "StudyError", "StudySpec", "load_spec"]
+__all__ = [
+    "DESIGNS",
+    "FIXED_ORDER_OPTIONS",
+    "PROGRAM_OPTIONS",
+    "MethodSpec",
+    "StudyError",
+    "StudySpec",
+    "load_population",
+    "load_spec",
+]
 
 #: Where the closed-form inverses are designed.
 DESIGNS = ("nominal",)
@@ -55,6 +64,18 @@ PROGRAM_OPTIONS: dict[str, type | tuple[type, ...]] = {
     "band_margin": (int, float),
     "rest": str,
     "robust": bool,
+    "design_members": int,
+    "max_rounds": int,
+}
+#: Options of the fixed-order robust inverse ``fixed_order`` (:func:`optseek.fixed_order.design_inverse`);
+#: ``order`` is required, ``d`` defaults to the first trajectory.
+FIXED_ORDER_OPTIONS: dict[str, type | tuple[type, ...]] = {
+    "order": int,
+    "kp": int,
+    "d": int,
+    "r_max": (int, float),
+    "method": str,
+    "rho": float,
     "design_members": int,
     "max_rounds": int,
 }
@@ -76,6 +97,16 @@ class MethodSpec:
     def is_program(self) -> bool:
         """True for the settle program (one row per member, ``d`` null)."""
         return self.name == "min_ks"
+
+    @property
+    def is_fixed_order(self) -> bool:
+        """True for the fixed-order robust inverse (designed once on the population, rows at every ``d``)."""
+        return self.name == "fixed_order"
+
+    @property
+    def is_closed_form(self) -> bool:
+        """True for a closed-form inverse designed on the nominal model."""
+        return not (self.is_program or self.is_fixed_order)
 
     @property
     def params(self) -> str:
@@ -123,6 +154,10 @@ class StudySpec:
         population = _population(data.get("population"))
         d = _trajectories(data.get("trajectories"))
         methods = _methods(data.get("methods"))
+        if architecture != "ffcli" and any(m.is_fixed_order for m in methods):
+            raise StudyError(
+                f"fixed_order designs a filter on H_CL: it runs with architecture = 'ffcli' only, not {architecture!r}"
+            )
         if architecture != "ffcli" and isinstance(population, ModelListPopulation):
             raise StudyError(
                 f"architecture = {architecture!r} needs plants in a loop; a models population lists closed loops"
@@ -153,21 +188,28 @@ class StudySpec:
 
 def load_spec(source: str | Path | dict[str, Any]) -> StudySpec:
     """A checked :class:`StudySpec` from a TOML file path, TOML text or a dict."""
-    if isinstance(source, dict):
-        return StudySpec.from_dict(source)
+    return StudySpec.from_dict(source if isinstance(source, dict) else _read_toml(source, "study spec"))
+
+
+def load_population(source: str | Path | dict[str, Any]) -> Population:
+    """A checked population from a TOML file (path or text) or dict with a ``[population]`` table as in study specs."""
+    data = source if isinstance(source, dict) else _read_toml(source, "population file")
+    return _population(data.get("population"))
+
+
+def _read_toml(source: str | Path, what: str) -> dict[str, Any]:
     text = str(source)
     path = Path(text)
     try:
         if "\n" not in text and path.exists():
             text = path.read_text()
         elif "\n" not in text and text.endswith(".toml"):
-            raise StudyError(f"study spec {text!r} not found")
-        data = tomllib.loads(text)
+            raise StudyError(f"{what} {text!r} not found")
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        raise StudyError(f"the study spec is not valid TOML: {e}") from None
+        raise StudyError(f"the {what} is not valid TOML: {e}") from None
     except OSError as e:
-        raise StudyError(f"cannot read the study spec {text!r}: {e}") from None
-    return StudySpec.from_dict(data)
+        raise StudyError(f"cannot read the {what} {text!r}: {e}") from None
 
 
 def _str(data: dict[str, Any], key: str, default: str | None) -> str:
@@ -237,16 +279,21 @@ def _methods(entries: Any) -> tuple[MethodSpec, ...]:
             raise StudyError(f"methods[{j}] needs a name")
         name = m["name"]
         opts = {k: v for k, v in m.items() if k != "name"}
-        if name == "min_ks":
+        if name in ("min_ks", "fixed_order"):
+            allowed = PROGRAM_OPTIONS if name == "min_ks" else FIXED_ORDER_OPTIONS
             for k, v in opts.items():
-                if k not in PROGRAM_OPTIONS:
+                if k not in allowed:
                     raise StudyError(
-                        f"methods[{j}].{k}: unknown option of min_ks; allowed: {', '.join(sorted(PROGRAM_OPTIONS))}"
+                        f"methods[{j}].{k}: unknown option of {name}; allowed: {', '.join(sorted(allowed))}"
                     )
-                if not isinstance(v, PROGRAM_OPTIONS[k]) or (PROGRAM_OPTIONS[k] is int and isinstance(v, bool)):
+                if not isinstance(v, allowed[k]) or (allowed[k] is int and isinstance(v, bool)):
                     raise StudyError(f"methods[{j}].{k} has the wrong type: {v!r}")
+            if name == "fixed_order" and "order" not in opts:
+                raise StudyError(f"methods[{j}] (fixed_order) needs order = N (the filter's order)")
         elif name not in METHODS:
-            raise StudyError(f"methods[{j}].name: unknown method {name!r}; choose one of {', '.join(METHODS)}, min_ks")
+            raise StudyError(
+                f"methods[{j}].name: unknown method {name!r}; choose one of {', '.join(METHODS)}, min_ks, fixed_order"
+            )
         out.append(MethodSpec(name, opts))
     keys = [(m.name, m.params) for m in out]
     if len(set(keys)) != len(keys):

@@ -37,7 +37,7 @@ ROBUST = "min_ks(robust)"
 
 @dataclass(frozen=True)
 class Task:
-    """One unit of work: ``kind`` is ``"closed"``, ``"program"`` or ``"robust"``."""
+    """One unit of work: ``kind`` is ``"closed"``, ``"program"``, ``"robust"`` or ``"fixed_order"``."""
 
     kind: str
     members: tuple[int, ...]
@@ -46,8 +46,10 @@ class Task:
     def keys(self, spec: StudySpec) -> list[str]:
         """The row keys this task writes."""
         if self.kind == "closed":
-            closed = [j for j, m in enumerate(spec.methods) if not m.is_program]
+            closed = [j for j, m in enumerate(spec.methods) if m.is_closed_form]
             return [row_key(i, j, d) for i in self.members for j in closed for d in spec.d]
+        if self.kind == "fixed_order":
+            return [row_key(i, self.method, d) for i in self.members for d in spec.d]
         return [row_key(i, self.method, None) for i in self.members]
 
 
@@ -56,10 +58,12 @@ def tasks_of(spec: StudySpec) -> list[Task]:
     n, c = spec.population.count, spec.chunk
     chunks = [tuple(range(a, min(a + c, n))) for a in range(0, n, c)]
     out = []
-    if any(not m.is_program for m in spec.methods):
+    if any(m.is_closed_form for m in spec.methods):
         out += [Task("closed", ch) for ch in chunks]
     for j, m in enumerate(spec.methods):
-        if m.is_program:
+        if m.is_fixed_order:
+            out.append(Task("fixed_order", tuple(range(n)), j))
+        elif m.is_program:
             if m.options.get("robust", False):
                 out.append(Task("robust", tuple(range(n)), j))
             else:
@@ -101,7 +105,7 @@ def prepare(spec: StudySpec) -> Prepared:
     trajs = tuple(bang_bang(d, final=band.target) for d in spec.d)
     designs = []
     for j, m in enumerate(spec.methods):
-        if m.is_program:
+        if not m.is_closed_form:
             continue
         try:
             with warnings.catch_warnings():  # Method 1's unbounded-input warning: its rows say it fails
@@ -158,6 +162,10 @@ def run_task(spec_dict: dict[str, Any], task: Task) -> tuple[list[dict[str, Any]
     elif task.kind == "program":
         rows = _program(prep, task)
         info = {}
+    elif task.kind == "fixed_order":
+        from .fixed import fixed_order_rows
+
+        rows, info = fixed_order_rows(prep, task)
     else:
         rows, info = _robust(prep, task)
     per = (time.perf_counter() - t0) / max(len(rows), 1)

@@ -1,0 +1,109 @@
+"""``optseek design-inverse``: a low-order robust inverse filter for a population, from the command line."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(sub: Any) -> None:
+    """Add ``design-inverse`` to the top-level subparsers."""
+    from ..cli import _nonneg_int, _pos_float, _pos_int  # the CLI's argument types (the CLI imports this module)
+    from .design import METHODS
+    from .nlp import SIMULATIONS
+    from .shape import DEFAULT_RHO
+
+    q = sub.add_parser(
+        "design-inverse",
+        help="a low-order inverse filter for a plant population (LP with a fixed denominator, or NLP)",
+        description="Design one fixed-order filter r = Q(z) y_d for every member of a population and verify it on "
+        "all of them; compare with the closed-form inverses on the same members.",
+    )
+    q.add_argument("--problem", required=True, metavar="NAME|PATH", help="a shipped problem name or a .toml file")
+    q.add_argument(
+        "--population", required=True, metavar="FILE", help="a TOML file with a [population] table (as in study specs)"
+    )
+    q.add_argument("--order", required=True, type=_nonneg_int, metavar="N", help="filter order len(den) - 1")
+    q.add_argument("--kp", type=_nonneg_int, metavar="K", help="poles at the origin (default: order - deg B_mCL)")
+    q.add_argument("--d", type=_pos_int, default=1, metavar="D", help="bang-bang trajectory d (default 1)")
+    q.add_argument("--r-max", type=_pos_float, metavar="X", help="bound on |r|")
+    q.add_argument("--method", choices=METHODS, default="best", help="lp, nlp or the better of both (default best)")
+    q.add_argument("--rho", type=_pos_float, default=DEFAULT_RHO, help=f"pole radius (default {DEFAULT_RHO})")
+    q.add_argument("--k-target", type=_pos_int, metavar="K", help="design for this k_s only (no search)")
+    q.add_argument("--design-members", type=_pos_int, default=4, metavar="N", help="first design set size (default 4)")
+    q.add_argument("--max-rounds", type=_pos_int, metavar="N", help="cutting-plane rounds (default 8)")
+    q.add_argument("--simulation", choices=SIMULATIONS, default="recursion", help="NLP simulation (default recursion)")
+    q.add_argument("--worst-case", action="store_true", help="NLP: minimize the worst plant's violation (epigraph)")
+    q.add_argument("--compare-starts", action="store_true", help="NLP: report cold and warm starts side by side")
+    q.add_argument("--program-bound", action="store_true", help="also compute the robust settle program's worst case")
+    q.add_argument("--plot", metavar="FILE", help="write the k_s distribution (PNG)")
+    q.add_argument("--json", action="store_true", help="print JSON instead of text")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Dispatch ``optseek design-inverse``; exit status 1 when no filter was found."""
+    from ..jsonio import dumps
+    from ..problem import load_problem
+    from ..studies.spec import load_population
+    from .design import design_inverse
+
+    pb = load_problem(args.problem)
+    pop = load_population(args.population)
+    kw: dict[str, Any] = {}
+    if args.max_rounds is not None:
+        kw["max_rounds"] = args.max_rounds
+    res = design_inverse(
+        pb,
+        pop,
+        order=args.order,
+        kp=args.kp,
+        d=args.d,
+        r_max=args.r_max,
+        method=args.method,
+        rho=args.rho,
+        k_target=args.k_target,
+        design_members=args.design_members,
+        simulation=args.simulation,
+        worst_case=args.worst_case,
+        compare_starts=args.compare_starts,
+        program_bound=args.program_bound,
+        **kw,
+    )
+    if args.plot:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        ax = res.plot()
+        ax.set_title(f"{pb.name}: fixed order {args.order} over {pop.count} members")
+        ax.figure.savefig(args.plot, dpi=120, bbox_inches="tight")
+    if args.json:
+        print(dumps(res.to_dict()))
+    else:
+        _print(res, pb.name, pop.count)
+    return 0 if res.success else 1
+
+
+def _print(res: Any, name: str, count: int) -> None:
+    head = f"{name}: fixed-order inverse, order {res.order}, kp {res.kp}, d = {res.d}, method {res.method}"
+    print(head)
+    if not res.success:
+        print(f"  failed: {res.note} ({res.solver.status})")
+        return
+    print(
+        f"  worst k_s {res.worst_ks} on {count} members; design set of {res.design_size} plants after "
+        f"{res.rounds} round(s), target {res.k_target}"
+        + (f"; certified: none over this denominator settles the design set in {res.certified_lower - 1}"
+           if res.certified_lower is not None else "")
+    )  # fmt: skip
+    closed = ", ".join(f"{k} {v}" for k, v in res.closed_form_worst.items())
+    print(f"  closed-form worst on the same members: {closed}")
+    if res.program_bound is not None:
+        print(f"  robust settle program (one open-loop input): {res.program_bound}")
+    print(f"  num = {[float(f'{c:.10g}') for c in res.num]}")
+    print(f"  den = {[float(f'{c:.10g}') for c in res.den]}")
+    s = res.solver
+    print(f"  solver: {s.status}, {s.iterations} iterations, {s.time_s:.2f} s")
+    if res.note:
+        print(f"  note: {res.note}")

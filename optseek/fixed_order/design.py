@@ -1,0 +1,306 @@
+"""``design_inverse``: a low-order inverse filter for a population of plants, designed and verified.
+
+The paper's conclusion (Sections VII-VIII): an inverse tuned to the nominal
+model loses its settle time across a drive population, and a drive's DSP runs
+only a low-order LTI filter.  This designs one filter ``Q`` of a chosen order
+for a design set drawn from the population and reports its settle time on
+every member (the verification set), beside the closed-form inverses' worst
+cases on the same members and, optionally, the robust settle program's.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from ..checks import is_int, is_real
+from ..errors import InputError
+from ..population import Population
+from ..programs.robust import ADD_PER_ROUND, MAX_ROUNDS
+from ..settle import Band
+from ..systems import System, as_system
+from .design_set import DesignSet, horizon_for
+from .nlp import SIMULATIONS, NLPAnswer
+from .result import FixedOrderDesign, SolverReport, StartReport
+from .search import Candidate, cutting_planes, lp_search, nlp_search, settle_times, worst
+from .shape import DEFAULT_RHO, FilterShape
+from .warm import default_denominator, fit_inverse, from_denominator
+
+__all__ = ["CLOSED_FORM", "DEFAULT_DESIGN_MEMBERS", "METHODS", "design_inverse"]
+
+#: Design methods: the convex fixed-denominator LP, the free-pole NLP, or the better of the two.
+METHODS = ("best", "lp", "nlp")
+#: Closed-form inverses compared on the same members (and fitted as NLP starts).
+CLOSED_FORM: tuple[tuple[str, dict[str, Any]], ...] = (
+    ("zero_order", {}),
+    ("zpetc", {}),
+    ("zmetc", {}),
+    ("taylor", {"order": 1}),
+)
+#: Members in the first design set besides the nominal model (spread over the population's indices).
+DEFAULT_DESIGN_MEMBERS = 4
+
+
+def _members(nominal: Any, members: Any) -> tuple[System, list[System]]:
+    H = as_system(nominal.system if hasattr(nominal, "system") else nominal)
+    if isinstance(members, Population):
+        return H, [m.system for m in members.members(nominal)]
+    if isinstance(members, (list, tuple)) and members:
+        return H, [as_system(getattr(m, "system", m)) for m in members]
+    raise InputError("members must be a Population or a non-empty list of closed loops (the verification set)")
+
+
+def _check(order: Any, kp: Any, d: Any, r_max: Any, method: str, simulation: str) -> None:
+    if not is_int(d) or d < 1:
+        raise InputError(f"d must be a positive integer (the bang-bang half-duration), got {d!r}")
+    if r_max is not None and (not is_real(r_max) or not np.isfinite(r_max) or r_max <= 0):
+        raise InputError(f"r_max must be a positive number, got {r_max!r}")
+    if method not in METHODS:
+        raise InputError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    if simulation not in SIMULATIONS:
+        raise InputError(f"simulation must be one of {', '.join(SIMULATIONS)}, got {simulation!r}")
+    FilterShape(order, 0 if kp is None else kp)  # the shape's own checks name order and kp
+
+
+def design_inverse(
+    nominal: Any,
+    members: Any,
+    *,
+    order: int,
+    kp: int | None = None,
+    d: int = 1,
+    r_max: float | None = None,
+    method: str = "best",
+    rho: float = DEFAULT_RHO,
+    den: Sequence[float] | None = None,
+    k_target: int | None = None,
+    band: Band | float | None = None,
+    design_members: int = DEFAULT_DESIGN_MEMBERS,
+    max_rounds: int = MAX_ROUNDS,
+    add_per_round: int = ADD_PER_ROUND,
+    compare_starts: bool = False,
+    worst_case: bool = False,
+    simulation: str = "recursion",
+    program_bound: bool = False,
+    horizon: int | None = None,
+) -> FixedOrderDesign:
+    """A fixed-order inverse ``r = Q(z) y_d`` for every member of a population, verified on all of them.
+
+    Parameters
+    ----------
+    nominal : Problem or System
+        The nominal closed loop ``H_CL`` (always in the design set; the filter is its inverse).
+    members : Population or list of System
+        The verification set, e.g. ``LoopGainPopulation(low=0.85, high=1.15, count=1000)``.
+    order : int
+        The filter's order ``len(den) - 1``; the numerator has ``order + 1`` taps.
+    kp : int, optional
+        Poles fixed at the origin (the preactuation).  Default ``order - deg B_mCL`` (the
+        closed-form inverses' shape, eq. 13), or 0 when ``order < deg B_mCL``.
+    d : int
+        The bang-bang trajectory the filter is designed and verified for.
+    r_max : float, optional
+        Bound on ``|r|`` on the design window.
+    method : {"best", "lp", "nlp"}
+        ``"lp"``: the denominator ``den`` fixed (default ``z^kp B_mCL``, or ``z^order`` when
+        the free poles are not ``deg B_mCL``), the taps by LP; ``"nlp"``: free poles inside
+        ``rho`` and the taps by IPOPT, warm-started from the LP design; ``"best"``: both,
+        the smaller verified worst case (ties: the LP).
+    rho : float
+        Every pole of an NLP design lies inside ``|z| < rho``.
+    den : sequence of float, optional
+        The LP's denominator (monic, ``len(den) == order + 1``).
+    k_target : int, optional
+        Design for this settle time only instead of searching for the smallest.
+    band : Band or float, optional
+        Settle band (default +/-5 % of the step).
+    design_members, max_rounds, add_per_round : int
+        The first design set (the nominal model and this many members, spread over the
+        indices) and the cutting-plane limits.
+    compare_starts : bool
+        Also solve the first NLP target from a cold start and from every fitted closed-form
+        inverse, and report iterations, time and objective (``starts``).
+    worst_case : bool
+        NLP objective: the worst plant's violation (epigraph) instead of the sum.
+    simulation : {"recursion", "toeplitz", "mapaccum"}
+        How the NLP simulates the design plants.
+    program_bound : bool
+        Also compute the robust settle program's verified worst case on the same members.
+    horizon : int, optional
+        The design window ``M`` (default from ``rho``: the filter's transient has decayed by then).
+
+    Returns
+    -------
+    FixedOrderDesign
+        ``success`` is False when no filter met any target (then there is no filter).
+    """
+    t0 = time.perf_counter()
+    _check(order, kp, d, r_max, method, simulation)
+    H, verify = _members(nominal, members)
+    H.require_stable("nominal closed loop")
+    m = H.factor().bm_with_gain.size - 1
+    kp = max(0, order - m) if kp is None else int(kp)
+    shape = FilterShape(int(order), kp, rho)
+    band = Band.coerce(band)
+    M = horizon if horizon is not None else horizon_for(rho, shape.taps, d)
+    idx = np.unique(np.linspace(0, len(verify) - 1, min(design_members, len(verify))).round().astype(int))
+    ds0 = DesignSet((H, *(verify[i] for i in idx)), int(d), int(M), band)
+    k_min = max(p.relative_degree for p in ds0.plants)
+    lp_den = default_denominator(ds0, shape) if den is None else _given_den(den, shape)
+    rounds_kw = {"kp": kp, "max_rounds": max_rounds, "add_per_round": add_per_round}
+
+    def lp(ds: DesignSet) -> Candidate | None:
+        return lp_search(ds, lp_den, kp, r_max=r_max, k_min=k_min, k_target=k_target)
+
+    results: dict[str, tuple[Candidate | None, np.ndarray, DesignSet, int]] = {}
+    if method in ("lp", "best") or den is None:
+        results["lp"] = cutting_planes(ds0, verify, lp, **rounds_kw)
+    starts: list[StartReport] = []
+    failed: list[NLPAnswer] = []  # the last NLP solve of a failed search: its IPOPT status is the report
+    if method in ("nlp", "best"):
+        nlp_opts = {"worst_case": worst_case, "simulation": simulation}
+        seed = results.get("lp", (None,))[0]
+        start, k_start = _start(ds0, shape, H, seed, k_target)
+        if compare_starts:
+            starts = _compare_starts(ds0, shape, H, seed, k_start, r_max, nlp_opts)
+        # When the last design does not carry over to a grown design set, the LP design
+        # restarts the search at its verified worst case (it meets that on every member).
+        restart = None
+        if seed is not None and _free_poles(seed.den) == shape.poles:
+            restart = (from_denominator(seed.den, seed.num, shape), worst(results["lp"][1]))
+
+        def nlp(ds: DesignSet) -> Candidate | None:
+            nonlocal start, k_start
+            tries = [(start, k_start)] + ([restart] if restart is not None and restart[0] is not start else [])
+            for point, k in tries:
+                cand, answers = nlp_search(
+                    ds, shape, point, k, k_min=k_min, r_max=r_max, fixed_target=k_target is not None, **nlp_opts
+                )
+                if cand is not None:  # the next round starts where this one ended
+                    start, k_start = from_denominator(cand.den, cand.num, shape), cand.k_target
+                    failed.clear()
+                    return cand
+                failed[:] = answers[-1:]
+            return None
+
+        results["nlp"] = cutting_planes(ds0, verify, nlp, **rounds_kw)
+    chosen = _choose(results, method)
+    cand, ks, ds, rounds = results[chosen]
+    closed = _closed_form(H, verify, ds0)
+    bound = _program_bound(H, verify, ds0, r_max) if program_bound else None
+    dt = H.dt
+    if cand is None:
+        fail = failed[0] if chosen == "nlp" and failed else None
+        status = fail.status if fail is not None else "no target met"
+        note = f"no {chosen} design met any settle target on the design set"
+        if k_target is not None:
+            note = f"no {chosen} design of order {order} settles the design set within k_target = {k_target}"
+        solver = SolverReport(status, False, fail.iterations if fail else 0, time.perf_counter() - t0)
+        return FixedOrderDesign(
+            chosen, False, None, None, kp, order, int(d), rho, None, ks, None, None, len(ds.plants), rounds,
+            None, closed, bound, solver, tuple(starts), note, H, dt,
+        )  # fmt: skip
+    shape.check_poles(cand.den) if chosen == "nlp" else None
+    design_ks = worst(settle_times(ds.plants, cand.num, cand.den, ds, kp))
+    w = worst(ks)
+    success = bool(np.all(ks >= 0))
+    solver = SolverReport(cand.status, True, cand.iterations, cand.time_s)
+    note = "" if w <= cand.k_target else f"the design set and the population disagree after {rounds} rounds"
+    return FixedOrderDesign(
+        chosen, success, cand.num, cand.den, kp, order, int(d), rho, w if success else None, ks, cand.k_target,
+        design_ks, len(ds.plants), rounds, cand.certified_lower, closed, bound, solver, tuple(starts), note, H, dt,
+    )  # fmt: skip
+
+
+def _given_den(den: Sequence[float], shape: FilterShape) -> np.ndarray:
+    a = np.asarray(den, dtype=float).ravel()
+    if a.size != shape.taps or not np.all(np.isfinite(a)) or a[0] == 0:
+        raise InputError(f"den must hold order + 1 = {shape.taps} finite coefficients, leading one nonzero")
+    a = a / a[0]
+    radius = float(np.max(np.abs(np.roots(a)))) if a.size > 1 else 0.0
+    if radius >= 1:
+        raise InputError(f"den has a pole at radius {radius:.4g}: the filter must be stable (every pole |z| < 1)")
+    return a
+
+
+def _start(
+    ds: DesignSet, shape: FilterShape, H: System, seed: Candidate | None, k_target: int | None
+) -> tuple[tuple[np.ndarray, np.ndarray], int]:
+    """The NLP's first point and target: the LP design (one sample below its target), else the best fitted inverse."""
+    if seed is not None and _free_poles(seed.den) == shape.poles:
+        k = seed.k_target - 1 if k_target is None else k_target
+        return from_denominator(seed.den, seed.num, shape), max(k, 1)
+    best: tuple[int, tuple[np.ndarray, np.ndarray]] | None = None
+    for name, opts in CLOSED_FORM:
+        th, b = fit_inverse(_closed(name, opts, H), ds, shape)
+        w = worst(settle_times(ds.plants, b, shape.den(th), ds, shape.kp))
+        if best is None or w < best[0]:
+            best = (w, (th, b))
+    assert best is not None
+    k = min(best[0], ds.horizon - ds.k0 - 1) if k_target is None else k_target
+    return best[1], max(k, 1)
+
+
+def _free_poles(den: np.ndarray) -> int:
+    """The poles of ``den`` off the origin (its degree less its trailing zeros)."""
+    return int(np.trim_zeros(np.asarray(den, float), "b").size - 1)
+
+
+def _closed(name: str, opts: dict[str, Any], H: System) -> Any:
+    from ..inverses import METHODS as INVERSES
+
+    return INVERSES[name](H, **opts)
+
+
+def _compare_starts(
+    ds: DesignSet, shape: FilterShape, H: System, seed: Candidate | None, k: int, r_max: float | None, opts: dict
+) -> list[StartReport]:
+    """The first NLP target from every start: cold, the LP design, each fitted closed-form inverse."""
+    from .nlp import CompiledNLP, cold_start
+
+    points: list[tuple[str, tuple[np.ndarray, np.ndarray]]] = [("cold", cold_start(ds, shape))]
+    if seed is not None and _free_poles(seed.den) == shape.poles:
+        points.append(("lp", from_denominator(seed.den, seed.num, shape)))
+    points += [(n, fit_inverse(_closed(n, o, H), ds, shape)) for n, o in CLOSED_FORM]
+    out = []
+    program = CompiledNLP(ds, shape, r_max=r_max, **opts)  # built once: the starts differ, the program does not
+    for name, start in points:
+        a = program.solve(k, start)
+        wd = worst(settle_times(ds.plants, a.num, a.den, ds, shape.kp)) if a.success else None
+        out.append(StartReport(name, k, a.iterations, a.time_s, a.objective, a.violation, a.meets, wd))
+    return out
+
+
+def _choose(results: dict[str, tuple[Candidate | None, np.ndarray, DesignSet, int]], method: str) -> str:
+    if method != "best":
+        return method
+    score = {k: worst(v[1]) if v[0] is not None else None for k, v in results.items()}
+    ok = [k for k in ("lp", "nlp") if score.get(k) is not None]
+    if not ok:
+        return "nlp" if "nlp" in results else "lp"
+    return min(ok, key=lambda k: (score[k], k != "lp"))
+
+
+def _closed_form(H: System, verify: list[System], ds: DesignSet) -> dict[str, int | None]:
+    """Every closed-form inverse's worst ``k_s`` over the same members at the same ``d``."""
+    from ..batch import evaluate
+
+    invs = [_closed(n, o, H) for n, o in CLOSED_FORM]
+    res = evaluate(verify, invs, [ds.trajectory], band=ds.band)
+    out: dict[str, int | None] = {}
+    for j, inv in enumerate(invs):
+        ks = res.ks[:, j, 0]
+        out[inv.label] = worst(ks) if np.all(ks >= 0) else None
+    return out
+
+
+def _program_bound(H: System, verify: list[System], ds: DesignSet, r_max: float | None) -> int | None:
+    """The robust settle program's verified worst case on the same members (one open-loop input for all)."""
+    from ..programs.robust import robust_settle_time
+
+    res = robust_settle_time(H, verify, plants=list(ds.plants[1:]), r_max=r_max, band=ds.band)
+    v = res.verification
+    return None if v is None else v.worst_ks

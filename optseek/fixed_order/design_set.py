@@ -1,0 +1,130 @@
+"""What a fixed-order design is asked on: plants, one trajectory, a window, the band and the tail box.
+
+With the denominator ``den`` fixed, ``r = N(z)/den(z) y_d = sum_j b_j v(k - j)``
+with ``v = y_d / den`` (filtered once), so the loop input and every plant's
+output are linear in the numerator taps ``b``: ``r = Phi b``, ``y_i = Y_i b``
+and the state of plant ``i`` at the end of the window ``x_i(M) = X_i b``.
+These matrices are the whole of the convex design (:mod:`.lp`); the NLP
+(:mod:`.nlp`) uses the plants' impulse-response (Toeplitz) matrices instead,
+because its ``r`` moves with the poles.
+
+The tail box is the settle programs' (:meth:`ProgramSpec.rest_box`): a state
+of plant ``i`` at ``M`` within ``rho_i`` of its rest state cannot leave the
+band afterwards, so a design that meets the band on the window and the box
+at ``M`` settles for good, up to the filter's own residual after ``M``
+(``|v(k) - v_ss| <= tail_eps``), which the window is made long enough to
+neglect.  The verifier (:func:`optseek.simulate`) decides in the end.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.signal as sig
+
+from ..errors import InputError
+from ..lti import filter_tf, input_to_state_map
+from ..programs.spec import ProgramSpec
+from ..settle import Band
+from ..systems import System
+from ..trajectories import Trajectory, bang_bang
+
+__all__ = ["DEFAULT_HORIZON", "TAIL_EPS", "DesignSet", "horizon_for"]
+
+#: Shortest design window (samples).
+DEFAULT_HORIZON = 200
+#: The window is long enough that a filter with poles inside ``rho`` has decayed to this fraction by its end.
+TAIL_EPS = 1e-6
+
+
+def horizon_for(rho: float, taps: int, d: int) -> int:
+    """A window past the motion (``2d``), the numerator's reach and the filter's decay to :data:`TAIL_EPS`."""
+    decay = int(np.ceil(np.log(TAIL_EPS) / np.log(rho))) if rho > 0 else 0
+    return max(DEFAULT_HORIZON, decay + taps + 2 * d)
+
+
+@dataclass(frozen=True, eq=False)
+class DesignSet:
+    """Plants (closed loops ``H_CL``, the nominal model first), one bang-bang ``d``, a window ``M`` and a band."""
+
+    plants: tuple[System, ...]
+    d: int
+    horizon: int
+    band: Band
+
+    def __post_init__(self) -> None:
+        if not self.plants:
+            raise InputError("a design set needs at least one plant")
+        if self.horizon < 2 * self.d + 2:
+            raise InputError(f"the window M = {self.horizon} must be longer than the motion (2d = {2 * self.d})")
+
+    @cached_property
+    def spec(self) -> ProgramSpec:
+        """The settle program over the same plants: its steady states, tail gains and tail box."""
+        return ProgramSpec(self.plants, self.horizon, self.band, rest="tail")
+
+    @cached_property
+    def trajectory(self) -> Trajectory:
+        """``bang_bang(d)`` to the band's target."""
+        return bang_bang(self.d, final=self.band.target)
+
+    @cached_property
+    def yd(self) -> np.ndarray:
+        """``y_d(0 .. M-1)``."""
+        return self.trajectory.padded(self.horizon)
+
+    @cached_property
+    def k0(self) -> int:
+        """The first sample at which ``y_d`` (and so any causal ``r = Q y_d``) can change."""
+        nz = np.flatnonzero(self.yd)
+        return int(nz[0]) if nz.size else 0
+
+    @cached_property
+    def r_ss(self) -> float:
+        """The final input: the step over the nominal plant's DC gain."""
+        return self.spec.r_ss
+
+    def rows_from(self, k_target: int) -> int:
+        """The first window sample that must be in the band for ``k_s <= k_target`` (counted from ``k0``)."""
+        return min(self.k0 + k_target, self.horizon)
+
+    @cached_property
+    def toeplitz(self) -> tuple[np.ndarray, ...]:
+        """Each plant's impulse-response matrix on the window (``y_i = S_i r``), by filtering."""
+        M = self.horizon
+        e = np.zeros(M)
+        e[0] = 1.0
+        return tuple(sla.toeplitz(filter_tf(p.num, p.den, e), np.zeros(M)) for p in self.plants)
+
+    @cached_property
+    def state_maps(self) -> tuple[np.ndarray, ...]:
+        """``E_i`` with ``x_i(M) = E_i r`` in each plant's balanced realization (that of the tail box)."""
+        return tuple(input_to_state_map(p.realization, self.horizon) for p in self.plants)
+
+    @cached_property
+    def tail_box(self) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+        """``(x_ss,i, rho_i)``: the rest state and the half-widths of the box around it."""
+        box = self.spec.rest_box(self.band)
+        return tuple(zip(self.spec.x_ss, box, strict=True))
+
+    def basis(self, den: np.ndarray) -> np.ndarray:
+        """``Phi``: ``r = Phi b`` on the window for the denominator ``den`` (``len(b) == len(den)``)."""
+        den = np.asarray(den, float)
+        v = sig.lfilter([1.0], den, self.yd)
+        M, taps = self.horizon, den.size
+        Phi = np.zeros((M, taps))
+        for j in range(taps):
+            Phi[j:, j] = v[: M - j]
+        return Phi
+
+    def dc_row(self, den: np.ndarray) -> tuple[np.ndarray, float]:
+        """``(a, c)`` with ``a b = c`` the condition ``Q(1) y_d,final = r_ss`` (the input ends at rest)."""
+        taps = len(den)
+        return np.ones(taps), float(self.r_ss * np.sum(den) / self.band.target)
+
+    def with_plants(self, plants: tuple[System, ...]) -> DesignSet:
+        """The same window and trajectory on other plants (a grown design set)."""
+        return DesignSet(plants, self.d, self.horizon, self.band)

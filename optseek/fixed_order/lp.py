@@ -1,0 +1,174 @@
+"""The fixed-denominator design as a linear program, with a checked certificate when a target is out of reach.
+
+For a fixed ``den = z^kp D(z)`` the taps ``b`` of the numerator enter the
+input and every output linearly (:class:`~.design_set.DesignSet`), so "one
+filter settles every design plant by ``k_target``" is a polyhedron in
+``b``:
+
+* band rows ``L <= (Y_i b)(k) <= U`` for ``k0 + k_target <= k < M`` (the band
+  shrunk by :data:`BAND_SHRINK`, so the verifier's strict test passes);
+* the tail box ``|X_i b - x_ss,i| <= rho_i`` at ``M`` and ``Q(1) = r_ss`` (rest);
+* ``|Phi b| <= r_max`` when the input is bounded, and ``|b| <= COEF_MAX``.
+
+The LP minimizes the peak ``max |r|``.  When it is infeasible, a Farkas
+certificate is sought on the *necessary* rows only (band rows, the input
+bound and the coefficient box; the tail rows are a design choice, not a
+consequence of settling): multipliers ``mu`` with ``w = G' mu`` and
+``phi(mu) > COEF_MAX ||w||_1``, where ``phi`` takes ``L`` for positive and ``U``
+for negative multipliers.  Every feasible ``b`` has ``w' b >= phi`` and
+``|w' b| <= COEF_MAX ||w||_1``, so none exists.  The check rebuilds ``G`` by a
+second route (each plant's state recursion) and uses products only.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.optimize as so
+
+from ..lti import simulate_ss
+from ..results import Result
+from .design_set import DesignSet
+
+__all__ = ["BAND_SHRINK", "COEF_MAX", "LP_TIME_LIMIT", "LPAnswer", "check_farkas", "fixed_denominator"]
+
+#: The LP's band is the verifier's shrunk by this fraction (the solvers' feasibility tolerance is ~1e-7 relative).
+BAND_SHRINK = 1e-4
+#: Bound on each numerator tap (den is monic): part of the problem a certificate speaks about.
+COEF_MAX = 1e4
+#: Time limit of one LP (s).
+LP_TIME_LIMIT = 30.0
+#: Relative floating-point safety of the certificate inequality.
+CHECK_RTOL = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class LPAnswer(Result):
+    """One LP probe: ``status`` is ``"feasible"``, ``"infeasible"`` (with ``certified``) or ``"failed: ..."``."""
+
+    k_target: int
+    status: str
+    num: np.ndarray | None
+    peak_r: float | None
+    certified: bool
+    time_s: float
+    iterations: int
+
+
+def _necessary_rows(ds: DesignSet, den: np.ndarray, k_target: int, r_max: float | None, route: str):
+    """``(G, L, U)`` of the band rows (and input-bound rows): what any settling filter must meet."""
+    Phi = ds.basis(den)
+    lo = ds.band.target - ds.band.below * (1 - BAND_SHRINK)
+    hi = ds.band.target + ds.band.above * (1 - BAND_SHRINK)
+    k1 = ds.rows_from(k_target)
+    G, L, U = [], [], []
+    for i, p in enumerate(ds.plants):
+        if route == "toeplitz":
+            Y = ds.toeplitz[i] @ Phi
+        else:  # the second route: each plant's state recursion, column by column
+            Y = np.column_stack([simulate_ss(p.realization, Phi[:, j])[0] for j in range(Phi.shape[1])])
+        G.append(Y[k1:])
+        L.append(np.full(ds.horizon - k1, lo))
+        U.append(np.full(ds.horizon - k1, hi))
+    if r_max is not None:
+        G.append(Phi)
+        L.append(np.full(ds.horizon, -r_max))
+        U.append(np.full(ds.horizon, r_max))
+    return Phi, np.vstack(G), np.concatenate(L), np.concatenate(U)
+
+
+def fixed_denominator(
+    ds: DesignSet,
+    den: np.ndarray,
+    k_target: int,
+    *,
+    r_max: float | None = None,
+    time_limit: float = LP_TIME_LIMIT,
+) -> LPAnswer:
+    """The least-peak numerator over ``den`` settling every plant of ``ds`` by ``k_target``, or a proof of none.
+
+    Parameters
+    ----------
+    ds : DesignSet
+        Plants, trajectory, window and band.
+    den : ndarray
+        ``z^kp D(z)``, monic, descending powers; the numerator gets ``len(den)`` taps.
+    k_target : int
+        The settle time asked for, in samples from the first change of ``r``.
+    r_max : float, optional
+        Bound on ``|r|``.
+    time_limit : float
+        Seconds for HiGHS.
+    """
+    t0 = time.perf_counter()
+    den = np.asarray(den, float) / float(den[0])
+    Phi, G, L, U = _necessary_rows(ds, den, k_target, r_max, "toeplitz")
+    taps = den.size
+    # Variables [b, t]: minimize t with |Phi b| <= t (the peak input).
+    A_ub = [np.hstack([G, np.zeros((G.shape[0], 1))]), np.hstack([-G, np.zeros((G.shape[0], 1))])]
+    b_ub = [U, -L]
+    ones = np.ones((ds.horizon, 1))
+    A_ub += [np.hstack([Phi, -ones]), np.hstack([-Phi, -ones])]
+    b_ub += [np.zeros(ds.horizon), np.zeros(ds.horizon)]
+    for E, (x_ss, rho) in zip(ds.state_maps, ds.tail_box, strict=True):
+        X = E @ Phi
+        A_ub += [np.hstack([X, np.zeros((X.shape[0], 1))]), np.hstack([-X, np.zeros((X.shape[0], 1))])]
+        b_ub += [x_ss + rho, -(x_ss - rho)]
+    a, c = ds.dc_row(den)
+    res = so.linprog(
+        np.r_[np.zeros(taps), 1.0],
+        A_ub=np.vstack(A_ub),
+        b_ub=np.concatenate(b_ub),
+        A_eq=np.r_[a, 0.0][None, :],
+        b_eq=[c],
+        bounds=[(-COEF_MAX, COEF_MAX)] * taps + [(0, None)],
+        method="highs",
+        options={"time_limit": float(time_limit)},
+    )
+    it = int(getattr(res, "nit", 0) or 0)
+    if res.status == 0:
+        b = np.asarray(res.x[:taps])
+        return LPAnswer(k_target, "feasible", b, float(np.max(np.abs(Phi @ b))), False, time.perf_counter() - t0, it)
+    if res.status != 2:
+        return LPAnswer(k_target, f"failed: {res.message}", None, None, False, time.perf_counter() - t0, it)
+    certified = _certify(ds, den, k_target, r_max, time_limit)
+    return LPAnswer(k_target, "infeasible", None, None, certified, time.perf_counter() - t0, it)
+
+
+def _certify(ds: DesignSet, den: np.ndarray, k_target: int, r_max: float | None, time_limit: float) -> bool:
+    """Seek multipliers on the necessary rows (an LP of its own) and check them by the second route."""
+    _, G, L, U = _necessary_rows(ds, den, k_target, r_max, "toeplitz")
+    m, taps = G.shape
+    # max  L' mp - U' mm - C 1's   s.t.  -s <= G'(mp - mm) <= s,  sum(mp + mm) <= 1,  mp, mm, s >= 0
+    Gt = G.T
+    A_ub = np.vstack(
+        [
+            np.hstack([Gt, -Gt, -np.eye(taps)]),
+            np.hstack([-Gt, Gt, -np.eye(taps)]),
+            np.r_[np.ones(2 * m), np.zeros(taps)][None, :],
+        ]
+    )
+    b_ub = np.r_[np.zeros(2 * taps), 1.0]
+    cost = -np.r_[L, -U, -COEF_MAX * np.ones(taps)]
+    res = so.linprog(cost, A_ub=A_ub, b_ub=b_ub, bounds=(0, None), method="highs", options={"time_limit": time_limit})
+    if res.status != 0 or -res.fun <= 0:
+        return False
+    mu = res.x[:m] - res.x[m : 2 * m]
+    return check_farkas(ds, den, k_target, r_max, mu)
+
+
+def check_farkas(ds: DesignSet, den: np.ndarray, k_target: int, r_max: float | None, mu: np.ndarray) -> bool:
+    """True when ``mu`` proves that no numerator with ``|b| <= COEF_MAX`` meets the necessary rows.
+
+    The rows are rebuilt by each plant's state recursion, not by the LP's Toeplitz products.
+    """
+    _, G, L, U = _necessary_rows(ds, np.asarray(den, float) / float(den[0]), k_target, r_max, "state")
+    if mu.shape != (G.shape[0],):
+        return False
+    w = G.T @ mu
+    phi = float(np.sum(np.where(mu > 0, mu * L, mu * U)))
+    reach = COEF_MAX * float(np.sum(np.abs(w)))
+    scale = float(np.sum(np.abs(mu) * np.maximum(np.abs(L), np.abs(U)))) + reach
+    return phi - reach > CHECK_RTOL * scale

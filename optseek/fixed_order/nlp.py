@@ -1,0 +1,270 @@
+"""The fixed-order design with free poles as a CasADi NLP, solved by IPOPT.
+
+Decision variables: the pole parameters ``theta`` of :class:`~.shape.FilterShape`
+(poles inside ``rho`` by construction, ``|theta| <= THETA_MAX``) and the
+numerator taps ``b``.  The input ``r = N / (z^kp D(theta)) y_d`` is built by the
+symbolic recursion of the filter on the window; each design plant's output
+is ``y_i = S_i r`` with its impulse-response matrix (``simulation="toeplitz"``)
+or by ``mapaccum`` over the plants' stacked state-space models
+(``simulation="mapaccum"``); :func:`optseek.bench` measures both.
+
+Objective (a smooth surrogate of "settles by ``k_target``"): the squared band
+violations ``max(0, |y_i(k) - target| - band')^2`` for ``k >= k0 + k_target``
+over the band ``band'`` shrunk by :data:`NLP_MARGIN` (so that the small
+violations a penalty leaves stay inside the real band), scaled by
+``1/band^2``, summed over the plants (or, ``worst_case=True``, their maximum
+in epigraph form), plus ``effort * mean((r - r_ss)^2)``.  Constraints:
+``Q(1) = r_ss`` (rest), the settle programs' tail box at ``M`` and ``|r| <=
+r_max`` when given.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..errors import InputError
+from ..results import Result
+from .design_set import DesignSet
+from .shape import THETA_MAX, FilterShape, den_from_theta
+
+__all__ = ["NLP_MARGIN", "NLP_TIME_LIMIT", "SIMULATIONS", "CompiledNLP", "NLPAnswer", "cold_start", "solve_nlp"]
+
+#: The NLP's band is the verifier's shrunk by this fraction.
+NLP_MARGIN = 0.05
+#: Wall-clock limit of one IPOPT solve (s).
+NLP_TIME_LIMIT = 60.0
+#: Default weight of ``mean((r - r_ss)^2)`` against the scaled violations.
+EFFORT = 1e-6
+#: How the NLP simulates the design plants.
+SIMULATIONS = ("recursion", "toeplitz", "mapaccum")
+#: A solve "meets the band" when its scaled violation sum is below this.
+VIOLATION_TOL = 1e-6
+
+
+@dataclass(frozen=True, eq=False)
+class NLPAnswer(Result):
+    """One IPOPT solve.  ``success`` is IPOPT's own verdict; ``violation`` the scaled band violation left."""
+
+    k_target: int
+    num: np.ndarray
+    den: np.ndarray
+    theta: np.ndarray
+    status: str
+    success: bool
+    iterations: int
+    time_s: float
+    objective: float
+    violation: float
+
+    @property
+    def meets(self) -> bool:
+        """IPOPT converged and no band violation is left on the design set (the verifier still decides)."""
+        return self.success and self.violation <= VIOLATION_TOL
+
+
+class CompiledNLP:
+    """The NLP for one design set, shape and bound, built once; :meth:`solve` takes the target and the start.
+
+    ``k_target`` enters as a parameter (a 0/1 mask on the band rows), so a target search
+    rebuilds nothing: the symbolic graph and IPOPT's derivatives are made once per design set.
+    """
+
+    def __init__(
+        self,
+        ds: DesignSet,
+        shape: FilterShape,
+        *,
+        r_max: float | None = None,
+        effort: float = EFFORT,
+        worst_case: bool = False,
+        simulation: str = "recursion",
+        max_iter: int = 500,
+        time_limit: float = NLP_TIME_LIMIT,
+    ) -> None:
+        import casadi as ca
+
+        if simulation not in SIMULATIONS:
+            raise InputError(f"simulation must be one of {', '.join(SIMULATIONS)}, got {simulation!r}")
+        t0 = time.perf_counter()
+        self.ds, self.shape, self.worst_case = ds, shape, worst_case
+        M, taps, nt = ds.horizon, shape.taps, shape.n_theta
+        target, r_ss = ds.band.target, ds.r_ss
+        theta = ca.SX.sym("theta", nt)
+        b = ca.SX.sym("b", taps)
+        D = den_from_theta(theta, shape.rho, ca)
+        a = list(D) + [0.0] * shape.kp  # z^kp D(z): the monic denominator, descending powers
+        # r(k) = sum_j b_j yd(k - j) - sum_{j >= 1} a_j r(k - j): the numerator part is linear in b.
+        u = ca.mtimes(ca.DM(sla.toeplitz(ds.yd, np.zeros(taps))), b)
+        r: list[Any] = []
+        for k in range(M):
+            acc = u[k]
+            for j in range(1, min(len(a), k + 1)):
+                if not (isinstance(a[j], float) and a[j] == 0.0):
+                    acc = acc - a[j] * r[k - j]
+            r.append(acc)
+        dc = D[0] if len(D) == 1 else sum(D[1:], D[0])  # D(1)
+        w: Any
+        rr: Any
+        sym: Any
+        if simulation == "recursion":  # everything in SX: the plants' difference equations continue the graph
+            w, rr, d1 = ca.vertcat(theta, b), ca.vertcat(*r), dc
+            outputs = _recursions(ds, r)
+            sym = ca.SX
+        else:
+            f_r = ca.Function("r", [theta, b], [ca.vertcat(*r), dc])
+            w = ca.MX.sym("w", nt + taps)
+            rr, d1 = f_r(w[:nt], w[nt:])
+            outputs = _outputs(ds, rr, simulation)
+            sym = ca.MX
+        mask = sym.sym("mask", M)  # 1 on the rows that must be in the band (k >= k0 + k_target)
+        half = 0.5 * (ds.band.below + ds.band.above)
+        lo = target - ds.band.below * (1 - NLP_MARGIN)
+        hi = target + ds.band.above * (1 - NLP_MARGIN)
+        viol = ca.vertcat(*[ca.dot(mask, ca.fmax(0, y - hi) ** 2 + ca.fmax(0, lo - y) ** 2) / half**2 for y in outputs])
+        eff = effort * ca.sumsqr(rr - r_ss) / M
+        g = [ca.sum1(w[nt:]) - (r_ss / target) * d1]
+        lbg, ubg = [0.0], [0.0]
+        for E, (x_ss, box) in zip(ds.state_maps, ds.tail_box, strict=True):
+            g.append(ca.mtimes(ca.DM(E), rr))
+            lbg += list(x_ss - box)
+            ubg += list(x_ss + box)
+        if r_max is not None:
+            g.append(rr)
+            lbg += [-r_max] * M
+            ubg += [r_max] * M
+        x = w
+        lbx = [-THETA_MAX] * nt + [-np.inf] * taps
+        ubx = [THETA_MAX] * nt + [np.inf] * taps
+        if worst_case:
+            t = sym.sym("t")
+            x, f = ca.vertcat(w, t), t + eff
+            g.append(t - viol)
+            lbg += [0.0] * len(outputs)
+            ubg += [np.inf] * len(outputs)
+            lbx, ubx = [*lbx, 0.0], [*ubx, np.inf]
+        else:
+            f = ca.sum1(viol) + eff
+        opts: dict[str, Any] = {
+            "ipopt.max_iter": int(max_iter),
+            "ipopt.max_wall_time": float(time_limit),
+            "ipopt.print_level": 0,
+            "ipopt.sb": "yes",
+            "ipopt.tol": 1e-8,
+            "ipopt.acceptable_tol": 1e-5,
+            "ipopt.acceptable_iter": 5,
+            "print_time": False,
+        }
+        problem: dict[str, Any] = {"x": x, "f": f, "g": ca.vertcat(*g), "p": mask}
+        self._solver = ca.nlpsol("fixed_order", "ipopt", problem, opts)
+        self._viol = ca.Function("viol", [w, mask], [ca.sum1(viol)])
+        self._bounds = {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+        self.build_s = time.perf_counter() - t0
+
+    def solve(self, k_target: int, start: tuple[np.ndarray, np.ndarray] | None = None) -> NLPAnswer:
+        """One IPOPT solve for ``k_target`` from ``start`` (default :func:`cold_start`)."""
+        t0 = time.perf_counter()
+        ds, shape = self.ds, self.shape
+        nt, taps = shape.n_theta, shape.taps
+        mask = (np.arange(ds.horizon) >= ds.rows_from(k_target)).astype(float)
+        th0, b0 = start if start is not None else cold_start(ds, shape)
+        x0 = np.r_[th0, b0, 1.0] if self.worst_case else np.r_[th0, b0]
+        sol = self._solver(x0=x0, p=mask, **self._bounds)
+        st = self._solver.stats()
+        xs = np.asarray(sol["x"]).ravel()
+        th, bb = xs[:nt], xs[nt : nt + taps]
+        return NLPAnswer(
+            k_target=k_target,
+            num=bb,
+            den=shape.den(th),
+            theta=th,
+            status=str(st.get("return_status", "unknown")),
+            success=bool(st.get("success", False)),
+            iterations=int(st.get("iter_count", 0)),
+            time_s=time.perf_counter() - t0,
+            objective=float(sol["f"]),
+            violation=float(self._viol(xs[: nt + taps], mask)),
+        )
+
+
+def solve_nlp(
+    ds: DesignSet,
+    shape: FilterShape,
+    k_target: int,
+    *,
+    start: tuple[np.ndarray, np.ndarray] | None = None,
+    **options: Any,
+) -> NLPAnswer:
+    """Build the NLP (:class:`CompiledNLP`, ``options`` are its keywords) and solve it once for ``k_target``.
+
+    Parameters
+    ----------
+    ds : DesignSet
+        Plants, trajectory, window and band.
+    shape : FilterShape
+        Order, poles at the origin and the pole radius.
+    k_target : int
+        The settle time asked for, from the first change of ``r``.
+    start : (theta, b), optional
+        A warm start (the LP design or a fitted closed-form inverse, :mod:`.warm`);
+        default a cold start: every pole at the origin, equal taps.
+    **options
+        ``r_max``, ``effort``, ``worst_case``, ``simulation`` (``"recursion"``, ``"toeplitz"``
+        or ``"mapaccum"``), ``max_iter``, ``time_limit``.
+    """
+    return CompiledNLP(ds, shape, **options).solve(k_target, start)
+
+
+def cold_start(ds: DesignSet, shape: FilterShape) -> tuple[np.ndarray, np.ndarray]:
+    """Every free pole at the origin and equal taps that meet ``Q(1) = r_ss``."""
+    c = ds.r_ss / ds.band.target
+    return np.zeros(shape.n_theta), np.full(shape.taps, c / shape.taps)
+
+
+def _recursions(ds: DesignSet, r: list[Any]) -> list[Any]:
+    """Each plant's output by its difference equation on the symbolic input (``y = num/den r``)."""
+    import casadi as ca
+
+    out = []
+    for p in ds.plants:
+        d0 = np.asarray(p.den, float)
+        # Python floats: numpy scalars times SX go through numpy's slow ufunc dispatch.
+        num = [float(c) for c in np.r_[np.zeros(d0.size - len(p.num)), np.asarray(p.num, float)] / d0[0]]
+        den = [float(c) for c in d0 / d0[0]]
+        y: list[Any] = []
+        for k in range(len(r)):
+            acc: Any = 0
+            for j in range(min(len(num), k + 1)):
+                if num[j] != 0.0:
+                    acc = acc + num[j] * r[k - j]
+            for j in range(1, min(len(den), k + 1)):
+                if den[j] != 0.0:
+                    acc = acc - den[j] * y[k - j]
+            y.append(acc)
+        out.append(ca.vertcat(*y))
+    return out
+
+
+def _outputs(ds: DesignSet, r: Any, simulation: str) -> list[Any]:
+    import casadi as ca
+
+    if simulation == "toeplitz":
+        return [ca.mtimes(ca.DM(S), r) for S in ds.toeplitz]
+    # mapaccum: one step of every plant's state recursion, stacked, iterated over the window.
+    ss = [p.realization for p in ds.plants]
+    A = sla.block_diag(*[s.A for s in ss])
+    B = np.vstack([s.B for s in ss])
+    C = sla.block_diag(*[s.C for s in ss])
+    Dd = np.array([[s.D] for s in ss], dtype=float)
+    xk = ca.MX.sym("x", A.shape[0])
+    uk = ca.MX.sym("u")
+    step = ca.Function(
+        "step", [xk, uk], [ca.mtimes(ca.DM(A), xk) + ca.DM(B) * uk, ca.mtimes(ca.DM(C), xk) + ca.DM(Dd) * uk]
+    )
+    run = step.mapaccum("run", ds.horizon, [0], [0])
+    _, Y = run(ca.DM.zeros(A.shape[0]), r.T)
+    return [Y[i, :].T for i in range(len(ss))]

@@ -1,0 +1,82 @@
+"""The ``fixed_order`` method of a study: one low-order filter designed on the population, run on every member.
+
+The filter is designed by :func:`optseek.fixed_order.design_inverse` for one
+trajectory (option ``d``, default the spec's first), with every stable
+member as the verification set, then evaluated like a closed-form inverse on
+every member at every ``d`` of the spec.  The design (``num``, ``den``, the
+cutting-plane record and the solver report) goes into the study's metadata.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..errors import OptseekError
+from .tasks import UNSTABLE, Prepared, Task, _row
+
+__all__ = ["fixed_order_rows"]
+
+
+def fixed_order_rows(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """Design the filter on the task's members and return one row per member and ``d``."""
+    from ..batch import evaluate
+    from ..fixed_order import design_inverse
+
+    spec, j = prep.spec, task.method
+    o = dict(spec.methods[j].options)
+    everyone = spec.population.members(prep.problem, task.members)
+    members = [m for m in everyone if m.system.is_stable]
+    d_design = int(o.pop("d", spec.d[0]))
+    label = "fixed_order(" + ", ".join(f"{k}={v}" for k, v in sorted(spec.methods[j].options.items())) + ")"
+    try:
+        res = design_inverse(prep.problem, [m.system for m in members], d=d_design, band=prep.band, **o)
+    except OptseekError as e:
+        rows = [_row(prep, m, j, d, label, None, f"failed: {e}") for m in everyone for d in spec.d]
+        return rows, {"method": j, "error": str(e)}
+    info = {
+        "method": j,
+        "kind": "fixed_order",
+        "design_method": res.method,
+        "num": res.num,
+        "den": res.den,
+        "d": d_design,
+        "rounds": res.rounds,
+        "design_size": res.design_size,
+        "design_ks": res.design_ks,
+        "worst_verified_ks": res.worst_ks,
+        "agree": res.worst_ks is not None and res.worst_ks == res.k_target,
+        "solver": res.solver.to_dict(),
+    }
+    info = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in info.items()}
+    if not res.success:
+        status = f"failed: {res.note or res.solver.status}"
+        return [_row(prep, m, j, d, label, None, status) for m in everyone for d in spec.d], info
+    inv = res.inverse
+    ev = evaluate([m.system for m in members], [inv], list(prep.trajectories), band=prep.band)
+    kept = {m.index: c for c, m in enumerate(members)}
+    rows = []
+    for m in everyone:
+        for k, d in enumerate(spec.d):
+            if m.index not in kept:
+                rows.append(_row(prep, m, j, d, label, None, UNSTABLE, kp=inv.kp))
+                continue
+            c = kept[m.index]
+            ks = int(ev.ks[c, 0, k])
+            peak = float(ev.peak_r[c, 0, k])
+            status = "ok" if ks >= 0 else "failed: " + ev.reasons.get((c, 0, k), "no settle time")
+            rows.append(
+                _row(
+                    prep,
+                    m,
+                    j,
+                    d,
+                    label,
+                    ks if ks >= 0 else None,
+                    status,
+                    kp=inv.kp,
+                    peak_r=peak if np.isfinite(peak) else None,
+                )
+            )
+    return rows, info
