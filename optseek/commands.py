@@ -276,6 +276,9 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     startup = startup_time()
     sweep_out = verdict_sweep()
     study = study_rate(100 if args.quick else 1000)
+    from .fixed_order.bench import nlp_bench
+
+    fixed = nlp_bench(order=4 if args.quick else 8, runs=1 if args.quick else 3)
     if args.json:
         print(
             dumps(
@@ -287,6 +290,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
                     "startup_s": startup,
                     "verdicts": sweep_out,
                     "study": study,
+                    "fixed_order": fixed,
                 }
             )
         )
@@ -338,6 +342,22 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     print(
         f"study: {study['members']} STW members x {study['methods']} closed-form methods x {study['d']} d: {runs}; "
         f"workers=2 / serial {study['speedup_workers_2']:.2f}x; tables identical: {study['identical']}"
+    )
+    f = fixed
+    print(
+        f"fixed-order NLP (STW, order {f['order']}, {f['plants']} plants, M = {f['horizon']}, target {f['k_target']}): "
+        + "; ".join(
+            f"{k} build {v['build_s']:.2f} s, solve {v['solve_s']:.2f} s ({v['iterations']} it, "
+            f"{v['per_iteration_ms']:.1f} ms/it)"
+            for k, v in f["simulations"].items()
+        )
+    )
+    print(
+        f"fixed-order starts (target {f['start_target']}): "
+        + "; ".join(
+            f"{k} {v['iterations']} it {v['time_s']:.2f} s {'met' if v['meets'] else 'not met'}"
+            for k, v in f["starts"].items()
+        )
     )
     return 0
 

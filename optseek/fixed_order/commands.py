@@ -25,7 +25,14 @@ def add_parser(sub: Any) -> None:
     q.add_argument(
         "--population", required=True, metavar="FILE", help="a TOML file with a [population] table (as in study specs)"
     )
-    q.add_argument("--order", required=True, type=_nonneg_int, metavar="N", help="filter order len(den) - 1")
+    g = q.add_mutually_exclusive_group(required=True)
+    g.add_argument("--order", type=_nonneg_int, metavar="N", help="filter order len(den) - 1")
+    g.add_argument(
+        "--orders",
+        type=_orders,
+        metavar="N,N,...",
+        help="a table: the best verified worst case at each order, LP and NLP (e.g. 2,3,4,5,6,7,8)",
+    )
     q.add_argument("--kp", type=_nonneg_int, metavar="K", help="poles at the origin (default: order - deg B_mCL)")
     q.add_argument("--d", type=_pos_int, default=1, metavar="D", help="bang-bang trajectory d (default 1)")
     q.add_argument("--r-max", type=_pos_float, metavar="X", help="bound on |r|")
@@ -42,6 +49,16 @@ def add_parser(sub: Any) -> None:
     q.add_argument("--json", action="store_true", help="print JSON instead of text")
 
 
+def _orders(text: str) -> list[int]:
+    try:
+        out = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated orders, got {text!r}") from None
+    if not out or any(o < 0 for o in out):
+        raise argparse.ArgumentTypeError(f"expected non-negative orders, got {text!r}")
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
     """Dispatch ``optseek design-inverse``; exit status 1 when no filter was found."""
     from ..jsonio import dumps
@@ -51,22 +68,18 @@ def run(args: argparse.Namespace) -> int:
 
     pb = load_problem(args.problem)
     pop = load_population(args.population)
-    kw: dict[str, Any] = {}
-    if args.max_rounds is not None:
-        kw["max_rounds"] = args.max_rounds
+    kw: dict[str, Any] = {"max_rounds": args.max_rounds} if args.max_rounds is not None else {}
+    kw |= {"kp": args.kp, "rho": args.rho, "k_target": args.k_target, "design_members": args.design_members}
+    kw |= {"simulation": args.simulation, "worst_case": args.worst_case}
+    if args.orders:
+        return _table(args, pb, pop, kw)
     res = design_inverse(
         pb,
         pop,
         order=args.order,
-        kp=args.kp,
         d=args.d,
         r_max=args.r_max,
         method=args.method,
-        rho=args.rho,
-        k_target=args.k_target,
-        design_members=args.design_members,
-        simulation=args.simulation,
-        worst_case=args.worst_case,
         compare_starts=args.compare_starts,
         program_bound=args.program_bound,
         **kw,
@@ -83,6 +96,38 @@ def run(args: argparse.Namespace) -> int:
     else:
         _print(res, pb.name, pop.count)
     return 0 if res.success else 1
+
+
+def _table(args: argparse.Namespace, pb: Any, pop: Any, kw: dict[str, Any]) -> int:
+    from ..jsonio import dumps
+    from .table import order_table
+
+    methods = ("lp", "nlp") if args.method == "best" else (args.method,)
+    tab = order_table(
+        pb, pop, args.orders, methods=methods, d=args.d, r_max=args.r_max, program_bound=args.program_bound, **kw
+    )
+    if args.plot:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        ax = tab.plot()
+        ax.figure.savefig(args.plot, dpi=120, bbox_inches="tight")
+    if args.json:
+        print(dumps(tab.to_dict()))
+        return 0
+    bound = "" if tab.r_max is None else f", |r| <= {tab.r_max:g}"
+    print(f"{pb.name}: best verified worst k_s over {tab.members} members at d = {tab.d}{bound}")
+    print(f"{'order':>6}" + "".join(f"{m:>8}" for m in methods) + "   (kp, design set, rounds, time)")
+    for o in args.orders:
+        rows = [r for r in tab.rows if r.order == o]
+        cells = "".join(f"{'-' if r.worst_ks is None else r.worst_ks:>8}" for r in rows)
+        info = "; ".join(f"{r.method}: kp {r.kp}, {r.design_size}, {r.rounds}, {r.time_s:.1f} s" for r in rows)
+        print(f"{o:>6}{cells}   ({info})")
+    closed = ", ".join(f"{k} {v}" for k, v in tab.closed_form_worst.items())
+    print(f"closed-form worst on the same members: {closed}")
+    if tab.program_bound is not None:
+        print(f"robust settle program (one open-loop input): {tab.program_bound}")
+    return 0
 
 
 def _print(res: Any, name: str, count: int) -> None:

@@ -114,6 +114,27 @@ REGRESSIONS = (
         "if p.peak_r < self.peak_frontier[i] * (1 - FRONTIER_RTOL):",
         "the trade-off beyond() check ignoring the energy frontier",
     ),
+    Regression(
+        "sections_unstable",
+        "optseek/fixed_order/shape.py",
+        "a1 = rho * (1 + c2) * tanh(theta[2 * s])",
+        "a1 = 2 * rho * tanh(theta[2 * s])",
+        "a fixed-order section's a1 no longer confined to the stability triangle (poles may leave rho)",
+    ),
+    Regression(
+        "farkas_sign",
+        "optseek/fixed_order/lp.py",
+        "phi = float(np.sum(np.where(mu > 0, mu * L, mu * U)))",
+        "phi = float(np.sum(np.abs(mu) * np.maximum(L, U)))",
+        "the LP certificate check taking the wrong bound for negative multipliers",
+    ),
+    Regression(
+        "basis_shift",
+        "optseek/fixed_order/design_set.py",
+        "Phi[j:, j] = v[: M - j]",
+        "Phi[: M - j, j] = v[j:]",
+        "the fixed-denominator basis shifted the wrong way (a non-causal filter)",
+    ),
 )
 
 _IGNORE = shutil.ignore_patterns(

@@ -41,6 +41,9 @@ _DEL = object()
         (("methods", 3, "rmax"), 2.0, "methods\\[3\\].rmax: unknown option of min_ks"),
         (("methods", 3, "robust"), "yes", "methods\\[3\\].robust has the wrong type"),
         (("methods",), [], "\\[\\[methods\\]\\] is required"),
+        (("methods", 0), {"name": "fixed_order"}, "methods\\[0\\] \\(fixed_order\\) needs order"),
+        (("methods", 0), {"name": "fixed_order", "order": 3, "poles": 2}, "unknown option of fixed_order"),
+        (("methods", 0), {"name": "fixed_order", "order": "8"}, "methods\\[0\\].order has the wrong type"),
     ],
 )
 def test_malformed_specs_name_the_field(small, path, value, match):
@@ -135,3 +138,25 @@ def test_resonance_members_move_the_modes_they_report(hdd):
             assert abs(m.params[f"gain_{j}"] - 1) <= 0.10
     gains = [pop.member(hdd, i).params["freq_6"] for i in range(40)]
     assert np.ptp(gains) > 0.05  # the members genuinely differ (40 uniform draws in +-5 %)
+
+
+def test_fixed_order_runs_with_ffcli_only(small):
+    small["methods"].append({"name": "fixed_order", "order": 4})
+    small["architecture"] = "ffpi"
+    small["problem"] = "ieej_hdd"
+    with pytest.raises(StudyError, match="fixed_order designs a filter on H_CL"):
+        load_spec(small)
+
+
+def test_a_population_file_is_read_and_checked(tmp_path):
+    from optseek.studies import load_population
+
+    f = tmp_path / "pop.toml"
+    f.write_text('[population]\nkind = "loop_gain"\nlow = 0.9\nhigh = 1.1\ncount = 5\nseed = 2\n')
+    pop = load_population(f)
+    assert pop.count == 5 and isinstance(pop, LoopGainPopulation)
+    f.write_text('[population]\nkind = "loop_gain"\ncount = 0\n')
+    with pytest.raises(StudyError, match=r"population\.count must be a positive integer"):
+        load_population(f)
+    with pytest.raises(StudyError, match="not found"):
+        load_population(tmp_path / "missing.toml")

@@ -247,3 +247,29 @@ def test_a_resonance_study_matches_the_verifier(tmp_path, hdd, architecture):
                 )
                 assert len(row) == 1 and row.ks.iloc[0] == sim.ks, (i, label, d)
     assert df.ks.nunique() > 1  # the members differ in settle time, not one value copied
+
+
+def test_a_fixed_order_filter_is_designed_once_and_run_on_every_member(tmp_path, stw):
+    from optseek.fixed_order import filter_inverse
+
+    spec = {
+        "name": "fixed",
+        "problem": "stw",
+        "population": {"kind": "loop_gain", "low": 0.85, "high": 1.15, "count": 15, "seed": 4},
+        "trajectories": {"d": [1, 3]},
+        "methods": [{"name": "zpetc"}, {"name": "fixed_order", "order": 8, "method": "lp"}],
+    }
+    study = Study.create(spec, tmp_path / "s")
+    out = study.run()
+    assert out["computed"] == 15 * 2 * 2
+    (info,) = [v for v in out["robust"].values() if v.get("kind") == "fixed_order"]
+    Q = filter_inverse(stw.system, np.array(info["num"]), np.array(info["den"]), kp=5, options={})
+    df = study.to_pandas()
+    rows = df[df.method.str.startswith("fixed_order")]
+    assert len(rows) == 30 and set(rows.d) == {1, 3}
+    pop = load_spec(spec).population
+    for _, row in rows.iterrows():
+        member = pop.member(stw, int(row.member)).system
+        assert row.ks == optseek.simulate(member, Q, optseek.bang_bang(int(row.d)), allow_mismatch=True).ks
+    assert rows[rows.d == 1].ks.max() == info["worst_verified_ks"]
+    assert study.run()["computed"] == 0  # resumed: nothing to redo

@@ -1,0 +1,110 @@
+"""The best verified worst case against the filter order, for the LP and the NLP: where free poles buy an order."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from ..results import Result
+from .design import design_inverse
+from .result import FixedOrderDesign
+
+__all__ = ["OrderRow", "OrderTable", "order_table"]
+
+
+@dataclass(frozen=True, eq=False)
+class OrderRow(Result):
+    """One design of the table: ``worst_ks`` is verified on every member (``None``: no design)."""
+
+    order: int
+    method: str
+    kp: int
+    worst_ks: int | None
+    k_target: int | None
+    design_size: int
+    rounds: int
+    certified_lower: int | None
+    iterations: int
+    time_s: float
+    status: str
+
+
+@dataclass(frozen=True, eq=False)
+class OrderTable(Result):
+    """Rows per (order, method), the closed-form worst cases and the robust program's bound on the same members."""
+
+    rows: tuple[OrderRow, ...]
+    members: int
+    d: int
+    r_max: float | None
+    closed_form_worst: dict[str, int | None]
+    program_bound: int | None
+    designs: tuple[FixedOrderDesign, ...] = ()
+
+    _exclude = frozenset({"designs"})
+
+    def best(self, method: str) -> dict[int, int | None]:
+        """``order -> worst_ks`` of one method."""
+        return {r.order: r.worst_ks for r in self.rows if r.method == method}
+
+    def to_pandas(self) -> Any:
+        """One row per design."""
+        import pandas as pd
+
+        return pd.DataFrame([r.to_dict() for r in self.rows])
+
+    def plot(self, ax: Any = None) -> Any:
+        """Worst ``k_s`` against order per method, with the closed-form worst cases and the program bound."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots(figsize=(6.4, 3.8))
+        for c, (method, marker) in enumerate((("lp", "s"), ("nlp", "o"))):
+            pts = sorted((o, w) for o, w in self.best(method).items() if w is not None)
+            if pts:
+                ax.plot(*zip(*pts, strict=True), marker=marker, color=f"C{c}", label=f"fixed order ({method})")
+        for j, (name, w) in enumerate(self.closed_form_worst.items()):
+            if w is not None:
+                ax.axhline(w, color=f"C{j + 2}", ls="--", lw=1, label=f"{name} (nominal design)")
+        if self.program_bound is not None:
+            ax.axhline(self.program_bound, color="k", ls=":", label="robust program (open-loop input)")
+        ax.set_xlabel("filter order")
+        ax.set_ylabel(f"worst k_s over {self.members} members")
+        ax.legend(fontsize=7)
+        return ax
+
+
+def order_table(
+    nominal: Any,
+    members: Any,
+    orders: Sequence[int],
+    *,
+    methods: Sequence[str] = ("lp", "nlp"),
+    d: int = 1,
+    r_max: float | None = None,
+    program_bound: bool = False,
+    **options: Any,
+) -> OrderTable:
+    """:func:`~.design.design_inverse` at every order and method (``options`` are its keywords)."""
+    rows: list[OrderRow] = []
+    designs: list[FixedOrderDesign] = []
+    closed: dict[str, int | None] = {}
+    bound = None
+    for o in orders:
+        for m in methods:
+            t0 = time.perf_counter()
+            first = program_bound and not designs
+            res = design_inverse(nominal, members, order=o, method=m, d=d, r_max=r_max, program_bound=first, **options)
+            closed = res.closed_form_worst
+            bound = res.program_bound if first else bound
+            s = res.solver
+            row = OrderRow(
+                o, m, res.kp, res.worst_ks, res.k_target, res.design_size, res.rounds,
+                res.certified_lower, s.iterations, time.perf_counter() - t0, s.status,
+            )  # fmt: skip
+            rows.append(row)
+            designs.append(res)
+    n = int(designs[0].ks_by_member.size) if designs else 0
+    return OrderTable(tuple(rows), n, d, r_max, closed, bound, tuple(designs))

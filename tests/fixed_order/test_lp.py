@@ -1,0 +1,62 @@
+"""The fixed-denominator LP: designs checked by plain lfilter, certificates that can fail."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from optseek.fixed_order.design_set import DesignSet, horizon_for
+from optseek.fixed_order.lp import check_farkas, fixed_denominator
+
+from .conftest import brute_ks
+
+
+@pytest.fixture(scope="module")
+def design(stw, stw_gains):
+    H = stw.system
+    bm = H.factor().bm_with_gain
+    den = np.r_[bm / bm[0], np.zeros(5)]  # order 8 over B_mCL: the closed-form inverses' denominator
+    ds = DesignSet((H, *stw_gains[::2]), 1, horizon_for(0.95, 9, 1), stw.band)
+    return ds, den
+
+
+def test_a_feasible_design_settles_every_design_plant_by_the_target(design):
+    ds, den = design
+    a = fixed_denominator(ds, den, 9)
+    assert a.status == "feasible" and a.num is not None
+    assert abs(np.sum(a.num) / np.sum(den) - ds.r_ss) < 1e-9  # Q(1) = r_ss: the input ends at rest
+    for p in ds.plants:
+        assert brute_ks(p, a.num, den, ds.yd) <= 9  # independent: scipy lfilter over 3000 samples
+
+
+def test_a_target_below_the_relative_degree_is_certified_impossible(design, stw):
+    ds, den = design
+    assert stw.system.relative_degree == 2
+    a = fixed_denominator(ds, den, 1)  # y(k0) = y(k0 + 1) = 0: outside the band whatever the filter
+    assert a.status == "infeasible" and a.certified
+
+
+def test_the_certificate_check_rejects_multipliers_that_prove_nothing(design):
+    ds, den = design
+    k = 1
+    rows = ds.horizon - ds.rows_from(k)
+    m = rows * len(ds.plants)
+    rng = np.random.default_rng(0)
+    assert not check_farkas(ds, den, k, None, rng.normal(size=m) * 1e-3)  # random multipliers
+    assert not check_farkas(ds, den, k, None, np.zeros(m))  # nothing
+    assert not check_farkas(ds, den, k, None, np.ones(3))  # the wrong length
+    # The honest certificate for k = 1: the first row of the nominal plant (y = 0 < 0.95, whatever b).
+    mu = np.zeros(m)
+    mu[0] = 1.0
+    assert check_farkas(ds, den, k, None, mu)
+    assert not check_farkas(ds, den, k, None, -mu)  # its sign flipped proves nothing
+
+
+def test_the_input_bound_is_met_and_can_make_a_target_infeasible(design):
+    ds, den = design
+    free = fixed_denominator(ds, den, 8)
+    bounded = fixed_denominator(ds, den, 8, r_max=1.2)
+    assert free.status == "feasible" and free.peak_r > 1.2
+    assert bounded.status == "infeasible"
+    ok = fixed_denominator(ds, den, 12, r_max=2.0)
+    assert ok.status == "feasible" and ok.peak_r <= 2.0 + 1e-7
