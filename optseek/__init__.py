@@ -16,7 +16,7 @@ Subpackages: :mod:`optseek.inverses` (the closed-form methods), :mod:`optseek.pr
 
 from __future__ import annotations
 
-from . import batch, errors, inverses, population, programs, studies
+from . import batch, errors, fixed_order, inverses, population, programs, studies
 from .errors import (
     ContinuousTimeError,
     ImproperSystemError,
@@ -34,6 +34,7 @@ from .errors import (
     UnstableSystemError,
     VerificationError,
 )
+from .fixed_order import FixedOrderDesign, design_inverse
 from .loops import Loop, margins
 from .problem import Problem, list_problems, load_problem
 from .programs import InfeasibilityCertificate, SettleBound, SettleProgram, SettleSearch, min_settle_time
@@ -51,6 +52,7 @@ __all__ = [
     "Band",
     "ContinuousTimeError",
     "Factorization",
+    "FixedOrderDesign",
     "ImproperSystemError",
     "InfeasibilityCertificate",
     "InvalidSystemError",
@@ -83,7 +85,9 @@ __all__ = [
     "bang_bang",
     "bang_bang_family",
     "batch",
+    "design_inverse",
     "errors",
+    "fixed_order",
     "inverses",
     "list_problems",
     "load_problem",

@@ -15,3 +15,5 @@ def test_readme_python_blocks_run():
         exec(compile(block, "README.md", "exec"), namespace)
     assert namespace["res"].ks == 4 and namespace["res"].status == "optimal"
     assert namespace["robust"].ks == 8 and namespace["robust"].status == "optimal"  # the README quotes both
+    fo = namespace["fo"]  # the fixed-order example: the README quotes its worst case and the zero-order's
+    assert fo.worst_ks == 7 and fo.closed_form_worst["zero_order"] == 21

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..population import loop_gain
 from ..problem import load_problem
+from .design import CLOSED_FORM
 from .design_set import DesignSet, horizon_for
 from .lp import fixed_denominator
 from .nlp import SIMULATIONS, CompiledNLP, cold_start
@@ -62,7 +63,7 @@ def nlp_bench(order: int = 8, plants: int = 9, runs: int = 3) -> dict[str, Any]:
         }
     program = CompiledNLP(ds, shape)
     points = {"cold": cold_start(ds, shape), "lp": lp_start}
-    for name, opts in (("zero_order", {}), ("zpetc", {}), ("zmetc", {}), ("taylor", {"order": 1})):
+    for name, opts in CLOSED_FORM:
         points[name] = fit_inverse(METHODS[name](H, **opts), ds, shape)
     starts = {}
     for name, start in points.items():

@@ -85,17 +85,21 @@ def run(args: argparse.Namespace) -> int:
         **kw,
     )
     if args.plot:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        ax = res.plot()
-        ax.set_title(f"{pb.name}: fixed order {args.order} over {pop.count} members")
-        ax.figure.savefig(args.plot, dpi=120, bbox_inches="tight")
+        _save(res, args.plot, f"{pb.name}: fixed order {args.order} over {pop.count} members")
     if args.json:
         print(dumps(res.to_dict()))
     else:
         _print(res, pb.name, pop.count)
     return 0 if res.success else 1
+
+
+def _save(result: Any, path: str, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")  # a file, not a window
+    ax = result.plot()
+    ax.set_title(title)
+    ax.figure.savefig(path, dpi=120, bbox_inches="tight")
 
 
 def _table(args: argparse.Namespace, pb: Any, pop: Any, kw: dict[str, Any]) -> int:
@@ -107,11 +111,7 @@ def _table(args: argparse.Namespace, pb: Any, pop: Any, kw: dict[str, Any]) -> i
         pb, pop, args.orders, methods=methods, d=args.d, r_max=args.r_max, program_bound=args.program_bound, **kw
     )
     if args.plot:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        ax = tab.plot()
-        ax.figure.savefig(args.plot, dpi=120, bbox_inches="tight")
+        _save(tab, args.plot, f"{pb.name}: worst k_s against order over {pop.count} members")
     if args.json:
         print(dumps(tab.to_dict()))
         return 0
@@ -126,7 +126,10 @@ def _table(args: argparse.Namespace, pb: Any, pop: Any, kw: dict[str, Any]) -> i
     closed = ", ".join(f"{k} {v}" for k, v in tab.closed_form_worst.items())
     print(f"closed-form worst on the same members: {closed}")
     if tab.program_bound is not None:
-        print(f"robust settle program (one open-loop input): {tab.program_bound}")
+        print(
+            f"robust settle program (one open-loop input): worst {tab.program_bound} on the members"
+            + (f"; certified optimum {tab.program_design_ks} on its design set" if tab.program_design_ks else "")
+        )
     return 0
 
 
@@ -145,7 +148,10 @@ def _print(res: Any, name: str, count: int) -> None:
     closed = ", ".join(f"{k} {v}" for k, v in res.closed_form_worst.items())
     print(f"  closed-form worst on the same members: {closed}")
     if res.program_bound is not None:
-        print(f"  robust settle program (one open-loop input): {res.program_bound}")
+        print(
+            f"  robust settle program (one open-loop input): worst {res.program_bound} on the members"
+            + (f"; certified optimum {res.program_design_ks} on its design set" if res.program_design_ks else "")
+        )
     print(f"  num = {[float(f'{c:.10g}') for c in res.num]}")
     print(f"  den = {[float(f'{c:.10g}') for c in res.den]}")
     s = res.solver

@@ -39,6 +39,7 @@ CLOSED_FORM: tuple[tuple[str, dict[str, Any]], ...] = (
     ("zpetc", {}),
     ("zmetc", {}),
     ("taylor", {"order": 1}),
+    ("hinf", {}),
 )
 #: Members in the first design set besides the nominal model (spread over the population's indices).
 DEFAULT_DESIGN_MEMBERS = 4
@@ -190,7 +191,7 @@ def design_inverse(
     chosen = _choose(results, method)
     cand, ks, ds, rounds = results[chosen]
     closed = _closed_form(H, verify, ds0)
-    bound = _program_bound(H, verify, ds0, r_max) if program_bound else None
+    bound, bound_design = _program_bound(H, verify, ds0, r_max) if program_bound else (None, None)
     dt = H.dt
     if cand is None:
         fail = failed[0] if chosen == "nlp" and failed else None
@@ -201,7 +202,7 @@ def design_inverse(
         solver = SolverReport(status, False, fail.iterations if fail else 0, time.perf_counter() - t0)
         return FixedOrderDesign(
             chosen, False, None, None, kp, order, int(d), rho, None, ks, None, None, len(ds.plants), rounds,
-            None, closed, bound, solver, tuple(starts), note, H, dt,
+            None, closed, bound, solver, tuple(starts), note, H, dt, program_design_ks=bound_design,
         )  # fmt: skip
     shape.check_poles(cand.den) if chosen == "nlp" else None
     design_ks = worst(settle_times(ds.plants, cand.num, cand.den, ds, kp))
@@ -212,6 +213,7 @@ def design_inverse(
     return FixedOrderDesign(
         chosen, success, cand.num, cand.den, kp, order, int(d), rho, w if success else None, ks, cand.k_target,
         design_ks, len(ds.plants), rounds, cand.certified_lower, closed, bound, solver, tuple(starts), note, H, dt,
+        program_design_ks=bound_design,
     )  # fmt: skip
 
 
@@ -297,10 +299,16 @@ def _closed_form(H: System, verify: list[System], ds: DesignSet) -> dict[str, in
     return out
 
 
-def _program_bound(H: System, verify: list[System], ds: DesignSet, r_max: float | None) -> int | None:
-    """The robust settle program's verified worst case on the same members (one open-loop input for all)."""
+def _program_bound(
+    H: System, verify: list[System], ds: DesignSet, r_max: float | None
+) -> tuple[int | None, int | None]:
+    """The robust settle program on the same members: its verified worst case, and its certified design-set optimum.
+
+    The second is a lower bound, with proof, on the worst case of *any* input (this filter's
+    included) over the program's final design set; ``None`` unless the program proved it.
+    """
     from ..programs.robust import robust_settle_time
 
     res = robust_settle_time(H, verify, plants=list(ds.plants[1:]), r_max=r_max, band=ds.band)
     v = res.verification
-    return None if v is None else v.worst_ks
+    return (None if v is None else v.worst_ks), (res.ks if res.status == "optimal" else None)

@@ -98,6 +98,9 @@ class FixedOrderDesign(Result):
     program_bound : int or None
         The robust settle program's verified worst case on the same members (one open-loop
         input for all of them), when computed.
+    program_design_ks : int or None
+        The program's certified minimum ``k_s`` on its final design set (the nominal model and
+        some members): no input of any kind settles all of those sooner.
     solver : SolverReport
         The solver run that produced the returned filter.
     starts : tuple of StartReport
@@ -128,6 +131,7 @@ class FixedOrderDesign(Result):
     note: str = ""
     system: System | None = field(default=None, repr=False)
     dt: float = 1.0
+    program_design_ks: int | None = None
 
     _exclude = frozenset({"system"})
 

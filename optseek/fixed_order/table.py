@@ -41,6 +41,7 @@ class OrderTable(Result):
     r_max: float | None
     closed_form_worst: dict[str, int | None]
     program_bound: int | None
+    program_design_ks: int | None = None
     designs: tuple[FixedOrderDesign, ...] = ()
 
     _exclude = frozenset({"designs"})
@@ -91,14 +92,15 @@ def order_table(
     rows: list[OrderRow] = []
     designs: list[FixedOrderDesign] = []
     closed: dict[str, int | None] = {}
-    bound = None
+    bound = bound_design = None
     for o in orders:
         for m in methods:
             t0 = time.perf_counter()
             first = program_bound and not designs
             res = design_inverse(nominal, members, order=o, method=m, d=d, r_max=r_max, program_bound=first, **options)
             closed = res.closed_form_worst
-            bound = res.program_bound if first else bound
+            if first:
+                bound, bound_design = res.program_bound, res.program_design_ks
             s = res.solver
             row = OrderRow(
                 o, m, res.kp, res.worst_ks, res.k_target, res.design_size, res.rounds,
@@ -107,4 +109,4 @@ def order_table(
             rows.append(row)
             designs.append(res)
     n = int(designs[0].ks_by_member.size) if designs else 0
-    return OrderTable(tuple(rows), n, d, r_max, closed, bound, tuple(designs))
+    return OrderTable(tuple(rows), n, d, r_max, closed, bound, bound_design, tuple(designs))
