@@ -86,6 +86,7 @@ STUDY_FILES = {
     "study_unknown_key": _STUDY + "colour = 3\n",
     "study_ffpi_stw": 'architecture = "ffpi"\n' + _STUDY,
     "study_not_toml": "name = \n[",
+    "pop_resonance": '[population]\nkind = "resonance"\ncount = 3\n',
 }
 
 CLI_CASES: list[tuple[str, list[str]]] = [
@@ -189,6 +190,56 @@ CLI_CASES: list[tuple[str, list[str]]] = [
     ("study_export_missing", ["study", "export", "no/such/study", "--to", "x.csv"]),
     ("study_workers_zero", ["study", "run", "{study_ok}", "--out", "{study_ok}.out", "--workers", "0"]),
     ("study_two_executors", ["study", "resume", "x", "--workers", "2", "--local-cluster", "2"]),
+    (
+        "design_ok",
+        [
+            "design-inverse",
+            "--problem",
+            "stw",
+            "--population",
+            "{study_ok}",
+            "--order",
+            "4",
+            "--method",
+            "lp",
+            "--json",
+        ],
+    ),
+    (
+        "design_kp_too_big",
+        ["design-inverse", "--problem", "stw", "--population", "{study_ok}", "--order", "3", "--kp", "5"],
+    ),
+    (
+        "design_rho_big",
+        ["design-inverse", "--problem", "stw", "--population", "{study_ok}", "--order", "3", "--rho", "1.5"],
+    ),
+    ("design_orders_bad", ["design-inverse", "--problem", "stw", "--population", "{study_ok}", "--orders", "a,b"]),
+    ("design_no_order", ["design-inverse", "--problem", "stw", "--population", "{study_ok}"]),
+    ("design_not_toml", ["design-inverse", "--problem", "stw", "--population", "{study_not_toml}", "--order", "3"]),
+    ("design_unstable", ["design-inverse", "--problem", "{unstable}", "--population", "{study_ok}", "--order", "3"]),
+    (
+        "design_resonance_on_stw",
+        ["design-inverse", "--problem", "stw", "--population", "{pop_resonance}", "--order", "3"],
+    ),
+    (
+        "design_impossible",
+        [
+            "design-inverse",
+            "--problem",
+            "stw",
+            "--population",
+            "{study_ok}",
+            "--order",
+            "2",
+            "--method",
+            "nlp",
+            "--k-target",
+            "1",
+            "--max-rounds",
+            "1",
+            "--json",
+        ],
+    ),
 ]
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from typing import Any
 
 __all__ = ["add_parser", "run"]
@@ -90,7 +91,10 @@ def run(args: argparse.Namespace) -> int:
         print(dumps(res.to_dict()))
     else:
         _print(res, pb.name, pop.count)
-    return 0 if res.success else 1
+    if not res.success:  # the report above says why; the exit status and stderr say it failed
+        print(f"optseek: error: no filter: {res.note} ({res.solver.status})", file=sys.stderr)
+        return 1
+    return 0
 
 
 def _save(result: Any, path: str, title: str) -> None:
@@ -156,5 +160,10 @@ def _print(res: Any, name: str, count: int) -> None:
     print(f"  den = {[float(f'{c:.10g}') for c in res.den]}")
     s = res.solver
     print(f"  solver: {s.status}, {s.iterations} iterations, {s.time_s:.2f} s")
+    for st in res.starts:
+        print(
+            f"  NLP from {st.start:<24} target {st.k_target}: {st.iterations:4d} iterations, {st.time_s:6.2f} s, "
+            f"objective {st.objective:.3g}, {'met' if st.meets else 'not met'}"
+        )
     if res.note:
         print(f"  note: {res.note}")
