@@ -43,7 +43,9 @@ wheel-check: $(STAMP)
 	  "$(CURDIR)/$(WHEEL_VENV)/bin/python" -c "import json; d = json.load(open('min-ks.json')); r = json.load(open('reproduce.json')); assert d['status'] == 'optimal' and d['certificate_checked'], d['status']; print('wheel: min-ks ks =', d['ks'], d['status'], '; reproduce rows:', len(r['rows']))" && \
 	  "$(CURDIR)/$(WHEEL_VENV)/bin/optseek" study run "$(CURDIR)/problems/studies/smoke.toml" --out study --json > study.json && \
 	  "$(CURDIR)/$(WHEEL_VENV)/bin/optseek" study status study --json > status.json && \
-	  "$(CURDIR)/$(WHEEL_VENV)/bin/python" -c "import json; s = json.load(open('status.json')); assert s['complete'] and s['done'] == s['total'], s; print('wheel: study rows', s['done'], 'of', s['total'])"
+	  "$(CURDIR)/$(WHEEL_VENV)/bin/python" -c "import json; s = json.load(open('status.json')); assert s['complete'] and s['done'] == s['total'], s; print('wheel: study rows', s['done'], 'of', s['total'])" && \
+	  "$(CURDIR)/$(WHEEL_VENV)/bin/optseek" design-inverse --problem stw --population "$(CURDIR)/problems/studies/smoke.toml" --order 4 --method nlp --max-rounds 2 --json > fixed.json && \
+	  "$(CURDIR)/$(WHEEL_VENV)/bin/python" -c "import json; f = json.load(open('fixed.json')); assert f['solver']['success'] and len(f['num']) <= len(f['den']), f['solver']; print('wheel: fixed-order NLP (CasADi + IPOPT) worst k_s', f['worst_ks'], 'over', len(f['ks_by_member']), 'members')"
 
 ## make reproduce: set everything up and reproduce Table I and the figures into figures/.
 reproduce: $(STAMP)

@@ -48,10 +48,18 @@ DEFAULT_DESIGN_MEMBERS = 4
 def _members(nominal: Any, members: Any) -> tuple[System, list[System]]:
     H = as_system(nominal.system if hasattr(nominal, "system") else nominal)
     if isinstance(members, Population):
-        return H, [m.system for m in members.members(nominal)]
-    if isinstance(members, (list, tuple)) and members:
-        return H, [as_system(getattr(m, "system", m)) for m in members]
-    raise InputError("members must be a Population or a non-empty list of closed loops (the verification set)")
+        out = [m.system for m in members.members(nominal)]
+    elif isinstance(members, (list, tuple)) and members:
+        out = [as_system(getattr(m, "system", m)) for m in members]
+    else:
+        raise InputError("members must be a Population or a non-empty list of closed loops (the verification set)")
+    unstable = [i for i, p in enumerate(out) if not p.is_stable]
+    if unstable:
+        raise InputError(
+            f"members {unstable[:5]}{' ...' if len(unstable) > 5 else ''} have unstable closed loops: no input settles "
+            "them; narrow the population or leave them out of the verification set"
+        )
+    return H, out
 
 
 def _check(order: Any, kp: Any, d: Any, r_max: Any, method: str, simulation: str) -> None:
@@ -64,6 +72,12 @@ def _check(order: Any, kp: Any, d: Any, r_max: Any, method: str, simulation: str
     if simulation not in SIMULATIONS:
         raise InputError(f"simulation must be one of {', '.join(SIMULATIONS)}, got {simulation!r}")
     FilterShape(order, 0 if kp is None else kp)  # the shape's own checks name order and kp
+
+
+def _check_counts(**values: Any) -> None:
+    for name, v in values.items():
+        if v is not None and (not is_int(v) or v < 1):
+            raise InputError(f"{name} must be a positive integer, got {v!r}")
 
 
 def design_inverse(
@@ -140,6 +154,10 @@ def design_inverse(
     """
     t0 = time.perf_counter()
     _check(order, kp, d, r_max, method, simulation)
+    _check_counts(
+        k_target=k_target, design_members=design_members, max_rounds=max_rounds, add_per_round=add_per_round,
+        horizon=horizon,
+    )  # fmt: skip
     H, verify = _members(nominal, members)
     H.require_stable("nominal closed loop")
     m = H.factor().bm_with_gain.size - 1

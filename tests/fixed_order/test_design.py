@@ -85,6 +85,9 @@ def test_the_nlp_designs_with_free_poles_inside_rho(stw):
         ({"order": 4, "simulation": "euler"}, "simulation"),
         ({"order": 2, "method": "lp", "den": [1.0, -2.5, 1.0]}, "pole at radius"),
         ({"order": 2, "method": "lp", "den": [1.0, 0.5]}, "order \\+ 1"),
+        ({"order": 3, "k_target": 0}, "k_target must be a positive integer"),
+        ({"order": 3, "max_rounds": 0}, "max_rounds must be a positive integer"),
+        ({"order": 3, "horizon": 2.5}, "horizon must be a positive integer"),
     ],
 )
 def test_bad_input_is_refused_with_the_field(stw, kw, match):
@@ -119,3 +122,29 @@ def test_the_command_line_json_resimulates_by_lfilter(stw, tmp_path):
     fail = _cli("design-inverse", "--problem", "stw", "--population", str(pop), "--order", "2", "--method", "nlp",
                 "--k-target", "1", "--max-rounds", "1")  # fmt: skip
     assert fail.returncode == 1 and "failed" in fail.stdout
+
+
+def test_unstable_members_are_named(stw):
+    from optseek.population import loop_gain
+
+    with pytest.raises(InputError, match="members \\[1\\] have unstable closed loops"):
+        design_inverse(stw, [stw.system, loop_gain(stw.system, 40.0)], order=3)
+
+
+def test_the_order_table_and_the_plots(stw, lp_design):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from optseek.fixed_order.table import order_table
+
+    small = LoopGainPopulation(low=0.9, high=1.1, count=10, seed=3)
+    tab = order_table(stw, small, [4, 8], methods=("lp",))
+    assert [r.order for r in tab.rows] == [4, 8] and tab.members == 10
+    assert tab.best("lp") == {r.order: r.worst_ks for r in tab.rows}
+    for r, design in zip(tab.rows, tab.designs, strict=True):
+        assert r.worst_ks == design.worst_ks == max(design.ks_by_member)
+    assert len(tab.to_pandas()) == 2 and "rows" in tab.to_dict() and "designs" not in tab.to_dict()
+    assert tab.plot().get_xlabel() == "filter order"
+    df = lp_design.to_pandas()
+    assert list(df.ks) == list(lp_design.ks_by_member)
+    assert lp_design.plot().get_xlabel().startswith("settle time")
