@@ -35,7 +35,13 @@ def add_parser(sub: Any) -> None:
         help="a table: the best verified worst case at each order, LP and NLP (e.g. 2,3,4,5,6,7,8)",
     )
     q.add_argument("--kp", type=_nonneg_int, metavar="K", help="poles at the origin (default: order - deg B_mCL)")
-    q.add_argument("--d", type=_pos_int, default=1, metavar="D", help="bang-bang trajectory d (default 1)")
+    q.add_argument(
+        "--d",
+        type=_ds,
+        default=1,
+        metavar="D[,D...]",
+        help="bang-bang trajectory d, or several (each member's worst over them; default 1)",
+    )
     q.add_argument("--r-max", type=_pos_float, metavar="X", help="bound on |r|")
     q.add_argument("--method", choices=METHODS, default="best", help="lp, nlp or the better of both (default best)")
     q.add_argument("--rho", type=_pos_float, default=DEFAULT_RHO, help=f"pole radius (default {DEFAULT_RHO})")
@@ -48,6 +54,16 @@ def add_parser(sub: Any) -> None:
     q.add_argument("--program-bound", action="store_true", help="also compute the robust settle program's worst case")
     q.add_argument("--plot", metavar="FILE", help="write the k_s distribution (PNG)")
     q.add_argument("--json", action="store_true", help="print JSON instead of text")
+
+
+def _ds(text: str) -> int | list[int]:
+    try:
+        out = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected d or comma-separated d values, got {text!r}") from None
+    if not out or any(v < 1 for v in out):
+        raise argparse.ArgumentTypeError(f"expected positive d values, got {text!r}")
+    return out[0] if len(out) == 1 else out
 
 
 def _orders(text: str) -> list[int]:

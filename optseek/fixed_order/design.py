@@ -22,7 +22,7 @@ from ..population import Population
 from ..programs.robust import ADD_PER_ROUND, MAX_ROUNDS
 from ..settle import Band
 from ..systems import System, as_system
-from .design_set import DesignSet, horizon_for
+from .design_set import DesignSet, as_ds, horizon_for
 from .nlp import SIMULATIONS, NLPAnswer
 from .result import FixedOrderDesign, SolverReport, StartReport
 from .search import Candidate, cutting_planes, lp_search, nlp_search, settle_times, worst
@@ -63,8 +63,7 @@ def _members(nominal: Any, members: Any) -> tuple[System, list[System]]:
 
 
 def _check(order: Any, kp: Any, d: Any, r_max: Any, method: str, simulation: str) -> None:
-    if not is_int(d) or d < 1:
-        raise InputError(f"d must be a positive integer (the bang-bang half-duration), got {d!r}")
+    as_ds(d)  # names d when it is not a positive integer or a list of them
     if r_max is not None and (not is_real(r_max) or not np.isfinite(r_max) or r_max <= 0):
         raise InputError(f"r_max must be a positive number, got {r_max!r}")
     if method not in METHODS:
@@ -86,7 +85,7 @@ def design_inverse(
     *,
     order: int,
     kp: int | None = None,
-    d: int = 1,
+    d: int | Sequence[int] = 1,
     r_max: float | None = None,
     method: str = "best",
     rho: float = DEFAULT_RHO,
@@ -115,8 +114,9 @@ def design_inverse(
     kp : int, optional
         Poles fixed at the origin (the preactuation).  Default ``order - deg B_mCL`` (the
         closed-form inverses' shape, eq. 13), or 0 when ``order < deg B_mCL``.
-    d : int
-        The bang-bang trajectory the filter is designed and verified for.
+    d : int or sequence of int
+        The bang-bang trajectory (or trajectories: every (member, ``d``) pair is a case, and a
+        member's ``k_s`` is its worst over them) the filter is designed and verified for.
     r_max : float, optional
         Bound on ``|r|`` on the design window.
     method : {"best", "lp", "nlp"}
@@ -166,7 +166,8 @@ def design_inverse(
     band = Band.coerce(band)
     M = horizon if horizon is not None else horizon_for(rho, shape.taps, d)
     idx = np.unique(np.linspace(0, len(verify) - 1, min(design_members, len(verify))).round().astype(int))
-    ds0 = DesignSet((H, *(verify[i] for i in idx)), int(d), int(M), band)
+    ds0 = DesignSet((H, *(verify[i] for i in idx)), as_ds(d), int(M), band)
+    d_out: int | tuple[int, ...] = ds0.d[0] if len(ds0.d) == 1 else ds0.d
     k_min = max(p.relative_degree for p in ds0.plants)
     lp_den = default_denominator(ds0, shape) if den is None else _given_den(den, shape)
     rounds_kw = {"kp": kp, "max_rounds": max_rounds, "add_per_round": add_per_round}
@@ -219,7 +220,7 @@ def design_inverse(
             note = f"no {chosen} design of order {order} settles the design set within k_target = {k_target}"
         solver = SolverReport(status, False, fail.iterations if fail else 0, time.perf_counter() - t0)
         return FixedOrderDesign(
-            chosen, False, None, None, kp, order, int(d), rho, None, ks, None, None, len(ds.plants), rounds,
+            chosen, False, None, None, kp, order, d_out, rho, None, ks, None, None, len(ds.plants), rounds,
             None, closed, bound, solver, tuple(starts), note, H, dt, program_design_ks=bound_design,
         )  # fmt: skip
     shape.check_poles(cand.den) if chosen == "nlp" else None
@@ -229,7 +230,7 @@ def design_inverse(
     solver = SolverReport(cand.status, True, cand.iterations, cand.time_s)
     note = "" if w <= cand.k_target else f"the design set and the population disagree after {rounds} rounds"
     return FixedOrderDesign(
-        chosen, success, cand.num, cand.den, kp, order, int(d), rho, w if success else None, ks, cand.k_target,
+        chosen, success, cand.num, cand.den, kp, order, d_out, rho, w if success else None, ks, cand.k_target,
         design_ks, len(ds.plants), rounds, cand.certified_lower, closed, bound, solver, tuple(starts), note, H, dt,
         program_design_ks=bound_design,
     )  # fmt: skip
@@ -309,10 +310,10 @@ def _closed_form(H: System, verify: list[System], ds: DesignSet) -> dict[str, in
     from ..batch import evaluate
 
     invs = [_closed(n, o, H) for n, o in CLOSED_FORM]
-    res = evaluate(verify, invs, [ds.trajectory], band=ds.band)
+    res = evaluate(verify, invs, list(ds.trajectories), band=ds.band)
     out: dict[str, int | None] = {}
     for j, inv in enumerate(invs):
-        ks = res.ks[:, j, 0]
+        ks = res.ks[:, j, :]
         out[inv.label] = worst(ks) if np.all(ks >= 0) else None
     return out
 

@@ -1,4 +1,4 @@
-"""What a fixed-order design is asked on: plants, one trajectory, a window, the band and the tail box.
+"""What a fixed-order design is asked on: plants, trajectories, a window, the band and the tail box.
 
 With the denominator ``den`` fixed, ``r = N(z)/den(z) y_d = sum_j b_j v(k - j)``
 with ``v = y_d / den`` (filtered once), so the loop input and every plant's
@@ -18,13 +18,16 @@ neglect.  The verifier (:func:`optseek.simulate`) decides in the end.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
 import scipy.signal as sig
 
+from ..checks import is_int
 from ..errors import InputError
 from ..lti import filter_tf, input_to_state_map
 from ..programs.spec import ProgramSpec
@@ -32,7 +35,7 @@ from ..settle import Band
 from ..systems import System
 from ..trajectories import Trajectory, bang_bang
 
-__all__ = ["DEFAULT_HORIZON", "TAIL_EPS", "DesignSet", "horizon_for"]
+__all__ = ["DEFAULT_HORIZON", "TAIL_EPS", "DesignSet", "as_ds", "horizon_for"]
 
 #: Shortest design window (samples).
 DEFAULT_HORIZON = 200
@@ -40,26 +43,38 @@ DEFAULT_HORIZON = 200
 TAIL_EPS = 1e-6
 
 
-def horizon_for(rho: float, taps: int, d: int) -> int:
+def horizon_for(rho: float, taps: int, d: int | Sequence[int]) -> int:
     """A window past the motion (``2d``), the numerator's reach and the filter's decay to :data:`TAIL_EPS`."""
     decay = int(np.ceil(np.log(TAIL_EPS) / np.log(rho))) if rho > 0 else 0
-    return max(DEFAULT_HORIZON, decay + taps + 2 * d)
+    return max(DEFAULT_HORIZON, decay + taps + 2 * max(as_ds(d)))
+
+
+def as_ds(d: Any) -> tuple[int, ...]:
+    """``d`` (an integer or a sequence of them) as a non-empty tuple of positive integers."""
+    out: tuple[Any, ...] = (d,) if is_int(d) else tuple(d) if isinstance(d, (list, tuple)) else ()
+    if not out or any(not is_int(v) or v < 1 for v in out):
+        raise InputError(f"d must be a positive integer or a list of them (bang-bang half-durations), got {d!r}")
+    return tuple(int(v) for v in out)
 
 
 @dataclass(frozen=True, eq=False)
 class DesignSet:
-    """Plants (closed loops ``H_CL``, the nominal model first), one bang-bang ``d``, a window ``M`` and a band."""
+    """Plants (closed loops ``H_CL``, the nominal model first), bang-bang ``d`` values, a window ``M`` and a band.
+
+    Every (plant, ``d``) pair is a case the filter must settle.
+    """
 
     plants: tuple[System, ...]
-    d: int
+    d: Any  # an int or a sequence; held as a tuple of int
     horizon: int
     band: Band
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "d", as_ds(self.d))
         if not self.plants:
             raise InputError("a design set needs at least one plant")
-        if self.horizon < 2 * self.d + 2:
-            raise InputError(f"the window M = {self.horizon} must be longer than the motion (2d = {2 * self.d})")
+        if self.horizon < 2 * max(self.d) + 2:
+            raise InputError(f"the window M = {self.horizon} must be longer than the motion (2d = {2 * max(self.d)})")
 
     @cached_property
     def spec(self) -> ProgramSpec:
@@ -67,20 +82,20 @@ class DesignSet:
         return ProgramSpec(self.plants, self.horizon, self.band, rest="tail")
 
     @cached_property
-    def trajectory(self) -> Trajectory:
-        """``bang_bang(d)`` to the band's target."""
-        return bang_bang(self.d, final=self.band.target)
+    def trajectories(self) -> tuple[Trajectory, ...]:
+        """``bang_bang(d)`` to the band's target, for each ``d``."""
+        return tuple(bang_bang(d, final=self.band.target) for d in self.d)
 
     @cached_property
-    def yd(self) -> np.ndarray:
-        """``y_d(0 .. M-1)``."""
-        return self.trajectory.padded(self.horizon)
+    def yds(self) -> tuple[np.ndarray, ...]:
+        """``y_d(0 .. M-1)`` for each ``d``."""
+        return tuple(t.padded(self.horizon) for t in self.trajectories)
 
     @cached_property
     def k0(self) -> int:
-        """The first sample at which ``y_d`` (and so any causal ``r = Q y_d``) can change."""
-        nz = np.flatnonzero(self.yd)
-        return int(nz[0]) if nz.size else 0
+        """The first sample at which any ``y_d`` (and so any causal ``r = Q y_d``) can change."""
+        firsts = [np.flatnonzero(y) for y in self.yds]
+        return min(int(nz[0]) if nz.size else 0 for nz in firsts)
 
     @cached_property
     def r_ss(self) -> float:
@@ -110,15 +125,18 @@ class DesignSet:
         box = self.spec.rest_box(self.band)
         return tuple(zip(self.spec.x_ss, box, strict=True))
 
-    def basis(self, den: np.ndarray) -> np.ndarray:
-        """``Phi``: ``r = Phi b`` on the window for the denominator ``den`` (``len(b) == len(den)``)."""
+    def bases(self, den: np.ndarray) -> tuple[np.ndarray, ...]:
+        """``Phi`` for each ``d``: ``r = Phi b`` on the window for the denominator ``den`` (``len(b) == len(den)``)."""
         den = np.asarray(den, float)
-        v = sig.lfilter([1.0], den, self.yd)
         M, taps = self.horizon, den.size
-        Phi = np.zeros((M, taps))
-        for j in range(taps):
-            Phi[j:, j] = v[: M - j]
-        return Phi
+        out = []
+        for yd in self.yds:
+            v = sig.lfilter([1.0], den, yd)
+            Phi = np.zeros((M, taps))
+            for j in range(taps):
+                Phi[j:, j] = v[: M - j]
+            out.append(Phi)
+        return tuple(out)
 
     def dc_row(self, den: np.ndarray) -> tuple[np.ndarray, float]:
         """``(a, c)`` with ``a b = c`` the condition ``Q(1) y_d,final = r_ss`` (the input ends at rest)."""

@@ -58,25 +58,26 @@ class LPAnswer(Result):
 
 
 def _necessary_rows(ds: DesignSet, den: np.ndarray, k_target: int, r_max: float | None, route: str):
-    """``(G, L, U)`` of the band rows (and input-bound rows): what any settling filter must meet."""
-    Phi = ds.basis(den)
+    """``(Phis, G, L, U)``: the bases per ``d`` and the band (and input-bound) rows every settling filter meets."""
+    Phis = ds.bases(den)
     lo = ds.band.target - ds.band.below * (1 - BAND_SHRINK)
     hi = ds.band.target + ds.band.above * (1 - BAND_SHRINK)
     k1 = ds.rows_from(k_target)
     G, L, U = [], [], []
-    for i, p in enumerate(ds.plants):
-        if route == "toeplitz":
-            Y = ds.toeplitz[i] @ Phi
-        else:  # the second route: each plant's state recursion, column by column
-            Y = np.column_stack([simulate_ss(p.realization, Phi[:, j])[0] for j in range(Phi.shape[1])])
-        G.append(Y[k1:])
-        L.append(np.full(ds.horizon - k1, lo))
-        U.append(np.full(ds.horizon - k1, hi))
-    if r_max is not None:
-        G.append(Phi)
-        L.append(np.full(ds.horizon, -r_max))
-        U.append(np.full(ds.horizon, r_max))
-    return Phi, np.vstack(G), np.concatenate(L), np.concatenate(U)
+    for Phi in Phis:
+        for i, p in enumerate(ds.plants):
+            if route == "toeplitz":
+                Y = ds.toeplitz[i] @ Phi
+            else:  # the second route: each plant's state recursion, column by column
+                Y = np.column_stack([simulate_ss(p.realization, Phi[:, j])[0] for j in range(Phi.shape[1])])
+            G.append(Y[k1:])
+            L.append(np.full(ds.horizon - k1, lo))
+            U.append(np.full(ds.horizon - k1, hi))
+        if r_max is not None:
+            G.append(Phi)
+            L.append(np.full(ds.horizon, -r_max))
+            U.append(np.full(ds.horizon, r_max))
+    return Phis, np.vstack(G), np.concatenate(L), np.concatenate(U)
 
 
 def fixed_denominator(
@@ -104,18 +105,19 @@ def fixed_denominator(
     """
     t0 = time.perf_counter()
     den = np.asarray(den, float) / float(den[0])
-    Phi, G, L, U = _necessary_rows(ds, den, k_target, r_max, "toeplitz")
+    Phis, G, L, U = _necessary_rows(ds, den, k_target, r_max, "toeplitz")
     taps = den.size
     # Variables [b, t]: minimize t with |Phi b| <= t (the peak input).
     A_ub = [np.hstack([G, np.zeros((G.shape[0], 1))]), np.hstack([-G, np.zeros((G.shape[0], 1))])]
     b_ub = [U, -L]
     ones = np.ones((ds.horizon, 1))
-    A_ub += [np.hstack([Phi, -ones]), np.hstack([-Phi, -ones])]
-    b_ub += [np.zeros(ds.horizon), np.zeros(ds.horizon)]
-    for E, (x_ss, rho) in zip(ds.state_maps, ds.tail_box, strict=True):
-        X = E @ Phi
-        A_ub += [np.hstack([X, np.zeros((X.shape[0], 1))]), np.hstack([-X, np.zeros((X.shape[0], 1))])]
-        b_ub += [x_ss + rho, -(x_ss - rho)]
+    for Phi in Phis:
+        A_ub += [np.hstack([Phi, -ones]), np.hstack([-Phi, -ones])]
+        b_ub += [np.zeros(ds.horizon), np.zeros(ds.horizon)]
+        for E, (x_ss, rho) in zip(ds.state_maps, ds.tail_box, strict=True):
+            X = E @ Phi
+            A_ub += [np.hstack([X, np.zeros((X.shape[0], 1))]), np.hstack([-X, np.zeros((X.shape[0], 1))])]
+            b_ub += [x_ss + rho, -(x_ss - rho)]
     a, c = ds.dc_row(den)
     res = so.linprog(
         np.r_[np.zeros(taps), 1.0],
@@ -130,7 +132,8 @@ def fixed_denominator(
     it = int(getattr(res, "nit", 0) or 0)
     if res.status == 0:
         b = np.asarray(res.x[:taps])
-        return LPAnswer(k_target, "feasible", b, float(np.max(np.abs(Phi @ b))), False, time.perf_counter() - t0, it)
+        peak = max(float(np.max(np.abs(Phi @ b))) for Phi in Phis)
+        return LPAnswer(k_target, "feasible", b, peak, False, time.perf_counter() - t0, it)
     if res.status != 2:
         return LPAnswer(k_target, f"failed: {res.message}", None, None, False, time.perf_counter() - t0, it)
     certified = _certify(ds, den, k_target, r_max, time_limit)

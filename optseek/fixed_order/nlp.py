@@ -98,45 +98,38 @@ class CompiledNLP:
         b = ca.SX.sym("b", taps)
         D = den_from_theta(theta, shape.rho, ca)
         a = list(D) + [0.0] * shape.kp  # z^kp D(z): the monic denominator, descending powers
-        # r(k) = sum_j b_j yd(k - j) - sum_{j >= 1} a_j r(k - j): the numerator part is linear in b.
-        u = ca.mtimes(ca.DM(sla.toeplitz(ds.yd, np.zeros(taps))), b)
-        r: list[Any] = []
-        for k in range(M):
-            acc = u[k]
-            for j in range(1, min(len(a), k + 1)):
-                if not (isinstance(a[j], float) and a[j] == 0.0):
-                    acc = acc - a[j] * r[k - j]
-            r.append(acc)
+        rs = [_filter_recursion(a, b, yd, taps) for yd in ds.yds]  # one input per trajectory
         dc = D[0] if len(D) == 1 else sum(D[1:], D[0])  # D(1)
         w: Any
-        rr: Any
         sym: Any
         if simulation == "recursion":  # everything in SX: the plants' difference equations continue the graph
-            w, rr, d1 = ca.vertcat(theta, b), ca.vertcat(*r), dc
-            outputs = _recursions(ds, r)
+            w, d1 = ca.vertcat(theta, b), dc
+            inputs = [ca.vertcat(*r) for r in rs]
+            outputs = [y for r in rs for y in _recursions(ds, r)]
             sym = ca.SX
         else:
-            f_r = ca.Function("r", [theta, b], [ca.vertcat(*r), dc])
+            f_r = ca.Function("r", [theta, b], [*(ca.vertcat(*r) for r in rs), dc])
             w = ca.MX.sym("w", nt + taps)
-            rr, d1 = f_r(w[:nt], w[nt:])
-            outputs = _outputs(ds, rr, simulation)
+            *inputs, d1 = f_r(w[:nt], w[nt:])
+            outputs = [y for rr in inputs for y in _outputs(ds, rr, simulation)]
             sym = ca.MX
         mask = sym.sym("mask", M)  # 1 on the rows that must be in the band (k >= k0 + k_target)
         half = 0.5 * (ds.band.below + ds.band.above)
         lo = target - ds.band.below * (1 - NLP_MARGIN)
         hi = target + ds.band.above * (1 - NLP_MARGIN)
         viol = ca.vertcat(*[ca.dot(mask, ca.fmax(0, y - hi) ** 2 + ca.fmax(0, lo - y) ** 2) / half**2 for y in outputs])
-        eff = effort * ca.sumsqr(rr - r_ss) / M
+        eff = effort * sum(ca.sumsqr(rr - r_ss) for rr in inputs) / (M * len(inputs))
         g = [ca.sum1(w[nt:]) - (r_ss / target) * d1]
         lbg, ubg = [0.0], [0.0]
-        for E, (x_ss, box) in zip(ds.state_maps, ds.tail_box, strict=True):
-            g.append(ca.mtimes(ca.DM(E), rr))
-            lbg += list(x_ss - box)
-            ubg += list(x_ss + box)
-        if r_max is not None:
-            g.append(rr)
-            lbg += [-r_max] * M
-            ubg += [r_max] * M
+        for rr in inputs:
+            for E, (x_ss, box) in zip(ds.state_maps, ds.tail_box, strict=True):
+                g.append(ca.mtimes(ca.DM(E), rr))
+                lbg += list(x_ss - box)
+                ubg += list(x_ss + box)
+            if r_max is not None:
+                g.append(rr)
+                lbg += [-r_max] * M
+                ubg += [r_max] * M
         x = w
         lbx = [-THETA_MAX] * nt + [-np.inf] * taps
         ubx = [THETA_MAX] * nt + [np.inf] * taps
@@ -223,6 +216,21 @@ def cold_start(ds: DesignSet, shape: FilterShape) -> tuple[np.ndarray, np.ndarra
     """Every free pole at the origin and equal taps that meet ``Q(1) = r_ss``."""
     c = ds.r_ss / ds.band.target
     return np.zeros(shape.n_theta), np.full(shape.taps, c / shape.taps)
+
+
+def _filter_recursion(a: list[Any], b: Any, yd: np.ndarray, taps: int) -> list[Any]:
+    """``r(k) = sum_j b_j y_d(k - j) - sum_{j >= 1} a_j r(k - j)``: the numerator part is linear in ``b``."""
+    import casadi as ca
+
+    u = ca.mtimes(ca.DM(sla.toeplitz(yd, np.zeros(taps))), b)
+    r: list[Any] = []
+    for k in range(yd.size):
+        acc = u[k]
+        for j in range(1, min(len(a), k + 1)):
+            if not (isinstance(a[j], float) and a[j] == 0.0):  # the kp delays add nothing
+                acc = acc - a[j] * r[k - j]
+        r.append(acc)
+    return r
 
 
 def _recursions(ds: DesignSet, r: list[Any]) -> list[Any]:

@@ -78,8 +78,9 @@ class FixedOrderDesign(Result):
         ``Q(z)`` in descending powers of ``z`` (``len(num) <= len(den)``); ``r = Q y_d``.
     kp, order : int
         Poles at the origin (the preactuation) and ``len(den) - 1``.
-    d : int
-        The bang-bang trajectory it was designed and verified for.
+    d : int or tuple of int
+        The bang-bang trajectory it was designed and verified for (several: ``ks_by_member``
+        holds each member's worst over them).
     rho : float
         The pole radius every pole lies inside (checked).
     worst_ks : int or None
@@ -115,7 +116,7 @@ class FixedOrderDesign(Result):
     den: np.ndarray | None
     kp: int
     order: int
-    d: int
+    d: int | tuple[int, ...]
     rho: float
     worst_ks: int | None
     ks_by_member: np.ndarray

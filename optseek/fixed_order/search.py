@@ -51,10 +51,10 @@ class Candidate:
 
 
 def settle_times(plants: Sequence[System], num: np.ndarray, den: np.ndarray, ds: DesignSet, kp: int) -> np.ndarray:
-    """``k_s`` of ``r = num/den y_d`` on every plant (``-1``: none), by the core metric."""
+    """Each plant's worst ``k_s`` of ``r = num/den y_d`` over the design ``d`` values (``-1``: none)."""
     inv = filter_inverse(ds.plants[0], num, den, kp=kp, options={})
-    res = evaluate(list(plants), [inv], [ds.trajectory], band=ds.band)
-    return res.ks[:, 0, 0]
+    ks = evaluate(list(plants), [inv], list(ds.trajectories), band=ds.band).ks[:, 0, :]
+    return np.where(np.any(ks < 0, axis=1), -1, np.max(ks, axis=1))
 
 
 def worst(ks: np.ndarray) -> int:

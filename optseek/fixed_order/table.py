@@ -37,7 +37,7 @@ class OrderTable(Result):
 
     rows: tuple[OrderRow, ...]
     members: int
-    d: int
+    d: int | tuple[int, ...]
     r_max: float | None
     closed_form_worst: dict[str, int | None]
     program_bound: int | None
@@ -83,7 +83,7 @@ def order_table(
     orders: Sequence[int],
     *,
     methods: Sequence[str] = ("lp", "nlp"),
-    d: int = 1,
+    d: int | Sequence[int] = 1,
     r_max: float | None = None,
     program_bound: bool = False,
     **options: Any,
@@ -109,4 +109,5 @@ def order_table(
             rows.append(row)
             designs.append(res)
     n = int(designs[0].ks_by_member.size) if designs else 0
-    return OrderTable(tuple(rows), n, d, r_max, closed, bound, bound_design, tuple(designs))
+    d_out = designs[0].d if designs else (d if isinstance(d, int) else tuple(d))
+    return OrderTable(tuple(rows), n, d_out, r_max, closed, bound, bound_design, tuple(designs))

@@ -59,8 +59,8 @@ def fit_inverse(inverse: Inverse, ds: DesignSet, shape: FilterShape) -> tuple[np
         raise TypeError(f"{inverse.label} is not an LTI filter; only filter inverses can start the NLP")
     theta = _theta(np.roots(np.asarray(inverse.den, float)), shape)
     den = shape.den(theta)
-    r_q = filter_tf(inverse.num, inverse.den, ds.yd)
-    Phi = ds.basis(den)
+    r_q = np.concatenate([filter_tf(inverse.num, inverse.den, yd) for yd in ds.yds])
+    Phi = np.vstack(ds.bases(den))  # one least-squares fit over every trajectory
     a, c = ds.dc_row(den)
     # min ||Phi b - r_q|| subject to a b = c: b = b0 + Z z with a b0 = c and Z spanning a's null space.
     b0 = a * (c / float(a @ a))

@@ -28,7 +28,7 @@ def fixed_order_rows(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], 
     o = dict(spec.methods[j].options)
     everyone = spec.population.members(prep.problem, task.members)
     members = [m for m in everyone if m.system.is_stable]
-    d_design = int(o.pop("d", spec.d[0]))
+    d_design = o.pop("d", spec.d[0])
     label = "fixed_order(" + ", ".join(f"{k}={v}" for k, v in sorted(spec.methods[j].options.items())) + ")"
     try:
         res = design_inverse(prep.problem, [m.system for m in members], d=d_design, band=prep.band, **o)

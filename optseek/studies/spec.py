@@ -72,7 +72,7 @@ PROGRAM_OPTIONS: dict[str, type | tuple[type, ...]] = {
 FIXED_ORDER_OPTIONS: dict[str, type | tuple[type, ...]] = {
     "order": int,
     "kp": int,
-    "d": int,
+    "d": (int, list),
     "r_max": (int, float),
     "method": str,
     "rho": float,

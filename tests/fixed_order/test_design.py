@@ -148,3 +148,14 @@ def test_the_order_table_and_the_plots(stw, lp_design):
     df = lp_design.to_pandas()
     assert list(df.ks) == list(lp_design.ks_by_member)
     assert lp_design.plot().get_xlabel().startswith("settle time")
+
+
+def test_several_trajectories_are_designed_for_together(stw):
+    small = LoopGainPopulation(low=0.9, high=1.1, count=12, seed=3)
+    res = design_inverse(stw, small, order=8, method="lp", d=[1, 4])
+    assert res.success and res.d == (1, 4) and res.to_dict()["d"] == [1, 4]
+    members = [m.system for m in small.members(stw)]
+    worst_per_member = [
+        max(brute_ks(p, res.num, res.den, optseek.bang_bang(d).padded(40)) for d in (1, 4)) for p in members
+    ]
+    assert list(res.ks_by_member) == worst_per_member  # each member's worst over both d, by lfilter

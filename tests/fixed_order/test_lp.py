@@ -26,7 +26,7 @@ def test_a_feasible_design_settles_every_design_plant_by_the_target(design):
     assert a.status == "feasible" and a.num is not None
     assert abs(np.sum(a.num) / np.sum(den) - ds.r_ss) < 1e-9  # Q(1) = r_ss: the input ends at rest
     for p in ds.plants:
-        assert brute_ks(p, a.num, den, ds.yd) <= 9  # independent: scipy lfilter over 3000 samples
+        assert brute_ks(p, a.num, den, ds.yds[0]) <= 9  # independent: scipy lfilter over 3000 samples
 
 
 def test_a_target_below_the_relative_degree_is_certified_impossible(design, stw):

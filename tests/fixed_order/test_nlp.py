@@ -29,7 +29,7 @@ def test_warm_started_from_the_zero_order_series_it_meets_its_settle_time(stw, n
     np.testing.assert_allclose(shape.den(start[0]), zo.den / zo.den[0], atol=1e-5)  # same order: the fit is exact
     a = solve_nlp(nominal, shape, ks, start=start)
     assert a.meets and a.success
-    assert brute_ks(stw.system, a.num, a.den, nominal.yd) <= ks
+    assert brute_ks(stw.system, a.num, a.den, nominal.yds[0]) <= ks
     assert np.max(np.abs(np.roots(a.den))) < shape.rho
 
 
@@ -37,7 +37,7 @@ def test_a_cold_start_meets_a_generous_target(stw, nominal):
     shape = FilterShape(4, 1)
     a = solve_nlp(nominal, shape, 12)
     assert a.meets and a.iterations > 0
-    assert brute_ks(stw.system, a.num, a.den, nominal.yd) <= 12
+    assert brute_ks(stw.system, a.num, a.den, nominal.yds[0]) <= 12
     assert np.max(np.abs(np.roots(a.den))) < shape.rho
 
 
@@ -49,7 +49,7 @@ def test_an_impossible_target_is_not_met(stw, nominal):
 def _numpy_objective(ds, shape, theta, b, k_target):
     """The NLP's objective recomputed with scipy.signal.lfilter (another route than any CasADi graph)."""
     den = shape.den(theta)
-    r = sig.lfilter(b, den, ds.yd)
+    r = sig.lfilter(b, den, ds.yds[0])
     lo = ds.band.target - ds.band.below * (1 - NLP_MARGIN)
     hi = ds.band.target + ds.band.above * (1 - NLP_MARGIN)
     half = 0.5 * (ds.band.below + ds.band.above)
