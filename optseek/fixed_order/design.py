@@ -254,13 +254,18 @@ def _start(
     if seed is not None and _free_poles(seed.den) == shape.poles:
         k = seed.k_target - 1 if k_target is None else k_target
         return from_denominator(seed.den, seed.num, shape), max(k, 1)
+    from .nlp import cold_start
+
     best: tuple[int, tuple[np.ndarray, np.ndarray]] | None = None
-    for name, opts in CLOSED_FORM:
-        th, b = fit_inverse(_closed(name, opts, H), ds, shape)
+    for inv in _closed_forms(H).values():
+        if inv is None:
+            continue
+        th, b = fit_inverse(inv, ds, shape)
         w = worst(settle_times(ds.plants, b, shape.den(th), ds, shape.kp))
         if best is None or w < best[0]:
             best = (w, (th, b))
-    assert best is not None
+    if best is None:  # no closed-form inverse exists for this system: start cold at the longest target
+        best = (ds.horizon, cold_start(ds, shape))
     k = min(best[0], ds.horizon - ds.k0 - 1) if k_target is None else k_target
     return best[1], max(k, 1)
 
@@ -270,10 +275,18 @@ def _free_poles(den: np.ndarray) -> int:
     return int(np.trim_zeros(np.asarray(den, float), "b").size - 1)
 
 
-def _closed(name: str, opts: dict[str, Any], H: System) -> Any:
+def _closed_forms(H: System) -> dict[str, Any]:
+    """Each method of :data:`CLOSED_FORM` designed for ``H`` (``None`` where the method does not apply to it)."""
+    from ..errors import OptseekError
     from ..inverses import METHODS as INVERSES
 
-    return INVERSES[name](H, **opts)
+    out: dict[str, Any] = {}
+    for name, opts in CLOSED_FORM:
+        try:
+            out[name] = INVERSES[name](H, **opts)
+        except OptseekError:  # e.g. H-infinity's order too low for this system: no comparison, no start
+            out[name] = None
+    return out
 
 
 def _compare_starts(
@@ -285,7 +298,7 @@ def _compare_starts(
     points: list[tuple[str, tuple[np.ndarray, np.ndarray]]] = [("cold", cold_start(ds, shape))]
     if seed is not None and _free_poles(seed.den) == shape.poles:
         points.append(("lp", from_denominator(seed.den, seed.num, shape)))
-    points += [(n, fit_inverse(_closed(n, o, H), ds, shape)) for n, o in CLOSED_FORM]
+    points += [(n, fit_inverse(inv, ds, shape)) for n, inv in _closed_forms(H).items() if inv is not None]
     out = []
     program = CompiledNLP(ds, shape, r_max=r_max, **opts)  # built once: the starts differ, the program does not
     for name, start in points:
@@ -306,15 +319,22 @@ def _choose(results: dict[str, tuple[Candidate | None, np.ndarray, DesignSet, in
 
 
 def _closed_form(H: System, verify: list[System], ds: DesignSet) -> dict[str, int | None]:
-    """Every closed-form inverse's worst ``k_s`` over the same members at the same ``d``."""
+    """Every closed-form inverse's worst ``k_s`` over the same members at the same ``d`` (``None``: not applicable
+    to this system, or a member never settles)."""
     from ..batch import evaluate
 
-    invs = [_closed(n, o, H) for n, o in CLOSED_FORM]
-    res = evaluate(verify, invs, list(ds.trajectories), band=ds.band)
+    built = _closed_forms(H)
+    invs = [inv for inv in built.values() if inv is not None]
+    res = evaluate(verify, invs, list(ds.trajectories), band=ds.band) if invs else None
     out: dict[str, int | None] = {}
-    for j, inv in enumerate(invs):
+    j = 0
+    for name, inv in built.items():  # in CLOSED_FORM's order
+        if inv is None or res is None:
+            out[name] = None
+            continue
         ks = res.ks[:, j, :]
         out[inv.label] = worst(ks) if np.all(ks >= 0) else None
+        j += 1
     return out
 
 
