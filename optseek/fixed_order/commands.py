@@ -56,24 +56,23 @@ def add_parser(sub: Any) -> None:
     q.add_argument("--json", action="store_true", help="print JSON instead of text")
 
 
-def _ds(text: str) -> int | list[int]:
+def _int_list(text: str, what: str, minimum: int) -> list[int]:
     try:
         out = [int(v) for v in text.split(",") if v.strip()]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected d or comma-separated d values, got {text!r}") from None
-    if not out or any(v < 1 for v in out):
-        raise argparse.ArgumentTypeError(f"expected positive d values, got {text!r}")
+        out = []
+    if not out or any(v < minimum for v in out):
+        raise argparse.ArgumentTypeError(f"expected comma-separated integers >= {minimum} ({what}), got {text!r}")
+    return out
+
+
+def _ds(text: str) -> int | list[int]:
+    out = _int_list(text, "bang-bang d values", 1)
     return out[0] if len(out) == 1 else out
 
 
 def _orders(text: str) -> list[int]:
-    try:
-        out = [int(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated orders, got {text!r}") from None
-    if not out or any(o < 0 for o in out):
-        raise argparse.ArgumentTypeError(f"expected non-negative orders, got {text!r}")
-    return out
+    return _int_list(text, "filter orders", 0)
 
 
 def run(args: argparse.Namespace) -> int:
