@@ -5,6 +5,7 @@ over a problem's trajectory family; ``optseek reproduce`` prints the paper's
 Table I and writes its figures; ``optseek min-ks`` certifies the minimum settle
 time of any input; ``optseek robustness`` and ``optseek tradeoff`` study its
 answers; ``optseek study`` runs design studies over plant populations;
+``optseek design-inverse`` designs a low-order inverse filter for a population;
 ``optseek bench`` times what users call; ``optseek problems`` lists shipped problems.
 Results go to standard output (``--json`` for machines, strict JSON);
 messages go to standard error.  Exit status: 0 success, 1 an optseek error
