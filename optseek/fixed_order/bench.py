@@ -11,7 +11,6 @@ from ..population import loop_gain
 from ..problem import load_problem
 from .design import CLOSED_FORM
 from .design_set import DesignSet, horizon_for
-from .lp import fixed_denominator
 from .nlp import SIMULATIONS, CompiledNLP, cold_start
 from .search import lp_search
 from .shape import FilterShape
@@ -75,7 +74,7 @@ def nlp_bench(order: int = 8, plants: int = 9, runs: int = 3) -> dict[str, Any]:
             "meets": a.meets,
             "status": a.status,
         }
-    lp_time = fixed_denominator(ds, den, seed.k_target).time_s
+    lp_time = next(a.time_s for a in seed.answers if a.k_target == seed.k_target)  # the probe that met it
     return {
         "order": order,
         "plants": len(ds.plants),

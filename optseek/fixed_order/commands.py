@@ -142,14 +142,19 @@ def _table(args: argparse.Namespace, pb: Any, pop: Any, kw: dict[str, Any]) -> i
         cells = "".join(f"{'-' if r.worst_ks is None else r.worst_ks:>8}" for r in rows)
         info = "; ".join(f"{r.method}: kp {r.kp}, {r.design_size}, {r.rounds}, {r.time_s:.1f} s" for r in rows)
         print(f"{o:>6}{cells}   ({info})")
-    closed = ", ".join(f"{k} {v}" for k, v in tab.closed_form_worst.items())
-    print(f"closed-form worst on the same members: {closed}")
-    if tab.program_bound is not None:
-        print(
-            f"robust settle program (one open-loop input): worst {tab.program_bound} on the members"
-            + (f"; certified optimum {tab.program_design_ks} on its design set" if tab.program_design_ks else "")
-        )
+    _print_comparisons(tab, "")
     return 0
+
+
+def _print_comparisons(res: Any, indent: str) -> None:
+    """The closed-form worst cases and the robust program's, of a design or a table."""
+    closed = ", ".join(f"{k} {v}" for k, v in res.closed_form_worst.items())
+    print(f"{indent}closed-form worst on the same members: {closed}")
+    if res.program_bound is not None:
+        print(
+            f"{indent}robust settle program (one open-loop input): worst {res.program_bound} on the members"
+            + (f"; certified optimum {res.program_design_ks} on its design set" if res.program_design_ks else "")
+        )
 
 
 def _print(res: Any, name: str, count: int) -> None:
@@ -164,13 +169,7 @@ def _print(res: Any, name: str, count: int) -> None:
         + (f"; certified: none over this denominator settles the design set in {res.certified_lower - 1}"
            if res.certified_lower is not None else "")
     )  # fmt: skip
-    closed = ", ".join(f"{k} {v}" for k, v in res.closed_form_worst.items())
-    print(f"  closed-form worst on the same members: {closed}")
-    if res.program_bound is not None:
-        print(
-            f"  robust settle program (one open-loop input): worst {res.program_bound} on the members"
-            + (f"; certified optimum {res.program_design_ks} on its design set" if res.program_design_ks else "")
-        )
+    _print_comparisons(res, "  ")
     print(f"  num = {[float(f'{c:.10g}') for c in res.num]}")
     print(f"  den = {[float(f'{c:.10g}') for c in res.den]}")
     s = res.solver

@@ -171,6 +171,7 @@ def design_inverse(
     k_min = max(p.relative_degree for p in ds0.plants)
     lp_den = default_denominator(ds0, shape) if den is None else _given_den(den, shape)
     rounds_kw = {"kp": kp, "max_rounds": max_rounds, "add_per_round": add_per_round}
+    built = _closed_forms(H)  # compared on the members, and fitted as NLP starts
 
     def lp(ds: DesignSet) -> Candidate | None:
         return lp_search(ds, lp_den, kp, r_max=r_max, k_min=k_min, k_target=k_target)
@@ -183,18 +184,20 @@ def design_inverse(
     if method in ("nlp", "best"):
         nlp_opts = {"worst_case": worst_case, "simulation": simulation}
         seed = results.get("lp", (None,))[0]
-        start, k_start = _start(ds0, shape, H, seed, k_target)
+        # The LP design starts the NLP when it has the shape's free poles.
+        lp_point = None
+        if seed is not None and _free_poles(seed.den) == shape.poles:
+            lp_point = from_denominator(seed.den, seed.num, shape)
+        start, k_start = _start(ds0, shape, built, lp_point, seed, k_target)
         if compare_starts:
-            starts = _compare_starts(ds0, shape, H, seed, k_start, r_max, nlp_opts)
+            starts = _compare_starts(ds0, shape, built, lp_point, k_start, r_max, nlp_opts)
         # When the last design does not carry over to a grown design set, the LP design
         # restarts the search at its verified worst case (it meets that on every member).
-        restart = None
-        if seed is not None and _free_poles(seed.den) == shape.poles:
-            restart = (from_denominator(seed.den, seed.num, shape), worst(results["lp"][1]))
+        restart = None if lp_point is None else (lp_point, worst(results["lp"][1]))
 
         def nlp(ds: DesignSet) -> Candidate | None:
             nonlocal start, k_start
-            tries = [(start, k_start)] + ([restart] if restart is not None and restart[0] is not start else [])
+            tries = [(start, k_start)] + ([restart] if restart is not None else [])
             for point, k in tries:
                 cand, answers = nlp_search(
                     ds, shape, point, k, k_min=k_min, r_max=r_max, fixed_target=k_target is not None, **nlp_opts
@@ -209,7 +212,7 @@ def design_inverse(
         results["nlp"] = cutting_planes(ds0, verify, nlp, **rounds_kw)
     chosen = _choose(results, method)
     cand, ks, ds, rounds = results[chosen]
-    closed = _closed_form(H, verify, ds0)
+    closed = _closed_form(built, verify, ds0)
     bound, bound_design = _program_bound(H, verify, ds0, r_max) if program_bound else (None, None)
     dt = H.dt
     if cand is None:
@@ -248,16 +251,21 @@ def _given_den(den: Sequence[float], shape: FilterShape) -> np.ndarray:
 
 
 def _start(
-    ds: DesignSet, shape: FilterShape, H: System, seed: Candidate | None, k_target: int | None
+    ds: DesignSet,
+    shape: FilterShape,
+    built: dict[str, Any],
+    lp_point: tuple[np.ndarray, np.ndarray] | None,
+    seed: Candidate | None,
+    k_target: int | None,
 ) -> tuple[tuple[np.ndarray, np.ndarray], int]:
     """The NLP's first point and target: the LP design (one sample below its target), else the best fitted inverse."""
-    if seed is not None and _free_poles(seed.den) == shape.poles:
+    if lp_point is not None and seed is not None:
         k = seed.k_target - 1 if k_target is None else k_target
-        return from_denominator(seed.den, seed.num, shape), max(k, 1)
+        return lp_point, max(k, 1)
     from .nlp import cold_start
 
     best: tuple[int, tuple[np.ndarray, np.ndarray]] | None = None
-    for inv in _closed_forms(H).values():
+    for inv in built.values():
         if inv is None:
             continue
         th, b = fit_inverse(inv, ds, shape)
@@ -290,15 +298,21 @@ def _closed_forms(H: System) -> dict[str, Any]:
 
 
 def _compare_starts(
-    ds: DesignSet, shape: FilterShape, H: System, seed: Candidate | None, k: int, r_max: float | None, opts: dict
+    ds: DesignSet,
+    shape: FilterShape,
+    built: dict[str, Any],
+    lp_point: tuple[np.ndarray, np.ndarray] | None,
+    k: int,
+    r_max: float | None,
+    opts: dict,
 ) -> list[StartReport]:
     """The first NLP target from every start: cold, the LP design, each fitted closed-form inverse."""
     from .nlp import CompiledNLP, cold_start
 
     points: list[tuple[str, tuple[np.ndarray, np.ndarray]]] = [("cold", cold_start(ds, shape))]
-    if seed is not None and _free_poles(seed.den) == shape.poles:
-        points.append(("lp", from_denominator(seed.den, seed.num, shape)))
-    points += [(n, fit_inverse(inv, ds, shape)) for n, inv in _closed_forms(H).items() if inv is not None]
+    if lp_point is not None:
+        points.append(("lp", lp_point))
+    points += [(n, fit_inverse(inv, ds, shape)) for n, inv in built.items() if inv is not None]
     out = []
     program = CompiledNLP(ds, shape, r_max=r_max, **opts)  # built once: the starts differ, the program does not
     for name, start in points:
@@ -318,12 +332,11 @@ def _choose(results: dict[str, tuple[Candidate | None, np.ndarray, DesignSet, in
     return min(ok, key=lambda k: (score[k], k != "lp"))
 
 
-def _closed_form(H: System, verify: list[System], ds: DesignSet) -> dict[str, int | None]:
+def _closed_form(built: dict[str, Any], verify: list[System], ds: DesignSet) -> dict[str, int | None]:
     """Every closed-form inverse's worst ``k_s`` over the same members at the same ``d`` (``None``: not applicable
     to this system, or a member never settles)."""
     from ..batch import evaluate
 
-    built = _closed_forms(H)
     invs = [inv for inv in built.values() if inv is not None]
     res = evaluate(verify, invs, list(ds.trajectories), band=ds.band) if invs else None
     out: dict[str, int | None] = {}

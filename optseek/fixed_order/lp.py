@@ -136,13 +136,20 @@ def fixed_denominator(
         return LPAnswer(k_target, "feasible", b, peak, False, time.perf_counter() - t0, it)
     if res.status != 2:
         return LPAnswer(k_target, f"failed: {res.message}", None, None, False, time.perf_counter() - t0, it)
-    certified = _certify(ds, den, k_target, r_max, time_limit)
+    certified = _certify(ds, den, k_target, r_max, (G, L, U), time_limit)
     return LPAnswer(k_target, "infeasible", None, None, certified, time.perf_counter() - t0, it)
 
 
-def _certify(ds: DesignSet, den: np.ndarray, k_target: int, r_max: float | None, time_limit: float) -> bool:
-    """Seek multipliers on the necessary rows (an LP of its own) and check them by the second route."""
-    _, G, L, U = _necessary_rows(ds, den, k_target, r_max, "toeplitz")
+def _certify(
+    ds: DesignSet,
+    den: np.ndarray,
+    k_target: int,
+    r_max: float | None,
+    rows: tuple[np.ndarray, np.ndarray, np.ndarray],
+    time_limit: float,
+) -> bool:
+    """Seek multipliers on the LP's necessary ``rows`` (an LP of its own) and check them by the second route."""
+    G, L, U = rows
     m, taps = G.shape
     # max  L' mp - U' mm - C 1's   s.t.  -s <= G'(mp - mm) <= s,  sum(mp + mm) <= 1,  mp, mm, s >= 0
     Gt = G.T

@@ -47,7 +47,7 @@ class Candidate:
     iterations: int
     time_s: float
     certified_lower: int | None = None  # LP: a certificate excludes every target below this
-    answers: tuple[object, ...] = field(default=(), repr=False)
+    answers: tuple[LPAnswer, ...] = field(default=(), repr=False)  # LP: every probe of the search
 
 
 def settle_times(plants: Sequence[System], num: np.ndarray, den: np.ndarray, ds: DesignSet, kp: int) -> np.ndarray:

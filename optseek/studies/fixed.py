@@ -14,14 +14,13 @@ from typing import Any
 import numpy as np
 
 from ..errors import OptseekError
-from .tasks import UNSTABLE, Prepared, Task, _row
+from .tasks import Prepared, Task, _row, evaluated_rows
 
 __all__ = ["fixed_order_rows"]
 
 
 def fixed_order_rows(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     """Design the filter on the task's members and return one row per member and ``d``."""
-    from ..batch import evaluate
     from ..fixed_order import design_inverse
 
     spec, j = prep.spec, task.method
@@ -53,30 +52,4 @@ def fixed_order_rows(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], 
     if not res.success:
         status = f"failed: {res.note or res.solver.status}"
         return [_row(prep, m, j, d, label, None, status) for m in everyone for d in spec.d], info
-    inv = res.inverse
-    ev = evaluate([m.system for m in members], [inv], list(prep.trajectories), band=prep.band)
-    kept = {m.index: c for c, m in enumerate(members)}
-    rows = []
-    for m in everyone:
-        for k, d in enumerate(spec.d):
-            if m.index not in kept:
-                rows.append(_row(prep, m, j, d, label, None, UNSTABLE, kp=inv.kp))
-                continue
-            c = kept[m.index]
-            ks = int(ev.ks[c, 0, k])
-            peak = float(ev.peak_r[c, 0, k])
-            status = "ok" if ks >= 0 else "failed: " + ev.reasons.get((c, 0, k), "no settle time")
-            rows.append(
-                _row(
-                    prep,
-                    m,
-                    j,
-                    d,
-                    label,
-                    ks if ks >= 0 else None,
-                    status,
-                    kp=inv.kp,
-                    peak_r=peak if np.isfinite(peak) else None,
-                )
-            )
-    return rows, info
+    return evaluated_rows(prep, everyone, [(j, label, res.inverse)]), info

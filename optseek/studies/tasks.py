@@ -25,7 +25,7 @@ from ..trajectories import Trajectory, bang_bang
 from .spec import StudyError, StudySpec
 from .store import row_key
 
-__all__ = ["DEFAULT_DESIGN_MEMBERS", "Task", "prepare", "run_task", "tasks_of"]
+__all__ = ["DEFAULT_DESIGN_MEMBERS", "Task", "evaluated_rows", "prepare", "run_task", "tasks_of"]
 
 #: Members in the robust program's first design set (besides the nominal model).
 DEFAULT_DESIGN_MEMBERS = 3
@@ -175,28 +175,33 @@ def run_task(spec_dict: dict[str, Any], task: Task) -> tuple[list[dict[str, Any]
 
 
 def _closed(prep: Prepared, task: Task) -> list[dict[str, Any]]:
+    everyone = prep.spec.population.members(prep.problem, task.members)
+    return evaluated_rows(prep, everyone, [(j, design.label, design) for j, design in prep.designs])
+
+
+def evaluated_rows(prep: Prepared, everyone: list[Any], designs: list[tuple[int, str, Any]]) -> list[dict[str, Any]]:
+    """One row per member, design ``(method index, label, Inverse)`` and ``d``, by one batch evaluation."""
     from ..batch import evaluate
 
     spec = prep.spec
-    everyone = spec.population.members(prep.problem, task.members)
     ffcli = spec.architecture == "ffcli"
     members = [m for m in everyone if (m.system.is_stable if ffcli else m.loop is not None)]
     kept = {m.index for m in members}
     rows = [
-        _row(prep, m, j, d, design.label, None, UNSTABLE, kp=design.kp)
+        _row(prep, m, j, d, label, None, UNSTABLE, kp=design.kp)
         for m in everyone
         if m.index not in kept
-        for j, design in prep.designs
+        for j, label, design in designs
         for d in spec.d
     ]
     if not members:
         return rows
     plants = [m.system if ffcli else m.loop for m in members]
     res = evaluate(
-        plants, [d for _, d in prep.designs], list(prep.trajectories), band=prep.band, architecture=spec.architecture
+        plants, [d for _, _, d in designs], list(prep.trajectories), band=prep.band, architecture=spec.architecture
     )
     for p, m in enumerate(members):
-        for jj, (j, design) in enumerate(prep.designs):
+        for jj, (j, label, design) in enumerate(designs):
             for k, d in enumerate(spec.d):
                 ks = int(res.ks[p, jj, k])
                 peak = float(res.peak_r[p, jj, k])
@@ -207,7 +212,7 @@ def _closed(prep: Prepared, task: Task) -> list[dict[str, Any]]:
                         m,
                         j,
                         d,
-                        design.label,
+                        label,
                         ks if ks >= 0 else None,
                         status,
                         kp=design.kp,
