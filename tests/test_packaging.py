@@ -48,7 +48,7 @@ def test_import_and_solve_without_optional_solvers():
         res = min_settle_time(optseek.load_problem("stw").system, r_max=2.0, sensitivity_gains=None)
         assert res.ks == 4 and res.status == "optimal", (res.ks, res.status)
         assert {p.solver for p in res.probes} <= {"clarabel", "none"}, res.probes
-        for name, pip in (("daqp", "pip install daqp"), ("highs", "pip install highspy")):
+        for name, pip in (("daqp", "pip install 'daqp>=0.11'"), ("highs", "pip install highspy")):
             try:
                 get_backend(name)
             except SolverNotFound as e:
@@ -82,7 +82,7 @@ def test_cli_without_optional_solvers():
         """
     )
     assert proc.returncode == 1
-    assert "optseek: error: solver 'daqp' is not installed: pip install daqp" in proc.stderr
+    assert "optseek: error: solver 'daqp' is not installed: pip install 'daqp>=0.11'" in proc.stderr
 
 
 def test_registry_declares_what_each_backend_needs():

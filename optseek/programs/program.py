@@ -31,7 +31,7 @@ from .params import ProbeParams
 from .policy import check_solvers, default_solver
 from .result import Decision, Sensitivity, SettleBound
 from .search import SettleSearch
-from .spec import ProgramSpec
+from .spec import ProgramSpec, distinct_plants
 
 __all__ = [
     "DEFAULT_HORIZON",
@@ -156,7 +156,8 @@ class SettleProgram:
     ) -> None:
         if plants is not None and not isinstance(plants, (list, tuple)):
             raise ProgramError(f"plants must be a list of systems, got {type(plants).__name__}")
-        allp = (as_system(system), *(as_system(p) for p in plants or ()))
+        # A repeated plant adds no constraint, only degeneracy: it is compiled once.
+        allp = distinct_plants((as_system(system), *(as_system(p) for p in plants or ())))
         self.spec = ProgramSpec(allp, horizon, Band.coerce(band), objective, rest)
         self.solver = solver or default_solver(self.spec.horizon)
         check_solvers(self.spec, self.solver, fallback)

@@ -47,6 +47,7 @@ __all__ = [
     "Objective",
     "ProgramError",
     "ProgramSpec",
+    "distinct_plants",
     "estimated_bytes",
     "min_horizon",
 ]
@@ -85,6 +86,23 @@ def min_horizon(plants: tuple[System, ...]) -> int:
     before the relative degree, so ``M >= max p_i``.
     """
     return max(sum(p.order for p in plants), max(p.relative_degree for p in plants), 1)
+
+
+def distinct_plants(plants: tuple[System, ...]) -> tuple[System, ...]:
+    """``plants`` without exact repeats (same coefficients and sample time), in their order.
+
+    A repeated plant adds the same rows again: no constraint, but a degenerate
+    program (twenty copies of one plant kept an active-set phase 1 busy for minutes).
+    """
+    seen: list[System] = []
+    for p in plants:
+        if not any(q.dt == p.dt and _same(q.num, p.num) and _same(q.den, p.den) for q in seen):
+            seen.append(p)
+    return tuple(seen)
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.shape == b.shape and bool(np.array_equal(a, b))
 
 
 def estimated_bytes(n_plants: int, horizon: int, order: int) -> int:

@@ -106,8 +106,8 @@ BACKENDS: dict[str, BackendInfo] = {
         "daqp_dense",
         "DaqpBackend",
         ("daqp",),
-        "daqp",
-        Capabilities(frozenset({"feasibility", "energy"}), max_horizon=DENSE_MAX_HORIZON, clock=False),
+        "'daqp>=0.11'",
+        Capabilities(frozenset({"feasibility", "energy"}), max_horizon=DENSE_MAX_HORIZON),
     ),
     "highs": BackendInfo("highs", "HighsBackend", ("highspy",), "highspy", Capabilities(warm=True)),
     "clarabel": BackendInfo(

@@ -3,8 +3,10 @@
 The condensed program has only ``r`` as variables: band rows ``S_i r``,
 rest rows ``E_i r = x_ss,i`` and slew rows ``D r``.  It is tiny and dense,
 which an active-set method solves in microseconds; its matrices are built
-once per program.  DAQP has no clock; its own iteration limit bounds each
-solve.  Its conditioning degrades like ``|z_nmp|^M``, so it is used only up
+once per program.  Every DAQP call of one probe shares the probe's
+``time_limit`` (DAQP's own ``time_limit`` setting, from daqp 0.11): its
+iteration limit alone did not bound a solve (a phase 1 over twenty copies of
+one plant ran for minutes under daqp 0.11.0).  Its conditioning degrades like ``|z_nmp|^M``, so it is used only up
 to :data:`~optseek.programs.backends.DENSE_MAX_HORIZON` and every answer is verified.
 
 An infeasible probe is answered with multipliers from a phase-1 QP (the
@@ -16,6 +18,9 @@ from __future__ import annotations
 
 from typing import ClassVar
 
+import inspect
+import time
+
 import daqp
 import numpy as np
 
@@ -26,12 +31,18 @@ from .base import Backend, ProbeAnswer
 
 __all__ = ["DaqpBackend"]
 
+if "time_limit" not in inspect.signature(daqp.solve).parameters:  # pragma: no cover (daqp < 0.11)
+    # Without a clock a solve is unbounded in time: refuse the backend (the registry says what to install).
+    raise ImportError("daqp >= 0.11 is needed (its time_limit setting)")
+
 #: Proximal weight of the phase-1 QP (it bounds the certificate's residual).
 PHASE1_PROX = 1e-9
 #: DAQP's primal feasibility tolerance, well inside the band shrink and BOUND_RTOL.
 PRIMAL_TOL = 1e-10
 _INF = 1e30
 _EQ, _SOFT = 5, 0
+#: DAQP exit flags: optimal, soft-optimal, infeasible (the others, the time limit -7 among them, are unknown).
+_OPTIMAL, _INFEASIBLE = (1, 2), -1
 
 
 class DaqpBackend(Backend):
@@ -46,6 +57,13 @@ class DaqpBackend(Backend):
         self.M = spec.horizon
         self.H = 2.0 * np.eye(self.M)
         self.f = -2.0 * spec.r_ss * np.ones(self.M)
+
+    def _daqp(self, deadline: float, *args: object) -> tuple:
+        """One ``daqp.solve`` with the time left before ``deadline``; exit flag -7 when none is left."""
+        left = deadline - time.perf_counter()
+        if left <= 0:
+            return None, None, -7, {}
+        return daqp.solve(*args, primal_tol=PRIMAL_TOL, time_limit=left)
 
     def _rows(self, params: ProbeParams, shrink: float):
         M, s = self.M, self.program.spec
@@ -77,18 +95,23 @@ class DaqpBackend(Backend):
 
     def solve(self, params: ProbeParams) -> ProbeAnswer:
         """One DAQP solve; on infeasibility, a phase-1 solve for the certificate."""
+        deadline = time.perf_counter() + self.time_limit
         A, bu, bl, sn = self._rows(params, BAND_SHRINK)
-        x, fval, flag, _ = daqp.solve(self.H, self.f, A, bu, bl, sn, primal_tol=PRIMAL_TOL)
-        if flag in (1, 2):  # optimal / soft-optimal
+        x, fval, flag, _ = self._daqp(deadline, self.H, self.f, A, bu, bl, sn)
+        if flag in _OPTIMAL:
             return ProbeAnswer("feasible", f"daqp exitflag {flag}", r=np.asarray(x).copy(), objective=float(fval))
-        if flag == -1:
-            mult = self._window_certificate(params) if params.r_max is not None and params.slew_max is None else None
+        if flag == _INFEASIBLE:
+            mult = None
+            if params.r_max is not None and params.slew_max is None:
+                mult = self._window_certificate(params, deadline)
             if mult is None:
-                mult = self._phase1(params)
+                mult = self._phase1(params, deadline)
             return ProbeAnswer("infeasible", "daqp exitflag -1 (infeasible)", multipliers=mult)
+        if time.perf_counter() >= deadline:
+            return ProbeAnswer("unknown", f"time limit ({self.time_limit:g} s) reached (daqp exitflag {flag})")
         return ProbeAnswer("unknown", f"daqp exitflag {flag}")
 
-    def _window_certificate(self, params: ProbeParams) -> tuple | None:
+    def _window_certificate(self, params: ProbeParams, deadline: float) -> tuple | None:
         """Phase 1 on the first ``W`` band rows only, with ``|r| <= r_max`` kept.
 
         Dropping constraints relaxes the program, so multipliers proving the
@@ -109,9 +132,9 @@ class DaqpBackend(Backend):
             f1 = np.concatenate([-PHASE1_PROX * self.program.spec.r_ss * np.ones(n), np.zeros(m)])
             bu1 = np.concatenate([np.full(n, r_max), np.full(m, _INF), np.full(m, hi_b)])
             bl1 = np.concatenate([np.full(n, -r_max), np.full(m, -_INF), np.full(m, lo_b)])
-            _, _, flag, info = daqp.solve(
-                H1, f1, A1, bu1, bl1, np.zeros(n + 2 * m, dtype=np.int32), primal_tol=PRIMAL_TOL
-            )
+            _, _, flag, info = self._daqp(deadline, H1, f1, A1, bu1, bl1, np.zeros(n + 2 * m, dtype=np.int32))
+            if flag not in _OPTIMAL and flag != _INFEASIBLE:
+                return None  # out of time: the probe stays infeasible-uncertified
             lam = np.asarray(info["lam"])[n + m :]
             if flag == 1 and np.max(np.abs(lam)) > 1e-9:
                 mus = []
@@ -123,7 +146,7 @@ class DaqpBackend(Backend):
             W *= 2
         return None
 
-    def _phase1(self, params: ProbeParams) -> tuple | None:
+    def _phase1(self, params: ProbeParams, deadline: float) -> tuple | None:
         """Multipliers of ``min 0.5||v||^2 + 0.5 eps ||r||^2`` s.t. every general row holds up to ``v``.
 
         With all rows relaxed (the box on ``r`` kept) the phase-1 problem is always feasible, and at its
@@ -138,7 +161,7 @@ class DaqpBackend(Backend):
         bu1 = np.concatenate([bu[:M], np.full(m, _INF), bu[M:]])
         bl1 = np.concatenate([bl[:M], np.full(m, -_INF), bl[M:]])
         sn1 = np.concatenate([sn[:M], np.zeros(m, dtype=np.int32), sn[M:]])
-        _, _, flag, info = daqp.solve(H1, f1, A1, bu1, bl1, sn1, primal_tol=PRIMAL_TOL)
+        _, _, flag, info = self._daqp(deadline, H1, f1, A1, bu1, bl1, sn1)
         if flag != 1:
             return None
         lam = np.asarray(info["lam"])[M + m :]  # multipliers of the general rows

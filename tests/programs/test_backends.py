@@ -1,0 +1,40 @@
+"""Every backend is bounded in time, and repeated plants are compiled once."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from optseek.programs import ProgramSpec, SettleProgram, min_settle_time
+from optseek.programs.backends import BACKENDS, available_solvers, get_backend
+from optseek.programs.formulation import SparseProgram
+from optseek.settle import Band
+
+
+def test_every_backend_declares_a_clock():
+    # A solver without a clock of its own could run for minutes (daqp's phase 1 did under 0.11.0).
+    assert all(info.can.clock for info in BACKENDS.values())
+
+
+@pytest.mark.skipif("daqp" not in available_solvers(), reason="daqp not installed")
+def test_daqp_stops_at_its_time_limit(stw):
+    # Twenty copies of one plant (ProgramSpec keeps them; SettleProgram would not): the degenerate case.
+    spec = ProgramSpec((stw.system,) * 20, 100, Band.coerce(None), rest="tail")
+    backend = get_backend("daqp")(SparseProgram(spec), time_limit=0.5)
+    t0 = time.perf_counter()
+    answer = backend.solve(spec.probe(2))
+    # Infeasible at 2 samples: the phase 1 for its certificate is what ran away; it must stop.
+    assert time.perf_counter() - t0 < 5.0
+    assert answer.verdict in ("unknown", "infeasible")
+    if answer.verdict == "unknown":
+        assert "time limit" in answer.status
+
+
+def test_repeated_plants_are_compiled_once(stw):
+    prog = SettleProgram(stw.system, plants=[stw.system] * 20, horizon=100)
+    assert len(prog.spec.plants) == 1
+    t0 = time.perf_counter()
+    res = min_settle_time(stw.system, plants=[stw.system] * 20, horizon=100)
+    assert res.ks == 3 and res.status == "optimal"  # the nominal loop's answer (KNOWN in test_search)
+    assert time.perf_counter() - t0 < 30.0
