@@ -14,6 +14,12 @@ Populations are data (:class:`LoopGainPopulation`,
 drawn from ``numpy.random.SeedSequence(seed, spawn_key=(i,))`` alone (the
 ``i``-th child of ``SeedSequence(seed).spawn``), so it is the same on any
 machine, in any order and with any number of workers.
+
+A population is also the set it claims to cover
+(:attr:`Population.uncertainty`, an :class:`~optseek.uncertainty.UncertaintySet`):
+:meth:`Population.member_at` builds the closed loop at any point of it, and
+:meth:`Population.vertices` and :meth:`Population.grid` the corners and a
+space-filling design, which robust designs start from and are verified on.
 """
 
 from __future__ import annotations
@@ -27,10 +33,12 @@ from typing import Any
 import numpy as np
 
 from .checks import is_int, is_real
-from .errors import InputError, OptseekError
+from .errors import InputError, LimitError, OptseekError
 from .systems import System, as_system
+from .uncertainty import Parameter, Point, UncertaintySet
 
 __all__ = [
+    "MAX_COUNT",
     "POPULATIONS",
     "LoopGainPopulation",
     "Member",
@@ -76,6 +84,10 @@ def loop_gain(system: Any, k: float) -> System:
     return System(num, den, H.dt, name=f"{H.name}*k={k:g}" if H.name else f"k={k:g}")
 
 
+#: Largest population (each member is a closed loop built and simulated; a million is hours of work).
+MAX_COUNT = 1_000_000
+
+
 def member_rng(seed: int, i: int) -> np.random.Generator:
     """The random generator of member ``i``: ``SeedSequence(seed, spawn_key=(i,))``, the ``i``-th spawned child."""
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(i,)))
@@ -83,12 +95,18 @@ def member_rng(seed: int, i: int) -> np.random.Generator:
 
 @dataclass(frozen=True)
 class Member:
-    """One member of a population: its index, its parameters and its closed loop (``system``) and plant loop."""
+    """One point of a population: its index, its parameters, its closed loop (``system``) and plant loop.
+
+    ``origin`` says where the point comes from: ``"member"`` (drawn, ``index`` is its number),
+    ``"vertex"``, ``"grid"``, ``"search"`` (the adversarial search) or ``"point"`` (given); the
+    last four have ``index = -1``.
+    """
 
     index: int
     params: dict[str, float]
     system: System
     loop: Any = None  # the Loop (plant and nominal compensator) when the population perturbs a plant
+    origin: str = "member"
 
 
 @dataclass(frozen=True)
@@ -103,19 +121,58 @@ class Population:
     def __post_init__(self) -> None:
         if not is_int(self.count) or self.count < 1:
             raise InputError(f"population.count must be a positive integer, got {self.count!r}")
+        if self.count > MAX_COUNT:
+            raise LimitError(
+                f"population.count = {self.count} exceeds the cap {MAX_COUNT}: every member is a closed loop to "
+                "build and simulate; use fewer members (the vertices and the grid cover the range's edges)"
+            )
         if not is_int(self.seed) or self.seed < 0:
             raise InputError(f"population.seed must be a non-negative integer, got {self.seed!r}")
 
+    @property
+    def uncertainty(self) -> UncertaintySet:
+        """The set this population claims to cover (its parameters and their ranges)."""
+        raise NotImplementedError
+
     def member(self, nominal: Any, i: int) -> Member:
         """Member ``i`` (``0 <= i < count``) around the nominal problem ``nominal``."""
-        raise NotImplementedError
+        self._check_index(i)
+        return dataclasses.replace(self._build(nominal, self._draw(i)), index=int(i))
+
+    def member_at(self, nominal: Any, point: dict[str, Any], *, origin: str = "point") -> Member:
+        """The closed loop at ``point`` (``{parameter: value}``, every parameter of :attr:`uncertainty`).
+
+        Raises
+        ------
+        InputError
+            For a missing, unknown or out-of-range parameter.
+        """
+        return dataclasses.replace(self._build(nominal, self.uncertainty.check(point)), index=-1, origin=origin)
 
     def members(self, nominal: Any, indices: Any = None) -> list[Member]:
         """The members at ``indices`` (default: all)."""
         idx = range(self.count) if indices is None else indices
-        return [self.member(nominal, int(i)) for i in idx]
+        return [self.member(nominal, i) for i in idx]
 
-    def _check_index(self, i: int) -> None:
+    def vertices(self, nominal: Any) -> list[Member]:
+        """The set's vertices as members (``origin = "vertex"``; the rule is :meth:`UncertaintySet.vertices`)."""
+        return [self.member_at(nominal, p, origin="vertex") for p in self.uncertainty.vertices()]
+
+    def grid(self, nominal: Any, n: int) -> list[Member]:
+        """A space-filling design of at least ``n`` points, vertices included (``origin = "grid"``)."""
+        return [self.member_at(nominal, p, origin="grid") for p in self.uncertainty.grid(n)]
+
+    def _draw(self, i: int) -> Point:
+        """Member ``i``'s parameters, from its own generator."""
+        raise NotImplementedError
+
+    def _build(self, nominal: Any, point: Point) -> Member:
+        """The member at a checked point (``index`` set by the caller)."""
+        raise NotImplementedError
+
+    def _check_index(self, i: Any) -> None:
+        if not is_int(i):
+            raise InputError(f"a member index must be an integer, got {i!r}")
         if not 0 <= i < self.count:
             raise InputError(f"member index {i} is outside the population (0 .. {self.count - 1})")
 
@@ -145,10 +202,19 @@ class LoopGainPopulation(Population):
         super().__post_init__()
         _range("", self.low, self.high)
 
-    def member(self, nominal: Any, i: int) -> Member:
-        """Member ``i``: ``H_k`` with ``k = low + (high - low) U``, ``U`` from the member's generator."""
-        self._check_index(i)
-        k = float(self.low + (self.high - self.low) * member_rng(self.seed, i).random())
+    @property
+    def uncertainty(self) -> UncertaintySet:
+        """One parameter, ``gain`` in ``[low, high]`` (nominal 1, or the nearest end when 1 is outside)."""
+        return UncertaintySet(
+            "box", (Parameter("gain", self.low, self.high, float(np.clip(1.0, self.low, self.high))),)
+        )
+
+    def _draw(self, i: int) -> Point:
+        """``k = low + (high - low) U``, ``U`` from the member's generator."""
+        return {"gain": float(self.low + (self.high - self.low) * member_rng(self.seed, i).random())}
+
+    def _build(self, nominal: Any, point: Point) -> Member:
+        k = point["gain"]
         H = nominal.system if hasattr(nominal, "system") else as_system(nominal)
         loop = getattr(nominal, "loop", None)
         if loop is not None:
@@ -156,7 +222,7 @@ class LoopGainPopulation(Population):
                 loop = dataclasses.replace(loop, plant=System(k * loop.plant.num, loop.plant.den, loop.plant.dt))
             except OptseekError:  # the scaled loop is unstable: the member stays, with no Loop to run
                 loop = None
-        return Member(i, {"gain": k}, loop_gain(H, k), loop)
+        return Member(-1, {"gain": k}, loop_gain(H, k), loop)
 
 
 @dataclass(frozen=True)
@@ -188,31 +254,60 @@ class ResonancePopulation(Population):
             if not is_real(v) or not lo <= v <= hi:
                 raise InputError(f"population.{name} must be a number in [{lo}, {hi}], got {v!r}")
 
-    def member(self, nominal: Any, i: int) -> Member:
-        """Member ``i``: the perturbed plant closed by the nominal problem's compensator."""
+    @property
+    def modes(self) -> int:
+        """Number of perturbed modes (those of :class:`~optseek.hdd.HDDPlantParams`)."""
+        from .hdd import HDDPlantParams
+
+        return len(HDDPlantParams().freqs_hz)
+
+    @property
+    def uncertainty(self) -> UncertaintySet:
+        """Per mode ``j``: ``freq_j`` in ``1 +- freq_spread``, ``damping_j`` in ``[1/ratio, ratio]`` (log),
+        ``gain_j`` in ``1 +- gain_spread`` (factors on the nominal values).
+
+        The vertices (21 parameters for 7 modes are too many corners) are every mode's 8 corners
+        with the other modes nominal, plus the 8 combinations in which every mode sits at the
+        same corner: ``8 m + 8``.
+        """
+        f, r, g = self.freq_spread, self.damping_ratio, self.gain_spread
+        m = self.modes
+        params = [Parameter(f"freq_{j}", 1 - f, 1 + f, 1.0) for j in range(m)]
+        params += [Parameter(f"damping_{j}", 1 / r, r, 1.0, "log") for j in range(m)]
+        params += [Parameter(f"gain_{j}", 1 - g, 1 + g, 1.0) for j in range(m)]
+        groups = tuple((f"freq_{j}", f"damping_{j}", f"gain_{j}") for j in range(m))
+        return UncertaintySet("box", tuple(params), vertex_groups=groups)
+
+    def _draw(self, i: int) -> Point:
+        rng = member_rng(self.seed, i)
+        m = self.modes
+        f = rng.uniform(1 - self.freq_spread, 1 + self.freq_spread, m)
+        z = np.exp(rng.uniform(-np.log(self.damping_ratio), np.log(self.damping_ratio), m))
+        g = rng.uniform(1 - self.gain_spread, 1 + self.gain_spread, m)
+        values = {f"freq_{j}": float(f[j]) for j in range(m)} | {f"damping_{j}": float(z[j]) for j in range(m)}
+        return values | {f"gain_{j}": float(g[j]) for j in range(m)}
+
+    def _build(self, nominal: Any, point: Point) -> Member:
+        """The perturbed plant closed by the nominal problem's compensator."""
         from .hdd import HDDPlantParams, hdd_plant
         from .loops import Loop
 
-        self._check_index(i)
         loop = getattr(nominal, "loop", None)
         if loop is None:
             raise InputError("a resonance population needs a problem with a [loop] (e.g. ieej_hdd)")
         base = getattr(nominal, "plant_params", None) or HDDPlantParams()
-        rng = member_rng(self.seed, i)
-        m = len(base.freqs_hz)
-        f = rng.uniform(1 - self.freq_spread, 1 + self.freq_spread, m)
-        z = np.exp(rng.uniform(-np.log(self.damping_ratio), np.log(self.damping_ratio), m))
-        g = rng.uniform(1 - self.gain_spread, 1 + self.gain_spread, m)
+        m = self.modes
+        if len(base.freqs_hz) != m:
+            raise InputError(f"a resonance population perturbs {m} modes; the problem's plant has {len(base.freqs_hz)}")
+        f, z, g = ([point[f"{k}_{j}"] for j in range(m)] for k in ("freq", "damping", "gain"))
         params = dataclasses.replace(
             base,
             freqs_hz=tuple(float(a * b) for a, b in zip(base.freqs_hz, f, strict=True)),
             damping=tuple(float(a * b) for a, b in zip(base.damping, z, strict=True)),
             gains=tuple(float(a * b) for a, b in zip(base.gains, g, strict=True)),
         )
-        member_loop = Loop(hdd_plant(params), loop.compensator, name=f"ieej_hdd member {i}")
-        values = {f"freq_{j}": float(f[j]) for j in range(m)} | {f"damping_{j}": float(z[j]) for j in range(m)}
-        values |= {f"gain_{j}": float(g[j]) for j in range(m)}
-        return Member(i, values, member_loop.closed_loop, member_loop)
+        member_loop = Loop(hdd_plant(params), loop.compensator, name="ieej_hdd member")
+        return Member(-1, dict(point), member_loop.closed_loop, member_loop)
 
 
 @dataclass(frozen=True)
@@ -228,13 +323,34 @@ class ModelListPopulation(Population):
     def __post_init__(self) -> None:
         if not self.models:
             object.__setattr__(self, "models", _read_models(self.path))
+        if not isinstance(self.models, (list, tuple)):
+            raise InputError(f"models must be a list of closed loops, got {type(self.models).__name__}")
+        models = []
+        for j, m in enumerate(self.models):
+            try:
+                models.append(as_system(m))
+            except OptseekError as e:
+                raise InputError(f"models[{j}] is not a closed loop: {e}") from None
+            except (TypeError, ValueError):
+                raise InputError(
+                    f"models[{j}] is not a closed loop (a System, TransferFunction or StateSpace), got {m!r}"
+                ) from None
+        object.__setattr__(self, "models", tuple(models))
         object.__setattr__(self, "count", len(self.models))
+        object.__setattr__(self, "seed", 0)  # unused: the members are given
         super().__post_init__()
 
-    def member(self, nominal: Any, i: int) -> Member:
-        """Member ``i``: the ``i``-th model of the file."""
-        self._check_index(i)
-        return Member(i, {}, self.models[i])
+    @property
+    def uncertainty(self) -> UncertaintySet:
+        """A finite set: ``model`` from 0 to ``count - 1`` (every model is a vertex)."""
+        return UncertaintySet("finite", (Parameter("model", 0.0, float(self.count - 1), 0.0),), count=self.count)
+
+    def _draw(self, i: int) -> Point:
+        return {"model": float(i)}
+
+    def _build(self, nominal: Any, point: Point) -> Member:
+        """The model at ``point["model"]``."""
+        return Member(-1, dict(point), self.models[int(point["model"])])
 
 
 def _read_models(path: str) -> tuple[System, ...]:

@@ -18,14 +18,15 @@ import numpy as np
 
 from ..checks import is_int, is_real
 from ..errors import InputError
-from ..population import Population
 from ..programs.robust import ADD_PER_ROUND, MAX_ROUNDS
 from ..settle import Band
-from ..systems import System, as_system
+from ..systems import System
+from ..verification import DEFAULT_GRID
+from .checking import closed_form_worst, members_of, population_check, program_bound_of, verified
 from .design_set import DesignSet, as_ds, horizon_for
 from .nlp import SIMULATIONS, NLPAnswer
 from .result import FixedOrderDesign, SolverReport, StartReport
-from .search import Candidate, cutting_planes, lp_search, nlp_search, settle_times, worst
+from .search import NEVER, Candidate, cutting_planes, lp_search, member_check, nlp_search, settle_times, worst
 from .shape import DEFAULT_RHO, FilterShape
 from .warm import default_denominator, fit_inverse, from_denominator
 
@@ -43,23 +44,6 @@ CLOSED_FORM: tuple[tuple[str, dict[str, Any]], ...] = (
 )
 #: Members in the first design set besides the nominal model (spread over the population's indices).
 DEFAULT_DESIGN_MEMBERS = 4
-
-
-def _members(nominal: Any, members: Any) -> tuple[System, list[System]]:
-    H = as_system(nominal.system if hasattr(nominal, "system") else nominal)
-    if isinstance(members, Population):
-        out = [m.system for m in members.members(nominal)]
-    elif isinstance(members, (list, tuple)) and members:
-        out = [as_system(getattr(m, "system", m)) for m in members]
-    else:
-        raise InputError("members must be a Population or a non-empty list of closed loops (the verification set)")
-    unstable = [i for i, p in enumerate(out) if not p.is_stable]
-    if unstable:
-        raise InputError(
-            f"members {unstable[:5]}{' ...' if len(unstable) > 5 else ''} have unstable closed loops: no input settles "
-            "them; narrow the population or leave them out of the verification set"
-        )
-    return H, out
 
 
 def _check(order: Any, kp: Any, d: Any, r_max: Any, method: str, simulation: str) -> None:
@@ -100,6 +84,9 @@ def design_inverse(
     simulation: str = "recursion",
     program_bound: bool = False,
     horizon: int | None = None,
+    grid: int = DEFAULT_GRID,
+    search: bool = True,
+    vertices: bool = True,
 ) -> FixedOrderDesign:
     """A fixed-order inverse ``r = Q(z) y_d`` for every member of a population, verified on all of them.
 
@@ -108,7 +95,10 @@ def design_inverse(
     nominal : Problem or System
         The nominal closed loop ``H_CL`` (always in the design set; the filter is its inverse).
     members : Population or list of System
-        The verification set, e.g. ``LoopGainPopulation(low=0.85, high=1.15, count=1000)``.
+        The verification set, e.g. ``LoopGainPopulation(low=0.85, high=1.15, count=1000)``.  A
+        population is verified over its uncertainty set (members, vertices, grid, adversarial
+        search; a loop-gain interval proved: ``verified_on``, ``guarantee``) and its vertices
+        start the design set.
     order : int
         The filter's order ``len(den) - 1``; the numerator has ``order + 1`` taps.
     kp : int, optional
@@ -146,6 +136,9 @@ def design_inverse(
         Also compute the robust settle program's verified worst case on the same members.
     horizon : int, optional
         The design window ``M`` (default from ``rho``: the filter's transient has decayed by then).
+    grid, search, vertices
+        With a population: grid points, the adversarial search, and the vertices (first design
+        set and verification); see :func:`optseek.verification.verify_design`.
 
     Returns
     -------
@@ -158,7 +151,7 @@ def design_inverse(
         k_target=k_target, design_members=design_members, max_rounds=max_rounds, add_per_round=add_per_round,
         horizon=horizon,
     )  # fmt: skip
-    H, verify = _members(nominal, members)
+    H, verify, pop = members_of(nominal, members)
     H.require_stable("nominal closed loop")
     m = H.factor().bm_with_gain.size - 1
     kp = max(0, order - m) if kp is None else int(kp)
@@ -166,11 +159,16 @@ def design_inverse(
     band = Band.coerce(band)
     M = horizon if horizon is not None else horizon_for(rho, shape.taps, d)
     idx = np.unique(np.linspace(0, len(verify) - 1, min(design_members, len(verify))).round().astype(int))
-    ds0 = DesignSet((H, *(verify[i] for i in idx)), as_ds(d), int(M), band)
+    first = [verify[i] for i in idx]
+    if pop is not None and vertices and pop.uncertainty.kind == "box":
+        first = [m.system for m in pop.vertices(nominal) if m.system.is_stable] + first
+    ds0 = DesignSet((H, *first), as_ds(d), int(M), band)
     d_out: int | tuple[int, ...] = ds0.d[0] if len(ds0.d) == 1 else ds0.d
     k_min = max(p.relative_degree for p in ds0.plants)
     lp_den = default_denominator(ds0, shape) if den is None else _given_den(den, shape)
-    rounds_kw = {"kp": kp, "max_rounds": max_rounds, "add_per_round": add_per_round}
+    rounds_kw = {"max_rounds": max_rounds, "add_per_round": add_per_round}
+    opts = {"grid": grid, "search": search, "vertices": vertices}
+    check = population_check(nominal, pop, ds0, kp, opts) if pop is not None else member_check(verify, ds0, kp)
     built = _closed_forms(H)  # compared on the members, and fitted as NLP starts
 
     def lp(ds: DesignSet) -> Candidate | None:
@@ -178,7 +176,7 @@ def design_inverse(
 
     results: dict[str, tuple[Candidate | None, np.ndarray, DesignSet, int]] = {}
     if method in ("lp", "best") or den is None:
-        results["lp"] = cutting_planes(ds0, verify, lp, **rounds_kw)
+        results["lp"] = cutting_planes(ds0, check, lp, **rounds_kw)
     starts: list[StartReport] = []
     failed: list[NLPAnswer] = []  # the last NLP solve of a failed search: its IPOPT status is the report
     if method in ("nlp", "best"):
@@ -209,11 +207,13 @@ def design_inverse(
                 failed[:] = answers[-1:]
             return None
 
-        results["nlp"] = cutting_planes(ds0, verify, nlp, **rounds_kw)
+        results["nlp"] = cutting_planes(ds0, check, nlp, **rounds_kw)
     chosen = _choose(results, method)
     cand, ks, ds, rounds = results[chosen]
-    closed = _closed_form(built, verify, ds0)
-    bound, bound_design = _program_bound(H, verify, ds0, r_max) if program_bound else (None, None)
+    closed = closed_form_worst(built, verify, ds0, nominal, pop, opts)
+    bound, bound_design = (
+        program_bound_of(H, nominal, pop or verify, ds0, r_max, opts) if program_bound else (None, None)
+    )
     dt = H.dt
     if cand is None:
         fail = failed[0] if chosen == "nlp" and failed else None
@@ -223,19 +223,23 @@ def design_inverse(
             note = f"no {chosen} design of order {order} settles the design set within k_target = {k_target}"
         solver = SolverReport(status, False, fail.iterations if fail else 0, time.perf_counter() - t0)
         return FixedOrderDesign(
-            chosen, False, None, None, kp, order, d_out, rho, None, ks, None, None, len(ds.plants), rounds,
-            None, closed, bound, solver, tuple(starts), note, H, dt, program_design_ks=bound_design,
+            chosen, False, None, None, kp, order, d_out, rho, None, np.zeros(0, dtype=int), None, None,
+            len(ds.plants), rounds, None, closed, bound, solver, tuple(starts), note, H, dt,
+            program_design_ks=bound_design,
         )  # fmt: skip
     shape.check_poles(cand.den) if chosen == "nlp" else None
     design_ks = worst(settle_times(ds.plants, cand.num, cand.den, ds, kp))
-    w = worst(ks)
-    success = bool(np.all(ks >= 0))
+    von = verified(nominal, pop, cand, ds0, kp, opts) if pop is not None else None
+    w = worst(ks) if von is None else (NEVER if von.worst_ks is None else von.worst_ks)
+    success = bool(np.all(ks >= 0)) and w != NEVER
     solver = SolverReport(cand.status, True, cand.iterations, cand.time_s)
-    note = "" if w <= cand.k_target else f"the design set and the population disagree after {rounds} rounds"
+    agree = w <= cand.k_target
+    note = "" if agree else f"the design set and the verification set disagree after {rounds} rounds"
     return FixedOrderDesign(
         chosen, success, cand.num, cand.den, kp, order, d_out, rho, w if success else None, ks, cand.k_target,
         design_ks, len(ds.plants), rounds, cand.certified_lower, closed, bound, solver, tuple(starts), note, H, dt,
-        program_design_ks=bound_design,
+        program_design_ks=bound_design, agree=agree, guarantee=von.guarantee if von is not None else "sampled",
+        verified_on=von,
     )  # fmt: skip
 
 
@@ -330,37 +334,3 @@ def _choose(results: dict[str, tuple[Candidate | None, np.ndarray, DesignSet, in
     if not ok:
         return "nlp" if "nlp" in results else "lp"
     return min(ok, key=lambda k: (score[k], k != "lp"))
-
-
-def _closed_form(built: dict[str, Any], verify: list[System], ds: DesignSet) -> dict[str, int | None]:
-    """Every closed-form inverse's worst ``k_s`` over the same members at the same ``d`` (``None``: not applicable
-    to this system, or a member never settles)."""
-    from ..batch import evaluate
-
-    invs = [inv for inv in built.values() if inv is not None]
-    res = evaluate(verify, invs, list(ds.trajectories), band=ds.band) if invs else None
-    out: dict[str, int | None] = {}
-    j = 0
-    for name, inv in built.items():  # in CLOSED_FORM's order
-        if inv is None or res is None:
-            out[name] = None
-            continue
-        ks = res.ks[:, j, :]
-        out[inv.label] = worst(ks) if np.all(ks >= 0) else None
-        j += 1
-    return out
-
-
-def _program_bound(
-    H: System, verify: list[System], ds: DesignSet, r_max: float | None
-) -> tuple[int | None, int | None]:
-    """The robust settle program on the same members: its verified worst case, and its certified design-set optimum.
-
-    The second is a lower bound, with proof, on the worst case of *any* input (this filter's
-    included) over the program's final design set; ``None`` unless the program proved it.
-    """
-    from ..programs.robust import robust_settle_time
-
-    res = robust_settle_time(H, verify, plants=list(ds.plants[1:]), r_max=r_max, band=ds.band)
-    v = res.verification
-    return (None if v is None else v.worst_ks), (res.ks if res.status == "optimal" else None)

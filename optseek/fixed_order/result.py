@@ -11,6 +11,7 @@ from ..errors import InverseError
 from ..inverses.base import FilterInverse
 from ..results import Result
 from ..systems import System
+from ..verification import VerifiedOn
 
 __all__ = ["METHOD_NUMBER", "FixedOrderDesign", "SolverReport", "StartReport", "filter_inverse"]
 
@@ -108,6 +109,13 @@ class FixedOrderDesign(Result):
         NLP warm-start comparison (cold, the LP design, fitted closed-form inverses), when asked.
     note : str
         Why the design failed, or what limited it.
+    agree : bool
+        True when the verified worst case equals the target met on the design set.
+    guarantee : {"certified", "sampled"}
+        ``certified``: ``worst_ks`` is proved for every gain of the population's interval;
+        ``sampled``: checked on the points of ``verified_on`` (or the members given) only.
+    verified_on : VerifiedOn or None
+        With a population: the members, vertices, grid and searched points, set by set.
     """
 
     method: str
@@ -133,6 +141,9 @@ class FixedOrderDesign(Result):
     system: System | None = field(default=None, repr=False)
     dt: float = 1.0
     program_design_ks: int | None = None
+    agree: bool = False
+    guarantee: str = "sampled"
+    verified_on: VerifiedOn | None = None
 
     _exclude = frozenset({"system"})
 

@@ -28,7 +28,7 @@ from .nlp import CompiledNLP, NLPAnswer
 from .result import filter_inverse
 from .shape import FilterShape
 
-__all__ = ["Candidate", "cutting_planes", "lp_search", "nlp_search", "settle_times"]
+__all__ = ["Candidate", "Check", "cutting_planes", "lp_search", "member_check", "nlp_search", "settle_times"]
 
 #: The NLP search raises an unmet starting target by at most this many samples.
 NLP_UP_STEPS = 6
@@ -162,39 +162,56 @@ def nlp_search(
     return best, answers
 
 
+#: A verifier: a candidate -> (its verified worst k_s, each member's k_s, the points checked, worst first).
+Check = Callable[[Candidate], tuple[int, np.ndarray, list[System]]]
+
+
+def member_check(verify: Sequence[System], ds: DesignSet, kp: int) -> Check:
+    """The verifier over a list of closed loops: every one re-simulated with the core metric."""
+
+    def check(cand: Candidate) -> tuple[int, np.ndarray, list[System]]:
+        ks = settle_times(verify, cand.num, cand.den, ds, kp)
+        order = np.argsort(-np.where(ks < 0, NEVER, ks), kind="stable")
+        return worst(ks), ks, [verify[int(i)] for i in order]
+
+    return check
+
+
 def cutting_planes(
     ds: DesignSet,
-    verify: Sequence[System],
+    check: Check,
     search: Callable[[DesignSet], Candidate | None],
     *,
-    kp: int,
     max_rounds: int,
     add_per_round: int,
 ) -> tuple[Candidate | None, np.ndarray, DesignSet, int]:
-    """Search, verify on ``verify``, add the worst members to the design set; the best verified design.
+    """Search, verify with ``check``, add the worst points to the design set; the best verified design.
 
-    Returns ``(candidate, ks on verify, final design set, rounds)``; the candidate is the one
+    Returns ``(candidate, each member's k_s, final design set, rounds)``; the candidate is the one
     with the smallest verified worst case over the rounds.
     """
-    added: set[int] = set()
+    seen = {p.num.tobytes() + p.den.tobytes() for p in ds.plants}
     best: tuple[int, Candidate, np.ndarray, DesignSet] | None = None
     rounds = 0
+    ks = np.zeros(0, dtype=int)
     for rounds in range(1, max_rounds + 1):  # noqa: B007 (rounds is reported)
         cand = search(ds)
         if cand is None:
             break
-        ks = settle_times(verify, cand.num, cand.den, ds, kp)
-        w = worst(ks)
+        w, ks, worst_first = check(cand)
         if best is None or w < best[0]:
             best = (w, cand, ks, ds)
         if w <= cand.k_target:
             break
-        order = np.argsort(-np.where(ks < 0, NEVER, ks), kind="stable")
-        new = [int(i) for i in order if int(i) not in added][:add_per_round]
+        new = []
+        for p in worst_first:
+            key = p.num.tobytes() + p.den.tobytes()
+            if key not in seen and len(new) < add_per_round:
+                seen.add(key)
+                new.append(p)
         if not new:
             break
-        added.update(new)
-        ds = ds.with_plants(ds.plants + tuple(verify[i] for i in new))
+        ds = ds.with_plants(ds.plants + tuple(new))
     if best is None:
-        return None, np.full(len(verify), -1), ds, rounds
+        return None, np.full(ks.size, -1), ds, rounds
     return best[1], best[2], best[3], rounds

@@ -2,10 +2,17 @@
 
 A robust program settles every plant it is given, and says nothing about the
 plants between them.  :func:`robust_settle_time` separates the two sets: it
-solves on a small **design set**, re-simulates the input on every member of a
-denser **verification set** (one batch evaluation), and adds the worst
-verified members to the design set until the worst verified ``k_s`` equals
-the program's (a cutting-plane loop).  The program's certificate is a lower
+solves on a small **design set**, re-simulates the input on a denser
+**verification set**, and adds the worst verified points to the design set
+until the worst verified ``k_s`` equals the program's (a cutting-plane loop).
+
+Given a :class:`~optseek.population.Population`, the design set starts with
+the nominal model and the vertices of the population's uncertainty set, and
+every round verifies on the members, the vertices, a grid and an adversarial
+search between them (:func:`optseek.verification.verify_design`), so the
+cutting planes run over the continuum, not over a sample; the returned input
+is the best *verified* one over the rounds, and a loop-gain interval is then
+proved (``verification.guarantee``).  The program's certificate is a lower
 bound for the design set, hence for any set containing it.
 """
 
@@ -22,10 +29,12 @@ from ..batch import evaluate
 from ..checks import is_int
 from ..errors import ProgramError
 from ..inverses.base import sequence_input
+from ..population import Population
 from ..results import Result
 from ..settle import Band
 from ..systems import System, as_system
 from ..trajectories import Trajectory
+from ..verification import DEFAULT_GRID, VerifiedOn, verify_design
 from .result import SettleBound
 
 __all__ = ["ADD_PER_ROUND", "MAX_ROUNDS", "Verification", "robust_settle_time"]
@@ -53,9 +62,17 @@ class Verification(Result):
     rounds : int
         Cutting-plane rounds solved.
     added : tuple of int
-        Verification members added to the design set, in order.
+        Verification members added to the design set, in order (``-1``: a vertex, grid or
+        searched point of a population).
     agree : bool
         True when the worst verified ``k_s`` equals the program's ``k_s``.
+    round : int
+        The round whose input is returned: the one with the best verified worst case.
+    guarantee : {"certified", "sampled"}
+        Whether ``worst_ks`` is proved over the whole uncertainty set (loop gain) or checked on
+        the points of ``verified_on`` only.
+    verified_on : VerifiedOn or None
+        With a population: the members, vertices, grid and searched points, set by set.
     """
 
     members: int
@@ -65,77 +82,138 @@ class Verification(Result):
     rounds: int
     added: tuple[int, ...]
     agree: bool
+    round: int = 0
+    guarantee: str = "sampled"
+    verified_on: VerifiedOn | None = None
 
 
 def robust_settle_time(
     system: Any,
-    verify_plants: Sequence[Any],
+    verify_plants: Sequence[Any] | Population,
     *,
     plants: Sequence[Any] | None = None,
     max_rounds: int = MAX_ROUNDS,
     add_per_round: int = ADD_PER_ROUND,
+    nominal: Any = None,
+    grid: int = DEFAULT_GRID,
+    search: bool = True,
+    vertices: bool = True,
     **kwargs: Any,
 ) -> SettleBound:
     """The minimum settle time of one input for the nominal loop and a design set, verified on ``verify_plants``.
 
     Parameters
     ----------
-    system : System
+    system : System or Problem
         The nominal closed loop (always in the design set).
-    verify_plants : sequence of System
-        The verification set (e.g. every member of a population).
+    verify_plants : Population or sequence of System
+        The verification set: a population (its members, the vertices and a grid of its
+        uncertainty set, and an adversarial search) or a list of closed loops.
     plants : sequence of System, optional
-        The first design set besides ``system`` (default: none).
+        The first design set besides ``system`` and, for a population, its vertices.
     max_rounds, add_per_round : int
         Cutting-plane limits.
+    nominal : Problem, optional
+        What the population perturbs (default ``system``; a resonance population needs the
+        problem with its loop).
+    grid, search, vertices
+        With a population: grid points, the adversarial search, the vertices (in the first
+        design set and the verification).
     **kwargs
         Passed to :func:`~optseek.programs.min_settle_time` (``r_max``, ``horizon``, ``band`` ...).
 
     Returns
     -------
     SettleBound
-        The last round's answer with its :class:`Verification` (``verification``).
+        The answer of the round with the best verified worst case, with its :class:`Verification`.
     """
     from .settle_time import min_settle_time
 
     for name, v in (("max_rounds", max_rounds), ("add_per_round", add_per_round)):
         if not is_int(v) or v < 1:
             raise ProgramError(f"{name} must be a positive integer, got {v!r}")
-    H = as_system(system)
-    if not isinstance(verify_plants, (list, tuple)) or not verify_plants:
-        raise ProgramError("verify_plants must be a non-empty list of closed loops")
-    verify = [as_system(p) for p in verify_plants]
+    nominal = system if nominal is None else nominal
+    H = as_system(system.system if hasattr(system, "system") else system)
+    pop = verify_plants if isinstance(verify_plants, Population) else None
+    if pop is None and (not isinstance(verify_plants, (list, tuple)) or not verify_plants):
+        raise ProgramError("verify_plants must be a Population or a non-empty list of closed loops")
+    verify = [m.system for m in pop.members(nominal)] if pop is not None else [as_system(p) for p in verify_plants]
     design: list[System] = [as_system(p) for p in plants or ()]
+    if pop is not None and vertices and pop.uncertainty.kind == "box":
+        design += [m.system for m in pop.vertices(nominal) if m.system.is_stable]
     band = Band.coerce(kwargs.get("band"))
     step = Trajectory(np.array([0.0, band.target]))
+    never = np.iinfo(np.int64).max
     added: list[int] = []
-    res: SettleBound | None = None
-    ks = np.full(len(verify), -1)
+    seen: set[bytes] = set()
+    best: tuple[int, int, SettleBound, np.ndarray, VerifiedOn | None] | None = None
+    last: SettleBound | None = None
     rounds = 0
-    for rounds in range(1, max_rounds + 1):  # noqa: B007 (rounds is reported)
-        res = min_settle_time(H, plants=list(design), **kwargs)
+    for rounds in range(1, max_rounds + 1):
+        res = last = min_settle_time(H, plants=list(design), **kwargs)
         if res.r is None:
             break
-        ev = evaluate(verify, [sequence_input(H, res.r, r_final=res.r_ss)], [step], band=band)
-        ks = ev.ks[:, 0, 0]
-        worst = np.where(ks < 0, np.iinfo(np.int64).max, ks)
-        if res.ks is not None and worst.max() <= res.ks:
+        inp = sequence_input(H, res.r, r_final=res.r_ss)
+        von: VerifiedOn | None = None
+        if pop is not None:
+            von = verify_design(nominal, pop, inp, step, band=band, grid=grid, search=search, certify=False)
+            ks = np.asarray(von.member_ks)
+            worst = never if von.worst_ks is None else von.worst_ks
+            cands = [(m.system, m.index) for m in von.worst_members]
+        else:
+            ks = evaluate(verify, [inp], [step], band=band).ks[:, 0, 0]
+            worst = int(np.max(np.where(ks < 0, never, ks)))
+            order = np.argsort(-np.where(ks < 0, never, ks), kind="stable")
+            cands = [(verify[int(i)], int(i)) for i in order]
+        if best is None or worst < best[0]:
+            best = (worst, rounds, res, ks, von)
+        if res.ks is not None and worst <= res.ks:
             break
-        new = [int(i) for i in np.argsort(-worst, kind="stable") if int(i) not in added][:add_per_round]
+        new = []
+        for p, i in cands:  # the worst points not yet in the design set
+            key = p.num.tobytes() + p.den.tobytes()
+            if key not in seen and len(new) < add_per_round:
+                seen.add(key)
+                new.append((p, i))
         if not new:
             break
-        added += new
-        design += [verify[i] for i in new]
-    assert res is not None
-    ok = res.r is not None and bool(np.all(ks >= 0))
-    worst_ks = int(ks.max()) if ok else None
-    ver = Verification(
-        members=len(verify),
-        ks=tuple(int(k) if k >= 0 else None for k in ks),
-        worst_ks=worst_ks,
+        added += [i for _, i in new]
+        design += [p for p, _ in new]
+    if best is None:
+        assert last is not None
+        return dataclasses.replace(last, verification=_verification(len(verify), None, None, design, rounds, added, 0))
+    worst, chosen, res, ks, von = best
+    if pop is not None:  # the returned input, verified once more with the loop-gain proof where it applies
+        inp = sequence_input(H, res.r, r_final=res.r_ss)
+        von = verify_design(nominal, pop, inp, step, band=band, grid=grid, search=search, certify=True)
+    return dataclasses.replace(
+        res, verification=_verification(len(verify), res, ks, design, rounds, added, chosen, von)
+    )
+
+
+def _verification(
+    members: int,
+    res: SettleBound | None,
+    ks: np.ndarray | None,
+    design: list[System],
+    rounds: int,
+    added: list[int],
+    chosen: int,
+    von: VerifiedOn | None = None,
+) -> Verification:
+    ok = res is not None and ks is not None and bool(np.all(ks >= 0))
+    worst = int(ks.max()) if ok and ks is not None else None
+    if von is not None:
+        worst = von.worst_ks
+    return Verification(
+        members=members,
+        ks=tuple(int(k) if k >= 0 else None for k in ks) if ks is not None else (),
+        worst_ks=worst,
         design_size=len(design) + 1,
         rounds=rounds,
         added=tuple(added),
-        agree=bool(ok and res.ks is not None and worst_ks == res.ks),
+        agree=bool(worst is not None and res is not None and res.ks is not None and worst == res.ks),
+        round=chosen,
+        guarantee=von.guarantee if von is not None else "sampled",
+        verified_on=von,
     )
-    return dataclasses.replace(res, verification=ver)

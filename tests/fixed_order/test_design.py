@@ -163,12 +163,13 @@ def test_several_trajectories_are_designed_for_together(stw):
 
 def test_a_closed_form_method_that_does_not_apply_is_left_out(hdd):
     """H-infinity at order 13 cannot invert the IEEJ loop: the comparison says so, the design still runs."""
-    from optseek.fixed_order.design import _closed_form, _closed_forms
+    from optseek.fixed_order.checking import closed_form_worst
+    from optseek.fixed_order.design import _closed_forms
     from optseek.fixed_order.design_set import DesignSet
 
     H = hdd.system
     ds = DesignSet((H,), 6, 200, hdd.band)
-    out = _closed_form(_closed_forms(H), [H], ds)
+    out = closed_form_worst(_closed_forms(H), [H], ds, hdd, None, {})
     assert out["hinf"] is None
     zo = optseek.simulate(H, inv.zero_order(H), optseek.bang_bang(6)).ks
     assert out["zero_order"] == zo

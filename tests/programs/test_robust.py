@@ -50,5 +50,5 @@ def test_the_robust_incumbent_is_the_worst_case_over_the_plants(stw):
 def test_bad_cutting_plane_limits(stw, members):
     with pytest.raises(ProgramError, match="max_rounds must be a positive integer"):
         robust_settle_time(stw.system, members, max_rounds=0)
-    with pytest.raises(ProgramError, match="verify_plants must be a non-empty list"):
+    with pytest.raises(ProgramError, match="verify_plants must be a Population or a non-empty list"):
         robust_settle_time(stw.system, [])

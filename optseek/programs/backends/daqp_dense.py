@@ -16,10 +16,9 @@ conditions give a Farkas certificate whose residual is the proximal term.
 
 from __future__ import annotations
 
-from typing import ClassVar
-
 import inspect
 import time
+from typing import ClassVar
 
 import daqp
 import numpy as np

@@ -1,0 +1,114 @@
+"""How a fixed-order design and its comparisons are verified: on a list of members, or over a population's set.
+
+A list of closed loops is a finite verification set: every member is
+re-simulated.  A :class:`~optseek.population.Population` is a claim about its
+uncertainty set: a design is verified on its members, vertices, grid and an
+adversarial search (:func:`optseek.verification.verify_design`), and the
+worst point of all of them joins the design set; the closed-form inverses and
+the robust program are measured on the same set.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ..population import Population
+from ..systems import System, as_system
+from ..verification import VerifiedOn, verify_design
+from .design_set import DesignSet
+from .result import filter_inverse
+from .search import NEVER, Candidate, Check, worst
+
+__all__ = ["closed_form_worst", "members_of", "population_check", "program_bound_of", "verified"]
+
+
+def members_of(nominal: Any, members: Any) -> tuple[System, list[System], Population | None]:
+    """The nominal loop, the members' closed loops and the population (``None`` for a list), checked stable."""
+    H = as_system(nominal.system if hasattr(nominal, "system") else nominal)
+    pop = members if isinstance(members, Population) else None
+    if pop is not None:
+        out = [m.system for m in pop.members(nominal)]
+    elif isinstance(members, (list, tuple)) and members:
+        out = [as_system(getattr(m, "system", m)) for m in members]
+    else:
+        raise InputError("members must be a Population or a non-empty list of closed loops (the verification set)")
+    unstable = [i for i, p in enumerate(out) if not p.is_stable]
+    if unstable:
+        raise InputError(
+            f"members {unstable[:5]}{' ...' if len(unstable) > 5 else ''} have unstable closed loops: no input settles "
+            "them; narrow the population or leave them out of the verification set"
+        )
+    return H, out, pop
+
+
+def _verify(nominal: Any, pop: Population, design: Any, ds: DesignSet, opts: dict, certify: bool) -> VerifiedOn:
+    return verify_design(
+        nominal, pop, design, list(ds.trajectories), band=ds.band, grid=opts["grid"], search=opts["search"],
+        vertices=opts["vertices"], certify=certify,
+    )  # fmt: skip
+
+
+def population_check(nominal: Any, pop: Population, ds: DesignSet, kp: int, opts: dict) -> Check:
+    """The cutting planes' verifier over a population's set (no proof in the rounds: only the result gets one)."""
+
+    def check(cand: Candidate) -> tuple[int, np.ndarray, list[System]]:
+        von = _verify(
+            nominal, pop, filter_inverse(ds.plants[0], cand.num, cand.den, kp=kp, options={}), ds, opts, False
+        )
+        w = NEVER if von.worst_ks is None else von.worst_ks
+        return w, np.asarray(von.member_ks), [m.system for m in von.worst_members if m.system.is_stable]
+
+    return check
+
+
+def verified(nominal: Any, pop: Population, cand: Candidate, ds: DesignSet, kp: int, opts: dict) -> VerifiedOn:
+    """The returned design verified over the population's set, with the loop-gain proof where it applies."""
+    return _verify(nominal, pop, filter_inverse(ds.plants[0], cand.num, cand.den, kp=kp, options={}), ds, opts, True)
+
+
+def closed_form_worst(
+    built: dict[str, Any], verify: list[System], ds: DesignSet, nominal: Any, pop: Population | None, opts: dict
+) -> dict[str, int | None]:
+    """Every closed-form inverse's worst ``k_s`` on the same verification set at the same ``d``.
+
+    ``None``: the method does not apply to this system, or a point never settles.  Over a population
+    the worst is taken over the same members, vertices, grid and search as the design's.
+    """
+    from ..batch import evaluate
+
+    invs = [inv for inv in built.values() if inv is not None]
+    res = evaluate(verify, invs, list(ds.trajectories), band=ds.band) if invs and pop is None else None
+    out: dict[str, int | None] = {}
+    j = 0
+    for name, inv in built.items():  # in CLOSED_FORM's order
+        if inv is None:
+            out[name] = None
+            continue
+        if pop is not None:
+            out[inv.label] = _verify(nominal, pop, inv, ds, opts, True).worst_ks
+        else:
+            assert res is not None
+            ks = res.ks[:, j, :]
+            out[inv.label] = worst(ks) if np.all(ks >= 0) else None
+        j += 1
+    return out
+
+
+def program_bound_of(
+    H: System, nominal: Any, verify: Population | list[System], ds: DesignSet, r_max: float | None, opts: dict
+) -> tuple[int | None, int | None]:
+    """The robust settle program on the same verification set: its verified worst case, and its certified
+    design-set optimum.
+
+    The second is a lower bound, with proof, on the worst case of *any* input (this filter's
+    included) over the program's final design set; ``None`` unless the program proved it.
+    """
+    from ..programs.robust import robust_settle_time
+
+    extra = {} if not isinstance(verify, Population) else {"nominal": nominal, **opts}
+    res = robust_settle_time(H, verify, plants=list(ds.plants[1:]), r_max=r_max, band=ds.band, **extra)
+    v = res.verification
+    return (None if v is None else v.worst_ks), (res.ks if res.status == "optimal" else None)

@@ -1,0 +1,253 @@
+"""What a design holds on: members, vertices, a grid, an adversarial search and, for loop gain, a proof.
+
+A robust design is a claim about the range a user states.  :func:`verify_design`
+re-simulates one design (a filter or an input sequence) on
+
+* the population's **members** (``optseek.batch.evaluate``, the core metric);
+* the **vertices** of its uncertainty set and a space-filling **grid** that
+  includes them (:mod:`optseek.uncertainty`);
+* the points an **adversarial search** visits between them
+  (:mod:`optseek.adversarial`);
+
+and reports the worst ``k_s`` over all of them, set by set
+(:class:`VerifiedOn`).  For a loop-gain population run in FFCLI the claim is
+then **proved** over the whole interval by
+:func:`optseek.gain_certificate.certify_gain_interval` (``guarantee =
+"certified"``); a refuted claim adds the counterexample and is tried again.
+Elsewhere the result says ``guarantee = "sampled"`` and names what was checked.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .adversarial import SEARCH_EVALS, SEARCH_STARTS, Evaluated, worst_points
+from .batch import evaluate
+from .checks import is_int
+from .errors import InputError
+from .gain_certificate import GainCertificate, certify_gain_interval
+from .inverses.base import Inverse
+from .population import LoopGainPopulation, Member, Population
+from .results import Result
+from .settle import Band
+from .trajectories import Trajectory
+
+__all__ = ["DEFAULT_GRID", "GUARANTEES", "CheckedSet", "VerifiedOn", "verify_design"]
+
+#: Grid points checked by default (the vertices included; a loop-gain grid is uniform).
+DEFAULT_GRID = 64
+#: Rounds of certificate -> counterexample -> certificate before the guarantee stays "sampled".
+CERTIFY_ROUNDS = 4
+#: What a result can claim over the uncertainty set.
+GUARANTEES = {
+    "certified": "proved for every point of the set (loop-gain interval, FFCLI)",
+    "sampled": "checked on the points listed in verified_on only",
+}
+
+
+@dataclass(frozen=True)
+class CheckedSet(Result):
+    """One family of points a design was re-simulated on.
+
+    Attributes
+    ----------
+    count : int
+        Points checked.
+    worst_ks : int or None
+        Their largest ``k_s`` (``None``: none checked, or one never settles).
+    never : int
+        Points whose output never settles (or that could not be simulated).
+    """
+
+    count: int
+    worst_ks: int | None
+    never: int
+
+
+@dataclass(frozen=True, eq=False)
+class VerifiedOn(Result):
+    """Where a design was verified and what holds.
+
+    Attributes
+    ----------
+    members, vertices, grid, searched : CheckedSet
+        The population's members, the uncertainty set's vertices, the grid (vertices included)
+        and the adversarial search's points.
+    worst_ks : int or None
+        The worst over all of them (``None``: some point never settles).
+    worst_point : dict
+        Where it occurs: ``origin`` (``member``, ``vertex``, ``grid``, ``search``), ``index``
+        (members) and the parameters.
+    guarantee : {"certified", "sampled"}
+        See :data:`GUARANTEES`.
+    checked : str
+        What was checked, in words.
+    certificate : GainCertificate or None
+        The loop-gain proof (or its last attempt).
+    uncertainty : dict
+        The set itself (:meth:`~optseek.uncertainty.UncertaintySet.describe`).
+    """
+
+    members: CheckedSet
+    vertices: CheckedSet
+    grid: CheckedSet
+    searched: CheckedSet
+    worst_ks: int | None
+    worst_point: dict[str, Any]
+    guarantee: str
+    checked: str
+    certificate: GainCertificate | None
+    uncertainty: dict[str, Any]
+    #: every point checked with its k_s (-1: never), worst first: the cutting planes' candidates
+    points: tuple[tuple[Member, int], ...] = field(default=(), repr=False)
+    #: each member's k_s (-1: never), in the population's order
+    member_ks: tuple[int, ...] = field(default=(), repr=False)
+
+    _exclude = frozenset({"points", "member_ks"})
+
+    @property
+    def worst_members(self) -> list[Member]:
+        """The points checked, worst first."""
+        return [m for m, _ in self.points]
+
+
+def _ks_worst(ks: np.ndarray) -> int:
+    """Worst ``k_s`` over trajectories per row, ``-1`` when any never settles."""
+    return np.where(np.any(ks < 0, axis=-1), -1, np.max(ks, axis=-1))
+
+
+def _summary(ks: Sequence[int]) -> CheckedSet:
+    a = np.asarray(ks, dtype=int)
+    never = int(np.sum(a < 0))
+    return CheckedSet(int(a.size), int(a.max()) if a.size and never == 0 else None, never)
+
+
+def verify_design(
+    nominal: Any,
+    population: Population,
+    design: Inverse,
+    trajectories: Trajectory | Sequence[Trajectory],
+    *,
+    band: Band | float | None = None,
+    members: bool = True,
+    vertices: bool = True,
+    grid: int = DEFAULT_GRID,
+    search: bool = True,
+    certify: bool = True,
+    architecture: str = "ffcli",
+    extra: Sequence[Member] = (),
+) -> VerifiedOn:
+    """Re-simulate ``design`` over ``population``'s members and uncertainty set; prove loop gain where possible.
+
+    Parameters
+    ----------
+    nominal : Problem or System
+        What the population perturbs.
+    population : Population
+        Its members and its uncertainty set (:attr:`~optseek.population.Population.uncertainty`).
+    design : Inverse
+        A filter (``FixedOrderDesign.inverse``, any ``optseek.inverses`` method) or an input
+        sequence (:func:`~optseek.inverses.base.sequence_input`).
+    trajectories : Trajectory or sequence of Trajectory
+        A point's ``k_s`` is its worst over them.
+    band : Band or float, optional
+        Settle band (default +/-5 % of each trajectory's step).
+    members, vertices : bool
+        Check the members and the vertices.
+    grid : int
+        Grid points (0: none); the grid includes the vertices.
+    search : bool
+        Run the adversarial search (:func:`optseek.adversarial.worst_points`).
+    certify : bool
+        Prove the worst case over a loop-gain interval (FFCLI only).
+    architecture : {"ffcli", "ffpi", "ffmpi"}
+        How the design is run on each point.
+    extra : sequence of Member
+        Further points, counted with the searched ones (e.g. those an earlier round found).
+
+    Returns
+    -------
+    VerifiedOn
+    """
+    if not isinstance(population, Population):
+        raise InputError(f"population must be a Population, got {type(population).__name__}")
+    if not isinstance(design, Inverse):
+        raise InputError("design must be an optseek Inverse (a filter, or sequence_input for an input sequence)")
+    if not is_int(grid) or grid < 0:
+        raise InputError(f"grid must be a non-negative integer, got {grid!r}")
+    trajs = [trajectories] if isinstance(trajectories, Trajectory) else list(trajectories)
+    if not trajs or not all(isinstance(t, Trajectory) for t in trajs):
+        raise InputError("trajectories must be a Trajectory or a non-empty list of them")
+    bands = [Band.coerce(band, step=t.final) if not isinstance(band, Band) else band for t in trajs]
+    space = population.uncertainty
+
+    def run(points: list[Member]) -> list[int]:
+        stable = [i for i, m in enumerate(points) if m.system.is_stable]
+        out = [-1] * len(points)
+        if stable:
+            targets = [points[i].system if architecture == "ffcli" else points[i].loop for i in stable]
+            ks = evaluate(targets, [design], trajs, band=band, architecture=architecture).ks[:, 0, :]
+            for i, k in zip(stable, _ks_worst(ks), strict=True):
+                out[i] = int(k)
+        return out
+
+    mem = population.members(nominal) if members else []
+    ver = population.vertices(nominal) if vertices and space.kind == "box" else []
+    grd = population.grid(nominal, grid) if grid and space.kind == "box" else []
+    ks_m, ks_v, ks_g = run(mem), run(ver), run(grd)
+    ext = list(extra)
+    ks_e = run(ext) if ext else []
+    sampled = list(zip(mem + ver + grd + ext, ks_m + ks_v + ks_g + ks_e, strict=True))
+    found: list[Evaluated] = []
+    if search:
+        found = worst_points(
+            population, nominal, design, trajs, bands, sampled,
+            starts=SEARCH_STARTS, evals=SEARCH_EVALS, architecture=architecture,
+        )  # fmt: skip
+    searched = [(e.member, e.ks) for e in found] + list(zip(ext, ks_e, strict=True))
+    cert: GainCertificate | None = None
+    guarantee = "sampled"
+    if certify and isinstance(population, LoopGainPopulation) and architecture == "ffcli":
+        for _ in range(CERTIFY_ROUNDS):
+            allks = [k for _, k in sampled + searched]
+            if not allks or min(allks) < 0:
+                break
+            K = max(allks)
+            cert = _certify(nominal, population, design, trajs, bands, K)
+            if cert.status != "refuted" or cert.counterexample is None:
+                break
+            m = population.member_at(nominal, {"gain": cert.counterexample}, origin="search")
+            searched.append((m, run([m])[0]))
+        guarantee = "certified" if cert is not None and cert.proved else "sampled"
+    everything = sampled[: len(mem) + len(ver) + len(grd)] + searched
+    never = np.iinfo(np.int64).max
+    everything.sort(key=lambda p: -(never if p[1] < 0 else p[1]))
+    worst_m, worst_k = everything[0] if everything else (None, -1)
+    sets = (_summary(ks_m), _summary(ks_v), _summary(ks_g), _summary([k for _, k in searched]))
+    wk = None if not everything or any(k < 0 for _, k in everything) else int(worst_k)
+    point = {} if worst_m is None else {"origin": worst_m.origin, "index": worst_m.index, **worst_m.params}
+    checked = (
+        f"{sets[0].count} members, {sets[1].count} vertices, {sets[2].count} grid points, "
+        f"{sets[3].count} searched points" + ("; every gain of the interval proved" if guarantee == "certified" else "")
+    )
+    return VerifiedOn(
+        *sets, wk, point, guarantee, checked, cert, space.describe(), points=tuple(everything), member_ks=tuple(ks_m)
+    )  # fmt: skip
+
+
+def _certify(
+    nominal: Any, pop: LoopGainPopulation, design: Inverse, trajs: list[Trajectory], bands: list[Band], K: int
+) -> GainCertificate:
+    """The loop-gain proof for every trajectory (the first that is not proved is the answer)."""
+    H = nominal.system if hasattr(nominal, "system") else nominal
+    cert: GainCertificate | None = None
+    for yd, band in zip(trajs, bands, strict=True):
+        cert = certify_gain_interval(H, design, yd, low=pop.low, high=pop.high, ks=K, band=band)
+        if not cert.proved:
+            return cert
+    assert cert is not None
+    return cert
