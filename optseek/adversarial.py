@@ -124,7 +124,11 @@ def worst_points(
         axis = free[0]
         coords = np.unique([space.to_unit(m.params)[axis] for m, _ in sampled] + [0.0, 1.0])
         for u0 in units:
-            _golden(lambda x, u0=u0: f(_set(u0, axis, x)), _bracket(coords, u0[axis]), evals)
+
+            def along(x: float, u0: np.ndarray = u0) -> float:
+                return f(_set(u0, axis, x))
+
+            _golden(along, _bracket(coords, u0[axis]), evals)
     else:
         for u0 in units:
             _nelder_mead(f, u0, free, evals)

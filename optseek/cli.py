@@ -6,6 +6,7 @@ Table I and writes its figures; ``optseek min-ks`` certifies the minimum settle
 time of any input; ``optseek robustness`` and ``optseek tradeoff`` study its
 answers; ``optseek study`` runs design studies over plant populations;
 ``optseek design-inverse`` designs a low-order inverse filter for a population;
+``optseek verify`` re-verifies any design over a population's uncertainty set;
 ``optseek bench`` times what users call; ``optseek problems`` lists shipped problems.
 Results go to standard output (``--json`` for machines, strict JSON);
 messages go to standard error.  Exit status: 0 success, 1 an optseek error
@@ -31,6 +32,8 @@ from .programs.backends import BACKENDS, DEFAULT_TIME_LIMIT
 from .programs.spec import OBJECTIVES
 from .simulation import MAX_WINDOW
 from .studies.commands import add_parser as add_study_parser
+from .verify_command import add_parser as add_verify_parser
+from .verify_command import add_verification_flags
 
 __all__ = ["EXIT_ERROR", "EXIT_INTERNAL", "EXIT_OK", "EXIT_USAGE", "build_parser", "main"]
 
@@ -221,6 +224,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FRACTION",
         help="solve with each band half-width tightened by this fraction, verify on the real band (default 0)",
     )
+    m.add_argument(
+        "--population",
+        metavar="FILE",
+        help="the robust program: one input for a population ([population] table), designed from its vertices "
+        "and verified over its uncertainty set",
+    )
+    add_verification_flags(m)
 
     rb = sub.add_parser(
         "robustness",
@@ -251,6 +261,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("problems", help="list the shipped problems")
     add_study_parser(sub)
     add_design_parser(sub)
+    add_verify_parser(sub)
     return p
 
 

@@ -137,10 +137,18 @@ def _band_of(pb: Any, width: float | None) -> Band:
 
 
 def _cmd_min_ks(args: argparse.Namespace) -> int:
-    from .programs import min_settle_time
+    from .programs import min_settle_time, robust_settle_time
+    from .studies.spec import load_population
+    from .verify_command import verification_options
 
     pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
-    res = min_settle_time(
+    solve: Any = min_settle_time
+    if args.population is not None:
+        pop = load_population(args.population)
+        solve = lambda system, **kw: robust_settle_time(  # noqa: E731
+            system, pop, nominal=pb, **verification_options(args), **kw
+        )
+    res = solve(
         pb.system,
         band=_band_of(pb, args.band),
         r_max=args.r_max,
@@ -173,6 +181,14 @@ def _cmd_min_ks(args: argparse.Namespace) -> int:
         )
     if res.hint:
         print(f"optseek: hint: {res.hint}", file=sys.stderr)
+    v = res.verification
+    if v is not None and res.ks is not None and not v.agree:
+        print(
+            f"optseek: warning: the cutting planes stopped without agreement after {v.rounds} rounds: the input "
+            f"settles its design set in {res.ks} but the verification set in "
+            f"{'never' if v.worst_ks is None else v.worst_ks} (the best verified round, {v.round}, is returned)",
+            file=sys.stderr,
+        )
     if args.json:
         print(dumps(out))
         return code
@@ -193,6 +209,11 @@ def _cmd_min_ks(args: argparse.Namespace) -> int:
             )
     if res.note:
         print(f"  note: {res.note}")
+    if v is not None and v.verified_on is not None:
+        from .verify_command import print_verified
+
+        print(f"  robust: design set of {v.design_size} plants after {v.rounds} round(s), round {v.round} returned")
+        print_verified(v.verified_on)
     if res.certificate is not None:
         c = res.certificate
         print(f"  certificate for ks = {c.ks}: {'checked' if c.checked else 'NOT checked'} ({c.kind}); {c.covers}")
@@ -374,6 +395,12 @@ def _cmd_design_inverse(args: argparse.Namespace) -> int:
     return run(args)
 
 
+def _cmd_verify(args: argparse.Namespace) -> int:
+    from .verify_command import run
+
+    return run(args)
+
+
 def _cmd_problems(args: argparse.Namespace) -> int:
     for name in list_problems():
         pb = load_problem(name)
@@ -392,4 +419,5 @@ HANDLERS = {
     "bench": _cmd_bench,
     "study": _cmd_study,
     "design-inverse": _cmd_design_inverse,
+    "verify": _cmd_verify,
 }

@@ -115,7 +115,7 @@ class VerifiedOn(Result):
         return [m for m, _ in self.points]
 
 
-def _ks_worst(ks: np.ndarray) -> int:
+def _ks_worst(ks: np.ndarray) -> np.ndarray:
     """Worst ``k_s`` over trajectories per row, ``-1`` when any never settles."""
     return np.where(np.any(ks < 0, axis=-1), -1, np.max(ks, axis=-1))
 

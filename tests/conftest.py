@@ -40,3 +40,16 @@ def _no_unbounded_noise():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", optseek.UnboundedInputWarning)
         yield
+
+
+@pytest.fixture(scope="session")
+def planted(stw):
+    """An input that settles its five design gains (0.85, 0.95, 1, 1.05, 1.15) in 6 samples and a gain near 1.096
+    in about 32: a cliff between two members (the robust program without r_max on a sparse design set)."""
+    from optseek.inverses.base import sequence_input
+    from optseek.population import loop_gain
+    from optseek.programs import min_settle_time
+
+    design = [loop_gain(stw.system, k) for k in (0.85, 0.95, 1.05, 1.15)]
+    res = min_settle_time(stw.system, plants=design, horizon=200, sensitivity_gains=None)
+    return sequence_input(stw.system, res.r, r_final=res.r_ss), res

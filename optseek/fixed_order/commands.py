@@ -12,6 +12,7 @@ __all__ = ["add_parser", "run"]
 def add_parser(sub: Any) -> None:
     """Add ``design-inverse`` to the top-level subparsers."""
     from ..cli import _nonneg_int, _pos_float, _pos_int  # the CLI's argument types (the CLI imports this module)
+    from ..verify_command import add_verification_flags
     from .design import METHODS
     from .nlp import SIMULATIONS
     from .shape import DEFAULT_RHO
@@ -54,6 +55,7 @@ def add_parser(sub: Any) -> None:
     q.add_argument("--program-bound", action="store_true", help="also compute the robust settle program's worst case")
     q.add_argument("--plot", metavar="FILE", help="write the k_s distribution (PNG)")
     q.add_argument("--json", action="store_true", help="print JSON instead of text")
+    add_verification_flags(q)
 
 
 def _int_list(text: str, what: str, minimum: int) -> list[int]:
@@ -80,6 +82,7 @@ def run(args: argparse.Namespace) -> int:
     from ..jsonio import dumps
     from ..problem import load_problem
     from ..studies.spec import load_population
+    from ..verify_command import verification_options
     from .design import design_inverse
 
     pb = load_problem(args.problem)
@@ -87,6 +90,7 @@ def run(args: argparse.Namespace) -> int:
     kw: dict[str, Any] = {"max_rounds": args.max_rounds} if args.max_rounds is not None else {}
     kw |= {"kp": args.kp, "rho": args.rho, "k_target": args.k_target, "design_members": args.design_members}
     kw |= {"simulation": args.simulation, "worst_case": args.worst_case}
+    kw |= verification_options(args)
     if args.orders:
         return _table(args, pb, pop, kw)
     res = design_inverse(
@@ -102,6 +106,13 @@ def run(args: argparse.Namespace) -> int:
     )
     if args.plot:
         _save(res, args.plot, f"{pb.name}: fixed order {args.order} over {pop.count} members")
+    if res.success and not res.agree:
+        print(
+            f"optseek: warning: the cutting planes stopped without agreement after {res.rounds} rounds: the filter "
+            f"meets {res.k_target} on its design set but {res.worst_ks} on the verification set (reported); "
+            "try --max-rounds or a larger --design-members",
+            file=sys.stderr,
+        )
     if args.json:
         print(dumps(res.to_dict()))
     else:
@@ -149,7 +160,7 @@ def _table(args: argparse.Namespace, pb: Any, pop: Any, kw: dict[str, Any]) -> i
 def _print_comparisons(res: Any, indent: str) -> None:
     """The closed-form worst cases and the robust program's, of a design or a table."""
     closed = ", ".join(f"{k} {v}" for k, v in res.closed_form_worst.items())
-    print(f"{indent}closed-form worst on the same members: {closed}")
+    print(f"{indent}closed-form worst on the same verification set: {closed}")
     if res.program_bound is not None:
         print(
             f"{indent}robust settle program (one open-loop input): worst {res.program_bound} on the members"
@@ -170,6 +181,10 @@ def _print(res: Any, name: str, count: int) -> None:
            if res.certified_lower is not None else "")
     )  # fmt: skip
     _print_comparisons(res, "  ")
+    if res.verified_on is not None:
+        from ..verify_command import print_verified
+
+        print_verified(res.verified_on)
     print(f"  num = {[float(f'{c:.10g}') for c in res.num]}")
     print(f"  den = {[float(f'{c:.10g}') for c in res.den]}")
     s = res.solver

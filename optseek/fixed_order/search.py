@@ -203,7 +203,7 @@ def cutting_planes(
             best = (w, cand, ks, ds)
         if w <= cand.k_target:
             break
-        new = []
+        new: list[System] = []
         for p in worst_first:
             key = p.num.tobytes() + p.den.tobytes()
             if key not in seen and len(new) < add_per_round:

@@ -137,7 +137,11 @@ def robust_settle_time(
     pop = verify_plants if isinstance(verify_plants, Population) else None
     if pop is None and (not isinstance(verify_plants, (list, tuple)) or not verify_plants):
         raise ProgramError("verify_plants must be a Population or a non-empty list of closed loops")
-    verify = [m.system for m in pop.members(nominal)] if pop is not None else [as_system(p) for p in verify_plants]
+    if pop is not None:
+        verify = [m.system for m in pop.members(nominal)]
+    else:
+        assert isinstance(verify_plants, (list, tuple))
+        verify = [as_system(p) for p in verify_plants]
     design: list[System] = [as_system(p) for p in plants or ()]
     if pop is not None and vertices and pop.uncertainty.kind == "box":
         design += [m.system for m in pop.vertices(nominal) if m.system.is_stable]
@@ -169,7 +173,7 @@ def robust_settle_time(
             best = (worst, rounds, res, ks, von)
         if res.ks is not None and worst <= res.ks:
             break
-        new = []
+        new: list[tuple[System, int]] = []
         for p, i in cands:  # the worst points not yet in the design set
             key = p.num.tobytes() + p.den.tobytes()
             if key not in seen and len(new) < add_per_round:
@@ -184,6 +188,7 @@ def robust_settle_time(
         return dataclasses.replace(last, verification=_verification(len(verify), None, None, design, rounds, added, 0))
     worst, chosen, res, ks, von = best
     if pop is not None:  # the returned input, verified once more with the loop-gain proof where it applies
+        assert res.r is not None
         inp = sequence_input(H, res.r, r_final=res.r_ss)
         von = verify_design(nominal, pop, inp, step, band=band, grid=grid, search=search, certify=True)
     return dataclasses.replace(

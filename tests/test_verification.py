@@ -1,0 +1,78 @@
+"""Designs verified over the stated range: the search finds cliffs between members; results hold at the edges."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import optseek
+from optseek.errors import InputError
+from optseek.inverses.base import sequence_input
+from optseek.population import LoopGainPopulation
+from optseek.verification import verify_design
+
+from .test_gain_certificate import GAINS, brute_force_ks
+
+STEP = optseek.Trajectory(np.array([0.0, 1.0]))
+
+
+@pytest.fixture(scope="module")
+def stw_pop():
+    return LoopGainPopulation(low=0.85, high=1.15, count=200, seed=5)
+
+
+def test_the_search_finds_a_cliff_between_two_members(stw, planted):
+    design, _ = planted
+    # One member and the two vertices all settle in 6; a gain near 1.096 does not (see test_gain_certificate).
+    pop = LoopGainPopulation(low=1.05, high=1.15, count=1, seed=9)  # its member: gain 1.0766
+    sampled = verify_design(stw, pop, design, STEP, grid=0, search=False, certify=False)
+    assert sampled.worst_ks == 6
+    found = verify_design(stw, pop, design, STEP, grid=0, search=True, certify=False)
+    assert found.searched.worst_ks > 6 and found.worst_ks == found.searched.worst_ks
+    g = found.worst_point["gain"]
+    r = design.apply(STEP, 2000, route="tf").r
+    assert brute_force_ks(stw.system, r, np.array([g]), stw.band)[0] == found.worst_ks
+    proved = verify_design(stw, pop, design, STEP, grid=0, search=False, certify=True)
+    assert proved.worst_ks > 6  # the certificate's counterexample joins the checked points
+    assert proved.guarantee in ("certified", "sampled")
+
+
+def _brute_worst(stw, design, yd, low=0.85, high=1.15):
+    r = design.apply(yd, 2000, route="tf").r
+    return int(brute_force_ks(stw.system, r, np.linspace(low, high, GAINS), stw.band).max())
+
+
+@pytest.mark.parametrize(("r_max", "target"), [(None, 7), (2.0, 10)])
+def test_the_order_8_filter_holds_on_every_gain(stw, stw_pop, r_max, target):
+    fo = optseek.design_inverse(stw, stw_pop, order=8, method="lp", r_max=r_max)
+    assert fo.success and fo.guarantee == "certified"
+    assert fo.worst_ks <= target  # issue: <= 7 for every gain of [0.85, 1.15], <= 10 with |r| <= 2
+    assert fo.verified_on.certificate.proved and fo.verified_on.certificate.ks == fo.worst_ks
+    # The reported worst case is the whole set's, not the design set's: brute force on 10,000 gains.
+    assert _brute_worst(stw, fo.inverse, optseek.bang_bang(1)) == fo.worst_ks
+    assert fo.worst_ks >= fo.design_ks
+    d = fo.to_dict()
+    assert d["verified_on"]["vertices"]["count"] == 2 and d["guarantee"] == "certified"
+    # The closed-form inverses over the same certified interval.
+    zo = _brute_worst(stw, optseek.inverses.zero_order(stw.system), optseek.bang_bang(1))
+    assert fo.closed_form_worst["zero_order"] == zo
+
+
+def test_the_robust_program_is_certified_over_the_interval(stw, stw_pop):
+    from optseek.programs import robust_settle_time
+
+    res = robust_settle_time(stw, stw_pop, r_max=2.0, horizon=200, sensitivity_gains=None)
+    v = res.verification
+    assert v.guarantee == "certified" and v.worst_ks <= 8  # issue: an honest certified worst case <= 8
+    assert _brute_worst(stw, sequence_input(stw.system, res.r, r_final=res.r_ss), STEP) == v.worst_ks
+    assert v.verified_on.members.count == 200 and v.verified_on.vertices.count == 2
+
+
+def test_bad_arguments(stw, stw_pop):
+    inv = optseek.inverses.zero_order(stw.system)
+    with pytest.raises(InputError, match="population must be a Population"):
+        verify_design(stw, [stw.system], inv, STEP)
+    with pytest.raises(InputError, match="grid must be a non-negative integer"):
+        verify_design(stw, stw_pop, inv, STEP, grid=-2)
+    with pytest.raises(InputError, match="design must be an optseek Inverse"):
+        verify_design(stw, stw_pop, np.ones(3), STEP)
