@@ -119,3 +119,11 @@ def test_deprecated_names_warn(results):
         assert results["SeekResult"].summary() == results["SeekResult"].to_dict()
     with pytest.warns(DeprecationWarning, match="use r_ss"):
         assert results["SettleBound"].r_final == results["SettleBound"].r_ss
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf"), -float("inf"), np.float64("nan")])
+def test_strict_json_refuses_non_finite_numbers(bad):
+    """JSON has no NaN or Infinity: dumps refuses them, and results write null instead."""
+    with pytest.raises(ValueError):
+        dumps({"x": bad})
+    assert json.loads(dumps(jsonable({"x": bad, "y": [1.0, bad]}))) == {"x": None, "y": [1.0, None]}

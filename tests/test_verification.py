@@ -76,3 +76,14 @@ def test_bad_arguments(stw, stw_pop):
         verify_design(stw, stw_pop, inv, STEP, grid=-2)
     with pytest.raises(InputError, match="design must be an optseek Inverse"):
         verify_design(stw, stw_pop, np.ones(3), STEP)
+
+
+def test_an_unconverged_design_reports_the_whole_sets_worst_case(stw, stw_pop):
+    """One round on the nominal model and one member: the design set says little; the report must say more."""
+    fo = optseek.design_inverse(
+        stw, stw_pop, order=8, method="lp", vertices=False, design_members=1, max_rounds=1, search=False
+    )
+    assert fo.success and not fo.agree
+    assert fo.worst_ks > fo.design_ks  # the design set's value is never reported in the set's place
+    assert fo.guarantee == "certified"
+    assert fo.worst_ks == _brute_worst(stw, fo.inverse, optseek.bang_bang(1))

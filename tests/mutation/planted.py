@@ -43,6 +43,34 @@ class Regression:
 
 REGRESSIONS = (
     Regression(
+        "fragile_inverted",
+        "optseek/programs/result.py",
+        "return any(s.ks is None or s.ks > limit for s in self.sensitivity)",
+        "return any(s.ks is None or s.ks < limit for s in self.sensitivity)",
+        "the fragile threshold inverted (every answer with a nearby k_s below the limit flagged)",
+    ),
+    Regression(
+        "check_tolerance_sign",
+        "optseek/programs/certificates.py",
+        "margin_l = phi_l - CHECK_RTOL * (scale + float(np.sum(np.abs(lam_all))))",
+        "margin_l = phi_l + CHECK_RTOL * (scale + float(np.sum(np.abs(lam_all))))",
+        "the Farkas check's tolerance with its sign flipped (a combination with no margin accepted)",
+    ),
+    Regression(
+        "json_allow_nan",
+        "optseek/jsonio.py",
+        "return json.dumps(obj, allow_nan=False, **kw)",
+        "return json.dumps(obj, allow_nan=True, **kw)",
+        "the JSON writer accepting NaN and Infinity (unreadable documents)",
+    ),
+    Regression(
+        "worst_over_design_set",
+        "optseek/fixed_order/design.py",
+        "w = worst(ks) if von is None else (NEVER if von.worst_ks is None else von.worst_ks)",
+        "w = design_ks",
+        "a design's worst case taken over the design set instead of the whole verification set",
+    ),
+    Regression(
         "tail_dropped",
         "optseek/simulation.py",
         "if cert.holds and i_a < a.r.size:",

@@ -73,3 +73,12 @@ def test_relative_degree_certificate_value_by_hand(stw, band, phi):
     cert = trivial_certificate(spec, spec.probe(1, band))
     assert cert.checked and cert.residual_l1 == 0.0
     assert cert.phi == pytest.approx(phi, abs=1e-12)
+
+
+def test_a_combination_with_no_margin_proves_nothing(stw):
+    """Zero multipliers combine to 0 <= 0: no contradiction.  The check's tolerance must work against the
+    certificate (a tolerance with its sign flipped would accept this as an infinite-radius proof)."""
+    spec = ProgramSpec((stw.system,), 50, optseek.Band.fraction(0.05))
+    params = spec.probe(4, r_max=2.0)  # feasible: min-ks is 4 with |r| <= 2
+    cert = check_multipliers(spec, params, [np.zeros(50)], None, [np.zeros(x.size) for x in spec.x_ss])
+    assert not cert.checked and cert.radius == 0.0

@@ -133,3 +133,13 @@ def test_a_negative_step_mirrors_the_positive_one(stw):
     assert (down.ks, down.status) == (up.ks, "optimal")
     assert down.r_ss == pytest.approx(-1.0)
     assert settle_by_filtering(stw.system, down.r, down.r_ss, optseek.Band(-1.0, 0.05, 0.05)) == down.ks
+
+
+def test_a_robust_answer_is_not_fragile(stw):
+    """An independent expectation for the flag: every nearby k_s within 2 k_s and k_s + 10 -> not fragile."""
+    res = min_settle_time(stw.system, r_max=2.0, objective="energy", band_margin=0.5)
+    nearby = [s.ks for s in res.sensitivity]
+    assert all(k is not None and k <= res.ks + 3 for k in nearby)  # README table: 4 nominally, 4 at +-0.1 % and 1 %
+    assert res.fragile is False
+    raw = min_settle_time(stw.system, r_max=2.0)
+    assert max(s.ks for s in raw.sensitivity) >= 25 and raw.fragile is True  # README table: 29 at -0.1 %
