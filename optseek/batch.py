@@ -338,6 +338,10 @@ def evaluate(
     targets = [
         p if isinstance(p, Loop) else as_system(p).require_stable("closed loop in a batch evaluation") for p in plants
     ]
+    dts = sorted({t.dt for t in targets})
+    if len(dts) > 1:
+        # One BatchResult has one dt: ts of plants with another sample time would be wrong.
+        raise InverseError(f"all plants must share one sample time, got {dts}; evaluate each sample time separately")
     models = [loop_model(t, architecture)[:3] for t in targets]
     bands = [Band.coerce(band, step=t.final) if not isinstance(band, Band) else band for t in trajectories]
     P, NI, T = len(targets), len(inverses), len(trajectories)

@@ -290,7 +290,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             print("optseek: interrupted", file=sys.stderr)
             return 130
         except MemoryError:
-            print("optseek: error: out of memory; lower --horizon, --max-window or the problem size", file=sys.stderr)
+            print(
+                "optseek: error: out of memory: the request is too large for this machine; lower the sizes it asks "
+                "for (horizon, window, population count, d, grid)",
+                file=sys.stderr,
+            )
             return EXIT_ERROR
         except Exception as e:  # a bug: no traceback for the user, but everything needed to report it
             where = traceback.extract_tb(e.__traceback__)[-1]

@@ -159,3 +159,9 @@ def test_a_slowly_decaying_filter_on_resonant_members_stays_on_the_fast_route(hd
     for i, m in enumerate(members):
         for k, t in enumerate(trajs):
             assert res.ks[i, 0, k] == _scalar(m, design, t)
+
+
+def test_plants_with_different_sample_times_are_refused(stw):
+    other = optseek.System(stw.system.num, stw.system.den, 2 * stw.system.dt)
+    with pytest.raises(optseek.errors.InverseError, match="share one sample time"):
+        evaluate([stw.system, other], [optseek.inverses.zero_order(stw.system)], [optseek.bang_bang(1)])

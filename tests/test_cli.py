@@ -195,3 +195,53 @@ def test_an_unexpected_exception_is_an_internal_error_with_exit_3(capsys, monkey
     assert code == 3 and out == ""
     assert err.startswith("optseek: internal error: ZeroDivisionError: planted") and "report" in err
     assert "Traceback" not in err
+
+
+def test_verify_rechecks_a_min_ks_input_and_a_filter(capsys, tmp_path):
+    pop = tmp_path / "pop.toml"
+    pop.write_text('[population]\nkind = "loop_gain"\nlow = 0.9\nhigh = 1.1\ncount = 20\nseed = 3\n')
+    code, out, _ = run(capsys, "min-ks", "--problem", "stw", "--r-max", "2", "--json", "--sensitivity", "off")
+    assert code == 0
+    design = tmp_path / "input.json"
+    design.write_text(out)
+    code, out, _ = run(
+        capsys, "verify", "--problem", "stw", "--population", str(pop), "--design", str(design), "--json"
+    )
+    v = json.loads(out)
+    assert code == 0 and v["design"] == "input" and v["members"]["count"] == 20 and v["vertices"]["count"] == 2
+    assert v["worst_ks"] >= json.loads(design.read_text())["ks"]  # the nominal optimum does not hold everywhere
+    assert v["guarantee"] in ("certified", "sampled")
+    filt = tmp_path / "filter.json"
+    zo = __import__("optseek").inverses.zero_order(__import__("optseek").load_problem("stw").system)
+    filt.write_text(json.dumps({"num": zo.num.tolist(), "den": zo.den.tolist(), "kp": zo.kp, "d": 1}))
+    code, out, _ = run(capsys, "verify", "--problem", "stw", "--population", str(pop), "--design", str(filt))
+    assert code == 0 and "guarantee: certified" in out
+
+
+@pytest.mark.parametrize(
+    ("content", "match"),
+    [
+        ("not json", "is not JSON"),
+        ('{"num": [1]}', "den must be a non-empty list"),
+        ('{"r": [1, 2]}', "needs r_ss"),
+        ('{"num": [1], "den": [1, -2]}', "inside the unit circle"),
+        ("[1, 2]", "must hold a JSON object"),
+    ],
+)
+def test_verify_refuses_bad_design_files(capsys, tmp_path, content, match):
+    pop = tmp_path / "pop.toml"
+    pop.write_text('[population]\nkind = "loop_gain"\ncount = 3\n')
+    design = tmp_path / "d.json"
+    design.write_text(content)
+    code, _, err = run(capsys, "verify", "--problem", "stw", "--population", str(pop), "--design", str(design))
+    assert code == 1 and match in err and "internal error" not in err
+
+
+def test_min_ks_population_reports_where_it_was_verified(capsys, tmp_path):
+    pop = tmp_path / "pop.toml"
+    pop.write_text('[population]\nkind = "loop_gain"\nlow = 0.85\nhigh = 1.15\ncount = 30\nseed = 5\n')
+    argv = ["min-ks", "--problem", "stw", "--population", str(pop), "--r-max", "2", "--horizon", "200", "--json"]
+    code, out, _ = run(capsys, *argv, "--grid", "16", "--sensitivity", "off")
+    v = json.loads(out)["verification"]
+    assert code == 0 and v["guarantee"] == "certified" and v["verified_on"]["grid"]["count"] == 16
+    assert v["worst_ks"] == json.loads(out)["ks"] and v["agree"]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from typing import Any
 
@@ -85,6 +86,14 @@ def run(args: argparse.Namespace) -> int:
     from ..verify_command import verification_options
     from .design import design_inverse
 
+    if args.plot:  # checked before the design runs, not after
+        from pathlib import Path
+
+        from ..errors import InputError
+
+        parent = Path(args.plot).resolve().parent
+        if not parent.is_dir() or not os.access(parent, os.W_OK):
+            raise InputError(f"--plot: cannot write {args.plot!r} (no writable directory {parent})")
     pb = load_problem(args.problem)
     pop = load_population(args.population)
     kw: dict[str, Any] = {"max_rounds": args.max_rounds} if args.max_rounds is not None else {}

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..checks import is_int, is_real
-from ..errors import InputError
+from ..errors import InputError, LimitError
 from ..programs.robust import ADD_PER_ROUND, MAX_ROUNDS
 from ..settle import Band
 from ..systems import System
@@ -30,7 +30,7 @@ from .search import NEVER, Candidate, cutting_planes, lp_search, member_check, n
 from .shape import DEFAULT_RHO, FilterShape
 from .warm import default_denominator, fit_inverse, from_denominator
 
-__all__ = ["CLOSED_FORM", "DEFAULT_DESIGN_MEMBERS", "METHODS", "design_inverse"]
+__all__ = ["CLOSED_FORM", "DEFAULT_DESIGN_MEMBERS", "MAX_DESIGN_HORIZON", "METHODS", "design_inverse"]
 
 #: Design methods: the convex fixed-denominator LP, the free-pole NLP, or the better of the two.
 METHODS = ("best", "lp", "nlp")
@@ -42,6 +42,8 @@ CLOSED_FORM: tuple[tuple[str, dict[str, Any]], ...] = (
     ("taylor", {"order": 1}),
     ("hinf", {}),
 )
+#: Longest design window (the LP's and NLP's rows grow with it; d = 10000 once ran out of memory).
+MAX_DESIGN_HORIZON = 4096
 #: Members in the first design set besides the nominal model (spread over the population's indices).
 DEFAULT_DESIGN_MEMBERS = 4
 
@@ -158,6 +160,11 @@ def design_inverse(
     shape = FilterShape(int(order), kp, rho)
     band = Band.coerce(band)
     M = horizon if horizon is not None else horizon_for(rho, shape.taps, d)
+    if M > MAX_DESIGN_HORIZON:
+        raise LimitError(
+            f"the design window M = {M} samples (d = {d}, rho = {rho}) exceeds the cap {MAX_DESIGN_HORIZON}: every "
+            "design plant's rows are M x taps; use a smaller d or rho"
+        )
     idx = np.unique(np.linspace(0, len(verify) - 1, min(design_members, len(verify))).round().astype(int))
     first = [verify[i] for i in idx]
     if pop is not None and vertices and pop.uncertainty.kind == "box":

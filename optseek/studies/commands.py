@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -81,6 +82,16 @@ def _print_run(out: dict[str, Any], as_json: bool) -> None:
         )
 
 
+def _warn_partial(study: Any) -> None:
+    st = study.status()
+    if not st["complete"]:
+        print(
+            f"optseek: warning: the study is not finished ({st['done']} of {st['total']} rows); the results cover "
+            f"what is stored: optseek study resume {study.dir} computes the rest",
+            file=sys.stderr,
+        )
+
+
 def run(args: argparse.Namespace) -> int:
     """Dispatch ``optseek study COMMAND``."""
     from ..jsonio import dumps
@@ -93,13 +104,16 @@ def run(args: argparse.Namespace) -> int:
     elif cmd == "resume":
         _print_run(Study(args.dir).run(_executor(args), show_progress=args.progress), args.json)
     elif cmd == "status":
-        st = Study(args.dir).status()
+        st = Study(args.dir, readonly=True).status()
         print(dumps(st) if args.json else f"{st['name']}: {st['done']} of {st['total']} rows ({st['missing']} missing)")
     elif cmd == "export":
-        path = Study(args.dir).export(args.to)
+        study = Study(args.dir, readonly=True)
+        _warn_partial(study)
+        path = study.export(args.to)
         print(f"wrote {path}")
     else:
-        study = Study(args.dir)
+        study = Study(args.dir, readonly=True)
+        _warn_partial(study)
         rep = study.report()
         if args.plots:
             from .plots import write_plots
@@ -109,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
             print(dumps(rep))
         else:
             print(f"{rep['name']}: {rep['members']} members; k_s over the population (median / p90 / worst)")
-            width = max(len(m["method"]) for m in rep["methods"]) + 2
+            width = max((len(m["method"]) for m in rep["methods"]), default=6) + 2
             for m in rep["methods"]:
                 b = m["best"]
                 where = f"best d = {b['d']}" if b["d"] is not None else "one input"

@@ -43,6 +43,11 @@ class Executor:
         for name, v in (("workers", workers), ("local_cluster", local_cluster)):
             if v is not None and (not is_int(v) or v < 1):
                 raise StudyError(f"{name} must be a positive integer, got {v!r}")
+        if scheduler is not None and (not isinstance(scheduler, str) or not _address(scheduler)):
+            raise StudyError(
+                f"scheduler must be a Dask scheduler address like tcp://host:8786, got {scheduler!r}"
+                " (leave it out to run serially)"
+            )
         self.workers, self.local_cluster, self.scheduler, self.client = workers, local_cluster, scheduler, client
 
     @property
@@ -98,7 +103,7 @@ def _dask(executor: Executor, spec_dict: dict[str, Any], tasks: Sequence[Task]) 
         else:
             try:
                 client = Client(executor.scheduler, timeout=SCHEDULER_TIMEOUT)
-            except OSError as e:
+            except (OSError, ValueError, TypeError) as e:
                 raise StudyError(f"cannot reach the Dask scheduler {executor.scheduler!r}: {e}") from None
     try:
         futures = [client.submit(run_task, spec_dict, t, pure=False) for t in tasks]
@@ -131,3 +136,10 @@ def progress(total: int, enabled: bool | None = None) -> Callable[[int], None]:
             bar.close()
 
     return step
+
+
+def _address(text: str) -> bool:
+    """A plausible Dask address: ``scheme://host:port`` or ``host:port`` with a numeric port."""
+    import re
+
+    return re.fullmatch(r"([a-z][a-z0-9+.-]*://)?[^\s:/]+:\d{1,5}", text.strip()) is not None

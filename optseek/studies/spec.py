@@ -166,11 +166,16 @@ class StudySpec:
 
     def to_dict(self) -> dict[str, Any]:
         """The spec as a TOML-shaped dict (what :meth:`from_dict` reads back)."""
-        pop = {"kind": _kind_of(self.population)} | {
+        kind = _kind_of(self.population)
+        # A model list is its file (count and seed come from it, and the spec must read back).
+        skip = ("models", "count", "seed") if kind == "models" else ("models",)
+        pop = {"kind": kind} | {
             f.name: getattr(self.population, f.name)
             for f in dataclasses.fields(self.population)
-            if f.init and f.name not in ("models",)
+            if f.init and f.name not in skip
         }
+        if kind == "models" and pop.get("path"):
+            pop["path"] = str(Path(pop["path"]).resolve())
         out: dict[str, Any] = {
             "name": self.name,
             "problem": self.problem,

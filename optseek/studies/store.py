@@ -55,26 +55,48 @@ def row_key(member: int, method_index: int, d: int | None) -> str:
 class Store:
     """One study's SQLite database (see the module docstring)."""
 
-    def __init__(self, directory: str | Path, *, create: bool = False, extra: Sequence[str] = ()) -> None:
+    def __init__(
+        self, directory: str | Path, *, create: bool = False, extra: Sequence[str] = (), readonly: bool = False
+    ) -> None:
         self.dir = Path(directory)
         self.path = self.dir / DB_NAME
-        if not create and not self.path.exists():
+        if self.dir.exists() and not self.dir.is_dir():
+            raise StudyError(f"{self.dir} is a file, not a study directory; give --out a directory")
+        if not create and not self.path.is_file():
             raise StudyError(
                 f"{self.dir} holds no study (no {DB_NAME}); start one with optseek study run SPEC --out DIR"
             )
-        self.dir.mkdir(parents=True, exist_ok=True)
-        self.db = sqlite3.connect(self.path, timeout=60.0)
-        self.db.execute("PRAGMA journal_mode=WAL")
-        self.db.execute("PRAGMA synchronous=NORMAL")
-        cols = list(COLUMNS[:2]) + list(extra) + list(COLUMNS[2:])
-        decl = ", ".join(
-            f"{c} TEXT PRIMARY KEY" if c == "key" else f"{c} {_TYPES.get(c, 'REAL' if c in extra else 'TEXT')}"
-            for c in cols
-        )
-        with self.db:
-            self.db.execute(f"CREATE TABLE IF NOT EXISTS results ({decl})")
-            self.db.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
-        self.columns = [r[1] for r in self.db.execute("PRAGMA table_info(results)")]
+        try:
+            if create:
+                self.dir.mkdir(parents=True, exist_ok=True)
+                self.db = sqlite3.connect(self.path, timeout=60.0)
+                self.db.execute("PRAGMA journal_mode=WAL")
+                self.db.execute("PRAGMA synchronous=NORMAL")
+                cols = list(COLUMNS[:2]) + list(extra) + list(COLUMNS[2:])
+                decl = ", ".join(
+                    f"{c} TEXT PRIMARY KEY" if c == "key" else f"{c} {_TYPES.get(c, 'REAL' if c in extra else 'TEXT')}"
+                    for c in cols
+                )
+                with self.db:
+                    self.db.execute(f"CREATE TABLE IF NOT EXISTS results ({decl})")
+                    self.db.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
+            else:
+                self.db = _open_existing(self.path, readonly)
+            tables = {r[0] for r in self.db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            self.columns = [r[1] for r in self.db.execute("PRAGMA table_info(results)")]
+        except (sqlite3.Error, OSError) as e:
+            raise StudyError(
+                f"cannot open the study store {self.path}: {e}; it is damaged or not an optseek study "
+                "(nothing was changed): run the study again into a new --out directory"
+            ) from None
+        missing = [c for c in COLUMNS if c not in self.columns]
+        if not {"results", "meta"} <= tables or missing:
+            self.db.close()
+            raise StudyError(
+                f"the study store {self.path} is damaged: "
+                + (f"its results table lacks {', '.join(missing)}" if "results" in tables else "no results table")
+                + " (nothing was changed); run the study again into a new --out directory"
+            )
 
     def close(self) -> None:
         """Close the connection."""
@@ -90,8 +112,23 @@ class Store:
             )
 
     def meta(self) -> dict[str, Any]:
-        """All metadata entries."""
-        return {k: json.loads(v) for k, v in self.db.execute("SELECT key, value FROM meta")}
+        """All metadata entries.
+
+        Raises
+        ------
+        StudyError
+            When an entry is not JSON (a damaged store).
+        """
+        out = {}
+        for k, v in self.db.execute("SELECT key, value FROM meta"):
+            try:
+                out[k] = json.loads(v)
+            except (TypeError, json.JSONDecodeError):
+                raise StudyError(
+                    f"the study store {self.path} is damaged: metadata {k!r} is not JSON (nothing was changed); "
+                    "run the study again into a new --out directory"
+                ) from None
+        return out
 
     # -- rows ----------------------------------------------------------------
     def write(self, rows: Iterable[dict[str, Any]]) -> int:
@@ -119,3 +156,20 @@ class Store:
         import pandas as pd
 
         return pd.read_sql_query("SELECT * FROM results ORDER BY member, key", self.db)
+
+
+def _open_existing(path: Path, readonly: bool) -> sqlite3.Connection:
+    """An existing store, checked to be a database; read-only commands work on a read-only store too."""
+    if readonly:
+        try:
+            db = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=60.0)
+            db.execute("SELECT name FROM sqlite_master").fetchall()
+            return db
+        except sqlite3.OperationalError:
+            # A read-only directory cannot hold the WAL's shared-memory file: read the file as it is.
+            db = sqlite3.connect(f"file:{path}?immutable=1", uri=True)
+            db.execute("SELECT name FROM sqlite_master").fetchall()
+            return db
+    db = sqlite3.connect(path, timeout=60.0)
+    db.execute("SELECT name FROM sqlite_master").fetchall()  # "file is not a database" here, before any write
+    return db

@@ -47,8 +47,8 @@ def _versions() -> dict[str, str | None]:
 class Study:
     """One study directory (see the module docstring)."""
 
-    def __init__(self, directory: str | Path) -> None:
-        self.store = Store(directory)
+    def __init__(self, directory: str | Path, *, readonly: bool = False) -> None:
+        self.store = Store(directory, readonly=readonly)
         meta = self.store.meta()
         if "spec" not in meta:
             raise StudyError(f"{directory} is not a complete study (no spec in its metadata)")
@@ -93,7 +93,13 @@ class Study:
 
     def run(self, executor: Executor | None = None, *, show_progress: bool | None = None) -> dict[str, Any]:
         """Compute every missing task; returns ``computed`` (rows written), ``skipped`` (rows already stored) ..."""
-        executor = executor or Executor()
+        if executor is None:
+            executor = Executor()
+        elif not isinstance(executor, Executor):
+            raise StudyError(
+                f"executor must be an optseek.studies.Executor (e.g. Executor(workers=2)), got {executor!r}; "
+                "the default runs serially"
+            )
         t0 = time.perf_counter()
         before = self.store.count()
         todo = self.missing()
@@ -147,6 +153,10 @@ class Study:
     def export(self, path: str | Path) -> Path:
         """Write the results table to ``FILE.parquet`` (pyarrow) or ``FILE.csv``."""
         p = Path(path)
+        if p.is_dir():
+            raise StudyError(f"--to names a directory ({p}); give a file name ending in .parquet or .csv")
+        if not p.parent.is_dir():
+            raise StudyError(f"--to: the directory {p.parent} does not exist; create it first")
         df = self.to_pandas()
         if p.suffix == ".csv":
             df.to_csv(p, index=False)
