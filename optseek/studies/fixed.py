@@ -30,7 +30,9 @@ def fixed_order_rows(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], 
     d_design = o.pop("d", spec.d[0])
     label = "fixed_order(" + ", ".join(f"{k}={v}" for k, v in sorted(spec.methods[j].options.items())) + ")"
     try:
-        res = design_inverse(prep.problem, [m.system for m in members], d=d_design, band=prep.band, **o)
+        whole = len(members) == len(everyone) == spec.population.count  # verified over the population's set
+        verify: Any = spec.population if whole else [m.system for m in members]
+        res = design_inverse(prep.problem, verify, d=d_design, band=prep.band, **o)
     except OptseekError as e:
         rows = [_row(prep, m, j, d, label, None, f"failed: {e}") for m in everyone for d in spec.d]
         return rows, {"method": j, "error": str(e)}

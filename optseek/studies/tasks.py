@@ -285,10 +285,14 @@ def _robust(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], dict[str,
     n = len(members)
     first = int(o.get("design_members", DEFAULT_DESIGN_MEMBERS))
     start = sorted({round(float(x)) for x in np.linspace(0, n - 1, min(first, n))})
+    # The whole population, all stable, in FFCLI: verified over its set (vertices, grid, search).
+    whole = spec.architecture == "ffcli" and len(members) == len(everyone) == spec.population.count
+    verify: Any = spec.population if whole else [m.system for m in members]
     try:
         res = robust_settle_time(
             H,
-            [m.system for m in members],
+            verify,
+            nominal=prep.problem,
             plants=[members[i].system for i in start],
             max_rounds=int(o.get("max_rounds", MAX_ROUNDS)),
             **_program_kw(prep, j),
@@ -305,6 +309,8 @@ def _robust(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], dict[str,
         "worst_verified_ks": v.worst_ks,
         "agree": v.agree,
         "peak_r": res.peak_r,
+        "guarantee": v.guarantee,
+        "verified_on": None if v.verified_on is None else v.verified_on.to_dict(),
     }
     status = f"robust: {res.status}, design set {info['design_size']}, {v.rounds} rounds" + (
         "" if v.agree else ", disagree"

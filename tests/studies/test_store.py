@@ -79,9 +79,9 @@ def test_out_naming_a_file_and_bad_export_targets(capsys, small, done, tmp_path)
 
 def test_report_and_export_of_an_unfinished_study_warn(capsys, small, tmp_path):
     Study.create(small, tmp_path / "empty")
-    code, out, err = _cli(capsys, "study", "report", str(tmp_path / "empty"))
+    code, _, err = _cli(capsys, "study", "report", str(tmp_path / "empty"))
     assert code == 0 and "warning: the study is not finished (0 of" in err
-    code, out, err = _cli(capsys, "study", "export", str(tmp_path / "empty"), "--to", str(tmp_path / "e.csv"))
+    code, _, err = _cli(capsys, "study", "export", str(tmp_path / "empty"), "--to", str(tmp_path / "e.csv"))
     assert code == 0 and "not finished" in err
 
 
@@ -123,7 +123,7 @@ def test_a_model_list_study_runs_and_reopens(stw, small, tmp_path):
 def test_executor_and_scheduler_errors(small, tmp_path):
     from optseek.studies import Executor
 
-    with pytest.raises(StudyError, match="executor must be an optseek.studies.Executor"):
+    with pytest.raises(StudyError, match=r"executor must be an optseek\.studies\.Executor"):
         Study.create(small, tmp_path / "s").run("serial")
     for bad in ("", "tcp://host:port", "not an address"):
         with pytest.raises(StudyError, match="scheduler must be a Dask scheduler address"):
