@@ -40,8 +40,9 @@ __all__ = ["SEARCH_EVALS", "SEARCH_STARTS", "Evaluated", "violation", "worst_poi
 
 #: Worst sampled points the search starts from.
 SEARCH_STARTS = 3
-#: Evaluations (simulations of every trajectory) per start.
-SEARCH_EVALS = 30
+#: Evaluations (simulations of every trajectory) per start: golden section narrows a bracket to 1e-4 of
+#: its width in 20; Nelder-Mead gets this many past its first simplex (n + 1 points).
+SEARCH_EVALS = 24
 #: ``v`` of a point whose output never settles or cannot be simulated (worse than any band excursion).
 NEVER_SETTLES = 1e6
 _GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
@@ -131,7 +132,7 @@ def worst_points(
             _golden(along, _bracket(coords, u0[axis]), evals)
     else:
         for u0 in units:
-            _nelder_mead(f, u0, free, evals)
+            _nelder_mead(f, u0, free, evals + len(free) + 1)
     return out
 
 

@@ -17,6 +17,7 @@ messages go to standard error.  Exit status: 0 success, 1 an optseek error
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import traceback
 import warnings
@@ -276,6 +277,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from .commands import HANDLERS as handlers
 
+    def _terminated(signum: int, frame: Any) -> None:
+        raise _Terminated(signum)
+
+    try:
+        previous = signal.signal(signal.SIGTERM, _terminated)
+    except ValueError:  # not the main thread (an embedding application): leave its handler alone
+        previous = None
+
     with warnings.catch_warnings():
         warnings.simplefilter("default", UnboundedInputWarning)
         warnings.showwarning = _warn
@@ -289,6 +298,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         except KeyboardInterrupt:
             print("optseek: interrupted", file=sys.stderr)
             return 130
+        except _Terminated:
+            print(
+                "optseek: terminated (SIGTERM); a study keeps every task it finished: optseek study resume DIR",
+                file=sys.stderr,
+            )
+            return 143
         except MemoryError:
             print(
                 "optseek: error: out of memory: the request is too large for this machine; lower the sizes it asks "
@@ -303,6 +318,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                 file=sys.stderr,
             )
             return EXIT_INTERNAL
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGTERM, previous)
+
+
+class _Terminated(BaseException):
+    """SIGTERM, raised where the process is so that it stops like an interrupt (with a message)."""
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -88,13 +88,28 @@ def closed_form_worst(
             out[name] = None
             continue
         if pop is not None:
-            out[inv.label] = _verify(nominal, pop, inv, ds, opts, True).worst_ks
+            out[inv.label] = _closed_form_over(nominal, pop, inv, ds, opts)
         else:
             assert res is not None
             ks = res.ks[:, j, :]
             out[inv.label] = worst(ks) if np.all(ks >= 0) else None
         j += 1
     return out
+
+
+#: (population, nominal, method, d, band, options) -> worst k_s: an order table compares the same inverses
+#: on the same set at every order, and each costs a whole verification.
+_CLOSED: dict[tuple, int | None] = {}
+
+
+def _closed_form_over(nominal: Any, pop: Population, inv: Any, ds: DesignSet, opts: dict) -> int | None:
+    H = ds.plants[0]
+    key = (pop, H.num.tobytes(), H.den.tobytes(), inv.label, ds.d, repr(ds.band), tuple(sorted(opts.items())))
+    if key not in _CLOSED:
+        if len(_CLOSED) > 64:
+            _CLOSED.clear()
+        _CLOSED[key] = _verify(nominal, pop, inv, ds, opts, True).worst_ks
+    return _CLOSED[key]
 
 
 def program_bound_of(

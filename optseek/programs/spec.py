@@ -141,6 +141,12 @@ class ProgramSpec:
         object.__setattr__(self, "plants", plants)
         if not isinstance(self.band, Band):
             raise ProgramError(f"band must be a Band (use Band.coerce for a half-width), got {self.band!r}")
+        if min(self.band.below, self.band.above) <= 0:
+            raise ProgramError(
+                f"a settle program needs room on both sides of the target: band below = {self.band.below:g}, "
+                f"above = {self.band.above:g}. With a zero half-width the steady state sits on the band's edge and "
+                "no finite window proves the output stays on one side; give both half-widths > 0"
+            )
         plants[0].require_moderate_gain("nominal closed loop")
         h = self.horizon
         if not is_int(h) or h < 1:

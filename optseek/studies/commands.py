@@ -95,9 +95,15 @@ def _warn_partial(study: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     """Dispatch ``optseek study COMMAND``."""
     from ..jsonio import dumps
+    from .spec import StudyError
     from .study import Study
 
     cmd = args.study_command
+    if cmd in ("run", "resume") and (args.local_cluster or args.scheduler):
+        import importlib.util
+
+        if importlib.util.find_spec("distributed") is None:  # before a study directory is created
+            raise StudyError("Dask executors need dask.distributed: pip install 'optseek[study]'")
     if cmd == "run":
         study = Study.create(args.spec, args.out)
         _print_run(study.run(_executor(args), show_progress=args.progress), args.json)
@@ -126,7 +132,8 @@ def run(args: argparse.Namespace) -> int:
             width = max((len(m["method"]) for m in rep["methods"]), default=6) + 2
             for m in rep["methods"]:
                 b = m["best"]
-                where = f"best d = {b['d']}" if b["d"] is not None else "one input"
+                robust = bool(m["params"].get("robust")) if isinstance(m["params"], dict) else False
+                where = f"best d = {b['d']}" if b["d"] is not None else ("one input" if robust else "per member")
                 fmt = lambda v: "-" if v is None else f"{v:g}"  # noqa: E731
                 print(
                     f"  {m['method']:<{width}}{where:<12} {fmt(b['median'])} / {fmt(b['p90'])} / {fmt(b['worst'])}"

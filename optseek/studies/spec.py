@@ -113,6 +113,13 @@ class MethodSpec:
         """The options as canonical JSON text (the store's ``params`` column)."""
         return json.dumps(self.options, sort_keys=True)
 
+    @property
+    def label(self) -> str:
+        """The method with its options, e.g. ``taylor(order=2)`` (two entries of one method differ here)."""
+        if not self.options:
+            return self.name
+        return self.name + "(" + ", ".join(f"{k}={v}" for k, v in sorted(self.options.items())) + ")"
+
 
 @dataclass(frozen=True)
 class StudySpec:

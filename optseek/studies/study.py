@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from .executors import Executor, progress, results
-from .spec import StudyError, StudySpec, load_spec
+from .spec import MethodSpec, StudyError, StudySpec, load_spec
 from .store import DB_NAME, Store
 from .tasks import Task, prepare, tasks_of
 
@@ -142,13 +142,24 @@ class Study:
             "missing": total - done,
             "members": self.spec.population.count,
             "methods": [m.name for m in self.spec.methods],
+            "method_labels": [m.label for m in self.spec.methods],
             "d": list(self.spec.d),
             "complete": done == total,
         }
 
     def to_pandas(self) -> Any:
-        """The results table (one row per member, method and ``d``)."""
-        return self.store.to_pandas()
+        """The results table (one row per member, method and ``d``), with ``label`` (method and options)
+        beside ``method``, and ``d`` as an integer column (empty for programs, whose ``d`` is null)."""
+        df = self.store.to_pandas()
+        labels = {
+            (a, b): MethodSpec(str(a), json.loads(b) if isinstance(b, str) else {}).label
+            for a, b in set(zip(df["method"], df["params"], strict=True))
+        }
+        df.insert(
+            df.columns.get_loc("method") + 1, "label", [labels[k] for k in zip(df["method"], df["params"], strict=True)]
+        )
+        df["d"] = df["d"].astype("Int64")
+        return df
 
     def export(self, path: str | Path) -> Path:
         """Write the results table to ``FILE.parquet`` (pyarrow) or ``FILE.csv``."""

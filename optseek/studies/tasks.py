@@ -67,7 +67,9 @@ def tasks_of(spec: StudySpec) -> list[Task]:
             if m.options.get("robust", False):
                 out.append(Task("robust", tuple(range(n)), j))
             else:
-                out += [Task("program", ch, j) for ch in chunks]
+                # One member per task: a program takes seconds to a minute (ieej_hdd), and the store and
+                # the progress bar move once per task.
+                out += [Task("program", (i,), j) for i in range(n)]
     return out
 
 
