@@ -29,7 +29,7 @@ class LoopRealization:
     D: np.ndarray  # (2,)
 
 
-@lru_cache(maxsize=128)
+@lru_cache(maxsize=4096)  # a verification set (members, vertices, grid) is revisited every cutting-plane round
 def closed_loop_realization(hcl: System) -> LoopRealization:
     """The FFCLI view of a closed loop: ``u_ff`` does not enter (cached per system)."""
     ss = hcl.realization

@@ -163,7 +163,7 @@ def _contractive_power(A: np.ndarray) -> int:
     hit = _POWER_CACHE.get(key)
     if hit is not None:
         return hit
-    if len(_POWER_CACHE) > 256:
+    if len(_POWER_CACHE) > 4096:  # a verification set of a few thousand loops is revisited every round
         _POWER_CACHE.clear()
     J, P = 1, A.copy()
     while np.linalg.norm(P, 2) > 1.0:

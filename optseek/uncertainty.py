@@ -200,11 +200,12 @@ class UncertaintySet:
         return _unique(out)
 
     def grid(self, n: int) -> list[Point]:
-        """A deterministic space-filling design of at least ``n`` points that includes the vertices.
+        """A deterministic space-filling design that includes the vertices.
 
         One dimension: ``max(n, 2)`` evenly spaced values from ``low`` to ``high`` (in the
-        parameter's scale).  Several: the vertices, then the first points of the unscrambled
-        Halton sequence until there are ``n``.  ``"finite"``: every model.
+        parameter's scale).  Several: the vertices, then the first ``n`` points of the
+        unscrambled Halton sequence (so ``n`` points inside the box besides the corners).
+        ``"finite"``: every model.
         """
         from .checks import is_int
 
@@ -218,13 +219,10 @@ class UncertaintySet:
                 return [self.nominal]
             p = free[0]
             return [self.nominal | {p.name: p.from_unit(u)} for u in np.linspace(0.0, 1.0, max(int(n), 2))]
-        out = self.vertices()
-        if len(out) < n:
-            from scipy.stats import qmc
+        from scipy.stats import qmc
 
-            u = qmc.Halton(d=len(self.parameters), scramble=False).random(int(n) - len(out) + 1)[1:]  # 0 is a vertex
-            out += [self.from_unit(row) for row in u]
-        return out
+        u = qmc.Halton(d=len(self.parameters), scramble=False).random(int(n) + 1)[1:]  # the first point is a corner
+        return self.vertices() + [self.from_unit(row) for row in u]
 
 
 def _unique(points: list[Point]) -> list[Point]:

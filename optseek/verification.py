@@ -36,7 +36,7 @@ from .results import Result
 from .settle import Band
 from .trajectories import Trajectory
 
-__all__ = ["DEFAULT_GRID", "GUARANTEES", "CheckedSet", "VerifiedOn", "verify_design"]
+__all__ = ["DEFAULT_GRID", "GUARANTEES", "CheckedSet", "VerifiedOn", "points_of", "verify_design"]
 
 #: Grid points checked by default (the vertices included; a loop-gain grid is uniform).
 DEFAULT_GRID = 64
@@ -113,6 +113,34 @@ class VerifiedOn(Result):
     def worst_members(self) -> list[Member]:
         """The points checked, worst first."""
         return [m for m, _ in self.points]
+
+
+#: (population, nominal, family, n) -> members: a design is verified on the same points every cutting-plane
+#: round, and a member built once keeps its cached realization.
+_POINTS: dict[tuple, list[Member]] = {}
+_POINTS_MAX = 16
+
+
+def points_of(population: Population, nominal: Any, family: str, n: int = 0) -> list[Member]:
+    """The population's ``members``, ``vertices`` or ``grid`` (of ``n`` points) around ``nominal``, built once."""
+    H = nominal.system if hasattr(nominal, "system") else nominal
+    loop = getattr(nominal, "loop", None)
+    parts = [np.asarray(H.num).tobytes(), np.asarray(H.den).tobytes()]
+    if loop is not None:
+        parts += [np.asarray(x).tobytes() for s in (loop.plant, loop.compensator) for x in (s.num, s.den)]
+    key = (population, b"|".join(parts), family, n)
+    hit = _POINTS.get(key)
+    if hit is None:
+        if len(_POINTS) >= _POINTS_MAX:
+            _POINTS.clear()
+        if family == "members":
+            hit = population.members(nominal)
+        elif family == "vertices":
+            hit = population.vertices(nominal)
+        else:
+            hit = population.grid(nominal, n)
+        _POINTS[key] = hit
+    return list(hit)
 
 
 def _ks_worst(ks: np.ndarray) -> np.ndarray:
@@ -195,10 +223,14 @@ def verify_design(
                 out[i] = int(k)
         return out
 
-    mem = population.members(nominal) if members else []
-    ver = population.vertices(nominal) if vertices and space.kind == "box" else []
-    grd = population.grid(nominal, grid) if grid and space.kind == "box" else []
-    ks_m, ks_v, ks_g = run(mem), run(ver), run(grd)
+    mem = points_of(population, nominal, "members") if members else []
+    ver = points_of(population, nominal, "vertices") if vertices and space.kind == "box" else []
+    grd = points_of(population, nominal, "grid", grid) if grid and space.kind == "box" else []
+    ks_m, ks_v = run(mem), run(ver)
+    known = {tuple(m.params.values()): k for m, k in zip(ver, ks_v, strict=True)}  # the grid includes the vertices
+    fresh = [m for m in grd if tuple(m.params.values()) not in known]
+    new = dict(zip([tuple(m.params.values()) for m in fresh], run(fresh), strict=True))
+    ks_g = [known.get(tuple(m.params.values()), new.get(tuple(m.params.values()), -1)) for m in grd]
     ext = list(extra)
     ks_e = run(ext) if ext else []
     sampled = list(zip(mem + ver + grd + ext, ks_m + ks_v + ks_g + ks_e, strict=True))

@@ -52,7 +52,7 @@ def test_resonance_vertices_follow_the_documented_rule(hdd):
         off = [n for n, x in v.items() if x != 1.0]
         assert all(v[n] in (lows[n], highs[n]) for n in off)
     assert {n: lows[n] for n in lows} in verts and {n: highs[n] for n in highs} in verts
-    grid = space.grid(len(verts) + 10)
+    grid = space.grid(10)  # the vertices, then 10 Halton points inside the box
     assert grid[: len(verts)] == verts and len(grid) == len(verts) + 10
     assert all(lows[n] <= x <= highs[n] for g in grid for n, x in g.items())
 

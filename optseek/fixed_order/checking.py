@@ -17,7 +17,7 @@ import numpy as np
 from ..errors import InputError
 from ..population import Population
 from ..systems import System, as_system
-from ..verification import VerifiedOn, verify_design
+from ..verification import VerifiedOn, points_of, verify_design
 from .design_set import DesignSet
 from .result import filter_inverse
 from .search import NEVER, Candidate, Check, worst
@@ -30,7 +30,7 @@ def members_of(nominal: Any, members: Any) -> tuple[System, list[System], Popula
     H = as_system(nominal.system if hasattr(nominal, "system") else nominal)
     pop = members if isinstance(members, Population) else None
     if pop is not None:
-        out = [m.system for m in pop.members(nominal)]
+        out = [m.system for m in points_of(pop, nominal, "members")]
     elif isinstance(members, (list, tuple)) and members:
         out = [as_system(getattr(m, "system", m)) for m in members]
     else:

@@ -21,7 +21,7 @@ from ..errors import InputError, LimitError
 from ..programs.robust import ADD_PER_ROUND, MAX_ROUNDS
 from ..settle import Band
 from ..systems import System
-from ..verification import DEFAULT_GRID
+from ..verification import DEFAULT_GRID, points_of
 from .checking import closed_form_worst, members_of, population_check, program_bound_of, verified
 from .design_set import DesignSet, as_ds, horizon_for
 from .nlp import SIMULATIONS, NLPAnswer
@@ -168,7 +168,7 @@ def design_inverse(
     idx = np.unique(np.linspace(0, len(verify) - 1, min(design_members, len(verify))).round().astype(int))
     first = [verify[i] for i in idx]
     if pop is not None and vertices and pop.uncertainty.kind == "box":
-        first = [m.system for m in pop.vertices(nominal) if m.system.is_stable] + first
+        first = [m.system for m in points_of(pop, nominal, "vertices") if m.system.is_stable] + first
     ds0 = DesignSet((H, *first), as_ds(d), int(M), band)
     d_out: int | tuple[int, ...] = ds0.d[0] if len(ds0.d) == 1 else ds0.d
     k_min = max(p.relative_degree for p in ds0.plants)

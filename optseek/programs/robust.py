@@ -34,7 +34,7 @@ from ..results import Result
 from ..settle import Band
 from ..systems import System, as_system
 from ..trajectories import Trajectory
-from ..verification import DEFAULT_GRID, VerifiedOn, verify_design
+from ..verification import DEFAULT_GRID, VerifiedOn, points_of, verify_design
 from .result import SettleBound
 
 __all__ = ["ADD_PER_ROUND", "MAX_ROUNDS", "Verification", "robust_settle_time"]
@@ -138,13 +138,13 @@ def robust_settle_time(
     if pop is None and (not isinstance(verify_plants, (list, tuple)) or not verify_plants):
         raise ProgramError("verify_plants must be a Population or a non-empty list of closed loops")
     if pop is not None:
-        verify = [m.system for m in pop.members(nominal)]
+        verify = [m.system for m in points_of(pop, nominal, "members")]
     else:
         assert isinstance(verify_plants, (list, tuple))
         verify = [as_system(p) for p in verify_plants]
     design: list[System] = [as_system(p) for p in plants or ()]
     if pop is not None and vertices and pop.uncertainty.kind == "box":
-        design += [m.system for m in pop.vertices(nominal) if m.system.is_stable]
+        design += [m.system for m in points_of(pop, nominal, "vertices") if m.system.is_stable]
     band = Band.coerce(kwargs.get("band"))
     step = Trajectory(np.array([0.0, band.target]))
     never = np.iinfo(np.int64).max
