@@ -18,7 +18,10 @@ def test_every_backend_declares_a_clock():
 
 
 @pytest.mark.skipif("daqp" not in available_solvers(), reason="daqp not installed")
-def test_daqp_stops_at_its_time_limit(stw):
+def test_daqp_stops_at_its_time_limit(stw, monkeypatch):
+    import optseek.programs.backends.daqp_dense as dd
+
+    monkeypatch.setattr(dd, "PHASE1_MAX_ROWS", 10**9)  # run the phase 1 that once ran away
     # Twenty copies of one plant (ProgramSpec keeps them; SettleProgram would not): the degenerate case.
     spec = ProgramSpec((stw.system,) * 20, 100, Band.coerce(None), rest="tail")
     backend = get_backend("daqp")(SparseProgram(spec), time_limit=0.5)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 import optseek
@@ -52,3 +53,49 @@ def test_bad_cutting_plane_limits(stw, members):
         robust_settle_time(stw.system, members, max_rounds=0)
     with pytest.raises(ProgramError, match="verify_plants must be a Population or a non-empty list"):
         robust_settle_time(stw.system, [])
+
+
+def _independent_lp(H: optseek.System, ks: int, r_max: float | None, gains=(1.0, 0.85, 1.15), M=200, T=360):
+    """An LP written here, not optseek's: inputs r(0..M-1) (then r = 1) that keep H_k's output within the
+    band shrunk by 1e-3 on [ks, T) for the nominal loop and the two endpoint gains, least peak |r|.
+    Rows by lfilter impulse responses; H_k = k H / (1 + (k - 1) H) by its formula."""
+    import scipy.optimize as so
+    import scipy.signal as sig
+
+    num, den = np.asarray(H.num, float), np.asarray(H.den, float)
+    pad = np.concatenate([np.zeros(len(den) - len(num)), num])
+    A, b = [], []
+    for k in gains:
+        bk, ak = k * pad, den + (k - 1) * pad
+        g = sig.lfilter(bk, ak, np.r_[1.0, np.zeros(T - 1)])
+        S = np.zeros((T, M))
+        for j in range(M):
+            S[j:, j] = g[: T - j]
+        c = sig.lfilter(bk, ak, np.r_[np.zeros(M), np.ones(T - M)])
+        A += [np.hstack([S[ks:], np.zeros((T - ks, 1))]), np.hstack([-S[ks:], np.zeros((T - ks, 1))])]
+        b += [1.05 - 1e-3 - c[ks:], -(0.95 + 1e-3) + c[ks:]]
+    eye = np.eye(M)
+    A += [np.hstack([eye, -np.ones((M, 1))]), np.hstack([-eye, -np.ones((M, 1))])]
+    b += [np.zeros(M), np.zeros(M)]
+    bounds = [(-r_max, r_max) if r_max else (None, None)] * M + [(0, None)]
+    res = so.linprog(np.r_[np.zeros(M), 1.0], A_ub=np.vstack(A), b_ub=np.concatenate(b), bounds=bounds,
+                     method="highs", options={"time_limit": 120.0})  # fmt: skip
+    assert res.status == 0, res.message
+    return res.x[:M]
+
+
+@pytest.mark.parametrize(("r_max", "ks"), [(None, 7), (2.0, 8)])
+def test_an_independent_lp_on_the_endpoints_holds_on_the_interval(stw, r_max, ks):
+    """Issue 16's cross-check: an LP with the two endpoints in its design set reaches 7 with r free and 8 with
+    |r| <= 2, holding on every gain of a 401-point grid and of a 10,000-gain brute force; optseek's robust
+    program, certified over the interval, does no worse."""
+    from ..test_gain_certificate import brute_force_ks
+
+    r = _independent_lp(stw.system, ks, r_max)
+    u = np.r_[r, 1.0]
+    for n in (401, 10_000):
+        assert brute_force_ks(stw.system, u, np.linspace(0.85, 1.15, n), stw.band).max() <= ks
+    if r_max is not None:  # the program over the same interval (the default r-free case is in test_verification)
+        pop = LoopGainPopulation(low=0.85, high=1.15, count=50, seed=5)
+        res = robust_settle_time(stw, pop, r_max=r_max, horizon=200, sensitivity_gains=None)
+        assert res.verification.guarantee == "certified" and res.verification.worst_ks <= ks

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import optseek
@@ -43,7 +44,7 @@ def test_rows_are_the_verifiers_settle_times(small, tmp_path, stw):
                 assert len(row) == 1 and row.ks.iloc[0] == expected
         prog = df[(df.member == i) & (df.method == "min_ks")]
         bound = optseek.min_settle_time(member.system, r_max=2.0, horizon=100, sensitivity_gains=None)
-        assert prog.ks.iloc[0] == bound.ks and prog.status.iloc[0] == "optimal" and np.isnan(prog.d.iloc[0])
+        assert prog.ks.iloc[0] == bound.ks and prog.status.iloc[0] == "optimal" and pd.isna(prog.d.iloc[0])
 
 
 def test_every_executor_gives_the_same_table(small, tmp_path):

@@ -36,6 +36,9 @@ if "time_limit" not in inspect.signature(daqp.solve).parameters:  # pragma: no c
 
 #: Proximal weight of the phase-1 QP (it bounds the certificate's residual).
 PHASE1_PROX = 1e-9
+#: Largest number of general rows for which DAQP's own phase 1 certifies an infeasible probe: beyond it
+#: the phase 1 (one slack per row) takes seconds while the fallback (Clarabel) certifies in a fraction.
+PHASE1_MAX_ROWS = 600
 #: DAQP's primal feasibility tolerance, well inside the band shrink and BOUND_RTOL.
 PRIMAL_TOL = 1e-10
 _INF = 1e30
@@ -103,7 +106,7 @@ class DaqpBackend(Backend):
             mult = None
             if params.r_max is not None and params.slew_max is None:
                 mult = self._window_certificate(params, deadline)
-            if mult is None:
+            if mult is None and A.shape[0] <= PHASE1_MAX_ROWS:
                 mult = self._phase1(params, deadline)
             return ProbeAnswer("infeasible", "daqp exitflag -1 (infeasible)", multipliers=mult)
         if time.perf_counter() >= deadline:
