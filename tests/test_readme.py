@@ -17,3 +17,15 @@ def test_readme_python_blocks_run():
     assert namespace["robust"].ks == 8 and namespace["robust"].status == "optimal"  # the README quotes both
     fo = namespace["fo"]  # the fixed-order example: the README quotes its worst case and the zero-order's
     assert fo.worst_ks == 7 and fo.closed_form_worst["zero_order"] == 21
+
+
+def test_readme_robustness_table_for_stw_is_what_the_command_prints(capsys):
+    """The README's stw robustness table is this command's output, as printed today."""
+    from optseek.cli import main
+
+    cmd = "optseek robustness --problem stw --r-max 2 --sensitivity 0.001,0.01,0.05"
+    text = (Path(__file__).parents[1] / "README.md").read_text()
+    start = text.index(f"$ {cmd}\n") + len(f"$ {cmd}\n")
+    table = text[start : text.index("$ optseek robustness --problem ieej_hdd", start)]
+    assert main(cmd.split()[1:]) == 0
+    assert capsys.readouterr().out == table

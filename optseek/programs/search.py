@@ -297,6 +297,13 @@ class SettleSearch:
             cert = trivial_certificate(spec, base.at(ks - 1))
         r, seeks = found[ks]
         value, obj_status = None, "none"
+        if objective == "feasibility":
+            # Any feasible input would do, but which one a solver returns (a simplex vertex, an interior
+            # point) differs between solvers, and so does its robustness.  The least-energy input that
+            # settles by ks is unique: return it, whichever solver found ks.
+            canon = optimize_at(self, spec.with_(objective="energy"), base.at(ks))
+            if canon is not None:
+                r, seeks = canon[0], canon[1]
         if objective != "feasibility":
             opt = optimize_at(self, spec, base.at(ks))
             if opt is None:

@@ -56,7 +56,7 @@ Objective = Literal["feasibility", "energy", "peak", "slew"]
 
 #: Objective name -> what it minimizes.
 OBJECTIVES: dict[str, str] = {
-    "feasibility": "nothing (any feasible input)",
+    "feasibility": "nothing: the least-energy input at the minimum k_s is returned (unique, whichever solver)",
     "energy": "||r - r_ss||_2 (QP)",
     "peak": "max |r| (LP)",
     "slew": "||r(k) - r(k-1)||_2 (QP)",

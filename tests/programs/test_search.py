@@ -163,3 +163,16 @@ def test_a_solver_past_its_time_limit_is_undecided_and_the_fallback_decides(stw)
     assert probe.verdict == "feasible" and probe.solver == "clarabel"
     assert "highs: time limit" in probe.status  # the result says why the fallback decided
     assert seeks and seeks[0].ks <= 4
+
+
+def test_the_returned_input_does_not_depend_on_the_solver(stw):
+    """Feasibility returns the least-energy input at the minimum k_s: unique, so every solver gives it."""
+    from optseek.programs.backends import available_solvers
+
+    solvers = [s for s in ("daqp", "highs", "clarabel") if s in available_solvers()]
+    answers = [min_settle_time(stw.system, r_max=2.0, solver=s, horizon=100) for s in solvers]
+    ref = answers[0]
+    for a in answers[1:]:
+        assert a.ks == ref.ks == 4
+        assert np.max(np.abs(a.r - ref.r)) <= 1e-5 * max(1.0, np.max(np.abs(ref.r)))
+        assert [s.ks for s in a.sensitivity] == [s.ks for s in ref.sensitivity]

@@ -128,3 +128,58 @@ def test_executor_and_scheduler_errors(small, tmp_path):
     for bad in ("", "tcp://host:port", "not an address"):
         with pytest.raises(StudyError, match="scheduler must be a Dask scheduler address"):
             Executor(scheduler=bad)
+
+
+def test_sigterm_stops_a_study_with_a_message_and_it_resumes(small, tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    small["population"]["count"] = 400
+    small["chunk"] = 1
+    code = "import sys; from optseek.cli import main; sys.exit(main(['study', 'run', *sys.argv[1:], '--no-progress']))"
+    toml = tmp_path / "spec.toml"
+    toml.write_text(_to_toml(small))
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code, str(toml), "--out", str(tmp_path / "s")], stderr=subprocess.PIPE, text=True
+    )
+    deadline = time.time() + 60
+    while time.time() < deadline and not (tmp_path / "s" / DB_NAME).exists():
+        time.sleep(0.1)
+    time.sleep(1.0)
+    os.kill(proc.pid, signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143 and "optseek: terminated (SIGTERM)" in err, (proc.returncode, err)
+    study = Study(tmp_path / "s")
+    assert 0 < study.status()["done"] < study.status()["total"]
+    study.run()
+    assert study.status()["complete"]
+
+
+def _to_toml(d: dict) -> str:
+    lines = []
+    for k, v in d.items():
+        if not isinstance(v, (dict, list)):
+            lines.append(f"{k} = {v!r}".replace("'", '"'))
+    for k, v in d.items():
+        if isinstance(v, dict):
+            lines.append(f"[{k}]")
+            lines += [f"{a} = {b!r}".replace("'", '"') for a, b in v.items()]
+    for m in d["methods"]:
+        lines.append("[[methods]]")
+        lines += [f"{a} = {str(b).lower() if isinstance(b, bool) else repr(b)}".replace("'", '"') for a, b in m.items()]
+    return "\n".join(lines) + "\n"
+
+
+def test_a_dask_executor_without_dask_creates_nothing(capsys, small, tmp_path, monkeypatch):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda n, *a: None if n == "distributed" else real(n, *a))
+    toml = tmp_path / "spec.toml"
+    toml.write_text(_to_toml(small))
+    code, _, err = _cli(capsys, "study", "run", str(toml), "--out", str(tmp_path / "s"), "--local-cluster", "2")
+    assert code == 1 and "pip install 'optseek[study]'" in err
+    assert not (tmp_path / "s").exists()
