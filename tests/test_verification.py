@@ -21,8 +21,20 @@ def stw_pop():
     return LoopGainPopulation(low=0.85, high=1.15, count=200, seed=5)
 
 
-def test_the_search_finds_a_cliff_between_two_members(stw, planted):
-    design, _ = planted
+def _as_filter(stw, design):
+    """The planted input as an FIR filter of the step: taps = the input's increments, den = z^(taps - 1)."""
+    from optseek.fixed_order.result import filter_inverse
+
+    r = np.r_[design.r, design.r_final]
+    taps = np.diff(np.r_[0.0, r])
+    taps = taps[: int(np.nonzero(np.abs(taps) > 1e-8)[0][-1]) + 1]  # the increments that matter: a shorter filter
+    den = np.r_[1.0, np.zeros(taps.size - 1)]
+    return filter_inverse(stw.system, taps, den, kp=taps.size - 1, options={})
+
+
+@pytest.mark.parametrize("kind", ["input", "filter"])
+def test_the_search_finds_a_cliff_between_two_members(stw, planted, kind):
+    design = planted[0] if kind == "input" else _as_filter(stw, planted[0])
     # One member and the two vertices all settle in 6; a gain near 1.096 does not (see test_gain_certificate).
     pop = LoopGainPopulation(low=1.05, high=1.15, count=1, seed=9)  # its member: gain 1.0766
     sampled = verify_design(stw, pop, design, STEP, grid=0, search=False, certify=False)
