@@ -54,9 +54,15 @@ def _brute_worst(stw, design, yd, low=0.85, high=1.15):
     return int(brute_force_ks(stw.system, r, np.linspace(low, high, GAINS), stw.band).max())
 
 
+@pytest.fixture(scope="module")
+def filters(stw, stw_pop):
+    """The order-8 LP filter over the STW population, without and with |r| <= 2."""
+    return {r: optseek.design_inverse(stw, stw_pop, order=8, method="lp", r_max=r) for r in (None, 2.0)}
+
+
 @pytest.mark.parametrize(("r_max", "target"), [(None, 7), (2.0, 10)])
-def test_the_order_8_filter_holds_on_every_gain(stw, stw_pop, r_max, target):
-    fo = optseek.design_inverse(stw, stw_pop, order=8, method="lp", r_max=r_max)
+def test_the_order_8_filter_holds_on_every_gain(stw, filters, r_max, target):
+    fo = filters[r_max]
     assert fo.success and fo.guarantee == "certified"
     assert fo.worst_ks <= target  # issue: <= 7 for every gain of [0.85, 1.15], <= 10 with |r| <= 2
     assert fo.verified_on.certificate.proved and fo.verified_on.certificate.ks == fo.worst_ks
@@ -99,3 +105,43 @@ def test_an_unconverged_design_reports_the_whole_sets_worst_case(stw, stw_pop):
     assert fo.worst_ks > fo.design_ks  # the design set's value is never reported in the set's place
     assert fo.guarantee == "certified"
     assert fo.worst_ks == _brute_worst(stw, fo.inverse, optseek.bang_bang(1))
+
+
+def _readme_table() -> dict[str, str]:
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "README.md").read_text()
+    start = text.index("| design | worst `k_s` over [0.85, 1.15] | guarantee |")
+    rows = text[start:].split("\n\n")[0].splitlines()[2:]
+    return {r.split("|")[1].strip(): r.split("|")[2].strip() for r in rows}
+
+
+def test_the_readme_table_of_certified_worst_cases(stw, stw_pop, filters):
+    """Every cell of the README's STW table, computed, certified, and equal to a 10,000-gain brute force."""
+    from optseek.programs import min_settle_time, robust_settle_time
+
+    table = _readme_table()
+    got: dict[str, str] = {}
+    for label, r_max in (("`design-inverse --order 8 --method lp`", None), ("the same with `--r-max 2`", 2.0)):
+        fo = filters[r_max]
+        assert fo.guarantee == "certified"
+        assert _brute_worst(stw, fo.inverse, optseek.bang_bang(1)) == fo.worst_ks
+        got[label] = str(fo.worst_ks)
+    rows = (
+        ("`min-ks --population ... --r-max 2 --horizon 200` (one input)", {"r_max": 2.0, "horizon": 200}),
+        ("`min-ks --population ...` (no `r_max`, defaults)", {}),
+    )
+    for label, kw in rows:
+        res = robust_settle_time(stw, stw_pop, sensitivity_gains=None, **kw)
+        v = res.verification
+        assert v.guarantee == "certified" and v.agree
+        assert _brute_worst(stw, sequence_input(stw.system, res.r, r_final=res.r_ss), STEP) == v.worst_ks
+        got[label] = str(v.worst_ks)
+    nominal = min_settle_time(stw.system, r_max=2.0, sensitivity_gains=None)
+    inp = sequence_input(stw.system, nominal.r, r_final=nominal.r_ss)
+    von = verify_design(stw, stw_pop, inp, STEP)
+    assert von.guarantee == "certified" and _brute_worst(stw, inp, STEP) == von.worst_ks
+    got["the nominal `min-ks --r-max 2` optimum (4 samples nominally)"] = str(von.worst_ks)
+    closed = filters[None].closed_form_worst
+    got["zero-order, ZPETC, ZMETC, Taylor(1), H∞ (nominal closed forms)"] = ", ".join(str(v) for v in closed.values())
+    assert {k: table[k] for k in got} == got

@@ -52,12 +52,10 @@ def _verify(nominal: Any, pop: Population, design: Any, ds: DesignSet, opts: dic
 
 
 def population_check(nominal: Any, pop: Population, ds: DesignSet, kp: int, opts: dict) -> Check:
-    """The cutting planes' verifier over a population's set (no proof in the rounds: only the result gets one)."""
+    """The cutting planes' verifier over a population's set (with the proof: counterexamples join the design set)."""
 
     def check(cand: Candidate) -> tuple[int, np.ndarray, list[System]]:
-        von = _verify(
-            nominal, pop, filter_inverse(ds.plants[0], cand.num, cand.den, kp=kp, options={}), ds, opts, False
-        )
+        von = _verify(nominal, pop, filter_inverse(ds.plants[0], cand.num, cand.den, kp=kp, options={}), ds, opts, True)
         w = NEVER if von.worst_ks is None else von.worst_ks
         return w, np.asarray(von.member_ks), [m.system for m in von.worst_members if m.system.is_stable]
 

@@ -35,14 +35,17 @@ from ..settle import Band
 from ..systems import System, as_system
 from ..trajectories import Trajectory
 from ..verification import DEFAULT_GRID, VerifiedOn, points_of, verify_design
+from .backends import DEFAULT_TIME_LIMIT
 from .result import SettleBound
 
-__all__ = ["ADD_PER_ROUND", "MAX_ROUNDS", "Verification", "robust_settle_time"]
+__all__ = ["ADD_PER_ROUND", "MAX_ROUNDS", "RELAX_STEPS", "Verification", "robust_settle_time"]
 
 #: Cutting-plane rounds before the loop reports what it has.
 MAX_ROUNDS = 8
 #: Worst verified members added to the design set per round.
 ADD_PER_ROUND = 3
+#: Settle times above the design set's minimum tried when the cutting planes stop without agreement.
+RELAX_STEPS = 4
 
 
 @dataclass(frozen=True)
@@ -65,9 +68,14 @@ class Verification(Result):
         Verification members added to the design set, in order (``-1``: a vertex, grid or
         searched point of a population).
     agree : bool
-        True when the worst verified ``k_s`` equals the program's ``k_s``.
+        True when the worst verified ``k_s`` is the target the input was solved for (the design set's
+        minimum ``k_s``, or ``target``).
     round : int
         The round whose input is returned: the one with the best verified worst case.
+    target : int or None
+        The settle time on the design set the returned input was solved for: the design set's
+        minimum ``k_s`` or, when inputs at that minimum do not hold over the verification set, the
+        first larger ``k`` whose input does (at most :data:`RELAX_STEPS` above it).
     guarantee : {"certified", "sampled"}
         Whether ``worst_ks`` is proved over the whole uncertainty set (loop gain) or checked on
         the points of ``verified_on`` only.
@@ -83,6 +91,7 @@ class Verification(Result):
     added: tuple[int, ...]
     agree: bool
     round: int = 0
+    target: int | None = None
     guarantee: str = "sampled"
     verified_on: VerifiedOn | None = None
 
@@ -153,22 +162,24 @@ def robust_settle_time(
     best: tuple[int, int, SettleBound, np.ndarray, VerifiedOn | None] | None = None
     last: SettleBound | None = None
     rounds = 0
+
+    def check(r: np.ndarray, r_ss: float) -> tuple[int, np.ndarray, list[tuple[System, int]], VerifiedOn | None]:
+        """The verified worst k_s of an input, each member's k_s, the points worst first, the record."""
+        inp = sequence_input(H, r, r_final=r_ss)
+        if pop is not None:
+            # The proof runs every round: a counterexample it finds between the points joins the design set.
+            von = verify_design(nominal, pop, inp, step, band=band, grid=grid, search=search, certify=True)
+            worst = never if von.worst_ks is None else von.worst_ks
+            return worst, np.asarray(von.member_ks), [(m.system, m.index) for m in von.worst_members], von
+        ks = evaluate(verify, [inp], [step], band=band).ks[:, 0, 0]
+        order = np.argsort(-np.where(ks < 0, never, ks), kind="stable")
+        return int(np.max(np.where(ks < 0, never, ks))), ks, [(verify[int(i)], int(i)) for i in order], None
+
     for rounds in range(1, max_rounds + 1):
         res = last = min_settle_time(H, plants=list(design), **kwargs)
         if res.r is None:
             break
-        inp = sequence_input(H, res.r, r_final=res.r_ss)
-        von: VerifiedOn | None = None
-        if pop is not None:
-            von = verify_design(nominal, pop, inp, step, band=band, grid=grid, search=search, certify=False)
-            ks = np.asarray(von.member_ks)
-            worst = never if von.worst_ks is None else von.worst_ks
-            cands = [(m.system, m.index) for m in von.worst_members]
-        else:
-            ks = evaluate(verify, [inp], [step], band=band).ks[:, 0, 0]
-            worst = int(np.max(np.where(ks < 0, never, ks)))
-            order = np.argsort(-np.where(ks < 0, never, ks), kind="stable")
-            cands = [(verify[int(i)], int(i)) for i in order]
+        worst, ks, cands, von = check(res.r, res.r_ss)
         if best is None or worst < best[0]:
             best = (worst, rounds, res, ks, von)
         if res.ks is not None and worst <= res.ks:
@@ -187,12 +198,18 @@ def robust_settle_time(
         assert last is not None
         return dataclasses.replace(last, verification=_verification(len(verify), None, None, design, rounds, added, 0))
     worst, chosen, res, ks, von = best
-    if pop is not None:  # the returned input, verified once more with the loop-gain proof where it applies
-        assert res.r is not None
-        inp = sequence_input(H, res.r, r_final=res.r_ss)
-        von = verify_design(nominal, pop, inp, step, band=band, grid=grid, search=search, certify=True)
+    target = res.ks
+    if res.ks is not None and worst > res.ks:
+        relaxed = _relax(H, design, res, worst, check, kwargs)
+        if relaxed is not None:
+            target, r, seeks, (worst, ks, _, von) = relaxed
+            note = (
+                f"the design set's minimum k_s = {res.ks} did not hold over the verification set; the input returned "
+                f"settles the design set by {target} and every point checked by {worst}"
+            )
+            res = dataclasses.replace(res, r=r, seeks=seeks, note="; ".join(x for x in (res.note, note) if x))
     return dataclasses.replace(
-        res, verification=_verification(len(verify), res, ks, design, rounds, added, chosen, von)
+        res, verification=_verification(len(verify), res, ks, design, rounds, added, chosen, von, target)
     )
 
 
@@ -205,6 +222,7 @@ def _verification(
     added: list[int],
     chosen: int,
     von: VerifiedOn | None = None,
+    target: int | None = None,
 ) -> Verification:
     ok = res is not None and ks is not None and bool(np.all(ks >= 0))
     worst = int(ks.max()) if ok and ks is not None else None
@@ -217,8 +235,37 @@ def _verification(
         design_size=len(design) + 1,
         rounds=rounds,
         added=tuple(added),
-        agree=bool(worst is not None and res is not None and res.ks is not None and worst == res.ks),
+        agree=bool(worst is not None and res is not None and res.ks is not None and worst <= (target or res.ks)),
+        target=target if target is not None else (res.ks if res is not None else None),
         round=chosen,
         guarantee=von.guarantee if von is not None else "sampled",
         verified_on=von,
     )
+
+
+def _relax(
+    H: System, design: list[System], res: SettleBound, worst: int, check: Any, kwargs: dict[str, Any]
+) -> tuple[int, np.ndarray, tuple, tuple] | None:
+    """The first ``k`` above the design set's minimum whose input holds over the verification set.
+
+    The minimum ``k_s`` of the design set is a lower bound and the best verified worst case an upper
+    one; an input solved for a slightly longer settle time keeps room that the cutting planes at the
+    minimum could not find.  Returns ``(k, r, seeks, check(r))`` or ``None``.
+    """
+    from .program import SettleProgram
+
+    assert res.ks is not None and res.params is not None
+    p = res.params
+    prog = SettleProgram(
+        H, plants=design, horizon=res.spec.horizon, objective=res.spec.objective, rest=res.spec.rest,
+        band=kwargs.get("band"), solver=kwargs.get("solver"), fallback=kwargs.get("fallback", "clarabel"),
+        time_limit=kwargs.get("time_limit", DEFAULT_TIME_LIMIT),
+    )  # fmt: skip
+    for k in range(res.ks + 1, min(worst, res.ks + RELAX_STEPS + 1)):
+        dec = prog.feasible(k, band=p.band, r_max=p.r_max, slew_max=p.slew_max)
+        if dec.r is None:
+            continue
+        out = check(dec.r, res.r_ss)
+        if out[0] <= k:
+            return k, dec.r, dec.seeks, out
+    return None
