@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 # A second, fresh environment for the built wheel (what `pip install optseek` gives a user).
 WHEEL_VENV ?= .wheel-venv
 
-.PHONY: setup test check lint wheel-check reproduce bench mutate planted clean
+.PHONY: setup test check lint wheel-check readme-check reproduce bench mutate planted clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -46,6 +46,11 @@ wheel-check: $(STAMP)
 	  "$(CURDIR)/$(WHEEL_VENV)/bin/python" -c "import json; s = json.load(open('status.json')); assert s['complete'] and s['done'] == s['total'], s; print('wheel: study rows', s['done'], 'of', s['total'])" && \
 	  "$(CURDIR)/$(WHEEL_VENV)/bin/optseek" design-inverse --problem stw --population "$(CURDIR)/problems/studies/smoke.toml" --order 4 --method nlp --max-rounds 2 --json > fixed.json && \
 	  "$(CURDIR)/$(WHEEL_VENV)/bin/python" -c "import json; f = json.load(open('fixed.json')); assert f['solver']['success'] and len(f['num']) <= len(f['den']), f['solver']; print('wheel: fixed-order NLP (CasADi + IPOPT) worst k_s', f['worst_ks'], 'over', len(f['ks_by_member']), 'members')"
+
+## make readme-check: recompute the README's slow numbers (the ieej_hdd tables, about 11 minutes) and
+## compare them with the README (CI runs this after make test).
+readme-check: $(STAMP)
+	$(BIN)/python -m tests.readme_numbers
 
 ## make reproduce: set everything up and reproduce Table I and the figures into figures/.
 reproduce: $(STAMP)

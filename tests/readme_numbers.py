@@ -1,0 +1,101 @@
+"""The README's slow numbers, recomputed and compared (CI runs this after the suite: ``make readme-check``).
+
+Two tables take minutes, too long for the test suite, so they are checked here:
+
+* the ``ieej_hdd`` robustness table (``optseek robustness --problem ieej_hdd --r-max 3 ...``), about
+  7 minutes on 2 cores;
+* the ``ieej_hdd`` resonance table of the closed-form inverses verified over the set
+  (``problems/scripts/hdd_resonance_verify.py``), about 4 minutes.
+
+Run from the repository root::
+
+    python -m tests.readme_numbers            # both
+    python -m tests.readme_numbers robustness
+
+Exit status 0 when every number matches, 1 otherwise (with the difference).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+ROBUSTNESS = "optseek robustness --problem ieej_hdd --r-max 3 --sensitivity 0.001,0.01,0.05"
+#: README method names in the resonance table -> the script's labels.
+RESONANCE_ROWS = {
+    "zero-order": "zero_order",
+    "ZPETC": "zpetc",
+    "ZMETC": "zmetc",
+    "Taylor(2)": "taylor(order=2)",
+    "x0_zero": "x0_zero(gamma=own_sample)",
+}
+
+
+def _readme() -> str:
+    return (ROOT / "README.md").read_text()
+
+
+def check_robustness() -> list[str]:
+    """The README's ieej_hdd robustness block against the command's output today."""
+    from optseek.cli import main
+
+    text = _readme()
+    start = text.index(f"$ {ROBUSTNESS}\n") + len(f"$ {ROBUSTNESS}\n")
+    table = text[start : text.index("```", start)]
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        code = main(ROBUSTNESS.split()[1:])
+    if code != 0:
+        return [f"{ROBUSTNESS} exited {code}"]
+    if out.getvalue() == table:
+        return []
+    return [f"README robustness table differs:\n--- README\n{table}--- today\n{out.getvalue()}"]
+
+
+def check_resonance() -> list[str]:
+    """The README's resonance table against ``problems/scripts/hdd_resonance_verify.py --json``."""
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "problems/scripts/hdd_resonance_verify.py"), "--json"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    if proc.returncode != 0:
+        return [f"hdd_resonance_verify.py failed: {proc.stderr[-2000:]}"]
+    rows = {r["method"]: r for r in json.loads(proc.stdout)}
+    text = _readme()
+    start = text.index("| method | `d` | members | vertices | grid | searched | worst |")
+    lines = text[start:].split("\n\n")[0].splitlines()[2:]
+    problems = []
+    for line in lines:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        r = rows[RESONANCE_ROWS[cells[0]]]
+        today = [str(r[k]) for k in ("d", "members_worst", "vertices", "grid", "searched", "worst_ks")]
+        if cells[1:] != today:
+            problems.append(f"resonance row {cells[0]}: README {cells[1:]}, today {today}")
+    return problems
+
+
+CHECKS = {"robustness": check_robustness, "resonance": check_resonance}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the named checks (default: all); print what differs."""
+    names = (argv if argv is not None else sys.argv[1:]) or list(CHECKS)
+    failed = []
+    for name in names:
+        problems = CHECKS[name]()
+        print(f"readme numbers: {name}: {'ok' if not problems else 'DIFFERS'}", flush=True)
+        failed += problems
+    for p in failed:
+        print(p)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
