@@ -167,7 +167,6 @@ def verify_design(
     search: bool = True,
     certify: bool = True,
     architecture: str = "ffcli",
-    extra: Sequence[Member] = (),
 ) -> VerifiedOn:
     """Re-simulate ``design`` over ``population``'s members and uncertainty set; prove loop gain where possible.
 
@@ -194,8 +193,6 @@ def verify_design(
         Prove the worst case over a loop-gain interval (FFCLI only).
     architecture : {"ffcli", "ffpi", "ffmpi"}
         How the design is run on each point.
-    extra : sequence of Member
-        Further points, counted with the searched ones (e.g. those an earlier round found).
 
     Returns
     -------
@@ -227,20 +224,22 @@ def verify_design(
     ver = points_of(population, nominal, "vertices") if vertices and space.kind == "box" else []
     grd = points_of(population, nominal, "grid", grid) if grid and space.kind == "box" else []
     ks_m, ks_v = run(mem), run(ver)
-    known = {tuple(m.params.values()): k for m, k in zip(ver, ks_v, strict=True)}  # the grid includes the vertices
-    fresh = [m for m in grd if tuple(m.params.values()) not in known]
-    new = dict(zip([tuple(m.params.values()) for m in fresh], run(fresh), strict=True))
-    ks_g = [known.get(tuple(m.params.values()), new.get(tuple(m.params.values()), -1)) for m in grd]
-    ext = list(extra)
-    ks_e = run(ext) if ext else []
-    sampled = list(zip(mem + ver + grd + ext, ks_m + ks_v + ks_g + ks_e, strict=True))
+
+    def at(m: Member) -> tuple[float, ...]:
+        return tuple(m.params.values())
+
+    known = dict(zip(map(at, ver), ks_v, strict=True))  # the grid includes the vertices: simulated once
+    fresh = [m for m in grd if at(m) not in known]
+    known.update(zip(map(at, fresh), run(fresh), strict=True))
+    ks_g = [known[at(m)] for m in grd]
+    sampled = list(zip(mem + ver + grd, ks_m + ks_v + ks_g, strict=True))
     found: list[Evaluated] = []
     if search:
         found = worst_points(
             population, nominal, design, trajs, bands, sampled,
             starts=SEARCH_STARTS, evals=SEARCH_EVALS, architecture=architecture,
         )  # fmt: skip
-    searched = [(e.member, e.ks) for e in found] + list(zip(ext, ks_e, strict=True))
+    searched = [(e.member, e.ks) for e in found]
     cert: GainCertificate | None = None
     guarantee = "sampled"
     if certify and isinstance(population, LoopGainPopulation) and architecture == "ffcli":
@@ -255,7 +254,7 @@ def verify_design(
             m = population.member_at(nominal, {"gain": cert.counterexample}, origin="search")
             searched.append((m, run([m])[0]))
         guarantee = "certified" if cert is not None and cert.proved else "sampled"
-    everything = sampled[: len(mem) + len(ver) + len(grd)] + searched
+    everything = sampled + searched
     never = np.iinfo(np.int64).max
     everything.sort(key=lambda p: -(never if p[1] < 0 else p[1]))
     worst_m, worst_k = everything[0] if everything else (None, -1)

@@ -27,13 +27,11 @@ __all__ = ["add_parser", "add_verification_flags", "design_from_json", "print_ve
 
 
 def _grid_size(text: str) -> int:
+    from .cli import _nonneg_int  # the CLI's argument type (the CLI imports this module)
     from .uncertainty import GRID_MAX
 
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer number of grid points, got {text!r}") from None
-    if not 0 <= v <= GRID_MAX:
+    v = _nonneg_int(text)
+    if v > GRID_MAX:
         raise argparse.ArgumentTypeError(f"expected 0 to {GRID_MAX} grid points, got {v}")
     return v
 

@@ -20,9 +20,9 @@ from ..systems import System, as_system
 from ..verification import VerifiedOn, points_of, verify_design
 from .design_set import DesignSet
 from .result import filter_inverse
-from .search import NEVER, Candidate, Check, worst
+from .search import NEVER, Candidate, worst
 
-__all__ = ["closed_form_worst", "members_of", "population_check", "program_bound_of", "verified"]
+__all__ = ["PopulationCheck", "closed_form_worst", "members_of", "program_bound_of"]
 
 
 def members_of(nominal: Any, members: Any) -> tuple[System, list[System], Population | None]:
@@ -51,20 +51,29 @@ def _verify(nominal: Any, pop: Population, design: Any, ds: DesignSet, opts: dic
     )  # fmt: skip
 
 
-def population_check(nominal: Any, pop: Population, ds: DesignSet, kp: int, opts: dict) -> Check:
-    """The cutting planes' verifier over a population's set (with the proof: counterexamples join the design set)."""
+class PopulationCheck:
+    """The cutting planes' verifier over a population's set (with the proof: counterexamples join the design set).
 
-    def check(cand: Candidate) -> tuple[int, np.ndarray, list[System]]:
-        von = _verify(nominal, pop, filter_inverse(ds.plants[0], cand.num, cand.den, kp=kp, options={}), ds, opts, True)
+    It keeps each candidate's verification, so the design returned reports the one its round made.
+    """
+
+    def __init__(self, nominal: Any, pop: Population, ds: DesignSet, kp: int, opts: dict) -> None:
+        self.nominal, self.pop, self.ds, self.kp, self.opts = nominal, pop, ds, kp, opts
+        # id(candidate) -> (candidate, verification); holding the candidate keeps its id from being reused
+        self._done: dict[int, tuple[Candidate, VerifiedOn]] = {}
+
+    def verified(self, cand: Candidate) -> VerifiedOn:
+        """``cand`` verified over the population's set, with the loop-gain proof where it applies."""
+        hit = self._done.get(id(cand))
+        if hit is None:
+            inv = filter_inverse(self.ds.plants[0], cand.num, cand.den, kp=self.kp, options={})
+            hit = self._done[id(cand)] = (cand, _verify(self.nominal, self.pop, inv, self.ds, self.opts, True))
+        return hit[1]
+
+    def __call__(self, cand: Candidate) -> tuple[int, np.ndarray, list[System]]:
+        von = self.verified(cand)
         w = NEVER if von.worst_ks is None else von.worst_ks
         return w, np.asarray(von.member_ks), [m.system for m in von.worst_members if m.system.is_stable]
-
-    return check
-
-
-def verified(nominal: Any, pop: Population, cand: Candidate, ds: DesignSet, kp: int, opts: dict) -> VerifiedOn:
-    """The returned design verified over the population's set, with the loop-gain proof where it applies."""
-    return _verify(nominal, pop, filter_inverse(ds.plants[0], cand.num, cand.den, kp=kp, options={}), ds, opts, True)
 
 
 def closed_form_worst(

@@ -22,7 +22,7 @@ from ..programs.robust import ADD_PER_ROUND, MAX_ROUNDS
 from ..settle import Band
 from ..systems import System
 from ..verification import DEFAULT_GRID, points_of
-from .checking import closed_form_worst, members_of, population_check, program_bound_of, verified
+from .checking import PopulationCheck, closed_form_worst, members_of, program_bound_of
 from .design_set import DesignSet, as_ds, horizon_for
 from .nlp import SIMULATIONS, NLPAnswer
 from .result import FixedOrderDesign, SolverReport, StartReport
@@ -175,7 +175,7 @@ def design_inverse(
     lp_den = default_denominator(ds0, shape) if den is None else _given_den(den, shape)
     rounds_kw = {"max_rounds": max_rounds, "add_per_round": add_per_round}
     opts = {"grid": grid, "search": search, "vertices": vertices}
-    check = population_check(nominal, pop, ds0, kp, opts) if pop is not None else member_check(verify, ds0, kp)
+    check = PopulationCheck(nominal, pop, ds0, kp, opts) if pop is not None else member_check(verify, ds0, kp)
     built = _closed_forms(H)  # compared on the members, and fitted as NLP starts
 
     def lp(ds: DesignSet) -> Candidate | None:
@@ -236,7 +236,7 @@ def design_inverse(
         )  # fmt: skip
     shape.check_poles(cand.den) if chosen == "nlp" else None
     design_ks = worst(settle_times(ds.plants, cand.num, cand.den, ds, kp))
-    von = verified(nominal, pop, cand, ds0, kp, opts) if pop is not None else None
+    von = check.verified(cand) if isinstance(check, PopulationCheck) else None
     w = worst(ks) if von is None else (NEVER if von.worst_ks is None else von.worst_ks)
     success = bool(np.all(ks >= 0)) and w != NEVER
     solver = SolverReport(cand.status, True, cand.iterations, cand.time_s)

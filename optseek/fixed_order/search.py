@@ -21,6 +21,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..batch import evaluate
+from ..programs.robust import fresh_points
+from ..programs.spec import plant_key
 from ..systems import System
 from .design_set import DesignSet
 from .lp import LPAnswer, fixed_denominator
@@ -190,7 +192,7 @@ def cutting_planes(
     Returns ``(candidate, each member's k_s, final design set, rounds)``; the candidate is the one
     with the smallest verified worst case over the rounds.
     """
-    seen = {p.num.tobytes() + p.den.tobytes() for p in ds.plants}
+    seen = {plant_key(p) for p in ds.plants}
     best: tuple[int, Candidate, np.ndarray, DesignSet] | None = None
     rounds = 0
     ks = np.zeros(0, dtype=int)
@@ -203,12 +205,7 @@ def cutting_planes(
             best = (w, cand, ks, ds)
         if w <= cand.k_target:
             break
-        new: list[System] = []
-        for p in worst_first:
-            key = p.num.tobytes() + p.den.tobytes()
-            if key not in seen and len(new) < add_per_round:
-                seen.add(key)
-                new.append(p)
+        new = fresh_points(worst_first, seen, add_per_round, key=plant_key)
         if not new:
             break
         ds = ds.with_plants(ds.plants + tuple(new))

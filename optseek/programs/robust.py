@@ -19,9 +19,9 @@ bound for the design set, hence for any set containing it.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -37,8 +37,11 @@ from ..trajectories import Trajectory
 from ..verification import DEFAULT_GRID, VerifiedOn, points_of, verify_design
 from .backends import DEFAULT_TIME_LIMIT
 from .result import SettleBound
+from .spec import plant_key
 
-__all__ = ["ADD_PER_ROUND", "MAX_ROUNDS", "RELAX_STEPS", "Verification", "robust_settle_time"]
+__all__ = ["ADD_PER_ROUND", "MAX_ROUNDS", "RELAX_STEPS", "Verification", "fresh_points", "robust_settle_time"]
+
+T = TypeVar("T")
 
 #: Cutting-plane rounds before the loop reports what it has.
 MAX_ROUNDS = 8
@@ -94,6 +97,19 @@ class Verification(Result):
     target: int | None = None
     guarantee: str = "sampled"
     verified_on: VerifiedOn | None = None
+
+
+def fresh_points(candidates: Iterable[T], seen: set, n: int, *, key: Callable[[T], Any]) -> list[T]:
+    """The first ``n`` candidates whose ``key`` is not in ``seen`` (added to it): a cutting plane's new points."""
+    out: list[T] = []
+    for c in candidates:
+        if len(out) == n:
+            break
+        k = key(c)
+        if k not in seen:
+            seen.add(k)
+            out.append(c)
+    return out
 
 
 def robust_settle_time(
@@ -158,7 +174,7 @@ def robust_settle_time(
     step = Trajectory(np.array([0.0, band.target]))
     never = np.iinfo(np.int64).max
     added: list[int] = []
-    seen: set[bytes] = set()
+    seen = {plant_key(p) for p in (H, *design)}  # a point already designed for is not added again
     best: tuple[int, int, SettleBound, np.ndarray, VerifiedOn | None] | None = None
     last: SettleBound | None = None
     rounds = 0
@@ -184,12 +200,7 @@ def robust_settle_time(
             best = (worst, rounds, res, ks, von)
         if res.ks is not None and worst <= res.ks:
             break
-        new: list[tuple[System, int]] = []
-        for p, i in cands:  # the worst points not yet in the design set
-            key = p.num.tobytes() + p.den.tobytes()
-            if key not in seen and len(new) < add_per_round:
-                seen.add(key)
-                new.append((p, i))
+        new = fresh_points(cands, seen, add_per_round, key=lambda c: plant_key(c[0]))
         if not new:
             break
         added += [i for _, i in new]

@@ -304,7 +304,7 @@ class SettleSearch:
             canon = optimize_at(self, spec.with_(objective="energy"), base.at(ks))
             if canon is not None:
                 r, seeks = canon[0], canon[1]
-        if objective != "feasibility":
+        else:
             opt = optimize_at(self, spec, base.at(ks))
             if opt is None:
                 # Keep the verified feasible input, and say the objective was not optimized.

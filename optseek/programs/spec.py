@@ -50,6 +50,7 @@ __all__ = [
     "distinct_plants",
     "estimated_bytes",
     "min_horizon",
+    "plant_key",
 ]
 
 Objective = Literal["feasibility", "energy", "peak", "slew"]
@@ -88,21 +89,21 @@ def min_horizon(plants: tuple[System, ...]) -> int:
     return max(sum(p.order for p in plants), max(p.relative_degree for p in plants), 1)
 
 
+def plant_key(p: System) -> tuple[float, bytes, bytes]:
+    """What makes two closed loops the same plant: sample time and coefficients, exactly."""
+    return p.dt, np.asarray(p.num, float).tobytes(), np.asarray(p.den, float).tobytes()
+
+
 def distinct_plants(plants: tuple[System, ...]) -> tuple[System, ...]:
-    """``plants`` without exact repeats (same coefficients and sample time), in their order.
+    """``plants`` without exact repeats (:func:`plant_key`), in their order.
 
     A repeated plant adds the same rows again: no constraint, but a degenerate
     program (twenty copies of one plant kept an active-set phase 1 busy for minutes).
     """
-    seen: list[System] = []
+    first: dict[tuple[float, bytes, bytes], System] = {}
     for p in plants:
-        if not any(q.dt == p.dt and _same(q.num, p.num) and _same(q.den, p.den) for q in seen):
-            seen.append(p)
-    return tuple(seen)
-
-
-def _same(a: np.ndarray, b: np.ndarray) -> bool:
-    return a.shape == b.shape and bool(np.array_equal(a, b))
+        first.setdefault(plant_key(p), p)
+    return tuple(first.values())
 
 
 def estimated_bytes(n_plants: int, horizon: int, order: int) -> int:

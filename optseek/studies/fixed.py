@@ -28,7 +28,7 @@ def fixed_order_rows(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], 
     everyone = spec.population.members(prep.problem, task.members)
     members = [m for m in everyone if m.system.is_stable]
     d_design = o.pop("d", spec.d[0])
-    label = "fixed_order(" + ", ".join(f"{k}={v}" for k, v in sorted(spec.methods[j].options.items())) + ")"
+    label = spec.methods[j].label
     try:
         whole = len(members) == len(everyone) == spec.population.count  # verified over the population's set
         verify: Any = spec.population if whole else [m.system for m in members]

@@ -128,14 +128,14 @@ def prepare(spec: StudySpec) -> Prepared:
 
 def _check_options(j: int, name: str, opts: dict[str, Any], pb: Any, spec: StudySpec) -> None:
     """A program's or a fixed-order design's option values, checked by the functions that take them."""
+    from ..fixed_order.design import _check, _check_counts
+
     try:
+        _check_counts(design_members=opts.get("design_members"), max_rounds=opts.get("max_rounds"))
         if name == "min_ks":
             from ..programs import SettleProgram
             from ..programs.program import DEFAULT_HORIZON, margin_band
 
-            for k in ("design_members", "max_rounds"):
-                if k in opts and opts[k] < 1:
-                    raise StudyError(f"{k} must be a positive integer, got {opts[k]!r}")
             prog = SettleProgram(
                 pb.system,
                 horizon=opts.get("horizon", DEFAULT_HORIZON),
@@ -145,11 +145,8 @@ def _check_options(j: int, name: str, opts: dict[str, Any], pb: Any, spec: Study
             prog.probe(1, r_max=opts.get("r_max"), slew_max=opts.get("slew_max"))
             margin_band(pb.band, opts.get("band_margin", 0.0))
         else:
-            from ..fixed_order.design import _check, _check_counts
-
             _check(opts["order"], opts.get("kp"), opts.get("d", spec.d[0]), opts.get("r_max"),
                    opts.get("method", "best"), "recursion")  # fmt: skip
-            _check_counts(design_members=opts.get("design_members"), max_rounds=opts.get("max_rounds"))
     except OptseekError as e:
         raise StudyError(f"methods[{j}] ({name}): {e}") from None
 
