@@ -41,3 +41,16 @@ def test_repeated_plants_are_compiled_once(stw):
     res = min_settle_time(stw.system, plants=[stw.system] * 20, horizon=100)
     assert res.ks == 3 and res.status == "optimal"  # the nominal loop's answer (KNOWN in test_search)
     assert time.perf_counter() - t0 < 30.0
+
+
+@pytest.mark.parametrize("solver", [s for s in ("highs", "clarabel", "daqp") if s in available_solvers()])
+def test_each_backend_answers_a_plain_probe(stw, solver):
+    """Each backend on its own (no fallback, no short horizon) finds the input a feasible probe has.
+
+    HiGHS 1.16's dual simplex ended such probes with no status ("excessive primal values"), which
+    the fallback then hid; the backend now retries with primal simplex and IPM.
+    """
+    spec = ProgramSpec((stw.system,), 200 if solver != "daqp" else 100, Band.coerce(None))
+    answer = get_backend(solver)(SparseProgram(spec), time_limit=30).solve(spec.probe(8))
+    assert answer.verdict == "feasible", answer.status
+    assert answer.r is not None and answer.r.shape == (spec.horizon,)

@@ -8,6 +8,7 @@ with a dual ray (a Farkas certificate candidate).
 from __future__ import annotations
 
 import os
+import time
 import sys
 from typing import ClassVar
 
@@ -43,6 +44,10 @@ def _new_highs() -> highspy.Highs:
     h.setOptionValue("presolve", "off")
     h.setOptionValue("primal_feasibility_tolerance", 1e-9)
     return h
+
+
+#: Options tried, in order, when a run ends with no status (a solve error): primal simplex, then IPM.
+RETRY_STRATEGIES: tuple[tuple[str, object], ...] = (("simplex_strategy", 4), ("solver", "ipm"))
 
 
 class HighsBackend(Backend):
@@ -84,9 +89,24 @@ class HighsBackend(Backend):
         h.changeRowsBounds(self._rows.size, self._rows, self._inf_of(lo), self._inf_of(hi))  # type: ignore[attr-defined]
         h.changeColsBounds(self._cols.size, self._cols, self._inf_of(clo), self._inf_of(chi))
         # HiGHS compares time_limit with the object's cumulative run time, so offset it by that.
+        deadline = time.perf_counter() + self.time_limit
         h.setOptionValue("time_limit", float(h.getRunTime()) + self.time_limit)
         h.run()
         st = h.getModelStatus()
+        for strategy in RETRY_STRATEGIES:
+            if st not in (highspy.HighsModelStatus.kNotset, highspy.HighsModelStatus.kSolveError):
+                break
+            # HiGHS >= 1.16's dual simplex bails out ("excessive primal values") on the free state
+            # columns of these programs; primal simplex and the interior point method do not.
+            left = deadline - time.perf_counter()
+            if left <= 0:
+                break
+            h.setOptionValue(*strategy)
+            h.setOptionValue("time_limit", float(h.getRunTime()) + left)
+            h.run()
+            st = h.getModelStatus()
+        h.setOptionValue("simplex_strategy", 1)
+        h.setOptionValue("solver", "choose")
         name = h.modelStatusToString(st)
         if st == highspy.HighsModelStatus.kOptimal:
             x = np.asarray(h.getSolution().col_value)
