@@ -36,15 +36,14 @@ from .checks import is_int, is_real
 from .errors import InputError, LimitError, OptseekError
 from .systems import System, as_system
 from .uncertainty import Parameter, Point, UncertaintySet
+from .vibration import ModeRange
 
 __all__ = [
     "MAX_COUNT",
-    "POPULATIONS",
     "LoopGainPopulation",
     "Member",
     "ModelListPopulation",
     "Population",
-    "ResonancePopulation",
     "loop_gain",
     "member_rng",
 ]
@@ -133,6 +132,14 @@ class Population:
     def uncertainty(self) -> UncertaintySet:
         """The set this population claims to cover (its parameters and their ranges)."""
         raise NotImplementedError
+
+    def mode_ranges(self, nominal: Any) -> tuple[ModeRange, ...]:
+        """The lightly damped modes whose frequency the population varies, as ranges (none by default).
+
+        A program can bound the input's residual vibration over them
+        (:class:`~optseek.vibration.VibrationLimit`).
+        """
+        return ()
 
     def member(self, nominal: Any, i: int) -> Member:
         """Member ``i`` (``0 <= i < count``) around the nominal problem ``nominal``."""
@@ -226,91 +233,6 @@ class LoopGainPopulation(Population):
 
 
 @dataclass(frozen=True)
-class ResonancePopulation(Population):
-    """The IEEJ HDD plant with its mechanical modes perturbed, closed by the nominal compensator.
-
-    Each mode ``i`` of :class:`~optseek.hdd.HDDPlantParams` gets its frequency scaled by a factor
-    uniform in ``1 +- freq_spread``, its damping by a log-uniform factor in ``[1/damping_ratio,
-    damping_ratio]`` and its modal gain by ``1 +- gain_spread``.  The defaults (+-5 %, x/÷1.5,
-    +-10 %) are our choice: drive-to-drive and thermal spreads of suspension modes of a few per
-    cent in frequency, damping known to within a factor of about two, modal gains to about ten per
-    cent.  The compensator stays the nominal one (a drive's firmware is the same on every drive);
-    the member's closed loop is therefore not normalized to unity DC gain unless the integrator
-    makes it so (it does for the shipped compensator).
-    """
-
-    freq_spread: float = 0.05
-    damping_ratio: float = 1.5
-    gain_spread: float = 0.10
-    columns: tuple[str, ...] = field(default=(), init=False, repr=False)
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        for name, v, lo, hi in (
-            ("freq_spread", self.freq_spread, 0.0, 0.5),
-            ("damping_ratio", self.damping_ratio, 1.0, 10.0),
-            ("gain_spread", self.gain_spread, 0.0, 0.9),
-        ):
-            if not is_real(v) or not lo <= v <= hi:
-                raise InputError(f"population.{name} must be a number in [{lo}, {hi}], got {v!r}")
-
-    @property
-    def modes(self) -> int:
-        """Number of perturbed modes (those of :class:`~optseek.hdd.HDDPlantParams`)."""
-        from .hdd import HDDPlantParams
-
-        return len(HDDPlantParams().freqs_hz)
-
-    @property
-    def uncertainty(self) -> UncertaintySet:
-        """Per mode ``j``: ``freq_j`` in ``1 +- freq_spread``, ``damping_j`` in ``[1/ratio, ratio]`` (log),
-        ``gain_j`` in ``1 +- gain_spread`` (factors on the nominal values).
-
-        The vertices (21 parameters for 7 modes are too many corners) are every mode's 8 corners
-        with the other modes nominal, plus the 8 combinations in which every mode sits at the
-        same corner: ``8 m + 8``.
-        """
-        f, r, g = self.freq_spread, self.damping_ratio, self.gain_spread
-        m = self.modes
-        params = [Parameter(f"freq_{j}", 1 - f, 1 + f, 1.0) for j in range(m)]
-        params += [Parameter(f"damping_{j}", 1 / r, r, 1.0, "log") for j in range(m)]
-        params += [Parameter(f"gain_{j}", 1 - g, 1 + g, 1.0) for j in range(m)]
-        groups = tuple((f"freq_{j}", f"damping_{j}", f"gain_{j}") for j in range(m))
-        return UncertaintySet("box", tuple(params), vertex_groups=groups)
-
-    def _draw(self, i: int) -> Point:
-        rng = member_rng(self.seed, i)
-        m = self.modes
-        f = rng.uniform(1 - self.freq_spread, 1 + self.freq_spread, m)
-        z = np.exp(rng.uniform(-np.log(self.damping_ratio), np.log(self.damping_ratio), m))
-        g = rng.uniform(1 - self.gain_spread, 1 + self.gain_spread, m)
-        values = {f"freq_{j}": float(f[j]) for j in range(m)} | {f"damping_{j}": float(z[j]) for j in range(m)}
-        return values | {f"gain_{j}": float(g[j]) for j in range(m)}
-
-    def _build(self, nominal: Any, point: Point) -> Member:
-        """The perturbed plant closed by the nominal problem's compensator."""
-        from .hdd import HDDPlantParams, hdd_plant
-        from .loops import Loop
-
-        loop = getattr(nominal, "loop", None)
-        if loop is None:
-            raise InputError("a resonance population needs a problem with a [loop] (e.g. ieej_hdd)")
-        base = getattr(nominal, "plant_params", None) or HDDPlantParams()
-        m = self.modes
-        if len(base.freqs_hz) != m:
-            raise InputError(f"a resonance population perturbs {m} modes; the problem's plant has {len(base.freqs_hz)}")
-        f, z, g = ([point[f"{k}_{j}"] for j in range(m)] for k in ("freq", "damping", "gain"))
-        params = dataclasses.replace(
-            base,
-            freqs_hz=tuple(float(a * b) for a, b in zip(base.freqs_hz, f, strict=True)),
-            damping=tuple(float(a * b) for a, b in zip(base.damping, z, strict=True)),
-            gains=tuple(float(a * b) for a, b in zip(base.gains, g, strict=True)),
-        )
-        member_loop = Loop(hdd_plant(params), loop.compensator, name="ieej_hdd member")
-        return Member(-1, dict(point), member_loop.closed_loop, member_loop)
-
-
-@dataclass(frozen=True)
 class ModelListPopulation(Population):
     """An explicit list of closed loops from a TOML file: ``[[models]]`` tables with ``num``, ``den``, ``dt``.
 
@@ -369,9 +291,12 @@ def _read_models(path: str) -> tuple[System, ...]:
     return tuple(out)
 
 
-#: Population kind (a study spec's ``[population] kind``) -> class.
-POPULATIONS: dict[str, type[Population]] = {
-    "loop_gain": LoopGainPopulation,
-    "resonance": ResonancePopulation,
-    "models": ModelListPopulation,
-}
+def __getattr__(name: str) -> Any:
+    """``ResonancePopulation``, ``SpreadPopulation`` and ``POPULATIONS`` live with the HDD model
+    (:mod:`optseek.hdd_populations`); they are imported here on first use, so this module does not
+    import the HDD plant."""
+    if name in ("ResonancePopulation", "SpreadPopulation", "POPULATIONS"):
+        from . import hdd_populations
+
+        return getattr(hdd_populations, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -7,10 +7,11 @@ constraints, which are rebuilt here from the transfer functions:
   response Toeplitz matrix of plant ``i``, computed by filtering);
 * slew rows ``L_j <= (D r)_j <= U_j``;
 * rest at the end, ``E_i r = x_ss,i`` (``E_i``: the ``M``-step input-to-state map),
-  or ``|E_i r - x_ss,i| <= h_i`` for the tail rest condition (see :mod:`~optseek.programs.spec`).
+  or ``|E_i r - x_ss,i| <= h_i`` for the tail rest condition (see :mod:`~optseek.programs.spec`);
+* vibration rows ``lo_V <= V r <= hi_V`` (:mod:`optseek.vibration`), when the program has them.
 
-For multipliers ``mu, v, lam`` let ``w = sum S_i' mu_i + D' v + sum E_i' lam_i``
-and ``phi = sum phi(mu) + sum phi(v) + sum phi(lam_i)`` with
+For multipliers ``mu, v, lam, nu`` let ``w = sum S_i' mu_i + D' v + sum E_i' lam_i + V' nu``
+and ``phi = sum phi(mu) + sum phi(v) + sum phi(lam_i) + phi(nu)`` with
 ``phi(m) = m L`` for ``m > 0`` and ``m U`` for ``m < 0``.  Every feasible ``r``
 has ``w' r >= phi`` and ``w' r <= ||w||_1 ||r||_inf``; so no input with
 ``||r||_inf <= phi / ||w||_1`` is feasible.  That radius is the certificate's
@@ -175,6 +176,7 @@ def check_multipliers(
     v: np.ndarray | None,
     lam: list[np.ndarray] | None = None,
     data: tuple | None = None,
+    nu: np.ndarray | None = None,
 ) -> InfeasibilityCertificate:
     """Check candidate multipliers (refining the free ``lam`` by least squares); see the module docstring."""
     M, ks, r_max, slew_max = spec.horizon, params.ks, params.r_max, params.slew_max
@@ -187,6 +189,10 @@ def check_multipliers(
         lo_s, hi_s = slew_limits(M, slew_max, spec.r_ss)
         w = w + D.T @ v
         phi += _phi(v, lo_s, hi_s)
+    if spec.vibration_rows is not None and nu is not None:
+        V, lo_v, hi_v = spec.vibration_rows
+        w = w + V.T @ nu
+        phi += _phi(nu, lo_v, hi_v)
     # The rest constraints are equalities, so their multipliers are free: try them as given and
     # corrected by least squares toward w = 0, and keep whichever proves more (the r-box can make
     # a nonzero w the stronger certificate).
@@ -232,14 +238,16 @@ def certificate_from_ray(
     mu = [ray[b : b + M] for b in L.band]
     v = ray[L.slew : L.slew + M + 1] if params.slew_max is not None else None
     lam = [ray[t : t + p.realization.order] for t, p in zip(L.term, spec.plants, strict=True)]
-    return best_of_signs(spec, params, (mu, v, lam), data)
+    nu = ray[L.vib : L.vib + L.nvib] if L.nvib else None
+    return best_of_signs(spec, params, (mu, v, lam, nu), data)
 
 
 def best_of_signs(
     spec: ProgramSpec, params: ProbeParams, multipliers: tuple, data: tuple | None = None
 ) -> InfeasibilityCertificate:
-    """Check condensed multipliers ``(mu, v, lam)`` with both sign conventions; keep the better."""
-    mu, v, lam = multipliers
+    """Check condensed multipliers ``(mu, v, lam[, nu])`` with both sign conventions; keep the better."""
+    mu, v, lam = multipliers[:3]
+    nu = multipliers[3] if len(multipliers) > 3 else None
     best = None
     ks = params.ks
     # The sign whose band terms are positive is tried first; the other only if it fails.
@@ -255,6 +263,7 @@ def best_of_signs(
             None if v is None else sg * v,
             [sg * x for x in lam],
             data,
+            None if nu is None else sg * nu,
         )
         if best is None or cert.radius > best.radius:
             best = cert

@@ -16,7 +16,7 @@ import scipy.sparse as sp
 
 from .params import ProbeParams
 from .rows import slew_limits, slew_matrix
-from .spec import ProgramSpec
+from .spec import VIBRATION_REG, ProgramSpec
 
 __all__ = ["BAND_SHRINK", "SparseProgram"]
 
@@ -43,6 +43,8 @@ class Layout:
     band: tuple[int, ...]  # first band row of each plant
     slew: int  # first slew row
     peak: int  # first peak row
+    vib: int = 0  # first vibration row
+    nvib: int = 0  # vibration rows
 
 
 @dataclass(frozen=True, eq=False)
@@ -50,7 +52,8 @@ class SparseProgram:
     """Rows ``lo <= A z <= hi`` and column bounds for one :class:`ProgramSpec`.
 
     Variables ``z = [r(0..M-1), (t), x^1(1..M), ..., x^P(1..M)]`` where ``t``
-    is the peak variable of the ``"peak"`` objective.
+    is the peak variable of the ``"peak"`` objective; the vibration rows
+    (:mod:`optseek.vibration`), dense in ``r``, come last.
     """
 
     spec: ProgramSpec
@@ -78,6 +81,9 @@ class SparseProgram:
         peak = row
         if s.objective == "peak":
             row += 2 * M
+        vib = row
+        nvib = 0 if s.vibration_rows is None else s.vibration_rows[0].shape[0]
+        row += nvib
         return Layout(
             ncol=col,
             nrow=row,
@@ -87,6 +93,8 @@ class SparseProgram:
             band=tuple(band),
             slew=slew,
             peak=peak,
+            vib=vib,
+            nvib=nvib,
         )
 
     @cached_property
@@ -125,6 +133,10 @@ class SparseProgram:
             put(pk + np.arange(M), np.full(M, t), np.ones(M))
             put(pk + M + np.arange(M), np.arange(M), -np.ones(M))  # t - r_k >= 0
             put(pk + M + np.arange(M), np.full(M, t), np.ones(M))
+        if s.vibration_rows is not None:  # rows on r only
+            Av = s.vibration_rows[0]
+            rr, cc = np.nonzero(np.ones_like(Av, dtype=bool))
+            put(L.vib + rr, cc, Av[rr, cc])
         return sp.csc_matrix(
             (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(L.nrow, L.ncol)
         )
@@ -163,6 +175,9 @@ class SparseProgram:
         if s.objective == "peak":
             pk = L.peak
             lo[pk : pk + 2 * M] = 0.0
+        if s.vibration_rows is not None:
+            _, vlo, vhi = s.vibration_rows
+            lo[L.vib : L.vib + L.nvib], hi[L.vib : L.vib + L.nvib] = vlo, vhi
         col_lo = np.full(L.ncol, -np.inf)
         col_hi = np.full(L.ncol, np.inf)
         if r_max is not None:
@@ -185,6 +200,12 @@ class SparseProgram:
         if s.objective == "energy":
             P = sp.diags(np.concatenate([2.0 * np.ones(M), np.zeros(N - M)]), format="csc")
             q[:M] = -2.0 * s.r_ss
+            return P, q
+        if s.objective == "vibration":  # ||R r + c||^2 + reg ||r - r_ss||^2
+            R, c, _ = s.vibration_objective
+            Pr = 2.0 * (R.T @ R + VIBRATION_REG * np.eye(M))
+            P = sp.block_diag([sp.csc_matrix(Pr), sp.csc_matrix((N - M, N - M))], format="csc")
+            q[:M] = 2.0 * (R.T @ c - VIBRATION_REG * s.r_ss)
             return P, q
         # slew: sum_k (r_k - r_{k-1})^2 with r_{-1} = 0 and r_M = r_ss
         Dm = slew_matrix(M)

@@ -26,6 +26,7 @@ from ..settle import Band
 from ..simulation import MAX_WINDOW
 from ..systems import System, as_system
 from ..trajectories import Trajectory
+from ..vibration import VibrationLimit
 from .backends import DEFAULT_TIME_LIMIT
 from .params import ProbeParams
 from .policy import check_solvers, default_solver
@@ -119,7 +120,7 @@ class SettleProgram:
         ``M`` free input samples; rest is required at ``M``.
     plants : list, optional
         Further closed loops the same input must settle (the robust program).
-    objective : {"feasibility", "energy", "peak", "slew"}
+    objective : {"feasibility", "energy", "peak", "slew", "vibration"}
         What to minimize among the inputs that settle in the minimum time.
     rest : {"auto", "exact", "tail"}
         The condition at ``M`` (see :data:`~optseek.programs.spec.RESTS`): exact rest, or a state
@@ -153,12 +154,13 @@ class SettleProgram:
         fallback: str | None = "clarabel",
         time_limit: float = DEFAULT_TIME_LIMIT,
         max_window: int = MAX_WINDOW,
+        vibration: VibrationLimit | None = None,
     ) -> None:
         if plants is not None and not isinstance(plants, (list, tuple)):
             raise ProgramError(f"plants must be a list of systems, got {type(plants).__name__}")
         # A repeated plant adds no constraint, only degeneracy: it is compiled once.
         allp = distinct_plants((as_system(system), *(as_system(p) for p in plants or ())))
-        self.spec = ProgramSpec(allp, horizon, Band.coerce(band), objective, rest)
+        self.spec = ProgramSpec(allp, horizon, Band.coerce(band), objective, rest, vibration)
         self.solver = solver or default_solver(self.spec.horizon)
         check_solvers(self.spec, self.solver, fallback)
         self.fallback, self.time_limit, self.max_window = fallback, time_limit, max_window

@@ -39,7 +39,16 @@ from .backends import DEFAULT_TIME_LIMIT
 from .result import SettleBound
 from .spec import plant_key
 
-__all__ = ["ADD_PER_ROUND", "MAX_ROUNDS", "RELAX_STEPS", "Verification", "fresh_points", "robust_settle_time"]
+__all__ = [
+    "ADD_PER_ROUND",
+    "LATE_FACTOR",
+    "MAX_ROUNDS",
+    "RELAX_STEPS",
+    "Stall",
+    "Verification",
+    "fresh_points",
+    "robust_settle_time",
+]
 
 T = TypeVar("T")
 
@@ -49,6 +58,40 @@ MAX_ROUNDS = 8
 ADD_PER_ROUND = 3
 #: Settle times above the design set's minimum tried when the cutting planes stop without agreement.
 RELAX_STEPS = 4
+#: A violation this many times the target (or after the horizon) is "late": ringing, not a tight band.
+LATE_FACTOR = 3
+#: Points (worst first) whose violations a stall report describes.
+STALL_POINTS = 5
+
+
+@dataclass(frozen=True)
+class Stall(Result):
+    """Why the cutting planes stopped without agreement: which points keep violating, when, what to try.
+
+    Attributes
+    ----------
+    points : tuple of str
+        The worst points of the returned input (``"member 17"``, ``"vertex"`` ...), worst first.
+    ks : tuple of int or None
+        Their settle times (``None``: never settles).
+    repeated : tuple of str
+        Points among the worst of two rounds or more (the cutting planes kept meeting them).
+    first_violation, last_violation : int
+        The earliest and latest sample at or after the target at which one of them is outside the band.
+    late : bool
+        ``last_violation >= LATE_FACTOR * target`` or at or beyond the horizon: a mode rings after the
+        input has stopped, which more design points at the same margin rarely cure.
+    advice : str
+        What to try.
+    """
+
+    points: tuple[str, ...]
+    ks: tuple[int | None, ...]
+    repeated: tuple[str, ...]
+    first_violation: int
+    last_violation: int
+    late: bool
+    advice: str
 
 
 @dataclass(frozen=True)
@@ -84,6 +127,8 @@ class Verification(Result):
         the points of ``verified_on`` only.
     verified_on : VerifiedOn or None
         With a population: the members, vertices, grid and searched points, set by set.
+    stall : Stall or None
+        When ``agree`` is False: which points keep violating, when, and what to try.
     """
 
     members: int
@@ -97,6 +142,7 @@ class Verification(Result):
     target: int | None = None
     guarantee: str = "sampled"
     verified_on: VerifiedOn | None = None
+    stall: Stall | None = None
 
 
 def fresh_points(candidates: Iterable[T], seen: set, n: int, *, key: Callable[[T], Any]) -> list[T]:
@@ -176,6 +222,7 @@ def robust_settle_time(
     added: list[int] = []
     seen = {plant_key(p) for p in (H, *design)}  # a point already designed for is not added again
     best: tuple[int, int, SettleBound, np.ndarray, VerifiedOn | None] | None = None
+    offenders: list[list[str]] = []  # the worst points of each round, for the stall report
     last: SettleBound | None = None
     rounds = 0
 
@@ -191,11 +238,17 @@ def robust_settle_time(
         order = np.argsort(-np.where(ks < 0, never, ks), kind="stable")
         return int(np.max(np.where(ks < 0, never, ks))), ks, [(verify[int(i)], int(i)) for i in order], None
 
+    hint = kwargs.pop("incumbent", None)
     for rounds in range(1, max_rounds + 1):
-        res = last = min_settle_time(H, plants=list(design), **kwargs)
+        # The design set only grows, so its minimum k_s never falls: the last round's is the next one's
+        # starting bracket (the search then skips the probes below it that the last round decided).
+        res = last = min_settle_time(H, plants=list(design), incumbent=hint, **kwargs)
+        if res.ks is not None and kwargs.get("horizon") is not None:
+            hint = res.ks  # (with an automatic horizon an int incumbent would also decide the horizon)
         if res.r is None:
             break
         worst, ks, cands, von = check(res.r, res.r_ss)
+        offenders.append([_label(i, pop is not None, von, n) for n, (_, i) in enumerate(cands[:STALL_POINTS])])
         if best is None or worst < best[0]:
             best = (worst, rounds, res, ks, von)
         if res.ks is not None and worst <= res.ks:
@@ -219,8 +272,84 @@ def robust_settle_time(
                 f"settles the design set by {target} and every point checked by {worst}"
             )
             res = dataclasses.replace(res, r=r, seeks=seeks, note="; ".join(x for x in (res.note, note) if x))
-    return dataclasses.replace(
-        res, verification=_verification(len(verify), res, ks, design, rounds, added, chosen, von, target)
+    ver = _verification(len(verify), res, ks, design, rounds, added, chosen, von, target)
+    if not ver.agree and res.r is not None:
+        # The returned input's worst points (relaxed inputs were checked again; the others are the round's).
+        pts = check(res.r, res.r_ss)[2][:STALL_POINTS] if von is None else None
+        if von is not None:
+            pts = [(m.system, m.index) for m in von.worst_members[:STALL_POINTS]]
+        assert pts is not None
+        ver = dataclasses.replace(
+            ver, stall=_stall(pts, res, target or 0, band, offenders, pop is not None, von, kwargs)
+        )
+    return dataclasses.replace(res, verification=ver)
+
+
+def _label(i: int, population: bool, von: VerifiedOn | None, n: int) -> str:
+    """A point's name in a stall report."""
+    if not population:
+        return f"plant {i}"
+    if i >= 0:
+        return f"member {i}"
+    if von is not None and n < len(von.worst_members):
+        return von.worst_members[n].origin
+    return "a point between the members"
+
+
+def _stall(
+    pts: list[tuple[System, int]],
+    res: SettleBound,
+    target: int,
+    band: Band,
+    offenders: list[list[str]],
+    population: bool,
+    von: VerifiedOn | None,
+    kwargs: dict[str, Any],
+) -> Stall:
+    """Simulate the worst points with the returned input; say when they leave the band and what to try."""
+    from ..lti import filter_tf
+
+    assert res.r is not None
+    M = res.spec.horizon
+    u = np.concatenate([res.r, np.full(8 * M + 1000, res.r_ss)])
+    lo, hi = band.target - band.below, band.target + band.above
+    first, last, ks_out = None, -1, []
+    for p, _ in pts:
+        y = filter_tf(p.num, p.den, u)
+        bad = np.nonzero((y[target:] < lo) | (y[target:] > hi))[0] + target
+        if bad.size:
+            first = int(bad[0]) if first is None else min(first, int(bad[0]))
+            last = max(last, int(bad[-1]))
+        ks_out.append(int(bad[-1]) + 1 if bad.size else target)
+    names = [_label(i, population, von, n) for n, (_, i) in enumerate(pts)]
+    seen: dict[str, int] = {}
+    for row in offenders:
+        for name in set(row):
+            seen[name] = seen.get(name, 0) + 1
+    repeated = tuple(n for n, c in seen.items() if c >= 2 and n.startswith(("member", "plant")))
+    late = last >= min(LATE_FACTOR * max(target, 1), M)
+    margin = float(kwargs.get("band_margin", 0.0) or 0.0)
+    if late:
+        advice = (
+            f"the worst points leave the band late (up to sample {last}, target {target}): a lightly damped mode "
+            "rings after the input has stopped. Bound the input's residual vibration over the uncertain modes "
+            "(vibration=VibrationLimit(population.mode_ranges(problem)), or objective='vibration'), or solve on a "
+            f"tightened band (band_margin, now {margin:g})"
+        )
+    else:
+        advice = (
+            f"the worst points leave the band just after the target (samples {first}..{last}): the design set's "
+            f"minimum is too tight between its points. Raise band_margin (now {margin:g}, e.g. "
+            f"{min(0.9, margin + 0.2):g}), add_per_round or max_rounds"
+        )
+    return Stall(
+        points=tuple(names),
+        ks=tuple(ks_out),
+        repeated=repeated,
+        first_violation=first if first is not None else target,
+        last_violation=last,
+        late=bool(late),
+        advice=advice,
     )
 
 
@@ -270,7 +399,7 @@ def _relax(
     prog = SettleProgram(
         H, plants=design, horizon=res.spec.horizon, objective=res.spec.objective, rest=res.spec.rest,
         band=kwargs.get("band"), solver=kwargs.get("solver"), fallback=kwargs.get("fallback", "clarabel"),
-        time_limit=kwargs.get("time_limit", DEFAULT_TIME_LIMIT),
+        time_limit=kwargs.get("time_limit", DEFAULT_TIME_LIMIT), vibration=kwargs.get("vibration"),
     )  # fmt: skip
     for k in range(res.ks + 1, min(worst, res.ks + RELAX_STEPS + 1)):
         dec = prog.feasible(k, band=p.band, r_max=p.r_max, slew_max=p.slew_max)

@@ -23,6 +23,7 @@ from ..settle import Band
 from ..simulation import MAX_WINDOW
 from ..systems import System, as_system
 from ..trajectories import bang_bang
+from ..vibration import VibrationLimit
 from .backends import DEFAULT_TIME_LIMIT
 from .program import DEFAULT_HORIZON, DEFAULT_SENSITIVITY, SettleProgram, gain_changes, margin_band, sensitivity
 from .result import SettleBound
@@ -114,6 +115,7 @@ def min_settle_time(
     max_window: int = MAX_WINDOW,
     band_margin: float = 0.0,
     sensitivity_gains: Sequence[float] | None = DEFAULT_SENSITIVITY,
+    vibration: VibrationLimit | None = None,
 ) -> SettleBound:
     """The minimum settle time of any input, with the input and a proof (Section VI, extended).
 
@@ -130,7 +132,7 @@ def min_settle_time(
         ``M`` free input samples; rest is required at ``M``.  By default 100,
         doubled up to :data:`AUTO_HORIZON_MAX` while the program is infeasible
         or the best closed-form inverse settles sooner (see ``note``).
-    objective : {"feasibility", "energy", "peak", "slew"}
+    objective : {"feasibility", "energy", "peak", "slew", "vibration"}
         What to minimize among the inputs that settle in the minimum time.
     plants : list, optional
         Further closed loops the same input must settle (the robust program).
@@ -168,6 +170,9 @@ def min_settle_time(
     sensitivity_gains : sequence of float or None
         Relative loop-gain changes at which the input is re-simulated
         (``SettleBound.sensitivity``, computed when first read); ``None`` or ``()`` for none.
+    vibration : VibrationLimit, optional
+        Bound the input's residual vibration ``|X(w)| / |r_ss|`` over uncertain modes'
+        frequency ranges (:mod:`optseek.vibration`; a population's ranges: ``pop.mode_ranges(problem)``).
 
     Returns
     -------
@@ -186,6 +191,7 @@ def min_settle_time(
         )
         kw |= dict(solver=solver, fallback=fallback, incumbent=incumbent, time_limit=time_limit)
         kw |= dict(max_window=max_window, band_margin=band_margin, sensitivity_gains=sensitivity_gains)
+        kw |= dict(vibration=vibration)
         return robust_settle_time(system, verify_plants, plants=plants, **kw)
     t_start = time.perf_counter()
     H = as_system(system)
@@ -211,6 +217,7 @@ def min_settle_time(
             fallback=fallback,
             time_limit=time_limit,
             max_window=max_window,
+            vibration=vibration,
         )
 
     # Validate everything (plants, horizon, memory, solvers, time limit, bounds) before the incumbent runs.

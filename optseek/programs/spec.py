@@ -36,6 +36,7 @@ from ..errors import LimitError, ProgramError
 from ..lti import steady_state
 from ..settle import Band, tail_horizons
 from ..systems import System, as_system
+from ..vibration import VibrationLimit, spectrum_matrix, spectrum_rows
 from .params import ProbeParams
 
 __all__ = [
@@ -44,6 +45,7 @@ __all__ = [
     "OBJECTIVES",
     "RESTS",
     "REST_SHRINK",
+    "VIBRATION_REG",
     "Objective",
     "ProgramError",
     "ProgramSpec",
@@ -53,7 +55,7 @@ __all__ = [
     "plant_key",
 ]
 
-Objective = Literal["feasibility", "energy", "peak", "slew"]
+Objective = Literal["feasibility", "energy", "peak", "slew", "vibration"]
 
 #: Objective name -> what it minimizes.
 OBJECTIVES: dict[str, str] = {
@@ -61,7 +63,10 @@ OBJECTIVES: dict[str, str] = {
     "energy": "||r - r_ss||_2 (QP)",
     "peak": "max |r| (LP)",
     "slew": "||r(k) - r(k-1)||_2 (QP)",
+    "vibration": "mean |X(w)|^2 over the vibration modes' frequencies + VIBRATION_REG ||r - r_ss||^2 (QP, vibration=)",
 }
+#: Weight of ``||r - r_ss||^2`` in the ``"vibration"`` objective (it makes the optimum unique).
+VIBRATION_REG = 1e-4
 
 #: Rest condition name -> what it asks of each plant's state at M.
 RESTS: dict[str, str] = {
@@ -127,6 +132,8 @@ class ProgramSpec:
         One of :data:`OBJECTIVES`.
     rest : str
         One of :data:`RESTS` (``"auto"`` is resolved here: the field holds ``"exact"`` or ``"tail"``).
+    vibration : VibrationLimit, optional
+        Rows bounding the input's residual vibration over uncertain modes (:mod:`optseek.vibration`).
     """
 
     plants: tuple[System, ...]
@@ -134,6 +141,7 @@ class ProgramSpec:
     band: Band
     objective: str = "feasibility"
     rest: str = "auto"
+    vibration: VibrationLimit | None = None
 
     def __post_init__(self) -> None:
         plants = tuple(as_system(p).require_stable("closed loop in a settle program") for p in self.plants)
@@ -175,6 +183,28 @@ class ProgramSpec:
         dts = {p.dt for p in plants}
         if len(dts) > 1:
             raise ProgramError(f"all plants must share one sample time, got {sorted(dts)}")
+        if self.vibration is not None and not isinstance(self.vibration, VibrationLimit):
+            raise ProgramError(f"vibration must be a VibrationLimit (optseek.vibration), got {self.vibration!r}")
+        if self.objective == "vibration" and self.vibration is None:
+            raise ProgramError(
+                "the 'vibration' objective needs the modes: give "
+                "vibration=VibrationLimit(population.mode_ranges(problem), level=None) (or a level to bound them too)"
+            )
+
+    @cached_property
+    def vibration_objective(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(R, s, freqs_hz)`` with ``R r + s`` the spectrum (Re, Im) scaled by ``1 / sqrt(points)``."""
+        assert self.vibration is not None
+        R, s, freqs = spectrum_matrix(self.vibration, self.horizon, self.dt, self.r_ss)
+        w = 1.0 / np.sqrt(freqs.size)
+        return w * R, w * s, freqs
+
+    @cached_property
+    def vibration_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``(A, lo, hi)``: the vibration rows ``lo <= A r <= hi`` (``None`` without a limit)."""
+        if self.vibration is None:
+            return None
+        return spectrum_rows(self.vibration, self.horizon, self.dt, self.r_ss)
 
     @property
     def dt(self) -> float:
@@ -252,6 +282,6 @@ class ProgramSpec:
 
     def with_(self, **changes: object) -> ProgramSpec:
         """A copy with some fields changed."""
-        fields = {f: getattr(self, f) for f in ("plants", "horizon", "band", "objective", "rest")}
+        fields = {f: getattr(self, f) for f in ("plants", "horizon", "band", "objective", "rest", "vibration")}
         fields.update(changes)
         return ProgramSpec(**fields)  # type: ignore[arg-type]

@@ -15,9 +15,10 @@ from ..inverses.base import sequence_input
 from ..settle import Band
 from ..simulation import MAX_WINDOW, SeekResult, simulate
 from ..trajectories import Trajectory
+from ..vibration import residual_vibration
 from .params import ProbeParams
 from .rows import increments
-from .spec import ProgramSpec
+from .spec import VIBRATION_REG, ProgramSpec
 
 __all__ = ["BOUND_RTOL", "objective_value", "verify_input"]
 
@@ -46,6 +47,13 @@ def verify_input(
         dr = increments(r, spec.r_ss)
         if np.max(np.abs(dr)) > params.slew_max * (1 + BOUND_RTOL):
             return False, (), f"|dr| = {np.max(np.abs(dr)):.6g} exceeds slew_max"
+    if spec.vibration_rows is not None:
+        V, lo, hi = spec.vibration_rows
+        Vr = V @ np.asarray(r, dtype=float)
+        tol = BOUND_RTOL * max(1.0, abs(spec.r_ss)) * (1.0 + float(np.sum(np.abs(np.diff(r)))))
+        over = float(np.max(np.maximum(lo - Vr, Vr - hi)))
+        if over > tol:
+            return False, (), f"a vibration row is violated by {over:.3g} (tolerance {tol:.3g})"
     vb = band or params.band
     step = Trajectory(np.array([0.0, vb.target]))
     try:
@@ -69,4 +77,7 @@ def objective_value(spec: ProgramSpec, r: np.ndarray) -> float:
         return float(max(np.max(np.abs(r)), abs(spec.r_ss)))
     if spec.objective == "slew":
         return float(np.linalg.norm(increments(r, spec.r_ss)))
+    if spec.objective == "vibration":  # recomputed from the input by the direct sum, not from the rows
+        X = residual_vibration(r, spec.r_ss, spec.vibration_objective[2], spec.dt) * abs(spec.r_ss)
+        return float(np.mean(X**2) + VIBRATION_REG * np.sum((np.asarray(r) - spec.r_ss) ** 2))
     return 0.0

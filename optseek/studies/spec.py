@@ -39,7 +39,8 @@ from typing import Any
 from ..architectures import ARCHITECTURES
 from ..checks import is_int, is_real
 from ..errors import InputError, OptseekError
-from ..population import POPULATIONS, ModelListPopulation, Population
+from ..hdd_populations import POPULATIONS
+from ..population import ModelListPopulation, Population
 from ..trajectories import MAX_D
 
 __all__ = [
@@ -234,7 +235,8 @@ def _str(data: dict[str, Any], key: str, default: str | None) -> str:
 
 
 def _kind_of(pop: Population) -> str:
-    return next(k for k, c in POPULATIONS.items() if isinstance(pop, c))
+    # exact types: a spread population is a resonance population too
+    return next(k for k, c in POPULATIONS.items() if type(pop) is c)
 
 
 def _population(table: Any) -> Population:

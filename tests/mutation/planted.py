@@ -163,6 +163,27 @@ REGRESSIONS = (
         "Phi[: M - j, j] = v[j:]",
         "the fixed-denominator basis shifted the wrong way (a non-causal filter)",
     ),
+    Regression(
+        "spectral_shift_sign",
+        "optseek/vibration.py",
+        "return C[:, :M] - C[:, 1:], C[:, M] * r_ss",
+        "return C[:, :M] - C[:, 1:], -C[:, M] * r_ss",
+        "the vibration rows' offset from the final increment with its sign flipped (the wrong spectrum bounded)",
+    ),
+    Regression(
+        "spectral_increment_sign",
+        "optseek/vibration.py",
+        "return C[:, :M] - C[:, 1:], C[:, M] * r_ss",
+        "return C[:, 1:] - C[:, :M], C[:, M] * r_ss",
+        "the vibration rows built on -dr(k) for the input's part (a sign error in the spectral rows)",
+    ),
+    Regression(
+        "vibration_multipliers_dropped",
+        "optseek/programs/certificates.py",
+        "        w = w + V.T @ nu\n",
+        "",
+        "the vibration rows' multipliers left out of the Farkas check (a valid certificate lost)",
+    ),
 )
 
 _IGNORE = shutil.ignore_patterns(

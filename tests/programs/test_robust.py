@@ -99,3 +99,34 @@ def test_an_independent_lp_on_the_endpoints_holds_on_the_interval(stw, r_max, ks
         pop = LoopGainPopulation(low=0.85, high=1.15, count=50, seed=5)
         res = robust_settle_time(stw, pop, r_max=r_max, horizon=200, sensitivity_gains=None)
         assert res.verification.guarantee == "certified" and res.verification.worst_ks <= ks
+
+
+@pytest.fixture(scope="module")
+def ringing(hdd):
+    """Members of the HDD loop whose 5 kHz mode (damping 0.001 / 1.5) sits elsewhere in its +-5 % range."""
+    from optseek.population import ResonancePopulation
+
+    pop = ResonancePopulation(count=1, seed=11)
+    (mode,) = [m for m in pop.mode_ranges(hdd) if "5000" in m.name]
+    low_damping = pop.uncertainty.nominal | {"damping_6": 1 / 1.5}
+    plants = [pop.member_at(hdd, low_damping | {"freq_6": f}).system for f in (0.95, 0.97, 1.03, 1.05)]
+    return mode, plants
+
+
+def test_a_stall_on_a_ringing_mode_is_named_and_the_advice_works(hdd, ringing):
+    """With no margin and no vibration bound the cutting planes chase a lightly damped mode from one
+    frequency to the next and stop without agreement; the stall report names the plants, the late
+    samples and the cure, and the cure (the mode's vibration bound and a margin) converges."""
+    from optseek.vibration import VibrationLimit
+
+    mode, plants = ringing
+    kw = dict(horizon=200, sensitivity_gains=None, max_rounds=2, add_per_round=1)
+    stuck = robust_settle_time(hdd, plants, band_margin=0.0, **kw)
+    v = stuck.verification
+    assert not v.agree and v.stall is not None
+    assert v.stall.late and v.stall.last_violation > 3 * v.target
+    assert all(p.startswith("plant ") for p in v.stall.points)
+    assert "vibration" in v.stall.advice
+    cured = robust_settle_time(hdd, plants, band_margin=0.2, vibration=VibrationLimit((mode,)), **kw)
+    assert cured.verification.agree and cured.verification.stall is None
+    assert cured.verification.worst_ks is not None and cured.verification.worst_ks < v.worst_ks

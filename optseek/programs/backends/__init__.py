@@ -36,7 +36,7 @@ __all__ = [
 #: Longest horizon for which the condensed (dense) form is used: its conditioning degrades like |z_nmp|^M.
 DENSE_MAX_HORIZON = 200
 
-_ALL = frozenset({"feasibility", "energy", "peak", "slew"})
+_ALL = frozenset({"feasibility", "energy", "peak", "slew", "vibration"})
 
 
 @dataclass(frozen=True)
@@ -107,7 +107,7 @@ BACKENDS: dict[str, BackendInfo] = {
         "DaqpBackend",
         ("daqp",),
         "'daqp>=0.11'",
-        Capabilities(frozenset({"feasibility", "energy"}), max_horizon=DENSE_MAX_HORIZON),
+        Capabilities(frozenset({"feasibility", "energy", "vibration"}), max_horizon=DENSE_MAX_HORIZON),
     ),
     "highs": BackendInfo("highs", "HighsBackend", ("highspy",), "highspy", Capabilities(warm=True)),
     "clarabel": BackendInfo(

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import inspect
 import time
+from collections.abc import Sequence
 from typing import ClassVar
 
 import daqp
@@ -26,6 +27,7 @@ import numpy as np
 from ..formulation import BAND_SHRINK, SparseProgram
 from ..params import ProbeParams
 from ..rows import slew_limits
+from ..spec import VIBRATION_REG
 from .base import Backend, ProbeAnswer
 
 __all__ = ["DaqpBackend"]
@@ -39,6 +41,9 @@ PHASE1_PROX = 1e-9
 #: Largest number of general rows for which DAQP's own phase 1 certifies an infeasible probe: beyond it
 #: the phase 1 (one slack per row) takes seconds while the fallback (Clarabel) certifies in a fraction.
 PHASE1_MAX_ROWS = 600
+#: A subset certificate (many plants) grows to at most this many plants and rows.
+SUBSET_MAX_PLANTS = 12
+PHASE1_SUBSET_ROWS = 2400
 #: DAQP's primal feasibility tolerance, well inside the band shrink and BOUND_RTOL.
 PRIMAL_TOL = 1e-10
 _INF = 1e30
@@ -48,7 +53,7 @@ _OPTIMAL, _INFEASIBLE = (1, 2), -1
 
 
 class DaqpBackend(Backend):
-    """Condensed QP ``min ||r - r_ss||^2`` (feasibility and energy) by DAQP."""
+    """Condensed QP ``min ||r - r_ss||^2`` (feasibility and energy) or the vibration objective, by DAQP."""
 
     name: ClassVar[str] = "daqp"
 
@@ -59,6 +64,10 @@ class DaqpBackend(Backend):
         self.M = spec.horizon
         self.H = 2.0 * np.eye(self.M)
         self.f = -2.0 * spec.r_ss * np.ones(self.M)
+        if spec.objective == "vibration":  # ||R r + c||^2 + reg ||r - r_ss||^2 (see SparseProgram.objective)
+            R, c, _ = spec.vibration_objective
+            self.H = 2.0 * (R.T @ R + VIBRATION_REG * np.eye(self.M))
+            self.f = 2.0 * (R.T @ c - VIBRATION_REG * spec.r_ss)
 
     def _daqp(self, deadline: float, *args: object) -> tuple:
         """One ``daqp.solve`` with the time left before ``deadline``; exit flag -7 when none is left."""
@@ -67,17 +76,21 @@ class DaqpBackend(Backend):
             return None, None, -7, {}
         return daqp.solve(*args, primal_tol=PRIMAL_TOL, time_limit=left)
 
-    def _rows(self, params: ProbeParams, shrink: float):
+    def _rows(self, params: ProbeParams, shrink: float, plants: Sequence[int] | None = None):
+        """The condensed rows of ``plants`` (default all) with the rows on ``r`` alone."""
         M, s = self.M, self.program.spec
         ks, band, r_max, slew_max = params.ks, params.band, params.r_max, params.slew_max
         eps = shrink * (band.below + band.above)
+        which = range(len(self.S)) if plants is None else plants
+        boxes = s.rest_box(band)
         blocks, up, lo, sense = [], [], [], []
-        for S in self.S:
-            blocks.append(S[ks:])
+        for i in which:
+            blocks.append(self.S[i][ks:])
             up.append(np.full(M - ks, band.target + band.above - eps))
             lo.append(np.full(M - ks, band.target - band.below + eps))
             sense.append(np.zeros(M - ks, dtype=np.int32))
-        for E, x, h in zip(self.E, self.xs, s.rest_box(band), strict=True):
+        for i in which:
+            E, x, h = self.E[i], self.xs[i], boxes[i]
             blocks.append(E)
             up.append(x + h)
             lo.append(x - h)
@@ -88,6 +101,12 @@ class DaqpBackend(Backend):
             up.append(u)
             lo.append(lw)
             sense.append(np.zeros(M + 1, dtype=np.int32))
+        if s.vibration_rows is not None:
+            Av, vlo, vhi = s.vibration_rows
+            blocks.append(Av)
+            up.append(vhi)
+            lo.append(vlo)
+            sense.append(np.where(vlo == vhi, _EQ, 0).astype(np.int32))
         rb = r_max if r_max is not None else _INF
         A = np.vstack(blocks)
         bu = np.concatenate([np.full(M, rb), *up])
@@ -108,6 +127,8 @@ class DaqpBackend(Backend):
                 mult = self._window_certificate(params, deadline)
             if mult is None and A.shape[0] <= PHASE1_MAX_ROWS:
                 mult = self._phase1(params, deadline)
+            elif mult is None and len(self.S) > 1:
+                mult = self._subset_certificate(params, deadline)
             return ProbeAnswer("infeasible", "daqp exitflag -1 (infeasible)", multipliers=mult)
         if time.perf_counter() >= deadline:
             return ProbeAnswer("unknown", f"time limit ({self.time_limit:g} s) reached (daqp exitflag {flag})")
@@ -144,18 +165,51 @@ class DaqpBackend(Backend):
                     mu = np.zeros(M)
                     mu[ks:n] = lam[i * W : (i + 1) * W]
                     mus.append(mu)
-                return mus, None, [np.zeros(x.size) for x in self.xs]
+                return mus, None, [np.zeros(x.size) for x in self.xs], None
             W *= 2
         return None
 
-    def _phase1(self, params: ProbeParams, deadline: float) -> tuple | None:
+    def _subset_certificate(self, params: ProbeParams, deadline: float) -> tuple | None:
+        """Multipliers from a few plants: a subset that no input settles proves the whole program infeasible.
+
+        Too many rows for one phase 1 (many plants): starting from the nominal plant, the plant the
+        subset's input violates most joins until the subset is infeasible (at most
+        :data:`SUBSET_MAX_PLANTS` plants, :data:`PHASE1_SUBSET_ROWS` rows); its phase-1 multipliers,
+        zero on the other plants, are checked on the whole program like any others.
+        """
+        ks, (lo_b, hi_b) = params.ks, params.band_limits
+        chosen = [0]
+        while len(chosen) <= SUBSET_MAX_PLANTS:
+            A, bu, bl, sn = self._rows(params, BAND_SHRINK, chosen)
+            x, _, flag, _ = self._daqp(deadline, self.H, self.f, A, bu, bl, sn)
+            if flag == _INFEASIBLE:
+                return self._phase1(params, deadline, chosen) if A.shape[0] <= PHASE1_SUBSET_ROWS else None
+            if flag not in _OPTIMAL:
+                return None
+            r = np.asarray(x)
+            worst, pick = 0.0, -1
+            for i in range(len(self.S)):
+                if i in chosen:
+                    continue
+                y = self.S[i][ks:] @ r
+                v = float(max(np.max(y - hi_b), np.max(lo_b - y), 0.0))
+                if v > worst:
+                    worst, pick = v, i
+            if pick < 0:
+                return None  # the subset's input settles every plant's band rows: its rest rows decide
+            chosen.append(pick)
+        return None
+
+    def _phase1(self, params: ProbeParams, deadline: float, plants: Sequence[int] | None = None) -> tuple | None:
         """Multipliers of ``min 0.5||v||^2 + 0.5 eps ||r||^2`` s.t. every general row holds up to ``v``.
 
         With all rows relaxed (the box on ``r`` kept) the phase-1 problem is always feasible, and at its
         optimum the row multipliers equal the violations ``v``: a Farkas certificate up to ``eps``.
+        With ``plants``, only their rows (the other plants' multipliers are zero).
         """
         M, P, ks = self.M, len(self.S), params.ks
-        A, bu, bl, sn = self._rows(params, 0.0)
+        which = list(range(P)) if plants is None else list(plants)
+        A, bu, bl, sn = self._rows(params, 0.0, which)
         m = A.shape[0]
         A1 = np.hstack([A, -np.eye(m)])
         H1 = np.diag(np.concatenate([np.full(M, PHASE1_PROX), np.ones(m)]))
@@ -167,14 +221,19 @@ class DaqpBackend(Backend):
         if flag != 1:
             return None
         lam = np.asarray(info["lam"])[M + m :]  # multipliers of the general rows
-        mus, lams, i = [], [], 0
-        for _ in range(P):
-            mu = np.zeros(M)
-            mu[ks:] = lam[i : i + M - ks]
-            mus.append(mu)
+        mus = [np.zeros(M) for _ in range(P)]
+        lams = [np.zeros(x.size) for x in self.xs]
+        i = 0
+        for j in which:
+            mus[j][ks:] = lam[i : i + M - ks]
             i += M - ks
-        for x in self.xs:
-            lams.append(lam[i : i + x.size])
-            i += x.size
-        v = lam[i : i + M + 1] if params.slew_max is not None else None
-        return mus, v, lams
+        for j in which:
+            lams[j] = lam[i : i + self.xs[j].size]
+            i += self.xs[j].size
+        v = None
+        if params.slew_max is not None:
+            v = lam[i : i + M + 1]
+            i += M + 1
+        vib = self.program.spec.vibration_rows
+        nu = lam[i : i + vib[0].shape[0]] if vib is not None else None
+        return mus, v, lams, nu

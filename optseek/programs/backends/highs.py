@@ -8,8 +8,8 @@ with a dual ray (a Farkas certificate candidate).
 from __future__ import annotations
 
 import os
-import time
 import sys
+import time
 from typing import ClassVar
 
 import highspy
@@ -47,7 +47,7 @@ def _new_highs() -> highspy.Highs:
 
 
 #: Options tried, in order, when a run ends with no status (a solve error): primal simplex, then IPM.
-RETRY_STRATEGIES: tuple[tuple[str, object], ...] = (("simplex_strategy", 4), ("solver", "ipm"))
+RETRY_STRATEGIES: tuple[tuple[str, int | str], ...] = (("simplex_strategy", 4), ("solver", "ipm"))
 
 
 class HighsBackend(Backend):
