@@ -30,7 +30,7 @@ from .fixed_order.commands import add_parser as add_design_parser
 from .inverses import METHODS
 from .inverses.exact import DEFAULT_GAMMA
 from .programs.backends import BACKENDS, DEFAULT_TIME_LIMIT
-from .programs.spec import OBJECTIVES
+from .programs.spec import OBJECTIVES, PLANT_OBJECTIVES
 from .simulation import MAX_WINDOW
 from .studies.commands import add_parser as add_study_parser
 from .verify_command import add_parser as add_verify_parser
@@ -202,8 +202,9 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument(
         "--objective",
         choices=sorted(OBJECTIVES),
-        default="feasibility",
-        help="what to minimize at the minimum k_s (default feasibility)",
+        default=None,
+        help="what to minimize at the minimum k_s (default feasibility; with --population whose members "
+        "declare lightly damped modes: vibration, the input kept quiet over the modes' ranges)",
     )
     m.add_argument(
         "--solver",
@@ -221,9 +222,10 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument(
         "--band-margin",
         type=float,
-        default=0.0,
+        default=None,
         metavar="FRACTION",
-        help="solve with each band half-width tightened by this fraction, verify on the real band (default 0)",
+        help="solve with each band half-width tightened by this fraction, verify on the real band (default 0; "
+        "with --population: chosen automatically and reported)",
     )
     m.add_argument(
         "--population",
@@ -240,7 +242,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     common(rb, None)
     _program_flags(rb)
-    rb.add_argument("--objectives", type=_objectives, default=list(OBJECTIVES), help="comma-separated (default: all)")
+    rb.add_argument(
+        "--objectives",
+        type=_objectives,
+        default=list(PLANT_OBJECTIVES),
+        help=f"comma-separated (default: {','.join(PLANT_OBJECTIVES)}; 'vibration' needs a population's modes)",
+    )
     rb.add_argument(
         "--band-margins", type=_fractions, default=[0.0, 0.2, 0.5], help="comma-separated (default 0,0.2,0.5)"
     )

@@ -197,7 +197,7 @@ def _cmd_min_ks(args: argparse.Namespace) -> int:
     else:
         print(f"{pb.name}: minimum ks = {res.ks} samples ({1e3 * res.ks * pb.dt:.3f} ms), status {res.status}")
         print(
-            f"  input: peak |r| = {res.peak_r:.4g}, r_ss = {res.r_ss:.4g}, objective {args.objective}"
+            f"  input: peak |r| = {res.peak_r:.4g}, r_ss = {res.r_ss:.4g}, objective {res.spec.objective}"
             + (f" = {res.objective_value:.6g}" if res.objective_value is not None else "")
             + ("" if res.objective_status in ("none", "optimal") else f" ({res.objective_status})")
         )

@@ -66,7 +66,8 @@ def test_resonance_modes_are_the_lightly_damped_ones(hdd):
 
 
 @pytest.mark.parametrize(
-    "kw", [dict(extra_modes=-1), dict(extra_modes=9), dict(extra_gain=-0.1), dict(extra_low_hz=9000, extra_high_hz=8000)]
+    "kw",
+    [dict(extra_modes=-1), dict(extra_modes=9), dict(extra_gain=-0.1), dict(extra_low_hz=9000, extra_high_hz=8000)],
 )
 def test_bad_spread_settings_are_refused(kw):
     with pytest.raises(InputError):

@@ -35,16 +35,20 @@ from ..settle import Band
 from ..systems import System, as_system
 from ..trajectories import Trajectory
 from ..verification import DEFAULT_GRID, VerifiedOn, points_of, verify_design
+from ..vibration import VibrationLimit
 from .backends import DEFAULT_TIME_LIMIT
 from .result import SettleBound
 from .spec import plant_key
+from .stall import STALL_POINTS, Stall, diagnose, label, violations
 
 __all__ = [
     "ADD_PER_ROUND",
-    "LATE_FACTOR",
+    "AUTO_MARGIN_MAX",
+    "AUTO_MARGIN_START",
+    "AUTO_MARGIN_STEP",
     "MAX_ROUNDS",
     "RELAX_STEPS",
-    "Stall",
+    "ROBUST_VIBRATION_LEVEL",
     "Verification",
     "fresh_points",
     "robust_settle_time",
@@ -58,40 +62,16 @@ MAX_ROUNDS = 8
 ADD_PER_ROUND = 3
 #: Settle times above the design set's minimum tried when the cutting planes stop without agreement.
 RELAX_STEPS = 4
-#: A violation this many times the target (or after the horizon) is "late": ringing, not a tight band.
-LATE_FACTOR = 3
-#: Points (worst first) whose violations a stall report describes.
-STALL_POINTS = 5
-
-
-@dataclass(frozen=True)
-class Stall(Result):
-    """Why the cutting planes stopped without agreement: which points keep violating, when, what to try.
-
-    Attributes
-    ----------
-    points : tuple of str
-        The worst points of the returned input (``"member 17"``, ``"vertex"`` ...), worst first.
-    ks : tuple of int or None
-        Their settle times (``None``: never settles).
-    repeated : tuple of str
-        Points among the worst of two rounds or more (the cutting planes kept meeting them).
-    first_violation, last_violation : int
-        The earliest and latest sample at or after the target at which one of them is outside the band.
-    late : bool
-        ``last_violation >= LATE_FACTOR * target`` or at or beyond the horizon: a mode rings after the
-        input has stopped, which more design points at the same margin rarely cure.
-    advice : str
-        What to try.
-    """
-
-    points: tuple[str, ...]
-    ks: tuple[int | None, ...]
-    repeated: tuple[str, ...]
-    first_violation: int
-    last_violation: int
-    late: bool
-    advice: str
+#: The automatic band margin (``band_margin=None``): where it starts with declared modes (0 without),
+#: its largest growth (at least half of it) after a round whose new points did not lower the
+#: verified worst case, and its cap.
+AUTO_MARGIN_START = 0.1
+AUTO_MARGIN_STEP = 0.05
+AUTO_MARGIN_MAX = 0.3
+#: With declared modes and no ``vibration=``, the residual vibration bound over their ranges.  The
+#: objective alone (no bound) left a member ringing for 138 samples between the design members on
+#: ieej_hdd; with the bound the design held on 1000 members and the search (README).
+ROBUST_VIBRATION_LEVEL = 0.2
 
 
 @dataclass(frozen=True)
@@ -129,6 +109,8 @@ class Verification(Result):
         With a population: the members, vertices, grid and searched points, set by set.
     stall : Stall or None
         When ``agree`` is False: which points keep violating, when, and what to try.
+    band_margin : float
+        The margin the returned input was solved with (chosen automatically with ``band_margin=None``).
     """
 
     members: int
@@ -143,6 +125,7 @@ class Verification(Result):
     guarantee: str = "sampled"
     verified_on: VerifiedOn | None = None
     stall: Stall | None = None
+    band_margin: float = 0.0
 
 
 def fresh_points(candidates: Iterable[T], seen: set, n: int, *, key: Callable[[T], Any]) -> list[T]:
@@ -217,6 +200,18 @@ def robust_settle_time(
     if pop is not None and vertices and pop.uncertainty.kind == "box":
         design += [m.system for m in points_of(pop, nominal, "vertices") if m.system.is_stable]
     band = Band.coerce(kwargs.get("band"))
+    # Defaults that work on lightly damped loops: with declared modes, the input's residual vibration
+    # is bounded over their ranges and minimized there (the "vibration" objective), and it is solved
+    # on a tightened band; the margin grows when a
+    # round's new points do not lower the verified worst case (AUTO_MARGIN_*), and the result reports it.
+    modes = pop.mode_ranges(nominal) if pop is not None else ()
+    if kwargs.get("objective") is None:
+        kwargs["objective"] = "vibration" if modes else "feasibility"
+    if kwargs["objective"] == "vibration" and kwargs.get("vibration") is None and modes:
+        kwargs["vibration"] = VibrationLimit(modes, level=ROBUST_VIBRATION_LEVEL)
+    auto = kwargs.get("band_margin") in (None, "auto")
+    if auto:
+        kwargs["band_margin"] = AUTO_MARGIN_START if modes else 0.0
     step = Trajectory(np.array([0.0, band.target]))
     never = np.iinfo(np.int64).max
     added: list[int] = []
@@ -239,20 +234,37 @@ def robust_settle_time(
         return int(np.max(np.where(ks < 0, never, ks))), ks, [(verify[int(i)], int(i)) for i in order], None
 
     hint = kwargs.pop("incumbent", None)
+    # Rounds ask only the primary solver: an infeasible probe it cannot certify itself is left
+    # uncertified (it still brackets the search), since a fallback certificate over dozens of
+    # lightly damped plants costs a minute a probe and the rounds only need the design set's minimum.
+    # The returned round's minimum is certified once at the end (_certify).
+    fallback = kwargs.pop("fallback", "clarabel")
+    sizes: dict[int, int] = {}
+    prev_worst: int | None = None  # the last round's verified worst case
     for rounds in range(1, max_rounds + 1):
+        sizes[rounds] = len(design)
         # The design set only grows, so its minimum k_s never falls: the last round's is the next one's
         # starting bracket (the search then skips the probes below it that the last round decided).
-        res = last = min_settle_time(H, plants=list(design), incumbent=hint, **kwargs)
+        res = last = min_settle_time(H, plants=list(design), incumbent=hint, fallback=None, **kwargs)
         if res.ks is not None and kwargs.get("horizon") is not None:
             hint = res.ks  # (with an automatic horizon an int incumbent would also decide the horizon)
         if res.r is None:
             break
         worst, ks, cands, von = check(res.r, res.r_ss)
-        offenders.append([_label(i, pop is not None, von, n) for n, (_, i) in enumerate(cands[:STALL_POINTS])])
+        M = res.spec.horizon
+        offenders.append([label(i, pop is not None, von, n) for n, (_, i) in enumerate(cands[:STALL_POINTS])])
         if best is None or worst < best[0]:
             best = (worst, rounds, res, ks, von)
         if res.ks is not None and worst <= res.ks:
             break
+        stalled = prev_worst is not None and worst >= prev_worst
+        prev_worst = worst
+        if auto and res.ks is not None and stalled:
+            # The new points did not help: what fails lies between the points.  Size the next margin
+            # from how far the worst points leave the band just after the target.
+            _, _, excess, _ = violations([p for p, _ in cands[:STALL_POINTS]], res.r, res.r_ss, res.ks, band, M)
+            grow = min(max(excess, AUTO_MARGIN_STEP / 2), AUTO_MARGIN_STEP)
+            kwargs["band_margin"] = min(AUTO_MARGIN_MAX, kwargs["band_margin"] + grow)
         new = fresh_points(cands, seen, add_per_round, key=lambda c: plant_key(c[0]))
         if not new:
             break
@@ -262,6 +274,7 @@ def robust_settle_time(
         assert last is not None
         return dataclasses.replace(last, verification=_verification(len(verify), None, None, design, rounds, added, 0))
     worst, chosen, res, ks, von = best
+    res = _certify(H, design[: sizes[chosen]], res, fallback, kwargs)
     target = res.ks
     if res.ks is not None and worst > res.ks:
         relaxed = _relax(H, design, res, worst, check, kwargs)
@@ -273,6 +286,7 @@ def robust_settle_time(
             )
             res = dataclasses.replace(res, r=r, seeks=seeks, note="; ".join(x for x in (res.note, note) if x))
     ver = _verification(len(verify), res, ks, design, rounds, added, chosen, von, target)
+    ver = dataclasses.replace(ver, band_margin=float(res.band_margin))
     if not ver.agree and res.r is not None:
         # The returned input's worst points (relaxed inputs were checked again; the others are the round's).
         pts = check(res.r, res.r_ss)[2][:STALL_POINTS] if von is None else None
@@ -280,77 +294,9 @@ def robust_settle_time(
             pts = [(m.system, m.index) for m in von.worst_members[:STALL_POINTS]]
         assert pts is not None
         ver = dataclasses.replace(
-            ver, stall=_stall(pts, res, target or 0, band, offenders, pop is not None, von, kwargs)
+            ver, stall=diagnose(pts, res, target or 0, band, offenders, pop is not None, von, kwargs)
         )
     return dataclasses.replace(res, verification=ver)
-
-
-def _label(i: int, population: bool, von: VerifiedOn | None, n: int) -> str:
-    """A point's name in a stall report."""
-    if not population:
-        return f"plant {i}"
-    if i >= 0:
-        return f"member {i}"
-    if von is not None and n < len(von.worst_members):
-        return von.worst_members[n].origin
-    return "a point between the members"
-
-
-def _stall(
-    pts: list[tuple[System, int]],
-    res: SettleBound,
-    target: int,
-    band: Band,
-    offenders: list[list[str]],
-    population: bool,
-    von: VerifiedOn | None,
-    kwargs: dict[str, Any],
-) -> Stall:
-    """Simulate the worst points with the returned input; say when they leave the band and what to try."""
-    from ..lti import filter_tf
-
-    assert res.r is not None
-    M = res.spec.horizon
-    u = np.concatenate([res.r, np.full(8 * M + 1000, res.r_ss)])
-    lo, hi = band.target - band.below, band.target + band.above
-    first, last, ks_out = None, -1, []
-    for p, _ in pts:
-        y = filter_tf(p.num, p.den, u)
-        bad = np.nonzero((y[target:] < lo) | (y[target:] > hi))[0] + target
-        if bad.size:
-            first = int(bad[0]) if first is None else min(first, int(bad[0]))
-            last = max(last, int(bad[-1]))
-        ks_out.append(int(bad[-1]) + 1 if bad.size else target)
-    names = [_label(i, population, von, n) for n, (_, i) in enumerate(pts)]
-    seen: dict[str, int] = {}
-    for row in offenders:
-        for name in set(row):
-            seen[name] = seen.get(name, 0) + 1
-    repeated = tuple(n for n, c in seen.items() if c >= 2 and n.startswith(("member", "plant")))
-    late = last >= min(LATE_FACTOR * max(target, 1), M)
-    margin = float(kwargs.get("band_margin", 0.0) or 0.0)
-    if late:
-        advice = (
-            f"the worst points leave the band late (up to sample {last}, target {target}): a lightly damped mode "
-            "rings after the input has stopped. Bound the input's residual vibration over the uncertain modes "
-            "(vibration=VibrationLimit(population.mode_ranges(problem)), or objective='vibration'), or solve on a "
-            f"tightened band (band_margin, now {margin:g})"
-        )
-    else:
-        advice = (
-            f"the worst points leave the band just after the target (samples {first}..{last}): the design set's "
-            f"minimum is too tight between its points. Raise band_margin (now {margin:g}, e.g. "
-            f"{min(0.9, margin + 0.2):g}), add_per_round or max_rounds"
-        )
-    return Stall(
-        points=tuple(names),
-        ks=tuple(ks_out),
-        repeated=repeated,
-        first_violation=first if first is not None else target,
-        last_violation=last,
-        late=bool(late),
-        advice=advice,
-    )
 
 
 def _verification(
@@ -383,6 +329,26 @@ def _verification(
     )
 
 
+def _certify(
+    H: System, design: list[System], res: SettleBound, fallback: str | None, kw: dict[str, Any]
+) -> SettleBound:
+    """``res`` with its lower bound certified by ``fallback`` when the primary solver left it unproved."""
+    from .program import SettleProgram
+
+    if res.status == "optimal" or res.ks is None or res.ks < 1 or fallback is None or res.params is None:
+        return res
+    p = res.params
+    prog = SettleProgram(
+        H, plants=design, horizon=res.spec.horizon, rest=res.spec.rest, band=kw.get("band"),
+        solver=kw.get("solver"), fallback=fallback, time_limit=kw.get("time_limit", DEFAULT_TIME_LIMIT),
+        vibration=kw.get("vibration"),
+    )  # fmt: skip
+    dec = prog.feasible(res.ks - 1, band=p.band, r_max=p.r_max, slew_max=p.slew_max)
+    if dec.verdict == "infeasible" and dec.certificate is not None and dec.certificate.checked:
+        return dataclasses.replace(res, status="optimal", certificate=dec.certificate)
+    return res
+
+
 def _relax(
     H: System, design: list[System], res: SettleBound, worst: int, check: Any, kwargs: dict[str, Any]
 ) -> tuple[int, np.ndarray, tuple, tuple] | None:
@@ -398,7 +364,7 @@ def _relax(
     p = res.params
     prog = SettleProgram(
         H, plants=design, horizon=res.spec.horizon, objective=res.spec.objective, rest=res.spec.rest,
-        band=kwargs.get("band"), solver=kwargs.get("solver"), fallback=kwargs.get("fallback", "clarabel"),
+        band=kwargs.get("band"), solver=kwargs.get("solver"), fallback=None,
         time_limit=kwargs.get("time_limit", DEFAULT_TIME_LIMIT), vibration=kwargs.get("vibration"),
     )  # fmt: skip
     for k in range(res.ks + 1, min(worst, res.ks + RELAX_STEPS + 1)):

@@ -17,7 +17,7 @@ from typing import Any
 from ..results import Result
 from ..settle import Band
 from .settle_time import DEFAULT_SENSITIVITY, min_settle_time
-from .spec import OBJECTIVES
+from .spec import PLANT_OBJECTIVES
 
 __all__ = ["RobustnessRow", "robustness_table"]
 
@@ -52,7 +52,7 @@ def robustness_table(
     band: Band | float | None = None,
     r_max: float | None = None,
     horizon: int | None = None,
-    objectives: Sequence[str] = tuple(OBJECTIVES),
+    objectives: Sequence[str] = PLANT_OBJECTIVES,
     band_margins: Sequence[float] = (0.0, 0.2, 0.5),
     gain_changes: Sequence[float] = DEFAULT_SENSITIVITY,
     **kwargs: Any,

@@ -104,7 +104,7 @@ def min_settle_time(
     r_max: float | None = None,
     slew_max: float | None = None,
     horizon: int | None = None,
-    objective: str = "feasibility",
+    objective: str | None = None,
     plants: list[Any] | None = None,
     verify_plants: list[Any] | None = None,
     rest: str = "auto",
@@ -113,7 +113,7 @@ def min_settle_time(
     incumbent: bool | int | None = None,
     time_limit: float = DEFAULT_TIME_LIMIT,
     max_window: int = MAX_WINDOW,
-    band_margin: float = 0.0,
+    band_margin: float | None = None,
     sensitivity_gains: Sequence[float] | None = DEFAULT_SENSITIVITY,
     vibration: VibrationLimit | None = None,
 ) -> SettleBound:
@@ -132,8 +132,10 @@ def min_settle_time(
         ``M`` free input samples; rest is required at ``M``.  By default 100,
         doubled up to :data:`AUTO_HORIZON_MAX` while the program is infeasible
         or the best closed-form inverse settles sooner (see ``note``).
-    objective : {"feasibility", "energy", "peak", "slew", "vibration"}
-        What to minimize among the inputs that settle in the minimum time.
+    objective : {"feasibility", "energy", "peak", "slew", "vibration"}, optional
+        What to minimize among the inputs that settle in the minimum time.  Default
+        ``"feasibility"`` (the least-energy input); for a robust program over a population that
+        declares lightly damped modes (``mode_ranges``), ``"vibration"`` over those modes.
     plants : list, optional
         Further closed loops the same input must settle (the robust program).
     verify_plants : list, optional
@@ -163,10 +165,13 @@ def min_settle_time(
         Seconds per solver call (default :data:`~optseek.programs.backends.DEFAULT_TIME_LIMIT`).
     max_window : int
         Longest window for proving a re-simulated tail.
-    band_margin : float
+    band_margin : float, optional
         Solve with each half-width tightened by this fraction (``0 <= m <= 0.9``)
         and verify on the real band: inputs that keep a margin survive small
-        model errors better (see README).
+        model errors better (see README).  Default 0; for a robust program (``verify_plants``),
+        automatic: 0.1 with declared modes (else 0), grown after a round whose new points did not
+        lower the verified worst case, by how far the worst points leave the band
+        (``verification.band_margin``; see :data:`~optseek.programs.robust.AUTO_MARGIN_START`).
     sensitivity_gains : sequence of float or None
         Relative loop-gain changes at which the input is re-simulated
         (``SettleBound.sensitivity``, computed when first read); ``None`` or ``()`` for none.
@@ -194,6 +199,8 @@ def min_settle_time(
         kw |= dict(vibration=vibration)
         return robust_settle_time(system, verify_plants, plants=plants, **kw)
     t_start = time.perf_counter()
+    objective = "feasibility" if objective is None else objective
+    band_margin = 0.0 if band_margin is None else band_margin
     H = as_system(system)
     real_band = Band.coerce(band)
     if plants is not None and not isinstance(plants, (list, tuple)):

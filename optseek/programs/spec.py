@@ -43,6 +43,7 @@ __all__ = [
     "BOUND_INACTIVE",
     "MAX_PROGRAM_BYTES",
     "OBJECTIVES",
+    "PLANT_OBJECTIVES",
     "RESTS",
     "REST_SHRINK",
     "VIBRATION_REG",
@@ -65,6 +66,8 @@ OBJECTIVES: dict[str, str] = {
     "slew": "||r(k) - r(k-1)||_2 (QP)",
     "vibration": "mean |X(w)|^2 over the vibration modes' frequencies + VIBRATION_REG ||r - r_ss||^2 (QP, vibration=)",
 }
+#: The objectives that need nothing but the plants (``"vibration"`` also needs the modes' ranges).
+PLANT_OBJECTIVES: tuple[str, ...] = ("feasibility", "energy", "peak", "slew")
 #: Weight of ``||r - r_ss||^2`` in the ``"vibration"`` objective (it makes the optimum unique).
 VIBRATION_REG = 1e-4
 

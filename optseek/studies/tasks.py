@@ -135,12 +135,24 @@ def _check_options(j: int, name: str, opts: dict[str, Any], pb: Any, spec: Study
         if name == "min_ks":
             from ..programs import SettleProgram
             from ..programs.program import DEFAULT_HORIZON, margin_band
+            from ..vibration import VibrationLimit
 
+            objective = opts.get("objective", "feasibility")
+            vib = None
+            if objective == "vibration":
+                modes = spec.population.mode_ranges(pb)
+                if not modes:
+                    raise StudyError(
+                        "objective = 'vibration' needs a population that declares lightly damped modes "
+                        "(kind 'resonance' or 'spread')"
+                    )
+                vib = VibrationLimit(modes, level=None)
             prog = SettleProgram(
                 pb.system,
                 horizon=opts.get("horizon", DEFAULT_HORIZON),
-                objective=opts.get("objective", "feasibility"),
+                objective=objective,
                 rest=opts.get("rest", "auto"),
+                vibration=vib,
             )
             prog.probe(1, r_max=opts.get("r_max"), slew_max=opts.get("slew_max"))
             margin_band(pb.band, opts.get("band_margin", 0.0))
@@ -255,6 +267,10 @@ def evaluated_rows(prep: Prepared, everyone: list[Any], designs: list[tuple[int,
 def _program_kw(prep: Prepared, j: int) -> dict[str, Any]:
     o = prep.spec.methods[j].options
     kw = {k: o[k] for k in ("r_max", "slew_max", "horizon", "objective", "band_margin", "rest") if k in o}
+    if o.get("objective") == "vibration":  # the population's modes (checked when the study was created)
+        from ..vibration import VibrationLimit
+
+        kw["vibration"] = VibrationLimit(prep.spec.population.mode_ranges(prep.problem), level=None)
     return kw | {"band": prep.band, "sensitivity_gains": None}
 
 

@@ -130,3 +130,19 @@ def test_a_stall_on_a_ringing_mode_is_named_and_the_advice_works(hdd, ringing):
     cured = robust_settle_time(hdd, plants, band_margin=0.2, vibration=VibrationLimit((mode,)), **kw)
     assert cured.verification.agree and cured.verification.stall is None
     assert cured.verification.worst_ks is not None and cured.verification.worst_ks < v.worst_ks
+
+
+def test_declared_modes_set_the_robust_defaults(hdd):
+    """A population with lightly damped modes gets the vibration bound and objective over them and an
+    automatic margin, reported on the result; one without keeps the plain defaults."""
+    from optseek.hdd_populations import ResonancePopulation
+    from optseek.programs.robust import AUTO_MARGIN_START, ROBUST_VIBRATION_LEVEL
+
+    pop = ResonancePopulation(count=4, seed=11)
+    res = robust_settle_time(hdd, pop, horizon=200, sensitivity_gains=None, vertices=False, grid=0, search=False)
+    assert res.spec.objective == "vibration"
+    assert res.spec.vibration is not None and res.spec.vibration.level == ROBUST_VIBRATION_LEVEL
+    assert res.spec.vibration.modes == pop.mode_ranges(hdd)
+    assert res.verification.band_margin >= AUTO_MARGIN_START
+    plain = robust_settle_time(hdd.system, [hdd.system], horizon=200, sensitivity_gains=None)
+    assert plain.spec.objective == "feasibility" and plain.verification.band_margin == 0.0

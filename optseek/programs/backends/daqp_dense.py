@@ -43,7 +43,7 @@ PHASE1_PROX = 1e-9
 PHASE1_MAX_ROWS = 600
 #: A subset certificate (many plants) grows to at most this many plants and rows.
 SUBSET_MAX_PLANTS = 12
-PHASE1_SUBSET_ROWS = 2400
+PHASE1_SUBSET_ROWS = 1200
 #: DAQP's primal feasibility tolerance, well inside the band shrink and BOUND_RTOL.
 PRIMAL_TOL = 1e-10
 _INF = 1e30
@@ -123,12 +123,13 @@ class DaqpBackend(Backend):
             return ProbeAnswer("feasible", f"daqp exitflag {flag}", r=np.asarray(x).copy(), objective=float(fval))
         if flag == _INFEASIBLE:
             mult = None
-            if params.r_max is not None and params.slew_max is None:
+            many = A.shape[0] > PHASE1_MAX_ROWS and len(self.S) > 1
+            if many:  # many plants: a few of them usually suffice, and the window's relaxation is weaker
+                mult = self._subset_certificate(params, deadline)
+            if mult is None and params.r_max is not None and params.slew_max is None:
                 mult = self._window_certificate(params, deadline)
             if mult is None and A.shape[0] <= PHASE1_MAX_ROWS:
                 mult = self._phase1(params, deadline)
-            elif mult is None and len(self.S) > 1:
-                mult = self._subset_certificate(params, deadline)
             return ProbeAnswer("infeasible", "daqp exitflag -1 (infeasible)", multipliers=mult)
         if time.perf_counter() >= deadline:
             return ProbeAnswer("unknown", f"time limit ({self.time_limit:g} s) reached (daqp exitflag {flag})")

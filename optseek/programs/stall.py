@@ -1,0 +1,142 @@
+"""Why a robust program's cutting planes stop without agreement, and how far its points leave the band.
+
+:func:`diagnose` simulates the worst points of the returned input and reports
+when they leave the band, which points the rounds kept meeting, and what to
+try (:class:`Stall`); :func:`violations` is the measurement it and the
+automatic band margin share.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..lti import filter_tf
+from ..results import Result
+from ..settle import Band
+from ..systems import System
+from ..verification import VerifiedOn
+from .result import SettleBound
+
+__all__ = ["LATE_FACTOR", "STALL_POINTS", "Stall", "diagnose", "label", "violations"]
+
+#: A violation this many times the target (or after the horizon) is "late": ringing, not a tight band.
+LATE_FACTOR = 3
+#: Points (worst first) whose violations a stall report describes.
+STALL_POINTS = 5
+
+
+@dataclass(frozen=True)
+class Stall(Result):
+    """Why the cutting planes stopped without agreement: which points keep violating, when, what to try.
+
+    Attributes
+    ----------
+    points : tuple of str
+        The worst points of the returned input (``"member 17"``, ``"vertex"`` ...), worst first.
+    ks : tuple of int or None
+        Their settle times (``None``: never settles).
+    repeated : tuple of str
+        Points among the worst of two rounds or more (the cutting planes kept meeting them).
+    first_violation, last_violation : int
+        The earliest and latest sample at or after the target at which one of them is outside the band.
+    late : bool
+        ``last_violation >= LATE_FACTOR * target`` or at or beyond the horizon: a mode rings after the
+        input has stopped, which more design points at the same margin rarely cure.
+    advice : str
+        What to try.
+    """
+
+    points: tuple[str, ...]
+    ks: tuple[int | None, ...]
+    repeated: tuple[str, ...]
+    first_violation: int
+    last_violation: int
+    late: bool
+    advice: str
+
+
+def label(i: int, population: bool, von: VerifiedOn | None, n: int) -> str:
+    """A point's name in a stall report."""
+    if not population:
+        return f"plant {i}"
+    if i >= 0:
+        return f"member {i}"
+    if von is not None and n < len(von.worst_members):
+        return von.worst_members[n].origin
+    return "a point between the members"
+
+
+def diagnose(
+    pts: list[tuple[System, int]],
+    res: SettleBound,
+    target: int,
+    band: Band,
+    offenders: list[list[str]],
+    population: bool,
+    von: VerifiedOn | None,
+    kwargs: dict[str, Any],
+) -> Stall:
+    """Simulate the worst points with the returned input; say when they leave the band and what to try."""
+    assert res.r is not None
+    M = res.spec.horizon
+    first, last, _, ks_out = violations([p for p, _ in pts], res.r, res.r_ss, target, band, M)
+    names = [label(i, population, von, n) for n, (_, i) in enumerate(pts)]
+    seen: dict[str, int] = {}
+    for row in offenders:
+        for name in set(row):
+            seen[name] = seen.get(name, 0) + 1
+    repeated = tuple(n for n, c in seen.items() if c >= 2 and n.startswith(("member", "plant")))
+    late = last >= min(LATE_FACTOR * max(target, 1), M)
+    margin = float(kwargs.get("band_margin", 0.0) or 0.0)
+    if late:
+        advice = (
+            f"the worst points leave the band late (up to sample {last}, target {target}): a lightly damped mode "
+            "rings after the input has stopped. Bound the input's residual vibration over the uncertain modes "
+            "(vibration=VibrationLimit(population.mode_ranges(problem)), or objective='vibration'), or solve on a "
+            f"tightened band (band_margin, now {margin:g})"
+        )
+    else:
+        advice = (
+            f"the worst points leave the band just after the target (samples {first}..{last}): the design set's "
+            f"minimum is too tight between its points. Raise band_margin (now {margin:g}, e.g. "
+            f"{min(0.9, margin + 0.2):g}), add_per_round or max_rounds"
+        )
+    return Stall(
+        points=tuple(names),
+        ks=tuple(ks_out),
+        repeated=repeated,
+        first_violation=first if first is not None else target,
+        last_violation=last,
+        late=bool(late),
+        advice=advice,
+    )
+
+
+def violations(
+    plants: Sequence[System], r: np.ndarray, r_ss: float, target: int, band: Band, horizon: int
+) -> tuple[int | None, int, float, list[int]]:
+    """``(first, last, excess, ks)``: when the plants leave the band at or after ``target`` with input ``r``.
+
+    ``excess`` is the largest distance outside the band, as a fraction of the half-width, between
+    ``target`` and ``2 target + 1`` (the violations a tighter band can absorb; later ones ring).
+    ``ks`` is each plant's settle time over the simulated window (``8 M + 1000`` samples).
+    """
+    u = np.concatenate([np.asarray(r, dtype=float), np.full(8 * horizon + 1000, r_ss)])
+    lo, hi = band.target - band.below, band.target + band.above
+    half = min(band.below, band.above)
+    first, last, excess, ks_out = None, -1, 0.0, []
+    for p in plants:
+        y = filter_tf(p.num, p.den, u)
+        tail = y[target:]
+        bad = np.nonzero((tail < lo) | (tail > hi))[0] + target
+        if bad.size:
+            first = int(bad[0]) if first is None else min(first, int(bad[0]))
+            last = max(last, int(bad[-1]))
+            near = y[target : 2 * target + 2]
+            excess = max(excess, float(np.max(np.maximum(near - hi, lo - near))) / half)
+        ks_out.append(int(bad[-1]) + 1 if bad.size else target)
+    return first, last, max(excess, 0.0), ks_out
