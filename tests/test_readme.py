@@ -17,6 +17,7 @@ def test_readme_python_blocks_run():
     assert namespace["robust"].ks == 8 and namespace["robust"].status == "optimal"  # the README quotes both
     fo = namespace["fo"]  # the fixed-order example: the README quotes its worst case and the zero-order's
     assert fo.worst_ks == 7 and fo.closed_form_worst["zero_order"] == 21
+    assert namespace["shaped"].ks == 14  # the vibration example (12 without its rows: tests/test_vibration.py)
 
 
 def test_readme_robustness_table_for_stw_is_what_the_command_prints(capsys):

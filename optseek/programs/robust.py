@@ -46,6 +46,7 @@ __all__ = [
     "AUTO_MARGIN_MAX",
     "AUTO_MARGIN_START",
     "AUTO_MARGIN_STEP",
+    "CERTIFY_TIME_LIMIT",
     "MAX_ROUNDS",
     "RELAX_STEPS",
     "ROBUST_VIBRATION_LEVEL",
@@ -72,6 +73,10 @@ AUTO_MARGIN_MAX = 0.3
 #: objective alone (no bound) left a member ringing for 138 samples between the design members on
 #: ieej_hdd; with the bound the design held on 1000 members and the search (README).
 ROBUST_VIBRATION_LEVEL = 0.2
+#: Seconds per solver call for the final certificate of the returned round's minimum (Clarabel proves
+#: STW's in well under a second; on dozens of lightly damped HDD plants it ends in a numerical error
+#: after a minute, which is not worth waiting for: the bound is then reported unverified).
+CERTIFY_TIME_LIMIT = 10.0
 
 
 @dataclass(frozen=True)
@@ -340,8 +345,8 @@ def _certify(
     p = res.params
     prog = SettleProgram(
         H, plants=design, horizon=res.spec.horizon, rest=res.spec.rest, band=kw.get("band"),
-        solver=kw.get("solver"), fallback=fallback, time_limit=kw.get("time_limit", DEFAULT_TIME_LIMIT),
-        vibration=kw.get("vibration"),
+        solver=kw.get("solver"), fallback=fallback,
+        time_limit=min(CERTIFY_TIME_LIMIT, kw.get("time_limit", DEFAULT_TIME_LIMIT)), vibration=kw.get("vibration"),
     )  # fmt: skip
     dec = prog.feasible(res.ks - 1, band=p.band, r_max=p.r_max, slew_max=p.slew_max)
     if dec.verdict == "infeasible" and dec.certificate is not None and dec.certificate.checked:

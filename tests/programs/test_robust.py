@@ -139,7 +139,10 @@ def test_declared_modes_set_the_robust_defaults(hdd):
     from optseek.programs.robust import AUTO_MARGIN_START, ROBUST_VIBRATION_LEVEL
 
     pop = ResonancePopulation(count=4, seed=11)
-    res = robust_settle_time(hdd, pop, horizon=200, sensitivity_gains=None, vertices=False, grid=0, search=False)
+    # (fallback=None: the final certificate is not what this test is about, and on HDD it costs seconds)
+    res = robust_settle_time(
+        hdd, pop, horizon=200, sensitivity_gains=None, vertices=False, grid=0, search=False, fallback=None, max_rounds=1
+    )
     assert res.spec.objective == "vibration"
     assert res.spec.vibration is not None and res.spec.vibration.level == ROBUST_VIBRATION_LEVEL
     assert res.spec.vibration.modes == pop.mode_ranges(hdd)
