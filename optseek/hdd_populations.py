@@ -38,6 +38,14 @@ def _plant_params(nominal: Any) -> HDDPlantParams:
     return getattr(nominal, "plant_params", None) or HDDPlantParams()
 
 
+def _check_ranges(pop: Population, fields: tuple[tuple[str, float, float], ...]) -> None:
+    """Each named field of ``pop`` a number within its ``[lo, hi]``, or an :class:`InputError` naming it."""
+    for name, lo, hi in fields:
+        v = getattr(pop, name)
+        if not is_real(v) or not lo <= v <= hi:
+            raise InputError(f"population.{name} must be a number in [{lo:g}, {hi:g}], got {v!r}")
+
+
 def _closed_by_nominal(nominal: Any, params: HDDPlantParams, point: Point) -> Member:
     """The plant ``params`` closed by the nominal problem's compensator."""
     loop = getattr(nominal, "loop", None)
@@ -68,13 +76,7 @@ class ResonancePopulation(Population):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        for name, v, lo, hi in (
-            ("freq_spread", self.freq_spread, 0.0, 0.5),
-            ("damping_ratio", self.damping_ratio, 1.0, 10.0),
-            ("gain_spread", self.gain_spread, 0.0, 0.9),
-        ):
-            if not is_real(v) or not lo <= v <= hi:
-                raise InputError(f"population.{name} must be a number in [{lo}, {hi}], got {v!r}")
+        _check_ranges(self, (("freq_spread", 0.0, 0.5), ("damping_ratio", 1.0, 10.0), ("gain_spread", 0.0, 0.9)))
 
     @property
     def modes(self) -> int:
@@ -177,18 +179,14 @@ class SpreadPopulation(ResonancePopulation):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        for name, v, lo, hi in (
-            ("high_freq_spread", self.high_freq_spread, 0.0, 0.5),
-            ("high_damping_ratio", self.high_damping_ratio, 1.0, 10.0),
-            ("high_gain_spread", self.high_gain_spread, 0.0, 0.9),
-            ("extra_damping_low", self.extra_damping_low, 1e-5, 1.0),
-            ("extra_damping_high", self.extra_damping_high, 1e-5, 1.0),
-            ("extra_gain", self.extra_gain, 0.0, 10.0),
-            ("extra_low_hz", self.extra_low_hz, 1.0, 1e6),
-            ("extra_high_hz", self.extra_high_hz, 1.0, 1e6),
-        ):
-            if not is_real(v) or not lo <= v <= hi:
-                raise InputError(f"population.{name} must be a number in [{lo:g}, {hi:g}], got {v!r}")
+        _check_ranges(
+            self,
+            (
+                ("high_freq_spread", 0.0, 0.5), ("high_damping_ratio", 1.0, 10.0), ("high_gain_spread", 0.0, 0.9),
+                ("extra_damping_low", 1e-5, 1.0), ("extra_damping_high", 1e-5, 1.0), ("extra_gain", 0.0, 10.0),
+                ("extra_low_hz", 1.0, 1e6), ("extra_high_hz", 1.0, 1e6),
+            ),
+        )  # fmt: skip
         if not is_int(self.extra_modes) or not 0 <= self.extra_modes <= 8:
             raise InputError(f"population.extra_modes must be an integer in [0, 8], got {self.extra_modes!r}")
         if self.extra_low_hz > self.extra_high_hz or self.extra_damping_low > self.extra_damping_high:

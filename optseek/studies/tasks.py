@@ -266,7 +266,9 @@ def evaluated_rows(prep: Prepared, everyone: list[Any], designs: list[tuple[int,
 
 def _program_kw(prep: Prepared, j: int) -> dict[str, Any]:
     o = prep.spec.methods[j].options
-    kw = {k: o[k] for k in ("r_max", "slew_max", "horizon", "objective", "band_margin", "rest") if k in o}
+    kw: dict[str, Any] = {
+        k: o[k] for k in ("r_max", "slew_max", "horizon", "objective", "band_margin", "rest") if k in o
+    }
     if o.get("objective") == "vibration":  # the population's modes (checked when the study was created)
         from ..vibration import VibrationLimit
 
