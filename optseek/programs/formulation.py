@@ -134,9 +134,8 @@ class SparseProgram:
             put(pk + M + np.arange(M), np.arange(M), -np.ones(M))  # t - r_k >= 0
             put(pk + M + np.arange(M), np.full(M, t), np.ones(M))
         if s.vibration_rows is not None:  # rows on r only
-            Av = s.vibration_rows[0]
-            rr, cc = np.nonzero(np.ones_like(Av, dtype=bool))
-            put(L.vib + rr, cc, Av[rr, cc])
+            Vc = sp.coo_matrix(s.vibration_rows[0])
+            put(L.vib + Vc.row, Vc.col, Vc.data)
         return sp.csc_matrix(
             (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(L.nrow, L.ncol)
         )

@@ -221,7 +221,7 @@ def robust_settle_time(
     never = np.iinfo(np.int64).max
     added: list[int] = []
     seen = {plant_key(p) for p in (H, *design)}  # a point already designed for is not added again
-    best: tuple[int, int, SettleBound, np.ndarray, VerifiedOn | None] | None = None
+    best: tuple[int, int, SettleBound, np.ndarray, VerifiedOn | None, list[tuple[System, int]]] | None = None
     offenders: list[list[str]] = []  # the worst points of each round, for the stall report
     last: SettleBound | None = None
     rounds = 0
@@ -244,10 +244,8 @@ def robust_settle_time(
     # lightly damped plants costs a minute a probe and the rounds only need the design set's minimum.
     # The returned round's minimum is certified once at the end (_certify).
     fallback = kwargs.pop("fallback", "clarabel")
-    sizes: dict[int, int] = {}
     prev_worst: int | None = None  # the last round's verified worst case
     for rounds in range(1, max_rounds + 1):
-        sizes[rounds] = len(design)
         # The design set only grows, so its minimum k_s never falls: the last round's is the next one's
         # starting bracket (the search then skips the probes below it that the last round decided).
         res = last = min_settle_time(H, plants=list(design), incumbent=hint, fallback=None, **kwargs)
@@ -259,7 +257,7 @@ def robust_settle_time(
         M = res.spec.horizon
         offenders.append([label(i, pop is not None, von, n) for n, (_, i) in enumerate(cands[:STALL_POINTS])])
         if best is None or worst < best[0]:
-            best = (worst, rounds, res, ks, von)
+            best = (worst, rounds, res, ks, von, cands)
         if res.ks is not None and worst <= res.ks:
             break
         stalled = prev_worst is not None and worst >= prev_worst
@@ -278,13 +276,13 @@ def robust_settle_time(
     if best is None:
         assert last is not None
         return dataclasses.replace(last, verification=_verification(len(verify), None, None, design, rounds, added, 0))
-    worst, chosen, res, ks, von = best
-    res = _certify(H, design[: sizes[chosen]], res, fallback, kwargs)
+    worst, chosen, res, ks, von, cands = best
+    res = _certify(res, fallback, kwargs)
     target = res.ks
     if res.ks is not None and worst > res.ks:
-        relaxed = _relax(H, design, res, worst, check, kwargs)
+        relaxed = _relax(design, res, worst, check, kwargs)
         if relaxed is not None:
-            target, r, seeks, (worst, ks, _, von) = relaxed
+            target, r, seeks, (worst, ks, cands, von) = relaxed
             note = (
                 f"the design set's minimum k_s = {res.ks} did not hold over the verification set; the input returned "
                 f"settles the design set by {target} and every point checked by {worst}"
@@ -292,14 +290,9 @@ def robust_settle_time(
             res = dataclasses.replace(res, r=r, seeks=seeks, note="; ".join(x for x in (res.note, note) if x))
     ver = _verification(len(verify), res, ks, design, rounds, added, chosen, von, target)
     ver = dataclasses.replace(ver, band_margin=float(res.band_margin))
-    if not ver.agree and res.r is not None:
-        # The returned input's worst points (relaxed inputs were checked again; the others are the round's).
-        pts = check(res.r, res.r_ss)[2][:STALL_POINTS] if von is None else None
-        if von is not None:
-            pts = [(m.system, m.index) for m in von.worst_members[:STALL_POINTS]]
-        assert pts is not None
+    if not ver.agree and res.r is not None:  # cands: the returned input's points, worst first
         ver = dataclasses.replace(
-            ver, stall=diagnose(pts, res, target or 0, band, offenders, pop is not None, von, kwargs)
+            ver, stall=diagnose(cands[:STALL_POINTS], res, target or 0, band, offenders, pop is not None, von)
         )
     return dataclasses.replace(res, verification=ver)
 
@@ -334,20 +327,27 @@ def _verification(
     )
 
 
-def _certify(
-    H: System, design: list[System], res: SettleBound, fallback: str | None, kw: dict[str, Any]
-) -> SettleBound:
-    """``res`` with its lower bound certified by ``fallback`` when the primary solver left it unproved."""
+def _program(plants: Sequence[System], res: SettleBound, kw: dict[str, Any], **over: Any) -> Any:
+    """A :class:`~.program.SettleProgram` like the one that gave ``res`` (its spec), over ``plants``."""
     from .program import SettleProgram
 
+    spec = res.spec
+    opts: dict[str, Any] = dict(
+        plants=list(plants), horizon=spec.horizon, objective=spec.objective, rest=spec.rest, band=kw.get("band"),
+        solver=kw.get("solver"), fallback=None, time_limit=kw.get("time_limit", DEFAULT_TIME_LIMIT),
+        vibration=spec.vibration,
+    )  # fmt: skip
+    return SettleProgram(spec.plants[0], **(opts | over))
+
+
+def _certify(res: SettleBound, fallback: str | None, kw: dict[str, Any]) -> SettleBound:
+    """``res`` with its lower bound certified by ``fallback`` when the primary solver left it unproved."""
     if res.status == "optimal" or res.ks is None or res.ks < 1 or fallback is None or res.params is None:
         return res
     p = res.params
-    prog = SettleProgram(
-        H, plants=design, horizon=res.spec.horizon, rest=res.spec.rest, band=kw.get("band"),
-        solver=kw.get("solver"), fallback=fallback,
-        time_limit=min(CERTIFY_TIME_LIMIT, kw.get("time_limit", DEFAULT_TIME_LIMIT)), vibration=kw.get("vibration"),
-    )  # fmt: skip
+    # res.spec.plants is the design set res was solved on (the returned round's, not the last round's)
+    time_limit = min(CERTIFY_TIME_LIMIT, kw.get("time_limit", DEFAULT_TIME_LIMIT))
+    prog = _program(res.spec.plants[1:], res, kw, fallback=fallback, time_limit=time_limit)
     dec = prog.feasible(res.ks - 1, band=p.band, r_max=p.r_max, slew_max=p.slew_max)
     if dec.verdict == "infeasible" and dec.certificate is not None and dec.certificate.checked:
         return dataclasses.replace(res, status="optimal", certificate=dec.certificate)
@@ -355,7 +355,7 @@ def _certify(
 
 
 def _relax(
-    H: System, design: list[System], res: SettleBound, worst: int, check: Any, kwargs: dict[str, Any]
+    design: list[System], res: SettleBound, worst: int, check: Any, kwargs: dict[str, Any]
 ) -> tuple[int, np.ndarray, tuple, tuple] | None:
     """The first ``k`` above the design set's minimum whose input holds over the verification set.
 
@@ -363,15 +363,9 @@ def _relax(
     one; an input solved for a slightly longer settle time keeps room that the cutting planes at the
     minimum could not find.  Returns ``(k, r, seeks, check(r))`` or ``None``.
     """
-    from .program import SettleProgram
-
     assert res.ks is not None and res.params is not None
     p = res.params
-    prog = SettleProgram(
-        H, plants=design, horizon=res.spec.horizon, objective=res.spec.objective, rest=res.spec.rest,
-        band=kwargs.get("band"), solver=kwargs.get("solver"), fallback=None,
-        time_limit=kwargs.get("time_limit", DEFAULT_TIME_LIMIT), vibration=kwargs.get("vibration"),
-    )  # fmt: skip
+    prog = _program(design, res, kwargs)
     for k in range(res.ks + 1, min(worst, res.ks + RELAX_STEPS + 1)):
         dec = prog.feasible(k, band=p.band, r_max=p.r_max, slew_max=p.slew_max)
         if dec.r is None:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -78,7 +77,6 @@ def diagnose(
     offenders: list[list[str]],
     population: bool,
     von: VerifiedOn | None,
-    kwargs: dict[str, Any],
 ) -> Stall:
     """Simulate the worst points with the returned input; say when they leave the band and what to try."""
     assert res.r is not None
@@ -91,7 +89,7 @@ def diagnose(
             seen[name] = seen.get(name, 0) + 1
     repeated = tuple(n for n, c in seen.items() if c >= 2 and n.startswith(("member", "plant")))
     late = last >= min(LATE_FACTOR * max(target, 1), M)
-    margin = float(kwargs.get("band_margin", 0.0) or 0.0)
+    margin = res.band_margin
     if late:
         advice = (
             f"the worst points leave the band late (up to sample {last}, target {target}): a lightly damped mode "

@@ -19,9 +19,11 @@ from typing import Any
 import numpy as np
 
 from ..errors import OptseekError, UnboundedInputWarning
+from ..population import Population
 from ..problem import Problem, load_problem
 from ..settle import Band
 from ..trajectories import Trajectory, bang_bang
+from ..vibration import VibrationLimit
 from .spec import StudyError, StudySpec
 from .store import row_key
 
@@ -126,6 +128,17 @@ def prepare(spec: StudySpec) -> Prepared:
     return out
 
 
+def _modes_limit(population: Population, pb: Any) -> VibrationLimit:
+    """The population's declared modes for the ``"vibration"`` objective (no level), or a :class:`StudyError`."""
+    modes = population.mode_ranges(pb)
+    if not modes:
+        raise StudyError(
+            "objective = 'vibration' needs a population that declares lightly damped modes "
+            "(kind 'resonance' or 'spread')"
+        )
+    return VibrationLimit(modes, level=None)
+
+
 def _check_options(j: int, name: str, opts: dict[str, Any], pb: Any, spec: StudySpec) -> None:
     """A program's or a fixed-order design's option values, checked by the functions that take them."""
     from ..fixed_order.design import _check, _check_counts
@@ -135,18 +148,9 @@ def _check_options(j: int, name: str, opts: dict[str, Any], pb: Any, spec: Study
         if name == "min_ks":
             from ..programs import SettleProgram
             from ..programs.program import DEFAULT_HORIZON, margin_band
-            from ..vibration import VibrationLimit
 
             objective = opts.get("objective", "feasibility")
-            vib = None
-            if objective == "vibration":
-                modes = spec.population.mode_ranges(pb)
-                if not modes:
-                    raise StudyError(
-                        "objective = 'vibration' needs a population that declares lightly damped modes "
-                        "(kind 'resonance' or 'spread')"
-                    )
-                vib = VibrationLimit(modes, level=None)
+            vib = _modes_limit(spec.population, pb) if objective == "vibration" else None
             prog = SettleProgram(
                 pb.system,
                 horizon=opts.get("horizon", DEFAULT_HORIZON),
@@ -269,10 +273,8 @@ def _program_kw(prep: Prepared, j: int) -> dict[str, Any]:
     kw: dict[str, Any] = {
         k: o[k] for k in ("r_max", "slew_max", "horizon", "objective", "band_margin", "rest") if k in o
     }
-    if o.get("objective") == "vibration":  # the population's modes (checked when the study was created)
-        from ..vibration import VibrationLimit
-
-        kw["vibration"] = VibrationLimit(prep.spec.population.mode_ranges(prep.problem), level=None)
+    if o.get("objective") == "vibration":
+        kw["vibration"] = _modes_limit(prep.spec.population, prep.problem)
     return kw | {"band": prep.band, "sensitivity_gains": None}
 
 

@@ -22,6 +22,19 @@ METHODS = (("zero_order", {}), ("zpetc", {}), ("zmetc", {}), ("taylor", {"order"
 D = (2, 4, 6, 8, 10, 14, 20)
 
 
+def closed_forms(pb, pop, grid: int):
+    """``(design, d, members_worst, v)`` per method: its best ``d`` on the members, then that ``d`` over the set."""
+    for name, opts in METHODS:
+        inv = inverses.METHODS[name](pb.system, **opts)
+        best = None
+        for d in D:
+            v = verify_design(pb, pop, inv, optseek.bang_bang(d), grid=0, vertices=False, search=False)
+            if v.worst_ks is not None and (best is None or v.worst_ks < best[1]):
+                best = (d, v.worst_ks)
+        assert best is not None
+        yield inv, best[0], best[1], verify_design(pb, pop, inv, optseek.bang_bang(best[0]), grid=grid)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--count", type=int, default=200)
@@ -31,17 +44,10 @@ def main() -> None:
     pb = optseek.load_problem("ieej_hdd")
     pop = ResonancePopulation(count=args.count, seed=11)
     out = []
-    for name, opts in METHODS:
-        inv = inverses.METHODS[name](pb.system, **opts)
-        best = None
+    t0 = time.perf_counter()
+    for inv, d, members_worst, v in closed_forms(pb, pop, args.grid):
+        row = {"method": inv.label, "d": d, "members_worst": members_worst, "seconds": time.perf_counter() - t0}
         t0 = time.perf_counter()
-        for d in D:  # the best d on the members first, then that d over the whole set
-            v = verify_design(pb, pop, inv, optseek.bang_bang(d), grid=0, vertices=False, search=False)
-            if v.worst_ks is not None and (best is None or v.worst_ks < best[1]):
-                best = (d, v.worst_ks)
-        assert best is not None
-        v = verify_design(pb, pop, inv, optseek.bang_bang(best[0]), grid=args.grid)
-        row = {"method": inv.label, "d": best[0], "members_worst": best[1], "seconds": time.perf_counter() - t0}
         row |= {k: getattr(v, k).worst_ks for k in ("vertices", "grid", "searched")}
         row |= {"worst_ks": v.worst_ks, "guarantee": v.guarantee, "worst_point": v.worst_point.get("origin")}
         out.append(row)

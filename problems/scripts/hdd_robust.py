@@ -17,16 +17,14 @@ import json
 import time
 
 import numpy as np
+from hdd_resonance_verify import closed_forms  # the sibling script (run from problems/scripts)
 
 import optseek
-from optseek import inverses
 from optseek.hdd_populations import ResonancePopulation, SpreadPopulation
 from optseek.inverses.base import sequence_input
 from optseek.programs import min_settle_time, robust_settle_time
 from optseek.verification import verify_design
 
-METHODS = (("zero_order", {}), ("zpetc", {}), ("zmetc", {}), ("taylor", {"order": 2}), ("x0_zero", {}))
-D = (2, 4, 6, 8, 10, 14, 20)
 POPULATIONS = {"resonance": ResonancePopulation, "spread": SpreadPopulation}
 #: The input bound of the lower-bound certificate (the robust inputs peak near 5 to 7).
 BOUND_R_MAX = 400.0
@@ -102,17 +100,10 @@ def _robust_row(args, pb, check, step, res, design_s, show) -> None:
 
 
 def _closed_forms(args, pb, check, show) -> None:
-    for name, opts in METHODS:
-        inv = inverses.METHODS[name](pb.system, **opts)
+    t1 = time.perf_counter()
+    for inv, d, _, v in closed_forms(pb, check, args.grid):
+        show(_row(inv.label, d, v, time.perf_counter() - t1))
         t1 = time.perf_counter()
-        best = None
-        for d in D:  # the best d on the members, then that d over the set
-            vm = verify_design(pb, check, inv, optseek.bang_bang(d), grid=0, vertices=False, search=False)
-            if vm.worst_ks is not None and (best is None or vm.worst_ks < best[1]):
-                best = (d, vm.worst_ks)
-        assert best is not None
-        v = verify_design(pb, check, inv, optseek.bang_bang(best[0]), grid=args.grid)
-        show(_row(inv.label, best[0], v, time.perf_counter() - t1))
 
 
 def _bound(args, pb, check, out) -> None:
