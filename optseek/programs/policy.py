@@ -28,8 +28,10 @@ __all__ = [
 
 #: Feasibility is tried on this horizon first (its inputs, held at r_ss, fit any longer one).
 SHORT_HORIZON = 100
-#: Solvers tried, in this order, to minimize an objective at the minimum k_s (after the search's own).
-OPTIMIZERS = ("highs", "clarabel")
+#: Solvers tried, in this order, to minimize an objective at the minimum k_s.  The objective is
+#: solved once, cold, so the interior point method goes first: on ieej_hdd at M = 400 a cold HiGHS
+#: solve (dual simplex, active-set QP) took 26-38 s where Clarabel took 0.6-1.3 s.
+OPTIMIZERS = ("clarabel", "highs")
 
 
 def default_solver(horizon: int) -> str:
@@ -70,9 +72,15 @@ def probe_order(solver: str, fallback: str | None) -> list[str]:
 
 
 def optimizers(objective: str, horizon: int, solver: str, fallback: str | None) -> list[str]:
-    """Installed backends that can minimize ``objective`` at ``horizon``, the search's own first."""
+    """Installed backends that can minimize ``objective`` at ``horizon``, in the order to ask them.
+
+    The search's own solver goes first unless it is a warm-started one
+    (``Capabilities.warm``): its edge is reuse across probes, and the
+    objective is one cold solve, where :data:`OPTIMIZERS` are faster.
+    """
     have = set(available_solvers())
-    names = dict.fromkeys(n for n in (solver, fallback, *OPTIMIZERS) if n and n in have)
+    own = () if solver in BACKENDS and BACKENDS[solver].can.warm else (solver,)
+    names = dict.fromkeys(n for n in (*own, *OPTIMIZERS, solver, fallback) if n and n in have)
     return [n for n in names if BACKENDS[n].can.takes(objective, horizon)]
 
 

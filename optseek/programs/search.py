@@ -21,6 +21,7 @@ infeasibility there implies it for every smaller ``k_s``.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -38,7 +39,11 @@ from .spec import ProgramError, ProgramSpec
 from .verify import objective_value, verify_input
 from .window import window_certificate
 
-__all__ = ["SettleSearch", "optimize_at"]
+__all__ = ["PEAK_TIE_ROOM", "SettleSearch", "least_energy_at_peak", "optimize_at"]
+
+#: Relative room on the minimum peak when the least-energy peak-optimal input is chosen: the LP's
+#: verified input meets the tightened bound exactly, so this only absorbs the QP solver's tolerance.
+PEAK_TIE_ROOM = 1e-6
 
 
 class SettleSearch:
@@ -312,6 +317,8 @@ class SettleSearch:
             else:
                 r, seeks, value = opt
                 obj_status = "optimal"
+                if objective == "peak":
+                    r, seeks, value = least_energy_at_peak(self, spec, base.at(ks), opt)
         status = "optimal" if ks == 0 or (cert is not None and cert.checked) else "unverified"
         return SettleBound(
             spec,
@@ -328,6 +335,30 @@ class SettleSearch:
             obj_status,
             params=base.at(ks),
         )
+
+
+def least_energy_at_peak(
+    search: SettleSearch,
+    spec: ProgramSpec,
+    params: ProbeParams,
+    opt: tuple[np.ndarray, tuple[SeekResult, ...], float],
+) -> tuple[np.ndarray, tuple[SeekResult, ...], float]:
+    """The least-energy input among those whose peak is the verified minimum ``opt`` (a tie-break).
+
+    ``max |r|`` is an LP whose minimizers form a face, and which point of it a
+    solver returns (a simplex vertex, an interior point, or whichever backend
+    beat its time limit) changes how the input behaves on a perturbed loop:
+    on ``ieej_hdd`` one vertex settled a +0.1 % gain loop in 61 samples and
+    another in 396.  The least-energy point of the face is unique, so the
+    answer no longer depends on the solver.  ``opt`` stays when the tie-break
+    cannot be solved and verified.
+    """
+    peak = opt[2] * (1.0 + PEAK_TIE_ROOM)
+    bound = peak if params.r_max is None else min(params.r_max, peak)
+    canon = optimize_at(search, spec.with_(objective="energy"), dataclasses.replace(params, r_max=bound))
+    if canon is None:
+        return opt
+    return canon[0], canon[1], objective_value(spec, canon[0])
 
 
 def optimize_at(

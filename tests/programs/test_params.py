@@ -76,4 +76,8 @@ def test_policy_routes(stw, spec):
     # DAQP cannot minimize the peak, so it is never offered for it.
     assert "daqp" not in policy.optimizers("peak", 50, "daqp", "clarabel")
     assert policy.optimizers("peak", 50, "daqp", "clarabel")[0] == "clarabel"
+    # The condensed solver keeps its turn on the QPs it takes; warm-started HiGHS gives it to Clarabel
+    # (the objective is one cold solve, where an interior point method is faster).
+    assert policy.optimizers("energy", 50, "daqp", "clarabel")[0] == "daqp"
+    assert policy.optimizers("energy", 400, "highs", "clarabel") == ["clarabel", "highs"]
     assert policy.probe_order("clarabel", "clarabel") == ["clarabel"]

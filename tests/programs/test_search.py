@@ -8,9 +8,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import optseek
-from optseek.programs import ProgramError, ProgramSpec, SettleSearch, min_settle_time
+from optseek.programs import ProgramError, ProgramSpec, SettleSearch, min_settle_time, policy, search
 from optseek.programs.backends import BACKENDS, SolverNotFound, get_backend
 from optseek.programs.backends.base import ProbeAnswer
+from optseek.programs.search import PEAK_TIE_ROOM
 
 from ..strategies import stable_nmp_systems
 
@@ -111,6 +112,34 @@ def test_objectives_are_recomputed_from_the_input(stw, objective):
         assert res.objective_value == pytest.approx(float(np.linalg.norm(res.r - res.r_ss)))
     else:
         assert res.objective_value == pytest.approx(res.peak_r)
+
+
+#: Two solvers' least-energy peak-optimal inputs agree to about their own tolerances (7e-5 measured at
+#: ks = 3, where the minimum peak is 3.0); two minimizers of the LP alone differ by 0.5 to 3.
+SAME_INPUT_ATOL = 1e-3
+
+
+@pytest.mark.parametrize("r_max", [None, 2.0])
+def test_peak_answer_is_the_same_input_whichever_solver(stw, monkeypatch, r_max):
+    # max |r| has a face of minimizers: HiGHS returns a vertex, Clarabel an interior point.  The
+    # tie-break (least energy on the face) must make the answers one input, at the same peak.
+    def answers(tie_break: bool) -> list:
+        if not tie_break:
+            monkeypatch.setattr(search, "least_energy_at_peak", lambda _s, _spec, _p, opt: opt)
+        out = []
+        for name in ("highs", "clarabel"):
+            monkeypatch.setattr(policy, "OPTIMIZERS", (name,))
+            out.append(min_settle_time(stw.system, objective="peak", r_max=r_max, solver=name, fallback=None))
+        monkeypatch.undo()
+        return out
+
+    a, b = answers(tie_break=True)
+    assert a.ks == b.ks and a.objective_status == b.objective_status == "optimal"
+    assert np.max(np.abs(a.r - b.r)) < SAME_INPUT_ATOL
+    assert a.peak_r == pytest.approx(b.peak_r, rel=10 * PEAK_TIE_ROOM)
+    raw_a, raw_b = answers(tie_break=False)
+    assert np.max(np.abs(raw_a.r - raw_b.r)) > 100 * SAME_INPUT_ATOL  # the test has something to catch
+    assert a.peak_r <= raw_a.peak_r * (1 + 10 * PEAK_TIE_ROOM)  # and the tie-break keeps the minimum
 
 
 def test_peak_at_three_samples_is_about_three(stw):
