@@ -19,9 +19,9 @@ from typing import Any
 import numpy as np
 
 from .checks import is_int, is_real
-from .errors import InputError
+from .errors import InputError, UnstableSystemError
 from .hdd import HDDPlantParams, hdd_plant
-from .loops import Loop
+from .loops import Loop, feedback
 from .population import LoopGainPopulation, Member, ModelListPopulation, Population, member_rng
 from .uncertainty import Parameter, Point, UncertaintySet
 from .vibration import ModeRange
@@ -51,7 +51,13 @@ def _closed_by_nominal(nominal: Any, params: HDDPlantParams, point: Point) -> Me
     loop = getattr(nominal, "loop", None)
     if loop is None:
         raise InputError("an HDD population needs a problem with a [loop] (e.g. ieej_hdd)")
-    member_loop = Loop(hdd_plant(params), loop.compensator, name="ieej_hdd member")
+    plant = hdd_plant(params)
+    try:
+        member_loop = Loop(plant, loop.compensator, name="ieej_hdd member")
+    except UnstableSystemError:
+        # The compensator does not stabilize this drive: a finding, not an error.  The member stays
+        # (it never settles, as an unstable loop-gain member does), with no Loop to run.
+        return Member(-1, dict(point), feedback(plant, loop.compensator, name="ieej_hdd member H_CL"), None)
     return Member(-1, dict(point), member_loop.closed_loop, member_loop)
 
 

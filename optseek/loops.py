@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
+from typing import Any
 
 import numpy as np
 
@@ -16,7 +17,7 @@ from .errors import InvalidSystemError
 from .lti import StateSpace, realize
 from .systems import System, as_system
 
-__all__ = ["Loop", "LoopRealization", "Margins", "closed_loop_realization", "margins"]
+__all__ = ["Loop", "LoopRealization", "Margins", "closed_loop_realization", "feedback", "margins"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,13 +82,12 @@ class Loop:
 
     @cached_property
     def _char(self) -> np.ndarray:
-        P, C = self.plant, self.compensator
-        return np.polyadd(np.polymul(C.den, P.den), np.polymul(C.num, P.num))
+        return _characteristic(self.plant, self.compensator)
 
     @cached_property
     def closed_loop(self) -> System:
         """``H_CL = T``, the closed loop from ``r`` to ``y`` (eq. 10)."""
-        return System(np.polymul(self.compensator.num, self.plant.num), self._char, self.dt, name=f"{self.name} H_CL")
+        return feedback(self.plant, self.compensator, name=f"{self.name} H_CL")
 
     @cached_property
     def input_sensitivity(self) -> System:
@@ -100,6 +100,22 @@ class Loop:
         p = realize(self.plant.num, self.plant.den, balanced=False)
         c = self.compensator.realization
         return _interconnect(p, c)
+
+
+def _characteristic(plant: System, compensator: System) -> np.ndarray:
+    """``C_D A + C_N B``, the loop's characteristic polynomial (eq. 10's denominator)."""
+    return np.polyadd(np.polymul(compensator.den, plant.den), np.polymul(compensator.num, plant.num))
+
+
+def feedback(plant: Any, compensator: Any, *, name: str = "") -> System:
+    """``T = C_N B / (C_D A + C_N B)`` (eq. 10), stable or not.
+
+    :class:`Loop` refuses an unstable loop; a population needs the closed loop
+    of a drive its compensator does not stabilize too, to report that drive
+    as one that never settles.
+    """
+    P, C = as_system(plant), as_system(compensator)
+    return System(np.polymul(C.num, P.num), _characteristic(P, C), P.dt, name=name)
 
 
 def _interconnect(p: StateSpace, c: StateSpace) -> LoopRealization:

@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from optseek.errors import InputError
+from optseek.errors import InputError, UnstableSystemError
 from optseek.hdd import HDDPlantParams
 from optseek.hdd_populations import SPLIT_HZ, ResonancePopulation, SpreadPopulation
+from optseek.programs import robust_settle_time
 
 
 @pytest.fixture(scope="module")
@@ -85,3 +86,16 @@ def test_a_study_spec_names_the_spread_kind(tmp_path):
     s = load_spec(spec)
     assert isinstance(s.population, SpreadPopulation) and s.population.extra_modes == 1
     assert s.to_dict()["population"]["kind"] == "spread"
+
+
+def test_a_drive_the_compensator_does_not_stabilize_is_a_member_not_an_error(hdd):
+    # With gains this wide the shipped compensator loses some drives: each stays in the population
+    # (its loop never settles) instead of making the population unusable.
+    wide = SpreadPopulation(count=20, seed=1, high_gain_spread=0.9, gain_spread=0.5)
+    members = wide.members(hdd)
+    unstable = [m for m in members if not m.system.is_stable]
+    assert unstable and all(m.loop is None for m in unstable)
+    assert all(m.loop is not None for m in members if m.system.is_stable)
+    # ... and a robust design over them is refused up front, naming the first such loop.
+    with pytest.raises(UnstableSystemError, match=f"first: member {unstable[0].index}, pole radius"):
+        robust_settle_time(hdd, wide, horizon=200)

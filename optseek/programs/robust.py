@@ -27,7 +27,7 @@ import numpy as np
 
 from ..batch import evaluate
 from ..checks import is_int
-from ..errors import ProgramError
+from ..errors import ProgramError, UnstableSystemError
 from ..inverses.base import sequence_input
 from ..population import Population
 from ..results import Result
@@ -202,8 +202,13 @@ def robust_settle_time(
         assert isinstance(verify_plants, (list, tuple))
         verify = [as_system(p) for p in verify_plants]
     design: list[System] = [as_system(p) for p in plants or ()]
-    if pop is not None and vertices and pop.uncertainty.kind == "box":
-        design += [m.system for m in points_of(pop, nominal, "vertices") if m.system.is_stable]
+    corners = points_of(pop, nominal, "vertices") if pop is not None and pop.uncertainty.kind == "box" else []
+    _require_stable(
+        [(f"member {i}" if pop is not None else f"plant {i}", p) for i, p in enumerate(verify)]
+        + [(f"vertex {n} of {len(corners)}", m.system) for n, m in enumerate(corners)]
+    )
+    if vertices:
+        design += [m.system for m in corners]
     band = Band.coerce(kwargs.get("band"))
     # Defaults that work on lightly damped loops: with declared modes, the input's residual vibration
     # is bounded over their ranges and minimized there (the "vibration" objective), and it is solved
@@ -295,6 +300,20 @@ def robust_settle_time(
             ver, stall=diagnose(cands[:STALL_POINTS], res, target or 0, band, offenders, pop is not None, von)
         )
     return dataclasses.replace(res, verification=ver)
+
+
+def _require_stable(points: list[tuple[str, System]]) -> None:
+    """Refuse a verification set with unstable loops: no input settles them, so no round could agree."""
+    bad = [(name, p) for name, p in points if not p.is_stable]
+    if not bad:
+        return
+    name, p = bad[0]
+    rho = float(np.max(np.abs(p.poles)))
+    raise UnstableSystemError(
+        f"{len(bad)} of the {len(points)} loops to verify on are unstable under the nominal compensator "
+        f"(first: {name}, pole radius {rho:.4g}): no input settles an unstable loop. Narrow the population's "
+        "ranges until every member and vertex is stable, or pass verify_plants a list of the stable loops"
+    )
 
 
 def _verification(
