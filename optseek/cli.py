@@ -80,9 +80,14 @@ def _fractions(text: str) -> list[float]:
 
 def _objectives(text: str) -> list[str]:
     vals = [t.strip() for t in text.split(",") if t.strip()]
-    bad = [v for v in vals if v not in OBJECTIVES]
+    if "vibration" in vals:
+        raise argparse.ArgumentTypeError(
+            "'vibration' needs a population's modes, which this command does not take; use "
+            "optseek min-ks --population SPEC --objective vibration"
+        )
+    bad = [v for v in vals if v not in PLANT_OBJECTIVES]
     if bad or not vals:
-        raise argparse.ArgumentTypeError(f"objectives must be among {', '.join(OBJECTIVES)}, got {text!r}")
+        raise argparse.ArgumentTypeError(f"objectives must be among {', '.join(PLANT_OBJECTIVES)}, got {text!r}")
     return vals
 
 
@@ -246,7 +251,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--objectives",
         type=_objectives,
         default=list(PLANT_OBJECTIVES),
-        help=f"comma-separated (default: {','.join(PLANT_OBJECTIVES)}; 'vibration' needs a population's modes)",
+        help=f"comma-separated, among {','.join(PLANT_OBJECTIVES)} (default: all)",
     )
     rb.add_argument(
         "--band-margins", type=_fractions, default=[0.0, 0.2, 0.5], help="comma-separated (default 0,0.2,0.5)"

@@ -12,7 +12,7 @@ import argparse
 import sys
 from typing import Any
 
-from .errors import OptseekError
+from .errors import InputError, OptseekError
 from .inverses import METHODS, Inverse
 from .jsonio import dumps
 from .loops import Loop
@@ -143,8 +143,15 @@ def _cmd_min_ks(args: argparse.Namespace) -> int:
 
     pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
     solve: Any = min_settle_time
-    if args.population is not None:
-        pop = load_population(args.population)
+    pop = load_population(args.population) if args.population is not None else None
+    if args.objective == "vibration" and (pop is None or not pop.mode_ranges(pb)):
+        raise InputError(
+            "--objective vibration keeps the input quiet over a population's lightly damped modes, and "
+            + ("no --population was given" if pop is None else f"the members of {args.population} declare none")
+            + "; add --population with a resonance spec (e.g. problems/studies/hdd-resonance-ffcli.toml) "
+            "or choose another --objective"
+        )
+    if pop is not None:
         solve = lambda system, **kw: robust_settle_time(  # noqa: E731
             system, pop, nominal=pb, **verification_options(args), **kw
         )

@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
 from optseek.cli import main
+
+#: A population spec whose members (loop-gain scaled) declare no lightly damped modes.
+SMOKE = str(Path(__file__).parents[1] / "problems/studies/smoke.toml")
 
 
 def run(capsys, *argv):
@@ -49,6 +53,11 @@ def test_user_problem_file(capsys, tmp_path):
         (["inverse", "zpetc", "--problem", "stw", "--gamma", "folded"], "--gamma applies"),
         (["inverse", "zpetc", "--problem", "nope"], "no problem named"),
         (["inverse", "zpetc", "--problem", "stw", "--architecture", "ffpi"], "needs a problem with a \\[loop\\]"),
+        (["min-ks", "--problem", "ieej_hdd", "--objective", "vibration"], "no --population was given; add"),
+        (
+            ["min-ks", "--problem", "stw", "--objective", "vibration", "--population", SMOKE],
+            "smoke.toml declare none",
+        ),
     ],
 )
 def test_errors_exit_1_with_a_message_and_no_traceback(capsys, argv, match):
@@ -67,12 +76,14 @@ def test_errors_exit_1_with_a_message_and_no_traceback(capsys, argv, match):
         ["inverse", "zpetc"],
         ["frobnicate"],
         ["inverse", "zpetc", "--problem", "stw", "--d", "0"],
+        ["robustness", "--problem", "stw", "--objectives", "vibration"],  # no population to take modes from
     ],
 )
 def test_usage_errors_exit_2(capsys, argv):
     with pytest.raises(SystemExit) as info:
         main(argv)
     assert info.value.code == 2
+    assert "Traceback" not in capsys.readouterr().err
 
 
 def test_exact_warns_on_stderr(capsys):
