@@ -11,6 +11,8 @@ from optseek.cli import main
 
 #: A population spec whose members (loop-gain scaled) declare no lightly damped modes.
 SMOKE = str(Path(__file__).parents[1] / "problems/studies/smoke.toml")
+#: A filter design asked to keep its output quiet over the population's modes.
+QUIET_FILTER = ["design-inverse", "--problem", "stw", "--population", SMOKE, "--order", "4", "--vibration-level", "0.2"]
 
 
 def run(capsys, *argv):
@@ -58,6 +60,8 @@ def test_user_problem_file(capsys, tmp_path):
             ["min-ks", "--problem", "stw", "--objective", "vibration", "--population", SMOKE],
             "smoke.toml declare none",
         ),
+        (QUIET_FILTER, "add --method lp"),
+        ([*QUIET_FILTER, "--method", "lp"], "smoke.toml declare none"),
     ],
 )
 def test_errors_exit_1_with_a_message_and_no_traceback(capsys, argv, match):

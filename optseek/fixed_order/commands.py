@@ -46,6 +46,13 @@ def add_parser(sub: Any) -> None:
     )
     q.add_argument("--r-max", type=_pos_float, metavar="X", help="bound on |r|")
     q.add_argument("--method", choices=METHODS, default="best", help="lp, nlp or the better of both (default best)")
+    q.add_argument(
+        "--vibration-level",
+        type=_pos_float,
+        metavar="X",
+        help="LP only: bound the filter output's residual vibration over the population's declared modes "
+        "at X |r_ss| (e.g. 0.2)",
+    )
     q.add_argument("--rho", type=_pos_float, default=DEFAULT_RHO, help=f"pole radius (default {DEFAULT_RHO})")
     q.add_argument("--k-target", type=_pos_int, metavar="K", help="design for this k_s only (no search)")
     q.add_argument("--design-members", type=_pos_int, default=4, metavar="N", help="first design set size (default 4)")
@@ -100,6 +107,8 @@ def run(args: argparse.Namespace) -> int:
     kw |= {"kp": args.kp, "rho": args.rho, "k_target": args.k_target, "design_members": args.design_members}
     kw |= {"simulation": args.simulation, "worst_case": args.worst_case}
     kw |= verification_options(args)
+    if args.vibration_level is not None:
+        kw["vibration"] = _vibration(args, pb, pop)
     if args.orders:
         return _table(args, pb, pop, kw)
     res = design_inverse(
@@ -130,6 +139,22 @@ def run(args: argparse.Namespace) -> int:
         print(f"optseek: error: no filter: {res.note} ({res.solver.status})", file=sys.stderr)
         return 1
     return 0
+
+
+def _vibration(args: argparse.Namespace, pb: Any, pop: Any) -> Any:
+    """``--vibration-level``'s limit over the population's declared modes, or a clear error."""
+    from ..errors import InputError
+    from ..vibration import VibrationLimit
+
+    if args.method != "lp":
+        raise InputError("--vibration-level bounds rows linear in the taps of a fixed denominator: add --method lp")
+    modes = pop.mode_ranges(pb)
+    if not modes:
+        raise InputError(
+            f"--vibration-level needs lightly damped modes, and the members of {args.population} declare none; "
+            "use a resonance population (e.g. problems/studies/hdd-resonance-ffcli.toml)"
+        )
+    return VibrationLimit(modes, level=args.vibration_level)
 
 
 def _save(result: Any, path: str, title: str) -> None:

@@ -22,6 +22,7 @@ from ..programs.robust import ADD_PER_ROUND, MAX_ROUNDS
 from ..settle import Band
 from ..systems import System
 from ..verification import DEFAULT_GRID, points_of
+from ..vibration import VibrationLimit
 from .checking import PopulationCheck, closed_form_worst, members_of, program_bound_of
 from .design_set import DesignSet, as_ds, horizon_for
 from .nlp import SIMULATIONS, NLPAnswer
@@ -89,6 +90,7 @@ def design_inverse(
     grid: int = DEFAULT_GRID,
     search: bool = True,
     vertices: bool = True,
+    vibration: VibrationLimit | None = None,
 ) -> FixedOrderDesign:
     """A fixed-order inverse ``r = Q(z) y_d`` for every member of a population, verified on all of them.
 
@@ -141,6 +143,10 @@ def design_inverse(
     grid, search, vertices
         With a population: grid points, the adversarial search, and the vertices (first design
         set and verification); see :func:`optseek.verification.verify_design`.
+    vibration : VibrationLimit, optional
+        Bound the filter output's residual vibration over uncertain modes (e.g.
+        ``VibrationLimit(population.mode_ranges(problem), level=0.2)``): rows linear in the taps
+        for the fixed denominator, so ``method="lp"`` only.
 
     Returns
     -------
@@ -153,6 +159,10 @@ def design_inverse(
         k_target=k_target, design_members=design_members, max_rounds=max_rounds, add_per_round=add_per_round,
         horizon=horizon,
     )  # fmt: skip
+    if vibration is not None and method != "lp":
+        raise InputError(
+            f"vibration rows are linear in the taps only for a fixed denominator: use method='lp' (got {method!r})"
+        )
     H, verify, pop = members_of(nominal, members)
     H.require_stable("nominal closed loop")
     m = H.factor().bm_with_gain.size - 1
@@ -169,7 +179,7 @@ def design_inverse(
     first = [verify[i] for i in idx]
     if pop is not None and vertices and pop.uncertainty.kind == "box":
         first = [m.system for m in points_of(pop, nominal, "vertices") if m.system.is_stable] + first
-    ds0 = DesignSet((H, *first), as_ds(d), int(M), band)
+    ds0 = DesignSet((H, *first), as_ds(d), int(M), band, vibration)
     d_out: int | tuple[int, ...] = ds0.d[0] if len(ds0.d) == 1 else ds0.d
     k_min = max(p.relative_degree for p in ds0.plants)
     lp_den = default_denominator(ds0, shape) if den is None else _given_den(den, shape)

@@ -34,6 +34,7 @@ from ..programs.spec import ProgramSpec
 from ..settle import Band
 from ..systems import System
 from ..trajectories import Trajectory, bang_bang
+from ..vibration import VibrationLimit, spectrum_rows
 
 __all__ = ["DEFAULT_HORIZON", "TAIL_EPS", "DesignSet", "as_ds", "horizon_for"]
 
@@ -68,11 +69,14 @@ class DesignSet:
     d: Any  # an int or a sequence; held as a tuple of int
     horizon: int
     band: Band
+    vibration: VibrationLimit | None = None  # rows on the filter's output spectrum (the LP's, linear in b)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "d", as_ds(self.d))
         if not self.plants:
             raise InputError("a design set needs at least one plant")
+        if self.vibration is not None and not isinstance(self.vibration, VibrationLimit):
+            raise InputError(f"vibration must be a VibrationLimit (optseek.vibration), got {self.vibration!r}")
         if self.horizon < 2 * max(self.d) + 2:
             raise InputError(f"the window M = {self.horizon} must be longer than the motion (2d = {2 * max(self.d)})")
 
@@ -145,4 +149,17 @@ class DesignSet:
 
     def with_plants(self, plants: tuple[System, ...]) -> DesignSet:
         """The same window and trajectory on other plants (a grown design set)."""
-        return DesignSet(plants, self.d, self.horizon, self.band)
+        return DesignSet(plants, self.d, self.horizon, self.band, self.vibration)
+
+    def vibration_rows(self, Phi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``lo <= A b <= hi``: :attr:`vibration` on the input ``r = Phi b`` (``None`` without a level).
+
+        The rows see ``r`` on the window and ``r_ss`` after it, as the settle program's do; the
+        filter's output still moves after ``M`` by what its tail box allows, so the spectrum is
+        re-measured on the whole simulated input (:func:`optseek.vibration.residual_vibration`)
+        when it is checked.
+        """
+        if self.vibration is None:
+            return None
+        rows = spectrum_rows(self.vibration, self.horizon, self.plants[0].dt, self.r_ss)
+        return None if rows is None else (rows[0] @ Phi, rows[1], rows[2])

@@ -8,7 +8,9 @@ filter settles every design plant by ``k_target``" is a polyhedron in
 * band rows ``L <= (Y_i b)(k) <= U`` for ``k0 + k_target <= k < M`` (the band
   shrunk by :data:`BAND_SHRINK`, so the verifier's strict test passes);
 * the tail box ``|X_i b - x_ss,i| <= rho_i`` at ``M`` and ``Q(1) = r_ss`` (rest);
-* ``|Phi b| <= r_max`` when the input is bounded, and ``|b| <= COEF_MAX``.
+* ``|Phi b| <= r_max`` when the input is bounded, and ``|b| <= COEF_MAX``;
+* with ``ds.vibration``, the input's residual-vibration rows
+  (:func:`optseek.vibration.spectrum_rows`) on ``r = Phi b``.
 
 The LP minimizes the peak ``max |r|``.  When it is infeasible, a Farkas
 certificate is sought on the *necessary* rows only (band rows, the input
@@ -118,6 +120,11 @@ def fixed_denominator(
             X = E @ Phi
             A_ub += [np.hstack([X, np.zeros((X.shape[0], 1))]), np.hstack([-X, np.zeros((X.shape[0], 1))])]
             b_ub += [x_ss + rho, -(x_ss - rho)]
+        vib = ds.vibration_rows(Phi)
+        if vib is not None:  # a design choice like the tail box: not among the certificate's necessary rows
+            V, vlo, vhi = vib
+            A_ub += [np.hstack([V, np.zeros((V.shape[0], 1))]), np.hstack([-V, np.zeros((V.shape[0], 1))])]
+            b_ub += [vhi, -vlo]
     a, c = ds.dc_row(den)
     res = so.linprog(
         np.r_[np.zeros(taps), 1.0],

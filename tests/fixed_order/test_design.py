@@ -14,6 +14,7 @@ from optseek import inverses as inv
 from optseek.errors import InputError, InverseError
 from optseek.fixed_order import design_inverse
 from optseek.population import LoopGainPopulation
+from optseek.vibration import ModeRange, VibrationLimit
 
 from .conftest import brute_ks
 
@@ -88,6 +89,7 @@ def test_the_nlp_designs_with_free_poles_inside_rho(stw):
         ({"order": 3, "k_target": 0}, "k_target must be a positive integer"),
         ({"order": 3, "max_rounds": 0}, "max_rounds must be a positive integer"),
         ({"order": 3, "horizon": 2.5}, "horizon must be a positive integer"),
+        ({"order": 4, "vibration": VibrationLimit((ModeRange(100.0, 200.0),), level=0.1)}, "method='lp'"),
     ],
 )
 def test_bad_input_is_refused_with_the_field(stw, kw, match):

@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.signal as sig
 
+from optseek.errors import InputError
 from optseek.fixed_order.design_set import DesignSet, horizon_for
 from optseek.fixed_order.lp import check_farkas, fixed_denominator
+from optseek.vibration import ModeRange, VibrationLimit, residual_vibration
 
 from .conftest import brute_ks
 
@@ -60,3 +63,30 @@ def test_the_input_bound_is_met_and_can_make_a_target_infeasible(design):
     assert bounded.status == "infeasible"
     ok = fixed_denominator(ds, den, 12, r_max=2.0)
     assert ok.status == "feasible" and ok.peak_r <= 2.0 + 1e-7
+
+
+def _spectrum(ds, num, den, mode, n):
+    """|X| / |r_ss| of the filter's output at the mode's n points, by plain lfilter and the direct sum."""
+    r = sig.lfilter(num, den, ds.yds[0])  # the window the rows see, then r_ss
+    freqs = np.linspace(mode.low_hz, mode.high_hz, n)
+    return residual_vibration(r, ds.r_ss, freqs, ds.plants[0].dt)
+
+
+def test_vibration_rows_bound_the_filters_output_spectrum(design, stw):
+    ds, den = design
+    # A band around the structural mode of the STW loop (z^2 + 1.233 z + 0.878: about 0.36 of the rate).
+    fs = 1.0 / stw.dt
+    mode = ModeRange(0.30 * fs, 0.42 * fs, "structural")
+    free = fixed_denominator(ds, den, 12)
+    level = 0.5 * float(np.max(_spectrum(ds, free.num, den, mode, 16)))
+    quiet = DesignSet(ds.plants, ds.d, ds.horizon, ds.band, VibrationLimit((mode,), level=level, points=16))
+    a = next(a for k in range(12, 40) if (a := fixed_denominator(quiet, den, k)).status == "feasible")
+    assert np.max(_spectrum(ds, free.num, den, mode, 16)) > 1.9 * level  # the rows have work to do
+    assert np.max(_spectrum(ds, a.num, den, mode, 16)) <= level * (1 + 1e-6)
+    for p in ds.plants:  # and the design still settles what it was designed for
+        assert brute_ks(p, a.num, den, ds.yds[0]) <= a.k_target
+
+
+def test_a_vibration_limit_must_be_one(stw):
+    with pytest.raises(InputError, match="VibrationLimit"):
+        DesignSet((stw.system,), 1, 60, stw.band, vibration=0.1)

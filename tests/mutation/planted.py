@@ -184,6 +184,13 @@ REGRESSIONS = (
         "",
         "the vibration rows' multipliers left out of the Farkas check (a valid certificate lost)",
     ),
+    Regression(
+        "filter_vibration_rows_dropped",
+        "optseek/fixed_order/lp.py",
+        "        if vib is not None:  # a design choice",
+        "        if vib is not None and False:  # a design choice",
+        "the filter LP's vibration rows never added (its output spectrum unbounded)",
+    ),
 )
 
 _IGNORE = shutil.ignore_patterns(
