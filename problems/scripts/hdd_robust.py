@@ -5,7 +5,9 @@ the nominal loop and the vertices as the first design set, the ``"vibration"`` o
 population's declared modes, the automatic band margin) on a population of ``--design-count`` members,
 then it and each closed-form inverse (at its best ``d`` on the members) are verified on ``--count``
 members (the design members among them), the vertices, a Halton grid and the adversarial search.
-``--bound`` also proves a lower bound for any input over the vertices (``|r| <= 400``).  Run::
+``--bound`` also proves a lower bound for any input over the vertices (``|r| <= 400``).
+``--members-only`` designs as the issue's independent check did (peak objective, 1 % margin, cutting
+planes from the members only) and verifies the same way.  Run::
 
     python problems/scripts/hdd_robust.py [--population resonance|spread] [--count 1000] [--json]
 """
@@ -44,6 +46,12 @@ def main() -> None:
     ap.add_argument("--design-count", type=int, default=200, help="members the robust design sees (default 200)")
     ap.add_argument("--grid", type=int, default=64)
     ap.add_argument("--bound", action="store_true", help="also certify a lower bound over the vertices")
+    ap.add_argument(
+        "--members-only",
+        action="store_true",
+        help="design as the issue's independent check did: the nominal loop and the vertices first, cutting "
+        "planes from the design members only, objective peak, band margin 0.01, up to 10 rounds",
+    )
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     pb = optseek.load_problem("ieej_hdd")
@@ -63,7 +71,16 @@ def main() -> None:
             )
 
     t0 = time.perf_counter()
-    res = robust_settle_time(pb, cls(count=args.design_count, seed=11), horizon=200, sensitivity_gains=None)
+    design = cls(count=args.design_count, seed=11)
+    if args.members_only:
+        corners = [m.system for m in design.vertices(pb) if m.system.is_stable]
+        members = [m.system for m in design.members(pb)]
+        res = robust_settle_time(
+            pb, members, plants=corners, horizon=200, objective="peak", band_margin=0.01, max_rounds=10,
+            sensitivity_gains=None,
+        )  # fmt: skip
+    else:
+        res = robust_settle_time(pb, design, horizon=200, sensitivity_gains=None)
     design_s = time.perf_counter() - t0
     ver = res.verification
     if res.r is None:  # no input settles the design set within the horizon: say so, compare the rest
