@@ -34,7 +34,14 @@ LIGHT_DAMPING = 0.05
 SPLIT_HZ = 7000.0
 
 
+#: What an HDD population asks of its nominal problem.
+NEEDS_LOOP = "an HDD population needs a problem with a [loop] (e.g. ieej_hdd)"
+
+
 def _plant_params(nominal: Any) -> HDDPlantParams:
+    """The nominal drive's plant parameters (a problem without a loop has no drive to perturb)."""
+    if getattr(nominal, "loop", None) is None:
+        raise InputError(NEEDS_LOOP)
     return getattr(nominal, "plant_params", None) or HDDPlantParams()
 
 
@@ -50,7 +57,7 @@ def _closed_by_nominal(nominal: Any, params: HDDPlantParams, point: Point) -> Me
     """The plant ``params`` closed by the nominal problem's compensator."""
     loop = getattr(nominal, "loop", None)
     if loop is None:
-        raise InputError("an HDD population needs a problem with a [loop] (e.g. ieej_hdd)")
+        raise InputError(NEEDS_LOOP)
     plant = hdd_plant(params)
     try:
         member_loop = Loop(plant, loop.compensator, name="ieej_hdd member")

@@ -229,6 +229,18 @@ def residual_vibration(r: np.ndarray, r_ss: float, freqs_hz: np.ndarray, dt: flo
     An independent route to what :func:`spectrum_rows` constrains: the
     increments are formed from the input and summed against complex exponentials.
     """
-    dr = np.diff(np.concatenate([[0.0], np.asarray(r, dtype=float), [r_ss]]))
-    z = np.exp(-1j * np.outer(2 * np.pi * dt * np.asarray(freqs_hz, float), np.arange(dr.size)))
-    return np.abs(z @ dr) / abs(r_ss)
+    values = {"r": r, "freqs_hz": freqs_hz, "r_ss": r_ss, "dt": dt}
+    try:
+        arrays = {k: np.asarray(v, dtype=float) for k, v in values.items()}
+    except (TypeError, ValueError):
+        raise InputError("residual_vibration needs numbers: r and freqs_hz arrays, r_ss and dt scalars") from None
+    for k, v in arrays.items():
+        if not np.all(np.isfinite(v)) or (k in ("r", "freqs_hz") and v.ndim != 1) or (k in ("r_ss", "dt") and v.ndim):
+            raise InputError(
+                f"residual_vibration: {k} must be finite and {'1-D' if k in ('r', 'freqs_hz') else 'a scalar'}"
+            )
+    if arrays["r_ss"] == 0 or arrays["dt"] <= 0:
+        raise InputError("residual_vibration: r_ss must be non-zero (the spectrum is relative to it) and dt positive")
+    dr = np.diff(np.concatenate([[0.0], arrays["r"], [float(arrays["r_ss"])]]))
+    z = np.exp(-1j * np.outer(2 * np.pi * float(arrays["dt"]) * arrays["freqs_hz"], np.arange(dr.size)))
+    return np.abs(z @ dr) / abs(float(arrays["r_ss"]))

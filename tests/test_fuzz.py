@@ -20,7 +20,9 @@ import pytest
 import optseek
 from optseek import inverses as inv
 from optseek.cli import main
+from optseek.hdd_populations import ResonancePopulation, SpreadPopulation
 from optseek.programs import min_settle_time
+from optseek.vibration import ModeRange, VibrationLimit, residual_vibration
 
 #: The issue's limit for any single case.
 MAX_SECONDS = 60.0
@@ -293,6 +295,10 @@ def test_cli_case(case, argv, problem_files, capsys):
         _no_negative_settle(_strict(out))
 
 
+#: One valid mode range for the vibration-limit cases.
+_MODES = (ModeRange(100.0, 200.0),)
+
+
 def _H() -> optseek.System:
     return optseek.load_problem("stw").system
 
@@ -352,6 +358,30 @@ API_CASES: list[tuple[str, Any]] = [
     ("sweep_empty", lambda: optseek.sweep(_H(), inv.zero_order(_H()), [])),
     ("hinf_order_huge", lambda: inv.hinf(_H(), delta=3, order=1000)),
     ("solver_registry", lambda: optseek.programs.backends.get_backend("nope")),
+    # The vibration limits and the HDD populations: every bad value a clear error.
+    ("mode_negative", lambda: ModeRange(-1, 2)),
+    ("mode_reversed", lambda: ModeRange(2, 1)),
+    ("mode_text", lambda: ModeRange("a", 2)),
+    ("mode_bool", lambda: ModeRange(True, 2)),
+    ("vibration_no_modes", lambda: VibrationLimit((), level=0.1)),
+    ("vibration_modes_text", lambda: VibrationLimit("abc", level=0.1)),
+    ("vibration_level_nan", lambda: VibrationLimit(_MODES, level=float("nan"))),
+    ("vibration_kind", lambda: VibrationLimit(_MODES, kind="cone")),
+    ("vibration_sides_odd", lambda: VibrationLimit(_MODES, level=0.1, sides=3)),
+    ("vibration_points_huge", lambda: VibrationLimit(_MODES, level=0.1, points=10**9)),
+    ("vibration_not_a_limit", lambda: min_settle_time(_H(), vibration=5)),
+    ("vibration_objective_no_modes", lambda: min_settle_time(_H(), objective="vibration")),
+    ("residual_text", lambda: residual_vibration("abc", 1.0, np.array([100.0]), 1e-4)),
+    ("residual_nan", lambda: residual_vibration(np.array([np.nan]), 1.0, np.array([100.0]), 1e-4)),
+    ("residual_r_ss_zero", lambda: residual_vibration(np.ones(3), 0.0, np.array([100.0]), 1e-4)),
+    ("spread_count_zero", lambda: SpreadPopulation(count=0)),
+    ("spread_extra_float", lambda: SpreadPopulation(extra_modes=1.5)),
+    ("spread_extra_reversed", lambda: SpreadPopulation(extra_low_hz=13000, extra_high_hz=7000)),
+    ("spread_gain_text", lambda: SpreadPopulation(gain_spread="x")),
+    ("spread_on_a_loopless_problem", lambda: SpreadPopulation(count=3).member(optseek.load_problem("stw"), 0)),
+    ("spread_modes_loopless", lambda: SpreadPopulation(count=3).mode_ranges(optseek.load_problem("stw"))),
+    ("resonance_member_huge", lambda: ResonancePopulation(count=3).member(optseek.load_problem("ieej_hdd"), 10**12)),
+    ("resonance_member_text", lambda: ResonancePopulation(count=3).member(optseek.load_problem("ieej_hdd"), "a")),
 ]
 
 
