@@ -2,8 +2,8 @@
 
 Two tables take minutes, too long for the test suite, so they are checked here:
 
-* the ``ieej_hdd`` robustness table (``optseek robustness --problem ieej_hdd --r-max 3 ...``), about
-  7 minutes on 2 cores;
+* the ``ieej_hdd`` robustness table (``optseek robustness --problem ieej_hdd --r-max 3 ...``), a few
+  minutes on 2 cores;
 * the ``ieej_hdd`` resonance table of the closed-form inverses verified over the set
   (``problems/scripts/hdd_resonance_verify.py``), about 4 minutes.
 
