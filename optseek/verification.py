@@ -28,15 +28,24 @@ import numpy as np
 from .adversarial import SEARCH_EVALS, SEARCH_STARTS, Evaluated, worst_points
 from .batch import evaluate
 from .checks import is_int
-from .errors import InputError
+from .errors import InputError, UnstableSystemError
 from .gain_certificate import GainCertificate, certify_gain_interval
 from .inverses.base import Inverse
 from .population import LoopGainPopulation, Member, Population
 from .results import Result
 from .settle import Band
+from .systems import System
 from .trajectories import Trajectory
 
-__all__ = ["DEFAULT_GRID", "GUARANTEES", "CheckedSet", "VerifiedOn", "points_of", "verify_design"]
+__all__ = [
+    "DEFAULT_GRID",
+    "GUARANTEES",
+    "CheckedSet",
+    "VerifiedOn",
+    "points_of",
+    "require_stable_loops",
+    "verify_design",
+]
 
 #: Grid points checked by default (the vertices included; a loop-gain grid is uniform).
 DEFAULT_GRID = 64
@@ -119,6 +128,36 @@ class VerifiedOn(Result):
 #: round, and a member built once keeps its cached realization.
 _POINTS: dict[tuple, list[Member]] = {}
 _POINTS_MAX = 16
+
+
+def require_stable_loops(members: Sequence[System], vertices: Sequence[System] = (), *, what: str = "members") -> None:
+    """Refuse a verification set with unstable closed loops: no input settles one, so no design holds over it.
+
+    Raises
+    ------
+    UnstableSystemError
+        Naming the unstable ``what`` (members or plants) and vertices by index, the first one
+        with its pole radius, and what to do.
+    """
+    bad_m = [i for i, p in enumerate(members) if not p.is_stable]
+    bad_v = [i for i, p in enumerate(vertices) if not p.is_stable]
+    if not bad_m and not bad_v:
+        return
+
+    def few(ix: list[int]) -> str:
+        return f"{ix[:5]}{' ...' if len(ix) > 5 else ''}"
+
+    parts = ([f"{what} {few(bad_m)}"] if bad_m else []) + ([f"vertices {few(bad_v)}"] if bad_v else [])
+    if bad_m:
+        first, name = members[bad_m[0]], f"{what[:-1]} {bad_m[0]}"
+    else:
+        first, name = vertices[bad_v[0]], f"vertex {bad_v[0]}"
+    rho = float(np.max(np.abs(first.poles)))
+    raise UnstableSystemError(
+        f"{' and '.join(parts)} have unstable closed loops (first: {name}, pole radius {rho:.4g}): no input "
+        "settles an unstable loop; narrow the population's ranges until every member and vertex is stable, "
+        "or leave them out of the verification set (a list of the stable loops)"
+    )
 
 
 def points_of(population: Population, nominal: Any, family: str, n: int = 0) -> list[Member]:

@@ -17,7 +17,7 @@ import numpy as np
 from ..errors import InputError
 from ..population import Population
 from ..systems import System, as_system
-from ..verification import VerifiedOn, points_of, verify_design
+from ..verification import VerifiedOn, points_of, require_stable_loops, verify_design
 from .design_set import DesignSet
 from .result import filter_inverse
 from .search import NEVER, Candidate, worst
@@ -35,12 +35,7 @@ def members_of(nominal: Any, members: Any) -> tuple[System, list[System], Popula
         out = [as_system(getattr(m, "system", m)) for m in members]
     else:
         raise InputError("members must be a Population or a non-empty list of closed loops (the verification set)")
-    unstable = [i for i, p in enumerate(out) if not p.is_stable]
-    if unstable:
-        raise InputError(
-            f"members {unstable[:5]}{' ...' if len(unstable) > 5 else ''} have unstable closed loops: no input settles "
-            "them; narrow the population or leave them out of the verification set"
-        )
+    require_stable_loops(out)
     return H, out, pop
 
 

@@ -27,14 +27,14 @@ import numpy as np
 
 from ..batch import evaluate
 from ..checks import is_int
-from ..errors import ProgramError, UnstableSystemError
+from ..errors import ProgramError
 from ..inverses.base import sequence_input
 from ..population import Population
 from ..results import Result
 from ..settle import Band
 from ..systems import System, as_system
 from ..trajectories import Trajectory
-from ..verification import DEFAULT_GRID, VerifiedOn, points_of, verify_design
+from ..verification import DEFAULT_GRID, VerifiedOn, points_of, require_stable_loops, verify_design
 from ..vibration import VibrationLimit
 from .backends import DEFAULT_TIME_LIMIT
 from .result import SettleBound
@@ -203,17 +203,14 @@ def robust_settle_time(
         verify = [as_system(p) for p in verify_plants]
     design: list[System] = [as_system(p) for p in plants or ()]
     corners = points_of(pop, nominal, "vertices") if pop is not None and pop.uncertainty.kind == "box" else []
-    _require_stable(
-        [(f"member {i}" if pop is not None else f"plant {i}", p) for i, p in enumerate(verify)]
-        + [(f"vertex {n} of {len(corners)}", m.system) for n, m in enumerate(corners)]
-    )
+    require_stable_loops(verify, [m.system for m in corners], what="members" if pop is not None else "plants")
     if vertices:
         design += [m.system for m in corners]
     band = Band.coerce(kwargs.get("band"))
     # Defaults that work on lightly damped loops: with declared modes, the input's residual vibration
     # is bounded over their ranges and minimized there (the "vibration" objective), and it is solved
-    # on a tightened band; the margin grows when a
-    # round's new points do not lower the verified worst case (AUTO_MARGIN_*), and the result reports it.
+    # on a tightened band; the margin grows when a round's new points do not lower the verified worst
+    # case (AUTO_MARGIN_*), and the result reports it.
     modes = pop.mode_ranges(nominal) if pop is not None else ()
     if kwargs.get("objective") is None:
         kwargs["objective"] = "vibration" if modes else "feasibility"
@@ -300,20 +297,6 @@ def robust_settle_time(
             ver, stall=diagnose(cands[:STALL_POINTS], res, target or 0, band, offenders, pop is not None, von)
         )
     return dataclasses.replace(res, verification=ver)
-
-
-def _require_stable(points: list[tuple[str, System]]) -> None:
-    """Refuse a verification set with unstable loops: no input settles them, so no round could agree."""
-    bad = [(name, p) for name, p in points if not p.is_stable]
-    if not bad:
-        return
-    name, p = bad[0]
-    rho = float(np.max(np.abs(p.poles)))
-    raise UnstableSystemError(
-        f"{len(bad)} of the {len(points)} loops to verify on are unstable under the nominal compensator "
-        f"(first: {name}, pole radius {rho:.4g}): no input settles an unstable loop. Narrow the population's "
-        "ranges until every member and vertex is stable, or pass verify_plants a list of the stable loops"
-    )
 
 
 def _verification(
