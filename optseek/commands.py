@@ -144,13 +144,14 @@ def _cmd_min_ks(args: argparse.Namespace) -> int:
     pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
     solve: Any = min_settle_time
     pop = load_population(args.population) if args.population is not None else None
-    if args.objective == "vibration" and (pop is None or not pop.mode_ranges(pb)):
-        raise InputError(
-            "--objective vibration keeps the input quiet over a population's lightly damped modes, and "
-            + ("no --population was given" if pop is None else f"the members of {args.population} declare none")
-            + "; add --population with a resonance spec (e.g. problems/studies/hdd-resonance-ffcli.toml) "
-            "or choose another --objective"
-        )
+    if args.objective == "vibration":
+        if pop is None:
+            raise InputError(
+                "--objective vibration keeps the input quiet over a population's lightly damped modes, and no "
+                "--population was given; add --population with a resonance spec "
+                "(e.g. problems/studies/hdd-resonance-ffcli.toml) or choose another --objective"
+            )
+        pop.declared_modes(pb, needed_by=f"--objective vibration (over the members of {args.population})")
     if pop is not None:
         solve = lambda system, **kw: robust_settle_time(  # noqa: E731
             system, pop, nominal=pb, **verification_options(args), **kw

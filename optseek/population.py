@@ -141,6 +141,30 @@ class Population:
         """
         return ()
 
+    def declared_modes(self, nominal: Any, *, needed_by: str) -> tuple[ModeRange, ...]:
+        """:meth:`mode_ranges`, or a clear error naming what needed them when there are none.
+
+        Parameters
+        ----------
+        nominal : Problem or System
+            The nominal problem the ranges are around.
+        needed_by : str
+            What asked for the modes (an objective, a flag), for the message.
+
+        Raises
+        ------
+        InputError
+            When the population declares no lightly damped mode.
+        """
+        modes = self.mode_ranges(nominal)
+        if not modes:
+            raise InputError(
+                f"{needed_by} needs a population that declares lightly damped modes, and this "
+                f"{type(self).__name__} declares none; use a population of kind 'resonance' or 'spread' "
+                "(e.g. problems/studies/hdd-resonance-ffcli.toml)"
+            )
+        return modes
+
     def member(self, nominal: Any, i: int) -> Member:
         """Member ``i`` (``0 <= i < count``) around the nominal problem ``nominal``."""
         self._check_index(i)

@@ -58,10 +58,10 @@ def test_user_problem_file(capsys, tmp_path):
         (["min-ks", "--problem", "ieej_hdd", "--objective", "vibration"], "no --population was given; add"),
         (
             ["min-ks", "--problem", "stw", "--objective", "vibration", "--population", SMOKE],
-            "smoke.toml declare none",
+            "smoke.toml\\).*declares none",
         ),
         (QUIET_FILTER, "add --method lp"),
-        ([*QUIET_FILTER, "--method", "lp"], "smoke.toml declare none"),
+        ([*QUIET_FILTER, "--method", "lp"], "smoke.toml\\).*declares none"),
     ],
 )
 def test_errors_exit_1_with_a_message_and_no_traceback(capsys, argv, match):

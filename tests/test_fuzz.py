@@ -215,6 +215,10 @@ CLI_CASES: list[tuple[str, list[str]]] = [
         "design_rho_big",
         ["design-inverse", "--problem", "stw", "--population", "{study_ok}", "--order", "3", "--rho", "1.5"],
     ),
+    (
+        "design_band_margin_big",
+        ["design-inverse", "--problem", "stw", "--population", "{study_ok}", "--order", "3", "--band-margin", "2"],
+    ),
     ("design_orders_bad", ["design-inverse", "--problem", "stw", "--population", "{study_ok}", "--orders", "a,b"]),
     ("design_no_order", ["design-inverse", "--problem", "stw", "--population", "{study_ok}"]),
     ("design_not_toml", ["design-inverse", "--problem", "stw", "--population", "{study_not_toml}", "--order", "3"]),

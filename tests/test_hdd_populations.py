@@ -66,6 +66,14 @@ def test_resonance_modes_are_the_lightly_damped_ones(hdd):
     assert len(ranges) == 6 and not any("90 Hz" in r.name for r in ranges)
 
 
+def test_declared_modes_are_the_ranges_or_an_error_naming_who_asked(hdd, spread):
+    from optseek.population import LoopGainPopulation
+
+    assert spread.declared_modes(hdd, needed_by="x") == spread.mode_ranges(hdd)
+    with pytest.raises(InputError, match="--vibration-level needs .*LoopGainPopulation declares none.*'resonance'"):
+        LoopGainPopulation(count=3).declared_modes(hdd, needed_by="--vibration-level")
+
+
 @pytest.mark.parametrize(
     "kw",
     [dict(extra_modes=-1), dict(extra_modes=9), dict(extra_gain=-0.1), dict(extra_low_hz=9000, extra_high_hz=8000)],

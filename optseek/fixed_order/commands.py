@@ -53,6 +53,14 @@ def add_parser(sub: Any) -> None:
         help="LP only: bound the filter output's residual vibration over the population's declared modes "
         "at X |r_ss| (e.g. 0.2)",
     )
+    q.add_argument(
+        "--band-margin",
+        type=float,
+        default=0.0,
+        metavar="FRACTION",
+        help="design on each band half-width tightened by this fraction, verify on the real band (default 0; "
+        "e.g. 0.1 for room between the design set's plants)",
+    )
     q.add_argument("--rho", type=_pos_float, default=DEFAULT_RHO, help=f"pole radius (default {DEFAULT_RHO})")
     q.add_argument("--k-target", type=_pos_int, metavar="K", help="design for this k_s only (no search)")
     q.add_argument("--design-members", type=_pos_int, default=4, metavar="N", help="first design set size (default 4)")
@@ -105,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
     pop = load_population(args.population)
     kw: dict[str, Any] = {"max_rounds": args.max_rounds} if args.max_rounds is not None else {}
     kw |= {"kp": args.kp, "rho": args.rho, "k_target": args.k_target, "design_members": args.design_members}
-    kw |= {"simulation": args.simulation, "worst_case": args.worst_case}
+    kw |= {"simulation": args.simulation, "worst_case": args.worst_case, "band_margin": args.band_margin}
     kw |= verification_options(args)
     if args.vibration_level is not None:
         kw["vibration"] = _vibration(args, pb, pop)
@@ -148,12 +156,7 @@ def _vibration(args: argparse.Namespace, pb: Any, pop: Any) -> Any:
 
     if args.method != "lp":
         raise InputError("--vibration-level bounds rows linear in the taps of a fixed denominator: add --method lp")
-    modes = pop.mode_ranges(pb)
-    if not modes:
-        raise InputError(
-            f"--vibration-level needs lightly damped modes, and the members of {args.population} declare none; "
-            "use a resonance population (e.g. problems/studies/hdd-resonance-ffcli.toml)"
-        )
+    modes = pop.declared_modes(pb, needed_by=f"--vibration-level (over the members of {args.population})")
     return VibrationLimit(modes, level=args.vibration_level)
 
 
@@ -204,6 +207,7 @@ def _print_comparisons(res: Any, indent: str) -> None:
 
 def _print(res: Any, name: str, count: int) -> None:
     head = f"{name}: fixed-order inverse, order {res.order}, kp {res.kp}, d = {res.d}, method {res.method}"
+    head += f", designed with band margin {res.band_margin:g}" if res.band_margin else ""
     print(head)
     if not res.success:
         print(f"  failed: {res.note} ({res.solver.status})")

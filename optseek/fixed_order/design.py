@@ -18,10 +18,11 @@ import numpy as np
 
 from ..checks import is_int, is_real
 from ..errors import InputError, LimitError
+from ..programs.program import margin_band
 from ..programs.robust import ADD_PER_ROUND, MAX_ROUNDS
 from ..settle import Band
 from ..systems import System
-from ..verification import DEFAULT_GRID, points_of
+from ..verification import DEFAULT_GRID, points_of, require_stable_loops
 from ..vibration import VibrationLimit
 from .checking import PopulationCheck, closed_form_worst, members_of, program_bound_of
 from .design_set import DesignSet, as_ds, horizon_for
@@ -91,6 +92,7 @@ def design_inverse(
     search: bool = True,
     vertices: bool = True,
     vibration: VibrationLimit | None = None,
+    band_margin: float = 0.0,
 ) -> FixedOrderDesign:
     """A fixed-order inverse ``r = Q(z) y_d`` for every member of a population, verified on all of them.
 
@@ -147,6 +149,11 @@ def design_inverse(
         Bound the filter output's residual vibration over uncertain modes (e.g.
         ``VibrationLimit(population.mode_ranges(problem), level=0.2)``): rows linear in the taps
         for the fixed denominator, so ``method="lp"`` only.
+    band_margin : float
+        Design on each band half-width tightened by this fraction (in ``[0, 0.9]``) and verify
+        on the real band: room for the plants between the design set's points, as the robust
+        settle program's ``band_margin``.  An LP target missed on the tightened band proves
+        nothing about the real one, so no ``certified_lower`` is sought then.
 
     Returns
     -------
@@ -159,6 +166,7 @@ def design_inverse(
         k_target=k_target, design_members=design_members, max_rounds=max_rounds, add_per_round=add_per_round,
         horizon=horizon,
     )  # fmt: skip
+    margin_band(Band.coerce(band), band_margin)  # a bad margin is named before the population is built
     if vibration is not None and method != "lp":
         raise InputError(
             f"vibration rows are linear in the taps only for a fixed denominator: use method='lp' (got {method!r})"
@@ -178,8 +186,10 @@ def design_inverse(
     idx = np.unique(np.linspace(0, len(verify) - 1, min(design_members, len(verify))).round().astype(int))
     first = [verify[i] for i in idx]
     if pop is not None and vertices and pop.uncertainty.kind == "box":
-        first = [m.system for m in points_of(pop, nominal, "vertices") if m.system.is_stable] + first
-    ds0 = DesignSet((H, *first), as_ds(d), int(M), band, vibration)
+        corners = [m.system for m in points_of(pop, nominal, "vertices")]
+        require_stable_loops(verify, corners)  # a corner no input settles is a claim no filter can keep: say so
+        first = corners + first
+    ds0 = DesignSet((H, *first), as_ds(d), int(M), band, vibration, band_margin)
     d_out: int | tuple[int, ...] = ds0.d[0] if len(ds0.d) == 1 else ds0.d
     k_min = max(p.relative_degree for p in ds0.plants)
     lp_den = default_denominator(ds0, shape) if den is None else _given_den(den, shape)
@@ -242,7 +252,7 @@ def design_inverse(
         return FixedOrderDesign(
             chosen, False, None, None, kp, order, d_out, rho, None, np.zeros(0, dtype=int), None, None,
             len(ds.plants), rounds, None, closed, bound, solver, tuple(starts), note, H, dt,
-            program_design_ks=bound_design,
+            program_design_ks=bound_design, band_margin=ds0.band_margin,
         )  # fmt: skip
     shape.check_poles(cand.den) if chosen == "nlp" else None
     design_ks = worst(settle_times(ds.plants, cand.num, cand.den, ds, kp))
@@ -252,12 +262,21 @@ def design_inverse(
     solver = SolverReport(cand.status, True, cand.iterations, cand.time_s)
     agree = w <= cand.k_target
     note = "" if agree else f"the design set and the verification set disagree after {rounds} rounds"
+    if von is not None and w == NEVER:  # not a disagreement to fix with rounds: points no input settles
+        note = f"{_never_settled(von)} never settle (unstable loops?): narrow the population's ranges"
     return FixedOrderDesign(
         chosen, success, cand.num, cand.den, kp, order, d_out, rho, w if success else None, ks, cand.k_target,
         design_ks, len(ds.plants), rounds, cand.certified_lower, closed, bound, solver, tuple(starts), note, H, dt,
         program_design_ks=bound_design, agree=agree, guarantee=von.guarantee if von is not None else "sampled",
-        verified_on=von,
+        verified_on=von, band_margin=ds0.band_margin,
     )  # fmt: skip
+
+
+def _never_settled(von: Any) -> str:
+    """Which of the verification's sets hold points that never settle, with their counts."""
+    sets = {n: getattr(von, n) for n in ("members", "vertices", "grid", "searched")}
+    parts = [f"{c.never} {n}" for n, c in sets.items() if c.never]
+    return ", ".join(parts) or "some points"
 
 
 def _given_den(den: Sequence[float], shape: FilterShape) -> np.ndarray:

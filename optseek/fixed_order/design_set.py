@@ -30,6 +30,7 @@ import scipy.signal as sig
 from ..checks import is_int
 from ..errors import InputError
 from ..lti import filter_tf, input_to_state_map
+from ..programs.program import margin_band
 from ..programs.spec import ProgramSpec
 from ..settle import Band
 from ..systems import System
@@ -70,6 +71,7 @@ class DesignSet:
     horizon: int
     band: Band
     vibration: VibrationLimit | None = None  # rows on the filter's output spectrum (the LP's, linear in b)
+    band_margin: float = 0.0  # the designs are solved on the band tightened by this fraction, verified on the real one
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "d", as_ds(self.d))
@@ -77,6 +79,8 @@ class DesignSet:
             raise InputError("a design set needs at least one plant")
         if self.vibration is not None and not isinstance(self.vibration, VibrationLimit):
             raise InputError(f"vibration must be a VibrationLimit (optseek.vibration), got {self.vibration!r}")
+        margin_band(self.band, self.band_margin)  # names a margin outside [0, MAX_BAND_MARGIN]
+        object.__setattr__(self, "band_margin", float(self.band_margin))
         if self.horizon < 2 * max(self.d) + 2:
             raise InputError(f"the window M = {self.horizon} must be longer than the motion (2d = {2 * max(self.d)})")
 
@@ -84,6 +88,15 @@ class DesignSet:
     def spec(self) -> ProgramSpec:
         """The settle program over the same plants: its steady states, tail gains and tail box."""
         return ProgramSpec(self.plants, self.horizon, self.band, rest="tail")
+
+    @cached_property
+    def solve_band(self) -> Band:
+        """The band the LP and the NLP are solved on: :attr:`band` tightened by :attr:`band_margin`.
+
+        Verification always uses :attr:`band`; the margin buys room for the plants between the
+        design set's points (the robust settle program's ``band_margin``, for a filter).
+        """
+        return margin_band(self.band, self.band_margin)
 
     @cached_property
     def trajectories(self) -> tuple[Trajectory, ...]:
@@ -126,7 +139,7 @@ class DesignSet:
     @cached_property
     def tail_box(self) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
         """``(x_ss,i, rho_i)``: the rest state and the half-widths of the box around it."""
-        box = self.spec.rest_box(self.band)
+        box = self.spec.rest_box(self.solve_band)
         return tuple(zip(self.spec.x_ss, box, strict=True))
 
     def bases(self, den: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -149,7 +162,7 @@ class DesignSet:
 
     def with_plants(self, plants: tuple[System, ...]) -> DesignSet:
         """The same window and trajectory on other plants (a grown design set)."""
-        return DesignSet(plants, self.d, self.horizon, self.band, self.vibration)
+        return DesignSet(plants, self.d, self.horizon, self.band, self.vibration, self.band_margin)
 
     def vibration_rows(self, Phi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """``lo <= A b <= hi``: :attr:`vibration` on the input ``r = Phi b`` (``None`` without a level).

@@ -6,7 +6,8 @@ filter settles every design plant by ``k_target``" is a polyhedron in
 ``b``:
 
 * band rows ``L <= (Y_i b)(k) <= U`` for ``k0 + k_target <= k < M`` (the band
-  shrunk by :data:`BAND_SHRINK`, so the verifier's strict test passes);
+  shrunk by :data:`BAND_SHRINK`, so the verifier's strict test passes, and by
+  ``ds.band_margin`` when the design asks for room; then no certificate is sought);
 * the tail box ``|X_i b - x_ss,i| <= rho_i`` at ``M`` and ``Q(1) = r_ss`` (rest);
 * ``|Phi b| <= r_max`` when the input is bounded, and ``|b| <= COEF_MAX``;
 * with ``ds.vibration``, the input's residual-vibration rows
@@ -34,7 +35,7 @@ from ..lti import simulate_ss
 from ..results import Result
 from .design_set import DesignSet
 
-__all__ = ["BAND_SHRINK", "COEF_MAX", "LP_TIME_LIMIT", "LPAnswer", "check_farkas", "fixed_denominator"]
+__all__ = ["BAND_SHRINK", "COEF_MAX", "LP_METHODS", "LP_TIME_LIMIT", "LPAnswer", "check_farkas", "fixed_denominator"]
 
 #: The LP's band is the verifier's shrunk by this fraction (the solvers' feasibility tolerance is ~1e-7 relative).
 BAND_SHRINK = 1e-4
@@ -42,6 +43,10 @@ BAND_SHRINK = 1e-4
 COEF_MAX = 1e4
 #: Time limit of one LP (s).
 LP_TIME_LIMIT = 30.0
+#: HiGHS methods tried in turn while SciPy reports a numerical failure (the dual simplex first: fastest here).
+LP_METHODS = ("highs", "highs-ipm")
+#: SciPy's ``linprog`` status of a numerical failure.
+NUMERICAL_FAILURE = 4
 #: Relative floating-point safety of the certificate inequality.
 CHECK_RTOL = 1e-9
 
@@ -62,8 +67,9 @@ class LPAnswer(Result):
 def _necessary_rows(ds: DesignSet, den: np.ndarray, k_target: int, r_max: float | None, route: str):
     """``(Phis, G, L, U)``: the bases per ``d`` and the band (and input-bound) rows every settling filter meets."""
     Phis = ds.bases(den)
-    lo = ds.band.target - ds.band.below * (1 - BAND_SHRINK)
-    hi = ds.band.target + ds.band.above * (1 - BAND_SHRINK)
+    band = ds.solve_band
+    lo = band.target - band.below * (1 - BAND_SHRINK)
+    hi = band.target + band.above * (1 - BAND_SHRINK)
     k1 = ds.rows_from(k_target)
     G, L, U = [], [], []
     for Phi in Phis:
@@ -126,25 +132,43 @@ def fixed_denominator(
             A_ub += [np.hstack([V, np.zeros((V.shape[0], 1))]), np.hstack([-V, np.zeros((V.shape[0], 1))])]
             b_ub += [vhi, -vlo]
     a, c = ds.dc_row(den)
-    res = so.linprog(
+    res, it = _linprog(
         np.r_[np.zeros(taps), 1.0],
         A_ub=np.vstack(A_ub),
         b_ub=np.concatenate(b_ub),
         A_eq=np.r_[a, 0.0][None, :],
         b_eq=[c],
         bounds=[(-COEF_MAX, COEF_MAX)] * taps + [(0, None)],
-        method="highs",
-        options={"time_limit": float(time_limit)},
+        time_limit=float(time_limit),
     )
-    it = int(getattr(res, "nit", 0) or 0)
     if res.status == 0:
         b = np.asarray(res.x[:taps])
         peak = max(float(np.max(np.abs(Phi @ b))) for Phi in Phis)
         return LPAnswer(k_target, "feasible", b, peak, False, time.perf_counter() - t0, it)
     if res.status != 2:
         return LPAnswer(k_target, f"failed: {res.message}", None, None, False, time.perf_counter() - t0, it)
-    certified = _certify(ds, den, k_target, r_max, (G, L, U), time_limit)
+    # On a tightened band an infeasible target says nothing about the real one: no certificate is sought.
+    certified = ds.band_margin == 0 and _certify(ds, den, k_target, r_max, (G, L, U), time_limit)
     return LPAnswer(k_target, "infeasible", None, None, certified, time.perf_counter() - t0, it)
+
+
+def _linprog(cost: np.ndarray, *, time_limit: float, **rows: object) -> tuple[so.OptimizeResult, int]:
+    """HiGHS through SciPy, each of :data:`LP_METHODS` in turn while the answer is a numerical failure.
+
+    Returns the last answer and the iterations of all attempts.  The dual simplex sometimes stops
+    with "HiGHS Status 0: Not Set" (SciPy status 4) on these rows where the interior point method
+    answers; a failure must not pass for a missed target.
+    """
+    t0, iterations = time.perf_counter(), 0
+    for method in LP_METHODS:
+        left = time_limit - (time.perf_counter() - t0)
+        if left <= 0:
+            break
+        res = so.linprog(cost, method=method, options={"time_limit": left}, **rows)  # type: ignore[call-overload]
+        iterations += int(getattr(res, "nit", 0) or 0)
+        if res.status != NUMERICAL_FAILURE:
+            break
+    return res, iterations
 
 
 def _certify(
@@ -169,7 +193,7 @@ def _certify(
     )
     b_ub = np.r_[np.zeros(2 * taps), 1.0]
     cost = -np.r_[L, -U, -COEF_MAX * np.ones(taps)]
-    res = so.linprog(cost, A_ub=A_ub, b_ub=b_ub, bounds=(0, None), method="highs", options={"time_limit": time_limit})
+    res, _ = _linprog(cost, A_ub=A_ub, b_ub=b_ub, bounds=(0, None), time_limit=time_limit)
     if res.status != 0 or -res.fun <= 0:
         return False
     mu = res.x[:m] - res.x[m : 2 * m]

@@ -114,9 +114,10 @@ class CompiledNLP:
             outputs = [y for rr in inputs for y in _outputs(ds, rr, simulation)]
             sym = ca.MX
         mask = sym.sym("mask", M)  # 1 on the rows that must be in the band (k >= k0 + k_target)
-        half = 0.5 * (ds.band.below + ds.band.above)
-        lo = target - ds.band.below * (1 - NLP_MARGIN)
-        hi = target + ds.band.above * (1 - NLP_MARGIN)
+        band = ds.solve_band  # tightened by the design's band_margin
+        half = 0.5 * (band.below + band.above)
+        lo = target - band.below * (1 - NLP_MARGIN)
+        hi = target + band.above * (1 - NLP_MARGIN)
         viol = ca.vertcat(*[ca.dot(mask, ca.fmax(0, y - hi) ** 2 + ca.fmax(0, lo - y) ** 2) / half**2 for y in outputs])
         eff = effort * sum(ca.sumsqr(rr - r_ss) for rr in inputs) / (M * len(inputs))
         g = [ca.sum1(w[nt:]) - (r_ss / target) * d1]

@@ -116,6 +116,9 @@ class FixedOrderDesign(Result):
         ``sampled``: checked on the points of ``verified_on`` (or the members given) only.
     verified_on : VerifiedOn or None
         With a population: the members, vertices, grid and searched points, set by set.
+    band_margin : float
+        The fraction of each band half-width removed while designing (verification uses the
+        real band); with a margin, ``certified_lower`` is not sought.
     """
 
     method: str
@@ -144,6 +147,7 @@ class FixedOrderDesign(Result):
     agree: bool = False
     guarantee: str = "sampled"
     verified_on: VerifiedOn | None = None
+    band_margin: float = 0.0
 
     _exclude = frozenset({"system"})
 

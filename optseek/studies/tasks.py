@@ -129,14 +129,8 @@ def prepare(spec: StudySpec) -> Prepared:
 
 
 def _modes_limit(population: Population, pb: Any) -> VibrationLimit:
-    """The population's declared modes for the ``"vibration"`` objective (no level), or a :class:`StudyError`."""
-    modes = population.mode_ranges(pb)
-    if not modes:
-        raise StudyError(
-            "objective = 'vibration' needs a population that declares lightly damped modes "
-            "(kind 'resonance' or 'spread')"
-        )
-    return VibrationLimit(modes, level=None)
+    """The population's declared modes for the ``"vibration"`` objective (no level), or a clear error."""
+    return VibrationLimit(population.declared_modes(pb, needed_by="objective = 'vibration'"), level=None)
 
 
 def _check_options(j: int, name: str, opts: dict[str, Any], pb: Any, spec: StudySpec) -> None:

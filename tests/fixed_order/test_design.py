@@ -46,6 +46,16 @@ def test_the_closed_form_comparison_is_the_verifiers(stw, lp_design):
     assert lp_design.worst_ks < min(lp_design.closed_form_worst.values())  # the robust filter beats them all here
 
 
+def test_a_band_margin_designs_on_the_tightened_band_and_verifies_on_the_real_one(stw, lp_design):
+    res = design_inverse(stw, POP, order=8, method="lp", band_margin=0.3)
+    assert res.success and res.band_margin == 0.3 and res.to_dict()["band_margin"] == 0.3
+    assert res.certified_lower is None  # a target missed on 70 % of the band proves nothing about the band
+    members = [m.system for m in POP.members(stw)]
+    yd = optseek.bang_bang(res.d).padded(40)
+    assert list(res.ks_by_member) == [brute_ks(p, res.num, res.den, yd) for p in members]  # on the real band
+    assert res.k_target >= lp_design.k_target  # the tightened band can only ask for more
+
+
 def test_the_design_is_an_inverse_like_the_others(stw, lp_design):
     Q = lp_design.inverse
     assert Q.name == "fixed_order" and Q.order == 8
@@ -90,6 +100,8 @@ def test_the_nlp_designs_with_free_poles_inside_rho(stw):
         ({"order": 3, "max_rounds": 0}, "max_rounds must be a positive integer"),
         ({"order": 3, "horizon": 2.5}, "horizon must be a positive integer"),
         ({"order": 4, "vibration": VibrationLimit((ModeRange(100.0, 200.0),), level=0.1)}, "method='lp'"),
+        ({"order": 4, "band_margin": 1.5}, "band_margin must be a fraction"),
+        ({"order": 4, "band_margin": None}, "band_margin must be a fraction"),
     ],
 )
 def test_bad_input_is_refused_with_the_field(stw, kw, match):
@@ -131,6 +143,23 @@ def test_unstable_members_are_named(stw):
 
     with pytest.raises(InputError, match="members \\[1\\] have unstable closed loops"):
         design_inverse(stw, [stw.system, loop_gain(stw.system, 40.0)], order=3)
+
+
+def test_an_unstable_vertex_is_named_not_dropped(stw):
+    from optseek.errors import UnstableSystemError
+    from optseek.population import loop_gain
+
+    # The STW loop loses stability near gain 2.366: every member below it, the upper vertex above.
+    assert loop_gain(stw.system, 2.36).is_stable and not loop_gain(stw.system, 2.38).is_stable
+    pop = LoopGainPopulation(low=0.85, high=2.38, count=6, seed=1)
+    assert all(m.system.is_stable for m in pop.members(stw))
+    with pytest.raises(UnstableSystemError, match=r"vertices \[1\].*pole radius"):
+        design_inverse(stw, pop, order=3, method="lp", max_rounds=1)
+    # Without the vertices the grid still reaches past the stability limit, and says so.
+    res = design_inverse(stw, pop, order=3, method="lp", max_rounds=1, vertices=False)
+    von = res.verified_on
+    assert von is not None and von.vertices.count == 0 and von.grid.never > 0 and not res.success
+    assert "never settle" in res.note and "grid" in res.note
 
 
 def test_the_order_table_and_the_plots(stw, lp_design):

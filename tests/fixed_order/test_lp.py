@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.optimize as so
 import scipy.signal as sig
 
 from optseek.errors import InputError
@@ -90,3 +91,64 @@ def test_vibration_rows_bound_the_filters_output_spectrum(design, stw):
 def test_a_vibration_limit_must_be_one(stw):
     with pytest.raises(InputError, match="VibrationLimit"):
         DesignSet((stw.system,), 1, 60, stw.band, vibration=0.1)
+
+
+def _max_band_error(ds, num, den, k_from):
+    """Largest |y - target| / half-width over the design plants after ``k0 + k_from``, by plain lfilter."""
+    worst = 0.0
+    u = np.r_[ds.yds[0], np.full(3000 - ds.horizon, ds.yds[0][-1])]
+    r = sig.lfilter(num, den, u)
+    for p in ds.plants:
+        pn = np.r_[np.zeros(len(p.den) - len(p.num)), p.num]
+        y = sig.lfilter(pn, p.den, r)
+        worst = max(worst, float(np.max(np.abs(y[ds.k0 + k_from :] - ds.band.target))) / ds.band.below)
+    return worst
+
+
+def test_a_band_margin_keeps_the_design_inside_the_tightened_band(design):
+    ds, den = design
+    tight = DesignSet(ds.plants, ds.d, ds.horizon, ds.band, band_margin=0.3)
+    assert tight.solve_band.below == pytest.approx(0.7 * ds.band.below) and tight.band == ds.band
+    k = next(k for k in range(9, 60) if fixed_denominator(tight, den, k).status == "feasible")
+    a = fixed_denominator(tight, den, k)
+    # Independently (lfilter): every design plant stays within 70 % of the half-width after k.
+    assert _max_band_error(ds, a.num, den, k) <= 0.7 * (1 + 1e-6)
+    free = fixed_denominator(ds, den, k)
+    assert _max_band_error(ds, free.num, den, k) > 0.7  # without the margin the same target uses the room
+
+
+def test_a_target_missed_on_a_tightened_band_is_not_certified(design):
+    ds, den = design
+    tight = DesignSet(ds.plants, ds.d, ds.horizon, ds.band, band_margin=0.3)
+    a = fixed_denominator(tight, den, 1)
+    assert a.status == "infeasible" and not a.certified  # a proof about 70 % of the band is none about the band
+    assert fixed_denominator(ds, den, 1).certified
+
+
+@pytest.mark.parametrize("margin", [-0.1, 0.95, float("nan"), "0.1"])
+def test_a_band_margin_must_be_a_fraction(stw, margin):
+    with pytest.raises(InputError, match="band_margin"):
+        DesignSet((stw.system,), 1, 60, stw.band, band_margin=margin)
+
+
+def test_a_numerical_failure_of_the_simplex_is_retried_not_taken_for_a_miss(design, monkeypatch):
+    import optseek.fixed_order.lp as lp
+
+    ds, den = design
+    real = lp.so.linprog
+    methods: list[str] = []
+
+    def flaky(*args, method, **kwargs):  # the dual simplex's "HiGHS Status 0: Not Set", as seen on HDD rows
+        methods.append(method)
+        if method == "highs":
+            return so.OptimizeResult(status=lp.NUMERICAL_FAILURE, message="(HiGHS Status 0: Not Set)", nit=0)
+        return real(*args, method=method, **kwargs)
+
+    monkeypatch.setattr(lp.so, "linprog", flaky)
+    a = fixed_denominator(ds, den, 9)
+    assert methods == list(lp.LP_METHODS) and a.status == "feasible"
+    for p in ds.plants:
+        assert brute_ks(p, a.num, den, ds.yds[0]) <= 9
+    methods.clear()
+    monkeypatch.setattr(lp, "LP_METHODS", ("highs",))  # with nothing to fall back on, a failure says so
+    assert fixed_denominator(ds, den, 9).status.startswith("failed")
