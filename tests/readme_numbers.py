@@ -5,7 +5,9 @@ Two tables take minutes, too long for the test suite, so they are checked here:
 * the ``ieej_hdd`` robustness table (``optseek robustness --problem ieej_hdd --r-max 3 ...``), a few
   minutes on 2 cores;
 * the ``ieej_hdd`` resonance table of the closed-form inverses verified over the set
-  (``problems/scripts/hdd_resonance_verify.py``), about 4 minutes.
+  (``problems/scripts/hdd_resonance_verify.py``), about 4 minutes;
+* the shipped order-21 filter's row (``problems/designs/hdd-resonance-order21.json``) re-verified
+  on the 1000 held-out members, the vertices, the grid and the search, about 2 minutes.
 
 Run from the repository root::
 
@@ -81,7 +83,43 @@ def check_resonance() -> list[str]:
     return problems
 
 
-CHECKS = {"robustness": check_robustness, "resonance": check_resonance}
+#: The README row of the shipped filter, and how it is re-verified.
+FILTER_ROW = "| **order-21 LP filter**"
+FILTER_VERIFY = (
+    "optseek verify --problem ieej_hdd --population problems/populations/hdd-resonance-1000.toml "
+    "--design problems/designs/hdd-resonance-order21.json --d 4 --json"
+)
+
+
+def check_filter() -> list[str]:
+    """The README's order-21 filter row against ``optseek verify`` of the shipped design today."""
+    import numpy as np
+
+    import optseek
+    from optseek.cli import main
+    from optseek.studies.spec import load_population
+    from optseek.verification import verify_design
+    from optseek.verify_command import design_from_json
+
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.chdir(ROOT):
+        code = main(FILTER_VERIFY.split()[1:])
+    if code != 0:
+        return [f"{FILTER_VERIFY} exited {code}"]
+    v = json.loads(out.getvalue())
+    ks = [v[k]["worst_ks"] for k in ("members", "vertices", "grid", "searched")]
+    # The members' median (the command reports worst cases only): the same members, re-simulated.
+    pb = optseek.load_problem("ieej_hdd")
+    design, _, d = design_from_json(str(ROOT / "problems/designs/hdd-resonance-order21.json"), pb.system)
+    pop = load_population(str(ROOT / "problems/populations/hdd-resonance-1000.toml"))
+    members = verify_design(pb, pop, design, optseek.bang_bang(d), grid=0, vertices=False, search=False)
+    today = [str(d), f"{ks[0]} ({np.median(members.member_ks):g})", *map(str, ks[1:]), f"**{v['worst_ks']}**"]
+    line = next(x for x in _readme().splitlines() if x.startswith(FILTER_ROW))
+    cells = [c.strip() for c in line.strip("|").split("|")][1:]
+    return [] if cells == today else [f"filter row: README {cells}, today {today}"]
+
+
+CHECKS = {"robustness": check_robustness, "resonance": check_resonance, "filter": check_filter}
 
 
 def main(argv: list[str] | None = None) -> int:
