@@ -119,9 +119,10 @@ def test_the_command_line_json_resimulates_by_lfilter(stw, tmp_path):
     pop = tmp_path / "pop.toml"
     pop.write_text('[population]\nkind = "loop_gain"\nlow = 0.85\nhigh = 1.15\ncount = 25\nseed = 5\n')
     out = _cli("design-inverse", "--problem", "stw", "--population", str(pop), "--order", "6", "--method", "lp",
-               "--r-max", "2", "--json")  # fmt: skip
+               "--r-max", "2", "--band-margin", "0.1", "--json")  # fmt: skip
     assert out.returncode == 0, out.stderr
     d = json.loads(out.stdout)
+    assert d["band_margin"] == 0.1  # designed on the tightened band; what follows checks the real one
     assert len(d["num"]) <= len(d["den"]) and d["order"] == 6 and d["solver"]["success"]
     members = LoopGainPopulation(low=0.85, high=1.15, count=25, seed=5).members(stw)
     yd = optseek.bang_bang(d["d"]).padded(40)
