@@ -26,9 +26,20 @@ from ..verification import DEFAULT_GRID, points_of, require_stable_loops
 from ..vibration import VibrationLimit
 from .checking import PopulationCheck, closed_form_worst, members_of, program_bound_of
 from .design_set import DesignSet, as_ds, horizon_for
+from .lp import LPAnswer
 from .nlp import SIMULATIONS, NLPAnswer
 from .result import FixedOrderDesign, SolverReport, StartReport
-from .search import NEVER, Candidate, cutting_planes, lp_search, member_check, nlp_search, settle_times, worst
+from .search import (
+    NEVER,
+    Candidate,
+    cutting_planes,
+    lp_search,
+    member_check,
+    nlp_search,
+    probe_summary,
+    settle_times,
+    worst,
+)
 from .shape import DEFAULT_RHO, FilterShape
 from .warm import default_denominator, fit_inverse, from_denominator
 
@@ -198,8 +209,10 @@ def design_inverse(
     check = PopulationCheck(nominal, pop, ds0, kp, opts) if pop is not None else member_check(verify, ds0, kp)
     built = _closed_forms(H)  # compared on the members, and fitted as NLP starts
 
+    lp_probes: list[LPAnswer] = []  # the last LP search's probes: a failed design says what they were
+
     def lp(ds: DesignSet) -> Candidate | None:
-        return lp_search(ds, lp_den, kp, r_max=r_max, k_min=k_min, k_target=k_target)
+        return lp_search(ds, lp_den, kp, r_max=r_max, k_min=k_min, k_target=k_target, answers=lp_probes)
 
     results: dict[str, tuple[Candidate | None, np.ndarray, DesignSet, int]] = {}
     if method in ("lp", "best") or den is None:
@@ -248,6 +261,8 @@ def design_inverse(
         note = f"no {chosen} design met any settle target on the design set"
         if k_target is not None:
             note = f"no {chosen} design of order {order} settles the design set within k_target = {k_target}"
+        if chosen == "lp":
+            note += f" ({probe_summary(lp_probes)})"
         solver = SolverReport(status, False, fail.iterations if fail else 0, time.perf_counter() - t0)
         return FixedOrderDesign(
             chosen, False, None, None, kp, order, d_out, rho, None, np.zeros(0, dtype=int), None, None,

@@ -30,7 +30,16 @@ from .nlp import CompiledNLP, NLPAnswer
 from .result import filter_inverse
 from .shape import FilterShape
 
-__all__ = ["Candidate", "Check", "cutting_planes", "lp_search", "member_check", "nlp_search", "settle_times"]
+__all__ = [
+    "Candidate",
+    "Check",
+    "cutting_planes",
+    "lp_search",
+    "member_check",
+    "nlp_search",
+    "probe_summary",
+    "settle_times",
+]
 
 #: The NLP search raises an unmet starting target by at most this many samples.
 NLP_UP_STEPS = 6
@@ -65,10 +74,21 @@ def worst(ks: np.ndarray) -> int:
 
 
 def lp_search(
-    ds: DesignSet, den: np.ndarray, kp: int, *, r_max: float | None, k_min: int, k_target: int | None = None
+    ds: DesignSet,
+    den: np.ndarray,
+    kp: int,
+    *,
+    r_max: float | None,
+    k_min: int,
+    k_target: int | None = None,
+    answers: list[LPAnswer] | None = None,
 ) -> Candidate | None:
-    """The smallest target the fixed-denominator LP meets on ``ds`` (or the given ``k_target``), verified there."""
-    answers: list[LPAnswer] = []
+    """The smallest target the fixed-denominator LP meets on ``ds`` (or the given ``k_target``), verified there.
+
+    ``answers``, when given, receives every probe (a failed search's report says what they were).
+    """
+    answers = [] if answers is None else answers
+    answers.clear()
 
     def probe(k: int) -> LPAnswer:
         a = fixed_denominator(ds, den, k, r_max=r_max)
@@ -100,6 +120,26 @@ def lp_search(
         else:
             lo = mid
     return _lp_candidate(found, den, answers)
+
+
+def probe_summary(answers: Sequence[LPAnswer]) -> str:
+    """What the LP probes of a failed search were: how many targets were infeasible (certified), failed, or met
+    the LP but not the verifier."""
+    if not answers:
+        return "no LP was solved"
+    infeasible = [a for a in answers if a.status == "infeasible"]
+    failed = [a for a in answers if a.status.startswith("failed")]
+    met = [a for a in answers if a.status == "feasible"]
+    n = len(answers)
+    parts = [f"{n} target{'s' if n != 1 else ''} probed up to k = {max(a.k_target for a in answers)}"]
+    if infeasible:
+        cert = sum(a.certified for a in infeasible)
+        parts.append(f"{len(infeasible)} infeasible ({cert} with a checked certificate)")
+    if failed:
+        parts.append(f"{len(failed)} failed (last: {failed[-1].status})")
+    if met:
+        parts.append(f"{len(met)} met by the LP but not by the verifier")
+    return ", ".join(parts)
 
 
 def _lp_candidate(a: LPAnswer, den: np.ndarray, answers: list[LPAnswer]) -> Candidate:

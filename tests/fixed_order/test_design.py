@@ -76,6 +76,13 @@ def test_an_impossible_target_is_a_clear_failure(stw):
         _ = res.inverse
 
 
+def test_a_failed_lp_search_says_what_its_probes_were(stw):
+    res = design_inverse(stw, POP, order=3, method="lp", k_target=1, max_rounds=1)
+    assert not res.success
+    # y(k0) = 0 whatever the filter (relative degree 2): the one probe is infeasible, and proved so.
+    assert "1 target probed up to k = 1, 1 infeasible (1 with a checked certificate)" in res.note
+
+
 def test_the_nlp_designs_with_free_poles_inside_rho(stw):
     small = LoopGainPopulation(low=0.9, high=1.1, count=12, seed=3)
     res = design_inverse(stw, small, order=3, method="nlp", rho=0.9, max_rounds=2, design_members=2)
