@@ -70,7 +70,7 @@ def test_declared_modes_are_the_ranges_or_an_error_naming_who_asked(hdd, spread)
     from optseek.population import LoopGainPopulation
 
     assert spread.declared_modes(hdd, needed_by="x") == spread.mode_ranges(hdd)
-    with pytest.raises(InputError, match="--vibration-level needs .*LoopGainPopulation declares none.*'resonance'"):
+    with pytest.raises(InputError, match=r"--vibration-level needs .*LoopGainPopulation declares none.*'resonance'"):
         LoopGainPopulation(count=3).declared_modes(hdd, needed_by="--vibration-level")
 
 
