@@ -154,12 +154,14 @@ class SettleSearch:
         names = probe_order(self.solver, self.fallback)
         notes: list[str] = []
         best_cert: InfeasibilityCertificate | None = None
+        spent = 0.0  # every solver's time, for an undecided probe's report
         for name in names:
             be = self.backend(name)
             t0 = time.perf_counter()
             ans = be.solve(params)
             dt = time.perf_counter() - t0
             self.solve_seconds += dt
+            spent += dt
             # A fallback's answer records what the solvers before it said (e.g. a time limit).
             status = ans.status + (f" [after {'; '.join(notes)}]" if notes else "")
             if ans.verdict == "feasible" and ans.r is not None:
@@ -183,7 +185,7 @@ class SettleSearch:
                 notes.append(f"{name}: {ans.status}, certificate failed (radius {cert.radius:.3g})")
             else:
                 notes.append(f"{name}: {ans.status}")
-        return Decision(Probe(ks, "undecided", "+".join(names), "; ".join(notes), 0.0, "none"), None, best_cert)
+        return Decision(Probe(ks, "undecided", "+".join(names), "; ".join(notes), spent, "none"), None, best_cert)
 
     def _short_feasible(self, params: ProbeParams) -> Decision | None:
         """Try a short horizon first: its input, held at ``r_ss``, is feasible for every longer one."""

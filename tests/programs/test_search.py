@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -192,6 +194,23 @@ def test_a_solver_past_its_time_limit_is_undecided_and_the_fallback_decides(stw)
     assert probe.verdict == "feasible" and probe.solver == "clarabel"
     assert "highs: time limit" in probe.status  # the result says why the fallback decided
     assert seeks and seeks[0].ks <= 4
+
+
+def test_an_undecided_probe_reports_the_time_its_solvers_took(stw, monkeypatch):
+    import time
+
+    spec = ProgramSpec((stw.system,), 100, optseek.Band.fraction(0.05))
+    search = SettleSearch(spec, solver="highs", fallback=None, short_horizon=False)
+    be = search.backend("highs")
+    real = be.solve
+
+    def slow_unknown(params):  # a solver that spends its time and decides nothing
+        time.sleep(0.05)
+        return dataclasses.replace(real(params), verdict="unknown", status="highs: time limit (30 s) reached")
+
+    monkeypatch.setattr(be, "solve", slow_unknown)
+    dec = search.decide(spec.probe(4, r_max=2.0))
+    assert dec.probe.verdict == "undecided" and dec.probe.seconds >= 0.05
 
 
 def test_the_returned_input_does_not_depend_on_the_solver(stw):
