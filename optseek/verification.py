@@ -119,6 +119,11 @@ class VerifiedOn(Result):
     _exclude = frozenset({"points", "member_ks"})
 
     @property
+    def checked_sets(self) -> dict[str, CheckedSet]:
+        """The four sets by name (members, vertices, grid, searched), in the order they are reported."""
+        return {n: getattr(self, n) for n in ("members", "vertices", "grid", "searched")}
+
+    @property
     def worst_members(self) -> list[Member]:
         """The points checked, worst first."""
         return [m for m, _ in self.points]

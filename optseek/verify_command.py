@@ -136,8 +136,7 @@ def design_from_json(path: str, system: Any) -> tuple[Any, str, Any]:
 def print_verified(von: Any, indent: str = "  ") -> None:
     """The text report of a :class:`~optseek.verification.VerifiedOn`."""
     cells = []
-    for name in ("members", "vertices", "grid", "searched"):
-        s = getattr(von, name)
+    for name, s in von.checked_sets.items():
         w = "-" if s.count == 0 else ("never" if s.worst_ks is None else s.worst_ks)
         cells.append(f"{name} {s.count}: {w}")
     print(f"{indent}verified on: " + "; ".join(cells))

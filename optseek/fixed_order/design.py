@@ -22,7 +22,7 @@ from ..programs.program import margin_band
 from ..programs.robust import ADD_PER_ROUND, MAX_ROUNDS
 from ..settle import Band
 from ..systems import System
-from ..verification import DEFAULT_GRID, points_of, require_stable_loops
+from ..verification import DEFAULT_GRID, VerifiedOn, points_of, require_stable_loops
 from ..vibration import VibrationLimit
 from .checking import PopulationCheck, closed_form_worst, members_of, program_bound_of
 from .design_set import DesignSet, as_ds, horizon_for
@@ -287,10 +287,9 @@ def design_inverse(
     )  # fmt: skip
 
 
-def _never_settled(von: Any) -> str:
+def _never_settled(von: VerifiedOn) -> str:
     """Which of the verification's sets hold points that never settle, with their counts."""
-    sets = {n: getattr(von, n) for n in ("members", "vertices", "grid", "searched")}
-    parts = [f"{c.never} {n}" for n, c in sets.items() if c.never]
+    parts = [f"{c.never} {n}" for n, c in von.checked_sets.items() if c.never]
     return ", ".join(parts) or "some points"
 
 
