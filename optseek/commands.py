@@ -87,7 +87,7 @@ def _cmd_inverse(args: argparse.Namespace) -> int:
     else:
         inv = METHODS[args.method](inverted, **kw)
     s = sweep(target, inv, fam, band=pb.band, architecture=args.architecture, max_window=args.max_window)
-    out = (
+    out: dict[str, Any] = (
         s.to_dict()
         | {
             "problem": pb.name,

@@ -150,7 +150,7 @@ class PreloadedInverse(Inverse):
         # powers the rounding would grow like |zeta|^k.
         q, _ = np.polydiv(P[::-1], f.bn[::-1])
         w = q[::-1]
-        resid = np.polysub(P, np.polymul(w, f.bn))
+        resid: np.ndarray = np.polysub(P, np.polymul(w, f.bn))
         scale = max(float(np.max(np.abs(f.a))), float(np.max(np.abs(vz))))
         if np.max(np.abs(resid)) > SPLIT_RTOL * scale:
             raise InverseError(
