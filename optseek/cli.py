@@ -30,7 +30,7 @@ from .fixed_order.commands import add_parser as add_design_parser
 from .inverses import METHODS
 from .inverses.exact import DEFAULT_GAMMA
 from .programs.backends import BACKENDS, DEFAULT_TIME_LIMIT
-from .programs.spec import OBJECTIVES, PLANT_OBJECTIVES
+from .programs.spec import OBJECTIVES, PLANT_OBJECTIVES, RESTS
 from .simulation import MAX_WINDOW
 from .studies.commands import add_parser as add_study_parser
 from .verify_command import add_parser as add_verify_parser
@@ -218,10 +218,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     m.add_argument(
         "--rest",
-        choices=("auto", "exact", "tail"),
+        choices=tuple(RESTS),
         default="auto",
         help="condition at the horizon: exact rest x(M) = x_ss, or a state whose free response provably stays in "
-        "the band (a relaxation); auto: exact for one plant (default)",
+        "the band (a relaxation: tail, a box; polytope, sum_k G_k |e_k| <= margin); auto: exact for one plant "
+        "(default)",
     )
     m.add_argument("--no-incumbent", action="store_true", help="do not seed the search with the closed-form inverses")
     m.add_argument(

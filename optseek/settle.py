@@ -15,7 +15,16 @@ import numpy as np
 from .checks import is_real
 from .errors import BandError, SettleError
 
-__all__ = ["BAND_ATOL", "Band", "TailCertificate", "certify_tail", "first_change", "settle_sample", "tail_horizons"]
+__all__ = [
+    "BAND_ATOL",
+    "Band",
+    "TailCertificate",
+    "certify_tail",
+    "first_change",
+    "settle_sample",
+    "tail_horizons",
+    "tail_weights",
+]
 
 #: Samples this close to the band edge count as inside (floating-point slack).
 BAND_ATOL = 1e-12
@@ -250,6 +259,41 @@ def tail_horizons(
     bound_b = prop_bound[k_b, np.arange(E.shape[1])] * (1.0 + CERT_RTOL) + CERT_RTOL
     bound = np.where(fits & use_b, bound_b, bound_a)
     return fits, horizon, bound, rows
+
+
+def tail_weights(A: np.ndarray, C: np.ndarray, *, max_horizon: int = MAX_HORIZON) -> np.ndarray:
+    """``G_i >= sup_{j >= 0} |C A^j e_i|``: the largest free response of each state coordinate.
+
+    Then ``|C A^j e| <= sum_i G_i |e_i|`` for every ``j``, so a deviation with
+    ``sum_i G_i |e_i| <= margin`` never leaves the band (the ``"polytope"``
+    rest condition of the settle programs).  The samples ``j < N`` are exact;
+    beyond them ``|C A^j e_i| <= sup_m ||C A^m|| ||A^N e_i||`` (the sup as in
+    :func:`tail_horizons`), and ``N`` doubles until that tail adds nothing.
+
+    Raises
+    ------
+    SettleError
+        When ``A`` is not contractive within :data:`MAX_HORIZON` (not stable).
+    """
+    n = A.shape[0]
+    if n == 0:
+        return np.zeros(0)
+    J0 = _contractive_power(A)
+    rows = np.atleast_2d(C).astype(float)  # C A^i for i < N, built by doubling
+    P = A.copy()
+    while True:
+        rows = np.vstack([rows, rows @ P])
+        P = P @ P  # A^N, N = rows.shape[0]
+        N = rows.shape[0]
+        if N < 2 * J0:
+            continue
+        # sup_{m >= 0} ||C A^m|| is the max over [0, J0) (||A^J0|| <= 1), inside the rows computed.
+        sup = float(np.max(np.linalg.norm(rows, axis=1)))
+        exact = np.max(np.abs(rows), axis=0)
+        tail = sup * np.linalg.norm(P, axis=0)
+        if np.all(tail <= exact) or N >= max_horizon:
+            break
+    return np.maximum(exact, tail) * (1.0 + CERT_RTOL) + CERT_RTOL * sup
 
 
 def certify_tail(

@@ -7,12 +7,15 @@ constraints, which are rebuilt here from the transfer functions:
   response Toeplitz matrix of plant ``i``, computed by filtering);
 * slew rows ``L_j <= (D r)_j <= U_j``;
 * rest at the end, ``E_i r = x_ss,i`` (``E_i``: the ``M``-step input-to-state map),
-  or ``|E_i r - x_ss,i| <= h_i`` for the tail rest condition (see :mod:`~optseek.programs.spec`);
+  or ``|E_i r - x_ss,i| <= h_i`` for the tail rest condition, or
+  ``sum_k G_ik |(E_i r - x_ss,i)_k| <= m_i`` for the polytope (see :mod:`~optseek.programs.spec`);
 * vibration rows ``lo_V <= V r <= hi_V`` (:mod:`optseek.vibration`), when the program has them.
 
 For multipliers ``mu, v, lam, nu`` let ``w = sum S_i' mu_i + D' v + sum E_i' lam_i + V' nu``
 and ``phi = sum phi(mu) + sum phi(v) + sum phi(lam_i) + phi(nu)`` with
-``phi(m) = m L`` for ``m > 0`` and ``m U`` for ``m < 0``.  Every feasible ``r``
+``phi(m) = m L`` for ``m > 0`` and ``m U`` for ``m < 0``; on the polytope
+``phi(lam_i) = lam_i' x_ss,i - theta_i m_i`` with ``theta_i = max_k |lam_ik| / G_ik``,
+since ``|lam' e| <= theta sum_k G_k |e_k|``.  Every feasible ``r``
 has ``w' r >= phi`` and ``w' r <= ||w||_1 ||r||_inf``; so no input with
 ``||r||_inf <= phi / ||w||_1`` is feasible.  That radius is the certificate's
 reach: with ``r_max`` it must cover ``r_max``; without, it is reported.
@@ -29,6 +32,7 @@ import scipy.linalg as sla
 
 from ..jsonio import finite_or_none
 from ..lti import filter_tf, input_to_state_map
+from ..settle import Band
 from .formulation import SparseProgram
 from .params import ProbeParams
 from .rows import slew_limits, slew_matrix
@@ -80,7 +84,8 @@ class InfeasibilityCertificate:
     r_max: float | None = None
     slew_max: float | None = None
     band_multipliers: tuple[np.ndarray, ...] = field(default=())
-    #: the program's rest condition at M ("exact" or "tail"); a "tail" certificate also holds for "exact"
+    #: the program's rest condition at M ("exact", "tail" or "polytope"); the others' certificates also hold
+    #: for "exact"
     rest: str = "exact"
 
     @property
@@ -94,7 +99,10 @@ class InfeasibilityCertificate:
         else:
             who = f"no input with |r| <= {self.radius:.3g}"
         extra = f", |dr| <= {self.slew_max:g}" if self.slew_max is not None else ""
-        rest = "rest at k = M" if self.rest == "exact" else "state at k = M within the tail box around rest"
+        rest = {
+            "exact": "rest at k = M",
+            "polytope": "state at k = M within the tail polytope around rest",
+        }.get(self.rest, "state at k = M within the tail box around rest")
         return f"{who}{extra} settles in {self.ks} samples ({rest}), {scope}"
 
     def to_dict(self) -> dict[str, object]:
@@ -169,6 +177,23 @@ def _phi(m: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
     return float(np.sum(val))
 
 
+def _rest_phi(spec: ProgramSpec, band: Band, lam: np.ndarray) -> float:
+    """``phi`` of the rest rows' multipliers (all plants' stacked), for the spec's rest condition."""
+    x_all = np.concatenate(spec.x_ss)
+    if spec.rest != "polytope":
+        h_all = np.concatenate(spec.rest_box(band))  # rest rows x_ss - h <= E r <= x_ss + h (h = 0: exact)
+        return _phi(lam, x_all - h_all, x_all + h_all)
+    G_all = np.concatenate(spec.rest_weights)
+    owner = np.repeat(np.arange(len(spec.plants)), [x.size for x in spec.x_ss])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(lam == 0.0, 0.0, np.abs(lam) / G_all)  # inf where an unobserved state has a multiplier
+    theta = np.zeros(len(spec.plants))
+    np.maximum.at(theta, owner, ratio)
+    if not np.all(np.isfinite(theta)):
+        return -np.inf
+    return float(lam @ x_all - theta @ spec.rest_margins(band))
+
+
 def check_multipliers(
     spec: ProgramSpec,
     params: ProbeParams,
@@ -180,7 +205,7 @@ def check_multipliers(
 ) -> InfeasibilityCertificate:
     """Check candidate multipliers (refining the free ``lam`` by least squares); see the module docstring."""
     M, ks, r_max, slew_max = spec.horizon, params.ks, params.r_max, params.slew_max
-    Ss, Es, xs, D = data if data is not None else condensed_rows(spec)
+    Ss, Es, _, D = data if data is not None else condensed_rows(spec)
     lo_b, hi_b = params.band_limits
     mu = [np.where(np.arange(M) >= ks, m, 0.0) for m in mu]  # rows before ks are no constraints
     w = sum(S.T @ m for S, m in zip(Ss, mu, strict=True))
@@ -197,15 +222,13 @@ def check_multipliers(
     # corrected by least squares toward w = 0, and keep whichever proves more (the r-box can make
     # a nonzero w the stronger certificate).
     E = Es[0] if len(Es) == 1 else np.vstack(Es)
-    x_all = np.concatenate(xs)
-    h_all = np.concatenate(spec.rest_box(params.band))  # rest rows x_ss - h <= E r <= x_ss + h (h = 0: exact)
     lam0 = np.concatenate(lam) if lam is not None else np.zeros(E.shape[0])
     corr = _least_squares(E, -(w + E.T @ lam0))
     scale = 1.0 + sum(float(np.sum(np.abs(m))) for m in mu)
     best = None
     for lam_all in (lam0, lam0 + corr):
         w_l = w + E.T @ lam_all
-        phi_l = phi + _phi(lam_all, x_all - h_all, x_all + h_all)
+        phi_l = phi + _rest_phi(spec, params.band, lam_all)
         res_l = float(np.sum(np.abs(w_l)))
         margin_l = phi_l - CHECK_RTOL * (scale + float(np.sum(np.abs(lam_all))))
         rad = np.inf if res_l == 0.0 and margin_l > 0 else (margin_l / res_l if margin_l > 0 else 0.0)
@@ -238,6 +261,8 @@ def certificate_from_ray(
     mu = [ray[b : b + M] for b in L.band]
     v = ray[L.slew : L.slew + M + 1] if params.slew_max is not None else None
     lam = [ray[t : t + p.realization.order] for t, p in zip(L.term, spec.plants, strict=True)]
+    if L.poly:  # x(M) appears in two rows per state: x(M) - s <= x_ss and x(M) + s >= x_ss
+        lam = [m + ray[q : q + m.size] for m, q in zip(lam, L.poly, strict=True)]
     nu = ray[L.vib : L.vib + L.nvib] if L.nvib else None
     return best_of_signs(spec, params, (mu, v, lam, nu), data)
 

@@ -45,6 +45,10 @@ class Layout:
     peak: int  # first peak row
     vib: int = 0  # first vibration row
     nvib: int = 0  # vibration rows
+    #: ``"polytope"`` rest only: first auxiliary column ``s >= |x(M) - x_ss|`` and first polytope row of
+    #: each plant (``n`` rows ``x(M) + s >= x_ss``, then ``G's <= margin``; the rest rows hold ``x(M) - s``)
+    aux: tuple[int, ...] = ()
+    poly: tuple[int, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,8 +56,10 @@ class SparseProgram:
     """Rows ``lo <= A z <= hi`` and column bounds for one :class:`ProgramSpec`.
 
     Variables ``z = [r(0..M-1), (t), x^1(1..M), ..., x^P(1..M)]`` where ``t``
-    is the peak variable of the ``"peak"`` objective; the vibration rows
-    (:mod:`optseek.vibration`), dense in ``r``, come last.
+    is the peak variable of the ``"peak"`` objective, then for ``"polytope"``
+    rest ``s^1, ..., s^P`` with ``s^i >= |x^i(M) - x_ss,i|``; the vibration
+    rows (:mod:`optseek.vibration`), dense in ``r``, come after the plants'
+    rows, the polytope rows last.
     """
 
     spec: ProgramSpec
@@ -84,6 +90,14 @@ class SparseProgram:
         vib = row
         nvib = 0 if s.vibration_rows is None else s.vibration_rows[0].shape[0]
         row += nvib
+        aux, poly = [], []
+        if s.rest == "polytope":
+            for p in s.plants:
+                n = p.realization.order
+                aux.append(col)
+                col += n
+                poly.append(row)
+                row += n + 1
         return Layout(
             ncol=col,
             nrow=row,
@@ -95,6 +109,8 @@ class SparseProgram:
             peak=peak,
             vib=vib,
             nvib=nvib,
+            aux=tuple(aux),
+            poly=tuple(poly),
         )
 
     @cached_property
@@ -119,7 +135,14 @@ class SparseProgram:
                 if k > 0:
                     put(np.repeat(rr, n), np.tile(x0 + (k - 1) * n + np.arange(n), n), -A)
                 put(rr, np.full(n, k), -B)
-            put(L.term[i] + np.arange(n), x0 + (M - 1) * n + np.arange(n), np.ones(n))
+            xM = x0 + (M - 1) * n + np.arange(n)
+            put(L.term[i] + np.arange(n), xM, np.ones(n))
+            if L.aux:  # x(M) - s <= x_ss, x(M) + s >= x_ss, G's <= margin
+                sc = L.aux[i] + np.arange(n)
+                put(L.term[i] + np.arange(n), sc, -np.ones(n))
+                put(L.poly[i] + np.arange(n), xM, np.ones(n))
+                put(L.poly[i] + np.arange(n), sc, np.ones(n))
+                put(np.full(n, L.poly[i] + n), sc, s.rest_weights[i])
             for k in range(M):  # y_k = C x_k + D r_k
                 if k > 0:
                     put(np.full(n, b0 + k), x0 + (k - 1) * n + np.arange(n), C)
@@ -158,14 +181,21 @@ class SparseProgram:
         hi = np.full(L.nrow, np.inf)
         eps = shrink * (band.below + band.above)
         box = s.rest_box(band)
+        margins = s.rest_margins(band)
         for i, p in enumerate(s.plants):
             n = p.realization.order
             d0 = L.dyn[i]
             lo[d0 : d0 + n * M] = 0.0
             hi[d0 : d0 + n * M] = 0.0
             t0 = L.term[i]
-            lo[t0 : t0 + n] = s.x_ss[i] - box[i]
-            hi[t0 : t0 + n] = s.x_ss[i] + box[i]
+            if L.aux:
+                hi[t0 : t0 + n] = s.x_ss[i]
+                q0 = L.poly[i]
+                lo[q0 : q0 + n] = s.x_ss[i]
+                hi[q0 + n] = margins[i]
+            else:
+                lo[t0 : t0 + n] = s.x_ss[i] - box[i]
+                hi[t0 : t0 + n] = s.x_ss[i] + box[i]
             b0 = L.band[i]
             lo[b0 + ks : b0 + M] = band.target - band.below + eps
             hi[b0 + ks : b0 + M] = band.target + band.above - eps

@@ -122,10 +122,10 @@ class SettleProgram:
         Further closed loops the same input must settle (the robust program).
     objective : {"feasibility", "energy", "peak", "slew", "vibration"}
         What to minimize among the inputs that settle in the minimum time.
-    rest : {"auto", "exact", "tail"}
+    rest : {"auto", "exact", "tail", "polytope"}
         The condition at ``M`` (see :data:`~optseek.programs.spec.RESTS`): exact rest, or a state
-        close enough to rest that the output provably stays in the band; ``"auto"``: exact for
-        one plant, tail for several.
+        close enough to rest (a box, or the tail polytope) that the output provably stays in the
+        band; ``"auto"``: exact for one plant, tail for several.
     band : Band or float, optional
         The default band (its target, the step, is compiled in with the rest state).
     solver, fallback, time_limit, max_window

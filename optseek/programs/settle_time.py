@@ -144,12 +144,14 @@ def min_settle_time(
         verified members are added to the design set until the worst verified ``k_s`` equals the
         program's (see :func:`~optseek.programs.robust.robust_settle_time`; ``verification`` on
         the result).
-    rest : {"auto", "exact", "tail"}
+    rest : {"auto", "exact", "tail", "polytope"}
         The condition on every plant's state at ``M``: ``"exact"``, ``x(M) = x_ss`` (Section VI);
         ``"tail"``, within a box around ``x_ss`` so small that the free response after ``M``
         provably stays in the band (a relaxation: ``k_s`` never larger, certificates valid for
-        both).  ``"auto"`` (default): exact for one plant, tail for several, since exact rest for
-        many nearly equal plants is numerically degenerate.
+        both); ``"polytope"``, within ``sum_k G_k |e_k| <= margin`` (also sufficient, and much
+        larger along lightly damped modes; see :data:`~optseek.programs.spec.RESTS`).
+        ``"auto"`` (default): exact for one plant, tail for several, since exact rest for many
+        nearly equal plants is numerically degenerate.
     solver : str, optional
         Primary backend; by default the fastest installed one (DAQP on the
         condensed form up to M = 200, HiGHS beyond, else Clarabel).

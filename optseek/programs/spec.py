@@ -18,7 +18,12 @@ band: ``|x_i(M) - x_ss,i|_inf <= rho_i`` with ``rho_i = margin_i /
 (sqrt(n_i) sup_j ||C_i A_i^j||)``, so ``|y_i(M + j) - y_ss,i| <= margin_i``
 for every ``j``.  The box contains exact rest, so ``"tail"`` is a
 relaxation: its minimum ``k_s`` is never larger, and its certificates
-also hold for ``"exact"``.  Exact rest for many nearly equal plants is
+also hold for ``"exact"``.  ``"polytope"`` asks instead ``sum_k G_k |e_k| <=
+margin_i`` with ``G_k = sup_j |(C_i A_i^j)_k|`` (:func:`~optseek.settle.tail_weights`):
+also sufficient, and far larger along the lightly damped modes, whose states
+the box bounds by the worst coordinate's gain (on ``ieej_hdd`` a filter's
+state 5 times outside the box sits at 0.57 of the polytope's margin).  It
+needs one auxiliary variable per state.  Exact rest for many nearly equal plants is
 numerically degenerate (their stacked rest rows are almost dependent), which
 is why robust programs use ``"tail"`` by default.
 """
@@ -34,7 +39,7 @@ import numpy as np
 from ..checks import is_int
 from ..errors import LimitError, ProgramError
 from ..lti import steady_state
-from ..settle import Band, tail_horizons
+from ..settle import Band, tail_horizons, tail_weights
 from ..systems import System, as_system
 from ..vibration import VibrationLimit, spectrum_matrix, spectrum_rows
 from .params import ProbeParams
@@ -75,6 +80,7 @@ VIBRATION_REG = 1e-4
 RESTS: dict[str, str] = {
     "exact": "x(M) = x_ss (paper, Section VI)",
     "tail": "x(M) in a box around x_ss whose free response stays in the band (a relaxation)",
+    "polytope": "sum_i G_i |x_i(M) - x_ss,i| <= margin, G_i = sup_j |(C A^j)_i| (a relaxation; admits far more)",
     "auto": "exact for one plant, tail for several",
 }
 #: The tail box uses this fraction of each plant's margin (floating-point room for the solvers).
@@ -134,7 +140,7 @@ class ProgramSpec:
     objective : str
         One of :data:`OBJECTIVES`.
     rest : str
-        One of :data:`RESTS` (``"auto"`` is resolved here: the field holds ``"exact"`` or ``"tail"``).
+        One of :data:`RESTS` (``"auto"`` is resolved here: the field holds ``"exact"``, ``"tail"`` or ``"polytope"``).
     vibration : VibrationLimit, optional
         Rows bounding the input's residual vibration over uncertain modes (:mod:`optseek.vibration`).
     """
@@ -242,11 +248,26 @@ class ProgramSpec:
             out.append(float(np.sqrt(ss.order) * np.max(np.linalg.norm(rows, axis=1))))
         return np.array(out)
 
+    @cached_property
+    def rest_weights(self) -> tuple[np.ndarray, ...]:
+        """``G_i`` per plant, ``G_ik >= sup_j |(C_i A_i^j)_k|``: the weights of the ``"polytope"`` rest rows."""
+        return tuple(tail_weights(p.realization.A, p.realization.C[0]) for p in self.plants)
+
+    def rest_margins(self, band: Band) -> np.ndarray:
+        """How far each plant's free response after ``M`` may move its output: its margin in ``band``, shrunk."""
+        return np.maximum(band.margin_array(self.y_ss), 0.0) * REST_SHRINK
+
     def rest_box(self, band: Band) -> list[np.ndarray]:
-        """Half-widths of the box each plant's state at ``M`` must lie in around ``x_ss`` (zeros for exact rest)."""
+        """Half-widths of the box each plant's state at ``M`` must lie in around ``x_ss`` (zeros for exact rest).
+
+        For ``"polytope"`` rest there is no box (``inf``): the rows are
+        ``sum_k G_ik |e_ik| <= margin_i`` (:attr:`rest_weights`, :meth:`rest_margins`).
+        """
         if self.rest == "exact":
             return [np.zeros(x.size) for x in self.x_ss]
-        margin = np.maximum(band.margin_array(self.y_ss), 0.0) * REST_SHRINK
+        if self.rest == "polytope":
+            return [np.full(x.size, np.inf) for x in self.x_ss]
+        margin = self.rest_margins(band)
         with np.errstate(divide="ignore"):
             rho = np.where(self.tail_gains > 0, margin / self.tail_gains, np.inf)
         return [np.full(x.size, r) for x, r in zip(self.x_ss, rho, strict=True)]

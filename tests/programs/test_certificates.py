@@ -82,3 +82,26 @@ def test_a_combination_with_no_margin_proves_nothing(stw):
     params = spec.probe(4, r_max=2.0)  # feasible: min-ks is 4 with |r| <= 2
     cert = check_multipliers(spec, params, [np.zeros(50)], None, [np.zeros(x.size) for x in spec.x_ss])
     assert not cert.checked and cert.radius == 0.0
+
+
+@pytest.mark.parametrize("rest", ["tail", "polytope"])
+def test_the_rest_term_is_the_rest_sets_support_function(stw, rest):
+    """``phi`` of rest multipliers equals ``min lam' x`` over the set, found at its vertices: exact, not loose."""
+    from optseek.population import loop_gain
+    from optseek.programs.certificates import _rest_phi
+
+    band = optseek.Band.fraction(0.05)
+    spec = ProgramSpec((stw.system, loop_gain(stw.system, 1.1)), 60, band, rest=rest)
+    rng = np.random.default_rng(4)
+    sizes = [x.size for x in spec.x_ss]
+    lam = rng.normal(size=sum(sizes))
+    lam_i = np.split(lam, np.cumsum(sizes)[:-1])
+    low = 0.0
+    for li, x, G, m, h in zip(
+        lam_i, spec.x_ss, spec.rest_weights, spec.rest_margins(band), spec.rest_box(band), strict=True
+    ):
+        if rest == "polytope":  # vertices +-(m / G_k) e_k
+            low += min(float(li @ x) + sg * m / G[k] * li[k] for k in range(x.size) for sg in (1, -1))
+        else:  # the box's minimizing corner
+            low += float(li @ x - np.abs(li) @ h)
+    np.testing.assert_allclose(_rest_phi(spec, band, lam), low, rtol=1e-12)

@@ -1,4 +1,4 @@
-"""The rest condition at the horizon: exact rest, or the tail box (robust programs)."""
+"""The rest condition at the horizon: exact rest, the tail box or the tail polytope (robust programs)."""
 
 from __future__ import annotations
 
@@ -7,9 +7,11 @@ import pytest
 
 import optseek
 from optseek.errors import ProgramError
+from optseek.lti import input_to_state_map
 from optseek.population import loop_gain
 from optseek.programs import min_settle_time
 from optseek.programs.spec import ProgramSpec
+from optseek.settle import tail_weights
 
 from .test_settle_time import settle_by_filtering
 
@@ -64,3 +66,49 @@ def test_tail_never_settles_later_than_exact(stw):
     assert tail.status == exact.status == "optimal"
     assert tail.ks <= exact.ks
     assert settle_by_filtering(stw.system, tail.r, tail.r_ss, BAND) == tail.ks
+
+
+def test_tail_weights_are_each_states_largest_free_response(population):
+    """``G_k`` against 5000 samples of ``C A^j e_k`` (attained: tight), and ``sum_k G_k |e_k|`` bounds random states."""
+    rng = np.random.default_rng(3)
+    for p in population[::5]:
+        ss = p.realization
+        G = tail_weights(ss.A, ss.C[0])
+        rows = [ss.C[0].copy()]
+        for _ in range(5000):
+            rows.append(rows[-1] @ ss.A)
+        R = np.array(rows)
+        np.testing.assert_allclose(G, np.max(np.abs(R), axis=0), rtol=1e-8)  # the sup is reached early here
+        for e in rng.standard_normal((20, ss.order)):
+            assert np.max(np.abs(R @ e)) <= np.abs(e) @ G
+
+
+def test_the_polytope_program_settles_every_plant_with_its_state_in_the_polytope(population):
+    """At M = 40 the rest condition decides k_s (the box's 22 against the polytope's 7), so the rows are binding."""
+    plants = population[::4]
+    kw = dict(plants=plants[1:], r_max=2.0, horizon=40, sensitivity_gains=None)
+    res = min_settle_time(plants[0], rest="polytope", **kw)
+    assert res.status == "optimal" and res.certificate.checked and res.spec.rest == "polytope"
+    assert res.to_dict()["certificate"]["rest"] == "polytope"
+    assert "polytope" in res.certificate.covers
+    # By brute-force filtering: the state at M stays outside no band for 5000 samples.
+    assert max(settle_by_filtering(p, res.r, res.r_ss, BAND) for p in plants) == res.ks
+    spec = res.spec
+    fill = []
+    for p, x_ss, G, m in zip(spec.plants, spec.x_ss, spec.rest_weights, spec.rest_margins(BAND), strict=True):
+        e = input_to_state_map(p.realization, spec.horizon) @ res.r - x_ss
+        fill.append(float(np.abs(e) @ G / m))
+    assert max(fill) <= 1 + 1e-6
+    assert max(fill) >= 0.99  # the polytope binds: a row with a wrong sign would show
+    box = min_settle_time(plants[0], **kw)
+    assert res.ks < box.ks
+
+
+@pytest.mark.parametrize("solver", ["highs", "clarabel"])
+def test_the_polytope_rows_agree_across_backends(population, solver):
+    """DAQP's condensed rows (auxiliary variables) against the sparse form's, where the polytope binds."""
+    kw = dict(plants=population[4::4], r_max=2.0, horizon=40, rest="polytope", sensitivity_gains=None)
+    ref = min_settle_time(population[0], solver="daqp", **kw)
+    other = min_settle_time(population[0], solver=solver, **kw)
+    assert ref.status == other.status == "optimal"
+    assert ref.ks == other.ks

@@ -36,7 +36,8 @@ class _Cvxpy(Backend):
         cons = []
         mid = band.target + (band.above - band.below) / 2
         half = (band.above + band.below) / 2
-        for p, x_ss, h in zip(spec.plants, spec.x_ss, spec.rest_box(band), strict=True):
+        margins = spec.rest_margins(band)
+        for i, (p, x_ss, h) in enumerate(zip(spec.plants, spec.x_ss, spec.rest_box(band), strict=True)):
             ss = p.realization
             x = cp.Variable((M + 1, ss.order))
             cons.append(x[0] == 0)
@@ -44,7 +45,12 @@ class _Cvxpy(Backend):
                 cons.append(x[k + 1] == ss.A @ x[k] + ss.B[:, 0] * r[k])
                 if k >= ks:
                     cons.append(cp.abs(ss.C[0] @ x[k] + ss.D * r[k] - mid) <= half)
-            cons.append(x[M] == x_ss if spec.rest == "exact" else cp.abs(x[M] - x_ss) <= h)
+            if spec.rest == "exact":
+                cons.append(x[M] == x_ss)
+            elif spec.rest == "polytope":
+                cons.append(spec.rest_weights[i] @ cp.abs(x[M] - x_ss) <= margins[i])
+            else:
+                cons.append(cp.abs(x[M] - x_ss) <= h)
         if r_max is not None:
             cons.append(cp.abs(r) <= r_max)
         if slew_max is not None:

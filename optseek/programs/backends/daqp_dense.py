@@ -1,7 +1,9 @@
 """DAQP, a dual active-set QP solver, on the condensed program (small horizons).
 
 The condensed program has only ``r`` as variables: band rows ``S_i r``,
-rest rows ``E_i r = x_ss,i`` and slew rows ``D r``.  It is tiny and dense,
+rest rows ``E_i r = x_ss,i`` and slew rows ``D r``; for ``"polytope"`` rest
+also ``s_i >= |E_i r - x_ss,i|`` (one auxiliary variable per state, with a
+tiny weight :data:`AUX_WEIGHT` so that the Hessian stays positive definite).  It is tiny and dense,
 which an active-set method solves in microseconds; its matrices are built
 once per program.  Every DAQP call of one probe shares the probe's
 ``time_limit`` (DAQP's own ``time_limit`` setting, from daqp 0.11): its
@@ -47,6 +49,9 @@ PHASE1_SUBSET_ROWS = 1200
 #: DAQP's primal feasibility tolerance, well inside the band shrink and BOUND_RTOL.
 PRIMAL_TOL = 1e-10
 _INF = 1e30
+#: Hessian weight of the polytope's auxiliary variables (DAQP needs a positive definite Hessian); it only
+#: picks, among the inputs that settle, one whose rest errors are small, and every answer is re-simulated.
+AUX_WEIGHT = 1e-3
 _EQ, _SOFT = 5, 0
 #: DAQP exit flags: optimal, soft-optimal, infeasible (the others, the time limit -7 among them, are unknown).
 _OPTIMAL, _INFEASIBLE = (1, 2), -1
@@ -61,13 +66,43 @@ class DaqpBackend(Backend):
         super().__init__(program, **kw)
         spec = program.spec
         self.S, self.E, self.xs, self.D = program.condensed
-        self.M = spec.horizon
-        self.H = 2.0 * np.eye(self.M)
-        self.f = -2.0 * spec.r_ss * np.ones(self.M)
+        self.M = M = spec.horizon
+        # Auxiliary columns (polytope rest): plant i's s_i at aux[i] .. aux[i] + n_i.
+        sizes = [x.size for x in self.xs] if spec.rest == "polytope" else [0] * len(self.xs)
+        self.aux = M + np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(int)
+        self.nv = M + int(sum(sizes))
+        H = 2.0 * np.eye(M)
+        f = -2.0 * spec.r_ss * np.ones(M)
         if spec.objective == "vibration":  # ||R r + c||^2 + reg ||r - r_ss||^2 (see SparseProgram.objective)
             R, c, _ = spec.vibration_objective
-            self.H = 2.0 * (R.T @ R + VIBRATION_REG * np.eye(self.M))
-            self.f = 2.0 * (R.T @ c - VIBRATION_REG * spec.r_ss)
+            H = 2.0 * (R.T @ R + VIBRATION_REG * np.eye(M))
+            f = 2.0 * (R.T @ c - VIBRATION_REG * spec.r_ss)
+        self.H = np.zeros((self.nv, self.nv))
+        self.H[:M, :M] = H
+        self.H[M:, M:] = AUX_WEIGHT * np.eye(self.nv - M)
+        self.f = np.concatenate([f, np.zeros(self.nv - M)])
+
+    def _pad(self, A: np.ndarray) -> np.ndarray:
+        """Rows on ``r`` alone, with zero columns for the auxiliary variables."""
+        return A if self.nv == self.M else np.hstack([A, np.zeros((A.shape[0], self.nv - self.M))])
+
+    def _rest_rows(self, i: int, box: np.ndarray, margin: float) -> tuple:
+        """Plant ``i``'s rest rows ``(A, up, lo, sense)``: the box, or the polytope's ``2 n + 1`` rows."""
+        E, x = self.E[i], self.xs[i]
+        n = x.size
+        if self.nv == self.M:
+            sense = _EQ if self.program.spec.rest == "exact" else _SOFT
+            return E, x + box, x - box, np.full(n, sense, dtype=np.int32)
+        A = np.zeros((2 * n + 1, self.nv))
+        a = self.aux[i]
+        A[:n, : self.M] = E  # E r - s <= x_ss
+        A[:n, a : a + n] = -np.eye(n)
+        A[n : 2 * n, : self.M] = E  # E r + s >= x_ss
+        A[n : 2 * n, a : a + n] = np.eye(n)
+        A[2 * n, a : a + n] = self.program.spec.rest_weights[i]  # G's <= margin
+        up = np.concatenate([x, np.full(n, _INF), [margin]])
+        lo = np.concatenate([np.full(n, -_INF), x, [-_INF]])
+        return A, up, lo, np.zeros(2 * n + 1, dtype=np.int32)
 
     def _daqp(self, deadline: float, *args: object) -> tuple:
         """One ``daqp.solve`` with the time left before ``deadline``; exit flag -7 when none is left."""
@@ -82,45 +117,47 @@ class DaqpBackend(Backend):
         ks, band, r_max, slew_max = params.ks, params.band, params.r_max, params.slew_max
         eps = shrink * (band.below + band.above)
         which = range(len(self.S)) if plants is None else plants
-        boxes = s.rest_box(band)
+        boxes, margins = s.rest_box(band), s.rest_margins(band)
         blocks, up, lo, sense = [], [], [], []
         for i in which:
-            blocks.append(self.S[i][ks:])
+            blocks.append(self._pad(self.S[i][ks:]))
             up.append(np.full(M - ks, band.target + band.above - eps))
             lo.append(np.full(M - ks, band.target - band.below + eps))
             sense.append(np.zeros(M - ks, dtype=np.int32))
         for i in which:
-            E, x, h = self.E[i], self.xs[i], boxes[i]
-            blocks.append(E)
-            up.append(x + h)
-            lo.append(x - h)
-            sense.append(np.full(x.size, _EQ if s.rest == "exact" else _SOFT, dtype=np.int32))
+            A_i, u_i, l_i, s_i = self._rest_rows(i, boxes[i], float(margins[i]))
+            blocks.append(A_i)
+            up.append(u_i)
+            lo.append(l_i)
+            sense.append(s_i)
         if slew_max is not None:
             lw, u = slew_limits(M, slew_max, s.r_ss)
-            blocks.append(self.D)
+            blocks.append(self._pad(self.D))
             up.append(u)
             lo.append(lw)
             sense.append(np.zeros(M + 1, dtype=np.int32))
         if s.vibration_rows is not None:
             Av, vlo, vhi = s.vibration_rows
-            blocks.append(Av)
+            blocks.append(self._pad(Av))
             up.append(vhi)
             lo.append(vlo)
             sense.append(np.where(vlo == vhi, _EQ, 0).astype(np.int32))
         rb = r_max if r_max is not None else _INF
         A = np.vstack(blocks)
-        bu = np.concatenate([np.full(M, rb), *up])
-        bl = np.concatenate([np.full(M, -rb), *lo])
-        sn = np.concatenate([np.zeros(M, dtype=np.int32), *sense])
+        free = np.full(self.nv - M, _INF)
+        bu = np.concatenate([np.full(M, rb), free, *up])
+        bl = np.concatenate([np.full(M, -rb), -free, *lo])
+        sn = np.concatenate([np.zeros(self.nv, dtype=np.int32), *sense])
         return A, bu, bl, sn
 
     def solve(self, params: ProbeParams) -> ProbeAnswer:
         """One DAQP solve; on infeasibility, a phase-1 solve for the certificate."""
         deadline = time.perf_counter() + self.time_limit
+        M = self.M
         A, bu, bl, sn = self._rows(params, BAND_SHRINK)
         x, fval, flag, _ = self._daqp(deadline, self.H, self.f, A, bu, bl, sn)
         if flag in _OPTIMAL:
-            return ProbeAnswer("feasible", f"daqp exitflag {flag}", r=np.asarray(x).copy(), objective=float(fval))
+            return ProbeAnswer("feasible", f"daqp exitflag {flag}", r=np.asarray(x)[:M].copy(), objective=float(fval))
         if flag == _INFEASIBLE:
             mult = None
             many = A.shape[0] > PHASE1_MAX_ROWS and len(self.S) > 1
@@ -187,7 +224,7 @@ class DaqpBackend(Backend):
                 return self._phase1(params, deadline, chosen) if A.shape[0] <= PHASE1_SUBSET_ROWS else None
             if flag not in _OPTIMAL:
                 return None
-            r = np.asarray(x)
+            r = np.asarray(x)[: self.M]
             worst, pick = 0.0, -1
             for i in range(len(self.S)):
                 if i in chosen:
@@ -208,20 +245,20 @@ class DaqpBackend(Backend):
         optimum the row multipliers equal the violations ``v``: a Farkas certificate up to ``eps``.
         With ``plants``, only their rows (the other plants' multipliers are zero).
         """
-        M, P, ks = self.M, len(self.S), params.ks
+        M, P, ks, nv = self.M, len(self.S), params.ks, self.nv
         which = list(range(P)) if plants is None else list(plants)
         A, bu, bl, sn = self._rows(params, 0.0, which)
         m = A.shape[0]
         A1 = np.hstack([A, -np.eye(m)])
-        H1 = np.diag(np.concatenate([np.full(M, PHASE1_PROX), np.ones(m)]))
-        f1 = np.concatenate([-PHASE1_PROX * self.program.spec.r_ss * np.ones(M), np.zeros(m)])
-        bu1 = np.concatenate([bu[:M], np.full(m, _INF), bu[M:]])
-        bl1 = np.concatenate([bl[:M], np.full(m, -_INF), bl[M:]])
-        sn1 = np.concatenate([sn[:M], np.zeros(m, dtype=np.int32), sn[M:]])
+        H1 = np.diag(np.concatenate([np.full(nv, PHASE1_PROX), np.ones(m)]))
+        f1 = np.concatenate([-PHASE1_PROX * self.program.spec.r_ss * np.ones(M), np.zeros(nv - M + m)])
+        bu1 = np.concatenate([bu[:nv], np.full(m, _INF), bu[nv:]])
+        bl1 = np.concatenate([bl[:nv], np.full(m, -_INF), bl[nv:]])
+        sn1 = np.concatenate([sn[:nv], np.zeros(m, dtype=np.int32), sn[nv:]])
         _, _, flag, info = self._daqp(deadline, H1, f1, A1, bu1, bl1, sn1)
         if flag != 1:
             return None
-        lam = np.asarray(info["lam"])[M + m :]  # multipliers of the general rows
+        lam = np.asarray(info["lam"])[nv + m :]  # multipliers of the general rows
         mus = [np.zeros(M) for _ in range(P)]
         lams = [np.zeros(x.size) for x in self.xs]
         i = 0
@@ -229,8 +266,13 @@ class DaqpBackend(Backend):
             mus[j][ks:] = lam[i : i + M - ks]
             i += M - ks
         for j in which:
-            lams[j] = lam[i : i + self.xs[j].size]
-            i += self.xs[j].size
+            n = self.xs[j].size
+            if nv > M:  # the polytope's rows E r - s <= x_ss and E r + s >= x_ss both carry E r; then G's <= m
+                lams[j] = lam[i : i + n] + lam[i + n : i + 2 * n]
+                i += 2 * n + 1
+            else:
+                lams[j] = lam[i : i + n]
+                i += n
         v = None
         if params.slew_max is not None:
             v = lam[i : i + M + 1]
