@@ -125,7 +125,7 @@ class SettleProgram:
     rest : {"auto", "exact", "tail", "polytope"}
         The condition at ``M`` (see :data:`~optseek.programs.spec.RESTS`): exact rest, or a state
         close enough to rest (a box, or the tail polytope) that the output provably stays in the
-        band; ``"auto"``: exact for one plant, tail for several.
+        band; ``"auto"``: exact for one plant, polytope for several.
     band : Band or float, optional
         The default band (its target, the step, is compiled in with the rest state).
     solver, fallback, time_limit, max_window

@@ -150,7 +150,7 @@ def min_settle_time(
         provably stays in the band (a relaxation: ``k_s`` never larger, certificates valid for
         both); ``"polytope"``, within ``sum_k G_k |e_k| <= margin`` (also sufficient, and much
         larger along lightly damped modes; see :data:`~optseek.programs.spec.RESTS`).
-        ``"auto"`` (default): exact for one plant, tail for several, since exact rest for many
+        ``"auto"`` (default): exact for one plant, polytope for several, since exact rest for many
         nearly equal plants is numerically degenerate.
     solver : str, optional
         Primary backend; by default the fastest installed one (DAQP on the

@@ -23,9 +23,10 @@ margin_i`` with ``G_k = sup_j |(C_i A_i^j)_k|`` (:func:`~optseek.settle.tail_wei
 also sufficient, and far larger along the lightly damped modes, whose states
 the box bounds by the worst coordinate's gain (on ``ieej_hdd`` a filter's
 state 5 times outside the box sits at 0.57 of the polytope's margin).  It
-needs one auxiliary variable per state.  Exact rest for many nearly equal plants is
-numerically degenerate (their stacked rest rows are almost dependent), which
-is why robust programs use ``"tail"`` by default.
+needs one auxiliary variable per state.  Exact rest for many nearly equal
+plants is numerically degenerate (their stacked rest rows are almost
+dependent), which is why robust programs use the polytope by default; the
+box is kept for comparison and for the fixed-order LP.
 """
 
 from __future__ import annotations
@@ -81,7 +82,7 @@ RESTS: dict[str, str] = {
     "exact": "x(M) = x_ss (paper, Section VI)",
     "tail": "x(M) in a box around x_ss whose free response stays in the band (a relaxation)",
     "polytope": "sum_i G_i |x_i(M) - x_ss,i| <= margin, G_i = sup_j |(C A^j)_i| (a relaxation; admits far more)",
-    "auto": "exact for one plant, tail for several",
+    "auto": "exact for one plant, polytope for several",
 }
 #: The tail box uses this fraction of each plant's margin (floating-point room for the solvers).
 REST_SHRINK = 1.0 - 1e-6
@@ -173,7 +174,7 @@ class ProgramSpec:
         if self.rest not in RESTS:
             raise ProgramError(f"unknown rest condition {self.rest!r}; choose one of {', '.join(RESTS)}")
         if self.rest == "auto":
-            object.__setattr__(self, "rest", "exact" if len(plants) == 1 else "tail")
+            object.__setattr__(self, "rest", "exact" if len(plants) == 1 else "polytope")
         # Exact rest pins an (sum n_i)-dimensional state; the tail box only asks the state to be near it.
         need = min_horizon(plants) if self.rest == "exact" else max(max(p.relative_degree for p in plants), 1)
         if self.horizon < need:

@@ -24,9 +24,9 @@ def population(stw) -> list[optseek.System]:
     return [loop_gain(stw.system, float(k)) for k in np.linspace(0.85, 1.15, 20)]
 
 
-def test_auto_is_exact_for_one_plant_and_tail_for_several(stw, population):
+def test_auto_is_exact_for_one_plant_and_the_polytope_for_several(stw, population):
     assert ProgramSpec((stw.system,), 50, BAND).rest == "exact"
-    assert ProgramSpec(tuple(population[:2]), 50, BAND).rest == "tail"
+    assert ProgramSpec(tuple(population[:2]), 50, BAND).rest == "polytope"
     assert ProgramSpec((stw.system,), 50, BAND, rest="tail").rest == "tail"
     with pytest.raises(ProgramError, match="unknown rest condition 'loose'"):
         ProgramSpec((stw.system,), 50, BAND, rest="loose")
@@ -53,8 +53,8 @@ def test_exact_rest_boxes_are_zero(stw):
 
 def test_robust_population_program_is_certified_and_settles_every_member(population):
     res = min_settle_time(population[0], plants=population[1:], r_max=2.0, horizon=200, sensitivity_gains=None)
-    assert res.status == "optimal" and res.certificate.checked and res.spec.rest == "tail"
-    assert res.to_dict()["certificate"]["rest"] == "tail"
+    assert res.status == "optimal" and res.certificate.checked and res.spec.rest == "polytope"
+    assert res.to_dict()["certificate"]["rest"] == "polytope"
     # Every member, by brute-force filtering (independent of the two-route verifier and its tail proof).
     assert max(settle_by_filtering(p, res.r, res.r_ss, BAND) for p in population) == res.ks
     assert np.max(np.abs(res.r)) <= 2.0 * (1 + 1e-7)
@@ -100,7 +100,7 @@ def test_the_polytope_program_settles_every_plant_with_its_state_in_the_polytope
         fill.append(float(np.abs(e) @ G / m))
     assert max(fill) <= 1 + 1e-6
     assert max(fill) >= 0.99  # the polytope binds: a row with a wrong sign would show
-    box = min_settle_time(plants[0], **kw)
+    box = min_settle_time(plants[0], rest="tail", **kw)
     assert res.ks < box.ks
 
 
