@@ -43,6 +43,8 @@ SEARCH_STARTS = 3
 #: Evaluations (simulations of every trajectory) per start: golden section narrows a bracket to 1e-4 of
 #: its width in 20; Nelder-Mead gets this many past its first simplex (n + 1 points).
 SEARCH_EVALS = 24
+#: Sampled points tied at the worst ``k_s`` that are ranked by their band margin to pick the starts.
+TIE_SIMULATIONS = 512
 #: ``v`` of a point whose output never settles or cannot be simulated (worse than any band excursion).
 NEVER_SETTLES = 1e6
 _GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
@@ -108,8 +110,8 @@ def worst_points(
     never = np.iinfo(np.int64).max
     key = [never if k < 0 else k for _, k in sampled]
     K = max(key) if max(key) < never else max([k for k in key if k < never], default=0)
-    order = np.argsort(-np.asarray(key, dtype=float), kind="stable")[:starts]
     out: list[Evaluated] = []
+    order = _starts(population, design, trajectories, bands, sampled, key, K, starts, architecture)
 
     def f(u: np.ndarray) -> float:
         m = population.member_at(nominal, space.from_unit(u), origin="search")
@@ -134,6 +136,33 @@ def worst_points(
         for u0 in units:
             _nelder_mead(f, u0, free, evals + len(free) + 1)
     return out
+
+
+def _starts(
+    population: Population,
+    design: Inverse,
+    trajectories: Sequence[Trajectory],
+    bands: Sequence[Band],
+    sampled: Sequence[tuple[Member, int]],
+    key: list[int],
+    K: int,
+    starts: int,
+    architecture: str,
+) -> np.ndarray:
+    """Indices of the sampled points to start from: the latest to settle, ties broken by the band margin.
+
+    Many points often share the worst ``k_s`` (a robust input settles most of them in the same
+    sample); among those, the one whose output comes closest to leaving the band after ``K`` is the
+    nearest to a cliff, so the ties (at most :data:`TIE_SIMULATIONS` of them) are simulated once more
+    for their :func:`violation` rather than taken in the order they were drawn.
+    """
+    ks = np.asarray(key, dtype=float)
+    order = np.argsort(-ks, kind="stable")
+    tied = order[ks[order] == ks[order[0]]][:TIE_SIMULATIONS]
+    if tied.size <= starts:
+        return order[:starts]
+    v = [violation(sampled[int(i)][0], design, trajectories, bands, K, architecture)[1] for i in tied]
+    return tied[np.argsort(-np.asarray(v), kind="stable")[:starts]]
 
 
 def _set(u: np.ndarray, axis: int, x: float) -> np.ndarray:

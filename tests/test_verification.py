@@ -145,3 +145,19 @@ def test_the_readme_table_of_certified_worst_cases(stw, stw_pop, filters):
     closed = filters[None].closed_form_worst
     got["zero-order, ZPETC, ZMETC, Taylor(1), H∞ (nominal closed forms)"] = ", ".join(str(v) for v in closed.values())
     assert {k: table[k] for k in got} == got
+
+
+def test_the_search_starts_from_the_tied_points_closest_to_the_band_edge(stw, planted):
+    """Members tied at the worst k_s are ranked by their band margin after it, not taken in the order drawn."""
+    from optseek.adversarial import _starts, violation
+
+    pop = LoopGainPopulation(low=0.85, high=1.15, count=30, seed=6)
+    members = pop.members(stw)
+    ks = [violation(m, planted[0], [STEP], [stw.band], 0)[0] for m in members]
+    K = max(ks)
+    tied = [i for i, k in enumerate(ks) if k == K]
+    margins = {i: violation(members[i], planted[0], [STEP], [stw.band], K)[1] for i in tied}
+    best = max(tied, key=margins.__getitem__)
+    assert len(tied) > 1 and best != tied[0]  # drawn order would start elsewhere
+    picked = _starts(pop, planted[0], [STEP], [stw.band], list(zip(members, ks, strict=True)), ks, K, 1, "ffcli")
+    assert list(picked) == [best]

@@ -66,12 +66,12 @@ RELAX_STEPS = 4
 #: The automatic band margin (``band_margin=None``): where it starts with declared modes (0 without),
 #: its largest growth (at least half of it) after a round whose new points did not lower the
 #: verified worst case, and its cap.
-AUTO_MARGIN_START = 0.1
+AUTO_MARGIN_START = 0.2
 AUTO_MARGIN_STEP = 0.05
 AUTO_MARGIN_MAX = 0.3
-#: With declared modes and no ``vibration=``, the residual vibration bound over their ranges.  The
-#: objective alone (no bound) left a member ringing for 138 samples between the design members on
-#: ieej_hdd; with the bound the design held on 1000 members and the search (README).
+#: With ``objective="vibration"``, declared modes and no ``vibration=``, the level of the residual
+#: vibration bound over their ranges (the objective alone left a member ringing for 138 samples
+#: between the design members on ieej_hdd with the tail box; README).
 ROBUST_VIBRATION_LEVEL = 0.2
 #: Seconds per solver call for the final certificate of the returned round's minimum (Clarabel proves
 #: STW's in well under a second; on dozens of lightly damped HDD plants it ends in a numerical error
@@ -207,13 +207,14 @@ def robust_settle_time(
     if vertices:
         design += [m.system for m in corners]
     band = Band.coerce(kwargs.get("band"))
-    # Defaults that work on lightly damped loops: with declared modes, the input's residual vibration
-    # is bounded over their ranges and minimized there (the "vibration" objective), and it is solved
-    # on a tightened band; the margin grows when a round's new points do not lower the verified worst
-    # case (AUTO_MARGIN_*), and the result reports it.
+    # Defaults that work on lightly damped loops: with declared modes the program is solved on a
+    # tightened band, and the margin grows when a round's new points do not lower the verified worst
+    # case (AUTO_MARGIN_*); the result reports it.  The tail polytope (rest "auto") is what lets one
+    # input settle them: with it, bounding the residual vibration costs settle time (README: 22
+    # everywhere with the bound at level 0.2, 20 without), so the bound is asked for, not imposed.
     modes = pop.mode_ranges(nominal) if pop is not None else ()
     if kwargs.get("objective") is None:
-        kwargs["objective"] = "vibration" if modes else "feasibility"
+        kwargs["objective"] = "feasibility"
     if kwargs["objective"] == "vibration" and kwargs.get("vibration") is None and modes:
         kwargs["vibration"] = VibrationLimit(modes, level=ROBUST_VIBRATION_LEVEL)
     auto = kwargs.get("band_margin") in (None, "auto")

@@ -133,19 +133,20 @@ def test_a_stall_on_a_ringing_mode_is_named_and_the_advice_works(hdd, ringing):
 
 
 def test_declared_modes_set_the_robust_defaults(hdd):
-    """A population with lightly damped modes gets the vibration bound and objective over them and an
-    automatic margin, reported on the result; one without keeps the plain defaults."""
+    """A population with lightly damped modes gets an automatic margin, reported on
+    the result, and the vibration bound over its modes with the vibration objective; one without keeps
+    the plain defaults."""
     from optseek.hdd_populations import ResonancePopulation
     from optseek.programs.robust import AUTO_MARGIN_START, ROBUST_VIBRATION_LEVEL
 
     pop = ResonancePopulation(count=4, seed=11)
     # (fallback=None: the final certificate is not what this test is about, and on HDD it costs seconds)
-    res = robust_settle_time(
-        hdd, pop, horizon=200, sensitivity_gains=None, vertices=False, grid=0, search=False, fallback=None, max_rounds=1
-    )
-    assert res.spec.objective == "vibration"
-    assert res.spec.vibration is not None and res.spec.vibration.level == ROBUST_VIBRATION_LEVEL
-    assert res.spec.vibration.modes == pop.mode_ranges(hdd)
+    kw = dict(horizon=200, sensitivity_gains=None, vertices=False, grid=0, search=False, fallback=None, max_rounds=1)
+    res = robust_settle_time(hdd, pop, **kw)
+    assert res.spec.objective == "feasibility" and res.spec.vibration is None
     assert res.verification.band_margin >= AUTO_MARGIN_START
+    shaped = robust_settle_time(hdd, pop, objective="vibration", **kw)
+    assert shaped.spec.vibration is not None and shaped.spec.vibration.level == ROBUST_VIBRATION_LEVEL
+    assert shaped.spec.vibration.modes == pop.mode_ranges(hdd)
     plain = robust_settle_time(hdd.system, [hdd.system], horizon=200, sensitivity_gains=None)
     assert plain.spec.objective == "feasibility" and plain.verification.band_margin == 0.0
