@@ -6,8 +6,9 @@ Two tables take minutes, too long for the test suite, so they are checked here:
   minutes on 2 cores;
 * the ``ieej_hdd`` resonance table of the closed-form inverses verified over the set
   (``problems/scripts/hdd_resonance_verify.py``), about 4 minutes;
-* the shipped order-21 filter's row (``problems/designs/hdd-resonance-order21.json``) re-verified
-  on the 1000 held-out members, the vertices, the grid and the search, about 2 minutes.
+* the shipped order-21 filter's row (``problems/designs/hdd-resonance-order21.json``) and the
+  shipped robust input's (``problems/designs/hdd-resonance-robust-input.json``), each re-verified
+  on the 1000 held-out members, the vertices, the grid and the search, about 2 minutes each.
 
 Run from the repository root::
 
@@ -83,16 +84,16 @@ def check_resonance() -> list[str]:
     return problems
 
 
-#: The README row of the shipped filter, and how it is re-verified.
+#: The README rows of the shipped designs, and the files they re-verify.
 FILTER_ROW = "| **order-21 LP filter**"
-FILTER_VERIFY = (
-    "optseek verify --problem ieej_hdd --population problems/populations/hdd-resonance-1000.toml "
-    "--design problems/designs/hdd-resonance-order21.json --d 4 --json"
-)
+FILTER_DESIGN = "problems/designs/hdd-resonance-order21.json"
+ROBUST_ROW = "| **robust input, defaults**"
+ROBUST_DESIGN = "problems/designs/hdd-resonance-robust-input.json"
+VERIFY = "optseek verify --problem ieej_hdd --population problems/populations/hdd-resonance-1000.toml --json --design"
 
 
-def check_filter() -> list[str]:
-    """The README's order-21 filter row against ``optseek verify`` of the shipped design today."""
+def _check_design_row(row: str, path: str) -> list[str]:
+    """A README row of a shipped design against ``optseek verify`` of it today (and the members' median)."""
     import numpy as np
 
     import optseek
@@ -101,25 +102,43 @@ def check_filter() -> list[str]:
     from optseek.verification import verify_design
     from optseek.verify_command import design_from_json
 
+    pb = optseek.load_problem("ieej_hdd")
+    design, kind, d = design_from_json(str(ROOT / path), pb.system)
+    cmd = f"{VERIFY} {path}" + (f" --d {d}" if kind == "filter" else "")
     out = io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.chdir(ROOT):
-        code = main(FILTER_VERIFY.split()[1:])
+        code = main(cmd.split()[1:])
     if code != 0:
-        return [f"{FILTER_VERIFY} exited {code}"]
+        return [f"{cmd} exited {code}"]
     v = json.loads(out.getvalue())
     ks = [v[k]["worst_ks"] for k in ("members", "vertices", "grid", "searched")]
     # The members' median (the command reports worst cases only): the same members, re-simulated.
-    pb = optseek.load_problem("ieej_hdd")
-    design, _, d = design_from_json(str(ROOT / "problems/designs/hdd-resonance-order21.json"), pb.system)
     pop = load_population(str(ROOT / "problems/populations/hdd-resonance-1000.toml"))
-    members = verify_design(pb, pop, design, optseek.bang_bang(d), grid=0, vertices=False, search=False)
-    today = [str(d), f"{ks[0]} ({np.median(members.member_ks):g})", *map(str, ks[1:]), f"**{v['worst_ks']}**"]
-    line = next(x for x in _readme().splitlines() if x.startswith(FILTER_ROW))
+    traj = optseek.bang_bang(d) if kind == "filter" else optseek.Trajectory(np.array([0.0, pb.band.target]))
+    members = verify_design(pb, pop, design, traj, grid=0, vertices=False, search=False)
+    head = str(d) if kind == "filter" else "–"
+    today = [head, f"{ks[0]} ({np.median(members.member_ks):g})", *map(str, ks[1:]), f"**{v['worst_ks']}**"]
+    line = next(x for x in _readme().splitlines() if x.startswith(row))
     cells = [c.strip() for c in line.strip("|").split("|")][1:]
-    return [] if cells == today else [f"filter row: README {cells}, today {today}"]
+    return [] if cells == today else [f"{row}: README {cells}, today {today}"]
 
 
-CHECKS = {"robustness": check_robustness, "resonance": check_resonance, "filter": check_filter}
+def check_filter() -> list[str]:
+    """The README's order-21 filter row against ``optseek verify`` of the shipped design today."""
+    return _check_design_row(FILTER_ROW, FILTER_DESIGN)
+
+
+def check_robust() -> list[str]:
+    """The README's robust-input row against ``optseek verify`` of the shipped input today."""
+    return _check_design_row(ROBUST_ROW, ROBUST_DESIGN)
+
+
+CHECKS = {
+    "robustness": check_robustness,
+    "resonance": check_resonance,
+    "filter": check_filter,
+    "robust": check_robust,
+}
 
 
 def main(argv: list[str] | None = None) -> int:

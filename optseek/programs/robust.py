@@ -50,6 +50,7 @@ __all__ = [
     "MAX_ROUNDS",
     "RELAX_STEPS",
     "ROBUST_VIBRATION_LEVEL",
+    "STALL_ROUNDS",
     "Verification",
     "fresh_points",
     "robust_settle_time",
@@ -64,11 +65,13 @@ ADD_PER_ROUND = 3
 #: Settle times above the design set's minimum tried when the cutting planes stop without agreement.
 RELAX_STEPS = 4
 #: The automatic band margin (``band_margin=None``): where it starts with declared modes (0 without),
-#: its largest growth (at least half of it) after a round whose new points did not lower the
-#: verified worst case, and its cap.
+#: its largest growth (at least half of it) after :data:`STALL_ROUNDS` rounds in a row whose new points
+#: did not lower the verified worst case, and its cap.  On ieej_hdd's resonance population a margin
+#: grown after two such rounds ended one sample worse on the held-out members than 0.2 held (21 and 20).
 AUTO_MARGIN_START = 0.2
 AUTO_MARGIN_STEP = 0.05
 AUTO_MARGIN_MAX = 0.3
+STALL_ROUNDS = 3
 #: With ``objective="vibration"``, declared modes and no ``vibration=``, the level of the residual
 #: vibration bound over their ranges (the objective alone left a member ringing for 138 samples
 #: between the design members on ieej_hdd with the tail box; README).
@@ -248,6 +251,7 @@ def robust_settle_time(
     # The returned round's minimum is certified once at the end (_certify).
     fallback = kwargs.pop("fallback", "clarabel")
     prev_worst: int | None = None  # the last round's verified worst case
+    stalls = 0  # rounds in a row that did not lower it
     for rounds in range(1, max_rounds + 1):
         # The design set only grows, so its minimum k_s never falls: the last round's is the next one's
         # starting bracket (the search then skips the probes below it that the last round decided).
@@ -263,9 +267,11 @@ def robust_settle_time(
             best = (worst, rounds, res, ks, von, cands)
         if res.ks is not None and worst <= res.ks:
             break
-        stalled = prev_worst is not None and worst >= prev_worst
+        # Stalled: STALL_ROUNDS rounds in a row whose new points did not lower the verified worst case
+        # (such rounds are common while the cutting planes still fill in the set's corners).
+        stalls = stalls + 1 if prev_worst is not None and worst >= prev_worst else 0
         prev_worst = worst
-        if auto and res.ks is not None and stalled:
+        if auto and res.ks is not None and stalls >= STALL_ROUNDS:
             # The new points did not help: what fails lies between the points.  Size the next margin
             # from how far the worst points leave the band just after the target.
             _, _, excess, _ = violations([p for p, _ in cands[:STALL_POINTS]], res.r, res.r_ss, res.ks, band, M)

@@ -171,8 +171,8 @@ def min_settle_time(
         Solve with each half-width tightened by this fraction (``0 <= m <= 0.9``)
         and verify on the real band: inputs that keep a margin survive small
         model errors better (see README).  Default 0; for a robust program (``verify_plants``),
-        automatic: 0.1 with declared modes (else 0), grown after a round whose new points did not
-        lower the verified worst case, by how far the worst points leave the band
+        automatic: 0.2 with declared modes (else 0), grown after three rounds in a row whose new points
+        did not lower the verified worst case, by how far the worst points leave the band
         (``verification.band_margin``; see :data:`~optseek.programs.robust.AUTO_MARGIN_START`).
     sensitivity_gains : sequence of float or None
         Relative loop-gain changes at which the input is re-simulated
