@@ -47,7 +47,7 @@ wheel-check: $(STAMP)
 	  "$(CURDIR)/$(WHEEL_VENV)/bin/optseek" design-inverse --problem stw --population "$(CURDIR)/problems/studies/smoke.toml" --order 4 --method nlp --max-rounds 2 --json > fixed.json && \
 	  "$(CURDIR)/$(WHEEL_VENV)/bin/python" -c "import json; f = json.load(open('fixed.json')); assert f['solver']['success'] and len(f['num']) <= len(f['den']), f['solver']; print('wheel: fixed-order NLP (CasADi + IPOPT) worst k_s', f['worst_ks'], 'over', len(f['ks_by_member']), 'members')"
 
-## make readme-check: recompute the README's slow numbers (the ieej_hdd tables and the shipped filter, about 13 minutes) and
+## make readme-check: recompute the README's slow numbers (the ieej_hdd tables, the shipped filter and robust input, about 15 minutes) and
 ## compare them with the README (CI runs this after make test).
 readme-check: $(STAMP)
 	$(BIN)/python -m tests.readme_numbers

@@ -1,8 +1,8 @@
 """The robust open-loop input on an ieej_hdd population against the closed-form inverses, over the same set.
 
 The input is designed with the robust program's defaults (``robust_settle_time(hdd, pop, horizon=200)``:
-the nominal loop and the vertices as the first design set, the ``"vibration"`` objective over the
-population's declared modes, the automatic band margin) on a population of ``--design-count`` members,
+the nominal loop and the vertices as the first design set, the tail polytope at ``M``, the automatic
+band margin) on a population of ``--design-count`` members,
 then it and each closed-form inverse (at its best ``d`` on the members) are verified on ``--count``
 members (the design members among them), the vertices, a Halton grid and the adversarial search.
 ``--bound`` also proves a lower bound for any input over the vertices (``|r| <= 400``).
