@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
 import pytest
 
 from optseek.programs import ProgramSpec, SettleProgram, min_settle_time
@@ -25,6 +26,7 @@ def test_daqp_stops_at_its_time_limit(stw, monkeypatch):
     # Twenty copies of one plant (ProgramSpec keeps them; SettleProgram would not): the degenerate case.
     spec = ProgramSpec((stw.system,) * 20, 100, Band.coerce(None), rest="tail")
     backend = get_backend("daqp")(SparseProgram(spec), time_limit=0.5)
+    backend._warm = set(range(20))  # start from all twenty (plant generation would start from one)
     t0 = time.perf_counter()
     answer = backend.solve(spec.probe(2))
     # Infeasible at 2 samples: the phase 1 for its certificate is what ran away; it must stop.
@@ -32,6 +34,40 @@ def test_daqp_stops_at_its_time_limit(stw, monkeypatch):
     assert answer.verdict in ("unknown", "infeasible")
     if answer.verdict == "unknown":
         assert "time limit" in answer.status
+
+
+@pytest.mark.skipif("daqp" not in available_solvers(), reason="daqp not installed")
+@pytest.mark.parametrize("rest", ["polytope", "tail"])
+def test_daqp_generates_the_plants_it_needs_and_its_answer_holds_for_all(stw, rest, monkeypatch):
+    """A probe over 20 loop gains solved from a subset of them: every plant's band rows hold by filtering.
+
+    The probe is at the least k_s HiGHS finds over all of them at M = 40, where the rest rows bind (as in
+    test_rest), so the subset's answer violates the plants left out until they join; without the check
+    (no plant may join) the same probe's answer leaves some plant outside the band.
+    """
+    import optseek.programs.backends.daqp_dense as dd
+    from optseek.population import loop_gain
+
+    from .test_settle_time import settle_by_filtering
+
+    plants = tuple(loop_gain(stw.system, float(k)) for k in np.linspace(0.85, 1.15, 20))
+    spec = ProgramSpec(plants, 40, Band.coerce(None), rest=rest)
+    ref = min_settle_time(plants[0], plants=plants[1:], r_max=2.0, horizon=40, rest=rest, solver="highs",
+                          sensitivity_gains=None)  # fmt: skip
+    assert ref.status == "optimal"
+    ks = ref.ks
+
+    def answer():
+        backend = get_backend("daqp")(SparseProgram(spec), time_limit=30)
+        out = backend.solve(spec.probe(ks, r_max=2.0))
+        assert out.verdict == "feasible", out.status
+        return backend, max(settle_by_filtering(p, out.r, spec.r_ss, spec.band) for p in plants)
+
+    backend, worst = answer()
+    assert worst <= ks
+    assert 1 < len(backend._warm) < len(plants)  # a subset sufficed, and more than the nominal plant
+    monkeypatch.setattr(dd, "LAZY_ADD", 0)
+    assert answer()[1] > ks
 
 
 def test_repeated_plants_are_compiled_once(stw):

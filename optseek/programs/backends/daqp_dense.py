@@ -53,8 +53,17 @@ _INF = 1e30
 #: picks, among the inputs that settle, one whose rest errors are small, and every answer is re-simulated.
 AUX_WEIGHT = 1e-3
 _EQ, _SOFT = 5, 0
+#: Plant generation: a plant outside the subset joins when the subset's answer violates one of its rows
+#: by more than this (in band units, well below the band shrink), at most ``LAZY_ADD`` plants a solve.
+LAZY_TOL = 1e-9
+LAZY_ADD = 8
 #: DAQP exit flags: optimal, soft-optimal, infeasible (the others, the time limit -7 among them, are unknown).
 _OPTIMAL, _INFEASIBLE = (1, 2), -1
+
+
+def _padded(A: np.ndarray, nv: int) -> np.ndarray:
+    """Rows on ``r`` alone, with zero columns for the auxiliary variables."""
+    return A if A.shape[1] == nv else np.hstack([A, np.zeros((A.shape[0], nv - A.shape[1]))])
 
 
 class DaqpBackend(Backend):
@@ -67,34 +76,40 @@ class DaqpBackend(Backend):
         spec = program.spec
         self.S, self.E, self.xs, self.D = program.condensed
         self.M = M = spec.horizon
-        # Auxiliary columns (polytope rest): plant i's s_i at aux[i] .. aux[i] + n_i.
-        sizes = [x.size for x in self.xs] if spec.rest == "polytope" else [0] * len(self.xs)
-        self.aux = M + np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(int)
-        self.nv = M + int(sum(sizes))
+        self._poly = spec.rest == "polytope"
         H = 2.0 * np.eye(M)
         f = -2.0 * spec.r_ss * np.ones(M)
         if spec.objective == "vibration":  # ||R r + c||^2 + reg ||r - r_ss||^2 (see SparseProgram.objective)
             R, c, _ = spec.vibration_objective
             H = 2.0 * (R.T @ R + VIBRATION_REG * np.eye(M))
             f = 2.0 * (R.T @ c - VIBRATION_REG * spec.r_ss)
-        self.H = np.zeros((self.nv, self.nv))
-        self.H[:M, :M] = H
-        self.H[M:, M:] = AUX_WEIGHT * np.eye(self.nv - M)
-        self.f = np.concatenate([f, np.zeros(self.nv - M)])
+        self.Hr, self.fr = H, f
+        #: The plants the last probe needed (the next one starts from them).
+        self._warm: set[int] = set()
 
-    def _pad(self, A: np.ndarray) -> np.ndarray:
-        """Rows on ``r`` alone, with zero columns for the auxiliary variables."""
-        return A if self.nv == self.M else np.hstack([A, np.zeros((A.shape[0], self.nv - self.M))])
+    def _nv(self, plants: Sequence[int]) -> int:
+        """Variables of the QP over ``plants``: ``r``, then (polytope rest) each plant's ``s_i`` in order."""
+        return self.M + (sum(self.xs[i].size for i in plants) if self._poly else 0)
 
-    def _rest_rows(self, i: int, box: np.ndarray, margin: float) -> tuple:
-        """Plant ``i``'s rest rows ``(A, up, lo, sense)``: the box, or the polytope's ``2 n + 1`` rows."""
+    def _objective(self, nv: int) -> tuple[np.ndarray, np.ndarray]:
+        """The Hessian and linear term over ``nv`` variables (the auxiliary ones at :data:`AUX_WEIGHT`)."""
+        M = self.M
+        H = np.zeros((nv, nv))
+        H[:M, :M] = self.Hr
+        H[M:, M:] = AUX_WEIGHT * np.eye(nv - M)
+        return H, np.concatenate([self.fr, np.zeros(nv - M)])
+
+    def _rest_rows(self, i: int, box: np.ndarray, margin: float, a: int, nv: int) -> tuple:
+        """Plant ``i``'s rest rows ``(A, up, lo, sense)``: the box, or the polytope's ``2 n + 1`` rows.
+
+        Its auxiliary variables ``s_i`` are columns ``a .. a + n`` of the ``nv``.
+        """
         E, x = self.E[i], self.xs[i]
         n = x.size
-        if self.nv == self.M:
+        if not self._poly:
             sense = _EQ if self.program.spec.rest == "exact" else _SOFT
-            return E, x + box, x - box, np.full(n, sense, dtype=np.int32)
-        A = np.zeros((2 * n + 1, self.nv))
-        a = self.aux[i]
+            return _padded(E, nv), x + box, x - box, np.full(n, sense, dtype=np.int32)
+        A = np.zeros((2 * n + 1, nv))
         A[:n, : self.M] = E  # E r - s <= x_ss
         A[:n, a : a + n] = -np.eye(n)
         A[n : 2 * n, : self.M] = E  # E r + s >= x_ss
@@ -112,65 +127,119 @@ class DaqpBackend(Backend):
         return daqp.solve(*args, primal_tol=PRIMAL_TOL, time_limit=left)
 
     def _rows(self, params: ProbeParams, shrink: float, plants: Sequence[int] | None = None):
-        """The condensed rows of ``plants`` (default all) with the rows on ``r`` alone."""
+        """The condensed QP over ``plants`` (default all): ``(H, f, A, bu, bl, sense)``, rows on ``r`` included."""
         M, s = self.M, self.program.spec
         ks, band, r_max, slew_max = params.ks, params.band, params.r_max, params.slew_max
         eps = shrink * (band.below + band.above)
-        which = range(len(self.S)) if plants is None else plants
+        which = list(range(len(self.S)) if plants is None else plants)
+        nv = self._nv(which)
         boxes, margins = s.rest_box(band), s.rest_margins(band)
         blocks, up, lo, sense = [], [], [], []
         for i in which:
-            blocks.append(self._pad(self.S[i][ks:]))
+            blocks.append(_padded(self.S[i][ks:], nv))
             up.append(np.full(M - ks, band.target + band.above - eps))
             lo.append(np.full(M - ks, band.target - band.below + eps))
             sense.append(np.zeros(M - ks, dtype=np.int32))
+        a = M
         for i in which:
-            A_i, u_i, l_i, s_i = self._rest_rows(i, boxes[i], float(margins[i]))
+            A_i, u_i, l_i, s_i = self._rest_rows(i, boxes[i], float(margins[i]), a, nv)
+            a += self.xs[i].size
             blocks.append(A_i)
             up.append(u_i)
             lo.append(l_i)
             sense.append(s_i)
         if slew_max is not None:
             lw, u = slew_limits(M, slew_max, s.r_ss)
-            blocks.append(self._pad(self.D))
+            blocks.append(_padded(self.D, nv))
             up.append(u)
             lo.append(lw)
             sense.append(np.zeros(M + 1, dtype=np.int32))
         if s.vibration_rows is not None:
             Av, vlo, vhi = s.vibration_rows
-            blocks.append(self._pad(Av))
+            blocks.append(_padded(Av, nv))
             up.append(vhi)
             lo.append(vlo)
             sense.append(np.where(vlo == vhi, _EQ, 0).astype(np.int32))
         rb = r_max if r_max is not None else _INF
         A = np.vstack(blocks)
-        free = np.full(self.nv - M, _INF)
+        free = np.full(nv - M, _INF)
         bu = np.concatenate([np.full(M, rb), free, *up])
         bl = np.concatenate([np.full(M, -rb), -free, *lo])
-        sn = np.concatenate([np.zeros(self.nv, dtype=np.int32), *sense])
-        return A, bu, bl, sn
+        sn = np.concatenate([np.zeros(nv, dtype=np.int32), *sense])
+        return (*self._objective(nv), A, bu, bl, sn)
 
     def solve(self, params: ProbeParams) -> ProbeAnswer:
-        """One DAQP solve; on infeasibility, a phase-1 solve for the certificate."""
+        """One probe by plant generation; on infeasibility, a phase-1 solve for the certificate.
+
+        The QP is solved over a subset of the plants (the last probe's, or the nominal one) and its
+        answer checked on every plant's rows; the plants it violates most (:data:`LAZY_ADD`) join and
+        it is solved again.  A subset's answer that holds for every plant solves the whole program
+        (up to the auxiliary weights of the plants left out, :data:`AUX_WEIGHT`), and a subset that
+        no input settles proves the whole program infeasible: on the 65 lightly damped HDD plants
+        of a robust round this is several times faster than one solve over all of them (BENCH.md).
+        """
         deadline = time.perf_counter() + self.time_limit
         M = self.M
-        A, bu, bl, sn = self._rows(params, BAND_SHRINK)
-        x, fval, flag, _ = self._daqp(deadline, self.H, self.f, A, bu, bl, sn)
-        if flag in _OPTIMAL:
-            return ProbeAnswer("feasible", f"daqp exitflag {flag}", r=np.asarray(x)[:M].copy(), objective=float(fval))
-        if flag == _INFEASIBLE:
-            mult = None
-            many = A.shape[0] > PHASE1_MAX_ROWS and len(self.S) > 1
-            if many:  # many plants: a few of them usually suffice, and the window's relaxation is weaker
-                mult = self._subset_certificate(params, deadline)
-            if mult is None and params.r_max is not None and params.slew_max is None:
-                mult = self._window_certificate(params, deadline)
-            if mult is None and A.shape[0] <= PHASE1_MAX_ROWS:
-                mult = self._phase1(params, deadline)
-            return ProbeAnswer("infeasible", "daqp exitflag -1 (infeasible)", multipliers=mult)
-        if time.perf_counter() >= deadline:
-            return ProbeAnswer("unknown", f"time limit ({self.time_limit:g} s) reached (daqp exitflag {flag})")
-        return ProbeAnswer("unknown", f"daqp exitflag {flag}")
+        chosen = sorted(self._warm) if self._warm else [0]
+        while True:
+            H, f, A, bu, bl, sn = self._rows(params, BAND_SHRINK, chosen)
+            x, fval, flag, _ = self._daqp(deadline, H, f, A, bu, bl, sn)
+            if flag in _OPTIMAL:
+                r = np.asarray(x)[:M].copy()
+                add = self._violators(r, params, chosen)
+                if not add:
+                    self._warm = set(chosen)
+                    return ProbeAnswer("feasible", f"daqp exitflag {flag}", r=r, objective=float(fval))
+                chosen = sorted({*chosen, *add})
+                continue
+            if flag == _INFEASIBLE:
+                self._warm = set(chosen)
+                return ProbeAnswer(
+                    "infeasible",
+                    "daqp exitflag -1 (infeasible)",
+                    multipliers=self._certify(params, deadline, chosen, A.shape[0]),
+                )
+            if time.perf_counter() >= deadline:
+                return ProbeAnswer("unknown", f"time limit ({self.time_limit:g} s) reached (daqp exitflag {flag})")
+            return ProbeAnswer("unknown", f"daqp exitflag {flag}")
+
+    def _certify(self, params: ProbeParams, deadline: float, chosen: list[int], rows: int) -> tuple | None:
+        """Multipliers proving the program infeasible, from the infeasible subset ``chosen`` if small enough."""
+        P = len(self.S)
+        mult = None
+        if rows <= (PHASE1_MAX_ROWS if len(chosen) == P or P == 1 else PHASE1_SUBSET_ROWS):
+            mult = self._phase1(params, deadline, None if len(chosen) == P else chosen)
+        if mult is None and P > 1 and len(chosen) > 1:  # many plants: a few of them usually suffice
+            mult = self._subset_certificate(params, deadline)
+        if mult is None and params.r_max is not None and params.slew_max is None:
+            mult = self._window_certificate(params, deadline)
+        return mult
+
+    def _violators(self, r: np.ndarray, params: ProbeParams, chosen: Sequence[int]) -> list[int]:
+        """The plants outside ``chosen`` whose band or rest rows ``r`` violates, worst first (at most LAZY_ADD)."""
+        spec = self.program.spec
+        ks, band = params.ks, params.band
+        eps = BAND_SHRINK * (band.below + band.above)
+        hi, lo = band.target + band.above - eps, band.target - band.below + eps
+        boxes, margins = spec.rest_box(band), spec.rest_margins(band)
+        inside = set(chosen)
+        worst: list[tuple[float, int]] = []
+        for i in range(len(self.S)):
+            if i in inside:
+                continue
+            y = self.S[i][ks:] @ r
+            e = self.E[i] @ r - self.xs[i]
+            v = max(float(np.max(y - hi, initial=0.0)), float(np.max(lo - y, initial=0.0)))
+            if spec.rest == "polytope":
+                v = max(v, float(spec.rest_weights[i] @ np.abs(e)) - float(margins[i]))
+            elif spec.rest == "exact":
+                v = max(v, float(np.max(np.abs(e), initial=0.0)))
+            else:
+                v = max(v, float(np.max(np.abs(e) - boxes[i], initial=0.0)))
+            if v > LAZY_TOL:
+                worst.append((v, i))
+        worst.sort(reverse=True)
+        return [i for _, i in worst[:LAZY_ADD]]
 
     def _window_certificate(self, params: ProbeParams, deadline: float) -> tuple | None:
         """Phase 1 on the first ``W`` band rows only, with ``|r| <= r_max`` kept.
@@ -218,10 +287,10 @@ class DaqpBackend(Backend):
         ks, (lo_b, hi_b) = params.ks, params.band_limits
         chosen = [0]
         while len(chosen) <= SUBSET_MAX_PLANTS:
-            A, bu, bl, sn = self._rows(params, BAND_SHRINK, chosen)
-            x, _, flag, _ = self._daqp(deadline, self.H, self.f, A, bu, bl, sn)
+            qp = self._rows(params, BAND_SHRINK, chosen)
+            x, _, flag, _ = self._daqp(deadline, *qp)
             if flag == _INFEASIBLE:
-                return self._phase1(params, deadline, chosen) if A.shape[0] <= PHASE1_SUBSET_ROWS else None
+                return self._phase1(params, deadline, chosen) if qp[2].shape[0] <= PHASE1_SUBSET_ROWS else None
             if flag not in _OPTIMAL:
                 return None
             r = np.asarray(x)[: self.M]
@@ -245,9 +314,10 @@ class DaqpBackend(Backend):
         optimum the row multipliers equal the violations ``v``: a Farkas certificate up to ``eps``.
         With ``plants``, only their rows (the other plants' multipliers are zero).
         """
-        M, P, ks, nv = self.M, len(self.S), params.ks, self.nv
+        M, P, ks = self.M, len(self.S), params.ks
         which = list(range(P)) if plants is None else list(plants)
-        A, bu, bl, sn = self._rows(params, 0.0, which)
+        nv = self._nv(which)
+        _, _, A, bu, bl, sn = self._rows(params, 0.0, which)
         m = A.shape[0]
         A1 = np.hstack([A, -np.eye(m)])
         H1 = np.diag(np.concatenate([np.full(nv, PHASE1_PROX), np.ones(m)]))
@@ -267,7 +337,7 @@ class DaqpBackend(Backend):
             i += M - ks
         for j in which:
             n = self.xs[j].size
-            if nv > M:  # the polytope's rows E r - s <= x_ss and E r + s >= x_ss both carry E r; then G's <= m
+            if self._poly:  # the polytope's rows E r - s <= x_ss and E r + s >= x_ss both carry E r; then G's <= m
                 lams[j] = lam[i : i + n] + lam[i + n : i + 2 * n]
                 i += 2 * n + 1
             else:
