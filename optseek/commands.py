@@ -308,6 +308,9 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from .fixed_order.bench import nlp_bench
 
     fixed = nlp_bench(order=4 if args.quick else 8, runs=1 if args.quick else 3)
+    from .programs.bench import describe, robust_hdd_bench
+
+    hdd = robust_hdd_bench(50 if args.quick else 200, runs=1 if args.quick else 3)
     if args.json:
         print(
             dumps(
@@ -320,6 +323,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
                     "verdicts": sweep_out,
                     "study": study,
                     "fixed_order": fixed,
+                    "robust_hdd": hdd,
                 }
             )
         )
@@ -351,6 +355,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         f"robust: {robust['plants']} plants (+-15 % loop gain), M = {robust['horizon']}: "
         f"{robust['seconds']:.2f} s cold, ks = {robust['ks']}, {robust['status']}"
     )
+    print("\n".join(describe(hdd)))
     for b in rates:
         print(
             f"batch evaluation {b['problem']} ({b['plants']} plants, {b['cases']} cases): "

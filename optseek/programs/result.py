@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
@@ -16,7 +16,11 @@ from .certificates import InfeasibilityCertificate
 from .params import ProbeParams
 from .spec import ProgramSpec
 
-__all__ = ["FRAGILE_FACTOR", "FRAGILE_SAMPLES", "Decision", "Probe", "Sensitivity", "SettleBound"]
+if TYPE_CHECKING:  # stall imports this module
+    from ..verification import VerifiedOn
+    from .stall import Stall
+
+__all__ = ["FRAGILE_FACTOR", "FRAGILE_SAMPLES", "Decision", "Probe", "Sensitivity", "SettleBound", "Verification"]
 
 #: A nearby plant whose k_s exceeds FRAGILE_FACTOR * k_s or k_s + FRAGILE_SAMPLES marks the answer fragile.
 FRAGILE_FACTOR = 2.0
@@ -281,3 +285,62 @@ class SettleBound(Result):
         axes[1].set_xlabel("time [ms]")
         axes[1].legend(fontsize=7)
         return axes
+
+
+@dataclass(frozen=True)
+class Verification(Result):
+    """The input of a robust program re-simulated on a verification set.
+
+    Attributes
+    ----------
+    members : int
+        Size of the verification set.
+    ks : tuple of int or None
+        ``k_s`` per member (``None``: never settles).
+    worst_ks : int or None
+        The largest (``None`` when a member never settles).
+    design_size : int
+        Plants in the final design set (the nominal one included).
+    rounds : int
+        Cutting-plane rounds solved.
+    added : tuple of int
+        Verification members added to the design set, in order (``-1``: a vertex, grid or
+        searched point of a population).
+    agree : bool
+        True when the worst verified ``k_s`` is the target the input was solved for (the design set's
+        minimum ``k_s``, or ``target``).
+    round : int
+        The round whose input is returned: the one with the best verified worst case.
+    target : int or None
+        The settle time on the design set the returned input was solved for: the design set's
+        minimum ``k_s`` or, when inputs at that minimum do not hold over the verification set, the
+        first larger ``k`` whose input does (at most :data:`RELAX_STEPS` above it).
+    guarantee : {"certified", "sampled"}
+        Whether ``worst_ks`` is proved over the whole uncertainty set (loop gain) or checked on
+        the points of ``verified_on`` only.
+    verified_on : VerifiedOn or None
+        With a population: the members, vertices, grid and searched points, set by set.
+    stall : Stall or None
+        When ``agree`` is False: which points keep violating, when, and what to try.
+    band_margin : float
+        The margin the returned input was solved with (chosen automatically with ``band_margin=None``).
+    timings : dict
+        Where the time went, in seconds: ``solve_s`` (the rounds' programs), ``verify_s`` (their
+        verification, relaxed targets' included), ``certify_s`` (the final certificate), ``relax_s``
+        (the programs of relaxed targets) and ``total_s``.
+    """
+
+    members: int
+    ks: tuple[int | None, ...]
+    worst_ks: int | None
+    design_size: int
+    rounds: int
+    added: tuple[int, ...]
+    agree: bool
+    round: int = 0
+    target: int | None = None
+    guarantee: str = "sampled"
+    verified_on: VerifiedOn | None = None
+    stall: Stall | None = None
+    band_margin: float = 0.0
+    timings: dict[str, float] = field(default_factory=dict)

@@ -19,8 +19,8 @@ bound for the design set, hence for any set containing it.
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass
 from typing import Any, TypeVar
 
 import numpy as np
@@ -30,16 +30,15 @@ from ..checks import is_int
 from ..errors import ProgramError
 from ..inverses.base import sequence_input
 from ..population import Population
-from ..results import Result
 from ..settle import Band
 from ..systems import System, as_system
 from ..trajectories import Trajectory
 from ..verification import DEFAULT_GRID, VerifiedOn, points_of, require_stable_loops, verify_design
 from ..vibration import VibrationLimit
 from .backends import DEFAULT_TIME_LIMIT
-from .result import SettleBound
+from .result import SettleBound, Verification
 from .spec import plant_key
-from .stall import STALL_POINTS, Stall, diagnose, label, violations
+from .stall import STALL_POINTS, diagnose, label, violations
 
 __all__ = [
     "ADD_PER_ROUND",
@@ -80,60 +79,6 @@ ROBUST_VIBRATION_LEVEL = 0.2
 #: STW's in well under a second; on dozens of lightly damped HDD plants it ends in a numerical error
 #: after a minute, which is not worth waiting for: the bound is then reported unverified).
 CERTIFY_TIME_LIMIT = 10.0
-
-
-@dataclass(frozen=True)
-class Verification(Result):
-    """The input of a robust program re-simulated on a verification set.
-
-    Attributes
-    ----------
-    members : int
-        Size of the verification set.
-    ks : tuple of int or None
-        ``k_s`` per member (``None``: never settles).
-    worst_ks : int or None
-        The largest (``None`` when a member never settles).
-    design_size : int
-        Plants in the final design set (the nominal one included).
-    rounds : int
-        Cutting-plane rounds solved.
-    added : tuple of int
-        Verification members added to the design set, in order (``-1``: a vertex, grid or
-        searched point of a population).
-    agree : bool
-        True when the worst verified ``k_s`` is the target the input was solved for (the design set's
-        minimum ``k_s``, or ``target``).
-    round : int
-        The round whose input is returned: the one with the best verified worst case.
-    target : int or None
-        The settle time on the design set the returned input was solved for: the design set's
-        minimum ``k_s`` or, when inputs at that minimum do not hold over the verification set, the
-        first larger ``k`` whose input does (at most :data:`RELAX_STEPS` above it).
-    guarantee : {"certified", "sampled"}
-        Whether ``worst_ks`` is proved over the whole uncertainty set (loop gain) or checked on
-        the points of ``verified_on`` only.
-    verified_on : VerifiedOn or None
-        With a population: the members, vertices, grid and searched points, set by set.
-    stall : Stall or None
-        When ``agree`` is False: which points keep violating, when, and what to try.
-    band_margin : float
-        The margin the returned input was solved with (chosen automatically with ``band_margin=None``).
-    """
-
-    members: int
-    ks: tuple[int | None, ...]
-    worst_ks: int | None
-    design_size: int
-    rounds: int
-    added: tuple[int, ...]
-    agree: bool
-    round: int = 0
-    target: int | None = None
-    guarantee: str = "sampled"
-    verified_on: VerifiedOn | None = None
-    stall: Stall | None = None
-    band_margin: float = 0.0
 
 
 def fresh_points(candidates: Iterable[T], seen: set, n: int, *, key: Callable[[T], Any]) -> list[T]:
@@ -191,6 +136,8 @@ def robust_settle_time(
     """
     from .settle_time import min_settle_time
 
+    t_start = time.perf_counter()
+    clock = dict.fromkeys(("solve_s", "verify_s", "certify_s", "relax_s"), 0.0)
     for name, v in (("max_rounds", max_rounds), ("add_per_round", add_per_round)):
         if not is_int(v) or v < 1:
             raise ProgramError(f"{name} must be a positive integer, got {v!r}")
@@ -234,6 +181,13 @@ def robust_settle_time(
 
     def check(r: np.ndarray, r_ss: float) -> tuple[int, np.ndarray, list[tuple[System, int]], VerifiedOn | None]:
         """The verified worst k_s of an input, each member's k_s, the points worst first, the record."""
+        t0 = time.perf_counter()
+        try:
+            return _check(r, r_ss)
+        finally:
+            clock["verify_s"] += time.perf_counter() - t0
+
+    def _check(r: np.ndarray, r_ss: float) -> tuple[int, np.ndarray, list[tuple[System, int]], VerifiedOn | None]:
         inp = sequence_input(H, r, r_final=r_ss)
         if pop is not None:
             # The proof runs every round: a counterexample it finds between the points joins the design set.
@@ -255,7 +209,9 @@ def robust_settle_time(
     for rounds in range(1, max_rounds + 1):
         # The design set only grows, so its minimum k_s never falls: the last round's is the next one's
         # starting bracket (the search then skips the probes below it that the last round decided).
+        t0 = time.perf_counter()
         res = last = min_settle_time(H, plants=list(design), incumbent=hint, fallback=None, **kwargs)
+        clock["solve_s"] += time.perf_counter() - t0
         if res.ks is not None and kwargs.get("horizon") is not None:
             hint = res.ks  # (with an automatic horizon an int incumbent would also decide the horizon)
         if res.r is None:
@@ -284,12 +240,18 @@ def robust_settle_time(
         design += [p for p, _ in new]
     if best is None:
         assert last is not None
-        return dataclasses.replace(last, verification=_verification(len(verify), None, None, design, rounds, added, 0))
+        ver = _verification(len(verify), None, None, design, rounds, added, 0)
+        clock["total_s"] = time.perf_counter() - t_start
+        return dataclasses.replace(last, verification=dataclasses.replace(ver, timings=clock))
     worst, chosen, res, ks, von, cands = best
+    t0 = time.perf_counter()
     res = _certify(res, fallback, kwargs)
+    clock["certify_s"] = time.perf_counter() - t0
     target = res.ks
     if res.ks is not None and worst > res.ks:
+        t0, verify_before = time.perf_counter(), clock["verify_s"]
         relaxed = _relax(design, res, worst, check, kwargs)
+        clock["relax_s"] = time.perf_counter() - t0 - (clock["verify_s"] - verify_before)
         if relaxed is not None:
             target, r, seeks, (worst, ks, cands, von) = relaxed
             note = (
@@ -298,7 +260,8 @@ def robust_settle_time(
             )
             res = dataclasses.replace(res, r=r, seeks=seeks, note="; ".join(x for x in (res.note, note) if x))
     ver = _verification(len(verify), res, ks, design, rounds, added, chosen, von, target)
-    ver = dataclasses.replace(ver, band_margin=float(res.band_margin))
+    clock["total_s"] = time.perf_counter() - t_start
+    ver = dataclasses.replace(ver, band_margin=float(res.band_margin), timings=clock)
     if not ver.agree and res.r is not None:  # cands: the returned input's points, worst first
         ver = dataclasses.replace(
             ver, stall=diagnose(cands[:STALL_POINTS], res, target or 0, band, offenders, pop is not None, von)

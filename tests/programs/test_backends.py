@@ -26,7 +26,7 @@ def test_daqp_stops_at_its_time_limit(stw, monkeypatch):
     # Twenty copies of one plant (ProgramSpec keeps them; SettleProgram would not): the degenerate case.
     spec = ProgramSpec((stw.system,) * 20, 100, Band.coerce(None), rest="tail")
     backend = get_backend("daqp")(SparseProgram(spec), time_limit=0.5)
-    backend._warm = set(range(20))  # start from all twenty (plant generation would start from one)
+    backend.warm_plants = set(range(20))  # start from all twenty (plant generation would start from one)
     t0 = time.perf_counter()
     answer = backend.solve(spec.probe(2))
     # Infeasible at 2 samples: the phase 1 for its certificate is what ran away; it must stop.
@@ -65,7 +65,7 @@ def test_daqp_generates_the_plants_it_needs_and_its_answer_holds_for_all(stw, re
 
     backend, worst = answer()
     assert worst <= ks
-    assert 1 < len(backend._warm) < len(plants)  # a subset sufficed, and more than the nominal plant
+    assert 1 < len(backend.warm_plants) < len(plants)  # a subset sufficed, and more than the nominal plant
     monkeypatch.setattr(dd, "LAZY_ADD", 0)
     assert answer()[1] > ks
 

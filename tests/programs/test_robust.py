@@ -99,6 +99,10 @@ def test_an_independent_lp_on_the_endpoints_holds_on_the_interval(stw, r_max, ks
         pop = LoopGainPopulation(low=0.85, high=1.15, count=50, seed=5)
         res = robust_settle_time(stw, pop, r_max=r_max, horizon=200, sensitivity_gains=None)
         assert res.verification.guarantee == "certified" and res.verification.worst_ks <= ks
+        t = res.verification.timings  # where the time went, each part within the whole
+        assert set(t) == {"solve_s", "verify_s", "certify_s", "relax_s", "total_s"}
+        assert min(t.values()) >= 0 and t["solve_s"] > 0 and t["verify_s"] > 0
+        assert t["solve_s"] + t["verify_s"] + t["certify_s"] + t["relax_s"] <= t["total_s"]
 
 
 @pytest.fixture(scope="module")

@@ -85,7 +85,7 @@ class DaqpBackend(Backend):
             f = 2.0 * (R.T @ c - VIBRATION_REG * spec.r_ss)
         self.Hr, self.fr = H, f
         #: The plants the last probe needed (the next one starts from them).
-        self._warm: set[int] = set()
+        self.warm_plants: set[int] = set()
 
     def _nv(self, plants: Sequence[int]) -> int:
         """Variables of the QP over ``plants``: ``r``, then (polytope rest) each plant's ``s_i`` in order."""
@@ -180,7 +180,7 @@ class DaqpBackend(Backend):
         """
         deadline = time.perf_counter() + self.time_limit
         M = self.M
-        chosen = sorted(self._warm) if self._warm else [0]
+        chosen = sorted(self.warm_plants) if self.warm_plants else [0]
         while True:
             H, f, A, bu, bl, sn = self._rows(params, BAND_SHRINK, chosen)
             x, fval, flag, _ = self._daqp(deadline, H, f, A, bu, bl, sn)
@@ -188,12 +188,12 @@ class DaqpBackend(Backend):
                 r = np.asarray(x)[:M].copy()
                 add = self._violators(r, params, chosen)
                 if not add:
-                    self._warm = set(chosen)
+                    self.warm_plants = set(chosen)
                     return ProbeAnswer("feasible", f"daqp exitflag {flag}", r=r, objective=float(fval))
                 chosen = sorted({*chosen, *add})
                 continue
             if flag == _INFEASIBLE:
-                self._warm = set(chosen)
+                self.warm_plants = set(chosen)
                 return ProbeAnswer(
                     "infeasible",
                     "daqp exitflag -1 (infeasible)",

@@ -1,0 +1,89 @@
+"""Where the robust program's time goes on the lightly damped HDD loop (run by ``optseek bench``).
+
+One robust design with the defaults, ``robust_settle_time(ieej_hdd, ResonancePopulation(count, seed=11),
+horizon=200)``, split by :attr:`~optseek.programs.Verification.timings` into the rounds' programs, their
+verification (members, vertices, grid and search), the final certificate and relaxed targets; then one
+DAQP probe over the final design set, at the design's ``k_s``, solved by plant generation (the default)
+against the same probe over all the design plants at once, as medians measured in the same run.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from typing import Any
+
+from ..hdd_populations import ResonancePopulation
+from ..problem import load_problem
+from .backends.daqp_dense import DaqpBackend
+from .formulation import SparseProgram
+from .robust import robust_settle_time
+
+__all__ = ["describe", "robust_hdd_bench"]
+
+
+def robust_hdd_bench(count: int = 200, runs: int = 3) -> dict[str, Any]:
+    """Time one robust HDD design and its parts, and a probe with and without plant generation.
+
+    Parameters
+    ----------
+    count : int
+        Members of the resonance population the design sees (the README's design: 200).
+    runs : int
+        Solves per probe variant (their median is reported).
+
+    Returns
+    -------
+    dict
+        ``design`` (``ks``, ``worst_ks``, ``rounds``, ``plants``, ``timings``) and ``probe``
+        (``plants``, ``ks``, ``generation_s``, ``all_plants_s``, ``speedup``, ``used``: the plants the
+        generation needed).
+    """
+    pb = load_problem("ieej_hdd")
+    res = robust_settle_time(pb, ResonancePopulation(count=count, seed=11), horizon=200, sensitivity_gains=None)
+    ver = res.verification
+    design = {"ks": res.ks, "worst_ks": ver.worst_ks, "rounds": ver.rounds, "plants": ver.design_size}
+    out: dict[str, Any] = {"count": count, "design": design | {"timings": dict(ver.timings)}}
+    if res.ks is None or res.params is None:
+        return out
+    prog = SparseProgram(res.spec)
+    probe = res.spec.probe(res.ks, band=res.params.band, r_max=res.params.r_max)
+    times: dict[str, list[float]] = {"generation": [], "all": []}
+    used = 0
+    for _ in range(runs):
+        for how in times:
+            backend = DaqpBackend(prog, time_limit=120.0)
+            if how == "all":
+                backend.warm_plants = set(range(len(res.spec.plants)))  # start (and end) with every plant
+            t0 = time.perf_counter()
+            answer = backend.solve(probe)
+            times[how].append(time.perf_counter() - t0)
+            if how == "generation":
+                used = len(backend.warm_plants)
+            if answer.verdict != "feasible":  # the design's own k_s: both must find an input
+                out["probe_error"] = f"{how}: {answer.status}"
+    gen, full = statistics.median(times["generation"]), statistics.median(times["all"])
+    out["probe"] = {
+        "plants": len(res.spec.plants), "ks": res.ks, "generation_s": gen, "all_plants_s": full,
+        "speedup": full / gen, "used": used,
+    }  # fmt: skip
+    return out
+
+
+def describe(b: dict[str, Any]) -> list[str]:
+    """The bench's lines for ``optseek bench``."""
+    d, t = b["design"], b["design"]["timings"]
+    lines = [
+        f"robust ieej_hdd (ResonancePopulation({b['count']}), defaults, M = 200): {t['total_s']:.1f} s, "
+        f"{d['rounds']} rounds, {d['plants']} design plants, ks {d['ks']}, verified worst {d['worst_ks']}; "
+        f"programs {t['solve_s']:.1f} s, verification {t['verify_s']:.1f} s, final certificate "
+        f"{t['certify_s']:.1f} s, relaxed targets {t['relax_s']:.1f} s"
+    ]
+    if "probe" in b:
+        p = b["probe"]
+        lines.append(
+            f"  one DAQP probe over its {p['plants']} plants at ks {p['ks']}: plant generation "
+            f"{p['generation_s']:.2f} s ({p['used']} plants used), all plants {p['all_plants_s']:.2f} s "
+            f"({p['speedup']:.1f}x)" + (f"; {b['probe_error']}" if "probe_error" in b else "")
+        )
+    return lines

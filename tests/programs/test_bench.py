@@ -1,0 +1,17 @@
+"""The robust HDD bench's structure (its speed is measured by `optseek bench`, never asserted)."""
+
+from __future__ import annotations
+
+from optseek.programs.bench import describe, robust_hdd_bench
+
+
+def test_the_robust_hdd_bench_splits_the_time_and_both_probes_find_an_input():
+    b = robust_hdd_bench(count=2, runs=1)
+    d, t = b["design"], b["design"]["timings"]
+    assert d["ks"] is not None and d["worst_ks"] >= d["ks"]
+    assert t["solve_s"] + t["verify_s"] + t["certify_s"] + t["relax_s"] <= t["total_s"]
+    p = b["probe"]
+    assert "probe_error" not in b  # generation and all plants both solve the design's own k_s
+    assert 1 <= p["used"] <= p["plants"] and p["generation_s"] > 0 and p["all_plants_s"] > 0
+    lines = describe(b)
+    assert len(lines) == 2 and f"ks {d['ks']}" in lines[0] and "plant generation" in lines[1]
