@@ -15,7 +15,7 @@ from typing import Any
 
 from ..hdd_populations import ResonancePopulation
 from ..problem import load_problem
-from .backends.daqp_dense import DaqpBackend
+from .backends import get_backend
 from .formulation import SparseProgram
 from .robust import robust_settle_time
 
@@ -52,7 +52,7 @@ def robust_hdd_bench(count: int = 200, runs: int = 3) -> dict[str, Any]:
     used = 0
     for _ in range(runs):
         for how in times:
-            backend = DaqpBackend(prog, time_limit=120.0)
+            backend: Any = get_backend("daqp")(prog, time_limit=120.0)  # its warm_plants are set below
             if how == "all":
                 backend.warm_plants = set(range(len(res.spec.plants)))  # start (and end) with every plant
             t0 = time.perf_counter()

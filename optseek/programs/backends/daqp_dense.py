@@ -5,7 +5,9 @@ rest rows ``E_i r = x_ss,i`` and slew rows ``D r``; for ``"polytope"`` rest
 also ``s_i >= |E_i r - x_ss,i|`` (one auxiliary variable per state, with a
 tiny weight :data:`AUX_WEIGHT` so that the Hessian stays positive definite).  It is tiny and dense,
 which an active-set method solves in microseconds; its matrices are built
-once per program.  Every DAQP call of one probe shares the probe's
+once per program.  Over many plants a probe is solved by plant generation
+(:meth:`DaqpBackend.solve`): over the plants the last probe needed, then with
+those whose rows the answer violates, until it violates none.  Every DAQP call of one probe shares the probe's
 ``time_limit`` (DAQP's own ``time_limit`` setting, from daqp 0.11): its
 iteration limit alone did not bound a solve (a phase 1 over twenty copies of
 one plant ran for minutes under daqp 0.11.0).  Its conditioning degrades like ``|z_nmp|^M``, so it is used only up
