@@ -20,6 +20,7 @@ r_max`` when given.
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -27,12 +28,24 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
-from ..errors import InputError
+from ..errors import InputError, LimitError
 from ..results import Result
 from .design_set import DesignSet
 from .shape import THETA_MAX, FilterShape, den_from_theta
 
-__all__ = ["NLP_MARGIN", "NLP_TIME_LIMIT", "SIMULATIONS", "CompiledNLP", "NLPAnswer", "cold_start", "solve_nlp"]
+__all__ = [
+    "MEMORY_FRACTION",
+    "NLP_MARGIN",
+    "NLP_TIME_LIMIT",
+    "RECURSION_BYTES",
+    "SIMULATIONS",
+    "CompiledNLP",
+    "NLPAnswer",
+    "cold_start",
+    "physical_memory",
+    "recursion_bytes",
+    "solve_nlp",
+]
 
 #: The NLP's band is the verifier's shrunk by this fraction.
 NLP_MARGIN = 0.05
@@ -44,6 +57,26 @@ EFFORT = 1e-6
 SIMULATIONS = ("recursion", "toeplitz", "mapaccum")
 #: A solve "meets the band" when its scaled violation sum is below this.
 VIOLATION_TOL = 1e-6
+#: Memory of the symbolic recursion (expression graph and exact Hessian) per plant, trajectory, window
+#: sample and state (the plant's and the filter's taps): measured on ieej_hdd at order 16, 11 kB at
+#: M = 295 and 16 kB at M = 709 (2 and 4 plants); 69 plants at M = 709 were killed for memory.
+RECURSION_BYTES = 16e3
+#: The recursion is refused when its estimate exceeds this fraction of the machine's memory.
+MEMORY_FRACTION = 0.8
+
+
+def physical_memory() -> int | None:
+    """This machine's physical memory in bytes, or ``None`` where the OS does not say."""
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, OSError, ValueError):  # e.g. Windows has no sysconf
+        return None
+
+
+def recursion_bytes(ds: DesignSet, shape: FilterShape) -> float:
+    """The estimated memory of the symbolic-recursion NLP over ``ds`` (see :data:`RECURSION_BYTES`)."""
+    states = sum(p.order for p in ds.plants) + len(ds.plants) * shape.taps
+    return RECURSION_BYTES * len(ds.d) * ds.horizon * states
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,6 +123,15 @@ class CompiledNLP:
 
         if simulation not in SIMULATIONS:
             raise InputError(f"simulation must be one of {', '.join(SIMULATIONS)}, got {simulation!r}")
+        total = physical_memory()
+        if simulation == "recursion" and total is not None and recursion_bytes(ds, shape) > MEMORY_FRACTION * total:
+            # Refused up front: past the machine's memory the build is killed, after minutes, with no message.
+            raise LimitError(
+                f"the NLP's symbolic recursion over {len(ds.plants)} plant(s) x {len(ds.d)} trajectory(ies) at "
+                f"M = {ds.horizon} needs about {recursion_bytes(ds, shape) / 2**30:.0f} GiB, this machine has "
+                f"{total / 2**30:.0f} GiB: use --simulation toeplitz (simulation='toeplitz'), a smaller --rho "
+                "(a shorter window) or fewer design plants"
+            )
         t0 = time.perf_counter()
         self.ds, self.shape, self.worst_case = ds, shape, worst_case
         M, taps, nt = ds.horizon, shape.taps, shape.n_theta

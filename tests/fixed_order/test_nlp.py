@@ -76,3 +76,19 @@ def test_the_cold_start_meets_the_rest_condition(nominal):
     shape = FilterShape(5, 2)
     theta, b = cold_start(nominal, shape)
     assert np.sum(b) / np.sum(shape.den(theta)) == pytest.approx(nominal.r_ss)
+
+
+def test_a_recursion_past_the_machines_memory_is_refused_and_toeplitz_named(stw, nominal, monkeypatch):
+    """Past the machine's memory the build was killed after minutes with no message (ieej_hdd, 69 plants)."""
+    import optseek.fixed_order.nlp as nlp
+    from optseek.errors import LimitError
+
+    shape = FilterShape(4, 1)
+    need = nlp.recursion_bytes(nominal, shape)
+    assert need == nlp.RECURSION_BYTES * nominal.horizon * (stw.system.order + shape.taps)
+    monkeypatch.setattr(nlp, "physical_memory", lambda: int(need))  # the estimate is above 80 % of it
+    with pytest.raises(LimitError, match="--simulation toeplitz"):
+        CompiledNLP(nominal, shape)
+    CompiledNLP(nominal, shape, simulation="toeplitz")  # the route the message names is not refused
+    monkeypatch.setattr(nlp, "physical_memory", lambda: int(2 * need))
+    CompiledNLP(nominal, shape)  # within 80 %: built
