@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 # A second, fresh environment for the built wheel (what `pip install optseek` gives a user).
 WHEEL_VENV ?= .wheel-venv
 
-.PHONY: setup test check lint wheel-check readme-check reproduce bench mutate planted clean
+.PHONY: setup test check lint wheel-check readme-check golden reproduce bench mutate planted clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -51,6 +51,12 @@ wheel-check: $(STAMP)
 ## compare them with the README (CI runs this after make test).
 readme-check: $(STAMP)
 	$(BIN)/python -m tests.readme_numbers
+
+## make golden: re-run the commands whose outputs the redesign (issue 18) must not change (Table I, the
+## certified bounds, a 200-member study, a fixed-order design; about 2 minutes) and compare them with
+## tests/golden/ (CI runs this after make test).
+golden: $(STAMP)
+	$(BIN)/python -m tests.golden
 
 ## make reproduce: set everything up and reproduce Table I and the figures into figures/.
 reproduce: $(STAMP)
