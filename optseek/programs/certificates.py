@@ -31,11 +31,10 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..jsonio import finite_or_none
-from ..lti import filter_tf, input_to_state_map
 from ..settle import Band
 from .formulation import SparseProgram
 from .params import ProbeParams
-from .rows import slew_limits, slew_matrix
+from .rows import condensed_rows, slew_limits
 from .spec import ProgramSpec
 
 __all__ = [
@@ -132,21 +131,6 @@ class InfeasibilityCertificate:
             "rest": self.rest,
             "covers": self.covers,
         }
-
-
-def _toeplitz_rows(num: np.ndarray, den: np.ndarray, M: int) -> np.ndarray:
-    imp = np.zeros(M)
-    imp[0] = 1.0
-    h = filter_tf(num, den, imp)
-    return sla.toeplitz(h, np.zeros(M))  # S[k, j] = h[k - j]: y = S r
-
-
-def condensed_rows(spec: ProgramSpec) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray], np.ndarray]:
-    """``(S_i, E_i, x_ss_i, D)``: the condensed constraint data, rebuilt from the transfer functions."""
-    M = spec.horizon
-    Ss = [_toeplitz_rows(p.num, p.den, M) for p in spec.plants]
-    Es = [input_to_state_map(p.realization, M) for p in spec.plants]
-    return Ss, Es, list(spec.x_ss), slew_matrix(M).toarray()
 
 
 _QR_CACHE: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}

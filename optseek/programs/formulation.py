@@ -15,7 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .params import ProbeParams
-from .rows import slew_limits, slew_matrix
+from .rows import condensed_rows, slew_limits, slew_matrix
 from .spec import VIBRATION_REG, ProgramSpec
 
 __all__ = ["BAND_SHRINK", "SparseProgram"]
@@ -165,8 +165,7 @@ class SparseProgram:
 
     @cached_property
     def condensed(self) -> tuple:
-        """The condensed rows ``(S_i, E_i, x_ss_i, D)`` (built once; see :func:`~.certificates.condensed_rows`)."""
-        from .certificates import condensed_rows
+        """The condensed rows ``(S_i, E_i, x_ss_i, D)`` (built once; see :func:`~.rows.condensed_rows`)."""
 
         return condensed_rows(self.spec)
 

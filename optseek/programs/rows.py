@@ -1,4 +1,4 @@
-"""The slew rows of the settle programs, written once for every backend and check.
+"""The rows of the settle programs written once for every backend and check: slew and condensed rows.
 
 The input is ``r(0 .. M-1)`` with ``r(-1) = 0`` (rest before the seek) and
 ``r(M) = r_ss`` (held forever after), so there are ``M + 1`` increments
@@ -8,10 +8,18 @@ The input is ``r(0 .. M-1)`` with ``r(-1) = 0`` (rest before the seek) and
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+import scipy.linalg as sla
 import scipy.sparse as sp
 
-__all__ = ["increments", "slew_limits", "slew_matrix"]
+from ..lti import filter_tf, input_to_state_map
+
+if TYPE_CHECKING:
+    from .spec import ProgramSpec
+
+__all__ = ["condensed_rows", "increments", "slew_limits", "slew_matrix"]
 
 
 def slew_matrix(M: int) -> sp.csc_matrix:
@@ -33,3 +41,18 @@ def slew_limits(M: int, slew_max: float, r_ss: float) -> tuple[np.ndarray, np.nd
 def increments(r: np.ndarray, r_ss: float) -> np.ndarray:
     """``dr(0 .. M)`` of an input ``r(0 .. M-1)`` that starts from rest and ends at ``r_ss``."""
     return np.diff(np.concatenate([[0.0], np.asarray(r, dtype=float), [r_ss]]))
+
+
+def _toeplitz_rows(num: np.ndarray, den: np.ndarray, M: int) -> np.ndarray:
+    imp = np.zeros(M)
+    imp[0] = 1.0
+    h = filter_tf(num, den, imp)
+    return sla.toeplitz(h, np.zeros(M))  # S[k, j] = h[k - j]: y = S r
+
+
+def condensed_rows(spec: ProgramSpec) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray], np.ndarray]:
+    """``(S_i, E_i, x_ss_i, D)``: the condensed constraint data, rebuilt from the transfer functions."""
+    M = spec.horizon
+    Ss = [_toeplitz_rows(p.num, p.den, M) for p in spec.plants]
+    Es = [input_to_state_map(p.realization, M) for p in spec.plants]
+    return Ss, Es, list(spec.x_ss), slew_matrix(M).toarray()

@@ -15,10 +15,10 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ...errors import SolverNotFound
-from .base import DEFAULT_TIME_LIMIT, Backend, ProbeAnswer
+from .base import DEFAULT_TIME_LIMIT, Backend, Capabilities, ProbeAnswer
 
 __all__ = [
     "BACKENDS",
@@ -36,41 +36,6 @@ __all__ = [
 #: Longest horizon for which the condensed (dense) form is used: its conditioning degrades like |z_nmp|^M.
 DENSE_MAX_HORIZON = 200
 
-_ALL = frozenset({"feasibility", "energy", "peak", "slew", "vibration"})
-
-
-@dataclass(frozen=True)
-class Capabilities:
-    """What a backend can do, declared without importing it.
-
-    Attributes
-    ----------
-    objectives : frozenset of str
-        Objectives it minimizes.
-    decides_infeasibility : bool
-        Whether its ``infeasible`` verdicts may be trusted at all (each is still certified).
-    max_horizon : int or None
-        Longest horizon it takes (``None``: any).
-    clock : bool
-        Whether it honours ``time_limit`` itself (otherwise its own iteration limit bounds a solve).
-    warm : bool
-        Whether a compiled instance reuses work across probes (bounds only change).
-    polyhedra : bool
-        Whether the class offers ``empty_polyhedron(A, b, time_limit=)`` (multipliers
-        proving ``{r : A r <= b}`` empty), used by window relaxations.
-    """
-
-    objectives: frozenset[str] = _ALL
-    decides_infeasibility: bool = True
-    max_horizon: int | None = None
-    clock: bool = True
-    warm: bool = False
-    polyhedra: bool = False
-
-    def takes(self, objective: str, horizon: int) -> bool:
-        """True when the backend solves ``objective`` at this horizon."""
-        return objective in self.objectives and (self.max_horizon is None or horizon <= self.max_horizon)
-
 
 @dataclass(frozen=True)
 class BackendInfo:
@@ -80,12 +45,14 @@ class BackendInfo:
     cls: str
     requires: tuple[str, ...]  # import names of the packages it needs
     pip: str  # what to pip install
-    can: Capabilities = Capabilities()
+    can: Capabilities = field(default_factory=Capabilities)
 
     def load(self) -> type[Backend]:
         """Import the backend class (raises ``ImportError`` when a package is missing)."""
         mod = importlib.import_module(f"{__name__}.{self.module}")
-        return getattr(mod, self.cls)
+        cls: type[Backend] = getattr(mod, self.cls)
+        cls.capabilities = self.can  # declared here, read by the policy without importing the solver
+        return cls
 
     @property
     def installed(self) -> bool:

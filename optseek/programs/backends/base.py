@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, ClassVar, Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 import scipy.sparse as sp
@@ -12,10 +12,7 @@ import scipy.sparse as sp
 from ..formulation import SparseProgram
 from ..params import ProbeParams
 
-if TYPE_CHECKING:
-    from . import Capabilities
-
-__all__ = ["DEFAULT_TIME_LIMIT", "Backend", "ProbeAnswer", "Verdict"]
+__all__ = ["DEFAULT_TIME_LIMIT", "Backend", "Capabilities", "ProbeAnswer", "Verdict"]
 
 #: Seconds one solver call may run before its answer counts as "unknown" (the fallback then decides).
 DEFAULT_TIME_LIMIT = 30.0
@@ -24,6 +21,42 @@ DEFAULT_TIME_LIMIT = 30.0
 #: ``infeasible``: the solver claims infeasibility (to be certified);
 #: ``unknown``: iteration limits, inaccurate answers, errors.
 Verdict = Literal["feasible", "infeasible", "unknown"]
+
+
+_ALL = frozenset({"feasibility", "energy", "peak", "slew", "vibration"})
+
+
+@dataclass(frozen=True)
+class Capabilities:
+    """What a backend can do, declared without importing it.
+
+    Attributes
+    ----------
+    objectives : frozenset of str
+        Objectives it minimizes.
+    decides_infeasibility : bool
+        Whether its ``infeasible`` verdicts may be trusted at all (each is still certified).
+    max_horizon : int or None
+        Longest horizon it takes (``None``: any).
+    clock : bool
+        Whether it honours ``time_limit`` itself (otherwise its own iteration limit bounds a solve).
+    warm : bool
+        Whether a compiled instance reuses work across probes (bounds only change).
+    polyhedra : bool
+        Whether the class offers ``empty_polyhedron(A, b, time_limit=)`` (multipliers
+        proving ``{r : A r <= b}`` empty), used by window relaxations.
+    """
+
+    objectives: frozenset[str] = _ALL
+    decides_infeasibility: bool = True
+    max_horizon: int | None = None
+    clock: bool = True
+    warm: bool = False
+    polyhedra: bool = False
+
+    def takes(self, objective: str, horizon: int) -> bool:
+        """True when the backend solves ``objective`` at this horizon."""
+        return objective in self.objectives and (self.max_horizon is None or horizon <= self.max_horizon)
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,18 +77,15 @@ class Backend(abc.ABC):
 
     What a backend can do is declared in the registry
     (:data:`~optseek.programs.backends.BACKENDS`), not here, so that it can
-    be read without importing the solver; :attr:`capabilities` looks it up.
+    be read without importing the solver; :attr:`capabilities` holds it once loaded.
     """
 
     #: The backend's registry name.
     name: ClassVar[str]
 
-    @property
-    def capabilities(self) -> Capabilities:
-        """This backend's :class:`~optseek.programs.backends.Capabilities`."""
-        from . import BACKENDS  # the registry imports this module, so look it up at call time
-
-        return BACKENDS[self.name].can
+    #: What it can do: set from its registry entry (:data:`~optseek.programs.backends.BACKENDS`) when
+    #: the registry loads it, so that it is declared once, where it is read without importing the solver.
+    capabilities: ClassVar[Capabilities]
 
     def __init__(self, program: SparseProgram, *, time_limit: float = DEFAULT_TIME_LIMIT) -> None:
         self.program = program
