@@ -21,10 +21,6 @@ PACKAGE = ROOT / "optseek"
 KNOWN_CYCLES = {
     # population's module __getattr__ re-exports ResonancePopulation / SpreadPopulation from hdd_populations
     frozenset({"optseek.population", "optseek.hdd_populations"}),
-    # SettleBound.sensitivity calls back into program.sensitivity; stall reads results; search builds them
-    frozenset({
-        "optseek.programs.program", "optseek.programs.result", "optseek.programs.search", "optseek.programs.stall",
-    }),
     # min_settle_time(verify_plants=) dispatches to robust_settle_time, which calls min_settle_time
     frozenset({"optseek.programs.robust", "optseek.programs.settle_time"}),
     # the study's fixed-order rows use tasks' private _row, and tasks dispatches to them
@@ -37,7 +33,7 @@ KNOWN_CYCLES = {
 }  # fmt: skip
 #: Function-local imports of optseek modules today (lazy imports for the CLI's start-up, and to dodge the
 #: cycles above); issue 18 keeps them only for optional dependencies.  More fails: the count only falls.
-LOCAL_IMPORTS_NOW = 106
+LOCAL_IMPORTS_NOW = 105
 
 
 def _modules() -> dict[str, Path]:

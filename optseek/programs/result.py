@@ -13,14 +13,23 @@ from ..results import Result
 from ..settle import Band
 from ..simulation import MAX_WINDOW, SeekResult
 from .certificates import InfeasibilityCertificate
+from .gain_sensitivity import Sensitivity, sensitivity
 from .params import ProbeParams
 from .spec import ProgramSpec
 
-if TYPE_CHECKING:  # stall imports this module
+if TYPE_CHECKING:
     from ..verification import VerifiedOn
-    from .stall import Stall
 
-__all__ = ["FRAGILE_FACTOR", "FRAGILE_SAMPLES", "Decision", "Probe", "Sensitivity", "SettleBound", "Verification"]
+__all__ = [
+    "FRAGILE_FACTOR",
+    "FRAGILE_SAMPLES",
+    "Decision",
+    "Probe",
+    "Sensitivity",
+    "SettleBound",
+    "Stall",
+    "Verification",
+]
 
 #: A nearby plant whose k_s exceeds FRAGILE_FACTOR * k_s or k_s + FRAGILE_SAMPLES marks the answer fragile.
 FRAGILE_FACTOR = 2.0
@@ -69,18 +78,6 @@ class Decision(Result):
     def ks(self) -> int:
         """The settle time asked about."""
         return self.probe.ks
-
-
-@dataclass(frozen=True)
-class Sensitivity(Result):
-    """``k_s`` of the returned input on the nominal loop with its gain scaled by ``1 + gain_change``.
-
-    ``ks`` is ``None`` when the input does not settle there (``reason`` says why).
-    """
-
-    gain_change: float
-    ks: int | None
-    reason: str = ""
 
 
 @dataclass(frozen=True, eq=False)
@@ -173,8 +170,6 @@ class SettleBound(Result):
         """``k_s`` of ``r`` on the nominal loop at each of ``sensitivity_gains`` (computed when first read)."""
         if self.r is None or not self.sensitivity_gains:
             return ()
-        from .program import sensitivity  # the program module builds results: import at call time
-
         return sensitivity(
             self.spec.plants[0], self.r, self.r_ss, self.band, self.sensitivity_gains, max_window=self.max_window
         )
@@ -285,6 +280,36 @@ class SettleBound(Result):
         axes[1].set_xlabel("time [ms]")
         axes[1].legend(fontsize=7)
         return axes
+
+
+@dataclass(frozen=True)
+class Stall(Result):
+    """Why the cutting planes stopped without agreement: which points keep violating, when, what to try.
+
+    Attributes
+    ----------
+    points : tuple of str
+        The worst points of the returned input (``"member 17"``, ``"vertex"`` ...), worst first.
+    ks : tuple of int or None
+        Their settle times (``None``: never settles).
+    repeated : tuple of str
+        Points among the worst of two rounds or more (the cutting planes kept meeting them).
+    first_violation, last_violation : int
+        The earliest and latest sample at or after the target at which one of them is outside the band.
+    late : bool
+        ``last_violation >= LATE_FACTOR * target`` or at or beyond the horizon: a mode rings after the
+        input has stopped, which more design points at the same margin rarely cure.
+    advice : str
+        What to try.
+    """
+
+    points: tuple[str, ...]
+    ks: tuple[int | None, ...]
+    repeated: tuple[str, ...]
+    first_violation: int
+    last_violation: int
+    late: bool
+    advice: str
 
 
 @dataclass(frozen=True)

@@ -9,16 +9,14 @@ automatic band margin share.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..lti import filter_tf
-from ..results import Result
 from ..settle import Band
 from ..systems import System
 from ..verification import VerifiedOn
-from .result import SettleBound
+from .result import SettleBound, Stall
 
 __all__ = ["LATE_FACTOR", "STALL_POINTS", "Stall", "diagnose", "label", "violations"]
 
@@ -26,36 +24,6 @@ __all__ = ["LATE_FACTOR", "STALL_POINTS", "Stall", "diagnose", "label", "violati
 LATE_FACTOR = 3
 #: Points (worst first) whose violations a stall report describes.
 STALL_POINTS = 5
-
-
-@dataclass(frozen=True)
-class Stall(Result):
-    """Why the cutting planes stopped without agreement: which points keep violating, when, what to try.
-
-    Attributes
-    ----------
-    points : tuple of str
-        The worst points of the returned input (``"member 17"``, ``"vertex"`` ...), worst first.
-    ks : tuple of int or None
-        Their settle times (``None``: never settles).
-    repeated : tuple of str
-        Points among the worst of two rounds or more (the cutting planes kept meeting them).
-    first_violation, last_violation : int
-        The earliest and latest sample at or after the target at which one of them is outside the band.
-    late : bool
-        ``last_violation >= LATE_FACTOR * target`` or at or beyond the horizon: a mode rings after the
-        input has stopped, which more design points at the same margin rarely cure.
-    advice : str
-        What to try.
-    """
-
-    points: tuple[str, ...]
-    ks: tuple[int | None, ...]
-    repeated: tuple[str, ...]
-    first_violation: int
-    last_violation: int
-    late: bool
-    advice: str
 
 
 def label(i: int, population: bool, von: VerifiedOn | None, n: int) -> str:
