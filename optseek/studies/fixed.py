@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import OptseekError
-from .tasks import Prepared, Task, _row, evaluated_rows
+from .rows import Prepared, Task, evaluated_rows, row
 
 __all__ = ["fixed_order_rows"]
 
@@ -34,7 +34,7 @@ def fixed_order_rows(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], 
         verify: Any = spec.population if whole else [m.system for m in members]
         res = design_inverse(prep.problem, verify, d=d_design, band=prep.band, **o)
     except OptseekError as e:
-        rows = [_row(prep, m, j, d, label, None, f"failed: {e}") for m in everyone for d in spec.d]
+        rows = [row(prep, m, j, d, label, None, f"failed: {e}") for m in everyone for d in spec.d]
         return rows, {"method": j, "error": str(e)}
     info = {
         "method": j,
@@ -53,5 +53,5 @@ def fixed_order_rows(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], 
     info = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in info.items()}
     if not res.success:
         status = f"failed: {res.note or res.solver.status}"
-        return [_row(prep, m, j, d, label, None, status) for m in everyone for d in spec.d], info
+        return [row(prep, m, j, d, label, None, status) for m in everyone for d in spec.d], info
     return evaluated_rows(prep, everyone, [(j, label, res.inverse)]), info
