@@ -21,8 +21,6 @@ PACKAGE = ROOT / "optseek"
 KNOWN_CYCLES = {
     # population's module __getattr__ re-exports ResonancePopulation / SpreadPopulation from hdd_populations
     frozenset({"optseek.population", "optseek.hdd_populations"}),
-    # min_settle_time(verify_plants=) dispatches to robust_settle_time, which calls min_settle_time
-    frozenset({"optseek.programs.robust", "optseek.programs.settle_time"}),
     # the sub-commands take the shared argument types from cli, which dispatches to them
     frozenset({
         "optseek.cli", "optseek.commands", "optseek.fixed_order.commands", "optseek.studies.commands",
@@ -31,7 +29,7 @@ KNOWN_CYCLES = {
 }  # fmt: skip
 #: Function-local imports of optseek modules today (lazy imports for the CLI's start-up, and to dodge the
 #: cycles above); issue 18 keeps them only for optional dependencies.  More fails: the count only falls.
-LOCAL_IMPORTS_NOW = 104
+LOCAL_IMPORTS_NOW = 102
 
 
 def _modules() -> dict[str, Path]:

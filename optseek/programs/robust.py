@@ -36,6 +36,7 @@ from ..trajectories import Trajectory
 from ..verification import DEFAULT_GRID, VerifiedOn, points_of, require_stable_loops, verify_design
 from ..vibration import VibrationLimit
 from .backends import DEFAULT_TIME_LIMIT
+from .minimum import set_settle_time
 from .result import SettleBound, Verification
 from .spec import plant_key
 from .stall import STALL_POINTS, diagnose, label, violations
@@ -134,8 +135,6 @@ def robust_settle_time(
     SettleBound
         The answer of the round with the best verified worst case, with its :class:`Verification`.
     """
-    from .settle_time import min_settle_time
-
     t_start = time.perf_counter()
     clock = dict.fromkeys(("solve_s", "verify_s", "certify_s", "relax_s"), 0.0)
     for name, v in (("max_rounds", max_rounds), ("add_per_round", add_per_round)):
@@ -210,7 +209,7 @@ def robust_settle_time(
         # The design set only grows, so its minimum k_s never falls: the last round's is the next one's
         # starting bracket (the search then skips the probes below it that the last round decided).
         t0 = time.perf_counter()
-        res = last = min_settle_time(H, plants=list(design), incumbent=hint, fallback=None, **kwargs)
+        res = last = set_settle_time(H, plants=list(design), incumbent=hint, fallback=None, **kwargs)
         clock["solve_s"] += time.perf_counter() - t0
         if res.ks is not None and kwargs.get("horizon") is not None:
             hint = res.ks  # (with an automatic horizon an int incumbent would also decide the horizon)

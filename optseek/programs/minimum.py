@@ -1,0 +1,206 @@
+"""The minimum settle time over one design set (:func:`set_settle_time`, behind :func:`~.min_settle_time`).
+
+It seeds the search with the best closed-form inverse (any method that
+cannot be evaluated is skipped with a note), chooses the horizon, runs the
+certified search of :class:`~optseek.programs.search.SettleSearch`, and
+measures how the returned input fares on nearby plants.  The robust program
+(:mod:`.robust`) calls it every cutting-plane round; :func:`~.min_settle_time`
+is the public front over both.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+import warnings
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from ..batch import evaluate
+from ..checks import is_int
+from ..errors import OptseekError, ProgramError
+from ..settle import Band
+from ..simulation import MAX_WINDOW
+from ..systems import System, as_system
+from ..trajectories import bang_bang
+from ..vibration import VibrationLimit
+from .backends import DEFAULT_TIME_LIMIT
+from .program import DEFAULT_HORIZON, DEFAULT_SENSITIVITY, SettleProgram, gain_changes, margin_band
+from .result import SettleBound
+from .spec import min_horizon
+
+__all__ = ["AUTO_HORIZON_MAX", "INCUMBENT_D", "INCUMBENT_METHODS", "set_settle_time"]
+
+#: Without an explicit horizon, M doubles up to this while the program is infeasible or the
+#: closed-form incumbent settles sooner.
+AUTO_HORIZON_MAX = 400
+#: Closed-form methods tried as incumbents, and the bang-bang d values they are tried on.
+INCUMBENT_METHODS = ("zero_order", "zmetc", "x0_zero", "zpetc")
+INCUMBENT_D = range(1, 6)
+
+
+def _incumbent(
+    system: System, band: Band, r_max: float | None, max_window: int, plants: Sequence[System] = ()
+) -> tuple[dict[str, Any] | None, list[str]]:
+    """The best closed-form inverse on short trajectories (one batch evaluation), and the methods skipped.
+
+    With ``plants`` (a robust program) a design's settle time is its worst over the nominal loop
+    and every plant: the robust incumbent, against which the horizon is extended.
+    """
+    from .. import inverses as inv
+
+    designs, skipped = [], []
+    for name in INCUMBENT_METHODS:
+        try:
+            designs.append(inv.METHODS[name](system))
+        except OptseekError as e:  # an incumbent is a hint: a method that does not apply is skipped
+            skipped.append(f"{name}: {e}")
+    if not designs:
+        return None, skipped
+    trajs = [bang_bang(d, final=band.target) for d in INCUMBENT_D]
+    res = evaluate([system, *plants], designs, trajs, band=band, max_window=max_window)
+    best: dict[str, Any] | None = None
+    for j, i in enumerate(designs):
+        failed = [msg for (pp, jj, _), msg in res.reasons.items() if jj == j and pp == 0]
+        if len(failed) == len(trajs):
+            skipped.append(f"{i.name}: {failed[0]}")
+            continue
+        for k, d in enumerate(INCUMBENT_D):
+            col = res.ks[:, j, k]
+            ks, peak = int(col.max()), float(np.max(res.peak_r[:, j, k]))
+            if np.any(col < 0) or (r_max is not None and peak > r_max):
+                continue
+            if best is None or ks < int(best["ks"]):
+                best = {"method": i.name, "d": d, "ks": ks, "peak_r": peak, "kp": i.kp}
+    return best, skipped
+
+
+def _hint(res: SettleBound, explicit: bool) -> str:
+    """Whether and how a longer horizon could change an infeasible answer."""
+    cert = res.certificate
+    M = res.spec.horizon
+    if cert is not None and cert.kind == "steady_state":
+        return (
+            f"no horizon helps: the input must rest at r_ss = {res.r_ss:.6g} (|r_ss| within r_max) and every "
+            "plant's steady-state output must lie in the band"
+        )
+    where = f"the certificate covers M = {M} only"
+    if explicit:
+        return f"{where}; a longer horizon may give a finite bound: try --horizon {2 * M} (horizon={2 * M})"
+    return f"{where} (tried {', '.join(map(str, res.horizons_tried))}); try --horizon {2 * M} or longer"
+
+
+def set_settle_time(
+    system: Any,
+    *,
+    band: Band | float | None = None,
+    r_max: float | None = None,
+    slew_max: float | None = None,
+    horizon: int | None = None,
+    objective: str | None = None,
+    plants: list[Any] | None = None,
+    rest: str = "auto",
+    solver: str | None = None,
+    fallback: str | None = "clarabel",
+    incumbent: bool | int | None = None,
+    time_limit: float = DEFAULT_TIME_LIMIT,
+    max_window: int = MAX_WINDOW,
+    band_margin: float | None = None,
+    sensitivity_gains: Sequence[float] | None = DEFAULT_SENSITIVITY,
+    vibration: VibrationLimit | None = None,
+) -> SettleBound:
+    """:func:`~optseek.programs.min_settle_time` over the design set ``system`` and ``plants`` (no verification set).
+
+    The parameters, result and errors are :func:`~optseek.programs.min_settle_time`'s.
+    """
+    t_start = time.perf_counter()
+    objective = "feasibility" if objective is None else objective
+    band_margin = 0.0 if band_margin is None else band_margin
+    H = as_system(system)
+    real_band = Band.coerce(band)
+    if plants is not None and not isinstance(plants, (list, tuple)):
+        raise ProgramError(f"plants must be a list of systems, got {type(plants).__name__}")
+    allp = (H, *(as_system(p) for p in plants or ()))
+    solve_band = margin_band(real_band, band_margin)
+    gains = gain_changes(sensitivity_gains)
+    if not is_int(max_window) or max_window < 16:
+        raise ProgramError(f"max_window must be an integer >= 16 samples, got {max_window!r}")
+    M = max(DEFAULT_HORIZON, min_horizon(allp)) if horizon is None else horizon
+
+    def compile_at(M: int) -> SettleProgram:
+        return SettleProgram(
+            H,
+            horizon=M,
+            plants=list(allp[1:]),
+            objective=objective,
+            rest=rest,
+            band=real_band,
+            solver=solver,
+            fallback=fallback,
+            time_limit=time_limit,
+            max_window=max_window,
+            vibration=vibration,
+        )
+
+    # Validate everything (plants, horizon, memory, solvers, time limit, bounds) before the incumbent runs.
+    prog = compile_at(M)
+    bounds = prog.probe(prog.spec.horizon, real_band, r_max, slew_max)
+    r_max, slew_max = bounds.r_max, bounds.slew_max
+    inc: dict[str, Any] | None = None
+    skipped: list[str] = []
+    upper: int | None = None
+    if incumbent is None:
+        # The incumbent decides whether an automatic horizon is too short; with an explicit
+        # horizon the program brackets the answer itself for less than the incumbent costs.
+        incumbent = horizon is None
+    if incumbent is True:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            inc, skipped = _incumbent(H, solve_band, r_max, max_window, allp[1:])
+        upper = inc["ks"] if inc else None
+    elif incumbent is not False:
+        if not is_int(incumbent) or incumbent < 0:
+            raise ProgramError(f"incumbent must be True, False or a non-negative int, got {incumbent!r}")
+        upper = int(incumbent)
+    # Rest at k = M is what makes the band hold forever exactly, but an input may need longer
+    # to rest than to settle (lightly damped modes).  Without an explicit horizon, M doubles
+    # while the program is infeasible or behind the closed-form incumbent, up to AUTO_HORIZON_MAX.
+    tried = []
+    while True:
+        if prog.spec.horizon != M:  # the first pass reuses the program validated above
+            prog = compile_at(M)
+        res = prog.min_ks(
+            band=real_band, r_max=r_max, slew_max=slew_max, upper=upper, band_margin=band_margin, sensitivity_gains=None
+        )
+        tried.append(M)
+        behind = upper is not None and (res.ks is None or res.ks > upper)
+        stuck = res.ks is None and not (res.certificate is not None and res.certificate.kind == "steady_state")
+        if horizon is not None or not (behind or stuck) or M >= AUTO_HORIZON_MAX:
+            break
+        M = min(2 * M, AUTO_HORIZON_MAX)
+    notes = []
+    if behind and inc is not None and res.ks is not None:
+        notes.append(
+            f"the closed-form incumbent ({inc['method']}, d={inc['d']}) settles in {inc['ks']} samples but does "
+            f"not rest by k = {M}; with rest required at M = {M} the minimum is {res.ks}. A longer horizon "
+            "may lower it (the certificate covers this horizon only)"
+        )
+    if skipped:
+        notes.append(f"skipped as incumbents: {'; '.join(s.split(':')[0] for s in skipped)} (see skipped)")
+    res = dataclasses.replace(
+        res,
+        incumbent=inc,
+        horizons_tried=tuple(tried),
+        note="; ".join(notes),
+        sensitivity_gains=gains,
+        max_window=max_window,
+        band_margin=float(band_margin),
+        skipped=tuple(skipped),
+        verify_band=real_band if band_margin else None,
+        timings=res.timings | {"total_s": time.perf_counter() - t_start},
+    )
+    if res.ks is None:
+        res = dataclasses.replace(res, hint=_hint(res, horizon is not None))
+    return res
