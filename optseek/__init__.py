@@ -20,6 +20,7 @@ from . import batch, errors, fixed_order, inverses, population, programs, studie
 from .errors import (
     ContinuousTimeError,
     ImproperSystemError,
+    InaccurateSolutionWarning,
     InvalidSystemError,
     InverseError,
     NonFiniteError,
@@ -54,6 +55,7 @@ __all__ = [
     "Factorization",
     "FixedOrderDesign",
     "ImproperSystemError",
+    "InaccurateSolutionWarning",
     "InfeasibilityCertificate",
     "InvalidSystemError",
     "InverseError",

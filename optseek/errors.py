@@ -12,6 +12,7 @@ __all__ = [
     "BandError",
     "ContinuousTimeError",
     "ImproperSystemError",
+    "InaccurateSolutionWarning",
     "InputError",
     "InvalidSystemError",
     "InverseError",
@@ -110,3 +111,10 @@ class VerificationError(OptseekError):
 
 class UnboundedInputWarning(UserWarning):
     """The loop input produced by an inverse grows without bound (Method 1)."""
+
+
+class InaccurateSolutionWarning(UserWarning):
+    """A solver marked its answer inaccurate; optseek checked the answer by a second route and kept it.
+
+    The message says what was checked and by how much the two routes differ.
+    """

@@ -23,11 +23,12 @@ bisection on gamma) gives the reference the convex design is compared with.
 
 from __future__ import annotations
 
+import warnings
 from typing import Any, Literal
 
 import numpy as np
 
-from ..errors import InverseError, LimitError
+from ..errors import InaccurateSolutionWarning, InverseError, LimitError
 from ..systems import System, as_system
 from .base import FilterInverse
 from .hinf_result import HinfDesign
@@ -122,7 +123,11 @@ def _solve(maps, n: int, w: np.ndarray, W: np.ndarray, delta: int, eps: float):
     )
     prob = cp.Problem(cp.Minimize(t), [cp.SOC(t * np.ones(w.size), X, axis=0)])
     try:
-        prob.solve(solver="CLARABEL", time_limit=SOCP_TIME_LIMIT)
+        with warnings.catch_warnings():
+            # cvxpy's advice ("try another solver") is not what it means here: the status is returned, and
+            # an inaccurate answer is kept only if its exact norm agrees (hinf, InaccurateSolutionWarning).
+            warnings.filterwarnings("ignore", message="Solution may be inaccurate", category=UserWarning)
+            prob.solve(solver="CLARABEL", time_limit=SOCP_TIME_LIMIT)
     except cp.error.SolverError as e:
         raise InverseError(f"the H-infinity SOCP could not be solved ({e}); check the weights") from None
     return (
@@ -276,6 +281,15 @@ def hinf_design(
     exact = _exact_norm(H, num, den, a, m, delta, effort)
     if status == "optimal_inaccurate" and exact > t * (1.0 + 10 * GRID_RTOL):
         raise InverseError(f"the SOCP returned an inaccurate answer (grid {t:.4g}, exact {exact:.4g}); refused")
+    if status == "optimal_inaccurate":
+        warnings.warn(
+            f"H-infinity design (delta={delta}): Clarabel marked the SOCP's optimum inaccurate; the design's "
+            f"exact H-infinity norm {exact:.6g}, computed independently, is within a relative "
+            f"{10 * GRID_RTOL:.0e} of the grid optimum {t:.6g}, so the design is kept (status "
+            "optimal_inaccurate on the result)",
+            InaccurateSolutionWarning,
+            stacklevel=2,
+        )
     if normalize_dc:
         if abs(dc) < 1e-12:
             raise InverseError("the design has zero DC gain; it cannot be normalized")

@@ -42,6 +42,24 @@ def test_exact_norm_against_grid(stw, kw):
     assert d.grid_norm <= d.exact_norm * (1 + 1e-6)  # a max over a grid cannot exceed the sup (solver tolerance)
 
 
+def test_an_inaccurate_optimum_is_said_in_optseeks_words(stw):
+    """delta = 2 ends with Clarabel's optimal_inaccurate: cvxpy's "try another solver" does not reach the
+    user; optseek's warning says the exact norm was checked and the design kept."""
+    import warnings
+
+    from optseek.errors import InaccurateSolutionWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        d = hinf_design(stw.system, delta=2, weight_order=1)
+    messages = [str(w.message) for w in caught]
+    assert not any("Solution may be inaccurate" in m for m in messages)
+    ours = [w for w in caught if issubclass(w.category, InaccurateSolutionWarning)]
+    assert (d.status == "optimal_inaccurate") == bool(ours)
+    assert d.status == "optimal_inaccurate"  # this case: the warning is really exercised
+    assert f"{d.exact_norm:.6g}" in str(ours[0].message) and "kept" in str(ours[0].message)
+
+
 @pytest.mark.parametrize("kw", [{}, {"parametrization": "fir", "order": 20}])
 def test_design_is_stable_and_causal(stw, kw):
     inv = hinf_design(stw.system, **kw).inverse
