@@ -124,16 +124,11 @@ def min_settle_time(
     ProgramError, BandError, InvalidSystemError, LimitError, SolverNotFound
         For bad input, before any solver runs.
     """
-    if verify_plants is not None:
-        kw: dict[str, Any] = dict(
-            band=band, r_max=r_max, slew_max=slew_max, horizon=horizon, objective=objective, rest=rest
-        )
-        kw |= dict(solver=solver, fallback=fallback, incumbent=incumbent, time_limit=time_limit)
-        kw |= dict(max_window=max_window, band_margin=band_margin, sensitivity_gains=sensitivity_gains)
-        kw |= dict(vibration=vibration)
-        return robust_settle_time(system, verify_plants, plants=plants, **kw)
-    return set_settle_time(
-        system, band=band, r_max=r_max, slew_max=slew_max, horizon=horizon, objective=objective, plants=plants,
-        rest=rest, solver=solver, fallback=fallback, incumbent=incumbent, time_limit=time_limit,
-        max_window=max_window, band_margin=band_margin, sensitivity_gains=sensitivity_gains, vibration=vibration,
+    kw: dict[str, Any] = dict(
+        band=band, r_max=r_max, slew_max=slew_max, horizon=horizon, objective=objective, rest=rest, solver=solver,
+        fallback=fallback, incumbent=incumbent, time_limit=time_limit, max_window=max_window,
+        band_margin=band_margin, sensitivity_gains=sensitivity_gains, vibration=vibration,
     )  # fmt: skip
+    if verify_plants is not None:
+        return robust_settle_time(system, verify_plants, plants=plants, **kw)
+    return set_settle_time(system, plants=plants, **kw)
