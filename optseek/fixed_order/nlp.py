@@ -123,12 +123,12 @@ class CompiledNLP:
 
         if simulation not in SIMULATIONS:
             raise InputError(f"simulation must be one of {', '.join(SIMULATIONS)}, got {simulation!r}")
-        total = physical_memory()
-        if simulation == "recursion" and total is not None and recursion_bytes(ds, shape) > MEMORY_FRACTION * total:
+        total, need = physical_memory(), recursion_bytes(ds, shape)
+        if simulation == "recursion" and total is not None and need > MEMORY_FRACTION * total:
             # Refused up front: past the machine's memory the build is killed, after minutes, with no message.
             raise LimitError(
                 f"the NLP's symbolic recursion over {len(ds.plants)} plant(s) x {len(ds.d)} trajectory(ies) at "
-                f"M = {ds.horizon} needs about {recursion_bytes(ds, shape) / 2**30:.0f} GiB, this machine has "
+                f"M = {ds.horizon} needs about {need / 2**30:.0f} GiB, this machine has "
                 f"{total / 2**30:.0f} GiB: use --simulation toeplitz (simulation='toeplitz'), a smaller --rho "
                 "(a shorter window) or fewer design plants"
             )
