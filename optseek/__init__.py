@@ -16,7 +16,10 @@ Subpackages: :mod:`optseek.inverses` (the closed-form methods), :mod:`optseek.pr
 
 from __future__ import annotations
 
-from . import batch, errors, fixed_order, inverses, population, programs, studies
+import warnings
+
+from . import batch, defaults, errors, fixed_order, inverses, population, programs, studies
+from ._version import __version__
 from .errors import (
     ContinuousTimeError,
     ImproperSystemError,
@@ -35,19 +38,18 @@ from .errors import (
     UnstableSystemError,
     VerificationError,
 )
+from .family import Sweep, sweep
 from .fixed_order import FixedOrderDesign, design_inverse
 from .loops import Loop, margins
 from .problem import Problem, list_problems, load_problem
-from .programs import InfeasibilityCertificate, SettleBound, SettleProgram, SettleSearch, min_settle_time
+from .programs import InfeasibilityCertificate, SettleBound, SettleProgram, min_settle_time
+from .programs.search import SettleSearch as _SettleSearch
 from .settle import Band, TailCertificate
 from .simulation import SeekResult, simulate
-from .study import Sweep, sweep
 from .systems import Factorization, System, as_system
 from .tradeoff import Tradeoff, settle_tradeoff
 from .trajectories import Trajectory, bang_bang, bang_bang_family, trajectory_settle
 from .transfer import TransferResult, min_energy_transfer
-
-__version__ = "0.1.0"
 
 __all__ = [
     "Band",
@@ -70,7 +72,6 @@ __all__ = [
     "SettleError",
     "SettleNotCertifiedError",
     "SettleProgram",
-    "SettleSearch",
     "Sweep",
     "System",
     "TailCertificate",
@@ -87,6 +88,7 @@ __all__ = [
     "bang_bang",
     "bang_bang_family",
     "batch",
+    "defaults",
     "design_inverse",
     "errors",
     "fixed_order",
@@ -104,3 +106,17 @@ __all__ = [
     "sweep",
     "trajectory_settle",
 ]
+
+
+def __getattr__(name: str) -> object:
+    """``optseek.SettleSearch``: the engine behind :class:`SettleProgram`, no longer a second top-level program."""
+    if name == "SettleSearch":
+        warnings.warn(
+            "optseek.SettleSearch is the engine of optseek.SettleProgram, the one compiled program at the top level "
+            "(compile once, then probe with new bounds and bands); use SettleProgram, or import the engine from "
+            "optseek.programs.search",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return _SettleSearch
+    raise AttributeError(f"module 'optseek' has no attribute {name!r}")

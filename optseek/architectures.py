@@ -8,7 +8,7 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -24,7 +24,7 @@ Architecture = Literal["ffcli", "ffpi", "ffmpi"]
 ARCHITECTURES: tuple[str, ...] = ("ffcli", "ffpi", "ffmpi")
 
 
-def _filter(num: np.ndarray, den: np.ndarray, yd: Trajectory, length: int, route: Route):
+def _filter(num: np.ndarray, den: np.ndarray, yd: Trajectory, length: int, route: Route) -> tuple[np.ndarray, Any]:
     u = yd.padded(length)
     if route == "tf":
         return filter_tf(num, den, u), None

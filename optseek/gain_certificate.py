@@ -40,7 +40,7 @@ Otherwise it is halved, until a centre itself leaves the band after
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -53,7 +53,7 @@ from .lti import StateSpace, fixed_point, realize, simulate_ss
 from .population import loop_gain
 from .results import Result
 from .settle import Band, first_change, tail_horizons
-from .systems import as_system
+from .systems import SystemLike, as_system
 from .trajectories import Trajectory
 
 __all__ = ["CERT_SLACK", "MAX_INTERVALS", "GainCertificate", "certify_gain_interval"]
@@ -119,7 +119,7 @@ class _Input:
 
 
 def certify_gain_interval(
-    system: Any,
+    system: SystemLike,
     design: Inverse,
     yd: Trajectory,
     *,
@@ -207,8 +207,6 @@ def _window_input(design: Inverse, yd: Trajectory, ks: int) -> _Input:
     for _ in range(T - inp.r.size):
         r.append(float(gen.C[0] @ x + gen.D[0] * gen.u + gen.offset[0]))
         x = gen.A @ x + gen.B * gen.u
-    from dataclasses import replace
-
     return _Input(np.asarray(r), replace(gen, x=x), k_first + ks)
 
 

@@ -22,11 +22,11 @@ from .checks import is_int, is_real
 from .errors import InputError, UnstableSystemError
 from .hdd import HDDPlantParams, hdd_plant
 from .loops import Loop, feedback
-from .population import LoopGainPopulation, Member, ModelListPopulation, Population, member_rng
+from .population import Member, NominalLike, Population, member_rng
 from .uncertainty import Parameter, Point, UncertaintySet
 from .vibration import ModeRange
 
-__all__ = ["LIGHT_DAMPING", "POPULATIONS", "SPLIT_HZ", "ResonancePopulation", "SpreadPopulation"]
+__all__ = ["LIGHT_DAMPING", "SPLIT_HZ", "ResonancePopulation", "SpreadPopulation"]
 
 #: A mode is declared (``mode_ranges()``) when its damping stays at or below this over the box.
 LIGHT_DAMPING = 0.05
@@ -113,7 +113,7 @@ class ResonancePopulation(Population):
         groups = tuple((f"freq_{j}", f"damping_{j}", f"gain_{j}") for j in range(m))
         return UncertaintySet("box", tuple(params), vertex_groups=groups)
 
-    def mode_ranges(self, nominal: Any) -> tuple[ModeRange, ...]:
+    def mode_ranges(self, nominal: NominalLike) -> tuple[ModeRange, ...]:
         """Every mode lightly damped over the box (damping at most :data:`LIGHT_DAMPING`), in
         ``f_j (1 +- freq_spread)``."""
         base = _plant_params(nominal)
@@ -123,7 +123,7 @@ class ResonancePopulation(Population):
             if z * self.damping_ratio <= LIGHT_DAMPING
         )
 
-    def _draw(self, i: int) -> Point:
+    def draw(self, i: int) -> Point:
         rng = member_rng(self.seed, i)
         m = self.modes
         f = rng.uniform(1 - self.freq_spread, 1 + self.freq_spread, m)
@@ -132,7 +132,7 @@ class ResonancePopulation(Population):
         values = {f"freq_{j}": float(f[j]) for j in range(m)} | {f"damping_{j}": float(z[j]) for j in range(m)}
         return values | {f"gain_{j}": float(g[j]) for j in range(m)}
 
-    def _build(self, nominal: Any, point: Point) -> Member:
+    def build(self, nominal: NominalLike, point: Point) -> Member:
         """The perturbed plant closed by the nominal problem's compensator."""
         return _closed_by_nominal(nominal, self._params(nominal, point), point)
 
@@ -237,7 +237,7 @@ class SpreadPopulation(ResonancePopulation):
             groups.append((f"extra_freq_{e}", f"extra_damping_{e}", f"extra_gain_{e}"))
         return UncertaintySet("box", tuple(params), vertex_groups=tuple(groups))
 
-    def mode_ranges(self, nominal: Any) -> tuple[ModeRange, ...]:
+    def mode_ranges(self, nominal: NominalLike) -> tuple[ModeRange, ...]:
         """The lightly damped modes with their side's frequency ranges, and the extra modes' range."""
         base = _plant_params(nominal)
         out = [
@@ -249,7 +249,7 @@ class SpreadPopulation(ResonancePopulation):
             out.append(ModeRange(self.extra_low_hz, self.extra_high_hz, f"{self.extra_modes} extra mode(s)"))
         return tuple(out)
 
-    def _draw(self, i: int) -> Point:
+    def draw(self, i: int) -> Point:
         rng = member_rng(self.seed, i)
         out: Point = {}
         for j, (f, r, g) in enumerate(self._spreads()):
@@ -274,12 +274,3 @@ class SpreadPopulation(ResonancePopulation):
             damping=p.damping + tuple(float(point[f"extra_damping_{e}"]) for e in extra),
             gains=p.gains + tuple(float(point[f"extra_gain_{e}"]) for e in extra),
         )
-
-
-#: Population kind (a study spec's ``[population] kind``) -> class.
-POPULATIONS: dict[str, type[Population]] = {
-    "loop_gain": LoopGainPopulation,
-    "resonance": ResonancePopulation,
-    "spread": SpreadPopulation,
-    "models": ModelListPopulation,
-}

@@ -1,7 +1,7 @@
 """Settle-aware choice of the H-infinity weights (Method 10): the design with the lowest ``k_s``.
 
 A search over designs and a sweep over trajectories, so it lives above
-:mod:`optseek.inverses` (which only designs filters) beside :mod:`optseek.study`.
+:mod:`optseek.inverses` (which only designs filters) beside :mod:`optseek.family`.
 """
 
 from __future__ import annotations
@@ -10,11 +10,12 @@ from dataclasses import dataclass
 from typing import Any
 
 from .errors import InverseError, OptseekError
+from .family import Sweep, sweep
 from .inverses.hinf import HinfDesign, hinf_design
 from .results import Result
-from .study import Sweep, sweep
+from .systems import SystemLike, as_system
 
-__all__ = ["HinfSearch", "hinf_search"]
+__all__ = ["HinfSearch", "hinf_search", "settle_aware_hinf"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,7 +54,7 @@ class HinfSearch(Result):
 
 
 def hinf_search(
-    system: Any,
+    system: SystemLike,
     trajectories: Any,
     *,
     order: int = 13,
@@ -69,6 +70,7 @@ def hinf_search(
     Designs whose output never settles (a DC gain far from one, left as designed) are kept in
     ``tried`` with ``ks = None``.
     """
+    system = as_system(system)
     best, tried = None, []
     for delta in deltas:
         for m in weight_orders:
@@ -97,3 +99,28 @@ def hinf_search(
     des, sw = best
     b = sw.best
     return HinfSearch(design=des, ks=b.ks, d=b.d, peak_r=b.peak_r, tried=tuple(tried), sweep=sw)
+
+
+def settle_aware_hinf(
+    system: SystemLike,
+    trajectories: Any,
+    band: Any = None,
+    *,
+    delta: int | None = None,
+    order: int = 13,
+    normalize_dc: bool = False,
+) -> tuple[Any, dict[str, Any]]:
+    """Method 10 for a trajectory family: ``delta`` as given, or chosen by :func:`hinf_search`.
+
+    The design hook of the registry's ``hinf`` entry (:class:`optseek.inverses.InverseMethod`):
+    returns the inverse and ``{"hinf": design, "hinf_search": tried}`` (the search's record only
+    when it ran) for the command line's output.
+    """
+    extra: dict[str, Any] = {}
+    if delta is None:
+        found = hinf_search(system, trajectories, order=order, normalize_dc=normalize_dc, band=band)
+        design = found.design
+        extra["hinf_search"] = list(found.tried)
+    else:
+        design = hinf_design(system, delta=delta, order=order, normalize_dc=normalize_dc)
+    return design.inverse, extra | {"hinf": design.to_dict()}

@@ -23,7 +23,7 @@ HINF_RTOL = 1e-10
 IMAG_AXIS_RTOL = 1e-9
 
 
-def _has_imaginary_eigenvalue(A, B, C, D, gamma: float) -> bool:
+def _has_imaginary_eigenvalue(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, gamma: float) -> bool:
     m, p = B.shape[1], C.shape[0]
     R = gamma**2 * np.eye(m) - D.T @ D
     S = gamma**2 * np.eye(p) - D @ D.T

@@ -144,7 +144,27 @@ class Margins:
 
 
 def margins(loop: Loop, *, points: int = 20000) -> Margins:
-    """Stability margins of ``loop`` on a log grid up to Nyquist."""
+    """Stability margins of ``loop`` on a log grid up to Nyquist.
+
+    Parameters
+    ----------
+    loop : Loop
+        The plant and compensator.
+    points : int
+        Grid points from 1 Hz to Nyquist (logarithmic).
+
+    Returns
+    -------
+    Margins
+        Phase margin and crossover, gain margin and peak sensitivity.
+
+    Examples
+    --------
+    >>> import optseek
+    >>> m = optseek.margins(optseek.load_problem("ieej_hdd").loop)
+    >>> round(m.phase_margin_deg, 1), round(m.gain_margin_db, 1)
+    (46.7, 6.8)
+    """
     P, C = loop.plant, loop.compensator
     f = np.logspace(0, np.log10(0.4999 / loop.dt), points)
     z = np.exp(2j * np.pi * f * loop.dt)

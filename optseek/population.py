@@ -28,28 +28,37 @@ import dataclasses
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, ClassVar, TypeAlias, Union
 
 import numpy as np
 
 from .checks import is_int, is_real
 from .errors import InputError, LimitError, OptseekError
-from .systems import System, as_system
+from .systems import System, SystemLike, as_system
 from .uncertainty import Parameter, Point, UncertaintySet
 from .vibration import ModeRange
+
+if TYPE_CHECKING:
+    from .problem import Problem
 
 __all__ = [
     "MAX_COUNT",
     "LoopGainPopulation",
     "Member",
     "ModelListPopulation",
+    "NominalLike",
     "Population",
     "loop_gain",
     "member_rng",
 ]
 
 
-def loop_gain(system: Any, k: float) -> System:
+#: What a population is built around: a :class:`~optseek.problem.Problem` (its closed loop, and its
+#: plant and compensator when it has a ``[loop]``) or a closed loop (:data:`~optseek.systems.SystemLike`).
+NominalLike: TypeAlias = Union["Problem", SystemLike]  # a string part: problem.py is imported only when checking
+
+
+def loop_gain(system: SystemLike, k: float) -> System:
     """The closed loop ``H_k = k H / (1 + (k - 1) H)`` of a loop whose gain is scaled by ``k``.
 
     Parameters
@@ -116,6 +125,8 @@ class Population:
     seed: int = 0
     #: the member parameters written as columns of a study's results table
     columns: tuple[str, ...] = field(default=(), init=False, repr=False)
+    #: fields a spec's ``[population]`` table does not give (derived from the others)
+    table_skip: ClassVar[tuple[str, ...]] = ()
 
     def __post_init__(self) -> None:
         if not is_int(self.count) or self.count < 1:
@@ -133,7 +144,13 @@ class Population:
         """The set this population claims to cover (its parameters and their ranges)."""
         raise NotImplementedError
 
-    def mode_ranges(self, nominal: Any) -> tuple[ModeRange, ...]:
+    def to_table(self) -> dict[str, Any]:
+        """The fields a spec's ``[population]`` table gives (``kind`` aside), in declaration order."""
+        return {
+            f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.init and f.name not in self.table_skip
+        }
+
+    def mode_ranges(self, nominal: NominalLike) -> tuple[ModeRange, ...]:
         """The lightly damped modes whose frequency the population varies, as ranges (none by default).
 
         A program can bound the input's residual vibration over them
@@ -141,7 +158,7 @@ class Population:
         """
         return ()
 
-    def declared_modes(self, nominal: Any, *, needed_by: str) -> tuple[ModeRange, ...]:
+    def declared_modes(self, nominal: NominalLike, *, needed_by: str) -> tuple[ModeRange, ...]:
         """:meth:`mode_ranges`, or a clear error naming what needed them when there are none.
 
         Parameters
@@ -165,12 +182,12 @@ class Population:
             )
         return modes
 
-    def member(self, nominal: Any, i: int) -> Member:
+    def member(self, nominal: NominalLike, i: int) -> Member:
         """Member ``i`` (``0 <= i < count``) around the nominal problem ``nominal``."""
         self._check_index(i)
-        return dataclasses.replace(self._build(nominal, self._draw(i)), index=int(i))
+        return dataclasses.replace(self.build(nominal, self.draw(i)), index=int(i))
 
-    def member_at(self, nominal: Any, point: dict[str, Any], *, origin: str = "point") -> Member:
+    def member_at(self, nominal: NominalLike, point: dict[str, Any], *, origin: str = "point") -> Member:
         """The closed loop at ``point`` (``{parameter: value}``, every parameter of :attr:`uncertainty`).
 
         Raises
@@ -178,27 +195,31 @@ class Population:
         InputError
             For a missing, unknown or out-of-range parameter.
         """
-        return dataclasses.replace(self._build(nominal, self.uncertainty.check(point)), index=-1, origin=origin)
+        return dataclasses.replace(self.build(nominal, self.uncertainty.check(point)), index=-1, origin=origin)
 
-    def members(self, nominal: Any, indices: Any = None) -> list[Member]:
+    def members(self, nominal: NominalLike, indices: Any = None) -> list[Member]:
         """The members at ``indices`` (default: all)."""
         idx = range(self.count) if indices is None else indices
         return [self.member(nominal, i) for i in idx]
 
-    def vertices(self, nominal: Any) -> list[Member]:
+    def vertices(self, nominal: NominalLike) -> list[Member]:
         """The set's vertices as members (``origin = "vertex"``; the rule is :meth:`UncertaintySet.vertices`)."""
         return [self.member_at(nominal, p, origin="vertex") for p in self.uncertainty.vertices()]
 
-    def grid(self, nominal: Any, n: int) -> list[Member]:
+    def grid(self, nominal: NominalLike, n: int) -> list[Member]:
         """A space-filling design of at least ``n`` points, vertices included (``origin = "grid"``)."""
         return [self.member_at(nominal, p, origin="grid") for p in self.uncertainty.grid(n)]
 
-    def _draw(self, i: int) -> Point:
-        """Member ``i``'s parameters, from its own generator."""
+    def draw(self, i: int) -> Point:
+        """Member ``i``'s parameters, from its own generator (a subclass's hook).
+
+        Draw from :func:`member_rng` ``(seed, i)`` only, so that member ``i`` is the same in
+        every process and whatever else is drawn.
+        """
         raise NotImplementedError
 
-    def _build(self, nominal: Any, point: Point) -> Member:
-        """The member at a checked point (``index`` set by the caller)."""
+    def build(self, nominal: NominalLike, point: Point) -> Member:
+        """The member at a checked point, around ``nominal`` (a subclass's hook; ``index`` set by the caller)."""
         raise NotImplementedError
 
     def _check_index(self, i: Any) -> None:
@@ -240,11 +261,11 @@ class LoopGainPopulation(Population):
             "box", (Parameter("gain", self.low, self.high, float(np.clip(1.0, self.low, self.high))),)
         )
 
-    def _draw(self, i: int) -> Point:
+    def draw(self, i: int) -> Point:
         """``k = low + (high - low) U``, ``U`` from the member's generator."""
         return {"gain": float(self.low + (self.high - self.low) * member_rng(self.seed, i).random())}
 
-    def _build(self, nominal: Any, point: Point) -> Member:
+    def build(self, nominal: NominalLike, point: Point) -> Member:
         k = point["gain"]
         H = nominal.system if hasattr(nominal, "system") else as_system(nominal)
         loop = getattr(nominal, "loop", None)
@@ -265,6 +286,12 @@ class ModelListPopulation(Population):
 
     path: str = ""
     models: tuple[System, ...] = field(default=(), repr=False)
+    # A model list is its file: count and seed come from it, and a spec names the file only.
+    table_skip: ClassVar[tuple[str, ...]] = ("models", "count", "seed")
+
+    def to_table(self) -> dict[str, Any]:
+        """``path``, resolved (a spec written back reads from anywhere), or nothing for models given in Python."""
+        return {"path": str(Path(self.path).resolve())} if self.path else {"path": ""}
 
     def __post_init__(self) -> None:
         if not self.models:
@@ -291,10 +318,10 @@ class ModelListPopulation(Population):
         """A finite set: ``model`` from 0 to ``count - 1`` (every model is a vertex)."""
         return UncertaintySet("finite", (Parameter("model", 0.0, float(self.count - 1), 0.0),), count=self.count)
 
-    def _draw(self, i: int) -> Point:
+    def draw(self, i: int) -> Point:
         return {"model": float(i)}
 
-    def _build(self, nominal: Any, point: Point) -> Member:
+    def build(self, nominal: NominalLike, point: Point) -> Member:
         """The model at ``point["model"]``."""
         return Member(-1, dict(point), self.models[int(point["model"])])
 
@@ -313,14 +340,3 @@ def _read_models(path: str) -> tuple[System, ...]:
             raise InputError(f"population.path: model {j} of {path!r} needs num, den and dt")
         out.append(System(m["num"], m["den"], m["dt"], name=str(m.get("name", f"model {j}"))))
     return tuple(out)
-
-
-def __getattr__(name: str) -> Any:
-    """``ResonancePopulation``, ``SpreadPopulation`` and ``POPULATIONS`` live with the HDD model
-    (:mod:`optseek.hdd_populations`); they are imported here on first use, so this module does not
-    import the HDD plant."""
-    if name in ("ResonancePopulation", "SpreadPopulation", "POPULATIONS"):
-        from . import hdd_populations
-
-        return getattr(hdd_populations, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

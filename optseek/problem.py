@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ProblemFileError
+from .hdd import CompensatorParams, HDDPlantParams, hdd_loop
 from .loops import Loop
 from .settle import Band
 from .systems import System
@@ -95,7 +96,19 @@ class Problem:
 
 
 def list_problems() -> list[str]:
-    """Names of the problems shipped with optseek."""
+    """Names of the problems shipped with optseek (for :func:`load_problem`).
+
+    Returns
+    -------
+    list of str
+        Sorted names.
+
+    Examples
+    --------
+    >>> import optseek
+    >>> optseek.list_problems()
+    ['ieej_hdd', 'stw']
+    """
     return sorted(p.name[:-5] for p in resources.files("optseek.problems").iterdir() if p.name.endswith(".toml"))
 
 
@@ -143,7 +156,6 @@ def _poly(data: dict[str, Any], where: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _build_loop(spec: dict[str, Any], where: str) -> Loop:
-    from .hdd import CompensatorParams, HDDPlantParams, hdd_loop
 
     builder = spec.get("builder")
     if builder != "ieej_hdd":
@@ -174,6 +186,20 @@ def load_problem(name_or_path: str | Path, *, normalize_dc: bool | None = None) 
         For a missing file, bad TOML, unknown keys or missing fields.
     InvalidSystemError
         For a system optseek cannot use (continuous, improper, unstable ...).
+
+    Returns
+    -------
+    Problem
+        The closed loop ``H_CL`` (eq. 21 for ``stw``), its band, trajectory family, sample time,
+        the plant and compensator when the file has a ``[loop]``, and the paper's values under
+        ``reference`` (for comparison only).
+
+    Examples
+    --------
+    >>> import optseek
+    >>> pb = optseek.load_problem("stw")
+    >>> pb.name, pb.dt, len(pb.trajectories())
+    ('stw', 6.8e-05, 50)
     """
     data, path = _read(name_or_path)
     where = str(path) if path else f"problem {name_or_path!r}"

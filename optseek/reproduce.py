@@ -15,12 +15,15 @@ import numpy as np
 
 from . import inverses as inv
 from .errors import SolverNotFound, UnboundedInputWarning
+from .family import Sweep, sweep
+from .hinf_search import hinf_search
 from .inverses.base import passthrough
 from .inverses.exact import DEFAULT_GAMMA, Gamma
+from .inverses.hinf import classical_hinf, hinf_design
+from .plotting import file_figure
 from .problem import Problem, load_problem
 from .results import Result
 from .simulation import SeekResult, simulate
-from .study import Sweep, sweep
 from .trajectories import Trajectory
 
 __all__ = ["TABLE_METHODS", "Reproduction", "TableRow", "reproduce", "write_figures"]
@@ -248,8 +251,6 @@ def reproduce(
 def _hinf(pb: Problem) -> tuple[TableRow, dict[str, Any], Sweep]:
     """Method 10: the settle-aware H-infinity design (DC as designed and normalized), its norms and the
     classical synthesis with the same weights (compared with a long-FIR convex design)."""
-    from .hinf_search import hinf_search
-    from .inverses.hinf import classical_hinf, hinf_design
 
     H, fam = pb.system, pb.trajectories()
     info: dict[str, Any] = {}
@@ -307,12 +308,7 @@ def architecture_comparison(problem: str = "ieej_hdd", method: str = "zpetc") ->
 
 
 def write_figures(rep: Reproduction, directory: str | Path) -> list[Path]:
-    """Write the PNG figures (Figs. 9, 13, 14a/b, 15a/b, 16) into ``directory``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    """Write the PNG figures (Figs. 9, 13, 14a/b, 15a/b, 16) into ``directory`` (the caller's backend is left alone)."""
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     pb, H = rep.problem, rep.problem.system
@@ -323,11 +319,10 @@ def write_figures(rep: Reproduction, directory: str | Path) -> list[Path]:
         p = out / name
         fig.tight_layout()
         fig.savefig(p, dpi=110)
-        plt.close(fig)
         paths.append(p)
 
     def ts_vs_td(names: list[str], title: str, fname: str) -> None:
-        fig, ax = plt.subplots(figsize=(5.5, 4))
+        fig, ax = file_figure(figsize=(5.5, 4))
         td_max = max(rep.sweeps[names[0]].td) * dt_ms
         ax.plot([0, td_max], [0, td_max], "k:", label="ideal")
         for n in names:
@@ -339,7 +334,7 @@ def write_figures(rep: Reproduction, directory: str | Path) -> list[Path]:
         save(fig, fname)
 
     def outputs(names: list[str], title: str, fname: str, signal: str = "y") -> None:
-        fig, ax = plt.subplots(figsize=(5.5, 4))
+        fig, ax = file_figure(figsize=(5.5, 4))
         yd = min(pb.trajectories(), key=lambda t: t.d or 0)
         for n in names:
             res = (
@@ -361,7 +356,7 @@ def write_figures(rep: Reproduction, directory: str | Path) -> list[Path]:
     outputs(["zpetc", "zmetc", "zero_order"], "Fig. 15b: most aggressive $y_d$", "fig15b_outputs_approx.png")
     outputs(["x0_zero", "zpetc", "zmetc", "zero_order"], "Fig. 16: loop input r", "fig16_inputs.png", signal="r")
 
-    fig, ax = plt.subplots(figsize=(5.5, 4))
+    fig, ax = file_figure(figsize=(5.5, 4))
     for rows, lab in ((rep.truncated, "truncated preactuation"), (rep.taylor, "Taylor series")):
         ax.plot([(r.kp or 0) * dt_ms for r in rows], [r.min_ts_ms for r in rows], marker="o", label=lab)
     for r in rep.rows:
@@ -378,7 +373,7 @@ def write_figures(rep: Reproduction, directory: str | Path) -> list[Path]:
         assert hdd.loop is not None
         d = min(a["d"] for a in rep.architectures)
         yd = next(t for t in hdd.trajectories() if t.d == d)
-        fig, ax = plt.subplots(figsize=(5.5, 4))
+        fig, ax = file_figure(figsize=(5.5, 4))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UnboundedInputWarning)
             for arch in ("ffpi", "ffcli", "ffmpi"):

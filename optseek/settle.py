@@ -42,6 +42,19 @@ class Band:
     negative one).  A band that contained 0 would count the output as settled
     before the seek began.
 
+    Attributes
+    ----------
+    target : float
+        The final value (one track by default).
+    below, above : float
+        The half-widths under and over ``target``.
+
+    Examples
+    --------
+    >>> from optseek import Band
+    >>> Band.fraction(0.05).below
+    0.05
+
     Raises
     ------
     BandError
@@ -142,6 +155,22 @@ class TailCertificate:
     evaluated exactly; for ``j >= horizon`` the deviation is at most
     ``bound = ||e|| * max_{horizon <= i < horizon + J0} ||C A^i||``, where
     ``||A^J0|| <= 1`` makes that finite maximum cover the whole future.
+
+    Attributes
+    ----------
+    start : int
+        The first sample of the tail (the end of the finite window).
+    y_ss : float
+        The steady state the tail decays to.
+    bound : float
+        The proved bound on ``|y - y_ss|`` for every sample past ``start + horizon``.
+    horizon : int
+        The tail samples evaluated exactly.
+    margin : float
+        The room between ``y_ss`` and the nearer band edge; the tail holds when
+        ``bound <= margin`` and no exact sample left the band.
+    exit_at : int or None
+        The sample where the output leaves the band (None: it does not, within the exact part).
     """
 
     start: int

@@ -9,6 +9,7 @@ is raised.  The settle time is then proved for the infinite future by
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -110,8 +111,6 @@ class SeekResult(Result):
 
     def summary(self) -> dict[str, Any]:
         """Deprecated: use :meth:`to_dict` (the same data, derived from the fields)."""
-        import warnings
-
         warnings.warn("SeekResult.summary() is deprecated; use to_dict()", DeprecationWarning, stacklevel=2)
         return self.to_dict()
 
@@ -270,6 +269,14 @@ def simulate(
         If the two simulation routes disagree.
     SettleNotCertifiedError
         If staying in the band cannot be proved within ``max_window`` samples.
+
+    Examples
+    --------
+    >>> import optseek
+    >>> H = optseek.load_problem("stw").system
+    >>> seek = optseek.simulate(H, optseek.inverses.zero_order(H), optseek.bang_bang(1))
+    >>> seek.ks, seek.kp
+    (5, 4)
     """
     if not isinstance(architecture, str) or architecture not in ARCHITECTURES:
         raise InverseError(f"unknown architecture {architecture!r}; choose one of {', '.join(ARCHITECTURES)}")

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any, TypeAlias, Union
 
 import numpy as np
 
@@ -24,7 +24,27 @@ from .errors import (
 )
 from .lti import StateSpace, poly_from_roots, poly_trim, realize
 
-__all__ = ["COEFF_RANGE", "DC_GAIN_RANGE", "STABILITY_TOL", "UNIT_CIRCLE_TOL", "Factorization", "System", "as_system"]
+if TYPE_CHECKING:
+    import control
+    import scipy.signal
+
+__all__ = [
+    "COEFF_RANGE",
+    "DC_GAIN_RANGE",
+    "STABILITY_TOL",
+    "UNIT_CIRCLE_TOL",
+    "Factorization",
+    "System",
+    "SystemLike",
+    "as_system",
+]
+
+#: What a function that takes a model accepts: a :class:`System`, a python-control
+#: ``TransferFunction``/``StateSpace``, a SciPy ``dlti``, or a ``(num, den)``/``(num, den, dt)``
+#: tuple (:func:`as_system` turns each into a :class:`System`).
+SystemLike: TypeAlias = Union[  # string parts: control and SciPy are imported only when checking
+    "System", "control.TransferFunction", "control.StateSpace", "scipy.signal.dlti", tuple[Any, ...]
+]
 
 #: A zero with ``| |z| - 1 | <= UNIT_CIRCLE_TOL`` counts as on the unit circle.
 UNIT_CIRCLE_TOL = 1e-6
@@ -355,11 +375,36 @@ class System:
         )
 
 
-def as_system(obj: Any, *, dt: float | None = None, name: str = "") -> System:
-    """Coerce ``obj`` to a :class:`System`.
+def as_system(obj: SystemLike, *, dt: float | None = None, name: str = "") -> System:
+    """Coerce ``obj`` to a :class:`System` (the model every optseek function works on).
 
-    ``obj`` may be a :class:`System`, a python-control or scipy LTI object, or
-    a ``(num, den)`` / ``(num, den, dt)`` tuple.
+    Parameters
+    ----------
+    obj : SystemLike
+        A :class:`System` (returned as it is), a python-control ``TransferFunction`` or
+        ``StateSpace``, a SciPy ``dlti``, or a ``(num, den)`` / ``(num, den, dt)`` tuple of
+        coefficients in descending powers of ``z``.
+    dt : float, optional
+        The sample time, for a tuple without one or an LTI object without its own.
+    name : str
+        A name for the result.
+
+    Returns
+    -------
+    System
+        The discrete SISO transfer function, checked.
+
+    Raises
+    ------
+    InvalidSystemError
+        For something that is not a discrete, proper, finite SISO system (the subclass says which:
+        ``ContinuousTimeError``, ``ImproperSystemError``, ``NotSISOError``, ...).
+
+    Examples
+    --------
+    >>> import optseek
+    >>> optseek.as_system(([0.3, 0.6], [1.0, -0.6, 0.1], 1e-4))
+    System(name='', order=2, relative_degree=1, dt=0.0001, dc_gain=1.8)
     """
     if isinstance(obj, tuple):
         if len(obj) == 3:

@@ -18,13 +18,15 @@ import numpy as np
 
 from . import inverses as inv
 from .errors import OptseekError, ProgramError, VerificationError
+from .family import sweep
+from .hinf_search import hinf_search
+from .programs.plots import plot_tradeoff
 from .programs.search import SettleSearch, optimize_at
 from .programs.settle_time import min_settle_time
 from .programs.spec import ProgramSpec
 from .results import Result
 from .settle import Band
-from .study import sweep
-from .systems import System, as_system
+from .systems import System, SystemLike, as_system
 from .trajectories import bang_bang_family
 from .transfer import min_energy_transfer
 
@@ -44,14 +46,30 @@ class TradeoffPoint(Result):
     ks: int
     peak_r: float
     energy: float
+    d: int | None = None  # the bang-bang trajectory of the method's best k_s (None: not a trajectory method)
 
 
 @dataclass(frozen=True, eq=False)
 class Tradeoff(Result):
-    """Frontiers (by ``k_s``) and the points of the methods.
+    """Frontiers (by ``k_s``) and the points of the methods (:func:`settle_tradeoff`).
 
-    ``peak_frontier[i]`` / ``energy_frontier[i]`` are the least peak ``|r|`` and
-    ``||r - r_ss||_2`` for ``ks[i]``.
+    Attributes
+    ----------
+    system : System
+        The closed loop.
+    horizon : int
+        The programs' horizon ``M``.
+    ks : ndarray of int
+        The settle times of the frontier, from ``min_ks`` on.
+    peak_frontier, energy_frontier : ndarray
+        The least peak ``|r|`` and ``||r - r_ss||_2`` of any input that settles in ``ks[i]``.
+    points : tuple of TradeoffPoint
+        Each closed-form method at its best ``d``, the H-infinity designs and the
+        minimum-energy transfers.
+    min_ks : int
+        The certified minimum settle time.
+    skipped : tuple of str
+        Methods that do not apply to this system, with why.
     """
 
     system: System
@@ -99,25 +117,12 @@ class Tradeoff(Result):
 
         return pd.DataFrame(self.frontier())
 
-    def plot(self, axes: Any = None) -> Any:
-        """Two panels: ``k_s`` against peak ``|r|`` and against ``||r - r_ss||_2``."""
-        import matplotlib.pyplot as plt
+    def plot(self, ax: Any = None, **kwargs: Any) -> Any:
+        """Two panels: ``k_s`` against peak ``|r|`` and against ``||r - r_ss||_2``; returns the axes.
 
-        if axes is None:
-            _, axes = plt.subplots(1, 2, figsize=(10, 4))
-        dt = 1e3 * self.system.dt
-        for ax, front, attr, name in (
-            (axes[0], self.peak_frontier, "peak_r", "peak |r|"),
-            (axes[1], self.energy_frontier, "energy", "$||r - r_{ss}||_2$"),
-        ):
-            ax.plot(front, self.ks * dt, "k.-", drawstyle="steps-post", label="frontier (least effort, any input)")
-            for p in self.points:
-                ax.plot(getattr(p, attr), p.ks * dt, "o", label=p.label)
-            ax.set_xscale("log")
-            ax.set_xlabel(name)
-            ax.set_ylabel("$t_s$ [ms]")
-        axes[0].legend(fontsize=7)
-        return axes
+        See :func:`optseek.programs.plots.plot_tradeoff` (each method's point labelled with its ``d``).
+        """
+        return plot_tradeoff(self, kwargs.pop("axes", ax), **kwargs)  # ``axes=`` is the old keyword
 
 
 def _frontier(search: SettleSearch, objective: str, ks: int, band: Band) -> tuple[float, np.ndarray]:
@@ -131,7 +136,7 @@ def _frontier(search: SettleSearch, objective: str, ks: int, band: Band) -> tupl
 
 
 def settle_tradeoff(
-    system: Any,
+    system: SystemLike,
     *,
     band: Band | float | None = None,
     horizon: int = 100,
@@ -153,6 +158,25 @@ def settle_tradeoff(
         up to :data:`KS_MAX_DEFAULT` (methods beyond the range are not compared).
     d_range : tuple of int
         Trajectories over which each closed-form inverse's best ``d`` is taken.
+
+    Returns
+    -------
+    Tradeoff
+        The frontiers (every point a verified program answer) and each method's point.
+
+    Raises
+    ------
+    ProgramError
+        When no input settles within ``horizon`` (the message says which to try).
+    VerificationError
+        When no solver returns a verified frontier point.
+
+    Examples
+    --------
+    >>> import optseek
+    >>> tr = optseek.settle_tradeoff(optseek.load_problem("stw").system)
+    >>> tr.min_ks
+    3
     """
     H = as_system(system)
     band = Band.coerce(band)
@@ -180,9 +204,8 @@ def settle_tradeoff(
             except OptseekError as e:
                 skipped.append(f"{name}: {e}")
                 continue
-            points.append(TradeoffPoint(method.label, b.ks, b.peak_r, b.r_dev_l2))
+            points.append(TradeoffPoint(method.label, b.ks, b.peak_r, b.r_dev_l2, b.d))
         # Method 10, the settle-aware H-infinity design, with its DC gain as designed and normalized.
-        from .hinf_search import hinf_search
 
         for normalize in (False, True):
             try:
@@ -191,7 +214,7 @@ def settle_tradeoff(
                 skipped.append(f"hinf{'(dc=1)' if normalize else ''}: {e}")
                 continue
             b = found.sweep.best
-            points.append(TradeoffPoint("hinf" + ("(dc=1)" if normalize else ""), b.ks, b.peak_r, b.r_dev_l2))
+            points.append(TradeoffPoint("hinf" + ("(dc=1)" if normalize else ""), b.ks, b.peak_r, b.r_dev_l2, b.d))
     for ell in (H.order, H.order + 2):
         try:
             t = min_energy_transfer(H, ell, band=band)

@@ -80,6 +80,24 @@ def bang_bang(d: int, *, final: float = 1.0) -> Trajectory:
         Half the duration in samples (``d >= 1``).
     final : float
         The set-point (one track by default).
+
+    Returns
+    -------
+    Trajectory
+        The ``2d + 1`` samples from rest to ``final`` (constant after them).
+
+    Raises
+    ------
+    TrajectoryError
+        For ``d`` that is not a positive integer, or ``final`` that is not finite.
+    LimitError
+        For ``d`` above :data:`MAX_D`.
+
+    Examples
+    --------
+    >>> import optseek
+    >>> optseek.bang_bang(2).samples.tolist()
+    [0.0, 0.125, 0.5, 0.875, 1.0]
     """
     if not is_int(d) or d < 1:
         raise TrajectoryError(f"d must be a positive integer number of samples, got {d!r}")
@@ -96,7 +114,31 @@ def bang_bang(d: int, *, final: float = 1.0) -> Trajectory:
 
 
 def bang_bang_family(d_range: tuple[int, int] | range, *, final: float = 1.0) -> list[Trajectory]:
-    """:func:`bang_bang` for every ``d`` in an inclusive range ``(d_min, d_max)`` or a ``range``."""
+    """:func:`bang_bang` for every ``d`` in an inclusive range ``(d_min, d_max)`` or a ``range`` (eqs. 1-4).
+
+    Parameters
+    ----------
+    d_range : tuple of int or range
+        ``(d_min, d_max)``, both included, or a ``range`` of ``d``.
+    final : float
+        The set-point.
+
+    Returns
+    -------
+    list of Trajectory
+        One trajectory per ``d``, in order.
+
+    Raises
+    ------
+    TrajectoryError
+        For a range that is empty or not of positive integers.
+
+    Examples
+    --------
+    >>> import optseek
+    >>> [len(t.samples) for t in optseek.bang_bang_family((1, 3))]
+    [3, 5, 7]
+    """
     ds = range(d_range[0], d_range[1] + 1) if isinstance(d_range, tuple) else d_range
     if len(ds) > MAX_D:
         raise LimitError(f"a family of {len(ds)} trajectories exceeds the cap {MAX_D}; narrow d_range")
@@ -109,6 +151,24 @@ def trajectory_settle(yd: Trajectory, band: Band) -> int:
     Counted, like ``k_s``, from ``y_d``'s first change to the first sample
     from which it stays in ``band`` (it is constant after ``K``, so the
     finite samples decide).
+
+    Parameters
+    ----------
+    yd : Trajectory
+        The desired output.
+    band : Band
+        The settle band.
+
+    Returns
+    -------
+    int
+        The samples from the first change until ``y_d`` stays in the band.
+
+    Examples
+    --------
+    >>> import optseek
+    >>> optseek.trajectory_settle(optseek.bang_bang(3), optseek.Band.fraction(0.05))
+    5
     """
     s = yd.samples
     k0 = first_change(s)

@@ -13,6 +13,7 @@ offered; the condition numbers of ``L_r`` in each are reported.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -96,8 +97,6 @@ class TransferResult(Result):
     @property
     def r_final(self) -> float:
         """Deprecated name of :attr:`r_ss`."""
-        import warnings
-
         warnings.warn("TransferResult.r_final is deprecated; use r_ss", DeprecationWarning, stacklevel=2)
         return self.r_ss
 
@@ -130,6 +129,18 @@ def min_energy_transfer(
         The set-point; ``r_ss = target / H_CL(1)``.
     realization : {"balanced", "observable"}
         Coordinates of ``L_r`` (they matter for ``l < n`` only).
+
+    Returns
+    -------
+    TransferResult
+        The input, its re-simulated seek and settle time.
+
+    Examples
+    --------
+    >>> import optseek
+    >>> H = optseek.load_problem("stw").system
+    >>> optseek.min_energy_transfer(H, 7).ks
+    7
     """
     system = as_system(system).require_stable()
     if isinstance(ell, bool) or int(ell) != ell or ell < 1:

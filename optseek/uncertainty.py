@@ -33,7 +33,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from .checks import is_real
+from .checks import is_int, is_real
 from .errors import InputError
 
 __all__ = ["FULL_VERTICES_MAX", "GRID_MAX", "Parameter", "Point", "UncertaintySet"]
@@ -207,7 +207,6 @@ class UncertaintySet:
         unscrambled Halton sequence (so ``n`` points inside the box besides the corners).
         ``"finite"``: every model.
         """
-        from .checks import is_int
 
         if not is_int(n) or n < 0 or n > GRID_MAX:
             raise InputError(f"the grid size must be an integer from 0 to {GRID_MAX}, got {n!r}")

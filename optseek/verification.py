@@ -31,10 +31,10 @@ from .checks import is_int
 from .errors import InputError, UnstableSystemError
 from .gain_certificate import GainCertificate, certify_gain_interval
 from .inverses.base import Inverse
-from .population import LoopGainPopulation, Member, Population
+from .population import LoopGainPopulation, Member, NominalLike, Population
 from .results import Result
 from .settle import Band
-from .systems import System
+from .systems import System, as_system
 from .trajectories import Trajectory
 
 __all__ = [
@@ -165,9 +165,9 @@ def require_stable_loops(members: Sequence[System], vertices: Sequence[System] =
     )
 
 
-def points_of(population: Population, nominal: Any, family: str, n: int = 0) -> list[Member]:
+def points_of(population: Population, nominal: NominalLike, family: str, n: int = 0) -> list[Member]:
     """The population's ``members``, ``vertices`` or ``grid`` (of ``n`` points) around ``nominal``, built once."""
-    H = nominal.system if hasattr(nominal, "system") else nominal
+    H = nominal.system if hasattr(nominal, "system") else as_system(nominal)
     loop = getattr(nominal, "loop", None)
     parts = [np.asarray(H.num).tobytes(), np.asarray(H.den).tobytes()]
     if loop is not None:
@@ -199,7 +199,7 @@ def _summary(ks: Sequence[int]) -> CheckedSet:
 
 
 def verify_design(
-    nominal: Any,
+    nominal: NominalLike,
     population: Population,
     design: Inverse,
     trajectories: Trajectory | Sequence[Trajectory],

@@ -98,9 +98,9 @@ def _check_design_row(row: str, path: str) -> list[str]:
 
     import optseek
     from optseek.cli import main
+    from optseek.cli.verify import design_from_json
     from optseek.studies.spec import load_population
     from optseek.verification import verify_design
-    from optseek.verify_command import design_from_json
 
     pb = optseek.load_problem("ieej_hdd")
     design, kind, d = design_from_json(str(ROOT / path), pb.system)

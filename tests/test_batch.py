@@ -125,7 +125,7 @@ def test_batch_matches_the_verifier_on_random_systems(H, gain):
 @pytest.mark.parametrize("architecture", ["ffpi", "ffmpi"])
 def test_plant_inverses_in_the_loop_match_the_verifier(hdd, architecture):
     """FFPI/FFMPI: the nominal plant inverse on perturbed plants inside the nominal loop."""
-    from optseek.population import ResonancePopulation
+    from optseek.hdd_populations import ResonancePopulation
 
     members = ResonancePopulation(count=3, seed=5).members(hdd)
     P = hdd.loop.plant
@@ -149,7 +149,7 @@ def test_plant_inverses_need_loops(stw):
 
 def test_a_slowly_decaying_filter_on_resonant_members_stays_on_the_fast_route(hdd):
     """Taylor on perturbed HDD modes: the tail is proved far past the window, as simulate proves it."""
-    from optseek.population import ResonancePopulation
+    from optseek.hdd_populations import ResonancePopulation
 
     members = [m.system for m in ResonancePopulation(count=4, seed=11).members(hdd)]
     design = inv.taylor(hdd.system, order=2)

@@ -16,20 +16,24 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "optseek"
 
-#: Cycles that issue 18 removes, each with where it comes from.  A cycle not listed fails, and so does a
-#: listed one that is gone (the list only shrinks).
-KNOWN_CYCLES = {
-    # population's module __getattr__ re-exports ResonancePopulation / SpreadPopulation from hdd_populations
-    frozenset({"optseek.population", "optseek.hdd_populations"}),
-    # the sub-commands take the shared argument types from cli, which dispatches to them
-    frozenset({
-        "optseek.cli", "optseek.commands", "optseek.fixed_order.commands", "optseek.studies.commands",
-        "optseek.verify_command",
-    }),
-}  # fmt: skip
-#: Function-local imports of optseek modules today (lazy imports for the CLI's start-up, and to dodge the
-#: cycles above); issue 18 keeps them only for optional dependencies.  More fails: the count only falls.
-LOCAL_IMPORTS_NOW = 102
+#: The only packages a function may import (every optseek module and every other package is imported at
+#: module level): optional extras, and the heavy dependencies that only some calls need, kept out of
+#: ``import optseek`` and the CLI's start-up.  Each with why.
+LAZY_IMPORTS = {
+    "matplotlib": "the plots only (and the Agg backend chosen before pyplot is imported)",
+    "pandas": "to_pandas() only",
+    "control": "python-control's objects are converted on input only (as_system, Loop)",
+    "scipy": "scipy.signal / scipy.linalg routines of a few calls (the rest import numpy only)",
+    "casadi": "the fixed-order NLP only",
+    "cvxpy": "the cvxpy backend and the H-infinity design only",
+    "dask": "optional extra [study]: the Dask executors",
+    "distributed": "optional extra [study]: the Dask executors",
+    "tqdm": "optional extra [study]: the progress bar",
+    "slycot": "optional extra [slicot]: the classical H-infinity reference",
+    "highspy": "optional extra [solvers]",
+    "daqp": "optional extra [solvers]",
+    "pyarrow": "optional extra [study]: Parquet export",
+}
 
 
 def _modules() -> dict[str, Path]:
@@ -99,6 +103,13 @@ def imports() -> list[tuple[str, str, bool]]:
                     name = name.rsplit(".", 1)[0]
                 if name in MODULES and name != mod:
                     out.append((mod, name, local))
+                    # Importing a.b.c runs a/b/__init__.py first: an edge to each package on the way, but
+                    # those the importer is inside (a package's own modules do not re-run its __init__).
+                    pkg = name
+                    while "." in pkg:
+                        pkg = pkg.rsplit(".", 1)[0]
+                        if pkg in MODULES and pkg != mod and not mod.startswith(pkg + "."):
+                            out.append((mod, pkg, local))
     return out
 
 
@@ -153,14 +164,33 @@ def test_no_module_imports_a_higher_layer():
     assert up == []
 
 
-def test_no_cycle_but_the_known_ones_and_those_still_there():
-    found = cycles(IMPORTS)
-    assert found - KNOWN_CYCLES == set(), "new import cycle(s)"
-    assert KNOWN_CYCLES - found == set(), "a known cycle is gone: remove it from KNOWN_CYCLES"
+def test_no_import_cycle():
+    assert cycles(IMPORTS) == set()
 
 
-def test_function_local_imports_do_not_grow():
-    assert sum(local for *_, local in IMPORTS) <= LOCAL_IMPORTS_NOW
+def local_imports() -> list[tuple[str, int, str]]:
+    """``(module, line, imported)`` for every import inside a function, of any package."""
+    out = []
+    for mod, path in MODULES.items():
+        for fn in ast.walk(ast.parse(path.read_text())):
+            if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                continue
+            for node in ast.walk(fn):
+                if isinstance(node, ast.Import):
+                    out += [(mod, node.lineno, a.name) for a in node.names]
+                elif isinstance(node, ast.ImportFrom):
+                    out.append((mod, node.lineno, "." * node.level + (node.module or "")))
+    return out
+
+
+def test_no_function_imports_an_optseek_module():
+    assert [(a, b) for a, b, local in IMPORTS if local] == []
+
+
+def test_function_local_imports_are_only_the_listed_lazy_packages():
+    bad = [f"{m}:{line} imports {name}" for m, line, name in local_imports()
+           if name.startswith(".") or name.split(".")[0] not in LAZY_IMPORTS]  # fmt: skip
+    assert bad == []
 
 
 @pytest.mark.parametrize(
@@ -184,3 +214,31 @@ def test_the_walker_sees_module_level_local_and_package_imports(source, expect, 
     edges = imports()
     assert expect <= {(a, b) for a, b, _ in edges}
     assert cycles(edges) == {frozenset({"p.a", "p.b"})}
+
+
+def test_a_planted_function_local_import_is_found(tmp_path, monkeypatch):
+    """A stdlib import inside a function is flagged; a listed lazy package is not."""
+    pkg = tmp_path / "p"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "a.py").write_text("def f():\n    import json\n    import matplotlib\n    from . import b\n")
+    (pkg / "b.py").write_text("")
+    monkeypatch.setattr(f"{__name__}.ROOT", tmp_path)
+    monkeypatch.setattr(f"{__name__}.PACKAGE", pkg)
+    monkeypatch.setattr(f"{__name__}.MODULES", _modules())
+    flagged = {name for _, _, name in local_imports() if name.startswith(".") or name.split(".")[0] not in LAZY_IMPORTS}
+    assert flagged == {"json", "."}
+
+
+def test_importing_a_submodule_counts_as_importing_its_package(tmp_path, monkeypatch):
+    """``from .q.m import y`` runs ``q/__init__.py``: a cycle through a package's ``__init__`` is found."""
+    pkg = tmp_path / "p"
+    (pkg / "q").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "a.py").write_text("from .q.m import y\n")
+    (pkg / "q" / "__init__.py").write_text("from ..a import x\n")
+    (pkg / "q" / "m.py").write_text("y = 1\n")
+    monkeypatch.setattr(f"{__name__}.ROOT", tmp_path)
+    monkeypatch.setattr(f"{__name__}.PACKAGE", pkg)
+    monkeypatch.setattr(f"{__name__}.MODULES", _modules())
+    assert cycles(imports()) == {frozenset({"p.a", "p.q"})}

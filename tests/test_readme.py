@@ -1,4 +1,4 @@
-"""The README's Python examples run as pasted (one session, in order)."""
+"""The README's Python examples each run as pasted, on their own (a fresh namespace per block)."""
 
 from __future__ import annotations
 
@@ -6,13 +6,19 @@ import re
 from pathlib import Path
 
 
-def test_readme_python_blocks_run():
+def _blocks() -> list[tuple[int, str]]:
     text = (Path(__file__).parents[1] / "README.md").read_text()
-    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
-    assert len(blocks) >= 2
+    return [(text[: m.start()].count("\n") + 2, m.group(1)) for m in re.finditer(r"```python\n(.*?)```", text, re.S)]
+
+
+def test_readme_python_blocks_run_each_on_its_own():
+    blocks = _blocks()
+    assert len(blocks) >= 4
     namespace: dict = {}
-    for block in blocks:
-        exec(compile(block, "README.md", "exec"), namespace)
+    for line, block in blocks:
+        ns: dict = {}  # on its own: a block that needs an earlier one's names fails here
+        exec(compile("\n" * (line - 1) + block, "README.md", "exec"), ns)
+        namespace |= ns
     assert namespace["res"].ks == 4 and namespace["res"].status == "optimal"
     assert namespace["robust"].ks == 8 and namespace["robust"].status == "optimal"  # the README quotes both
     fo = namespace["fo"]  # the fixed-order example: the README quotes its worst case and the zero-order's

@@ -7,11 +7,11 @@ import pytest
 
 import optseek
 from optseek.errors import InputError, LimitError
+from optseek.hdd_populations import ResonancePopulation
 from optseek.population import (
     MAX_COUNT,
     LoopGainPopulation,
     ModelListPopulation,
-    ResonancePopulation,
     member_rng,
 )
 from optseek.uncertainty import Parameter, UncertaintySet

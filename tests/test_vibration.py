@@ -108,7 +108,7 @@ def test_infeasibility_with_vibration_rows_is_certified(stw, solver):
 
 @pytest.fixture(scope="module")
 def mode_5k(hdd):
-    from optseek.population import ResonancePopulation
+    from optseek.hdd_populations import ResonancePopulation
 
     pop = ResonancePopulation(count=1, seed=11)
     (mode,) = [m for m in pop.mode_ranges(hdd) if "5000" in m.name]

@@ -14,8 +14,10 @@ from typing import Any
 
 import numpy as np
 
+from ..batch import evaluate
 from ..errors import InputError
-from ..population import Population
+from ..population import NominalLike, Population
+from ..programs.robust import robust_settle_time
 from ..systems import System, as_system
 from ..verification import VerifiedOn, points_of, require_stable_loops, verify_design
 from .design_set import DesignSet
@@ -25,7 +27,7 @@ from .search import NEVER, Candidate, worst
 __all__ = ["PopulationCheck", "closed_form_worst", "members_of", "program_bound_of"]
 
 
-def members_of(nominal: Any, members: Any) -> tuple[System, list[System], Population | None]:
+def members_of(nominal: NominalLike, members: Any) -> tuple[System, list[System], Population | None]:
     """The nominal loop, the members' closed loops and the population (``None`` for a list), checked stable."""
     H = as_system(nominal.system if hasattr(nominal, "system") else nominal)
     pop = members if isinstance(members, Population) else None
@@ -72,14 +74,13 @@ class PopulationCheck:
 
 
 def closed_form_worst(
-    built: dict[str, Any], verify: list[System], ds: DesignSet, nominal: Any, pop: Population | None, opts: dict
+    built: dict[str, Any], verify: list[System], ds: DesignSet, nominal: NominalLike, pop: Population | None, opts: dict
 ) -> dict[str, int | None]:
     """Every closed-form inverse's worst ``k_s`` on the same verification set at the same ``d``.
 
     ``None``: the method does not apply to this system, or a point never settles.  Over a population
     the worst is taken over the same members, vertices, grid and search as the design's.
     """
-    from ..batch import evaluate
 
     invs = [inv for inv in built.values() if inv is not None]
     res = evaluate(verify, invs, list(ds.trajectories), band=ds.band) if invs and pop is None else None
@@ -115,7 +116,7 @@ def _closed_form_over(nominal: Any, pop: Population, inv: Any, ds: DesignSet, op
 
 
 def program_bound_of(
-    H: System, nominal: Any, verify: Population | list[System], ds: DesignSet, r_max: float | None, opts: dict
+    H: System, nominal: NominalLike, verify: Population | list[System], ds: DesignSet, r_max: float | None, opts: dict
 ) -> tuple[int | None, int | None]:
     """The robust settle program on the same verification set: its verified worst case, and its certified
     design-set optimum.
@@ -123,7 +124,6 @@ def program_bound_of(
     The second is a lower bound, with proof, on the worst case of *any* input (this filter's
     included) over the program's final design set; ``None`` unless the program proved it.
     """
-    from ..programs.robust import robust_settle_time
 
     extra = {} if not isinstance(verify, Population) else {"nominal": nominal, **opts}
     res = robust_settle_time(H, verify, plants=list(ds.plants[1:]), r_max=r_max, band=ds.band, **extra)

@@ -17,7 +17,9 @@ from typing import Any
 import numpy as np
 
 from ..checks import is_int, is_real
-from ..errors import InputError, LimitError
+from ..errors import InputError, LimitError, OptseekError
+from ..inverses import METHODS as INVERSES
+from ..population import NominalLike
 from ..programs.program import margin_band
 from ..programs.robust import ADD_PER_ROUND, MAX_ROUNDS
 from ..settle import Band
@@ -27,7 +29,7 @@ from ..vibration import VibrationLimit
 from .checking import PopulationCheck, closed_form_worst, members_of, program_bound_of
 from .design_set import DesignSet, as_ds, horizon_for
 from .lp import LPAnswer
-from .nlp import SIMULATIONS, NLPAnswer
+from .nlp import SIMULATIONS, CompiledNLP, NLPAnswer, cold_start
 from .result import FixedOrderDesign, SolverReport, StartReport
 from .search import (
     NEVER,
@@ -79,7 +81,7 @@ def _check_counts(**values: Any) -> None:
 
 
 def design_inverse(
-    nominal: Any,
+    nominal: NominalLike,
     members: Any,
     *,
     order: int,
@@ -170,6 +172,20 @@ def design_inverse(
     -------
     FixedOrderDesign
         ``success`` is False when no filter met any target (then there is no filter).
+
+    Raises
+    ------
+    InputError, LimitError
+        For bad options (order, ``kp``, ``d``, counts, margins), before any program runs.
+
+    Examples
+    --------
+    >>> import optseek
+    >>> from optseek.population import LoopGainPopulation
+    >>> stw = optseek.load_problem("stw")
+    >>> fo = optseek.design_inverse(stw, LoopGainPopulation(low=0.9, high=1.1, count=20, seed=7), order=4, method="lp")
+    >>> fo.success, fo.worst_ks
+    (True, 8)
     """
     t0 = time.perf_counter()
     _check(order, kp, d, r_max, method, simulation)
@@ -316,7 +332,6 @@ def _start(
     if lp_point is not None and seed is not None:
         k = seed.k_target - 1 if k_target is None else k_target
         return lp_point, max(k, 1)
-    from .nlp import cold_start
 
     best: tuple[int, tuple[np.ndarray, np.ndarray]] | None = None
     for inv in built.values():
@@ -339,8 +354,6 @@ def _free_poles(den: np.ndarray) -> int:
 
 def _closed_forms(H: System) -> dict[str, Any]:
     """Each method of :data:`CLOSED_FORM` designed for ``H`` (``None`` where the method does not apply to it)."""
-    from ..errors import OptseekError
-    from ..inverses import METHODS as INVERSES
 
     out: dict[str, Any] = {}
     for name, opts in CLOSED_FORM:
@@ -361,7 +374,6 @@ def _compare_starts(
     opts: dict,
 ) -> list[StartReport]:
     """The first NLP target from every start: cold, the LP design, each fitted closed-form inverse."""
-    from .nlp import CompiledNLP, cold_start
 
     points: list[tuple[str, tuple[np.ndarray, np.ndarray]]] = [("cold", cold_start(ds, shape))]
     if lp_point is not None:

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize as so
 
+from ..defaults import FACTORY, get
 from ..lti import simulate_ss
 from ..results import Result
 from .design_set import DesignSet
@@ -41,8 +42,8 @@ __all__ = ["BAND_SHRINK", "COEF_MAX", "LP_METHODS", "LP_TIME_LIMIT", "LPAnswer",
 BAND_SHRINK = 1e-4
 #: Bound on each numerator tap (den is monic): part of the problem a certificate speaks about.
 COEF_MAX = 1e4
-#: Time limit of one LP (s).
-LP_TIME_LIMIT = 30.0
+#: Time limit of one LP (s): the factory value; ``optseek.defaults.get("fixed_order.lp_time_limit")`` is in force.
+LP_TIME_LIMIT = FACTORY["fixed_order.lp_time_limit"].value
 #: HiGHS methods tried in turn while SciPy reports a numerical failure (the dual simplex first: fastest here).
 LP_METHODS = ("highs", "highs-ipm")
 #: SciPy's ``linprog`` status of a numerical failure.
@@ -64,7 +65,9 @@ class LPAnswer(Result):
     iterations: int
 
 
-def _necessary_rows(ds: DesignSet, den: np.ndarray, k_target: int, r_max: float | None, route: str):
+def _necessary_rows(
+    ds: DesignSet, den: np.ndarray, k_target: int, r_max: float | None, route: str
+) -> tuple[tuple[np.ndarray, ...], np.ndarray, np.ndarray, np.ndarray]:
     """``(Phis, G, L, U)``: the bases per ``d`` and the band (and input-bound) rows every settling filter meets."""
     Phis = ds.bases(den)
     band = ds.solve_band
@@ -94,7 +97,7 @@ def fixed_denominator(
     k_target: int,
     *,
     r_max: float | None = None,
-    time_limit: float = LP_TIME_LIMIT,
+    time_limit: float | None = None,
 ) -> LPAnswer:
     """The least-peak numerator over ``den`` settling every plant of ``ds`` by ``k_target``, or a proof of none.
 
@@ -115,6 +118,7 @@ def fixed_denominator(
     den = np.asarray(den, float) / float(den[0])
     Phis, G, L, U = _necessary_rows(ds, den, k_target, r_max, "toeplitz")
     taps = den.size
+    time_limit = get("fixed_order.lp_time_limit") if time_limit is None else float(time_limit)
     # Variables [b, t]: minimize t with |Phi b| <= t (the peak input).
     A_ub = [np.hstack([G, np.zeros((G.shape[0], 1))]), np.hstack([-G, np.zeros((G.shape[0], 1))])]
     b_ub = [U, -L]
@@ -139,7 +143,7 @@ def fixed_denominator(
         A_eq=np.r_[a, 0.0][None, :],
         b_eq=[c],
         bounds=[(-COEF_MAX, COEF_MAX)] * taps + [(0, None)],
-        time_limit=float(time_limit),
+        time_limit=time_limit,
     )
     if res.status == 0:
         b = np.asarray(res.x[:taps])
@@ -164,7 +168,7 @@ def _linprog(cost: np.ndarray, *, time_limit: float, **rows: object) -> tuple[so
         left = time_limit - (time.perf_counter() - t0)
         if left <= 0:
             break
-        res = so.linprog(cost, method=method, options={"time_limit": left}, **rows)  # type: ignore[call-overload]
+        res = so.linprog(cost, method=method, options={"time_limit": left}, **rows)
         iterations += int(getattr(res, "nit", 0) or 0)
         if res.status != NUMERICAL_FAILURE:
             break

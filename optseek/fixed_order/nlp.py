@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
+from ..defaults import FACTORY, get
 from ..errors import InputError, LimitError
 from ..results import Result
 from .design_set import DesignSet
@@ -49,8 +50,9 @@ __all__ = [
 
 #: The NLP's band is the verifier's shrunk by this fraction.
 NLP_MARGIN = 0.05
-#: Wall-clock limit of one IPOPT solve (s).
-NLP_TIME_LIMIT = 60.0
+#: Wall-clock limit of one IPOPT solve (s): the factory value; ``optseek.defaults.get("fixed_order.nlp_time_limit")``
+#: is the one in force.
+NLP_TIME_LIMIT = FACTORY["fixed_order.nlp_time_limit"].value
 #: Default weight of ``mean((r - r_ss)^2)`` against the scaled violations.
 EFFORT = 1e-6
 #: How the NLP simulates the design plants.
@@ -117,7 +119,7 @@ class CompiledNLP:
         worst_case: bool = False,
         simulation: str = "recursion",
         max_iter: int = 500,
-        time_limit: float = NLP_TIME_LIMIT,
+        time_limit: float | None = None,
     ) -> None:
         import casadi as ca
 
@@ -187,7 +189,7 @@ class CompiledNLP:
             f = ca.sum1(viol) + eff
         opts: dict[str, Any] = {
             "ipopt.max_iter": int(max_iter),
-            "ipopt.max_wall_time": float(time_limit),
+            "ipopt.max_wall_time": get("fixed_order.nlp_time_limit") if time_limit is None else float(time_limit),
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",
             "ipopt.tol": 1e-8,

@@ -12,6 +12,7 @@ from ..inverses.base import FilterInverse
 from ..results import Result
 from ..systems import System
 from ..verification import VerifiedOn
+from .plots import plot_design
 
 __all__ = ["METHOD_NUMBER", "FixedOrderDesign", "SolverReport", "StartReport", "filter_inverse"]
 
@@ -166,26 +167,12 @@ class FixedOrderDesign(Result):
         """The worst settle time in milliseconds."""
         return None if self.worst_ks is None else 1e3 * (self.worst_ks * self.dt)
 
-    def plot(self, ax: Any = None) -> Any:
-        """The ``k_s`` distribution over the members, with the closed-form worst cases and the program bound."""
-        import matplotlib.pyplot as plt
+    def plot(self, ax: Any = None, **kwargs: Any) -> Any:
+        """The ``k_s`` distribution over the members, with the closed-form worst cases and the program bound.
 
-        if ax is None:
-            _, ax = plt.subplots(figsize=(6.4, 3.6))
-        ks = self.ks_by_member[self.ks_by_member >= 0]
-        if ks.size:
-            bins = np.arange(ks.min(), ks.max() + 2) - 0.5
-            ax.hist(ks, bins=bins, color="C0", alpha=0.8, label=f"fixed order {self.order} ({self.method})")
-        markers = "os^vD<>px*"
-        for j, (name, w) in enumerate(self.closed_form_worst.items()):
-            if w is not None:
-                ax.axvline(w, color=f"C{j + 1}", ls="--", marker=markers[j % 10], label=f"{name} worst {w}")
-        if self.program_bound is not None:
-            ax.axvline(self.program_bound, color="k", ls=":", label=f"robust program {self.program_bound}")
-        ax.set_xlabel("settle time k_s [samples]")
-        ax.set_ylabel("members")
-        ax.legend(fontsize=7)
-        return ax
+        See :func:`optseek.fixed_order.plots.plot_design`; returns the axes.
+        """
+        return plot_design(self, ax, **kwargs)
 
     def to_pandas(self) -> Any:
         """One row per verification member: ``member`` and ``ks``."""

@@ -7,8 +7,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from ..population import NominalLike
 from ..results import Result
 from .design import design_inverse
+from .plots import plot_order_table
 from .result import FixedOrderDesign
 
 __all__ = ["OrderRow", "OrderTable", "order_table"]
@@ -56,29 +58,16 @@ class OrderTable(Result):
 
         return pd.DataFrame([r.to_dict() for r in self.rows])
 
-    def plot(self, ax: Any = None) -> Any:
-        """Worst ``k_s`` against order per method, with the closed-form worst cases and the program bound."""
-        import matplotlib.pyplot as plt
+    def plot(self, ax: Any = None, **kwargs: Any) -> Any:
+        """Worst ``k_s`` against order per method, with the closed-form worst cases and the program bound.
 
-        if ax is None:
-            _, ax = plt.subplots(figsize=(6.4, 3.8))
-        for c, (method, marker) in enumerate((("lp", "s"), ("nlp", "o"))):
-            pts = sorted((o, w) for o, w in self.best(method).items() if w is not None)
-            if pts:
-                ax.plot(*zip(*pts, strict=True), marker=marker, color=f"C{c}", label=f"fixed order ({method})")
-        for j, (name, w) in enumerate(self.closed_form_worst.items()):
-            if w is not None:
-                ax.axhline(w, color=f"C{j + 2}", ls="--", lw=1, label=f"{name} (nominal design)")
-        if self.program_bound is not None:
-            ax.axhline(self.program_bound, color="k", ls=":", label="robust program (open-loop input)")
-        ax.set_xlabel("filter order")
-        ax.set_ylabel(f"worst k_s over {self.members} members")
-        ax.legend(fontsize=7)
-        return ax
+        See :func:`optseek.fixed_order.plots.plot_order_table`; returns the axes.
+        """
+        return plot_order_table(self, ax, **kwargs)
 
 
 def order_table(
-    nominal: Any,
+    nominal: NominalLike,
     members: Any,
     orders: Sequence[int],
     *,

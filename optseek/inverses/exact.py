@@ -29,7 +29,7 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -189,7 +189,7 @@ class PreloadedInverse(Inverse):
         return float(np.polyval(V, 1.0) / np.polyval(bn, 1.0))
 
     # -- signals --------------------------------------------------------------
-    def _parts(self, yd: Trajectory, length: int, route: Route):
+    def _parts(self, yd: Trajectory, length: int, route: Route) -> Any:
         """Causal part on ``[0, length)`` and anticausal part on ``[-L+1, length)``."""
         K = max(yd.last_change, 1)
         top = max(length, K)

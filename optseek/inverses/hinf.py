@@ -24,13 +24,18 @@ bisection on gamma) gives the reference the convex design is compared with.
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
 from typing import Any, Literal
 
 import numpy as np
 
+from ..defaults import FACTORY, get
 from ..errors import InaccurateSolutionWarning, InverseError, LimitError
-from ..systems import System, as_system
+from ..hinfnorm import hinf_norm
+from ..lti import realize
+from ..systems import System, SystemLike, as_system
 from .base import FilterInverse
+from .hinf_classical import classical_hinf  # the classical reference, importable from here too
 from .hinf_result import HinfDesign
 
 __all__ = [
@@ -54,28 +59,33 @@ INERT_HSV_RTOL = 1e-8
 #: Largest filter order and target delay accepted (one SOCP cone per grid frequency and tap).
 MAX_HINF_ORDER = 60
 MAX_HINF_DELTA = 60
-#: Seconds one H-infinity SOCP solve may take (past it the status is not optimal and the design fails).
-SOCP_TIME_LIMIT = 60.0
+#: Seconds one H-infinity SOCP solve may take (past it the status is not optimal and the design fails): the
+#: factory value; ``optseek.defaults.get("inverses.hinf_time_limit")`` is the one in force.
+SOCP_TIME_LIMIT = FACTORY["inverses.hinf_time_limit"].value
 
 Parametrization = Literal["fixed_denominator", "fir"]
+#: ``maps(z) -> (H(z) q(z), q(z))``: the frequency responses the SOCP is written in, per coefficient.
+Maps = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+#: ``filter(c) -> (num, den)``: the filter of coefficients ``c``.
+Filter = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
 def _weight(a: float, m: int, z: np.ndarray) -> np.ndarray:
     return ((1.0 - a) / (1.0 - a / z)) ** m
 
 
-def _basis(system: System, parametrization: str, order: int):
+def _basis(system: System, parametrization: str, order: int) -> tuple[int, Maps, Filter]:
     """Per-frequency maps ``z -> (H Q basis, Q basis)`` and the filter for coefficients ``c``."""
     f = system.factor()
     if parametrization == "fir":
         L = order + 1
 
-        def fir_maps(z: np.ndarray):
+        def fir_maps(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             Phi = z[:, None] ** (-np.arange(L)[None, :])
             Hz = np.polyval(system.num, z) / np.polyval(system.den, z)
             return Hz[:, None] * Phi, Phi
 
-        def fir_filter(c: np.ndarray):
+        def fir_filter(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             return c.copy(), np.concatenate([[1.0], np.zeros(L - 1)])
 
         return L, fir_maps, fir_filter
@@ -90,13 +100,13 @@ def _basis(system: System, parametrization: str, order: int):
         )
     zk = np.concatenate([[1.0], np.zeros(k)])
 
-    def maps(z: np.ndarray):
+    def maps(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         Zp = z[:, None] ** (nN - 1 - np.arange(nN)[None, :])
         hq = (np.polyval(f.bn, z) * z ** (-k))[:, None] * Zp
         q = (np.polyval(f.a, z) / (z**k * np.polyval(f.bm_with_gain, z)))[:, None] * Zp
         return hq, q
 
-    def filt(c: np.ndarray):
+    def filt(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return np.polymul(f.a, c), np.polymul(zk, f.bm_with_gain)
 
     return nN, maps, filt
@@ -109,7 +119,9 @@ def _grid(system: System, points: int) -> np.ndarray:
     return np.unique(np.concatenate([base, *near]))
 
 
-def _solve(maps, n: int, w: np.ndarray, W: np.ndarray, delta: int, eps: float):
+def _solve(
+    maps: Maps, n: int, w: np.ndarray, W: np.ndarray, delta: int, eps: float
+) -> tuple[str, np.ndarray | None, float | None]:
     import cvxpy as cp
 
     z = np.exp(1j * w)
@@ -127,7 +139,7 @@ def _solve(maps, n: int, w: np.ndarray, W: np.ndarray, delta: int, eps: float):
             # cvxpy's advice ("try another solver") is not what it means here: the status is returned, and
             # an inaccurate answer is kept only if its exact norm agrees (hinf, InaccurateSolutionWarning).
             warnings.filterwarnings("ignore", message="Solution may be inaccurate", category=UserWarning)
-            prob.solve(solver="CLARABEL", time_limit=SOCP_TIME_LIMIT)
+            prob.solve(solver="CLARABEL", time_limit=get("inverses.hinf_time_limit"))
     except cp.error.SolverError as e:
         raise InverseError(f"the H-infinity SOCP could not be solved ({e}); check the weights") from None
     return (
@@ -137,7 +149,7 @@ def _solve(maps, n: int, w: np.ndarray, W: np.ndarray, delta: int, eps: float):
     )
 
 
-def _error_on(maps, c: np.ndarray, w: np.ndarray, a: float, m: int, delta: int, eps: float) -> np.ndarray:
+def _error_on(maps: Maps, c: np.ndarray, w: np.ndarray, a: float, m: int, delta: int, eps: float) -> np.ndarray:
     z = np.exp(1j * w)
     hq, q = maps(z)
     W = _weight(a, m, z)
@@ -146,15 +158,13 @@ def _error_on(maps, c: np.ndarray, w: np.ndarray, a: float, m: int, delta: int, 
     return np.sqrt(np.abs(e1) ** 2 + np.abs(e2) ** 2)
 
 
-def _error_system(system: System, num: np.ndarray, den: np.ndarray, a: float, m: int, delta: int, eps: float):
+def _error_system(system: System, num: np.ndarray, den: np.ndarray, a: float, m: int, delta: int, eps: float) -> Any:
     """The 2x1 error system ``[W (z^-delta - H Q); eps Q]``, built in state space (no polynomial products)."""
     import control
 
-    from ..lti import realize
-
     dt = system.dt
 
-    def ss_of(nm, dn, balanced=True):
+    def ss_of(nm: Any, dn: Any, balanced: bool = True) -> Any:
         r = realize(nm, dn, balanced=balanced)
         return control.ss(r.A, r.B, r.C, r.D, dt)
 
@@ -176,15 +186,13 @@ def _error_system(system: System, num: np.ndarray, den: np.ndarray, a: float, m:
     return control.ss(A, B, C, D, dt)
 
 
-def _exact_norm(system: System, num, den, a, m, delta, eps) -> float:
-    from ..hinfnorm import hinf_norm
+def _exact_norm(system: System, num: np.ndarray, den: np.ndarray, a: float, m: int, delta: int, eps: float) -> float:
 
     e = _error_system(system, num, den, a, m, delta, eps)
     return hinf_norm(e.A, e.B, e.C, e.D, dt=system.dt)
 
 
 def _minimal_order(num: np.ndarray, den: np.ndarray) -> int:
-    from ..lti import realize
 
     ss = realize(num, den, balanced=False)
     if ss.order == 0:
@@ -198,7 +206,7 @@ def _minimal_order(num: np.ndarray, den: np.ndarray) -> int:
 
 
 def hinf_design(
-    system: Any,
+    system: SystemLike,
     *,
     delta: int = 3,
     weight_order: int = 2,
@@ -330,7 +338,7 @@ def hinf_design(
 
 
 def hinf(
-    system: Any,
+    system: SystemLike,
     *,
     delta: int = 3,
     order: int = 13,
@@ -349,23 +357,3 @@ def hinf(
         effort=effort,
         normalize_dc=normalize_dc,
     ).inverse
-
-
-# The classical reference lives in its own module; imported here so that
-# ``from optseek.inverses.hinf import classical_hinf`` keeps working.
-from .hinf_classical import classical_hinf  # noqa: E402
-
-
-def __getattr__(name: str) -> Any:
-    """``hinf_search``/``HinfSearch`` moved to :mod:`optseek.hinf_search` (a search, not a filter design)."""
-    if name in ("hinf_search", "HinfSearch"):
-        import importlib
-        import warnings
-
-        moved = importlib.import_module("optseek.hinf_search")
-
-        warnings.warn(
-            f"optseek.inverses.hinf.{name} moved to optseek.hinf_search.{name}", DeprecationWarning, stacklevel=2
-        )
-        return getattr(moved, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

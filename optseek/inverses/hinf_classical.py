@@ -9,18 +9,16 @@ all stable causal ``Q``, to judge how close the fixed-order convex design of
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from ..errors import InverseError, SolverNotFound
-from ..systems import as_system
+from ..systems import SystemLike, as_system
 
 __all__ = ["classical_hinf"]
 
 
 def classical_hinf(
-    system: Any,
+    system: SystemLike,
     *,
     delta: int = 3,
     weight_order: int = 2,

@@ -2,8 +2,9 @@
 
 :func:`min_settle_time` finds the smallest ``k_s`` any input can reach, with
 a re-simulated input and a checked infeasibility certificate for
-``k_s - 1``.  :class:`SettleSearch` is the same program compiled once for
-repeated probes.  :func:`available_solvers` lists the installed backends.
+``k_s - 1``.  :class:`SettleProgram` is the same program compiled once, then probed with
+new bounds and bands (the one compiled-program object; :class:`SettleSearch`
+is its engine, one spec's probes and verification).  :func:`available_solvers` lists the installed backends.
 """
 
 from .backends import SolverNotFound, available_solvers

@@ -18,15 +18,15 @@ from typing import Any
 
 import numpy as np
 
+from .. import inverses as inv
 from ..batch import evaluate
 from ..checks import is_int
 from ..errors import OptseekError, ProgramError
 from ..settle import Band
 from ..simulation import MAX_WINDOW
-from ..systems import System, as_system
+from ..systems import System, SystemLike, as_system
 from ..trajectories import bang_bang
 from ..vibration import VibrationLimit
-from .backends import DEFAULT_TIME_LIMIT
 from .program import DEFAULT_HORIZON, DEFAULT_SENSITIVITY, SettleProgram, gain_changes, margin_band
 from .result import SettleBound
 from .spec import min_horizon
@@ -49,7 +49,6 @@ def _incumbent(
     With ``plants`` (a robust program) a design's settle time is its worst over the nominal loop
     and every plant: the robust incumbent, against which the horizon is extended.
     """
-    from .. import inverses as inv
 
     designs, skipped = [], []
     for name in INCUMBENT_METHODS:
@@ -93,7 +92,7 @@ def _hint(res: SettleBound, explicit: bool) -> str:
 
 
 def set_settle_time(
-    system: Any,
+    system: SystemLike,
     *,
     band: Band | float | None = None,
     r_max: float | None = None,
@@ -105,7 +104,7 @@ def set_settle_time(
     solver: str | None = None,
     fallback: str | None = "clarabel",
     incumbent: bool | int | None = None,
-    time_limit: float = DEFAULT_TIME_LIMIT,
+    time_limit: float | None = None,
     max_window: int = MAX_WINDOW,
     band_margin: float | None = None,
     sensitivity_gains: Sequence[float] | None = DEFAULT_SENSITIVITY,

@@ -21,7 +21,6 @@ from ..settle import Band
 from ..simulation import MAX_WINDOW
 from ..systems import System, as_system
 from ..vibration import VibrationLimit
-from .backends import DEFAULT_TIME_LIMIT
 from .gain_sensitivity import DEFAULT_SENSITIVITY, gain_changes, sensitivity
 from .params import ProbeParams
 from .policy import check_solvers, default_solver
@@ -95,7 +94,7 @@ class SettleProgram:
         band: Band | float | None = None,
         solver: str | None = None,
         fallback: str | None = "clarabel",
-        time_limit: float = DEFAULT_TIME_LIMIT,
+        time_limit: float | None = None,
         max_window: int = MAX_WINDOW,
         vibration: VibrationLimit | None = None,
     ) -> None:

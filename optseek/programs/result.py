@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -15,6 +16,7 @@ from ..simulation import MAX_WINDOW, SeekResult
 from .certificates import InfeasibilityCertificate
 from .gain_sensitivity import Sensitivity, sensitivity
 from .params import ProbeParams
+from .plots import plot_bound
 from .spec import ProgramSpec
 
 if TYPE_CHECKING:
@@ -177,8 +179,6 @@ class SettleBound(Result):
     @property
     def r_final(self) -> float:
         """Deprecated name of :attr:`r_ss`."""
-        import warnings
-
         warnings.warn("SettleBound.r_final is deprecated; use r_ss", DeprecationWarning, stacklevel=2)
         return self.r_ss
 
@@ -257,29 +257,12 @@ class SettleBound(Result):
             cols[f"y_{i}"] = y
         return pd.DataFrame(cols).set_index("k")
 
-    def plot(self, axes: Any = None) -> Any:
-        """Two panels: the input ``r`` and every plant's output with the band."""
-        import matplotlib.pyplot as plt
+    def plot(self, ax: Any = None, **kwargs: Any) -> Any:
+        """Two panels: the input ``r`` and every plant's output with the band; returns the axes.
 
-        if axes is None:
-            _, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
-        df = self.to_pandas()
-        dt_ms = 1e3 * self.spec.dt
-        if not df.empty:
-            t = df.index.to_numpy() * dt_ms
-            axes[0].step(t, df["r"], where="post")
-            for c in df.columns[1:]:
-                axes[1].plot(t, df[c], label=c)
-            band = self.band
-            for edge in (band.target - band.below, band.target + band.above):
-                axes[1].axhline(edge, color="k", lw=0.6, ls="--")
-            if self.ks is not None:
-                axes[1].axvline(self.ks * dt_ms, color="r", lw=0.6, label=f"k_s = {self.ks}")
-        axes[0].set_ylabel("r")
-        axes[1].set_ylabel("y")
-        axes[1].set_xlabel("time [ms]")
-        axes[1].legend(fontsize=7)
-        return axes
+        See :func:`optseek.programs.plots.plot_bound` (``kwargs`` go to the output lines).
+        """
+        return plot_bound(self, kwargs.pop("axes", ax), **kwargs)  # ``axes=`` is the old keyword
 
 
 @dataclass(frozen=True)

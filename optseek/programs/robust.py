@@ -27,16 +27,17 @@ import numpy as np
 
 from ..batch import evaluate
 from ..checks import is_int
+from ..defaults import FACTORY, get
 from ..errors import ProgramError
 from ..inverses.base import sequence_input
-from ..population import Population
+from ..population import NominalLike, Population
 from ..settle import Band
-from ..systems import System, as_system
+from ..systems import System, SystemLike, as_system
 from ..trajectories import Trajectory
 from ..verification import DEFAULT_GRID, VerifiedOn, points_of, require_stable_loops, verify_design
 from ..vibration import VibrationLimit
-from .backends import DEFAULT_TIME_LIMIT
 from .minimum import set_settle_time
+from .program import SettleProgram
 from .result import SettleBound, Verification
 from .spec import plant_key
 from .stall import STALL_POINTS, diagnose, label, violations
@@ -78,8 +79,9 @@ STALL_ROUNDS = 3
 ROBUST_VIBRATION_LEVEL = 0.2
 #: Seconds per solver call for the final certificate of the returned round's minimum (Clarabel proves
 #: STW's in well under a second; on dozens of lightly damped HDD plants it ends in a numerical error
-#: after a minute, which is not worth waiting for: the bound is then reported unverified).
-CERTIFY_TIME_LIMIT = 10.0
+#: after a minute, which is not worth waiting for: the bound is then reported unverified).  The factory
+#: value; ``optseek.defaults.get("programs.certify_time_limit")`` is the one in force.
+CERTIFY_TIME_LIMIT = FACTORY["programs.certify_time_limit"].value
 
 
 def fresh_points(candidates: Iterable[T], seen: set, n: int, *, key: Callable[[T], Any]) -> list[T]:
@@ -96,13 +98,13 @@ def fresh_points(candidates: Iterable[T], seen: set, n: int, *, key: Callable[[T
 
 
 def robust_settle_time(
-    system: Any,
+    system: SystemLike,
     verify_plants: Sequence[Any] | Population,
     *,
     plants: Sequence[Any] | None = None,
     max_rounds: int = MAX_ROUNDS,
     add_per_round: int = ADD_PER_ROUND,
-    nominal: Any = None,
+    nominal: NominalLike = None,
     grid: int = DEFAULT_GRID,
     search: bool = True,
     vertices: bool = True,
@@ -300,12 +302,11 @@ def _verification(
 
 def _program(plants: Sequence[System], res: SettleBound, kw: dict[str, Any], **over: Any) -> Any:
     """A :class:`~.program.SettleProgram` like the one that gave ``res`` (its spec), over ``plants``."""
-    from .program import SettleProgram
 
     spec = res.spec
     opts: dict[str, Any] = dict(
         plants=list(plants), horizon=spec.horizon, objective=spec.objective, rest=spec.rest, band=kw.get("band"),
-        solver=kw.get("solver"), fallback=None, time_limit=kw.get("time_limit", DEFAULT_TIME_LIMIT),
+        solver=kw.get("solver"), fallback=None, time_limit=kw.get("time_limit"),
         vibration=spec.vibration,
     )  # fmt: skip
     return SettleProgram(spec.plants[0], **(opts | over))
@@ -317,7 +318,8 @@ def _certify(res: SettleBound, fallback: str | None, kw: dict[str, Any]) -> Sett
         return res
     p = res.params
     # res.spec.plants is the design set res was solved on (the returned round's, not the last round's)
-    time_limit = min(CERTIFY_TIME_LIMIT, kw.get("time_limit", DEFAULT_TIME_LIMIT))
+    given = kw.get("time_limit")
+    time_limit = min(get("programs.certify_time_limit"), get("programs.time_limit") if given is None else given)
     prog = _program(res.spec.plants[1:], res, kw, fallback=fallback, time_limit=time_limit)
     dec = prog.feasible(res.ks - 1, band=p.band, r_max=p.r_max, slew_max=p.slew_max)
     if dec.verdict == "infeasible" and dec.certificate is not None and dec.certificate.checked:

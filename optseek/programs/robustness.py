@@ -16,6 +16,7 @@ from typing import Any
 
 from ..results import Result
 from ..settle import Band
+from ..systems import SystemLike
 from .settle_time import DEFAULT_SENSITIVITY, min_settle_time
 from .spec import PLANT_OBJECTIVES
 
@@ -47,7 +48,7 @@ class RobustnessRow(Result):
 
 
 def robustness_table(
-    system: Any,
+    system: SystemLike,
     *,
     band: Band | float | None = None,
     r_max: float | None = None,

@@ -27,9 +27,10 @@ import time
 import numpy as np
 
 from ..checks import is_real
+from ..defaults import get
 from ..settle import Band
 from ..simulation import MAX_WINDOW, SeekResult
-from .backends import BACKENDS, DEFAULT_TIME_LIMIT, Backend, get_backend
+from .backends import BACKENDS, Backend, get_backend
 from .certificates import InfeasibilityCertificate, best_of_signs, certificate_from_ray, trivial_certificate
 from .formulation import SparseProgram
 from .params import ProbeParams
@@ -82,13 +83,15 @@ class SettleSearch:
         fallback: str | None = "clarabel",
         verify: bool = True,
         short_horizon: bool = True,
-        time_limit: float = DEFAULT_TIME_LIMIT,
+        time_limit: float | None = None,
         max_window: int = MAX_WINDOW,
         verify_band: Band | None = None,
         window: bool = True,
     ) -> None:
         self.spec = spec
         self.window = window
+        if time_limit is None:
+            time_limit = get("programs.time_limit")
         if not is_real(time_limit) or not time_limit > 0:
             raise ProgramError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
         self.time_limit, self.max_window, self.verify_band = float(time_limit), max_window, verify_band

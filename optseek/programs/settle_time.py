@@ -13,8 +13,8 @@ from typing import Any
 
 from ..settle import Band
 from ..simulation import MAX_WINDOW
+from ..systems import SystemLike
 from ..vibration import VibrationLimit
-from .backends import DEFAULT_TIME_LIMIT
 from .gain_sensitivity import DEFAULT_SENSITIVITY, sensitivity
 from .minimum import AUTO_HORIZON_MAX, INCUMBENT_METHODS, set_settle_time
 from .program import DEFAULT_HORIZON
@@ -32,7 +32,7 @@ __all__ = [
 
 
 def min_settle_time(
-    system: Any,
+    system: SystemLike,
     *,
     band: Band | float | None = None,
     r_max: float | None = None,
@@ -45,7 +45,7 @@ def min_settle_time(
     solver: str | None = None,
     fallback: str | None = "clarabel",
     incumbent: bool | int | None = None,
-    time_limit: float = DEFAULT_TIME_LIMIT,
+    time_limit: float | None = None,
     max_window: int = MAX_WINDOW,
     band_margin: float | None = None,
     sensitivity_gains: Sequence[float] | None = DEFAULT_SENSITIVITY,
@@ -98,7 +98,7 @@ def min_settle_time(
         (default): ``True`` when the horizon is automatic (the incumbent tells
         whether it is too short), else ``False``.
     time_limit : float
-        Seconds per solver call (default :data:`~optseek.programs.backends.DEFAULT_TIME_LIMIT`).
+        Seconds per solver call (default: ``optseek.defaults.get("programs.time_limit")``, 30 s unless changed).
     max_window : int
         Longest window for proving a re-simulated tail.
     band_margin : float, optional
@@ -118,11 +118,20 @@ def min_settle_time(
     Returns
     -------
     SettleBound
+        The minimum ``k_s``, its input ``r`` re-simulated by two routes, and the checked
+        certificate that no input settles in ``k_s - 1`` (``status`` says what is proved).
 
     Raises
     ------
     ProgramError, BandError, InvalidSystemError, LimitError, SolverNotFound
         For bad input, before any solver runs.
+
+    Examples
+    --------
+    >>> import optseek
+    >>> res = optseek.min_settle_time(optseek.load_problem("stw").system, r_max=2.0)
+    >>> res.ks, res.status, res.certificate.checked
+    (4, 'optimal', True)
     """
     kw: dict[str, Any] = dict(
         band=band, r_max=r_max, slew_max=slew_max, horizon=horizon, objective=objective, rest=rest, solver=solver,

@@ -309,4 +309,4 @@ class ProgramSpec:
         """A copy with some fields changed."""
         fields = {f: getattr(self, f) for f in ("plants", "horizon", "band", "objective", "rest", "vibration")}
         fields.update(changes)
-        return ProgramSpec(**fields)  # type: ignore[arg-type]
+        return ProgramSpec(**fields)

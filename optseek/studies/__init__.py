@@ -1,11 +1,26 @@
 """Design studies: populations of plants, every method on every member, resumable and parallel.
 
 See :mod:`optseek.studies.spec` for the TOML format, :class:`Study` for the
-Python interface and ``optseek study --help`` for the command line.
+Python interface, :mod:`optseek.studies.registry` for adding a study method and
+``optseek study --help`` for the command line.
 """
 
+from . import methods  # registers min_ks and fixed_order in STUDY_METHODS
 from .executors import Executor
+from .registry import STUDY_METHODS, StudyMethod, register_study_method
 from .spec import MethodSpec, StudyError, StudySpec, load_population, load_spec
 from .study import Study
 
-__all__ = ["Executor", "MethodSpec", "Study", "StudyError", "StudySpec", "load_population", "load_spec"]
+__all__ = [
+    "STUDY_METHODS",
+    "Executor",
+    "MethodSpec",
+    "Study",
+    "StudyError",
+    "StudyMethod",
+    "StudySpec",
+    "load_population",
+    "load_spec",
+    "methods",
+    "register_study_method",
+]

@@ -9,6 +9,7 @@ against the batch evaluation inside each task.
 
 from __future__ import annotations
 
+import re
 import sys
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -140,6 +141,4 @@ def progress(total: int, enabled: bool | None = None) -> Callable[[int], None]:
 
 def _address(text: str) -> bool:
     """A plausible Dask address: ``scheme://host:port`` or ``host:port`` with a numeric port."""
-    import re
-
     return re.fullmatch(r"([a-z][a-z0-9+.-]*://)?[^\s:/]+:\d{1,5}", text.strip()) is not None

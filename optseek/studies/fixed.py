@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import OptseekError
+from ..fixed_order import design_inverse
 from .rows import Prepared, Task, evaluated_rows, row
 
 __all__ = ["fixed_order_rows"]
@@ -21,7 +22,6 @@ __all__ = ["fixed_order_rows"]
 
 def fixed_order_rows(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     """Design the filter on the task's members and return one row per member and ``d``."""
-    from ..fixed_order import design_inverse
 
     spec, j = prep.spec, task.method
     o = dict(spec.methods[j].options)

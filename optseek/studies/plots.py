@@ -10,7 +10,11 @@
 * ``worst_member.png``: the output of every closed-form method (at its best
   ``d``, designed on the nominal model) on the member where the first method
   does worst, beside the nominal loop (Fig. 20's +15 % case for a loop-gain
-  population), drawn as steps since the signals are discrete.
+  population), drawn as steps since the signals are discrete, with the robust
+  program's one input on the same two loops (FFCLI).
+
+Every figure has a title, and every series its own colour, line style and marker
+(:func:`optseek.plotting.style`: distinct for up to 40 series).
 """
 
 from __future__ import annotations
@@ -20,22 +24,17 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["write_plots"]
+from ..inverses.base import sequence_input
+from ..plotting import file_figure, style
+from ..simulation import simulate
+from ..trajectories import Trajectory, trajectory_settle
+from .tasks import prepare
 
-#: Distinct marker per series (colours come from matplotlib's cycle).
-MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*", "<", ">")
+__all__ = ["write_plots"]
 
 
 def write_plots(study: Any, directory: Path) -> list[Path]:
     """Write the report's figures into ``directory``; returns their paths."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from ..trajectories import trajectory_settle
-    from .tasks import prepare
-
     directory.mkdir(parents=True, exist_ok=True)
     prep = prepare(study.spec)
     dt_ms = 1e3 * prep.problem.dt
@@ -44,7 +43,7 @@ def write_plots(study: Any, directory: Path) -> list[Path]:
     report = study.report()
     out = []
 
-    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    fig, ax = file_figure(figsize=(7.5, 4.5))
     closed = df[df["d"].notna()]
     top = []
     for n, ((method, _), g) in enumerate(closed.groupby(["method", "params"], sort=False)):
@@ -52,17 +51,18 @@ def write_plots(study: Any, directory: Path) -> list[Path]:
             median="median", lo=lambda x: np.nanpercentile(x, 10), hi=lambda x: np.nanpercentile(x, 90)
         )
         x = np.array([td[int(d)] for d in stats.index])
-        line = ax.plot(x, dt_ms * stats["median"], marker=MARKERS[n % len(MARKERS)], label=method)[0]
+        line = ax.plot(x, dt_ms * stats["median"], **style(n), label=method)[0]
         ax.fill_between(x, dt_ms * stats["lo"], dt_ms * stats["hi"], color=line.get_color(), alpha=0.15)
         top.append(float(np.nanmax(stats["hi"])))
     if top:
         ax.set_ylim(0, dt_ms * 1.1 * float(np.nanpercentile(top, 75)))  # zoom to where the methods are
+    ax.set_title(f"{study.spec.name}: settle time against trajectory time, {study.spec.population.count} members")
     ax.set_xlabel("$t_d$ [ms]")
     ax.set_ylabel("$t_s$ over the population [ms] (median, 10-90 %)")
     ax.legend(fontsize=7)
-    out.append(_save(fig, directory / "ts_vs_td.png", plt))
+    out.append(_save(fig, directory / "ts_vs_td.png"))
 
-    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    fig, ax = file_figure(figsize=(7.5, 4.5))
     for n, m in enumerate(report["methods"]):
         d = m["best"]["d"]
         g = df[(df["method"] == m["method"]) & ((df["d"] == d) if d is not None else df["d"].isna())]
@@ -70,33 +70,26 @@ def write_plots(study: Any, directory: Path) -> list[Path]:
         if ks.size:
             frac = np.arange(1, ks.size + 1) / ks.size
             label = m["method"] + (f" (d = {d})" if d is not None else "")
-            ax.step(
-                dt_ms * ks,
-                frac,
-                where="post",
-                marker=MARKERS[n % len(MARKERS)],
-                markevery=max(1, ks.size // 8),
-                label=label,
-            )
+            ax.step(dt_ms * ks, frac, where="post", **style(n), markevery=max(1, ks.size // 8), label=label)
+    ax.set_title(f"{study.spec.name}: settle-time distribution at each method's best d")
     ax.set_xlabel("$t_s$ [ms]")
     ax.set_ylabel("fraction of members settled")
     ax.legend(fontsize=7)
-    out.append(_save(fig, directory / "ks_distribution.png", plt))
+    out.append(_save(fig, directory / "ks_distribution.png"))
 
-    out.append(_tradeoff(df, dt_ms, directory, plt))
+    out.append(_tradeoff(study, df, dt_ms, directory))
     if prep.designs:
-        out.append(_worst_member(study, prep, report, df, directory, plt))
+        out.append(_worst_member(study, prep, report, df, directory))
     return out
 
 
-def _save(fig: Any, path: Path, plt: Any) -> Path:
+def _save(fig: Any, path: Path) -> Path:
     fig.savefig(path, dpi=120, bbox_inches="tight")
-    plt.close(fig)
     return path
 
 
-def _tradeoff(df: Any, dt_ms: float, directory: Path, plt: Any) -> Path:
-    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+def _tradeoff(study: Any, df: Any, dt_ms: float, directory: Path) -> Path:
+    fig, ax = file_figure(figsize=(7.5, 4.5))
     for n, ((method, _), g) in enumerate(df.groupby(["method", "params"], sort=False)):
         by = g.groupby(g["d"].fillna(-1)).agg(
             worst=("ks", "max"), failed=("ks", lambda x: x.isna().sum()), peak=("peak_r", "max")
@@ -105,22 +98,28 @@ def _tradeoff(df: Any, dt_ms: float, directory: Path, plt: Any) -> Path:
         if by.empty:
             continue
         star = method.startswith("min_ks")
+        s = style(n)
         ax.plot(
             by["peak"],
             dt_ms * by["worst"],
             ls="none",
-            marker="*" if star else MARKERS[n % len(MARKERS)],
+            marker="*" if star else s["marker"],
+            color=s["color"],
             ms=12 if star else 6,
             label=method,
         )
+        for d, row in by.iterrows():  # each point is one d of the method: say which
+            if d >= 0:
+                ax.annotate(f"d={int(d)}", (row["peak"], dt_ms * row["worst"]), fontsize=6, xytext=(3, 3),
+                            textcoords="offset points")  # fmt: skip
+    ax.set_title(f"{study.spec.name}: worst settle time against the largest input over the population")
     ax.set_xlabel("largest |r| over the population")
     ax.set_ylabel("worst-case $t_s$ over the population [ms]")
     ax.legend(fontsize=7)
-    return _save(fig, directory / "robust_tradeoff.png", plt)
+    return _save(fig, directory / "robust_tradeoff.png")
 
 
-def _worst_member(study: Any, prep: Any, report: dict, df: Any, directory: Path, plt: Any) -> Path:
-    from ..simulation import simulate
+def _worst_member(study: Any, prep: Any, report: dict, df: Any, directory: Path) -> Path:
 
     first_label = prep.designs[0][1].label
     best_d = {m["method"]: m["best"]["d"] for m in report["methods"]}
@@ -130,7 +129,13 @@ def _worst_member(study: Any, prep: Any, report: dict, df: Any, directory: Path,
     arch = study.spec.architecture
     target = member.system if arch == "ffcli" else member.loop
     nominal = prep.problem.system if arch == "ffcli" else prep.problem.loop
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    # The robust program's input (one for every member) runs on an FFCLI loop only, from rest to one step.
+    inputs = {}
+    if arch == "ffcli":
+        labels = {str(j): m.name + " (robust input)" for j, m in enumerate(study.spec.methods)}
+        inputs = {labels.get(j, j): v for j, v in study.store.meta().get("inputs", {}).items()}
+    step = Trajectory(np.array([0.0, prep.band.target]))
+    fig, axes = file_figure(1, 2, figsize=(11, 4), sharey=True)
     for ax, tgt, title in (
         (axes[0], nominal, "nominal"),
         (
@@ -139,6 +144,13 @@ def _worst_member(study: Any, prep: Any, report: dict, df: Any, directory: Path,
             f"member {worst}: " + ", ".join(f"{k} = {v:.4g}" for k, v in list(member.params.items())[:3]),
         ),
     ):
+        for name, inp in inputs.items():  # the robust program's one input, on the same loops
+            seq = sequence_input(prep.problem.system, np.asarray(inp["r"]), r_final=float(inp["r_ss"]))
+            try:
+                s = simulate(tgt, seq, step, band=prep.band, allow_mismatch=True)
+            except Exception:  # as for a method below: left out of the figure
+                continue
+            ax.step(1e3 * s.k * s.dt, s.y, where="post", color="k", lw=1.6, label=f"{name} ($k_s$ = {s.ks})")
         for n, (_, design) in enumerate(prep.designs):
             d = best_d.get(design.label)
             if d is None:
@@ -158,7 +170,7 @@ def _worst_member(study: Any, prep: Any, report: dict, df: Any, directory: Path,
                 1e3 * s.k * s.dt,
                 s.y,
                 where="post",
-                marker=MARKERS[n % len(MARKERS)],
+                **style(n),
                 markevery=4,
                 label=f"{design.label} (d = {d}, $k_s$ = {s.ks})",
             )
@@ -169,4 +181,5 @@ def _worst_member(study: Any, prep: Any, report: dict, df: Any, directory: Path,
         ax.set_xlabel("time [ms]")
         ax.legend(fontsize=6)
     axes[0].set_ylabel("y")
-    return _save(fig, directory / "worst_member.png", plt)
+    fig.suptitle(f"{study.spec.name}: the nominal loop and the worst member of {first_label}", fontsize=10)
+    return _save(fig, directory / "worst_member.png")

@@ -15,12 +15,15 @@ from typing import Any
 
 import numpy as np
 
+from ..batch import evaluate
 from ..errors import OptseekError, UnboundedInputWarning
+from ..inverses import METHODS
 from ..population import Population
 from ..problem import Problem, load_problem
 from ..settle import Band
 from ..trajectories import Trajectory, bang_bang
 from ..vibration import VibrationLimit
+from .registry import STUDY_METHODS
 from .spec import StudyError, StudySpec
 from .store import row_key
 
@@ -32,7 +35,8 @@ UNSTABLE = "failed: the member's loop is unstable"
 
 @dataclass(frozen=True)
 class Task:
-    """One unit of work: ``kind`` is ``"closed"``, ``"program"``, ``"robust"`` or ``"fixed_order"``."""
+    """One unit of work: ``kind`` is ``"closed"`` (every closed-form method on a chunk) or a registered
+    method's own (``"program"``, ``"robust"``, ``"fixed_order"``, ...) for the spec's method ``method``."""
 
     kind: str
     members: tuple[int, ...]
@@ -43,7 +47,7 @@ class Task:
         if self.kind == "closed":
             closed = [j for j, m in enumerate(spec.methods) if m.is_closed_form]
             return [row_key(i, j, d) for i in self.members for j in closed for d in spec.d]
-        if self.kind == "fixed_order":
+        if STUDY_METHODS[spec.methods[self.method].name].per_d:
             return [row_key(i, self.method, d) for i in self.members for d in spec.d]
         return [row_key(i, self.method, None) for i in self.members]
 
@@ -68,7 +72,6 @@ def prepare(spec: StudySpec) -> Prepared:
     hit = _CACHE.get(key)
     if hit is not None:
         return hit
-    from ..inverses import METHODS
 
     try:
         pb = load_problem(spec.problem)
@@ -82,10 +85,11 @@ def prepare(spec: StudySpec) -> Prepared:
     trajs = tuple(bang_bang(d, final=band.target) for d in spec.d)
     designs = []
     for j, m in enumerate(spec.methods):
-        if m.name in ("min_ks", "fixed_order"):
-            _check_options(j, m.name, m.options, pb, spec)
-            continue
         if not m.is_closed_form:
+            try:
+                STUDY_METHODS[m.name].check(m.options, pb, spec)
+            except OptseekError as e:
+                raise StudyError(f"methods[{j}] ({m.name}): {e}") from None
             continue
         try:
             with warnings.catch_warnings():  # Method 1's unbounded-input warning: its rows say it fails
@@ -104,34 +108,6 @@ def prepare(spec: StudySpec) -> Prepared:
 def modes_limit(population: Population, pb: Any) -> VibrationLimit:
     """The population's declared modes for the ``"vibration"`` objective (no level), or a clear error."""
     return VibrationLimit(population.declared_modes(pb, needed_by="objective = 'vibration'"), level=None)
-
-
-def _check_options(j: int, name: str, opts: dict[str, Any], pb: Any, spec: StudySpec) -> None:
-    """A program's or a fixed-order design's option values, checked by the functions that take them."""
-    from ..fixed_order.design import _check, _check_counts
-
-    try:
-        _check_counts(design_members=opts.get("design_members"), max_rounds=opts.get("max_rounds"))
-        if name == "min_ks":
-            from ..programs import SettleProgram
-            from ..programs.program import DEFAULT_HORIZON, margin_band
-
-            objective = opts.get("objective", "feasibility")
-            vib = modes_limit(spec.population, pb) if objective == "vibration" else None
-            prog = SettleProgram(
-                pb.system,
-                horizon=opts.get("horizon", DEFAULT_HORIZON),
-                objective=objective,
-                rest=opts.get("rest", "auto"),
-                vibration=vib,
-            )
-            prog.probe(1, r_max=opts.get("r_max"), slew_max=opts.get("slew_max"))
-            margin_band(pb.band, opts.get("band_margin", 0.0))
-        else:
-            _check(opts["order"], opts.get("kp"), opts.get("d", spec.d[0]), opts.get("r_max"),
-                   opts.get("method", "best"), "recursion")  # fmt: skip
-    except OptseekError as e:
-        raise StudyError(f"methods[{j}] ({name}): {e}") from None
 
 
 def row(
@@ -166,7 +142,6 @@ def row(
 
 def evaluated_rows(prep: Prepared, everyone: list[Any], designs: list[tuple[int, str, Any]]) -> list[dict[str, Any]]:
     """One row per member, design ``(method index, label, Inverse)`` and ``d``, by one batch evaluation."""
-    from ..batch import evaluate
 
     spec = prep.spec
     ffcli = spec.architecture == "ffcli"

@@ -39,9 +39,11 @@ from typing import Any
 from ..architectures import ARCHITECTURES
 from ..checks import is_int, is_real
 from ..errors import InputError, OptseekError
-from ..hdd_populations import POPULATIONS
+from ..inverses import METHODS
 from ..population import ModelListPopulation, Population
+from ..population_kinds import POPULATIONS, kind_of
 from ..trajectories import MAX_D
+from .registry import STUDY_METHODS
 
 __all__ = [
     "DESIGNS",
@@ -96,18 +98,18 @@ class MethodSpec:
 
     @property
     def is_program(self) -> bool:
-        """True for the settle program (one row per member, ``d`` null)."""
+        """True for the settle program ``min_ks`` (kept for scripts; the registry decides what runs)."""
         return self.name == "min_ks"
 
     @property
     def is_fixed_order(self) -> bool:
-        """True for the fixed-order robust inverse (designed once on the population, rows at every ``d``)."""
+        """True for the fixed-order robust inverse ``fixed_order`` (kept for scripts, as ``is_program``)."""
         return self.name == "fixed_order"
 
     @property
     def is_closed_form(self) -> bool:
-        """True for a closed-form inverse designed on the nominal model."""
-        return not (self.is_program or self.is_fixed_order)
+        """True for a closed-form inverse designed on the nominal model (else a registered study method)."""
+        return self.name in METHODS
 
     @property
     def params(self) -> str:
@@ -162,10 +164,13 @@ class StudySpec:
         population = _population(data.get("population"))
         d = _trajectories(data.get("trajectories"))
         methods = _methods(data.get("methods"))
-        if architecture != "ffcli" and any(m.is_fixed_order for m in methods):
-            raise StudyError(
-                f"fixed_order designs a filter on H_CL: it runs with architecture = 'ffcli' only, not {architecture!r}"
-            )
+        for m in methods:
+            entry = STUDY_METHODS.get(m.name)
+            if entry is not None and entry.architectures is not None and architecture not in entry.architectures:
+                only = " or ".join(repr(a) for a in entry.architectures)
+                raise StudyError(
+                    f"{m.name} {entry.architecture_hint}: it runs with architecture = {only} only, not {architecture!r}"
+                )
         if architecture != "ffcli" and isinstance(population, ModelListPopulation):
             raise StudyError(
                 f"architecture = {architecture!r} needs plants in a loop; a models population lists closed loops"
@@ -174,16 +179,7 @@ class StudySpec:
 
     def to_dict(self) -> dict[str, Any]:
         """The spec as a TOML-shaped dict (what :meth:`from_dict` reads back)."""
-        kind = _kind_of(self.population)
-        # A model list is its file (count and seed come from it, and the spec must read back).
-        skip = ("models", "count", "seed") if kind == "models" else ("models",)
-        pop = {"kind": kind} | {
-            f.name: getattr(self.population, f.name)
-            for f in dataclasses.fields(self.population)
-            if f.init and f.name not in skip
-        }
-        if kind == "models" and pop.get("path"):
-            pop["path"] = str(Path(pop["path"]).resolve())
+        pop = {"kind": kind_of(self.population)} | self.population.to_table()
         out: dict[str, Any] = {
             "name": self.name,
             "problem": self.problem,
@@ -234,21 +230,14 @@ def _str(data: dict[str, Any], key: str, default: str | None) -> str:
     return v
 
 
-def _kind_of(pop: Population) -> str:
-    # exact types: a spread population is a resonance population too
-    return next(k for k, c in POPULATIONS.items() if type(pop) is c)
-
-
 def _population(table: Any) -> Population:
     if not isinstance(table, dict):
         raise StudyError("[population] is required: a table with kind = " + " | ".join(repr(k) for k in POPULATIONS))
     kind = table.get("kind")
-    if kind not in POPULATIONS:
+    if not isinstance(kind, str) or kind not in POPULATIONS:
         raise StudyError(f"population.kind must be one of {', '.join(POPULATIONS)}, got {kind!r}")
     cls = POPULATIONS[kind]
-    allowed = {f.name for f in dataclasses.fields(cls) if f.init and f.name != "models"}
-    if kind == "models":
-        allowed -= {"count", "seed"}
+    allowed = {f.name for f in dataclasses.fields(cls) if f.init} - set(cls.table_skip)
     unknown = sorted(set(table) - allowed - {"kind"})
     if unknown:
         raise StudyError(
@@ -283,7 +272,6 @@ def _trajectories(table: Any) -> tuple[int, ...]:
 
 
 def _methods(entries: Any) -> tuple[MethodSpec, ...]:
-    from ..inverses import METHODS
 
     if not isinstance(entries, list) or not entries:
         raise StudyError('[[methods]] is required: at least one table with name = "zero_order" (or another method)')
@@ -293,8 +281,9 @@ def _methods(entries: Any) -> tuple[MethodSpec, ...]:
             raise StudyError(f"methods[{j}] needs a name")
         name = m["name"]
         opts = {k: v for k, v in m.items() if k != "name"}
-        if name in ("min_ks", "fixed_order"):
-            allowed = PROGRAM_OPTIONS if name == "min_ks" else FIXED_ORDER_OPTIONS
+        entry = STUDY_METHODS.get(name) if isinstance(name, str) else None
+        if entry is not None:
+            allowed = entry.options
             for k, v in opts.items():
                 if k not in allowed:
                     raise StudyError(
@@ -302,11 +291,12 @@ def _methods(entries: Any) -> tuple[MethodSpec, ...]:
                     )
                 if not isinstance(v, allowed[k]) or (allowed[k] is int and isinstance(v, bool)):
                     raise StudyError(f"methods[{j}].{k} has the wrong type: {v!r}")
-            if name == "fixed_order" and "order" not in opts:
-                raise StudyError(f"methods[{j}] (fixed_order) needs order = N (the filter's order)")
+            for k, hint in entry.required.items():
+                if k not in opts:
+                    raise StudyError(f"methods[{j}] ({name}) needs {hint}")
         elif name not in METHODS:
             raise StudyError(
-                f"methods[{j}].name: unknown method {name!r}; choose one of {', '.join(METHODS)}, min_ks, fixed_order"
+                f"methods[{j}].name: unknown method {name!r}; choose one of {', '.join([*METHODS, *STUDY_METHODS])}"
             )
         out.append(MethodSpec(name, opts))
     keys = [(m.name, m.params) for m in out]

@@ -106,9 +106,15 @@ class Study:
         tick = progress(len(todo), show_progress)
         written = 0
         robust = dict(self.store.meta().get("robust", {}))
+        inputs = dict(self.store.meta().get("inputs", {}))
         for _task, rows, info in results(executor, self.spec.to_dict(), todo):
             written += self.store.write(rows)
             if info:
+                # A designed input (the robust program's r) is kept for the figures, not the report.
+                inp = info.pop("input", None)
+                if inp is not None:
+                    inputs[str(info["method"])] = inp
+                    self.store.set_meta(inputs=inputs)
                 robust[str(info["method"])] = info
                 self.store.set_meta(robust=robust)
             tick(1)

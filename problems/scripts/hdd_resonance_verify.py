@@ -15,7 +15,7 @@ import time
 
 import optseek
 from optseek import inverses
-from optseek.population import ResonancePopulation
+from optseek.hdd_populations import ResonancePopulation
 from optseek.verification import verify_design
 
 METHODS = (("zero_order", {}), ("zpetc", {}), ("zmetc", {}), ("taylor", {"order": 2}), ("x0_zero", {}))

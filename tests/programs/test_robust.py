@@ -108,7 +108,7 @@ def test_an_independent_lp_on_the_endpoints_holds_on_the_interval(stw, r_max, ks
 @pytest.fixture(scope="module")
 def ringing(hdd):
     """Members of the HDD loop whose 5 kHz mode (damping 0.001 / 1.5) sits elsewhere in its +-5 % range."""
-    from optseek.population import ResonancePopulation
+    from optseek.hdd_populations import ResonancePopulation
 
     pop = ResonancePopulation(count=1, seed=11)
     (mode,) = [m for m in pop.mode_ranges(hdd) if "5000" in m.name]

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from optseek.population import LoopGainPopulation, ResonancePopulation, member_rng
+from optseek.hdd_populations import ResonancePopulation
+from optseek.population import LoopGainPopulation, member_rng
 from optseek.studies import Study, StudyError, load_spec
 
 

@@ -17,7 +17,7 @@ import importlib
 import importlib.util
 from dataclasses import dataclass, field
 
-from ...errors import SolverNotFound
+from ...errors import ProgramError, SolverNotFound
 from .base import DEFAULT_TIME_LIMIT, Backend, Capabilities, ProbeAnswer
 
 __all__ = [
@@ -31,9 +31,10 @@ __all__ = [
     "SolverNotFound",
     "available_solvers",
     "get_backend",
+    "register_backend",
 ]
 
-#: Longest horizon for which the condensed (dense) form is used: its conditioning degrades like |z_nmp|^M.
+#: Longest horizon for which the condensed (dense) form is used: its conditioning degrades like ``|z_nmp|^M``.
 DENSE_MAX_HORIZON = 200
 
 
@@ -41,7 +42,7 @@ DENSE_MAX_HORIZON = 200
 class BackendInfo:
     """Where a backend lives, what it needs installed and what it can do."""
 
-    module: str  # submodule of optseek.programs.backends
+    module: str  # a module of optseek.programs.backends by its short name ("highs"), or a module of your own
     cls: str
     requires: tuple[str, ...]  # import names of the packages it needs
     pip: str  # what to pip install
@@ -49,10 +50,18 @@ class BackendInfo:
 
     def load(self) -> type[Backend]:
         """Import the backend class (raises ``ImportError`` when a package is missing)."""
-        mod = importlib.import_module(f"{__name__}.{self.module}")
+        mod = importlib.import_module(self.module_path)
         cls: type[Backend] = getattr(mod, self.cls)
         cls.capabilities = self.can  # declared here, read by the policy without importing the solver
         return cls
+
+    @property
+    def module_path(self) -> str:
+        """The module to import: one of optseek's backend modules by its short name, else ``module`` as given."""
+        own = f"{__name__}.{self.module}"
+        if "." not in self.module and importlib.util.find_spec(own) is not None:
+            return own
+        return self.module
 
     @property
     def installed(self) -> bool:
@@ -88,6 +97,46 @@ BACKENDS: dict[str, BackendInfo] = {
         "cvxpy_backend", "CvxpyClarabelMatrix", ("cvxpy", "clarabel"), "cvxpy clarabel"
     ),
 }
+
+
+def register_backend(name: str, entry: BackendInfo, *, replace: bool = False) -> BackendInfo:
+    """Add a backend to :data:`BACKENDS`, so that ``solver=name`` (and ``--solver name``) reaches it.
+
+    Parameters
+    ----------
+    name : str
+        The solver's name.
+    entry : BackendInfo
+        Where the class lives (a dotted ``module`` path for a backend outside optseek), what it
+        needs installed, the ``pip install`` hint, and its :class:`Capabilities`.
+    replace : bool
+        Allow replacing a registered backend (default False: a clash is an error).
+
+    Returns
+    -------
+    BackendInfo
+        ``entry``.
+
+    Raises
+    ------
+    ProgramError
+        For a name that is not a non-empty string, an entry that is not a :class:`BackendInfo`,
+        or a registered name without ``replace=True``.
+
+    Examples
+    --------
+    >>> entry = BACKENDS["highs"]
+    >>> register_backend("highs", entry, replace=True) is entry
+    True
+    """
+    if not isinstance(name, str) or not name or name != name.strip():
+        raise ProgramError(f"a backend's name must be a non-empty string without spaces, got {name!r}")
+    if not isinstance(entry, BackendInfo):
+        raise ProgramError(f"register_backend takes a BackendInfo, got {type(entry).__name__}")
+    if name in BACKENDS and not replace:
+        raise ProgramError(f"solver {name!r} is registered already; pass replace=True to replace it")
+    BACKENDS[name] = entry
+    return entry
 
 
 def available_solvers() -> list[str]:

@@ -9,13 +9,15 @@ from typing import ClassVar, Literal
 import numpy as np
 import scipy.sparse as sp
 
+from ...defaults import FACTORY, get
 from ..formulation import SparseProgram
 from ..params import ProbeParams
 
 __all__ = ["DEFAULT_TIME_LIMIT", "Backend", "Capabilities", "ProbeAnswer", "Verdict"]
 
-#: Seconds one solver call may run before its answer counts as "unknown" (the fallback then decides).
-DEFAULT_TIME_LIMIT = 30.0
+#: Seconds one solver call may run before its answer counts as "unknown" (the fallback then decides): the
+#: factory value; ``optseek.defaults.get("programs.time_limit")`` is the one in force.
+DEFAULT_TIME_LIMIT = FACTORY["programs.time_limit"].value
 
 #: ``feasible``: a candidate input (still to be verified by re-simulation);
 #: ``infeasible``: the solver claims infeasibility (to be certified);
@@ -87,10 +89,10 @@ class Backend(abc.ABC):
     #: the registry loads it, so that it is declared once, where it is read without importing the solver.
     capabilities: ClassVar[Capabilities]
 
-    def __init__(self, program: SparseProgram, *, time_limit: float = DEFAULT_TIME_LIMIT) -> None:
+    def __init__(self, program: SparseProgram, *, time_limit: float | None = None) -> None:
         self.program = program
         #: Wall-clock seconds per solve; past it the answer is ``unknown`` with a status saying so.
-        self.time_limit = float(time_limit)
+        self.time_limit = get("programs.time_limit") if time_limit is None else float(time_limit)
 
     @abc.abstractmethod
     def solve(self, params: ProbeParams) -> ProbeAnswer:

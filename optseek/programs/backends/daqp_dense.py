@@ -23,7 +23,7 @@ from __future__ import annotations
 import inspect
 import time
 from collections.abc import Sequence
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import daqp
 import numpy as np
@@ -128,7 +128,7 @@ class DaqpBackend(Backend):
             return None, None, -7, {}
         return daqp.solve(*args, primal_tol=PRIMAL_TOL, time_limit=left)
 
-    def _rows(self, params: ProbeParams, shrink: float, plants: Sequence[int] | None = None):
+    def _rows(self, params: ProbeParams, shrink: float, plants: Sequence[int] | None = None) -> tuple[Any, ...]:
         """The condensed QP over ``plants`` (default all): ``(H, f, A, bu, bl, sense)``, rows on ``r`` included."""
         M, s = self.M, self.program.spec
         ks, band, r_max, slew_max = params.ks, params.band, params.r_max, params.slew_max

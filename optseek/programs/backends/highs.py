@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 import sys
 import time
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import highspy
 import numpy as np
@@ -131,7 +131,7 @@ def _finite(v: np.ndarray) -> np.ndarray:
     return np.clip(v, -highspy.kHighsInf, highspy.kHighsInf)
 
 
-def _lower_triangle(P):
+def _lower_triangle(P: Any) -> Any:
     import scipy.sparse as sp
 
     return sp.tril(P, format="csc")

@@ -13,11 +13,11 @@ import statistics
 import time
 from typing import Any
 
-from ..hdd_populations import ResonancePopulation
-from ..problem import load_problem
-from .backends import get_backend
-from .formulation import SparseProgram
-from .robust import robust_settle_time
+from ...hdd_populations import ResonancePopulation
+from ...problem import load_problem
+from ...programs.backends import get_backend
+from ...programs.formulation import SparseProgram
+from ...programs.robust import robust_settle_time
 
 __all__ = ["describe", "robust_hdd_bench"]
 

@@ -7,8 +7,8 @@ design is run on the population's members, the vertices and a grid of its
 uncertainty set and an adversarial search between them; a loop-gain interval
 is proved (:func:`optseek.verification.verify_design`).
 
-This module also holds the verification flags (``--grid``, ``--search``,
-``--vertices``) that ``min-ks`` and ``design-inverse`` share.
+The verification flags (``--grid``, ``--search``, ``--vertices``) that ``min-ks``
+and ``design-inverse`` share are in :mod:`.args`.
 """
 
 from __future__ import annotations
@@ -21,49 +21,18 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
+from ..fixed_order.result import filter_inverse
+from ..inverses.base import sequence_input
+from ..jsonio import dumps
+from ..problem import load_problem
+from ..studies.spec import load_population
+from ..systems import SystemLike, as_system
+from ..trajectories import Trajectory, bang_bang
+from ..verification import verify_design
+from .args import verification_flags, verification_options
 
-__all__ = ["add_parser", "add_verification_flags", "design_from_json", "print_verified", "run", "verification_options"]
-
-
-def _grid_size(text: str) -> int:
-    from .cli import _nonneg_int  # the CLI's argument type (the CLI imports this module)
-    from .uncertainty import GRID_MAX
-
-    v = _nonneg_int(text)
-    if v > GRID_MAX:
-        raise argparse.ArgumentTypeError(f"expected 0 to {GRID_MAX} grid points, got {v}")
-    return v
-
-
-def add_verification_flags(q: argparse.ArgumentParser) -> None:
-    """``--grid N``, ``--search/--no-search`` and ``--vertices/--no-vertices``."""
-    from .verification import DEFAULT_GRID
-
-    q.add_argument(
-        "--grid",
-        type=_grid_size,
-        default=DEFAULT_GRID,
-        metavar="N",
-        help=f"grid points of the population's uncertainty set checked, vertices included (default {DEFAULT_GRID})",
-    )
-    q.add_argument(
-        "--search",
-        action=argparse.BooleanOptionalAction,
-        default=True,
-        help="search the set between the checked points for a later settle time (default on)",
-    )
-    q.add_argument(
-        "--vertices",
-        action=argparse.BooleanOptionalAction,
-        default=True,
-        help="start the design set from the set's vertices and check them (default on)",
-    )
-
-
-def verification_options(args: argparse.Namespace) -> dict[str, Any]:
-    """The verification keywords of :func:`~optseek.verification.verify_design` from the parsed flags."""
-    return {"grid": args.grid, "search": args.search, "vertices": args.vertices}
+__all__ = ["add_parser", "design_from_json", "print_verified", "run"]
 
 
 def add_parser(sub: Any) -> None:
@@ -79,11 +48,12 @@ def add_parser(sub: Any) -> None:
     q.add_argument("--population", required=True, metavar="FILE", help="a TOML file with a [population] table")
     q.add_argument("--design", required=True, metavar="FILE.json", help="the design: num/den (filter) or r/r_ss")
     q.add_argument("--d", type=int, metavar="D", help="bang-bang d for a filter (default: the file's d, else 1)")
-    add_verification_flags(q)
+    verification_flags(q)
+    q.set_defaults(handler=run)
     q.add_argument("--json", action="store_true", help="print JSON instead of text")
 
 
-def design_from_json(path: str, system: Any) -> tuple[Any, str, Any]:
+def design_from_json(path: str, system: SystemLike) -> tuple[Any, str, Any]:
     """The design in ``path`` as an optseek inverse of ``system``, its kind (``filter``/``input``) and its ``d``.
 
     Raises
@@ -91,9 +61,7 @@ def design_from_json(path: str, system: Any) -> tuple[Any, str, Any]:
     InputError
         For a file that cannot be read, is not JSON, or holds neither ``num``/``den`` nor ``r``/``r_ss``.
     """
-    from .fixed_order.result import filter_inverse
-    from .inverses.base import sequence_input
-
+    system = as_system(system)
     try:
         data = json.loads(Path(path).read_text())
     except OSError as e:
@@ -149,12 +117,6 @@ def print_verified(von: Any, indent: str = "  ") -> None:
 
 def run(args: argparse.Namespace) -> int:
     """``optseek verify``: exit 0 with the report, 1 when a point never settles."""
-    from .jsonio import dumps
-    from .problem import load_problem
-    from .studies.spec import load_population
-    from .trajectories import Trajectory, bang_bang
-    from .verification import verify_design
-
     pb = load_problem(args.problem)
     pop = load_population(args.population)
     design, kind, d_file = design_from_json(args.design, pb.system)

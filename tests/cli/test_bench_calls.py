@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from optseek.bench import run_benchmark, verdict_sweep
+from optseek.cli.bench.calls import run_benchmark, verdict_sweep
 
 
 def test_benchmark_runs_and_agrees():

@@ -5,19 +5,26 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from pathlib import Path
 from typing import Any
+
+from ..errors import InputError
+from ..fixed_order.design import METHODS, design_inverse
+from ..fixed_order.nlp import SIMULATIONS
+from ..fixed_order.shape import DEFAULT_RHO
+from ..fixed_order.table import order_table
+from ..jsonio import dumps
+from ..problem import load_problem
+from ..studies.spec import load_population
+from ..vibration import VibrationLimit
+from .args import int_list, nonneg_int, pos_float, pos_int, verification_flags, verification_options
+from .verify import print_verified
 
 __all__ = ["add_parser", "run"]
 
 
 def add_parser(sub: Any) -> None:
     """Add ``design-inverse`` to the top-level subparsers."""
-    from ..cli import _nonneg_int, _pos_float, _pos_int  # the CLI's argument types (the CLI imports this module)
-    from ..verify_command import add_verification_flags
-    from .design import METHODS
-    from .nlp import SIMULATIONS
-    from .shape import DEFAULT_RHO
-
     q = sub.add_parser(
         "design-inverse",
         help="a low-order inverse filter for a plant population (LP with a fixed denominator, or NLP)",
@@ -29,14 +36,14 @@ def add_parser(sub: Any) -> None:
         "--population", required=True, metavar="FILE", help="a TOML file with a [population] table (as in study specs)"
     )
     g = q.add_mutually_exclusive_group(required=True)
-    g.add_argument("--order", type=_nonneg_int, metavar="N", help="filter order len(den) - 1")
+    g.add_argument("--order", type=nonneg_int, metavar="N", help="filter order len(den) - 1")
     g.add_argument(
         "--orders",
         type=_orders,
         metavar="N,N,...",
         help="a table: the best verified worst case at each order, LP and NLP (e.g. 2,3,4,5,6,7,8)",
     )
-    q.add_argument("--kp", type=_nonneg_int, metavar="K", help="poles at the origin (default: order - deg B_mCL)")
+    q.add_argument("--kp", type=nonneg_int, metavar="K", help="poles at the origin (default: order - deg B_mCL)")
     q.add_argument(
         "--d",
         type=_ds,
@@ -44,11 +51,11 @@ def add_parser(sub: Any) -> None:
         metavar="D[,D...]",
         help="bang-bang trajectory d, or several (each member's worst over them; default 1)",
     )
-    q.add_argument("--r-max", type=_pos_float, metavar="X", help="bound on |r|")
+    q.add_argument("--r-max", type=pos_float, metavar="X", help="bound on |r|")
     q.add_argument("--method", choices=METHODS, default="best", help="lp, nlp or the better of both (default best)")
     q.add_argument(
         "--vibration-level",
-        type=_pos_float,
+        type=pos_float,
         metavar="X",
         help="LP only: bound the filter output's residual vibration over the population's declared modes "
         "at X |r_ss| (e.g. 0.2)",
@@ -61,51 +68,32 @@ def add_parser(sub: Any) -> None:
         help="design on each band half-width tightened by this fraction, verify on the real band (default 0; "
         "e.g. 0.1 for room between the design set's plants)",
     )
-    q.add_argument("--rho", type=_pos_float, default=DEFAULT_RHO, help=f"pole radius (default {DEFAULT_RHO})")
-    q.add_argument("--k-target", type=_pos_int, metavar="K", help="design for this k_s only (no search)")
-    q.add_argument("--design-members", type=_pos_int, default=4, metavar="N", help="first design set size (default 4)")
-    q.add_argument("--max-rounds", type=_pos_int, metavar="N", help="cutting-plane rounds (default 8)")
+    q.add_argument("--rho", type=pos_float, default=DEFAULT_RHO, help=f"pole radius (default {DEFAULT_RHO})")
+    q.add_argument("--k-target", type=pos_int, metavar="K", help="design for this k_s only (no search)")
+    q.add_argument("--design-members", type=pos_int, default=4, metavar="N", help="first design set size (default 4)")
+    q.add_argument("--max-rounds", type=pos_int, metavar="N", help="cutting-plane rounds (default 8)")
     q.add_argument("--simulation", choices=SIMULATIONS, default="recursion", help="NLP simulation (default recursion)")
     q.add_argument("--worst-case", action="store_true", help="NLP: minimize the worst plant's violation (epigraph)")
     q.add_argument("--compare-starts", action="store_true", help="NLP: report cold and warm starts side by side")
     q.add_argument("--program-bound", action="store_true", help="also compute the robust settle program's worst case")
     q.add_argument("--plot", metavar="FILE", help="write the k_s distribution (PNG)")
     q.add_argument("--json", action="store_true", help="print JSON instead of text")
-    add_verification_flags(q)
-
-
-def _int_list(text: str, what: str, minimum: int) -> list[int]:
-    try:
-        out = [int(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        out = []
-    if not out or any(v < minimum for v in out):
-        raise argparse.ArgumentTypeError(f"expected comma-separated integers >= {minimum} ({what}), got {text!r}")
-    return out
+    verification_flags(q)
+    q.set_defaults(handler=run)
 
 
 def _ds(text: str) -> int | list[int]:
-    out = _int_list(text, "bang-bang d values", 1)
+    out = int_list(text, "bang-bang d values", 1)
     return out[0] if len(out) == 1 else out
 
 
 def _orders(text: str) -> list[int]:
-    return _int_list(text, "filter orders", 0)
+    return int_list(text, "filter orders", 0)
 
 
 def run(args: argparse.Namespace) -> int:
     """Dispatch ``optseek design-inverse``; exit status 1 when no filter was found."""
-    from ..jsonio import dumps
-    from ..problem import load_problem
-    from ..studies.spec import load_population
-    from ..verify_command import verification_options
-    from .design import design_inverse
-
     if args.plot:  # checked before the design runs, not after
-        from pathlib import Path
-
-        from ..errors import InputError
-
         parent = Path(args.plot).resolve().parent
         if not parent.is_dir() or not os.access(parent, os.W_OK):
             raise InputError(f"--plot: cannot write {args.plot!r} (no writable directory {parent})")
@@ -151,9 +139,6 @@ def run(args: argparse.Namespace) -> int:
 
 def _vibration(args: argparse.Namespace, pb: Any, pop: Any) -> Any:
     """``--vibration-level``'s limit over the population's declared modes, or a clear error."""
-    from ..errors import InputError
-    from ..vibration import VibrationLimit
-
     if args.method != "lp":
         raise InputError("--vibration-level bounds rows linear in the taps of a fixed denominator: add --method lp")
     modes = pop.declared_modes(pb, needed_by=f"--vibration-level (over the members of {args.population})")
@@ -170,9 +155,6 @@ def _save(result: Any, path: str, title: str) -> None:
 
 
 def _table(args: argparse.Namespace, pb: Any, pop: Any, kw: dict[str, Any]) -> int:
-    from ..jsonio import dumps
-    from .table import order_table
-
     methods = ("lp", "nlp") if args.method == "best" else (args.method,)
     tab = order_table(
         pb, pop, args.orders, methods=methods, d=args.d, r_max=args.r_max, program_bound=args.program_bound, **kw
@@ -220,8 +202,6 @@ def _print(res: Any, name: str, count: int) -> None:
     )  # fmt: skip
     _print_comparisons(res, "  ")
     if res.verified_on is not None:
-        from ..verify_command import print_verified
-
         print_verified(res.verified_on)
     print(f"  num = {[float(f'{c:.10g}') for c in res.num]}")
     print(f"  den = {[float(f'{c:.10g}') for c in res.den]}")

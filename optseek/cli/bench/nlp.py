@@ -7,14 +7,15 @@ from typing import Any
 
 import numpy as np
 
-from ..population import loop_gain
-from ..problem import load_problem
-from .design import CLOSED_FORM
-from .design_set import DesignSet, horizon_for
-from .nlp import SIMULATIONS, CompiledNLP, cold_start
-from .search import lp_search
-from .shape import FilterShape
-from .warm import default_denominator, fit_inverse, from_denominator
+from ...fixed_order.design import CLOSED_FORM
+from ...fixed_order.design_set import DesignSet, horizon_for
+from ...fixed_order.nlp import SIMULATIONS, CompiledNLP, cold_start
+from ...fixed_order.search import lp_search
+from ...fixed_order.shape import FilterShape
+from ...fixed_order.warm import default_denominator, fit_inverse, from_denominator
+from ...inverses import METHODS
+from ...population import loop_gain
+from ...problem import load_problem
 
 __all__ = ["nlp_bench"]
 
@@ -37,8 +38,6 @@ def nlp_bench(order: int = 8, plants: int = 9, runs: int = 3) -> dict[str, Any]:
       start, the LP design and each fitted closed-form inverse (iterations, time, final
       objective, whether the band was met).
     """
-    from ..inverses import METHODS
-
     H, ds, shape = _design_set(order, plants)
     den = default_denominator(ds, shape)
     seed = lp_search(ds, den, shape.kp, r_max=None, k_min=H.relative_degree)

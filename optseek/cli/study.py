@@ -3,20 +3,26 @@
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import sys
 from pathlib import Path
 from typing import Any
 
+from ..jsonio import dumps
+from ..studies.executors import Executor
+from ..studies.plots import write_plots
+from ..studies.spec import StudyError
+from ..studies.study import Study
+from .args import pos_int
+
 __all__ = ["add_parser", "run"]
 
 
 def _executor_flags(p: argparse.ArgumentParser) -> None:
-    from ..cli import _pos_int  # the CLI's argument types (imported here: the CLI imports this module)
-
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--workers", type=_pos_int, metavar="N", help="a pool of N processes on this machine")
-    g.add_argument("--local-cluster", type=_pos_int, metavar="N", help="start a Dask LocalCluster of N workers")
+    g.add_argument("--workers", type=pos_int, metavar="N", help="a pool of N processes on this machine")
+    g.add_argument("--local-cluster", type=pos_int, metavar="N", help="start a Dask LocalCluster of N workers")
     g.add_argument("--scheduler", metavar="ADDR", help="a running Dask scheduler, e.g. tcp://host:8786")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.add_argument(
@@ -52,17 +58,14 @@ def add_parser(sub: Any) -> None:
     rp.add_argument("dir", metavar="DIR")
     rp.add_argument("--plots", metavar="DIR", help="write t_s vs t_d and k_s distribution plots (PNG) into DIR")
     rp.add_argument("--json", action="store_true", help="print JSON instead of text")
+    s.set_defaults(handler=run)
 
 
 def _executor(args: argparse.Namespace) -> Any:
-    from .executors import Executor
-
     return Executor(workers=args.workers, local_cluster=args.local_cluster, scheduler=args.scheduler)
 
 
 def _print_run(out: dict[str, Any], as_json: bool) -> None:
-    from ..jsonio import dumps
-
     if as_json:
         print(dumps(out))
         return
@@ -94,14 +97,8 @@ def _warn_partial(study: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Dispatch ``optseek study COMMAND``."""
-    from ..jsonio import dumps
-    from .spec import StudyError
-    from .study import Study
-
     cmd = args.study_command
     if cmd in ("run", "resume") and (args.local_cluster or args.scheduler):
-        import importlib.util
-
         if importlib.util.find_spec("distributed") is None:  # before a study directory is created
             raise StudyError("Dask executors need dask.distributed: pip install 'optseek[study]'")
     if cmd == "run":
@@ -122,8 +119,6 @@ def run(args: argparse.Namespace) -> int:
         _warn_partial(study)
         rep = study.report()
         if args.plots:
-            from .plots import write_plots
-
             rep["plots"] = [str(p) for p in write_plots(study, Path(args.plots))]
         if args.json:
             print(dumps(rep))

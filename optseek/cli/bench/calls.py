@@ -32,6 +32,7 @@ import platform
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -40,18 +41,21 @@ from typing import Any
 
 import numpy as np
 
-from .batch import evaluate
-from .errors import OptseekError
-from .population import loop_gain
-from .problem import load_problem
-from .programs.backends import get_backend
-from .programs.formulation import SparseProgram
-from .programs.program import SettleProgram
-from .programs.search import SettleSearch
-from .programs.settle_time import min_settle_time
-from .programs.spec import ProgramSpec
-from .settle import Band
-from .simulation import simulate
+from ... import inverses as inv
+from ...batch import evaluate
+from ...errors import OptseekError
+from ...inverses import METHODS
+from ...population import loop_gain
+from ...problem import load_problem
+from ...programs.backends import get_backend
+from ...programs.formulation import SparseProgram
+from ...programs.program import SettleProgram
+from ...programs.search import SettleSearch
+from ...programs.settle_time import min_settle_time
+from ...programs.spec import ProgramSpec
+from ...settle import Band
+from ...simulation import simulate
+from ...studies import Executor, Study
 
 __all__ = [
     "BenchResult",
@@ -194,8 +198,6 @@ def batch_rate(problem: str, n_plants: int = 20, check_every: int = 10) -> dict[
     windows are computed once and shared by every plant); ``simulate`` runs on every
     ``check_every``-th trajectory of every (plant, inverse) pair, and each of those cases is compared.
     """
-    from . import inverses as inv
-
     pb = load_problem(problem)
     H = pb.system
     designs = [inv.METHODS[n](H) for n in ("zero_order", "zmetc", "zpetc", "x0_zero", "preact_infinite")]
@@ -238,11 +240,6 @@ def study_rate(count: int = 1000, d: tuple[int, ...] = (1, 2, 3, 5, 8, 13, 21, 3
 
     Rows per second of each executor in the same run, and whether their tables are identical.
     """
-    import tempfile
-
-    from .inverses import METHODS
-    from .studies import Executor, Study
-
     spec = {
         "name": "bench",
         "problem": "stw",

@@ -10,7 +10,7 @@ import pytest
 from optseek.cli import main
 
 #: A population spec whose members (loop-gain scaled) declare no lightly damped modes.
-SMOKE = str(Path(__file__).parents[1] / "problems/studies/smoke.toml")
+SMOKE = str(Path(__file__).parents[2] / "problems/studies/smoke.toml")
 #: A filter design asked to keep its output quiet over the population's modes.
 QUIET_FILTER = ["design-inverse", "--problem", "stw", "--population", SMOKE, "--order", "4", "--vibration-level", "0.2"]
 
@@ -200,12 +200,12 @@ def test_robustness_table_json(capsys):
 
 
 def test_an_unexpected_exception_is_an_internal_error_with_exit_3(capsys, monkeypatch):
-    from optseek import commands
+    from optseek.cli import inverse
 
     def broken(args):
         raise ZeroDivisionError("planted")
 
-    monkeypatch.setitem(commands.HANDLERS, "problems", broken)
+    monkeypatch.setattr(inverse, "_cmd_problems", broken)  # the parser is built per call, with this handler
     code, out, err = run(capsys, "problems")
     assert code == 3 and out == ""
     assert err.startswith("optseek: internal error: ZeroDivisionError: planted") and "report" in err

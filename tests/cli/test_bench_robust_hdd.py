@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from optseek.programs.bench import describe, robust_hdd_bench
+from optseek.cli.bench.robust_hdd import describe, robust_hdd_bench
 
 
 def test_the_robust_hdd_bench_splits_the_time_and_both_probes_find_an_input():

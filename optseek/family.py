@@ -1,4 +1,5 @@
-"""Design studies: one inverse over a family of trajectories.
+"""One inverse over a family of trajectories, on one loop (a design study over a population is
+:mod:`optseek.studies`).
 
 :func:`sweep` evaluates an inverse on every ``y_d`` of a family and returns
 a :class:`Sweep` with the settle time against ``t_d`` (Figs. 14a, 15a) and
@@ -111,7 +112,44 @@ def sweep(
     architecture: str = "ffcli",
     max_window: int = MAX_WINDOW,
 ) -> Sweep:
-    """Simulate ``inverse`` on every trajectory (see :func:`~optseek.simulate`)."""
+    """Simulate ``inverse`` on every trajectory of a family: ``t_s`` against ``t_d`` (Figs. 14a, 15a).
+
+    Parameters
+    ----------
+    target : System or Loop
+        The closed loop ``H_CL`` (FFCLI), or the plant and compensator for FFPI/FFMPI.
+    inverse : Inverse
+        The inverse (any method of :mod:`optseek.inverses`, a fixed-order filter, an input).
+    trajectories : sequence of Trajectory
+        The family, e.g. ``problem.trajectories()`` (the bang-bang ``d = 1 .. 50`` of eqs. 1-4).
+    band : Band, optional
+        The settle band (default +/-5 % of each trajectory's final value).
+    architecture : {"ffcli", "ffpi", "ffmpi"}
+        Where the inverse's loop inputs enter (Fig. 9).
+    max_window : int
+        Longest window for proving a tail (:func:`~optseek.simulate`).
+
+    Returns
+    -------
+    Sweep
+        One :class:`~optseek.SeekResult` per trajectory (each re-simulated by two routes and
+        its tail certified), each trajectory's own ``t_d``, and ``best``.
+
+    Raises
+    ------
+    TrajectoryError
+        For an empty family.
+    SettleNotCertifiedError
+        When a tail cannot be proved within ``max_window`` (see :func:`~optseek.simulate`).
+
+    Examples
+    --------
+    >>> import optseek
+    >>> pb = optseek.load_problem("stw")
+    >>> fam = optseek.sweep(pb.system, optseek.inverses.zero_order(pb.system), pb.trajectories()[:5])
+    >>> fam.best.d, fam.best.ks
+    (1, 5)
+    """
     if not trajectories:
         raise TrajectoryError("give at least one trajectory")
     results = tuple(

@@ -1,0 +1,202 @@
+"""The argument types and flag groups that the command groups share.
+
+Each type raises :class:`argparse.ArgumentTypeError` with what was wrong and what is
+expected, which ``argparse`` turns into a usage error (exit status 2).  The flag groups
+use the names of the library's keywords (``--r-max`` is ``r_max``).
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from ..programs.backends import DEFAULT_TIME_LIMIT
+from ..programs.spec import PLANT_OBJECTIVES
+from ..simulation import MAX_WINDOW
+from ..uncertainty import GRID_MAX
+from ..verification import DEFAULT_GRID
+
+__all__ = [
+    "EXIT_ERROR",
+    "EXIT_INTERNAL",
+    "EXIT_OK",
+    "EXIT_USAGE",
+    "fractions",
+    "gain_list",
+    "grid_size",
+    "int_list",
+    "nonneg_int",
+    "objectives",
+    "pos_float",
+    "pos_int",
+    "problem_flags",
+    "program_flags",
+    "verification_flags",
+    "verification_options",
+    "window_flag",
+]
+
+#: Exit statuses: success, an optseek error (bad input, a failed verification, an unproved bound),
+#: a usage error (argparse) and an internal error (a bug).
+EXIT_OK, EXIT_ERROR, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
+
+
+def nonneg_int(text: str) -> int:
+    """An integer >= 0."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {v}")
+    return v
+
+
+def pos_float(text: str) -> float:
+    """A finite number > 0."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not (v > 0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return v
+
+
+def pos_int(text: str) -> int:
+    """An integer >= 1."""
+    v = nonneg_int(text)
+    if v < 1:
+        raise argparse.ArgumentTypeError("expected a positive integer")
+    return v
+
+
+def fractions(text: str) -> list[float]:
+    """Comma-separated numbers, e.g. ``0,0.2,0.5``."""
+    try:
+        vals = [float(t) for t in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated fractions like 0,0.2,0.5, got {text!r}") from None
+    return vals
+
+
+def objectives(text: str) -> list[str]:
+    """Comma-separated objectives of one plant's program (``vibration`` needs a population)."""
+    vals = [t.strip() for t in text.split(",") if t.strip()]
+    if "vibration" in vals:
+        raise argparse.ArgumentTypeError(
+            "'vibration' needs a population's modes, which this command does not take; use "
+            "optseek min-ks --population SPEC --objective vibration"
+        )
+    bad = [v for v in vals if v not in PLANT_OBJECTIVES]
+    if bad or not vals:
+        raise argparse.ArgumentTypeError(f"objectives must be among {', '.join(PLANT_OBJECTIVES)}, got {text!r}")
+    return vals
+
+
+def gain_list(text: str) -> list[float]:
+    """Relative loop-gain changes, each magnitude tried both ways (``none`` or ``off`` for none)."""
+    if text.strip().lower() in ("", "none", "off"):
+        return []
+    try:
+        vals = [float(t) for t in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers like 0.001,0.01, got {text!r}") from None
+    if not all(-1 < v < float("inf") for v in vals):
+        raise argparse.ArgumentTypeError(f"gain changes must be finite and > -1, got {text!r}")
+    out = []
+    for v in vals:
+        out += [-abs(v), abs(v)] if v != 0 else [0.0]
+    return sorted(set(out))
+
+
+def int_list(text: str, what: str, minimum: int) -> list[int]:
+    """Comma-separated integers >= ``minimum``; ``what`` names them in the message."""
+    try:
+        out = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        out = []
+    if not out or any(v < minimum for v in out):
+        raise argparse.ArgumentTypeError(f"expected comma-separated integers >= {minimum} ({what}), got {text!r}")
+    return out
+
+
+def grid_size(text: str) -> int:
+    """Grid points of an uncertainty set, 0 to :data:`~optseek.uncertainty.GRID_MAX`."""
+    v = nonneg_int(text)
+    if v > GRID_MAX:
+        raise argparse.ArgumentTypeError(f"expected 0 to {GRID_MAX} grid points, got {v}")
+    return v
+
+
+def problem_flags(q: argparse.ArgumentParser, default_problem: str | None) -> None:
+    """``--problem``, ``--raw`` and ``--json``."""
+    q.add_argument(
+        "--problem",
+        default=default_problem,
+        required=default_problem is None,
+        metavar="NAME|PATH",
+        help="a shipped problem name or a .toml file" + (f" (default: {default_problem})" if default_problem else ""),
+    )
+    q.add_argument("--raw", action="store_true", help="use the model as printed, without DC normalization")
+    q.add_argument("--json", action="store_true", help="print JSON instead of text")
+
+
+def window_flag(q: argparse.ArgumentParser) -> None:
+    """``--max-window``."""
+    q.add_argument(
+        "--max-window",
+        type=pos_int,
+        default=MAX_WINDOW,
+        metavar="SAMPLES",
+        help=f"longest window for proving a tail (default {MAX_WINDOW})",
+    )
+
+
+def program_flags(q: argparse.ArgumentParser) -> None:
+    """Flags shared by the commands that solve settle programs (names match min_settle_time's keywords)."""
+    q.add_argument("--r-max", type=pos_float, help="bound on |r|")
+    q.add_argument("--horizon", type=pos_int, help="free input samples M (default 100, doubled up to 400 if needed)")
+    q.add_argument(
+        "--time-limit",
+        type=pos_float,
+        default=DEFAULT_TIME_LIMIT,
+        metavar="SECONDS",
+        help=f"limit of each solver call; past it the fallback decides (default {DEFAULT_TIME_LIMIT:g})",
+    )
+    q.add_argument(
+        "--sensitivity",
+        type=gain_list,
+        default="0.001,0.01",
+        metavar="GAINS",
+        help="relative loop-gain changes to re-simulate the input at, each both ways (default 0.001,0.01; off)",
+    )
+    window_flag(q)
+
+
+def verification_flags(q: argparse.ArgumentParser) -> None:
+    """``--grid N``, ``--search/--no-search`` and ``--vertices/--no-vertices`` (min-ks, design-inverse, verify)."""
+    q.add_argument(
+        "--grid",
+        type=grid_size,
+        default=DEFAULT_GRID,
+        metavar="N",
+        help=f"grid points of the population's uncertainty set checked, vertices included (default {DEFAULT_GRID})",
+    )
+    q.add_argument(
+        "--search",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="search the set between the checked points for a later settle time (default on)",
+    )
+    q.add_argument(
+        "--vertices",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="start the design set from the set's vertices and check them (default on)",
+    )
+
+
+def verification_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The verification keywords of :func:`~optseek.verification.verify_design` from the parsed flags."""
+    return {"grid": args.grid, "search": args.search, "vertices": args.vertices}

@@ -1,0 +1,110 @@
+"""The ``optseek`` parser and entry point: each command group adds its parser and handler.
+
+:func:`main` runs the handler that the parsed command names and turns every error into a
+message and an exit status (:data:`~optseek.cli.args.EXIT_OK` and friends): an
+:class:`~optseek.OptseekError` into ``optseek: error: ...`` (1), a bug into one line to
+report (3), never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import traceback
+import warnings
+from collections.abc import Sequence
+from typing import Any
+
+from .._version import __version__
+from ..errors import OptseekError, UnboundedInputWarning
+from ..plugins import load_plugins
+from . import bench, design, inverse, programs, study, verify
+from .args import EXIT_ERROR, EXIT_INTERNAL, EXIT_OK, EXIT_USAGE
+
+__all__ = ["EXIT_ERROR", "EXIT_INTERNAL", "EXIT_OK", "EXIT_USAGE", "build_parser", "main"]
+
+#: Where to report an internal error.
+REPORT = "please report it with the command line and this message to the optseek maintainers"
+
+#: The command groups in the order ``optseek --help`` lists them; each has ``add_parser(sub)``.
+GROUPS = (inverse, programs, bench, study, design, verify)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (exposed for documentation and tests).
+
+    Every command's parser sets ``handler``, the function :func:`main` calls with the
+    parsed arguments.
+    """
+    p = argparse.ArgumentParser(prog="optseek", description="Settle-time-optimal seeks: dynamic inverses and bounds.")
+    p.add_argument("--version", action="version", version=f"optseek {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for group in GROUPS:
+        group.add_parser(sub)
+    return p
+
+
+def _warn(
+    message: Any, category: type[Warning], filename: str, lineno: int, file: Any = None, line: str | None = None
+) -> None:
+    print(f"optseek: warning: {message}", file=sys.stderr)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``optseek`` console script; returns the exit status."""
+    try:
+        load_plugins()  # before the parser: a plugin's inverse method brings its flags
+    except OptseekError as e:
+        print(f"optseek: error: {e}", file=sys.stderr)
+        return EXIT_ERROR
+    args = build_parser().parse_args(argv)
+
+    def _terminated(signum: int, frame: Any) -> None:
+        raise _Terminated(signum)
+
+    try:
+        previous = signal.signal(signal.SIGTERM, _terminated)
+    except ValueError:  # not the main thread (an embedding application): leave its handler alone
+        previous = None
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("default", UnboundedInputWarning)
+        warnings.showwarning = _warn
+        try:
+            return int(args.handler(args))
+        except OptseekError as e:
+            print(f"optseek: error: {e}", file=sys.stderr)
+            return EXIT_ERROR
+        except BrokenPipeError:  # e.g. `optseek ... | head`
+            return EXIT_OK
+        except KeyboardInterrupt:
+            print("optseek: interrupted", file=sys.stderr)
+            return 130
+        except _Terminated:
+            print(
+                "optseek: terminated (SIGTERM); a study keeps every task it finished: optseek study resume DIR",
+                file=sys.stderr,
+            )
+            return 143
+        except MemoryError:
+            print(
+                "optseek: error: out of memory: the request is too large for this machine; lower the sizes it asks "
+                "for (horizon, window, population count, d, grid)",
+                file=sys.stderr,
+            )
+            return EXIT_ERROR
+        except Exception as e:  # a bug: no traceback for the user, but everything needed to report it
+            where = traceback.extract_tb(e.__traceback__)[-1]
+            print(
+                f"optseek: internal error: {type(e).__name__}: {e} (at {where.filename}:{where.lineno}); {REPORT}",
+                file=sys.stderr,
+            )
+            return EXIT_INTERNAL
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGTERM, previous)
+
+
+class _Terminated(BaseException):
+    """SIGTERM, raised where the process is so that it stops like an interrupt (with a message)."""

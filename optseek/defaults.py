@@ -1,0 +1,105 @@
+"""optseek's defaults in one documented place: solver time limits and the caps on what one call may ask.
+
+In the manner of python-control's ``config.defaults``: :data:`defaults` maps a dotted name to
+the value a function uses when its keyword is not given (``None``), read at call time, so a
+change reaches every later call::
+
+    >>> import optseek
+    >>> optseek.defaults.set_defaults("programs", time_limit=120.0)
+    >>> optseek.defaults.get("programs.time_limit")
+    120.0
+    >>> optseek.defaults.reset_defaults()
+    >>> optseek.defaults.get("programs.time_limit")
+    30.0
+
+A keyword given in a call always wins (``min_settle_time(H, time_limit=5)``).  The
+tolerances stay named constants beside the code they belong to (``optseek.systems.UNIT_CIRCLE_TOL``,
+``optseek.simulation.ROUTE_RTOL``, ...): a tolerance is part of a proof, not a preference.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Any
+
+from .checks import is_real
+from .errors import InputError
+
+__all__ = ["FACTORY", "Default", "defaults", "describe", "get", "reset_defaults", "set_defaults"]
+
+
+@dataclass(frozen=True)
+class Default:
+    """One default: its factory value, what it bounds, and its unit."""
+
+    value: float
+    doc: str
+    unit: str = "s"
+
+
+#: Name -> factory default.
+FACTORY: dict[str, Default] = {
+    "programs.time_limit": Default(30.0, "one settle-program solver call; past it the fallback decides"),
+    "programs.certify_time_limit": Default(
+        10.0, "the robust program's final certificate over the whole design set (never above time_limit)"
+    ),
+    "fixed_order.lp_time_limit": Default(30.0, "one fixed-denominator LP (HiGHS, then its fallback)"),
+    "fixed_order.nlp_time_limit": Default(60.0, "one fixed-order NLP solve (IPOPT's wall time)"),
+    "inverses.hinf_time_limit": Default(60.0, "the H-infinity model-matching SOCP (Clarabel)"),
+}
+
+#: Name -> the value in force (change it with :func:`set_defaults`, or by assignment).
+defaults: dict[str, Any] = {name: d.value for name, d in FACTORY.items()}
+
+
+def get(name: str) -> float:
+    """The default in force for ``name``, checked (a positive, finite number).
+
+    Raises
+    ------
+    InputError
+        For an unknown name (the message lists the known ones) or a value set to something
+        that is not a positive number.
+    """
+    if name not in FACTORY:
+        raise InputError(f"unknown default {name!r}; known: {', '.join(FACTORY)}")
+    v = defaults.get(name, FACTORY[name].value)
+    if isinstance(v, bool) or not is_real(v) or not 0 < v < float("inf"):
+        raise InputError(
+            f"optseek.defaults[{name!r}] = {v!r} is not a positive number of {FACTORY[name].unit}; "
+            "set a positive number or call optseek.defaults.reset_defaults()"
+        )
+    return float(v)
+
+
+def set_defaults(module: str, **values: float) -> None:
+    """Set the defaults ``module.KEY`` from the keywords, e.g. ``set_defaults("programs", time_limit=60)``.
+
+    Raises
+    ------
+    InputError
+        For an unknown name or a value that is not a positive number (nothing is changed then).
+    """
+    new = {f"{module}.{k}": v for k, v in values.items()}
+    before = dict(defaults)
+    defaults.update(new)
+    try:
+        for name in new:
+            get(name)
+    except InputError:
+        defaults.clear()
+        defaults.update(before)
+        raise
+
+
+def reset_defaults() -> None:
+    """Every default back to its factory value."""
+    defaults.clear()
+    defaults.update({name: d.value for name, d in FACTORY.items()})
+
+
+def describe() -> Iterator[str]:
+    """One line per default: name, value in force, factory value and what it bounds."""
+    for name, d in FACTORY.items():
+        yield f"{name} = {defaults.get(name)!r} {d.unit} (factory {d.value!r}): {d.doc}"

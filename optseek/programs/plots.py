@@ -1,0 +1,74 @@
+"""The figures of the settle programs: a bound's input and outputs, and the effort trade-off."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..plotting import new_axes, style
+
+__all__ = ["plot_bound", "plot_tradeoff"]
+
+
+def plot_bound(res: Any, ax: Any = None, **kwargs: Any) -> Any:
+    """Two panels of a :class:`~optseek.programs.SettleBound`: the input ``r`` and every plant's output.
+
+    ``kwargs`` go to the output lines; returns the two axes.
+    """
+    axes = new_axes(ax, 2, 1, sharex=True, figsize=(7, 5))
+    df = res.to_pandas()
+    dt_ms = 1e3 * res.spec.dt
+    if not df.empty:
+        t = df.index.to_numpy() * dt_ms
+        axes[0].step(t, df["r"], where="post")
+        for i, c in enumerate(df.columns[1:]):
+            axes[1].plot(
+                t, df[c], label=c, **({"color": style(i)["color"], "linestyle": style(i)["linestyle"]} | kwargs)
+            )
+        band = res.band
+        for edge in (band.target - band.below, band.target + band.above):
+            axes[1].axhline(edge, color="k", lw=0.6, ls="--")
+        if res.ks is not None:
+            axes[1].axvline(res.ks * dt_ms, color="r", lw=0.6, label=f"k_s = {res.ks}")
+    plants = len(res.spec.plants)
+    axes[0].set_title(
+        f"minimum k_s = {'-' if res.ks is None else res.ks} ({res.status}), "
+        + (f"{plants} plants" if plants > 1 else "one plant"),
+        fontsize=9,
+    )
+    axes[0].set_ylabel("r")
+    axes[1].set_ylabel("y")
+    axes[1].set_xlabel("time [ms]")
+    axes[1].legend(fontsize=7)
+    return axes
+
+
+def plot_tradeoff(tr: Any, ax: Any = None, **kwargs: Any) -> Any:
+    """Two panels of a :class:`~optseek.tradeoff.Tradeoff`: ``t_s`` against peak ``|r|`` and ``||r - r_ss||_2``.
+
+    Each method is a point labelled with its trajectory ``d``; ``kwargs`` go to the frontier
+    lines.  Returns the two axes.
+    """
+    axes = new_axes(ax, 1, 2, figsize=(10, 4))
+    dt = 1e3 * tr.system.dt
+    for a, front, attr, name in (
+        (axes[0], tr.peak_frontier, "peak_r", "peak |r|"),
+        (axes[1], tr.energy_frontier, "energy", "$||r - r_{ss}||_2$"),
+    ):
+        a.plot(
+            front, tr.ks * dt, **({"color": "k", "marker": ".", "drawstyle": "steps-post"} | kwargs),
+            label="frontier (least effort, any input)",
+        )  # fmt: skip
+        for i, p in enumerate(tr.points):
+            s = style(i)
+            label = p.label + (f" (d = {p.d})" if p.d is not None else "")
+            a.plot(getattr(p, attr), p.ks * dt, ls="none", marker=s["marker"], color=s["color"], label=label)
+            if p.d is not None:
+                a.annotate(
+                    f"d={p.d}", (getattr(p, attr), p.ks * dt), fontsize=6, xytext=(3, 3), textcoords="offset points"
+                )
+        a.set_xscale("log")
+        a.set_xlabel(name)
+        a.set_ylabel("$t_s$ [ms]")
+    axes[0].set_title(f"settle time against effort (frontier from k_s = {tr.min_ks}, M = {tr.horizon})", fontsize=9)
+    axes[0].legend(fontsize=6)
+    return axes
