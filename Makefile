@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 # A second, fresh environment for the built wheel (what `pip install optseek` gives a user).
 WHEEL_VENV ?= .wheel-venv
 
-.PHONY: setup test check lint wheel-check readme-check golden reproduce bench mutate planted clean
+.PHONY: setup test check lint wheel-check readme-check golden docs notebooks reproduce bench mutate planted clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -51,6 +51,18 @@ wheel-check: $(STAMP)
 ## compare them with the README (CI runs this after make test).
 readme-check: $(STAMP)
 	$(BIN)/python -m tests.readme_numbers
+
+## make docs: the API reference site into docs/_build/html (Sphinx, warnings as errors, no network: the
+## notebooks are shown as stored, executed), then every docstring's Examples run as doctests (CI runs this).
+docs: $(STAMP)
+	rm -rf docs/_build
+	$(BIN)/python -m sphinx -b html -W --keep-going -q docs docs/_build/html
+	$(BIN)/python -m pytest -q --doctest-modules optseek --ignore-glob='*__main__.py' -p no:cacheprovider
+	@echo "docs: docs/_build/html/index.html"
+
+## make notebooks: execute every notebook in place, so that it is stored with its outputs and figures.
+notebooks: $(STAMP)
+	$(BIN)/python docs/execute_notebooks.py
 
 ## make golden: re-run the commands whose outputs the redesign (issue 18) must not change (Table I, the
 ## certified bounds, a 200-member study, a fixed-order design; about 2 minutes) and compare them with
