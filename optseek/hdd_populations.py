@@ -80,6 +80,19 @@ class ResonancePopulation(Population):
     cent.  The compensator stays the nominal one (a drive's firmware is the same on every drive);
     the member's closed loop is therefore not normalized to unity DC gain unless the integrator
     makes it so (it does for the shipped compensator).
+
+    Parameters
+    ----------
+    count : int
+        Members, ``1 .. MAX_COUNT``.
+    seed : int
+        Member ``i`` is drawn from ``member_rng(seed, i)`` alone.
+    freq_spread : float
+        Each mode's frequency factor lies in ``1 +- freq_spread``.
+    damping_ratio : float
+        Each mode's damping factor lies in ``[1/damping_ratio, damping_ratio]`` (log-uniform).
+    gain_spread : float
+        Each mode's gain factor lies in ``1 +- gain_spread``.
     """
 
     freq_spread: float = 0.05
@@ -174,6 +187,16 @@ class SpreadPopulation(ResonancePopulation):
     Parameters ``freq_j``, ``damping_j``, ``gain_j`` (factors, as for :class:`ResonancePopulation`)
     and ``extra_freq_e`` (Hz), ``extra_damping_e``, ``extra_gain_e`` (absolute); vertices by the
     same group rule (every mode's 8 corners, then all at one corner): ``8 (m + e) + 8``.
+
+    Parameters
+    ----------
+    count, seed, freq_spread, damping_ratio, gain_spread
+        As :class:`ResonancePopulation`, for the modes below :data:`SPLIT_HZ`.
+    high_freq_spread, high_damping_ratio, high_gain_spread : float
+        The same spreads for the modes above it.
+    extra_modes : int
+        Further modes, each at a frequency in ``[extra_low_hz, extra_high_hz]``, damping in
+        ``[extra_damping_low, extra_damping_high]`` and gain up to ``extra_gain``.
     """
 
     freq_spread: float = 0.03

@@ -6,6 +6,7 @@ A search over designs and a sweep over trajectories, so it lives above
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -13,7 +14,9 @@ from .errors import InverseError, OptseekError
 from .family import Sweep, sweep
 from .inverses.hinf import HinfDesign, hinf_design
 from .results import Result
+from .settle import Band
 from .systems import SystemLike, as_system
+from .trajectories import Trajectory
 
 __all__ = ["HinfSearch", "hinf_search", "settle_aware_hinf"]
 
@@ -55,7 +58,7 @@ class HinfSearch(Result):
 
 def hinf_search(
     system: SystemLike,
-    trajectories: Any,
+    trajectories: Sequence[Trajectory],
     *,
     order: int = 13,
     normalize_dc: bool = False,
@@ -63,7 +66,7 @@ def hinf_search(
     weight_orders: tuple[int, ...] = (1, 2, 3),
     bandwidths: tuple[float, ...] = (0.05, 0.2),
     effort: float = 0.01,
-    band: Any = None,
+    band: Band | None = None,
 ) -> HinfSearch:
     """Pick the H-infinity design with the lowest ``k_s`` over ``trajectories`` (ties: lower peak ``|r|``).
 
@@ -103,8 +106,8 @@ def hinf_search(
 
 def settle_aware_hinf(
     system: SystemLike,
-    trajectories: Any,
-    band: Any = None,
+    trajectories: Sequence[Trajectory],
+    band: Band | None = None,
     *,
     delta: int | None = None,
     order: int = 13,

@@ -9,13 +9,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
-from typing import Any
 
 import numpy as np
 
 from .errors import InvalidSystemError
 from .lti import StateSpace, realize
-from .systems import System, as_system
+from .systems import System, SystemLike, as_system
 
 __all__ = ["Loop", "LoopRealization", "Margins", "closed_loop_realization", "feedback", "margins"]
 
@@ -107,7 +106,7 @@ def _characteristic(plant: System, compensator: System) -> np.ndarray:
     return np.polyadd(np.polymul(compensator.den, plant.den), np.polymul(compensator.num, plant.num))
 
 
-def feedback(plant: Any, compensator: Any, *, name: str = "") -> System:
+def feedback(plant: SystemLike, compensator: SystemLike, *, name: str = "") -> System:
     """``T = C_N B / (C_D A + C_N B)`` (eq. 10), stable or not.
 
     :class:`Loop` refuses an unstable loop; a population needs the closed loop

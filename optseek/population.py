@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import tomllib
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar, TypeAlias, Union
@@ -97,7 +98,25 @@ MAX_COUNT = 1_000_000
 
 
 def member_rng(seed: int, i: int) -> np.random.Generator:
-    """The random generator of member ``i``: ``SeedSequence(seed, spawn_key=(i,))``, the ``i``-th spawned child."""
+    """The random generator of member ``i``: ``SeedSequence(seed, spawn_key=(i,))``, the ``i``-th spawned child.
+
+    Parameters
+    ----------
+    seed : int
+        The population's seed.
+    i : int
+        The member's index.
+
+    Returns
+    -------
+    numpy.random.Generator
+        The same generator for ``(seed, i)`` in every process, whatever else was drawn.
+
+    Examples
+    --------
+    >>> member_rng(7, 3).random() == member_rng(7, 3).random()
+    True
+    """
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(i,)))
 
 
@@ -108,6 +127,19 @@ class Member:
     ``origin`` says where the point comes from: ``"member"`` (drawn, ``index`` is its number),
     ``"vertex"``, ``"grid"``, ``"search"`` (the adversarial search) or ``"point"`` (given); the
     last four have ``index = -1``.
+
+    Attributes
+    ----------
+    index : int
+        The member's number, or -1 for a point that is not a drawn member.
+    params : dict
+        Its parameters (the uncertainty set's names).
+    system : System
+        Its closed loop.
+    loop : Loop or None
+        Its plant and the nominal compensator, when the population perturbs a plant.
+    origin : str
+        ``"member"``, ``"vertex"``, ``"grid"``, ``"search"`` or ``"point"``.
     """
 
     index: int
@@ -119,7 +151,20 @@ class Member:
 
 @dataclass(frozen=True)
 class Population:
-    """Base of the populations: ``count`` members drawn deterministically from ``seed``."""
+    """Base of the populations: ``count`` members drawn deterministically from ``seed``.
+
+    Parameters
+    ----------
+    count : int
+        Members, ``1 .. MAX_COUNT``.
+    seed : int
+        Member ``i`` is drawn from ``member_rng(seed, i)`` alone.
+
+    Raises
+    ------
+    InputError, LimitError
+        For a count or seed that is not a non-negative integer, or a count over the cap.
+    """
 
     count: int = 100
     seed: int = 0
@@ -197,7 +242,7 @@ class Population:
         """
         return dataclasses.replace(self.build(nominal, self.uncertainty.check(point)), index=-1, origin=origin)
 
-    def members(self, nominal: NominalLike, indices: Any = None) -> list[Member]:
+    def members(self, nominal: NominalLike, indices: Sequence[int] | range | None = None) -> list[Member]:
         """The members at ``indices`` (default: all)."""
         idx = range(self.count) if indices is None else indices
         return [self.member(nominal, i) for i in idx]
@@ -244,6 +289,21 @@ class LoopGainPopulation(Population):
 
     Member 0 is not the nominal loop: every member is drawn.  Its parameter is ``gain`` (``k``).
     For a problem with a :class:`~optseek.loops.Loop`, the plant is scaled (the same closed loop).
+
+    Parameters
+    ----------
+    count : int
+        Members, ``1 .. MAX_COUNT``.
+    seed : int
+        Member ``i`` is drawn from ``member_rng(seed, i)`` alone.
+    low, high : float
+        The range of ``k`` (positive, ``low <= high``); its edges are the set's vertices.
+
+    Examples
+    --------
+    >>> pop = LoopGainPopulation(low=0.85, high=1.15, count=100, seed=7)
+    >>> [p["gain"] for p in pop.uncertainty.vertices()]
+    [0.85, 1.15]
     """
 
     low: float = 0.85
@@ -282,6 +342,13 @@ class ModelListPopulation(Population):
     """An explicit list of closed loops from a TOML file: ``[[models]]`` tables with ``num``, ``den``, ``dt``.
 
     ``count`` and ``seed`` are set from the file (``seed`` is unused: the members are given).
+
+    Parameters
+    ----------
+    path : str
+        A TOML file of ``[[models]]`` tables (``num``, ``den``, ``dt``).
+    models : tuple of System
+        The models themselves, given in Python instead of ``path``.
     """
 
     path: str = ""

@@ -15,11 +15,17 @@ read it from TOML, and every design and verification takes it like the shipped k
 
 from __future__ import annotations
 
+import dataclasses
+from pathlib import Path
+from typing import Any
+
+from .checks import is_int
 from .errors import InputError
 from .hdd_populations import ResonancePopulation, SpreadPopulation
 from .population import LoopGainPopulation, ModelListPopulation, Population
+from .tomlio import read_toml
 
-__all__ = ["POPULATIONS", "kind_of", "register_population"]
+__all__ = ["POPULATIONS", "kind_of", "load_population", "population_from_table", "register_population"]
 
 #: Population kind (a study spec's ``[population] kind``) -> class.
 POPULATIONS: dict[str, type[Population]] = {
@@ -78,3 +84,78 @@ def kind_of(population: Population) -> str:
         f"{type(population).__name__} is not a registered population kind; register it with "
         "optseek.population_kinds.register_population"
     )
+
+
+def population_from_table(table: Any) -> Population:
+    """The population a ``[population]`` table describes (``kind`` and the kind's fields), checked.
+
+    Parameters
+    ----------
+    table : dict
+        ``{"kind": ..., field: value, ...}`` as in a study spec or a population file.
+
+    Returns
+    -------
+    Population
+        An instance of the registered kind.
+
+    Raises
+    ------
+    InputError
+        For a missing table, an unknown kind or key, or a value the kind refuses (its own
+        error: ``LimitError`` for a count over the cap, ...).
+
+    Examples
+    --------
+    >>> population_from_table({"kind": "loop_gain", "low": 0.9, "high": 1.1, "count": 5}).count
+    5
+    """
+    if not isinstance(table, dict):
+        raise InputError("[population] is required: a table with kind = " + " | ".join(repr(k) for k in POPULATIONS))
+    kind = table.get("kind")
+    if not isinstance(kind, str) or kind not in POPULATIONS:
+        raise InputError(f"population.kind must be one of {', '.join(POPULATIONS)}, got {kind!r}")
+    cls = POPULATIONS[kind]
+    allowed = {f.name for f in dataclasses.fields(cls) if f.init} - set(cls.table_skip)
+    unknown = sorted(set(table) - allowed - {"kind"})
+    if unknown:
+        raise InputError(
+            f"unknown key population.{unknown[0]} for kind {kind!r}; allowed: {', '.join(sorted(allowed))}"
+        )
+    for k, v in table.items():
+        if k in ("count", "seed") and not is_int(v):
+            raise InputError(f"population.{k} must be an integer, got {v!r}")
+    try:
+        return cls(**{k: v for k, v in table.items() if k != "kind"})
+    except TypeError as e:  # a required field of a registered kind left out
+        raise InputError(f"population: {e}") from None
+
+
+def load_population(source: str | Path | dict[str, Any]) -> Population:
+    """A checked population from a TOML file (path or text) or dict with a ``[population]`` table.
+
+    The table is the one study specs have (:mod:`optseek.studies.spec`); ``optseek verify``,
+    ``optseek design-inverse`` and ``optseek min-ks --population`` read it.
+
+    Parameters
+    ----------
+    source : str, Path or dict
+        A file path, TOML text, or the parsed file.
+
+    Returns
+    -------
+    Population
+        As :func:`population_from_table`.
+
+    Raises
+    ------
+    InputError
+        For a file that cannot be read or parsed, or a table :func:`population_from_table` refuses.
+
+    Examples
+    --------
+    >>> load_population('[population]\\nkind = "loop_gain"\\ncount = 3\\n').count
+    3
+    """
+    data = source if isinstance(source, dict) else read_toml(source, "population file")
+    return population_from_table(data.get("population"))

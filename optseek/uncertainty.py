@@ -49,7 +49,22 @@ Point = dict[str, float]
 
 @dataclass(frozen=True)
 class Parameter:
-    """One uncertain parameter: ``low <= value <= high``, ``nominal`` inside, spread ``"linear"`` or ``"log"``."""
+    """One uncertain parameter: ``low <= value <= high``, ``nominal`` inside, spread ``"linear"`` or ``"log"``.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name (a column of a study's table).
+    low, high, nominal : float
+        Its range and nominal value, ``low <= nominal <= high``.
+    scale : {"linear", "log"}
+        How points are spread (log: positive ranges, factors).
+
+    Raises
+    ------
+    InputError
+        For a range or nominal value that is not finite, not ordered, or not positive for ``"log"``.
+    """
 
     name: str
     low: float
@@ -66,6 +81,8 @@ class Parameter:
             raise InputError(f"parameter {self.name}: low = {self.low} exceeds high = {self.high}")
         if self.scale == "log" and self.low <= 0:
             raise InputError(f"parameter {self.name}: a logarithmic range needs low > 0, got {self.low}")
+        if not self.low <= self.nominal <= self.high:  # the nominal point is a point of the set
+            raise InputError(f"parameter {self.name}: nominal = {self.nominal} lies outside [{self.low}, {self.high}]")
 
     @property
     def width(self) -> float:

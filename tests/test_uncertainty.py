@@ -98,3 +98,17 @@ def test_full_corners_for_small_boxes():
     assert sorted(tuple(v.values()) for v in space.vertices()) == [(0, 1, 3), (0, 2, 3), (1, 1, 3), (1, 2, 3)]
     u = space.to_unit({"a": 0.25, "b": 1.5, "c": 3})
     assert u.tolist() == [0.25, 0.5, 0.0] and space.from_unit(u) == {"a": 0.25, "b": 1.5, "c": 3.0}
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (("a", 2.0, 1.0, 1.5), "low = 2.0 exceeds high = 1.0"),
+        (("a", -1.0, 1.0, 0.5, "log"), "a logarithmic range needs low > 0"),
+        (("a", 0.0, 1.0, 2.0), r"nominal = 2.0 lies outside \[0.0, 1.0\]"),
+        (("a", 0.0, float("inf"), 0.5), "high must be a finite number"),
+    ],
+)
+def test_a_parameter_refuses_a_range_it_cannot_be(args, message):
+    with pytest.raises(InputError, match=message):
+        Parameter(*args)

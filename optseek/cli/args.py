@@ -21,6 +21,7 @@ __all__ = [
     "EXIT_INTERNAL",
     "EXIT_OK",
     "EXIT_USAGE",
+    "Subparsers",
     "fractions",
     "gain_list",
     "grid_size",
@@ -35,6 +36,9 @@ __all__ = [
     "verification_options",
     "window_flag",
 ]
+
+#: The top-level subparsers each command group adds its parser to.
+Subparsers = argparse._SubParsersAction  # argparse names no public type for it
 
 #: Exit statuses: success, an optseek error (bad input, a failed verification, an unproved bound),
 #: a usage error (argparse) and an internal error (a bug).

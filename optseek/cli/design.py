@@ -14,16 +14,16 @@ from ..fixed_order.nlp import SIMULATIONS
 from ..fixed_order.shape import DEFAULT_RHO
 from ..fixed_order.table import order_table
 from ..jsonio import dumps
+from ..population_kinds import load_population
 from ..problem import load_problem
-from ..studies.spec import load_population
 from ..vibration import VibrationLimit
-from .args import int_list, nonneg_int, pos_float, pos_int, verification_flags, verification_options
+from .args import Subparsers, int_list, nonneg_int, pos_float, pos_int, verification_flags, verification_options
 from .verify import print_verified
 
 __all__ = ["add_parser", "run"]
 
 
-def add_parser(sub: Any) -> None:
+def add_parser(sub: Subparsers) -> None:
     """Add ``design-inverse`` to the top-level subparsers."""
     q = sub.add_parser(
         "design-inverse",

@@ -17,12 +17,12 @@ from ..problem import list_problems, load_problem
 from ..reproduce import reproduce, write_figures
 from ..systems import System
 from ..trajectories import bang_bang
-from .args import nonneg_int, pos_int, problem_flags, window_flag
+from .args import Subparsers, nonneg_int, pos_int, problem_flags, window_flag
 
 __all__ = ["add_parser"]
 
 
-def add_parser(sub: Any) -> None:
+def add_parser(sub: Subparsers) -> None:
     """Add ``inverse``, ``reproduce`` and ``problems`` to the top-level subparsers."""
     q = sub.add_parser(
         "inverse",

@@ -13,17 +13,18 @@ from typing import Any
 
 from ..errors import InputError
 from ..jsonio import dumps
+from ..population_kinds import load_population
 from ..problem import load_problem
 from ..programs import min_settle_time, robust_settle_time
 from ..programs.backends import BACKENDS
 from ..programs.robustness import robustness_table
 from ..programs.spec import OBJECTIVES, PLANT_OBJECTIVES, RESTS
 from ..settle import Band
-from ..studies.spec import load_population
 from ..tradeoff import settle_tradeoff
 from .args import (
     EXIT_ERROR,
     EXIT_OK,
+    Subparsers,
     fractions,
     objectives,
     pos_float,
@@ -38,7 +39,7 @@ from .verify import print_verified
 __all__ = ["add_parser"]
 
 
-def add_parser(sub: Any) -> None:
+def add_parser(sub: Subparsers) -> None:
     """Add ``min-ks``, ``robustness`` and ``tradeoff`` to the top-level subparsers."""
     m = sub.add_parser(
         "min-ks",

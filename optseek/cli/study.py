@@ -14,7 +14,7 @@ from ..studies.executors import Executor
 from ..studies.plots import write_plots
 from ..studies.spec import StudyError
 from ..studies.study import Study
-from .args import pos_int
+from .args import Subparsers, pos_int
 
 __all__ = ["add_parser", "run"]
 
@@ -33,7 +33,7 @@ def _executor_flags(p: argparse.ArgumentParser) -> None:
     )
 
 
-def add_parser(sub: Any) -> None:
+def add_parser(sub: Subparsers) -> None:
     """Add ``study`` and its commands to the top-level subparsers."""
     s = sub.add_parser(
         "study",

@@ -25,17 +25,17 @@ from ..errors import InputError
 from ..fixed_order.result import filter_inverse
 from ..inverses.base import sequence_input
 from ..jsonio import dumps
+from ..population_kinds import load_population
 from ..problem import load_problem
-from ..studies.spec import load_population
 from ..systems import SystemLike, as_system
 from ..trajectories import Trajectory, bang_bang
-from ..verification import verify_design
-from .args import verification_flags, verification_options
+from ..verification import VerifiedOn, verify_design
+from .args import Subparsers, verification_flags, verification_options
 
 __all__ = ["add_parser", "design_from_json", "print_verified", "run"]
 
 
-def add_parser(sub: Any) -> None:
+def add_parser(sub: Subparsers) -> None:
     """Add ``verify`` to the top-level subparsers."""
     q = sub.add_parser(
         "verify",
@@ -101,7 +101,7 @@ def design_from_json(path: str, system: SystemLike) -> tuple[Any, str, Any]:
     raise InputError(f"--design: {path!r} holds neither num/den (a filter) nor r/r_ss (an input sequence)")
 
 
-def print_verified(von: Any, indent: str = "  ") -> None:
+def print_verified(von: VerifiedOn, indent: str = "  ") -> None:
     """The text report of a :class:`~optseek.verification.VerifiedOn`."""
     cells = []
     for name, s in von.checked_sets.items():

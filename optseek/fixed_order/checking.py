@@ -10,6 +10,7 @@ the robust program are measured on the same set.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -18,7 +19,7 @@ from ..batch import evaluate
 from ..errors import InputError
 from ..population import NominalLike, Population
 from ..programs.robust import robust_settle_time
-from ..systems import System, as_system
+from ..systems import System, SystemLike, as_system
 from ..verification import VerifiedOn, points_of, require_stable_loops, verify_design
 from .design_set import DesignSet
 from .result import filter_inverse
@@ -27,7 +28,9 @@ from .search import NEVER, Candidate, worst
 __all__ = ["PopulationCheck", "closed_form_worst", "members_of", "program_bound_of"]
 
 
-def members_of(nominal: NominalLike, members: Any) -> tuple[System, list[System], Population | None]:
+def members_of(
+    nominal: NominalLike, members: Population | Sequence[SystemLike]
+) -> tuple[System, list[System], Population | None]:
     """The nominal loop, the members' closed loops and the population (``None`` for a list), checked stable."""
     H = as_system(nominal.system if hasattr(nominal, "system") else nominal)
     pop = members if isinstance(members, Population) else None

@@ -16,20 +16,19 @@ from typing import Any
 
 import numpy as np
 
-from ..checks import is_int, is_real
 from ..errors import InputError, LimitError, OptseekError
 from ..inverses import METHODS as INVERSES
-from ..population import NominalLike
-from ..programs.program import margin_band
+from ..population import NominalLike, Population
 from ..programs.robust import ADD_PER_ROUND, MAX_ROUNDS
 from ..settle import Band
-from ..systems import System
+from ..systems import System, SystemLike
 from ..verification import DEFAULT_GRID, VerifiedOn, points_of, require_stable_loops
 from ..vibration import VibrationLimit
 from .checking import PopulationCheck, closed_form_worst, members_of, program_bound_of
 from .design_set import DesignSet, as_ds, horizon_for
 from .lp import LPAnswer
-from .nlp import SIMULATIONS, CompiledNLP, NLPAnswer, cold_start
+from .nlp import CompiledNLP, NLPAnswer, cold_start
+from .problem import DEFAULT_DESIGN_MEMBERS, METHODS, FixedOrderProblem
 from .result import FixedOrderDesign, SolverReport, StartReport
 from .search import (
     NEVER,
@@ -47,8 +46,6 @@ from .warm import default_denominator, fit_inverse, from_denominator
 
 __all__ = ["CLOSED_FORM", "DEFAULT_DESIGN_MEMBERS", "MAX_DESIGN_HORIZON", "METHODS", "design_inverse"]
 
-#: Design methods: the convex fixed-denominator LP, the free-pole NLP, or the better of the two.
-METHODS = ("best", "lp", "nlp")
 #: Closed-form inverses compared on the same members (and fitted as NLP starts).
 CLOSED_FORM: tuple[tuple[str, dict[str, Any]], ...] = (
     ("zero_order", {}),
@@ -59,30 +56,11 @@ CLOSED_FORM: tuple[tuple[str, dict[str, Any]], ...] = (
 )
 #: Longest design window (the LP's and NLP's rows grow with it; d = 10000 once ran out of memory).
 MAX_DESIGN_HORIZON = 4096
-#: Members in the first design set besides the nominal model (spread over the population's indices).
-DEFAULT_DESIGN_MEMBERS = 4
-
-
-def _check(order: Any, kp: Any, d: Any, r_max: Any, method: str, simulation: str) -> None:
-    as_ds(d)  # names d when it is not a positive integer or a list of them
-    if r_max is not None and (not is_real(r_max) or not np.isfinite(r_max) or r_max <= 0):
-        raise InputError(f"r_max must be a positive number, got {r_max!r}")
-    if method not in METHODS:
-        raise InputError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
-    if simulation not in SIMULATIONS:
-        raise InputError(f"simulation must be one of {', '.join(SIMULATIONS)}, got {simulation!r}")
-    FilterShape(order, 0 if kp is None else kp)  # the shape's own checks name order and kp
-
-
-def _check_counts(**values: Any) -> None:
-    for name, v in values.items():
-        if v is not None and (not is_int(v) or v < 1):
-            raise InputError(f"{name} must be a positive integer, got {v!r}")
 
 
 def design_inverse(
     nominal: NominalLike,
-    members: Any,
+    members: Population | Sequence[SystemLike],
     *,
     order: int,
     kp: int | None = None,
@@ -188,16 +166,13 @@ def design_inverse(
     (True, 8)
     """
     t0 = time.perf_counter()
-    _check(order, kp, d, r_max, method, simulation)
-    _check_counts(
-        k_target=k_target, design_members=design_members, max_rounds=max_rounds, add_per_round=add_per_round,
-        horizon=horizon,
+    # Every option checked once, before the population is built.
+    FixedOrderProblem(
+        order=order, kp=kp, d=d, r_max=r_max, method=method, rho=rho, den=den, k_target=k_target,
+        band=Band.coerce(band), design_members=design_members, max_rounds=max_rounds, add_per_round=add_per_round,
+        compare_starts=compare_starts, worst_case=worst_case, simulation=simulation, program_bound=program_bound,
+        horizon=horizon, grid=grid, search=search, vertices=vertices, vibration=vibration, band_margin=band_margin,
     )  # fmt: skip
-    margin_band(Band.coerce(band), band_margin)  # a bad margin is named before the population is built
-    if vibration is not None and method != "lp":
-        raise InputError(
-            f"vibration rows are linear in the taps only for a fixed denominator: use method='lp' (got {method!r})"
-        )
     H, verify, pop = members_of(nominal, members)
     H.require_stable("nominal closed loop")
     m = H.factor().bm_with_gain.size - 1

@@ -23,7 +23,24 @@ METHOD_NUMBER = 11
 def filter_inverse(
     system: System, num: np.ndarray, den: np.ndarray, *, kp: int, options: dict[str, Any]
 ) -> FilterInverse:
-    """``r = num/den y_d`` as an optseek inverse of ``system`` (``name="fixed_order"``)."""
+    """``r = num/den y_d`` as an optseek inverse of ``system`` (``name="fixed_order"``).
+
+    Parameters
+    ----------
+    system : System
+        The nominal closed loop.
+    num, den : ndarray
+        The filter in descending powers of ``z`` (``den[0] != 0``).
+    kp : int
+        Poles at the origin (preactuation samples).
+    options : dict
+        What the design was (order, ``kp``, ``d``, method), for the label.
+
+    Returns
+    -------
+    FilterInverse
+        Run like any inverse (simulate, batch evaluation, verification, studies).
+    """
     num = np.asarray(num, float)
     den = np.asarray(den, float)
     if len(num) > len(den):
@@ -44,7 +61,19 @@ def filter_inverse(
 
 @dataclass(frozen=True, eq=False)
 class SolverReport(Result):
-    """What the solver of the returned design did: IPOPT's (NLP) or HiGHS' (LP) status and effort."""
+    """What the solver of the returned design did: IPOPT's (NLP) or HiGHS' (LP) status and effort.
+
+    Attributes
+    ----------
+    status : str
+        The solver's final status.
+    success : bool
+        Whether a design was returned.
+    iterations : int
+        Iterations of the returned solve.
+    time_s : float
+        Its wall time.
+    """
 
     status: str
     success: bool
@@ -54,7 +83,23 @@ class SolverReport(Result):
 
 @dataclass(frozen=True, eq=False)
 class StartReport(Result):
-    """One NLP solve from one starting point, for the warm-start comparison."""
+    """One NLP solve from one starting point, for the warm-start comparison.
+
+    Attributes
+    ----------
+    start : str
+        The starting point (cold, the LP design, a fitted closed-form inverse).
+    k_target : int
+        The settle target solved for.
+    iterations, time_s : int, float
+        IPOPT's effort from it.
+    objective, violation : float
+        The final objective and the scaled band violation.
+    meets : bool
+        Whether the target was met on the design set.
+    worst_design_ks : int or None
+        The design set's worst settle time of the result.
+    """
 
     start: str
     k_target: int

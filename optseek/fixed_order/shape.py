@@ -44,7 +44,22 @@ _CLIP = float(np.tanh(THETA_MAX))
 
 @dataclass(frozen=True)
 class FilterShape:
-    """``order`` = deg ``z^kp D``: ``kp`` poles at the origin, ``poles = order - kp`` free ones inside ``rho``."""
+    """``order`` = deg ``z^kp D``: ``kp`` poles at the origin, ``poles = order - kp`` free ones inside ``rho``.
+
+    Parameters
+    ----------
+    order : int
+        The filter's order, ``len(den) - 1``.
+    kp : int
+        Poles at the origin, ``0 <= kp <= order``.
+    rho : float
+        The free poles' radius bound, in ``(0, 1)``.
+
+    Raises
+    ------
+    InputError
+        For an order or ``kp`` out of range, or ``rho`` outside ``(0, 1)``.
+    """
 
     order: int
     kp: int = 0

@@ -7,8 +7,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from ..population import NominalLike
+from ..population import NominalLike, Population
 from ..results import Result
+from ..systems import SystemLike
 from .design import design_inverse
 from .plots import plot_order_table
 from .result import FixedOrderDesign
@@ -68,7 +69,7 @@ class OrderTable(Result):
 
 def order_table(
     nominal: NominalLike,
-    members: Any,
+    members: Population | Sequence[SystemLike],
     orders: Sequence[int],
     *,
     methods: Sequence[str] = ("lp", "nlp"),

@@ -71,6 +71,25 @@ def exact(system: System, *, warn: bool = True) -> FilterInverse:
     bound while ``y`` tracks ``y_d`` delayed by ``p`` (eq. 23); an
     :class:`~optseek.errors.UnboundedInputWarning` says so unless
     ``warn=False``.
+
+    Parameters
+    ----------
+    system : System
+        The system to invert (``H_CL`` for FFCLI, the plant for FFPI/FFMPI).
+    warn : bool
+        Warn (UnboundedInputWarning) when ``r`` grows without bound.
+
+    Returns
+    -------
+    FilterInverse
+        ``H_CL^-1 z^-p``, unbounded (``bounded`` False) with NMP zeros.
+
+    Examples
+    --------
+    >>> import optseek
+    >>> H = optseek.load_problem("stw").system
+    >>> optseek.inverses.exact(H, warn=False).kp
+    2
     """
     system = as_system(system)
     f = system.factor()
@@ -287,6 +306,30 @@ def state_transfer(system: System, *, gamma: Gamma = DEFAULT_GAMMA) -> Preloaded
     The loop then tracks ``y_d`` exactly, delayed by ``p``.  ``kp = n + p``
     with ``gamma="folded"``; ``n + p + 1`` with ``gamma="own_sample"`` (the
     ``gamma`` sample follows the transfer).
+
+    Parameters
+    ----------
+    system : System
+        The system to invert (``H_CL`` for FFCLI, the plant for FFPI/FFMPI).
+    gamma : {"own_sample", "folded"}
+        Where the constant ``gamma`` of eqs. (30)/(35) goes (README: two readings of the paper).
+
+    Returns
+    -------
+    PreloadedInverse
+        The transfer's inputs, then the exact inverse's.
+
+    Raises
+    ------
+    InverseError
+        For a system the method cannot invert (a zero on the unit circle, ...).
+
+    Examples
+    --------
+    >>> import optseek
+    >>> H = optseek.load_problem("stw").system
+    >>> optseek.inverses.state_transfer(H).kp
+    10
     """
     gamma = _check_gamma(gamma)
     f = as_system(system).factor()
@@ -301,6 +344,28 @@ def preact_infinite(system: System) -> PreloadedInverse:
 
     Exact delayed tracking with infinite preactuation (``kp = None``); the
     sequence is kept down to :data:`TRUNCATION_RTOL` of its size.
+
+    Parameters
+    ----------
+    system : System
+        The system to invert (``H_CL`` for FFCLI, the plant for FFPI/FFMPI).
+
+    Returns
+    -------
+    PreloadedInverse
+        The left-sided sequence (``kp = None``) and the exact inverse after it.
+
+    Raises
+    ------
+    InverseError
+        For a system the method cannot invert (a zero on the unit circle, ...).
+
+    Examples
+    --------
+    >>> import optseek
+    >>> H = optseek.load_problem("stw").system
+    >>> optseek.inverses.preact_infinite(H).kp is None
+    True
     """
     return _preloaded(
         system, name="preact_infinite", method=3, kp=None, k0=None, preload=False, gamma=DEFAULT_GAMMA, options={}
@@ -312,6 +377,30 @@ def preact_truncated(system: System, *, k0: int) -> PreloadedInverse:
 
     ``k0 = 0`` leaves the loop at rest (the folded reading of Method 5);
     ``k0 = 1`` keeps only ``gamma`` (the own-sample reading of Method 5).
+
+    Parameters
+    ----------
+    system : System
+        The system to invert (``H_CL`` for FFCLI, the plant for FFPI/FFMPI).
+    k0 : int
+        Preactuation samples kept, ``k0 >= 0``.
+
+    Returns
+    -------
+    PreloadedInverse
+        ``kp = k0 + p``.
+
+    Raises
+    ------
+    InverseError
+        For a system the method cannot invert (a zero on the unit circle, ...).
+
+    Examples
+    --------
+    >>> import optseek
+    >>> H = optseek.load_problem("stw").system
+    >>> optseek.inverses.preact_truncated(H, k0=3).kp
+    5
     """
     if not is_int(k0) or k0 < 0:
         raise InverseError(f"k0 must be a non-negative integer number of samples, got {k0!r}")
@@ -342,6 +431,30 @@ def x0_zero(system: System, *, gamma: Gamma = DEFAULT_GAMMA) -> PreloadedInverse
 
     ``gamma="own_sample"`` applies ``r(0) = gamma`` (``kp = p + 1``);
     ``gamma="folded"`` drops it (``kp = p``, identical to Method 4 with ``k0 = 0``).
+
+    Parameters
+    ----------
+    system : System
+        The system to invert (``H_CL`` for FFCLI, the plant for FFPI/FFMPI).
+    gamma : {"own_sample", "folded"}
+        Whether ``r(0) = gamma`` is applied as its own sample.
+
+    Returns
+    -------
+    PreloadedInverse
+        ``kp = p + 1`` (own sample) or ``p`` (folded).
+
+    Raises
+    ------
+    InverseError
+        For a system the method cannot invert (a zero on the unit circle, ...).
+
+    Examples
+    --------
+    >>> import optseek
+    >>> H = optseek.load_problem("stw").system
+    >>> optseek.inverses.x0_zero(H).kp
+    3
     """
     gamma = _check_gamma(gamma)
     f = as_system(system).factor()

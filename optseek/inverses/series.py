@@ -44,6 +44,23 @@ def taylor(system: System, *, order: int) -> FilterInverse:
         The system to invert.
     order : int
         Series order ``mT >= 0``; ``order=0`` is the zero-order series (Method 9).
+
+    Returns
+    -------
+    FilterInverse
+        ``kp = p + mn + mT``.
+
+    Raises
+    ------
+    InverseError, LimitError
+        For an order that is not a non-negative integer, or above :data:`MAX_TAYLOR_ORDER`.
+
+    Examples
+    --------
+    >>> import optseek
+    >>> H = optseek.load_problem("stw").system
+    >>> optseek.inverses.taylor(H, order=2).kp
+    6
     """
     if not is_int(order) or order < 0:
         raise InverseError(f"the Taylor series order must be a non-negative integer, got {order!r}")
@@ -68,6 +85,23 @@ def zero_order(system: System) -> FilterInverse:
 
     The NMP zeros are simply ignored; ``y_d -> y`` is the FIR filter
     ``B_n(z) / (z^(p+mn) B_n(1))`` and ``kp = p + mn``.
+
+    Parameters
+    ----------
+    system : System
+        The system to invert (``H_CL`` for FFCLI, the plant for FFPI/FFMPI).
+
+    Returns
+    -------
+    FilterInverse
+        ``kp = p + mn``.
+
+    Examples
+    --------
+    >>> import optseek
+    >>> H = optseek.load_problem("stw").system
+    >>> optseek.inverses.zero_order(H).kp
+    4
     """
     system = as_system(system)
     f = system.factor()

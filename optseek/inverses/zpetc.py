@@ -25,6 +25,13 @@ def zpetc(system: System) -> FilterInverse:
     -------
     FilterInverse
         Order ``n + mn`` (Table I).
+
+    Examples
+    --------
+    >>> import optseek
+    >>> H = optseek.load_problem("stw").system
+    >>> optseek.inverses.zpetc(H).kp
+    6
     """
     system = as_system(system)
     f = system.factor()

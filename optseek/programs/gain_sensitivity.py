@@ -34,6 +34,15 @@ class Sensitivity(Result):
     """``k_s`` of the returned input on the nominal loop with its gain scaled by ``1 + gain_change``.
 
     ``ks`` is ``None`` when the input does not settle there (``reason`` says why).
+
+    Attributes
+    ----------
+    gain_change : float
+        The relative loop-gain change ``c`` (``k = 1 + c``).
+    ks : int or None
+        The input's settle time on that loop.
+    reason : str
+        Why it does not settle, when ``ks`` is None.
     """
 
     gain_change: float
@@ -65,6 +74,26 @@ def sensitivity(
     The loop gain enters as ``H_k = k H / (1 + (k - 1) H)`` (see
     :func:`optseek.population.loop_gain`).  An input optimal for ``H`` can
     rely on cancellations that a tiny gain change undoes; this shows it.
+
+    Parameters
+    ----------
+    system : System
+        The nominal closed loop.
+    r : ndarray
+        The input's free samples.
+    r_ss : float
+        Its final value.
+    band : Band
+        The settle band.
+    changes : sequence of float
+        Relative loop-gain changes (each > -1).
+    max_window : int
+        Longest window for the tail proofs.
+
+    Returns
+    -------
+    tuple of Sensitivity
+        One per change, in order.
     """
     cs = gain_changes(changes)
     out: list[Sensitivity | None] = [None] * len(cs)

@@ -20,14 +20,12 @@ import numpy as np
 
 from .. import inverses as inv
 from ..batch import evaluate
-from ..checks import is_int
-from ..errors import OptseekError, ProgramError
+from ..errors import OptseekError
 from ..settle import Band
-from ..simulation import MAX_WINDOW
-from ..systems import System, SystemLike, as_system
+from ..systems import System
 from ..trajectories import bang_bang
-from ..vibration import VibrationLimit
-from .program import DEFAULT_HORIZON, DEFAULT_SENSITIVITY, SettleProgram, gain_changes, margin_band
+from .problem import SettleProblem
+from .program import DEFAULT_HORIZON, SettleProgram
 from .result import SettleBound
 from .spec import min_horizon
 
@@ -91,41 +89,25 @@ def _hint(res: SettleBound, explicit: bool) -> str:
     return f"{where} (tried {', '.join(map(str, res.horizons_tried))}); try --horizon {2 * M} or longer"
 
 
-def set_settle_time(
-    system: SystemLike,
-    *,
-    band: Band | float | None = None,
-    r_max: float | None = None,
-    slew_max: float | None = None,
-    horizon: int | None = None,
-    objective: str | None = None,
-    plants: list[Any] | None = None,
-    rest: str = "auto",
-    solver: str | None = None,
-    fallback: str | None = "clarabel",
-    incumbent: bool | int | None = None,
-    time_limit: float | None = None,
-    max_window: int = MAX_WINDOW,
-    band_margin: float | None = None,
-    sensitivity_gains: Sequence[float] | None = DEFAULT_SENSITIVITY,
-    vibration: VibrationLimit | None = None,
-) -> SettleBound:
-    """:func:`~optseek.programs.min_settle_time` over the design set ``system`` and ``plants`` (no verification set).
+def set_settle_time(problem: SettleProblem) -> SettleBound:
+    """:func:`~optseek.programs.min_settle_time` over ``problem``'s design set (no verification set).
 
-    The parameters, result and errors are :func:`~optseek.programs.min_settle_time`'s.
+    Parameters
+    ----------
+    problem : SettleProblem
+        The question, checked (:meth:`SettleProblem.create` builds one from
+        :func:`~optseek.programs.min_settle_time`'s keywords).
+
+    Returns
+    -------
+    SettleBound
+        As :func:`~optseek.programs.min_settle_time`.
     """
     t_start = time.perf_counter()
-    objective = "feasibility" if objective is None else objective
-    band_margin = 0.0 if band_margin is None else band_margin
-    H = as_system(system)
-    real_band = Band.coerce(band)
-    if plants is not None and not isinstance(plants, (list, tuple)):
-        raise ProgramError(f"plants must be a list of systems, got {type(plants).__name__}")
-    allp = (H, *(as_system(p) for p in plants or ()))
-    solve_band = margin_band(real_band, band_margin)
-    gains = gain_changes(sensitivity_gains)
-    if not is_int(max_window) or max_window < 16:
-        raise ProgramError(f"max_window must be an integer >= 16 samples, got {max_window!r}")
+    H, allp, real_band, solve_band = problem.system, problem.all_plants, problem.band, problem.solve_band
+    horizon, objective, band_margin = problem.horizon, problem.objective, problem.band_margin
+    r_max, slew_max, incumbent, max_window = problem.r_max, problem.slew_max, problem.incumbent, problem.max_window
+    gains = problem.sensitivity_gains
     M = max(DEFAULT_HORIZON, min_horizon(allp)) if horizon is None else horizon
 
     def compile_at(M: int) -> SettleProgram:
@@ -134,13 +116,13 @@ def set_settle_time(
             horizon=M,
             plants=list(allp[1:]),
             objective=objective,
-            rest=rest,
+            rest=problem.rest,
             band=real_band,
-            solver=solver,
-            fallback=fallback,
-            time_limit=time_limit,
+            solver=problem.solver,
+            fallback=problem.fallback,
+            time_limit=problem.time_limit,
             max_window=max_window,
-            vibration=vibration,
+            vibration=problem.vibration,
         )
 
     # Validate everything (plants, horizon, memory, solvers, time limit, bounds) before the incumbent runs.
@@ -160,9 +142,7 @@ def set_settle_time(
             inc, skipped = _incumbent(H, solve_band, r_max, max_window, allp[1:])
         upper = inc["ks"] if inc else None
     elif incumbent is not False:
-        if not is_int(incumbent) or incumbent < 0:
-            raise ProgramError(f"incumbent must be True, False or a non-negative int, got {incumbent!r}")
-        upper = int(incumbent)
+        upper = int(incumbent)  # a non-negative int (SettleProblem checked it)
     # Rest at k = M is what makes the band hold forever exactly, but an input may need longer
     # to rest than to settle (lightly damped modes).  Without an explicit horizon, M doubles
     # while the program is infeasible or behind the closed-form incumbent, up to AUTO_HORIZON_MAX.

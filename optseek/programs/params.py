@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -19,7 +20,22 @@ from ..checks import is_int, is_real
 from ..errors import ProgramError
 from ..settle import Band
 
-__all__ = ["ProbeParams"]
+__all__ = ["ProbeParams", "check_bound"]
+
+
+def check_bound(name: str, v: Any) -> float | None:
+    """A bound on ``|r|`` or ``|r(k) - r(k-1)|``: None (no bound) or a positive, finite number (as float).
+
+    Raises
+    ------
+    ProgramError
+        For anything else, naming the bound.
+    """
+    if v is None:
+        return None
+    if not is_real(v) or not (np.isfinite(v) and v > 0):
+        raise ProgramError(f"{name} must be a positive, finite number (None for no bound), got {v!r}")
+    return float(v)
 
 
 @dataclass(frozen=True)
@@ -51,12 +67,7 @@ class ProbeParams:
         if not isinstance(self.band, Band):
             raise ProgramError(f"band must be a Band (use Band.coerce for a half-width), got {self.band!r}")
         for name in ("r_max", "slew_max"):
-            v = getattr(self, name)
-            if v is None:
-                continue
-            if not is_real(v) or not (np.isfinite(v) and v > 0):
-                raise ProgramError(f"{name} must be a positive, finite number (None for no bound), got {v!r}")
-            object.__setattr__(self, name, float(v))
+            object.__setattr__(self, name, check_bound(name, getattr(self, name)))
 
     @property
     def band_limits(self) -> tuple[float, float]:

@@ -40,7 +40,23 @@ FRAGILE_SAMPLES = 10
 
 @dataclass(frozen=True)
 class Probe(Result):
-    """One feasibility question ``can the output settle by ks?`` and how it was answered."""
+    """One feasibility question ``can the output settle by ks?`` and how it was answered.
+
+    Attributes
+    ----------
+    ks : int
+        The settle time asked about.
+    verdict : str
+        ``"feasible"`` (a verified input), ``"infeasible"`` (a checked certificate) or ``"undecided"``.
+    solver : str
+        The backend that answered.
+    status : str
+        Its own status.
+    seconds : float
+        Time the probe took.
+    proof : str
+        What decided it (re-simulation, a Farkas certificate, the window certificate, ...).
+    """
 
     ks: int
     verdict: str  # feasible | infeasible | undecided | rejected

@@ -37,6 +37,7 @@ from ..trajectories import Trajectory
 from ..verification import DEFAULT_GRID, VerifiedOn, points_of, require_stable_loops, verify_design
 from ..vibration import VibrationLimit
 from .minimum import set_settle_time
+from .problem import SettleProblem
 from .program import SettleProgram
 from .result import SettleBound, Verification
 from .spec import plant_key
@@ -158,6 +159,7 @@ def robust_settle_time(
     if vertices:
         design += [m.system for m in corners]
     band = Band.coerce(kwargs.get("band"))
+    kwargs["band"] = band
     # Defaults that work on lightly damped loops: with declared modes the program is solved on a
     # tightened band, and the margin grows when a round's new points do not lower the verified worst
     # case (AUTO_MARGIN_*); the result reports it.  The tail polytope (rest "auto") is what lets one
@@ -171,6 +173,15 @@ def robust_settle_time(
     auto = kwargs.get("band_margin") in (None, "auto")
     if auto:
         kwargs["band_margin"] = AUTO_MARGIN_START if modes else 0.0
+    hint = kwargs.pop("incumbent", None)
+    # Rounds ask only the primary solver: an infeasible probe it cannot certify itself is left
+    # uncertified (it still brackets the search), since a fallback certificate over dozens of
+    # lightly damped plants costs a minute a probe and the rounds only need the design set's minimum.
+    # The returned round's minimum is certified once at the end (_certify).
+    fallback = kwargs.pop("fallback", "clarabel")
+    # Every option checked once, before the first round runs; each round changes only the design set,
+    # the incumbent and the band margin.
+    problem = SettleProblem.create(H, fallback=None, **kwargs)
     step = Trajectory(np.array([0.0, band.target]))
     never = np.iinfo(np.int64).max
     added: list[int] = []
@@ -199,21 +210,15 @@ def robust_settle_time(
         order = np.argsort(-np.where(ks < 0, never, ks), kind="stable")
         return int(np.max(np.where(ks < 0, never, ks))), ks, [(verify[int(i)], int(i)) for i in order], None
 
-    hint = kwargs.pop("incumbent", None)
-    # Rounds ask only the primary solver: an infeasible probe it cannot certify itself is left
-    # uncertified (it still brackets the search), since a fallback certificate over dozens of
-    # lightly damped plants costs a minute a probe and the rounds only need the design set's minimum.
-    # The returned round's minimum is certified once at the end (_certify).
-    fallback = kwargs.pop("fallback", "clarabel")
     prev_worst: int | None = None  # the last round's verified worst case
     stalls = 0  # rounds in a row that did not lower it
     for rounds in range(1, max_rounds + 1):
         # The design set only grows, so its minimum k_s never falls: the last round's is the next one's
         # starting bracket (the search then skips the probes below it that the last round decided).
         t0 = time.perf_counter()
-        res = last = set_settle_time(H, plants=list(design), incumbent=hint, fallback=None, **kwargs)
+        res = last = set_settle_time(problem.with_(plants=tuple(design), incumbent=hint))
         clock["solve_s"] += time.perf_counter() - t0
-        if res.ks is not None and kwargs.get("horizon") is not None:
+        if res.ks is not None and problem.horizon is not None:
             hint = res.ks  # (with an automatic horizon an int incumbent would also decide the horizon)
         if res.r is None:
             break
@@ -233,7 +238,7 @@ def robust_settle_time(
             # from how far the worst points leave the band just after the target.
             _, _, excess, _ = violations([p for p, _ in cands[:STALL_POINTS]], res.r, res.r_ss, res.ks, band, M)
             grow = min(max(excess, AUTO_MARGIN_STEP / 2), AUTO_MARGIN_STEP)
-            kwargs["band_margin"] = min(AUTO_MARGIN_MAX, kwargs["band_margin"] + grow)
+            problem = problem.with_(band_margin=min(AUTO_MARGIN_MAX, problem.band_margin + grow))
         new = fresh_points(cands, seen, add_per_round, key=lambda c: plant_key(c[0]))
         if not new:
             break
@@ -246,12 +251,12 @@ def robust_settle_time(
         return dataclasses.replace(last, verification=dataclasses.replace(ver, timings=clock))
     worst, chosen, res, ks, von, cands = best
     t0 = time.perf_counter()
-    res = _certify(res, fallback, kwargs)
+    res = _certify(res, fallback, problem)
     clock["certify_s"] = time.perf_counter() - t0
     target = res.ks
     if res.ks is not None and worst > res.ks:
         t0, verify_before = time.perf_counter(), clock["verify_s"]
-        relaxed = _relax(design, res, worst, check, kwargs)
+        relaxed = _relax(design, res, worst, check, problem)
         clock["relax_s"] = time.perf_counter() - t0 - (clock["verify_s"] - verify_before)
         if relaxed is not None:
             target, r, seeks, (worst, ks, cands, von) = relaxed
@@ -300,27 +305,26 @@ def _verification(
     )
 
 
-def _program(plants: Sequence[System], res: SettleBound, kw: dict[str, Any], **over: Any) -> Any:
+def _program(plants: Sequence[System], res: SettleBound, problem: SettleProblem, **over: Any) -> Any:
     """A :class:`~.program.SettleProgram` like the one that gave ``res`` (its spec), over ``plants``."""
 
     spec = res.spec
     opts: dict[str, Any] = dict(
-        plants=list(plants), horizon=spec.horizon, objective=spec.objective, rest=spec.rest, band=kw.get("band"),
-        solver=kw.get("solver"), fallback=None, time_limit=kw.get("time_limit"),
-        vibration=spec.vibration,
+        plants=list(plants), horizon=spec.horizon, objective=spec.objective, rest=spec.rest, band=problem.band,
+        solver=problem.solver, fallback=None, time_limit=problem.time_limit, vibration=spec.vibration,
     )  # fmt: skip
     return SettleProgram(spec.plants[0], **(opts | over))
 
 
-def _certify(res: SettleBound, fallback: str | None, kw: dict[str, Any]) -> SettleBound:
+def _certify(res: SettleBound, fallback: str | None, problem: SettleProblem) -> SettleBound:
     """``res`` with its lower bound certified by ``fallback`` when the primary solver left it unproved."""
     if res.status == "optimal" or res.ks is None or res.ks < 1 or fallback is None or res.params is None:
         return res
     p = res.params
     # res.spec.plants is the design set res was solved on (the returned round's, not the last round's)
-    given = kw.get("time_limit")
+    given = problem.time_limit
     time_limit = min(get("programs.certify_time_limit"), get("programs.time_limit") if given is None else given)
-    prog = _program(res.spec.plants[1:], res, kw, fallback=fallback, time_limit=time_limit)
+    prog = _program(res.spec.plants[1:], res, problem, fallback=fallback, time_limit=time_limit)
     dec = prog.feasible(res.ks - 1, band=p.band, r_max=p.r_max, slew_max=p.slew_max)
     if dec.verdict == "infeasible" and dec.certificate is not None and dec.certificate.checked:
         return dataclasses.replace(res, status="optimal", certificate=dec.certificate)
@@ -328,7 +332,7 @@ def _certify(res: SettleBound, fallback: str | None, kw: dict[str, Any]) -> Sett
 
 
 def _relax(
-    design: list[System], res: SettleBound, worst: int, check: Any, kwargs: dict[str, Any]
+    design: list[System], res: SettleBound, worst: int, check: Any, problem: SettleProblem
 ) -> tuple[int, np.ndarray, tuple, tuple] | None:
     """The first ``k`` above the design set's minimum whose input holds over the verification set.
 
@@ -338,7 +342,7 @@ def _relax(
     """
     assert res.ks is not None and res.params is not None
     p = res.params
-    prog = _program(design, res, kwargs)
+    prog = _program(design, res, problem)
     for k in range(res.ks + 1, min(worst, res.ks + RELAX_STEPS + 1)):
         dec = prog.feasible(k, band=p.band, r_max=p.r_max, slew_max=p.slew_max)
         if dec.r is None:

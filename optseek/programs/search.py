@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from typing import Any
 
 import numpy as np
 
@@ -40,11 +41,18 @@ from .spec import ProgramError, ProgramSpec
 from .verify import objective_value, verify_input
 from .window import window_certificate
 
-__all__ = ["PEAK_TIE_ROOM", "SettleSearch", "least_energy_at_peak", "optimize_at"]
+__all__ = ["PEAK_TIE_ROOM", "SettleSearch", "check_time_limit", "least_energy_at_peak", "optimize_at"]
 
 #: Relative room on the minimum peak when the least-energy peak-optimal input is chosen: the LP's
 #: verified input meets the tightened bound exactly, so this only absorbs the QP solver's tolerance.
 PEAK_TIE_ROOM = 1e-6
+
+
+def check_time_limit(t: Any) -> float:
+    """Seconds a solver call may take: a positive number (None, the default in force, is resolved by the caller)."""
+    if not is_real(t) or not t > 0:
+        raise ProgramError(f"time_limit must be a positive number of seconds, got {t!r}")
+    return float(t)
 
 
 class SettleSearch:
@@ -90,10 +98,7 @@ class SettleSearch:
     ) -> None:
         self.spec = spec
         self.window = window
-        if time_limit is None:
-            time_limit = get("programs.time_limit")
-        if not is_real(time_limit) or not time_limit > 0:
-            raise ProgramError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
+        time_limit = get("programs.time_limit") if time_limit is None else check_time_limit(time_limit)
         self.time_limit, self.max_window, self.verify_band = float(time_limit), max_window, verify_band
         self.solver = solver or default_solver(spec.horizon)
         check_solvers(spec, self.solver, fallback)

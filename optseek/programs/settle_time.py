@@ -1,6 +1,7 @@
 """The public entry point of the programs: :func:`min_settle_time`.
 
-Over one design set (the nominal loop and ``plants``) it is :func:`~.minimum.set_settle_time`: the
+It checks every keyword once, into a :class:`~.problem.SettleProblem`.  Over one design set (the
+nominal loop and ``plants``) it is :func:`~.minimum.set_settle_time`: the
 closed-form incumbent, the horizon, the certified search and the input's sensitivity.  With a
 verification set (``verify_plants``) it is the robust program, :func:`~.robust.robust_settle_time`,
 which calls :func:`~.minimum.set_settle_time` on a growing design set.
@@ -17,6 +18,7 @@ from ..systems import SystemLike
 from ..vibration import VibrationLimit
 from .gain_sensitivity import DEFAULT_SENSITIVITY, sensitivity
 from .minimum import AUTO_HORIZON_MAX, INCUMBENT_METHODS, set_settle_time
+from .problem import SettleProblem
 from .program import DEFAULT_HORIZON
 from .result import SettleBound
 from .robust import robust_settle_time
@@ -140,4 +142,4 @@ def min_settle_time(
     )  # fmt: skip
     if verify_plants is not None:
         return robust_settle_time(system, verify_plants, plants=plants, **kw)
-    return set_settle_time(system, plants=plants, **kw)
+    return set_settle_time(SettleProblem.create(system, plants=plants, **kw))

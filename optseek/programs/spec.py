@@ -33,7 +33,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -56,6 +56,10 @@ __all__ = [
     "Objective",
     "ProgramError",
     "ProgramSpec",
+    "check_horizon",
+    "check_objective",
+    "check_rest",
+    "check_vibration",
     "distinct_plants",
     "estimated_bytes",
     "min_horizon",
@@ -92,6 +96,33 @@ REST_SHRINK = 1.0 - 1e-6
 BOUND_INACTIVE = 1e12
 #: Largest memory a program may need (condensed certificate rows, P M^2 doubles, dominate).
 MAX_PROGRAM_BYTES = 4 << 30
+
+
+def check_horizon(h: Any) -> int:
+    """The horizon ``M``: a positive integer (the one check of it, for the spec and the problem)."""
+    if not is_int(h) or h < 1:
+        raise ProgramError(f"the horizon M must be a positive integer, got {h!r}")
+    return int(h)
+
+
+def check_rest(rest: Any) -> str:
+    """A rest condition of :data:`RESTS`."""
+    if not isinstance(rest, str) or rest not in RESTS:
+        raise ProgramError(f"unknown rest condition {rest!r}; choose one of {', '.join(RESTS)}")
+    return rest
+
+
+def check_objective(objective: Any) -> str:
+    """An objective of :data:`OBJECTIVES`."""
+    if not isinstance(objective, str) or objective not in OBJECTIVES:
+        raise ProgramError(f"unknown objective {objective!r}; choose one of {', '.join(OBJECTIVES)}")
+    return objective
+
+
+def check_vibration(vibration: Any) -> None:
+    """None, or a :class:`~optseek.vibration.VibrationLimit`."""
+    if vibration is not None and not isinstance(vibration, VibrationLimit):
+        raise ProgramError(f"vibration must be a VibrationLimit (optseek.vibration), got {vibration!r}")
 
 
 def min_horizon(plants: tuple[System, ...]) -> int:
@@ -167,12 +198,8 @@ class ProgramSpec:
                 "no finite window proves the output stays on one side; give both half-widths > 0"
             )
         plants[0].require_moderate_gain("nominal closed loop")
-        h = self.horizon
-        if not is_int(h) or h < 1:
-            raise ProgramError(f"the horizon M must be a positive integer, got {h!r}")
-        object.__setattr__(self, "horizon", int(h))
-        if self.rest not in RESTS:
-            raise ProgramError(f"unknown rest condition {self.rest!r}; choose one of {', '.join(RESTS)}")
+        object.__setattr__(self, "horizon", check_horizon(self.horizon))
+        check_rest(self.rest)
         if self.rest == "auto":
             object.__setattr__(self, "rest", "exact" if len(plants) == 1 else "polytope")
         # Exact rest pins an (sum n_i)-dimensional state; the tail box only asks the state to be near it.
@@ -188,13 +215,11 @@ class ProgramSpec:
                 f"horizon M = {self.horizon} with {len(plants)} plant(s) needs about {nbytes / 2**30:.1f} GiB "
                 f"(cap {MAX_PROGRAM_BYTES / 2**30:.0f} GiB); lower --horizon (horizon=) or the number of plants"
             )
-        if self.objective not in OBJECTIVES:
-            raise ProgramError(f"unknown objective {self.objective!r}; choose one of {', '.join(OBJECTIVES)}")
+        check_objective(self.objective)
         dts = {p.dt for p in plants}
         if len(dts) > 1:
             raise ProgramError(f"all plants must share one sample time, got {sorted(dts)}")
-        if self.vibration is not None and not isinstance(self.vibration, VibrationLimit):
-            raise ProgramError(f"vibration must be a VibrationLimit (optseek.vibration), got {self.vibration!r}")
+        check_vibration(self.vibration)
         if self.objective == "vibration" and self.vibration is None:
             raise ProgramError(
                 "the 'vibration' objective needs the modes: give "

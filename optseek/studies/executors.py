@@ -28,7 +28,25 @@ SCHEDULER_TIMEOUT = 10
 
 class Executor:
     """How to run tasks: ``Executor()`` serial, ``Executor(workers=N)``, ``Executor(local_cluster=N)``,
-    ``Executor(scheduler="tcp://host:port")`` or ``Executor(client=dask_client)``."""
+    ``Executor(scheduler="tcp://host:port")`` or ``Executor(client=dask_client)``.
+
+    Parameters
+    ----------
+    workers : int, optional
+        A pool of this many processes on this machine.
+    local_cluster : int, optional
+        Start a Dask ``LocalCluster`` of this many workers (the ``[study]`` extra).
+    scheduler : str, optional
+        The address of a running Dask scheduler, e.g. ``tcp://host:8786``.
+    client : dask.distributed.Client, optional
+        A client the caller made.
+
+    Raises
+    ------
+    StudyError
+        For more than one of them, a count that is not a positive integer, or an address that is
+        not ``host:port``.
+    """
 
     def __init__(
         self,

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import OptseekError
-from ..fixed_order.design import _check, _check_counts
+from ..fixed_order.problem import FixedOrderProblem, check_counts
 from ..programs import SettleProgram, min_settle_time
 from ..programs.program import DEFAULT_HORIZON, margin_band
 from ..programs.robust import MAX_ROUNDS, robust_settle_time
@@ -42,7 +42,7 @@ def _program_tasks(spec: StudySpec, j: int) -> list[Task]:
 
 def _check_program(opts: Mapping[str, Any], pb: Any, spec: StudySpec) -> None:
     """The program's option values, checked by the functions that take them."""
-    _check_counts(design_members=opts.get("design_members"), max_rounds=opts.get("max_rounds"))
+    check_counts(design_members=opts.get("design_members"), max_rounds=opts.get("max_rounds"))
     objective = opts.get("objective", "feasibility")
     vib = modes_limit(spec.population, pb) if objective == "vibration" else None
     prog = SettleProgram(
@@ -141,9 +141,7 @@ def _fixed_order_tasks(spec: StudySpec, j: int) -> list[Task]:
 
 def _check_fixed_order(opts: Mapping[str, Any], pb: Any, spec: StudySpec) -> None:
     """The design's option values, checked by the functions that take them."""
-    _check_counts(design_members=opts.get("design_members"), max_rounds=opts.get("max_rounds"))
-    _check(opts["order"], opts.get("kp"), opts.get("d", spec.d[0]), opts.get("r_max"),
-           opts.get("method", "best"), "recursion")  # fmt: skip
+    FixedOrderProblem(**{k: v for k, v in opts.items() if k != "d"}, d=opts.get("d", spec.d[0]))
 
 
 #: The settle program, per member or robust (``robust = true``).

@@ -18,7 +18,7 @@ import numpy as np
 from ..batch import evaluate
 from ..errors import OptseekError, UnboundedInputWarning
 from ..inverses import METHODS
-from ..population import Population
+from ..population import Member, NominalLike, Population
 from ..problem import Problem, load_problem
 from ..settle import Band
 from ..trajectories import Trajectory, bang_bang
@@ -105,14 +105,14 @@ def prepare(spec: StudySpec) -> Prepared:
     return out
 
 
-def modes_limit(population: Population, pb: Any) -> VibrationLimit:
+def modes_limit(population: Population, pb: NominalLike) -> VibrationLimit:
     """The population's declared modes for the ``"vibration"`` objective (no level), or a clear error."""
     return VibrationLimit(population.declared_modes(pb, needed_by="objective = 'vibration'"), level=None)
 
 
 def row(
     prep: Prepared,
-    member: Any,
+    member: Member,
     j: int,
     d: int | None,
     method: str,

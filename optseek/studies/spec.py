@@ -29,9 +29,7 @@ starts, and every message names the field::
 
 from __future__ import annotations
 
-import dataclasses
 import json
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -41,7 +39,9 @@ from ..checks import is_int, is_real
 from ..errors import InputError, OptseekError
 from ..inverses import METHODS
 from ..population import ModelListPopulation, Population
-from ..population_kinds import POPULATIONS, kind_of
+from ..population_kinds import kind_of, population_from_table
+from ..population_kinds import load_population as _load_population
+from ..tomlio import read_toml
 from ..trajectories import MAX_D
 from .registry import STUDY_METHODS
 
@@ -91,7 +91,16 @@ class StudyError(InputError):
 
 @dataclass(frozen=True)
 class MethodSpec:
-    """One method of a study: a closed-form inverse with its options, or the settle program ``min_ks``."""
+    """One method of a study: a closed-form inverse with its options, or the settle program ``min_ks``.
+
+    Attributes
+    ----------
+    name : str
+        A closed-form inverse (:data:`optseek.inverses.METHODS`) or a registered study method
+        (:data:`optseek.studies.STUDY_METHODS`).
+    options : dict
+        Its options, checked when the spec is read.
+    """
 
     name: str
     options: dict[str, Any] = field(default_factory=dict)
@@ -126,7 +135,25 @@ class MethodSpec:
 
 @dataclass(frozen=True)
 class StudySpec:
-    """A design study (see the module docstring).  ``StudySpec.from_dict`` checks a parsed TOML table."""
+    """A design study (see the module docstring).  ``StudySpec.from_dict`` checks a parsed TOML table.
+
+    Attributes
+    ----------
+    name, problem : str
+        The study's name and its problem (a shipped name or a path).
+    population : Population
+        The plants every method runs on.
+    d : tuple of int
+        The bang-bang trajectories.
+    methods : tuple of MethodSpec
+        The methods, in the spec's order (their index is the store's ``j``).
+    design, architecture : str
+        Where the closed-form inverses are designed, and the feedforward architecture.
+    band : float or None
+        The band half-width (None: the problem's).
+    chunk : int
+        Members per task.
+    """
 
     name: str
     problem: str
@@ -196,29 +223,46 @@ class StudySpec:
 
 
 def load_spec(source: str | Path | dict[str, Any]) -> StudySpec:
-    """A checked :class:`StudySpec` from a TOML file path, TOML text or a dict."""
+    """A checked :class:`StudySpec` from a TOML file path, TOML text or a dict.
+
+    Parameters
+    ----------
+    source : str, Path or dict
+        A spec file's path, TOML text, or the parsed table (the module docstring shows the format).
+
+    Returns
+    -------
+    StudySpec
+        Every field checked, before any work starts.
+
+    Raises
+    ------
+    StudyError
+        For a spec that cannot be read or parsed, or a field that is wrong (the message names it).
+
+    Examples
+    --------
+    >>> spec = load_spec({"name": "x", "problem": "stw", "population": {"kind": "loop_gain", "count": 10},
+    ...                   "trajectories": {"d": [1, 2]}, "methods": [{"name": "zero_order"}]})
+    >>> spec.population.count, spec.d, [m.name for m in spec.methods]
+    (10, (1, 2), ['zero_order'])
+    """
     return StudySpec.from_dict(source if isinstance(source, dict) else _read_toml(source, "study spec"))
 
 
 def load_population(source: str | Path | dict[str, Any]) -> Population:
-    """A checked population from a TOML file (path or text) or dict with a ``[population]`` table as in study specs."""
-    data = source if isinstance(source, dict) else _read_toml(source, "population file")
-    return _population(data.get("population"))
+    """:func:`optseek.population_kinds.load_population`, its errors as :class:`StudyError` (kept for scripts)."""
+    try:
+        return _load_population(source)
+    except OptseekError as e:
+        raise StudyError(str(e)) from None
 
 
 def _read_toml(source: str | Path, what: str) -> dict[str, Any]:
-    text = str(source)
-    path = Path(text)
     try:
-        if "\n" not in text and path.exists():
-            text = path.read_text()
-        elif "\n" not in text and text.endswith(".toml"):
-            raise StudyError(f"{what} {text!r} not found")
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise StudyError(f"the {what} is not valid TOML: {e}") from None
-    except OSError as e:
-        raise StudyError(f"cannot read the {what} {text!r}: {e}") from None
+        return read_toml(source, what)
+    except InputError as e:
+        raise StudyError(str(e)) from None
 
 
 def _str(data: dict[str, Any], key: str, default: str | None) -> str:
@@ -231,27 +275,10 @@ def _str(data: dict[str, Any], key: str, default: str | None) -> str:
 
 
 def _population(table: Any) -> Population:
-    if not isinstance(table, dict):
-        raise StudyError("[population] is required: a table with kind = " + " | ".join(repr(k) for k in POPULATIONS))
-    kind = table.get("kind")
-    if not isinstance(kind, str) or kind not in POPULATIONS:
-        raise StudyError(f"population.kind must be one of {', '.join(POPULATIONS)}, got {kind!r}")
-    cls = POPULATIONS[kind]
-    allowed = {f.name for f in dataclasses.fields(cls) if f.init} - set(cls.table_skip)
-    unknown = sorted(set(table) - allowed - {"kind"})
-    if unknown:
-        raise StudyError(
-            f"unknown key population.{unknown[0]} for kind {kind!r}; allowed: {', '.join(sorted(allowed))}"
-        )
-    for k, v in table.items():
-        if k in ("count", "seed") and not is_int(v):
-            raise StudyError(f"population.{k} must be an integer, got {v!r}")
     try:
-        return cls(**{k: v for k, v in table.items() if k != "kind"})
-    except OptseekError as e:
+        return population_from_table(table)
+    except OptseekError as e:  # the study's error type, the population's message
         raise StudyError(str(e)) from None
-    except TypeError as e:
-        raise StudyError(f"population: {e}") from None
 
 
 def _trajectories(table: Any) -> tuple[int, ...]:

@@ -45,7 +45,20 @@ def _versions() -> dict[str, str | None]:
 
 
 class Study:
-    """One study directory (see the module docstring)."""
+    """One study directory (see the module docstring).
+
+    Parameters
+    ----------
+    directory : str or Path
+        The study directory (made by :meth:`Study.create`, which checks the spec first).
+    readonly : bool
+        Open without writing (``status``, ``export``, ``report``).
+
+    Raises
+    ------
+    StudyError
+        For a directory that is not a study, or a damaged store.
+    """
 
     def __init__(self, directory: str | Path, *, readonly: bool = False) -> None:
         self.store = Store(directory, readonly=readonly)

@@ -9,9 +9,9 @@ here and written to ``BENCH.md``, never asserted in a test.
 from __future__ import annotations
 
 import argparse
-from typing import Any
 
 from ...jsonio import dumps
+from ..args import Subparsers
 from .calls import batch_rate, machine, robust_case, run_benchmark, startup_time, study_rate, verdict_sweep
 from .nlp import nlp_bench
 from .robust_hdd import describe, robust_hdd_bench
@@ -19,7 +19,7 @@ from .robust_hdd import describe, robust_hdd_bench
 __all__ = ["add_parser", "run"]
 
 
-def add_parser(sub: Any) -> None:
+def add_parser(sub: Subparsers) -> None:
     """Add ``bench`` to the top-level subparsers."""
     b = sub.add_parser("bench", help="benchmark the min-k_s search: fast path against a naive cvxpy rebuild")
     b.add_argument("--quick", action="store_true", help="fewer repetitions and M = 100 only")

@@ -40,7 +40,21 @@ DENSE_MAX_HORIZON = 200
 
 @dataclass(frozen=True)
 class BackendInfo:
-    """Where a backend lives, what it needs installed and what it can do."""
+    """Where a backend lives, what it needs installed and what it can do.
+
+    Attributes
+    ----------
+    module : str
+        One of optseek's backend modules by its short name, or a module path of your own.
+    cls : str
+        The class in it.
+    requires : tuple of str
+        Import names of the packages it needs.
+    pip : str
+        What to ``pip install`` when one is missing.
+    can : Capabilities
+        What it can do, read by the policy without importing the solver.
+    """
 
     module: str  # a module of optseek.programs.backends by its short name ("highs"), or a module of your own
     cls: str

@@ -63,7 +63,21 @@ class Capabilities:
 
 @dataclass(frozen=True, eq=False)
 class ProbeAnswer:
-    """A solver's raw answer to one probe."""
+    """A solver's raw answer to one probe.
+
+    Attributes
+    ----------
+    verdict : {"feasible", "infeasible", "unknown"}
+        The solver's claim (never trusted: re-simulated or certified).
+    status : str
+        Its own status.
+    r : ndarray or None
+        The candidate input.
+    objective : float or None
+        Its objective value.
+    ray, multipliers : ndarray or tuple, optional
+        The infeasibility evidence to check.
+    """
 
     verdict: Verdict
     status: str
