@@ -52,7 +52,17 @@ _GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
 
 @dataclass(frozen=True, eq=False)
 class Evaluated:
-    """A point the search simulated: the member, its worst ``k_s`` over the trajectories (``-1``: never) and ``v``."""
+    """A point the search simulated: the member, its worst ``k_s`` over the trajectories (``-1``: never) and ``v``.
+
+    Attributes
+    ----------
+    member : Member
+        The point.
+    ks : int
+        Its settle time (-1: never).
+    violation : float
+        How far it leaves the band after the target.
+    """
 
     member: Member
     ks: int
@@ -67,7 +77,26 @@ def violation(
     K: int,
     architecture: str = "ffcli",
 ) -> tuple[int, float]:
-    """``(k_s, v)`` of ``design`` on ``member``: the worst settle time and the band-violation margin after ``K``."""
+    """``(k_s, v)`` of ``design`` on ``member``: the worst settle time and the band-violation margin after ``K``.
+
+    Parameters
+    ----------
+    member : Member
+        The point.
+    design : Inverse
+        The design.
+    trajectories, bands
+        What it is run on.
+    K : int
+        The settle target.
+    architecture : str
+        The feedforward architecture.
+
+    Returns
+    -------
+    tuple
+        ``(k_s, violation)``.
+    """
     target = member.system if architecture == "ffcli" else member.loop
     worst_ks, v = 0, -np.inf
     for yd, band in zip(trajectories, bands, strict=True):
@@ -100,6 +129,26 @@ def worst_points(
 
     The reference ``K`` is the worst sampled ``k_s``: the search looks for a point that settles later.
     A finite set (a model list) has nothing between its points: no search.
+
+    Parameters
+    ----------
+    population : Population
+        The set searched.
+    nominal : NominalLike
+        What it perturbs.
+    design : Inverse
+        The design.
+    trajectories, bands
+        What it is run on.
+    sampled : sequence of tuple
+        The points checked so far, with their settle times (the starts).
+    starts, evals : int
+        Searches and evaluations per search.
+
+    Returns
+    -------
+    list
+        Points, worst first.
     """
     space = population.uncertainty
     if space.kind == "finite" or not sampled or evals < 1 or starts < 1:

@@ -34,7 +34,25 @@ def _filter(num: np.ndarray, den: np.ndarray, yd: Trajectory, length: int, route
 
 
 def loop_inputs(architecture: str, inverse: Inverse, yd: Trajectory, length: int, *, route: Route) -> LoopInput:
-    """Loop inputs ``(r, u_ff)`` of ``architecture`` for ``yd`` on a window of ``length`` samples."""
+    """Loop inputs ``(r, u_ff)`` of ``architecture`` for ``yd`` on a window of ``length`` samples.
+
+    Parameters
+    ----------
+    architecture : str
+        ``"ffcli"``, ``"ffpi"`` or ``"ffmpi"``.
+    inverse : Inverse
+        The inverse.
+    yd : Trajectory
+        The desired output.
+    length : int
+        The window's end.
+    route : {"ss", "tf"}
+        The simulation route.
+
+    Returns
+    -------
+    LoopInput
+    """
     if architecture == "ffcli":
         return inverse.apply(yd, length, route=route)
     if architecture not in ARCHITECTURES:

@@ -34,14 +34,16 @@ from typing import Any
 import numpy as np
 
 from .architectures import ARCHITECTURES, loop_inputs
+from .defaults import get
 from .errors import InverseError, OptseekError, TrajectoryError
 from .inverses.base import FilterInverse, Inverse, SequenceInput
 from .loops import Loop
 from .lti import StateSpace, filter_tf, fixed_point, input_to_state_map, realize
 from .results import Result
+from .seek_plots import plot_batch
 from .settle import BAND_ATOL, CHANGE_ATOL, Band, tail_horizons
 from .signals import TailGenerator
-from .simulation import FIRST_MARGIN, MAX_WINDOW, ROUTE_RTOL, loop_model, simulate
+from .simulation import FIRST_MARGIN, ROUTE_RTOL, loop_model, simulate
 from .systems import System, as_system
 from .trajectories import Trajectory
 
@@ -122,17 +124,8 @@ class BatchResult(Result):
         )
 
     def plot(self, ax: Any = None, *, plant: int = 0, **kwargs: Any) -> Any:
-        """``t_s`` against ``d`` for every method on one plant."""
-        import matplotlib.pyplot as plt
-
-        if ax is None:
-            _, ax = plt.subplots()
-        for j, m in enumerate(self.labels):
-            ax.plot(self.d, 1e3 * self.ts[plant, j], marker=".", label=m, **kwargs)
-        ax.set_xlabel("d")
-        ax.set_ylabel("t_s [ms]")
-        ax.legend()
-        return ax
+        """``t_s`` against ``d`` for every method on one plant; see :func:`optseek.seek_plots.plot_batch`."""
+        return plot_batch(self, ax, plant=plant, **kwargs)
 
 
 @dataclass(frozen=True, eq=False)
@@ -294,7 +287,7 @@ def evaluate(
     *,
     band: Band | float | None = None,
     architecture: str = "ffcli",
-    max_window: int = MAX_WINDOW,
+    max_window: int | None = None,
 ) -> BatchResult:
     """The settle time of every inverse on every trajectory and every plant.
 
@@ -325,6 +318,7 @@ def evaluate(
     BatchResult
     """
     t0 = time.perf_counter()
+    max_window = get("simulation.max_window") if max_window is None else max_window
     if isinstance(plants, (System, Loop)) or not isinstance(plants, Sequence):
         raise InverseError("plants must be a sequence of closed loops or Loops (e.g. [H] or a population)")
     if architecture not in ARCHITECTURES:

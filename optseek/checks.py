@@ -15,10 +15,32 @@ __all__ = ["is_int", "is_real"]
 
 
 def is_real(v: Any) -> bool:
-    """True for a real number (Python or numpy, not ``bool``); finiteness is the caller's check."""
+    """True for a real number (Python or numpy, not ``bool``); finiteness is the caller's check.
+
+    Parameters
+    ----------
+    v : object
+        A value.
+
+    Returns
+    -------
+    bool
+        A real number (numpy's too), not a bool.
+    """
     return not isinstance(v, bool) and isinstance(v, (int, float, np.integer, np.floating))
 
 
 def is_int(v: Any) -> bool:
-    """True for an integer (Python or numpy, not ``bool``)."""
+    """True for an integer (Python or numpy, not ``bool``).
+
+    Parameters
+    ----------
+    v : object
+        A value.
+
+    Returns
+    -------
+    bool
+        An integer (numpy's too), not a bool.
+    """
     return not isinstance(v, bool) and isinstance(v, (int, np.integer))

@@ -1,4 +1,4 @@
-"""optseek's defaults in one documented place: solver time limits and the caps on what one call may ask.
+"""optseek's defaults in one documented place: solver time limits and the tail-proof window.
 
 In the manner of python-control's ``config.defaults``: :data:`defaults` maps a dotted name to
 the value a function uses when its keyword is not given (``None``), read at call time, so a
@@ -23,7 +23,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
-from .checks import is_real
+from .checks import is_int, is_real
 from .errors import InputError
 
 __all__ = ["FACTORY", "Default", "defaults", "describe", "get", "reset_defaults", "set_defaults"]
@@ -31,9 +31,19 @@ __all__ = ["FACTORY", "Default", "defaults", "describe", "get", "reset_defaults"
 
 @dataclass(frozen=True)
 class Default:
-    """One default: its factory value, what it bounds, and its unit."""
+    """One default: its factory value, what it bounds, and its unit.
 
-    value: float
+    Attributes
+    ----------
+    value : float
+        The factory value.
+    doc : str
+        What it bounds.
+    unit : str
+        Its unit (seconds).
+    """
+
+    value: float | int
     doc: str
     unit: str = "s"
 
@@ -47,13 +57,16 @@ FACTORY: dict[str, Default] = {
     "fixed_order.lp_time_limit": Default(30.0, "one fixed-denominator LP (HiGHS, then its fallback)"),
     "fixed_order.nlp_time_limit": Default(60.0, "one fixed-order NLP solve (IPOPT's wall time)"),
     "inverses.hinf_time_limit": Default(60.0, "the H-infinity model-matching SOCP (Clarabel)"),
+    "simulation.max_window": Default(
+        1 << 15, "the longest window a tail proof may take before the settle time is refused", unit="samples"
+    ),
 }
 
 #: Name -> the value in force (change it with :func:`set_defaults`, or by assignment).
 defaults: dict[str, Any] = {name: d.value for name, d in FACTORY.items()}
 
 
-def get(name: str) -> float:
+def get(name: str) -> Any:
     """The default in force for ``name``, checked (a positive, finite number).
 
     Raises
@@ -61,16 +74,28 @@ def get(name: str) -> float:
     InputError
         For an unknown name (the message lists the known ones) or a value set to something
         that is not a positive number.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`FACTORY`, e.g. ``"programs.time_limit"``.
+
+    Returns
+    -------
+    float or int
+        The value in force (an integer for a count of samples).
     """
     if name not in FACTORY:
         raise InputError(f"unknown default {name!r}; known: {', '.join(FACTORY)}")
     v = defaults.get(name, FACTORY[name].value)
-    if isinstance(v, bool) or not is_real(v) or not 0 < v < float("inf"):
+    whole = isinstance(FACTORY[name].value, int)  # a count of samples: an integer, like its factory value
+    if isinstance(v, bool) or not (is_int(v) if whole else is_real(v)) or not 0 < v < float("inf"):
+        kind = "positive integer" if whole else "positive number"
         raise InputError(
-            f"optseek.defaults[{name!r}] = {v!r} is not a positive number of {FACTORY[name].unit}; "
-            "set a positive number or call optseek.defaults.reset_defaults()"
+            f"optseek.defaults[{name!r}] = {v!r} is not a {kind} of {FACTORY[name].unit}; "
+            f"set a {kind} or call optseek.defaults.reset_defaults()"
         )
-    return float(v)
+    return int(v) if whole else float(v)
 
 
 def set_defaults(module: str, **values: float) -> None:
@@ -80,6 +105,13 @@ def set_defaults(module: str, **values: float) -> None:
     ------
     InputError
         For an unknown name or a value that is not a positive number (nothing is changed then).
+
+    Parameters
+    ----------
+    module : str
+        The key's prefix (``"programs"``, ``"fixed_order"``, ``"inverses"``).
+    **values : float
+        The keys under it and their new values.
     """
     new = {f"{module}.{k}": v for k, v in values.items()}
     before = dict(defaults)
@@ -100,6 +132,12 @@ def reset_defaults() -> None:
 
 
 def describe() -> Iterator[str]:
-    """One line per default: name, value in force, factory value and what it bounds."""
+    """One line per default: name, value in force, factory value and what it bounds.
+
+    Yields
+    ------
+    str
+        ``name = value s (factory ...): what it bounds``.
+    """
     for name, d in FACTORY.items():
         yield f"{name} = {defaults.get(name)!r} {d.unit} (factory {d.value!r}): {d.doc}"

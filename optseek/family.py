@@ -18,8 +18,9 @@ from .errors import TrajectoryError
 from .inverses.base import Inverse
 from .loops import Loop
 from .results import Result
+from .seek_plots import plot_sweep
 from .settle import Band
-from .simulation import MAX_WINDOW, SeekResult, simulate
+from .simulation import SeekResult, simulate
 from .systems import System
 from .trajectories import Trajectory, trajectory_settle
 
@@ -85,22 +86,8 @@ class Sweep(Result):
         )
 
     def plot(self, ax: Any = None, **kwargs: Any) -> Any:
-        """``t_s`` against ``t_d`` in ms (Figs. 14a, 15a)."""
-        import matplotlib.pyplot as plt
-
-        if ax is None:
-            _, ax = plt.subplots()
-        dt = self.results[0].dt
-        ax.plot(
-            1e3 * dt * np.array(self.td),
-            1e3 * dt * self.ks,
-            marker=".",
-            label=kwargs.pop("label", self.label),
-            **kwargs,
-        )
-        ax.set_xlabel("$t_d$ [ms]")
-        ax.set_ylabel("$t_s$ [ms]")
-        return ax
+        """``t_s`` against ``t_d`` in ms (Figs. 14a, 15a); see :func:`optseek.seek_plots.plot_sweep`."""
+        return plot_sweep(self, ax, **kwargs)
 
 
 def sweep(
@@ -110,7 +97,7 @@ def sweep(
     *,
     band: Band | None = None,
     architecture: str = "ffcli",
-    max_window: int = MAX_WINDOW,
+    max_window: int | None = None,
 ) -> Sweep:
     """Simulate ``inverse`` on every trajectory of a family: ``t_s`` against ``t_d`` (Figs. 14a, 15a).
 

@@ -29,7 +29,19 @@ __all__ = ["CompensatorParams", "HDDPlantParams", "design_compensator", "hdd_loo
 
 @dataclass(frozen=True)
 class HDDPlantParams:
-    """Physical parameters of the benchmark (defaults: the nominal IEEJ values)."""
+    """Physical parameters of the benchmark (defaults: the nominal IEEJ values).
+
+    Attributes
+    ----------
+    mass, force_constant, track_pitch : float
+        The rigid body: moving mass, force constant and track pitch.
+    rpm, sectors : float, int
+        The spindle speed and servo sectors (they set the sample time).
+    input_delay : float
+        The input delay (seconds).
+    freqs_hz, damping, gains : tuple of float
+        The mechanical modes.
+    """
 
     mass: float = 1e-3
     force_constant: float = 0.9512
@@ -74,7 +86,18 @@ def _zoh_with_delay(A: np.ndarray, B: np.ndarray, T: float, tau: float) -> tuple
 
 
 def hdd_plant(params: HDDPlantParams | None = None) -> System:
-    """The discrete benchmark plant from current [A] to position [tracks]."""
+    """The discrete benchmark plant from current [A] to position [tracks].
+
+    Parameters
+    ----------
+    params : HDDPlantParams, optional
+        The physical parameters (default: the nominal IEEJ values).
+
+    Returns
+    -------
+    System
+        The zero-order-hold discretization with its input delay.
+    """
     p = params or HDDPlantParams()
     kp = p.force_constant / (p.mass * p.track_pitch)
     blocks_A, blocks_B, blocks_C = [], [], []
@@ -98,7 +121,17 @@ def hdd_plant(params: HDDPlantParams | None = None) -> System:
 
 @dataclass(frozen=True)
 class CompensatorParams:
-    """Parameters of the discrete PID-type compensator of :func:`design_compensator`."""
+    """Parameters of the discrete PID-type compensator of :func:`design_compensator`.
+
+    Attributes
+    ----------
+    crossover_hz : float
+        The gain crossover.
+    lead_ratio, integral_ratio : float
+        The lead's spread around the crossover and the integral corner's ratio to it.
+    notch_hz, notch_width, notch_depth : float
+        The notch at the first butterfly mode.
+    """
 
     crossover_hz: float = 700.0
     lead_ratio: float = 4.0
@@ -120,6 +153,18 @@ def design_compensator(plant: System, params: CompensatorParams | None = None) -
     adds no zero at ``z = -1`` (which would sit on the unit circle).  It is
     discretized by Tustin with pre-warping at the crossover, and ``K`` is
     chosen so that ``|P C| = 1`` at ``w_c`` on the discrete plant.
+
+    Parameters
+    ----------
+    plant : System
+        The discrete plant.
+    params : CompensatorParams, optional
+        The design's crossover, lead, integral and notch (default: the shipped design).
+
+    Returns
+    -------
+    System
+        The discrete compensator.
     """
     q = params or CompensatorParams()
     wc = 2 * np.pi * q.crossover_hz
@@ -142,7 +187,20 @@ def _prewarp_fs(w: float, dt: float) -> float:
 
 
 def hdd_loop(plant: HDDPlantParams | None = None, compensator: CompensatorParams | None = None) -> Loop:
-    """The benchmark plant closed by :func:`design_compensator`."""
+    """The benchmark plant closed by :func:`design_compensator`.
+
+    Parameters
+    ----------
+    plant : HDDPlantParams, optional
+        The plant's physical parameters (default: the nominal IEEJ values).
+    compensator : CompensatorParams, optional
+        The compensator's (default: the shipped design).
+
+    Returns
+    -------
+    Loop
+        The plant and compensator; ``loop.closed_loop`` is ``H_CL`` of ``ieej_hdd``.
+    """
     P = hdd_plant(plant)
     C = design_compensator(P, compensator)
     return Loop(P, C, name="ieej_hdd")

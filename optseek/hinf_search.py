@@ -72,6 +72,32 @@ def hinf_search(
 
     Designs whose output never settles (a DC gain far from one, left as designed) are kept in
     ``tried`` with ``ks = None``.
+
+    Parameters
+    ----------
+    system : SystemLike
+        The system to invert.
+    trajectories : sequence of Trajectory
+        The family the settle time is taken over.
+    order : int
+        The filter's order.
+    normalize_dc : bool
+        Scale each design to unity DC gain.
+    deltas, weight_orders, bandwidths : tuple
+        The grid of weights tried.
+    effort : float
+        The effort penalty.
+    band : Band, optional
+        The settle band.
+
+    Returns
+    -------
+    HinfSearch
+
+    Raises
+    ------
+    InverseError
+        When no design of the grid settles.
     """
     system = as_system(system)
     best, tried = None, []
@@ -118,6 +144,26 @@ def settle_aware_hinf(
     The design hook of the registry's ``hinf`` entry (:class:`optseek.inverses.InverseMethod`):
     returns the inverse and ``{"hinf": design, "hinf_search": tried}`` (the search's record only
     when it ran) for the command line's output.
+
+    Parameters
+    ----------
+    system : SystemLike
+        The system to invert.
+    trajectories : sequence of Trajectory
+        The family.
+    band : Band, optional
+        The settle band.
+    delta : int, optional
+        The target delay (None: searched).
+    order : int
+        The filter's order.
+    normalize_dc : bool
+        Scale to unity DC gain.
+
+    Returns
+    -------
+    tuple
+        The inverse and the JSON-able record.
     """
     extra: dict[str, Any] = {}
     if delta is None:

@@ -40,6 +40,17 @@ def hinf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, *, dt:
 
     Uses SLICOT when installed, otherwise the Hamiltonian bisection of the
     module docstring (exact to :data:`HINF_RTOL`).
+
+    Parameters
+    ----------
+    A, B, C, D : ndarray
+        A stable discrete realization.
+    dt : float
+        Its sample time.
+
+    Returns
+    -------
+    float
     """
     A, B, C, D = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (A, B, C, D))
     if importlib.util.find_spec("slycot") is not None:

@@ -16,7 +16,18 @@ __all__ = ["dumps", "finite_or_none"]
 
 
 def finite_or_none(x: float | None) -> float | None:
-    """``x`` as a float, or ``None`` when it is ``None``, NaN or infinite."""
+    """``x`` as a float, or ``None`` when it is ``None``, NaN or infinite.
+
+    Parameters
+    ----------
+    x : float or None
+        A number.
+
+    Returns
+    -------
+    float or None
+        ``float(x)``, or None.
+    """
     if x is None:
         return None
     x = float(x)
@@ -24,6 +35,24 @@ def finite_or_none(x: float | None) -> float | None:
 
 
 def dumps(obj: Any, **kw: Any) -> str:
-    """``json.dumps`` with ``allow_nan=False`` and two-space indents."""
+    """``json.dumps`` with ``allow_nan=False`` and two-space indents.
+
+    Parameters
+    ----------
+    obj : object
+        Plain JSON data (a result's ``to_dict()``).
+    **kw
+        Further ``json.dumps`` keywords.
+
+    Returns
+    -------
+    str
+        Strict JSON.
+
+    Raises
+    ------
+    ValueError
+        For a NaN or an infinity (results write ``null`` for them, with a field saying why).
+    """
     kw.setdefault("indent", 2)
     return json.dumps(obj, allow_nan=False, **kw)

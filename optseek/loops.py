@@ -21,7 +21,13 @@ __all__ = ["Loop", "LoopRealization", "Margins", "closed_loop_realization", "fee
 
 @dataclass(frozen=True, eq=False)
 class LoopRealization:
-    """Two-input state space ``x+ = A x + B [r; u_ff]``, ``y = C x + D [r; u_ff]``."""
+    """Two-input state space ``x+ = A x + B [r; u_ff]``, ``y = C x + D [r; u_ff]``.
+
+    Attributes
+    ----------
+    A, B, C, D : ndarray
+        The loop's state space, inputs ``(r, u_ff)``.
+    """
 
     A: np.ndarray
     B: np.ndarray  # (n, 2)
@@ -112,6 +118,18 @@ def feedback(plant: SystemLike, compensator: SystemLike, *, name: str = "") -> S
     :class:`Loop` refuses an unstable loop; a population needs the closed loop
     of a drive its compensator does not stabilize too, to report that drive
     as one that never settles.
+
+    Parameters
+    ----------
+    plant, compensator : SystemLike
+        The loop's parts (same sample time).
+    name : str
+        A name for the result.
+
+    Returns
+    -------
+    System
+        The closed loop, stable or not.
     """
     P, C = as_system(plant), as_system(compensator)
     return System(np.polymul(C.num, P.num), _characteristic(P, C), P.dt, name=name)
@@ -134,6 +152,15 @@ class Margins:
     ``phase_margin_deg`` and ``crossover_hz`` are at the lowest gain
     crossover; ``gain_margin_db`` is the smallest over all phase crossovers;
     ``peak_sensitivity_db`` is ``max |1/(1+PC)|``.
+
+    Attributes
+    ----------
+    phase_margin_deg, crossover_hz : float
+        At the lowest gain crossover.
+    gain_margin_db : float
+        The smallest over the phase crossovers.
+    peak_sensitivity_db : float
+        ``max |1 / (1 + PC)|``.
     """
 
     phase_margin_deg: float

@@ -36,7 +36,20 @@ POLY_TRIM_RTOL = 1e-13
 
 
 def poly_trim(c: np.ndarray, rtol: float = POLY_TRIM_RTOL) -> np.ndarray:
-    """Strip negligible leading coefficients of a polynomial."""
+    """Strip negligible leading coefficients of a polynomial.
+
+    Parameters
+    ----------
+    c : ndarray
+        Coefficients, descending powers.
+    rtol : float
+        Leading coefficients below ``rtol * max |c|`` are dropped.
+
+    Returns
+    -------
+    ndarray
+        The trimmed coefficients (at least one).
+    """
     c = np.atleast_1d(np.asarray(c, dtype=float))
     if c.size == 0:
         return np.zeros(1)
@@ -48,20 +61,50 @@ def poly_trim(c: np.ndarray, rtol: float = POLY_TRIM_RTOL) -> np.ndarray:
 
 
 def poly_from_roots(roots: np.ndarray) -> np.ndarray:
-    """Monic real polynomial with the given (conjugate-closed) roots."""
+    """Monic real polynomial with the given (conjugate-closed) roots.
+
+    Parameters
+    ----------
+    roots : ndarray
+        Real or conjugate-paired roots.
+
+    Returns
+    -------
+    ndarray
+        Real coefficients, descending powers.
+    """
     if len(roots) == 0:
         return np.ones(1)
     return np.real(np.poly(roots))
 
 
 def reverse_poly(c: np.ndarray) -> np.ndarray:
-    """Coefficients of ``z^m c(1/z)``: the zeros reflected about the unit circle."""
+    """Coefficients of ``z^m c(1/z)``: the zeros reflected about the unit circle.
+
+    Parameters
+    ----------
+    c : ndarray
+        Coefficients, descending powers.
+
+    Returns
+    -------
+    ndarray
+        The reversed coefficients.
+    """
     return np.asarray(c, dtype=float)[::-1].copy()
 
 
 @dataclass(frozen=True, eq=False)
 class StateSpace:
-    """A discrete SISO realization ``x+ = A x + B u``, ``y = C x + D u``."""
+    """A discrete SISO realization ``x+ = A x + B u``, ``y = C x + D u``.
+
+    Attributes
+    ----------
+    A, B, C : ndarray
+        The state matrix, the input and the output vectors.
+    D : float
+        The feedthrough.
+    """
 
     A: np.ndarray
     B: np.ndarray
@@ -81,6 +124,18 @@ def realize(num: np.ndarray, den: np.ndarray, *, balanced: bool = True) -> State
     conditioned for NMP and high-order systems, so a stable system is
     transformed to balanced coordinates (its Gramians equal and diagonal)
     whenever ``balanced`` is true and the realization is minimal.
+
+    Parameters
+    ----------
+    num, den : ndarray
+        A proper transfer function, descending powers of ``z``.
+    balanced : bool
+        Balance it (stable systems); else the observable canonical form.
+
+    Returns
+    -------
+    StateSpace
+        A realization of the same transfer function.
     """
     num = poly_trim(num)
     den = poly_trim(den)
@@ -98,6 +153,16 @@ def balance(ss: StateSpace) -> StateSpace:
 
     Returns ``ss`` unchanged when a Gramian is numerically singular (a
     non-minimal realization), rather than dividing by a vanishing singular value.
+
+    Parameters
+    ----------
+    ss : StateSpace
+        A stable, minimal realization.
+
+    Returns
+    -------
+    StateSpace
+        Equal controllability and observability Gramians (well scaled for NMP inversion).
     """
     A, B, C = ss.A, ss.B, ss.C
     Wc = sla.solve_discrete_lyapunov(A, B @ B.T)
@@ -117,7 +182,22 @@ def balance(ss: StateSpace) -> StateSpace:
 
 
 def simulate_ss(ss: StateSpace, u: np.ndarray, x0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Route A: run the state recursion; return the output and the final state."""
+    """Route A: run the state recursion; return the output and the final state.
+
+    Parameters
+    ----------
+    ss : StateSpace
+        The realization.
+    u : ndarray
+        The input samples.
+    x0 : ndarray, optional
+        The initial state (default rest at 0).
+
+    Returns
+    -------
+    tuple of ndarray
+        The outputs and the state after the last sample.
+    """
     u = np.asarray(u, dtype=float)
     n = ss.order
     x = np.zeros(n) if x0 is None else np.array(x0, dtype=float)
@@ -135,6 +215,20 @@ def filter_tf(num: np.ndarray, den: np.ndarray, u: np.ndarray, *, initial_input:
 
     ``initial_input`` starts the filter in the steady state of a constant
     input of that value held since ``k = -inf``.
+
+    Parameters
+    ----------
+    num, den : ndarray
+        The filter, descending powers of ``z``.
+    u : ndarray
+        The input samples.
+    initial_input : float
+        The constant input before ``u`` (the filter starts at rest for it).
+
+    Returns
+    -------
+    ndarray
+        The output, one sample per input sample.
     """
     num = poly_trim(num)
     den = poly_trim(den)
@@ -149,18 +243,57 @@ def filter_tf(num: np.ndarray, den: np.ndarray, u: np.ndarray, *, initial_input:
 
 
 def fixed_point(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The rest state ``x = A x + b``, i.e. ``(I - A)^-1 b`` by a solve (``A`` without a pole at 1)."""
+    """The rest state ``x = A x + b``, i.e. ``(I - A)^-1 b`` by a solve (``A`` without a pole at 1).
+
+    Parameters
+    ----------
+    A : ndarray
+        The state matrix.
+    b : ndarray
+        The constant forcing.
+
+    Returns
+    -------
+    ndarray
+        The rest state.
+    """
     n = A.shape[0]
     return np.linalg.solve(np.eye(n) - A, b) if n else np.zeros(0)
 
 
 def steady_state(ss: StateSpace, u: float) -> np.ndarray:
-    """State of a stable system held at the constant input ``u``."""
+    """State of a stable system held at the constant input ``u``.
+
+    Parameters
+    ----------
+    ss : StateSpace
+        A stable realization.
+    u : float
+        The constant input.
+
+    Returns
+    -------
+    ndarray
+        ``(I - A)^-1 B u``.
+    """
     return fixed_point(ss.A, ss.B[:, 0] * u)
 
 
 def input_to_state_map(ss: StateSpace, ell: int) -> np.ndarray:
-    """``L_r = [A^(l-1) b, ..., A b, b]`` of eq. (46): ``x(l) = L_r r(0 .. l-1)`` from rest."""
+    """``L_r = [A^(l-1) b, ..., A b, b]`` of eq. (46): ``x(l) = L_r r(0 .. l-1)`` from rest.
+
+    Parameters
+    ----------
+    ss : StateSpace
+        The realization.
+    ell : int
+        The transfer length ``l``.
+
+    Returns
+    -------
+    ndarray
+        ``n x l``.
+    """
     # Doubling: [b, Ab, ..., A^(j-1) b] and A^j give the next j columns in one product (log2 l steps).
     K = ss.B[:, :1].astype(float)
     P = ss.A

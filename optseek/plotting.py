@@ -20,12 +20,43 @@ LINESTYLES = ("-", "--", "-.", ":")
 
 
 def style(i: int) -> dict[str, Any]:
-    """``color``, ``linestyle`` and ``marker`` of series ``i``: distinct for the first 40 series."""
+    """``color``, ``linestyle`` and ``marker`` of series ``i``: distinct for the first 40 series.
+
+    Parameters
+    ----------
+    i : int
+        The series' index.
+
+    Returns
+    -------
+    dict
+        Keywords for ``Axes.plot``.
+
+    Examples
+    --------
+    >>> style(0), style(10)["linestyle"]
+    ({'color': 'C0', 'linestyle': '-', 'marker': 'o'}, '--')
+    """
     return {"color": f"C{i % 10}", "linestyle": LINESTYLES[(i // 10) % len(LINESTYLES)], "marker": MARKERS[i % 10]}
 
 
 def new_axes(ax: Any, nrows: int = 1, ncols: int = 1, **figure: Any) -> Any:
-    """``ax`` when given, else new axes (an array of them for several panels) from ``plt.subplots``."""
+    """``ax`` when given, else new axes (an array of them for several panels) from ``plt.subplots``.
+
+    Parameters
+    ----------
+    ax : Axes, array of Axes, or None
+        What the caller gave.
+    nrows, ncols : int
+        Panels to make when ``ax`` is None.
+    **figure
+        ``plt.subplots`` keywords (``figsize``, ``sharex``, ...).
+
+    Returns
+    -------
+    Axes or ndarray of Axes
+        ``ax``, or the new axes.
+    """
     if ax is not None:
         return ax
     import matplotlib.pyplot as plt
@@ -39,6 +70,18 @@ def file_figure(nrows: int = 1, ncols: int = 1, *, figsize: tuple[float, float],
 
     No pyplot and no backend change, so a notebook's inline backend (or an application's) is left
     alone; ``kw`` go to ``Figure.subplots``.
+
+    Parameters
+    ----------
+    nrows, ncols : int
+        Panels.
+    figsize : tuple of float
+        Inches.
+
+    Returns
+    -------
+    tuple
+        The ``Figure`` and its axes.
     """
     from matplotlib.figure import Figure
 

@@ -58,6 +58,11 @@ def register_population(kind: str, cls: type[Population], *, replace: bool = Fal
     --------
     >>> register_population("loop_gain", LoopGainPopulation, replace=True).__name__
     'LoopGainPopulation'
+
+    Returns
+    -------
+    type
+        ``cls``.
     """
     if not isinstance(kind, str) or not kind.isidentifier():
         raise InputError(f"a population kind must be an identifier like 'my_kind', got {kind!r}")
@@ -76,6 +81,16 @@ def kind_of(population: Population) -> str:
     ------
     InputError
         For a population whose class is not registered.
+
+    Parameters
+    ----------
+    population : Population
+        A population.
+
+    Returns
+    -------
+    str
+        Its kind, as a ``[population]`` table's ``kind`` names it.
     """
     for kind, cls in POPULATIONS.items():
         if type(population) is cls:

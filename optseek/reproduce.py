@@ -39,6 +39,21 @@ class TableRow(Result):
     """One row of Table I: computed values beside the paper's.
 
     JSON fields ``method``, ``min_ts_ms``, ``min_ks``, ``d``, ``kp``, ``order``, ``paper_ts_ms`` (and the rest).
+
+    Attributes
+    ----------
+    method, label : str
+        The method and its label.
+    min_ts_ms, min_ks, d : float, int, int
+        The best settle time over the family and where.
+    kp, order : int
+        Preactuation and order.
+    peak_r : float
+        The peak loop input there.
+    paper_ts_ms, paper_kp : float or None
+        The paper's values (``[reference]`` of the problem file), for comparison only.
+    gamma : str or None
+        The reading of eqs. (30)/(35) (Methods 2 and 5).
     """
 
     method: str
@@ -56,7 +71,27 @@ class TableRow(Result):
 
 @dataclass(frozen=True, eq=False)
 class Reproduction:
-    """Everything ``optseek reproduce`` reports."""
+    """Everything ``optseek reproduce`` reports.
+
+    Attributes
+    ----------
+    problem : Problem
+        The problem reproduced.
+    gamma : str
+        The reading of eqs. (30)/(35) of ``rows``.
+    rows, alternative : tuple of TableRow
+        Table I, and the Methods 2 and 5 rows under both readings.
+    sweeps : dict
+        Each method's :class:`~optseek.Sweep` over the family.
+    step : SeekResult
+        The step response of ``H_CL``.
+    truncated, taylor : tuple
+        Fig. 13's points.
+    architectures : tuple of dict
+        Fig. 9's comparison.
+    hinf : dict
+        The H-infinity row's design record.
+    """
 
     problem: Problem
     gamma: str
@@ -211,7 +246,22 @@ def _make(name: str, system: Any, gamma: str) -> inv.Inverse:
 def reproduce(
     problem: Problem | str = "stw", *, gamma: Gamma = DEFAULT_GAMMA, architectures: bool = True
 ) -> Reproduction:
-    """Compute Table I, the step response, Fig. 13's data and Fig. 9's comparison."""
+    """Compute Table I, the step response, Fig. 13's data and Fig. 9's comparison.
+
+    Parameters
+    ----------
+    problem : Problem or str
+        The problem (default the paper's ``stw``).
+    gamma : {"own_sample", "folded"}
+        The reading of eqs. (30)/(35) for Table I (both are shown).
+    architectures : bool
+        Also compare FFCLI, FFPI and FFMPI on ``ieej_hdd`` (Fig. 9).
+
+    Returns
+    -------
+    Reproduction
+        ``format_table()`` prints Table I beside the paper's values.
+    """
     pb = load_problem(problem) if isinstance(problem, str) else problem
     H, fam = pb.system, pb.trajectories()
     other = "folded" if gamma == "own_sample" else "own_sample"
@@ -308,7 +358,19 @@ def architecture_comparison(problem: str = "ieej_hdd", method: str = "zpetc") ->
 
 
 def write_figures(rep: Reproduction, directory: str | Path) -> list[Path]:
-    """Write the PNG figures (Figs. 9, 13, 14a/b, 15a/b, 16) into ``directory`` (the caller's backend is left alone)."""
+    """Write the PNG figures (Figs. 9, 13, 14a/b, 15a/b, 16) into ``directory`` (the caller's backend is left alone).
+
+    Parameters
+    ----------
+    rep : Reproduction
+        The reproduction.
+    directory : str or Path
+        Made if missing.
+
+    Returns
+    -------
+    list of Path
+    """
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     pb, H = rep.problem, rep.problem.system

@@ -35,6 +35,15 @@ def jsonable(v: Any) -> Any:
     ------
     TypeError
         For a value with no JSON form (a defect in the result's declaration, not bad input).
+
+    Parameters
+    ----------
+    v : object
+        A field's value.
+
+    Returns
+    -------
+    object
     """
     if v is None or isinstance(v, (bool, str)):
         return v
@@ -66,6 +75,11 @@ class Result:
     A subclass sets :attr:`_exclude` (fields that are not data, or too large
     to write), :attr:`_rename` (field -> JSON key, where the interface keeps
     an older key) and overrides :meth:`_derived` to add computed entries.
+
+    Attributes
+    ----------
+    (each subclass's fields)
+        ``to_dict()`` writes them, plus what ``_derived`` adds, as strict JSON.
     """
 
     _exclude: ClassVar[frozenset[str]] = frozenset()

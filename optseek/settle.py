@@ -131,7 +131,18 @@ class Band:
 
 
 def first_change(*signals: np.ndarray) -> int | None:
-    """Index of the first sample where any signal leaves its initial rest value 0."""
+    """Index of the first sample where any signal leaves its initial rest value 0.
+
+    Parameters
+    ----------
+    *signals : ndarray
+        Signals that start at rest at 0 (the loop inputs ``r``, ``u_ff``).
+
+    Returns
+    -------
+    int or None
+        The first index where one of them is not 0, or None when all stay 0 (the settle clock's start).
+    """
     idx = [np.nonzero(np.abs(s) > CHANGE_ATOL)[0] for s in signals]
     found = [int(i[0]) for i in idx if i.size]
     return min(found) if found else None
@@ -141,6 +152,19 @@ def settle_sample(y: np.ndarray, band: Band) -> int:
     """Array index of the first sample after the last one outside ``band``.
 
     Returns ``len(y)`` when the last sample is outside.
+
+    Parameters
+    ----------
+    y : ndarray
+        The output samples.
+    band : Band
+        The band.
+
+    Returns
+    -------
+    int
+        The index from which ``y`` stays in the band, within the samples given (the tail beyond
+        them is :func:`certify_tail`'s to prove).
     """
     out = np.nonzero(~band.inside(y))[0]
     return int(out[-1] + 1) if out.size else 0
@@ -243,6 +267,17 @@ def tail_horizons(
     ------
     SettleError
         When ``A`` is not contractive within :data:`MAX_HORIZON` (not stable).
+
+    Parameters
+    ----------
+    A, C : ndarray
+        The autonomous tail.
+    E : ndarray
+        Deviations, one case per column.
+    margin : ndarray
+        Each case's room to the band.
+    max_horizon : int
+        The longest ``h``.
     """
     E = np.asarray(E, dtype=float).reshape(A.shape[0], -1)
     margin = np.asarray(margin, dtype=float)
@@ -303,6 +338,18 @@ def tail_weights(A: np.ndarray, C: np.ndarray, *, max_horizon: int = MAX_HORIZON
     ------
     SettleError
         When ``A`` is not contractive within :data:`MAX_HORIZON` (not stable).
+
+    Parameters
+    ----------
+    A, C : ndarray
+        The autonomous tail.
+    max_horizon : int
+        The longest exact part.
+
+    Returns
+    -------
+    ndarray
+        ``G``, one per state coordinate.
     """
     n = A.shape[0]
     if n == 0:
@@ -335,6 +382,24 @@ def certify_tail(
     SettleError
         If ``y_ss`` lies outside the band (the output never settles) or the
         dynamics are not stable.
+
+    Parameters
+    ----------
+    A, C : ndarray
+        The state matrix and output row of the tail.
+    x, x_ss : ndarray
+        The state at ``start`` and the steady state.
+    y_ss : float
+        The steady output.
+    band : Band
+        The band.
+    start : int
+        The first sample of the tail.
+
+    Returns
+    -------
+    TailCertificate
+        ``holds`` when the output provably never leaves the band after ``start``; else ``exit_at``.
     """
     margin = band.margin(y_ss)
     if margin < 0:

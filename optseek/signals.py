@@ -23,6 +23,17 @@ class TailGenerator:
     """``x+ = A x + B u``, ``[r; u_ff] = C x + D u + offset`` with constant ``u``.
 
     ``x`` is the state at the first sample *after* the window.
+
+    Attributes
+    ----------
+    A, B, C, D : ndarray
+        The generator's state space.
+    x : ndarray
+        Its state at the window's end.
+    u : float
+        Its constant input.
+    offset : tuple of float
+        Added to ``(r, u_ff)``.
     """
 
     A: np.ndarray
@@ -54,6 +65,15 @@ class LoopInput:
     """Loop inputs on the window ``k_start .. k_start + len(r) - 1``.
 
     ``tail`` is present for the state-space route only.
+
+    Attributes
+    ----------
+    k_start : int
+        The time index of the first sample (negative with preactuation).
+    r, u_ff : ndarray
+        The loop inputs on the window.
+    tail : TailGenerator or None
+        What generates them after the window (for the tail certificate).
     """
 
     k_start: int
@@ -63,7 +83,17 @@ class LoopInput:
 
 
 def constant_generator(r_ss: float, u_ss: float = 0.0) -> TailGenerator:
-    """A generator with no state: the inputs simply hold ``(r_ss, u_ss)``."""
+    """A generator with no state: the inputs simply hold ``(r_ss, u_ss)``.
+
+    Parameters
+    ----------
+    r_ss, u_ss : float
+        The constant loop inputs.
+
+    Returns
+    -------
+    TailGenerator
+    """
     return TailGenerator(
         A=np.zeros((0, 0)),
         B=np.zeros(0),
@@ -85,6 +115,19 @@ def stack_generators(
 
     Each part is ``(realization, state)``; ``None`` means that input is constant
     (given by ``offset``).
+
+    Parameters
+    ----------
+    r_part, u_part : tuple or None
+        ``(StateSpace, state)`` generating ``r`` and ``u_ff``.
+    u : float
+        Their constant input.
+    offset : tuple of float
+        Added to ``(r, u_ff)``.
+
+    Returns
+    -------
+    TailGenerator
     """
     parts = [(i, p) for i, p in enumerate((r_part, u_part)) if p is not None]
     n = sum(p[0].order for _, p in parts)

@@ -17,11 +17,13 @@ import numpy as np
 
 from .architectures import ARCHITECTURES, loop_inputs
 from .checks import is_int
+from .defaults import FACTORY, get
 from .errors import InverseError, LimitError, SettleNotCertifiedError, TrajectoryError, VerificationError
 from .inverses.base import Inverse
 from .loops import Loop, LoopRealization, closed_loop_realization
 from .lti import filter_tf, fixed_point, realize, simulate_ss, steady_state
 from .results import Result
+from .seek_plots import plot_seek
 from .settle import Band, TailCertificate, certify_tail, first_change, settle_sample
 from .signals import LoopInput, TailGenerator
 from .systems import System, as_system
@@ -31,8 +33,9 @@ __all__ = ["MAX_WINDOW", "MAX_WINDOW_CAP", "ROUTE_RTOL", "SeekResult", "loop_mod
 
 #: Routes A and B must agree to this fraction of the largest signal.
 ROUTE_RTOL = 1e-7
-#: The window is doubled until the tail is certified, up to this many samples.
-MAX_WINDOW = 1 << 15
+#: The window is doubled until the tail is certified, up to this many samples: the factory value;
+#: ``optseek.defaults.get("simulation.max_window")`` is the one in force.
+MAX_WINDOW = int(FACTORY["simulation.max_window"].value)
 #: Largest ``max_window`` accepted (a window is simulated sample by sample, twice).
 MAX_WINDOW_CAP = 1 << 20
 #: With an unbounded input, y may drift from the exact tracking map by this fraction of the band.
@@ -124,23 +127,28 @@ class SeekResult(Result):
         )
 
     def plot(self, ax: Any = None, *, signal: str = "y", **kwargs: Any) -> Any:
-        """Plot ``y`` (or ``r``, ``u_ff``, ``yd``) against time in ms, with the band for ``y``."""
-        import matplotlib.pyplot as plt
+        """Plot ``y`` (or ``r``, ``u_ff``, ``yd``) against time in ms, with the band for ``y``.
 
-        if ax is None:
-            _, ax = plt.subplots()
-        t = 1e3 * self.k * self.dt
-        ax.plot(t, getattr(self, signal), label=kwargs.pop("label", self.label), **kwargs)
-        if signal == "y":
-            for edge in (self.band.target - self.band.below, self.band.target + self.band.above):
-                ax.axhline(edge, color="k", lw=0.6, ls="--")
-        ax.set_xlabel("time [ms]")
-        ax.set_ylabel(signal)
-        return ax
+        See :func:`optseek.seek_plots.plot_seek`; returns the axes.
+        """
+        return plot_seek(self, ax, signal=signal, **kwargs)
 
 
 def loop_model(target: System | Loop, architecture: str) -> tuple[LoopRealization, tuple, tuple | None, float]:
-    """``(realization, (T num, den), (PS num, den) or None, dt)``: what ``architecture`` drives in ``target``."""
+    """``(realization, (T num, den), (PS num, den) or None, dt)``: what ``architecture`` drives in ``target``.
+
+    Parameters
+    ----------
+    target : System or Loop
+        The closed loop (FFCLI) or the plant and compensator.
+    architecture : str
+        ``"ffcli"``, ``"ffpi"`` or ``"ffmpi"``.
+
+    Returns
+    -------
+    tuple
+        ``(realization, (T num, den), (PS num, den) or None, dt)``.
+    """
     if architecture == "ffcli":
         hcl = target.closed_loop if isinstance(target, Loop) else as_system(target)
         hcl.require_stable()
@@ -234,7 +242,7 @@ def simulate(
     *,
     band: Band | None = None,
     architecture: str = "ffcli",
-    max_window: int = MAX_WINDOW,
+    max_window: int | None = None,
     allow_mismatch: bool = False,
 ) -> SeekResult:
     """Simulate one seek and measure its settle time (Section II-A).
@@ -286,6 +294,8 @@ def simulate(
         )
     if not isinstance(yd, Trajectory):
         raise TrajectoryError(f"yd must be a Trajectory (e.g. optseek.bang_bang(1)), got {type(yd).__name__}")
+    if max_window is None:
+        max_window = get("simulation.max_window")
     if not is_int(max_window) or max_window < 16:
         raise LimitError(f"max_window must be an integer number of samples >= 16, got {max_window!r}")
     if max_window > MAX_WINDOW_CAP:

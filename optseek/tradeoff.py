@@ -40,7 +40,19 @@ FRONTIER_RTOL = 1e-6
 
 @dataclass(frozen=True)
 class TradeoffPoint(Result):
-    """One input: its settle time and efforts."""
+    """One input: its settle time and efforts.
+
+    Attributes
+    ----------
+    label : str
+        The method.
+    ks : int
+        Its best settle time.
+    peak_r, energy : float
+        Its peak ``|r|`` and ``||r - r_ss||_2``.
+    d : int or None
+        The trajectory of its best settle time.
+    """
 
     label: str
     ks: int

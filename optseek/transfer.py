@@ -37,6 +37,15 @@ def observable_canonical(system: System) -> StateSpace:
     """The observable canonical realization used by the paper (Section V-A).
 
     Known to be badly conditioned; use it to reproduce the paper, not for design.
+
+    Parameters
+    ----------
+    system : System
+        The closed loop.
+
+    Returns
+    -------
+    StateSpace
     """
     den = system.den
     n = system.order

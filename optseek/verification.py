@@ -143,6 +143,13 @@ def require_stable_loops(members: Sequence[System], vertices: Sequence[System] =
     UnstableSystemError
         Naming the unstable ``what`` (members or plants) and vertices by index, the first one
         with its pole radius, and what to do.
+
+    Parameters
+    ----------
+    members, vertices : sequence of System
+        The closed loops to check.
+    what : str
+        What the members are, for the message.
     """
     bad_m = [i for i, p in enumerate(members) if not p.is_stable]
     bad_v = [i for i, p in enumerate(vertices) if not p.is_stable]
@@ -166,7 +173,23 @@ def require_stable_loops(members: Sequence[System], vertices: Sequence[System] =
 
 
 def points_of(population: Population, nominal: NominalLike, family: str, n: int = 0) -> list[Member]:
-    """The population's ``members``, ``vertices`` or ``grid`` (of ``n`` points) around ``nominal``, built once."""
+    """The population's ``members``, ``vertices`` or ``grid`` (of ``n`` points) around ``nominal``, built once.
+
+    Parameters
+    ----------
+    population : Population
+        The population.
+    nominal : NominalLike
+        What it perturbs.
+    family : {"members", "vertices", "grid"}
+        Which points.
+    n : int
+        Grid points (``grid`` only).
+
+    Returns
+    -------
+    list of Member
+    """
     H = nominal.system if hasattr(nominal, "system") else as_system(nominal)
     loop = getattr(nominal, "loop", None)
     parts = [np.asarray(H.num).tobytes(), np.asarray(H.den).tobytes()]

@@ -155,7 +155,22 @@ class VibrationLimit:
 
 
 def points_per_range(mode: ModeRange, dt: float, horizon: int) -> int:
-    """Frequencies needed across ``mode`` for an input of ``horizon`` samples (``|X|`` moves on the scale ``pi/M``)."""
+    """Frequencies needed across ``mode`` for an input of ``horizon`` samples (``|X|`` moves on the scale ``pi/M``).
+
+    Parameters
+    ----------
+    mode : ModeRange
+        The frequency range.
+    dt : float
+        The sample time.
+    horizon : int
+        The input's free samples ``M``.
+
+    Returns
+    -------
+    int
+        Frequencies to check across the range.
+    """
     span = 2 * np.pi * dt * (mode.high_hz - mode.low_hz)
     return int(np.clip(math.ceil(POINTS_PER_BIN * span * horizon / np.pi) + 1, MIN_POINTS, MAX_POINTS))
 
@@ -181,7 +196,24 @@ def _on_r(C: np.ndarray, r_ss: float) -> tuple[np.ndarray, np.ndarray]:
 def spectrum_matrix(
     limit: VibrationLimit, horizon: int, dt: float, r_ss: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(R, s, freqs_hz)``: ``R r + s`` stacks ``Re X`` and ``Im X`` at the frequencies of every range."""
+    """``(R, s, freqs_hz)``: ``R r + s`` stacks ``Re X`` and ``Im X`` at the frequencies of every range.
+
+    Parameters
+    ----------
+    limit : VibrationLimit
+        The ranges (and level).
+    horizon : int
+        The input's free samples ``M``.
+    dt : float
+        The sample time.
+    r_ss : float
+        The input's final value.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(R, s, freqs_hz)``.
+    """
     freqs = np.concatenate(
         [np.linspace(m.low_hz, m.high_hz, limit.points or points_per_range(m, dt, horizon)) for m in limit.modes]
     )
@@ -196,6 +228,22 @@ def spectrum_rows(
     """Rows ``lo <= A r <= hi`` on ``r(0..M-1)`` that enforce ``limit`` (see the module docstring).
 
     ``None`` for a ``"polygon"`` limit without a level (the ranges are then for the objective only).
+
+    Parameters
+    ----------
+    limit : VibrationLimit
+        The ranges (and level).
+    horizon : int
+        The input's free samples ``M``.
+    dt : float
+        The sample time.
+    r_ss : float
+        The input's final value.
+
+    Returns
+    -------
+    tuple of ndarray or None
+        ``(A, lo, hi)``.
     """
     if limit.level is None and limit.kind == "polygon":
         return None
@@ -228,6 +276,22 @@ def residual_vibration(r: np.ndarray, r_ss: float, freqs_hz: np.ndarray, dt: flo
 
     An independent route to what :func:`spectrum_rows` constrains: the
     increments are formed from the input and summed against complex exponentials.
+
+    Parameters
+    ----------
+    r : ndarray
+        The input's free samples.
+    r_ss : float
+        Its final value (nonzero).
+    freqs_hz : ndarray
+        The frequencies.
+    dt : float
+        The sample time.
+
+    Returns
+    -------
+    ndarray
+        ``|X(w)| / |r_ss|`` at each frequency.
     """
     values = {"r": r, "freqs_hz": freqs_hz, "r_ss": r_ss, "dt": dt}
     try:

@@ -66,3 +66,16 @@ def test_describe_lists_every_default():
     lines = list(defaults.describe())
     assert len(lines) == len(defaults.FACTORY) and all(name in "".join(lines) for name in defaults.FACTORY)
     assert optseek.defaults is defaults
+
+
+def test_the_window_cap_is_a_default_too():
+    """A slow loop (pole 0.99) settles at 299 samples: a 64-sample window cannot prove it."""
+    H = optseek.System([0.01], [1.0, -0.99], 1e-4)
+    step, seek = optseek.Trajectory([0.0, 1.0]), optseek.inverses.base.passthrough(H)
+    assert optseek.simulate(H, seek, step).ks == 299
+    defaults.set_defaults("simulation", max_window=64)
+    with pytest.raises(optseek.SettleNotCertifiedError, match="within 64 samples"):
+        optseek.simulate(H, seek, step)
+    assert optseek.simulate(H, seek, step, max_window=1 << 12).ks == 299  # a keyword in the call wins
+    with pytest.raises(InputError, match="not a positive integer of samples"):
+        defaults.set_defaults("simulation", max_window=100.5)

@@ -46,7 +46,22 @@ EXIT_OK, EXIT_ERROR, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
 
 
 def nonneg_int(text: str) -> int:
-    """An integer >= 0."""
+    """An integer >= 0.
+
+    Parameters
+    ----------
+    text : str
+        The flag's value as typed.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For anything else (argparse makes it a usage error, exit status 2).
+    """
     try:
         v = int(text)
     except ValueError:
@@ -57,7 +72,22 @@ def nonneg_int(text: str) -> int:
 
 
 def pos_float(text: str) -> float:
-    """A finite number > 0."""
+    """A finite number > 0.
+
+    Parameters
+    ----------
+    text : str
+        The flag's value as typed.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For anything else (argparse makes it a usage error, exit status 2).
+    """
     try:
         v = float(text)
     except ValueError:
@@ -68,7 +98,22 @@ def pos_float(text: str) -> float:
 
 
 def pos_int(text: str) -> int:
-    """An integer >= 1."""
+    """An integer >= 1.
+
+    Parameters
+    ----------
+    text : str
+        The flag's value as typed.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For anything else (argparse makes it a usage error, exit status 2).
+    """
     v = nonneg_int(text)
     if v < 1:
         raise argparse.ArgumentTypeError("expected a positive integer")
@@ -76,7 +121,22 @@ def pos_int(text: str) -> int:
 
 
 def fractions(text: str) -> list[float]:
-    """Comma-separated numbers, e.g. ``0,0.2,0.5``."""
+    """Comma-separated numbers, e.g. ``0,0.2,0.5``.
+
+    Parameters
+    ----------
+    text : str
+        The flag's value as typed.
+
+    Returns
+    -------
+    list of float
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For anything else (argparse makes it a usage error, exit status 2).
+    """
     try:
         vals = [float(t) for t in text.split(",")]
     except ValueError:
@@ -85,7 +145,22 @@ def fractions(text: str) -> list[float]:
 
 
 def objectives(text: str) -> list[str]:
-    """Comma-separated objectives of one plant's program (``vibration`` needs a population)."""
+    """Comma-separated objectives of one plant's program (``vibration`` needs a population).
+
+    Parameters
+    ----------
+    text : str
+        The flag's value as typed.
+
+    Returns
+    -------
+    list of str
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For anything else (argparse makes it a usage error, exit status 2).
+    """
     vals = [t.strip() for t in text.split(",") if t.strip()]
     if "vibration" in vals:
         raise argparse.ArgumentTypeError(
@@ -99,7 +174,23 @@ def objectives(text: str) -> list[str]:
 
 
 def gain_list(text: str) -> list[float]:
-    """Relative loop-gain changes, each magnitude tried both ways (``none`` or ``off`` for none)."""
+    """Relative loop-gain changes, each magnitude tried both ways (``none`` or ``off`` for none).
+
+    Parameters
+    ----------
+    text : str
+        The flag's value as typed.
+
+    Returns
+    -------
+    list of float
+        Sorted, each magnitude both ways.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For anything else (argparse makes it a usage error, exit status 2).
+    """
     if text.strip().lower() in ("", "none", "off"):
         return []
     try:
@@ -115,7 +206,26 @@ def gain_list(text: str) -> list[float]:
 
 
 def int_list(text: str, what: str, minimum: int) -> list[int]:
-    """Comma-separated integers >= ``minimum``; ``what`` names them in the message."""
+    """Comma-separated integers >= ``minimum``; ``what`` names them in the message.
+
+    Parameters
+    ----------
+    text : str
+        The flag's value as typed.
+    what : str
+        What the integers are, for the message.
+    minimum : int
+        The smallest allowed.
+
+    Returns
+    -------
+    list of int
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For an empty list, a non-integer or a value below ``minimum``.
+    """
     try:
         out = [int(v) for v in text.split(",") if v.strip()]
     except ValueError:
@@ -126,7 +236,22 @@ def int_list(text: str, what: str, minimum: int) -> list[int]:
 
 
 def grid_size(text: str) -> int:
-    """Grid points of an uncertainty set, 0 to :data:`~optseek.uncertainty.GRID_MAX`."""
+    """Grid points of an uncertainty set, 0 to :data:`~optseek.uncertainty.GRID_MAX`.
+
+    Parameters
+    ----------
+    text : str
+        The flag's value as typed.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For anything else (argparse makes it a usage error, exit status 2).
+    """
     v = nonneg_int(text)
     if v > GRID_MAX:
         raise argparse.ArgumentTypeError(f"expected 0 to {GRID_MAX} grid points, got {v}")
@@ -134,7 +259,15 @@ def grid_size(text: str) -> int:
 
 
 def problem_flags(q: argparse.ArgumentParser, default_problem: str | None) -> None:
-    """``--problem``, ``--raw`` and ``--json``."""
+    """``--problem``, ``--raw`` and ``--json``.
+
+    Parameters
+    ----------
+    q : argparse.ArgumentParser
+        The command's parser.
+    default_problem : str or None
+        The default ``--problem`` (None: required).
+    """
     q.add_argument(
         "--problem",
         default=default_problem,
@@ -147,7 +280,13 @@ def problem_flags(q: argparse.ArgumentParser, default_problem: str | None) -> No
 
 
 def window_flag(q: argparse.ArgumentParser) -> None:
-    """``--max-window``."""
+    """``--max-window``.
+
+    Parameters
+    ----------
+    q : argparse.ArgumentParser
+        The command's parser.
+    """
     q.add_argument(
         "--max-window",
         type=pos_int,
@@ -158,7 +297,13 @@ def window_flag(q: argparse.ArgumentParser) -> None:
 
 
 def program_flags(q: argparse.ArgumentParser) -> None:
-    """Flags shared by the commands that solve settle programs (names match min_settle_time's keywords)."""
+    """Flags shared by the commands that solve settle programs (names match min_settle_time's keywords).
+
+    Parameters
+    ----------
+    q : argparse.ArgumentParser
+        The command's parser.
+    """
     q.add_argument("--r-max", type=pos_float, help="bound on |r|")
     q.add_argument("--horizon", type=pos_int, help="free input samples M (default 100, doubled up to 400 if needed)")
     q.add_argument(
@@ -179,7 +324,13 @@ def program_flags(q: argparse.ArgumentParser) -> None:
 
 
 def verification_flags(q: argparse.ArgumentParser) -> None:
-    """``--grid N``, ``--search/--no-search`` and ``--vertices/--no-vertices`` (min-ks, design-inverse, verify)."""
+    """``--grid N``, ``--search/--no-search`` and ``--vertices/--no-vertices`` (min-ks, design-inverse, verify).
+
+    Parameters
+    ----------
+    q : argparse.ArgumentParser
+        The command's parser.
+    """
     q.add_argument(
         "--grid",
         type=grid_size,
@@ -202,5 +353,16 @@ def verification_flags(q: argparse.ArgumentParser) -> None:
 
 
 def verification_options(args: argparse.Namespace) -> dict[str, Any]:
-    """The verification keywords of :func:`~optseek.verification.verify_design` from the parsed flags."""
+    """The verification keywords of :func:`~optseek.verification.verify_design` from the parsed flags.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    dict
+        ``grid``, ``search`` and ``vertices``.
+    """
     return {"grid": args.grid, "search": args.search, "vertices": args.vertices}

@@ -24,7 +24,13 @@ __all__ = ["add_parser", "run"]
 
 
 def add_parser(sub: Subparsers) -> None:
-    """Add ``design-inverse`` to the top-level subparsers."""
+    """Add ``design-inverse`` to the top-level subparsers.
+
+    Parameters
+    ----------
+    sub : Subparsers
+        The top-level subparsers.
+    """
     q = sub.add_parser(
         "design-inverse",
         help="a low-order inverse filter for a plant population (LP with a fixed denominator, or NLP)",
@@ -92,7 +98,18 @@ def _orders(text: str) -> list[int]:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Dispatch ``optseek design-inverse``; exit status 1 when no filter was found."""
+    """Dispatch ``optseek design-inverse``; exit status 1 when no filter was found.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     if args.plot:  # checked before the design runs, not after
         parent = Path(args.plot).resolve().parent
         if not parent.is_dir() or not os.access(parent, os.W_OK):

@@ -23,7 +23,13 @@ __all__ = ["add_parser"]
 
 
 def add_parser(sub: Subparsers) -> None:
-    """Add ``inverse``, ``reproduce`` and ``problems`` to the top-level subparsers."""
+    """Add ``inverse``, ``reproduce`` and ``problems`` to the top-level subparsers.
+
+    Parameters
+    ----------
+    sub : Subparsers
+        The top-level subparsers.
+    """
     q = sub.add_parser(
         "inverse",
         help="evaluate one inversion method over a problem's y_d family",

@@ -36,6 +36,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     Every command's parser sets ``handler``, the function :func:`main` calls with the
     parsed arguments.
+
+    Returns
+    -------
+    argparse.ArgumentParser
     """
     p = argparse.ArgumentParser(prog="optseek", description="Settle-time-optimal seeks: dynamic inverses and bounds.")
     p.add_argument("--version", action="version", version=f"optseek {__version__}")
@@ -52,7 +56,18 @@ def _warn(
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``optseek`` console script; returns the exit status."""
+    """Entry point of the ``optseek`` console script; returns the exit status.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status (0, 1, 2, 3; 130 interrupted, 143 terminated).
+    """
     try:
         load_plugins()  # before the parser: a plugin's inverse method brings its flags
     except OptseekError as e:

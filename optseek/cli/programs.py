@@ -40,7 +40,13 @@ __all__ = ["add_parser"]
 
 
 def add_parser(sub: Subparsers) -> None:
-    """Add ``min-ks``, ``robustness`` and ``tradeoff`` to the top-level subparsers."""
+    """Add ``min-ks``, ``robustness`` and ``tradeoff`` to the top-level subparsers.
+
+    Parameters
+    ----------
+    sub : Subparsers
+        The top-level subparsers.
+    """
     m = sub.add_parser(
         "min-ks",
         help="certified minimum settle time of any input (QP/LP programs)",

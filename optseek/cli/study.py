@@ -34,7 +34,13 @@ def _executor_flags(p: argparse.ArgumentParser) -> None:
 
 
 def add_parser(sub: Subparsers) -> None:
-    """Add ``study`` and its commands to the top-level subparsers."""
+    """Add ``study`` and its commands to the top-level subparsers.
+
+    Parameters
+    ----------
+    sub : Subparsers
+        The top-level subparsers.
+    """
     s = sub.add_parser(
         "study",
         help="design studies: every method on every member of a plant population (resumable, parallel)",
@@ -96,7 +102,18 @@ def _warn_partial(study: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Dispatch ``optseek study COMMAND``."""
+    """Dispatch ``optseek study COMMAND``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     cmd = args.study_command
     if cmd in ("run", "resume") and (args.local_cluster or args.scheduler):
         if importlib.util.find_spec("distributed") is None:  # before a study directory is created

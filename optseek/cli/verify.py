@@ -36,7 +36,13 @@ __all__ = ["add_parser", "design_from_json", "print_verified", "run"]
 
 
 def add_parser(sub: Subparsers) -> None:
-    """Add ``verify`` to the top-level subparsers."""
+    """Add ``verify`` to the top-level subparsers.
+
+    Parameters
+    ----------
+    sub : Subparsers
+        The top-level subparsers.
+    """
     q = sub.add_parser(
         "verify",
         help="re-verify a filter or an input sequence (JSON) over a population's uncertainty set",
@@ -60,6 +66,18 @@ def design_from_json(path: str, system: SystemLike) -> tuple[Any, str, Any]:
     ------
     InputError
         For a file that cannot be read, is not JSON, or holds neither ``num``/``den`` nor ``r``/``r_ss``.
+
+    Parameters
+    ----------
+    path : str
+        The design file.
+    system : SystemLike
+        The nominal closed loop it is an inverse of.
+
+    Returns
+    -------
+    tuple
+        ``(inverse, "filter" or "input", d)``.
     """
     system = as_system(system)
     try:
@@ -102,7 +120,15 @@ def design_from_json(path: str, system: SystemLike) -> tuple[Any, str, Any]:
 
 
 def print_verified(von: VerifiedOn, indent: str = "  ") -> None:
-    """The text report of a :class:`~optseek.verification.VerifiedOn`."""
+    """The text report of a :class:`~optseek.verification.VerifiedOn`.
+
+    Parameters
+    ----------
+    von : VerifiedOn
+        The verification record.
+    indent : str
+        Prefix of each line.
+    """
     cells = []
     for name, s in von.checked_sets.items():
         w = "-" if s.count == 0 else ("never" if s.worst_ks is None else s.worst_ks)
@@ -116,7 +142,18 @@ def print_verified(von: VerifiedOn, indent: str = "  ") -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """``optseek verify``: exit 0 with the report, 1 when a point never settles."""
+    """``optseek verify``: exit 0 with the report, 1 when a point never settles.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     pb = load_problem(args.problem)
     pop = load_population(args.population)
     design, kind, d_file = design_from_json(args.design, pb.system)

@@ -31,7 +31,25 @@ __all__ = ["PopulationCheck", "closed_form_worst", "members_of", "program_bound_
 def members_of(
     nominal: NominalLike, members: Population | Sequence[SystemLike]
 ) -> tuple[System, list[System], Population | None]:
-    """The nominal loop, the members' closed loops and the population (``None`` for a list), checked stable."""
+    """The nominal loop, the members' closed loops and the population (``None`` for a list), checked stable.
+
+    Parameters
+    ----------
+    nominal : Problem or System
+        The nominal problem.
+    members : Population or sequence of System
+        The members.
+
+    Returns
+    -------
+    tuple
+        ``(H, verify, pop)``.
+
+    Raises
+    ------
+    InputError
+        For an empty list, or a member whose loop is unstable.
+    """
     H = as_system(nominal.system if hasattr(nominal, "system") else nominal)
     pop = members if isinstance(members, Population) else None
     if pop is not None:
@@ -55,6 +73,19 @@ class PopulationCheck:
     """The cutting planes' verifier over a population's set (with the proof: counterexamples join the design set).
 
     It keeps each candidate's verification, so the design returned reports the one its round made.
+
+    Parameters
+    ----------
+    nominal : Problem or System
+        What the population perturbs.
+    pop : Population
+        The population (members, vertices, grid, search, proof).
+    ds : DesignSet
+        The first design set (its ``d``, window and band are the verification's).
+    kp : int
+        The filter's preactuation.
+    opts : dict
+        ``grid``, ``search`` and ``vertices``.
     """
 
     def __init__(self, nominal: Any, pop: Population, ds: DesignSet, kp: int, opts: dict) -> None:
@@ -83,6 +114,24 @@ def closed_form_worst(
 
     ``None``: the method does not apply to this system, or a point never settles.  Over a population
     the worst is taken over the same members, vertices, grid and search as the design's.
+
+    Parameters
+    ----------
+    built : dict
+        The closed-form inverses designed on the nominal model.
+    verify : list of System
+        The members.
+    ds : DesignSet
+        The design set (plants, ``d``, window, band).
+    nominal, pop
+        The population's nominal and the population (None for a list of loops).
+    opts : dict
+        The verification options.
+
+    Returns
+    -------
+    dict
+        Method -> worst ``k_s`` (None: one member never settles).
     """
 
     invs = [inv for inv in built.values() if inv is not None]
@@ -126,6 +175,24 @@ def program_bound_of(
 
     The second is a lower bound, with proof, on the worst case of *any* input (this filter's
     included) over the program's final design set; ``None`` unless the program proved it.
+
+    Parameters
+    ----------
+    H : System
+        The nominal closed loop.
+    nominal, verify
+        The population's nominal and the verification set.
+    ds : DesignSet
+        The design set (plants, ``d``, window, band).
+    r_max : float or None
+        The same bound on ``|r|`` as the filter's.
+    opts : dict
+        The verification options.
+
+    Returns
+    -------
+    tuple of int or None
+        ``(worst verified k_s, certified design-set minimum)``.
     """
 
     extra = {} if not isinstance(verify, Population) else {"nominal": nominal, **opts}

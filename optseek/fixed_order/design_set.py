@@ -46,13 +46,43 @@ TAIL_EPS = 1e-6
 
 
 def horizon_for(rho: float, taps: int, d: int | Sequence[int]) -> int:
-    """A window past the motion (``2d``), the numerator's reach and the filter's decay to :data:`TAIL_EPS`."""
+    """A window past the motion (``2d``), the numerator's reach and the filter's decay to :data:`TAIL_EPS`.
+
+    Parameters
+    ----------
+    rho : float
+        The pole radius.
+    taps : int
+        The numerator's length.
+    d : int or sequence of int
+        The trajectories.
+
+    Returns
+    -------
+    int
+        The window ``M``.
+    """
     decay = int(np.ceil(np.log(TAIL_EPS) / np.log(rho))) if rho > 0 else 0
     return max(DEFAULT_HORIZON, decay + taps + 2 * max(as_ds(d)))
 
 
 def as_ds(d: Any) -> tuple[int, ...]:
-    """``d`` (an integer or a sequence of them) as a non-empty tuple of positive integers."""
+    """``d`` (an integer or a sequence of them) as a non-empty tuple of positive integers.
+
+    Parameters
+    ----------
+    d : int or sequence of int
+        The value given.
+
+    Returns
+    -------
+    tuple of int
+
+    Raises
+    ------
+    InputError
+        For anything else (or a value above ``MAX_D``).
+    """
     out: tuple[Any, ...] = (d,) if is_int(d) else tuple(d) if isinstance(d, (list, tuple)) else ()
     if not out or any(not is_int(v) or v < 1 for v in out):
         raise InputError(f"d must be a positive integer or a list of them (bang-bang half-durations), got {d!r}")
@@ -64,6 +94,21 @@ class DesignSet:
     """Plants (closed loops ``H_CL``, the nominal model first), bang-bang ``d`` values, a window ``M`` and a band.
 
     Every (plant, ``d``) pair is a case the filter must settle.
+
+    Attributes
+    ----------
+    plants : tuple of System
+        The closed loops, nominal first.
+    d : tuple of int
+        The bang-bang trajectories (each plant's worst over them counts).
+    horizon : int
+        The window ``M``.
+    band : Band
+        The settle band.
+    vibration : VibrationLimit or None
+        Residual-vibration rows (LP only).
+    band_margin : float
+        Fraction the band is tightened by in the design.
     """
 
     plants: tuple[System, ...]

@@ -54,7 +54,23 @@ CHECK_RTOL = 1e-9
 
 @dataclass(frozen=True, eq=False)
 class LPAnswer(Result):
-    """One LP probe: ``status`` is ``"feasible"``, ``"infeasible"`` (with ``certified``) or ``"failed: ..."``."""
+    """One LP probe: ``status`` is ``"feasible"``, ``"infeasible"`` (with ``certified``) or ``"failed: ..."``.
+
+    Attributes
+    ----------
+    k_target : int
+        The target probed.
+    status : str
+        ``"feasible"``, ``"infeasible"`` or ``"failed: ..."``.
+    num : ndarray or None
+        The numerator found.
+    peak_r : float or None
+        Its peak ``|r|``.
+    certified : bool
+        For an infeasible answer: the Farkas certificate was checked.
+    time_s, iterations : float, int
+        HiGHS' effort.
+    """
 
     k_target: int
     status: str
@@ -113,6 +129,10 @@ def fixed_denominator(
         Bound on ``|r|``.
     time_limit : float
         Seconds for HiGHS.
+
+    Returns
+    -------
+    LPAnswer
     """
     t0 = time.perf_counter()
     den = np.asarray(den, float) / float(den[0])
@@ -208,6 +228,23 @@ def check_farkas(ds: DesignSet, den: np.ndarray, k_target: int, r_max: float | N
     """True when ``mu`` proves that no numerator with ``|b| <= COEF_MAX`` meets the necessary rows.
 
     The rows are rebuilt by each plant's state recursion, not by the LP's Toeplitz products.
+
+    Parameters
+    ----------
+    ds : DesignSet
+        The design set (plants, ``d``, window, band).
+    den : ndarray
+        The fixed denominator.
+    k_target : int
+        The target.
+    r_max : float or None
+        The bound on ``|r|``.
+    mu : ndarray
+        The multipliers.
+
+    Returns
+    -------
+    bool
     """
     _, G, L, U = _necessary_rows(ds, np.asarray(den, float) / float(den[0]), k_target, r_max, "state")
     if mu.shape != (G.shape[0],):

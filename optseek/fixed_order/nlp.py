@@ -68,7 +68,12 @@ MEMORY_FRACTION = 0.8
 
 
 def physical_memory() -> int | None:
-    """This machine's physical memory in bytes, or ``None`` where the OS does not say."""
+    """This machine's physical memory in bytes, or ``None`` where the OS does not say.
+
+    Returns
+    -------
+    int or None
+    """
     try:
         return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
     except (AttributeError, OSError, ValueError):  # e.g. Windows has no sysconf
@@ -76,14 +81,43 @@ def physical_memory() -> int | None:
 
 
 def recursion_bytes(ds: DesignSet, shape: FilterShape) -> float:
-    """The estimated memory of the symbolic-recursion NLP over ``ds`` (see :data:`RECURSION_BYTES`)."""
+    """The estimated memory of the symbolic-recursion NLP over ``ds`` (see :data:`RECURSION_BYTES`).
+
+    Parameters
+    ----------
+    ds : DesignSet
+        The design set (plants, ``d``, window, band).
+    shape : FilterShape
+        The filter's order, ``kp`` and pole radius.
+
+    Returns
+    -------
+    float
+        Bytes.
+    """
     states = sum(p.order for p in ds.plants) + len(ds.plants) * shape.taps
     return RECURSION_BYTES * len(ds.d) * ds.horizon * states
 
 
 @dataclass(frozen=True, eq=False)
 class NLPAnswer(Result):
-    """One IPOPT solve.  ``success`` is IPOPT's own verdict; ``violation`` the scaled band violation left."""
+    """One IPOPT solve.  ``success`` is IPOPT's own verdict; ``violation`` the scaled band violation left.
+
+    Attributes
+    ----------
+    k_target : int
+        The target solved for.
+    num, den, theta : ndarray
+        The design and its pole parameters.
+    status : str
+        IPOPT's status.
+    success : bool
+        IPOPT's own verdict (the design is still verified by simulation).
+    iterations, time_s : int, float
+        Its effort.
+    objective, violation : float
+        The final objective and the scaled band violation.
+    """
 
     k_target: int
     num: np.ndarray
@@ -107,6 +141,30 @@ class CompiledNLP:
 
     ``k_target`` enters as a parameter (a 0/1 mask on the band rows), so a target search
     rebuilds nothing: the symbolic graph and IPOPT's derivatives are made once per design set.
+
+    Parameters
+    ----------
+    ds : DesignSet
+        The design set (plants, ``d``, window, band).
+    shape : FilterShape
+        The filter's order, ``kp`` and pole radius.
+    r_max : float, optional
+        Bound on ``|r|``.
+    effort : float
+        Weight of ``mean((r - r_ss)^2)``.
+    worst_case : bool
+        Minimize the worst plant's violation (epigraph) instead of the sum.
+    simulation : {"recursion", "toeplitz", "mapaccum"}
+        How the plants are simulated symbolically.
+    max_iter : int
+        IPOPT's iteration limit.
+    time_limit : float, optional
+        IPOPT's wall time (default ``optseek.defaults``).
+
+    Raises
+    ------
+    InputError, LimitError
+        For an unknown simulation, or a recursion past the machine's memory.
     """
 
     def __init__(
@@ -253,12 +311,29 @@ def solve_nlp(
     **options
         ``r_max``, ``effort``, ``worst_case``, ``simulation`` (``"recursion"``, ``"toeplitz"``
         or ``"mapaccum"``), ``max_iter``, ``time_limit``.
+
+    Returns
+    -------
+    NLPAnswer
     """
     return CompiledNLP(ds, shape, **options).solve(k_target, start)
 
 
 def cold_start(ds: DesignSet, shape: FilterShape) -> tuple[np.ndarray, np.ndarray]:
-    """Every free pole at the origin and equal taps that meet ``Q(1) = r_ss``."""
+    """Every free pole at the origin and equal taps that meet ``Q(1) = r_ss``.
+
+    Parameters
+    ----------
+    ds : DesignSet
+        The design set (plants, ``d``, window, band).
+    shape : FilterShape
+        The filter's order, ``kp`` and pole radius.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(theta, b)``.
+    """
     c = ds.r_ss / ds.band.target
     return np.zeros(shape.n_theta), np.full(shape.taps, c / shape.taps)
 

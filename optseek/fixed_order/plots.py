@@ -16,6 +16,19 @@ def plot_design(res: Any, ax: Any = None, **kwargs: Any) -> Any:
 
     With the closed-form worst cases and the robust program's bound as lines; ``kwargs`` go to
     the histogram.  Returns the axes.
+
+    Parameters
+    ----------
+    res : FixedOrderDesign
+        The design.
+    ax : Axes, optional
+        Where to draw.
+    **kwargs
+        Histogram keywords.
+
+    Returns
+    -------
+    Axes
     """
     ax = new_axes(ax, figsize=(6.4, 3.6))
     ks = res.ks_by_member[res.ks_by_member >= 0]
@@ -47,6 +60,19 @@ def plot_order_table(tab: Any, ax: Any = None, **kwargs: Any) -> Any:
 
     With the closed-form worst cases and the robust program's bound as lines; ``kwargs`` go to
     the order curves.  Returns the axes.
+
+    Parameters
+    ----------
+    tab : OrderTable
+        The table.
+    ax : Axes, optional
+        Where to draw.
+    **kwargs
+        Curve keywords.
+
+    Returns
+    -------
+    Axes
     """
     ax = new_axes(ax, figsize=(6.4, 3.8))
     for c, (method, marker) in enumerate((("lp", "s"), ("nlp", "o"))):

@@ -40,6 +40,11 @@ def check_counts(**values: Any) -> None:
     ------
     InputError
         For a value that is neither.
+
+    Parameters
+    ----------
+    **values : int or None
+        The counts, by name.
     """
     for name, v in values.items():
         if v is not None and (not is_int(v) or v < 1):

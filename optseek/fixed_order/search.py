@@ -49,7 +49,21 @@ NEVER = np.iinfo(np.int64).max
 
 @dataclass(frozen=True, eq=False)
 class Candidate:
-    """A filter that met ``k_target`` on a design set, with the solver run that produced it."""
+    """A filter that met ``k_target`` on a design set, with the solver run that produced it.
+
+    Attributes
+    ----------
+    num, den : ndarray
+        The filter.
+    k_target : int
+        The target met on the design set.
+    status, iterations, time_s
+        The solver's run.
+    certified_lower : int or None
+        A certified lower bound on the design set's target (LP).
+    answers : tuple
+        The probes that led to it.
+    """
 
     num: np.ndarray
     den: np.ndarray
@@ -62,7 +76,23 @@ class Candidate:
 
 
 def settle_times(plants: Sequence[System], num: np.ndarray, den: np.ndarray, ds: DesignSet, kp: int) -> np.ndarray:
-    """Each plant's worst ``k_s`` of ``r = num/den y_d`` over the design ``d`` values (``-1``: none)."""
+    """Each plant's worst ``k_s`` of ``r = num/den y_d`` over the design ``d`` values (``-1``: none).
+
+    Parameters
+    ----------
+    plants : sequence of System
+        The closed loops.
+    num, den : ndarray
+        The filter.
+    ds : DesignSet
+        The design set (plants, ``d``, window, band).
+    kp : int
+        Preactuation.
+
+    Returns
+    -------
+    ndarray of int
+    """
     inv = filter_inverse(ds.plants[0], num, den, kp=kp, options={})
     ks = evaluate(list(plants), [inv], list(ds.trajectories), band=ds.band).ks[:, 0, :]
     return np.where(np.any(ks < 0, axis=1), -1, np.max(ks, axis=1))
@@ -86,6 +116,27 @@ def lp_search(
     """The smallest target the fixed-denominator LP meets on ``ds`` (or the given ``k_target``), verified there.
 
     ``answers``, when given, receives every probe (a failed search's report says what they were).
+
+    Parameters
+    ----------
+    ds : DesignSet
+        The design set (plants, ``d``, window, band).
+    den : ndarray
+        The fixed denominator.
+    kp : int
+        Preactuation.
+    r_max : float or None
+        Bound on ``|r|``.
+    k_min : int
+        The smallest target worth probing.
+    k_target : int, optional
+        Probe only this target.
+    answers : list, optional
+        Filled with the probes (for the report of a failed search).
+
+    Returns
+    -------
+    Candidate or None
     """
     answers = [] if answers is None else answers
     answers.clear()
@@ -124,7 +175,17 @@ def lp_search(
 
 def probe_summary(answers: Sequence[LPAnswer]) -> str:
     """What the LP probes of a failed search were: how many targets were infeasible (certified), failed, or met
-    the LP but not the verifier."""
+    the LP but not the verifier.
+
+    Parameters
+    ----------
+    answers : sequence of LPAnswer
+        The probes.
+
+    Returns
+    -------
+    str
+    """
     if not answers:
         return "no LP was solved"
     infeasible = [a for a in answers if a.status == "infeasible"]
@@ -172,6 +233,30 @@ def nlp_search(
 
     Upwards (at most :data:`NLP_UP_STEPS` samples) until a target is met, then downwards while
     targets are met; every solve starts from the last design met.
+
+    Parameters
+    ----------
+    ds : DesignSet
+        The design set (plants, ``d``, window, band).
+    shape : FilterShape
+        The filter's order, ``kp`` and pole radius.
+    start : tuple of ndarray
+        The starting ``(theta, b)``.
+    k_start : int
+        The first target.
+    k_min : int
+        The smallest target worth trying.
+    r_max : float or None
+        Bound on ``|r|``.
+    fixed_target : bool
+        Try ``k_start`` only.
+    **nlp_options
+        :class:`~optseek.fixed_order.nlp.CompiledNLP`'s keywords.
+
+    Returns
+    -------
+    tuple
+        ``(candidate or None, the NLP answers)``.
     """
     answers: list[NLPAnswer] = []
     best: Candidate | None = None
@@ -209,7 +294,21 @@ Check = Callable[[Candidate], tuple[int, np.ndarray, list[System]]]
 
 
 def member_check(verify: Sequence[System], ds: DesignSet, kp: int) -> Check:
-    """The verifier over a list of closed loops: every one re-simulated with the core metric."""
+    """The verifier over a list of closed loops: every one re-simulated with the core metric.
+
+    Parameters
+    ----------
+    verify : sequence of System
+        The members.
+    ds : DesignSet
+        The design set (plants, ``d``, window, band).
+    kp : int
+        Preactuation.
+
+    Returns
+    -------
+    Check
+    """
 
     def check(cand: Candidate) -> tuple[int, np.ndarray, list[System]]:
         ks = settle_times(verify, cand.num, cand.den, ds, kp)
@@ -231,6 +330,22 @@ def cutting_planes(
 
     Returns ``(candidate, each member's k_s, final design set, rounds)``; the candidate is the one
     with the smallest verified worst case over the rounds.
+
+    Parameters
+    ----------
+    ds : DesignSet
+        The design set (plants, ``d``, window, band).
+    check : Check
+        The verifier over the verification set.
+    search : callable
+        ``search(ds) -> Candidate | None`` on a design set.
+    max_rounds, add_per_round : int
+        The loop's limits.
+
+    Returns
+    -------
+    tuple
+        ``(candidate, ks on the verification set, final design set, rounds)``.
     """
     seen = {plant_key(p) for p in ds.plants}
     best: tuple[int, Candidate, np.ndarray, DesignSet] | None = None

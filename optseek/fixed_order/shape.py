@@ -105,6 +105,20 @@ def den_from_theta(theta: Any, rho: float, xp: Any = np) -> Any:
     """The monic ``D(z)`` (descending powers) for pole parameters ``theta``; ``xp`` is numpy or casadi.
 
     With casadi the result is a list of symbolic coefficients (leading 1 first).
+
+    Parameters
+    ----------
+    theta : array
+        The pole parameters.
+    rho : float
+        The pole radius.
+    xp : module
+        ``numpy`` or ``casadi``.
+
+    Returns
+    -------
+    array
+        ``D(z)``'s coefficients.
     """
     n = int(theta.shape[0]) if hasattr(theta, "shape") else len(theta)
     tanh = xp.tanh
@@ -134,6 +148,17 @@ def theta_from_poles(poles: np.ndarray, rho: float) -> np.ndarray:
 
     Complex pairs make one section each; real poles are paired by size, and an odd one
     left over makes the first-order section.
+
+    Parameters
+    ----------
+    poles : ndarray
+        The poles.
+    rho : float
+        The pole radius.
+
+    Returns
+    -------
+    ndarray
     """
     p = np.asarray(poles, dtype=complex).ravel()
     r = np.abs(p)

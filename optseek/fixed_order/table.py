@@ -19,7 +19,19 @@ __all__ = ["OrderRow", "OrderTable", "order_table"]
 
 @dataclass(frozen=True, eq=False)
 class OrderRow(Result):
-    """One design of the table: ``worst_ks`` is verified on every member (``None``: no design)."""
+    """One design of the table: ``worst_ks`` is verified on every member (``None``: no design).
+
+    Attributes
+    ----------
+    order, method, kp : int, str, int
+        The design.
+    worst_ks : int or None
+        Verified on every member.
+    k_target, design_size, rounds, certified_lower
+        The cutting planes' record.
+    iterations, time_s, status
+        The solver's.
+    """
 
     order: int
     method: str
@@ -36,7 +48,25 @@ class OrderRow(Result):
 
 @dataclass(frozen=True, eq=False)
 class OrderTable(Result):
-    """Rows per (order, method), the closed-form worst cases and the robust program's bound on the same members."""
+    """Rows per (order, method), the closed-form worst cases and the robust program's bound on the same members.
+
+    Attributes
+    ----------
+    rows : tuple of OrderRow
+        One per order and method.
+    members : int
+        The members verified on.
+    d : int or tuple of int
+        The trajectories.
+    r_max : float or None
+        The bound on ``|r|``.
+    closed_form_worst : dict
+        Each closed-form inverse's worst case on the same members.
+    program_bound, program_design_ks : int or None
+        The robust settle program's verified worst case and certified design-set minimum.
+    designs : tuple
+        The designs themselves.
+    """
 
     rows: tuple[OrderRow, ...]
     members: int
@@ -78,7 +108,25 @@ def order_table(
     program_bound: bool = False,
     **options: Any,
 ) -> OrderTable:
-    """:func:`~.design.design_inverse` at every order and method (``options`` are its keywords)."""
+    """:func:`~.design.design_inverse` at every order and method (``options`` are its keywords).
+
+    Parameters
+    ----------
+    nominal : Problem or System
+        The nominal problem.
+    members : Population or sequence of System
+        The members.
+    orders : sequence of int
+        The filter orders.
+    methods : sequence of str
+        ``"lp"`` and/or ``"nlp"``.
+    d, r_max, program_bound, **options
+        As :func:`~optseek.fixed_order.design_inverse`.
+
+    Returns
+    -------
+    OrderTable
+    """
     rows: list[OrderRow] = []
     designs: list[FixedOrderDesign] = []
     closed: dict[str, int | None] = {}

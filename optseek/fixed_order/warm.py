@@ -28,6 +28,17 @@ def default_denominator(ds: DesignSet, shape: FilterShape) -> np.ndarray:
 
     ``B_mCL`` is the nominal closed loop's minimum-phase numerator, the denominator
     the closed-form inverses of eqs. (38)-(44) share.
+
+    Parameters
+    ----------
+    ds : DesignSet
+        The design set (plants, ``d``, window, band).
+    shape : FilterShape
+        The filter's order, ``kp`` and pole radius.
+
+    Returns
+    -------
+    ndarray
     """
     bm = np.asarray(ds.plants[0].factor().bm_with_gain, float)
     bm = bm / bm[0]
@@ -37,7 +48,20 @@ def default_denominator(ds: DesignSet, shape: FilterShape) -> np.ndarray:
 
 
 def from_denominator(den: np.ndarray, num: np.ndarray, shape: FilterShape) -> tuple[np.ndarray, np.ndarray]:
-    """NLP parameters of a design with a known denominator (e.g. the LP's): its free poles and its taps."""
+    """NLP parameters of a design with a known denominator (e.g. the LP's): its free poles and its taps.
+
+    Parameters
+    ----------
+    den, num : ndarray
+        The design.
+    shape : FilterShape
+        The filter's order, ``kp`` and pole radius.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(theta, b)``.
+    """
     den = np.asarray(den, float) / float(den[0])
     free = np.trim_zeros(den, "b")
     poles = np.roots(free) if free.size > 1 else np.zeros(0)
@@ -54,7 +78,21 @@ def _theta(poles: np.ndarray, shape: FilterShape) -> np.ndarray:
 
 
 def fit_inverse(inverse: Inverse, ds: DesignSet, shape: FilterShape) -> tuple[np.ndarray, np.ndarray]:
-    """``(theta, b)``: the closed-form ``inverse`` at the order of ``shape`` (see the module docstring)."""
+    """``(theta, b)``: the closed-form ``inverse`` at the order of ``shape`` (see the module docstring).
+
+    Parameters
+    ----------
+    inverse : Inverse
+        A closed-form inverse.
+    ds : DesignSet
+        The design set (plants, ``d``, window, band).
+    shape : FilterShape
+        The filter's order, ``kp`` and pole radius.
+
+    Returns
+    -------
+    tuple of ndarray
+    """
     if not isinstance(inverse, FilterInverse):
         raise TypeError(f"{inverse.label} is not an LTI filter; only filter inverses can start the NLP")
     theta = _theta(np.roots(np.asarray(inverse.den, float)), shape)

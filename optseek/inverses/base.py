@@ -114,6 +114,20 @@ def filter_from_bn_inverse(
     """Eq. (13): ``H^-1 = A_CL Btilde_n^-1 / (z^kp B_mCL)`` and eq. (16): ``B_n Btilde_n^-1 / z^kp``.
 
     ``Btilde_n^-1 = n_tilde / d_tilde``.  Returns ``(num, den, track_num, track_den)``.
+
+    Parameters
+    ----------
+    f : Factorization
+        The system's factorization (eqs. 7, 10-12).
+    n_tilde, d_tilde : array_like
+        ``Btilde_n^-1``.
+    kp : int
+        Preactuation samples.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(num, den, track_num, track_den)``.
     """
     n_tilde = np.asarray(n_tilde, dtype=float)
     d_tilde = np.asarray(d_tilde, dtype=float)
@@ -127,7 +141,15 @@ def filter_from_bn_inverse(
 
 @dataclass(frozen=True, eq=False)
 class FilterInverse(Inverse):
-    """An LTI inverse ``r = Q(z) y_d`` (Methods 1, 6-9)."""
+    """An LTI inverse ``r = Q(z) y_d`` (Methods 1, 6-9).
+
+    Attributes
+    ----------
+    track_num, track_den : ndarray
+        The ``y_d -> y`` transfer function (eq. 16).
+
+    The other attributes are :class:`Inverse`'s.
+    """
 
     track_num: np.ndarray = field(default_factory=lambda: np.ones(1))
     track_den: np.ndarray = field(default_factory=lambda: np.ones(1))
@@ -163,7 +185,26 @@ def bn_inverse(
     kp: int,
     options: Mapping[str, Any] | None = None,
 ) -> FilterInverse:
-    """The LTI inverse of eq. (13) for ``Btilde_n^-1 = n_tilde / d_tilde`` (shared by Methods 6-9)."""
+    """The LTI inverse of eq. (13) for ``Btilde_n^-1 = n_tilde / d_tilde`` (shared by Methods 6-9).
+
+    Parameters
+    ----------
+    system : System
+        The system inverted.
+    name, method
+        The method's name and number (Fig. 12).
+    n_tilde, d_tilde : array_like
+        ``Btilde_n^-1`` in descending powers of ``z``.
+    kp : int
+        Preactuation samples.
+    options : mapping, optional
+        The method's options, for the label.
+
+    Returns
+    -------
+    FilterInverse
+        The filter and its ``y_d -> y`` map (eq. 16).
+    """
     f = system.factor()
     num, den, tn, td = filter_from_bn_inverse(f, np.asarray(n_tilde, float), np.asarray(d_tilde, float), kp)
     return FilterInverse(
@@ -186,6 +227,15 @@ class SequenceInput(Inverse):
 
     Used to re-simulate inputs returned by the optimization programs through
     the same two-route settle metric as the inverses.
+
+    Attributes
+    ----------
+    r : ndarray
+        The free samples.
+    r_final : float
+        The input after them.
+
+    The other attributes are :class:`Inverse`'s.
     """
 
     r: np.ndarray = field(default_factory=lambda: np.zeros(1))
@@ -205,7 +255,24 @@ class SequenceInput(Inverse):
 
 
 def sequence_input(system: System, r: np.ndarray, *, r_final: float, name: str = "program") -> SequenceInput:
-    """Wrap a loop-input sequence so :func:`optseek.simulate` can measure its settle time."""
+    """Wrap a loop-input sequence so :func:`optseek.simulate` can measure its settle time.
+
+    Parameters
+    ----------
+    system : System
+        The system inverted.
+    r : ndarray
+        The input's free samples.
+    r_final : float
+        The input after them.
+    name : str
+        The label.
+
+    Returns
+    -------
+    SequenceInput
+        Simulated, evaluated and verified like any inverse.
+    """
     r = np.asarray(r, dtype=float).ravel()
     if not np.all(np.isfinite(r)) or not np.isfinite(r_final):
         raise ValueError("the input sequence must be finite")
@@ -215,7 +282,18 @@ def sequence_input(system: System, r: np.ndarray, *, r_final: float, name: str =
 
 
 def passthrough(system: System) -> FilterInverse:
-    """No inverse: ``r = y_d`` (the ``H_CL`` curve of Fig. 14a; a step gives the step response)."""
+    """No inverse: ``r = y_d`` (the ``H_CL`` curve of Fig. 14a; a step gives the step response).
+
+    Parameters
+    ----------
+    system : System
+        The system inverted.
+
+    Returns
+    -------
+    FilterInverse
+        ``Q = 1``, ``kp = 0``.
+    """
     return FilterInverse(
         name="none",
         method=0,

@@ -132,6 +132,17 @@ class PreloadedInverse(Inverse):
     ``k0`` is the number of left-sided samples kept (``None``: all of them,
     Method 3); ``preload`` transfers the loop state to the required
     ``x(k0)`` in ``n`` samples (Method 2).
+
+    Attributes
+    ----------
+    k0 : int or None
+        Preactuation samples (None: infinite).
+    preload : ndarray
+        The inputs before the exact inverse takes over.
+    gamma : str
+        The reading of eqs. (30)/(35).
+
+    The other attributes are :class:`~optseek.inverses.Inverse`'s.
     """
 
     k0: int | None = 0

@@ -244,6 +244,11 @@ def hinf_design(
     ------
     InverseError
         For ill-posed weights or delays, or a program the solver cannot solve.
+
+    Returns
+    -------
+    HinfDesign
+        The filter, its grid and exact norms, status and minimal order.
     """
     H = as_system(system).require_stable()
     if isinstance(delta, bool) or int(delta) != delta or delta < 0:
@@ -347,7 +352,31 @@ def hinf(
     effort: float = 0.01,
     normalize_dc: bool = False,
 ) -> FilterInverse:
-    """Method 10: the H-infinity model-matching inverse (see :func:`hinf_design`); ``kp = 0``."""
+    """Method 10: the H-infinity model-matching inverse (see :func:`hinf_design`); ``kp = 0``.
+
+    Parameters
+    ----------
+    system : SystemLike
+        The system to invert.
+    delta : int
+        The target delay ``z^-delta`` of the model.
+    weight_order, bandwidth, effort : int, float, float
+        The error weight's order and bandwidth (fraction of Nyquist) and the effort penalty.
+    order : int
+        The filter's order.
+    normalize_dc : bool
+        Scale the design to unity DC gain.
+
+    Returns
+    -------
+    FilterInverse
+
+    Examples
+    --------
+    >>> import optseek
+    >>> optseek.inverses.hinf(optseek.load_problem("stw").system, delta=3).kp
+    0
+    """
     return hinf_design(
         system,
         delta=delta,

@@ -30,6 +30,27 @@ def classical_hinf(
 
     The generalized plant maps ``(y_d, r)`` to ``(W (z^-delta y_d - H r), eps r, y_d)``; the
     controller from ``y_d`` to ``r`` is ``Q``.  ``effort`` must be positive (``D12`` full rank).
+
+    Parameters
+    ----------
+    system : SystemLike
+        The system to invert.
+    delta : int
+        The target delay ``z^-delta`` of the model.
+    weight_order, bandwidth, effort : int, float, float
+        The error weight's order and bandwidth (fraction of Nyquist) and the effort penalty.
+    rtol : float
+        The bisection's relative tolerance.
+
+    Returns
+    -------
+    float
+        The optimal error norm of the classical synthesis (SLICOT ``sb10dd``).
+
+    Raises
+    ------
+    SolverNotFound
+        Without slycot (``pip install 'optseek[slicot]'``).
     """
     try:
         from slycot import sb10dd

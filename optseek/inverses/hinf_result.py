@@ -9,6 +9,7 @@ import numpy as np
 
 from ..results import Result
 from .base import FilterInverse
+from .plots import plot_hinf_design
 
 __all__ = ["HinfDesign"]
 
@@ -85,15 +86,5 @@ class HinfDesign(Result):
         return self.frequency_response()
 
     def plot(self, ax: Any = None, **kwargs: Any) -> Any:
-        """``|H_CL Q|`` and the tracking error against frequency in Hz (log-log)."""
-        import matplotlib.pyplot as plt
-
-        if ax is None:
-            _, ax = plt.subplots()
-        fr = self.frequency_response()
-        ax.loglog(fr["f_hz"], fr["hq_mag"], label="|H_CL Q|", **kwargs)
-        ax.loglog(fr["f_hz"], fr["error_mag"], label="|z^-delta - H_CL Q|", **kwargs)
-        ax.set_xlabel("frequency [Hz]")
-        ax.set_ylabel("magnitude")
-        ax.legend()
-        return ax
+        """``|H_CL Q|`` and the tracking error against frequency in Hz (log-log); see :mod:`optseek.inverses.plots`."""
+        return plot_hinf_design(self, ax, **kwargs)

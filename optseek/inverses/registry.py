@@ -130,6 +130,11 @@ def register_inverse(method: InverseMethod, *, replace: bool = False) -> Inverse
     InverseError
         For a declaration that is not an :class:`InverseMethod`, a name that is not an
         identifier, options that are not :class:`Option` s, or a clash without ``replace=True``.
+
+    Returns
+    -------
+    InverseMethod
+        ``method``.
     """
     if not isinstance(method, InverseMethod):
         raise InverseError(f"register_inverse takes an InverseMethod, got {type(method).__name__}")
@@ -170,6 +175,18 @@ def method_options(name: str, given: Mapping[str, Any]) -> dict[str, Any]:
     ------
     InverseError
         For an unknown method, an option the method does not take, or a required one missing.
+
+    Parameters
+    ----------
+    name : str
+        The method.
+    given : mapping
+        Option name -> value (None or False: not given).
+
+    Returns
+    -------
+    dict
+        The keywords for the method's function, defaults filled in.
     """
     entry = INVERSE_METHODS.get(name) if isinstance(name, str) else None
     if entry is None:

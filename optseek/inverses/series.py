@@ -21,6 +21,18 @@ def taylor_coefficients(bn: np.ndarray, order: int) -> np.ndarray:
 
     The expansion in *positive* powers of ``z`` converges inside the smallest
     NMP zero, so it is the noncausal (anticausal) stable inverse.
+
+    Parameters
+    ----------
+    bn : ndarray
+        ``B_n``, descending powers of ``z``.
+    order : int
+        The series order ``mT``.
+
+    Returns
+    -------
+    ndarray
+        ``alpha_0 .. alpha_mT``.
     """
     beta = np.asarray(bn, dtype=float)[::-1]  # ascending powers of z
     alpha = np.zeros(order + 1)

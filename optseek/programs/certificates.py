@@ -187,7 +187,24 @@ def check_multipliers(
     data: tuple | None = None,
     nu: np.ndarray | None = None,
 ) -> InfeasibilityCertificate:
-    """Check candidate multipliers (refining the free ``lam`` by least squares); see the module docstring."""
+    """Check candidate multipliers (refining the free ``lam`` by least squares); see the module docstring.
+
+    Returns
+    -------
+    InfeasibilityCertificate
+        ``checked`` only when the Farkas inequality holds with the named safety margin.
+
+    Parameters
+    ----------
+    spec : ProgramSpec
+        The program.
+    params : ProbeParams
+        The probe the certificate is for.
+    mu, v, lam, nu
+        The candidate multipliers of the band, bound, rest and slew rows.
+    data : tuple, optional
+        The condensed rows, when already built.
+    """
     M, ks, r_max, slew_max = spec.horizon, params.ks, params.r_max, params.slew_max
     Ss, Es, _, D = data if data is not None else condensed_rows(spec)
     lo_b, hi_b = params.band_limits
@@ -239,7 +256,24 @@ def check_multipliers(
 def certificate_from_ray(
     program: SparseProgram, ray: np.ndarray, params: ProbeParams, data: tuple | None = None
 ) -> InfeasibilityCertificate:
-    """Reduce a solver's row ray to condensed multipliers and check it (both signs are tried)."""
+    """Reduce a solver's row ray to condensed multipliers and check it (both signs are tried).
+
+    Returns
+    -------
+    InfeasibilityCertificate
+        ``checked`` only when the Farkas inequality holds with the named safety margin.
+
+    Parameters
+    ----------
+    program : SparseProgram
+        The program the solver saw.
+    ray : ndarray
+        The solver's infeasibility ray over its rows.
+    params : ProbeParams
+        The probe.
+    data : tuple, optional
+        The condensed rows, when already built.
+    """
     spec, L = program.spec, program.layout
     M = spec.horizon
     mu = [ray[b : b + M] for b in L.band]
@@ -254,7 +288,24 @@ def certificate_from_ray(
 def best_of_signs(
     spec: ProgramSpec, params: ProbeParams, multipliers: tuple, data: tuple | None = None
 ) -> InfeasibilityCertificate:
-    """Check condensed multipliers ``(mu, v, lam[, nu])`` with both sign conventions; keep the better."""
+    """Check condensed multipliers ``(mu, v, lam[, nu])`` with both sign conventions; keep the better.
+
+    Returns
+    -------
+    InfeasibilityCertificate
+        ``checked`` only when the Farkas inequality holds with the named safety margin.
+
+    Parameters
+    ----------
+    spec : ProgramSpec
+        The program.
+    params : ProbeParams
+        The probe the certificate is for.
+    multipliers : tuple
+        ``(mu, v, lam[, nu])``.
+    data : tuple, optional
+        The condensed rows, when already built.
+    """
     mu, v, lam = multipliers[:3]
     nu = multipliers[3] if len(multipliers) > 3 else None
     best = None
@@ -281,7 +332,20 @@ def best_of_signs(
 
 
 def trivial_certificate(spec: ProgramSpec, params: ProbeParams) -> InfeasibilityCertificate | None:
-    """Certificates that need no solver: ``k_s < p`` or a steady state outside the band."""
+    """Certificates that need no solver: ``k_s < p`` or a steady state outside the band.
+
+    Parameters
+    ----------
+    spec : ProgramSpec
+        The program.
+    params : ProbeParams
+        The probe.
+
+    Returns
+    -------
+    InfeasibilityCertificate or None
+        A checked certificate, or None when the probe needs a solver.
+    """
     ks, band, r_max, slew_max = params.ks, params.band, params.r_max, params.slew_max
     y_ss = spec.y_ss
     # The input rests at r_ss forever after M, so |r_ss| > r_max (or a plant's steady state outside

@@ -60,6 +60,11 @@ class SparseProgram:
     rest ``s^1, ..., s^P`` with ``s^i >= |x^i(M) - x_ss,i|``; the vibration
     rows (:mod:`optseek.vibration`), dense in ``r``, come after the plants'
     rows, the polytope rows last.
+
+    Parameters
+    ----------
+    spec : ProgramSpec
+        What to compile.
     """
 
     spec: ProgramSpec

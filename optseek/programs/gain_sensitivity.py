@@ -19,7 +19,6 @@ from ..inverses.base import sequence_input
 from ..population import loop_gain
 from ..results import Result
 from ..settle import Band
-from ..simulation import MAX_WINDOW
 from ..systems import System
 from ..trajectories import Trajectory
 
@@ -51,7 +50,22 @@ class Sensitivity(Result):
 
 
 def gain_changes(values: Sequence[float] | None) -> tuple[float, ...]:
-    """Relative loop-gain changes for :func:`sensitivity`, checked (each finite and > -1)."""
+    """Relative loop-gain changes for :func:`sensitivity`, checked (each finite and > -1).
+
+    Parameters
+    ----------
+    values : sequence of float or None
+        The changes (None: none).
+
+    Returns
+    -------
+    tuple of float
+
+    Raises
+    ------
+    ProgramError
+        For a change that is not finite or not above -1.
+    """
     out = []
     for c in values or ():
         if not is_real(c) or not np.isfinite(c) or c <= -1:
@@ -67,7 +81,7 @@ def sensitivity(
     band: Band,
     changes: Sequence[float] = DEFAULT_SENSITIVITY,
     *,
-    max_window: int = MAX_WINDOW,
+    max_window: int | None = None,
 ) -> tuple[Sensitivity, ...]:
     """``k_s`` of the input ``r`` (then ``r_ss``) on ``system`` with its loop gain scaled by ``1 + c``.
 

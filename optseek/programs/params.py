@@ -30,6 +30,17 @@ def check_bound(name: str, v: Any) -> float | None:
     ------
     ProgramError
         For anything else, naming the bound.
+
+    Parameters
+    ----------
+    name : str
+        ``"r_max"`` or ``"slew_max"``, for the message.
+    v : object
+        The value given.
+
+    Returns
+    -------
+    float or None
     """
     if v is None:
         return None

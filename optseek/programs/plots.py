@@ -13,6 +13,19 @@ def plot_bound(res: Any, ax: Any = None, **kwargs: Any) -> Any:
     """Two panels of a :class:`~optseek.programs.SettleBound`: the input ``r`` and every plant's output.
 
     ``kwargs`` go to the output lines; returns the two axes.
+
+    Parameters
+    ----------
+    res : SettleBound
+        The bound.
+    ax : pair of Axes, optional
+        Where to draw.
+    **kwargs
+        Output-line keywords.
+
+    Returns
+    -------
+    ndarray of Axes
     """
     axes = new_axes(ax, 2, 1, sharex=True, figsize=(7, 5))
     df = res.to_pandas()
@@ -47,6 +60,19 @@ def plot_tradeoff(tr: Any, ax: Any = None, **kwargs: Any) -> Any:
 
     Each method is a point labelled with its trajectory ``d``; ``kwargs`` go to the frontier
     lines.  Returns the two axes.
+
+    Parameters
+    ----------
+    tr : Tradeoff
+        The trade-off.
+    ax : pair of Axes, optional
+        Where to draw.
+    **kwargs
+        Frontier-line keywords.
+
+    Returns
+    -------
+    ndarray of Axes
     """
     axes = new_axes(ax, 1, 2, figsize=(10, 4))
     dt = 1e3 * tr.system.dt

@@ -39,6 +39,16 @@ def default_solver(horizon: int) -> str:
 
     DAQP on the condensed form for short horizons, warm-started HiGHS on the
     sparse form otherwise, Clarabel when neither is installed.
+
+    Parameters
+    ----------
+    horizon : int
+        The program's ``M``.
+
+    Returns
+    -------
+    str
+        DAQP up to its horizon, else HiGHS, else Clarabel (whichever is installed).
     """
     have = available_solvers()
     for name in ("daqp", "highs"):
@@ -56,6 +66,21 @@ def check_solvers(spec: ProgramSpec, solver: str, fallback: str | None) -> None:
     ------
     SolverNotFound
         With the fix: another solver or a shorter horizon.
+
+    Parameters
+    ----------
+    spec : ProgramSpec
+        The program.
+    solver : str
+        The primary backend.
+    fallback : str or None
+        The backend that decides what the primary leaves undecided.
+
+    Raises
+    ------
+    SolverNotFound
+        For an unknown or missing backend (with the ``pip install`` line), or one that cannot take
+        the program's objective or horizon.
     """
     for name in [solver] + ([fallback] if fallback else []):
         can = info(name).can
@@ -67,7 +92,19 @@ def check_solvers(spec: ProgramSpec, solver: str, fallback: str | None) -> None:
 
 
 def probe_order(solver: str, fallback: str | None) -> list[str]:
-    """The backends asked about a probe, in order (the fallback once, after the primary)."""
+    """The backends asked about a probe, in order (the fallback once, after the primary).
+
+    Parameters
+    ----------
+    solver : str
+        The primary backend.
+    fallback : str or None
+        The fallback.
+
+    Returns
+    -------
+    list of str
+    """
     return [solver] + ([fallback] if fallback and fallback != solver else [])
 
 
@@ -77,6 +114,19 @@ def optimizers(objective: str, horizon: int, solver: str, fallback: str | None) 
     The search's own solver goes first unless it is a warm-started one
     (``Capabilities.warm``): its edge is reuse across probes, and the
     objective is one cold solve, where :data:`OPTIMIZERS` are faster.
+
+    Parameters
+    ----------
+    objective : str
+        The objective.
+    horizon : int
+        The program's ``M``.
+    solver, fallback : str
+        The caller's choice, asked first.
+
+    Returns
+    -------
+    list of str
     """
     have = set(available_solvers())
     own = () if solver in BACKENDS and BACKENDS[solver].can.warm else (solver,)
@@ -85,12 +135,29 @@ def optimizers(objective: str, horizon: int, solver: str, fallback: str | None) 
 
 
 def polyhedron_solver() -> str | None:
-    """The first installed backend that can prove a polyhedron empty (for window relaxations), or ``None``."""
+    """The first installed backend that can prove a polyhedron empty (for window relaxations), or ``None``.
+
+    Returns
+    -------
+    str or None
+    """
     return next((n for n in available_solvers() if BACKENDS[n].can.polyhedra), None)
 
 
 def use_short_horizon(spec: ProgramSpec, params: ProbeParams) -> bool:
-    """Try feasibility on :data:`SHORT_HORIZON` first?  Only when it is shorter and rest fits in it."""
+    """Try feasibility on :data:`SHORT_HORIZON` first?  Only when it is shorter and rest fits in it.
+
+    Parameters
+    ----------
+    spec : ProgramSpec
+        The program.
+    params : ProbeParams
+        The probe.
+
+    Returns
+    -------
+    bool
+    """
     return spec.horizon > SHORT_HORIZON > params.ks and min_horizon(spec.plants) <= SHORT_HORIZON
 
 
@@ -99,5 +166,16 @@ def use_window(spec: ProgramSpec, params: ProbeParams) -> bool:
 
     Without ``r_max`` almost every window is feasible; on a small single-plant
     program the full solver is as fast as the relaxation.
+
+    Parameters
+    ----------
+    spec : ProgramSpec
+        The program.
+    params : ProbeParams
+        The probe.
+
+    Returns
+    -------
+    bool
     """
     return params.r_max is not None and (spec.horizon > SHORT_HORIZON or len(spec.plants) > 1)

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..checks import is_int
+from ..defaults import get
 from ..errors import ProgramError
 from ..settle import Band
 from ..simulation import MAX_WINDOW
@@ -151,6 +152,8 @@ class SettleProblem:
             kw["objective"] = "feasibility"
         if kw.get("band_margin") is None:
             kw["band_margin"] = 0.0
+        if kw.get("max_window") is None:
+            kw["max_window"] = get("simulation.max_window")
         if "sensitivity_gains" in kw:
             kw["sensitivity_gains"] = gain_changes(kw["sensitivity_gains"])
         return cls(as_system(system), tuple(plants or ()), **kw)

@@ -16,9 +16,9 @@ from collections.abc import Sequence
 from typing import Any
 
 from ..checks import is_real
+from ..defaults import get
 from ..errors import ProgramError
 from ..settle import Band
-from ..simulation import MAX_WINDOW
 from ..systems import System, as_system
 from ..vibration import VibrationLimit
 from .gain_sensitivity import DEFAULT_SENSITIVITY, gain_changes, sensitivity
@@ -45,7 +45,24 @@ MAX_BAND_MARGIN = 0.9
 
 
 def margin_band(band: Band, band_margin: float) -> Band:
-    """``band`` with each half-width tightened by the fraction ``band_margin`` (checked first)."""
+    """``band`` with each half-width tightened by the fraction ``band_margin`` (checked first).
+
+    Parameters
+    ----------
+    band : Band
+        The real band.
+    band_margin : float
+        A fraction in ``[0, MAX_BAND_MARGIN]``.
+
+    Returns
+    -------
+    Band
+
+    Raises
+    ------
+    ProgramError
+        For a margin outside the range.
+    """
     if not is_real(band_margin) or not 0 <= band_margin <= MAX_BAND_MARGIN:
         raise ProgramError(f"band_margin must be a fraction in [0, {MAX_BAND_MARGIN}], got {band_margin!r}")
     return Band(band.target, band.below * (1 - band_margin), band.above * (1 - band_margin))
@@ -95,7 +112,7 @@ class SettleProgram:
         solver: str | None = None,
         fallback: str | None = "clarabel",
         time_limit: float | None = None,
-        max_window: int = MAX_WINDOW,
+        max_window: int | None = None,
         vibration: VibrationLimit | None = None,
     ) -> None:
         if plants is not None and not isinstance(plants, (list, tuple)):
@@ -105,7 +122,8 @@ class SettleProgram:
         self.spec = ProgramSpec(allp, horizon, Band.coerce(band), objective, rest, vibration)
         self.solver = solver or default_solver(self.spec.horizon)
         check_solvers(self.spec, self.solver, fallback)
-        self.fallback, self.time_limit, self.max_window = fallback, time_limit, max_window
+        self.fallback, self.time_limit = fallback, time_limit
+        self.max_window: int = get("simulation.max_window") if max_window is None else max_window
         self.search = self._compile()
 
     def _compile(self) -> SettleSearch:

@@ -86,7 +86,23 @@ CERTIFY_TIME_LIMIT = FACTORY["programs.certify_time_limit"].value
 
 
 def fresh_points(candidates: Iterable[T], seen: set, n: int, *, key: Callable[[T], Any]) -> list[T]:
-    """The first ``n`` candidates whose ``key`` is not in ``seen`` (added to it): a cutting plane's new points."""
+    """The first ``n`` candidates whose ``key`` is not in ``seen`` (added to it): a cutting plane's new points.
+
+    Parameters
+    ----------
+    candidates : iterable
+        Points, worst first.
+    seen : set
+        Keys already in the design set (updated).
+    n : int
+        How many to take.
+    key : callable
+        A point's key.
+
+    Returns
+    -------
+    list
+    """
     out: list[T] = []
     for c in candidates:
         if len(out) == n:

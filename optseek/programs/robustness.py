@@ -25,7 +25,21 @@ __all__ = ["RobustnessRow", "robustness_table"]
 
 @dataclass(frozen=True)
 class RobustnessRow(Result):
-    """One answer: its program, nominal ``k_s`` and ``k_s`` at each gain change (``None``: never settles)."""
+    """One answer: its program, nominal ``k_s`` and ``k_s`` at each gain change (``None``: never settles).
+
+    Attributes
+    ----------
+    objective : str
+        The objective solved for.
+    band_margin : float
+        The margin solved with.
+    ks, status, peak_r
+        The answer.
+    nearby : tuple
+        ``(gain change, k_s)`` on the nearby loops.
+    fragile : bool
+        True when a nearby loop settles much later.
+    """
 
     objective: str
     band_margin: float
@@ -61,6 +75,23 @@ def robustness_table(
     """Solve :func:`~optseek.programs.min_settle_time` for every objective x band margin; re-simulate nearby.
 
     Extra keyword arguments go to :func:`~optseek.programs.min_settle_time`.
+
+    Parameters
+    ----------
+    system : SystemLike
+        The nominal closed loop.
+    band, r_max, horizon, time_limit, max_window
+        As :func:`~optseek.programs.min_settle_time`.
+    objectives : sequence of str
+        The objectives solved for.
+    band_margins : sequence of float
+        The band margins solved with.
+    gain_changes : sequence of float
+        The loop-gain changes each answer is re-simulated at.
+
+    Returns
+    -------
+    list of RobustnessRow
     """
     rows = []
     for objective in objectives:

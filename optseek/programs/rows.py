@@ -23,7 +23,17 @@ __all__ = ["condensed_rows", "increments", "slew_limits", "slew_matrix"]
 
 
 def slew_matrix(M: int) -> sp.csc_matrix:
-    """``D`` (``(M + 1) x M``, sparse): row ``k`` is ``r(k) - r(k-1)`` with ``r(-1) = 0``; the last is ``-r(M-1)``."""
+    """``D`` (``(M + 1) x M``, sparse): row ``k`` is ``r(k) - r(k-1)`` with ``r(-1) = 0``; the last is ``-r(M-1)``.
+
+    Parameters
+    ----------
+    M : int
+        The horizon.
+
+    Returns
+    -------
+    scipy.sparse.csc_matrix
+    """
     # Column j holds +1 at row j and -1 at row j + 1 (built directly: scipy's eye is slow for this).
     data = np.tile([1.0, -1.0], M)
     indices = (np.arange(M)[:, None] + np.array([0, 1])).ravel()
@@ -31,7 +41,22 @@ def slew_matrix(M: int) -> sp.csc_matrix:
 
 
 def slew_limits(M: int, slew_max: float, r_ss: float) -> tuple[np.ndarray, np.ndarray]:
-    """Bounds on ``D r`` that keep every increment, the final one to ``r_ss`` included, within ``slew_max``."""
+    """Bounds on ``D r`` that keep every increment, the final one to ``r_ss`` included, within ``slew_max``.
+
+    Parameters
+    ----------
+    M : int
+        The horizon.
+    slew_max : float
+        The bound on ``|r(k) - r(k-1)|``.
+    r_ss : float
+        The final value.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(lower, upper)`` on ``D r``.
+    """
     lo, hi = np.full(M + 1, -slew_max), np.full(M + 1, slew_max)
     lo[M] -= r_ss  # dr(M) = r_ss - r(M-1) = (D r)_M + r_ss
     hi[M] -= r_ss
@@ -39,7 +64,20 @@ def slew_limits(M: int, slew_max: float, r_ss: float) -> tuple[np.ndarray, np.nd
 
 
 def increments(r: np.ndarray, r_ss: float) -> np.ndarray:
-    """``dr(0 .. M)`` of an input ``r(0 .. M-1)`` that starts from rest and ends at ``r_ss``."""
+    """``dr(0 .. M)`` of an input ``r(0 .. M-1)`` that starts from rest and ends at ``r_ss``.
+
+    Parameters
+    ----------
+    r : ndarray
+        The free samples.
+    r_ss : float
+        The final value.
+
+    Returns
+    -------
+    ndarray
+        ``M + 1`` increments.
+    """
     return np.diff(np.concatenate([[0.0], np.asarray(r, dtype=float), [r_ss]]))
 
 
@@ -51,7 +89,19 @@ def _toeplitz_rows(num: np.ndarray, den: np.ndarray, M: int) -> np.ndarray:
 
 
 def condensed_rows(spec: ProgramSpec) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray], np.ndarray]:
-    """``(S_i, E_i, x_ss_i, D)``: the condensed constraint data, rebuilt from the transfer functions."""
+    """``(S_i, E_i, x_ss_i, D)``: the condensed constraint data, rebuilt from the transfer functions.
+
+    Parameters
+    ----------
+    spec : ProgramSpec
+        The program.
+
+    Returns
+    -------
+    tuple
+        Each plant's output map ``S_i`` and state map ``E_i`` over ``r(0 .. M-1)``, its rest state
+        ``x_ss_i``, and the slew matrix ``D``.
+    """
     M = spec.horizon
     Ss = [_toeplitz_rows(p.num, p.den, M) for p in spec.plants]
     Es = [input_to_state_map(p.realization, M) for p in spec.plants]

@@ -30,7 +30,7 @@ import numpy as np
 from ..checks import is_real
 from ..defaults import get
 from ..settle import Band
-from ..simulation import MAX_WINDOW, SeekResult
+from ..simulation import SeekResult
 from .backends import BACKENDS, Backend, get_backend
 from .certificates import InfeasibilityCertificate, best_of_signs, certificate_from_ray, trivial_certificate
 from .formulation import SparseProgram
@@ -49,7 +49,22 @@ PEAK_TIE_ROOM = 1e-6
 
 
 def check_time_limit(t: Any) -> float:
-    """Seconds a solver call may take: a positive number (None, the default in force, is resolved by the caller)."""
+    """Seconds a solver call may take: a positive number (None, the default in force, is resolved by the caller).
+
+    Parameters
+    ----------
+    t : object
+        The value given.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ProgramError
+        For anything but a positive number.
+    """
     if not is_real(t) or not t > 0:
         raise ProgramError(f"time_limit must be a positive number of seconds, got {t!r}")
     return float(t)
@@ -92,7 +107,7 @@ class SettleSearch:
         verify: bool = True,
         short_horizon: bool = True,
         time_limit: float | None = None,
-        max_window: int = MAX_WINDOW,
+        max_window: int | None = None,
         verify_band: Band | None = None,
         window: bool = True,
     ) -> None:
@@ -362,6 +377,22 @@ def least_energy_at_peak(
     another in 396.  The least-energy point of the face is unique, so the
     answer no longer depends on the solver.  ``opt`` stays when the tie-break
     cannot be solved and verified.
+
+    Parameters
+    ----------
+    search : SettleSearch
+        The compiled search.
+    spec : ProgramSpec
+        The program with the objective.
+    params : ProbeParams
+        The probe at the minimum ``k_s``.
+    opt : tuple
+        The peak-optimal answer.
+
+    Returns
+    -------
+    tuple
+        ``(r, seeks, value)``.
     """
     peak = opt[2] * (1.0 + PEAK_TIE_ROOM)
     bound = peak if params.r_max is None else min(params.r_max, peak)
@@ -377,6 +408,20 @@ def optimize_at(
     """Minimize ``spec.objective`` among the inputs that settle by ``params.ks`` (verified like any answer).
 
     Returns ``None`` when no solver returns a verified optimum.
+
+    Parameters
+    ----------
+    search : SettleSearch
+        The compiled search.
+    spec : ProgramSpec
+        The program with the objective.
+    params : ProbeParams
+        The probe at the minimum ``k_s``.
+
+    Returns
+    -------
+    tuple or None
+        ``(r, seeks, value)`` verified, or None.
     """
     prog = SparseProgram(spec)
     for name in optimizers(spec.objective, spec.horizon, search.solver, search.fallback):

@@ -13,7 +13,6 @@ from collections.abc import Sequence
 from typing import Any
 
 from ..settle import Band
-from ..simulation import MAX_WINDOW
 from ..systems import SystemLike
 from ..vibration import VibrationLimit
 from .gain_sensitivity import DEFAULT_SENSITIVITY, sensitivity
@@ -48,7 +47,7 @@ def min_settle_time(
     fallback: str | None = "clarabel",
     incumbent: bool | int | None = None,
     time_limit: float | None = None,
-    max_window: int = MAX_WINDOW,
+    max_window: int | None = None,
     band_margin: float | None = None,
     sensitivity_gains: Sequence[float] | None = DEFAULT_SENSITIVITY,
     vibration: VibrationLimit | None = None,

@@ -99,28 +99,84 @@ MAX_PROGRAM_BYTES = 4 << 30
 
 
 def check_horizon(h: Any) -> int:
-    """The horizon ``M``: a positive integer (the one check of it, for the spec and the problem)."""
+    """The horizon ``M``: a positive integer (the one check of it, for the spec and the problem).
+
+    Parameters
+    ----------
+    h : object
+        The value given.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    ProgramError
+        For anything but a positive integer.
+    """
     if not is_int(h) or h < 1:
         raise ProgramError(f"the horizon M must be a positive integer, got {h!r}")
     return int(h)
 
 
 def check_rest(rest: Any) -> str:
-    """A rest condition of :data:`RESTS`."""
+    """A rest condition of :data:`RESTS`.
+
+    Parameters
+    ----------
+    rest : object
+        The value given.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ProgramError
+        For a value not in :data:`RESTS` (the message lists them).
+    """
     if not isinstance(rest, str) or rest not in RESTS:
         raise ProgramError(f"unknown rest condition {rest!r}; choose one of {', '.join(RESTS)}")
     return rest
 
 
 def check_objective(objective: Any) -> str:
-    """An objective of :data:`OBJECTIVES`."""
+    """An objective of :data:`OBJECTIVES`.
+
+    Parameters
+    ----------
+    objective : object
+        The value given.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ProgramError
+        For a value not in :data:`OBJECTIVES` (the message lists them).
+    """
     if not isinstance(objective, str) or objective not in OBJECTIVES:
         raise ProgramError(f"unknown objective {objective!r}; choose one of {', '.join(OBJECTIVES)}")
     return objective
 
 
 def check_vibration(vibration: Any) -> None:
-    """None, or a :class:`~optseek.vibration.VibrationLimit`."""
+    """None, or a :class:`~optseek.vibration.VibrationLimit`.
+
+    Parameters
+    ----------
+    vibration : object
+        The value given.
+
+    Raises
+    ------
+    ProgramError
+        For anything else.
+    """
     if vibration is not None and not isinstance(vibration, VibrationLimit):
         raise ProgramError(f"vibration must be a VibrationLimit (optseek.vibration), got {vibration!r}")
 
@@ -131,12 +187,33 @@ def min_horizon(plants: tuple[System, ...]) -> int:
     Rest at ``M`` asks one input to reach every plant's steady state, an
     ``(sum n_i)``-dimensional target, so ``M >= sum n_i``; and no output moves
     before the relative degree, so ``M >= max p_i``.
+
+    Parameters
+    ----------
+    plants : tuple of System
+        The program's closed loops.
+
+    Returns
+    -------
+    int
+        Exact rest at ``M`` pins every plant's state: at least the total order, and the relative degree.
     """
     return max(sum(p.order for p in plants), max(p.relative_degree for p in plants), 1)
 
 
 def plant_key(p: System) -> tuple[float, bytes, bytes]:
-    """What makes two closed loops the same plant: sample time and coefficients, exactly."""
+    """What makes two closed loops the same plant: sample time and coefficients, exactly.
+
+    Parameters
+    ----------
+    p : System
+        A closed loop.
+
+    Returns
+    -------
+    tuple
+        ``(dt, num bytes, den bytes)``, hashable.
+    """
     return p.dt, np.asarray(p.num, float).tobytes(), np.asarray(p.den, float).tobytes()
 
 
@@ -145,6 +222,16 @@ def distinct_plants(plants: tuple[System, ...]) -> tuple[System, ...]:
 
     A repeated plant adds the same rows again: no constraint, but a degenerate
     program (twenty copies of one plant kept an active-set phase 1 busy for minutes).
+
+    Parameters
+    ----------
+    plants : tuple of System
+        Closed loops.
+
+    Returns
+    -------
+    tuple of System
+        The first of each set of identical ones.
     """
     first: dict[tuple[float, bytes, bytes], System] = {}
     for p in plants:
@@ -153,7 +240,18 @@ def distinct_plants(plants: tuple[System, ...]) -> tuple[System, ...]:
 
 
 def estimated_bytes(n_plants: int, horizon: int, order: int) -> int:
-    """Memory a program needs: condensed rows (``n_plants`` Toeplitz ``M x M`` plus copies) and sparse rows."""
+    """Memory a program needs: condensed rows (``n_plants`` Toeplitz ``M x M`` plus copies) and sparse rows.
+
+    Parameters
+    ----------
+    n_plants, horizon, order : int
+        The program's size.
+
+    Returns
+    -------
+    int
+        Bytes (checked against :data:`MAX_PROGRAM_BYTES`).
+    """
     return 8 * (3 * n_plants * horizon * horizon + 4 * n_plants * horizon * (order + 2) ** 2)
 
 

@@ -27,7 +27,23 @@ STALL_POINTS = 5
 
 
 def label(i: int, population: bool, von: VerifiedOn | None, n: int) -> str:
-    """A point's name in a stall report."""
+    """A point's name in a stall report.
+
+    Parameters
+    ----------
+    i : int
+        The point's index.
+    population : bool
+        Points are a population's.
+    von : VerifiedOn or None
+        The record that names them.
+    n : int
+        Its rank among the worst.
+
+    Returns
+    -------
+    str
+    """
     if not population:
         return f"plant {i}"
     if i >= 0:
@@ -46,7 +62,29 @@ def diagnose(
     population: bool,
     von: VerifiedOn | None,
 ) -> Stall:
-    """Simulate the worst points with the returned input; say when they leave the band and what to try."""
+    """Simulate the worst points with the returned input; say when they leave the band and what to try.
+
+    Parameters
+    ----------
+    pts : list
+        The worst points and their indices.
+    res : SettleBound
+        The returned round's answer.
+    target : int
+        Its settle target.
+    band : Band
+        The band.
+    offenders : list of list of str
+        Each round's worst points.
+    population : bool
+        Points are a population's.
+    von : VerifiedOn or None
+        The verification record.
+
+    Returns
+    -------
+    Stall
+    """
     assert res.r is not None
     M = res.spec.horizon
     first, last, _, ks_out = violations([p for p, _ in pts], res.r, res.r_ss, target, band, M)
@@ -90,6 +128,26 @@ def violations(
     ``excess`` is the largest distance outside the band, as a fraction of the half-width, between
     ``target`` and ``2 target + 1`` (the violations a tighter band can absorb; later ones ring).
     ``ks`` is each plant's settle time over the simulated window (``8 M + 1000`` samples).
+
+    Parameters
+    ----------
+    plants : sequence of System
+        The points.
+    r : ndarray
+        The input.
+    r_ss : float
+        Its final value.
+    target : int
+        The settle target.
+    band : Band
+        The band.
+    horizon : int
+        ``M``.
+
+    Returns
+    -------
+    tuple
+        ``(first sample out, samples out, largest excess, points out)``.
     """
     u = np.concatenate([np.asarray(r, dtype=float), np.full(8 * horizon + 1000, r_ss)])
     lo, hi = band.target - band.below, band.target + band.above

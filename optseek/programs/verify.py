@@ -13,7 +13,7 @@ import numpy as np
 from ..errors import SettleError
 from ..inverses.base import sequence_input
 from ..settle import Band
-from ..simulation import MAX_WINDOW, SeekResult, simulate
+from ..simulation import SeekResult, simulate
 from ..trajectories import Trajectory
 from ..vibration import residual_vibration
 from .params import ProbeParams
@@ -32,7 +32,7 @@ def verify_input(
     params: ProbeParams,
     *,
     band: Band | None = None,
-    max_window: int = MAX_WINDOW,
+    max_window: int | None = None,
 ) -> tuple[bool, tuple[SeekResult, ...], str]:
     """Re-simulate ``r`` (then ``r_ss``) on every plant of ``spec``.
 
@@ -40,6 +40,24 @@ def verify_input(
     ``params`` and settles by ``params.ks`` on every plant, measured on
     ``band`` (default ``params.band``; the real band when the program was
     solved on a tightened one).
+
+    Parameters
+    ----------
+    spec : ProgramSpec
+        The program.
+    r : ndarray
+        The candidate input.
+    params : ProbeParams
+        The probe.
+    band : Band, optional
+        The band to verify on (default the probe's).
+    max_window : int
+        Longest tail window.
+
+    Returns
+    -------
+    tuple
+        ``(holds, seeks, why)``.
     """
     if params.r_max is not None and np.max(np.abs(r)) > params.r_max * (1 + BOUND_RTOL):
         return False, (), f"|r| = {np.max(np.abs(r)):.6g} exceeds r_max"
@@ -70,7 +88,19 @@ def verify_input(
 
 
 def objective_value(spec: ProgramSpec, r: np.ndarray) -> float:
-    """The objective recomputed from the input itself (not the solver's number)."""
+    """The objective recomputed from the input itself (not the solver's number).
+
+    Parameters
+    ----------
+    spec : ProgramSpec
+        The program.
+    r : ndarray
+        The input.
+
+    Returns
+    -------
+    float
+    """
     if spec.objective == "energy":
         return float(np.linalg.norm(r - spec.r_ss))
     if spec.objective == "peak":

@@ -40,6 +40,19 @@ def window_certificate(
     Needs ``r_max``: without a box, huge inputs make almost every window feasible.
     The relaxation is solved by a backend that declares ``polyhedra``
     (:func:`~optseek.programs.policy.polyhedron_solver`; ``None`` when none is installed).
+
+    Parameters
+    ----------
+    program : SparseProgram
+        The program.
+    params : ProbeParams
+        The probe.
+    time_limit : float
+        Seconds for the polyhedron solver.
+
+    Returns
+    -------
+    InfeasibilityCertificate or None
     """
     spec = program.spec
     M, ks, r_max, slew_max = spec.horizon, params.ks, params.r_max, params.slew_max

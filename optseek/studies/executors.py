@@ -82,7 +82,22 @@ class Executor:
 
 
 def results(executor: Executor, spec_dict: dict[str, Any], tasks: Sequence[Task]) -> Iterator[Result]:
-    """Run ``tasks`` on ``executor`` and yield ``(task, rows, info)`` as each finishes."""
+    """Run ``tasks`` on ``executor`` and yield ``(task, rows, info)`` as each finishes.
+
+    Parameters
+    ----------
+    executor : Executor
+        Where to run.
+    spec_dict : dict
+        The spec, as workers receive it.
+    tasks : sequence of Task
+        The tasks.
+
+    Yields
+    ------
+    tuple
+        ``(task, rows, info)``.
+    """
     if not tasks:
         return
     if executor.workers:
@@ -138,7 +153,20 @@ def _dask(executor: Executor, spec_dict: dict[str, Any], tasks: Sequence[Task]) 
 
 
 def progress(total: int, enabled: bool | None = None) -> Callable[[int], None]:
-    """A progress callback (tqdm on a terminal; silent when piped or when tqdm is missing)."""
+    """A progress callback (tqdm on a terminal; silent when piped or when tqdm is missing).
+
+    Parameters
+    ----------
+    total : int
+        Tasks.
+    enabled : bool, optional
+        Force on or off (None: when stderr is a terminal).
+
+    Returns
+    -------
+    callable
+        ``tick(n)``.
+    """
     if enabled is None:
         enabled = sys.stderr.isatty()
     if not enabled:

@@ -21,7 +21,20 @@ __all__ = ["fixed_order_rows"]
 
 
 def fixed_order_rows(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], dict[str, Any]]:
-    """Design the filter on the task's members and return one row per member and ``d``."""
+    """Design the filter on the task's members and return one row per member and ``d``.
+
+    Parameters
+    ----------
+    prep : Prepared
+        The study's problem, band and trajectories.
+    task : Task
+        The fixed-order task.
+
+    Returns
+    -------
+    tuple
+        ``(rows, info)``.
+    """
 
     spec, j = prep.spec, task.method
     o = dict(spec.methods[j].options)

@@ -34,7 +34,19 @@ __all__ = ["write_plots"]
 
 
 def write_plots(study: Any, directory: Path) -> list[Path]:
-    """Write the report's figures into ``directory``; returns their paths."""
+    """Write the report's figures into ``directory``; returns their paths.
+
+    Parameters
+    ----------
+    study : Study
+        The study.
+    directory : Path
+        Made if missing.
+
+    Returns
+    -------
+    list of Path
+    """
     directory.mkdir(parents=True, exist_ok=True)
     prep = prepare(study.spec)
     dt_ms = 1e3 * prep.problem.dt

@@ -36,7 +36,17 @@ UNSTABLE = "failed: the member's loop is unstable"
 @dataclass(frozen=True)
 class Task:
     """One unit of work: ``kind`` is ``"closed"`` (every closed-form method on a chunk) or a registered
-    method's own (``"program"``, ``"robust"``, ``"fixed_order"``, ...) for the spec's method ``method``."""
+    method's own (``"program"``, ``"robust"``, ``"fixed_order"``, ...) for the spec's method ``method``.
+
+    Attributes
+    ----------
+    kind : str
+        ``"closed"`` or a registered method's own kind.
+    members : tuple of int
+        The members it runs on.
+    method : int
+        The spec's method index (-1 for ``"closed"``).
+    """
 
     kind: str
     members: tuple[int, ...]
@@ -54,7 +64,21 @@ class Task:
 
 @dataclass(frozen=True)
 class Prepared:
-    """What every task of a study needs, built once per process: problem, band, trajectories, designs."""
+    """What every task of a study needs, built once per process: problem, band, trajectories, designs.
+
+    Attributes
+    ----------
+    spec : StudySpec
+        The spec.
+    problem : Problem
+        Its problem.
+    band : Band
+        The band.
+    trajectories : tuple of Trajectory
+        The bang-bang trajectories of ``spec.d``.
+    designs : tuple
+        ``(method index, Inverse)`` of the closed-form methods.
+    """
 
     spec: StudySpec
     problem: Problem
@@ -67,7 +91,22 @@ _CACHE: dict[str, Prepared] = {}
 
 
 def prepare(spec: StudySpec) -> Prepared:
-    """Load the problem and design every closed-form inverse on the nominal model (checked: errors name the method)."""
+    """Load the problem and design every closed-form inverse on the nominal model (checked: errors name the method).
+
+    Parameters
+    ----------
+    spec : StudySpec
+        The spec.
+
+    Returns
+    -------
+    Prepared
+
+    Raises
+    ------
+    StudyError
+        For a problem that cannot be loaded, or a method whose options fail its check.
+    """
     key = json.dumps(spec.to_dict(), sort_keys=True, default=str)
     hit = _CACHE.get(key)
     if hit is not None:
@@ -106,7 +145,19 @@ def prepare(spec: StudySpec) -> Prepared:
 
 
 def modes_limit(population: Population, pb: NominalLike) -> VibrationLimit:
-    """The population's declared modes for the ``"vibration"`` objective (no level), or a clear error."""
+    """The population's declared modes for the ``"vibration"`` objective (no level), or a clear error.
+
+    Parameters
+    ----------
+    population : Population
+        The population.
+    pb : NominalLike
+        Its nominal.
+
+    Returns
+    -------
+    VibrationLimit
+    """
     return VibrationLimit(population.declared_modes(pb, needed_by="objective = 'vibration'"), level=None)
 
 
@@ -122,7 +173,31 @@ def row(
     kp: int | None = None,
     peak_r: float | None = None,
 ) -> dict[str, Any]:
-    """One row of the results table (``ts_ms`` from ``ks``, the key from member, method and ``d``)."""
+    """One row of the results table (``ts_ms`` from ``ks``, the key from member, method and ``d``).
+
+    Parameters
+    ----------
+    prep : Prepared
+        The study's preparation.
+    member : Member
+        The member.
+    j : int
+        The method's index.
+    d : int or None
+        The trajectory.
+    method : str
+        The method's label.
+    ks : int or None
+        Its settle time.
+    status : str
+        ``"ok"`` or why not.
+    kp, peak_r : optional
+        Preactuation and peak ``|r|``.
+
+    Returns
+    -------
+    dict
+    """
     spec = prep.spec
     cols = {c: member.params.get(c) for c in spec.population.columns}
     return cols | {
@@ -141,7 +216,21 @@ def row(
 
 
 def evaluated_rows(prep: Prepared, everyone: list[Any], designs: list[tuple[int, str, Any]]) -> list[dict[str, Any]]:
-    """One row per member, design ``(method index, label, Inverse)`` and ``d``, by one batch evaluation."""
+    """One row per member, design ``(method index, label, Inverse)`` and ``d``, by one batch evaluation.
+
+    Parameters
+    ----------
+    prep : Prepared
+        The study's preparation.
+    everyone : list of Member
+        The members.
+    designs : list of tuple
+        ``(method index, label, Inverse)``.
+
+    Returns
+    -------
+    list of dict
+    """
 
     spec = prep.spec
     ffcli = spec.architecture == "ffcli"

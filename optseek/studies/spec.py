@@ -251,7 +251,17 @@ def load_spec(source: str | Path | dict[str, Any]) -> StudySpec:
 
 
 def load_population(source: str | Path | dict[str, Any]) -> Population:
-    """:func:`optseek.population_kinds.load_population`, its errors as :class:`StudyError` (kept for scripts)."""
+    """:func:`optseek.population_kinds.load_population`, its errors as :class:`StudyError` (kept for scripts).
+
+    Parameters
+    ----------
+    source : str, Path or dict
+        As :func:`optseek.population_kinds.load_population`.
+
+    Returns
+    -------
+    Population
+    """
     try:
         return _load_population(source)
     except OptseekError as e:

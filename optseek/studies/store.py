@@ -48,12 +48,36 @@ _TYPES = {
 
 
 def row_key(member: int, method_index: int, d: int | None) -> str:
-    """The primary key of a row: ``member:method_index:d`` (``-`` for programs, whose ``d`` is null)."""
+    """The primary key of a row: ``member:method_index:d`` (``-`` for programs, whose ``d`` is null).
+
+    Parameters
+    ----------
+    member, method_index : int
+        The member and the method.
+    d : int or None
+        The trajectory.
+
+    Returns
+    -------
+    str
+    """
     return f"{member}:{method_index}:{'-' if d is None else d}"
 
 
 class Store:
-    """One study's SQLite database (see the module docstring)."""
+    """One study's SQLite database (see the module docstring).
+
+    Parameters
+    ----------
+    directory : str or Path
+        The study directory (its SQLite file lives there).
+    create : bool
+        Make the store if it does not exist.
+    extra : sequence of str
+        Further columns of the results table (a population's parameters).
+    readonly : bool
+        Open without writing.
+    """
 
     def __init__(
         self, directory: str | Path, *, create: bool = False, extra: Sequence[str] = (), readonly: bool = False

@@ -23,7 +23,17 @@ __all__ = ["DEFAULT_DESIGN_MEMBERS", "Task", "evaluated_rows", "prepare", "run_t
 
 
 def tasks_of(spec: StudySpec) -> list[Task]:
-    """Every task of the study, in a fixed order."""
+    """Every task of the study, in a fixed order.
+
+    Parameters
+    ----------
+    spec : StudySpec
+        The spec.
+
+    Returns
+    -------
+    list of Task
+    """
     n, c = spec.population.count, spec.chunk
     chunks = [tuple(range(a, min(a + c, n))) for a in range(0, n, c)]
     out = []
@@ -36,7 +46,20 @@ def tasks_of(spec: StudySpec) -> list[Task]:
 
 
 def run_task(spec_dict: dict[str, Any], task: Task) -> tuple[list[dict[str, Any]], dict[str, Any]]:
-    """Run one task from the spec's dict (what a worker receives); returns ``(rows, info)``."""
+    """Run one task from the spec's dict (what a worker receives); returns ``(rows, info)``.
+
+    Parameters
+    ----------
+    spec_dict : dict
+        The spec.
+    task : Task
+        The task.
+
+    Returns
+    -------
+    tuple
+        ``(rows, info)``.
+    """
     load_plugins()  # a worker process registers the plugins' methods and kinds before it reads the spec
     spec = StudySpec.from_dict(spec_dict)
     prep = prepare(spec)

@@ -161,3 +161,11 @@ def test_a_population_file_is_read_and_checked(tmp_path):
         load_population(f)
     with pytest.raises(StudyError, match="not found"):
         load_population(tmp_path / "missing.toml")
+
+
+@pytest.mark.parametrize("kind", [["loop_gain"], {"a": 1}, 3])
+def test_a_kind_that_is_not_a_name_is_a_clear_error(kind):
+    from optseek.studies.spec import StudyError, load_population
+
+    with pytest.raises(StudyError, match=r"population\.kind must be one of loop_gain"):
+        load_population({"population": {"kind": kind, "count": 3}})

@@ -20,7 +20,13 @@ __all__ = ["add_parser", "run"]
 
 
 def add_parser(sub: Subparsers) -> None:
-    """Add ``bench`` to the top-level subparsers."""
+    """Add ``bench`` to the top-level subparsers.
+
+    Parameters
+    ----------
+    sub : Subparsers
+        The top-level subparsers.
+    """
     b = sub.add_parser("bench", help="benchmark the min-k_s search: fast path against a naive cvxpy rebuild")
     b.add_argument("--quick", action="store_true", help="fewer repetitions and M = 100 only")
     b.add_argument("--json", action="store_true", help="print JSON instead of text")
@@ -28,7 +34,18 @@ def add_parser(sub: Subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """``optseek bench``: time every part, print the text report (or ``--json``); exit status 0."""
+    """``optseek bench``: time every part, print the text report (or ``--json``); exit status 0.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     horizons = (100,) if args.quick else (100, 1000)
     results = run_benchmark(horizons, runs=5 if args.quick else 21)
     robust = robust_case()

@@ -71,7 +71,20 @@ __all__ = [
 
 @dataclass(frozen=True)
 class BenchResult:
-    """Medians (seconds) of the public cold call, the warm call, the naive rebuilds and the solver floor."""
+    """Medians (seconds) of the public cold call, the warm call, the naive rebuilds and the solver floor.
+
+    Attributes
+    ----------
+    horizon, ks : int
+        The program's ``M`` and its minimum ``k_s``.
+    cold_median_s, warm_median_s, naive_median_s, matrix_median_s, floor_s, sensitivity_s : float
+        Medians of the public cold call, the warm call, the two naive rebuilds, one Clarabel solve,
+        and the sensitivity's re-simulations.
+    runs, naive_runs : int
+        Repetitions.
+    status : str
+        The answer's status.
+    """
 
     horizon: int
     ks: int | None
@@ -148,7 +161,23 @@ def run_benchmark(
     naive_runs: int | None = None,
     upper: int = 5,
 ) -> list[BenchResult]:
-    """Time cold, warm, naive and floor at each horizon (see the module docstring)."""
+    """Time cold, warm, naive and floor at each horizon (see the module docstring).
+
+    Parameters
+    ----------
+    horizons : tuple of int
+        The ``M`` timed.
+    r_max : float
+        The bound on ``|r|``.
+    runs, naive_runs : int
+        Repetitions.
+    upper : int
+        The naive search's bracket.
+
+    Returns
+    -------
+    list of BenchResult
+    """
     H = load_problem("stw").system
     out = []
     min_settle_time(_new_plants(1, 10_000)[0], r_max=r_max, horizon=100)  # imports and first-use costs
@@ -179,7 +208,19 @@ def run_benchmark(
 
 
 def robust_case(n_plants: int = 20, horizon: int = 200, spread: float = 0.15, r_max: float = 2.0) -> dict[str, Any]:
-    """One cold robust call over ``n_plants`` members of the +-``spread`` loop-gain population of STW."""
+    """One cold robust call over ``n_plants`` members of the +-``spread`` loop-gain population of STW.
+
+    Parameters
+    ----------
+    n_plants, horizon : int
+        The population's size and ``M``.
+    spread, r_max : float
+        The loop-gain spread and the bound on ``|r|``.
+
+    Returns
+    -------
+    dict
+    """
     H = load_problem("stw").system
     plants = [loop_gain(H, float(k)) for k in np.linspace(1 - spread, 1 + spread, n_plants)]
     t0 = time.perf_counter()
@@ -197,6 +238,19 @@ def batch_rate(problem: str, n_plants: int = 20, check_every: int = 10) -> dict[
     ``n_plants`` members of a +-3 % loop-gain population (a study runs hundreds: the inverses'
     windows are computed once and shared by every plant); ``simulate`` runs on every
     ``check_every``-th trajectory of every (plant, inverse) pair, and each of those cases is compared.
+
+    Parameters
+    ----------
+    problem : str
+        A shipped problem.
+    n_plants : int
+        Members of a +-3 % loop-gain population.
+    check_every : int
+        ``simulate`` runs on every ``check_every``-th trajectory.
+
+    Returns
+    -------
+    dict
     """
     pb = load_problem(problem)
     H = pb.system
@@ -239,6 +293,17 @@ def study_rate(count: int = 1000, d: tuple[int, ...] = (1, 2, 3, 5, 8, 13, 21, 3
     """A study of ``count`` STW loop-gain members x every closed-form inverse x ``d``: serial, 2 processes, Dask.
 
     Rows per second of each executor in the same run, and whether their tables are identical.
+
+    Parameters
+    ----------
+    count : int
+        Members.
+    d : tuple of int
+        Trajectories.
+
+    Returns
+    -------
+    dict
     """
     spec = {
         "name": "bench",
@@ -271,7 +336,18 @@ def study_rate(count: int = 1000, d: tuple[int, ...] = (1, 2, 3, 5, 8, 13, 21, 3
 
 
 def startup_time(runs: int = 3) -> float:
-    """Median wall time of ``optseek min-ks --problem stw --json`` in a new process."""
+    """Median wall time of ``optseek min-ks --problem stw --json`` in a new process.
+
+    Parameters
+    ----------
+    runs : int
+        New processes timed.
+
+    Returns
+    -------
+    float
+        The median, seconds.
+    """
     times = []
     for _ in range(runs):
         t0 = time.perf_counter()
@@ -287,7 +363,22 @@ def startup_time(runs: int = 3) -> float:
 def verdict_sweep(
     horizon: int = 100, ks_values: range = range(3, 13), widths: tuple[float, ...] = tuple(np.linspace(0.01, 0.10, 10))
 ) -> dict[str, Any]:
-    """Raw fast-path verdicts against verified ground truth over ``ks x band width`` probes."""
+    """Raw fast-path verdicts against verified ground truth over ``ks x band width`` probes.
+
+    Returns
+    -------
+    dict
+        Probes, wrong verdicts and those left to the fallback.
+
+    Parameters
+    ----------
+    horizon : int
+        ``M``.
+    ks_values : range
+        The settle times probed.
+    widths : tuple of float
+        The band half-widths.
+    """
     H = load_problem("stw").system
     spec = ProgramSpec((H,), horizon, Band.fraction(0.05))
     fast = SettleSearch(spec, fallback=None, verify=False)
@@ -322,5 +413,11 @@ def verdict_sweep(
 
 
 def machine() -> str:
-    """A one-line description of this machine."""
+    """A one-line description of this machine.
+
+    Returns
+    -------
+    str
+        Processor, cores and Python.
+    """
     return f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"

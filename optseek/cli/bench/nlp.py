@@ -37,6 +37,15 @@ def nlp_bench(order: int = 8, plants: int = 9, runs: int = 3) -> dict[str, Any]:
     * ``starts``: a solve at the LP's own target (one it is known to reach) from a cold
       start, the LP design and each fitted closed-form inverse (iterations, time, final
       objective, whether the band was met).
+
+    Parameters
+    ----------
+    order, plants, runs : int
+        The filter's order, the design plants and repetitions.
+
+    Returns
+    -------
+    dict
     """
     H, ds, shape = _design_set(order, plants)
     den = default_denominator(ds, shape)

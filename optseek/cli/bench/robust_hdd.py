@@ -71,7 +71,17 @@ def robust_hdd_bench(count: int = 200, runs: int = 3) -> dict[str, Any]:
 
 
 def describe(b: dict[str, Any]) -> list[str]:
-    """The bench's lines for ``optseek bench``."""
+    """The bench's lines for ``optseek bench``.
+
+    Parameters
+    ----------
+    b : dict
+        :func:`robust_hdd_bench`'s result.
+
+    Returns
+    -------
+    list of str
+    """
     d, t = b["design"], b["design"]["timings"]
     lines = [
         f"robust ieej_hdd (ResonancePopulation({b['count']}), defaults, M = 200): {t['total_s']:.1f} s, "

@@ -160,6 +160,11 @@ def available_solvers() -> list[str]:
     --------
     >>> "clarabel" in available_solvers()
     True
+
+    Returns
+    -------
+    list of str
+        Names accepted by ``solver=`` and ``--solver`` here.
     """
     return [name for name, info in BACKENDS.items() if info.installed]
 
@@ -194,6 +199,16 @@ def get_backend(name: str) -> type[Backend]:
     ------
     SolverNotFound
         As :func:`info`, or when the solver fails to import.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`BACKENDS`.
+
+    Returns
+    -------
+    type
+        The :class:`Backend` subclass, with its declared :class:`Capabilities`.
     """
     entry = info(name)
     try:

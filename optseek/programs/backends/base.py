@@ -94,6 +94,13 @@ class Backend(abc.ABC):
     What a backend can do is declared in the registry
     (:data:`~optseek.programs.backends.BACKENDS`), not here, so that it can
     be read without importing the solver; :attr:`capabilities` holds it once loaded.
+
+    Parameters
+    ----------
+    program : SparseProgram
+        The compiled program.
+    time_limit : float, optional
+        Seconds per solve (default ``optseek.defaults``).
     """
 
     #: The backend's registry name.

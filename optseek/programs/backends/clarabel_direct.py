@@ -26,7 +26,15 @@ _INFEAS = {"PrimalInfeasible", "AlmostPrimalInfeasible"}
 
 
 class ClarabelBackend(Backend):
-    """Clarabel interior point on the sparse formulation."""
+    """Clarabel interior point on the sparse formulation.
+
+    Parameters
+    ----------
+    program : SparseProgram
+        The compiled program (as :class:`~optseek.programs.backends.Backend`).
+    time_limit : float, optional
+        Seconds per solve (default ``optseek.defaults``).
+    """
 
     name: ClassVar[str] = "clarabel"
 

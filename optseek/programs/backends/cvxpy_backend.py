@@ -75,14 +75,30 @@ class _Cvxpy(Backend):
 
 
 class CvxpyClarabel(_Cvxpy):
-    """cvxpy with Clarabel, rebuilt per probe."""
+    """cvxpy with Clarabel, rebuilt per probe.
+
+    Parameters
+    ----------
+    program : SparseProgram
+        The compiled program (as :class:`~optseek.programs.backends.Backend`).
+    time_limit : float, optional
+        Seconds per solve (default ``optseek.defaults``).
+    """
 
     name: ClassVar[str] = "cvxpy-clarabel"
     solver: ClassVar[str] = "CLARABEL"
 
 
 class CvxpyOSQP(_Cvxpy):
-    """cvxpy with OSQP, rebuilt per probe; its infeasibility verdicts count as unknown."""
+    """cvxpy with OSQP, rebuilt per probe; its infeasibility verdicts count as unknown.
+
+    Parameters
+    ----------
+    program : SparseProgram
+        The compiled program (as :class:`~optseek.programs.backends.Backend`).
+    time_limit : float, optional
+        Seconds per solve (default ``optseek.defaults``).
+    """
 
     name: ClassVar[str] = "cvxpy-osqp"
     solver: ClassVar[str] = "OSQP"
@@ -93,6 +109,13 @@ class CvxpyClarabelMatrix(Backend):
 
     A faster baseline than the step-by-step model: cvxpy sees one matrix
     constraint instead of one constraint per step.
+
+    Parameters
+    ----------
+    program : SparseProgram
+        The compiled program (as :class:`~optseek.programs.backends.Backend`).
+    time_limit : float, optional
+        Seconds per solve (default ``optseek.defaults``).
     """
 
     name: ClassVar[str] = "cvxpy-clarabel-matrix"

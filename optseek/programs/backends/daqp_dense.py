@@ -69,7 +69,15 @@ def _padded(A: np.ndarray, nv: int) -> np.ndarray:
 
 
 class DaqpBackend(Backend):
-    """Condensed QP ``min ||r - r_ss||^2`` (feasibility and energy) or the vibration objective, by DAQP."""
+    """Condensed QP ``min ||r - r_ss||^2`` (feasibility and energy) or the vibration objective, by DAQP.
+
+    Parameters
+    ----------
+    program : SparseProgram
+        The compiled program (as :class:`~optseek.programs.backends.Backend`).
+    time_limit : float, optional
+        Seconds per solve (default ``optseek.defaults``).
+    """
 
     name: ClassVar[str] = "daqp"
 

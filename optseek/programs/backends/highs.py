@@ -51,7 +51,15 @@ RETRY_STRATEGIES: tuple[tuple[str, int | str], ...] = (("simplex_strategy", 4), 
 
 
 class HighsBackend(Backend):
-    """HiGHS dual simplex (LP) and active-set QP, compiled once, warm-started."""
+    """HiGHS dual simplex (LP) and active-set QP, compiled once, warm-started.
+
+    Parameters
+    ----------
+    program : SparseProgram
+        The compiled program (as :class:`~optseek.programs.backends.Backend`).
+    time_limit : float, optional
+        Seconds per solve (default ``optseek.defaults``).
+    """
 
     name: ClassVar[str] = "highs"
 
