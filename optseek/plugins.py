@@ -32,6 +32,9 @@ PLUGINS_ENV = "OPTSEEK_PLUGINS"
 ENTRY_POINT_GROUP = "optseek.plugins"
 
 _LOADED: set[str] = set()
+#: The installed distributions are scanned for entry points once per process (a scan reads every
+#: package's metadata, some milliseconds, and a study calls :func:`load_plugins` once per task).
+_ENTRY_POINTS_SCANNED = False
 
 
 class PluginError(InputError):
@@ -61,6 +64,9 @@ def load_plugins() -> tuple[str, ...]:
                     "is on the Python path (PYTHONPATH) and imports on its own"
                 ) from None
             _LOADED.add(name)
+    global _ENTRY_POINTS_SCANNED
+    if _ENTRY_POINTS_SCANNED:
+        return tuple(sorted(_LOADED))
     for ep in metadata.entry_points(group=ENTRY_POINT_GROUP):
         key = f"{ep.name}={ep.value}"
         if key not in _LOADED:
@@ -72,4 +78,5 @@ def load_plugins() -> tuple[str, ...]:
                     "the package that declares it, or uninstall it"
                 ) from None
             _LOADED.add(key)
+    _ENTRY_POINTS_SCANNED = True  # after every one loaded: a failure is raised again on the next call
     return tuple(sorted(_LOADED))

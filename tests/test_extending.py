@@ -151,3 +151,14 @@ def test_a_plugin_that_fails_to_import_is_named(monkeypatch, capsys):
     monkeypatch.setenv(plugins.PLUGINS_ENV, "no_such_optseek_plugin")
     code, out, err = run(capsys, "problems")
     assert code == 1 and out == "" and "cannot import plugin 'no_such_optseek_plugin' named in OPTSEEK_PLUGINS" in err
+
+
+def test_entry_points_are_scanned_once_per_process(monkeypatch):
+    """A study calls load_plugins once per task: the metadata scan (milliseconds) runs only the first time."""
+    calls = []
+    monkeypatch.setattr(plugins, "_LOADED", set())
+    monkeypatch.setattr(plugins, "_ENTRY_POINTS_SCANNED", False)
+    monkeypatch.setattr(plugins.metadata, "entry_points", lambda group: calls.append(group) or [])
+    plugins.load_plugins()
+    plugins.load_plugins()
+    assert calls == [plugins.ENTRY_POINT_GROUP]

@@ -167,7 +167,7 @@ def design_inverse(
     """
     t0 = time.perf_counter()
     # Every option checked once, before the population is built.
-    FixedOrderProblem(
+    problem = FixedOrderProblem(
         order=order, kp=kp, d=d, r_max=r_max, method=method, rho=rho, den=den, k_target=k_target,
         band=Band.coerce(band), design_members=design_members, max_rounds=max_rounds, add_per_round=add_per_round,
         compare_starts=compare_starts, worst_case=worst_case, simulation=simulation, program_bound=program_bound,
@@ -178,7 +178,7 @@ def design_inverse(
     m = H.factor().bm_with_gain.size - 1
     kp = max(0, order - m) if kp is None else int(kp)
     shape = FilterShape(int(order), kp, rho)
-    band = Band.coerce(band)
+    band = problem.band  # coerced once, above
     M = horizon if horizon is not None else horizon_for(rho, shape.taps, d)
     if M > MAX_DESIGN_HORIZON:
         raise LimitError(

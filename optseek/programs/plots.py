@@ -34,9 +34,8 @@ def plot_bound(res: Any, ax: Any = None, **kwargs: Any) -> Any:
         t = df.index.to_numpy() * dt_ms
         axes[0].step(t, df["r"], where="post")
         for i, c in enumerate(df.columns[1:]):
-            axes[1].plot(
-                t, df[c], label=c, **({"color": style(i)["color"], "linestyle": style(i)["linestyle"]} | kwargs)
-            )
+            line = {k: v for k, v in style(i).items() if k != "marker"}  # lines, not markers: hundreds of samples
+            axes[1].plot(t, df[c], label=c, **(line | kwargs))
         band = res.band
         for edge in (band.target - band.below, band.target + band.above):
             axes[1].axhline(edge, color="k", lw=0.6, ls="--")
