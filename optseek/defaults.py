@@ -69,12 +69,6 @@ defaults: dict[str, Any] = {name: d.value for name, d in FACTORY.items()}
 def get(name: str) -> Any:
     """The default in force for ``name``, checked (a positive, finite number).
 
-    Raises
-    ------
-    InputError
-        For an unknown name (the message lists the known ones) or a value set to something
-        that is not a positive number.
-
     Parameters
     ----------
     name : str
@@ -84,6 +78,12 @@ def get(name: str) -> Any:
     -------
     float or int
         The value in force (an integer for a count of samples).
+
+    Raises
+    ------
+    InputError
+        For an unknown name (the message lists the known ones) or a value set to something
+        that is not a positive number.
     """
     if name not in FACTORY:
         raise InputError(f"unknown default {name!r}; known: {', '.join(FACTORY)}")
@@ -101,17 +101,17 @@ def get(name: str) -> Any:
 def set_defaults(module: str, **values: float) -> None:
     """Set the defaults ``module.KEY`` from the keywords, e.g. ``set_defaults("programs", time_limit=60)``.
 
-    Raises
-    ------
-    InputError
-        For an unknown name or a value that is not a positive number (nothing is changed then).
-
     Parameters
     ----------
     module : str
         The key's prefix (``"programs"``, ``"fixed_order"``, ``"inverses"``).
     **values : float
         The keys under it and their new values.
+
+    Raises
+    ------
+    InputError
+        For an unknown name or a value that is not a positive number (nothing is changed then).
     """
     new = {f"{module}.{k}": v for k, v in values.items()}
     before = dict(defaults)

@@ -69,6 +69,11 @@ def loop_gain(system: SystemLike, k: float) -> System:
     k : float
         Loop-gain factor, ``k > 0`` (``1`` is the nominal loop).
 
+    Returns
+    -------
+    System
+        ``k H / (1 + (k - 1) H)``.
+
     Raises
     ------
     InputError
@@ -82,11 +87,6 @@ def loop_gain(system: SystemLike, k: float) -> System:
     >>> H = System([0.5], [1.0, -0.5], dt=1.0)
     >>> loop_gain(H, 2.0).dc_gain
     1.0
-
-    Returns
-    -------
-    System
-        ``k H / (1 + (k - 1) H)``.
     """
     if not is_real(k) or not np.isfinite(k) or k <= 0:
         raise InputError(f"the loop-gain factor k must be a positive number, got {k!r}")

@@ -48,6 +48,11 @@ def register_population(kind: str, cls: type[Population], *, replace: bool = Fal
     replace : bool
         Allow replacing a registered kind (default False: a clash is an error).
 
+    Returns
+    -------
+    type
+        ``cls``.
+
     Raises
     ------
     InputError
@@ -58,11 +63,6 @@ def register_population(kind: str, cls: type[Population], *, replace: bool = Fal
     --------
     >>> register_population("loop_gain", LoopGainPopulation, replace=True).__name__
     'LoopGainPopulation'
-
-    Returns
-    -------
-    type
-        ``cls``.
     """
     if not isinstance(kind, str) or not kind.isidentifier():
         raise InputError(f"a population kind must be an identifier like 'my_kind', got {kind!r}")
@@ -77,11 +77,6 @@ def register_population(kind: str, cls: type[Population], *, replace: bool = Fal
 def kind_of(population: Population) -> str:
     """The registered kind of ``population`` (its exact class: a spread population is a resonance one too).
 
-    Raises
-    ------
-    InputError
-        For a population whose class is not registered.
-
     Parameters
     ----------
     population : Population
@@ -91,6 +86,11 @@ def kind_of(population: Population) -> str:
     -------
     str
         Its kind, as a ``[population]`` table's ``kind`` names it.
+
+    Raises
+    ------
+    InputError
+        For a population whose class is not registered.
     """
     for kind, cls in POPULATIONS.items():
         if type(population) is cls:

@@ -180,19 +180,19 @@ def load_problem(name_or_path: str | Path, *, normalize_dc: bool | None = None) 
         Rescale ``H_CL`` to unity DC gain; ``None`` uses the file's
         ``normalize_dc`` (default false).
 
-    Raises
-    ------
-    ProblemFileError
-        For a missing file, bad TOML, unknown keys or missing fields.
-    InvalidSystemError
-        For a system optseek cannot use (continuous, improper, unstable ...).
-
     Returns
     -------
     Problem
         The closed loop ``H_CL`` (eq. 21 for ``stw``), its band, trajectory family, sample time,
         the plant and compensator when the file has a ``[loop]``, and the paper's values under
         ``reference`` (for comparison only).
+
+    Raises
+    ------
+    ProblemFileError
+        For a missing file, bad TOML, unknown keys or missing fields.
+    InvalidSystemError
+        For a system optseek cannot use (continuous, improper, unstable ...).
 
     Examples
     --------

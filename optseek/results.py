@@ -31,11 +31,6 @@ __all__ = ["Result", "jsonable"]
 def jsonable(v: Any) -> Any:
     """``v`` as plain JSON data: ``None``/bool/int/str, finite floats (else ``None``), lists and dicts.
 
-    Raises
-    ------
-    TypeError
-        For a value with no JSON form (a defect in the result's declaration, not bad input).
-
     Parameters
     ----------
     v : object
@@ -44,6 +39,11 @@ def jsonable(v: Any) -> Any:
     Returns
     -------
     object
+
+    Raises
+    ------
+    TypeError
+        For a value with no JSON form (a defect in the result's declaration, not bad input).
     """
     if v is None or isinstance(v, (bool, str)):
         return v

@@ -49,17 +49,17 @@ class Band:
     below, above : float
         The half-widths under and over ``target``.
 
-    Examples
-    --------
-    >>> from optseek import Band
-    >>> Band.fraction(0.05).below
-    0.05
-
     Raises
     ------
     BandError
         For a non-numeric, non-finite or zero target, a negative or zero
         width, or a band that contains the starting position 0.
+
+    Examples
+    --------
+    >>> from optseek import Band
+    >>> Band.fraction(0.05).below
+    0.05
     """
 
     target: float = 1.0
@@ -252,6 +252,17 @@ def tail_horizons(
     both with floating-point slack; ``sup_{i >= j}`` is a maximum over
     ``[j, j + J0)`` with ``||A^J0|| <= 1``.
 
+    Parameters
+    ----------
+    A, C : ndarray
+        The autonomous tail.
+    E : ndarray
+        Deviations, one case per column.
+    margin : ndarray
+        Each case's room to the band.
+    max_horizon : int
+        The longest ``h``.
+
     Returns
     -------
     fits : ndarray of bool
@@ -267,17 +278,6 @@ def tail_horizons(
     ------
     SettleError
         When ``A`` is not contractive within :data:`MAX_HORIZON` (not stable).
-
-    Parameters
-    ----------
-    A, C : ndarray
-        The autonomous tail.
-    E : ndarray
-        Deviations, one case per column.
-    margin : ndarray
-        Each case's room to the band.
-    max_horizon : int
-        The longest ``h``.
     """
     E = np.asarray(E, dtype=float).reshape(A.shape[0], -1)
     margin = np.asarray(margin, dtype=float)
@@ -334,11 +334,6 @@ def tail_weights(A: np.ndarray, C: np.ndarray, *, max_horizon: int = MAX_HORIZON
     beyond them ``|C A^j e_i| <= sup_m ||C A^m|| ||A^N e_i||`` (the sup as in
     :func:`tail_horizons`), and ``N`` doubles until that tail adds nothing.
 
-    Raises
-    ------
-    SettleError
-        When ``A`` is not contractive within :data:`MAX_HORIZON` (not stable).
-
     Parameters
     ----------
     A, C : ndarray
@@ -350,6 +345,11 @@ def tail_weights(A: np.ndarray, C: np.ndarray, *, max_horizon: int = MAX_HORIZON
     -------
     ndarray
         ``G``, one per state coordinate.
+
+    Raises
+    ------
+    SettleError
+        When ``A`` is not contractive within :data:`MAX_HORIZON` (not stable).
     """
     n = A.shape[0]
     if n == 0:
@@ -377,12 +377,6 @@ def certify_tail(
 ) -> TailCertificate:
     """Prove (or refute) that ``x+ = A x + b``, ``y = C x + d`` stays in ``band`` from ``start`` on.
 
-    Raises
-    ------
-    SettleError
-        If ``y_ss`` lies outside the band (the output never settles) or the
-        dynamics are not stable.
-
     Parameters
     ----------
     A, C : ndarray
@@ -400,6 +394,12 @@ def certify_tail(
     -------
     TailCertificate
         ``holds`` when the output provably never leaves the band after ``start``; else ``exit_at``.
+
+    Raises
+    ------
+    SettleError
+        If ``y_ss`` lies outside the band (the output never settles) or the
+        dynamics are not stable.
     """
     margin = band.margin(y_ss)
     if margin < 0:

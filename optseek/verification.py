@@ -138,18 +138,18 @@ _POINTS_MAX = 16
 def require_stable_loops(members: Sequence[System], vertices: Sequence[System] = (), *, what: str = "members") -> None:
     """Refuse a verification set with unstable closed loops: no input settles one, so no design holds over it.
 
-    Raises
-    ------
-    UnstableSystemError
-        Naming the unstable ``what`` (members or plants) and vertices by index, the first one
-        with its pole radius, and what to do.
-
     Parameters
     ----------
     members, vertices : sequence of System
         The closed loops to check.
     what : str
         What the members are, for the message.
+
+    Raises
+    ------
+    UnstableSystemError
+        Naming the unstable ``what`` (members or plants) and vertices by index, the first one
+        with its pole radius, and what to do.
     """
     bad_m = [i for i, p in enumerate(members) if not p.is_stable]
     bad_v = [i for i, p in enumerate(vertices) if not p.is_stable]

@@ -57,3 +57,17 @@ def test_a_function_without_sections_is_caught():
         return x
 
     assert not _has_sections(undocumented)
+
+
+#: numpydoc's order of the sections used here.
+ORDER = ("Parameters", "Attributes", "Returns", "Yields", "Raises", "Examples")
+
+
+def _sections_in_order(obj: object) -> list[str]:
+    lines = (inspect.getdoc(obj) or "").splitlines()
+    return [lines[i] for i in range(len(lines) - 1) if lines[i] in ORDER and lines[i + 1].startswith("---")]
+
+
+def test_sections_come_once_each_in_numpydocs_order():
+    bad = {k: s for k, obj in PUBLIC.items() if (s := _sections_in_order(obj)) != sorted(set(s), key=ORDER.index)}
+    assert bad == {}

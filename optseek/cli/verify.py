@@ -62,11 +62,6 @@ def add_parser(sub: Subparsers) -> None:
 def design_from_json(path: str, system: SystemLike) -> tuple[Any, str, Any]:
     """The design in ``path`` as an optseek inverse of ``system``, its kind (``filter``/``input``) and its ``d``.
 
-    Raises
-    ------
-    InputError
-        For a file that cannot be read, is not JSON, or holds neither ``num``/``den`` nor ``r``/``r_ss``.
-
     Parameters
     ----------
     path : str
@@ -78,6 +73,11 @@ def design_from_json(path: str, system: SystemLike) -> tuple[Any, str, Any]:
     -------
     tuple
         ``(inverse, "filter" or "input", d)``.
+
+    Raises
+    ------
+    InputError
+        For a file that cannot be read, is not JSON, or holds neither ``num``/``den`` nor ``r``/``r_ss``.
     """
     system = as_system(system)
     try:

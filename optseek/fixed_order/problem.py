@@ -36,15 +36,15 @@ DEFAULT_DESIGN_MEMBERS = 4
 def check_counts(**values: Any) -> None:
     """Each of ``values`` None or a positive integer (``design_members=4`` ...), named in the message.
 
-    Raises
-    ------
-    InputError
-        For a value that is neither.
-
     Parameters
     ----------
     **values : int or None
         The counts, by name.
+
+    Raises
+    ------
+    InputError
+        For a value that is neither.
     """
     for name, v in values.items():
         if v is not None and (not is_int(v) or v < 1):

@@ -240,15 +240,15 @@ def hinf_design(
     grid_points : int
         Size of the initial uniform frequency grid.
 
-    Raises
-    ------
-    InverseError
-        For ill-posed weights or delays, or a program the solver cannot solve.
-
     Returns
     -------
     HinfDesign
         The filter, its grid and exact norms, status and minimal order.
+
+    Raises
+    ------
+    InverseError
+        For ill-posed weights or delays, or a program the solver cannot solve.
     """
     H = as_system(system).require_stable()
     if isinstance(delta, bool) or int(delta) != delta or delta < 0:

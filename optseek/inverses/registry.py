@@ -125,16 +125,16 @@ def register_inverse(method: InverseMethod, *, replace: bool = False) -> Inverse
     replace : bool
         Allow replacing a registered method (default False: a clash is an error).
 
+    Returns
+    -------
+    InverseMethod
+        ``method``.
+
     Raises
     ------
     InverseError
         For a declaration that is not an :class:`InverseMethod`, a name that is not an
         identifier, options that are not :class:`Option` s, or a clash without ``replace=True``.
-
-    Returns
-    -------
-    InverseMethod
-        ``method``.
     """
     if not isinstance(method, InverseMethod):
         raise InverseError(f"register_inverse takes an InverseMethod, got {type(method).__name__}")
@@ -171,11 +171,6 @@ def method_options(name: str, given: Mapping[str, Any]) -> dict[str, Any]:
     Every given option must be one the method declares, and every required one given; the
     messages name the command-line flags (``--k0 applies to preact_truncated only, not taylor``).
 
-    Raises
-    ------
-    InverseError
-        For an unknown method, an option the method does not take, or a required one missing.
-
     Parameters
     ----------
     name : str
@@ -187,6 +182,11 @@ def method_options(name: str, given: Mapping[str, Any]) -> dict[str, Any]:
     -------
     dict
         The keywords for the method's function, defaults filled in.
+
+    Raises
+    ------
+    InverseError
+        For an unknown method, an option the method does not take, or a required one missing.
     """
     entry = INVERSE_METHODS.get(name) if isinstance(name, str) else None
     if entry is None:

@@ -189,11 +189,6 @@ def check_multipliers(
 ) -> InfeasibilityCertificate:
     """Check candidate multipliers (refining the free ``lam`` by least squares); see the module docstring.
 
-    Returns
-    -------
-    InfeasibilityCertificate
-        ``checked`` only when the Farkas inequality holds with the named safety margin.
-
     Parameters
     ----------
     spec : ProgramSpec
@@ -204,6 +199,11 @@ def check_multipliers(
         The candidate multipliers of the band, bound, rest and slew rows.
     data : tuple, optional
         The condensed rows, when already built.
+
+    Returns
+    -------
+    InfeasibilityCertificate
+        ``checked`` only when the Farkas inequality holds with the named safety margin.
     """
     M, ks, r_max, slew_max = spec.horizon, params.ks, params.r_max, params.slew_max
     Ss, Es, _, D = data if data is not None else condensed_rows(spec)
@@ -258,11 +258,6 @@ def certificate_from_ray(
 ) -> InfeasibilityCertificate:
     """Reduce a solver's row ray to condensed multipliers and check it (both signs are tried).
 
-    Returns
-    -------
-    InfeasibilityCertificate
-        ``checked`` only when the Farkas inequality holds with the named safety margin.
-
     Parameters
     ----------
     program : SparseProgram
@@ -273,6 +268,11 @@ def certificate_from_ray(
         The probe.
     data : tuple, optional
         The condensed rows, when already built.
+
+    Returns
+    -------
+    InfeasibilityCertificate
+        ``checked`` only when the Farkas inequality holds with the named safety margin.
     """
     spec, L = program.spec, program.layout
     M = spec.horizon
@@ -290,11 +290,6 @@ def best_of_signs(
 ) -> InfeasibilityCertificate:
     """Check condensed multipliers ``(mu, v, lam[, nu])`` with both sign conventions; keep the better.
 
-    Returns
-    -------
-    InfeasibilityCertificate
-        ``checked`` only when the Farkas inequality holds with the named safety margin.
-
     Parameters
     ----------
     spec : ProgramSpec
@@ -305,6 +300,11 @@ def best_of_signs(
         ``(mu, v, lam[, nu])``.
     data : tuple, optional
         The condensed rows, when already built.
+
+    Returns
+    -------
+    InfeasibilityCertificate
+        ``checked`` only when the Farkas inequality holds with the named safety margin.
     """
     mu, v, lam = multipliers[:3]
     nu = multipliers[3] if len(multipliers) > 3 else None

@@ -26,11 +26,6 @@ __all__ = ["ProbeParams", "check_bound"]
 def check_bound(name: str, v: Any) -> float | None:
     """A bound on ``|r|`` or ``|r(k) - r(k-1)|``: None (no bound) or a positive, finite number (as float).
 
-    Raises
-    ------
-    ProgramError
-        For anything else, naming the bound.
-
     Parameters
     ----------
     name : str
@@ -41,6 +36,11 @@ def check_bound(name: str, v: Any) -> float | None:
     Returns
     -------
     float or None
+
+    Raises
+    ------
+    ProgramError
+        For anything else, naming the bound.
     """
     if v is None:
         return None

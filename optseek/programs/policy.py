@@ -62,11 +62,6 @@ def default_solver(horizon: int) -> str:
 def check_solvers(spec: ProgramSpec, solver: str, fallback: str | None) -> None:
     """Fail before any work if a solver is unknown, missing, or cannot take this program.
 
-    Raises
-    ------
-    SolverNotFound
-        With the fix: another solver or a shorter horizon.
-
     Parameters
     ----------
     spec : ProgramSpec
@@ -80,7 +75,7 @@ def check_solvers(spec: ProgramSpec, solver: str, fallback: str | None) -> None:
     ------
     SolverNotFound
         For an unknown or missing backend (with the ``pip install`` line), or one that cannot take
-        the program's objective or horizon.
+        the program's objective or horizon (with the fix: another solver or a shorter horizon).
     """
     for name in [solver] + ([fallback] if fallback else []):
         can = info(name).can

@@ -91,16 +91,16 @@ def register_study_method(method: StudyMethod, *, replace: bool = False) -> Stud
     replace : bool
         Allow replacing a registered method of the same name (default False: a clash is an error).
 
+    Returns
+    -------
+    StudyMethod
+        ``method``.
+
     Raises
     ------
     InputError
         For a declaration that is not a :class:`StudyMethod`, a name that is not an identifier, a
         name a closed-form inverse already has, or a registered name without ``replace=True``.
-
-    Returns
-    -------
-    StudyMethod
-        ``method``.
     """
     if not isinstance(method, StudyMethod):
         raise InputError(f"register_study_method takes a StudyMethod, got {type(method).__name__}")

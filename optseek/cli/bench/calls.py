@@ -365,11 +365,6 @@ def verdict_sweep(
 ) -> dict[str, Any]:
     """Raw fast-path verdicts against verified ground truth over ``ks x band width`` probes.
 
-    Returns
-    -------
-    dict
-        Probes, wrong verdicts and those left to the fallback.
-
     Parameters
     ----------
     horizon : int
@@ -378,6 +373,11 @@ def verdict_sweep(
         The settle times probed.
     widths : tuple of float
         The band half-widths.
+
+    Returns
+    -------
+    dict
+        Probes, wrong verdicts and those left to the fallback.
     """
     H = load_problem("stw").system
     spec = ProgramSpec((H,), horizon, Band.fraction(0.05))

@@ -156,15 +156,15 @@ def register_backend(name: str, entry: BackendInfo, *, replace: bool = False) ->
 def available_solvers() -> list[str]:
     """Names of the backends whose solver packages are installed, in the registry's order.
 
-    Examples
-    --------
-    >>> "clarabel" in available_solvers()
-    True
-
     Returns
     -------
     list of str
         Names accepted by ``solver=`` and ``--solver`` here.
+
+    Examples
+    --------
+    >>> "clarabel" in available_solvers()
+    True
     """
     return [name for name, info in BACKENDS.items() if info.installed]
 
@@ -195,11 +195,6 @@ def info(name: str) -> BackendInfo:
 def get_backend(name: str) -> type[Backend]:
     """The backend class called ``name`` (imports its solver).
 
-    Raises
-    ------
-    SolverNotFound
-        As :func:`info`, or when the solver fails to import.
-
     Parameters
     ----------
     name : str
@@ -209,6 +204,11 @@ def get_backend(name: str) -> type[Backend]:
     -------
     type
         The :class:`Backend` subclass, with its declared :class:`Capabilities`.
+
+    Raises
+    ------
+    SolverNotFound
+        As :func:`info`, or when the solver fails to import.
     """
     entry = info(name)
     try:
