@@ -90,6 +90,13 @@ class Problem:
         """Sample time in seconds."""
         return self.system.dt
 
+    # A mapping proxy does not pickle: a problem crosses to worker processes with a plain dict.
+    def __getstate__(self) -> dict[str, Any]:
+        return self.__dict__ | {"reference": dict(self.reference)}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state | {"reference": MappingProxyType(dict(state["reference"]))})
+
     def trajectories(self) -> list[Trajectory]:
         """The bang-bang family ``d = d_min .. d_max`` scaled to the step."""
         return bang_bang_family(self.d_range, final=self.band.target)

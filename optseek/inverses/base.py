@@ -74,6 +74,13 @@ class Inverse:
     def __post_init__(self) -> None:
         object.__setattr__(self, "options", MappingProxyType(dict(self.options)))
 
+    # A mapping proxy does not pickle: an inverse crosses to worker processes with a plain dict.
+    def __getstate__(self) -> dict[str, Any]:
+        return self.__dict__ | {"options": dict(self.options)}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state | {"options": MappingProxyType(dict(state["options"]))})
+
     @property
     def label(self) -> str:
         """A human-readable label including the options."""

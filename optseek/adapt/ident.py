@@ -1,0 +1,177 @@
+"""``ident``: identify the drive's parameters from its seeks, then redesign for the identified loop.
+
+Each update estimates the population's parameters from every seek so far
+(:func:`~.estimate.estimate`, warm-started from the last estimate) and redesigns for the
+estimated loop:
+
+* ``redesign="program"`` (default): the settle program (:func:`optseek.min_settle_time`) with
+  the drive's bounds, robust over the estimate's confidence box (the corners of
+  ``estimate +- confidence * std``, for up to :data:`MAX_CORNER_PARAMETERS` parameters) or,
+  with more parameters, on the estimated loop with the band margin widened by the predicted
+  output's spread (``confidence`` standard deviations, as a fraction of the band); warm-started
+  with the last design's settle time on the new estimate as the upper bracket;
+* ``redesign="inverse"``: the zero-order series (Method 9) of the estimated loop at its best ``d``.
+
+**When it converges.** The estimate is consistent when the seeks excite the parameters (every
+seek excites the loop gain; a mode is excited when the input has energy near it) and the model
+structure holds the drive; its spread falls as ``1 / sqrt(seeks)``, the confidence box shrinks to
+the drive, and the design tends to the drive's own optimum with the same bounds and margin.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError, OptseekError
+from ..inverses import zero_order
+from ..lti import filter_tf
+from ..programs import min_settle_time
+from ..programs.program import margin_band
+from ..systems import System
+from .estimate import REGULARIZATION, Estimate, estimate
+from .feedforward import Feedforward, FilterInput, InputSequence, true_ks
+from .laws import START_D_MAX, AdaptContext, AdaptLaw, SeekRecord, register_law
+
+__all__ = ["CONFIDENCE", "MAX_CORNER_PARAMETERS", "REDESIGNS", "IdentLaw"]
+
+#: Standard deviations of the estimate the redesign is robust over.
+CONFIDENCE = 2.0
+#: Up to this many parameters, the redesign is robust over every corner of the confidence box.
+MAX_CORNER_PARAMETERS = 2
+#: Largest band margin the estimate's spread may add.
+MAX_SIZED_MARGIN = 0.5
+#: The redesigns ``ident`` offers.
+REDESIGNS = ("program", "inverse")
+
+
+class IdentLaw(AdaptLaw):
+    """Model-based adaptation: estimate the drive's parameters, redesign for them (see the module).
+
+    Parameters
+    ----------
+    ctx : AdaptContext
+        What the law knows (its ``population`` is the model structure, required).
+    redesign : {"program", "inverse"}
+        What is redesigned on the estimate.
+    confidence : float
+        Standard deviations the redesign is robust over.
+    regularization : float
+        The estimate's pull towards the nominal parameters.
+    """
+
+    name = "ident"
+
+    def __init__(
+        self,
+        ctx: AdaptContext,
+        *,
+        redesign: str = "program",
+        confidence: float = CONFIDENCE,
+        regularization: float = REGULARIZATION,
+    ) -> None:
+        super().__init__(ctx)
+        if ctx.population is None:
+            raise InputError("the ident law needs the population's model structure (give --population)")
+        if redesign not in REDESIGNS:
+            raise InputError(f"redesign must be one of {', '.join(REDESIGNS)}, got {redesign!r}")
+        if not np.isfinite(confidence) or confidence < 0:
+            raise InputError(f"confidence must be a non-negative number of standard deviations, got {confidence!r}")
+        self.redesign = redesign
+        self.confidence = float(confidence)
+        self.regularization = float(regularization)
+        self.last: Estimate | None = None
+
+    def propose(self, history: Sequence[SeekRecord], accepted: Feedforward) -> Feedforward | None:
+        """Estimate from every seek so far, then redesign for the estimate (``None`` if no design settles)."""
+        pop = self.ctx.population
+        assert pop is not None
+        est = estimate(
+            pop,
+            self.ctx.problem,
+            [(h.r, h.y) for h in history],
+            start=None if self.last is None else self.last.params,
+            regularization=self.regularization,
+        )
+        self.last = est
+        try:
+            return self._program(est, accepted) if self.redesign == "program" else self._inverse(est.system)
+        except OptseekError:
+            return None
+
+    def _plants(self, est: Estimate) -> list[System]:
+        pop = self.ctx.population
+        assert pop is not None
+        U = pop.uncertainty
+        names = [p.name for p in U.parameters]
+        if len(names) > MAX_CORNER_PARAMETERS:
+            return []
+        corners: list[dict[str, float]] = [{}]
+        for p in U.parameters:
+            lo = max(p.low, est.params[p.name] - self.confidence * est.std[p.name])
+            hi = min(p.high, est.params[p.name] + self.confidence * est.std[p.name])
+            corners = [c | {p.name: v} for c in corners for v in sorted({lo, hi})]
+        return [pop.member_at(self.ctx.problem, c, origin="point").system for c in corners]
+
+    def _sized_margin(self, est: Estimate, accepted: Feedforward) -> float:
+        """The predicted output's spread after the accepted design's settle, as a fraction of the band."""
+        pop = self.ctx.population
+        assert pop is not None
+        U = pop.uncertainty
+        r = accepted.sequence(self.ctx.window)
+        sys0 = est.system
+        y0 = _filter(sys0, r)
+        J = np.empty((r.size, est.unit.size))
+        for k in range(est.unit.size):
+            u = est.unit.copy()
+            u[k] = u[k] + 1e-4 if u[k] < 1 - 1e-4 else u[k] - 1e-4
+            J[:, k] = (_filter(pop.member_at(self.ctx.problem, U.from_unit(u), origin="point").system, r) - y0) / (
+                u[k] - est.unit[k]
+            )
+        spread = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", J, est.covariance, J), 0.0))
+        ks = true_ks(accepted, sys0, self.ctx.band) or 0
+        half = min(self.ctx.band.below, self.ctx.band.above)
+        return float(min(MAX_SIZED_MARGIN, self.confidence * float(np.max(spread[ks:], initial=0.0)) / half))
+
+    def _program(self, est: Estimate, accepted: Feedforward) -> Feedforward | None:
+        plants = self._plants(est)
+        margin = self.ctx.band_margin
+        if not plants and est.unit.size > MAX_CORNER_PARAMETERS:
+            margin = min(0.95, margin + self._sized_margin(est, accepted))
+        # Warm start: the accepted design's settle time on the new estimate brackets the answer.
+        design_band = margin_band(self.ctx.band, margin)
+        bracket = [true_ks(accepted, p, design_band) for p in [est.system, *plants]]
+        res = min_settle_time(
+            est.system,
+            plants=plants or None,
+            band=self.ctx.band,
+            r_max=self.ctx.r_max,
+            horizon=self.ctx.horizon,
+            band_margin=margin,
+            incumbent=max(bracket) if all(b is not None for b in bracket) else None,  # type: ignore[type-var]
+            sensitivity_gains=None,
+        )
+        if res.r is None:
+            return None
+        return InputSequence(res.r, res.r_ss)
+
+    def _inverse(self, system: System) -> Feedforward:
+        inv = zero_order(system)
+        ks = []
+        for d in range(1, START_D_MAX + 1):
+            k = true_ks(FilterInput(inv, d), system, self.ctx.band)
+            ks.append(np.inf if k is None else k)
+        return FilterInput(inv, int(np.argmin(ks)) + 1)
+
+    def info(self) -> dict[str, Any]:
+        """The last estimate."""
+        return {} if self.last is None else {"estimate": self.last.to_dict()}
+
+
+def _filter(system: System, r: np.ndarray) -> np.ndarray:
+    return filter_tf(system.num, system.den, r)
+
+
+register_law(IdentLaw)

@@ -1,0 +1,191 @@
+"""``ilc``: model-free norm-optimal iterative learning control with a settle-aware weight.
+
+Seek ``j`` measured the error ``e_j = y_ref - y_j`` (``y_ref`` the step).  The next input solves
+the QP, on the nominal lifted model ``G_0`` (the ``window x horizon`` Toeplitz matrix of the
+nominal closed loop's impulse response),
+
+``min_D ||W^1/2 (e_j - G_0 D)||^2 + s ||D||^2 + rho ||r_j + D - r_ss||^2``,  ``|r_j + D| <= r_max``,
+
+``r_{j+1} = r_j + D`` (free for ``horizon`` samples, then ``r_ss``), solved as bounded least
+squares (``scipy.optimize.lsq_linear``).  ``W`` is settle-aware: weight ``EPS_WEIGHT`` before the
+target sample ``k_t`` (the transient is free), 1 from it, and ``1 + EMPHASIS`` where the last
+seek left the band after ``k_t``.  ``k_t`` starts at the starting design's measured settle and is
+lowered by one each time an accepted update reaches it; a rejected update raises it back.
+
+**When it converges** (:func:`contraction`): on a drive with lifted model ``G``, the
+unconstrained update is ``r_{j+1} = T r_j + c`` with ``T = I - Q^-1 (G_0^T W G + rho I)``,
+``Q = G_0^T W G_0 + (s + rho) I``.  The constrained update is the ``Q``-norm projection of the
+unconstrained one onto the box, which does not expand ``Q``-norm distances, so for a fixed
+``W`` the iteration is a contraction, and converges to one input from any start, whenever
+``||Q^1/2 T Q^-1/2||_2 < 1``.  For ``G = G_0`` this always holds; for a loop gain ``k`` times the
+model's it fails once ``k`` is large enough (about ``2``), where the learning overshoots.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.optimize as so
+
+from ..errors import InputError
+from ..lti import filter_tf
+from ..systems import System
+from .feedforward import Feedforward, InputSequence
+from .laws import AdaptContext, AdaptLaw, SeekRecord, register_law
+
+__all__ = ["EMPHASIS", "EPS_WEIGHT", "IlcLaw", "contraction", "lifted", "settle_weight"]
+
+#: Weight of the samples before the target (free transient; positive so that ``Q`` is definite).
+EPS_WEIGHT = 1e-3
+#: Extra weight where the last seek left the band after the target.
+EMPHASIS = 4.0
+#: Default ``s``: the step penalty (it also averages the noise over iterations).
+STEP_PENALTY = 0.05
+#: Default ``rho``: the pull of ``r`` towards ``r_ss``.
+REST_PENALTY = 1e-4
+
+
+def lifted(system: System, window: int, horizon: int) -> np.ndarray:
+    """The lifted model: ``y = G r`` on ``window`` samples for ``r`` free on ``horizon`` samples.
+
+    Parameters
+    ----------
+    system : System
+        The closed loop.
+    window, horizon : int
+        Output and input samples.
+
+    Returns
+    -------
+    ndarray
+        ``window x horizon`` lower-triangular Toeplitz matrix of the impulse response.
+    """
+    imp = np.zeros(window)
+    imp[0] = 1.0
+    h = filter_tf(system.num, system.den, imp)
+    return sla.toeplitz(h, np.zeros(horizon))
+
+
+def settle_weight(e: np.ndarray, k_target: int, half_width: float) -> np.ndarray:
+    """The settle-aware weight: ``EPS_WEIGHT`` before ``k_target``, 1 after, ``1 + EMPHASIS`` outside the band.
+
+    Parameters
+    ----------
+    e : ndarray
+        The last seek's error.
+    k_target : int
+        The target sample.
+    half_width : float
+        The band's half-width.
+
+    Returns
+    -------
+    ndarray
+    """
+    w = np.full(e.size, EPS_WEIGHT)
+    w[k_target:] = 1.0
+    w[k_target:] += EMPHASIS * (np.abs(e[k_target:]) > half_width)
+    return w
+
+
+def contraction(
+    G0: np.ndarray, G: np.ndarray, w: np.ndarray, *, s: float = STEP_PENALTY, rho: float = REST_PENALTY
+) -> float:
+    """``||Q^1/2 T Q^-1/2||_2`` of the ILC update on a drive with lifted model ``G`` (converges when < 1).
+
+    Parameters
+    ----------
+    G0, G : ndarray
+        The nominal and the drive's lifted models (:func:`lifted`).
+    w : ndarray
+        The diagonal of ``W``.
+    s, rho : float
+        The step and rest penalties.
+
+    Returns
+    -------
+    float
+    """
+    Q = G0.T @ (w[:, None] * G0) + (s + rho) * np.eye(G0.shape[1])
+    L = np.linalg.cholesky(Q)
+    A = G0.T @ (w[:, None] * G) + rho * np.eye(G0.shape[1])
+    T = np.eye(G0.shape[1]) - np.linalg.solve(Q, A)
+    # Q = L L^T: ||L^T T L^-T||_2 is T's norm in the Q-norm.
+    M = L.T @ T @ sla.solve_triangular(L.T, np.eye(L.shape[0]), lower=False)
+    return float(np.linalg.norm(M, 2))
+
+
+class IlcLaw(AdaptLaw):
+    """Norm-optimal ILC on the nominal lifted model, with the settle-aware weight (see the module).
+
+    Parameters
+    ----------
+    ctx : AdaptContext
+        What the law knows (the nominal model; no population needed).
+    s, rho : float
+        The step and rest penalties.
+    """
+
+    name = "ilc"
+
+    def __init__(self, ctx: AdaptContext, *, s: float = STEP_PENALTY, rho: float = REST_PENALTY) -> None:
+        super().__init__(ctx)
+        for what, v in (("s", s), ("rho", rho)):
+            if not np.isfinite(v) or v < 0:
+                raise InputError(f"the ILC's {what} must be a non-negative number, got {v!r}")
+        if s + rho <= 0:
+            raise InputError("the ILC needs s + rho > 0 (the update's Hessian must be definite)")
+        self.s, self.rho = float(s), float(rho)
+        H = ctx.problem.system
+        self.r_ss = 1.0 / H.dc_gain * ctx.band.target
+        self.G0 = lifted(H, ctx.window, self._inputs())
+        self.k_target: int | None = None
+        self.targets: list[int] = []
+
+    def propose(self, history: Sequence[SeekRecord], accepted: Feedforward) -> Feedforward | None:
+        """One norm-optimal step from the last seek of the accepted design (or the last accepted seek)."""
+        last = next(h for h in reversed(history) if h.accepted)
+        if self.k_target is None:
+            self.k_target = max(1, last.score - 1)
+        elif last is history[-1] and last.ff is not history[0].ff and last.score <= self.k_target:
+            self.k_target = max(1, self.k_target - 1)  # the drive allowed it: ask one sample more
+        self.targets.append(self.k_target)
+        band = self.ctx.band
+        e = band.target - last.y
+        # The emphasis marks the samples outside the band tightened by the margin: room for the noise.
+        half = (1.0 - self.ctx.band_margin) * min(band.below, band.above)
+        return self._step(last, e, settle_weight(e, self.k_target, half))
+
+    def _step(self, last: SeekRecord, e: np.ndarray, w: np.ndarray) -> Feedforward | None:
+        """The bounded least-squares step on the free input samples."""
+        M = self.ctx.horizon
+        r = last.r[:M]
+        sw = np.sqrt(w)
+        A = np.vstack([sw[:, None] * self.G0, np.sqrt(self.s) * np.eye(M), np.sqrt(self.rho) * np.eye(M)])
+        b = np.concatenate([sw * e, np.zeros(M), -np.sqrt(self.rho) * (r - self.r_ss)])
+        rm = np.inf if self.ctx.r_max is None else self.ctx.r_max
+        lo, hi = -rm - r, rm - r
+        if np.any(lo > 0) or np.any(hi < 0):  # the last input broke the box: start from its projection
+            r = np.clip(r, -rm, rm)
+            lo, hi = -rm - r, rm - r
+        sol = so.lsq_linear(A, b, bounds=(lo, hi), method="bvls" if np.isfinite(rm) else "trf", lsq_solver="exact")
+        return InputSequence(r + sol.x, self.r_ss)
+
+    def _inputs(self) -> int:
+        """Columns of the lifted model: the free input samples."""
+        return self.ctx.horizon
+
+    def rejected(self, ff: Feedforward) -> None:
+        """Back off: the target goes up one sample."""
+        if self.k_target is not None:
+            self.k_target += 1
+
+    def info(self) -> dict[str, Any]:
+        """The target sample at each update."""
+        return {"k_target_by_update": list(self.targets)}
+
+
+register_law(IlcLaw)

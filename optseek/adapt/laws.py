@@ -1,0 +1,233 @@
+"""What every adaptation law knows and does: the context, the seek record, the base class, the registry.
+
+A law sees the nominal problem, the population's structure (its parameters and ranges, never a
+drive's values), the bounds, and the seeks it has made: each seek's loop input and measured
+output.  It starts every drive from the same nominal design (:func:`start_design`) and then
+proposes updates (:meth:`AdaptLaw.propose`); the loop in :mod:`.run` tries each on the drive and
+the safeguard (:mod:`.safeguard`) keeps it or reverts it.  A new law is a subclass with a
+``name`` and one :func:`register_law` call.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ..checks import is_int, is_real
+from ..errors import InputError
+from ..inverses import zero_order
+from ..population import Population
+from ..problem import Problem
+from ..settle import Band
+from ..simulation import simulate
+from ..trajectories import bang_bang
+from .drive import DEFAULT_WINDOW
+from .feedforward import Feedforward, FilterInput
+
+__all__ = [
+    "ADAPT_BAND_MARGIN",
+    "LAWS",
+    "START_D_MAX",
+    "AdaptContext",
+    "AdaptLaw",
+    "SeekRecord",
+    "make_law",
+    "register_law",
+    "start_design",
+]
+
+#: The designs' default band margin: a design that rides the band's edge on the estimate leaves it on
+#: the drive by the estimate's error, and the measured settle by the noise (at 1 % noise on
+#: ``stw``, margin 0 leaves measured averages near 30 samples for true settle times of 4).
+ADAPT_BAND_MARGIN = 0.5
+#: The nominal starting design's ``d`` is the best of ``1 .. START_D_MAX`` on the nominal loop.
+START_D_MAX = 10
+
+
+@dataclass(frozen=True)
+class AdaptContext:
+    """What a law may use: the nominal model, the population's structure, the bounds.
+
+    Attributes
+    ----------
+    problem : Problem
+        The nominal problem.
+    population : Population or None
+        The model structure (parameters and ranges) for model-based laws.
+    band : Band
+        The settle band.
+    r_max : float or None
+        Bound on ``|r|``.
+    horizon : int
+        Free input samples of the settle programs and of the ILC's input.
+    band_margin : float
+        The designs' band margin (:data:`ADAPT_BAND_MARGIN`).
+    window : int
+        Samples measured per seek.
+    """
+
+    problem: Problem
+    population: Population | None
+    band: Band
+    r_max: float | None = None
+    horizon: int = 100
+    band_margin: float = ADAPT_BAND_MARGIN
+    window: int = DEFAULT_WINDOW
+
+    def __post_init__(self) -> None:
+        if self.r_max is not None and (not is_real(self.r_max) or not np.isfinite(self.r_max) or self.r_max <= 0):
+            raise InputError(f"r_max must be a positive number, got {self.r_max!r}")
+        if not is_int(self.horizon) or not 1 <= self.horizon < self.window:
+            raise InputError(
+                f"horizon must be an integer in 1 .. window - 1 = {self.window - 1} (the seek must show the rest "
+                f"after the input), got {self.horizon!r}"
+            )
+        if not is_real(self.band_margin) or not 0 <= self.band_margin < 1:
+            raise InputError(f"band_margin must be in [0, 1), got {self.band_margin!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class SeekRecord:
+    """One seek as the law saw it.
+
+    Attributes
+    ----------
+    ff : InputSequence or FilterInput
+        The feedforward tried.
+    r, y : ndarray
+        The loop input and the measured output (sample 0 the first change).
+    score : int
+        Its measured settle on the noise-widened band (:func:`~.safeguard.score`).
+    accepted : bool
+        Whether the safeguard kept it (the starting design's first seek counts as kept).
+    """
+
+    ff: Feedforward
+    r: np.ndarray = field(repr=False)
+    y: np.ndarray = field(repr=False)
+    score: int
+    accepted: bool
+
+
+_START: dict[tuple[str, int], FilterInput] = {}
+
+
+def start_design(problem: Problem) -> FilterInput:
+    """The nominal design every law starts from: the zero-order series (Method 9) at its best ``d``.
+
+    Parameters
+    ----------
+    problem : Problem
+        The nominal problem.
+
+    Returns
+    -------
+    FilterInput
+    """
+    key = (problem.name, id(problem.system))
+    if key not in _START:
+        inv = zero_order(problem.system)
+        ks = [
+            simulate(problem.system, inv, bang_bang(d, final=problem.band.target), band=problem.band).ks
+            for d in range(1, START_D_MAX + 1)
+        ]
+        _START.clear()
+        _START[key] = FilterInput(inv, int(np.argmin(ks)) + 1)
+    return _START[key]
+
+
+class AdaptLaw:
+    """Base of the adaptation laws: one instance per drive (it keeps that drive's state).
+
+    Subclasses set :attr:`name` and implement :meth:`propose`; :meth:`start` and
+    :meth:`rejected` have defaults.
+
+    Parameters
+    ----------
+    ctx : AdaptContext
+        What the law knows.
+    """
+
+    #: The registry name (``"ident"``, ``"ilc"``, ``"inverse"``).
+    name: ClassVar[str] = ""
+
+    def __init__(self, ctx: AdaptContext) -> None:
+        self.ctx = ctx
+
+    def start(self) -> Feedforward:
+        """The drive's starting design (default: :func:`start_design`)."""
+        return start_design(self.ctx.problem)
+
+    def propose(self, history: Sequence[SeekRecord], accepted: Feedforward) -> Feedforward | None:
+        """The next update from the seeks so far, or ``None`` to repeat the accepted design."""
+        raise NotImplementedError
+
+    def rejected(self, ff: Feedforward) -> None:
+        """The safeguard reverted ``ff`` (a law may back off)."""
+
+    def info(self) -> dict[str, Any]:
+        """What the law reports about itself after the run (JSON data)."""
+        return {}
+
+
+#: Law name -> its class (constructed as ``cls(ctx, **options)``).
+LAWS: dict[str, Callable[..., AdaptLaw]] = {}
+
+
+def register_law(cls: type[AdaptLaw], *, replace: bool = False) -> type[AdaptLaw]:
+    """Add a law class to :data:`LAWS` under its ``name``; returns it.
+
+    Parameters
+    ----------
+    cls : type
+        A subclass of :class:`AdaptLaw` with a ``name``.
+    replace : bool
+        Allow replacing a registered law.
+
+    Returns
+    -------
+    type
+
+    Raises
+    ------
+    InputError
+        For a class that is not a law, a name that is not an identifier, or a clash.
+    """
+    if not (isinstance(cls, type) and issubclass(cls, AdaptLaw)) or not str(cls.name).isidentifier():
+        raise InputError("register_law takes an AdaptLaw subclass whose name is an identifier")
+    if cls.name in LAWS and not replace:
+        raise InputError(f"adaptation law {cls.name!r} is registered already; pass replace=True to replace it")
+    LAWS[cls.name] = cls
+    return cls
+
+
+def make_law(name: str, ctx: AdaptContext, **options: Any) -> AdaptLaw:
+    """A fresh law ``name`` for one drive.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`LAWS`.
+    ctx : AdaptContext
+        What it knows.
+    **options
+        The law's own options.
+
+    Returns
+    -------
+    AdaptLaw
+
+    Raises
+    ------
+    InputError
+        For an unknown law or an option it does not take.
+    """
+    if name not in LAWS:
+        raise InputError(f"unknown adaptation law {name!r}; choose one of {', '.join(sorted(LAWS))}")
+    try:
+        return LAWS[name](ctx, **options)
+    except TypeError as e:
+        raise InputError(f"law {name!r}: {e}") from None

@@ -1,0 +1,123 @@
+"""The adaptation figures: one drive's settle time by seek, a population's convergence, Fig. 18 before/after.
+
+* :func:`plot_drive`: a drive's true ``k_s`` after each seek, its measured ``k_s`` per seek, and
+  its own optimum;
+* :func:`plot_convergence`: the median and worst true ``k_s`` over the drives after each seek,
+  beside the median and worst own optimum (what each drive could reach);
+* :func:`plot_measured`: the average measured ``t_s`` per drive (paper Fig. 18's average over
+  seeks) with the starting and with the adapted design, against each drive's parameter.
+
+They take results duck-typed (``ks_by_seek``, ``own_optimum``, ...) so that this module imports no
+result class.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..plotting import new_axes, style
+
+__all__ = ["plot_convergence", "plot_drive", "plot_measured"]
+
+
+def _ks(values: Any) -> np.ndarray:
+    """``k_s`` values as floats, ``None`` (no proved settle) as ``nan``."""
+    return np.array([np.nan if v is None else float(v) for v in values])
+
+
+def plot_drive(result: Any, ax: Any = None, **kwargs: Any) -> Any:
+    """One drive: true ``k_s`` after each seek, measured ``k_s`` of each seek, own optimum.
+
+    Parameters
+    ----------
+    result : DriveAdaptation
+        The drive's adaptation.
+    ax : Axes, optional
+        Where to draw.
+    **kwargs
+        Passed to the true ``k_s`` series.
+
+    Returns
+    -------
+    Axes
+    """
+    ax = new_axes(ax)
+    seeks = np.arange(len(result.ks_by_seek))
+    ax.plot(seeks, _ks(result.ks_by_seek), drawstyle="steps-post", **(style(0) | kwargs), label="true $k_s$ (accepted)")
+    ax.plot(seeks[1:], result.measured_ks_by_seek, linestyle="none", marker="x", color="C1", label="measured $k_s$")
+    if result.own_optimum is not None:
+        ax.axhline(result.own_optimum, color="C2", linestyle=":", label=f"own optimum {result.own_optimum}")
+    ax.set_title(f"drive {result.member}, law {result.law}")
+    ax.set_xlabel("seek")
+    ax.set_ylabel("$k_s$ [samples]")
+    ax.legend(fontsize=7)
+    return ax
+
+
+def plot_convergence(report: Any, ax: Any = None, **kwargs: Any) -> Any:
+    """Median and worst true ``k_s`` over the drives after each seek, with the own optima's.
+
+    Parameters
+    ----------
+    report : AdaptReport
+        The population's adaptation.
+    ax : Axes, optional
+        Where to draw.
+    **kwargs
+        Passed to the median series.
+
+    Returns
+    -------
+    Axes
+    """
+    ax = new_axes(ax)
+    seeks = np.arange(len(report.median_ks_by_seek))
+    ax.plot(seeks, _ks(report.median_ks_by_seek), **(style(0) | kwargs), label="median")
+    ax.plot(seeks, _ks(report.worst_ks_by_seek), **style(1), label="worst")
+    own = _ks(d.own_optimum for d in report.drives)
+    if np.any(np.isfinite(own)):
+        ax.axhline(float(np.nanmedian(own)), color="C0", linestyle=":", label="median own optimum")
+        ax.axhline(float(np.nanmax(own)), color="C1", linestyle=":", label="worst own optimum")
+    ax.set_title(f"{report.problem}: law {report.law}, {len(report.drives)} drives, noise {report.noise:g}")
+    ax.set_xlabel("seek (0: the nominal starting design)")
+    ax.set_ylabel("true $k_s$ over the drives [samples]")
+    ax.legend(fontsize=7)
+    return ax
+
+
+def plot_measured(report: Any, ax: Any = None, *, param: str | None = None, **kwargs: Any) -> Any:
+    """Average measured ``t_s`` per drive before and after adaptation, against a parameter (Fig. 18 style).
+
+    Parameters
+    ----------
+    report : AdaptReport
+        The population's adaptation (run with evaluation seeks).
+    ax : Axes, optional
+        Where to draw.
+    param : str, optional
+        The drive parameter on the x axis (default: the first).
+    **kwargs
+        Passed to the "after" series.
+
+    Returns
+    -------
+    Axes
+    """
+    ax = new_axes(ax)
+    drives = [d for d in report.drives if d.measured_before is not None and d.measured_after is not None]
+    names = list(drives[0].params) if drives and drives[0].params else []
+    param = param or (names[0] if names else None)
+    x = np.array([d.params[param] if param else d.member for d in drives], dtype=float)
+    order = np.argsort(x)
+    ms = 1e3 * report.dt
+    before = ms * np.array([d.measured_before for d in drives])
+    after = ms * np.array([d.measured_after for d in drives])
+    ax.plot(x[order], before[order], **style(1), label="nominal start")
+    ax.plot(x[order], after[order], **(style(0) | kwargs), label=f"after {report.seeks} seeks ({report.law})")
+    ax.set_title(f"{report.problem}: average measured $t_s$ per drive, noise {report.noise:g}")
+    ax.set_xlabel(param or "member")
+    ax.set_ylabel("average measured $t_s$ [ms]")
+    ax.legend(fontsize=7)
+    return ax

@@ -1,0 +1,304 @@
+"""A population adapted drive by drive: :func:`adapt_population` and its :class:`AdaptReport`.
+
+Every member of the population becomes a :class:`~.drive.Drive` with its own noise seed; each is
+adapted independently (:func:`~.run.adapt_drive`) from the same nominal starting design, in
+worker processes when ``workers > 1`` (members are independent, so the report does not depend on
+the worker count).  The report holds the median and worst true ``k_s`` over the drives after
+each seek (seek 0: the nominal starting design, i.e. the nominal zero-order inverse's spread over
+the population) and every drive's record.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..checks import is_int
+from ..errors import InputError
+from ..population import Population
+from ..problem import Problem
+from ..results import Result
+from .drive import DEFAULT_WINDOW, Drive, Runout
+from .laws import ADAPT_BAND_MARGIN, AdaptContext, make_law
+from .plots import plot_convergence
+from .run import EVALUATION_SEEKS, DriveAdaptation, adapt_drive, check_seeks
+
+__all__ = ["AdaptReport", "adapt_population", "ks_statistic"]
+
+#: Members per worker task (a task is a few seconds of work at most on ``stw``).
+CHUNK = 8
+
+
+def ks_statistic(values: Sequence[int | None], how: str) -> float | int | None:
+    """The median or the worst of ``k_s`` values; a ``None`` (no proved settle) counts as infinite.
+
+    Parameters
+    ----------
+    values : sequence of int or None
+        One per drive.
+    how : {"median", "worst"}
+        Which statistic.
+
+    Returns
+    -------
+    float, int or None
+        ``None`` when the statistic is infinite (the worst when any drive does not settle).
+    """
+    x = np.array([np.inf if v is None else float(v) for v in values])
+    if x.size == 0:
+        return None
+    v = float(np.median(x)) if how == "median" else float(np.max(x))
+    if not np.isfinite(v):
+        return None
+    return int(v) if v == int(v) else v
+
+
+@dataclass(frozen=True, eq=False)
+class AdaptReport(Result):
+    """The adaptation of every drive of a population.
+
+    Attributes
+    ----------
+    problem : str
+        The nominal problem's name.
+    law : str
+        The law.
+    seeks : int
+        Seeks per drive.
+    noise : float
+        The measurement noise (fraction of the step).
+    runout : float
+        The runout's fundamental amplitude (fraction of the step).
+    r_max : float or None
+        The input bound.
+    median_ks_by_seek, worst_ks_by_seek : tuple
+        The median and worst true ``k_s`` over the drives before the first seek and after each
+        (``None``: some drive, for the worst, does not provably settle).
+    drives : tuple of DriveAdaptation
+        Each drive's record, by member.
+    dt : float
+        Sample period.
+    """
+
+    problem: str
+    law: str
+    seeks: int
+    noise: float
+    runout: float
+    r_max: float | None
+    median_ks_by_seek: tuple[float | int | None, ...]
+    worst_ks_by_seek: tuple[float | int | None, ...]
+    drives: tuple[DriveAdaptation, ...]
+    dt: float = 1.0
+
+    @property
+    def own_optimum(self) -> dict[str, float | int | None]:
+        """Median and worst of the drives' own optima."""
+        own = [d.own_optimum for d in self.drives]
+        return {"median": ks_statistic(own, "median"), "worst": ks_statistic(own, "worst")}
+
+    def _derived(self) -> dict[str, Any]:
+        return {"own_optimum": self.own_optimum}
+
+    def to_pandas(self) -> Any:
+        """One row per drive: ``member``, its parameters, ``start_ks``, ``final_ks``, ``own_optimum``, ``gap``, ...."""
+        import pandas as pd
+
+        return pd.DataFrame(
+            [
+                {"member": d.member, **d.params}
+                | {
+                    "start_ks": d.start_ks,
+                    "final_ks": d.final_ks,
+                    "own_optimum": d.own_optimum,
+                    "gap": d.gap,
+                    "reverted": d.reverted,
+                    "measured_before": d.measured_before,
+                    "measured_after": d.measured_after,
+                    "time_s": d.time_s,
+                }
+                for d in self.drives
+            ]
+        )
+
+    def plot(self, ax: Any = None, **kwargs: Any) -> Any:
+        """Median and worst true ``k_s`` by seek (:func:`~.plots.plot_convergence`)."""
+        return plot_convergence(self, ax=ax, **kwargs)
+
+
+@dataclass(frozen=True)
+class _Job:
+    """What a worker needs to adapt some members (picklable)."""
+
+    ctx: AdaptContext
+    law: str
+    options: dict[str, Any]
+    seeks: int
+    noise: float
+    runout: Runout | None
+    seed: int
+    evaluation_seeks: int
+    optimum: bool
+
+
+def _run(job: _Job, members: Sequence[int]) -> list[DriveAdaptation]:
+    pop = job.ctx.population
+    assert pop is not None
+    out = []
+    for i in members:
+        drive = Drive.of(
+            pop,
+            job.ctx.problem,
+            i,
+            band=job.ctx.band,
+            noise=job.noise,
+            runout=job.runout,
+            seed=job.seed,
+            window=job.ctx.window,
+        )
+        out.append(
+            adapt_drive(
+                drive,
+                job.law,
+                job.ctx,
+                seeks=job.seeks,
+                evaluation_seeks=job.evaluation_seeks,
+                optimum=job.optimum,
+                **job.options,
+            )
+        )
+    return out
+
+
+def adapt_population(
+    problem: Problem,
+    population: Population,
+    law: str = "ident",
+    *,
+    seeks: int = 10,
+    noise: float = 0.01,
+    runout: Runout | float | None = None,
+    r_max: float | None = None,
+    horizon: int = 100,
+    band_margin: float = ADAPT_BAND_MARGIN,
+    window: int = DEFAULT_WINDOW,
+    seed: int = 0,
+    members: Sequence[int] | range | None = None,
+    evaluation_seeks: int = EVALUATION_SEEKS,
+    optimum: bool = True,
+    workers: int = 1,
+    progress: Callable[[int], None] | None = None,
+    law_options: dict[str, Any] | None = None,
+) -> AdaptReport:
+    """Adapt every drive of ``population`` from its own seeks, starting from the nominal design.
+
+    Parameters
+    ----------
+    problem : Problem
+        The nominal problem (its band is the settle band).
+    population : Population
+        The drives (each member one drive; the model-based laws see only its structure).
+    law : str
+        A key of :data:`~.laws.LAWS`: ``"ident"``, ``"ilc"`` or ``"inverse"``.
+    seeks : int
+        Seeks per drive (the first runs the starting design).
+    noise : float
+        Measurement noise, a fraction of the step.
+    runout : Runout or float, optional
+        Repeatable runout (a float: its fundamental's amplitude, a fraction of the step).
+    r_max : float, optional
+        Bound on ``|r|`` for every design.
+    horizon : int
+        Free input samples of the programs and the ILC.
+    band_margin : float
+        The designs' band margin (room for the noise and the estimate's error); the own optimum
+        uses none.
+    window : int
+        Samples measured per seek.
+    seed : int
+        The drives' noise seeds are spawned from ``(seed, member)``.
+    members : sequence of int, optional
+        The members to adapt (default: all).
+    evaluation_seeks : int
+        Seeks with the start and the final design for the measured averages (Fig. 18).
+    optimum : bool
+        Compute each drive's own optimum (a certified program on its true loop).
+    workers : int
+        Worker processes.
+    progress : callable, optional
+        Called with the number of drives just finished.
+    law_options : dict, optional
+        The law's own options (``redesign``, ``confidence``, ``s``, ``rho``, ...).
+
+    Returns
+    -------
+    AdaptReport
+
+    Raises
+    ------
+    InputError
+        For a bad count, member or option (checked before any drive runs).
+
+    Examples
+    --------
+    >>> import optseek
+    >>> from optseek.population import LoopGainPopulation
+    >>> from optseek.adapt import adapt_population
+    >>> stw = optseek.load_problem("stw")
+    >>> rep = adapt_population(stw, LoopGainPopulation(count=2, seed=1), "ilc", seeks=3, r_max=2.0,
+    ...                        evaluation_seeks=0, optimum=False)
+    >>> len(rep.worst_ks_by_seek)
+    4
+    """
+    if not isinstance(problem, Problem):
+        raise InputError(f"adapt_population takes an optseek Problem, got {type(problem).__name__}")
+    if not isinstance(population, Population):
+        raise InputError(f"adapt_population takes an optseek Population, got {type(population).__name__}")
+    if not is_int(workers) or workers < 1:
+        raise InputError(f"workers must be a positive integer, got {workers!r}")
+    idx = list(range(population.count)) if members is None else list(members)
+    if not idx:
+        raise InputError("no members to adapt")
+    bad = [i for i in idx if not is_int(i) or not 0 <= i < population.count]
+    if bad:
+        raise InputError(f"members must be integers in 0 .. {population.count - 1}, got {bad[0]!r}")
+    idx = [int(i) for i in idx]
+    ctx = AdaptContext(problem, population, problem.band, r_max, horizon, band_margin, window)
+    opts = dict(law_options or {})
+    if isinstance(runout, (int, float)):
+        runout = Runout(float(runout))
+    job = _Job(ctx, law, opts, seeks, noise, runout, seed, evaluation_seeks, optimum)
+    # Fail fast on a bad law, option, seek count or noise: before any drive's work.
+    Drive.of(population, problem, idx[0], band=problem.band, noise=noise, runout=runout, seed=seed, window=window)
+    make_law(law, ctx, **opts)
+    check_seeks(seeks, evaluation_seeks)
+    chunks = [idx[k : k + CHUNK] for k in range(0, len(idx), CHUNK)]
+    results: list[DriveAdaptation] = []
+    if workers == 1 or len(chunks) == 1:
+        for c in chunks:
+            results += _run(job, c)
+            if progress:
+                progress(len(c))
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for c, out in zip(chunks, pool.map(_run, [job] * len(chunks), chunks), strict=True):
+                results += out
+                if progress:
+                    progress(len(c))
+    n = seeks + 1
+    return AdaptReport(
+        problem=problem.name,
+        law=law,
+        seeks=seeks,
+        noise=float(noise),
+        runout=0.0 if runout is None else float(runout.amplitude),
+        r_max=r_max,
+        median_ks_by_seek=tuple(ks_statistic([d.ks_by_seek[j] for d in results], "median") for j in range(n)),
+        worst_ks_by_seek=tuple(ks_statistic([d.ks_by_seek[j] for d in results], "worst") for j in range(n)),
+        drives=tuple(results),
+        dt=problem.dt,
+    )

@@ -1,0 +1,267 @@
+"""The adaptation loop: seek, let the law propose, try the update, keep it or revert it.
+
+Seek 1 runs the starting design (data only).  Each later seek runs the law's proposal; the
+safeguard (:mod:`.safeguard`) keeps it when its measured settles, on the band widened by the
+noise and on the real band, are no later than the accepted design's, and reverts it otherwise.  After each seek the
+accepted design's *true* settle time on the drive (noise-free, tail proved) is recorded: that is
+``ks_by_seek``, starting with the starting design's.  The drive's own optimum is the certified
+minimum settle time of its true loop with the same bounds and band margin.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..checks import is_int
+from ..errors import InputError, OptseekError
+from ..programs import min_settle_time
+from ..results import Result
+from ..systems import System
+from .drive import Drive, measured_ks
+from .feedforward import Feedforward
+from .laws import AdaptContext, AdaptLaw, SeekRecord, make_law
+from .plots import plot_drive
+from .safeguard import no_worse, noise_level, score
+
+__all__ = ["EVALUATION_SEEKS", "MAX_SEEKS", "DriveAdaptation", "adapt_drive", "check_seeks", "own_optimum"]
+
+#: Seeks with the starting and with the final design after adaptation, for the measured averages (Fig. 18).
+EVALUATION_SEEKS = 10
+#: Most seeks one adaptation may make.
+MAX_SEEKS = 10_000
+
+
+@dataclass(frozen=True, eq=False)
+class DriveAdaptation(Result):
+    """One drive's adaptation, seek by seek.
+
+    Attributes
+    ----------
+    member : int
+        The drive's member index (-1 for a drive that is not a drawn member).
+    params : dict
+        Its true parameters (for evaluation; the law never saw them).
+    law : str
+        The law.
+    ks_by_seek : tuple of int or None
+        The accepted design's true ``k_s`` before the first seek and after each (``None``: it
+        does not provably settle).
+    measured_ks_by_seek : tuple of int
+        Each seek's measured settle sample, raw band, noise and all (what the firmware records).
+    score_by_seek : tuple of int
+        Each seek's measured settle on the noise-widened band (what the safeguard compares).
+    accepted_by_seek : tuple of bool
+        Whether each seek's design was kept.
+    reverted : int
+        Updates the safeguard reverted.
+    own_optimum : int or None
+        The certified minimum ``k_s`` of the drive's true loop, same bounds, no margin.
+    measured_before, measured_after : float or None
+        The average measured ``k_s`` over :data:`EVALUATION_SEEKS` seeks with the starting and the
+        final design (paper Fig. 18's average ``t_s``, in samples).
+    final : InputSequence or FilterInput
+        The final feedforward (``r`` and ``r_ss``, or ``num``, ``den``, ``kp`` and ``d``).
+    info : dict
+        What the law reports (the last estimate, the ILC's target, ...).
+    time_s : float
+        Wall time of the adaptation (the own optimum and evaluation seeks excluded).
+    dt : float
+        Sample period.
+    """
+
+    member: int
+    params: dict[str, float]
+    law: str
+    ks_by_seek: tuple[int | None, ...]
+    measured_ks_by_seek: tuple[int, ...]
+    score_by_seek: tuple[int, ...]
+    accepted_by_seek: tuple[bool, ...]
+    reverted: int
+    own_optimum: int | None
+    measured_before: float | None
+    measured_after: float | None
+    final: Feedforward
+    info: dict[str, Any] = field(default_factory=dict)
+    time_s: float = 0.0
+    dt: float = 1.0
+    _exclude = frozenset({"final"})
+
+    @property
+    def start_ks(self) -> int | None:
+        """The starting design's true ``k_s``."""
+        return self.ks_by_seek[0]
+
+    @property
+    def final_ks(self) -> int | None:
+        """The final design's true ``k_s``."""
+        return self.ks_by_seek[-1]
+
+    @property
+    def gap(self) -> int | None:
+        """``final_ks - own_optimum`` (None when either is unknown)."""
+        if self.final_ks is None or self.own_optimum is None:
+            return None
+        return self.final_ks - self.own_optimum
+
+    def _derived(self) -> dict[str, Any]:
+        return dict(self.params) | self.final.to_dict() | {"final_ks": self.final_ks, "gap": self.gap}
+
+    def to_pandas(self) -> Any:
+        """One row per seek: ``seek``, ``ks`` (true), ``measured_ks``, ``score``, ``accepted``."""
+        import pandas as pd
+
+        n = len(self.measured_ks_by_seek)
+        return pd.DataFrame(
+            {
+                "seek": np.arange(n + 1),
+                "ks": list(self.ks_by_seek),
+                "measured_ks": [None, *self.measured_ks_by_seek],
+                "score": [None, *self.score_by_seek],
+                "accepted": [None, *self.accepted_by_seek],
+            }
+        )
+
+    def plot(self, ax: Any = None, **kwargs: Any) -> Any:
+        """True ``k_s`` after each seek, with the own optimum (see :func:`optseek.adapt.plots.plot_drive`)."""
+        return plot_drive(self, ax=ax, **kwargs)
+
+        return plot_drive(self, ax=ax, **kwargs)
+
+
+def check_seeks(seeks: Any, evaluation_seeks: Any) -> None:
+    """Raise :class:`InputError` unless ``seeks`` is in ``1 .. MAX_SEEKS``, ``evaluation_seeks`` in ``0 ..``.
+
+    Parameters
+    ----------
+    seeks, evaluation_seeks : int
+        The counts.
+    """
+    if not is_int(seeks) or not 1 <= seeks <= MAX_SEEKS:
+        raise InputError(f"seeks must be an integer in 1 .. {MAX_SEEKS}, got {seeks!r}")
+    if not is_int(evaluation_seeks) or not 0 <= evaluation_seeks <= MAX_SEEKS:
+        raise InputError(f"evaluation_seeks must be an integer in 0 .. {MAX_SEEKS}, got {evaluation_seeks!r}")
+
+
+def own_optimum(ctx: AdaptContext, system: System) -> int | None:
+    """The certified minimum ``k_s`` of ``system`` with the context's bounds, no band margin (None if not certified).
+
+    What any input within the bounds can reach on that loop: the target of every law.
+
+    Parameters
+    ----------
+    ctx : AdaptContext
+        The bounds and horizon.
+    system : System
+        The drive's true loop.
+
+    Returns
+    -------
+    int or None
+    """
+    if not system.is_stable:
+        return None
+    try:
+        res = min_settle_time(
+            system,
+            band=ctx.band,
+            r_max=ctx.r_max,
+            horizon=ctx.horizon,
+            sensitivity_gains=None,
+        )
+    except OptseekError:
+        return None
+    return int(res.ks) if res.status == "optimal" and res.ks is not None else None
+
+
+def adapt_drive(
+    drive: Drive,
+    law: AdaptLaw | str,
+    ctx: AdaptContext,
+    *,
+    seeks: int = 10,
+    evaluation_seeks: int = EVALUATION_SEEKS,
+    optimum: bool = True,
+    **options: Any,
+) -> DriveAdaptation:
+    """Adapt one drive from its own seeks under the safeguard.
+
+    Parameters
+    ----------
+    drive : Drive
+        The drive (its true loop is read only to evaluate).
+    law : AdaptLaw or str
+        A law instance for this drive, or a name of :data:`~.laws.LAWS` (with ``options``).
+    ctx : AdaptContext
+        What the law knows.
+    seeks : int
+        Seeks to adapt over (the first runs the starting design).
+    evaluation_seeks : int
+        Seeks with the starting and the final design afterwards, for the measured averages.
+    optimum : bool
+        Compute the drive's own optimum (a certified program on its true loop).
+    **options
+        The law's options when ``law`` is a name.
+
+    Returns
+    -------
+    DriveAdaptation
+
+    Raises
+    ------
+    InputError
+        For a seek count outside ``1 .. MAX_SEEKS``, an unknown law or option.
+    """
+    check_seeks(seeks, evaluation_seeks)
+    if drive.window != ctx.window:
+        raise InputError(f"the drive measures {drive.window} samples per seek and the context says {ctx.window}")
+    law = make_law(law, ctx, **options) if isinstance(law, str) else law
+    t0 = time.perf_counter()
+    start = law.start()
+    accepted: Feedforward = start
+    history: list[SeekRecord] = []
+    ks = [drive.true_ks(start)]
+    acc_score = acc_raw = 0
+    for j in range(seeks):
+        trial = accepted if j == 0 else (law.propose(history, accepted) or accepted)
+        r = trial.sequence(drive.window)
+        y = drive.seek(trial)
+        sigma = noise_level([h.y for h in history] + [y], ctx.band)
+        s, raw = score(y, ctx.band, sigma), measured_ks(y, ctx.band)
+        keep = trial is accepted or no_worse(s, raw, acc_score, acc_raw)
+        if trial is accepted:  # a repeat of the accepted design: keep its worst looks
+            acc_score, acc_raw = (s, raw) if j == 0 else (max(acc_score, s), max(acc_raw, raw))
+        elif keep:
+            accepted, acc_score, acc_raw = trial, s, raw
+        else:
+            law.rejected(trial)
+        history.append(SeekRecord(trial, r, y, s, keep))
+        ks.append(ks[-1] if trial is not accepted and not keep else drive.true_ks(accepted))
+    elapsed = time.perf_counter() - t0
+
+    def average(ff: Feedforward) -> float | None:
+        if not evaluation_seeks:
+            return None
+        return float(np.mean([measured_ks(drive.seek(ff), ctx.band) for _ in range(evaluation_seeks)]))
+
+    m = drive.member
+    return DriveAdaptation(
+        member=-1 if m is None else m.index,
+        params={} if m is None else dict(m.params),
+        law=law.name,
+        ks_by_seek=tuple(ks),
+        measured_ks_by_seek=tuple(measured_ks(h.y, ctx.band) for h in history),
+        score_by_seek=tuple(h.score for h in history),
+        accepted_by_seek=tuple(h.accepted for h in history),
+        reverted=sum(not h.accepted for h in history),
+        own_optimum=own_optimum(ctx, drive.truth) if optimum else None,
+        measured_before=average(start),
+        measured_after=average(accepted),
+        final=accepted,
+        info=law.info(),
+        time_s=elapsed,
+        dt=ctx.problem.dt,
+    )

@@ -1,0 +1,158 @@
+"""``optseek adapt``: adapt every drive of a population from its own noisy seeks."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from ..adapt import ADAPT_BAND_MARGIN, LAWS, AdaptReport, adapt_population
+from ..adapt.run import EVALUATION_SEEKS
+from ..errors import InputError
+from ..jsonio import dumps
+from ..plotting import file_figure
+from ..population_kinds import load_population
+from ..problem import load_problem
+from ..studies.executors import progress
+from .args import Subparsers, int_list, nonneg_int, pos_float, pos_int, problem_flags
+
+__all__ = ["add_parser"]
+
+
+def _fraction(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not 0 <= v < 1:  # nan fails too
+        raise argparse.ArgumentTypeError(f"expected a fraction in [0, 1), got {text!r}")
+    return v
+
+
+def _members(text: str) -> list[int]:
+    return int_list(text, "member", 0)
+
+
+def add_parser(sub: Subparsers) -> None:
+    """Add ``adapt`` to the top-level subparsers.
+
+    Parameters
+    ----------
+    sub : Subparsers
+        The top-level subparsers.
+    """
+    q = sub.add_parser(
+        "adapt",
+        help="adapt each drive of a population from its own noisy seeks (ident, ilc or inverse)",
+        description="Start every drive of a population from the nominal zero-order design and adapt it from its "
+        "own noisy seeks under the safeguard; report each drive's true settle time after every seek beside its own "
+        "optimum.",
+    )
+    problem_flags(q, None)
+    q.add_argument(
+        "--population", required=True, metavar="FILE", help="a TOML file with a [population] table (as in study specs)"
+    )
+    q.add_argument("--law", choices=sorted(LAWS), default="ident", help="the adaptation law (default ident)")
+    q.add_argument("--seeks", type=pos_int, default=10, metavar="N", help="seeks per drive (default 10)")
+    q.add_argument("--noise", type=_fraction, default=0.01, metavar="SIGMA", help="noise, fraction of the step (0.01)")
+    q.add_argument("--runout", type=_fraction, default=0.0, metavar="A", help="runout amplitude, fraction of the step")
+    q.add_argument("--r-max", type=pos_float, metavar="R", help="bound on |r| for every design")
+    q.add_argument("--horizon", type=pos_int, default=100, metavar="M", help="free input samples (default 100)")
+    q.add_argument(
+        "--band-margin",
+        type=_fraction,
+        default=ADAPT_BAND_MARGIN,
+        metavar="F",
+        help=f"the designs' band margin, room for noise and estimate error (default {ADAPT_BAND_MARGIN})",
+    )
+    q.add_argument("--seed", type=nonneg_int, default=0, metavar="S", help="noise seed (default 0)")
+    q.add_argument("--members", type=_members, metavar="I[,I...]", help="adapt only these members")
+    q.add_argument("--count", type=pos_int, metavar="N", help="adapt only the first N members")
+    q.add_argument(
+        "--evaluation-seeks",
+        type=nonneg_int,
+        default=EVALUATION_SEEKS,
+        metavar="N",
+        help=f"seeks for the measured averages before and after (default {EVALUATION_SEEKS})",
+    )
+    q.add_argument("--no-optimum", action="store_true", help="skip each drive's own optimum (a program per drive)")
+    q.add_argument("--redesign", choices=("program", "inverse"), help="ident only: what is redesigned")
+    q.add_argument("--workers", type=pos_int, default=1, metavar="N", help="worker processes (default 1)")
+    q.add_argument("--plot", metavar="FILE", help="write the convergence figure (PNG)")
+    q.set_defaults(handler=_cmd_adapt)
+
+
+def _cmd_adapt(args: argparse.Namespace) -> int:
+    pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
+    pop = load_population(args.population)
+    if args.members is not None and args.count is not None:
+        raise InputError("give --members or --count, not both")
+    members: Any = (
+        args.members if args.members is not None else (range(min(args.count, pop.count)) if args.count else None)
+    )
+    law_options: dict[str, Any] = {}
+    if args.redesign is not None:
+        if args.law != "ident":
+            raise InputError(f"--redesign is an option of the ident law, not of {args.law}")
+        law_options["redesign"] = args.redesign
+    n = pop.count if members is None else len(members)
+    rep = adapt_population(
+        pb,
+        pop,
+        args.law,
+        seeks=args.seeks,
+        noise=args.noise,
+        runout=args.runout or None,
+        r_max=args.r_max,
+        horizon=args.horizon,
+        band_margin=args.band_margin,
+        seed=args.seed,
+        members=members,
+        evaluation_seeks=args.evaluation_seeks,
+        optimum=not args.no_optimum,
+        workers=args.workers,
+        progress=progress(n),
+        law_options=law_options,
+    )
+    if args.plot:
+        _save(rep, args.plot)
+    if args.json:
+        print(dumps(_json(rep)))
+        return 0
+    _print(rep)
+    return 0
+
+
+def _json(rep: AdaptReport) -> dict[str, Any]:
+    out = rep.to_dict()
+    out["drives"] = [d.to_dict() for d in rep.drives]
+    return out
+
+
+def _print(rep: AdaptReport) -> None:
+    own = rep.own_optimum
+    print(
+        f"{rep.problem}: law {rep.law}, {len(rep.drives)} drives, {rep.seeks} seeks, noise {rep.noise:g}"
+        + (f", runout {rep.runout:g}" if rep.runout else "")
+        + (f", |r| <= {rep.r_max:g}" if rep.r_max is not None else "")
+    )
+    print(f"{'seek':>5}{'median k_s':>12}{'worst k_s':>11}")
+    for j, (m, w) in enumerate(zip(rep.median_ks_by_seek, rep.worst_ks_by_seek, strict=True)):
+        print(f"{j:>5}{_fmt(m):>12}{_fmt(w):>11}")
+    print(f"own optimum: median {_fmt(own['median'])}, worst {_fmt(own['worst'])}")
+    before = [d.measured_before for d in rep.drives if d.measured_before is not None]
+    after = [d.measured_after for d in rep.drives if d.measured_after is not None]
+    if before and after:
+        print(
+            f"measured k_s, average over the drives: {sum(before) / len(before):.2f} before, "
+            f"{sum(after) / len(after):.2f} after"
+        )
+
+
+def _fmt(v: Any) -> str:
+    return "none" if v is None else f"{v:g}"
+
+
+def _save(rep: AdaptReport, path: str) -> None:
+    fig, ax = file_figure(figsize=(7.5, 4.5))
+    rep.plot(ax=ax)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
