@@ -35,6 +35,7 @@ from ..lti import filter_tf
 from ..systems import System
 from .feedforward import Feedforward, InputSequence
 from .laws import AdaptContext, AdaptLaw, SeekRecord, register_law
+from .safeguard import noise_level
 
 __all__ = ["EMPHASIS", "EPS_WEIGHT", "IlcLaw", "contraction", "lifted", "settle_weight"]
 
@@ -44,6 +45,11 @@ EPS_WEIGHT = 1e-3
 EMPHASIS = 4.0
 #: Default ``s``: the step penalty (it also averages the noise over iterations).
 STEP_PENALTY = 0.05
+#: The step penalty is at least ``NOISE_PENALTY (sigma / half-width)^2`` (``sigma`` the noise estimate).
+NOISE_PENALTY = 16.0
+#: The ILC learns the first ``max(LEARNED_MIN, LEARNED_FACTOR * k_start)`` input samples (at most the horizon).
+LEARNED_MIN = 16
+LEARNED_FACTOR = 3
 #: Default ``rho``: the pull of ``r`` towards ``r_ss``.
 REST_PENALTY = 1e-4
 
@@ -139,6 +145,8 @@ class IlcLaw(AdaptLaw):
         if s + rho <= 0:
             raise InputError("the ILC needs s + rho > 0 (the update's Hessian must be definite)")
         self.s, self.rho = float(s), float(rho)
+        self.s_eff = self.s
+        self.learned: int | None = None
         H = ctx.problem.system
         self.r_ss = 1.0 / H.dc_gain * ctx.band.target
         self.G0 = lifted(H, ctx.window, self._inputs())
@@ -155,16 +163,27 @@ class IlcLaw(AdaptLaw):
         self.targets.append(self.k_target)
         band = self.ctx.band
         e = band.target - last.y
-        # The emphasis marks the samples outside the band tightened by the margin: room for the noise.
-        half = (1.0 - self.ctx.band_margin) * min(band.below, band.above)
-        return self._step(last, e, settle_weight(e, self.k_target, half))
+        half = min(band.below, band.above)
+        sigma = noise_level([h.y for h in history], band)
+        # The noise's share of the error decides the step penalty: learning the noise into r is
+        # what makes an ILC drift at high noise, so the penalty grows with (sigma / half-width)^2.
+        self.s_eff = max(self.s, NOISE_PENALTY * (sigma / half) ** 2)
+        # The emphasis marks the samples outside the band tightened by the margin by more than the
+        # noise explains (2 sigma): room for the noise, and no chasing of it.
+        return self._step(last, e, settle_weight(e, self.k_target, (1.0 - self.ctx.band_margin) * half + 2.0 * sigma))
 
     def _step(self, last: SeekRecord, e: np.ndarray, w: np.ndarray) -> Feedforward | None:
-        """The bounded least-squares step on the free input samples."""
-        M = self.ctx.horizon
-        r = last.r[:M]
+        """The bounded least-squares step on the first learned samples; the input after them is kept."""
+        if self.learned is None:
+            # Learn where the settle is decided: a few times the starting design's settle. Samples
+            # further out would only learn the noise of the resting tail into r (a slow drift).
+            self.learned = int(min(self.ctx.horizon, max(LEARNED_MIN, LEARNED_FACTOR * last.score)))
+        M = self.learned
+        full = last.r
+        r = full[:M]
         sw = np.sqrt(w)
-        A = np.vstack([sw[:, None] * self.G0, np.sqrt(self.s) * np.eye(M), np.sqrt(self.rho) * np.eye(M)])
+        G0 = self.G0[:, :M]
+        A = np.vstack([sw[:, None] * G0, np.sqrt(self.s_eff) * np.eye(M), np.sqrt(self.rho) * np.eye(M)])
         b = np.concatenate([sw * e, np.zeros(M), -np.sqrt(self.rho) * (r - self.r_ss)])
         rm = np.inf if self.ctx.r_max is None else self.ctx.r_max
         lo, hi = -rm - r, rm - r
@@ -172,7 +191,7 @@ class IlcLaw(AdaptLaw):
             r = np.clip(r, -rm, rm)
             lo, hi = -rm - r, rm - r
         sol = so.lsq_linear(A, b, bounds=(lo, hi), method="bvls" if np.isfinite(rm) else "trf", lsq_solver="exact")
-        return InputSequence(r + sol.x, self.r_ss)
+        return InputSequence(np.concatenate([r + sol.x, full[M:]]), self.r_ss)
 
     def _inputs(self) -> int:
         """Columns of the lifted model: the free input samples."""

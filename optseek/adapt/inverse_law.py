@@ -111,7 +111,7 @@ class InverseLaw(IlcLaw):
         phi = self._basis(self.d)
         A0 = self.G0 @ phi @ self.N
         sw = np.sqrt(w)
-        A = np.vstack([sw[:, None] * A0, np.sqrt(self.s) * (phi @ self.N)])
+        A = np.vstack([sw[:, None] * A0, np.sqrt(self.s_eff) * (phi @ self.N)])
         b = np.concatenate([sw * e, np.zeros(phi.shape[0])])
         z = np.linalg.lstsq(A, b, rcond=None)[0]
         dr = phi @ self.N @ z

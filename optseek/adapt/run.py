@@ -25,7 +25,7 @@ from .drive import Drive, measured_ks
 from .feedforward import Feedforward
 from .laws import AdaptContext, AdaptLaw, SeekRecord, make_law
 from .plots import plot_drive
-from .safeguard import no_worse, noise_level, score
+from .safeguard import Look, look, no_worse, noise_level
 
 __all__ = ["EVALUATION_SEEKS", "MAX_SEEKS", "DriveAdaptation", "adapt_drive", "check_seeks", "own_optimum"]
 
@@ -224,22 +224,21 @@ def adapt_drive(
     accepted: Feedforward = start
     history: list[SeekRecord] = []
     ks = [drive.true_ks(start)]
-    acc_score = acc_raw = 0
+    looks: list[Look] = []  # the accepted design's seeks, as the safeguard saw them
     for j in range(seeks):
         trial = accepted if j == 0 else (law.propose(history, accepted) or accepted)
         r = trial.sequence(drive.window)
         y = drive.seek(trial)
-        sigma = noise_level([h.y for h in history] + [y], ctx.band)
-        s, raw = score(y, ctx.band, sigma), measured_ks(y, ctx.band)
-        keep = trial is accepted or no_worse(s, raw, acc_score, acc_raw)
-        if trial is accepted:  # a repeat of the accepted design: keep its worst looks
-            acc_score, acc_raw = (s, raw) if j == 0 else (max(acc_score, s), max(acc_raw, raw))
-        elif keep:
-            accepted, acc_score, acc_raw = trial, s, raw
+        seen = look(y, ctx.band, noise_level([h.y for h in history] + [y], ctx.band))
+        if trial is accepted:  # the starting design, or a repeat: one more look at it
+            keep = True
+            looks.append(seen)
+        elif keep := no_worse(seen, looks):
+            accepted, looks = trial, [seen]
         else:
             law.rejected(trial)
-        history.append(SeekRecord(trial, r, y, s, keep))
-        ks.append(ks[-1] if trial is not accepted and not keep else drive.true_ks(accepted))
+        history.append(SeekRecord(trial, r, y, seen.score, keep))
+        ks.append(ks[-1] if not keep else drive.true_ks(accepted))
     elapsed = time.perf_counter() - t0
 
     def average(ff: Feedforward) -> float | None:
