@@ -14,11 +14,14 @@ lowered by one each time an accepted update reaches it; a rejected update raises
 
 **When it converges** (:func:`contraction`): on a drive with lifted model ``G``, the
 unconstrained update is ``r_{j+1} = T r_j + c`` with ``T = I - Q^-1 (G_0^T W G + rho I)``,
-``Q = G_0^T W G_0 + (s + rho) I``.  The constrained update is the ``Q``-norm projection of the
-unconstrained one onto the box, which does not expand ``Q``-norm distances, so for a fixed
-``W`` the iteration is a contraction, and converges to one input from any start, whenever
-``||Q^1/2 T Q^-1/2||_2 < 1``.  For ``G = G_0`` this always holds; for a loop gain ``k`` times the
-model's it fails once ``k`` is large enough (about ``2``), where the learning overshoots.
+``Q = G_0^T W G_0 + (s + rho) I``.  For a fixed ``W`` the unconstrained iteration converges iff
+the spectral radius of ``T`` is below 1 (:func:`spectral_radius`).  The constrained update is the
+``Q``-norm projection of the unconstrained one onto the box, which does not expand ``Q``-norm
+distances, so it is a contraction, and converges to one input from any start, whenever
+``||Q^1/2 T Q^-1/2||_2 < 1`` (:func:`contraction`, sufficient).  For ``G = G_0`` both hold; on
+``stw`` with a loop gain ``k`` times the model's the norm exceeds 1 from about ``k = 1.5`` and
+the spectral radius from about ``k = 2`` (1.9 there: the learning overshoots and diverges),
+``tests/adapt/test_ilc.py`` brute-forces both.
 """
 
 from __future__ import annotations
@@ -37,7 +40,7 @@ from .feedforward import Feedforward, InputSequence
 from .laws import AdaptContext, AdaptLaw, SeekRecord, register_law
 from .safeguard import noise_level
 
-__all__ = ["EMPHASIS", "EPS_WEIGHT", "IlcLaw", "contraction", "lifted", "settle_weight"]
+__all__ = ["EMPHASIS", "EPS_WEIGHT", "IlcLaw", "contraction", "lifted", "settle_weight", "spectral_radius"]
 
 #: Weight of the samples before the target (free transient; positive so that ``Q`` is definite).
 EPS_WEIGHT = 1e-3
@@ -97,10 +100,21 @@ def settle_weight(e: np.ndarray, k_target: int, half_width: float) -> np.ndarray
     return w
 
 
+def _update_matrix(G0: np.ndarray, G: np.ndarray, w: np.ndarray, s: float, rho: float) -> tuple[np.ndarray, np.ndarray]:
+    """``T`` of the unconstrained update ``r <- T r + c`` and the Cholesky factor of its ``Q``."""
+    M = G0.shape[1]
+    Q = G0.T @ (w[:, None] * G0) + (s + rho) * np.eye(M)
+    A = G0.T @ (w[:, None] * G) + rho * np.eye(M)
+    return np.eye(M) - np.linalg.solve(Q, A), np.linalg.cholesky(Q)
+
+
 def contraction(
     G0: np.ndarray, G: np.ndarray, w: np.ndarray, *, s: float = STEP_PENALTY, rho: float = REST_PENALTY
 ) -> float:
-    """``||Q^1/2 T Q^-1/2||_2`` of the ILC update on a drive with lifted model ``G`` (converges when < 1).
+    """``||Q^1/2 T Q^-1/2||_2`` of the ILC update on a drive with lifted model ``G`` (< 1: it converges).
+
+    Sufficient for the constrained update too (the box projection is non-expansive in the
+    ``Q``-norm); :func:`spectral_radius` decides the unconstrained iteration.
 
     Parameters
     ----------
@@ -115,13 +129,32 @@ def contraction(
     -------
     float
     """
-    Q = G0.T @ (w[:, None] * G0) + (s + rho) * np.eye(G0.shape[1])
-    L = np.linalg.cholesky(Q)
-    A = G0.T @ (w[:, None] * G) + rho * np.eye(G0.shape[1])
-    T = np.eye(G0.shape[1]) - np.linalg.solve(Q, A)
+    T, L = _update_matrix(G0, G, w, s, rho)
     # Q = L L^T: ||L^T T L^-T||_2 is T's norm in the Q-norm.
     M = L.T @ T @ sla.solve_triangular(L.T, np.eye(L.shape[0]), lower=False)
     return float(np.linalg.norm(M, 2))
+
+
+def spectral_radius(
+    G0: np.ndarray, G: np.ndarray, w: np.ndarray, *, s: float = STEP_PENALTY, rho: float = REST_PENALTY
+) -> float:
+    """The spectral radius of ``T``: the unconstrained ILC converges iff it is below 1.
+
+    Parameters
+    ----------
+    G0, G : ndarray
+        The nominal and the drive's lifted models (:func:`lifted`).
+    w : ndarray
+        The diagonal of ``W``.
+    s, rho : float
+        The step and rest penalties.
+
+    Returns
+    -------
+    float
+    """
+    T, _ = _update_matrix(G0, G, w, s, rho)
+    return float(np.max(np.abs(np.linalg.eigvals(T))))
 
 
 class IlcLaw(AdaptLaw):

@@ -5,7 +5,7 @@ settle samples on a band widened by what the noise explains: a sample counts as 
 leaves the band by more than ``z sigma``, with ``sigma`` estimated by the law from the seeks'
 tails (the samples where the output rests, :func:`noise_level`) and ``z`` the two-sided
 quantile at which a window of ``N`` samples of pure noise crosses with probability
-:data:`FALSE_ALARM` (Bonferroni: ``z = Phi^-1(1 - alpha / 2N)``, 3.9 for ``N = 200``).  An
+:data:`FALSE_ALARM` (Bonferroni: ``z = Phi^-1(1 - alpha / 2N)``, 4.06 for ``N = 200``).  An
 update is kept when its measured settle on that band is no later than that of the design it
 would replace, *and* its measured settle on the real band is no later than the worst the
 accepted design has shown there, *and* its mean squared error over the tail is not significantly
@@ -46,7 +46,7 @@ __all__ = [
 FALSE_ALARM = 0.01
 #: The last fraction of each seek's window taken as at rest, for the noise estimate.
 TAIL_FRACTION = 0.25
-#: Standard errors by which an update's tail energy may exceed the accepted design's (one-sided 0.5 %: 1 % over two stretches).
+#: Standard errors by which an update's tail energy may exceed the accepted design's (one-sided 1 % over two stretches).
 ENERGY_Z = 2.58
 #: The near stretch after the accepted design's settle ``k`` is ``max(NEAR_MIN, k)`` samples long.
 NEAR_MIN = 10

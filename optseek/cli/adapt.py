@@ -116,16 +116,10 @@ def _cmd_adapt(args: argparse.Namespace) -> int:
     if args.plot:
         _save(rep, args.plot)
     if args.json:
-        print(dumps(_json(rep)))
+        print(dumps(rep.to_dict()))
         return 0
     _print(rep)
     return 0
-
-
-def _json(rep: AdaptReport) -> dict[str, Any]:
-    out = rep.to_dict()
-    out["drives"] = [d.to_dict() for d in rep.drives]
-    return out
 
 
 def _print(rep: AdaptReport) -> None:

@@ -1,0 +1,114 @@
+"""The laws on STW drives: each improves on the nominal start; the registry and the context check their input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from optseek.adapt import LAWS, AdaptContext, AdaptLaw, Drive, adapt_drive, make_law, register_law, start_design
+from optseek.errors import InputError
+from optseek.population import loop_gain
+
+EDGE_GAINS = (0.85, 1.15)  # the range's vertices: where the nominal design does worst
+
+
+@pytest.mark.parametrize("gain", EDGE_GAINS)
+def test_ident_reaches_the_drives_own_optimum_at_the_edges(stw, ctx, gain):
+    drive = Drive(loop_gain(stw.system, gain), stw.band, noise=0.01, seed=1)
+    res = adapt_drive(drive, "ident", ctx, seeks=4, evaluation_seeks=0)
+    assert res.own_optimum is not None
+    assert res.final_ks <= res.own_optimum + 1
+    assert res.final_ks < res.start_ks
+    est = res.info["estimate"]["params"]["gain"]
+    assert est == pytest.approx(gain, abs=0.01)
+
+
+@pytest.mark.parametrize("law", ["ilc", "inverse"])
+@pytest.mark.parametrize("gain", EDGE_GAINS)
+def test_the_model_free_laws_improve_on_the_start_at_the_edges(stw, ctx, law, gain):
+    drive = Drive(loop_gain(stw.system, gain), stw.band, noise=0.01, seed=1)
+    res = adapt_drive(drive, law, ctx, seeks=10, evaluation_seeks=0, optimum=False)
+    assert res.final_ks < res.start_ks
+    assert len(res.ks_by_seek) == 11 and len(res.measured_ks_by_seek) == 10
+
+
+def test_the_inverse_law_returns_a_filter_with_the_start_dc_gain(stw, ctx):
+    drive = Drive(loop_gain(stw.system, 0.9), stw.band, noise=0.01, seed=3)
+    res = adapt_drive(drive, "inverse", ctx, seeks=6, evaluation_seeks=0, optimum=False)
+    inv, start = res.final.inverse, start_design(stw).inverse
+    assert np.sum(inv.num) / np.sum(inv.den) == pytest.approx(np.sum(start.num) / np.sum(start.den), rel=1e-9)
+    assert {"num", "den", "kp", "d"} <= set(res.to_dict())
+
+
+def test_ident_with_the_inverse_redesign_gives_a_filter(stw, ctx):
+    drive = Drive(loop_gain(stw.system, 1.15), stw.band, noise=0.01, seed=1)
+    res = adapt_drive(drive, "ident", ctx, seeks=3, evaluation_seeks=0, optimum=False, redesign="inverse")
+    assert res.final.kind == "filter" and res.final_ks <= res.start_ks
+
+
+def test_every_design_respects_r_max(stw, ctx):
+    for law in ("ident", "ilc", "inverse"):
+        drive = Drive(loop_gain(stw.system, 0.85), stw.band, noise=0.01, seed=4)
+        res = adapt_drive(drive, law, ctx, seeks=5, evaluation_seeks=0, optimum=False)
+        if res.final is not start_design(stw):
+            assert np.max(np.abs(res.final.sequence(200))) <= 2.0 + 1e-6
+
+
+def test_the_registry_takes_a_new_law(stw, ctx):
+    class Repeat(AdaptLaw):
+        """Never updates."""
+
+        name = "repeat_test"
+
+        def propose(self, history, accepted):
+            return None
+
+    register_law(Repeat)
+    try:
+        res = adapt_drive(Drive(stw.system, stw.band, seed=1), "repeat_test", ctx, seeks=3, optimum=False)
+        assert res.reverted == 0 and set(res.ks_by_seek) == {res.start_ks}
+        with pytest.raises(InputError, match="registered already"):
+            register_law(Repeat)
+    finally:
+        LAWS.pop("repeat_test")
+
+
+@pytest.mark.parametrize("cls", [int, type("NoName", (AdaptLaw,), {"name": "not an id"})])
+def test_register_law_rejects_what_is_not_a_law(cls):
+    with pytest.raises(InputError):
+        register_law(cls)
+
+
+def test_make_law_names_the_choices(ctx):
+    with pytest.raises(InputError, match="ident, ilc, inverse"):
+        make_law("nope", ctx)
+    with pytest.raises(InputError, match="confidence"):
+        make_law("ident", ctx, confidence=-1)
+    with pytest.raises(InputError, match="law 'ilc'"):
+        make_law("ilc", ctx, gain=2)
+    with pytest.raises(InputError, match="redesign"):
+        make_law("ident", ctx, redesign="magic")
+
+
+def test_ident_needs_the_model_structure(stw):
+    with pytest.raises(InputError, match="population"):
+        make_law("ident", AdaptContext(stw, None, stw.band))
+
+
+@pytest.mark.parametrize(
+    "kw", [{"r_max": -1.0}, {"r_max": float("inf")}, {"horizon": 0}, {"horizon": 200}, {"band_margin": 1.0}]
+)
+def test_the_context_checks_its_bounds(stw, gain_pop, kw):
+    with pytest.raises(InputError):
+        AdaptContext(stw, gain_pop, stw.band, **kw)
+
+
+@pytest.mark.parametrize("kw", [{"seeks": 0}, {"seeks": 1.5}, {"evaluation_seeks": -1}])
+def test_adapt_drive_checks_its_counts(stw, ctx, kw):
+    with pytest.raises(InputError):
+        adapt_drive(Drive(stw.system, stw.band), "ilc", ctx, **kw)
+
+
+def test_a_drive_and_context_of_different_windows_are_a_clear_error(stw, ctx):
+    with pytest.raises(InputError, match="samples per seek"):
+        adapt_drive(Drive(stw.system, stw.band, window=300), "ilc", ctx)

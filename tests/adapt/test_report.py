@@ -1,0 +1,178 @@
+"""Population runs: the statistics by seek, workers that change nothing, JSON, pandas, plots, the CLI."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from optseek.adapt import adapt_population, ks_statistic
+from optseek.cli.main import main
+from optseek.errors import InputError
+from optseek.population import LoopGainPopulation
+
+POP_TOML = """[population]
+kind = "loop_gain"
+low = 0.85
+high = 1.15
+count = 1000
+seed = 1
+"""
+
+
+@pytest.fixture(scope="module")
+def report(stw):
+    pop = LoopGainPopulation(low=0.85, high=1.15, count=1000, seed=1)
+    return adapt_population(stw, pop, "ilc", seeks=4, r_max=2.0, members=range(6), evaluation_seeks=2)
+
+
+def test_the_statistics_are_over_the_drives_by_seek(report):
+    assert len(report.drives) == 6 and len(report.median_ks_by_seek) == 5
+    for j in range(5):
+        ks = [d.ks_by_seek[j] for d in report.drives]
+        assert report.median_ks_by_seek[j] == np.median(ks)
+        assert report.worst_ks_by_seek[j] == max(ks)
+    assert report.own_optimum["worst"] == max(d.own_optimum for d in report.drives)
+
+
+def test_workers_change_nothing(stw, report):
+    pop = LoopGainPopulation(low=0.85, high=1.15, count=1000, seed=1)
+    again = adapt_population(stw, pop, "ilc", seeks=4, r_max=2.0, members=range(6), evaluation_seeks=2, workers=2)
+
+    def timeless(rep):
+        return [{k: v for k, v in d.to_dict().items() if k != "time_s"} for d in rep.drives]
+
+    assert timeless(again) == timeless(report)
+    assert again.worst_ks_by_seek == report.worst_ks_by_seek
+
+
+def test_report_outputs(report):
+    d = report.to_dict()
+    assert {"median_ks_by_seek", "worst_ks_by_seek", "own_optimum", "law", "noise"} <= set(d)
+    json.dumps(d, allow_nan=False)
+    df = report.to_pandas()
+    assert list(df["member"]) == list(range(6)) and "gain" in df
+    assert len(report.drives[0].to_pandas()) == 5
+
+
+def test_plots_draw(report):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from optseek.adapt import plot_measured
+
+    assert report.plot().get_title()
+    assert report.drives[0].plot().get_ylabel()
+    assert plot_measured(report).get_xlabel() == "gain"
+
+
+def test_ks_statistic_counts_an_unsettled_drive_as_infinite():
+    assert ks_statistic([3, None, 5], "worst") is None
+    assert ks_statistic([3, None, 5], "median") == 5
+    assert ks_statistic([], "median") is None
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [{"members": [1000]}, {"members": [-1]}, {"members": []}, {"workers": 0}, {"noise": 3.0}, {"seeks": 0}],
+)
+def test_bad_population_arguments_fail_before_any_drive_runs(stw, kw):
+    with pytest.raises(InputError):
+        adapt_population(stw, LoopGainPopulation(count=10), "ilc", **kw)
+
+
+def test_an_unknown_law_is_a_clear_error(stw):
+    with pytest.raises(InputError, match="unknown adaptation law"):
+        adapt_population(stw, LoopGainPopulation(count=2), "magic")
+
+
+@pytest.fixture
+def pop_file(tmp_path):
+    p = tmp_path / "pop.toml"
+    p.write_text(POP_TOML)
+    return str(p)
+
+
+def test_the_cli_json_has_the_issue_fields(pop_file, capsys):
+    code = main(
+        [
+            "adapt",
+            "--problem",
+            "stw",
+            "--population",
+            pop_file,
+            "--law",
+            "ilc",
+            "--seeks",
+            "3",
+            "--noise",
+            "0.01",
+            "--r-max",
+            "2",
+            "--count",
+            "2",
+            "--seed",
+            "4",
+            "--json",
+        ]
+    )
+    assert code == 0
+    out = json.loads(capsys.readouterr().out)
+    assert len(out["median_ks_by_seek"]) == len(out["worst_ks_by_seek"]) == 4
+    d = out["drives"][0]
+    assert {"member", "gain", "ks_by_seek", "own_optimum", "r", "r_ss"} <= set(d)
+    assert len(d["ks_by_seek"]) == 4
+
+
+def test_the_cli_text_and_plot(pop_file, tmp_path, capsys):
+    png = tmp_path / "c.png"
+    assert (
+        main(
+            [
+                "adapt",
+                "--problem",
+                "stw",
+                "--population",
+                pop_file,
+                "--law",
+                "inverse",
+                "--seeks",
+                "2",
+                "--members",
+                "0,5",
+                "--no-optimum",
+                "--plot",
+                str(png),
+            ]
+        )
+        == 0
+    )
+    out = capsys.readouterr().out
+    assert "median k_s" in out and png.stat().st_size > 1000
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--noise", "2"], "fraction"),
+        (["--law", "nope"], "invalid choice"),
+        (["--law", "ilc", "--redesign", "inverse"], "ident law"),
+        (["--count", "2", "--members", "1"], "not both"),
+        (["--members", "5000"], "members must be"),
+        (["--seeks", "0"], "positive"),
+    ],
+)
+def test_cli_bad_input_is_a_clear_error(pop_file, capsys, extra, message):
+    try:
+        code = main(["adapt", "--problem", "stw", "--population", pop_file, "--no-optimum", *extra])
+    except SystemExit as e:  # argparse's usage errors
+        code = e.code
+    assert code in (1, 2)
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+
+
+def test_cli_missing_population_file_is_a_clear_error(capsys):
+    assert main(["adapt", "--problem", "stw", "--population", "/nonexistent.toml"]) == 1
+    assert "nonexistent" in capsys.readouterr().err
