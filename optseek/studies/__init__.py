@@ -5,7 +5,7 @@ Python interface, :mod:`optseek.studies.registry` for adding a study method and
 ``optseek study --help`` for the command line.
 """
 
-from . import methods  # registers min_ks and fixed_order in STUDY_METHODS
+from . import adapt_method, methods  # register min_ks, fixed_order and adapt in STUDY_METHODS
 from .executors import Executor
 from .registry import STUDY_METHODS, StudyMethod, register_study_method
 from .spec import MethodSpec, StudyError, StudySpec, load_population, load_spec
@@ -19,6 +19,7 @@ __all__ = [
     "StudyError",
     "StudyMethod",
     "StudySpec",
+    "adapt_method",
     "load_population",
     "load_spec",
     "methods",

@@ -11,7 +11,10 @@
   ``d``, designed on the nominal model) on the member where the first method
   does worst, beside the nominal loop (Fig. 20's +15 % case for a loop-gain
   population), drawn as steps since the signals are discrete, with the robust
-  program's one input on the same two loops (FFCLI).
+  program's one input on the same two loops (FFCLI);
+* ``adapt.png`` (a study with ``adapt`` methods): the median and worst true ``t_s`` after each
+  seek beside the worst own optimum, and each member's average measured ``t_s`` (Fig. 18's
+  quantity) with the nominal start and with the adapted design, against its parameter.
 
 Every figure has a title, and every series its own colour, line style and marker
 (:func:`optseek.plotting.style`: distinct for up to 40 series).
@@ -19,6 +22,7 @@ Every figure has a title, and every series its own colour, line style and marker
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -92,7 +96,43 @@ def write_plots(study: Any, directory: Path) -> list[Path]:
     out.append(_tradeoff(study, df, dt_ms, directory))
     if prep.designs:
         out.append(_worst_member(study, prep, report, df, directory))
+    if report.get("adapt"):
+        out.append(_adapt(study, df, report, dt_ms, directory))
     return out
+
+
+def _adapt(study: Any, df: Any, report: dict, dt_ms: float, directory: Path) -> Path:
+    """Convergence by seek, and the average measured ``t_s`` per member before and after (Fig. 18's quantity)."""
+    fig, (ax, bx) = file_figure(1, 2, figsize=(12, 4.5))
+    for n, a in enumerate(report["adapt"]):
+        label = a["params"].get("law", "ident")
+        seeks = np.arange(len(a["median_ks_by_seek"]))
+        med = [np.nan if v is None else v for v in a["median_ks_by_seek"]]
+        worst = [np.nan if v is None else v for v in a["worst_ks_by_seek"]]
+        ax.plot(seeks, dt_ms * np.array(med, float), **style(2 * n), label=f"{label}: median")
+        ax.plot(seeks, dt_ms * np.array(worst, float), **style(2 * n + 1), label=f"{label}: worst")
+        own = a["own_optimum"]["worst"]
+        if own is not None:
+            ax.axhline(dt_ms * own, color=style(2 * n + 1)["color"], linestyle=":", label=f"{label}: worst own optimum")
+    ax.set_title(f"{study.spec.name}: true $t_s$ by seek, {report['members']} members")
+    ax.set_xlabel("seek (0: the nominal start)")
+    ax.set_ylabel("$t_s$ [ms]")
+    ax.legend(fontsize=7)
+    col = study.spec.population.columns[0] if study.spec.population.columns else "member"
+    rows = df[(df["method"] == "adapt") & df["series"].notna()]
+    for n, (params, g) in enumerate(rows.groupby("params", sort=False)):
+        series = [json.loads(x) for x in g["series"]]
+        x = g[col].to_numpy(dtype=float)
+        order = np.argsort(x)
+        for k, key in enumerate(("measured_before", "measured_after")):
+            y = np.array([np.nan if v[key] is None else v[key] for v in series], float)
+            law = json.loads(params).get("law", "ident")
+            bx.plot(x[order], dt_ms * y[order], **style(2 * n + k), label=f"{law}: {key.split('_')[1]}")
+    bx.set_title("average measured $t_s$ per member (Fig. 18)")
+    bx.set_xlabel(col)
+    bx.set_ylabel("average measured $t_s$ [ms]")
+    bx.legend(fontsize=7)
+    return _save(fig, directory / "adapt.png")
 
 
 def _save(fig: Any, path: Path) -> Path:

@@ -172,6 +172,7 @@ def row(
     *,
     kp: int | None = None,
     peak_r: float | None = None,
+    series: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """One row of the results table (``ts_ms`` from ``ks``, the key from member, method and ``d``).
 
@@ -193,6 +194,8 @@ def row(
         ``"ok"`` or why not.
     kp, peak_r : optional
         Preactuation and peak ``|r|``.
+    series : dict, optional
+        A per-seek record (JSON data), stored in the ``series`` column.
 
     Returns
     -------
@@ -212,6 +215,7 @@ def row(
         "kp": kp,
         "peak_r": peak_r,
         "status": status,
+        "series": None if series is None else json.dumps(series, sort_keys=True),
     }
 
 

@@ -18,7 +18,7 @@ from typing import Any
 
 from .spec import StudyError
 
-__all__ = ["COLUMNS", "DB_NAME", "Store", "row_key"]
+__all__ = ["COLUMNS", "DB_NAME", "OPTIONAL_COLUMNS", "Store", "row_key"]
 
 DB_NAME = "study.sqlite"
 #: The fixed columns of the results table (a population adds its parameter columns after ``member``).
@@ -36,6 +36,9 @@ COLUMNS = (
     "status",
     "eval_s",
 )
+#: Columns added after the first release: a store made before them gains them when opened for
+#: writing, and reads without them (``series``: a row's per-seek record as JSON, e.g. ``adapt``'s).
+OPTIONAL_COLUMNS = ("series",)
 _TYPES = {
     "member": "INTEGER",
     "d": "INTEGER",
@@ -96,7 +99,7 @@ class Store:
                 self.db = sqlite3.connect(self.path, timeout=60.0)
                 self.db.execute("PRAGMA journal_mode=WAL")
                 self.db.execute("PRAGMA synchronous=NORMAL")
-                cols = list(COLUMNS[:2]) + list(extra) + list(COLUMNS[2:])
+                cols = list(COLUMNS[:2]) + list(extra) + list(COLUMNS[2:]) + list(OPTIONAL_COLUMNS)
                 decl = ", ".join(
                     f"{c} TEXT PRIMARY KEY" if c == "key" else f"{c} {_TYPES.get(c, 'REAL' if c in extra else 'TEXT')}"
                     for c in cols
@@ -108,6 +111,12 @@ class Store:
                 self.db = _open_existing(self.path, readonly)
             tables = {r[0] for r in self.db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
             self.columns = [r[1] for r in self.db.execute("PRAGMA table_info(results)")]
+            if not readonly and "results" in tables:
+                for c in OPTIONAL_COLUMNS:
+                    if c not in self.columns:  # an older store: add the column, nothing else changes
+                        with self.db:
+                            self.db.execute(f"ALTER TABLE results ADD COLUMN {c} TEXT")
+                self.columns = [r[1] for r in self.db.execute("PRAGMA table_info(results)")]
         except (sqlite3.Error, OSError) as e:
             raise StudyError(
                 f"cannot open the study store {self.path}: {e}; it is damaged or not an optseek study "

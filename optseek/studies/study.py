@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from .adapt_method import adapt_summary
 from .executors import Executor, progress, results
 from .spec import MethodSpec, StudyError, StudySpec, load_spec
 from .store import DB_NAME, Store
@@ -205,6 +206,8 @@ class Study:
         A member whose input never settles makes the worst case ``null`` (``failed`` counts them).
         The best ``d`` has the smallest worst case (ties: smaller median).  ``robust`` is the
         cutting-plane record of each robust program (design set size, rounds, design and verified ``k_s``).
+        ``adapt`` has, per ``adapt`` method, the median and worst true ``k_s`` over the members after
+        each seek (:func:`adapt_summary`).
         """
         df = self.to_pandas()
         out = []
@@ -230,4 +233,10 @@ class Study:
             )
             out.append({"method": method, "params": json.loads(params), "by_d": by_d, "best": ranked[0]})
         robust = self.store.meta().get("robust", {})
-        return {"name": self.spec.name, "members": self.spec.population.count, "methods": out, "robust": robust}
+        return {
+            "name": self.spec.name,
+            "members": self.spec.population.count,
+            "methods": out,
+            "robust": robust,
+            "adapt": adapt_summary(df),
+        }

@@ -2,7 +2,8 @@
 
 :mod:`.calls` times the settle programs, the batch evaluation, the study executors and the
 start-up; :mod:`.nlp` the fixed-order NLP's simulation routes and starts; :mod:`.robust_hdd`
-where the robust program's time goes on the lightly damped HDD loop.  Speed is measured
+where the robust program's time goes on the lightly damped HDD loop; :mod:`.adapt` one
+adaptation step per law.  Speed is measured
 here and written to ``BENCH.md``, never asserted in a test.
 """
 
@@ -12,6 +13,7 @@ import argparse
 
 from ...jsonio import dumps
 from ..args import Subparsers
+from .adapt import adapt_bench, describe_adapt
 from .calls import batch_rate, machine, robust_case, run_benchmark, startup_time, study_rate, verdict_sweep
 from .nlp import nlp_bench
 from .robust_hdd import describe, robust_hdd_bench
@@ -55,6 +57,7 @@ def run(args: argparse.Namespace) -> int:
     study = study_rate(100 if args.quick else 1000)
     fixed = nlp_bench(order=4 if args.quick else 8, runs=1 if args.quick else 3)
     hdd = robust_hdd_bench(50 if args.quick else 200, runs=1 if args.quick else 3)
+    adapt = adapt_bench(runs=3 if args.quick else 11)
     if args.json:
         print(
             dumps(
@@ -68,6 +71,7 @@ def run(args: argparse.Namespace) -> int:
                     "study": study,
                     "fixed_order": fixed,
                     "robust_hdd": hdd,
+                    "adapt": adapt,
                 }
             )
         )
@@ -137,4 +141,5 @@ def run(args: argparse.Namespace) -> int:
             for k, v in f["starts"].items()
         )
     )
+    print("\n".join(describe_adapt(adapt)))
     return 0

@@ -1,0 +1,134 @@
+"""Benchmark of one adaptation step per law, beside a cold settle program on the same drive, and its arithmetic.
+
+A step is what a drive's processor does between two seeks: the law's :meth:`propose` from the
+seeks so far (``ident``: the estimate and the redesign; ``ilc``: one bounded least-squares step;
+``inverse``: one least-squares step on the taps; ``ident(inverse)``: the estimate and the
+zero-order series of the estimated loop).  It is timed at ``M = 200`` free input samples
+on a ``stw`` drive at +10 % loop gain, median of ``runs`` steps, each from a fresh law after the
+same three seeks, beside a cold :func:`optseek.min_settle_time` on the drive's true loop with the
+same bounds.  ``ops`` counts the multiply-adds of the step's linear algebra (dense, as written),
+and ``ops_fixed`` those of a firmware version that keeps the weight fixed and precomputes the
+update's gain (one matrix-vector product per seek).
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from typing import Any
+
+from ...adapt import AdaptContext, Drive, make_law, start_design
+from ...adapt.laws import SeekRecord
+from ...adapt.safeguard import look, noise_level
+from ...population import LoopGainPopulation, loop_gain
+from ...problem import load_problem
+from ...programs import min_settle_time
+
+__all__ = ["adapt_bench", "describe_adapt"]
+
+#: Free input samples of the benchmarked step (the issue's M = 200).
+HORIZON = 200
+#: Samples per seek (a seek must show the rest after the input).
+WINDOW = 400
+#: Seeks before the timed step.
+HISTORY = 3
+
+
+def _history(ctx: AdaptContext, drive: Drive) -> list[SeekRecord]:
+    ff = start_design(ctx.problem)
+    out = []
+    for _ in range(HISTORY):
+        y = drive.seek(ff)
+        s = look(y, ctx.band, noise_level([h.y for h in out] + [y], ctx.band)).score
+        out.append(SeekRecord(ff, ff.sequence(drive.window), y, s, True))
+    return out
+
+
+def _ops(law: str, ctx: AdaptContext, learned: int | None, taps: int) -> tuple[int | None, int | None]:
+    """Multiply-adds of the dominant terms of one step (as written) and of a fixed-gain firmware step.
+
+    ``ident`` solves a QP (an active-set solver's work depends on the data): not counted.
+    """
+    N, M = ctx.window, ctx.horizon
+    if law == "ilc":
+        m = learned or M
+        # Weighted G0 (N m), the least-squares normal equations ((N + 2m) m^2); firmware: D = L e.
+        return N * m + (N + 2 * m) * m * m, m * N
+    if law == "inverse":
+        p, order = taps - 1, taps - 1
+        # The taps' inputs (taps filters of the filter's order over N), G0 Phi N (N^2 p), the
+        # least squares (2N p^2); firmware: z = L e (p N) and the filter's new input (taps N).
+        return taps * N * 2 * order + N * N * p + 2 * N * p * p, p * N + taps * N
+    return None, None
+
+
+def adapt_bench(runs: int = 7) -> dict[str, Any]:
+    """Time one step of each law at ``M = 200`` beside a cold settle program; count its arithmetic.
+
+    Parameters
+    ----------
+    runs : int
+        Steps timed per law (the median is reported).
+
+    Returns
+    -------
+    dict
+        Per law ``step_ms``, ``ratio_to_cold`` and ``ops``; ``cold_ms`` of the program.
+    """
+    pb = load_problem("stw")
+    pop = LoopGainPopulation(low=0.85, high=1.15, count=10, seed=1)
+    ctx = AdaptContext(pb, pop, pb.band, r_max=2.0, horizon=HORIZON, window=WINDOW)
+    truth = loop_gain(pb.system, 1.1)
+    cold = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        min_settle_time(truth, band=pb.band, r_max=2.0, horizon=HORIZON, sensitivity_gains=None)
+        cold.append(time.perf_counter() - t0)
+    cold_s = statistics.median(cold)
+    out: dict[str, Any] = {"horizon": HORIZON, "window": WINDOW, "cold_ms": 1e3 * cold_s, "laws": {}}
+    for label, name, opts in (
+        ("ident", "ident", {}),
+        ("ident(inverse)", "ident", {"redesign": "inverse"}),
+        ("ilc", "ilc", {}),
+        ("inverse", "inverse", {}),
+    ):
+        times, law = [], None
+        for k in range(runs):
+            drive = Drive(truth, pb.band, noise=0.01, seed=k, window=WINDOW)
+            hist = _history(ctx, drive)
+            law = make_law(name, ctx, **opts)
+            t0 = time.perf_counter()
+            law.propose(hist, hist[-1].ff)
+            times.append(time.perf_counter() - t0)
+        step = statistics.median(times)
+        learned = getattr(law, "learned", None)
+        taps = len(getattr(law, "theta", ()))
+        ops, fixed = _ops(name, ctx, learned, taps)
+        out["laws"][label] = {"step_ms": 1e3 * step, "ratio_to_cold": step / cold_s, "ops": ops, "ops_fixed": fixed}
+    return out
+
+
+def describe_adapt(b: dict[str, Any]) -> list[str]:
+    """The benchmark's lines of text.
+
+    Parameters
+    ----------
+    b : dict
+        :func:`adapt_bench`'s result.
+
+    Returns
+    -------
+    list of str
+    """
+    lines = [
+        f"adaptation step (stw drive at +10 % gain, M = {b['horizon']}, {b['window']}-sample seeks, 3 seeks "
+        f"before; cold min_settle_time on the true loop {b['cold_ms']:.1f} ms):"
+    ]
+    for name, v in b["laws"].items():
+        ops = (
+            "not counted (a nonlinear fit and a redesign)"
+            if v["ops"] is None
+            else f"{v['ops'] / 1e6:.2f} M multiply-adds as written, {v['ops_fixed'] / 1e3:.0f} k with a fixed gain"
+        )
+        lines.append(f"  {name:15s} {v['step_ms']:8.2f} ms ({v['ratio_to_cold']:.2f}x cold), {ops}")
+    return lines
