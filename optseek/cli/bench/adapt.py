@@ -36,7 +36,7 @@ HISTORY = 3
 
 def _history(ctx: AdaptContext, drive: Drive) -> list[SeekRecord]:
     ff = start_design(ctx.problem)
-    out = []
+    out: list[SeekRecord] = []
     for _ in range(HISTORY):
         y = drive.seek(ff)
         s = look(y, ctx.band, noise_level([h.y for h in out] + [y], ctx.band)).score
