@@ -10,7 +10,7 @@ nominal closed loop's impulse response),
 squares (``scipy.optimize.lsq_linear``).  ``W`` is settle-aware: weight ``EPS_WEIGHT`` before the
 target sample ``k_t`` (the transient is free), 1 from it, and ``1 + EMPHASIS`` where the last
 seek left the band after ``k_t``.  ``k_t`` starts at the starting design's measured settle and is
-lowered by one each time an accepted update reaches it; a rejected update raises it back.
+set one sample below what each accepted update reaches; a rejected update raises it by one.
 
 **When it converges** (:func:`contraction`): on a drive with lifted model ``G``, the
 unconstrained update is ``r_{j+1} = T r_j + c`` with ``T = I - Q^-1 (G_0^T W G + rho I)``,
@@ -192,7 +192,8 @@ class IlcLaw(AdaptLaw):
         if self.k_target is None:
             self.k_target = max(1, last.score - 1)
         elif last is history[-1] and last.ff is not history[0].ff and last.score <= self.k_target:
-            self.k_target = max(1, self.k_target - 1)  # the drive allowed it: ask one sample more
+            # The drive allowed it: ask one sample more than the update reached.
+            self.k_target = max(1, last.score - 1)
         self.targets.append(self.k_target)
         band = self.ctx.band
         e = band.target - last.y

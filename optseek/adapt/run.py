@@ -1,6 +1,7 @@
 """The adaptation loop: seek, let the law propose, try the update, keep it or revert it.
 
-Seek 1 runs the starting design (data only).  Each later seek runs the law's proposal; the
+Seek 1 runs the starting design (data only).  Each later seek runs the law's proposal (or,
+after :data:`REVISIT` rejections in a row, the accepted design once more); the
 safeguard (:mod:`.safeguard`) keeps it when its measured settles, on the band widened by the
 noise and on the real band, are no later than the accepted design's, and reverts it otherwise.  After each seek the
 accepted design's *true* settle time on the drive (noise-free, tail proved) is recorded: that is
@@ -27,10 +28,12 @@ from .laws import AdaptContext, AdaptLaw, SeekRecord, make_law
 from .plots import plot_drive
 from .safeguard import Look, look, no_worse, noise_level
 
-__all__ = ["EVALUATION_SEEKS", "MAX_SEEKS", "DriveAdaptation", "adapt_drive", "check_seeks", "own_optimum"]
+__all__ = ["EVALUATION_SEEKS", "MAX_SEEKS", "REVISIT", "DriveAdaptation", "adapt_drive", "check_seeks", "own_optimum"]
 
 #: Seeks with the starting and with the final design after adaptation, for the measured averages (Fig. 18).
 EVALUATION_SEEKS = 10
+#: Rejected updates in a row after which the next seek repeats the accepted design.
+REVISIT = 2
 #: Most seeks one adaptation may make.
 MAX_SEEKS = 10_000
 
@@ -226,7 +229,10 @@ def adapt_drive(
     ks = [drive.true_ks(start)]
     looks: list[Look] = []  # the accepted design's seeks, as the safeguard saw them
     for j in range(seeks):
-        trial = accepted if j == 0 else (law.propose(history, accepted) or accepted)
+        # After REVISIT rejections in a row, look at the accepted design again: one lucky look of
+        # it must not block every update (its worst look is the bar an update must clear).
+        revisit = len(history) >= REVISIT and not any(h.accepted for h in history[-REVISIT:])
+        trial = accepted if j == 0 or revisit else (law.propose(history, accepted) or accepted)
         r = trial.sequence(drive.window)
         y = drive.seek(trial)
         seen = look(y, ctx.band, noise_level([h.y for h in history] + [y], ctx.band))

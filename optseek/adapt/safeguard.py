@@ -135,7 +135,7 @@ def tail_energy(e: np.ndarray, k: int) -> tuple[float, float]:
 def no_worse(trial: Look, accepted: Sequence[Look]) -> bool:
     """The safeguard's verdict on an update: keep it unless its seek shows it worse than the accepted design.
 
-    Three tests, all must pass:
+    All of these must hold:
 
     * its settle on the noise-widened band (:func:`score`) is no later than the accepted design's
       worst;
@@ -143,8 +143,10 @@ def no_worse(trial: Look, accepted: Sequence[Look]) -> bool:
       design is seen to settle on it before the last :data:`TAIL_FRACTION` of the window (void at
       high noise, where every seek leaves the real band to the end);
     * its mean squared error after the accepted design's settle is not larger than the accepted
-      design's by more than :data:`ENERGY_Z` standard errors: a slow drift a few percent out of the
-      band, which no single sample shows through the noise, shows in the mean over the tail.
+      design's by more than :data:`ENERGY_Z` standard errors, just after the settle and to the
+      window's end: a slow drift a few percent out of the band, which no single sample shows
+      through the noise, shows in the mean over the tail; and when the settles tie, not larger
+      at all just after the settle.
 
     Parameters
     ----------
@@ -166,12 +168,17 @@ def no_worse(trial: Look, accepted: Sequence[Look]) -> bool:
         return False
     # The energy on two stretches: just after the settle, where a later settle shows, and to the
     # window's end, where a slow drift shows (ENERGY_Z is one-sided 1 % over the two).
+    tie = trial.score == k and not (informative and trial.raw < raw)
     for stop in (min(trial.error.size, k + max(NEAR_MIN, k)), trial.error.size):
         m_t, se_t = tail_energy(trial.error[:stop], k)
         acc = [tail_energy(a.error[:stop], k) for a in accepted]
         m_a = float(np.mean([a[0] for a in acc]))
         se_a = float(np.sqrt(np.sum([a[1] ** 2 for a in acc]))) / len(acc)
         if m_t > m_a + ENERGY_Z * float(np.hypot(se_t, se_a)):
+            return False
+        # A tie on the settles must not be worse just after the settle: otherwise a law that
+        # learns noise would walk, tie after tie, to a design that settles later.
+        if tie and stop < trial.error.size and m_t > m_a:
             return False
     return True
 

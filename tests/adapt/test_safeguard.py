@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from optseek.adapt import AdaptLaw, Drive, InputSequence, adapt_drive, own_optimum, start_design
+from optseek.adapt.run import REVISIT
 from optseek.adapt.safeguard import FALSE_ALARM, noise_level, noise_threshold, score
 from optseek.population import loop_gain
 from optseek.programs import min_settle_time
@@ -42,8 +43,19 @@ def test_a_planted_bad_update_is_always_reverted(stw, ctx, noise, kind):
     drive = Drive(H, stw.band, noise=noise, seed=11)
     assert drive.true_ks(bad) > drive.true_ks(start_design(stw)) + 5  # it is bad, by the core metric
     res = adapt_drive(drive, Planted(ctx, bad), ctx, seeks=12, evaluation_seeks=0, optimum=False)
-    assert res.reverted == 11
+    assert res.reverted == _proposals_when_all_rejected(12)
     assert set(res.ks_by_seek) == {res.start_ks}
+
+
+def _proposals_when_all_rejected(seeks):
+    """Seek 1 is the start; after REVISIT rejections in a row one seek repeats the accepted design."""
+    proposals = streak = 0
+    for _ in range(seeks - 1):
+        if streak >= REVISIT:
+            streak = 0
+        else:
+            proposals, streak = proposals + 1, streak + 1
+    return proposals
 
 
 @pytest.mark.parametrize("noise", NOISES)
