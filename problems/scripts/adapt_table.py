@@ -5,7 +5,7 @@ is already there is read, not redone) and prints the Markdown table.  Run from t
 
     python problems/scripts/adapt_table.py --out runs/adapt                    # STW, 1000 drives
     python problems/scripts/adapt_table.py --problem ieej_hdd --population problems/populations/hdd-resonance-1000.toml \
-        --r-max 3 --count 100 --configs n1 --out runs/adapt-hdd
+        --r-max 3 --count 100 --configs n1 --laws ilc,inverse --no-optimum --out runs/adapt-hdd
 
 The first form is the issue's: STW, loop gain +-15 %, 1000 drives, ``|r| <= 2``, 10 seeks, at 1 %
 and 3 % noise and at 1 % with runout.  It takes about an hour on 2 cores (``ident`` solves a settle
@@ -57,20 +57,29 @@ def table_row(label: str, d: dict) -> str:
     med, worst, drives, own = d["median_ks_by_seek"], d["worst_ks_by_seek"], d["drives"], d["own_optimum"]
     last = len(med) - 1
     cols = [f"{med[j]} / {worst[j]}" for j in (0, 1, min(2, last), min(5, last), last)]
-    gaps = [x["ks_by_seek"][-1] - x["own_optimum"] for x in drives if None not in (x["own_optimum"], x["ks_by_seek"][-1])]
+    gaps = [
+        x["ks_by_seek"][-1] - x["own_optimum"] for x in drives if None not in (x["own_optimum"], x["ks_by_seek"][-1])
+    ]
     within = f"{100 * sum(g <= 1 for g in gaps) / len(gaps):.0f} %" if gaps else "–"
     if own["median"] is None or own["worst"] is None:
         first = "–"
     else:
-        hit = [j for j in range(len(med)) if None not in (med[j], worst[j])
-               and med[j] <= own["median"] + 1 and worst[j] <= own["worst"] + 2]
+        hit = [
+            j
+            for j in range(len(med))
+            if None not in (med[j], worst[j]) and med[j] <= own["median"] + 1 and worst[j] <= own["worst"] + 2
+        ]
         first = str(hit[0]) if hit else "not within 10"
     before = [x["measured_before"] for x in drives if x["measured_before"] is not None]
     after = [x["measured_after"] for x in drives if x["measured_after"] is not None]
     meas = f"{sum(before) / len(before):.1f} → {sum(after) / len(after):.1f}" if before and after else "–"
     t = sum(x["time_s"] for x in drives) / len(drives)
     own_s = f"{own['median']} / {own['worst']}" if own["median"] is not None else "–"
-    return f"| {label} | {len(drives)} | " + " | ".join(cols) + f" | {own_s} | {within} | {first} | {meas} | {1e3 * t:.0f} ms |"
+    return (
+        f"| {label} | {len(drives)} | "
+        + " | ".join(cols)
+        + f" | {own_s} | {within} | {first} | {meas} | {1e3 * t:.0f} ms |"
+    )
 
 
 HEADER = (
@@ -92,6 +101,8 @@ def main_(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", default="5")
     p.add_argument("--workers", default="2")
     p.add_argument("--no-optimum", action="store_true")
+    p.add_argument("--horizon", help="free input samples (optseek adapt's default 100)")
+    p.add_argument("--band-margin", help="the designs' band margin (optseek adapt's default)")
     p.add_argument("--out", required=True)
     a = p.parse_args(argv)
     out = Path(a.out)
@@ -100,9 +111,26 @@ def main_(argv: list[str] | None = None) -> int:
     if pop is None:
         pop = str(out / "pop.toml")
         Path(pop).write_text(STW_POPULATION)
-    base = ["--problem", a.problem, "--population", pop, "--r-max", a.r_max, "--seeks", a.seeks, "--seed", a.seed,
-            "--workers", a.workers] + (["--count", str(a.count)] if a.count else []) + (
-        ["--no-optimum"] if a.no_optimum else [])
+    base = (
+        [
+            "--problem",
+            a.problem,
+            "--population",
+            pop,
+            "--r-max",
+            a.r_max,
+            "--seeks",
+            a.seeks,
+            "--seed",
+            a.seed,
+            "--workers",
+            a.workers,
+        ]
+        + (["--count", str(a.count)] if a.count else [])
+        + (["--no-optimum"] if a.no_optimum else [])
+        + (["--horizon", a.horizon] if a.horizon else [])
+        + (["--band-margin", a.band_margin] if a.band_margin else [])
+    )
     print(HEADER)
     for cfg in a.configs.split(","):
         label, flags = CONFIGS[cfg]

@@ -67,6 +67,10 @@ def test_workers_and_resume_give_the_same_rows(done, tmp_path):
     again = Study(tmp_path / "pool").run()
     assert again["computed"] == 5
     assert _table(Study(tmp_path / "pool")).equals(_table(done))
+    pytest.importorskip("dask.distributed")
+    cluster = Study.create(SPEC, tmp_path / "dask")
+    cluster.run(Executor(local_cluster=2))
+    assert _table(cluster).equals(_table(done))
 
 
 def test_the_figure(done, tmp_path):
