@@ -214,18 +214,22 @@ class IlcLaw(AdaptLaw):
             self.learned = int(min(self.ctx.horizon, max(LEARNED_MIN, LEARNED_FACTOR * last.score)))
         M = self.learned
         full = last.r
+        rm = np.inf if self.ctx.r_max is None else self.ctx.r_max
+        out = np.flatnonzero(np.abs(full) > rm)
+        if out.size:  # the kept input leaves the box (the nominal start may): learn up to there
+            M = int(min(self.ctx.horizon, max(M, out[-1] + 1)))
         r = full[:M]
         sw = np.sqrt(w)
         G0 = self.G0[:, :M]
         A = np.vstack([sw[:, None] * G0, np.sqrt(self.s_eff) * np.eye(M), np.sqrt(self.rho) * np.eye(M)])
         b = np.concatenate([sw * e, np.zeros(M), -np.sqrt(self.rho) * (r - self.r_ss)])
-        rm = np.inf if self.ctx.r_max is None else self.ctx.r_max
         lo, hi = -rm - r, rm - r
         if np.any(lo > 0) or np.any(hi < 0):  # the last input broke the box: start from its projection
             r = np.clip(r, -rm, rm)
             lo, hi = -rm - r, rm - r
         sol = so.lsq_linear(A, b, bounds=(lo, hi), method="bvls" if np.isfinite(rm) else "trf", lsq_solver="exact")
-        return InputSequence(np.concatenate([r + sol.x, full[M:]]), self.r_ss)
+        # Past the horizon nothing is learned; a sample there outside the box is clipped to it.
+        return InputSequence(np.concatenate([r + sol.x, np.clip(full[M:], -rm, rm)]), self.r_ss)
 
     def _inputs(self) -> int:
         """Columns of the lifted model: the free input samples."""

@@ -82,8 +82,16 @@ def test_the_figure(done, tmp_path):
 
 @pytest.mark.parametrize(
     "bad",
-    [{"law": "nope"}, {"seeks": 0}, {"noise": 2.0}, {"r_max": -1.0}, {"horizon": 500}, {"redesign": "x"},
-     {"law": "ilc", "redesign": "inverse"}, {"band_margin": 1.5}],
+    [
+        {"law": "nope"},
+        {"seeks": 0},
+        {"noise": 2.0},
+        {"r_max": -1.0},
+        {"horizon": 500},
+        {"redesign": "x"},
+        {"law": "ilc", "redesign": "inverse"},
+        {"band_margin": 1.5},
+    ],
 )
 def test_bad_options_are_refused_before_any_work(tmp_path, bad):
     spec = json.loads(json.dumps(SPEC))
