@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from . import ident, ilc, inverse_law
 from .drive import Drive, Runout, drives_of, measured_ks
-from .estimate import Estimate, estimate
+from .estimation import Estimate, estimate
 from .feedforward import Feedforward, FilterInput, InputSequence, true_ks
 from .laws import ADAPT_BAND_MARGIN, LAWS, AdaptContext, AdaptLaw, SeekRecord, make_law, register_law, start_design
 from .plots import plot_convergence, plot_drive, plot_measured

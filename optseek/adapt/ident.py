@@ -1,7 +1,7 @@
 """``ident``: identify the drive's parameters from its seeks, then redesign for the identified loop.
 
 Each update estimates the population's parameters from every seek so far
-(:func:`~.estimate.estimate`, warm-started from the last estimate) and redesigns for the
+(:func:`~.estimation.estimate`, warm-started from the last estimate) and redesigns for the
 estimated loop:
 
 * ``redesign="program"`` (default): the settle program (:func:`optseek.min_settle_time`) with
@@ -31,7 +31,7 @@ from ..lti import filter_tf
 from ..programs import min_settle_time
 from ..programs.program import margin_band
 from ..systems import System
-from .estimate import REGULARIZATION, Estimate, estimate
+from .estimation import REGULARIZATION, Estimate, estimate
 from .feedforward import Feedforward, FilterInput, InputSequence, true_ks
 from .laws import START_D_MAX, AdaptContext, AdaptLaw, SeekRecord, register_law
 
