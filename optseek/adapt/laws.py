@@ -85,6 +85,12 @@ class AdaptContext:
                 f"horizon must be an integer in 1 .. window - 1 = {self.window - 1} (the seek must show the rest "
                 f"after the input), got {self.horizon!r}"
             )
+        r_ss = abs(self.band.target / self.problem.system.dc_gain)
+        if self.r_max is not None and self.r_max < r_ss:
+            raise InputError(
+                f"r_max = {self.r_max:g} is below the input's final value |r_ss| = {r_ss:.4g}: no input within the "
+                "bound can rest at the target; raise --r-max"
+            )
         if not is_real(self.band_margin) or not 0 <= self.band_margin < 1:
             raise InputError(f"band_margin must be in [0, 1), got {self.band_margin!r}")
 

@@ -112,3 +112,8 @@ def test_adapt_drive_checks_its_counts(stw, ctx, kw):
 def test_a_drive_and_context_of_different_windows_are_a_clear_error(stw, ctx):
     with pytest.raises(InputError, match="samples per seek"):
         adapt_drive(Drive(stw.system, stw.band, window=300), "ilc", ctx)
+
+
+def test_a_bound_below_the_final_input_is_a_clear_error(stw, gain_pop):
+    with pytest.raises(InputError, match="r_ss"):
+        AdaptContext(stw, gain_pop, stw.band, r_max=0.5)
