@@ -13,6 +13,7 @@ import pytest
 
 import optseek
 from optseek import plugins
+from optseek.adapt import LAWS
 from optseek.cli import main
 from optseek.inverses import INVERSE_METHODS, METHODS
 from optseek.population import loop_gain
@@ -37,7 +38,7 @@ def recipes() -> dict[str, str]:
 @pytest.fixture
 def plugin(tmp_path, monkeypatch):
     """Write a recipe's module to a temporary directory and name it in OPTSEEK_PLUGINS (registries restored after)."""
-    saved = [(r, dict(r)) for r in (INVERSE_METHODS, METHODS, BACKENDS, POPULATIONS, STUDY_METHODS)]
+    saved = [(r, dict(r)) for r in (INVERSE_METHODS, METHODS, BACKENDS, POPULATIONS, STUDY_METHODS, LAWS)]
     monkeypatch.syspath_prepend(str(tmp_path))
     monkeypatch.setattr(plugins, "_LOADED", set())
     written = []
@@ -61,8 +62,8 @@ def run(capsys, *argv: str) -> tuple[int, str, str]:
     return code, out, err
 
 
-def test_the_page_has_the_four_recipes():
-    assert set(recipes()) == {"smoothed_inverse", "counting_backend", "even_gain", "step_baseline"}
+def test_the_page_has_the_five_recipes():
+    assert set(recipes()) == {"smoothed_inverse", "counting_backend", "even_gain", "step_baseline", "d_search"}
 
 
 def test_an_inverse_method_reaches_the_cli_with_its_flag(plugin, capsys):
@@ -162,3 +163,27 @@ def test_entry_points_are_scanned_once_per_process(monkeypatch):
     plugins.load_plugins()
     plugins.load_plugins()
     assert calls == [plugins.ENTRY_POINT_GROUP]
+
+
+def test_the_adaptation_law_recipe_runs_from_the_command_line(plugin, capsys, tmp_path):
+    plugin("d_search")
+    pop = tmp_path / "pop.toml"
+    pop.write_text('[population]\nkind = "loop_gain"\nlow = 0.85\nhigh = 1.15\ncount = 3\nseed = 1\n')
+    code, out, err = run(
+        capsys,
+        "adapt",
+        "--problem",
+        "stw",
+        "--population",
+        str(pop),
+        "--law",
+        "d_search",
+        "--seeks",
+        "4",
+        "--no-optimum",
+        "--json",
+    )
+    assert code == 0, err
+    rep = json.loads(out)
+    assert rep["law"] == "d_search" and len(rep["drives"]) == 3
+    assert all(d["kind"] == "filter" and d["ks_by_seek"][-1] <= d["ks_by_seek"][0] + 2 for d in rep["drives"])

@@ -56,7 +56,7 @@ def table_row(label: str, d: dict) -> str:
     """One Markdown row: the statistics by seek, the gap to the own optima, the measured averages."""
     med, worst, drives, own = d["median_ks_by_seek"], d["worst_ks_by_seek"], d["drives"], d["own_optimum"]
     last = len(med) - 1
-    cols = [f"{med[j]} / {worst[j]}" for j in (0, 1, min(2, last), min(5, last), last)]
+    cols = [f"{med[j]} / {worst[j]}" for j in (0, min(2, last), min(5, last), last)]
     gaps = [
         x["ks_by_seek"][-1] - x["own_optimum"] for x in drives if None not in (x["own_optimum"], x["ks_by_seek"][-1])
     ]
@@ -83,9 +83,9 @@ def table_row(label: str, d: dict) -> str:
 
 
 HEADER = (
-    "| law, noise | drives | start | seek 1 | seek 2 | seek 5 | seek 10 | own optimum | final within 1 of own | "
+    "| law, noise | drives | start | seek 2 | seek 5 | seek 10 | own optimum | final within 1 of own | "
     "first seek: median ≤ own + 1, worst ≤ own + 2 | measured k_s, start → adapted | adaptation time per drive |\n"
-    "|---|---|---|---|---|---|---|---|---|---|---|---|"
+    "|---|---|---|---|---|---|---|---|---|---|---|"
 )
 
 
