@@ -24,5 +24,5 @@ def test_stored_executed_in_order_with_a_figure_and_no_error(path):
     assert any("image/png" in o.get("data", {}) for o in outputs), "a notebook shows at least one figure"
 
 
-def test_there_are_the_five_notebooks():
-    assert len(NOTEBOOKS) == 5
+def test_there_are_the_six_notebooks():
+    assert len(NOTEBOOKS) == 6
