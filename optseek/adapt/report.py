@@ -29,7 +29,7 @@ from .run import EVALUATION_SEEKS, DriveAdaptation, adapt_drive, check_seeks
 
 __all__ = ["AdaptReport", "adapt_population", "ks_statistic"]
 
-#: Members per worker task (a task is a few seconds of work at most on ``stw``).
+#: Most members per worker task (a task is a few seconds of work at most on ``stw``).
 CHUNK = 8
 
 
@@ -276,7 +276,8 @@ def adapt_population(
     Drive.of(population, problem, idx[0], band=problem.band, noise=noise, runout=runout, seed=seed, window=window)
     make_law(law, ctx, **opts)
     check_seeks(seeks, evaluation_seeks)
-    chunks = [idx[k : k + CHUNK] for k in range(0, len(idx), CHUNK)]
+    size = max(1, min(CHUNK, -(-len(idx) // workers)))  # every worker gets work, even for a few members
+    chunks = [idx[k : k + size] for k in range(0, len(idx), size)]
     results: list[DriveAdaptation] = []
     if workers == 1 or len(chunks) == 1:
         for c in chunks:
