@@ -45,7 +45,9 @@ wheel-check: $(STAMP)
 	  "$(CURDIR)/$(WHEEL_VENV)/bin/optseek" study status study --json > status.json && \
 	  "$(CURDIR)/$(WHEEL_VENV)/bin/python" -c "import json; s = json.load(open('status.json')); assert s['complete'] and s['done'] == s['total'], s; print('wheel: study rows', s['done'], 'of', s['total'])" && \
 	  "$(CURDIR)/$(WHEEL_VENV)/bin/optseek" design-inverse --problem stw --population "$(CURDIR)/problems/studies/smoke.toml" --order 4 --method nlp --max-rounds 2 --json > fixed.json && \
-	  "$(CURDIR)/$(WHEEL_VENV)/bin/python" -c "import json; f = json.load(open('fixed.json')); assert f['solver']['success'] and len(f['num']) <= len(f['den']), f['solver']; print('wheel: fixed-order NLP (CasADi + IPOPT) worst k_s', f['worst_ks'], 'over', len(f['ks_by_member']), 'members')"
+	  "$(CURDIR)/$(WHEEL_VENV)/bin/python" -c "import json; f = json.load(open('fixed.json')); assert f['solver']['success'] and len(f['num']) <= len(f['den']), f['solver']; print('wheel: fixed-order NLP (CasADi + IPOPT) worst k_s', f['worst_ks'], 'over', len(f['ks_by_member']), 'members')" && \
+	  "$(CURDIR)/$(WHEEL_VENV)/bin/optseek" adapt --problem stw --population "$(CURDIR)/problems/studies/smoke.toml" --law ident --seeks 3 --count 2 --r-max 2 --json > adapt.json && \
+	  "$(CURDIR)/$(WHEEL_VENV)/bin/python" -c "import json; a = json.load(open('adapt.json')); assert len(a['drives']) == 2 and len(a['worst_ks_by_seek']) == 4, a['worst_ks_by_seek']; print('wheel: adapt worst k_s by seek', a['worst_ks_by_seek'])"
 
 ## make readme-check: recompute the README's slow numbers (the ieej_hdd tables, the shipped filter and robust input, about 15 minutes) and
 ## compare them with the README (CI runs this after make test).
