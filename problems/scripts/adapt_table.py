@@ -8,7 +8,7 @@ is already there is read, not redone) and prints the Markdown table.  Run from t
         --r-max 3 --count 100 --configs n1 --laws ilc,inverse --no-optimum --out runs/adapt-hdd
 
 The first form is the issue's: STW, loop gain +-15 %, 1000 drives, ``|r| <= 2``, 10 seeks, at 1 %
-and 3 % noise and at 1 % with runout.  It takes about an hour on 2 cores (``ident`` solves a settle
+and 3 % noise and at 1 % with runout.  It took 30 minutes on 2 cores (``ident`` solves a settle
 program per update, and every drive's own optimum is certified).
 """
 
