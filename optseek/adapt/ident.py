@@ -26,14 +26,13 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError, OptseekError
-from ..inverses import zero_order
 from ..lti import filter_tf
 from ..programs import min_settle_time
 from ..programs.program import margin_band
 from ..systems import System
 from .estimation import REGULARIZATION, Estimate, estimate
-from .feedforward import Feedforward, FilterInput, InputSequence, true_ks
-from .laws import START_D_MAX, AdaptContext, AdaptLaw, SeekRecord, register_law
+from .feedforward import Feedforward, InputSequence, true_ks
+from .laws import AdaptContext, AdaptLaw, SeekRecord, best_zero_order, register_law
 
 __all__ = ["CONFIDENCE", "MAX_CORNER_PARAMETERS", "REDESIGNS", "IdentLaw"]
 
@@ -158,12 +157,7 @@ class IdentLaw(AdaptLaw):
         return InputSequence(res.r, res.r_ss)
 
     def _inverse(self, system: System) -> Feedforward:
-        inv = zero_order(system)
-        ks = []
-        for d in range(1, START_D_MAX + 1):
-            k = true_ks(FilterInput(inv, d), system, self.ctx.band)
-            ks.append(np.inf if k is None else k)
-        return FilterInput(inv, int(np.argmin(ks)) + 1)
+        return best_zero_order(system, self.ctx.band)
 
     def info(self) -> dict[str, Any]:
         """The last estimate."""

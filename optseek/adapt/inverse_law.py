@@ -58,8 +58,7 @@ class InverseLaw(IlcLaw):
         start = start_design(ctx.problem)
         self.den = np.asarray(start.inverse.den, float)
         self.kp = int(start.inverse.kp or 0)
-        theta = np.zeros(self.den.size)
-        theta[-start.inverse.num.size :] = start.inverse.num  # num padded to len(den): causal, same V
+        theta = _taps(start, self.den.size)  # num padded to len(den): causal, same V
         self.theta = theta
         self.d = int(start.d)
         # The tap changes that keep V(1): the orthogonal complement of the all-ones row.

@@ -22,10 +22,9 @@ from ..inverses import zero_order
 from ..population import Population
 from ..problem import Problem
 from ..settle import Band
-from ..simulation import simulate
-from ..trajectories import bang_bang
+from ..systems import System
 from .drive import DEFAULT_WINDOW
-from .feedforward import Feedforward, FilterInput
+from .feedforward import Feedforward, FilterInput, true_ks
 
 __all__ = [
     "ADAPT_BAND_MARGIN",
@@ -135,14 +134,29 @@ def start_design(problem: Problem) -> FilterInput:
     """
     key = (problem.name, id(problem.system))
     if key not in _START:
-        inv = zero_order(problem.system)
-        ks = [
-            simulate(problem.system, inv, bang_bang(d, final=problem.band.target), band=problem.band).ks
-            for d in range(1, START_D_MAX + 1)
-        ]
         _START.clear()
-        _START[key] = FilterInput(inv, int(np.argmin(ks)) + 1)
+        _START[key] = best_zero_order(problem.system, problem.band)
     return _START[key]
+
+
+def best_zero_order(system: System, band: Band) -> FilterInput:
+    """The zero-order series (Method 9) of ``system`` at the ``d`` in ``1 .. START_D_MAX`` that settles it soonest.
+
+    Parameters
+    ----------
+    system : System
+        The loop it is designed on and evaluated on.
+    band : Band
+        The settle band.
+
+    Returns
+    -------
+    FilterInput
+        The first best ``d`` on a tie; a ``d`` that never provably settles counts as infinite.
+    """
+    inv = zero_order(system)
+    ks = [true_ks(FilterInput(inv, d), system, band) for d in range(1, START_D_MAX + 1)]
+    return FilterInput(inv, int(np.argmin([np.inf if k is None else k for k in ks])) + 1)
 
 
 class AdaptLaw:

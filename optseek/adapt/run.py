@@ -228,6 +228,7 @@ def adapt_drive(
     history: list[SeekRecord] = []
     ks = [drive.true_ks(start)]
     looks: list[Look] = []  # the accepted design's seeks, as the safeguard saw them
+    seen_by_seek: list[Look] = []
     for j in range(seeks):
         # After REVISIT rejections in a row, look at the accepted design again: one lucky look of
         # it must not block every update (its worst look is the bar an update must clear).
@@ -236,6 +237,7 @@ def adapt_drive(
         r = trial.sequence(drive.window)
         y = drive.seek(trial)
         seen = look(y, ctx.band, noise_level([h.y for h in history] + [y], ctx.band))
+        seen_by_seek.append(seen)
         if trial is accepted:  # the starting design, or a repeat: one more look at it
             keep = True
             looks.append(seen)
@@ -258,7 +260,7 @@ def adapt_drive(
         params={} if m is None else dict(m.params),
         law=law.name,
         ks_by_seek=tuple(ks),
-        measured_ks_by_seek=tuple(measured_ks(h.y, ctx.band) for h in history),
+        measured_ks_by_seek=tuple(v.raw for v in seen_by_seek),
         score_by_seek=tuple(h.score for h in history),
         accepted_by_seek=tuple(h.accepted for h in history),
         reverted=sum(not h.accepted for h in history),

@@ -27,6 +27,7 @@ from statistics import NormalDist
 import numpy as np
 
 from ..settle import Band
+from .drive import measured_ks
 
 __all__ = [
     "ENERGY_Z",
@@ -219,5 +220,4 @@ def look(y: np.ndarray, band: Band, sigma: float) -> Look:
     Look
     """
     y = np.asarray(y, float)
-    out = np.flatnonzero(~band.inside(y))
-    return Look(score(y, band, sigma), 0 if out.size == 0 else int(out[-1]) + 1, y - band.target)
+    return Look(score(y, band, sigma), measured_ks(y, band), y - band.target)
