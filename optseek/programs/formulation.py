@@ -174,6 +174,23 @@ class SparseProgram:
 
         return condensed_rows(self.spec)
 
+    def sibling(self, spec: ProgramSpec) -> SparseProgram:
+        """The program of ``spec``, sharing this one's condensed rows when they are the same (another objective).
+
+        Parameters
+        ----------
+        spec : ProgramSpec
+            The other program (e.g. ``self.spec.with_(objective="energy")``).
+
+        Returns
+        -------
+        SparseProgram
+        """
+        out = SparseProgram(spec)
+        if "condensed" in self.__dict__ and self.spec.same_rows(spec):
+            out.__dict__["condensed"] = self.condensed
+        return out
+
     def bounds(
         self, params: ProbeParams, *, shrink: float = BAND_SHRINK
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

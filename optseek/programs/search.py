@@ -96,6 +96,9 @@ class SettleSearch:
     window : bool
         Try a window relaxation (:mod:`~optseek.programs.window`) before the
         full solver when the policy allows it (off: every probe goes to the solvers).
+    certify : bool
+        Ask the backends for the multipliers of an infeasible verdict (off for a search whose
+        infeasible verdicts are not used, like the short-horizon attempt's).
     """
 
     def __init__(
@@ -110,8 +113,10 @@ class SettleSearch:
         max_window: int | None = None,
         verify_band: Band | None = None,
         window: bool = True,
+        certify: bool = True,
     ) -> None:
         self.spec = spec
+        self.certify = certify
         self.window = window
         time_limit = get("programs.time_limit") if time_limit is None else check_time_limit(time_limit)
         self.time_limit, self.max_window, self.verify_band = float(time_limit), max_window, verify_band
@@ -133,7 +138,7 @@ class SettleSearch:
             prog = program or self.program
             if prog.spec.objective not in BACKENDS[name].can.objectives:
                 raise ProgramError(f"solver {name!r} cannot minimize {prog.spec.objective!r}")
-            self._backends[key] = cls(prog, time_limit=self.time_limit)
+            self._backends[key] = cls(prog, time_limit=self.time_limit, certify=self.certify)
         return self._backends[key]
 
     @property
@@ -162,7 +167,8 @@ class SettleSearch:
         trivial = trivial_certificate(self.spec, params)
         if trivial is not None and trivial.checked:
             return Decision(Probe(ks, "infeasible", "none", "trivial", 0.0, trivial.kind), None, trivial)
-        short = self._short_feasible(params) if self.short_horizon and use_short_horizon(self.spec, params) else None
+        use_short = self.short_horizon and use_short_horizon(self.spec, params)
+        short = self._short_feasible(params, verify) if use_short else None
         if short is not None:
             return short
         if self.window and use_window(self.spec, params):
@@ -210,12 +216,19 @@ class SettleSearch:
                 notes.append(f"{name}: {ans.status}")
         return Decision(Probe(ks, "undecided", "+".join(names), "; ".join(notes), spent, "none"), None, best_cert)
 
-    def _short_feasible(self, params: ProbeParams) -> Decision | None:
-        """Try a short horizon first: its input, held at ``r_ss``, is feasible for every longer one."""
+    def _short_feasible(self, params: ProbeParams, verify: bool) -> Decision | None:
+        """Try a short horizon first: its input, held at ``r_ss``, is feasible for every longer one.
+
+        With ``verify=False`` a feasible answer is deferred like the full solver's (see :meth:`decide`).
+        """
         M = self.spec.horizon
         if self._short is None:
             self._short = SettleSearch(
-                self.spec.with_(horizon=SHORT_HORIZON), fallback=None, verify=False, time_limit=self.time_limit
+                self.spec.with_(horizon=SHORT_HORIZON),
+                fallback=None,
+                verify=False,
+                certify=False,  # only its feasible answers are used
+                time_limit=self.time_limit,
             )
         be = self._short.backend(self._short.solver)
         t0 = time.perf_counter()
@@ -225,11 +238,13 @@ class SettleSearch:
         if ans.verdict != "feasible" or ans.r is None:
             return None
         r = np.concatenate([ans.r, np.full(M - SHORT_HORIZON, self.spec.r_ss)])
+        probe = Probe(params.ks, "feasible", f"{be.name}@M={SHORT_HORIZON}", ans.status, dt, "deferred")
+        if not verify:
+            return Decision(probe, r)
         ok, seeks, why = self.check_input(r, params)
         if not ok:
             return None
-        probe = Probe(params.ks, "feasible", f"{be.name}@M={SHORT_HORIZON}", ans.status, dt, why)
-        return Decision(probe, r, None, seeks)
+        return Decision(dataclasses.replace(probe, proof=why), r, None, seeks)
 
     # -- the search ---------------------------------------------------------
     def run(
@@ -269,6 +284,7 @@ class SettleSearch:
 
         # Feasible verdicts are proved lazily: only the returned input needs re-simulation.
         # If that fails, the search is repeated with every feasible verdict proved.
+        canon: tuple | None = None  # the verified least-energy input at the answer, once found
         for lazy in (True, False) if self.verify else (False,):
             found.clear()
             verify = not lazy and self.verify
@@ -314,6 +330,12 @@ class SettleSearch:
                 else:
                     lo = mid
             r, seeks = found[hi]
+            if not seeks and self.verify and objective == "feasibility":
+                # The least-energy input at hi is returned anyway: verified, it proves hi as well as
+                # the probe's input would, and saves re-simulating that one.
+                canon = optimize_at(self, spec.with_(objective="energy"), base.at(hi))
+                if canon is not None:
+                    r, seeks = found[hi] = canon[0], canon[1]
             if not seeks and self.verify:
                 ok, seeks, why = self.check_input(r, base.at(hi))
                 if not ok:
@@ -331,7 +353,8 @@ class SettleSearch:
             # Any feasible input would do, but which one a solver returns (a simplex vertex, an interior
             # point) differs between solvers, and so does its robustness.  The least-energy input that
             # settles by ks is unique: return it, whichever solver found ks.
-            canon = optimize_at(self, spec.with_(objective="energy"), base.at(ks))
+            if canon is None:
+                canon = optimize_at(self, spec.with_(objective="energy"), base.at(ks))
             if canon is not None:
                 r, seeks = canon[0], canon[1]
         else:
@@ -423,7 +446,7 @@ def optimize_at(
     tuple or None
         ``(r, seeks, value)`` verified, or None.
     """
-    prog = SparseProgram(spec)
+    prog = search.program.sibling(spec)
     for name in optimizers(spec.objective, spec.horizon, search.solver, search.fallback):
         be = search.backend(name, prog)
         t0 = time.perf_counter()

@@ -429,7 +429,26 @@ class ProgramSpec:
         return max(p.relative_degree for p in self.plants)
 
     def with_(self, **changes: object) -> ProgramSpec:
-        """A copy with some fields changed."""
+        """A copy with some fields changed (keeping what it has computed of the plants that it still holds)."""
         fields = {f: getattr(self, f) for f in ("plants", "horizon", "band", "objective", "rest", "vibration")}
         fields.update(changes)
-        return ProgramSpec(**fields)
+        out = ProgramSpec(**fields)
+        if "plants" not in changes:
+            # Each plant's tail data depends on the plant alone, its rest state on the target too
+            # (rest_weights is a few ms per plant: a search derives several specs per answer).
+            keep = ["tail_gains", "rest_weights"]
+            if out.band.target == self.band.target:
+                keep += ["r_ss", "x_ss", "y_ss"]
+            for name in keep:
+                if name in self.__dict__:
+                    out.__dict__[name] = self.__dict__[name]
+        return out
+
+    def same_rows(self, other: ProgramSpec) -> bool:
+        """Whether ``other`` has this spec's condensed rows (the same plants, horizon and target)."""
+        return (
+            len(other.plants) == len(self.plants)
+            and all(a is b for a, b in zip(other.plants, self.plants, strict=True))
+            and other.horizon == self.horizon
+            and other.band.target == self.band.target
+        )

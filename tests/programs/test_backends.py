@@ -90,3 +90,44 @@ def test_each_backend_answers_a_plain_probe(stw, solver):
     answer = get_backend(solver)(SparseProgram(spec), time_limit=30).solve(spec.probe(8))
     assert answer.verdict == "feasible", answer.status
     assert answer.r is not None and answer.r.shape == (spec.horizon,)
+
+
+@pytest.mark.skipif("daqp" not in available_solvers(), reason="daqp not installed")
+@pytest.mark.parametrize("certify", [True, False])
+def test_daqp_certifies_an_infeasible_verdict_only_when_asked(stw, certify):
+    """The short-horizon attempt only uses feasible answers: without ``certify`` no phase 1 is solved."""
+    from optseek.population import loop_gain
+
+    plants = tuple(loop_gain(stw.system, g) for g in (0.9, 1.0, 1.1))
+    spec = ProgramSpec(plants, 100, Band.coerce(None))
+    answer = get_backend("daqp")(SparseProgram(spec), time_limit=30, certify=certify).solve(spec.probe(2, r_max=2.0))
+    assert answer.verdict == "infeasible"
+    assert (answer.multipliers is not None) is certify
+
+
+def test_a_sibling_program_shares_the_condensed_rows_only_when_they_are_the_same(stw):
+    from optseek.population import loop_gain
+
+    spec = ProgramSpec((stw.system, loop_gain(stw.system, 1.1)), 60, Band.coerce(None))
+    prog = SparseProgram(spec)
+    energy = prog.sibling(spec.with_(objective="energy"))
+    assert "condensed" not in energy.__dict__  # nothing to share before it is built
+    rows = prog.condensed
+    energy = prog.sibling(spec.with_(objective="energy"))
+    assert energy.condensed is rows and energy.spec.objective == "energy"
+    other_target = Band(target=2.0, below=0.1, above=0.1)
+    for other in (spec.with_(horizon=50), spec.with_(band=other_target), spec.with_(plants=spec.plants[:1])):
+        sib = prog.sibling(other)
+        assert sib.condensed is not rows
+        fresh = SparseProgram(other).condensed
+        assert all(np.array_equal(a, b) for a, b in zip(sib.condensed[0], fresh[0], strict=True))
+
+
+def test_a_derived_spec_keeps_what_depends_on_its_plants_alone(stw):
+    spec = ProgramSpec((stw.system,), 60, Band.coerce(None))
+    weights, x_ss = spec.rest_weights, spec.x_ss
+    same = spec.with_(objective="energy", horizon=80)
+    assert same.rest_weights is weights and same.x_ss is x_ss
+    moved = spec.with_(band=Band(target=2.0, below=0.1, above=0.1))  # another target: another rest state
+    assert moved.rest_weights is weights and moved.x_ss is not x_ss
+    assert np.allclose(moved.x_ss[0], 2.0 * x_ss[0])

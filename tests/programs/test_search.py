@@ -224,3 +224,23 @@ def test_the_returned_input_does_not_depend_on_the_solver(stw):
         assert a.ks == ref.ks == 4
         assert np.max(np.abs(a.r - ref.r)) <= 1e-5 * max(1.0, np.max(np.abs(ref.r)))
         assert [s.ks for s in a.sensitivity] == [s.ks for s in ref.sensitivity]
+
+
+@pytest.mark.parametrize("incumbent", [None, 8])
+def test_a_lazy_search_re_simulates_only_the_input_it_returns(stw, monkeypatch, incumbent):
+    """Feasible probes (the short horizon's included) are proved at the end, by the least-energy input.
+
+    The answer is the known one and its input is re-simulated; no other input was.
+    """
+    calls = []
+    real = search.verify_input
+
+    def counted(*args, **kw):
+        calls.append(args[1])
+        return real(*args, **kw)
+
+    monkeypatch.setattr(search, "verify_input", counted)
+    res = min_settle_time(stw.system, r_max=2.0, horizon=200, incumbent=incumbent, sensitivity_gains=None)
+    assert res.ks == 4 and res.status == "optimal"
+    assert len(calls) == 1 and np.array_equal(calls[0], res.r)
+    assert any(p.solver.endswith("@M=100") for p in res.probes)  # the short horizon answered a probe

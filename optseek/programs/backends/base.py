@@ -101,6 +101,10 @@ class Backend(abc.ABC):
         The compiled program.
     time_limit : float, optional
         Seconds per solve (default ``optseek.defaults``).
+    certify : bool
+        Return the multipliers proving an infeasible verdict (default).  Off for a caller that only
+        needs feasible answers (the search's short-horizon attempt): a backend that has to solve a
+        second problem for them (DAQP's phase 1) then skips it, and its infeasible verdicts carry none.
     """
 
     #: The backend's registry name.
@@ -110,8 +114,9 @@ class Backend(abc.ABC):
     #: the registry loads it, so that it is declared once, where it is read without importing the solver.
     capabilities: ClassVar[Capabilities]
 
-    def __init__(self, program: SparseProgram, *, time_limit: float | None = None) -> None:
+    def __init__(self, program: SparseProgram, *, time_limit: float | None = None, certify: bool = True) -> None:
         self.program = program
+        self.certify = bool(certify)
         #: Wall-clock seconds per solve; past it the answer is ``unknown`` with a status saying so.
         self.time_limit = get("programs.time_limit") if time_limit is None else float(time_limit)
 

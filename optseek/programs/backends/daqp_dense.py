@@ -81,7 +81,7 @@ class DaqpBackend(Backend):
 
     name: ClassVar[str] = "daqp"
 
-    def __init__(self, program: SparseProgram, **kw: float) -> None:
+    def __init__(self, program: SparseProgram, **kw: Any) -> None:
         super().__init__(program, **kw)
         spec = program.spec
         self.S, self.E, self.xs, self.D = program.condensed
@@ -207,7 +207,7 @@ class DaqpBackend(Backend):
                 return ProbeAnswer(
                     "infeasible",
                     "daqp exitflag -1 (infeasible)",
-                    multipliers=self._certify(params, deadline, chosen, A.shape[0]),
+                    multipliers=self._certify(params, deadline, chosen, A.shape[0]) if self.certify else None,
                 )
             if time.perf_counter() >= deadline:
                 return ProbeAnswer("unknown", f"time limit ({self.time_limit:g} s) reached (daqp exitflag {flag})")

@@ -63,7 +63,7 @@ class HighsBackend(Backend):
 
     name: ClassVar[str] = "highs"
 
-    def __init__(self, program: SparseProgram, **kw: float) -> None:
+    def __init__(self, program: SparseProgram, **kw: Any) -> None:
         super().__init__(program, **kw)
         A = program.matrix
         P, q = program.objective()
