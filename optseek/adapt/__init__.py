@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from . import ident, ilc, inverse_law
-from .drive import Drive, Runout, drives_of, measured_ks
+from .drive import DEFAULT_WINDOW, Drive, Runout, drives_of, measured_ks
 from .estimation import Estimate, estimate
 from .feedforward import Feedforward, FilterInput, InputSequence, true_ks
 from .laws import ADAPT_BAND_MARGIN, LAWS, AdaptContext, AdaptLaw, SeekRecord, make_law, register_law, start_design
@@ -13,6 +13,7 @@ from .run import DriveAdaptation, adapt_drive, own_optimum
 
 __all__ = [
     "ADAPT_BAND_MARGIN",
+    "DEFAULT_WINDOW",
     "LAWS",
     "AdaptContext",
     "AdaptLaw",

@@ -43,6 +43,10 @@ REGULARIZATION = 1e-2
 MAX_MEMORY = 40
 #: Relative step of the finite-difference Jacobian in unit coordinates.
 FD_STEP = 1e-6
+#: The solver's step and cost tolerances (``xtol``, ``ftol``): 1e-6 of the range, far below any
+#: estimate's standard deviation from seeks with noise (1 % noise on one ``stw`` seek: ~7e-3), and it
+#: saves an iteration or two of the solver's default 1e-8 on each adaptation step.
+SOLVER_TOL = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
@@ -156,7 +160,15 @@ def estimate(
         return np.concatenate([predict(u) - ys, regularization * (u - u0)])
 
     sol = so.least_squares(
-        residuals, x0, bounds=(0.0, 1.0), method="trf", diff_step=FD_STEP, x_scale=1.0, max_nfev=50 * (x0.size + 1)
+        residuals,
+        x0,
+        bounds=(0.0, 1.0),
+        method="trf",
+        diff_step=FD_STEP,
+        x_scale=1.0,
+        xtol=SOLVER_TOL,
+        ftol=SOLVER_TOL,
+        max_nfev=50 * (x0.size + 1),
     )
     u = np.asarray(sol.x, float)
     n, p = ys.size, u.size

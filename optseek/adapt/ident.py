@@ -5,11 +5,12 @@ Each update estimates the population's parameters from every seek so far
 estimated loop:
 
 * ``redesign="program"`` (default): the settle program (:func:`optseek.min_settle_time`) with
-  the drive's bounds, robust over the estimate's confidence box (the corners of
-  ``estimate +- confidence * std``, for up to :data:`MAX_CORNER_PARAMETERS` parameters) or,
-  with more parameters, on the estimated loop with the band margin widened by the predicted
-  output's spread (``confidence`` standard deviations, as a fraction of the band); warm-started
-  with the last design's settle time on the new estimate as the upper bracket;
+  the drive's bounds on the estimated loop, its band margin widened by the predicted output's
+  spread after the settle (``confidence`` standard deviations of the estimate, as a fraction of
+  the band; ``robust="margin"``, default) or, for up to :data:`MAX_CORNER_PARAMETERS`
+  parameters, robust over the corners of ``estimate +- confidence * std`` as well
+  (``robust="corners"``); warm-started with the last redesign's settle time as the search's
+  first upper bracket;
 * ``redesign="inverse"``: the zero-order series (Method 9) of the estimated loop at its best ``d``.
 
 **When it converges.** The estimate is consistent when the seeks excite the parameters (every
@@ -25,16 +26,16 @@ from typing import Any
 
 import numpy as np
 
+from ..checks import is_real
 from ..errors import InputError, OptseekError
 from ..lti import filter_tf
 from ..programs import min_settle_time
-from ..programs.program import margin_band
 from ..systems import System
 from .estimation import REGULARIZATION, Estimate, estimate
 from .feedforward import Feedforward, InputSequence, true_ks
 from .laws import AdaptContext, AdaptLaw, SeekRecord, best_zero_order, register_law
 
-__all__ = ["CONFIDENCE", "MAX_CORNER_PARAMETERS", "REDESIGNS", "IdentLaw"]
+__all__ = ["CONFIDENCE", "MAX_CORNER_PARAMETERS", "REDESIGNS", "ROBUST", "IdentLaw"]
 
 #: Standard deviations of the estimate the redesign is robust over.
 CONFIDENCE = 2.0
@@ -44,6 +45,8 @@ MAX_CORNER_PARAMETERS = 2
 MAX_SIZED_MARGIN = 0.5
 #: The redesigns ``ident`` offers.
 REDESIGNS = ("program", "inverse")
+#: How the program redesign allows for the estimate's uncertainty (the first is the default).
+ROBUST = ("margin", "corners")
 
 
 class IdentLaw(AdaptLaw):
@@ -59,6 +62,12 @@ class IdentLaw(AdaptLaw):
         Standard deviations the redesign is robust over.
     regularization : float
         The estimate's pull towards the nominal parameters.
+    robust : {"margin", "corners"}
+        How the program redesign allows for the estimate's spread: ``"margin"`` (default), on the
+        estimated loop alone with the band margin widened by the predicted output's spread after the
+        settle (one plant); ``"corners"``, robust over the confidence box's corners as well (``2^p + 1``
+        plants, up to :data:`MAX_CORNER_PARAMETERS` parameters).  On ``stw`` at +-15 % gain the
+        margin converged as fast as the corners and its step is about half as long (README, BENCH.md).
     """
 
     name = "ident"
@@ -70,18 +79,30 @@ class IdentLaw(AdaptLaw):
         redesign: str = "program",
         confidence: float = CONFIDENCE,
         regularization: float = REGULARIZATION,
+        robust: str = ROBUST[0],
     ) -> None:
         super().__init__(ctx)
         if ctx.population is None:
             raise InputError("the ident law needs the population's model structure (give --population)")
         if redesign not in REDESIGNS:
             raise InputError(f"redesign must be one of {', '.join(REDESIGNS)}, got {redesign!r}")
-        if not np.isfinite(confidence) or confidence < 0:
+        if not is_real(confidence) or not 0 <= confidence < np.inf:
             raise InputError(f"confidence must be a non-negative number of standard deviations, got {confidence!r}")
+        if robust not in ROBUST:
+            raise InputError(f"robust must be one of {', '.join(ROBUST)}, got {robust!r}")
+        n = len(ctx.population.uncertainty.parameters)
+        if robust == "corners" and n > MAX_CORNER_PARAMETERS:
+            raise InputError(
+                f"robust='corners' designs over all 2^p corners of the confidence box, for up to "
+                f"{MAX_CORNER_PARAMETERS} parameters; this population has {n}: use robust='margin'"
+            )
         self.redesign = redesign
+        self.robust = robust
         self.confidence = float(confidence)
         self.regularization = float(regularization)
         self.last: Estimate | None = None
+        #: The settle time of the last program redesign on its estimate (the next one's warm start).
+        self.designed_ks: int | None = None
 
     def propose(self, history: Sequence[SeekRecord], accepted: Feedforward) -> Feedforward | None:
         """Estimate from every seek so far, then redesign for the estimate (``None`` if no design settles)."""
@@ -104,8 +125,7 @@ class IdentLaw(AdaptLaw):
         pop = self.ctx.population
         assert pop is not None
         U = pop.uncertainty
-        names = [p.name for p in U.parameters]
-        if len(names) > MAX_CORNER_PARAMETERS:
+        if self.robust == "margin":
             return []
         corners: list[dict[str, float]] = [{}]
         for p in U.parameters:
@@ -137,11 +157,11 @@ class IdentLaw(AdaptLaw):
     def _program(self, est: Estimate, accepted: Feedforward) -> Feedforward | None:
         plants = self._plants(est)
         margin = self.ctx.band_margin
-        if not plants and est.unit.size > MAX_CORNER_PARAMETERS:
+        if not plants:
             margin = min(0.95, margin + self._sized_margin(est, accepted))
-        # Warm start: the accepted design's settle time on the new estimate brackets the answer.
-        design_band = margin_band(self.ctx.band, margin)
-        bracket = [true_ks(accepted, p, design_band) for p in [est.system, *plants]]
+        # Warm start: the last design's settle time is the search's first upper bracket (a hint:
+        # the search gallops up from it if the new estimate needs longer).  Re-simulating the
+        # accepted design on the new plants for a tighter bracket costs more than the probes it saves.
         res = min_settle_time(
             est.system,
             plants=plants or None,
@@ -149,11 +169,12 @@ class IdentLaw(AdaptLaw):
             r_max=self.ctx.r_max,
             horizon=self.ctx.horizon,
             band_margin=margin,
-            incumbent=max(bracket) if all(b is not None for b in bracket) else None,  # type: ignore[type-var]
+            incumbent=self.designed_ks,
             sensitivity_gains=None,
         )
         if res.r is None:
             return None
+        self.designed_ks = res.ks
         return InputSequence(res.r, res.r_ss)
 
     def _inverse(self, system: System) -> Feedforward:

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ..adapt import ADAPT_BAND_MARGIN, LAWS, AdaptReport, adapt_population
+from ..adapt import ADAPT_BAND_MARGIN, DEFAULT_WINDOW, LAWS, AdaptReport, adapt_population
+from ..adapt.ident import REDESIGNS, ROBUST
 from ..adapt.run import EVALUATION_SEEKS
 from ..errors import InputError
 from ..jsonio import dumps
@@ -58,6 +59,13 @@ def add_parser(sub: Subparsers) -> None:
     q.add_argument("--r-max", type=pos_float, metavar="R", help="bound on |r| for every design")
     q.add_argument("--horizon", type=pos_int, default=100, metavar="M", help="free input samples (default 100)")
     q.add_argument(
+        "--window",
+        type=pos_int,
+        default=DEFAULT_WINDOW,
+        metavar="N",
+        help=f"samples measured per seek, more than --horizon (default {DEFAULT_WINDOW})",
+    )
+    q.add_argument(
         "--band-margin",
         type=_fraction,
         default=ADAPT_BAND_MARGIN,
@@ -75,7 +83,12 @@ def add_parser(sub: Subparsers) -> None:
         help=f"seeks for the measured averages before and after (default {EVALUATION_SEEKS})",
     )
     q.add_argument("--no-optimum", action="store_true", help="skip each drive's own optimum (a program per drive)")
-    q.add_argument("--redesign", choices=("program", "inverse"), help="ident only: what is redesigned")
+    q.add_argument("--redesign", choices=REDESIGNS, help="ident only: what is redesigned (default program)")
+    q.add_argument(
+        "--robust",
+        choices=ROBUST,
+        help="ident only: allow for the estimate's spread by a wider band margin (default) or over its box's corners",
+    )
     q.add_argument("--workers", type=pos_int, default=1, metavar="N", help="worker processes (default 1)")
     q.add_argument("--plot", metavar="FILE", help="write the convergence figure (PNG)")
     q.set_defaults(handler=_cmd_adapt)
@@ -90,10 +103,11 @@ def _cmd_adapt(args: argparse.Namespace) -> int:
         args.members if args.members is not None else (range(min(args.count, pop.count)) if args.count else None)
     )
     law_options: dict[str, Any] = {}
-    if args.redesign is not None:
-        if args.law != "ident":
-            raise InputError(f"--redesign is an option of the ident law, not of {args.law}")
-        law_options["redesign"] = args.redesign
+    for flag in ("redesign", "robust"):
+        if getattr(args, flag) is not None:
+            if args.law != "ident":
+                raise InputError(f"--{flag} is an option of the ident law, not of {args.law}")
+            law_options[flag] = getattr(args, flag)
     n = pop.count if members is None else len(members)
     rep = adapt_population(
         pb,
@@ -104,6 +118,7 @@ def _cmd_adapt(args: argparse.Namespace) -> int:
         runout=args.runout or None,
         r_max=args.r_max,
         horizon=args.horizon,
+        window=args.window,
         band_margin=args.band_margin,
         seed=args.seed,
         members=members,

@@ -9,8 +9,8 @@ final design's true ``k_s``; its ``series`` column holds the per-seek record: ``
 ``k_s`` over the members after each seek.
 
 Options: ``law`` (``ident``, ``ilc``, ``inverse``), ``seeks``, ``noise``, ``runout``, ``r_max``,
-``horizon``, ``band_margin``, ``seed``, ``evaluation_seeks``, ``optimum`` and, for ``ident``,
-``redesign``.
+``horizon``, ``window``, ``band_margin``, ``seed``, ``evaluation_seeks``, ``optimum`` and, for
+``ident``, ``redesign`` and ``robust``.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from ..adapt import ADAPT_BAND_MARGIN, AdaptContext, Drive, adapt_drive, ks_statistic, make_law
+from ..adapt import ADAPT_BAND_MARGIN, DEFAULT_WINDOW, AdaptContext, Drive, adapt_drive, ks_statistic, make_law
 from ..adapt.run import EVALUATION_SEEKS, check_seeks
 from .registry import StudyMethod, register_study_method
 from .rows import UNSTABLE, Prepared, Task, row
@@ -42,10 +42,12 @@ ADAPT_OPTIONS: dict[str, type | tuple[type, ...]] = {
     "evaluation_seeks": int,
     "optimum": bool,
     "redesign": str,
+    "robust": str,
+    "window": int,
 }
 #: Members per task.
 CHUNK = 8
-_LAW_OPTIONS = ("redesign",)
+_LAW_OPTIONS = ("redesign", "robust")
 
 
 def _context(opts: Mapping[str, Any], pb: Any, spec: StudySpec, band: Any) -> AdaptContext:
@@ -56,6 +58,7 @@ def _context(opts: Mapping[str, Any], pb: Any, spec: StudySpec, band: Any) -> Ad
         r_max=opts.get("r_max"),
         horizon=opts.get("horizon", 100),
         band_margin=opts.get("band_margin", ADAPT_BAND_MARGIN),
+        window=opts.get("window", DEFAULT_WINDOW),
     )
 
 
@@ -68,6 +71,7 @@ def _drive(opts: Mapping[str, Any], pb: Any, spec: StudySpec, band: Any, i: int)
         noise=opts.get("noise", 0.01),
         runout=opts.get("runout") or None,
         seed=opts.get("seed", 0),
+        window=opts.get("window", DEFAULT_WINDOW),
     )
 
 

@@ -96,7 +96,7 @@ def main_(argv: list[str] | None = None) -> int:
     p.add_argument("--r-max", default="2")
     p.add_argument("--count", type=int, help="the first N members only")
     p.add_argument("--configs", default="n1,n3,ro")
-    p.add_argument("--laws", default=",".join(LAWS))
+    p.add_argument("--laws", default=",".join(LAWS), help="laws, comma-separated; ident:corners for --robust corners")
     p.add_argument("--seeks", default="10")
     p.add_argument("--seed", default="5")
     p.add_argument("--workers", default="2")
@@ -134,9 +134,12 @@ def main_(argv: list[str] | None = None) -> int:
     print(HEADER)
     for cfg in a.configs.split(","):
         label, flags = CONFIGS[cfg]
-        for law in a.laws.split(","):
-            d = run(out, f"{law}-{cfg}", [*base, "--law", law, *flags])
-            print(table_row(f"`{law}`, {label}", d), flush=True)
+        for entry in a.laws.split(","):
+            law, _, robust = entry.partition(":")  # "ident:corners": ident with --robust corners
+            extra = ["--robust", robust] if robust else []
+            name = f"{law}-{robust}" if robust else law
+            d = run(out, f"{name}-{cfg}", [*base, "--law", law, *extra, *flags])
+            print(table_row(f"`{law}` ({robust}), {label}" if robust else f"`{law}`, {label}", d), flush=True)
     return 0
 
 

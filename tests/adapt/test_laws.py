@@ -8,14 +8,16 @@ import pytest
 from optseek.adapt import LAWS, AdaptContext, AdaptLaw, Drive, adapt_drive, make_law, register_law, start_design
 from optseek.errors import InputError
 from optseek.population import loop_gain
+from optseek.population_kinds import load_population
 
 EDGE_GAINS = (0.85, 1.15)  # the range's vertices: where the nominal design does worst
 
 
+@pytest.mark.parametrize("robust", ["margin", "corners"])
 @pytest.mark.parametrize("gain", EDGE_GAINS)
-def test_ident_reaches_the_drives_own_optimum_at_the_edges(stw, ctx, gain):
+def test_ident_reaches_the_drives_own_optimum_at_the_edges(stw, ctx, gain, robust):
     drive = Drive(loop_gain(stw.system, gain), stw.band, noise=0.01, seed=1)
-    res = adapt_drive(drive, "ident", ctx, seeks=4, evaluation_seeks=0)
+    res = adapt_drive(drive, "ident", ctx, seeks=4, evaluation_seeks=0, robust=robust)
     assert res.own_optimum is not None
     assert res.final_ks <= res.own_optimum + 1
     assert res.final_ks < res.start_ks
@@ -88,6 +90,27 @@ def test_make_law_names_the_choices(ctx):
         make_law("ilc", ctx, gain=2)
     with pytest.raises(InputError, match="redesign"):
         make_law("ident", ctx, redesign="magic")
+    with pytest.raises(InputError, match="margin, corners"):
+        make_law("ident", ctx, robust="box")
+    with pytest.raises(InputError, match="confidence"):
+        make_law("ident", ctx, confidence="2")
+
+
+def test_ident_corners_need_few_parameters(hdd):
+    """The resonance population has 21 parameters: 2^21 corners is a clear error, not a hang."""
+    pop = load_population("problems/populations/hdd-resonance-1000.toml")
+    with pytest.raises(InputError, match="robust='margin'"):
+        make_law("ident", AdaptContext(hdd, pop, hdd.band), robust="corners")
+    assert make_law("ident", AdaptContext(hdd, pop, hdd.band)).robust == "margin"
+
+
+def test_ident_redesigns_from_its_last_settle_time(stw, ctx):
+    """The warm start: each program redesign's k_s is the next one's first upper bracket."""
+    drive = Drive(loop_gain(stw.system, 1.1), stw.band, noise=0.01, seed=2)
+    law = make_law("ident", ctx)
+    assert law.designed_ks is None
+    res = adapt_drive(drive, law, ctx, seeks=3, evaluation_seeks=0, optimum=False)
+    assert law.designed_ks is not None and law.designed_ks <= res.start_ks
 
 
 def test_ident_needs_the_model_structure(stw):

@@ -158,6 +158,10 @@ def test_the_cli_text_and_plot(pop_file, tmp_path, capsys):
         (["--noise", "2"], "fraction"),
         (["--law", "nope"], "invalid choice"),
         (["--law", "ilc", "--redesign", "inverse"], "ident law"),
+        (["--law", "inverse", "--robust", "corners"], "ident law"),
+        (["--robust", "box"], "invalid choice"),
+        (["--window", "100"], "horizon must be"),
+        (["--window", "8", "--horizon", "4"], "seek window"),
         (["--count", "2", "--members", "1"], "not both"),
         (["--members", "5000"], "members must be"),
         (["--seeks", "0"], "positive"),
@@ -176,3 +180,10 @@ def test_cli_bad_input_is_a_clear_error(pop_file, capsys, extra, message):
 def test_cli_missing_population_file_is_a_clear_error(capsys):
     assert main(["adapt", "--problem", "stw", "--population", "/nonexistent.toml"]) == 1
     assert "nonexistent" in capsys.readouterr().err
+
+
+def test_the_cli_passes_the_window_and_robust_flags(pop_file, capsys):
+    argv = ["adapt", "--problem", "stw", "--population", pop_file, "--seeks", "2", "--count", "1"]
+    assert main([*argv, "--robust", "corners", "--window", "300", "--horizon", "120", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)["drives"][0]
+    assert len(d["r"]) == 120 and d["own_optimum"] is not None

@@ -90,6 +90,8 @@ def test_the_figure(done, tmp_path):
         {"horizon": 500},
         {"redesign": "x"},
         {"law": "ilc", "redesign": "inverse"},
+        {"robust": "box"},
+        {"window": 50},
         {"band_margin": 1.5},
     ],
 )

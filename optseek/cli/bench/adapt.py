@@ -4,11 +4,13 @@ A step is what a drive's processor does between two seeks: the law's :meth:`prop
 seeks so far (``ident``: the estimate and the redesign; ``ilc``: one bounded least-squares step;
 ``inverse``: one least-squares step on the taps; ``ident(inverse)``: the estimate and the
 zero-order series of the estimated loop).  It is timed at ``M = 200`` free input samples
-on a ``stw`` drive at +10 % loop gain, median of ``runs`` steps, each from a fresh law after the
-same three seeks, beside a cold :func:`optseek.min_settle_time` on the drive's true loop with the
-same bounds.  ``ops`` counts the multiply-adds of the step's linear algebra (dense, as written),
-and ``ops_fixed`` those of a firmware version that keeps the weight fixed and precomputes the
-update's gain (one matrix-vector product per seek).
+on a ``stw`` drive at +10 % loop gain, median of ``runs`` drives: a fresh law steps after each of
+three seeks as the loop runs it, and its third step (warm-started from the first two, as every step
+after the first is) is ``step_ms``, its first ``first_step_ms``; beside a cold
+:func:`optseek.min_settle_time` on the drive's true loop with the same bounds.  ``ops`` counts
+the multiply-adds of the step's linear algebra (dense, as written), and ``ops_fixed`` those of a
+firmware version that keeps the weight fixed and precomputes the update's gain (one
+matrix-vector product per seek).
 """
 
 from __future__ import annotations
@@ -92,19 +94,32 @@ def adapt_bench(runs: int = 7) -> dict[str, Any]:
         ("ilc", "ilc", {}),
         ("inverse", "inverse", {}),
     ):
-        times, law = [], None
+        times, first, law = [], [], None
         for k in range(runs):
             drive = Drive(truth, pb.band, noise=0.01, seed=k, window=WINDOW)
             hist = _history(ctx, drive)
             law = make_law(name, ctx, **opts)
-            t0 = time.perf_counter()
-            law.propose(hist, hist[-1].ff)
-            times.append(time.perf_counter() - t0)
+            # The first step (a fresh law), then the law's steps after it as the loop runs them:
+            # the last one, warm-started from the steps before, is what a drive pays per seek.
+            for j in range(1, HISTORY + 1):
+                t0 = time.perf_counter()
+                law.propose(hist[:j], hist[j - 1].ff)
+                dt = time.perf_counter() - t0
+                if j == 1:
+                    first.append(dt)
+                if j == HISTORY:
+                    times.append(dt)
         step = statistics.median(times)
         learned = getattr(law, "learned", None)
         taps = len(getattr(law, "theta", ()))
         ops, fixed = _ops(name, ctx, learned, taps)
-        out["laws"][label] = {"step_ms": 1e3 * step, "ratio_to_cold": step / cold_s, "ops": ops, "ops_fixed": fixed}
+        out["laws"][label] = {
+            "step_ms": 1e3 * step,
+            "first_step_ms": 1e3 * statistics.median(first),
+            "ratio_to_cold": step / cold_s,
+            "ops": ops,
+            "ops_fixed": fixed,
+        }
     return out
 
 
@@ -130,5 +145,8 @@ def describe_adapt(b: dict[str, Any]) -> list[str]:
             if v["ops"] is None
             else f"{v['ops'] / 1e6:.2f} M multiply-adds as written, {v['ops_fixed'] / 1e3:.0f} k with a fixed gain"
         )
-        lines.append(f"  {name:15s} {v['step_ms']:8.2f} ms ({v['ratio_to_cold']:.2f}x cold), {ops}")
+        lines.append(
+            f"  {name:15s} {v['step_ms']:8.2f} ms ({v['ratio_to_cold']:.2f}x cold; first step "
+            f"{v['first_step_ms']:.2f} ms), {ops}"
+        )
     return lines
