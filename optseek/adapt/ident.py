@@ -11,7 +11,11 @@ estimated loop:
   parameters, robust over the corners of ``estimate +- confidence * std`` as well
   (``robust="corners"``); warm-started with the last redesign's settle time as the search's
   first upper bracket;
-* ``redesign="inverse"``: the zero-order series (Method 9) of the estimated loop at its best ``d``.
+* ``redesign="inverse"``: the zero-order series (Method 9) of the estimated loop at its best ``d``;
+* ``redesign="fixed_order"``: a fixed-order filter ``V`` for the accepted design's trajectory
+  (:func:`optseek.fixed_order.design_inverse`, the LP over the zero-order denominator), of the start
+  filter's order by default, on the estimated loop (and the box's corners with ``robust="corners"``)
+  with the same sized margin: the architecture of Fig. 3 with ``V`` redesigned from the estimate.
 
 **When it converges.** The estimate is consistent when the seeks excite the parameters (every
 seek excites the loop gain; a mode is excited when the input has energy near it) and the model
@@ -26,13 +30,14 @@ from typing import Any
 
 import numpy as np
 
-from ..checks import is_real
+from ..checks import is_int, is_real
 from ..errors import InputError, OptseekError
+from ..fixed_order import design_inverse
 from ..lti import filter_tf
 from ..programs import min_settle_time
 from ..systems import System
 from .estimation import REGULARIZATION, Estimate, estimate
-from .feedforward import Feedforward, InputSequence, true_ks
+from .feedforward import Feedforward, FilterInput, InputSequence, true_ks
 from .laws import AdaptContext, AdaptLaw, SeekRecord, best_zero_order, register_law
 
 __all__ = ["CONFIDENCE", "MAX_CORNER_PARAMETERS", "REDESIGNS", "ROBUST", "IdentLaw"]
@@ -43,8 +48,12 @@ CONFIDENCE = 2.0
 MAX_CORNER_PARAMETERS = 2
 #: Largest band margin the estimate's spread may add.
 MAX_SIZED_MARGIN = 0.5
+#: Largest band margin of a redesign (the band must keep some width).
+MAX_MARGIN = 0.95
+#: Largest order of a ``fixed_order`` redesign.
+MAX_FILTER_ORDER = 40
 #: The redesigns ``ident`` offers.
-REDESIGNS = ("program", "inverse")
+REDESIGNS = ("program", "inverse", "fixed_order")
 #: How the program redesign allows for the estimate's uncertainty (the first is the default).
 ROBUST = ("margin", "corners")
 
@@ -56,7 +65,7 @@ class IdentLaw(AdaptLaw):
     ----------
     ctx : AdaptContext
         What the law knows (its ``population`` is the model structure, required).
-    redesign : {"program", "inverse"}
+    redesign : {"program", "inverse", "fixed_order"}
         What is redesigned on the estimate.
     confidence : float
         Standard deviations the redesign is robust over.
@@ -68,6 +77,8 @@ class IdentLaw(AdaptLaw):
         settle (one plant); ``"corners"``, robust over the confidence box's corners as well (``2^p + 1``
         plants, up to :data:`MAX_CORNER_PARAMETERS` parameters).  On ``stw`` at +-15 % gain the
         margin converged as fast as the corners and its step is about half as long (README, BENCH.md).
+    order : int, optional
+        ``redesign="fixed_order"``: the filter's order (default: the start filter's).
     """
 
     name = "ident"
@@ -80,6 +91,7 @@ class IdentLaw(AdaptLaw):
         confidence: float = CONFIDENCE,
         regularization: float = REGULARIZATION,
         robust: str = ROBUST[0],
+        order: int | None = None,
     ) -> None:
         super().__init__(ctx)
         if ctx.population is None:
@@ -96,8 +108,14 @@ class IdentLaw(AdaptLaw):
                 f"robust='corners' designs over all 2^p corners of the confidence box, for up to "
                 f"{MAX_CORNER_PARAMETERS} parameters; this population has {n}: use robust='margin'"
             )
+        if order is not None and (not is_int(order) or not 1 <= order <= MAX_FILTER_ORDER):
+            raise InputError(f"order must be an integer in 1 .. {MAX_FILTER_ORDER}, got {order!r}")
+        if order is not None and redesign != "fixed_order":
+            raise InputError("order is an option of redesign='fixed_order'")
         self.redesign = redesign
         self.robust = robust
+        start = ctx.start().inverse
+        self.order = int(order) if order is not None else len(start.den) - 1
         self.confidence = float(confidence)
         self.regularization = float(regularization)
         self.last: Estimate | None = None
@@ -117,7 +135,11 @@ class IdentLaw(AdaptLaw):
         )
         self.last = est
         try:
-            return self._program(est, accepted) if self.redesign == "program" else self._inverse(est.system)
+            if self.redesign == "program":
+                return self._program(est, accepted)
+            if self.redesign == "fixed_order":
+                return self._fixed_order(est, accepted)
+            return self._inverse(est.system)
         except OptseekError:
             return None
 
@@ -154,11 +176,34 @@ class IdentLaw(AdaptLaw):
         half = min(self.ctx.band.below, self.ctx.band.above)
         return float(min(MAX_SIZED_MARGIN, self.confidence * float(np.max(spread[ks:], initial=0.0)) / half))
 
+    def _margin(self, est: Estimate, accepted: Feedforward, plants: list[System]) -> float:
+        """The design's band margin: the context's, widened by the spread when no corners carry it."""
+        if plants:
+            return self.ctx.band_margin
+        return min(MAX_MARGIN, self.ctx.band_margin + self._sized_margin(est, accepted))
+
+    def _fixed_order(self, est: Estimate, accepted: Feedforward) -> Feedforward | None:
+        plants = self._plants(est)
+        d = accepted.d if isinstance(accepted, FilterInput) else self.ctx.start().d
+        des = design_inverse(
+            est.system,
+            [est.system, *plants],
+            order=self.order,
+            d=d,
+            r_max=self.ctx.r_max,
+            method="lp",
+            band=self.ctx.band,
+            band_margin=self._margin(est, accepted, plants),
+            search=False,
+            vertices=False,
+        )
+        if not des.success:
+            return None
+        return FilterInput(des.inverse, d)
+
     def _program(self, est: Estimate, accepted: Feedforward) -> Feedforward | None:
         plants = self._plants(est)
-        margin = self.ctx.band_margin
-        if not plants:
-            margin = min(0.95, margin + self._sized_margin(est, accepted))
+        margin = self._margin(est, accepted, plants)
         # Warm start: the last design's settle time is the search's first upper bracket (a hint:
         # the search gallops up from it if the new estimate needs longer).  Re-simulating the
         # accepted design on the new plants for a tighter bracket costs more than the probes it saves.

@@ -31,7 +31,7 @@ from ..fixed_order.result import filter_inverse
 from ..trajectories import bang_bang
 from .feedforward import Feedforward, FilterInput
 from .ilc import IlcLaw
-from .laws import AdaptContext, SeekRecord, register_law, start_design
+from .laws import AdaptContext, SeekRecord, register_law
 
 __all__ = ["TAP_STEP_PENALTY", "InverseLaw"]
 
@@ -55,7 +55,7 @@ class InverseLaw(IlcLaw):
     name = "inverse"
 
     def __init__(self, ctx: AdaptContext, *, s: float = TAP_STEP_PENALTY) -> None:
-        start = start_design(ctx.problem)
+        start = ctx.start()
         self.den = np.asarray(start.inverse.den, float)
         self.kp = int(start.inverse.kp or 0)
         theta = _taps(start, self.den.size)  # num padded to len(den): causal, same V

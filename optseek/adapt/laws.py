@@ -23,6 +23,7 @@ from ..population import Population
 from ..problem import Problem
 from ..settle import Band
 from ..systems import System
+from ..trajectories import bang_bang, trajectory_settle
 from .drive import DEFAULT_WINDOW
 from .feedforward import Feedforward, FilterInput, true_ks
 
@@ -66,6 +67,10 @@ class AdaptContext:
         The designs' band margin (:data:`ADAPT_BAND_MARGIN`).
     window : int
         Samples measured per seek.
+    start_d : int, optional
+        The starting design's trajectory ``d`` (the bang-bang of duration ``t_d = 2 d`` samples);
+        default the ``d`` at which the nominal zero-order series settles soonest (:func:`start_design`).
+        Fig. 18 runs the same adaptation at several ``t_d``.
     """
 
     problem: Problem
@@ -75,6 +80,7 @@ class AdaptContext:
     horizon: int = 100
     band_margin: float = ADAPT_BAND_MARGIN
     window: int = DEFAULT_WINDOW
+    start_d: int | None = None
 
     def __post_init__(self) -> None:
         if self.r_max is not None and (not is_real(self.r_max) or not np.isfinite(self.r_max) or self.r_max <= 0):
@@ -92,6 +98,26 @@ class AdaptContext:
             )
         if not is_real(self.band_margin) or not 0 <= self.band_margin < 1:
             raise InputError(f"band_margin must be in [0, 1), got {self.band_margin!r}")
+        if self.start_d is not None and (not is_int(self.start_d) or not 1 <= self.start_d <= self.horizon):
+            raise InputError(
+                f"start_d must be an integer in 1 .. horizon = {self.horizon} (the trajectory lasts 2 d samples), "
+                f"got {self.start_d!r}"
+            )
+
+    def start(self) -> FilterInput:
+        """The design every drive starts from: the nominal zero-order series at ``start_d``.
+
+        Returns
+        -------
+        FilterInput
+            :func:`start_design` when ``start_d`` is not given.
+        """
+        best = start_design(self.problem)
+        return best if self.start_d is None or self.start_d == best.d else FilterInput(best.inverse, int(self.start_d))
+
+    def start_td(self) -> int:
+        """The start trajectory's ``t_d`` in samples (its own settle time in the band, as Fig. 18's axis)."""
+        return trajectory_settle(bang_bang(self.start().d), self.band)
 
 
 @dataclass(frozen=True, eq=False)
@@ -178,8 +204,8 @@ class AdaptLaw:
         self.ctx = ctx
 
     def start(self) -> Feedforward:
-        """The drive's starting design (default: :func:`start_design`)."""
-        return start_design(self.ctx.problem)
+        """The drive's starting design (default: the context's, :meth:`AdaptContext.start`)."""
+        return self.ctx.start()
 
     def propose(self, history: Sequence[SeekRecord], accepted: Feedforward) -> Feedforward | None:
         """The next update from the seeks so far, or ``None`` to repeat the accepted design."""

@@ -5,7 +5,9 @@
 * :func:`plot_convergence`: the median and worst true ``k_s`` over the drives after each seek,
   beside the median and worst own optimum (what each drive could reach);
 * :func:`plot_measured`: the average measured ``t_s`` per drive (paper Fig. 18's average over
-  seeks) with the starting and with the adapted design, against each drive's parameter.
+  seeks) with the starting and with the adapted design, against each drive's parameter;
+* :func:`plot_measured_by_td`: Fig. 18 itself, the average measured ``t_s`` over the drives
+  against the trajectory's ``t_d``, before and after, from runs at several ``start_d``.
 
 They take results duck-typed (``ks_by_seek``, ``own_optimum``, ...) so that this module imports no
 result class.
@@ -17,9 +19,10 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InputError
 from ..plotting import new_axes, style
 
-__all__ = ["plot_convergence", "plot_drive", "plot_measured"]
+__all__ = ["plot_convergence", "plot_drive", "plot_measured", "plot_measured_by_td"]
 
 
 def _ks(values: Any) -> np.ndarray:
@@ -118,6 +121,49 @@ def plot_measured(report: Any, ax: Any = None, *, param: str | None = None, **kw
     ax.plot(x[order], after[order], **(style(0) | kwargs), label=f"after {report.seeks} seeks ({report.law})")
     ax.set_title(f"{report.problem}: average measured $t_s$ per drive, noise {report.noise:g}")
     ax.set_xlabel(param or "member")
+    ax.set_ylabel("average measured $t_s$ [ms]")
+    ax.legend(fontsize=7)
+    return ax
+
+
+def plot_measured_by_td(reports: Any, ax: Any = None, **kwargs: Any) -> Any:
+    """Average measured ``t_s`` against the trajectory's ``t_d``, before and after adaptation (Fig. 18).
+
+    Each report is one run of :func:`~.report.adapt_population` from the nominal zero-order
+    series at one ``start_d`` (its trajectory's own settle time ``start_td`` on the x axis, as in
+    the study's ``ts_vs_td.png``).  For each, the average measured ``t_s``
+    over the drives (each drive's own average over its evaluation seeks) with the start and with
+    the adapted design, the bars one standard deviation over the drives (Fig. 18(a) and (b)).
+
+    Parameters
+    ----------
+    reports : sequence of AdaptReport
+        Runs of one law at several ``start_d`` (with evaluation seeks).
+    ax : Axes, optional
+        Where to draw.
+    **kwargs
+        Passed to the "after" series.
+
+    Returns
+    -------
+    Axes
+    """
+    ax = new_axes(ax)
+    reports = sorted(reports, key=lambda r: r.start_td or 0)
+    if not reports:
+        raise InputError("plot_measured_by_td needs at least one report")
+    ms = 1e3 * reports[0].dt
+    td = np.array([(np.nan if r.start_td is None else r.start_td) * ms for r in reports], float)
+    for k, key in enumerate(("measured_before", "measured_after")):
+        stats = []
+        for r in reports:
+            v = np.array([getattr(d, key) for d in r.drives if getattr(d, key) is not None], float) * ms
+            stats.append((np.mean(v), np.std(v)) if v.size else (np.nan, np.nan))
+        mean, std = np.array(stats).T
+        label = "nominal start" if k == 0 else f"after {reports[0].seeks} seeks ({reports[0].law})"
+        ax.errorbar(td, mean, yerr=std, capsize=3, **(style(1 - k) | (kwargs if k else {})), label=label)
+    ax.set_title(f"{reports[0].problem}: average measured $t_s$ over the drives, noise {reports[0].noise:g}")
+    ax.set_xlabel("$t_d$ [ms]")
     ax.set_ylabel("average measured $t_s$ [ms]")
     ax.legend(fontsize=7)
     return ax

@@ -82,6 +82,8 @@ class AdaptReport(Result):
         Each drive's record, by member.
     dt : float
         Sample period.
+    start_d, start_td : int or None
+        The starting design's trajectory ``d`` and its ``t_d`` in samples (its own settle time).
     """
 
     problem: str
@@ -94,6 +96,8 @@ class AdaptReport(Result):
     worst_ks_by_seek: tuple[float | int | None, ...]
     drives: tuple[DriveAdaptation, ...]
     dt: float = 1.0
+    start_d: int | None = None
+    start_td: int | None = None
 
     @property
     def own_optimum(self) -> dict[str, float | int | None]:
@@ -186,6 +190,7 @@ def adapt_population(
     horizon: int = 100,
     band_margin: float = ADAPT_BAND_MARGIN,
     window: int = DEFAULT_WINDOW,
+    start_d: int | None = None,
     seed: int = 0,
     members: Sequence[int] | range | None = None,
     evaluation_seeks: int = EVALUATION_SEEKS,
@@ -219,6 +224,9 @@ def adapt_population(
         uses none.
     window : int
         Samples measured per seek.
+    start_d : int, optional
+        The starting design's trajectory ``d`` (default: the nominal zero-order series' best);
+        :func:`~.plots.plot_measured_by_td` draws reports at several (Fig. 18).
     seed : int
         The drives' noise seeds are spawned from ``(seed, member)``.
     members : sequence of int, optional
@@ -267,7 +275,7 @@ def adapt_population(
     if bad:
         raise InputError(f"members must be integers in 0 .. {population.count - 1}, got {bad[0]!r}")
     idx = [int(i) for i in idx]
-    ctx = AdaptContext(problem, population, problem.band, r_max, horizon, band_margin, window)
+    ctx = AdaptContext(problem, population, problem.band, r_max, horizon, band_margin, window, start_d)
     opts = dict(law_options or {})
     if isinstance(runout, (int, float)):
         runout = Runout(float(runout))
@@ -302,4 +310,6 @@ def adapt_population(
         worst_ks_by_seek=tuple(ks_statistic([d.ks_by_seek[j] for d in results], "worst") for j in range(n)),
         drives=tuple(results),
         dt=problem.dt,
+        start_d=ctx.start().d,
+        start_td=ctx.start_td(),
     )

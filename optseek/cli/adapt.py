@@ -72,6 +72,12 @@ def add_parser(sub: Subparsers) -> None:
         metavar="F",
         help=f"the designs' band margin, room for noise and estimate error (default {ADAPT_BAND_MARGIN})",
     )
+    q.add_argument(
+        "--start-d",
+        type=pos_int,
+        metavar="D",
+        help="the start design's trajectory d, t_d = 2 D samples (default: the nominal zero-order series' best)",
+    )
     q.add_argument("--seed", type=nonneg_int, default=0, metavar="S", help="noise seed (default 0)")
     q.add_argument("--members", type=_members, metavar="I[,I...]", help="adapt only these members")
     q.add_argument("--count", type=pos_int, metavar="N", help="adapt only the first N members")
@@ -89,6 +95,9 @@ def add_parser(sub: Subparsers) -> None:
         choices=ROBUST,
         help="ident only: allow for the estimate's spread by a wider band margin (default) or over its box's corners",
     )
+    q.add_argument(
+        "--order", type=pos_int, metavar="N", help="ident --redesign fixed_order: the filter's order (the start's)"
+    )
     q.add_argument("--workers", type=pos_int, default=1, metavar="N", help="worker processes (default 1)")
     q.add_argument("--plot", metavar="FILE", help="write the convergence figure (PNG)")
     q.set_defaults(handler=_cmd_adapt)
@@ -103,7 +112,7 @@ def _cmd_adapt(args: argparse.Namespace) -> int:
         args.members if args.members is not None else (range(min(args.count, pop.count)) if args.count else None)
     )
     law_options: dict[str, Any] = {}
-    for flag in ("redesign", "robust"):
+    for flag in ("redesign", "robust", "order"):
         if getattr(args, flag) is not None:
             if args.law != "ident":
                 raise InputError(f"--{flag} is an option of the ident law, not of {args.law}")
@@ -119,6 +128,7 @@ def _cmd_adapt(args: argparse.Namespace) -> int:
         r_max=args.r_max,
         horizon=args.horizon,
         window=args.window,
+        start_d=args.start_d,
         band_margin=args.band_margin,
         seed=args.seed,
         members=members,

@@ -5,12 +5,14 @@ becomes a :class:`~optseek.adapt.Drive` whose noise seed is spawned from ``(seed
 resumed or distributed study gives the rows an uninterrupted one would.  A row's ``ks`` is the
 final design's true ``k_s``; its ``series`` column holds the per-seek record: ``ks_by_seek``
 (from the nominal start), ``measured_ks_by_seek``, ``accepted_by_seek``, ``own_optimum``,
-``measured_before`` and ``measured_after``.  The report's ``adapt`` entry has the median and worst
+``measured_before``, ``measured_after``, ``final`` (the design's JSON form), ``start_d`` and
+``start_td`` (the start trajectory's ``d`` and ``t_d``: ``adapt.png`` draws Fig. 18 from methods
+that differ in ``start_d``).  The report's ``adapt`` entry has the median and worst
 ``k_s`` over the members after each seek.
 
 Options: ``law`` (``ident``, ``ilc``, ``inverse``), ``seeks``, ``noise``, ``runout``, ``r_max``,
-``horizon``, ``window``, ``band_margin``, ``seed``, ``evaluation_seeks``, ``optimum`` and, for
-``ident``, ``redesign`` and ``robust``.
+``horizon``, ``window``, ``start_d``, ``band_margin``, ``seed``, ``evaluation_seeks``, ``optimum``
+and, for ``ident``, ``redesign``, ``robust`` and ``order``.
 """
 
 from __future__ import annotations
@@ -43,11 +45,13 @@ ADAPT_OPTIONS: dict[str, type | tuple[type, ...]] = {
     "optimum": bool,
     "redesign": str,
     "robust": str,
+    "order": int,
     "window": int,
+    "start_d": int,
 }
 #: Members per task.
 CHUNK = 8
-_LAW_OPTIONS = ("redesign", "robust")
+_LAW_OPTIONS = ("redesign", "robust", "order")
 
 
 def _context(opts: Mapping[str, Any], pb: Any, spec: StudySpec, band: Any) -> AdaptContext:
@@ -59,6 +63,7 @@ def _context(opts: Mapping[str, Any], pb: Any, spec: StudySpec, band: Any) -> Ad
         horizon=opts.get("horizon", 100),
         band_margin=opts.get("band_margin", ADAPT_BAND_MARGIN),
         window=opts.get("window", DEFAULT_WINDOW),
+        start_d=opts.get("start_d"),
     )
 
 
@@ -119,6 +124,8 @@ def _run(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], dict[str, An
             "measured_before": res.measured_before,
             "measured_after": res.measured_after,
             "final": res.final.to_dict(),
+            "start_d": ctx.start().d,
+            "start_td": ctx.start_td(),
         }
         peak = float(np.max(np.abs(res.final.sequence(ctx.window))))
         status = "ok" if res.final_ks is not None else "failed: the final design does not provably settle"

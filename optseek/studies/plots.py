@@ -14,7 +14,9 @@
   program's one input on the same two loops (FFCLI);
 * ``adapt.png`` (a study with ``adapt`` methods): the median and worst true ``t_s`` after each
   seek beside the worst own optimum, and each member's average measured ``t_s`` (Fig. 18's
-  quantity) with the nominal start and with the adapted design, against its parameter.
+  quantity) with the nominal start and with the adapted design, against its parameter, and
+  Fig. 18 itself: that average over the members against the start's ``t_d``, one point per
+  ``adapt`` method's ``start_d``.
 
 Every figure has a title, and every series its own colour, line style and marker
 (:func:`optseek.plotting.style`: distinct for up to 40 series).
@@ -103,7 +105,7 @@ def write_plots(study: Any, directory: Path) -> list[Path]:
 
 def _adapt(study: Any, df: Any, report: dict, dt_ms: float, directory: Path) -> Path:
     """Convergence by seek, and the average measured ``t_s`` per member before and after (Fig. 18's quantity)."""
-    fig, (ax, bx) = file_figure(1, 2, figsize=(12, 4.5))
+    fig, (ax, bx, cx) = file_figure(1, 3, figsize=(18, 4.5))
     for n, a in enumerate(report["adapt"]):
         label = a["params"].get("law", "ident")
         seeks = np.arange(len(a["median_ks_by_seek"]))
@@ -132,7 +134,39 @@ def _adapt(study: Any, df: Any, report: dict, dt_ms: float, directory: Path) -> 
     bx.set_xlabel(col)
     bx.set_ylabel("average measured $t_s$ [ms]")
     bx.legend(fontsize=7)
+    _adapt_by_td(cx, rows, dt_ms)
     return _save(fig, directory / "adapt.png")
+
+
+def _adapt_by_td(ax: Any, rows: Any, dt_ms: float) -> None:
+    """Fig. 18: per law, the average measured ``t_s`` over the members against the start's ``t_d``.
+
+    Each ``adapt`` method of the spec starts from the zero-order series at its ``start_d``; methods
+    that differ only in it are one curve.  Bars: one standard deviation over the members.
+    """
+    curves: dict[str, list[tuple[float, list[dict[str, Any]]]]] = {}
+    for params, g in rows.groupby("params", sort=False):
+        series = [json.loads(x) for x in g["series"]]
+        td = series[0].get("start_td")  # stores from before the start's t_d was recorded have none
+        if td is None:
+            continue
+        others = {k: v for k, v in json.loads(params).items() if k != "start_d"}
+        curves.setdefault(json.dumps(others, sort_keys=True), []).append((td * dt_ms, series))
+    for n, (curve, points) in enumerate(curves.items()):
+        points.sort(key=lambda p: p[0])
+        law = json.loads(curve).get("law", "ident")
+        for k, key in enumerate(("measured_before", "measured_after")):
+            stats = []
+            for _, series in points:
+                v = dt_ms * np.array([s[key] for s in series if s[key] is not None], float)
+                stats.append((np.mean(v), np.std(v)) if v.size else (np.nan, np.nan))
+            mean, std = np.array(stats).T
+            ax.errorbar([p[0] for p in points], mean, yerr=std, capsize=3, **style(2 * n + k),
+                        label=f"{law}: {key.split('_')[1]}")  # fmt: skip
+    ax.set_title("average measured $t_s$ against $t_d$ (Fig. 18)")
+    ax.set_xlabel("$t_d$ of the start [ms]")
+    ax.set_ylabel("average measured $t_s$ [ms]")
+    ax.legend(fontsize=7)
 
 
 def _save(fig: Any, path: Path) -> Path:

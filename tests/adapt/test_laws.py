@@ -42,6 +42,17 @@ def test_the_inverse_law_returns_a_filter_with_the_start_dc_gain(stw, ctx):
     assert {"num", "den", "kp", "d"} <= set(res.to_dict())
 
 
+@pytest.mark.parametrize("gain", EDGE_GAINS)
+def test_ident_with_the_fixed_order_redesign_reaches_the_own_optimum_at_the_edges(stw, ctx, gain):
+    """Fig. 3's architecture with V redesigned from the estimate: a filter of the start's order."""
+    drive = Drive(loop_gain(stw.system, gain), stw.band, noise=0.01, seed=1)
+    res = adapt_drive(drive, "ident", ctx, seeks=3, evaluation_seeks=0, redesign="fixed_order")
+    assert res.final.kind == "filter"
+    assert len(res.final.inverse.den) == len(start_design(stw).inverse.den)
+    assert res.own_optimum is not None and res.final_ks <= res.own_optimum + 1 < res.start_ks
+    assert np.max(np.abs(res.final.sequence(200))) <= 2.0 + 1e-6
+
+
 def test_ident_with_the_inverse_redesign_gives_a_filter(stw, ctx):
     drive = Drive(loop_gain(stw.system, 1.15), stw.band, noise=0.01, seed=1)
     res = adapt_drive(drive, "ident", ctx, seeks=3, evaluation_seeks=0, optimum=False, redesign="inverse")
@@ -90,6 +101,10 @@ def test_make_law_names_the_choices(ctx):
         make_law("ilc", ctx, gain=2)
     with pytest.raises(InputError, match="redesign"):
         make_law("ident", ctx, redesign="magic")
+    with pytest.raises(InputError, match="fixed_order"):
+        make_law("ident", ctx, order=4)
+    with pytest.raises(InputError, match="order must be"):
+        make_law("ident", ctx, redesign="fixed_order", order=0)
     with pytest.raises(InputError, match="margin, corners"):
         make_law("ident", ctx, robust="box")
     with pytest.raises(InputError, match="confidence"):

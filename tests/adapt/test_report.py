@@ -67,6 +67,36 @@ def test_plots_draw(report):
     assert plot_measured(report).get_xlabel() == "gain"
 
 
+def test_runs_at_several_start_d_are_fig_18(stw, report):
+    """Each run starts from the zero-order series at its own d; the figure has a point per run and series."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from optseek import bang_bang, trajectory_settle
+    from optseek.adapt import FilterInput, plot_measured_by_td, true_ks
+    from optseek.inverses import zero_order
+
+    pop = LoopGainPopulation(low=0.85, high=1.15, count=1000, seed=1)
+    late = adapt_population(stw, pop, "ilc", seeks=4, r_max=2.0, members=range(6), evaluation_seeks=2, start_d=3)
+    assert late.start_d == 3 and report.start_d != 3
+    inv = zero_order(stw.system)
+    for d in late.drives:
+        assert d.start_ks == true_ks(FilterInput(inv, 3), pop.member(stw, d.member).system, stw.band)
+    ax = plot_measured_by_td([late, report])
+    assert ax.get_xlabel() == "$t_d$ [ms]" and len(ax.containers) == 2
+    xs = sorted(ax.containers[0].lines[0].get_xdata())
+    tds = [trajectory_settle(bang_bang(d), stw.band) for d in (report.start_d, 3)]
+    assert tds[0] < tds[1] and xs == pytest.approx([1e3 * stw.dt * t for t in tds])
+    with pytest.raises(InputError):
+        plot_measured_by_td([])
+
+
+@pytest.mark.parametrize("d", [0, 1.5, 101])
+def test_a_start_d_outside_the_horizon_is_a_clear_error(stw, d):
+    with pytest.raises(InputError, match="start_d"):
+        adapt_population(stw, LoopGainPopulation(count=2), "ilc", start_d=d)
+
+
 def test_ks_statistic_counts_an_unsettled_drive_as_infinite():
     assert ks_statistic([3, None, 5], "worst") is None
     assert ks_statistic([3, None, 5], "median") == 5
@@ -160,6 +190,10 @@ def test_the_cli_text_and_plot(pop_file, tmp_path, capsys):
         (["--law", "ilc", "--redesign", "inverse"], "ident law"),
         (["--law", "inverse", "--robust", "corners"], "ident law"),
         (["--robust", "box"], "invalid choice"),
+        (["--law", "ilc", "--order", "4"], "ident law"),
+        (["--order", "4"], "fixed_order"),
+        (["--start-d", "0"], "positive"),
+        (["--start-d", "150"], "start_d"),
         (["--window", "100"], "horizon must be"),
         (["--window", "8", "--horizon", "4"], "seek window"),
         (["--count", "2", "--members", "1"], "not both"),

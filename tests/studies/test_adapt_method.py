@@ -80,6 +80,30 @@ def test_the_figure(done, tmp_path):
     assert (tmp_path / "plots" / "adapt.png") in paths
 
 
+def test_methods_at_several_start_d_are_one_fig_18_curve(tmp_path):
+    """Two adapt methods that differ only in start_d: one curve of two t_d points, before and after."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from optseek.studies.plots import _adapt_by_td
+
+    base = {"name": "adapt", "law": "ilc", "seeks": 2, "r_max": 2.0, "seed": 2, "evaluation_seeks": 2}
+    spec = SPEC | {"methods": [base | {"start_d": 1}, base | {"start_d": 3}]}
+    spec["population"] = SPEC["population"] | {"count": 3}
+    study = Study.create(spec, tmp_path / "s")
+    study.run()
+    df = study.to_pandas()
+    rows = df[(df["method"] == "adapt") & df["series"].notna()]
+    assert sorted({json.loads(x)["start_d"] for x in rows.series}) == [1, 3]
+    _, ax = plt.subplots()
+    _adapt_by_td(ax, rows, 1.0)
+    assert len(ax.containers) == 2  # before and after
+    assert len(ax.containers[0].lines[0].get_xdata()) == 2
+    plt.close("all")
+
+
 @pytest.mark.parametrize(
     "bad",
     [

@@ -2,8 +2,9 @@
 
 A step is what a drive's processor does between two seeks: the law's :meth:`propose` from the
 seeks so far (``ident``: the estimate and the redesign; ``ilc``: one bounded least-squares step;
-``inverse``: one least-squares step on the taps; ``ident(inverse)``: the estimate and the
-zero-order series of the estimated loop).  It is timed at ``M = 200`` free input samples
+``inverse``: one least-squares step on the taps; ``ident(corners)``: the program robust over the
+estimate's box corners; ``ident(inverse)``: the estimate and the zero-order series of the estimated
+loop; ``ident(fixed)``: the estimate and a fixed-order filter LP).  It is timed at ``M = 200`` free input samples
 on a ``stw`` drive at +10 % loop gain, median of ``runs`` drives: a fresh law steps after each of
 three seeks as the loop runs it, and its third step (warm-started from the first two, as every step
 after the first is) is ``step_ms``, its first ``first_step_ms``; beside a cold
@@ -90,7 +91,9 @@ def adapt_bench(runs: int = 7) -> dict[str, Any]:
     out: dict[str, Any] = {"horizon": HORIZON, "window": WINDOW, "cold_ms": 1e3 * cold_s, "laws": {}}
     for label, name, opts in (
         ("ident", "ident", {}),
+        ("ident(corners)", "ident", {"robust": "corners"}),
         ("ident(inverse)", "ident", {"redesign": "inverse"}),
+        ("ident(fixed)", "ident", {"redesign": "fixed_order"}),
         ("ilc", "ilc", {}),
         ("inverse", "inverse", {}),
     ):
