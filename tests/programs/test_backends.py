@@ -131,3 +131,15 @@ def test_a_derived_spec_keeps_what_depends_on_its_plants_alone(stw):
     moved = spec.with_(band=Band(target=2.0, below=0.1, above=0.1))  # another target: another rest state
     assert moved.rest_weights is weights and moved.x_ss is not x_ss
     assert np.allclose(moved.x_ss[0], 2.0 * x_ss[0])
+
+
+@pytest.mark.skipif("daqp" not in available_solvers(), reason="daqp not installed")
+def test_daqp_answers_a_probe_over_many_nearly_equal_plants(stw):
+    """Twenty loop gains at k_s = 8 (the bench's robust case): daqp 0.11 cycles there at its default
+    cycle_tol, and the probe once fell to Clarabel at ten times the cost; the retry solves it."""
+    from optseek.population import loop_gain
+
+    plants = tuple(loop_gain(stw.system, float(k)) for k in np.linspace(0.85, 1.15, 20))
+    spec = ProgramSpec(plants, 200, Band.coerce(None))
+    answer = get_backend("daqp")(SparseProgram(spec), time_limit=30).solve(spec.probe(8, r_max=2.0))
+    assert answer.verdict == "feasible", answer.status

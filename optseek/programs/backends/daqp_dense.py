@@ -61,6 +61,12 @@ LAZY_TOL = 1e-9
 LAZY_ADD = 8
 #: DAQP exit flags: optimal, soft-optimal, infeasible (the others, the time limit -7 among them, are unknown).
 _OPTIMAL, _INFEASIBLE = (1, 2), -1
+#: DAQP's exit flag for a cycle detected among degenerate active sets.
+_CYCLING = -2
+#: The ``cycle_tol`` of a solve retried after cycling (DAQP's default is 10).  Twenty loop gains of
+#: STW at ``k_s = 8``, ``M = 200`` cycle with daqp 0.11 at the default and solve at 100 in 189
+#: iterations; without the retry the probe went to Clarabel (0.8 s instead of 0.07 s).
+CYCLE_RETRY_TOL = 100
 
 
 def _padded(A: np.ndarray, nv: int) -> np.ndarray:
@@ -130,11 +136,15 @@ class DaqpBackend(Backend):
         return A, up, lo, np.zeros(2 * n + 1, dtype=np.int32)
 
     def _daqp(self, deadline: float, *args: object) -> tuple:
-        """One ``daqp.solve`` with the time left before ``deadline``; exit flag -7 when none is left."""
+        """One ``daqp.solve`` with the time left before ``deadline`` (retried once on cycling); -7 when none is left."""
         left = deadline - time.perf_counter()
         if left <= 0:
             return None, None, -7, {}
-        return daqp.solve(*args, primal_tol=PRIMAL_TOL, time_limit=left)
+        out = daqp.solve(*args, primal_tol=PRIMAL_TOL, time_limit=left)
+        left = deadline - time.perf_counter()
+        if out[2] == _CYCLING and left > 0:
+            out = daqp.solve(*args, primal_tol=PRIMAL_TOL, time_limit=left, cycle_tol=CYCLE_RETRY_TOL)
+        return out
 
     def _rows(self, params: ProbeParams, shrink: float, plants: Sequence[int] | None = None) -> tuple[Any, ...]:
         """The condensed QP over ``plants`` (default all): ``(H, f, A, bu, bl, sense)``, rows on ``r`` included."""
