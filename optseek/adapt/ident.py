@@ -196,6 +196,7 @@ class IdentLaw(AdaptLaw):
             band_margin=self._margin(est, accepted, plants),
             search=False,
             vertices=False,
+            compare=False,
         )
         if not des.success:
             return None

@@ -84,6 +84,7 @@ def design_inverse(
     vertices: bool = True,
     vibration: VibrationLimit | None = None,
     band_margin: float = 0.0,
+    compare: bool = True,
 ) -> FixedOrderDesign:
     """A fixed-order inverse ``r = Q(z) y_d`` for every member of a population, verified on all of them.
 
@@ -145,6 +146,10 @@ def design_inverse(
         on the real band: room for the plants between the design set's points, as the robust
         settle program's ``band_margin``.  An LP target missed on the tightened band proves
         nothing about the real one, so no ``certified_lower`` is sought then.
+    compare : bool
+        Design the closed-form inverses too and report their worst case on the same members
+        (``closed_form_worst``, default).  Off for a caller that redesigns often (adaptation): an
+        LP design then builds none of them (the NLP still fits them as starts).
 
     Returns
     -------
@@ -198,7 +203,8 @@ def design_inverse(
     rounds_kw = {"max_rounds": max_rounds, "add_per_round": add_per_round}
     opts = {"grid": grid, "search": search, "vertices": vertices}
     check = PopulationCheck(nominal, pop, ds0, kp, opts) if pop is not None else member_check(verify, ds0, kp)
-    built = _closed_forms(H)  # compared on the members, and fitted as NLP starts
+    # Compared on the members, and fitted as NLP starts.
+    built = _closed_forms(H) if compare or method != "lp" else {}
 
     lp_probes: list[LPAnswer] = []  # the last LP search's probes: a failed design says what they were
 
@@ -241,7 +247,7 @@ def design_inverse(
         results["nlp"] = cutting_planes(ds0, check, nlp, **rounds_kw)
     chosen = _choose(results, method)
     cand, ks, ds, rounds = results[chosen]
-    closed = closed_form_worst(built, verify, ds0, nominal, pop, opts)
+    closed = closed_form_worst(built, verify, ds0, nominal, pop, opts) if compare else {}
     bound, bound_design = (
         program_bound_of(H, nominal, pop or verify, ds0, r_max, opts) if program_bound else (None, None)
     )

@@ -46,6 +46,19 @@ def test_the_closed_form_comparison_is_the_verifiers(stw, lp_design):
     assert lp_design.worst_ks < min(lp_design.closed_form_worst.values())  # the robust filter beats them all here
 
 
+def test_without_the_comparison_the_same_filter_and_no_closed_forms(stw, lp_design, monkeypatch):
+    """compare=False (adaptation's redesigns): the same LP filter, and no closed-form inverse is built."""
+    import optseek.fixed_order.design as fd
+
+    def refuse(H):
+        raise AssertionError("a closed form was built")
+
+    monkeypatch.setattr(fd, "_closed_forms", refuse)
+    res = design_inverse(stw, POP, order=8, method="lp", compare=False)
+    assert res.closed_form_worst == {}
+    assert np.array_equal(res.num, lp_design.num) and res.worst_ks == lp_design.worst_ks
+
+
 def test_a_band_margin_designs_on_the_tightened_band_and_verifies_on_the_real_one(stw, lp_design):
     res = design_inverse(stw, POP, order=8, method="lp", band_margin=0.3)
     assert res.success and res.band_margin == 0.3 and res.to_dict()["band_margin"] == 0.3
