@@ -76,7 +76,7 @@ def add_parser(sub: Subparsers) -> None:
         "--start-d",
         type=pos_int,
         metavar="D",
-        help="the start design's trajectory d, t_d = 2 D samples (default: the nominal zero-order series' best)",
+        help="the start design's bang-bang trajectory d, 2 D samples long (default: the zero-order series' best)",
     )
     q.add_argument("--seed", type=nonneg_int, default=0, metavar="S", help="noise seed (default 0)")
     q.add_argument("--members", type=_members, metavar="I[,I...]", help="adapt only these members")

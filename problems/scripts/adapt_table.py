@@ -3,13 +3,15 @@
 Runs ``optseek adapt ... --json`` for each law and noise setting into ``--out`` (a run whose JSON
 is already there is read, not redone) and prints the Markdown table.  Run from the repository root::
 
-    python problems/scripts/adapt_table.py --out runs/adapt                    # STW, 1000 drives
-    python problems/scripts/adapt_table.py --problem ieej_hdd --population problems/populations/hdd-resonance-1000.toml \
+    python problems/scripts/adapt_table.py --out runs/adapt --laws ident,ilc,inverse,ident:corners
+    python problems/scripts/adapt_table.py --count 100 --configs n1 --laws ident+fixed_order --out runs/adapt
+    python problems/scripts/adapt_table.py --problem ieej_hdd \
+        --population problems/populations/hdd-resonance-1000.toml \
         --r-max 3 --count 100 --configs n1 --laws ilc,inverse --no-optimum --out runs/adapt-hdd
 
 The first form is the issue's: STW, loop gain +-15 %, 1000 drives, ``|r| <= 2``, 10 seeks, at 1 %
-and 3 % noise and at 1 % with runout.  It took 30 minutes on 2 cores (``ident`` solves a settle
-program per update, and every drive's own optimum is certified).
+and 3 % noise and at 1 % with runout, each law and ``ident`` robust over its box's corners.  It
+took 13 minutes on 2 cores (every drive's own optimum is certified).
 """
 
 from __future__ import annotations
@@ -96,7 +98,11 @@ def main_(argv: list[str] | None = None) -> int:
     p.add_argument("--r-max", default="2")
     p.add_argument("--count", type=int, help="the first N members only")
     p.add_argument("--configs", default="n1,n3,ro")
-    p.add_argument("--laws", default=",".join(LAWS), help="laws, comma-separated; ident:corners for --robust corners")
+    p.add_argument(
+        "--laws",
+        default=",".join(LAWS),
+        help="laws, comma-separated; ident:corners adds --robust corners, ident+fixed_order --redesign fixed_order",
+    )
     p.add_argument("--seeks", default="10")
     p.add_argument("--seed", default="5")
     p.add_argument("--workers", default="2")
@@ -135,11 +141,13 @@ def main_(argv: list[str] | None = None) -> int:
     for cfg in a.configs.split(","):
         label, flags = CONFIGS[cfg]
         for entry in a.laws.split(","):
-            law, _, robust = entry.partition(":")  # "ident:corners": ident with --robust corners
-            extra = ["--robust", robust] if robust else []
-            name = f"{law}-{robust}" if robust else law
-            d = run(out, f"{name}-{cfg}", [*base, "--law", law, *extra, *flags])
-            print(table_row(f"`{law}` ({robust}), {label}" if robust else f"`{law}`, {label}", d), flush=True)
+            # "ident:corners": --robust corners; "ident+fixed_order": --redesign fixed_order
+            entry, _, redesign = entry.partition("+")
+            law, _, robust = entry.partition(":")
+            extra = (["--robust", robust] if robust else []) + (["--redesign", redesign] if redesign else [])
+            tags = [t for t in (robust, redesign) if t]
+            d = run(out, "-".join([law, *tags, cfg]), [*base, "--law", law, *extra, *flags])
+            print(table_row(f"`{law}`{''.join(f' ({t})' for t in tags)}, {label}", d), flush=True)
     return 0
 
 
