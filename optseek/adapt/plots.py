@@ -22,7 +22,7 @@ import numpy as np
 from ..errors import InputError
 from ..plotting import new_axes, style
 
-__all__ = ["plot_convergence", "plot_drive", "plot_measured", "plot_measured_by_td"]
+__all__ = ["measured_errorbar", "plot_convergence", "plot_drive", "plot_measured", "plot_measured_by_td"]
 
 
 def _ks(values: Any) -> np.ndarray:
@@ -153,17 +153,36 @@ def plot_measured_by_td(reports: Any, ax: Any = None, **kwargs: Any) -> Any:
     if not reports:
         raise InputError("plot_measured_by_td needs at least one report")
     ms = 1e3 * reports[0].dt
-    td = np.array([(np.nan if r.start_td is None else r.start_td) * ms for r in reports], float)
+    td = [(np.nan if r.start_td is None else r.start_td) * ms for r in reports]
     for k, key in enumerate(("measured_before", "measured_after")):
-        stats = []
-        for r in reports:
-            v = np.array([getattr(d, key) for d in r.drives if getattr(d, key) is not None], float) * ms
-            stats.append((np.mean(v), np.std(v)) if v.size else (np.nan, np.nan))
-        mean, std = np.array(stats).T
+        groups = [[ms * getattr(d, key) for d in r.drives if getattr(d, key) is not None] for r in reports]
         label = "nominal start" if k == 0 else f"after {reports[0].seeks} seeks ({reports[0].law})"
-        ax.errorbar(td, mean, yerr=std, capsize=3, **(style(1 - k) | (kwargs if k else {})), label=label)
+        measured_errorbar(ax, td, groups, **(style(1 - k) | (kwargs if k else {})), label=label)
     ax.set_title(f"{reports[0].problem}: average measured $t_s$ over the drives, noise {reports[0].noise:g}")
     ax.set_xlabel("$t_d$ [ms]")
     ax.set_ylabel("average measured $t_s$ [ms]")
     ax.legend(fontsize=7)
     return ax
+
+
+def measured_errorbar(ax: Any, td: Any, groups: Any, **kwargs: Any) -> Any:
+    """One Fig. 18 series: at each ``t_d``, the mean of a group of measured ``t_s`` and one standard deviation.
+
+    Parameters
+    ----------
+    ax : Axes
+        Where to draw.
+    td : sequence of float
+        The x positions.
+    groups : sequence of sequences of float
+        The measured ``t_s`` at each (an empty group is drawn as a gap).
+    **kwargs
+        Passed to ``Axes.errorbar``.
+
+    Returns
+    -------
+    ErrorbarContainer
+    """
+    stats = [(np.mean(g), np.std(g)) if len(g) else (np.nan, np.nan) for g in map(np.asarray, groups)]
+    mean, std = np.array(stats, float).reshape(-1, 2).T
+    return ax.errorbar(np.asarray(td, float), mean, yerr=std, capsize=3, **kwargs)

@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from ..adapt.plots import measured_errorbar
 from ..inverses.base import sequence_input
 from ..plotting import file_figure, style
 from ..simulation import simulate
@@ -156,13 +157,9 @@ def _adapt_by_td(ax: Any, rows: Any, dt_ms: float) -> None:
         points.sort(key=lambda p: p[0])
         law = json.loads(curve).get("law", "ident")
         for k, key in enumerate(("measured_before", "measured_after")):
-            stats = []
-            for _, series in points:
-                v = dt_ms * np.array([s[key] for s in series if s[key] is not None], float)
-                stats.append((np.mean(v), np.std(v)) if v.size else (np.nan, np.nan))
-            mean, std = np.array(stats).T
-            ax.errorbar([p[0] for p in points], mean, yerr=std, capsize=3, **style(2 * n + k),
-                        label=f"{law}: {key.split('_')[1]}")  # fmt: skip
+            groups = [[dt_ms * s[key] for s in series if s[key] is not None] for _, series in points]
+            label = f"{law}: {key.split('_')[1]}"
+            measured_errorbar(ax, [p[0] for p in points], groups, **style(2 * n + k), label=label)
     ax.set_title("average measured $t_s$ against $t_d$ (Fig. 18)")
     ax.set_xlabel("$t_d$ of the start [ms]")
     ax.set_ylabel("average measured $t_s$ [ms]")
