@@ -20,6 +20,7 @@ import warnings
 
 from . import batch, defaults, errors, fixed_order, inverses, population, programs, studies
 from ._version import __version__
+from .designs import DesignFile, load_design, save_design
 from .errors import (
     ContinuousTimeError,
     ImproperSystemError,
@@ -54,6 +55,7 @@ from .transfer import TransferResult, min_energy_transfer
 __all__ = [
     "Band",
     "ContinuousTimeError",
+    "DesignFile",
     "Factorization",
     "FixedOrderDesign",
     "ImproperSystemError",
@@ -94,12 +96,14 @@ __all__ = [
     "fixed_order",
     "inverses",
     "list_problems",
+    "load_design",
     "load_problem",
     "margins",
     "min_energy_transfer",
     "min_settle_time",
     "population",
     "programs",
+    "save_design",
     "settle_tradeoff",
     "simulate",
     "studies",

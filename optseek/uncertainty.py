@@ -36,13 +36,15 @@ import numpy as np
 from .checks import is_int, is_real
 from .errors import InputError
 
-__all__ = ["FULL_VERTICES_MAX", "GRID_MAX", "Parameter", "Point", "UncertaintySet"]
+__all__ = ["FULL_VERTICES_MAX", "GRID_MAX", "SCALES", "Parameter", "Point", "UncertaintySet"]
 
 #: Up to this many parameters every corner of the box is a vertex (2^10 = 1024 of them).
 FULL_VERTICES_MAX = 10
 #: Largest grid a caller may ask for (each point is one closed loop to build and simulate).
 GRID_MAX = 100_000
 
+#: How a parameter's points may be spread.
+SCALES = ("linear", "log")
 #: A point of an uncertainty set: parameter name -> value.
 Point = dict[str, float]
 
@@ -63,7 +65,8 @@ class Parameter:
     Raises
     ------
     InputError
-        For a range or nominal value that is not finite, not ordered, or not positive for ``"log"``.
+        For a range or nominal value that is not finite, not ordered, or not positive for ``"log"``, and
+        for a scale other than ``"linear"`` and ``"log"``.
     """
 
     name: str
@@ -73,6 +76,8 @@ class Parameter:
     scale: Literal["linear", "log"] = "linear"
 
     def __post_init__(self) -> None:
+        if self.scale not in SCALES:  # anything else would silently spread points linearly
+            raise InputError(f"parameter {self.name}: scale must be 'linear' or 'log', got {self.scale!r}")
         for what in ("low", "high", "nominal"):
             v = getattr(self, what)
             if not is_real(v) or not np.isfinite(v):

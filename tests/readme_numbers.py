@@ -98,12 +98,13 @@ def _check_design_row(row: str, path: str) -> list[str]:
 
     import optseek
     from optseek.cli import main
-    from optseek.cli.verify import design_from_json
+    from optseek.designs import load_design
     from optseek.studies.spec import load_population
     from optseek.verification import verify_design
 
     pb = optseek.load_problem("ieej_hdd")
-    design, kind, d = design_from_json(str(ROOT / path), pb.system)
+    f = load_design(ROOT / path, pb)
+    design, kind, d = f.inverse, f.kind, f.d
     cmd = f"{VERIFY} {path}" + (f" --d {d}" if kind == "filter" else "")
     out = io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.chdir(ROOT):

@@ -9,6 +9,7 @@ import scipy.signal as sig
 import optseek
 from optseek.errors import InputError
 from optseek.gain_certificate import certify_gain_interval
+from optseek.inverses.base import sequence_input
 
 GAINS = 10_000
 
@@ -83,3 +84,44 @@ def test_the_proof_is_refused_across_a_cliff(stw, planted):
 def test_bad_arguments_are_refused(stw, kw, match):
     with pytest.raises(InputError, match=match):
         certify_gain_interval(stw.system, optseek.inverses.zero_order(stw.system), optseek.bang_bang(1), **kw)
+
+
+#: A slow, lightly damped loop (poles 0.9995 e^(+-i 2 pi / 1200)): its step response overshoots to 1.74 near
+#: sample 600, undershoots to 0.45 near 1200 and overshoots again to 1.41 near 1800.
+_RHO, _THETA = 0.9995, 2 * np.pi / 1200
+
+
+def _ringing_loop() -> optseek.System:
+    den = np.array([1.0, -2 * _RHO * np.cos(_THETA), _RHO**2])
+    return optseek.as_system((np.array([0.0, den.sum()]), den, 1.0))
+
+
+@pytest.mark.parametrize(
+    ("band", "ks", "edge"),
+    [
+        # the window [400, 656] lies in the first overshoot, well inside [0.8, 6]; the undershoot after it leaves 0.8
+        (optseek.Band(1.0, 0.2, 5.0), 400, "lower"),
+        # the window [1000, 1256] lies in the undershoot, inside [0.1, 1.2]; the overshoot after it leaves 1.2
+        (optseek.Band(1.0, 0.9, 0.2), 1000, "upper"),
+    ],
+)
+def test_the_tail_bound_guards_each_band_edge(band, ks, edge):
+    """A claim whose window is in the band but whose tail leaves one edge is never proved.
+
+    The interval is the single gain 1 (no perturbation), so only the tail bound after the window stands between
+    the claim and a proof: with that edge's half of the tail check removed, the claim is "proved".
+    """
+    H = _ringing_loop()
+    step = np.array([0.0, 1.0])
+    design = sequence_input(H, step[1:], r_final=1.0)
+    truth = int(brute_force_ks(H, step[1:], np.array([1.0]), band)[0])
+    assert truth > ks + 256  # the output leaves the band after the certificate's window: a false claim
+    num = np.r_[np.zeros(len(H.den) - len(H.num)), H.num]
+    y = sig.lfilter(num, H.den, np.ones(truth))
+    lo, up = band.target - band.below, band.target + band.above
+    assert (y[truth - 1] < lo) if edge == "lower" else (y[truth - 1] > up)  # the edge this case is about
+    proof = certify_gain_interval(H, design, optseek.Trajectory(step), low=1.0, high=1.0, ks=ks, band=band)
+    assert proof.status == "undecided" and not proof.proved
+    # Not a loop the proof can never decide: two periods after the true settle sample the symmetric tail bound fits.
+    later = truth + 2400
+    assert certify_gain_interval(H, design, optseek.Trajectory(step), low=1.0, high=1.0, ks=later, band=band).proved

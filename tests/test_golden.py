@@ -33,3 +33,25 @@ def test_timings_are_dropped_at_any_depth():
 def test_a_change_is_found_and_noise_is_not(new, found):
     ref = {"ks": 5, "r": [1.0, -2.0, 3.0], "label": "zpetc"}
     assert bool(golden.differences(ref, new)) is found
+
+
+@pytest.mark.parametrize("side", ["ref", "new"])
+def test_a_key_added_on_either_side_is_a_difference(side):
+    small, big = {"ks": 5}, {"ks": 5, "note": ""}
+    ref, new = (big, small) if side == "ref" else (small, big)
+    found = golden.differences({"case": ref}, {"case": new})
+    assert found == [f".case: key 'note' {'gone' if side == 'ref' else 'new'}"]
+
+
+@pytest.mark.parametrize(
+    ("ref", "new", "found"),
+    [
+        ([1e-9, 2e-9, -3e-9], [1e-9, 2e-9 + 1e-17, -3e-9], False),  # within RTOL of the array's scale (3e-9)
+        ([1e-9, 2e-9, -3e-9], [1e-9, 2.5e-9, -3e-9], True),  # 25 % off: no absolute floor may hide it
+        ([1e-9, 2e-9, 3e3], [1e-9, 2.5e-9, 3e3], False),  # the same change, far below this array's scale
+        (1e-12, 2e-12, True),  # a lone float: relative to itself
+        (1e-12, 1e-12 * (1 + 1e-9), False),
+    ],
+)
+def test_the_float_tolerance_is_relative_to_each_arrays_scale(ref, new, found):
+    assert bool(golden.differences(ref, new)) is found

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -112,3 +114,25 @@ def test_full_corners_for_small_boxes():
 def test_a_parameter_refuses_a_range_it_cannot_be(args, message):
     with pytest.raises(InputError, match=message):
         Parameter(*args)
+
+
+@pytest.mark.parametrize("extra", [0, 1])
+def test_a_box_at_the_full_corner_limit_gets_every_corner(extra):
+    """FULL_VERTICES_MAX parameters: all 2^n corners; one more: the group rule (far fewer, each still a corner)."""
+    from optseek.uncertainty import FULL_VERTICES_MAX
+
+    n = FULL_VERTICES_MAX + extra
+    space = UncertaintySet("box", tuple(Parameter(f"p{i}", 0.0, 1.0, 0.5) for i in range(n)))
+    corners = {tuple(v.values()) for v in space.vertices()}
+    if extra == 0:
+        assert len(corners) == 2**n
+        assert corners == set(itertools.product((0.0, 1.0), repeat=n))
+    else:
+        assert len(corners) < 2**n  # the group rule: each parameter's two ends with the rest nominal, and the two
+        assert (0.0,) * n in corners and (1.0,) * n in corners  # all-low and all-high corners
+
+
+@pytest.mark.parametrize("scale", ["Log", "logarithmic", "", None])
+def test_a_parameter_refuses_an_unknown_scale(scale):
+    with pytest.raises(InputError, match="scale must be 'linear' or 'log'"):
+        Parameter("a", 1.0, 2.0, 1.5, scale)

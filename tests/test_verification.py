@@ -69,6 +69,8 @@ def test_the_order_8_filter_holds_on_every_gain(stw, filters, r_max, target):
     # The reported worst case is the whole set's, not the design set's: brute force on 10,000 gains.
     assert _brute_worst(stw, fo.inverse, optseek.bang_bang(1)) == fo.worst_ks
     assert fo.worst_ks >= fo.design_ks
+    # The verified worst case meets the target exactly: the design set and the verification set agree.
+    assert fo.worst_ks == fo.k_target and fo.agree and fo.note == ""
     d = fo.to_dict()
     assert d["verified_on"]["vertices"]["count"] == 2 and d["guarantee"] == "certified"
     # The closed-form inverses over the same certified interval.
@@ -161,3 +163,27 @@ def test_the_search_starts_from_the_tied_points_closest_to_the_band_edge(stw, pl
     assert len(tied) > 1 and best != tied[0]  # drawn order would start elsewhere
     picked = _starts(pop, planted[0], [STEP], [stw.band], list(zip(members, ks, strict=True)), ks, K, 1, "ffcli")
     assert list(picked) == [best]
+
+
+def test_an_undecided_proof_is_never_reported_as_certified(stw, monkeypatch):
+    """The loop-gain proof with one interval to spend cannot decide [0.7, 1.3]: the guarantee stays "sampled".
+
+    An "undecided" proof is not a refutation either; reporting it as certified (anything but "refuted" taken as
+    proved) is the defect this guards against.
+    """
+    import functools
+
+    from optseek import verification
+
+    inv = optseek.inverses.zero_order(stw.system)
+    wide = LoopGainPopulation(low=0.7, high=1.3, count=20, seed=5)  # its proof splits the interval (3 examined)
+    full = verify_design(stw, wide, inv, optseek.bang_bang(1), grid=8, search=False)
+    assert full.guarantee == "certified" and full.certificate.proved and full.certificate.intervals > 1
+    monkeypatch.setattr(
+        verification, "certify_gain_interval", functools.partial(verification.certify_gain_interval, max_intervals=1)
+    )
+    short = verify_design(stw, wide, inv, optseek.bang_bang(1), grid=8, search=False)
+    assert short.certificate.status == "undecided" and not short.certificate.proved
+    assert short.guarantee == "sampled"
+    assert "proved" not in short.checked
+    assert short.to_dict()["guarantee"] == "sampled"

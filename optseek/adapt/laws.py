@@ -143,7 +143,9 @@ class SeekRecord:
     accepted: bool
 
 
-_START: dict[tuple[str, int], FilterInput] = {}
+#: The last start design, keyed by what it is computed from: the loop's coefficients and the band (an
+#: ``id`` would be reused by a new system once the old one is collected, and a name is shared by variants).
+_START: dict[tuple, FilterInput] = {}
 
 
 def start_design(problem: Problem) -> FilterInput:
@@ -158,7 +160,8 @@ def start_design(problem: Problem) -> FilterInput:
     -------
     FilterInput
     """
-    key = (problem.name, id(problem.system))
+    H, band = problem.system, problem.band
+    key = (problem.name, np.asarray(H.num).tobytes(), np.asarray(H.den).tobytes(), band.target, band.below, band.above)
     if key not in _START:
         _START.clear()
         _START[key] = best_zero_order(problem.system, problem.band)

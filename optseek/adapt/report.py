@@ -293,7 +293,7 @@ def adapt_population(
             if progress:
                 progress(len(c))
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        with ProcessPoolExecutor(max_workers=min(workers, len(chunks))) as pool:  # no idle processes
             for c, out in zip(chunks, pool.map(_run, [job] * len(chunks), chunks), strict=True):
                 results += out
                 if progress:

@@ -21,9 +21,11 @@ __all__ = [
     "EXIT_INTERNAL",
     "EXIT_OK",
     "EXIT_USAGE",
+    "VERIFICATION_DEFAULTS",
     "Subparsers",
     "fractions",
     "gain_list",
+    "given_verification_flags",
     "grid_size",
     "int_list",
     "nonneg_int",
@@ -224,7 +226,7 @@ def int_list(text: str, what: str, minimum: int) -> list[int]:
     Raises
     ------
     argparse.ArgumentTypeError
-        For an empty list, a non-integer or a value below ``minimum``.
+        For an empty list, a non-integer, a value below ``minimum`` or a value given twice.
     """
     try:
         out = [int(v) for v in text.split(",") if v.strip()]
@@ -232,6 +234,9 @@ def int_list(text: str, what: str, minimum: int) -> list[int]:
         out = []
     if not out or any(v < minimum for v in out):
         raise argparse.ArgumentTypeError(f"expected comma-separated integers >= {minimum} ({what}), got {text!r}")
+    twice = sorted({v for v in out if out.count(v) > 1})
+    if twice:  # a repeat would be run (and reported) twice
+        raise argparse.ArgumentTypeError(f"{what}: {', '.join(map(str, twice))} given more than once in {text!r}")
     return out
 
 
@@ -323,6 +328,10 @@ def program_flags(q: argparse.ArgumentParser) -> None:
     window_flag(q)
 
 
+#: What ``--grid``, ``--search`` and ``--vertices`` are when not given (the help says so).
+VERIFICATION_DEFAULTS: dict[str, Any] = {"grid": DEFAULT_GRID, "search": True, "vertices": True}
+
+
 def verification_flags(q: argparse.ArgumentParser) -> None:
     """``--grid N``, ``--search/--no-search`` and ``--vertices/--no-vertices`` (min-ks, design-inverse, verify).
 
@@ -334,20 +343,20 @@ def verification_flags(q: argparse.ArgumentParser) -> None:
     q.add_argument(
         "--grid",
         type=grid_size,
-        default=DEFAULT_GRID,
+        default=None,
         metavar="N",
         help=f"grid points of the population's uncertainty set checked, vertices included (default {DEFAULT_GRID})",
     )
     q.add_argument(
         "--search",
         action=argparse.BooleanOptionalAction,
-        default=True,
+        default=None,
         help="search the set between the checked points for a later settle time (default on)",
     )
     q.add_argument(
         "--vertices",
         action=argparse.BooleanOptionalAction,
-        default=True,
+        default=None,
         help="start the design set from the set's vertices and check them (default on)",
     )
 
@@ -363,6 +372,27 @@ def verification_options(args: argparse.Namespace) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``grid``, ``search`` and ``vertices``.
+        ``grid``, ``search`` and ``vertices`` (a flag not given takes :data:`VERIFICATION_DEFAULTS`).
     """
-    return {"grid": args.grid, "search": args.search, "vertices": args.vertices}
+    return {k: v if (v := getattr(args, k)) is not None else d for k, d in VERIFICATION_DEFAULTS.items()}
+
+
+def given_verification_flags(args: argparse.Namespace) -> list[str]:
+    """The verification flags given on the command line (``--grid``, ``--[no-]search``, ``--[no-]vertices``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    list of str
+        Each as typed (for a message refusing flags that do not apply).
+    """
+    out = []
+    for k in VERIFICATION_DEFAULTS:
+        v = getattr(args, k, None)
+        if v is not None:
+            out.append(f"--grid {v}" if k == "grid" else f"--{'' if v else 'no-'}{k}")
+    return out

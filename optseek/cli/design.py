@@ -78,7 +78,7 @@ def add_parser(sub: Subparsers) -> None:
     q.add_argument("--k-target", type=pos_int, metavar="K", help="design for this k_s only (no search)")
     q.add_argument("--design-members", type=pos_int, default=4, metavar="N", help="first design set size (default 4)")
     q.add_argument("--max-rounds", type=pos_int, metavar="N", help="cutting-plane rounds (default 8)")
-    q.add_argument("--simulation", choices=SIMULATIONS, default="recursion", help="NLP simulation (default recursion)")
+    q.add_argument("--simulation", choices=SIMULATIONS, help="NLP simulation (default recursion)")
     q.add_argument("--worst-case", action="store_true", help="NLP: minimize the worst plant's violation (epigraph)")
     q.add_argument("--compare-starts", action="store_true", help="NLP: report cold and warm starts side by side")
     q.add_argument("--program-bound", action="store_true", help="also compute the robust settle program's worst case")
@@ -114,11 +114,17 @@ def run(args: argparse.Namespace) -> int:
         parent = Path(args.plot).resolve().parent
         if not parent.is_dir() or not os.access(parent, os.W_OK):
             raise InputError(f"--plot: cannot write {args.plot!r} (no writable directory {parent})")
+    nlp_only = [f for f, on in (("--simulation", args.simulation is not None), ("--worst-case", args.worst_case),
+                                ("--compare-starts", args.compare_starts)) if on]  # fmt: skip
+    if args.method == "lp" and nlp_only:
+        raise InputError(f"{', '.join(nlp_only)}: NLP options, and --method lp was asked for; drop them or use nlp")
+    if args.method == "nlp" and args.vibration_level is not None:
+        raise InputError("--vibration-level bounds the LP's filter output; use --method lp (or best), or drop it")
     pb = load_problem(args.problem)
     pop = load_population(args.population)
     kw: dict[str, Any] = {"max_rounds": args.max_rounds} if args.max_rounds is not None else {}
     kw |= {"kp": args.kp, "rho": args.rho, "k_target": args.k_target, "design_members": args.design_members}
-    kw |= {"simulation": args.simulation, "worst_case": args.worst_case, "band_margin": args.band_margin}
+    kw |= {"simulation": args.simulation or "recursion", "worst_case": args.worst_case, "band_margin": args.band_margin}
     kw |= verification_options(args)
     if args.vibration_level is not None:
         kw["vibration"] = _vibration(args, pb, pop)
@@ -145,7 +151,7 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     if args.json:
-        print(dumps(res.to_dict()))
+        print(dumps(res.to_dict() | {"problem": pb.name}))  # a design file: load_design checks it
     else:
         _print(res, pb.name, pop.count)
     if not res.success:  # the report above says why; the exit status and stderr say it failed

@@ -26,6 +26,7 @@ from .args import (
     EXIT_OK,
     Subparsers,
     fractions,
+    given_verification_flags,
     objectives,
     pos_float,
     pos_int,
@@ -134,6 +135,11 @@ def _cmd_min_ks(args: argparse.Namespace) -> int:
     pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
     solve: Any = min_settle_time
     pop = load_population(args.population) if args.population is not None else None
+    if pop is None and (given := given_verification_flags(args)):
+        raise InputError(
+            f"{' '.join(given)}: the verification flags apply to a population's design; add --population FILE "
+            "or drop them"
+        )
     if args.objective == "vibration":
         if pop is None:
             raise InputError(

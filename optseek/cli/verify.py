@@ -14,25 +14,20 @@ and ``design-inverse`` share are in :mod:`.args`.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-from pathlib import Path
-from typing import Any
 
 import numpy as np
 
+from ..designs import load_design
 from ..errors import InputError
-from ..fixed_order.result import filter_inverse
-from ..inverses.base import sequence_input
 from ..jsonio import dumps
 from ..population_kinds import load_population
 from ..problem import load_problem
-from ..systems import SystemLike, as_system
 from ..trajectories import Trajectory, bang_bang
 from ..verification import VerifiedOn, verify_design
 from .args import Subparsers, verification_flags, verification_options
 
-__all__ = ["add_parser", "design_from_json", "print_verified", "run"]
+__all__ = ["add_parser", "print_verified", "run"]
 
 
 def add_parser(sub: Subparsers) -> None:
@@ -57,66 +52,6 @@ def add_parser(sub: Subparsers) -> None:
     verification_flags(q)
     q.set_defaults(handler=run)
     q.add_argument("--json", action="store_true", help="print JSON instead of text")
-
-
-def design_from_json(path: str, system: SystemLike) -> tuple[Any, str, Any]:
-    """The design in ``path`` as an optseek inverse of ``system``, its kind (``filter``/``input``) and its ``d``.
-
-    Parameters
-    ----------
-    path : str
-        The design file.
-    system : SystemLike
-        The nominal closed loop it is an inverse of.
-
-    Returns
-    -------
-    tuple
-        ``(inverse, "filter" or "input", d)``.
-
-    Raises
-    ------
-    InputError
-        For a file that cannot be read, is not JSON, or holds neither ``num``/``den`` nor ``r``/``r_ss``.
-    """
-    system = as_system(system)
-    try:
-        data = json.loads(Path(path).read_text())
-    except OSError as e:
-        raise InputError(f"--design: cannot read {path!r}: {e.strerror or e}") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
-        raise InputError(f"--design: {path!r} is not JSON ({e}); give num/den or r/r_ss") from None
-    if not isinstance(data, dict):
-        raise InputError(f"--design: {path!r} must hold a JSON object with num/den or r/r_ss")
-
-    def vector(key: str) -> np.ndarray:
-        v = data.get(key)
-        try:
-            a = np.asarray(v, dtype=float).ravel()
-        except (TypeError, ValueError):
-            a = np.zeros(0)
-        if a.size == 0 or not np.all(np.isfinite(a)) or (isinstance(v, list) and len(v) != a.size):
-            raise InputError(f"--design: {key} must be a non-empty list of finite numbers in {path!r}")
-        return a
-
-    if "num" in data or "den" in data:
-        num, den = vector("num"), vector("den")
-        if den[0] == 0 or num.size > den.size:
-            raise InputError(f"--design: the filter must be causal with den[0] != 0 (len(num) <= len(den)) in {path!r}")
-        if np.max(np.abs(np.roots(den / den[0])), initial=0.0) >= 1:
-            raise InputError(f"--design: the filter's poles must lie inside the unit circle in {path!r}")
-        kp = data.get("kp", 0)
-        if not isinstance(kp, int) or isinstance(kp, bool) or kp < 0:
-            raise InputError(f"--design: kp must be a non-negative integer in {path!r}, got {kp!r}")
-        d = data.get("d", 1)
-        return filter_inverse(system, num, den, kp=kp, options={}), "filter", d
-    if "r" in data:
-        r = vector("r")
-        r_ss = data.get("r_ss")
-        if isinstance(r_ss, bool) or not isinstance(r_ss, (int, float)) or not np.isfinite(r_ss):
-            raise InputError(f"--design: an input sequence needs r_ss, a finite number, in {path!r}")
-        return sequence_input(system, r, r_final=float(r_ss)), "input", None
-    raise InputError(f"--design: {path!r} holds neither num/den (a filter) nor r/r_ss (an input sequence)")
 
 
 def print_verified(von: VerifiedOn, indent: str = "  ") -> None:
@@ -155,21 +90,25 @@ def run(args: argparse.Namespace) -> int:
         The exit status.
     """
     pb = load_problem(args.problem)
+    f = load_design(args.design, pb, what="--design")
+    if f.kind == "input" and args.d is not None:
+        raise InputError("--d applies to a filter design; an input sequence (r/r_ss) runs as it is: drop --d")
+    if args.d is not None and args.d < 1:
+        raise InputError(f"--d must be a positive integer, got {args.d}")
     pop = load_population(args.population)
-    design, kind, d_file = design_from_json(args.design, pb.system)
-    if kind == "filter":
-        d = args.d if args.d is not None else d_file
-        ds = d if isinstance(d, list) else [d]
-        if not ds or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in ds):
-            raise InputError(f"d must be a positive integer (or a list of them), got {d!r}")
-        trajs = [bang_bang(int(v), final=pb.band.target) for v in ds]
+    ds: list[int] = []
+    if f.kind == "filter":
+        d = args.d if args.d is not None else f.d
+        ds = [int(v) for v in (d if isinstance(d, list) else [d]) if v is not None]
+        trajs = [bang_bang(v, final=pb.band.target) for v in ds]
     else:
         trajs = [Trajectory(np.array([0.0, pb.band.target]))]
-    von = verify_design(pb, pop, design, trajs, band=pb.band, **verification_options(args))
+    von = verify_design(pb, pop, f.inverse, trajs, band=pb.band, **verification_options(args))
     if args.json:
-        print(dumps(von.to_dict() | {"problem": pb.name, "design": kind}))
+        print(dumps(von.to_dict() | {"problem": pb.name, "design": f.kind, "d": ds or None}))
     else:
-        print(f"{pb.name}: {kind} from {args.design} over the population ({pop.uncertainty.kind})")
+        run_with = f" at d = {', '.join(map(str, ds))}" if ds else ""
+        print(f"{pb.name}: {f.kind} from {args.design}{run_with} over the population ({pop.uncertainty.kind})")
         print_verified(von)
     if von.worst_ks is None:
         print("optseek: error: a checked point never settles with this design", file=sys.stderr)

@@ -219,7 +219,9 @@ def robust_settle_time(
         inp = sequence_input(H, r, r_final=r_ss)
         if pop is not None:
             # The proof runs every round: a counterexample it finds between the points joins the design set.
-            von = verify_design(nominal, pop, inp, step, band=band, grid=grid, search=search, certify=True)
+            von = verify_design(
+                nominal, pop, inp, step, band=band, grid=grid, search=search, vertices=vertices, certify=True
+            )
             worst = never if von.worst_ks is None else von.worst_ks
             return worst, np.asarray(von.member_ks), [(m.system, m.index) for m in von.worst_members], von
         ks = evaluate(verify, [inp], [step], band=band).ks[:, 0, 0]

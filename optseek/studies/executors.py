@@ -101,7 +101,7 @@ def results(executor: Executor, spec_dict: dict[str, Any], tasks: Sequence[Task]
     if not tasks:
         return
     if executor.workers:
-        with ProcessPoolExecutor(max_workers=executor.workers) as pool:
+        with ProcessPoolExecutor(max_workers=min(executor.workers, len(tasks))) as pool:  # no idle processes
             futures = {pool.submit(run_task, spec_dict, t): t for t in tasks}
             for f in as_completed(futures):
                 rows, info = f.result()

@@ -84,3 +84,28 @@ def test_a_negative_regularization_is_a_clear_error(stw, gain_pop):
 
 def _nd(system):
     return system.num, system.den
+
+
+#: Samples of the short seeks: with one parameter the residual has SHORT - 1 degrees of freedom, and dividing the
+#: residual sum of squares by SHORT instead would bias sigma-hat^2 by (SHORT - 1) / SHORT = 0.83.
+SHORT = 6
+#: Monte Carlo trials: sigma-hat^2 / sigma^2 is chi^2(5) / 5, so its mean scatters by sqrt(2 / 5 / MC) = 0.02.
+MC = 1000
+
+
+def test_the_noise_estimate_is_unbiased_for_its_degrees_of_freedom(stw, gain_pop):
+    """Monte Carlo at a small n, where the degrees of freedom matter: E[sigma-hat^2] = sigma^2 within 3.5 scatters.
+
+    No regulariser (it adds rows that are not residuals) and the step's first SHORT samples, which excite the gain.
+    """
+    H = loop_gain(stw.system, TRUE_GAIN)
+    r = np.ones(SHORT)
+    clean = filter_tf(*_nd(H), r)
+    rng = np.random.default_rng(2026)
+    ratios = np.empty(MC)
+    for t in range(MC):
+        y = clean + SIGMA * stw.band.target * rng.standard_normal(SHORT)
+        est = estimate(gain_pop, stw, [(r, y)], regularization=0.0)
+        ratios[t] = (est.noise / SIGMA) ** 2
+    scatter = np.sqrt(2 / (SHORT - 1) / MC)
+    assert abs(ratios.mean() - 1.0) < 3.5 * scatter

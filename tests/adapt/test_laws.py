@@ -155,3 +155,20 @@ def test_a_drive_and_context_of_different_windows_are_a_clear_error(stw, ctx):
 def test_a_bound_below_the_final_input_is_a_clear_error(stw, gain_pop):
     with pytest.raises(InputError, match="r_ss"):
         AdaptContext(stw, gain_pop, stw.band, r_max=0.5)
+
+
+def test_the_start_designs_cache_key_includes_the_system(stw):
+    """A variant of one problem (same name, another loop) gets its own start design, not the first one's."""
+    import dataclasses
+
+    from optseek.adapt.laws import best_zero_order
+
+    first = start_design(stw)
+    variant = dataclasses.replace(stw, system=loop_gain(stw.system, 0.5))
+    got = start_design(variant)
+    assert got.inverse.system is not first.inverse.system
+    assert np.array_equal(got.inverse.system.den, variant.system.den)
+    assert np.array_equal(got.inverse.num, best_zero_order(variant.system, variant.band).inverse.num)
+    assert not np.array_equal(got.inverse.num, first.inverse.num)
+    again = start_design(stw)
+    assert np.array_equal(again.inverse.system.den, stw.system.den) and again.d == first.d

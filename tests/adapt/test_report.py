@@ -221,3 +221,15 @@ def test_the_cli_passes_the_window_and_robust_flags(pop_file, capsys):
     assert main([*argv, "--robust", "corners", "--window", "300", "--horizon", "120", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)["drives"][0]
     assert len(d["r"]) == 120 and d["own_optimum"] is not None
+
+
+def test_the_worst_own_optimum_is_the_maximum_over_drives_whose_optima_differ(stw):
+    """Loop gains 0.4 .. 1.6: the slow drives' own optima are later than the others', so min, median and max differ
+    from one another, and the report's worst is the maximum (a statistic taken as the min or a mean would not be)."""
+    pop = LoopGainPopulation(low=0.4, high=1.6, count=50, seed=3)
+    rep = adapt_population(stw, pop, "ilc", seeks=1, r_max=2.0, members=range(5), evaluation_seeks=0)
+    own = [d.own_optimum for d in rep.drives]
+    assert None not in own and len(set(own)) > 1
+    assert rep.own_optimum["worst"] == max(own) > min(own)
+    assert rep.own_optimum["median"] == np.median(own)
+    assert rep.to_dict()["own_optimum"]["worst"] == max(own)

@@ -7,7 +7,7 @@ import pytest
 
 from optseek.adapt import AdaptLaw, Drive, InputSequence, adapt_drive, own_optimum, start_design
 from optseek.adapt.run import REVISIT
-from optseek.adapt.safeguard import FALSE_ALARM, noise_level, noise_threshold, score
+from optseek.adapt.safeguard import FALSE_ALARM, Look, no_worse, noise_level, noise_threshold, score
 from optseek.population import loop_gain
 from optseek.programs import min_settle_time
 
@@ -92,3 +92,66 @@ def test_the_widened_band_ignores_noise_on_a_resting_output(stw):
     rng = np.random.default_rng(1)
     sigma = 0.03
     assert max(score(1.0 + sigma * rng.standard_normal(200), stw.band, sigma) for _ in range(200)) <= 1
+
+
+def _look(score_: int, raw: int, n: int = 200) -> Look:
+    """A seek that leaves the band (by 0.5) until ``raw`` and rests exactly after it: no tail energy."""
+    e = np.zeros(n)
+    e[:raw] = -0.5
+    return Look(score_, raw, e)
+
+
+@pytest.mark.parametrize("which", ["score", "raw"])
+def test_the_accepted_designs_bar_is_its_worst_look(which):
+    """Two looks at the accepted design, settling at 5 and 9: an update at 8 clears the bar (9), one at 10 does not.
+
+    A bar taken at the accepted design's best look (5) would revert the update at 8.
+    """
+    if which == "score":
+        accepted = [_look(5, 9), _look(9, 9)]
+        ok, bad = _look(8, 9), _look(10, 9)
+    else:
+        accepted = [_look(9, 5), _look(9, 9)]
+        ok, bad = _look(9, 8), _look(9, 10)
+    assert no_worse(ok, accepted)
+    assert not no_worse(bad, accepted)
+    assert no_worse(ok, accepted[::-1])  # the order of the looks does not matter
+
+
+class _SwappedTruth(Drive):
+    """A drive that reports another loop as its truth: its seeks are the real loop's, its evaluation is not."""
+
+    def __init__(self, system, band, other, **kw):
+        super().__init__(system, band, **kw)
+        self._other = other
+
+    @property
+    def truth(self):
+        return self._other
+
+    def true_ks(self, ff):
+        from optseek.adapt import true_ks
+
+        return true_ks(ff, self._other, self.band)
+
+
+@pytest.mark.parametrize("law", ["ilc", "inverse", "ident"])
+def test_the_safeguard_decides_from_measured_seeks_only(stw, ctx, law):
+    """The truth-swap test: the drive reports a different loop as its truth; every decision stays identical.
+
+    Only the evaluation (``ks_by_seek``, the true settle times) may change.  A safeguard or a law that read
+    the hidden loop would decide differently on the swapped drive.
+    """
+    real, other = loop_gain(stw.system, 1.12), loop_gain(stw.system, 0.6)
+    kw = {"noise": 0.02, "seed": 11}
+    runs = [
+        adapt_drive(d, law, ctx, seeks=8, evaluation_seeks=2, optimum=False)
+        for d in (Drive(real, stw.band, **kw), _SwappedTruth(real, stw.band, other, **kw))
+    ]
+    a, b = runs
+    assert True in a.accepted_by_seek[1:] and False in a.accepted_by_seek  # updates kept and reverted: decisions
+    assert a.accepted_by_seek == b.accepted_by_seek
+    assert a.score_by_seek == b.score_by_seek and a.measured_ks_by_seek == b.measured_ks_by_seek
+    assert a.measured_before == b.measured_before and a.measured_after == b.measured_after
+    assert np.array_equal(a.final.sequence(ctx.window), b.final.sequence(ctx.window))
+    assert a.ks_by_seek != b.ks_by_seek  # the swap is seen where it should be: in the evaluation

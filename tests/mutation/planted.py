@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -32,13 +33,44 @@ SUITE_TIMEOUT = 900
 
 @dataclass(frozen=True)
 class Regression:
-    """One planted bug: replace ``old`` by ``new`` in ``path`` (exactly one occurrence)."""
+    """One planted bug: replace ``old`` by ``new`` in ``path`` (exactly one occurrence).
+
+    ``tests``: test files run besides those that name the module (:func:`tests_for`).
+    """
 
     name: str
     path: str
     old: str
     new: str
     what: str
+    tests: tuple[str, ...] = ()
+
+
+def tests_for(reg: Regression, root: Path = ROOT) -> list[str]:
+    """The test files a regression runs: those that name its module, and its own ``tests``.
+
+    A file names ``optseek/adapt/run.py`` when it is ``test_run*.py``, contains ``optseek.adapt.run``, or
+    imports ``run`` from ``optseek.adapt`` on one line.  Running only these keeps ``make planted`` within
+    CI's time on two cores; a regression they miss names the file that catches it in ``tests``.
+    """
+    mod = reg.path.removesuffix(".py").replace("/", ".")
+    pkg, _, stem = mod.rpartition(".")
+    named = re.compile(
+        "|".join(
+            [
+                rf"{re.escape(mod)}\b",
+                rf"from {re.escape(pkg)} import [^\n]*\b{re.escape(stem)}\b",
+                rf"^from \. import [^\n]*\b{re.escape(stem)}\b",
+            ]
+        ),
+        re.M,
+    )
+    found = set(reg.tests)
+    for f in sorted((root / "tests").rglob("test_*.py")):
+        rel = f.relative_to(root).as_posix()
+        if f.stem.startswith(f"test_{stem}") or named.search(f.read_text()):
+            found.add(rel)
+    return sorted(found)
 
 
 REGRESSIONS = (
@@ -104,6 +136,10 @@ REGRESSIONS = (
         "k_start, r = 1 - k0, np.concatenate([kept, body])",
         "k_start, r = -k0, np.concatenate([kept, body])",
         "the Method 4/5 window starting one sample early",
+        tests=(
+            "tests/inverses/test_table1.py",
+            "tests/inverses/test_properties.py",
+        ),
     ),
     Regression(
         "dc_gain_ignored",
@@ -191,11 +227,175 @@ REGRESSIONS = (
         "        if vib is not None and False:  # a design choice",
         "the filter LP's vibration rows never added (its output spectrum unbounded)",
     ),
+    Regression(
+        "gain_tail_lower_edge",
+        "optseek/gain_certificate.py",
+        "tail_ok = y_ss + Yb + MT <= up and y_ss - Yb - MT >= lo",
+        "tail_ok = y_ss + Yb + MT <= up",
+        "the loop-gain proof's tail bound checked against the upper band edge only",
+    ),
+    Regression(
+        "gain_tail_upper_edge",
+        "optseek/gain_certificate.py",
+        "tail_ok = y_ss + Yb + MT <= up and y_ss - Yb - MT >= lo",
+        "tail_ok = y_ss - Yb - MT >= lo",
+        "the loop-gain proof's tail bound checked against the lower band edge only",
+    ),
+    Regression(
+        "undecided_certified",
+        "optseek/verification.py",
+        'guarantee = "certified" if cert is not None and cert.proved else "sampled"',
+        'guarantee = "certified" if cert is not None and cert.status != "refuted" else "sampled"',
+        "an undecided loop-gain proof reported as certified (anything not refuted taken as proved)",
+    ),
+    Regression(
+        "search_minimises_1d",
+        "optseek/adversarial.py",
+        "        if fc >= fd:\n",
+        "        if fc <= fd:\n",
+        "the golden-section search keeping the worse half (it minimises the violation)",
+    ),
+    Regression(
+        "search_minimises_nd",
+        "optseek/adversarial.py",
+        "            raise _Found\n        return -v\n",
+        "            raise _Found\n        return v\n",
+        "the Nelder-Mead search minimising the violation instead of maximising it",
+    ),
+    Regression(
+        "violation_window_late",
+        "optseek/adversarial.py",
+        "start = res.k_first + K - int(res.k[0])",
+        "start = res.k_first + K + 1 - int(res.k[0])",
+        "the violation window starting one sample after the claimed settle sample",
+    ),
+    Regression(
+        "violation_window_early",
+        "optseek/adversarial.py",
+        "start = res.k_first + K - int(res.k[0])",
+        "start = res.k_first + K - 1 - int(res.k[0])",
+        "the violation window starting one sample before the claimed settle sample",
+    ),
+    Regression(
+        "vertices_limit",
+        "optseek/uncertainty.py",
+        "if len(params) <= FULL_VERTICES_MAX:",
+        "if len(params) < FULL_VERTICES_MAX:",
+        "a box with exactly FULL_VERTICES_MAX parameters given the group rule instead of every corner",
+    ),
+    Regression(
+        "robust_first_vertex_dropped",
+        "optseek/programs/robust.py",
+        "design += [m.system for m in corners]",
+        "design += [m.system for m in corners[1:]]",
+        "the robust program's first design set missing a vertex",
+    ),
+    Regression(
+        "daqp_settle_sample_skipped",
+        "optseek/programs/backends/daqp_dense.py",
+        "            y = self.S[i][ks:] @ r\n            e = self.E[i] @ r - self.xs[i]\n",
+        "            y = self.S[i][ks + 1 :] @ r\n            e = self.E[i] @ r - self.xs[i]\n",
+        "DAQP plant generation reading the band rows from k_s + 1 (a plant out at the settle sample only is missed)",
+    ),
+    Regression(
+        "agree_strict",
+        "optseek/fixed_order/design.py",
+        "agree = w <= cand.k_target",
+        "agree = w < cand.k_target",
+        "a fixed-order design whose verified worst case equals its target reported as disagreeing",
+        tests=("tests/test_verification.py",),
+    ),
+    Regression(
+        "noise_dof",
+        "optseek/adapt/estimation.py",
+        "sigma = float(np.sqrt(rss / max(n - p, 1)))",
+        "sigma = float(np.sqrt(rss / n))",
+        "the noise estimate ignoring the parameters' degrees of freedom (biased low)",
+        tests=("tests/adapt/test_estimate.py",),
+    ),
+    Regression(
+        "safeguard_reads_truth",
+        "optseek/adapt/run.py",
+        "elif keep := no_worse(seen, looks):",
+        "elif keep := no_worse(seen, looks) and (drive.true_ks(trial) or 10**9) <= (ks[-1] or 10**9):",
+        "the safeguard consulting the drive's hidden true loop",
+    ),
+    Regression(
+        "bar_best_score",
+        "optseek/adapt/safeguard.py",
+        "k = max(a.score for a in accepted)",
+        "k = min(a.score for a in accepted)",
+        "the accepted design's bar taken at its best look on the widened band",
+    ),
+    Regression(
+        "bar_best_raw",
+        "optseek/adapt/safeguard.py",
+        "raw = max(a.raw for a in accepted)",
+        "raw = min(a.raw for a in accepted)",
+        "the accepted design's bar taken at its best look on the real band",
+    ),
+    Regression(
+        "start_cache_by_name",
+        "optseek/adapt/laws.py",
+        "    key = (problem.name, np.asarray(H.num).tobytes(), np.asarray(H.den).tobytes(), band.target, band.below, "
+        "band.above)\n",
+        "    key = (problem.name,)\n",
+        "the start design's cache keyed by the problem's name alone (a variant gets the first loop's design)",
+    ),
+    Regression(
+        "own_optimum_worst_median",
+        "optseek/adapt/report.py",
+        '"worst": ks_statistic(own, "worst")',
+        '"worst": ks_statistic(own, "median")',
+        "the report's worst own optimum taken as the median",
+    ),
+    Regression(
+        "measured_after_is_start",
+        "optseek/adapt/run.py",
+        "measured_after=average(accepted),",
+        "measured_after=average(start),",
+        "the measured average after adaptation taken on the starting design",
+        tests=(
+            "tests/studies/test_adapt_method.py",
+            "tests/adapt/test_report.py",
+        ),
+    ),
+    Regression(
+        "verify_d_ignored",
+        "optseek/cli/verify.py",
+        "d = args.d if args.d is not None else f.d",
+        "d = f.d",
+        "optseek verify ignoring --d",
+    ),
+    Regression(
+        "search_default_off",
+        "optseek/cli/args.py",
+        '"grid": DEFAULT_GRID, "search": True,',
+        '"grid": DEFAULT_GRID, "search": False,',
+        "the --search flag off by default while the help says on",
+        tests=("tests/cli/test_verify.py",),
+    ),
+    Regression(
+        "golden_added_key",
+        "tests/golden.py",
+        "for k in sorted(set(ref) ^ set(new))",
+        "for k in sorted(set(ref) - set(new))",
+        "the golden comparator blind to a key added on the new side",
+    ),
+    Regression(
+        "golden_absolute_floor",
+        "tests/golden.py",
+        "atol=RTOL * scale",
+        "atol=RTOL * max(scale, 1.0)",
+        "the golden comparator's float tolerance with a hidden absolute floor",
+    ),
 )
 
 _IGNORE = shutil.ignore_patterns(
     ".git",
     ".venv",
+    ".wheel-venv",
+    "_build",
     "__pycache__",
     ".pytest_cache",
     ".mypy_cache",
@@ -239,7 +439,7 @@ def run(reg: Regression, pytest_args: list[str]) -> tuple[Regression, bool, floa
             return reg, False, 0.0, f"the mutated copy was not imported ({check.stdout.strip()} {check.stderr[-200:]})"
         try:
             proc = subprocess.run(
-                [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *pytest_args],
+                [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests_for(reg), *pytest_args],
                 cwd=dest,
                 env=env,
                 capture_output=True,

@@ -143,3 +143,27 @@ def test_daqp_answers_a_probe_over_many_nearly_equal_plants(stw):
     spec = ProgramSpec(plants, 200, Band.coerce(None))
     answer = get_backend("daqp")(SparseProgram(spec), time_limit=30).solve(spec.probe(8, r_max=2.0))
     assert answer.verdict == "feasible", answer.status
+
+
+@pytest.mark.skipif("daqp" not in available_solvers(), reason="daqp not installed")
+def test_daqp_adds_a_plant_whose_only_violation_is_at_the_settle_sample(stw):
+    """Plant generation reads every band row from k_s on, the settle sample itself included.
+
+    The nominal plant's input runs on the +15 % gain loop; at the probe ``k_s = k*`` (that loop's last sample
+    outside the tightened band) its only violation is row ``k*``: it must join; at ``k* + 1`` nothing joins.
+    """
+    import optseek.programs.backends.daqp_dense as dd
+    from optseek.population import loop_gain
+
+    plants = (stw.system, loop_gain(stw.system, 1.15))
+    spec = ProgramSpec(plants, 100, Band.coerce(None), rest="tail")
+    r = min_settle_time(stw.system, r_max=2.0, horizon=100, sensitivity_gains=None).r
+    backend = get_backend("daqp")(SparseProgram(spec), time_limit=30)
+    band = spec.band
+    eps = dd.BAND_SHRINK * (band.below + band.above)
+    y = backend.S[1] @ r
+    out = np.nonzero((y > band.target + band.above - eps) | (y < band.target - band.below + eps))[0]
+    k_star = int(out[-1])
+    assert 0 < k_star < 50  # a violation well before the horizon, so the rest rows (at M = 100) do not decide
+    assert backend._violators(r, spec.probe(k_star, r_max=2.0), [0]) == [1]
+    assert backend._violators(r, spec.probe(k_star + 1, r_max=2.0), [0]) == []

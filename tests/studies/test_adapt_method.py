@@ -143,3 +143,19 @@ def test_an_older_store_without_the_series_column_opens(done, tmp_path):
     rw = Store(d)
     assert "series" in rw.columns
     rw.close()
+
+
+def test_the_measured_series_are_the_start_and_the_final_design(done):
+    """``measured_before`` is the start design's average measured settle, ``measured_after`` the final design's.
+
+    At 1 % noise a measured settle is within a few samples of the true one, so on the members whose update moved
+    the true settle by several samples the two series differ, each nearer its own design's true k_s than the other's.
+    """
+    rows = [json.loads(s) for s in done.to_pandas().query("method == 'adapt'").series]
+    moved = [r for r in rows if r["ks_by_seek"][0] - r["ks_by_seek"][-1] >= 4]
+    assert moved, "no member improved by 4 samples or more: the test would check nothing"
+    for r in moved:
+        before, after = r["ks_by_seek"][0], r["ks_by_seek"][-1]
+        assert abs(r["measured_before"] - before) < abs(r["measured_before"] - after)
+        assert abs(r["measured_after"] - after) < abs(r["measured_after"] - before)
+        assert r["measured_after"] < r["measured_before"]
