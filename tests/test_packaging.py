@@ -157,3 +157,12 @@ def test_problems_ship_inside_the_package_and_the_top_level_links_them():
     if top.is_dir():  # in a checkout: one copy of each file, linked from problems/
         for name in shipped:
             assert (top / name).resolve() == (pkg / name).resolve()
+
+
+def test_the_license_is_an_spdx_expression():
+    """setuptools >= 77 reads ``license = "MIT"``; the table form is deprecated (an error after 2027-02-18)."""
+    import tomllib
+
+    meta = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
+    assert meta["project"]["license"] == "MIT"
+    assert any(r.startswith("setuptools>=77") for r in meta["build-system"]["requires"])
