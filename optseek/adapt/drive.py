@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from ..checks import is_int, is_real
-from ..errors import InputError, LimitError
+from ..errors import InputError, LimitError, UnstableSystemError
 from ..lti import filter_tf
 from ..population import Member, NominalLike, Population
 from ..settle import Band
@@ -129,6 +129,12 @@ class Drive:
             raise InputError(f"a drive's loop must be an optseek System, got {type(system).__name__}")
         if not isinstance(band, Band):
             raise InputError(f"a drive's band must be an optseek Band, got {type(band).__name__}")
+        if not system.is_stable:  # its seeks diverge: there is no settle time to adapt
+            rho = float(np.max(np.abs(system.poles)))
+            raise UnstableSystemError(
+                f"a drive's closed loop must be stable (pole radius {rho:.4g} >= 1): its seeks diverge and no "
+                "feedforward settles it; stabilise the loop (the compensator) first"
+            )
         self.noise = _fraction("noise", noise, 1.0)
         self.runout = runout if isinstance(runout, Runout) else Runout(0.0 if runout is None else runout)
         if not is_int(seed) or seed < 0:
@@ -175,6 +181,8 @@ class Drive:
         -------
         Drive
         """
+        if not is_int(seed) or seed < 0:
+            raise InputError(f"a drive's seed must be a non-negative integer, got {seed!r}")
         m = population.member(nominal, i)
         entropy = int(np.random.SeedSequence(seed, spawn_key=(int(i),)).generate_state(1)[0])
         return cls(m.system, band, noise=noise, runout=runout, seed=entropy, window=window, member=m)

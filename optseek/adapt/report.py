@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 
 from ..checks import is_int
-from ..errors import InputError
-from ..population import Population
+from ..errors import InputError, UnstableSystemError
+from ..population import NominalLike, Population
 from ..problem import Problem
 from ..results import Result
 from .drive import DEFAULT_WINDOW, Drive, Runout
@@ -27,7 +27,7 @@ from .laws import ADAPT_BAND_MARGIN, AdaptContext, make_law
 from .plots import plot_convergence
 from .run import EVALUATION_SEEKS, DriveAdaptation, adapt_drive, check_seeks
 
-__all__ = ["AdaptReport", "adapt_population", "ks_statistic"]
+__all__ = ["AdaptReport", "adapt_population", "ks_statistic", "require_stable_drives"]
 
 #: Most members per worker task (a task is a few seconds of work at most on ``stw``).
 CHUNK = 8
@@ -55,6 +55,41 @@ def ks_statistic(values: Sequence[int | None], how: str) -> float | int | None:
     if not np.isfinite(v):
         return None
     return int(v) if v == int(v) else v
+
+
+def require_stable_drives(population: Population, nominal: NominalLike, members: Sequence[int]) -> None:
+    """Refuse drives whose closed loops are unstable: no input settles them, and their window is no settle time.
+
+    Parameters
+    ----------
+    population : Population
+        The drives.
+    nominal : Problem
+        What the population perturbs.
+    members : sequence of int
+        The members to adapt.
+
+    Raises
+    ------
+    UnstableSystemError
+        Naming the unstable members (their parameters and pole radius for the first) and what to do.
+    """
+    bad = []
+    for i in members:
+        m = population.member(nominal, i)
+        if not m.system.is_stable:
+            bad.append((i, m))
+    if not bad:
+        return
+    i, m = bad[0]
+    rho = float(np.max(np.abs(m.system.poles)))
+    where = ", ".join(f"{k} = {v:.6g}" for k, v in m.params.items())
+    names = ", ".join(str(j) for j, _ in bad[:10]) + (" ..." if len(bad) > 10 else "")
+    raise UnstableSystemError(
+        f"{len(bad)} of {len(members)} drives have unstable closed loops (members {names}; member {i} at {where} has "
+        f"pole radius {rho:.4g}): no feedforward settles them; narrow the population's range, or leave them out "
+        "with --members / members="
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -275,6 +310,12 @@ def adapt_population(
     if bad:
         raise InputError(f"members must be integers in 0 .. {population.count - 1}, got {bad[0]!r}")
     idx = [int(i) for i in idx]
+    twice = sorted({i for i in idx if idx.count(i) > 1})
+    if twice:
+        raise InputError(f"members {twice} are given more than once: each drive is adapted once")
+    if not is_int(seed) or seed < 0:
+        raise InputError(f"seed must be a non-negative integer, got {seed!r}")
+    require_stable_drives(population, problem, idx)
     ctx = AdaptContext(problem, population, problem.band, r_max, horizon, band_margin, window, start_d)
     opts = dict(law_options or {})
     if isinstance(runout, (int, float)):

@@ -85,7 +85,9 @@ def _check(opts: Mapping[str, Any], pb: Any, spec: StudySpec) -> None:
     ctx = _context(opts, pb, spec, pb.band)
     make_law(opts.get("law", "ident"), ctx, **{k: opts[k] for k in _LAW_OPTIONS if k in opts})
     check_seeks(opts.get("seeks", 10), opts.get("evaluation_seeks", EVALUATION_SEEKS))
-    _drive(opts, pb, spec, pb.band, 0)
+    # The drive's own options (noise, runout, seed, window) on the nominal loop: a member may be unstable.
+    Drive(pb.system, pb.band, noise=opts.get("noise", 0.01), runout=opts.get("runout") or None,
+          seed=opts.get("seed", 0), window=opts.get("window", DEFAULT_WINDOW))  # fmt: skip
 
 
 def _tasks(spec: StudySpec, j: int) -> list[Task]:
@@ -101,12 +103,11 @@ def _run(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], dict[str, An
     law_kw = {k: opts[k] for k in _LAW_OPTIONS if k in opts}
     rows = []
     for i in task.members:
-        drive = _drive(opts, prep.problem, spec, prep.band, i)
-        m = drive.member
-        assert m is not None
-        if not m.system.is_stable:
+        m = spec.population.member(prep.problem, i)
+        if not m.system.is_stable:  # a row that says so; the drive is not adapted (Drive refuses it)
             rows.append(row(prep, m, j, None, "adapt", None, UNSTABLE))
             continue
+        drive = _drive(opts, prep.problem, spec, prep.band, i)
         res = adapt_drive(
             drive,
             law,

@@ -109,3 +109,43 @@ def test_runout_arguments_are_checked():
 def test_an_input_longer_than_the_seek_is_a_clear_error(stw):
     with pytest.raises(InputError, match="window"):
         Drive(stw.system, stw.band, window=20).seek(InputSequence(np.ones(30), 1.0))
+
+
+def test_an_unstable_drive_is_refused_by_name(stw):
+    from optseek.errors import UnstableSystemError
+    from optseek.population import LoopGainPopulation, loop_gain
+
+    with pytest.raises(UnstableSystemError, match="pole radius"):
+        Drive(loop_gain(stw.system, 3.0), stw.band)
+    with pytest.raises(InputError, match="seed must be a non-negative integer"):
+        Drive.of(LoopGainPopulation(count=3), stw, 0, band=stw.band, seed=-1)
+
+
+def test_a_population_with_unstable_drives_is_refused_before_any_work(stw, capsys, tmp_path):
+    """Loop gains up to 4 (STW is unstable above ~2.3): named, not averaged as if the window were a settle time."""
+    import warnings
+
+    from optseek.adapt import adapt_population
+    from optseek.cli import main
+    from optseek.errors import UnstableSystemError
+    from optseek.population import LoopGainPopulation
+
+    pop = LoopGainPopulation(low=0.85, high=4.0, count=6, seed=1)
+    unstable = [i for i in range(6) if not pop.member(stw, i).system.is_stable]
+    assert unstable and len(unstable) < 6
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no numpy overflow warning leaks either
+        with pytest.raises(UnstableSystemError, match=f"members {', '.join(map(str, unstable))}"):
+            adapt_population(stw, pop, "ilc", seeks=2, r_max=2.0)
+    toml = tmp_path / "pop.toml"
+    toml.write_text('[population]\nkind = "loop_gain"\nlow = 0.85\nhigh = 4.0\ncount = 6\nseed = 1\n')
+    code = main(["adapt", "--problem", "stw", "--population", str(toml), "--law", "ilc", "--seeks", "2", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 1 and out == "" and "unstable closed loops" in err and "Warning" not in err
+    stable = [i for i in range(6) if i not in unstable]
+    rep = adapt_population(stw, pop, "ilc", seeks=1, r_max=2.0, members=stable, evaluation_seeks=0, optimum=False)
+    assert len(rep.drives) == len(stable)  # the advice works: the stable members adapt
+    with pytest.raises(InputError, match="more than once"):
+        adapt_population(stw, pop, "ilc", seeks=1, members=[stable[0], stable[0]])
+    with pytest.raises(InputError, match="seed must be a non-negative integer"):
+        adapt_population(stw, pop, "ilc", seeks=1, members=stable, seed=-1)

@@ -117,6 +117,7 @@ def test_methods_at_several_start_d_are_one_fig_18_curve(tmp_path):
         {"robust": "box"},
         {"window": 50},
         {"band_margin": 1.5},
+        {"seed": -1},
     ],
 )
 def test_bad_options_are_refused_before_any_work(tmp_path, bad):
