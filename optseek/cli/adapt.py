@@ -14,7 +14,7 @@ from ..plotting import file_figure
 from ..population_kinds import load_population
 from ..problem import load_problem
 from ..studies.executors import progress
-from .args import Subparsers, int_list, nonneg_int, pos_float, pos_int, problem_flags
+from .args import Subparsers, check_file_target, int_list, nonneg_int, pos_float, pos_int, problem_flags
 
 __all__ = ["add_parser"]
 
@@ -104,6 +104,7 @@ def add_parser(sub: Subparsers) -> None:
 
 
 def _cmd_adapt(args: argparse.Namespace) -> int:
+    check_file_target(args.plot, "--plot")  # before the drives run, not after
     pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
     pop = load_population(args.population)
     if args.members is not None and args.count is not None:
@@ -138,12 +139,12 @@ def _cmd_adapt(args: argparse.Namespace) -> int:
         progress=progress(n),
         law_options=law_options,
     )
+    if args.json:  # the result first: a plot that fails afterwards does not lose it
+        print(dumps(rep.to_dict()), flush=True)
+    else:
+        _print(rep)
     if args.plot:
         _save(rep, args.plot)
-    if args.json:
-        print(dumps(rep.to_dict()))
-        return 0
-    _print(rep)
     return 0
 
 

@@ -8,8 +8,11 @@ use the names of the library's keywords (``--r-max`` is ``r_max``).
 from __future__ import annotations
 
 import argparse
+import os
+from pathlib import Path
 from typing import Any
 
+from ..errors import InputError
 from ..programs.backends import DEFAULT_TIME_LIMIT
 from ..programs.spec import PLANT_OBJECTIVES
 from ..simulation import MAX_WINDOW
@@ -23,6 +26,8 @@ __all__ = [
     "EXIT_USAGE",
     "VERIFICATION_DEFAULTS",
     "Subparsers",
+    "check_dir_target",
+    "check_file_target",
     "fractions",
     "gain_list",
     "given_verification_flags",
@@ -326,6 +331,65 @@ def program_flags(q: argparse.ArgumentParser) -> None:
         help="relative loop-gain changes to re-simulate the input at, each both ways (default 0.001,0.01; off)",
     )
     window_flag(q)
+
+
+def check_file_target(path: str | None, flag: str) -> None:
+    """Refuse an output file that cannot be written, before the work that produces it.
+
+    Parameters
+    ----------
+    path : str or None
+        The file (``None``: the flag was not given).
+    flag : str
+        The flag, for the message.
+
+    Raises
+    ------
+    InputError
+        For a path that is a directory, or whose directory is missing or not writable.
+    """
+    if path is None:
+        return
+    p = Path(path)
+    if p.is_dir():
+        raise InputError(f"{flag}: {path!r} is a directory; give a file name (e.g. {p / 'figure.png'})")
+    parent = p.resolve().parent
+    if not parent.is_dir():
+        raise InputError(
+            f"{flag}: cannot write {path!r}: the directory {str(parent)!r} does not exist; create it first"
+        )
+    if not os.access(parent, os.W_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        raise InputError(f"{flag}: cannot write {path!r}: permission denied; choose a writable place")
+
+
+def check_dir_target(path: str | None, flag: str) -> None:
+    """Refuse an output directory that cannot be made or written, before the work that fills it.
+
+    Parameters
+    ----------
+    path : str or None
+        The directory (made if missing; ``None``: the flag was not given).
+    flag : str
+        The flag, for the message.
+
+    Raises
+    ------
+    InputError
+        For a path that is a file, a directory that is not writable, or a missing one whose
+        nearest existing parent is not a writable directory.
+    """
+    if path is None:
+        return
+    p = Path(path).resolve()
+    if p.exists() and not p.is_dir():
+        raise InputError(f"{flag}: {path!r} is a file, and a directory is expected; give a directory")
+    probe = p
+    while not probe.exists():  # the directory is made with its parents: the nearest existing one decides
+        probe = probe.parent
+    if not probe.is_dir():
+        raise InputError(f"{flag}: cannot make {path!r}: {str(probe)!r} is a file")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise InputError(f"{flag}: cannot write into {path!r}: permission denied; choose a writable place")
 
 
 #: What ``--grid``, ``--search`` and ``--vertices`` are when not given (the help says so).

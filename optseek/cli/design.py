@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
@@ -17,7 +15,16 @@ from ..jsonio import dumps
 from ..population_kinds import load_population
 from ..problem import load_problem
 from ..vibration import VibrationLimit
-from .args import Subparsers, int_list, nonneg_int, pos_float, pos_int, verification_flags, verification_options
+from .args import (
+    Subparsers,
+    check_file_target,
+    int_list,
+    nonneg_int,
+    pos_float,
+    pos_int,
+    verification_flags,
+    verification_options,
+)
 from .verify import print_verified
 
 __all__ = ["add_parser", "run"]
@@ -110,10 +117,7 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status.
     """
-    if args.plot:  # checked before the design runs, not after
-        parent = Path(args.plot).resolve().parent
-        if not parent.is_dir() or not os.access(parent, os.W_OK):
-            raise InputError(f"--plot: cannot write {args.plot!r} (no writable directory {parent})")
+    check_file_target(args.plot, "--plot")  # before the design runs, not after
     nlp_only = [f for f, on in (("--simulation", args.simulation is not None), ("--worst-case", args.worst_case),
                                 ("--compare-starts", args.compare_starts)) if on]  # fmt: skip
     if args.method == "lp" and nlp_only:

@@ -17,7 +17,7 @@ from ..problem import list_problems, load_problem
 from ..reproduce import reproduce, write_figures
 from ..systems import System
 from ..trajectories import bang_bang
-from .args import Subparsers, nonneg_int, pos_int, problem_flags, window_flag
+from .args import Subparsers, check_dir_target, nonneg_int, pos_int, problem_flags, window_flag
 
 __all__ = ["add_parser"]
 
@@ -150,6 +150,7 @@ def _cmd_inverse(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
+    check_dir_target(args.plots, "--plots")  # before the minutes of work, not after
     pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
     rep = reproduce(pb, gamma=args.gamma, architectures=not args.no_architectures)
     if args.json:

@@ -93,14 +93,18 @@ def main(argv: Sequence[str] | None = None) -> int:
             return EXIT_ERROR
         except BrokenPipeError:  # e.g. `optseek ... | head`
             return EXIT_OK
+        except OSError as e:  # the machine's, not optseek's: a full disk, a vanished directory
+            place = f" ({e.filename})" if e.filename else ""
+            print(f"optseek: error: {e.strerror or e}{place}; free space or choose another place", file=sys.stderr)
+            return EXIT_ERROR
         except KeyboardInterrupt:
             print("optseek: interrupted", file=sys.stderr)
             return 130
         except _Terminated:
-            print(
-                "optseek: terminated (SIGTERM); a study keeps every task it finished: optseek study resume DIR",
-                file=sys.stderr,
-            )
+            # Only a study keeps what it finished; other commands simply stop.
+            study = getattr(args, "study_command", None) in ("run", "resume")
+            keep = "; a study keeps every task it finished: optseek study resume DIR" if study else ""
+            print(f"optseek: terminated (SIGTERM){keep}", file=sys.stderr)
             return 143
         except MemoryError:
             print(

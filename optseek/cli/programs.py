@@ -25,6 +25,7 @@ from .args import (
     EXIT_ERROR,
     EXIT_OK,
     Subparsers,
+    check_file_target,
     fractions,
     given_verification_flags,
     objectives,
@@ -255,6 +256,7 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
 
 
 def _cmd_tradeoff(args: argparse.Namespace) -> int:
+    check_file_target(args.plot, "--plot")
     pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
     tr = settle_tradeoff(pb.system, band=pb.band, horizon=args.horizon, ks_max=args.ks_max)
     if args.plot:

@@ -14,7 +14,7 @@ from ..studies.executors import Executor
 from ..studies.plots import write_plots
 from ..studies.spec import StudyError
 from ..studies.study import Study
-from .args import Subparsers, pos_int
+from .args import Subparsers, check_dir_target, check_file_target, pos_int
 
 __all__ = ["add_parser", "run"]
 
@@ -127,11 +127,13 @@ def run(args: argparse.Namespace) -> int:
         st = Study(args.dir, readonly=True).status()
         print(dumps(st) if args.json else f"{st['name']}: {st['done']} of {st['total']} rows ({st['missing']} missing)")
     elif cmd == "export":
+        check_file_target(args.to, "--to")
         study = Study(args.dir, readonly=True)
         _warn_partial(study)
         path = study.export(args.to)
         print(f"wrote {path}")
     else:
+        check_dir_target(args.plots, "--plots")
         study = Study(args.dir, readonly=True)
         _warn_partial(study)
         rep = study.report()
