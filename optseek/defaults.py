@@ -41,11 +41,15 @@ class Default:
         What it bounds.
     unit : str
         Its unit (seconds).
+    low, cap : float or None
+        The smallest and largest values the functions that read it accept (``None``: any positive one).
     """
 
     value: float | int
     doc: str
     unit: str = "s"
+    low: float | None = None
+    cap: float | None = None
 
 
 #: Name -> factory default.
@@ -58,7 +62,11 @@ FACTORY: dict[str, Default] = {
     "fixed_order.nlp_time_limit": Default(60.0, "one fixed-order NLP solve (IPOPT's wall time)"),
     "inverses.hinf_time_limit": Default(60.0, "the H-infinity model-matching SOCP (Clarabel)"),
     "simulation.max_window": Default(
-        1 << 15, "the longest window a tail proof may take before the settle time is refused", unit="samples"
+        1 << 15,
+        "the longest window a tail proof may take before the settle time is refused",
+        unit="samples",
+        low=16,
+        cap=1 << 20,  # a window is simulated sample by sample, twice
     ),
 }
 
@@ -89,11 +97,18 @@ def get(name: str) -> Any:
         raise InputError(f"unknown default {name!r}; known: {', '.join(FACTORY)}")
     v = defaults.get(name, FACTORY[name].value)
     whole = isinstance(FACTORY[name].value, int)  # a count of samples: an integer, like its factory value
+    d = FACTORY[name]
     if isinstance(v, bool) or not (is_int(v) if whole else is_real(v)) or not 0 < v < float("inf"):
         kind = "positive integer" if whole else "positive number"
         raise InputError(
-            f"optseek.defaults[{name!r}] = {v!r} is not a {kind} of {FACTORY[name].unit}; "
+            f"optseek.defaults[{name!r}] = {v!r} is not a {kind} of {d.unit}; "
             f"set a {kind} or call optseek.defaults.reset_defaults()"
+        )
+    if (d.low is not None and v < d.low) or (d.cap is not None and v > d.cap):
+        raise InputError(
+            f"optseek.defaults[{name!r}] = {v!r} {d.unit} lies outside {d.low or 0:.15g} .. {d.cap or float('inf'):.15g}; set "
+            "a value within "
+            "or call optseek.defaults.reset_defaults()"
         )
     return int(v) if whole else float(v)
 

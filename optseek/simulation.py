@@ -37,7 +37,7 @@ ROUTE_RTOL = 1e-7
 #: ``optseek.defaults.get("simulation.max_window")`` is the one in force.
 MAX_WINDOW = int(FACTORY["simulation.max_window"].value)
 #: Largest ``max_window`` accepted (a window is simulated sample by sample, twice).
-MAX_WINDOW_CAP = 1 << 20
+MAX_WINDOW_CAP = int(FACTORY["simulation.max_window"].cap or 0)
 #: With an unbounded input, y may drift from the exact tracking map by this fraction of the band.
 UNBOUNDED_YTOL = 1e-3
 #: Samples simulated past the end of ``y_d`` in the first window.

@@ -47,6 +47,12 @@ def test_the_answer_does_not_depend_on_a_generous_limit(stw):
         ("programs", {"time_limit": float("inf")}, "not a positive number"),
         ("programs", {"time_limt": 5}, "unknown default 'programs.time_limt'"),
         ("nope", {"time_limit": 5}, "known: programs.time_limit"),
+        (
+            "simulation",
+            {"max_window": 10**9},
+            r"simulation.max_window'\] = 1000000000 samples lies outside 16 .. 1048576",
+        ),
+        ("simulation", {"max_window": 8}, "lies outside 16 .. 1048576"),
     ],
 )
 def test_a_bad_default_is_refused_and_nothing_changes(module, kw, match):
@@ -60,6 +66,13 @@ def test_a_bad_value_assigned_directly_is_named_when_read(spec):
     defaults.defaults["programs.time_limit"] = "soon"
     with pytest.raises(InputError, match=r"optseek.defaults\['programs.time_limit'\] = 'soon'"):
         SettleSearch(spec)
+
+
+def test_a_default_beyond_its_cap_is_named_when_a_function_reads_it(stw):
+    """Assigned directly (set_defaults refuses it): the error names the default, not a flag the user never gave."""
+    defaults.defaults["simulation.max_window"] = 1 << 24
+    with pytest.raises(InputError, match=r"optseek.defaults\['simulation.max_window'\]"):
+        optseek.simulate(stw.system, optseek.inverses.zero_order(stw.system), optseek.bang_bang(1))
 
 
 def test_describe_lists_every_default():
