@@ -105,10 +105,10 @@ def get(name: str) -> Any:
             f"set a {kind} or call optseek.defaults.reset_defaults()"
         )
     if (d.low is not None and v < d.low) or (d.cap is not None and v > d.cap):
+        span = f"{d.low or 0:.15g} .. {d.cap or float('inf'):.15g}"
         raise InputError(
-            f"optseek.defaults[{name!r}] = {v!r} {d.unit} lies outside {d.low or 0:.15g} .. {d.cap or float('inf'):.15g}; set "
-            "a value within "
-            "or call optseek.defaults.reset_defaults()"
+            f"optseek.defaults[{name!r}] = {v!r} {d.unit} lies outside {span}; set a value within or call "
+            "optseek.defaults.reset_defaults()"
         )
     return int(v) if whole else float(v)
 
