@@ -35,7 +35,10 @@ SPLIT_HZ = 7000.0
 
 
 #: What an HDD population asks of its nominal problem.
-NEEDS_LOOP = "an HDD population needs a problem with a [loop] (e.g. ieej_hdd)"
+NEEDS_LOOP = (
+    "an HDD population perturbs the plant of a problem with a [loop] (e.g. ieej_hdd), and it was given a closed loop "
+    "alone: pass the problem itself (min_settle_time(problem, verify_plants=pop), nominal=problem)"
+)
 
 
 def _plant_params(nominal: Any) -> HDDPlantParams:

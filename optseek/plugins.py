@@ -58,7 +58,7 @@ def load_plugins() -> tuple[str, ...]:
         if name and name not in _LOADED:
             try:
                 importlib.import_module(name)
-            except Exception as e:  # any failure of the user's module is theirs to see, by name
+            except (Exception, SystemExit) as e:  # any failure of the user's module (sys.exit too) is named
                 raise PluginError(
                     f"cannot import plugin {name!r} named in {PLUGINS_ENV}: {type(e).__name__}: {e}; check that it "
                     "is on the Python path (PYTHONPATH) and imports on its own"
@@ -72,7 +72,7 @@ def load_plugins() -> tuple[str, ...]:
         if key not in _LOADED:
             try:
                 ep.load()
-            except Exception as e:  # as above, for an installed package's entry point
+            except (Exception, SystemExit) as e:  # as above, for an installed package's entry point
                 raise PluginError(
                     f"cannot load the {ENTRY_POINT_GROUP} entry point {key!r}: {type(e).__name__}: {e}; reinstall "
                     "the package that declares it, or uninstall it"

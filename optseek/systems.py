@@ -382,8 +382,9 @@ def as_system(obj: SystemLike, *, dt: float | None = None, name: str = "") -> Sy
     ----------
     obj : SystemLike
         A :class:`System` (returned as it is), a python-control ``TransferFunction`` or
-        ``StateSpace``, a SciPy ``dlti``, or a ``(num, den)`` / ``(num, den, dt)`` tuple of
-        coefficients in descending powers of ``z``.
+        ``StateSpace``, a SciPy ``dlti``, a ``(num, den)`` / ``(num, den, dt)`` tuple of
+        coefficients in descending powers of ``z``, or an optseek ``Problem`` (its closed loop,
+        so a problem is taken wherever a system is).
     dt : float, optional
         The sample time, for a tuple without one or an LTI object without its own.
     name : str
@@ -406,6 +407,8 @@ def as_system(obj: SystemLike, *, dt: float | None = None, name: str = "") -> Sy
     >>> optseek.as_system(([0.3, 0.6], [1.0, -0.6, 0.1], 1e-4))
     System(name='', order=2, relative_degree=1, dt=0.0001, dc_gain=1.8)
     """
+    if isinstance(getattr(obj, "system", None), System):  # an optseek Problem: its closed loop H_CL
+        return obj.system  # type: ignore[union-attr]
     if isinstance(obj, tuple):
         if len(obj) == 3:
             return System(obj[0], obj[1], obj[2], name=name)

@@ -187,3 +187,30 @@ def test_the_adaptation_law_recipe_runs_from_the_command_line(plugin, capsys, tm
     rep = json.loads(out)
     assert rep["law"] == "d_search" and len(rep["drives"]) == 3
     assert all(d["kind"] == "filter" and d["ks_by_seek"][-1] <= d["ks_by_seek"][0] + 2 for d in rep["drives"])
+
+
+def test_a_plugin_that_calls_sys_exit_on_import_is_named(tmp_path, monkeypatch, capsys):
+    (tmp_path / "exits_on_import.py").write_text("import sys\nsys.exit(3)\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(plugins, "_LOADED", set())
+    monkeypatch.setenv(plugins.PLUGINS_ENV, "exits_on_import")
+    code, out, err = run(capsys, "problems")
+    sys.modules.pop("exits_on_import", None)
+    assert code == 1 and out == ""
+    assert "cannot import plugin 'exits_on_import'" in err and "SystemExit" in err
+
+
+def test_a_law_whose_propose_returns_the_wrong_type_is_named(stw):
+    from optseek.adapt import AdaptContext, AdaptLaw, Drive, adapt_drive
+    from optseek.errors import InputError
+    from optseek.population import LoopGainPopulation
+
+    class Sloppy(AdaptLaw):
+        name = "sloppy"
+
+        def propose(self, history, accepted):
+            return np.ones(10)  # an array, not a feedforward
+
+    ctx = AdaptContext(stw, LoopGainPopulation(count=2), stw.band, r_max=2.0)
+    with pytest.raises(InputError, match=r"law 'sloppy' \(.*Sloppy\) returned a ndarray from propose\(\)"):
+        adapt_drive(Drive(stw.system, stw.band), Sloppy(ctx), ctx, seeks=3, optimum=False)

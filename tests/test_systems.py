@@ -99,3 +99,21 @@ def test_balanced_realization_reproduces_the_transfer_function(stw):
     h_ss = np.array([ss.C[0] @ np.linalg.solve(zi * np.eye(ss.order) - ss.A, ss.B[:, 0]) + ss.D for zi in z])
     h_tf = np.polyval(stw.system.num, z) / np.polyval(stw.system.den, z)
     np.testing.assert_allclose(h_ss, h_tf, rtol=1e-9)
+
+
+def test_a_problem_is_taken_wherever_a_system_is(stw):
+    assert optseek.as_system(stw) is stw.system
+    inv = optseek.inverses.zero_order(stw)
+    assert (
+        optseek.simulate(stw, inv, optseek.bang_bang(1)).ks
+        == optseek.simulate(stw.system, inv, optseek.bang_bang(1)).ks
+    )
+    assert optseek.min_settle_time(stw, r_max=2.0, sensitivity_gains=None).ks == 4
+
+
+def test_an_hdd_population_on_a_bare_closed_loop_says_to_pass_the_problem(hdd):
+    from optseek.errors import InputError
+    from optseek.hdd_populations import ResonancePopulation
+
+    with pytest.raises(InputError, match=r"pass the problem itself \(min_settle_time\(problem, verify_plants=pop\)"):
+        optseek.min_settle_time(hdd.system, verify_plants=ResonancePopulation(count=3), horizon=100, r_max=3.0)

@@ -23,7 +23,7 @@ from ..programs import min_settle_time
 from ..results import Result
 from ..systems import System
 from .drive import Drive, measured_ks
-from .feedforward import Feedforward
+from .feedforward import Feedforward, FilterInput, InputSequence
 from .laws import AdaptContext, AdaptLaw, SeekRecord, make_law
 from .plots import plot_drive
 from .safeguard import Look, look, no_worse, noise_level
@@ -180,6 +180,18 @@ def own_optimum(ctx: AdaptContext, system: System) -> int | None:
     return int(res.ks) if res.status == "optimal" and res.ks is not None else None
 
 
+def _proposal(law: AdaptLaw, history: list[SeekRecord], accepted: Feedforward) -> Feedforward | None:
+    """``law.propose``, its answer checked: a law (a plugin's too) must return a feedforward or ``None``."""
+    out = law.propose(history, accepted)
+    if out is not None and not isinstance(out, (InputSequence, FilterInput)):
+        cls = type(law)
+        raise InputError(
+            f"the adaptation law {law.name!r} ({cls.__module__}.{cls.__qualname__}) returned a "
+            f"{type(out).__name__} from propose(); a law returns an InputSequence, a FilterInput or None"
+        )
+    return out
+
+
 def adapt_drive(
     drive: Drive,
     law: AdaptLaw | str,
@@ -233,7 +245,7 @@ def adapt_drive(
         # After REVISIT rejections in a row, look at the accepted design again: one lucky look of
         # it must not block every update (its worst look is the bar an update must clear).
         revisit = len(history) >= REVISIT and not any(h.accepted for h in history[-REVISIT:])
-        trial = accepted if j == 0 or revisit else (law.propose(history, accepted) or accepted)
+        trial = accepted if j == 0 or revisit else (_proposal(law, history, accepted) or accepted)
         r = trial.sequence(drive.window)
         y = drive.seek(trial)
         seen = look(y, ctx.band, noise_level([h.y for h in history] + [y], ctx.band))
