@@ -30,10 +30,10 @@ class _Box(Population):
         return Member(-1, dict(point), nominal.system)
 
 
-#: The planted maximum: an interior point of the box, away from every corner and from the box's centre.
-_PEAK = np.array([0.37, 0.62, 0.45])
-#: v > 0 only within this distance of the peak (the search stops at the first positive v).
-_RADIUS = 0.15
+#: The planted maxima: interior points away from every corner and from the box's centre.  In one dimension the
+#: peak lies away from golden section's first two probes (0.382, 0.618), so only a search that climbs reaches it;
+#: in several, Nelder-Mead from a corner gets SEARCH_EVALS steps.  v > 0 only within the radius of the peak.
+_PEAKS = {1: (np.array([0.12]), 0.1), 2: (np.array([0.37, 0.62]), 0.15), 3: (np.array([0.37, 0.62, 0.45]), 0.15)}
 
 
 @pytest.mark.parametrize("dims", [1, 2, 3])
@@ -42,11 +42,11 @@ def test_the_search_finds_a_planted_interior_maximum(stw, monkeypatch, dims):
 
     A search that minimised v, or one that never leaves its start, returns no point with v > 0.
     """
-    peak = _PEAK[:dims]
+    peak, radius = _PEAKS[dims]
 
     def planted(member, design, trajectories, bands, K, architecture="ffcli"):
         u = np.array([member.params[f"p{i}"] for i in range(dims)])
-        v = _RADIUS**2 - float(np.sum((u - peak) ** 2))
+        v = radius**2 - float(np.sum((u - peak) ** 2))
         return (6 if v > 0 else 5), v
 
     monkeypatch.setattr(adversarial, "violation", planted)
@@ -59,7 +59,7 @@ def test_the_search_finds_a_planted_interior_maximum(stw, monkeypatch, dims):
     best = max(found, key=lambda e: e.violation)
     assert best.violation > 0 and best.ks == 6
     u = np.array([best.member.params[f"p{i}"] for i in range(dims)])
-    assert np.linalg.norm(u - peak) < _RADIUS
+    assert np.linalg.norm(u - peak) < radius
     assert all(e.member.origin == "search" for e in found)
 
 

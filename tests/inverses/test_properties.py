@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given
 
 import optseek
@@ -62,3 +63,16 @@ def test_dc_gain_of_approximate_inverses_is_unity(H):
 def test_two_routes_agree(H):
     res = optseek.simulate(H, inv.zmetc(H), YD)
     assert res.route_gap < 1e-9 * max(1.0, res.peak_r)
+
+
+@pytest.mark.parametrize("k0", [1, 3, 5])
+def test_the_truncated_preactuation_is_the_infinite_one_from_one_minus_k0_on(stw, k0):
+    """Methods 4/5 keep the k0 preactuation samples k = 1 - k0 .. 0 of Method 3's input, then its body, unchanged."""
+    from optseek.inverses import METHODS
+
+    yd = optseek.bang_bang(2)
+    full = METHODS["preact_infinite"](stw.system).apply(yd, 60)
+    cut = METHODS["preact_truncated"](stw.system, k0=k0).apply(yd, 60)
+    assert cut.k_start == 1 - k0
+    at = cut.k_start - full.k_start  # the same time k in Method 3's input
+    assert np.array_equal(cut.r[:40], full.r[at : at + 40])
