@@ -7,6 +7,7 @@ problem file's ``[reference]`` table and are printed *beside* the results.
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -244,7 +245,11 @@ def _make(name: str, system: Any, gamma: str) -> inv.Inverse:
 
 
 def reproduce(
-    problem: Problem | str = "stw", *, gamma: Gamma = DEFAULT_GAMMA, architectures: bool = True
+    problem: Problem | str = "stw",
+    *,
+    gamma: Gamma = DEFAULT_GAMMA,
+    architectures: bool = True,
+    progress: Callable[[str], None] | None = None,
 ) -> Reproduction:
     """Compute Table I, the step response, Fig. 13's data and Fig. 9's comparison.
 
@@ -256,6 +261,8 @@ def reproduce(
         The reading of eqs. (30)/(35) for Table I (both are shown).
     architectures : bool
         Also compare FFCLI, FFPI and FFMPI on ``ieej_hdd`` (Fig. 9).
+    progress : callable, optional
+        Called with what is computed next (the CLI prints it on standard error).
 
     Returns
     -------
@@ -265,6 +272,8 @@ def reproduce(
     pb = load_problem(problem) if isinstance(problem, str) else problem
     H, fam = pb.system, pb.trajectories()
     other = "folded" if gamma == "own_sample" else "own_sample"
+    say = progress or (lambda text: None)
+    say(f"Table I: {len(TABLE_METHODS)} methods over d = {pb.d_range[0]} .. {pb.d_range[1]}")
     sweeps = {name: sweep(H, _make(name, H, gamma), fam, band=pb.band) for name in TABLE_METHODS}
     rows = tuple(_row(n, s, pb, gamma=gamma if n in _GAMMA_METHODS else None) for n, s in sweeps.items())
     alt = tuple(
@@ -274,15 +283,18 @@ def reproduce(
     )
     sweeps["none"] = sweep(H, passthrough(H), fam, band=pb.band)
     step = simulate(H, passthrough(H), Trajectory(np.array([0.0, pb.band.target]), name="step"), band=pb.band)
+    say("Methods 4/5 at k0 = 0 .. 6 and the Taylor series at orders 0 .. 6")
     trunc = tuple(
         _row("preact_truncated", sweep(H, inv.preact_truncated(H, k0=k), fam, band=pb.band), pb) for k in range(7)
     )
     tay = tuple(_row("taylor", sweep(H, inv.taylor(H, order=m), fam, band=pb.band), pb) for m in range(7))
+    say("the H-infinity inverse (an SOCP per d)")
     hinf_row, hinf_info, hinf_sweep = _hinf(pb)
     rows = (*rows, hinf_row)
     sweeps["hinf"] = hinf_sweep
     arch: tuple[dict[str, Any], ...] = ()
     if architectures:
+        say("Fig. 9: FFCLI, FFPI and FFMPI on ieej_hdd")
         arch = architecture_comparison()
     return Reproduction(
         problem=pb,

@@ -15,6 +15,7 @@ from ..population_kinds import load_population
 from ..problem import load_problem
 from ..studies.executors import progress
 from .args import Subparsers, check_file_target, int_list, nonneg_int, pos_float, pos_int, problem_flags
+from .progress import say
 
 __all__ = ["add_parser"]
 
@@ -119,6 +120,7 @@ def _cmd_adapt(args: argparse.Namespace) -> int:
                 raise InputError(f"--{flag} is an option of the ident law, not of {args.law}")
             law_options[flag] = getattr(args, flag)
     n = pop.count if members is None else len(members)
+    say(f"adapting {n} drives with the {args.law} law, {args.seeks} seeks each")
     rep = adapt_population(
         pb,
         pop,

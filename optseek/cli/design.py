@@ -25,6 +25,7 @@ from .args import (
     verification_flags,
     verification_options,
 )
+from .progress import say, step
 from .verify import print_verified
 
 __all__ = ["add_parser", "run"]
@@ -134,6 +135,7 @@ def run(args: argparse.Namespace) -> int:
         kw["vibration"] = _vibration(args, pb, pop)
     if args.orders:
         return _table(args, pb, pop, kw)
+    say(f"designing an order-{args.order} filter ({args.method}) over {pop.count} members")
     res = design_inverse(
         pb,
         pop,
@@ -183,9 +185,11 @@ def _save(result: Any, path: str, title: str) -> None:
 
 def _table(args: argparse.Namespace, pb: Any, pop: Any, kw: dict[str, Any]) -> int:
     methods = ("lp", "nlp") if args.method == "best" else (args.method,)
-    tab = order_table(
-        pb, pop, args.orders, methods=methods, d=args.d, r_max=args.r_max, program_bound=args.program_bound, **kw
-    )
+    with step(f"designing filters of orders {', '.join(map(str, args.orders))} over {pop.count} members"):
+        tab = order_table(
+            pb, pop, args.orders, methods=methods, d=args.d, r_max=args.r_max, program_bound=args.program_bound,
+            progress=say, **kw,
+        )  # fmt: skip
     if args.plot:
         _save(tab, args.plot, f"{pb.name}: worst k_s against order over {pop.count} members")
     if args.json:

@@ -18,6 +18,7 @@ from ..reproduce import reproduce, write_figures
 from ..systems import System
 from ..trajectories import bang_bang
 from .args import Subparsers, check_dir_target, nonneg_int, pos_int, problem_flags, window_flag
+from .progress import say, step
 
 __all__ = ["add_parser"]
 
@@ -152,13 +153,15 @@ def _cmd_inverse(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     check_dir_target(args.plots, "--plots")  # before the minutes of work, not after
     pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
-    rep = reproduce(pb, gamma=args.gamma, architectures=not args.no_architectures)
+    with step(f"reproducing the paper on {pb.name}"):
+        rep = reproduce(pb, gamma=args.gamma, architectures=not args.no_architectures, progress=say)
     if args.json:
         print(dumps(rep.to_dict()))
     else:
         print(rep.format_table())
     if args.plots:
-        paths = write_figures(rep, args.plots)
+        with step(f"writing the figures into {args.plots}"):
+            paths = write_figures(rep, args.plots)
         print(f"optseek: wrote {len(paths)} figures to {args.plots}", file=sys.stderr)
     return 0
 

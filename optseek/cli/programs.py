@@ -36,6 +36,7 @@ from .args import (
     verification_flags,
     verification_options,
 )
+from .progress import say
 from .verify import print_verified
 
 __all__ = ["add_parser"]
@@ -228,6 +229,7 @@ def _cmd_min_ks(args: argparse.Namespace) -> int:
 
 def _cmd_robustness(args: argparse.Namespace) -> int:
     pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
+    say(f"robustness table on {pb.name}: each objective and band margin, then the loop-gain changes")
     rows = robustness_table(
         pb.system,
         band=pb.band,

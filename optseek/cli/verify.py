@@ -21,11 +21,13 @@ import numpy as np
 from ..designs import load_design
 from ..errors import InputError
 from ..jsonio import dumps
+from ..population import LoopGainPopulation
 from ..population_kinds import load_population
 from ..problem import load_problem
 from ..trajectories import Trajectory, bang_bang
 from ..verification import VerifiedOn, verify_design
 from .args import Subparsers, verification_flags, verification_options
+from .progress import step
 
 __all__ = ["add_parser", "print_verified", "run"]
 
@@ -103,7 +105,11 @@ def run(args: argparse.Namespace) -> int:
         trajs = [bang_bang(v, final=pb.band.target) for v in ds]
     else:
         trajs = [Trajectory(np.array([0.0, pb.band.target]))]
-    von = verify_design(pb, pop, f.inverse, trajs, band=pb.band, **verification_options(args))
+    opts = verification_options(args)
+    what = f"{pop.count} members, the vertices, {opts['grid']} grid points" + (", a search" if opts["search"] else "")
+    proof = " and proving the loop-gain interval" if isinstance(pop, LoopGainPopulation) else ""
+    with step(f"verifying the {f.kind} on {what}{proof}"):
+        von = verify_design(pb, pop, f.inverse, trajs, band=pb.band, **opts)
     if args.json:
         print(dumps(von.to_dict() | {"problem": pb.name, "design": f.kind, "d": ds or None}))
     else:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -106,6 +106,7 @@ def order_table(
     d: int | Sequence[int] = 1,
     r_max: float | None = None,
     program_bound: bool = False,
+    progress: Callable[[str], None] | None = None,
     **options: Any,
 ) -> OrderTable:
     """:func:`~.design.design_inverse` at every order and method (``options`` are its keywords).
@@ -120,6 +121,8 @@ def order_table(
         The filter orders.
     methods : sequence of str
         ``"lp"`` and/or ``"nlp"``.
+    progress : callable, optional
+        Called with ``"order O, METHOD (i of n)"`` before each design (the CLI prints it).
     d, r_max, program_bound, **options
         As :func:`~optseek.fixed_order.design_inverse`.
 
@@ -131,21 +134,23 @@ def order_table(
     designs: list[FixedOrderDesign] = []
     closed: dict[str, int | None] = {}
     bound = bound_design = None
-    for o in orders:
-        for m in methods:
-            t0 = time.perf_counter()
-            first = program_bound and not designs
-            res = design_inverse(nominal, members, order=o, method=m, d=d, r_max=r_max, program_bound=first, **options)
-            closed = res.closed_form_worst
-            if first:
-                bound, bound_design = res.program_bound, res.program_design_ks
-            s = res.solver
-            row = OrderRow(
-                o, m, res.kp, res.worst_ks, res.k_target, res.design_size, res.rounds,
-                res.certified_lower, s.iterations, time.perf_counter() - t0, s.status,
-            )  # fmt: skip
-            rows.append(row)
-            designs.append(res)
+    todo = [(o, m) for o in orders for m in methods]
+    for i, (o, m) in enumerate(todo, 1):
+        if progress is not None:
+            progress(f"order {o}, {m} ({i} of {len(todo)})")
+        t0 = time.perf_counter()
+        first = program_bound and not designs
+        res = design_inverse(nominal, members, order=o, method=m, d=d, r_max=r_max, program_bound=first, **options)
+        closed = res.closed_form_worst
+        if first:
+            bound, bound_design = res.program_bound, res.program_design_ks
+        s = res.solver
+        row = OrderRow(
+            o, m, res.kp, res.worst_ks, res.k_target, res.design_size, res.rounds,
+            res.certified_lower, s.iterations, time.perf_counter() - t0, s.status,
+        )  # fmt: skip
+        rows.append(row)
+        designs.append(res)
     n = int(designs[0].ks_by_member.size) if designs else 0
     d_out = designs[0].d if designs else (d if isinstance(d, int) else tuple(d))
     return OrderTable(tuple(rows), n, d_out, r_max, closed, bound, bound_design, tuple(designs))

@@ -80,7 +80,7 @@ REGRESSIONS = (
         "return any(s.ks is None or s.ks > limit for s in self.sensitivity)",
         "return any(s.ks is None or s.ks < limit for s in self.sensitivity)",
         "the fragile threshold inverted (every answer with a nearby k_s below the limit flagged)",
-        tests=('tests/programs/test_settle_time.py',),
+        tests=("tests/programs/test_settle_time.py",),
     ),
     Regression(
         "check_tolerance_sign",
@@ -109,7 +109,11 @@ REGRESSIONS = (
         "if cert.holds and i_a < a.r.size:",
         "if i_a < a.r.size:",
         "the infinite-tail certificate dropped from the settle decision",
-        tests=('tests/test_settle.py', 'tests/test_tail.py', 'tests/inverses/test_table1.py',),
+        tests=(
+            "tests/test_settle.py",
+            "tests/test_tail.py",
+            "tests/inverses/test_table1.py",
+        ),
     ),
     Regression(
         "tail_one_sample",
@@ -149,7 +153,10 @@ REGRESSIONS = (
         "return self.band.target / self.plants[0].dc_gain",
         "return self.band.target",
         "the programs' steady-state input ignoring the DC gain",
-        tests=('tests/programs/test_settle_time.py', 'tests/programs/test_search.py',),
+        tests=(
+            "tests/programs/test_settle_time.py",
+            "tests/programs/test_search.py",
+        ),
     ),
     Regression(
         "tail_box_no_sqrt",
@@ -222,7 +229,10 @@ REGRESSIONS = (
         "        w = w + V.T @ nu\n",
         "",
         "the vibration rows' multipliers left out of the Farkas check (a valid certificate lost)",
-        tests=('tests/programs/test_robust.py', 'tests/test_vibration.py',),
+        tests=(
+            "tests/programs/test_robust.py",
+            "tests/test_vibration.py",
+        ),
     ),
     Regression(
         "filter_vibration_rows_dropped",
