@@ -41,7 +41,7 @@ def _argv(name, design):
             "--evaluation-seeks",
             "0",
             "--no-optimum",
-        ],  # fmt: skip
+        ],
         "orders": ["design-inverse", "--problem", "stw", "--population", SMOKE, "--orders", "2,3", "--method", "lp"],
         "robustness": ["robustness", "--problem", "stw", "--objectives", "feasibility", "--band-margins", "0"],
     }[name]
