@@ -10,15 +10,22 @@ here and written to ``BENCH.md``, never asserted in a test.
 from __future__ import annotations
 
 import argparse
+import time
+from collections.abc import Callable
+from typing import Any
 
 from ...jsonio import dumps
 from ..args import Subparsers
+from ..progress import step
 from .adapt import adapt_bench, describe_adapt
 from .calls import batch_rate, machine, robust_case, run_benchmark, startup_time, study_rate, verdict_sweep
 from .nlp import nlp_bench
 from .robust_hdd import describe, robust_hdd_bench
 
-__all__ = ["add_parser", "run"]
+__all__ = ["PROBLEMS", "add_parser", "run"]
+
+#: The problems the batch section evaluates.
+PROBLEMS = ("stw", "ieej_hdd")
 
 
 def add_parser(sub: Subparsers) -> None:
@@ -30,7 +37,12 @@ def add_parser(sub: Subparsers) -> None:
         The top-level subparsers.
     """
     b = sub.add_parser("bench", help="benchmark the min-k_s search: fast path against a naive cvxpy rebuild")
-    b.add_argument("--quick", action="store_true", help="fewer repetitions and M = 100 only")
+    b.add_argument(
+        "--quick",
+        action="store_true",
+        help="under a minute: M = 100 only, fewer repetitions, smaller populations, no robust HDD design "
+        "(BENCH.md lists each section)",
+    )
     b.add_argument("--json", action="store_true", help="print JSON instead of text")
     b.set_defaults(handler=run)
 
@@ -48,16 +60,30 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status.
     """
-    horizons = (100,) if args.quick else (100, 1000)
-    results = run_benchmark(horizons, runs=5 if args.quick else 21)
-    robust = robust_case()
-    rates = [batch_rate(p, check_every=10 if args.quick else 5) for p in ("stw", "ieej_hdd")]
-    startup = startup_time()
-    sweep_out = verdict_sweep()
-    study = study_rate(100 if args.quick else 1000)
-    fixed = nlp_bench(order=4 if args.quick else 8, runs=1 if args.quick else 3)
-    hdd = robust_hdd_bench(50 if args.quick else 200, runs=1 if args.quick else 3)
-    adapt = adapt_bench(runs=3 if args.quick else 11)
+    q = args.quick
+    # (name, the call): --quick sizes each section so that the whole bench runs in under a minute on two cores.
+    sections: list[tuple[str, Callable[[], Any]]] = [
+        ("programs", lambda: run_benchmark((100,) if q else (100, 1000), runs=5 if q else 21)),
+        ("robust", robust_case),
+        ("batch", lambda: [batch_rate(p, n_plants=5 if q else 20, check_every=25 if q else 5) for p in PROBLEMS]),
+        ("startup", lambda: startup_time(runs=1 if q else 3)),
+        ("verdicts", verdict_sweep),
+        ("study", lambda: study_rate(50 if q else 1000)),
+        ("fixed_order", lambda: nlp_bench(order=2, plants=3, runs=1) if q else nlp_bench(order=8, runs=3)),
+        ("adapt", lambda: adapt_bench(runs=3 if q else 11)),
+    ]
+    if not q:  # one robust design on the lightly damped loop takes half a minute whatever the population's size
+        sections.insert(7, ("robust_hdd", lambda: robust_hdd_bench(200, runs=3)))
+    out: dict[str, Any] = {}
+    took: dict[str, float] = {}
+    for i, (name, call) in enumerate(sections, 1):
+        with step(f"bench {i} of {len(sections)}: {name}"):
+            t0 = time.perf_counter()
+            out[name] = call()
+            took[name] = time.perf_counter() - t0
+    results, robust, rates, startup = out["programs"], out["robust"], out["batch"], out["startup"]
+    sweep_out, study, fixed, adapt = out["verdicts"], out["study"], out["fixed_order"], out["adapt"]
+    hdd = out.get("robust_hdd")  # not in --quick
     if args.json:
         print(
             dumps(
@@ -72,6 +98,8 @@ def run(args: argparse.Namespace) -> int:
                     "fixed_order": fixed,
                     "robust_hdd": hdd,
                     "adapt": adapt,
+                    "quick": q,
+                    "section_s": took,
                 }
             )
         )
@@ -103,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
         f"robust: {robust['plants']} plants (+-15 % loop gain), M = {robust['horizon']}: "
         f"{robust['seconds']:.2f} s cold, ks = {robust['ks']}, {robust['status']}"
     )
-    print("\n".join(describe(hdd)))
+    print("\n".join(describe(hdd)) if hdd is not None else "robust HDD design: not in --quick (about 30 s)")
     for b in rates:
         print(
             f"batch evaluation {b['problem']} ({b['plants']} plants, {b['cases']} cases): "
@@ -142,4 +170,8 @@ def run(args: argparse.Namespace) -> int:
         )
     )
     print("\n".join(describe_adapt(adapt)))
+    print(
+        f"sections ({'--quick' if q else 'full'}, {sum(took.values()):.0f} s): "
+        + ", ".join(f"{k} {v:.1f} s" for k, v in took.items())
+    )
     return 0
