@@ -136,7 +136,7 @@ def load_design(path: str | Path, problem: Any, *, what: str = "design") -> Desi
     >>> import optseek, tempfile, os
     >>> pb = optseek.load_problem("stw")
     >>> path = os.path.join(tempfile.mkdtemp(), "zo.json")
-    >>> save_design(path, optseek.inverses.zero_order(pb.system), problem=pb, d=1)
+    >>> _ = save_design(path, optseek.inverses.zero_order(pb.system), problem=pb, d=1)
     >>> load_design(path, pb).kind
     'filter'
     """
@@ -185,7 +185,7 @@ def load_design(path: str | Path, problem: Any, *, what: str = "design") -> Desi
     raise InputError(f"{where} holds neither num/den (a filter) nor r/r_ss (an input sequence)")
 
 
-def save_design(path: str | Path, design: Any, *, problem: Any = None, d: int | list[int] | None = None) -> None:
+def save_design(path: str | Path, design: Any, *, problem: Any = None, d: int | list[int] | None = None) -> Path:
     """Write a design file that :func:`load_design` and ``optseek verify --design`` read.
 
     Parameters
@@ -200,10 +200,24 @@ def save_design(path: str | Path, design: Any, *, problem: Any = None, d: int | 
     d : int or list of int, optional
         The bang-bang ``d`` a filter is run with (default: the design's own, else 1).
 
+    Returns
+    -------
+    Path
+        The file written.
+
     Raises
     ------
     InputError
         For something that is neither a filter nor an input sequence, or a file that cannot be written.
+
+    Examples
+    --------
+    >>> import optseek, tempfile, os
+    >>> pb = optseek.load_problem("stw")
+    >>> res = optseek.min_settle_time(pb, r_max=2.0, sensitivity_gains=None)
+    >>> path = save_design(os.path.join(tempfile.mkdtemp(), "input.json"), res, problem=pb)
+    >>> load_design(path, pb).kind
+    'input'
     """
     inv = getattr(design, "inverse", design)
     if isinstance(inv, SequenceInput):
@@ -227,3 +241,4 @@ def save_design(path: str | Path, design: Any, *, problem: Any = None, d: int | 
         Path(path).write_text(dumps(data) + "\n")
     except OSError as e:
         raise InputError(f"cannot write the design to {str(path)!r}: {e.strerror or e}") from None
+    return Path(path)
