@@ -15,7 +15,8 @@ from pathlib import Path
 import nbformat
 from nbclient import NotebookClient
 
-NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
+ROOT = Path(__file__).resolve().parents[1]
+NOTEBOOKS = ROOT / "notebooks"
 #: Longest a cell may take (the HDD notebook's robust design is the longest, about a minute).
 CELL_TIMEOUT_S = 900
 
@@ -31,6 +32,9 @@ def execute(path: Path) -> float:
     nb.metadata.pop("widgets", None)
     for cell in nb.cells:  # run timestamps would make every re-run a diff
         cell.metadata.pop("execution", None)
+        for out in cell.get("outputs", []):  # a warning's file name: the package's path, not this machine's
+            if isinstance(out.get("text"), str):
+                out["text"] = out["text"].replace(f"{ROOT}/", "")
     nbformat.write(nb, path)
     return time.perf_counter() - t0
 

@@ -1,6 +1,6 @@
 """optseek: settle-time-optimal rest-to-rest motions of discrete-time linear systems.
 
-The public API (see README):
+The public API (see README and the guide, docs/guide/):
 
 >>> import optseek
 >>> pb = optseek.load_problem("stw")

@@ -40,7 +40,9 @@ RESONANCE_ROWS = {
 
 
 def _readme() -> str:
-    return (ROOT / "README.md").read_text()
+    from .guide import text
+
+    return text()
 
 
 def check_robustness() -> list[str]:

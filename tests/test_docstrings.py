@@ -71,3 +71,24 @@ def _sections_in_order(obj: object) -> list[str]:
 def test_sections_come_once_each_in_numpydocs_order():
     bad = {k: s for k, obj in PUBLIC.items() if (s := _sections_in_order(obj)) != sorted(set(s), key=ORDER.index)}
     assert bad == {}
+
+
+def test_every_public_module_has_an_api_page():
+    """Every module of the package (but the private ``_version`` and the ``__main__`` entry points) is documented
+    on one of the site's API pages (docs/api/*.rst)."""
+    import pkgutil
+    import re
+    from pathlib import Path
+
+    import optseek
+
+    root = Path(__file__).parents[1]
+    documented = set()
+    for page in (root / "docs" / "api").glob("*.rst"):
+        documented |= set(re.findall(r"\.\. automodule:: ([\w.]+)", page.read_text()))
+    public = {
+        m.name
+        for m in pkgutil.walk_packages(optseek.__path__, "optseek.")
+        if not any(part.startswith("_") for part in m.name.split("."))
+    }
+    assert sorted(public - documented) == []

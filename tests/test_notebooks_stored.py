@@ -26,3 +26,17 @@ def test_stored_executed_in_order_with_a_figure_and_no_error(path):
 
 def test_there_are_the_six_notebooks():
     assert len(NOTEBOOKS) == 6
+
+
+#: An absolute path on a machine (a user's home, a CI work tree, a scratch directory).
+MACHINE_PATH = r"(?<![\w.])/(?:home|root|work|tmp|Users|private)/[\w./-]+"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
+def test_no_machine_path_is_stored(path):
+    """What the site shows must not carry the machine it was executed on (warnings print their file name)."""
+    import re
+
+    cells = json.loads(path.read_text())["cells"]
+    texts = ["".join(o.get("text", "")) for c in cells for o in c.get("outputs", [])]
+    assert [m for t in texts for m in re.findall(MACHINE_PATH, t)] == []

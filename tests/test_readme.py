@@ -1,38 +1,112 @@
-"""The README's Python examples each run as pasted, on their own (a fresh namespace per block)."""
+"""The README and the guide: every Python example runs as pasted, on its own (a fresh namespace per block); the
+front page's headline numbers are the guide's tested ones; every shipped file the pages name exists."""
 
 from __future__ import annotations
 
 import re
 from pathlib import Path
 
+import pytest
 
-def _blocks() -> list[tuple[int, str]]:
-    text = (Path(__file__).parents[1] / "README.md").read_text()
-    return [(text[: m.start()].count("\n") + 2, m.group(1)) for m in re.finditer(r"```python\n(.*?)```", text, re.S)]
+from .guide import GUIDE, ROOT, pages, text
+
+#: Lines of the README at most: a front page, the rest is the guide.
+README_MAX_LINES = 300
 
 
-def test_readme_python_blocks_run_each_on_its_own():
-    blocks = _blocks()
-    assert len(blocks) >= 4
-    namespace: dict = {}
-    for line, block in blocks:
-        ns: dict = {}  # on its own: a block that needs an earlier one's names fails here
-        exec(compile("\n" * (line - 1) + block, "README.md", "exec"), ns)
-        namespace |= ns
-    assert namespace["res"].ks == 4 and namespace["res"].status == "optimal"
-    assert namespace["robust"].ks == 8 and namespace["robust"].status == "optimal"  # the README quotes both
-    fo = namespace["fo"]  # the fixed-order example: the README quotes its worst case and the zero-order's
+def _blocks(path: Path) -> list[tuple[int, str]]:
+    body = path.read_text()
+    return [(body[: m.start()].count("\n") + 2, m.group(1)) for m in re.finditer(r"```python\n(.*?)```", body, re.S)]
+
+
+@pytest.fixture(scope="module")
+def namespace(tmp_path_factory) -> dict:
+    """Every Python block of the README and the guide, each run on its own; their names, merged."""
+    import os
+
+    merged: dict = {}
+    here = os.getcwd()
+    os.chdir(tmp_path_factory.mktemp("examples"))  # the examples write their files (input.json) where they run
+    try:
+        for page in pages():
+            for line, block in _blocks(page):
+                ns: dict = {}  # on its own: a block that needs an earlier one's names fails here
+                exec(compile("\n" * (line - 1) + block, str(page.relative_to(ROOT)), "exec"), ns)
+                merged[page.stem] = merged.get(page.stem, {}) | ns
+    finally:
+        os.chdir(here)
+    return merged
+
+
+def test_the_python_examples_run_and_say_what_the_text_says(namespace):
+    front, programs = namespace["README"], namespace["programs"]
+    assert front["seek"].ks == 5 and front["res"].ks == 4 and front["res"].status == "optimal"
+    assert front["robust"].ks == 8 and front["robust"].verification.guarantee == "certified"
+    assert programs["res"].ks == 4 and programs["res"].status == "optimal"
+    assert programs["robust"].ks == 8 and programs["robust"].status == "optimal"  # the guide quotes both
+    fo = namespace["fixed-order"]["fo"]  # the guide quotes its worst case and the zero-order's
     assert fo.worst_ks == 7 and fo.closed_form_worst["zero_order"] == 21
-    assert namespace["shaped"].ks == 14  # the vibration example (12 without its rows: tests/test_vibration.py)
+    assert namespace["hdd"]["shaped"].ks == 14  # the vibration example (12 without its rows: tests/test_vibration.py)
 
 
-def test_readme_robustness_table_for_stw_is_what_the_command_prints(capsys):
-    """The README's stw robustness table is this command's output, as printed today."""
+def test_the_readme_is_a_front_page():
+    lines = (ROOT / "README.md").read_text().splitlines()
+    assert len(lines) <= README_MAX_LINES
+    assert len(list(GUIDE.glob("*.md"))) >= 8
+
+
+def _cells(table_text: str, row_start: str) -> list[str]:
+    line = next(x for x in table_text.splitlines() if x.startswith(row_start))
+    return [c.strip() for c in re.split(r"(?<!\\)\|", line.strip().strip("|"))]  # an escaped \| is a cell's own
+
+
+def test_the_headline_numbers_are_the_guides_tested_ones():
+    """Each headline cell against the guide's table it summarises (those tables are checked cell by cell:
+    tests/test_verification.py, tests/readme_numbers.py), so a number changed in one place fails here."""
+    readme, guide = (ROOT / "README.md").read_text(), text()
+    head = {c[0]: c[1] for c in (_cells(readme, f"| {q}") for q in (
+        "least settle time", "one input for every loop gain", "an order-8 filter", "the HDD resonance population",
+        "adaptation on STW",
+    ))}  # fmt: skip
+    stw = guide[guide.index("| design | worst `k_s` over [0.85, 1.15] | guarantee |") :]
+    one_input = _cells(stw, "| `min-ks --population ... --r-max 2 --horizon 200` (one input)")[1]
+    order8 = _cells(stw, "| `design-inverse --order 8 --method lp`")[1]
+    zero_order = _cells(stw, "| zero-order, ZPETC")[1].split(",")[0].strip()
+    assert head["one input for every loop gain in ±15 %, proved over the whole interval"].startswith(f"{one_input} ")
+    assert head["an order-8 filter for the same range, proved"].startswith(f"{order8} samples, against {zero_order} ")
+    hdd = guide[guide.index("| design | `d` | members (median) | vertices | grid | searched | worst |") :]
+    hdd = hdd.split("\n\n")[0]
+    robust = _cells(hdd, "| **robust input, defaults**")[-1].strip("*")
+    filt = _cells(hdd, "| **order-21 LP filter**")[-1].strip("*")
+    closed = min(int(_cells(hdd, f"| {m} |")[-1]) for m in ("zero-order", "ZPETC", "ZMETC", "Taylor(2)", "x0_zero"))
+    want = f"robust input {robust}, order-21 filter {filt}, best closed form {closed} "
+    assert head["the HDD resonance population, 1000 held-out drives"].startswith(want)
+    ident = _cells(guide, "| `ident`, σ = 1 % | 1000 |")
+    assert ident[7] == "100 %" and "within 1 sample" in head["adaptation on STW ±15 %, 1 % noise"]
+    assert head["least settle time on STW with `\\|r\\| <= 2`, any input, proved"].startswith("4 samples")
+
+
+def test_every_shipped_file_the_pages_name_exists():
+    """A new user copies the commands: every ``problems/...`` path and every linked page must be there."""
+    missing = []
+    for page in pages():
+        body = page.read_text()
+        for path in sorted(set(re.findall(r"(problems/[\w./-]+\.(?:toml|json|py))", body))):
+            if not (ROOT / path).exists():
+                missing.append(f"{page.name}: {path}")
+        for link in re.findall(r"\]\(([^)#]+\.md)\)", body):
+            if not (page.parent / link).exists():
+                missing.append(f"{page.name}: link {link}")
+    assert missing == []
+
+
+def test_the_stw_robustness_table_is_what_the_command_prints(capsys):
+    """The guide's stw robustness table is this command's output, as printed today."""
     from optseek.cli import main
 
     cmd = "optseek robustness --problem stw --r-max 2 --sensitivity 0.001,0.01,0.05"
-    text = (Path(__file__).parents[1] / "README.md").read_text()
-    start = text.index(f"$ {cmd}\n") + len(f"$ {cmd}\n")
-    table = text[start : text.index("$ optseek robustness --problem ieej_hdd", start)]
+    body = text()
+    start = body.index(f"$ {cmd}\n") + len(f"$ {cmd}\n")
+    table = body[start : body.index("$ optseek robustness --problem ieej_hdd", start)]
     assert main(cmd.split()[1:]) == 0
     assert capsys.readouterr().out == table

@@ -110,9 +110,9 @@ def test_an_unconverged_design_reports_the_whole_sets_worst_case(stw, stw_pop):
 
 
 def _readme_table() -> dict[str, str]:
-    from pathlib import Path
+    from .guide import text as guide_text
 
-    text = (Path(__file__).parents[1] / "README.md").read_text()
+    text = guide_text()
     start = text.index("| design | worst `k_s` over [0.85, 1.15] | guarantee |")
     rows = text[start:].split("\n\n")[0].splitlines()[2:]
     return {r.split("|")[1].strip(): r.split("|")[2].strip() for r in rows}

@@ -76,7 +76,7 @@ class IdentLaw(AdaptLaw):
         estimated loop alone with the band margin widened by the predicted output's spread after the
         settle (one plant); ``"corners"``, robust over the confidence box's corners as well (``2^p + 1``
         plants, up to :data:`MAX_CORNER_PARAMETERS` parameters).  On ``stw`` at +-15 % gain the
-        margin converged as fast as the corners and its step is about half as long (README, BENCH.md).
+        margin converged as fast as the corners and its step is about half as long (docs/guide/adaptation.md, BENCH.md).
     order : int, optional
         ``redesign="fixed_order"``: the filter's order (default: the start filter's).
     """

@@ -5,7 +5,7 @@ with ``v = y_d / den`` (filtered once), so the loop input and every plant's
 output are linear in the numerator taps ``b``: ``r = Phi b``, ``y_i = Y_i b``
 and the state of plant ``i`` at the end of the window ``x_i(M) = X_i b``.
 These matrices are the whole of the convex design (:mod:`.lp`); the NLP
-(:mod:`.nlp`) uses the plants' impulse-response (Toeplitz) matrices instead,
+(:mod:`optseek.fixed_order.nlp`) uses the plants' impulse-response (Toeplitz) matrices instead,
 because its ``r`` moves with the poles.
 
 The tail box is the settle programs' (:meth:`ProgramSpec.rest_box`): a state

@@ -101,7 +101,7 @@ class FilterShape:
         return radius
 
 
-def den_from_theta(theta: Any, rho: float, xp: Any = np) -> Any:
+def den_from_theta(theta: Any, rho: float, xp: Any = None) -> Any:
     """The monic ``D(z)`` (descending powers) for pole parameters ``theta``; ``xp`` is numpy or casadi.
 
     With casadi the result is a list of symbolic coefficients (leading 1 first).
@@ -112,14 +112,15 @@ def den_from_theta(theta: Any, rho: float, xp: Any = np) -> Any:
         The pole parameters.
     rho : float
         The pole radius.
-    xp : module
-        ``numpy`` or ``casadi``.
+    xp : module, optional
+        ``numpy`` (the default) or ``casadi``.
 
     Returns
     -------
     array
         ``D(z)``'s coefficients.
     """
+    xp = np if xp is None else xp  # (a module as the default would print its path in the API pages)
     n = int(theta.shape[0]) if hasattr(theta, "shape") else len(theta)
     tanh = xp.tanh
     coeffs: Any = [1.0]

@@ -323,7 +323,7 @@ def state_transfer(system: System, *, gamma: Gamma = DEFAULT_GAMMA) -> Preloaded
     system : System
         The system to invert (``H_CL`` for FFCLI, the plant for FFPI/FFMPI).
     gamma : {"own_sample", "folded"}
-        Where the constant ``gamma`` of eqs. (30)/(35) goes (README: two readings of the paper).
+        Where the constant ``gamma`` of eqs. (30)/(35) goes (docs/guide/reproduction.md: two readings of the paper).
 
     Returns
     -------

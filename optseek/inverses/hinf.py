@@ -52,6 +52,10 @@ __all__ = [
 GRID_RTOL = 1e-3
 #: Grid refinement rounds.
 MAX_REFINEMENTS = 8
+#: Designs solved so far (a system, weights and order -> the SOCP's answer): the DC-normalized variant and a
+#: repeated design are the same program, solved once (and its inaccuracy warned of once).
+_DESIGNS: dict[tuple, tuple] = {}
+_DESIGNS_MAX = 64
 #: Dense check grid size.
 CHECK_POINTS = 20000
 #: Hankel singular values below this fraction of the largest count as numerically inert states.
@@ -205,6 +209,46 @@ def _minimal_order(num: np.ndarray, den: np.ndarray) -> int:
     return int(np.sum(hsv > INERT_HSV_RTOL * np.max(hsv)))
 
 
+def _program(
+    H: System, delta: int, m: int, bandwidth: float, effort: float, order: int, parametrization: str, grid_points: int
+) -> tuple[np.ndarray, np.ndarray, float, float, str, int, int, float]:
+    """The SOCP solved and refined on its grid: ``(num, den, grid norm, exact norm, status, grid size, rounds, dc)``."""
+    a = float(np.exp(-bandwidth * np.pi))  # w_b T = bandwidth * pi
+    n, maps, filt = _basis(H, parametrization, order)
+    w = _grid(H, grid_points)
+    dense = np.linspace(0.0, np.pi, CHECK_POINTS)
+    status, c, t = "unsolved", None, None
+    rounds = 0
+    while rounds < MAX_REFINEMENTS:
+        rounds += 1
+        status, c, t = _solve(maps, n, w, _weight(a, m, np.exp(1j * w)), delta, effort)
+        if c is None or t is None or status not in ("optimal", "optimal_inaccurate"):
+            raise InverseError(
+                f"the H-infinity program is ill-posed or failed (status {status}) for delta={delta}, m={m}, "
+                f"bandwidth={bandwidth}, effort={effort}; change the weights"
+            )
+        err = _error_on(maps, c, dense, a, m, delta, effort)
+        if err.max() <= t * (1.0 + GRID_RTOL):
+            break
+        w = np.unique(np.concatenate([w, dense[np.argsort(err)[-40:]]]))
+    assert c is not None and t is not None
+    num, den = filt(c)
+    dc = float(np.polyval(num, 1.0) / np.polyval(den, 1.0) * H.dc_gain)
+    exact = _exact_norm(H, num, den, a, m, delta, effort)
+    if status == "optimal_inaccurate" and exact > t * (1.0 + 10 * GRID_RTOL):
+        raise InverseError(f"the SOCP returned an inaccurate answer (grid {t:.4g}, exact {exact:.4g}); refused")
+    if status == "optimal_inaccurate":
+        warnings.warn(
+            f"H-infinity design (delta={delta}): Clarabel marked the SOCP's optimum inaccurate; the design's "
+            f"exact H-infinity norm {exact:.6g}, computed independently, is within a relative "
+            f"{10 * GRID_RTOL:.0e} of the grid optimum {t:.6g}, so the design is kept (status "
+            "optimal_inaccurate on the result)",
+            InaccurateSolutionWarning,
+            stacklevel=3,
+        )
+    return num, den, float(t), float(exact), status, int(w.size), rounds, dc
+
+
 def hinf_design(
     system: SystemLike,
     *,
@@ -270,39 +314,13 @@ def hinf_design(
     delta, m, order = int(delta), int(weight_order), int(order)
     if parametrization == "fir" and delta > order + H.order:
         raise InverseError(f"delta = {delta} is beyond what an order-{order} FIR inverse can match; lower it")
-    a = float(np.exp(-bandwidth * np.pi))  # w_b T = bandwidth * pi
-    n, maps, filt = _basis(H, parametrization, order)
-    w = _grid(H, grid_points)
-    dense = np.linspace(0.0, np.pi, CHECK_POINTS)
-    status, c, t = "unsolved", None, None
-    rounds = 0
-    while rounds < MAX_REFINEMENTS:
-        rounds += 1
-        status, c, t = _solve(maps, n, w, _weight(a, m, np.exp(1j * w)), delta, effort)
-        if c is None or t is None or status not in ("optimal", "optimal_inaccurate"):
-            raise InverseError(
-                f"the H-infinity program is ill-posed or failed (status {status}) for delta={delta}, m={m}, "
-                f"bandwidth={bandwidth}, effort={effort}; change the weights"
-            )
-        err = _error_on(maps, c, dense, a, m, delta, effort)
-        if err.max() <= t * (1.0 + GRID_RTOL):
-            break
-        w = np.unique(np.concatenate([w, dense[np.argsort(err)[-40:]]]))
-    assert c is not None and t is not None
-    num, den = filt(c)
-    dc = float(np.polyval(num, 1.0) / np.polyval(den, 1.0) * H.dc_gain)
-    exact = _exact_norm(H, num, den, a, m, delta, effort)
-    if status == "optimal_inaccurate" and exact > t * (1.0 + 10 * GRID_RTOL):
-        raise InverseError(f"the SOCP returned an inaccurate answer (grid {t:.4g}, exact {exact:.4g}); refused")
-    if status == "optimal_inaccurate":
-        warnings.warn(
-            f"H-infinity design (delta={delta}): Clarabel marked the SOCP's optimum inaccurate; the design's "
-            f"exact H-infinity norm {exact:.6g}, computed independently, is within a relative "
-            f"{10 * GRID_RTOL:.0e} of the grid optimum {t:.6g}, so the design is kept (status "
-            "optimal_inaccurate on the result)",
-            InaccurateSolutionWarning,
-            stacklevel=2,
-        )
+    key = (np.asarray(H.num).tobytes(), np.asarray(H.den).tobytes(), H.dt, delta, m, float(bandwidth), float(effort),
+           order, parametrization, int(grid_points))  # fmt: skip
+    if key not in _DESIGNS:  # the normalized design is the same program's answer, rescaled: solved once
+        if len(_DESIGNS) >= _DESIGNS_MAX:
+            _DESIGNS.clear()
+        _DESIGNS[key] = _program(H, delta, m, bandwidth, effort, order, parametrization, grid_points)
+    num, den, t, exact, status, grid_size, rounds, dc = _DESIGNS[key]
     if normalize_dc:
         if abs(dc) < 1e-12:
             raise InverseError("the design has zero DC gain; it cannot be normalized")
@@ -331,7 +349,7 @@ def hinf_design(
         inverse=inv,
         grid_norm=t,
         exact_norm=exact,
-        grid_points=int(w.size),
+        grid_points=grid_size,
         refinements=rounds,
         status=status,
         order=len(den) - 1,

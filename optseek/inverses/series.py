@@ -12,7 +12,7 @@ from .base import FilterInverse, bn_inverse
 __all__ = ["MAX_TAYLOR_ORDER", "taylor", "taylor_coefficients", "zero_order"]
 
 #: Largest series order mT accepted: the filter has order about mT + n and kp = p + mn + mT samples
-#: of preactuation, and the coefficients of 1/B_n shrink like |z_nmp|^-i, so higher orders add nothing.
+#: of preactuation, and the coefficients of 1/B_n shrink like ``|z_nmp|^-i``, so higher orders add nothing.
 MAX_TAYLOR_ORDER = 200
 
 

@@ -1,1 +1,1 @@
-"""Problem definitions as data: one TOML file per problem (see README)."""
+"""Problem definitions as data: one TOML file per problem (see docs/guide/reference.md)."""

@@ -1,10 +1,10 @@
-"""The minimum settle time over one design set (:func:`set_settle_time`, behind :func:`~.min_settle_time`).
+"""The minimum settle time over one design set (:func:`set_settle_time`, behind :func:`~optseek.programs.min_settle_time`).
 
 It seeds the search with the best closed-form inverse (any method that
 cannot be evaluated is skipped with a note), chooses the horizon, runs the
 certified search of :class:`~optseek.programs.search.SettleSearch`, and
 measures how the returned input fares on nearby plants.  The robust program
-(:mod:`.robust`) calls it every cutting-plane round; :func:`~.min_settle_time`
+(:mod:`.robust`) calls it every cutting-plane round; :func:`~optseek.programs.min_settle_time`
 is the public front over both.
 """
 

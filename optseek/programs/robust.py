@@ -76,7 +76,7 @@ AUTO_MARGIN_MAX = 0.3
 STALL_ROUNDS = 3
 #: With ``objective="vibration"``, declared modes and no ``vibration=``, the level of the residual
 #: vibration bound over their ranges (the objective alone left a member ringing for 138 samples
-#: between the design members on ieej_hdd with the tail box; README).
+#: between the design members on ieej_hdd with the tail box; docs/guide/hdd.md).
 ROBUST_VIBRATION_LEVEL = 0.2
 #: Seconds per solver call for the final certificate of the returned round's minimum (Clarabel proves
 #: STW's in well under a second; on dozens of lightly damped HDD plants it ends in a numerical error
@@ -179,7 +179,7 @@ def robust_settle_time(
     # Defaults that work on lightly damped loops: with declared modes the program is solved on a
     # tightened band, and the margin grows when a round's new points do not lower the verified worst
     # case (AUTO_MARGIN_*); the result reports it.  The tail polytope (rest "auto") is what lets one
-    # input settle them: with it, bounding the residual vibration costs settle time (README: 22
+    # input settle them: with it, bounding the residual vibration costs settle time (docs/guide/hdd.md: 22
     # everywhere with the bound at level 0.2, 20 without), so the bound is asked for, not imposed.
     modes = pop.mode_ranges(nominal) if pop is not None else ()
     if kwargs.get("objective") is None:

@@ -105,7 +105,7 @@ def min_settle_time(
     band_margin : float, optional
         Solve with each half-width tightened by this fraction (``0 <= m <= 0.9``)
         and verify on the real band: inputs that keep a margin survive small
-        model errors better (see README).  Default 0; for a robust program (``verify_plants``),
+        model errors better (see docs/guide/programs.md).  Default 0; for a robust program (``verify_plants``),
         automatic: 0.2 with declared modes (else 0), grown after three rounds in a row whose new points
         did not lower the verified worst case, by how far the worst points leave the band
         (``verification.band_margin``; see :data:`~optseek.programs.robust.AUTO_MARGIN_START`).

@@ -91,7 +91,7 @@ RESTS: dict[str, str] = {
 #: The tail box uses this fraction of each plant's margin (floating-point room for the solvers).
 REST_SHRINK = 1.0 - 1e-6
 
-#: A bound on |r| or |dr| this many times max(1, |r_ss|) cannot bind any input the program
+#: A bound on ``|r|`` or ``|dr|`` this many times ``max(1, |r_ss|)`` cannot bind any input the program
 #: would return, and is treated as no bound (it would only worsen the solvers' scaling).
 BOUND_INACTIVE = 1e12
 #: Largest memory a program may need (condensed certificate rows, P M^2 doubles, dominate).

@@ -1,4 +1,4 @@
-"""The study methods ``min_ks`` and ``fixed_order``, declared in the registry (:mod:`.registry`).
+"""The study methods ``min_ks`` and ``fixed_order``, declared in the registry (:mod:`optseek.studies.registry`).
 
 ``min_ks`` is the settle program (:func:`optseek.programs.min_settle_time`): one task
 per member, or with ``robust = true`` one task that designs one input on a growing design

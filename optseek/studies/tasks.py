@@ -2,7 +2,7 @@
 
 A task is a chunk of members for the closed-form inverses (one batch
 evaluation: every method on every ``d`` on every member of the chunk), or a
-task of a registered study method (:mod:`.registry`: the settle program per
+task of a registered study method (:mod:`optseek.studies.registry`: the settle program per
 member or robust, the fixed-order filter, or a method of your own).
 :func:`run_task` returns the task's rows; only the process that drives the
 study writes them.

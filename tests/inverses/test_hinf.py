@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import importlib
+
 import numpy as np
 import pytest
 
@@ -48,7 +50,9 @@ def test_an_inaccurate_optimum_is_said_in_optseeks_words(stw):
     import warnings
 
     from optseek.errors import InaccurateSolutionWarning
+    hinf = importlib.import_module("optseek.inverses.hinf")  # the module (optseek.inverses.hinf is also Method 10)
 
+    hinf._DESIGNS.clear()  # solved afresh here (a design solved before is not solved, nor warned of, again)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         d = hinf_design(stw.system, delta=2, weight_order=1)
@@ -100,3 +104,25 @@ def test_registered_like_the_other_methods(stw):
 def stw_dc_gain(found) -> float:
     H = found.design.inverse.system
     return float(np.polyval(H.num, 1.0) / np.polyval(H.den, 1.0))
+
+
+def test_a_repeated_design_is_solved_and_warned_of_once(stw, monkeypatch):
+    """The DC-normalized design is the same SOCP's answer rescaled (reproduce asks for both): one solve, one
+    warning, and the two designs differ only by the DC factor."""
+    import warnings
+
+    from optseek.errors import InaccurateSolutionWarning
+    hinf = importlib.import_module("optseek.inverses.hinf")  # the module (optseek.inverses.hinf is also Method 10)
+
+    hinf._DESIGNS.clear()
+    solves = []
+    real = hinf._solve
+    monkeypatch.setattr(hinf, "_solve", lambda *a: solves.append(1) or real(*a))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        a = hinf_design(stw.system, delta=2, weight_order=1)
+        b = hinf_design(stw.system, delta=2, weight_order=1, normalize_dc=True)
+    assert len([w for w in caught if issubclass(w.category, InaccurateSolutionWarning)]) == 1
+    rounds = a.refinements
+    assert len(solves) == rounds  # one solve per grid refinement, for the first design only
+    assert np.allclose(b.inverse.num * a.dc_gain, a.inverse.num) and np.array_equal(b.inverse.den, a.inverse.den)

@@ -28,7 +28,7 @@ def robust_hdd_bench(count: int = 200, runs: int = 3) -> dict[str, Any]:
     Parameters
     ----------
     count : int
-        Members of the resonance population the design sees (the README's design: 200).
+        Members of the resonance population the design sees (the guide's design: 200).
     runs : int
         Solves per probe variant (their median is reported).
 
