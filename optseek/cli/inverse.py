@@ -17,7 +17,8 @@ from ..problem import list_problems, load_problem
 from ..reproduce import reproduce, write_figures
 from ..systems import System
 from ..trajectories import bang_bang
-from .args import Subparsers, check_dir_target, nonneg_int, pos_int, problem_flags, window_flag
+from .args import Subparsers, check_dir_target, check_file_target, nonneg_int, pos_int, problem_flags, window_flag
+from .figures import write_figure
 from .progress import say, step
 
 __all__ = ["add_parser"]
@@ -47,6 +48,7 @@ def add_parser(sub: Subparsers) -> None:
         help="feedforward architecture (ffpi/ffmpi need a problem with a [loop])",
     )
     window_flag(q)
+    q.add_argument("--plot", metavar="FILE", help="write t_s against t_d over the d family (PNG)")
     q.set_defaults(handler=_cmd_inverse)
 
     r = sub.add_parser(
@@ -98,6 +100,7 @@ def _method_kwargs(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _cmd_inverse(args: argparse.Namespace) -> int:
+    check_file_target(args.plot, "--plot")
     pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
     kw = _method_kwargs(args)
     target: System | Loop
@@ -131,8 +134,15 @@ def _cmd_inverse(args: argparse.Namespace) -> int:
         | extra
     )
     if args.json:
-        print(dumps(out))
-        return 0
+        print(dumps(out), flush=True)
+    else:
+        _print_sweep(s, out, extra, pb, args, len(fam))
+    if args.plot:
+        write_figure(args.plot, lambda ax: s.plot(ax=ax), title=f"{s.label} on {pb.name}")
+    return 0
+
+
+def _print_sweep(s: Any, out: dict[str, Any], extra: dict[str, Any], pb: Any, args: argparse.Namespace, n: int) -> None:
     b = out["best"]
     kp = "inf" if s.kp is None else s.kp
     print(f"{s.label} on {pb.name} ({args.architecture}): kp={kp}, order={s.order}")
@@ -143,11 +153,10 @@ def _cmd_inverse(args: argparse.Namespace) -> int:
             f"{h['minimal_order']}; DC gain as designed {h['dc_gain']:.4f}"
         )
     print(f"best: d={b['d']}  ks={b['ks']}  ts={b['ts_ms']:.3f} ms  peak|r|={b['peak_r']:.4g}")
-    if len(fam) > 1:
+    if n > 1:
         print(f"{'d':>4}{'td':>5}{'ks':>5}{'ts [ms]':>9}{'peak|r|':>10}")
         for row in out["by_d"]:
             print(f"{row['d']:>4}{row['td']:>5}{row['ks']:>5}{row['ts_ms']:>9.3f}{row['peak_r']:>10.4g}")
-    return 0
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:

@@ -36,6 +36,7 @@ from .args import (
     verification_flags,
     verification_options,
 )
+from .figures import write_figure
 from .progress import say
 from .verify import print_verified
 
@@ -95,6 +96,7 @@ def add_parser(sub: Subparsers) -> None:
         "and verified over its uncertainty set",
     )
     verification_flags(m)
+    m.add_argument("--plot", metavar="FILE", help="write the input and every plant's output with the band (PNG)")
 
     m.set_defaults(handler=_cmd_min_ks)
 
@@ -134,6 +136,7 @@ def _band_of(pb: Any, width: float | None) -> Band:
 
 
 def _cmd_min_ks(args: argparse.Namespace) -> int:
+    check_file_target(args.plot, "--plot")  # before the work, not after
     pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
     solve: Any = min_settle_time
     pop = load_population(args.population) if args.population is not None else None
@@ -196,8 +199,17 @@ def _cmd_min_ks(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     if args.json:
-        print(dumps(out))
-        return code
+        print(dumps(out), flush=True)
+    else:
+        _print_min_ks(res, pb)
+    if args.plot and res.r is not None:  # after the result: a figure that fails does not lose it
+        title = f"{pb.name}: minimum k_s = {res.ks} ({res.status})"
+        write_figure(args.plot, lambda ax: res.plot(ax=ax), panels=2, title=title)
+    return code
+
+
+def _print_min_ks(res: Any, pb: Any) -> None:
+    v = res.verification
     if res.ks is None:
         print(f"{pb.name}: no input settles within the horizon M = {res.spec.horizon} ({res.status})")
     else:
@@ -224,7 +236,6 @@ def _cmd_min_ks(args: argparse.Namespace) -> int:
     print(
         "  probes: " + ", ".join(f"{p.ks}:{p.verdict}" for p in res.probes) + f"; {1e3 * res.timings['total_s']:.1f} ms"
     )
-    return code
 
 
 def _cmd_robustness(args: argparse.Namespace) -> int:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import Any
 
 import numpy as np
 
@@ -24,9 +25,11 @@ from ..jsonio import dumps
 from ..population import LoopGainPopulation
 from ..population_kinds import load_population
 from ..problem import load_problem
+from ..simulation import simulate
 from ..trajectories import Trajectory, bang_bang
 from ..verification import VerifiedOn, verify_design
-from .args import Subparsers, verification_flags, verification_options
+from .args import Subparsers, check_file_target, verification_flags, verification_options
+from .figures import write_figure
 from .progress import step
 
 __all__ = ["add_parser", "print_verified", "run"]
@@ -52,6 +55,9 @@ def add_parser(sub: Subparsers) -> None:
     q.add_argument("--design", required=True, metavar="FILE.json", help="the design: num/den (filter) or r/r_ss")
     q.add_argument("--d", type=int, metavar="D", help="bang-bang d for a filter (default: the file's d, else 1)")
     verification_flags(q)
+    q.add_argument(
+        "--plot", metavar="FILE", help="write the design's output on the nominal loop and its worst point (PNG)"
+    )
     q.set_defaults(handler=run)
     q.add_argument("--json", action="store_true", help="print JSON instead of text")
 
@@ -91,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status.
     """
+    check_file_target(args.plot, "--plot")  # before the work, not after
     pb = load_problem(args.problem)
     f = load_design(args.design, pb, what="--design")
     if f.kind == "input" and args.d is not None:
@@ -116,7 +123,22 @@ def run(args: argparse.Namespace) -> int:
         run_with = f" at d = {', '.join(map(str, ds))}" if ds else ""
         print(f"{pb.name}: {f.kind} from {args.design}{run_with} over the population ({pop.uncertainty.kind})")
         print_verified(von)
+    if args.plot:
+        write_figure(
+            args.plot, lambda ax: _draw(ax, pb, f.inverse, trajs[0], von), title=f"{pb.name}: {f.kind} verified"
+        )
     if von.worst_ks is None:
         print("optseek: error: a checked point never settles with this design", file=sys.stderr)
         return 1
     return 0
+
+
+def _draw(ax: Any, pb: Any, design: Any, yd: Trajectory, von: VerifiedOn) -> None:
+    """The design's output on the nominal loop and on the worst point checked, with the band."""
+    worst = von.points[0][0] if von.points else None
+    for system, label in ((pb.system, "nominal"), (None if worst is None else worst.system, "worst point")):
+        if system is None or not system.is_stable:
+            continue
+        res = simulate(system, design, yd, band=pb.band, allow_mismatch=True)
+        res.plot(ax=ax, label=f"{label}: k_s = {res.ks}")
+    ax.legend(fontsize=8)

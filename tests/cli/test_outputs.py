@@ -128,3 +128,25 @@ def test_the_sigterm_message_fits_the_command(capsys, monkeypatch, argv, study):
     err = capsys.readouterr().err
     assert code == 143 and err.startswith("optseek: terminated (SIGTERM)")
     assert ("study resume" in err) is study
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["min-ks", "--problem", "stw", "--r-max", "2", "--sensitivity", "off", "--json"],
+        ["inverse", "zero_order", "--problem", "stw", "--json"],
+        ["verify", "--problem", "stw", "--population", SMOKE, "--design", "DESIGN", "--grid", "4", "--no-search",
+         "--json"],  # fmt: skip
+    ],
+    ids=["min-ks", "inverse", "verify"],
+)
+def test_plot_writes_a_figure_after_the_result(capsys, tmp_path, stw, argv):
+    import optseek
+
+    design = tmp_path / "zo.json"
+    optseek.save_design(design, optseek.inverses.zero_order(stw.system), problem=stw, d=1)
+    png = tmp_path / "f.png"
+    code, out, err = _run(capsys, *[str(design) if a == "DESIGN" else a for a in argv], "--plot", str(png))
+    assert code == 0, err
+    json.loads(out)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
