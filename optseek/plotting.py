@@ -37,7 +37,14 @@ def style(i: int) -> dict[str, Any]:
     >>> style(0), style(10)["linestyle"]
     ({'color': 'C0', 'linestyle': '-', 'marker': 'o'}, '--')
     """
-    return {"color": f"C{i % 10}", "linestyle": LINESTYLES[(i // 10) % len(LINESTYLES)], "marker": MARKERS[i % 10]}
+    # The marker moves on with the line style every ten series, so that markers alone (a scatter of
+    # methods) are distinct too: series i and i + 10 share a colour but not a marker.
+    k = i // 10
+    return {
+        "color": f"C{i % 10}",
+        "linestyle": LINESTYLES[k % len(LINESTYLES)],
+        "marker": MARKERS[(i % 10 + 3 * k) % len(MARKERS)],
+    }
 
 
 def new_axes(ax: Any, nrows: int = 1, ncols: int = 1, **figure: Any) -> Any:

@@ -6,6 +6,7 @@ problem file's ``[reference]`` table and are printed *beside* the results.
 
 from __future__ import annotations
 
+import textwrap
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -33,6 +34,10 @@ __all__ = ["TABLE_METHODS", "Reproduction", "TableRow", "reproduce", "write_figu
 TABLE_METHODS: tuple[str, ...] = ("state_transfer", "x0_zero", "zpetc", "zmetc", "zero_order")
 #: The methods whose result depends on the gamma convention of eqs. (30)/(35).
 _GAMMA_METHODS: tuple[str, ...] = ("state_transfer", "x0_zero")
+
+
+#: Table I prints t_s to 0.001 ms: a computed value this close to the paper's is the paper's.
+TS_PRINT_ATOL = 5e-4
 
 
 @dataclass(frozen=True)
@@ -68,6 +73,15 @@ class TableRow(Result):
     paper_ts_ms: float | None
     paper_kp: int | None
     gamma: str | None = None
+
+    @property
+    def differs(self) -> bool:
+        """True when the computed ``t_s`` or ``kp`` is not the paper's (to the printed 0.001 ms)."""
+        if self.paper_ts_ms is None:
+            return False
+        return abs(self.min_ts_ms - self.paper_ts_ms) > TS_PRINT_ATOL or (
+            self.paper_kp is not None and self.kp != self.paper_kp
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -133,6 +147,15 @@ class Reproduction:
             "-" * len(head),
         ]
         lines += [_fmt(r) for r in self.rows]
+        differ = [r.method for r in self.rows if r.differs]
+        if differ:
+            note = (
+                f"* differs from the paper: {', '.join(differ)}. Methods 2 and 5 depend on where the constant gamma "
+                "of eqs. (30)/(35) is applied (gamma=own_sample: its own sample, as eq. (30) reads; folded: into the "
+                "preloaded state): own_sample gives the paper's Method 5 t_s, folded its Method 2 value (below; "
+                "docs/guide/reproduction.md)"
+            )
+            lines += textwrap.wrap(note, width=len(head), subsequent_indent="  ")
         lines.append("")
         lines.append("The other gamma convention (eqs. 30/35):")
         lines += [_fmt(r) for r in self.alternative]
@@ -192,7 +215,7 @@ def _fmt(r: TableRow) -> str:
         return "-" if v is None else format(v, f)
 
     values = (
-        r.method,
+        r.method + (" *" if r.differs else ""),
         r.gamma or "",
         f"{r.min_ts_ms:.3f}",
         r.min_ks,

@@ -50,6 +50,9 @@ def test_every_plot_has_one_signature():
 
 def test_styles_are_distinct_for_forty_series():
     assert len({tuple(sorted(style(i).items())) for i in range(40)}) == 40
+    # also as markers alone (a scatter ignores the line style) and as lines alone (no markers on long lines)
+    assert len({(style(i)["color"], style(i)["marker"]) for i in range(40)}) == 40
+    assert len({(style(i)["color"], style(i)["linestyle"]) for i in range(40)}) == 40
 
 
 @pytest.fixture(scope="module")

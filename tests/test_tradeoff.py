@@ -50,6 +50,27 @@ def test_plot(tradeoff):
     assert len(axes) == 2
 
 
+def test_the_plot_keeps_its_points_apart_and_an_outlier_off_the_scale(tradeoff):
+    """Every method has its own colour and marker, no label sits on the points, and Method 3 (t_s far above the
+    rest) is drawn at the top edge with its value in the legend instead of setting the axis."""
+    from optseek.plotting import file_figure
+
+    _, axes = file_figure(1, 2, figsize=(12, 4))
+    tradeoff.plot(ax=axes)
+    a = axes[0]
+    points = [ln for ln in a.get_lines() if ln.get_linestyle() == "None"]
+    assert len(points) == len(tradeoff.points)
+    assert len({(ln.get_color(), ln.get_marker()) for ln in points}) == len(points)
+    assert not a.texts  # the d of each method is in the legend, not piled on the points
+    dt = 1e3 * tradeoff.system.dt
+    ts = np.array([p.ks * dt for p in tradeoff.points])
+    top = a.get_ylim()[1]
+    assert np.sum(ts > top) >= 1 and top < ts.max()  # the outlier does not set the scale ...
+    assert top >= np.quantile(ts, 0.8)  # ... and most methods are on it
+    above = [ln for ln in points if ln.get_ydata()[0] == top]
+    assert above and all("above" in ln.get_label() for ln in above)
+
+
 def _synthetic(points):
     from optseek.tradeoff import Tradeoff, TradeoffPoint
 

@@ -154,9 +154,10 @@ def _print_sweep(s: Any, out: dict[str, Any], extra: dict[str, Any], pb: Any, ar
         )
     print(f"best: d={b['d']}  ks={b['ks']}  ts={b['ts_ms']:.3f} ms  peak|r|={b['peak_r']:.4g}")
     if n > 1:
-        print(f"{'d':>4}{'td':>5}{'ks':>5}{'ts [ms]':>9}{'peak|r|':>10}")
+        # td and ks are counts of samples, ts is in ms: the header says which
+        print(f"{'d':>4}{'td [samples]':>14}{'ks [samples]':>14}{'ts [ms]':>9}{'peak|r|':>10}")
         for row in out["by_d"]:
-            print(f"{row['d']:>4}{row['td']:>5}{row['ks']:>5}{row['ts_ms']:>9.3f}{row['peak_r']:>10.4g}")
+            print(f"{row['d']:>4}{row['td']:>14}{row['ks']:>14}{row['ts_ms']:>9.3f}{row['peak_r']:>10.4g}")
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:

@@ -1,4 +1,5 @@
-"""The minimum settle time over one design set (:func:`set_settle_time`, behind :func:`~optseek.programs.min_settle_time`).
+"""The minimum settle time over one design set (:func:`set_settle_time`, behind
+:func:`~optseek.programs.min_settle_time`).
 
 It seeds the search with the best closed-form inverse (any method that
 cannot be evaluated is skipped with a note), chooses the horizon, runs the

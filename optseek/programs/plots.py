@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from ..plotting import new_axes, style
 
 __all__ = ["plot_bound", "plot_tradeoff"]
@@ -54,11 +56,20 @@ def plot_bound(res: Any, ax: Any = None, **kwargs: Any) -> Any:
     return axes
 
 
+#: The trade-off's t_s axis reaches this quantile of the methods' t_s (or the frontier's top, if higher) ...
+OUTLIER_QUANTILE = 0.8
+#: ... plus this fraction of it as headroom.
+OUTLIER_HEADROOM = 0.25
+
+
 def plot_tradeoff(tr: Any, ax: Any = None, **kwargs: Any) -> Any:
     """Two panels of a :class:`~optseek.tradeoff.Tradeoff`: ``t_s`` against peak ``|r|`` and ``||r - r_ss||_2``.
 
-    Each method is a point labelled with its trajectory ``d``; ``kwargs`` go to the frontier
-    lines.  Returns the two axes.
+    Each method is a point with its own colour and marker (:func:`~optseek.plotting.style`), its
+    trajectory ``d`` in the legend, which stands beside the panels rather than on the points.  The
+    ``t_s`` axis covers the frontier and most methods: a method far above them (Method 3's long
+    preactuation) is drawn at the top edge as a triangle, its ``t_s`` in the legend, instead of
+    squashing the rest.  ``kwargs`` go to the frontier lines.  Returns the two axes.
 
     Parameters
     ----------
@@ -73,8 +84,11 @@ def plot_tradeoff(tr: Any, ax: Any = None, **kwargs: Any) -> Any:
     -------
     ndarray of Axes
     """
-    axes = new_axes(ax, 1, 2, figsize=(10, 4))
+    axes = new_axes(ax, 1, 2, figsize=(12, 4))
     dt = 1e3 * tr.system.dt
+    ts = np.array([p.ks * dt for p in tr.points], float)
+    top = max(float(np.max(tr.ks * dt)), float(np.quantile(ts, OUTLIER_QUANTILE)) if ts.size else 0.0)
+    top *= 1 + OUTLIER_HEADROOM  # the t_s axis: the frontier and most methods, with room above
     for a, front, attr, name in (
         (axes[0], tr.peak_frontier, "peak_r", "peak |r|"),
         (axes[1], tr.energy_frontier, "energy", "$||r - r_{ss}||_2$"),
@@ -86,14 +100,14 @@ def plot_tradeoff(tr: Any, ax: Any = None, **kwargs: Any) -> Any:
         for i, p in enumerate(tr.points):
             s = style(i)
             label = p.label + (f" (d = {p.d})" if p.d is not None else "")
-            a.plot(getattr(p, attr), p.ks * dt, ls="none", marker=s["marker"], color=s["color"], label=label)
-            if p.d is not None:
-                a.annotate(
-                    f"d={p.d}", (getattr(p, attr), p.ks * dt), fontsize=6, xytext=(3, 3), textcoords="offset points"
-                )
+            y, marker = p.ks * dt, s["marker"]
+            if y > top:  # off the axis: at its top edge, pointing up, its value in the legend
+                label, y, marker = f"{label}: t_s = {p.ks * dt:.3g} ms, above", top, "^"
+            a.plot(getattr(p, attr), y, ls="none", marker=marker, color=s["color"], label=label, clip_on=False)
+        a.set_ylim(0.0, top)
         a.set_xscale("log")
         a.set_xlabel(name)
         a.set_ylabel("$t_s$ [ms]")
     axes[0].set_title(f"settle time against effort (frontier from k_s = {tr.min_ks}, M = {tr.horizon})", fontsize=9)
-    axes[0].legend(fontsize=6)
+    axes[1].legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     return axes

@@ -135,8 +135,19 @@ def test_the_sigterm_message_fits_the_command(capsys, monkeypatch, argv, study):
     [
         ["min-ks", "--problem", "stw", "--r-max", "2", "--sensitivity", "off", "--json"],
         ["inverse", "zero_order", "--problem", "stw", "--json"],
-        ["verify", "--problem", "stw", "--population", SMOKE, "--design", "DESIGN", "--grid", "4", "--no-search",
-         "--json"],  # fmt: skip
+        [
+            "verify",
+            "--problem",
+            "stw",
+            "--population",
+            SMOKE,
+            "--design",
+            "DESIGN",
+            "--grid",
+            "4",
+            "--no-search",
+            "--json",
+        ],  # fmt: skip
     ],
     ids=["min-ks", "inverse", "verify"],
 )

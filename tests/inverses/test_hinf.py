@@ -50,6 +50,7 @@ def test_an_inaccurate_optimum_is_said_in_optseeks_words(stw):
     import warnings
 
     from optseek.errors import InaccurateSolutionWarning
+
     hinf = importlib.import_module("optseek.inverses.hinf")  # the module (optseek.inverses.hinf is also Method 10)
 
     hinf._DESIGNS.clear()  # solved afresh here (a design solved before is not solved, nor warned of, again)
@@ -112,6 +113,7 @@ def test_a_repeated_design_is_solved_and_warned_of_once(stw, monkeypatch):
     import warnings
 
     from optseek.errors import InaccurateSolutionWarning
+
     hinf = importlib.import_module("optseek.inverses.hinf")  # the module (optseek.inverses.hinf is also Method 10)
 
     hinf._DESIGNS.clear()

@@ -72,3 +72,17 @@ def test_hcl_step_response(stw):
     res = optseek.simulate(H, inv.base.passthrough(H), optseek.Trajectory([0.0, 1.0]))
     assert res.ks == 25
     assert abs(res.ts_ms - 1.6) <= 2 * T_MS
+
+
+@pytest.mark.parametrize(
+    ("ts", "kp", "differs"),
+    [(0.340, 4, False), (0.3404, 4, False), (0.408, 4, True), (0.340, 5, True)],
+)
+def test_a_row_that_differs_from_the_paper_is_marked(ts, kp, differs):
+    """The printed table stars a row whose t_s (to the printed 0.001 ms) or kp is not the paper's."""
+    from optseek.reproduce import TableRow, _fmt
+
+    row = TableRow("zero_order", "zero_order", ts, 5, 1, kp, 7, 1.2, 0.340, 4)
+    assert row.differs is differs
+    assert _fmt(row).startswith("zero_order *") is differs
+    assert "differs" not in row.to_dict()  # the JSON (and make golden) are unchanged
