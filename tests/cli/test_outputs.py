@@ -147,7 +147,7 @@ def test_the_sigterm_message_fits_the_command(capsys, monkeypatch, argv, study):
             "4",
             "--no-search",
             "--json",
-        ],  # fmt: skip
+        ],
     ],
     ids=["min-ks", "inverse", "verify"],
 )
