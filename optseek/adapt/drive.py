@@ -28,13 +28,15 @@ from ..settle import Band
 from ..systems import System
 from .feedforward import Feedforward, true_ks
 
-__all__ = ["DEFAULT_WINDOW", "MAX_SEEK_WINDOW", "Drive", "Runout", "drives_of", "measured_ks"]
+__all__ = ["DEFAULT_WINDOW", "MAX_SEEK_WINDOW", "MIN_SEEK_WINDOW", "Drive", "Runout", "drives_of", "measured_ks"]
 
 #: Samples measured per seek unless the drive says otherwise (the settle programs' horizon M = 100
 #: plus room for the tail to show).
 DEFAULT_WINDOW = 200
 #: Longest seek window accepted.
 MAX_SEEK_WINDOW = 100_000
+#: Fewest samples a seek may measure (the noise estimate reads its last quarter).
+MIN_SEEK_WINDOW = 16
 
 
 def _fraction(name: str, v: Any, high: float) -> float:
@@ -139,8 +141,10 @@ class Drive:
         self.runout = runout if isinstance(runout, Runout) else Runout(0.0 if runout is None else runout)
         if not is_int(seed) or seed < 0:
             raise InputError(f"a drive's seed must be a non-negative integer, got {seed!r}")
-        if not is_int(window) or not 16 <= window <= MAX_SEEK_WINDOW:
-            raise LimitError(f"a seek window must be an integer in 16 .. {MAX_SEEK_WINDOW}, got {window!r}")
+        if not is_int(window) or not MIN_SEEK_WINDOW <= window <= MAX_SEEK_WINDOW:
+            raise LimitError(
+                f"a seek window must be an integer in {MIN_SEEK_WINDOW} .. {MAX_SEEK_WINDOW}, got {window!r}"
+            )
         self._system = system
         self.band = band
         self.seed = int(seed)

@@ -17,14 +17,14 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ..checks import is_int, is_real
-from ..errors import InputError
+from ..errors import InputError, LimitError
 from ..inverses import zero_order
 from ..population import Population
 from ..problem import Problem
 from ..settle import Band
 from ..systems import System
 from ..trajectories import bang_bang, trajectory_settle
-from .drive import DEFAULT_WINDOW
+from .drive import DEFAULT_WINDOW, MAX_SEEK_WINDOW, MIN_SEEK_WINDOW
 from .feedforward import Feedforward, FilterInput, true_ks
 
 __all__ = [
@@ -83,6 +83,10 @@ class AdaptContext:
     start_d: int | None = None
 
     def __post_init__(self) -> None:
+        if not is_int(self.window) or not MIN_SEEK_WINDOW <= self.window <= MAX_SEEK_WINDOW:  # before the horizon
+            raise LimitError(
+                f"a seek window must be an integer in {MIN_SEEK_WINDOW} .. {MAX_SEEK_WINDOW}, got {self.window!r}"
+            )
         if self.r_max is not None and (not is_real(self.r_max) or not np.isfinite(self.r_max) or self.r_max <= 0):
             raise InputError(f"r_max must be a positive number, got {self.r_max!r}")
         if not is_int(self.horizon) or not 1 <= self.horizon < self.window:

@@ -134,7 +134,8 @@ def test_ident_needs_the_model_structure(stw):
 
 
 @pytest.mark.parametrize(
-    "kw", [{"r_max": -1.0}, {"r_max": float("inf")}, {"horizon": 0}, {"horizon": 200}, {"band_margin": 1.0}]
+    "kw",
+    [{"r_max": -1.0}, {"r_max": float("inf")}, {"horizon": 0}, {"horizon": 200}, {"band_margin": 1.0}, {"window": 3}],
 )
 def test_the_context_checks_its_bounds(stw, gain_pop, kw):
     with pytest.raises(InputError):
@@ -172,3 +173,10 @@ def test_the_start_designs_cache_key_includes_the_system(stw):
     assert not np.array_equal(got.inverse.num, first.inverse.num)
     again = start_design(stw)
     assert np.array_equal(again.inverse.system.den, stw.system.den) and again.d == first.d
+
+
+def test_a_short_window_is_named_not_the_horizon_it_clips(stw, gain_pop):
+    from optseek.errors import LimitError
+
+    with pytest.raises(LimitError, match="a seek window must be an integer in 16 .. 100000, got 3"):
+        AdaptContext(stw, gain_pop, stw.band, window=3)
