@@ -49,8 +49,8 @@ wheel-check: $(STAMP)
 	  "$(CURDIR)/$(WHEEL_VENV)/bin/optseek" adapt --problem stw --population "$(CURDIR)/problems/studies/smoke.toml" --law ident --seeks 3 --count 2 --r-max 2 --json > adapt.json && \
 	  "$(CURDIR)/$(WHEEL_VENV)/bin/python" -c "import json; a = json.load(open('adapt.json')); assert len(a['drives']) == 2 and len(a['worst_ks_by_seek']) == 4, a['worst_ks_by_seek']; print('wheel: adapt worst k_s by seek', a['worst_ks_by_seek'])"
 
-## make readme-check: recompute the README's slow numbers (the ieej_hdd tables, the shipped filter and robust input, about 15 minutes) and
-## compare them with the README (CI runs this after make test).
+## make readme-check: recompute the guide's slow numbers (the ieej_hdd tables, the shipped filter and robust input, about 15 minutes) and
+## compare them with the guide (docs/guide/; CI runs this after make test).
 readme-check: $(STAMP)
 	$(BIN)/python -m tests.readme_numbers
 
@@ -86,6 +86,8 @@ mutate: $(STAMP)
 	$(BIN)/mutmut results
 	$(BIN)/python -m tests.mutation.planted
 
+## make planted: plant each known regression in a copy of the tree and run the tests that name its module
+## (about 8 minutes on 2 cores; CI runs this after make golden).
 planted: $(STAMP)
 	$(BIN)/python -m tests.mutation.planted
 
