@@ -137,8 +137,12 @@ def run(args: argparse.Namespace) -> int:
         study = Study(args.dir, readonly=True)
         _warn_partial(study)
         rep = study.report()
+        failed: OSError | None = None
         if args.plots:
-            rep["plots"] = [str(p) for p in write_plots(study, Path(args.plots))]
+            try:
+                rep["plots"] = [str(p) for p in write_plots(study, Path(args.plots))]
+            except OSError as e:  # the report is still printed; the error follows it
+                failed = e
         if args.json:
             print(dumps(rep))
         else:
@@ -153,4 +157,6 @@ def run(args: argparse.Namespace) -> int:
                     f"  {m['method']:<{width}}{where:<12} {fmt(b['median'])} / {fmt(b['p90'])} / {fmt(b['worst'])}"
                     + (f"   {json.dumps(m['params'])}" if m["params"] else "")
                 )
+        if failed is not None:
+            raise failed
     return 0

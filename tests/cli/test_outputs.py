@@ -161,3 +161,15 @@ def test_plot_writes_a_figure_after_the_result(capsys, tmp_path, stw, argv):
     assert code == 0, err
     json.loads(out)
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
+
+
+def test_the_study_report_reaches_stdout_when_its_plots_fail(capsys, tmp_path, study_dir, monkeypatch):
+    import optseek.cli.study as cli_study
+
+    def broken(study, directory):
+        raise OSError(28, "No space left on device", str(directory))
+
+    monkeypatch.setattr(cli_study, "write_plots", broken)
+    code, out, err = _run(capsys, "study", "report", str(study_dir), "--plots", str(tmp_path / "figs"), "--json")
+    assert code == 1 and json.loads(out)["members"] > 0
+    assert "No space left on device" in err and "internal error" not in err
