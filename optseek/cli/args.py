@@ -333,7 +333,7 @@ def program_flags(q: argparse.ArgumentParser) -> None:
     window_flag(q)
 
 
-def check_file_target(path: str | None, flag: str) -> None:
+def check_file_target(path: str | None, flag: str, *, example: str = "figure.png") -> None:
     """Refuse an output file that cannot be written, before the work that produces it.
 
     Parameters
@@ -342,6 +342,8 @@ def check_file_target(path: str | None, flag: str) -> None:
         The file (``None``: the flag was not given).
     flag : str
         The flag, for the message.
+    example : str
+        A file name the message suggests.
 
     Raises
     ------
@@ -352,7 +354,7 @@ def check_file_target(path: str | None, flag: str) -> None:
         return
     p = Path(path)
     if p.is_dir():
-        raise InputError(f"{flag}: {path!r} is a directory; give a file name (e.g. {p / 'figure.png'})")
+        raise InputError(f"{flag}: {path!r} names a directory; give a file name (e.g. {p / example})")
     parent = p.resolve().parent
     if not parent.is_dir():
         raise InputError(

@@ -127,7 +127,7 @@ def run(args: argparse.Namespace) -> int:
         st = Study(args.dir, readonly=True).status()
         print(dumps(st) if args.json else f"{st['name']}: {st['done']} of {st['total']} rows ({st['missing']} missing)")
     elif cmd == "export":
-        check_file_target(args.to, "--to")
+        check_file_target(args.to, "--to", example="results.csv")
         study = Study(args.dir, readonly=True)
         _warn_partial(study)
         path = study.export(args.to)

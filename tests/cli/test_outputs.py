@@ -73,7 +73,7 @@ def test_a_directory_output_is_checked_before_the_work(capsys, places, kind, stu
 
 def test_study_export_checks_its_target_first(capsys, places, study_dir):
     code, out, err = _run(capsys, "study", "export", str(study_dir), "--to", str(places["dir"]))
-    assert code == 1 and out == "" and "--to" in err and "is a directory" in err
+    assert code == 1 and out == "" and "--to" in err and "names a directory" in err and "results.csv" in err
     code, out, err = _run(capsys, "study", "export", str(study_dir), "--to", str(places["missing"]))
     assert code == 1 and out == "" and "does not exist" in err
 
