@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError, LimitError
+from .fixed_order.result import filter_inverse
 from .inverses.base import FilterInverse, Inverse, SequenceInput, sequence_input
 from .jsonio import dumps
 from .systems import as_system
@@ -171,8 +172,6 @@ def load_design(path: str | Path, problem: Any, *, what: str = "design") -> Desi
         ds = d_raw if isinstance(d_raw, list) else [d_raw]
         if not ds or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in ds):
             raise InputError(f"{where}: d must be a positive integer (or a list of them), got {d_raw!r}")
-        from .fixed_order.result import filter_inverse
-
         filt = filter_inverse(H, num, den, kp=kp, options={})
         return DesignFile("filter", filt, d_raw, made_for, None if dt is None else float(dt), data)
     if "r" in data:
