@@ -178,5 +178,5 @@ def test_the_start_designs_cache_key_includes_the_system(stw):
 def test_a_short_window_is_named_not_the_horizon_it_clips(stw, gain_pop):
     from optseek.errors import LimitError
 
-    with pytest.raises(LimitError, match="a seek window must be an integer in 16 .. 100000, got 3"):
+    with pytest.raises(LimitError, match=r"a seek window must be an integer in 16 \.\. 100000, got 3"):
         AdaptContext(stw, gain_pop, stw.band, window=3)
