@@ -10,11 +10,11 @@ from ..adapt.ident import REDESIGNS, ROBUST
 from ..adapt.run import EVALUATION_SEEKS
 from ..errors import InputError
 from ..jsonio import dumps
-from ..plotting import file_figure
 from ..population_kinds import load_population
 from ..problem import load_problem
 from ..studies.executors import progress
 from .args import Subparsers, check_file_target, int_list, nonneg_int, pos_float, pos_int, problem_flags
+from .figures import write_figure
 from .progress import say
 
 __all__ = ["add_parser"]
@@ -175,6 +175,4 @@ def _fmt(v: Any) -> str:
 
 
 def _save(rep: AdaptReport, path: str) -> None:
-    fig, ax = file_figure(figsize=(7.5, 4.5))
-    rep.plot(ax=ax)
-    fig.savefig(path, dpi=120, bbox_inches="tight")
+    write_figure(path, lambda ax: rep.plot(ax=ax))

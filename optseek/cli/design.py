@@ -25,6 +25,7 @@ from .args import (
     verification_flags,
     verification_options,
 )
+from .figures import write_figure
 from .progress import say, step
 from .verify import print_verified
 
@@ -123,8 +124,6 @@ def run(args: argparse.Namespace) -> int:
                                 ("--compare-starts", args.compare_starts)) if on]  # fmt: skip
     if args.method == "lp" and nlp_only:
         raise InputError(f"{', '.join(nlp_only)}: NLP options, and --method lp was asked for; drop them or use nlp")
-    if args.method == "nlp" and args.vibration_level is not None:
-        raise InputError("--vibration-level bounds the LP's filter output; use --method lp (or best), or drop it")
     pb = load_problem(args.problem)
     pop = load_population(args.population)
     kw: dict[str, Any] = {"max_rounds": args.max_rounds} if args.max_rounds is not None else {}
@@ -147,8 +146,6 @@ def run(args: argparse.Namespace) -> int:
         program_bound=args.program_bound,
         **kw,
     )
-    if args.plot:
-        _save(res, args.plot, f"{pb.name}: fixed order {args.order} over {pop.count} members")
     if res.success and not res.agree:
         print(
             f"optseek: warning: the cutting planes stopped without agreement after {res.rounds} rounds: the filter "
@@ -160,6 +157,8 @@ def run(args: argparse.Namespace) -> int:
         print(dumps(res.to_dict() | {"problem": pb.name}))  # a design file: load_design checks it
     else:
         _print(res, pb.name, pop.count)
+    if args.plot:  # after the result: a figure that fails does not lose it
+        _save(res, args.plot, f"{pb.name}: fixed order {args.order} over {pop.count} members")
     if not res.success:  # the report above says why; the exit status and stderr say it failed
         print(f"optseek: error: no filter: {res.note} ({res.solver.status})", file=sys.stderr)
         return 1
@@ -175,12 +174,7 @@ def _vibration(args: argparse.Namespace, pb: Any, pop: Any) -> Any:
 
 
 def _save(result: Any, path: str, title: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")  # a file, not a window
-    ax = result.plot()
-    ax.set_title(title)
-    ax.figure.savefig(path, dpi=120, bbox_inches="tight")
+    write_figure(path, lambda ax: result.plot(ax=ax), title=title)
 
 
 def _table(args: argparse.Namespace, pb: Any, pop: Any, kw: dict[str, Any]) -> int:
@@ -190,11 +184,16 @@ def _table(args: argparse.Namespace, pb: Any, pop: Any, kw: dict[str, Any]) -> i
             pb, pop, args.orders, methods=methods, d=args.d, r_max=args.r_max, program_bound=args.program_bound,
             progress=say, **kw,
         )  # fmt: skip
-    if args.plot:
-        _save(tab, args.plot, f"{pb.name}: worst k_s against order over {pop.count} members")
     if args.json:
-        print(dumps(tab.to_dict()))
-        return 0
+        print(dumps(tab.to_dict()), flush=True)
+    else:
+        _print_table(tab, pb, args, methods)
+    if args.plot:  # after the result, as above
+        _save(tab, args.plot, f"{pb.name}: worst k_s against order over {pop.count} members")
+    return 0
+
+
+def _print_table(tab: Any, pb: Any, args: argparse.Namespace, methods: tuple[str, ...]) -> None:
     bound = "" if tab.r_max is None else f", |r| <= {tab.r_max:g}"
     print(f"{pb.name}: best verified worst k_s over {tab.members} members at d = {tab.d}{bound}")
     print(f"{'order':>6}" + "".join(f"{m:>8}" for m in methods) + "   (kp, design set, rounds, time)")
@@ -204,7 +203,6 @@ def _table(args: argparse.Namespace, pb: Any, pop: Any, kw: dict[str, Any]) -> i
         info = "; ".join(f"{r.method}: kp {r.kp}, {r.design_size}, {r.rounds}, {r.time_s:.1f} s" for r in rows)
         print(f"{o:>6}{cells}   ({info})")
     _print_comparisons(tab, "")
-    return 0
 
 
 def _print_comparisons(res: Any, indent: str) -> None:

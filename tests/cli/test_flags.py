@@ -30,7 +30,7 @@ def test_verification_flags_without_a_population_are_refused(capsys, flag):
         (["--method", "lp", "--worst-case"], "--worst-case: NLP options"),
         (["--method", "lp", "--simulation", "recursion"], "--simulation: NLP options"),
         (["--method", "lp", "--compare-starts"], "--compare-starts: NLP options"),
-        (["--method", "nlp", "--vibration-level", "0.2"], "--vibration-level bounds the LP"),
+        (["--method", "nlp", "--vibration-level", "0.2"], "--vibration-level bounds rows linear in the taps"),
     ],
 )
 def test_design_inverse_refuses_options_of_the_other_method(capsys, extra, match):
