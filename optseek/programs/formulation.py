@@ -134,12 +134,12 @@ class SparseProgram:
             ss = p.realization
             n, A, B, C, D = ss.order, ss.A, ss.B[:, 0], ss.C[0], ss.D
             x0, d0, b0 = L.xcols[i], L.dyn[i], L.band[i]
-            for k in range(M):  # x_{k+1} - A x_k - B r_k = 0
-                rr = d0 + k * n + np.arange(n)
-                put(rr, x0 + k * n + np.arange(n), np.ones(n))
-                if k > 0:
-                    put(np.repeat(rr, n), np.tile(x0 + (k - 1) * n + np.arange(n), n), -A)
-                put(rr, np.full(n, k), -B)
+            # x_{k+1} - A x_k - B r_k = 0 for k = 0 .. M-1, all samples at once (a Python loop over k was
+            # half of a cold M = 1000 call): row d0 + k n + a holds x_{k+1}[a], -A[a, :] on x_k, -B[a] on r_k.
+            j, k1 = np.arange(n), np.arange(1, M)[:, None]
+            put(d0 + np.arange(M * n), x0 + np.arange(M * n), np.ones(M * n))
+            put(d0 + k1 * n + np.repeat(j, n), x0 + (k1 - 1) * n + np.tile(j, n), np.tile(-A.ravel(), (M - 1, 1)))
+            put(d0 + np.arange(M)[:, None] * n + j, np.repeat(np.arange(M), n), np.tile(-B, M))
             xM = x0 + (M - 1) * n + np.arange(n)
             put(L.term[i] + np.arange(n), xM, np.ones(n))
             if L.aux:  # x(M) - s <= x_ss, x(M) + s >= x_ss, G's <= margin
@@ -148,11 +148,10 @@ class SparseProgram:
                 put(L.poly[i] + np.arange(n), xM, np.ones(n))
                 put(L.poly[i] + np.arange(n), sc, np.ones(n))
                 put(np.full(n, L.poly[i] + n), sc, s.rest_weights[i])
-            for k in range(M):  # y_k = C x_k + D r_k
-                if k > 0:
-                    put(np.full(n, b0 + k), x0 + (k - 1) * n + np.arange(n), C)
-                if D != 0.0:
-                    put(np.array([b0 + k]), np.array([k]), np.array([D]))
+            # y_k = C x_k + D r_k (x_0 = 0, so row b0 has C on no state)
+            put(np.repeat(b0 + np.arange(1, M), n), x0 + (k1 - 1) * n + j, np.tile(C, M - 1))
+            if D != 0.0:
+                put(b0 + np.arange(M), np.arange(M), np.full(M, D))
         Dc = slew_matrix(M).tocoo()
         put(L.slew + Dc.row, Dc.col, Dc.data)
         if s.objective == "peak":
