@@ -83,7 +83,15 @@ def test_the_headline_numbers_are_the_guides_tested_ones():
     assert head["the HDD resonance population, 1000 held-out drives"].startswith(want)
     ident = _cells(guide, "| `ident`, σ = 1 % | 1000 |")
     assert ident[7] == "100 %" and "within 1 sample" in head["adaptation on STW ±15 %, 1 % noise"]
-    assert head["least settle time on STW with `\\|r\\| <= 2`, any input, proved"].startswith("4 samples")
+    assert head[
+        "least settle time on STW with `\\|r\\| <= 2`, over inputs of 100 free samples that rest by then, proved"
+    ].startswith("4 samples")
+    # Table I: the rows that match the paper, counted in the stored reproduction (make golden re-runs it)
+    import json
+
+    rows = json.loads((ROOT / "tests" / "golden" / "table1_stw.json").read_text())["rows"]
+    same = sum(abs(r["min_ts_ms"] - r["paper_ts_ms"]) < 5e-4 and r["kp"] == r["paper_kp"] for r in rows)
+    assert _cells(readme, "| the paper's Table I")[1].startswith(f"{same} of its {len(rows)} rows as printed")
 
 
 def test_every_shipped_file_the_pages_name_exists():
