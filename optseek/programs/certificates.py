@@ -3,10 +3,12 @@
 A solver's Farkas ray is reduced to multipliers on the *condensed*
 constraints, which are rebuilt here from the transfer functions:
 
-* band rows ``L <= (S_i r)_k <= U`` for ``k >= k_s`` (``S_i``: the impulse-
-  response Toeplitz matrix of plant ``i``, computed by filtering);
+* band rows ``L <= (S_i r)_k + c_i(k) <= U`` for ``k >= k_s`` (``S_i``: the impulse-
+  response Toeplitz matrix of plant ``i``, computed by filtering; ``c_i = 0``
+  except on the rows past ``M`` of ``"hold"`` rest, where it is the held
+  input's response, :func:`~optseek.programs.rows.condensed_offsets`);
 * slew rows ``L_j <= (D r)_j <= U_j``;
-* rest at the end, ``E_i r = x_ss,i`` (``E_i``: the ``M``-step input-to-state map),
+* rest at the end (none for ``"hold"``), ``E_i r = x_ss,i`` (``E_i``: the ``M``-step input-to-state map),
   or ``|E_i r - x_ss,i| <= h_i`` for the tail rest condition, or
   ``sum_k G_ik |(E_i r - x_ss,i)_k| <= m_i`` for the polytope (see :mod:`~optseek.programs.spec`);
 * vibration rows ``lo_V <= V r <= hi_V`` (:mod:`optseek.vibration`), when the program has them.
@@ -34,7 +36,7 @@ from ..jsonio import finite_or_none
 from ..settle import Band
 from .formulation import SparseProgram
 from .params import ProbeParams
-from .rows import condensed_rows, slew_limits
+from .rows import condensed_offsets, condensed_rows, slew_limits
 from .spec import ProgramSpec
 
 __all__ = [
@@ -101,6 +103,7 @@ class InfeasibilityCertificate:
         rest = {
             "exact": "rest at k = M",
             "polytope": "state at k = M within the tail polytope around rest",
+            "hold": "input held at r_ss after M, any state at k = M",
         }.get(self.rest, "state at k = M within the tail box around rest")
         return f"{who}{extra} settles in {self.ks} samples ({rest}), {scope}"
 
@@ -163,6 +166,8 @@ def _phi(m: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
 
 def _rest_phi(spec: ProgramSpec, band: Band, lam: np.ndarray) -> float:
     """``phi`` of the rest rows' multipliers (all plants' stacked), for the spec's rest condition."""
+    if spec.rest == "hold":
+        return 0.0  # no rest rows
     x_all = np.concatenate(spec.x_ss)
     if spec.rest != "polytope":
         h_all = np.concatenate(spec.rest_box(band))  # rest rows x_ss - h <= E r <= x_ss + h (h = 0: exact)
@@ -208,9 +213,12 @@ def check_multipliers(
     M, ks, r_max, slew_max = spec.horizon, params.ks, params.r_max, params.slew_max
     Ss, Es, _, D = data if data is not None else condensed_rows(spec)
     lo_b, hi_b = params.band_limits
-    mu = [np.where(np.arange(M) >= ks, m, 0.0) for m in mu]  # rows before ks are no constraints
+    nb = Ss[0].shape[0]
+    # Shorter multipliers (a window's, a solver's over M rows) are zero on the rows they do not reach.
+    mu = [np.where(np.arange(nb) >= ks, np.pad(m, (0, nb - m.size)), 0.0) for m in mu]  # rows before ks: none
     w = sum(S.T @ m for S, m in zip(Ss, mu, strict=True))
-    phi = sum(_phi(m, np.full(M, lo_b), np.full(M, hi_b)) for m in mu)
+    offs = condensed_offsets(spec) if nb > M else [np.zeros(nb)] * len(Ss)
+    phi = sum(_phi(m, lo_b - c, hi_b - c) for m, c in zip(mu, offs, strict=True))
     if slew_max is not None and v is not None:
         lo_s, hi_s = slew_limits(M, slew_max, spec.r_ss)
         w = w + D.T @ v
@@ -223,8 +231,8 @@ def check_multipliers(
     # corrected by least squares toward w = 0, and keep whichever proves more (the r-box can make
     # a nonzero w the stronger certificate).
     E = Es[0] if len(Es) == 1 else np.vstack(Es)
-    lam0 = np.concatenate(lam) if lam is not None else np.zeros(E.shape[0])
-    corr = _least_squares(E, -(w + E.T @ lam0))
+    lam0 = np.concatenate(lam) if lam is not None and E.shape[0] else np.zeros(E.shape[0])
+    corr = _least_squares(E, -(w + E.T @ lam0)) if E.shape[0] else lam0
     scale = 1.0 + sum(float(np.sum(np.abs(m))) for m in mu)
     best = None
     for lam_all in (lam0, lam0 + corr):
@@ -276,9 +284,10 @@ def certificate_from_ray(
     """
     spec, L = program.spec, program.layout
     M = spec.horizon
-    mu = [ray[b : b + M] for b in L.band]
+    mu = [ray[b : b + spec.band_rows] for b in L.band]
     v = ray[L.slew : L.slew + M + 1] if params.slew_max is not None else None
-    lam = [ray[t : t + p.realization.order] for t, p in zip(L.term, spec.plants, strict=True)]
+    nrest = [0 if spec.rest == "hold" else p.realization.order for p in spec.plants]
+    lam = [ray[t : t + n] for t, n in zip(L.term, nrest, strict=True)]
     if L.poly:  # x(M) appears in two rows per state: x(M) - s <= x_ss and x(M) + s >= x_ss
         lam = [m + ray[q : q + m.size] for m, q in zip(lam, L.poly, strict=True)]
     nu = ray[L.vib : L.vib + L.nvib] if L.nvib else None

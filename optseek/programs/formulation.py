@@ -59,7 +59,8 @@ class SparseProgram:
     is the peak variable of the ``"peak"`` objective, then for ``"polytope"``
     rest ``s^1, ..., s^P`` with ``s^i >= |x^i(M) - x_ss,i|``; the vibration
     rows (:mod:`optseek.vibration`), dense in ``r``, come after the plants'
-    rows, the polytope rows last.
+    rows, the polytope rows last.  For ``"hold"`` rest a plant has no rest
+    rows and ``M + W`` band rows, the last ``W`` dense on ``x(M)`` (``C A^j``).
 
     Parameters
     ----------
@@ -84,9 +85,9 @@ class SparseProgram:
             dyn.append(row)
             row += n * M
             term.append(row)
-            row += n
+            row += 0 if s.rest == "hold" else n
             band.append(row)
-            row += M
+            row += s.band_rows
         slew = row
         row += M + 1
         peak = row
@@ -141,7 +142,11 @@ class SparseProgram:
             put(d0 + k1 * n + np.repeat(j, n), x0 + (k1 - 1) * n + np.tile(j, n), np.tile(-A.ravel(), (M - 1, 1)))
             put(d0 + np.arange(M)[:, None] * n + j, np.repeat(np.arange(M), n), np.tile(-B, M))
             xM = x0 + (M - 1) * n + np.arange(n)
-            put(L.term[i] + np.arange(n), xM, np.ones(n))
+            if s.rest == "hold":  # y(M + j) = C A^j x(M) + offset: W dense rows on x(M), no rest rows
+                W = s.hold_window
+                put(np.repeat(b0 + M + np.arange(W), n), np.tile(xM, W), s.hold_powers(p))
+            else:
+                put(L.term[i] + np.arange(n), xM, np.ones(n))
             if L.aux:  # x(M) - s <= x_ss, x(M) + s >= x_ss, G's <= margin
                 sc = L.aux[i] + np.arange(n)
                 put(L.term[i] + np.arange(n), sc, -np.ones(n))
@@ -202,12 +207,19 @@ class SparseProgram:
         eps = shrink * (band.below + band.above)
         box = s.rest_box(band)
         margins = s.rest_margins(band)
+        nb = s.band_rows
         for i, p in enumerate(s.plants):
             n = p.realization.order
             d0 = L.dyn[i]
             lo[d0 : d0 + n * M] = 0.0
             hi[d0 : d0 + n * M] = 0.0
             t0 = L.term[i]
+            b0 = L.band[i]
+            if s.rest == "hold":  # rows past M carry the held input's response (hold_offsets)
+                c = s.hold_offsets[i][ks:]
+                lo[b0 + ks : b0 + nb] = band.target - band.below + eps - c
+                hi[b0 + ks : b0 + nb] = band.target + band.above - eps - c
+                continue
             if L.aux:
                 hi[t0 : t0 + n] = s.x_ss[i]
                 q0 = L.poly[i]
@@ -216,7 +228,6 @@ class SparseProgram:
             else:
                 lo[t0 : t0 + n] = s.x_ss[i] - box[i]
                 hi[t0 : t0 + n] = s.x_ss[i] + box[i]
-            b0 = L.band[i]
             lo[b0 + ks : b0 + M] = band.target - band.below + eps
             hi[b0 + ks : b0 + M] = band.target + band.above - eps
         if slew_max is not None:

@@ -214,6 +214,11 @@ class SettleBound(Result):
         return None if self.r is None else float(max(np.max(np.abs(self.r)), abs(self.r_ss)))
 
     @property
+    def covers(self) -> str:
+        """The class of inputs the bound is over (the rest condition's, :data:`~optseek.programs.spec.REST_CLASSES`)."""
+        return self.spec.covers
+
+    @property
     def certificate_checked(self) -> bool:
         """True when the bound for ``ks - 1`` is proved."""
         return self.certificate is not None and self.certificate.checked
@@ -247,6 +252,8 @@ class SettleBound(Result):
             "peak_r": self.peak_r,
             "objective": s.objective,
             "rest": s.rest,
+            "covers": self.covers,
+            "hold_window": s.hold_window,
             "certificate_checked": self.certificate_checked,
             "horizon": s.horizon,
             "band": self.band,

@@ -19,7 +19,7 @@ from ..lti import filter_tf, input_to_state_map
 if TYPE_CHECKING:
     from .spec import ProgramSpec
 
-__all__ = ["condensed_rows", "increments", "slew_limits", "slew_matrix"]
+__all__ = ["condensed_offsets", "condensed_rows", "increments", "slew_limits", "slew_matrix"]
 
 
 def slew_matrix(M: int) -> sp.csc_matrix:
@@ -81,15 +81,19 @@ def increments(r: np.ndarray, r_ss: float) -> np.ndarray:
     return np.diff(np.concatenate([[0.0], np.asarray(r, dtype=float), [r_ss]]))
 
 
-def _toeplitz_rows(num: np.ndarray, den: np.ndarray, M: int) -> np.ndarray:
-    imp = np.zeros(M)
+def _toeplitz_rows(num: np.ndarray, den: np.ndarray, M: int, rows: int) -> np.ndarray:
+    imp = np.zeros(rows)
     imp[0] = 1.0
     h = filter_tf(num, den, imp)
-    return sla.toeplitz(h, np.zeros(M))  # S[k, j] = h[k - j]: y = S r
+    return sla.toeplitz(h, np.zeros(M))  # S[k, j] = h[k - j]: y = S r (rows x M)
 
 
 def condensed_rows(spec: ProgramSpec) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray], np.ndarray]:
     """``(S_i, E_i, x_ss_i, D)``: the condensed constraint data, rebuilt from the transfer functions.
+
+    For ``rest="hold"`` the band rows run to ``M + hold_window`` (``S_i`` has
+    :attr:`~optseek.programs.spec.ProgramSpec.band_rows` rows, and the held input adds
+    :func:`condensed_offsets`) and there are no rest rows (``E_i`` is ``0 x M``).
 
     Parameters
     ----------
@@ -102,7 +106,37 @@ def condensed_rows(spec: ProgramSpec) -> tuple[list[np.ndarray], list[np.ndarray
         Each plant's output map ``S_i`` and state map ``E_i`` over ``r(0 .. M-1)``, its rest state
         ``x_ss_i``, and the slew matrix ``D``.
     """
-    M = spec.horizon
-    Ss = [_toeplitz_rows(p.num, p.den, M) for p in spec.plants]
-    Es = [input_to_state_map(p.realization, M) for p in spec.plants]
-    return Ss, Es, list(spec.x_ss), slew_matrix(M).toarray()
+    M, nb = spec.horizon, spec.band_rows
+    Ss = [_toeplitz_rows(p.num, p.den, M, nb) for p in spec.plants]
+    if spec.rest == "hold":
+        Es, xs = [np.zeros((0, M)) for _ in spec.plants], [np.zeros(0) for _ in spec.plants]
+    else:
+        Es, xs = [input_to_state_map(p.realization, M) for p in spec.plants], list(spec.x_ss)
+    return Ss, Es, xs, slew_matrix(M).toarray()
+
+
+def condensed_offsets(spec: ProgramSpec) -> list[np.ndarray]:
+    """Each plant's band-row offsets ``c_i`` (``y_i = S_i r + c_i``), filtered from its transfer function.
+
+    Zero before ``M``; after, the response to ``r_ss`` switched on at ``M`` (``"hold"`` only has such
+    rows).  The sparse form computes the same offsets from the balanced realization
+    (:attr:`~optseek.programs.spec.ProgramSpec.hold_offsets`): two routes.
+
+    Parameters
+    ----------
+    spec : ProgramSpec
+        The program.
+
+    Returns
+    -------
+    list of ndarray
+        ``band_rows`` values per plant.
+    """
+    M, nb = spec.horizon, spec.band_rows
+    out = []
+    for p in spec.plants:
+        c = np.zeros(nb)
+        if nb > M:
+            c[M:] = filter_tf(p.num, p.den, np.full(nb - M, spec.r_ss))
+        out.append(c)
+    return out

@@ -14,6 +14,13 @@ Nothing a solver says is taken on its word:
 * an *infeasible* answer counts only with a Farkas certificate checked by
   :mod:`optseek.programs.certificates`.
 
+With ``rest="hold"`` the program enforces the band over a window of
+``hold_window`` samples past ``M``.  An answer whose re-simulation does not
+prove the band for ever (its output leaves it after the window, or the tail
+is not proved) makes the search double the window and ask again
+(:meth:`SettleSearch.grow_hold`); certificates found on a shorter window stay
+valid, since its rows are a subset.
+
 A probe the primary solver cannot settle either way goes to the fallback
 solver.  Only the certificate for ``k_s - 1`` is needed in the end, since
 infeasibility there implies it for every smaller ``k_s``.
@@ -37,7 +44,7 @@ from .formulation import SparseProgram
 from .params import ProbeParams
 from .policy import SHORT_HORIZON, check_solvers, default_solver, optimizers, probe_order, use_short_horizon, use_window
 from .result import Decision, Probe, SettleBound
-from .spec import ProgramError, ProgramSpec
+from .spec import MAX_HOLD_WINDOW, ProgramError, ProgramSpec
 from .verify import objective_value, verify_input
 from .window import window_certificate
 
@@ -141,6 +148,27 @@ class SettleSearch:
             self._backends[key] = cls(prog, time_limit=self.time_limit, certify=self.certify)
         return self._backends[key]
 
+    def grow_hold(self) -> bool:
+        """Double a ``"hold"`` program's window (recompiling it); False when it cannot grow.
+
+        Called when an answer's re-simulation fails: the band held over the
+        window but not provably after it.
+        """
+        W = self.spec.hold_window
+        if self.spec.rest != "hold" or W >= MAX_HOLD_WINDOW:
+            return False
+        self.spec = self.spec.with_(hold_window=min(2 * W, MAX_HOLD_WINDOW))
+        self.program = SparseProgram(self.spec.with_(objective="feasibility"))
+        self._backends.clear()
+        self._short = None
+        return True
+
+    def aligned(self, spec: ProgramSpec) -> ProgramSpec:
+        """``spec`` with this search's current hold window (a spec taken before the window grew)."""
+        if spec.rest == "hold" and spec.hold_window != self.spec.hold_window:
+            return spec.with_(hold_window=self.spec.hold_window)
+        return spec
+
     @property
     def data(self) -> tuple:
         """Condensed constraint data for the certificate check (built once)."""
@@ -184,7 +212,9 @@ class SettleSearch:
         notes: list[str] = []
         best_cert: InfeasibilityCertificate | None = None
         spent = 0.0  # every solver's time, for an undecided probe's report
-        for name in names:
+        queue = list(names)
+        while queue:
+            name = queue.pop(0)
             be = self.backend(name)
             t0 = time.perf_counter()
             ans = be.solve(params)
@@ -200,6 +230,9 @@ class SettleSearch:
                 if ok:
                     return Decision(Probe(ks, "feasible", name, status, dt, why), ans.r, None, seeks)
                 notes.append(f"{name}: {ans.status}, rejected ({why})")
+                if self.grow_hold():  # the band held over the window only: ask again on a longer one
+                    notes.append(f"hold window doubled to {self.spec.hold_window}")
+                    queue.insert(0, name)
             elif ans.verdict == "infeasible" and be.capabilities.decides_infeasibility:
                 if ans.ray is not None:
                     cert = certificate_from_ray(self.program, ans.ray, params, self.data)
@@ -261,7 +294,9 @@ class SettleSearch:
         s0, v0 = self.solve_seconds, self.verify_seconds
         spec = self.spec.with_(objective=objective)
         base = spec.probe(spec.horizon, band, r_max, slew_max)  # validated (a huge bound is no bound)
-        M = spec.horizon
+        # The largest k_s a probe can ask about: M, or for "hold" (whose output may settle after its input
+        # stops) the last band row of the window.
+        M = spec.band_rows
         probes: list[Probe] = []
         found: dict[int, tuple] = {}
         certs: dict[int, InfeasibilityCertificate] = {}
@@ -306,6 +341,7 @@ class SettleSearch:
                 while ask(hi, verify) != "feasible":  # gallop upward
                     lo = max(lo, hi)
                     if hi >= M:
+                        spec = self.aligned(spec)
                         cert = certs.get(hi)
                         status = "infeasible" if cert is not None and cert.checked else "unverified"
                         return SettleBound(
@@ -345,6 +381,7 @@ class SettleSearch:
             break
         ks = hi
         cert = certs.get(ks - 1)
+        spec = self.aligned(spec)
         if cert is None and ks >= 1:
             cert = trivial_certificate(spec, base.at(ks - 1))
         r, seeks = found[ks]
@@ -446,9 +483,11 @@ def optimize_at(
     tuple or None
         ``(r, seeks, value)`` verified, or None.
     """
-    prog = search.program.sibling(spec)
-    for name in optimizers(spec.objective, spec.horizon, search.solver, search.fallback):
-        be = search.backend(name, prog)
+    queue = list(optimizers(spec.objective, spec.horizon, search.solver, search.fallback))
+    while queue:
+        name = queue.pop(0)
+        spec = search.aligned(spec)
+        be = search.backend(name, search.program.sibling(spec))
         t0 = time.perf_counter()
         ans = be.solve(params)
         search.solve_seconds += time.perf_counter() - t0
@@ -456,4 +495,6 @@ def optimize_at(
             ok, seeks, _ = search.check_input(ans.r, params)
             if ok:
                 return ans.r, seeks, objective_value(spec, ans.r)
+            if search.grow_hold():  # held over the window only: the same solver on a longer one
+                queue.insert(0, name)
     return None

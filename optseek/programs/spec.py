@@ -27,6 +27,21 @@ needs one auxiliary variable per state.  Exact rest for many nearly equal
 plants is numerically degenerate (their stacked rest rows are almost
 dependent), which is why robust programs use the polytope by default; the
 box is kept for comparison and for the fixed-order LP.
+
+``"hold"`` asks nothing of the state at ``M``: the input is held at
+``r_ss`` after its ``M`` free samples, and the band rows run on past ``M``
+for :attr:`ProgramSpec.hold_window` samples (on ``x(M)``: ``y(M + j) -
+y_ss = C A^j (x(M) - x_ss)``).  The window's rows are necessary conditions,
+so an infeasibility certificate on them covers every input that is free for
+``M`` samples and then held, whatever its state at ``M``: the drive's own
+bound for ``M`` free samples.  A feasible answer counts only once its
+re-simulation proves the band for ever (the tail certificate); when it does
+not, the search doubles the window (:mod:`~optseek.programs.search`).  The
+other three conditions are restrictions of this class, so their minima are
+never smaller.  On a loop whose modes ring for longer than ``M`` (``ieej_hdd``:
+pole radius 0.9986, ``0.9986^100 = 0.87``) resting by ``M`` binds: "exact" and
+"polytope" report 52-54 samples on the HDD population where a held input
+settles in 5.  ``"auto"`` picks ``"hold"`` there (:func:`auto_rest`).
 """
 
 from __future__ import annotations
@@ -46,7 +61,10 @@ from ..vibration import VibrationLimit, spectrum_matrix, spectrum_rows
 from .params import ProbeParams
 
 __all__ = [
+    "AUTO_HOLD_DECAY",
     "BOUND_INACTIVE",
+    "HOLD_WINDOW",
+    "MAX_HOLD_WINDOW",
     "MAX_PROGRAM_BYTES",
     "OBJECTIVES",
     "PLANT_OBJECTIVES",
@@ -56,6 +74,7 @@ __all__ = [
     "Objective",
     "ProgramError",
     "ProgramSpec",
+    "auto_rest",
     "check_horizon",
     "check_objective",
     "check_rest",
@@ -86,8 +105,23 @@ RESTS: dict[str, str] = {
     "exact": "x(M) = x_ss (paper, Section VI)",
     "tail": "x(M) in a box around x_ss whose free response stays in the band (a relaxation)",
     "polytope": "sum_i G_i |x_i(M) - x_ss,i| <= margin, G_i = sup_j |(C A^j)_i| (a relaxation; admits far more)",
-    "auto": "exact for one plant, polytope for several",
+    "hold": "nothing at M: r = r_ss after M and the band holds for ever (rows past M, the tail proved)",
+    "auto": "hold when a mode rings past M (|pole|^M > AUTO_HOLD_DECAY); else exact for one plant, polytope for several",
 }
+#: What each rest condition's bound covers: the class of inputs an infeasibility certificate excludes.
+REST_CLASSES: dict[str, str] = {
+    "exact": "inputs free for M samples that bring every plant exactly to rest at k = M",
+    "tail": "inputs free for M samples whose state at k = M lies in the tail box around rest",
+    "polytope": "inputs free for M samples whose state at k = M lies in the tail polytope around rest",
+    "hold": "every input free for M samples and then held at r_ss, whatever the state at k = M",
+}
+#: ``rest="auto"`` picks ``"hold"`` when some plant's slowest mode keeps more than this fraction of its
+#: amplitude over the M free samples (``max |pole|^M``): resting by M would bind.
+AUTO_HOLD_DECAY = 1e-2
+#: Band rows past M in the first ``"hold"`` program (the search doubles them while an answer's tail
+#: is not proved, up to :data:`MAX_HOLD_WINDOW`).
+HOLD_WINDOW = 64
+MAX_HOLD_WINDOW = 4096
 #: The tail box uses this fraction of each plant's margin (floating-point room for the solvers).
 REST_SHRINK = 1.0 - 1e-6
 
@@ -140,6 +174,32 @@ def check_rest(rest: Any) -> str:
     if not isinstance(rest, str) or rest not in RESTS:
         raise ProgramError(f"unknown rest condition {rest!r}; choose one of {', '.join(RESTS)}")
     return rest
+
+
+def auto_rest(plants: tuple[System, ...], horizon: int) -> str:
+    """What ``rest="auto"`` means for these plants and horizon.
+
+    ``"hold"`` when some plant has a pole with ``|p|^M > AUTO_HOLD_DECAY``
+    (a mode that rings past the free samples, so that resting by ``M`` would
+    bind); otherwise ``"exact"`` for one plant and ``"polytope"`` for several
+    (exact rest for many nearly equal plants is numerically degenerate).
+
+    Parameters
+    ----------
+    plants : tuple of System
+        The program's closed loops.
+    horizon : int
+        ``M``.
+
+    Returns
+    -------
+    str
+        ``"hold"``, ``"exact"`` or ``"polytope"``.
+    """
+    radius = max((float(np.max(np.abs(p.poles), initial=0.0)) for p in plants), default=0.0)
+    if radius > 0 and horizon * np.log(radius) > np.log(AUTO_HOLD_DECAY):
+        return "hold"
+    return "exact" if len(plants) == 1 else "polytope"
 
 
 def check_objective(objective: Any) -> str:
@@ -239,20 +299,25 @@ def distinct_plants(plants: tuple[System, ...]) -> tuple[System, ...]:
     return tuple(first.values())
 
 
-def estimated_bytes(n_plants: int, horizon: int, order: int) -> int:
-    """Memory a program needs: condensed rows (``n_plants`` Toeplitz ``M x M`` plus copies) and sparse rows.
+def estimated_bytes(n_plants: int, horizon: int, order: int, hold_window: int = 0) -> int:
+    """Memory a program needs: condensed rows (``n_plants`` Toeplitz ``(M + W) x M`` plus copies) and sparse rows.
 
     Parameters
     ----------
     n_plants, horizon, order : int
         The program's size.
+    hold_window : int
+        ``W``, the band rows past ``M`` of a ``"hold"`` program.
 
     Returns
     -------
     int
         Bytes (checked against :data:`MAX_PROGRAM_BYTES`).
     """
-    return 8 * (3 * n_plants * horizon * horizon + 4 * n_plants * horizon * (order + 2) ** 2)
+    rows = horizon + hold_window
+    return 8 * (
+        3 * n_plants * rows * horizon + 4 * n_plants * horizon * (order + 2) ** 2 + n_plants * hold_window * order
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -270,9 +335,12 @@ class ProgramSpec:
     objective : str
         One of :data:`OBJECTIVES`.
     rest : str
-        One of :data:`RESTS` (``"auto"`` is resolved here: the field holds ``"exact"``, ``"tail"`` or ``"polytope"``).
+        One of :data:`RESTS` (``"auto"`` is resolved here by :func:`auto_rest`: the field holds
+        ``"exact"``, ``"tail"``, ``"polytope"`` or ``"hold"``).
     vibration : VibrationLimit, optional
         Rows bounding the input's residual vibration over uncertain modes (:mod:`optseek.vibration`).
+    hold_window : int
+        ``"hold"`` only: the band rows past ``M`` (``0``: :data:`HOLD_WINDOW`); 0 for the other rests.
     """
 
     plants: tuple[System, ...]
@@ -281,6 +349,7 @@ class ProgramSpec:
     objective: str = "feasibility"
     rest: str = "auto"
     vibration: VibrationLimit | None = None
+    hold_window: int = 0
 
     def __post_init__(self) -> None:
         plants = tuple(as_system(p).require_stable("closed loop in a settle program") for p in self.plants)
@@ -299,15 +368,24 @@ class ProgramSpec:
         object.__setattr__(self, "horizon", check_horizon(self.horizon))
         check_rest(self.rest)
         if self.rest == "auto":
-            object.__setattr__(self, "rest", "exact" if len(plants) == 1 else "polytope")
+            object.__setattr__(self, "rest", auto_rest(plants, self.horizon))
+        if self.rest != "hold":
+            object.__setattr__(self, "hold_window", 0)
+        elif not is_int(self.hold_window) or not 0 <= self.hold_window <= MAX_HOLD_WINDOW:
+            raise ProgramError(
+                f"hold_window must be an integer in [0, {MAX_HOLD_WINDOW}] (0: {HOLD_WINDOW}), got {self.hold_window!r}"
+            )
+        else:
+            object.__setattr__(self, "hold_window", int(self.hold_window) or HOLD_WINDOW)
         # Exact rest pins an (sum n_i)-dimensional state; the tail box only asks the state to be near it.
         need = min_horizon(plants) if self.rest == "exact" else max(max(p.relative_degree for p in plants), 1)
+        # (rest "hold" asks nothing at M, so M only has to reach the relative degree)
         if self.horizon < need:
             raise ProgramError(
                 f"horizon M = {self.horizon} is too short: rest at M for {len(plants)} plant(s) of total order "
                 f"{sum(p.order for p in plants)} needs M >= {need} (--horizon {need} or more)"
             )
-        nbytes = estimated_bytes(len(plants), self.horizon, max(p.order for p in plants))
+        nbytes = estimated_bytes(len(plants), self.horizon, max(p.order for p in plants), self.hold_window)
         if nbytes > MAX_PROGRAM_BYTES:
             raise LimitError(
                 f"horizon M = {self.horizon} with {len(plants)} plant(s) needs about {nbytes / 2**30:.1f} GiB "
@@ -372,6 +450,45 @@ class ProgramSpec:
             out.append(float(np.sqrt(ss.order) * np.max(np.linalg.norm(rows, axis=1))))
         return np.array(out)
 
+    @property
+    def band_rows(self) -> int:
+        """Band rows per plant: ``M``, and ``M + hold_window`` for ``"hold"`` (rows ``k = 0 .. band_rows - 1``)."""
+        return self.horizon + self.hold_window
+
+    @property
+    def covers(self) -> str:
+        """The class of inputs this program's bound covers (:data:`REST_CLASSES`), with its horizon."""
+        return (
+            REST_CLASSES[self.rest]
+            .replace("M samples", f"M = {self.horizon} samples")
+            .replace("k = M", f"k = {self.horizon}")
+        )
+
+    @cached_property
+    def hold_offsets(self) -> tuple[np.ndarray, ...]:
+        """Each plant's band-row offsets ``c_i(k)`` (``y = S_i r + c_i``): the held input's response after ``M``.
+
+        Zero for ``k < M``; ``y_ss,i - C_i A_i^j x_ss,i`` at ``k = M + j`` (the state-space route; the
+        certificates rebuild them from the transfer function, :func:`~optseek.programs.rows.condensed_rows`).
+        """
+        M, W = self.horizon, self.hold_window
+        out = []
+        for p, x, y in zip(self.plants, self.x_ss, self.y_ss, strict=True):
+            c = np.zeros(M + W)
+            c[M:] = y - self.hold_powers(p) @ x
+            out.append(c)
+        return tuple(out)
+
+    def hold_powers(self, p: System) -> np.ndarray:
+        """``C A^j`` for ``j = 0 .. hold_window - 1`` (``W x n``): the hold rows on ``x(M)`` of plant ``p``."""
+        ss = p.realization
+        rows = np.empty((self.hold_window, ss.order))
+        c = ss.C[0].astype(float)
+        for j in range(self.hold_window):  # W small vector products (n <= a few dozen)
+            rows[j] = c
+            c = c @ ss.A
+        return rows
+
     @cached_property
     def rest_weights(self) -> tuple[np.ndarray, ...]:
         """``G_i`` per plant, ``G_ik >= sup_j |(C_i A_i^j)_k|``: the weights of the ``"polytope"`` rest rows."""
@@ -387,6 +504,8 @@ class ProgramSpec:
         For ``"polytope"`` rest there is no box (``inf``): the rows are
         ``sum_k G_ik |e_ik| <= margin_i`` (:attr:`rest_weights`, :meth:`rest_margins`).
         """
+        if self.rest == "hold":  # no rest rows
+            return [np.zeros(0) for _ in self.x_ss]
         if self.rest == "exact":
             return [np.zeros(x.size) for x in self.x_ss]
         if self.rest == "polytope":
@@ -430,7 +549,8 @@ class ProgramSpec:
 
     def with_(self, **changes: object) -> ProgramSpec:
         """A copy with some fields changed (keeping what it has computed of the plants that it still holds)."""
-        fields = {f: getattr(self, f) for f in ("plants", "horizon", "band", "objective", "rest", "vibration")}
+        names = ("plants", "horizon", "band", "objective", "rest", "vibration", "hold_window")
+        fields = {f: getattr(self, f) for f in names}
         fields.update(changes)
         out = ProgramSpec(**fields)
         if "plants" not in changes:
@@ -445,10 +565,12 @@ class ProgramSpec:
         return out
 
     def same_rows(self, other: ProgramSpec) -> bool:
-        """Whether ``other`` has this spec's condensed rows (the same plants, horizon and target)."""
+        """Whether ``other`` has this spec's condensed rows (the same plants, horizon, target, rest and window)."""
         return (
             len(other.plants) == len(self.plants)
             and all(a is b for a, b in zip(other.plants, self.plants, strict=True))
             and other.horizon == self.horizon
             and other.band.target == self.band.target
+            and other.rest == self.rest
+            and other.hold_window == self.hold_window
         )

@@ -403,6 +403,38 @@ REGRESSIONS = (
         "atol=RTOL * max(scale, 1.0)",
         "the golden comparator's float tolerance with a hidden absolute floor",
     ),
+    Regression(
+        "hold_offsets_dropped",
+        "optseek/programs/certificates.py",
+        "offs = condensed_offsets(spec) if nb > M else [np.zeros(nb)] * len(Ss)",
+        "offs = [np.zeros(nb)] * len(Ss)",
+        "the certificate check ignores the held input's response on the rows past M",
+        tests=("tests/programs/test_hold.py",),
+    ),
+    Regression(
+        "hold_sparse_offsets_dropped",
+        "optseek/programs/formulation.py",
+        "                c = s.hold_offsets[i][ks:]",
+        "                c = 0.0 * s.hold_offsets[i][ks:]",
+        "the sparse hold rows without the held input's response",
+        tests=("tests/programs/test_hold.py",),
+    ),
+    Regression(
+        "hold_window_never_grows",
+        "optseek/programs/search.py",
+        'if self.spec.rest != "hold" or W >= MAX_HOLD_WINDOW:',
+        "if True:",
+        "a hold answer that leaves the band after the window is not asked again on a longer one",
+        tests=("tests/programs/test_hold.py",),
+    ),
+    Regression(
+        "hold_daqp_offsets_dropped",
+        "optseek/programs/backends/daqp_dense.py",
+        "            c = self.c[i][ks:]",
+        "            c = 0.0 * self.c[i][ks:]",
+        "DAQP's band rows past M without the held input's response",
+        tests=("tests/programs/test_hold.py",),
+    ),
 )
 
 _IGNORE = shutil.ignore_patterns(

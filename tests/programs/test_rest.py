@@ -25,8 +25,10 @@ def population(stw) -> list[optseek.System]:
 
 
 def test_auto_is_exact_for_one_plant_and_the_polytope_for_several(stw, population):
-    assert ProgramSpec((stw.system,), 50, BAND).rest == "exact"
-    assert ProgramSpec(tuple(population[:2]), 50, BAND).rest == "polytope"
+    # STW's slowest pole pair has radius 0.937: 0.937^100 = 0.0015 < AUTO_HOLD_DECAY, so at M = 100 its
+    # modes have rung out and resting by M does not bind (at M = 50, 0.937^50 = 0.04: "hold", test_hold.py)
+    assert ProgramSpec((stw.system,), 100, BAND).rest == "exact"
+    assert ProgramSpec(tuple(population[:2]), 100, BAND).rest == "polytope"
     assert ProgramSpec((stw.system,), 50, BAND, rest="tail").rest == "tail"
     with pytest.raises(ProgramError, match="unknown rest condition 'loose'"):
         ProgramSpec((stw.system,), 50, BAND, rest="loose")

@@ -44,8 +44,9 @@ def test_never_above_the_best_closed_form_inverse(stw):
 
 
 def test_infeasible_program_returns_a_checked_certificate_and_no_input(stw):
-    # |r| <= r_ss = 1 cannot settle within M = 20 samples (a Farkas certificate, radius above r_max).
-    res = min_settle_time(stw.system, r_max=1.0, horizon=20)
+    # |r| <= r_ss = 1 cannot rest by M = 20 samples (a Farkas certificate, radius above r_max).  The held
+    # class ("auto" at M = 20: STW's slow pair keeps 0.937^20 = 27 % of its amplitude) settles in 13.
+    res = min_settle_time(stw.system, r_max=1.0, horizon=20, rest="exact")
     assert res.ks is None and res.r is None and res.status == "infeasible"
     assert res.certificate is not None and res.certificate.checked and res.certificate.ks == 20
     assert res.certificate.kind == "farkas"

@@ -105,7 +105,7 @@ def test_a_failing_incumbent_is_skipped_not_fatal(monkeypatch, stw):
 
 
 def test_infeasible_answer_says_which_horizon_to_try(stw):
-    res = min_settle_time(stw.system, r_max=1.0, horizon=20, sensitivity_gains=None)
+    res = min_settle_time(stw.system, r_max=1.0, horizon=20, rest="exact", sensitivity_gains=None)
     assert res.ks is None and res.status == "infeasible"
     assert "--horizon 40" in res.hint
 

@@ -39,13 +39,17 @@ class _Cvxpy(Backend):
         margins = spec.rest_margins(band)
         for i, (p, x_ss, h) in enumerate(zip(spec.plants, spec.x_ss, spec.rest_box(band), strict=True)):
             ss = p.realization
-            x = cp.Variable((M + 1, ss.order))
+            nb = spec.band_rows  # "hold": the input stays at r_ss for the W samples past M
+            x = cp.Variable((nb + 1, ss.order))
             cons.append(x[0] == 0)
-            for k in range(M):
-                cons.append(x[k + 1] == ss.A @ x[k] + ss.B[:, 0] * r[k])
+            for k in range(nb):
+                rk = r[k] if k < M else r_ss
+                cons.append(x[k + 1] == ss.A @ x[k] + ss.B[:, 0] * rk)
                 if k >= ks:
-                    cons.append(cp.abs(ss.C[0] @ x[k] + ss.D * r[k] - mid) <= half)
-            if spec.rest == "exact":
+                    cons.append(cp.abs(ss.C[0] @ x[k] + ss.D * rk - mid) <= half)
+            if spec.rest == "hold":
+                pass  # nothing at M: the band rows run on
+            elif spec.rest == "exact":
                 cons.append(x[M] == x_ss)
             elif spec.rest == "polytope":
                 cons.append(spec.rest_weights[i] @ cp.abs(x[M] - x_ss) <= margins[i])

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..formulation import BAND_SHRINK, SparseProgram
 from ..params import ProbeParams
-from ..rows import slew_limits
+from ..rows import condensed_offsets, slew_limits
 from ..spec import VIBRATION_REG
 from .base import Backend, ProbeAnswer
 
@@ -92,6 +92,8 @@ class DaqpBackend(Backend):
         spec = program.spec
         self.S, self.E, self.xs, self.D = program.condensed
         self.M = M = spec.horizon
+        #: Band-row offsets (the held input's response past M for ``"hold"``; zeros otherwise).
+        self.c = condensed_offsets(spec)
         self._poly = spec.rest == "polytope"
         H = 2.0 * np.eye(M)
         f = -2.0 * spec.r_ss * np.ones(M)
@@ -157,9 +159,10 @@ class DaqpBackend(Backend):
         blocks, up, lo, sense = [], [], [], []
         for i in which:
             blocks.append(_padded(self.S[i][ks:], nv))
-            up.append(np.full(M - ks, band.target + band.above - eps))
-            lo.append(np.full(M - ks, band.target - band.below + eps))
-            sense.append(np.zeros(M - ks, dtype=np.int32))
+            c = self.c[i][ks:]
+            up.append(band.target + band.above - eps - c)
+            lo.append(band.target - band.below + eps - c)
+            sense.append(np.zeros(c.size, dtype=np.int32))
         a = M
         for i in which:
             A_i, u_i, l_i, s_i = self._rest_rows(i, boxes[i], float(margins[i]), a, nv)
@@ -247,7 +250,7 @@ class DaqpBackend(Backend):
         for i in range(len(self.S)):
             if i in inside:
                 continue
-            y = self.S[i][ks:] @ r
+            y = self.S[i][ks:] @ r + self.c[i][ks:]
             e = self.E[i] @ r - self.xs[i]
             v = max(float(np.max(y - hi, initial=0.0)), float(np.max(lo - y, initial=0.0)))
             if spec.rest == "polytope":
@@ -318,7 +321,7 @@ class DaqpBackend(Backend):
             for i in range(len(self.S)):
                 if i in chosen:
                     continue
-                y = self.S[i][ks:] @ r
+                y = self.S[i][ks:] @ r + self.c[i][ks:]
                 v = float(max(np.max(y - hi_b), np.max(lo_b - y), 0.0))
                 if v > worst:
                     worst, pick = v, i
@@ -349,12 +352,13 @@ class DaqpBackend(Backend):
         if flag != 1:
             return None
         lam = np.asarray(info["lam"])[nv + m :]  # multipliers of the general rows
-        mus = [np.zeros(M) for _ in range(P)]
+        nb = self.S[0].shape[0]
+        mus = [np.zeros(nb) for _ in range(P)]
         lams = [np.zeros(x.size) for x in self.xs]
         i = 0
         for j in which:
-            mus[j][ks:] = lam[i : i + M - ks]
-            i += M - ks
+            mus[j][ks:] = lam[i : i + nb - ks]
+            i += nb - ks
         for j in which:
             n = self.xs[j].size
             if self._poly:  # the polytope's rows E r - s <= x_ss and E r + s >= x_ss both carry E r; then G's <= m
