@@ -106,7 +106,7 @@ RESTS: dict[str, str] = {
     "tail": "x(M) in a box around x_ss whose free response stays in the band (a relaxation)",
     "polytope": "sum_i G_i |x_i(M) - x_ss,i| <= margin, G_i = sup_j |(C A^j)_i| (a relaxation; admits far more)",
     "hold": "nothing at M: r = r_ss after M and the band holds for ever (rows past M, the tail proved)",
-    "auto": "hold when a mode rings past M (|pole|^M > AUTO_HOLD_DECAY); else exact for one plant, polytope for several",
+    "auto": "hold if a mode rings past M (|pole|^M > AUTO_HOLD_DECAY); else exact for one plant, polytope for several",
 }
 #: What each rest condition's bound covers: the class of inputs an infeasibility certificate excludes.
 REST_CLASSES: dict[str, str] = {

@@ -19,8 +19,8 @@ from optseek.errors import ProgramError
 from optseek.population_kinds import load_population
 from optseek.programs import SettleProgram, min_settle_time
 from optseek.programs.backends import get_backend
-from optseek.programs.formulation import SparseProgram
 from optseek.programs.certificates import best_of_signs, certificate_from_ray, check_multipliers
+from optseek.programs.formulation import SparseProgram
 from optseek.programs.rows import condensed_offsets, condensed_rows
 from optseek.programs.spec import AUTO_HOLD_DECAY, HOLD_WINDOW, ProgramSpec
 from optseek.programs.verify import verify_input
