@@ -46,7 +46,7 @@ def test_the_python_examples_run_and_say_what_the_text_says(namespace):
     assert programs["robust"].ks == 8 and programs["robust"].status == "optimal"  # the guide quotes both
     fo = namespace["fixed-order"]["fo"]  # the guide quotes its worst case and the zero-order's
     assert fo.worst_ks == 7 and fo.closed_form_worst["zero_order"] == 21
-    assert namespace["hdd"]["shaped"].ks == 14  # the vibration example (12 without its rows: tests/test_vibration.py)
+    assert namespace["hdd"]["shaped"].ks == 7  # the vibration example (5 without its rows: tests/test_vibration.py)
 
 
 def test_the_readme_is_a_front_page():

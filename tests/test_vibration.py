@@ -118,7 +118,10 @@ def mode_5k(hdd):
 def test_vibration_rows_hold_the_band_across_the_mode_range(hdd, mode_5k):
     """Brute force over 200 frequencies: an input that keeps its spectrum bound over the 5 kHz mode's
     range settles every member whose mode lies anywhere in it by its own k_s; without the rows,
-    most of those members ring out of the band for a hundred samples and more."""
+    an input that rests by M rings most of those members out of the band for a hundred samples and more.
+
+    (The held class, the default here, does not need the rows on this range: its least-energy input
+    leaves the lightly damped modes alone instead of cancelling them by M, and settles all 200.)"""
     from optseek.batch import evaluate
     from optseek.inverses.base import sequence_input
     from optseek.programs import min_settle_time
@@ -130,9 +133,15 @@ def test_vibration_rows_hold_the_band_across_the_mode_range(hdd, mode_5k):
     step = Trajectory(np.array([0.0, 1.0]))
     out = {}
     for vib in (None, VibrationLimit((mode,), level=0.05)):
-        res = min_settle_time(hdd.system, horizon=200, vibration=vib, band_margin=0.2, sensitivity_gains=None)
+        res = min_settle_time(
+            hdd.system, horizon=200, vibration=vib, band_margin=0.2, rest="exact", sensitivity_gains=None
+        )
         ks = evaluate(members, [sequence_input(hdd.system, res.r, r_final=res.r_ss)], [step]).ks[:, 0, 0]
         out[vib is not None] = (res.ks, ks)
+    held = min_settle_time(hdd.system, horizon=200, band_margin=0.2, sensitivity_gains=None)
+    assert held.spec.rest == "hold"
+    ks_held = evaluate(members, [sequence_input(hdd.system, held.r, r_final=held.r_ss)], [step]).ks[:, 0, 0]
+    assert np.all(ks_held >= 0) and ks_held.max() <= held.ks + 2
     ks_design, ks_members = out[True]
     assert np.all(ks_members >= 0) and ks_members.max() <= ks_design
     ks_plain, ks_unshaped = out[False]

@@ -76,9 +76,10 @@ def add_parser(sub: Subparsers) -> None:
         "--rest",
         choices=tuple(RESTS),
         default="auto",
-        help="condition at the horizon: exact rest x(M) = x_ss, or a state whose free response provably stays in "
-        "the band (a relaxation: tail, a box; polytope, sum_k G_k |e_k| <= margin); auto: exact for one plant "
-        "(default)",
+        help="condition at the horizon: hold, nothing (the input held at r_ss after M, the band for ever: the "
+        "drive's bound for M free samples); exact rest x(M) = x_ss; or a state whose free response provably stays "
+        "in the band (tail, a box; polytope, sum_k G_k |e_k| <= margin); auto (default): hold where a mode rings "
+        "past M, else exact for one plant and polytope for several",
     )
     m.add_argument("--no-incumbent", action="store_true", help="do not seed the search with the closed-form inverses")
     m.add_argument(
@@ -220,6 +221,7 @@ def _print_min_ks(res: Any, pb: Any) -> None:
             + ("" if res.objective_status in ("none", "optimal") else f" ({res.objective_status})")
         )
         print(f"  re-simulated (two routes): ks = {max(s.ks for s in res.seeks)}")
+        print(f"  the bound covers {res.covers} (rest {res.spec.rest})")
         if res.sensitivity:
             print(
                 "  nearby loop gains: "
@@ -297,4 +299,11 @@ def _cmd_tradeoff(args: argparse.Namespace) -> int:
         print(f"  skipped {s}")
     beyond = tr.beyond()
     print("no method lies beyond the frontier" if not beyond else f"BEYOND THE FRONTIER: {[p.label for p in beyond]}")
+    if beyond:
+        print(
+            f"optseek: warning: {len(beyond)} method(s) beat the frontier, which covers inputs of M = {tr.horizon} "
+            "free samples held at r_ss afterwards; a method whose input is longer can lie beyond it (try a longer "
+            "--horizon); at a long horizon it is a bug to report",
+            file=sys.stderr,
+        )
     return 0 if not beyond else 1

@@ -161,7 +161,18 @@ def set_settle_time(problem: SettleProblem) -> SettleBound:
             break
         M = min(2 * M, AUTO_HORIZON_MAX)
     notes = []
-    if behind and inc is not None and res.ks is not None:
+    if problem.rest == "auto" and res.spec.rest == "hold":
+        notes.append(
+            "rest 'auto' chose 'hold': a mode rings past M (|pole|^M > AUTO_HOLD_DECAY), so resting by M would "
+            "bind; the input is held at r_ss after M and the bound covers every such input"
+        )
+    if behind and inc is not None and res.ks is not None and res.spec.rest == "hold":
+        notes.append(
+            f"the closed-form incumbent ({inc['method']}, d={inc['d']}) settles in {inc['ks']} samples with an "
+            f"input longer than M = {M} free samples; over inputs held after M the minimum is {res.ks}. A longer "
+            "horizon may lower it (the certificate covers this horizon only)"
+        )
+    elif behind and inc is not None and res.ks is not None:
         notes.append(
             f"the closed-form incumbent ({inc['method']}, d={inc['d']}) settles in {inc['ks']} samples but does "
             f"not rest by k = {M}; with rest required at M = {M} the minimum is {res.ks}. A longer horizon "

@@ -247,7 +247,37 @@ class SettleSearch:
                 notes.append(f"{name}: {ans.status}, certificate failed (radius {cert.radius:.3g})")
             else:
                 notes.append(f"{name}: {ans.status}")
+        relaxed = self._relaxed_infeasible(params)
+        if relaxed is not None:
+            return relaxed
         return Decision(Probe(ks, "undecided", "+".join(names), "; ".join(notes), spent, "none"), None, best_cert)
+
+    def _relaxed_infeasible(self, params: ProbeParams) -> Decision | None:
+        """A ``"hold"`` probe the solvers left undecided, asked again on a 1-sample window past ``M``.
+
+        Fewer rows are a relaxation, so a checked certificate on them proves the probe infeasible for
+        the whole class; a feasible answer of the relaxation says nothing and is dropped.  (Clarabel
+        ends in a numerical error on ieej_hdd at M = 200 with vibration rows and 64 rows past M, and
+        proves the same probe infeasible on one.)
+        """
+        if self.spec.rest != "hold" or self.spec.hold_window <= 1 or not self.certify:
+            return None
+        inner = SettleSearch(
+            self.spec.with_(hold_window=1),
+            solver=self.solver,
+            fallback=self.fallback,
+            verify=False,
+            short_horizon=False,
+            time_limit=self.time_limit,
+            window=self.window,
+        )
+        t0 = time.perf_counter()
+        dec = inner.decide(params, verify=False)
+        self.solve_seconds += time.perf_counter() - t0
+        if dec.verdict != "infeasible" or dec.certificate is None or not dec.certificate.checked:
+            return None
+        p = dec.probe
+        return Decision(dataclasses.replace(p, solver=f"{p.solver}@window=1"), None, dec.certificate)
 
     def _short_feasible(self, params: ProbeParams, verify: bool) -> Decision | None:
         """Try a short horizon first: its input, held at ``r_ss``, is feasible for every longer one.
