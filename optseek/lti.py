@@ -18,8 +18,10 @@ import scipy.linalg as sla
 import scipy.signal as sig
 
 __all__ = [
+    "DLYAP_DIRECT_MAX",
     "StateSpace",
     "balance",
+    "dlyap",
     "filter_tf",
     "fixed_point",
     "input_to_state_map",
@@ -148,6 +150,31 @@ def realize(num: np.ndarray, den: np.ndarray, *, balanced: bool = True) -> State
     return ss
 
 
+#: Up to this order :func:`dlyap` solves the vectorized equation directly (as scipy's "direct" method
+#: does below 10 states, without its input validation: half the time of a cold realization on STW).
+DLYAP_DIRECT_MAX = 9
+
+
+def dlyap(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """The solution ``X`` of ``A X A' - X + Q = 0`` (``A`` stable).
+
+    Parameters
+    ----------
+    A, Q : ndarray
+        ``n x n``.
+
+    Returns
+    -------
+    ndarray
+        ``X`` (symmetric when ``Q`` is).
+    """
+    n = A.shape[0]
+    if n > DLYAP_DIRECT_MAX:
+        return sla.solve_discrete_lyapunov(A, Q)
+    # vec(A X A') = (A kron A) vec(X) in row-major order: (I - A kron A) vec(X) = vec(Q)
+    return np.linalg.solve(np.eye(n * n) - np.kron(A, A), Q.ravel()).reshape(n, n)
+
+
 def balance(ss: StateSpace) -> StateSpace:
     """Balanced realization of a stable, minimal system (square-root method).
 
@@ -165,8 +192,8 @@ def balance(ss: StateSpace) -> StateSpace:
         Equal controllability and observability Gramians (well scaled for NMP inversion).
     """
     A, B, C = ss.A, ss.B, ss.C
-    Wc = sla.solve_discrete_lyapunov(A, B @ B.T)
-    Wo = sla.solve_discrete_lyapunov(A.T, C.T @ C)
+    Wc = dlyap(A, B @ B.T)
+    Wo = dlyap(A.T, C.T @ C)
     try:
         Lc = np.linalg.cholesky((Wc + Wc.T) / 2)
         Lo = np.linalg.cholesky((Wo + Wo.T) / 2)

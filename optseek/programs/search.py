@@ -38,9 +38,10 @@ from ..checks import is_real
 from ..defaults import get
 from ..settle import Band
 from ..simulation import SeekResult
-from .backends import BACKENDS, Backend, get_backend
+from .backends import BACKENDS, DENSE_MAX_HORIZON, Backend, get_backend
 from .certificates import InfeasibilityCertificate, best_of_signs, certificate_from_ray, trivial_certificate
 from .formulation import SparseProgram
+from .least_energy import least_energy_from
 from .params import ProbeParams
 from .policy import SHORT_HORIZON, check_solvers, default_solver, optimizers, probe_order, use_short_horizon, use_window
 from .result import Decision, Probe, SettleBound
@@ -148,6 +149,11 @@ class SettleSearch:
             self._backends[key] = cls(prog, time_limit=self.time_limit, certify=self.certify)
         return self._backends[key]
 
+    def _least_energy(self, solver: str) -> bool:
+        """Whether ``solver``'s feasible answers are this program's least-energy inputs (see ``Capabilities``)."""
+        info = BACKENDS.get(solver)
+        return info is not None and info.can.least_energy and self.spec.rest != "polytope"
+
     def grow_hold(self) -> bool:
         """Double a ``"hold"`` program's window (recompiling it); False when it cannot grow.
 
@@ -184,13 +190,16 @@ class SettleSearch:
             self.verify_seconds += time.perf_counter() - t0
 
     # -- one probe -----------------------------------------------------------
-    def decide(self, params: ProbeParams, *, verify: bool | None = None) -> Decision:
+    def decide(self, params: ProbeParams, *, verify: bool | None = None, certify: bool | None = None) -> Decision:
         """Answer ``can the output settle by params.ks?`` with a proof either way (or say it cannot).
 
-        With ``verify=False`` a feasible answer is returned unproved (``proof="deferred"``);
-        :meth:`run` proves the one it returns.
+        With ``verify=False`` a feasible answer is returned unproved (``proof="deferred"``), and with
+        ``certify=False`` an infeasible verdict of the primary solver is returned without its
+        certificate (``proof="deferred"``): :meth:`run` proves the ones its answer rests on, the input
+        it returns and the certificate for ``k_s - 1``.
         """
         verify = self.verify if verify is None else verify
+        certify = self.certify if certify is None else certify and self.certify
         ks = params.ks
         trivial = trivial_certificate(self.spec, params)
         if trivial is not None and trivial.checked:
@@ -216,8 +225,12 @@ class SettleSearch:
         while queue:
             name = queue.pop(0)
             be = self.backend(name)
+            be.certify = certify  # (a backend that must solve a second problem for its multipliers skips it)
             t0 = time.perf_counter()
-            ans = be.solve(params)
+            try:
+                ans = be.solve(params)
+            finally:
+                be.certify = self.certify
             dt = time.perf_counter() - t0
             self.solve_seconds += dt
             spent += dt
@@ -234,6 +247,8 @@ class SettleSearch:
                     notes.append(f"hold window doubled to {self.spec.hold_window}")
                     queue.insert(0, name)
             elif ans.verdict == "infeasible" and be.capabilities.decides_infeasibility:
+                if not certify:
+                    return Decision(Probe(ks, "infeasible", name, status, dt, "deferred"))
                 if ans.ray is not None:
                     cert = certificate_from_ray(self.program, ans.ray, params, self.data)
                 elif ans.multipliers is not None:
@@ -331,11 +346,14 @@ class SettleSearch:
         found: dict[int, tuple] = {}
         certs: dict[int, InfeasibilityCertificate] = {}
 
-        def ask(k: int, verify: bool) -> str:
-            dec = self.decide(base.at(k), verify=verify)
+        who: dict[int, str] = {}  # the backend behind each feasible verdict
+
+        def ask(k: int, verify: bool, certify: bool = True) -> str:
+            dec = self.decide(base.at(k), verify=verify, certify=certify)
             probes.append(dec.probe)
             if dec.verdict == "feasible":
                 found[k] = (dec.r, dec.seeks)
+                who[k] = dec.probe.solver
             elif dec.certificate is not None:
                 certs[k] = dec.certificate
             return dec.verdict
@@ -353,6 +371,8 @@ class SettleSearch:
         for lazy in (True, False) if self.verify else (False,):
             found.clear()
             verify = not lazy and self.verify
+            # Infeasible verdicts are certified lazily too: only the one for k_s - 1 is needed.
+            certify = not lazy
             lo = spec.lower_bound - 1  # infeasible: y(p-1) = 0 for every input
             hint = upper if upper is not None else spec.lower_bound
             hi = max(spec.lower_bound, min(hint, M))
@@ -360,7 +380,7 @@ class SettleSearch:
             # from one sample below it (steps 1, 1, 2, 4, ...) before bisecting.
             step, taken = 1, 0
             while upper is not None and hi - step > lo:
-                if ask(hi - step, verify) == "feasible":
+                if ask(hi - step, verify, certify) == "feasible":
                     hi -= step
                     taken += 1
                     step = 1 if taken < 2 else 2 * step
@@ -368,10 +388,12 @@ class SettleSearch:
                     lo = hi - step
                     break
             if hi not in found:
-                while ask(hi, verify) != "feasible":  # gallop upward
+                while ask(hi, verify, certify) != "feasible":  # gallop upward
                     lo = max(lo, hi)
                     if hi >= M:
                         spec = self.aligned(spec)
+                        if hi not in certs and probes[-1].proof == "deferred":
+                            ask(hi, verify)  # the deferred verdict, certified now
                         cert = certs.get(hi)
                         status = "infeasible" if cert is not None and cert.checked else "unverified"
                         return SettleBound(
@@ -391,15 +413,18 @@ class SettleSearch:
                     hi = min(M, max(hi + 1, 2 * hi))
             while hi - lo > 1:
                 mid = (lo + hi) // 2
-                if ask(mid, verify) == "feasible":
+                if ask(mid, verify, certify) == "feasible":
                     hi = mid
                 else:
                     lo = mid
             r, seeks = found[hi]
-            if not seeks and self.verify and objective == "feasibility":
+            # A backend that solves the least-energy QP for a feasibility probe (DAQP) answered hi with
+            # the least-energy input itself: the solve at the answer would repeat it.
+            already = objective == "feasibility" and self._least_energy(who.get(hi, ""))
+            if not seeks and self.verify and objective == "feasibility" and not already:
                 # The least-energy input at hi is returned anyway: verified, it proves hi as well as
                 # the probe's input would, and saves re-simulating that one.
-                canon = optimize_at(self, spec.with_(objective="energy"), base.at(hi))
+                canon = optimize_at(self, spec.with_(objective="energy"), base.at(hi), start=r)
                 if canon is not None:
                     r, seeks = found[hi] = canon[0], canon[1]
             if not seeks and self.verify:
@@ -408,6 +433,13 @@ class SettleSearch:
                     probes.append(Probe(hi, "rejected", probes[-1].solver, why, 0.0, "re-simulation failed"))
                     continue
                 found[hi] = (r, seeks)
+            if already and seeks:
+                canon = (r, seeks, objective_value(spec.with_(objective="energy"), r))
+            below = hi - 1
+            if lazy and below >= spec.lower_bound and below not in certs:
+                # The bound rests on k_s - 1 alone: certify its deferred verdict (or find it was wrong).
+                if ask(below, True) == "feasible":
+                    continue  # a deferred infeasible verdict was wrong: search again, proving each one
             break
         ks = hi
         cert = certs.get(ks - 1)
@@ -421,7 +453,7 @@ class SettleSearch:
             # point) differs between solvers, and so does its robustness.  The least-energy input that
             # settles by ks is unique: return it, whichever solver found ks.
             if canon is None:
-                canon = optimize_at(self, spec.with_(objective="energy"), base.at(ks))
+                canon = optimize_at(self, spec.with_(objective="energy"), base.at(ks), start=r)
             if canon is not None:
                 r, seeks = canon[0], canon[1]
         else:
@@ -493,11 +525,13 @@ def least_energy_at_peak(
 
 
 def optimize_at(
-    search: SettleSearch, spec: ProgramSpec, params: ProbeParams
+    search: SettleSearch, spec: ProgramSpec, params: ProbeParams, *, start: np.ndarray | None = None
 ) -> tuple[np.ndarray, tuple[SeekResult, ...], float] | None:
     """Minimize ``spec.objective`` among the inputs that settle by ``params.ks`` (verified like any answer).
 
-    Returns ``None`` when no solver returns a verified optimum.
+    Returns ``None`` when no solver returns a verified optimum.  For the energy objective with a
+    feasible ``start``, the active-set method of :mod:`~optseek.programs.least_energy` is tried first
+    (a few QR factorizations where Clarabel would solve the sparse QP cold).
 
     Parameters
     ----------
@@ -507,12 +541,22 @@ def optimize_at(
         The program with the objective.
     params : ProbeParams
         The probe at the minimum ``k_s``.
+    start : ndarray, optional
+        A feasible input at ``params.ks`` (the search's answer).
 
     Returns
     -------
     tuple or None
         ``(r, seeks, value)`` verified, or None.
     """
+    if start is not None and spec.objective == "energy" and spec.horizon > DENSE_MAX_HORIZON:
+        t0 = time.perf_counter()
+        r = least_energy_from(search.aligned(spec), params, search.program.condensed, start)
+        search.solve_seconds += time.perf_counter() - t0
+        if r is not None:
+            ok, seeks, _ = search.check_input(r, params)
+            if ok:
+                return r, seeks, objective_value(spec, r)
     queue = list(optimizers(spec.objective, spec.horizon, search.solver, search.fallback))
     while queue:
         name = queue.pop(0)

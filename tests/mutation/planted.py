@@ -428,6 +428,13 @@ REGRESSIONS = (
         tests=("tests/programs/test_hold.py",),
     ),
     Regression(
+        "least_energy_no_dual_check",
+        "optseek/programs/least_energy.py",
+        "if mu.size == 0 or mu.min() >= -DUAL_TOL * scale:",
+        "if True:",
+        "the active-set least-energy solve stops at a working set whose multipliers have the wrong sign",
+    ),
+    Regression(
         "hold_daqp_offsets_dropped",
         "optseek/programs/backends/daqp_dense.py",
         "            c = self.c[i][ks:]",

@@ -97,7 +97,9 @@ BACKENDS: dict[str, BackendInfo] = {
         "DaqpBackend",
         ("daqp",),
         "'daqp>=0.11'",
-        Capabilities(frozenset({"feasibility", "energy", "vibration"}), max_horizon=DENSE_MAX_HORIZON),
+        Capabilities(
+            frozenset({"feasibility", "energy", "vibration"}), max_horizon=DENSE_MAX_HORIZON, least_energy=True
+        ),
     ),
     "highs": BackendInfo("highs", "HighsBackend", ("highspy",), "highspy", Capabilities(warm=True)),
     "clarabel": BackendInfo(

@@ -47,6 +47,10 @@ class Capabilities:
     polyhedra : bool
         Whether the class offers ``empty_polyhedron(A, b, time_limit=)`` (multipliers
         proving ``{r : A r <= b}`` empty), used by window relaxations.
+    least_energy : bool
+        Whether its answer to a ``"feasibility"`` probe is already the least-energy input
+        ``argmin ||r - r_ss||`` among those that settle (it solves that QP; the polytope's auxiliary
+        weights excepted): the search then skips the separate least-energy solve at the answer.
     """
 
     objectives: frozenset[str] = _ALL
@@ -55,6 +59,7 @@ class Capabilities:
     clock: bool = True
     warm: bool = False
     polyhedra: bool = False
+    least_energy: bool = False
 
     def takes(self, objective: str, horizon: int) -> bool:
         """True when the backend solves ``objective`` at this horizon."""

@@ -230,11 +230,15 @@ class DaqpBackend(Backend):
         """Multipliers proving the program infeasible, from the infeasible subset ``chosen`` if small enough."""
         P = len(self.S)
         mult = None
-        if rows <= (PHASE1_MAX_ROWS if len(chosen) == P or P == 1 else PHASE1_SUBSET_ROWS):
+        if params.r_max is not None and params.slew_max is None and P == 1:
+            # A few rows after ks usually decide (the band rows are causal): a QP of ks + W variables,
+            # where the full phase 1 has a slack per row (0.4 ms against 1.6 ms on STW at M = 100).
+            mult = self._window_certificate(params, deadline)
+        if mult is None and rows <= (PHASE1_MAX_ROWS if len(chosen) == P or P == 1 else PHASE1_SUBSET_ROWS):
             mult = self._phase1(params, deadline, None if len(chosen) == P else chosen)
         if mult is None and P > 1 and len(chosen) > 1:  # many plants: a few of them usually suffice
             mult = self._subset_certificate(params, deadline)
-        if mult is None and params.r_max is not None and params.slew_max is None:
+        if mult is None and params.r_max is not None and params.slew_max is None and P > 1:
             mult = self._window_certificate(params, deadline)
         return mult
 
