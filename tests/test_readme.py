@@ -44,6 +44,9 @@ def test_the_python_examples_run_and_say_what_the_text_says(namespace):
     assert front["robust"].ks == 8 and front["robust"].verification.guarantee == "certified"
     assert programs["res"].ks == 4 and programs["res"].status == "optimal"
     assert programs["robust"].ks == 8 and programs["robust"].status == "optimal"  # the guide quotes both
+    ends = {(n, rest): (b.ks, b.status) for n, rest, b in programs["ends_all"]}  # the end conditions' block
+    assert ends[("stw", "exact")] == ends[("stw", "hold")] == (4, "optimal")
+    assert ends[("ieej_hdd", "exact")] == (53, "optimal") and ends[("ieej_hdd", "hold")] == (5, "optimal")
     fo = namespace["fixed-order"]["fo"]  # the guide quotes its worst case and the zero-order's
     assert fo.worst_ks == 7 and fo.closed_form_worst["zero_order"] == 21
     assert namespace["hdd"]["shaped"].ks == 7  # the vibration example (5 without its rows: tests/test_vibration.py)
@@ -66,7 +69,7 @@ def test_the_headline_numbers_are_the_guides_tested_ones():
     readme, guide = (ROOT / "README.md").read_text(), text()
     head = {c[0]: c[1] for c in (_cells(readme, f"| {q}") for q in (
         "least settle time", "one input for every loop gain", "an order-8 filter", "the HDD resonance population",
-        "adaptation on STW",
+        "adaptation on STW", "the drive's own bound",
     ))}  # fmt: skip
     stw = guide[guide.index("| design | worst `k_s` over [0.85, 1.15] | guarantee |") :]
     one_input = _cells(stw, "| `min-ks --population ... --r-max 2 --horizon 200` (one input)")[1]
@@ -86,6 +89,13 @@ def test_the_headline_numbers_are_the_guides_tested_ones():
     assert head[
         "least settle time on STW with `\\|r\\| <= 2`, over inputs of 100 free samples that rest by then, proved"
     ].startswith("4 samples")
+    ends = guide[guide.index("| loop | exact rest at `M` | polytope | **hold**") :].split("\n\n")[0]
+    nominal, members = _cells(ends, "| `ieej_hdd` nominal |"), _cells(ends, "| `ieej_hdd` members 0–29")
+    own = head["the drive's own bound on `ieej_hdd` with `\\|r\\| <= 3`: every input of 100 free samples held afterwards, proved"]
+    assert own == (
+        f"{nominal[3].strip('*')} samples; {members[3].strip('*')} on 30 resonance drives, as an independent LP finds "
+        f"(resting by M = 100: {nominal[1]}) ([programs](docs/guide/programs.md))"
+    )
     # Table I: the rows that match the paper, counted in the stored reproduction (make golden re-runs it)
     import json
 

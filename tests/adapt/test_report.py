@@ -233,3 +233,22 @@ def test_the_worst_own_optimum_is_the_maximum_over_drives_whose_optima_differ(st
     assert rep.own_optimum["worst"] == max(own) > min(own)
     assert rep.own_optimum["median"] == np.median(own)
     assert rep.to_dict()["own_optimum"]["worst"] == max(own)
+
+
+def test_the_own_optimum_on_the_lightly_damped_loop_is_the_drives(hdd):
+    """ieej_hdd members, |r| <= 3, M = 100: each drive's own optimum is the held class's, the independent LP's.
+
+    (Resting by M made it 52-54 on these drives, where an input held after M settles in 5 or 6.)
+    """
+    from optseek.adapt import AdaptContext, own_optimum
+    from optseek.population_kinds import load_population
+
+    from ..programs.test_hold import independent_min_ks
+
+    pop = load_population("problems/populations/hdd-resonance-1000.toml")
+    ctx = AdaptContext(hdd, pop, hdd.band, r_max=3.0, horizon=100)
+    for i in (0, 1, 2):
+        H = pop.member(hdd, i).system
+        own = own_optimum(ctx, H)
+        assert own is not None and own <= 6
+        assert abs(own - independent_min_ks(H, 100, 3.0)[0]) <= 1

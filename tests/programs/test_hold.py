@@ -12,6 +12,8 @@ import time
 import numpy as np
 import pytest
 import scipy.linalg as sla
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 import scipy.optimize as so
 
 import optseek
@@ -25,6 +27,7 @@ from optseek.programs.rows import condensed_offsets, condensed_rows
 from optseek.programs.spec import AUTO_HOLD_DECAY, HOLD_WINDOW, ProgramSpec
 from optseek.programs.verify import verify_input
 
+from ..strategies import stable_nmp_systems
 from .test_settle_time import lfilter_z
 
 BAND = optseek.Band.fraction(0.05)
@@ -242,3 +245,89 @@ def test_every_backend_keeps_the_rows_past_m(stw, solver):
         assert certificate_from_ray(program, no.ray, spec.probe(ks - 1, r_max=2.0)).checked
     elif no.multipliers is not None:
         assert best_of_signs(spec, spec.probe(ks - 1, r_max=2.0), no.multipliers).checked
+
+
+@pytest.mark.parametrize("objective", ["energy", "peak", "slew"])
+def test_every_objective_takes_the_held_class(hdd, objective):
+    """ieej_hdd, M = 100, |r| <= 3: each objective keeps the class's minimum (5) and is optimized, verified."""
+    res = min_settle_time(hdd.system, r_max=3.0, horizon=100, objective=objective, sensitivity_gains=None)
+    assert res.spec.rest == "hold" and res.status == "optimal" and res.ks == 5
+    assert res.objective_status == "optimal"
+    assert lfilter_ks(hdd.system, res.r, res.r_ss) <= 5
+    # each minimizes its own objective: no other objective's answer does better on it
+    other = min_settle_time(hdd.system, r_max=3.0, horizon=100, objective="feasibility", sensitivity_gains=None)
+    assert res.objective_value <= optseek.programs.verify.objective_value(res.spec, other.r) * (1 + 1e-6)
+
+
+def test_the_vibration_objective_takes_the_held_class(hdd):
+    from optseek.hdd_populations import ResonancePopulation
+    from optseek.vibration import VibrationLimit
+
+    modes = ResonancePopulation(count=1, seed=11).mode_ranges(hdd)
+    res = min_settle_time(
+        hdd.system,
+        r_max=3.0,
+        horizon=100,
+        objective="vibration",
+        vibration=VibrationLimit(modes, level=None),
+        sensitivity_gains=None,
+    )
+    assert res.spec.rest == "hold" and res.ks is not None and res.objective_status == "optimal"
+    assert lfilter_ks(hdd.system, res.r, res.r_ss) <= res.ks
+
+
+def test_a_compiled_held_program_answers_new_bounds(hdd):
+    """SettleProgram compiles the held class once; new bounds and bands reuse it, each answer the LP's."""
+    prog = SettleProgram(hdd.system, horizon=100)
+    assert prog.spec.rest == "hold"
+    for r_max in (3.0, 2.0):
+        res = prog.min_ks(r_max=r_max, sensitivity_gains=None)
+        assert res.status == "optimal"
+        assert res.ks == independent_min_ks(hdd.system, 100, r_max)[0]
+    assert prog.feasible(res.ks - 1, r_max=2.0).verdict == "infeasible"
+
+
+def test_the_robust_held_program_settles_every_design_plant(hdd, resonance):
+    """DAQP's plant generation over 12 HDD members in the held class: one input, each member by lfilter."""
+    res = min_settle_time(hdd.system, plants=resonance[:12], r_max=3.0, horizon=100, sensitivity_gains=None)
+    assert res.spec.rest == "hold" and res.status == "optimal"
+    assert max(lfilter_ks(H, res.r, res.r_ss) for H in (hdd.system, *resonance[:12])) <= res.ks
+    # a lower bound for the set: no member alone needs more than the set does
+    assert res.ks >= max(independent_min_ks(H, 100, 3.0)[0] for H in resonance[:3]) - 1
+
+
+def test_the_study_method_takes_the_held_class(tmp_path, hdd):
+    from optseek.studies import Study, load_spec
+
+    spec = {
+        "name": "hdd-hold",
+        "problem": "ieej_hdd",
+        "chunk": 3,
+        "population": {"kind": "resonance", "count": 3, "seed": 11},
+        "trajectories": {"d": [4]},
+        "methods": [{"name": "min_ks", "r_max": 3.0, "horizon": 100, "rest": "hold"}],
+    }
+    study = Study.create(spec, tmp_path / "s")
+    study.run()
+    df = study.to_pandas()
+    pop = load_spec(spec).population
+    for i in range(3):
+        row = df[df.member == i]
+        H = pop.member(hdd, i).system
+        assert row.status.iloc[0] == "optimal"
+        assert row.ks.iloc[0] == min_settle_time(H, r_max=3.0, horizon=100, sensitivity_gains=None).ks
+        assert abs(row.ks.iloc[0] - independent_min_ks(H, 100, 3.0)[0]) <= 1
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(stable_nmp_systems(max_order=6, max_pole_radius=0.995), st.sampled_from([1.5, 3.0]))
+def test_the_held_class_contains_the_others(H, r_max):
+    """hold <= polytope and hold <= exact on random stable NMP loops (the classes nest), certified."""
+    r_max = r_max * max(1.0, 1.0 / abs(H.dc_gain))  # |r_ss| within the bound
+    held = min_settle_time(H, r_max=r_max, horizon=40, rest="hold", incumbent=False, sensitivity_gains=None)
+    for rest in ("exact", "polytope"):
+        other = min_settle_time(H, r_max=r_max, horizon=40, rest=rest, incumbent=False, sensitivity_gains=None)
+        if other.ks is not None and other.status == "optimal":
+            assert held.ks is not None and held.ks <= other.ks, (rest, held.ks, other.ks)
+            if held.status == "optimal":
+                assert lfilter_ks(H, held.r, held.r_ss, BAND) <= held.ks
