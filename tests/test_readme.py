@@ -91,7 +91,7 @@ def test_the_headline_numbers_are_the_guides_tested_ones():
     ].startswith("4 samples")
     ends = guide[guide.index("| loop | exact rest at `M` | polytope | **hold**") :].split("\n\n")[0]
     nominal, members = _cells(ends, "| `ieej_hdd` nominal |"), _cells(ends, "| `ieej_hdd` members 0–29")
-    own = head["the drive's own bound on `ieej_hdd` with `\\|r\\| <= 3`: every input of 100 free samples held afterwards, proved"]
+    own = next(v for k, v in head.items() if k.startswith("the drive's own bound on `ieej_hdd`"))
     assert own == (
         f"{nominal[3].strip('*')} samples; {members[3].strip('*')} on 30 resonance drives, as an independent LP finds "
         f"(resting by M = 100: {nominal[1]}) ([programs](docs/guide/programs.md))"

@@ -43,8 +43,10 @@ def main(path: str) -> int:
         ks = [true_ks(ff, pop.member(hdd, i).system, hdd.band) for i in members]
         print(f"{name}: median {ks_statistic(ks, 'median')}, worst {ks_statistic(ks, 'worst')}")
     finals = [d["ks_by_seek"][-1] for d in run["drives"]]
-    print(f"{run['law']} after {run['seeks']} seeks: median {ks_statistic(finals, 'median')}, "
-          f"worst {ks_statistic(finals, 'worst')}")
+    print(
+        f"{run['law']} after {run['seeks']} seeks: median {ks_statistic(finals, 'median')}, "
+        f"worst {ks_statistic(finals, 'worst')}"
+    )
     return 0
 
 

@@ -20,9 +20,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root: tests.programs.test_hold
 
-import optseek  # noqa: E402
-from optseek.population_kinds import load_population  # noqa: E402
-from tests.programs.test_hold import independent_min_ks  # noqa: E402
+import optseek
+from optseek.population_kinds import load_population
+from tests.programs.test_hold import independent_min_ks
 
 RESTS = ("exact", "polytope", "hold")
 

@@ -12,9 +12,9 @@ import time
 import numpy as np
 import pytest
 import scipy.linalg as sla
+import scipy.optimize as so
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-import scipy.optimize as so
 
 import optseek
 from optseek.errors import ProgramError
