@@ -112,7 +112,8 @@ def condensed_rows(spec: ProgramSpec) -> tuple[list[np.ndarray], list[np.ndarray
         Es, xs = [np.zeros((0, M)) for _ in spec.plants], [np.zeros(0) for _ in spec.plants]
     else:
         Es, xs = [input_to_state_map(p.realization, M) for p in spec.plants], list(spec.x_ss)
-    return Ss, Es, xs, slew_matrix(M).toarray()
+    D = np.eye(M + 1, M) - np.eye(M + 1, M, k=-1)  # slew_matrix(M), dense, built directly (no sparse round trip)
+    return Ss, Es, xs, D
 
 
 def condensed_offsets(spec: ProgramSpec) -> list[np.ndarray]:

@@ -15,3 +15,13 @@ def test_the_robust_hdd_bench_splits_the_time_and_both_probes_find_an_input():
     assert 1 <= p["used"] <= p["plants"] and p["generation_s"] > 0 and p["all_plants_s"] > 0
     lines = describe(b)
     assert len(lines) == 2 and f"ks {d['ks']}" in lines[0] and "plant generation" in lines[1]
+
+
+def test_the_hdd_member_bench_times_the_held_class():
+    from optseek.cli.bench.robust_hdd import describe_members, hdd_member_times
+
+    b = hdd_member_times(count=3)
+    assert b["rest"] == "hold" and b["optimal"] == 3 and len(b["ks"]) == 3
+    assert 0 < b["median_s"] <= b["worst_s"]
+    line = describe_members(b)
+    assert "rest hold" in line and "3 of 3 optimal" in line

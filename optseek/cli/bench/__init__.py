@@ -20,7 +20,7 @@ from ..progress import step
 from .adapt import adapt_bench, describe_adapt
 from .calls import batch_rate, machine, robust_case, run_benchmark, startup_time, study_rate, verdict_sweep
 from .nlp import nlp_bench
-from .robust_hdd import describe, robust_hdd_bench
+from .robust_hdd import describe, describe_members, hdd_member_times, robust_hdd_bench
 
 __all__ = ["PROBLEMS", "add_parser", "run"]
 
@@ -65,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
     sections: list[tuple[str, Callable[[], Any]]] = [
         ("programs", lambda: run_benchmark((100,) if q else (100, 1000), runs=5 if q else 21)),
         ("robust", robust_case),
+        ("hdd_members", lambda: hdd_member_times(10 if q else 30)),
         ("batch", lambda: [batch_rate(p, n_plants=5 if q else 20, check_every=25 if q else 5) for p in PROBLEMS]),
         ("startup", lambda: startup_time(runs=1 if q else 3)),
         ("verdicts", verdict_sweep),
@@ -73,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
         ("adapt", lambda: adapt_bench(runs=3 if q else 11)),
     ]
     if not q:  # one robust design on the lightly damped loop takes half a minute whatever the population's size
-        sections.insert(7, ("robust_hdd", lambda: robust_hdd_bench(200, runs=3)))
+        sections.insert(7, ("robust_hdd", lambda: robust_hdd_bench(300, runs=3)))
     out: dict[str, Any] = {}
     took: dict[str, float] = {}
     for i, (name, call) in enumerate(sections, 1):
@@ -97,6 +98,7 @@ def run(args: argparse.Namespace) -> int:
                     "study": study,
                     "fixed_order": fixed,
                     "robust_hdd": hdd,
+                    "hdd_members": out["hdd_members"],
                     "adapt": adapt,
                     "quick": q,
                     "section_s": took,
@@ -131,6 +133,7 @@ def run(args: argparse.Namespace) -> int:
         f"robust: {robust['plants']} plants (+-15 % loop gain), M = {robust['horizon']}: "
         f"{robust['seconds']:.2f} s cold, ks = {robust['ks']}, {robust['status']}"
     )
+    print(describe_members(out["hdd_members"]))
     print("\n".join(describe(hdd)) if hdd is not None else "robust HDD design: not in --quick (about 30 s)")
     for b in rates:
         print(

@@ -1,7 +1,9 @@
-"""Where the robust program's time goes on the lightly damped HDD loop (run by ``optseek bench``).
+"""The settle programs on the lightly damped HDD loop (run by ``optseek bench``).
 
-One robust design with the defaults, ``robust_settle_time(ieej_hdd, ResonancePopulation(count, seed=11),
-horizon=200)``, split by :attr:`~optseek.programs.Verification.timings` into the rounds' programs, their
+Per drive: ``min_settle_time(member, r_max=3, horizon=100)`` on members of
+``problems/populations/hdd-resonance-1000.toml`` (the held class, the default there), each timed
+(:func:`hdd_member_times`).  Robust: one design with the defaults,
+``robust_settle_time(ieej_hdd, ResonancePopulation(count, seed=11), horizon=200)``, split by :attr:`~optseek.programs.Verification.timings` into the rounds' programs, their
 verification (members, vertices, grid and search), the final certificate and relaxed targets; then one
 DAQP probe over the final design set, at the design's ``k_s``, solved by plant generation (the default)
 against the same probe over all the design plants at once, as medians measured in the same run.
@@ -19,16 +21,70 @@ from ...programs.backends import get_backend
 from ...programs.formulation import SparseProgram
 from ...programs.robust import robust_settle_time
 
-__all__ = ["describe", "robust_hdd_bench"]
+__all__ = ["describe", "describe_members", "hdd_member_times", "robust_hdd_bench"]
 
 
-def robust_hdd_bench(count: int = 200, runs: int = 3) -> dict[str, Any]:
+def hdd_member_times(count: int = 30) -> dict[str, Any]:
+    """Time ``min_settle_time(member, r_max=3, horizon=100)`` on the first ``count`` resonance members.
+
+    Parameters
+    ----------
+    count : int
+        Members (from member 0 of ``hdd-resonance-1000.toml``'s population: seed 11).
+
+    Returns
+    -------
+    dict
+        ``count``, ``median_s``, ``worst_s``, ``ks`` (each member's), ``status`` (how many ``"optimal"``),
+        ``rest`` (the condition ``"auto"`` chose).
+    """
+    from ...programs import min_settle_time
+
+    pb = load_problem("ieej_hdd")
+    members = ResonancePopulation(count=count, seed=11).members(pb)
+    min_settle_time(pb.system, r_max=3.0, horizon=100, sensitivity_gains=None)  # first-use costs
+    seconds, ks, optimal, rest = [], [], 0, ""
+    for m in members:
+        t0 = time.perf_counter()
+        res = min_settle_time(m.system, r_max=3.0, horizon=100, sensitivity_gains=None)
+        seconds.append(time.perf_counter() - t0)
+        ks.append(res.ks)
+        optimal += res.status == "optimal"
+        rest = res.spec.rest
+    return {
+        "count": count, "median_s": statistics.median(seconds), "worst_s": max(seconds), "ks": ks,
+        "optimal": optimal, "rest": rest,
+    }  # fmt: skip
+
+
+def describe_members(b: dict[str, Any]) -> str:
+    """The bench's line for :func:`hdd_member_times`.
+
+    Parameters
+    ----------
+    b : dict
+        Its result.
+
+    Returns
+    -------
+    str
+    """
+    ks = [k for k in b["ks"] if k is not None]
+    return (
+        f"ieej_hdd per drive (min_settle_time(member, r_max=3, horizon=100), members 0-{b['count'] - 1}, rest "
+        f"{b['rest']}): {1e3 * b['median_s']:.1f} ms median, {1e3 * b['worst_s']:.1f} ms worst; ks "
+        f"{min(ks)}-{max(ks)}, {b['optimal']} of {b['count']} optimal"
+    )
+
+
+def robust_hdd_bench(count: int = 300, runs: int = 3) -> dict[str, Any]:
     """Time one robust HDD design and its parts, and a probe with and without plant generation.
 
     Parameters
     ----------
     count : int
-        Members of the resonance population the design sees (the guide's design: 200).
+        Members of the resonance population the design sees (the guide's design: 200; issue 30 asks 300
+        in under 30 s).
     runs : int
         Solves per probe variant (their median is reported).
 
