@@ -4,8 +4,9 @@ Per drive: ``min_settle_time(member, r_max=3, horizon=100)`` on members of
 ``problems/populations/hdd-resonance-1000.toml`` (the held class, the default there), each timed
 (:func:`hdd_member_times`).  Robust: one design with the defaults,
 ``robust_settle_time(ieej_hdd, ResonancePopulation(count, seed=11), horizon=200)``, split by
-:attr:`~optseek.programs.Verification.timings` into the rounds' programs, their verification (members, vertices, grid and search), the final certificate and relaxed targets; then one
-DAQP probe over the final design set, at the design's ``k_s``, solved by plant generation (the default)
+:attr:`~optseek.programs.Verification.timings` into the rounds' programs, their verification
+(members, vertices, grid and search), the final certificate and relaxed targets; then one DAQP
+probe over the final design set, at the design's ``k_s``, solved by plant generation (the default)
 against the same probe over all the design plants at once, as medians measured in the same run.
 """
 
