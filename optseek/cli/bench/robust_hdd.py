@@ -18,6 +18,7 @@ from typing import Any
 
 from ...hdd_populations import ResonancePopulation
 from ...problem import load_problem
+from ...programs import min_settle_time
 from ...programs.backends import get_backend
 from ...programs.formulation import SparseProgram
 from ...programs.robust import robust_settle_time
@@ -39,8 +40,6 @@ def hdd_member_times(count: int = 30) -> dict[str, Any]:
         ``count``, ``median_s``, ``worst_s``, ``ks`` (each member's), ``status`` (how many ``"optimal"``),
         ``rest`` (the condition ``"auto"`` chose).
     """
-    from ...programs import min_settle_time
-
     pb = load_problem("ieej_hdd")
     members = ResonancePopulation(count=count, seed=11).members(pb)
     min_settle_time(pb.system, r_max=3.0, horizon=100, sensitivity_gains=None)  # first-use costs
