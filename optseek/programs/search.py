@@ -39,7 +39,14 @@ from ..defaults import get
 from ..settle import Band
 from ..simulation import SeekResult
 from .backends import BACKENDS, DENSE_MAX_HORIZON, Backend, get_backend
-from .certificates import InfeasibilityCertificate, best_of_signs, certificate_from_ray, trivial_certificate
+from .certificates import (
+    MIN_RADIUS,
+    InfeasibilityCertificate,
+    best_of_signs,
+    certificate_from_ray,
+    check_multipliers,
+    trivial_certificate,
+)
 from .formulation import SparseProgram
 from .least_energy import least_energy_from
 from .params import ProbeParams
@@ -49,8 +56,11 @@ from .spec import MAX_HOLD_WINDOW, ProgramError, ProgramSpec
 from .verify import objective_value, verify_input
 from .window import window_certificate
 
-__all__ = ["PEAK_TIE_ROOM", "SettleSearch", "check_time_limit", "least_energy_at_peak", "optimize_at"]
+__all__ = ["BOX_ROOM", "PEAK_TIE_ROOM", "SettleSearch", "check_time_limit", "least_energy_at_peak", "optimize_at"]
 
+#: A probe without ``r_max`` that no solver decides is asked again with ``|r|`` boxed this fraction above the
+#: radius its certificate must reach (``MIN_RADIUS |r_ss|``).
+BOX_ROOM = 1e-3
 #: Relative room on the minimum peak when the least-energy peak-optimal input is chosen: the LP's
 #: verified input meets the tightened bound exactly, so this only absorbs the QP solver's tolerance.
 PEAK_TIE_ROOM = 1e-6
@@ -275,7 +285,22 @@ class SettleSearch:
         ends in a numerical error on ieej_hdd at M = 200 with vibration rows and 64 rows past M, and
         proves the same probe infeasible on one.)
         """
-        if self.spec.rest != "hold" or self.spec.hold_window <= 1 or not self.certify:
+        if not self.certify:
+            return None
+        if params.r_max is None:
+            # Without a bound the certificate must exclude |r| <= MIN_RADIUS |r_ss|, which a phase 1's
+            # proximal residual may not reach (DAQP: 2.5e4 on ieej_hdd at k_s = 4) and Clarabel may end in a
+            # numerical error on: ask the same probe boxed there, then check its band multipliers again
+            # without the box (a certificate's radius does not depend on r_max).
+            box = MIN_RADIUS * max(1.0, abs(self.spec.r_ss)) * (1.0 + BOX_ROOM)
+            dec = self.decide(dataclasses.replace(params, r_max=box), verify=False)
+            cert = dec.certificate
+            if dec.verdict == "infeasible" and cert is not None and cert.checked and cert.band_multipliers:
+                again = check_multipliers(self.spec, params, list(cert.band_multipliers), None, None, self.data)
+                if again.checked:
+                    p = dec.probe
+                    return Decision(dataclasses.replace(p, solver=f"{p.solver}@|r|<={box:.3g}"), None, again)
+        if self.spec.rest != "hold" or self.spec.hold_window <= 1:
             return None
         inner = SettleSearch(
             self.spec.with_(hold_window=1),

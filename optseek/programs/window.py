@@ -33,11 +33,13 @@ MAX_WINDOW_ROWS = 64
 
 
 def window_certificate(
-    program: SparseProgram, params: ProbeParams, *, time_limit: float = 5.0
+    program: SparseProgram, params: ProbeParams, *, time_limit: float = 5.0, box: float | None = None
 ) -> InfeasibilityCertificate | None:
     """A checked certificate that no input settles by ``params.ks``, from a window relaxation, or ``None``.
 
-    Needs ``r_max``: without a box, huge inputs make almost every window feasible.
+    Needs ``r_max``, or ``box``: without a box, huge inputs make almost every window feasible.  With
+    ``params.r_max`` None, ``box`` bounds the relaxation's inputs instead, and the certificate (checked
+    on ``params``, without a bound) excludes every input up to its radius, which is at least ``box``.
     The relaxation is solved by a backend that declares ``polyhedra``
     (:func:`~optseek.programs.policy.polyhedron_solver`; ``None`` when none is installed).
 
@@ -56,6 +58,7 @@ def window_certificate(
     """
     spec = program.spec
     M, ks, r_max, slew_max = spec.horizon, params.ks, params.r_max, params.slew_max
+    r_max = box if r_max is None else r_max
     solver = polyhedron_solver()
     if r_max is None or ks >= M or solver is None:
         return None

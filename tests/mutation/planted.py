@@ -435,6 +435,14 @@ REGRESSIONS = (
         "the active-set least-energy solve stops at a working set whose multipliers have the wrong sign",
     ),
     Regression(
+        "boxed_probe_too_small",
+        "optseek/programs/search.py",
+        "box = MIN_RADIUS * max(1.0, abs(self.spec.r_ss)) * (1.0 + BOX_ROOM)",
+        "box = 1e3 * max(1.0, abs(self.spec.r_ss))",
+        "an unbounded probe is certified through a box smaller than the radius its certificate must reach",
+        tests=("tests/programs/test_hold.py",),
+    ),
+    Regression(
         "hold_daqp_offsets_dropped",
         "optseek/programs/backends/daqp_dense.py",
         "            c = self.c[i][ks:]",

@@ -331,3 +331,16 @@ def test_the_held_class_contains_the_others(H, r_max):
             assert held.ks is not None and held.ks <= other.ks, (rest, held.ks, other.ks)
             if held.status == "optimal":
                 assert lfilter_ks(H, held.r, held.r_ss, BAND) <= held.ks
+
+
+def test_without_r_max_the_bound_is_proved_through_a_boxed_probe(hdd):
+    """ieej_hdd, no bound on r: DAQP's phase 1 reaches radius 2.5e4 at k_s = 4 and Clarabel ends in a
+    numerical error; the probe boxed at MIN_RADIUS |r_ss| is certified, and its multipliers again without the box."""
+    from optseek.programs.certificates import MIN_RADIUS
+
+    res = min_settle_time(hdd.system, horizon=100, sensitivity_gains=None)
+    assert res.spec.rest == "hold" and res.status == "optimal" and res.ks == 5
+    cert = res.certificate
+    assert cert.checked and cert.r_max is None and cert.ks == 4
+    assert cert.radius >= MIN_RADIUS * max(1.0, abs(res.r_ss))
+    assert "no input with |r| <=" in cert.covers and "held at r_ss" in cert.covers
