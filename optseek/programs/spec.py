@@ -551,6 +551,10 @@ class ProgramSpec:
         """A copy with some fields changed (keeping what it has computed of the plants that it still holds)."""
         names = ("plants", "horizon", "band", "objective", "rest", "vibration", "hold_window")
         fields = {f: getattr(self, f) for f in names}
+        if all(
+            k in fields and (fields[k] is v or (type(v) in (str, int) and fields[k] == v)) for k, v in changes.items()
+        ):
+            return self  # nothing changes (a search asks for its own objective): no new validation
         fields.update(changes)
         out = ProgramSpec(**fields)
         if "plants" not in changes:

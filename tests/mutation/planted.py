@@ -443,6 +443,14 @@ REGRESSIONS = (
         tests=("tests/programs/test_hold.py",),
     ),
     Regression(
+        "verify_ignores_late_exit",
+        "optseek/programs/verify.py",
+        "bad = [sk.ks for sk in seeks if sk.ks > params.ks]",
+        "bad = []",
+        "a re-simulated input that leaves the band after the program's window is still verified",
+        tests=("tests/programs/test_hold.py",),
+    ),
+    Regression(
         "hold_daqp_offsets_dropped",
         "optseek/programs/backends/daqp_dense.py",
         "            c = self.c[i][ks:]",
