@@ -307,8 +307,8 @@ REGRESSIONS = (
     Regression(
         "daqp_settle_sample_skipped",
         "optseek/programs/backends/daqp_dense.py",
-        "            y = self.S[i][ks:] @ r\n            e = self.E[i] @ r - self.xs[i]\n",
-        "            y = self.S[i][ks + 1 :] @ r\n            e = self.E[i] @ r - self.xs[i]\n",
+        "            y = self.S[i][ks:] @ r + self.c[i][ks:]\n            e = self.E[i] @ r - self.xs[i]\n",
+        "            y = self.S[i][ks + 1 :] @ r + self.c[i][ks + 1 :]\n            e = self.E[i] @ r - self.xs[i]\n",
         "DAQP plant generation reading the band rows from k_s + 1 (a plant out at the settle sample only is missed)",
     ),
     Regression(
