@@ -278,12 +278,14 @@ class SettleSearch:
         return Decision(Probe(ks, "undecided", "+".join(names), "; ".join(notes), spent, "none"), None, best_cert)
 
     def _relaxed_infeasible(self, params: ProbeParams) -> Decision | None:
-        """A ``"hold"`` probe the solvers left undecided, asked again on a 1-sample window past ``M``.
+        """A probe the solvers left undecided, asked again where a checked certificate is easier to reach.
 
-        Fewer rows are a relaxation, so a checked certificate on them proves the probe infeasible for
-        the whole class; a feasible answer of the relaxation says nothing and is dropped.  (Clarabel
-        ends in a numerical error on ieej_hdd at M = 200 with vibration rows and 64 rows past M, and
-        proves the same probe infeasible on one.)
+        Without ``r_max``: the same probe with ``|r|`` boxed at the radius its certificate must reach
+        (below).  For ``"hold"``: the probe on a 1-sample window past ``M``.  Fewer rows are a
+        relaxation, so a checked certificate on them proves the probe infeasible for the whole class;
+        a feasible answer of the relaxation says nothing and is dropped.  (Clarabel ends in a numerical
+        error on ieej_hdd at M = 200 with vibration rows and 64 rows past M, and proves the same probe
+        infeasible on one.)
         """
         if not self.certify:
             return None
