@@ -18,18 +18,23 @@ import scipy.linalg as sla
 import scipy.signal as sig
 
 __all__ = [
+    "BALANCE_HSV_RTOL",
     "DLYAP_DIRECT_MAX",
+    "SCAN_MIN_SAMPLES",
     "StateSpace",
     "balance",
     "dlyap",
     "filter_tf",
     "fixed_point",
+    "gramians",
     "input_to_state_map",
     "poly_from_roots",
+    "poly_roots",
     "poly_trim",
     "realize",
     "reverse_poly",
     "simulate_ss",
+    "state_trajectory",
     "steady_state",
 ]
 
@@ -60,6 +65,42 @@ def poly_trim(c: np.ndarray, rtol: float = POLY_TRIM_RTOL) -> np.ndarray:
         return np.zeros(1)
     nz = np.nonzero(np.abs(c) > rtol * scale)[0]
     return c[nz[0] :].copy()
+
+
+def poly_roots(c: np.ndarray) -> np.ndarray:
+    """The roots of a polynomial, as :func:`numpy.roots` finds them (eigenvalues of its companion matrix).
+
+    The same companion matrix and the same LAPACK routine (``geev``), called directly: at the
+    orders of a servo loop numpy's wrapping costs four times the eigenvalue solve, and every new
+    plant's stability check starts here.
+
+    Parameters
+    ----------
+    c : ndarray
+        Coefficients, descending powers.
+
+    Returns
+    -------
+    ndarray
+        The roots (complex), one per degree after leading zeros are stripped; trailing zero
+        coefficients are roots at 0.
+    """
+    c = np.atleast_1d(np.asarray(c, dtype=float))
+    nz = np.flatnonzero(c)
+    if nz.size == 0:
+        return np.zeros(0, dtype=complex)
+    zeros_at_0 = c.size - 1 - nz[-1]
+    c = c[nz[0] : nz[-1] + 1]
+    n = c.size - 1
+    if n < 1:
+        return np.zeros(zeros_at_0, dtype=complex)
+    A = np.zeros((n, n))
+    A[0] = -c[1:] / c[0]
+    A[np.arange(1, n), np.arange(n - 1)] = 1.0
+    wr, wi, _, _, info = sla.lapack.dgeev(A, compute_vl=0, compute_vr=0)
+    if info != 0:
+        return np.roots(c)  # (LAPACK did not converge: numpy's path raises the usual error)
+    return np.concatenate([wr + 1j * wi, np.zeros(zeros_at_0, dtype=complex)])
 
 
 def poly_from_roots(roots: np.ndarray) -> np.ndarray:
@@ -119,7 +160,7 @@ class StateSpace:
         return self.A.shape[0]
 
 
-def realize(num: np.ndarray, den: np.ndarray, *, balanced: bool = True) -> StateSpace:
+def realize(num: np.ndarray, den: np.ndarray, *, balanced: bool = True, poles: np.ndarray | None = None) -> StateSpace:
     """A state-space realization of ``num/den``.
 
     The controllable canonical form from :func:`scipy.signal.tf2ss` is badly
@@ -132,7 +173,11 @@ def realize(num: np.ndarray, den: np.ndarray, *, balanced: bool = True) -> State
     num, den : ndarray
         A proper transfer function, descending powers of ``z``.
     balanced : bool
-        Balance it (stable systems); else the observable canonical form.
+        Balance it (stable systems); else the controllable canonical form of
+        :func:`scipy.signal.tf2ss`.
+    poles : ndarray, optional
+        The roots of ``den`` when the caller has them (the stability test then skips an
+        eigenvalue solve).
 
     Returns
     -------
@@ -143,10 +188,22 @@ def realize(num: np.ndarray, den: np.ndarray, *, balanced: bool = True) -> State
     den = poly_trim(den)
     if len(den) == 1:
         return StateSpace(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), float(num[-1] / den[0]))
-    A, B, C, D = sig.tf2ss(num, den)
-    ss = StateSpace(A, B, C, float(D[0, 0]))
-    if balanced and np.all(np.abs(np.linalg.eigvals(A)) < 1.0):
-        ss = balance(ss)
+    if len(num) > len(den):
+        raise ValueError(f"improper transfer function: numerator degree {len(num) - 1} > denominator {len(den) - 1}")
+    # The controllable canonical form of scipy.signal.tf2ss, built directly (a fifth of its time).
+    n = len(den) - 1
+    a = den / den[0]
+    b = np.concatenate([np.zeros(len(den) - len(num)), num]) / den[0]
+    A = np.zeros((n, n))
+    A[0] = -a[1:]
+    A[np.arange(1, n), np.arange(n - 1)] = 1.0
+    B = np.zeros((n, 1))
+    B[0, 0] = 1.0
+    ss = StateSpace(A, B, (b[1:] - b[0] * a[1:])[None, :], float(b[0]))
+    if balanced:
+        rho = np.abs(poly_roots(den) if poles is None else np.asarray(poles))
+        if np.all(rho < 1.0):
+            ss = balance(ss)
     return ss
 
 
@@ -168,11 +225,55 @@ def dlyap(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
     ndarray
         ``X`` (symmetric when ``Q`` is).
     """
-    n = A.shape[0]
-    if n > DLYAP_DIRECT_MAX:
+    if A.shape[0] > DLYAP_DIRECT_MAX:
         return sla.solve_discrete_lyapunov(A, Q)
-    # vec(A X A') = (A kron A) vec(X) in row-major order: (I - A kron A) vec(X) = vec(Q)
-    return np.linalg.solve(np.eye(n * n) - np.kron(A, A), Q.ravel()).reshape(n, n)
+    return _dlyap_direct(A, Q)
+
+
+#: A Hankel singular value below this fraction of the largest makes :func:`balance` keep the
+#: realization it was given (non-minimal: balancing would divide by a vanishing value).
+BALANCE_HSV_RTOL = 1e-14
+
+
+def gramians(ss: StateSpace) -> tuple[np.ndarray, np.ndarray]:
+    """The controllability and observability Gramians ``(W_c, W_o)`` of a stable realization.
+
+    ``A W_c A' - W_c + B B' = 0`` and ``A' W_o A - W_o + C' C = 0``, each by :func:`dlyap`.
+
+    Parameters
+    ----------
+    ss : StateSpace
+        A realization with ``A`` stable.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``W_c`` and ``W_o``, ``n x n``.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        When ``I - A kron A`` is singular (``A`` has eigenvalues whose product is 1: not stable).
+    """
+    A, B, C = ss.A, ss.B, ss.C
+    return dlyap(A, B @ B.T), dlyap(A.T, C.T @ C)
+
+
+def _dlyap_direct(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """``A X A' - X + Q = 0`` from the vectorized equation, by LAPACK's ``gesv`` without numpy's wrapping.
+
+    ``vec(A X A') = (A kron A) vec(X)`` in row-major order; ``A kron A`` by broadcasting (numpy's
+    ``kron`` is generic and several times slower at this size).  The observability equation is
+    factored on its own rather than by a transposed solve of the controllability one's LU: in a
+    companion form with clustered poles ``I - A kron A`` has a condition number near 1e17, and the
+    transposed solve then lost the balanced realization (tests/test_tail.py's late bump).
+    """
+    n = A.shape[0]
+    K = np.eye(n * n) - (A[:, None, :, None] * A[None, :, None, :]).reshape(n * n, n * n)
+    _, _, x, info = sla.lapack.dgesv(K, Q.reshape(n * n, 1))
+    if info != 0:
+        raise np.linalg.LinAlgError("I - A kron A is singular: A is not stable")
+    return x.reshape(n, n)
 
 
 def balance(ss: StateSpace) -> StateSpace:
@@ -192,15 +293,14 @@ def balance(ss: StateSpace) -> StateSpace:
         Equal controllability and observability Gramians (well scaled for NMP inversion).
     """
     A, B, C = ss.A, ss.B, ss.C
-    Wc = dlyap(A, B @ B.T)
-    Wo = dlyap(A.T, C.T @ C)
-    try:
-        Lc = np.linalg.cholesky((Wc + Wc.T) / 2)
-        Lo = np.linalg.cholesky((Wo + Wo.T) / 2)
-    except np.linalg.LinAlgError:
+    Wc, Wo = gramians(ss)
+    # LAPACK directly: at a few states numpy's wrappers cost more than the factorizations.
+    Lc, info_c = sla.lapack.dpotrf((Wc + Wc.T) / 2, lower=1)  # clean=1 (default) zeroes the upper triangle
+    Lo, info_o = sla.lapack.dpotrf((Wo + Wo.T) / 2, lower=1)
+    if info_c != 0 or info_o != 0:  # a Gramian not positive definite: not minimal
         return ss
-    U, s, Vt = np.linalg.svd(Lo.T @ Lc)
-    if s[-1] <= 1e-14 * s[0]:
+    U, s, Vt, info = sla.lapack.dgesdd(Lo.T @ Lc)
+    if info != 0 or s[-1] <= BALANCE_HSV_RTOL * s[0]:
         return ss
     sq = np.sqrt(s)
     T = Lc @ Vt.T / sq  # columns scaled by s^-1/2
@@ -228,13 +328,56 @@ def simulate_ss(ss: StateSpace, u: np.ndarray, x0: np.ndarray | None = None) -> 
     u = np.asarray(u, dtype=float)
     n = ss.order
     x = np.zeros(n) if x0 is None else np.array(x0, dtype=float)
-    drive = np.outer(u, ss.B[:, 0])
-    X = np.empty((u.size, n))
-    A = ss.A
-    for k in range(u.size):
-        X[k] = x
-        x = A @ x + drive[k]
+    X, x = state_trajectory(ss.A, np.outer(u, ss.B[:, 0]), x)
     return X @ ss.C[0] + ss.D * u, x
+
+
+#: Below this many samples :func:`state_trajectory` runs the recursion (the scan's set-up costs more).
+SCAN_MIN_SAMPLES = 16
+
+
+def state_trajectory(A: np.ndarray, drive: np.ndarray, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The states of ``x(k + 1) = A x(k) + drive[k]`` from ``x(0) = x0``: ``x(0 .. N-1)`` and ``x(N)``.
+
+    For a contraction (``||A||_2 <= 1``: every balanced realization of a stable system) and at
+    least :data:`SCAN_MIN_SAMPLES` samples, computed as a prefix scan (Hillis-Steele) rather
+    than one product per sample:
+    ``x(k) = sum_{j <= k} A^(k-j) z_j`` with ``z_0 = x0`` and ``z_j = drive[j-1]``, and
+    after step ``s`` every row holds the sum over its last ``2^s`` terms, so
+    ``ceil(log2(N + 1))`` products of all rows by ``A^(2^s)`` do the work of ``N``
+    Python-level steps (a seek of a few hundred samples: a seventh of the time).  The
+    same terms are summed as by the recursion, grouped differently, and with ``||A^j|| <= 1``
+    no group is larger than the terms it sums.  Otherwise the recursion runs sample by sample.
+
+    Parameters
+    ----------
+    A : ndarray
+        ``n x n``.
+    drive : ndarray
+        ``N x n``: ``B u(k)`` per sample.
+    x0 : ndarray
+        The initial state.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``N x n`` states before each sample, and the state after the last.
+    """
+    N, n = drive.shape
+    S = np.empty((N + 1, n))
+    S[0] = x0
+    S[1:] = drive
+    if N < SCAN_MIN_SAMPLES or n == 0 or np.linalg.norm(A, 2) > 1.0:
+        # A realization that is not a contraction (a companion form, an unstable inverse): A^(2^s) can be
+        # far larger than the states it maps, and the grouped sums lose digits the recursion keeps.
+        for k in range(N):
+            S[k + 1] += A @ S[k]
+        return S[:N], S[N].copy()
+    P, m = A.T, 1  # row form: x' = x A' (rows are states)
+    while m <= N:
+        S[m:] = S[m:] + S[:-m] @ P  # the right side is built from the old rows before it is stored
+        P, m = P @ P, 2 * m
+    return S[:N], S[N].copy()
 
 
 def filter_tf(num: np.ndarray, den: np.ndarray, u: np.ndarray, *, initial_input: float = 0.0) -> np.ndarray:

@@ -21,7 +21,7 @@ from .defaults import FACTORY, get
 from .errors import InverseError, LimitError, SettleNotCertifiedError, TrajectoryError, VerificationError
 from .inverses.base import Inverse
 from .loops import Loop, LoopRealization, closed_loop_realization
-from .lti import filter_tf, fixed_point, realize, simulate_ss, steady_state
+from .lti import filter_tf, fixed_point, realize, simulate_ss, state_trajectory, steady_state
 from .results import Result
 from .seek_plots import plot_seek
 from .settle import Band, TailCertificate, certify_tail, first_change, settle_sample
@@ -190,13 +190,7 @@ def _check_inverts(target: System | Loop, inverse: Inverse, architecture: str) -
 
 def _run_ss(m: LoopRealization, inp: LoopInput) -> tuple[np.ndarray, np.ndarray]:
     U = np.column_stack([inp.r, inp.u_ff])
-    drive = U @ m.B.T  # B u(k) for every k, so the recursion does one product per step
-    X = np.empty((U.shape[0], m.A.shape[0]))
-    x = np.zeros(m.A.shape[0])
-    A = m.A
-    for k in range(U.shape[0]):
-        X[k] = x
-        x = A @ x + drive[k]
+    X, x = state_trajectory(m.A, U @ m.B.T, np.zeros(m.A.shape[0]))
     return X @ m.C + U @ m.D, x
 
 

@@ -22,7 +22,7 @@ from .errors import (
     UnitCircleZeroError,
     UnstableSystemError,
 )
-from .lti import StateSpace, poly_from_roots, poly_trim, realize
+from .lti import StateSpace, poly_from_roots, poly_roots, poly_trim, realize
 
 if TYPE_CHECKING:
     import control
@@ -265,12 +265,12 @@ class System:
     @cached_property
     def poles(self) -> np.ndarray:
         """Roots of the denominator."""
-        return np.roots(self.den)
+        return poly_roots(self.den)
 
     @cached_property
     def zeros(self) -> np.ndarray:
         """Roots of the numerator."""
-        return np.roots(self.num) if len(self.num) > 1 else np.zeros(0, dtype=complex)
+        return poly_roots(self.num) if len(self.num) > 1 else np.zeros(0, dtype=complex)
 
     @property
     def is_stable(self) -> bool:
@@ -360,7 +360,7 @@ class System:
     @cached_property
     def realization(self) -> StateSpace:
         """A well-conditioned state-space realization (balanced when stable)."""
-        return realize(self.num, self.den, balanced=True)
+        return realize(self.num, self.den, balanced=True, poles=self.poles)
 
     def to_control(self) -> Any:
         """The system as a ``control.TransferFunction``."""

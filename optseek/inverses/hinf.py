@@ -32,7 +32,7 @@ import numpy as np
 from ..defaults import FACTORY, get
 from ..errors import InaccurateSolutionWarning, InverseError, LimitError
 from ..hinfnorm import hinf_norm
-from ..lti import dlyap, realize
+from ..lti import gramians, realize
 from ..systems import System, SystemLike, as_system
 from .base import FilterInverse
 from .hinf_classical import classical_hinf  # the classical reference, importable from here too
@@ -201,8 +201,7 @@ def _minimal_order(num: np.ndarray, den: np.ndarray) -> int:
     ss = realize(num, den, balanced=False)
     if ss.order == 0:
         return 0
-    Wc = dlyap(ss.A, ss.B @ ss.B.T)
-    Wo = dlyap(ss.A.T, ss.C.T @ ss.C)
+    Wc, Wo = gramians(ss)
     hsv = np.sqrt(np.abs(np.linalg.eigvals(Wc @ Wo)))
     return int(np.sum(hsv > INERT_HSV_RTOL * np.max(hsv)))
 

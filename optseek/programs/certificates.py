@@ -157,11 +157,21 @@ def _least_squares(E: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _phi(m: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
-    with np.errstate(invalid="ignore"):
-        val = np.where(m > 0, m * lo, np.where(m < 0, m * hi, 0.0))
-    if not np.all(np.isfinite(val)):
+    """``sum_i (m_i lo_i if m_i > 0 else m_i hi_i)``: the support term of rows ``lo <= a_i' r <= hi``."""
+    lo, hi = np.broadcast_to(lo, m.shape), np.broadcast_to(hi, m.shape)
+    pos, neg = m > 0, m < 0  # a zero multiplier adds nothing, even on an unbounded side
+    with np.errstate(invalid="ignore", over="ignore"):
+        val = float(m[pos] @ lo[pos]) + float(m[neg] @ hi[neg])
+    if not np.isfinite(val):
         return -np.inf  # a multiplier on an unbounded side proves nothing
-    return float(np.sum(val))
+    return val
+
+
+def _band_rows_from(m: np.ndarray, ks: int, nb: int) -> np.ndarray:
+    """``m`` on the ``nb`` band rows: zero before ``ks`` (no such rows) and past its end."""
+    out = np.zeros(nb)
+    out[ks : m.size] = m[ks:nb]
+    return out
 
 
 def _rest_phi(spec: ProgramSpec, band: Band, lam: np.ndarray) -> float:
@@ -215,7 +225,7 @@ def check_multipliers(
     lo_b, hi_b = params.band_limits
     nb = Ss[0].shape[0]
     # Shorter multipliers (a window's, a solver's over M rows) are zero on the rows they do not reach.
-    mu = [np.where(np.arange(nb) >= ks, np.pad(m, (0, nb - m.size)), 0.0) for m in mu]  # rows before ks: none
+    mu = [_band_rows_from(m, ks, nb) for m in mu]
     w = sum(S.T @ m for S, m in zip(Ss, mu, strict=True))
     offs = condensed_offsets(spec) if nb > M else [np.zeros(nb)] * len(Ss)
     phi = sum(_phi(m, lo_b - c, hi_b - c) for m, c in zip(mu, offs, strict=True))

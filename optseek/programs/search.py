@@ -440,7 +440,9 @@ class SettleSearch:
                     hi = min(M, max(hi + 1, 2 * hi))
             while hi - lo > 1:
                 mid = (lo + hi) // 2
-                if ask(mid, verify, certify) == "feasible":
+                # The probe just below a feasible hi decides the search if infeasible, and the bound
+                # rests on its certificate: ask for it now rather than solving the probe again after.
+                if ask(mid, verify, certify or mid == hi - 1) == "feasible":
                     hi = mid
                 else:
                     lo = mid
@@ -461,7 +463,7 @@ class SettleSearch:
                     continue
                 found[hi] = (r, seeks)
             if already and seeks:
-                canon = (r, seeks, objective_value(spec.with_(objective="energy"), r))
+                canon = (r, seeks, objective_value(spec, r, "energy"))
             below = hi - 1
             if lazy and below >= spec.lower_bound and below not in certs:
                 # The bound rests on k_s - 1 alone: certify its deferred verdict (or find it was wrong).

@@ -87,7 +87,7 @@ def verify_input(
     return True, seeks, "re-simulated"
 
 
-def objective_value(spec: ProgramSpec, r: np.ndarray) -> float:
+def objective_value(spec: ProgramSpec, r: np.ndarray, objective: str | None = None) -> float:
     """The objective recomputed from the input itself (not the solver's number).
 
     Parameters
@@ -96,18 +96,21 @@ def objective_value(spec: ProgramSpec, r: np.ndarray) -> float:
         The program.
     r : ndarray
         The input.
+    objective : str, optional
+        Another objective than the spec's (without building a spec for it).
 
     Returns
     -------
     float
     """
-    if spec.objective == "energy":
+    objective = spec.objective if objective is None else objective
+    if objective == "energy":
         return float(np.linalg.norm(r - spec.r_ss))
-    if spec.objective == "peak":
+    if objective == "peak":
         return float(max(np.max(np.abs(r)), abs(spec.r_ss)))
-    if spec.objective == "slew":
+    if objective == "slew":
         return float(np.linalg.norm(increments(r, spec.r_ss)))
-    if spec.objective == "vibration":  # recomputed from the input by the direct sum, not from the rows
+    if objective == "vibration":  # recomputed from the input by the direct sum, not from the rows
         X = residual_vibration(r, spec.r_ss, spec.vibration_objective[2], spec.dt) * abs(spec.r_ss)
         return float(np.mean(X**2) + VIBRATION_REG * np.sum((np.asarray(r) - spec.r_ss) ** 2))
     return 0.0

@@ -167,3 +167,35 @@ def test_daqp_adds_a_plant_whose_only_violation_is_at_the_settle_sample(stw):
     assert 0 < k_star < 50  # a violation well before the horizon, so the rest rows (at M = 100) do not decide
     assert backend._violators(r, spec.probe(k_star, r_max=2.0), [0]) == [1]
     assert backend._violators(r, spec.probe(k_star + 1, r_max=2.0), [0]) == []
+
+
+@pytest.mark.skipif("daqp" not in available_solvers(), reason="daqp not installed")
+@pytest.mark.parametrize("rest", ["exact", "tail", "hold"])
+@pytest.mark.parametrize("ks", [2, 5, 40])
+@pytest.mark.parametrize("r_max", [2.0, None])
+def test_daqp_single_plant_rows_are_the_general_rows(stw, rest, ks, r_max):
+    """The stacked single-plant rows (a view from ks on) are the rows the general path builds, in order."""
+    from optseek.programs.backends.daqp_dense import BAND_SHRINK, DaqpBackend
+
+    spec = ProgramSpec((stw.system,), 60, Band.fraction(0.05), rest=rest)
+    be = DaqpBackend(SparseProgram(spec))
+    p = spec.probe(ks, r_max=r_max)
+    fast, general = be._rows(p, BAND_SHRINK, [0]), be._rows(p, BAND_SHRINK, [0], stacked=False)
+    for a, b in zip(fast, general, strict=True):
+        assert a.shape == b.shape
+        np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.skipif("daqp" not in available_solvers(), reason="daqp not installed")
+def test_daqp_solve_leaves_its_arguments_as_they_were(stw):
+    """The backend passes one cached Hessian and row stack to every probe: daqp must not write to them."""
+    from optseek.programs.backends.daqp_dense import BAND_SHRINK, DaqpBackend
+
+    spec = ProgramSpec((stw.system,), 60, Band.fraction(0.05), rest="exact")
+    be = DaqpBackend(SparseProgram(spec))
+    for ks in (3, 4, 8):  # infeasible and feasible probes
+        qp = be._rows(spec.probe(ks, r_max=2.0), BAND_SHRINK, [0])
+        before = [np.array(a, copy=True) for a in qp]
+        be._daqp(time.perf_counter() + 5.0, *qp)
+        for a, b in zip(qp, before, strict=True):
+            np.testing.assert_array_equal(a, b)

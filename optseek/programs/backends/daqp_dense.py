@@ -102,6 +102,9 @@ class DaqpBackend(Backend):
             H = 2.0 * (R.T @ R + VIBRATION_REG * np.eye(M))
             f = 2.0 * (R.T @ c - VIBRATION_REG * spec.r_ss)
         self.Hr, self.fr = H, f
+        self._objectives: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        #: Single-plant band and rest rows stacked once: a probe at ``ks`` takes the view ``[ks:]``.
+        self._stacked: tuple[np.ndarray, np.ndarray] | None = None
         #: The plants the last probe needed (the next one starts from them).
         self.warm_plants: set[int] = set()
 
@@ -110,12 +113,18 @@ class DaqpBackend(Backend):
         return self.M + (sum(self.xs[i].size for i in plants) if self._poly else 0)
 
     def _objective(self, nv: int) -> tuple[np.ndarray, np.ndarray]:
-        """The Hessian and linear term over ``nv`` variables (the auxiliary ones at :data:`AUX_WEIGHT`)."""
-        M = self.M
-        H = np.zeros((nv, nv))
-        H[:M, :M] = self.Hr
-        H[M:, M:] = AUX_WEIGHT * np.eye(nv - M)
-        return H, np.concatenate([self.fr, np.zeros(nv - M)])
+        """The Hessian and linear term over ``nv`` variables (the auxiliary ones at :data:`AUX_WEIGHT`).
+
+        Built once per ``nv`` (``daqp.solve`` leaves its arguments as they were; tests/programs check it).
+        """
+        hit = self._objectives.get(nv)
+        if hit is None:
+            M = self.M
+            H = np.zeros((nv, nv))
+            H[:M, :M] = self.Hr
+            H[M:, M:] = AUX_WEIGHT * np.eye(nv - M)
+            hit = self._objectives[nv] = (H, np.concatenate([self.fr, np.zeros(nv - M)]))
+        return hit
 
     def _rest_rows(self, i: int, box: np.ndarray, margin: float, a: int, nv: int) -> tuple:
         """Plant ``i``'s rest rows ``(A, up, lo, sense)``: the box, or the polytope's ``2 n + 1`` rows.
@@ -148,12 +157,19 @@ class DaqpBackend(Backend):
             out = daqp.solve(*args, primal_tol=PRIMAL_TOL, time_limit=left, cycle_tol=CYCLE_RETRY_TOL)
         return out
 
-    def _rows(self, params: ProbeParams, shrink: float, plants: Sequence[int] | None = None) -> tuple[Any, ...]:
-        """The condensed QP over ``plants`` (default all): ``(H, f, A, bu, bl, sense)``, rows on ``r`` included."""
+    def _rows(
+        self, params: ProbeParams, shrink: float, plants: Sequence[int] | None = None, *, stacked: bool = True
+    ) -> tuple[Any, ...]:
+        """The condensed QP over ``plants`` (default all): ``(H, f, A, bu, bl, sense)``, rows on ``r`` included.
+
+        ``stacked``: one plant with band, rest and ``|r|`` rows only takes :meth:`_single_rows`.
+        """
         M, s = self.M, self.program.spec
         ks, band, r_max, slew_max = params.ks, params.band, params.r_max, params.slew_max
         eps = shrink * (band.below + band.above)
         which = list(range(len(self.S)) if plants is None else plants)
+        if stacked and len(self.S) == 1 and not self._poly and slew_max is None and s.vibration_rows is None:
+            return self._single_rows(params, eps)
         nv = self._nv(which)
         boxes, margins = s.rest_box(band), s.rest_margins(band)
         blocks, up, lo, sense = [], [], [], []
@@ -190,6 +206,28 @@ class DaqpBackend(Backend):
         bl = np.concatenate([np.full(M, -rb), -free, *lo])
         sn = np.concatenate([np.zeros(nv, dtype=np.int32), *sense])
         return (*self._objective(nv), A, bu, bl, sn)
+
+    def _single_rows(self, params: ProbeParams, eps: float) -> tuple[Any, ...]:
+        """:meth:`_rows` for one plant with only band, rest and ``|r|`` rows (the common probe), from one stack.
+
+        The rows ``[S; E]`` are stacked once; the probe at ``ks`` is the view from row ``ks`` on, the
+        same rows in the same order as the general path builds (tests/programs check both agree).
+        """
+        M, s, band, ks = self.M, self.program.spec, params.band, params.ks
+        if self._stacked is None:
+            sense = _EQ if s.rest == "exact" else _SOFT
+            n = self.xs[0].size
+            A = np.vstack([self.S[0], self.E[0]])
+            sn = np.concatenate([np.zeros(M + self.S[0].shape[0], dtype=np.int32), np.full(n, sense, dtype=np.int32)])
+            self._stacked = (A, sn)
+        A, sn = self._stacked
+        box, c, x = s.rest_box(band)[0], self.c[0][ks:], self.xs[0]
+        rb = params.r_max if params.r_max is not None else _INF
+        bu = np.concatenate([np.full(M, rb), band.target + band.above - eps - c, x + box])
+        bl = np.concatenate([np.full(M, -rb), band.target - band.below + eps - c, x - box])
+        # sn is [bounds (M zeros), band rows, rest rows]: dropping its first ks zeros leaves the same
+        # layout for the rows from ks on.
+        return (*self._objective(M), A[ks:], bu, bl, sn[ks:])
 
     def solve(self, params: ProbeParams) -> ProbeAnswer:
         """One probe by plant generation; on infeasibility, a phase-1 solve for the certificate.
