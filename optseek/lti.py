@@ -34,6 +34,7 @@ __all__ = [
     "realize",
     "reverse_poly",
     "simulate_ss",
+    "spectral_norm",
     "state_trajectory",
     "steady_state",
 ]
@@ -60,11 +61,13 @@ def poly_trim(c: np.ndarray, rtol: float = POLY_TRIM_RTOL) -> np.ndarray:
     c = np.atleast_1d(np.asarray(c, dtype=float))
     if c.size == 0:
         return np.zeros(1)
-    scale = np.max(np.abs(c))
+    a = np.abs(c)
+    scale = a.max()
     if scale == 0.0:
         return np.zeros(1)
-    nz = np.nonzero(np.abs(c) > rtol * scale)[0]
-    return c[nz[0] :].copy()
+    if a[0] > rtol * scale:  # nothing to strip (the usual case: one comparison instead of a search)
+        return c.copy()
+    return c[int(np.argmax(a > rtol * scale)) :].copy()
 
 
 def poly_roots(c: np.ndarray) -> np.ndarray:
@@ -332,6 +335,29 @@ def simulate_ss(ss: StateSpace, u: np.ndarray, x0: np.ndarray | None = None) -> 
     return X @ ss.C[0] + ss.D * u, x
 
 
+def spectral_norm(A: np.ndarray) -> float:
+    """``||A||_2``, the largest singular value (LAPACK ``gesdd`` without vectors).
+
+    The value :func:`numpy.linalg.norm` ``(A, 2)`` computes, at a quarter of its cost for the few
+    states of a servo loop (it is asked for every new loop's tail certificate).
+
+    Parameters
+    ----------
+    A : ndarray
+        A matrix.
+
+    Returns
+    -------
+    float
+    """
+    if A.size == 0:
+        return 0.0
+    s, info = sla.lapack.dgesdd(A, compute_uv=0)[1::2]
+    if info != 0:  # did not converge: numpy's route raises the usual error
+        return float(np.linalg.norm(A, 2))
+    return float(s[0])
+
+
 #: Below this many samples :func:`state_trajectory` runs the recursion (the scan's set-up costs more).
 SCAN_MIN_SAMPLES = 16
 
@@ -367,7 +393,7 @@ def state_trajectory(A: np.ndarray, drive: np.ndarray, x0: np.ndarray) -> tuple[
     S = np.empty((N + 1, n))
     S[0] = x0
     S[1:] = drive
-    if N < SCAN_MIN_SAMPLES or n == 0 or np.linalg.norm(A, 2) > 1.0:
+    if N < SCAN_MIN_SAMPLES or n == 0 or spectral_norm(A) > 1.0:
         # A realization that is not a contraction (a companion form, an unstable inverse): A^(2^s) can be
         # far larger than the states it maps, and the grouped sums lose digits the recursion keeps.
         for k in range(N):
@@ -428,7 +454,14 @@ def fixed_point(A: np.ndarray, b: np.ndarray) -> np.ndarray:
         The rest state.
     """
     n = A.shape[0]
-    return np.linalg.solve(np.eye(n) - A, b) if n else np.zeros(0)
+    if not n:
+        return np.zeros(0)
+    _, _, x, info = sla.lapack.dgesv(
+        np.eye(n) - A, np.asarray(b, dtype=float).reshape(n, 1)
+    )  # (numpy's solve, unwrapped)
+    if info != 0:
+        raise np.linalg.LinAlgError("I - A is singular: A has a pole at 1, so there is no rest state")
+    return x[:, 0]
 
 
 def steady_state(ss: StateSpace, u: float) -> np.ndarray:

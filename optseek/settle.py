@@ -14,6 +14,7 @@ import numpy as np
 
 from .checks import is_real
 from .errors import BandError, SettleError
+from .lti import spectral_norm
 
 __all__ = [
     "BAND_ATOL",
@@ -228,7 +229,7 @@ def _contractive_power(A: np.ndarray) -> int:
     if len(_POWER_CACHE) > 4096:  # a verification set of a few thousand loops is revisited every round
         _POWER_CACHE.clear()
     J, P = 1, A.copy()
-    while np.linalg.norm(P, 2) > 1.0:
+    while spectral_norm(P) > 1.0:
         if J >= MAX_HORIZON:
             raise SettleError("the tail dynamics are not contractive within the horizon: is the loop stable?")
         P, J = P @ P, 2 * J
@@ -411,6 +412,12 @@ def certify_tail(
     enorm = float(np.linalg.norm(e))
     if A.shape[0] == 0 or enorm == 0.0:
         return TailCertificate(start, y_ss, 0.0, 0, margin)
+    # A contraction (||A||_2 <= 1, J0 = 1: every balanced realization of a stable loop) has
+    # sup_j ||C A^j|| <= ||C||, so |y - y_ss| <= ||e|| ||C|| from start on: when that fits, no sample
+    # needs computing (the input held for its margin leaves e near rounding: most verifications).
+    quick = enorm * float(np.linalg.norm(C)) * (1.0 + CERT_RTOL) + CERT_RTOL
+    if quick <= margin and _contractive_power(A) == 1:
+        return TailCertificate(start, y_ss, quick, 0, margin)
     _, hs, bounds, rows = tail_horizons(A, C, e[:, None], np.array([margin]))
     horizon, bound = int(hs[0]), float(bounds[0])  # a bound that does not fit leaves holds False
     dev = rows[:horizon] @ e

@@ -196,11 +196,14 @@ def _run_ss(m: LoopRealization, inp: LoopInput) -> tuple[np.ndarray, np.ndarray]
 
 def _certify(m: LoopRealization, g: TailGenerator, x_loop: np.ndarray, band: Band, start: int) -> TailCertificate:
     ng, nl = g.A.shape[0], m.A.shape[0]
-    A = np.block([[g.A, np.zeros((ng, nl))], [m.B @ g.C, m.A]])
     u_in = g.D * g.u + g.offset
-    b = np.concatenate([g.B * g.u, m.B @ u_in])
-    C = np.concatenate([m.D @ g.C, m.C])
-    X = np.concatenate([g.x, x_loop])
+    if ng == 0:  # a held input (a sequence's tail): the loop alone
+        A, b, C, X = m.A, m.B @ u_in, m.C, x_loop
+    else:
+        A = np.block([[g.A, np.zeros((ng, nl))], [m.B @ g.C, m.A]])
+        b = np.concatenate([g.B * g.u, m.B @ u_in])
+        C = np.concatenate([m.D @ g.C, m.C])
+        X = np.concatenate([g.x, x_loop])
     X_ss = fixed_point(A, b)
     y_ss = float(C @ X_ss + m.D @ u_in)
     return certify_tail(A, C[None, :], X, X_ss, y_ss, band, start)

@@ -155,3 +155,41 @@ def test_tail_horizons_bounds_hold_by_brute_force(seed):
             rtol=1e-6,
             atol=1e-9,
         )
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_contraction_is_certified_from_its_output_map_norm_and_by_brute_force(seed):
+    """certify_tail's shortcut for ``||A|| <= 1``: ``|y - y_ss| <= ||e|| ||C||``, with ``C`` large and ``e`` small.
+
+    The deviation ``e`` is scaled so that ``||e||`` fits the margin while ``||e|| ||C||`` may not: the
+    certificate must then look at the samples (and find an exit where brute force finds one).
+    """
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 6))
+    Q, _ = np.linalg.qr(rng.normal(size=(n, n)))
+    A = Q @ np.diag(rng.uniform(0.3, 0.97, n)) @ Q.T  # symmetric, ||A||_2 < 1
+    C = rng.normal(size=(1, n)) * 40.0
+    band = Band.fraction(0.05)
+    for scale in (1e-5, 1e-3, 3e-3, 1e-2):
+        e = rng.normal(size=n)
+        e *= scale / np.linalg.norm(e)
+        cert = certify_tail(A, C, e, np.zeros(n), 1.0, band, start=10)
+        dev, x = [], e.copy()
+        for _ in range(3000):
+            dev.append(float(C[0] @ x))
+            x = A @ x
+        out = np.nonzero(np.abs(dev) > 0.05)[0]
+        if out.size:
+            assert not cert.holds and cert.exit_at == 10 + int(out[-1])
+        elif cert.holds:
+            assert np.max(np.abs(dev[cert.horizon :])) <= cert.bound <= cert.margin
+        if cert.horizon == 0 and cert.holds:  # the shortcut: its bound is the norm bound
+            assert cert.bound >= np.linalg.norm(e) * np.linalg.norm(C)
+
+
+def test_a_small_deviation_through_a_large_output_map_leaves_the_band():
+    """``||e|| = 1e-3`` is well inside a margin of 0.05, but ``C e = 0.1`` is not: the first sample is out."""
+    A = 0.5 * np.eye(2)
+    cert = certify_tail(A, np.array([[100.0, 0.0]]), np.array([1e-3, 0.0]), np.zeros(2), 1.0, Band.fraction(0.05), 7)
+    assert not cert.holds
+    assert cert.exit_at == 7

@@ -152,13 +152,14 @@ def _least_squares(E: np.ndarray, b: np.ndarray) -> np.ndarray:
     _, Q, R = hit
     square = R.shape[0] == R.shape[1]  # more rest rows than inputs (several plants, a short horizon): not square
     if square and R.size and abs(R[-1, -1]) > 0:
-        return sla.solve_triangular(R, Q.T @ b)
+        return sla.solve_triangular(R, Q.T @ b, check_finite=False)  # (R came from a QR of finite rows)
     return np.linalg.lstsq(E.T, b, rcond=None)[0]
 
 
 def _phi(m: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
     """``sum_i (m_i lo_i if m_i > 0 else m_i hi_i)``: the support term of rows ``lo <= a_i' r <= hi``."""
-    lo, hi = np.broadcast_to(lo, m.shape), np.broadcast_to(hi, m.shape)
+    if np.shape(lo) != m.shape or np.shape(hi) != m.shape:  # (a scalar side)
+        lo, hi = np.broadcast_to(lo, m.shape), np.broadcast_to(hi, m.shape)
     pos, neg = m > 0, m < 0  # a zero multiplier adds nothing, even on an unbounded side
     with np.errstate(invalid="ignore", over="ignore"):
         val = float(m[pos] @ lo[pos]) + float(m[neg] @ hi[neg])

@@ -428,6 +428,20 @@ REGRESSIONS = (
         tests=("tests/programs/test_hold.py",),
     ),
     Regression(
+        "tail_quick_drops_output_norm",
+        "optseek/settle.py",
+        "quick = enorm * float(np.linalg.norm(C)) * (1.0 + CERT_RTOL) + CERT_RTOL",
+        "quick = enorm * (1.0 + CERT_RTOL) + CERT_RTOL",
+        "the contraction shortcut of the tail certificate bounds |y - y_ss| by ||e|| without the output map",
+    ),
+    Regression(
+        "tail_quick_not_contractive",
+        "optseek/settle.py",
+        "if quick <= margin and _contractive_power(A) == 1:",
+        "if quick <= margin:",
+        "the tail certificate's ||e|| ||C|| shortcut is taken for a tail that is not a contraction",
+    ),
+    Regression(
         "least_energy_no_dual_check",
         "optseek/programs/least_energy.py",
         "if mu.size == 0 or mu.min() >= -DUAL_TOL * scale:",
