@@ -28,6 +28,7 @@ __all__ = [
     "fixed_point",
     "gramians",
     "input_to_state_map",
+    "is_contraction",
     "poly_from_roots",
     "poly_roots",
     "poly_trim",
@@ -358,6 +359,30 @@ def spectral_norm(A: np.ndarray) -> float:
     return float(s[0])
 
 
+_CONTRACTION_CACHE: dict[bytes, bool] = {}
+
+
+def is_contraction(A: np.ndarray) -> bool:
+    """``||A||_2 <= 1`` (cached by the matrix's bytes: one loop is simulated and certified many times).
+
+    Parameters
+    ----------
+    A : ndarray
+        A square matrix.
+
+    Returns
+    -------
+    bool
+    """
+    key = A.tobytes() + str(A.shape).encode()
+    hit = _CONTRACTION_CACHE.get(key)
+    if hit is None:
+        if len(_CONTRACTION_CACHE) > 4096:  # a verification set of a few thousand loops
+            _CONTRACTION_CACHE.clear()
+        hit = _CONTRACTION_CACHE[key] = spectral_norm(A) <= 1.0
+    return hit
+
+
 #: Below this many samples :func:`state_trajectory` runs the recursion (the scan's set-up costs more).
 SCAN_MIN_SAMPLES = 16
 
@@ -393,7 +418,7 @@ def state_trajectory(A: np.ndarray, drive: np.ndarray, x0: np.ndarray) -> tuple[
     S = np.empty((N + 1, n))
     S[0] = x0
     S[1:] = drive
-    if N < SCAN_MIN_SAMPLES or n == 0 or spectral_norm(A) > 1.0:
+    if N < SCAN_MIN_SAMPLES or n == 0 or not is_contraction(A):
         # A realization that is not a contraction (a companion form, an unstable inverse): A^(2^s) can be
         # far larger than the states it maps, and the grouped sums lose digits the recursion keeps.
         for k in range(N):

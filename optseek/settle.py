@@ -14,7 +14,7 @@ import numpy as np
 
 from .checks import is_real
 from .errors import BandError, SettleError
-from .lti import spectral_norm
+from .lti import is_contraction, spectral_norm
 
 __all__ = [
     "BAND_ATOL",
@@ -229,6 +229,9 @@ def _contractive_power(A: np.ndarray) -> int:
     if len(_POWER_CACHE) > 4096:  # a verification set of a few thousand loops is revisited every round
         _POWER_CACHE.clear()
     J, P = 1, A.copy()
+    if is_contraction(A):  # (the common case, cached where the simulation asked first)
+        _POWER_CACHE[key] = 1
+        return 1
     while spectral_norm(P) > 1.0:
         if J >= MAX_HORIZON:
             raise SettleError("the tail dynamics are not contractive within the horizon: is the loop stable?")

@@ -10,7 +10,6 @@ the code that uses it, not in a dozen signatures.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -87,4 +86,12 @@ class ProbeParams:
 
     def at(self, ks: int) -> ProbeParams:
         """The same bounds, asked about another settle time."""
-        return dataclasses.replace(self, ks=ks)
+        if ks == self.ks:
+            return self
+        if not is_int(ks) or ks < 0:
+            raise ProgramError(f"ks must be a non-negative integer number of samples, got {ks!r}")
+        # The other fields were checked when self was built: copy them rather than check them again
+        # (the search asks for several settle times per call).
+        out = object.__new__(ProbeParams)
+        object.__setattr__(out, "__dict__", {**self.__dict__, "ks": int(ks)})
+        return out
