@@ -523,9 +523,12 @@ def input_to_state_map(ss: StateSpace, ell: int) -> np.ndarray:
         ``n x l``.
     """
     # Doubling: [b, Ab, ..., A^(j-1) b] and A^j give the next j columns in one product (log2 l steps).
-    K = ss.B[:, :1].astype(float)
-    P = ss.A
-    while K.shape[1] < ell:
-        K = np.hstack([K, P @ K])
-        P = P @ P
+    n = ss.A.shape[0]
+    width = 1 << max(ell - 1, 0).bit_length()  # the doubling's last width, >= ell
+    K = np.empty((n, width))
+    K[:, 0] = ss.B[:, 0]
+    P, j = ss.A, 1
+    while j < ell:
+        K[:, j : 2 * j] = P @ K[:, :j]  # the next j columns in place
+        P, j = P @ P, 2 * j
     return K[:, :ell][:, ::-1]

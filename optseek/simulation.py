@@ -314,15 +314,15 @@ def simulate(
         b = loop_inputs(architecture, inverse, yd, length, route="tf")
         if a.k_start != b.k_start or a.r.size != b.r.size:
             raise VerificationError("the two routes produced loop inputs on different windows")
-        scale = max(1.0, float(np.max(np.abs(a.r))), float(np.max(np.abs(a.u_ff))))
-        in_gap = max(float(np.max(np.abs(a.r - b.r))), float(np.max(np.abs(a.u_ff - b.u_ff))))
+        scale = max(1.0, float(np.abs(a.r).max()), float(np.abs(a.u_ff).max()))
+        in_gap = max(float(np.abs(a.r - b.r).max()), float(np.abs(a.u_ff - b.u_ff).max()))
         if in_gap > ROUTE_RTOL * scale:
             raise VerificationError(f"{inverse.label}: loop inputs differ by {in_gap:.3g} between routes")
         y_a, x_loop = _run_ss(m, a)
         y_b = filter_tf(t_tf[0], t_tf[1], b.r)
         if ps_tf is not None:
             y_b = y_b + filter_tf(ps_tf[0], ps_tf[1], b.u_ff)
-        gap = float(np.max(np.abs(y_a - y_b)))
+        gap = float(np.abs(y_a - y_b).max())
         if gap > ROUTE_RTOL * scale:
             raise VerificationError(
                 f"{inverse.label}: outputs differ by {gap:.3g} between state-space and transfer-function routes"
@@ -361,7 +361,9 @@ def simulate(
             f"k = {k_first}"
         )
     r_ss = float(a.tail.final[0]) if a.tail.stable else float("nan")
-    yd_k = np.where(k >= 0, yd.padded(int(k[-1]) + 1)[np.clip(k, 0, None)], 0.0)
+    k0 = int(k[0])  # y_d on the window: zero before k = 0 (preactuation), held past its last sample
+    yd_k = yd.padded(int(k[-1]) + 1)
+    yd_k = np.concatenate([np.zeros(-k0), yd_k]) if k0 < 0 else yd_k[k0:]
     return SeekResult(
         method=inverse.name,
         label=inverse.label,

@@ -280,10 +280,17 @@ class System:
     @cached_property
     def dc_gain(self) -> float:
         """``H(1)``; infinite for a pole at ``z = 1``."""
-        d = np.polyval(self.den, 1.0)
+        # Horner at z = 1 is the sum in order (y * 1 + c is exact in y): numpy's polyval without its
+        # generic set-up, the same numbers.
+        d = 0.0
+        for c in self.den.tolist():
+            d += c
         if d == 0.0:
             return float("inf")
-        return float(np.polyval(self.num, 1.0) / d)
+        n = 0.0
+        for c in self.num.tolist():
+            n += c
+        return n / d
 
     def require_stable(self, what: str = "closed loop") -> System:
         """Return ``self`` or raise :class:`UnstableSystemError` naming the bad poles."""

@@ -152,7 +152,10 @@ def _least_squares(E: np.ndarray, b: np.ndarray) -> np.ndarray:
     _, Q, R = hit
     square = R.shape[0] == R.shape[1]  # more rest rows than inputs (several plants, a short horizon): not square
     if square and R.size and abs(R[-1, -1]) > 0:
-        return sla.solve_triangular(R, Q.T @ b, check_finite=False)  # (R came from a QR of finite rows)
+        # LAPACK's trtrs on R (from a QR of finite rows): scipy's solve_triangular minus its checks
+        x, info = sla.lapack.dtrtrs(R, Q.T @ b)
+        if info == 0:
+            return x
     return np.linalg.lstsq(E.T, b, rcond=None)[0]
 
 
@@ -370,7 +373,7 @@ def trivial_certificate(spec: ProgramSpec, params: ProbeParams) -> Infeasibility
     y_ss = spec.y_ss
     # The input rests at r_ss forever after M, so |r_ss| > r_max (or a plant's steady state outside
     # the band) rules out every input at every horizon.
-    if np.any(band.margin_array(y_ss) < 0) or (r_max is not None and abs(spec.r_ss) > r_max * (1 + CHECK_RTOL)):
+    if (band.margin_array(y_ss) < 0).any() or (r_max is not None and abs(spec.r_ss) > r_max * (1 + CHECK_RTOL)):
         return InfeasibilityCertificate(
             ks, spec.horizon, "steady_state", float("nan"), 0.0, np.inf, True, r_max, slew_max, rest=spec.rest
         )
