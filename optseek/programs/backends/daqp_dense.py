@@ -105,6 +105,8 @@ class DaqpBackend(Backend):
         self._objectives: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         #: Single-plant band and rest rows stacked once: a probe at ``ks`` takes the view ``[ks:]``.
         self._stacked: tuple[np.ndarray, np.ndarray] | None = None
+        #: The last probe bounds' full vectors (every band row), keyed by ``(r_max, band, shrink)``.
+        self._bounds: tuple[tuple, np.ndarray, np.ndarray] | None = None
         #: The plants the last probe needed (the next one starts from them).
         self.warm_plants: set[int] = set()
 
@@ -221,13 +223,24 @@ class DaqpBackend(Backend):
             sn = np.concatenate([np.zeros(M + self.S[0].shape[0], dtype=np.int32), np.full(n, sense, dtype=np.int32)])
             self._stacked = (A, sn)
         A, sn = self._stacked
-        box, c, x = s.rest_box(band)[0], self.c[0][ks:], self.xs[0]
         rb = params.r_max if params.r_max is not None else _INF
-        bu = np.concatenate([np.full(M, rb), band.target + band.above - eps - c, x + box])
-        bl = np.concatenate([np.full(M, -rb), band.target - band.below + eps - c, x - box])
-        # sn is [bounds (M zeros), band rows, rest rows]: dropping its first ks zeros leaves the same
-        # layout for the rows from ks on.
-        return (*self._objective(M), A[ks:], bu, bl, sn[ks:])
+        key = (rb, band, eps)
+        if self._bounds is None or self._bounds[0] != key:
+            # [|r| bounds (M), band rows (all of them), rest rows] for these bounds; a search changes only ks
+            box, c, x = s.rest_box(band)[0], self.c[0], self.xs[0]
+            bu = np.concatenate([np.full(M, rb), band.target + band.above - eps - c, x + box])
+            bl = np.concatenate([np.full(M, -rb), band.target - band.below + eps - c, x - box])
+            self._bounds = (key, bu, bl)
+        _, bu, bl = self._bounds
+        # The probe drops band rows 0 .. ks-1: the bounds lose entries M .. M+ks-1 and sn (whose first
+        # M + ks entries are all zeros) its first ks.
+        return (
+            *self._objective(M),
+            A[ks:],
+            np.concatenate([bu[:M], bu[M + ks :]]),
+            np.concatenate([bl[:M], bl[M + ks :]]),
+            sn[ks:],
+        )
 
     def solve(self, params: ProbeParams) -> ProbeAnswer:
         """One probe by plant generation; on infeasibility, a phase-1 solve for the certificate.
@@ -320,13 +333,22 @@ class DaqpBackend(Backend):
         W = 8
         while ks + W <= M:
             n = ks + W
-            A = np.vstack([S[ks:n, :n] for S in self.S])
-            m = A.shape[0]
-            A1 = np.hstack([A, -np.eye(m)])
-            H1 = np.diag(np.concatenate([np.full(n, PHASE1_PROX), np.ones(m)]))
-            f1 = np.concatenate([-PHASE1_PROX * self.program.spec.r_ss * np.ones(n), np.zeros(m)])
-            bu1 = np.concatenate([np.full(n, r_max), np.full(m, _INF), np.full(m, hi_b)])
-            bl1 = np.concatenate([np.full(n, -r_max), np.full(m, -_INF), np.full(m, lo_b)])
+            m = P * W
+            # min prox ||r - r_ss||^2 + ||s||^2 over |r| <= r_max, s free, lo <= S r - s <= hi
+            A1 = np.zeros((m, n + m))
+            for i, S in enumerate(self.S):
+                A1[i * W : (i + 1) * W, :n] = S[ks:n, :n]
+            rows = np.arange(m)
+            A1[rows, n + rows] = -1.0  # -I on the slacks
+            H1 = np.zeros((n + m, n + m))
+            diag = np.arange(n + m)
+            H1[diag[:n], diag[:n]] = PHASE1_PROX
+            H1[diag[n:], diag[n:]] = 1.0
+            f1 = np.zeros(n + m)
+            f1[:n] = -PHASE1_PROX * self.program.spec.r_ss
+            bu1, bl1 = np.empty(n + 2 * m), np.empty(n + 2 * m)
+            bu1[:n], bu1[n : n + m], bu1[n + m :] = r_max, _INF, hi_b
+            bl1[:n], bl1[n : n + m], bl1[n + m :] = -r_max, -_INF, lo_b
             _, _, flag, info = self._daqp(deadline, H1, f1, A1, bu1, bl1, np.zeros(n + 2 * m, dtype=np.int32))
             if flag not in _OPTIMAL and flag != _INFEASIBLE:
                 return None  # out of time: the probe stays infeasible-uncertified
