@@ -136,25 +136,34 @@ class InfeasibilityCertificate:
         }
 
 
-_QR_CACHE: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+_QR_CACHE: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, int]] = {}
 
 
 def _least_squares(E: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``argmin ||E' x - b||`` by a QR factorization of ``E'`` (cached per matrix: one per program)."""
+    """``argmin ||E' x - b||`` by a Householder QR of ``E'`` (cached per matrix: one per program).
+
+    LAPACK's ``geqrf``, ``ormqr`` (``Q' b`` without forming ``Q``) and ``trtrs`` (``R x = Q' b``,
+    reading the upper triangle only): the factorization :func:`numpy.linalg.qr` computes, without
+    building ``Q`` (a tenth of its time for the rest rows of one plant).
+    """
     key = id(E)
     hit = _QR_CACHE.get(key)
     if hit is None or hit[0] is not E:
-        Q, R = np.linalg.qr(E.T)
+        qr, tau, _, _ = sla.lapack.dgeqrf(E.T)
+        lwork = 0  # (0: R is not square, see below)
+        if E.shape[1] >= E.shape[0]:
+            lwork = max(1, int(sla.lapack.dormqr("L", "T", qr, tau, np.zeros((E.shape[1], 1)), lwork=-1)[1][0]))
         if len(_QR_CACHE) > 64:
             _QR_CACHE.clear()
-        hit = (E, Q, R)
+        hit = (E, qr, tau, lwork)
         _QR_CACHE[key] = hit
-    _, Q, R = hit
-    square = R.shape[0] == R.shape[1]  # more rest rows than inputs (several plants, a short horizon): not square
-    if square and R.size and abs(R[-1, -1]) > 0:
-        # LAPACK's trtrs on R (from a QR of finite rows): scipy's solve_triangular minus its checks
-        x, info = sla.lapack.dtrtrs(R, Q.T @ b)
-        if info == 0:
+    _, qr, tau, lwork = hit
+    k = E.shape[0]
+    # more rest rows than inputs (several plants, a short horizon): R is not square, use lstsq
+    if lwork and k and abs(qr[k - 1, k - 1]) > 0:
+        qtb, _, info_q = sla.lapack.dormqr("L", "T", qr, tau, np.asarray(b, dtype=float)[:, None], lwork=lwork)
+        x, info = sla.lapack.dtrtrs(qr[:k, :k], qtb[:k, 0])
+        if info_q == 0 and info == 0:
             return x
     return np.linalg.lstsq(E.T, b, rcond=None)[0]
 

@@ -147,6 +147,7 @@ class SettleSearch:
         self.short_horizon = short_horizon
         self.solve_seconds = 0.0
         self.verify_seconds = 0.0
+        self._no_trivial: tuple | None = None  # the bounds trivial_certificate found nothing for (see decide)
 
     def backend(self, name: str, program: SparseProgram | None = None) -> Backend:
         """The compiled backend ``name`` (built on first use)."""
@@ -211,9 +212,15 @@ class SettleSearch:
         verify = self.verify if verify is None else verify
         certify = self.certify if certify is None else certify and self.certify
         ks = params.ks
-        trivial = trivial_certificate(self.spec, params)
-        if trivial is not None and trivial.checked:
-            return Decision(Probe(ks, "infeasible", "none", "trivial", 0.0, trivial.kind), None, trivial)
+        # From the relative degree on, trivial_certificate depends on the bounds alone (the steady state):
+        # once it found nothing for these bounds it finds nothing at any later ks of this search.
+        key = (id(self.spec), params.band, params.r_max, params.slew_max)
+        if not (ks >= self.spec.lower_bound and key == self._no_trivial):
+            trivial = trivial_certificate(self.spec, params)
+            if trivial is not None and trivial.checked:
+                return Decision(Probe(ks, "infeasible", "none", "trivial", 0.0, trivial.kind), None, trivial)
+            if trivial is None and ks >= self.spec.lower_bound:
+                self._no_trivial = key
         use_short = self.short_horizon and use_short_horizon(self.spec, params)
         short = self._short_feasible(params, verify) if use_short else None
         if short is not None:
