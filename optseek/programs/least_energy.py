@@ -72,7 +72,9 @@ def least_energy_from(spec: ProgramSpec, params: ProbeParams, data: tuple, r0: n
     # Inequalities lo <= a'r <= up: the band rows (both sides share a row), then the box (rows e_j, kept
     # implicit: a dense identity would double every product at M = 1000).
     offs = condensed_offsets(spec)
-    B = np.vstack([S[ks:] for S in Ss])
+    B = (
+        Ss[0][ks:] if len(Ss) == 1 else np.vstack([S[ks:] for S in Ss])
+    )  # (one plant: a view, not an 8 MB copy at M = 1000)
     c = np.concatenate([o[ks:] for o in offs])
     nB = B.shape[0]
     box = params.r_max is not None

@@ -116,7 +116,12 @@ def condensed_rows(spec: ProgramSpec) -> tuple[list[np.ndarray], list[np.ndarray
         Es, xs = [np.zeros((0, M)) for _ in spec.plants], [np.zeros(0) for _ in spec.plants]
     else:
         Es, xs = [input_to_state_map(p.realization, M) for p in spec.plants], list(spec.x_ss)
-    D = np.eye(M + 1, M) - np.eye(M + 1, M, k=-1)  # slew_matrix(M), dense, built directly (no sparse round trip)
+    # slew_matrix(M), dense, built directly: zeros (pages the allocator maps lazily) and 2 M writes,
+    # where eye(M + 1, M) - eye(M + 1, M, k=-1) touched 16 MB at M = 1000 (2.5 ms)
+    D = np.zeros((M + 1, M))
+    i = np.arange(M)
+    D[i, i] = 1.0
+    D[i + 1, i] = -1.0
     return Ss, Es, xs, D
 
 
