@@ -23,7 +23,9 @@ valid, since its rows are a subset.
 
 A probe the primary solver cannot settle either way goes to the fallback
 solver.  Only the certificate for ``k_s - 1`` is needed in the end, since
-infeasibility there implies it for every smaller ``k_s``.
+infeasibility there implies it for every smaller ``k_s``: the search asks for
+certificates only on the probe just below a feasible one (the one that ends
+the bisection when it is infeasible) and proves any other it ends on at the end.
 """
 
 from __future__ import annotations
