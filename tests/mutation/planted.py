@@ -472,6 +472,14 @@ REGRESSIONS = (
         "DAQP's band rows past M without the held input's response",
         tests=("tests/programs/test_hold.py",),
     ),
+    Regression(
+        "hold_daqp_stacked_offsets_dropped",
+        "optseek/programs/backends/daqp_dense.py",
+        "box, c, x = s.rest_box(band)[0], self.c[0], self.xs[0]",
+        "box, c, x = s.rest_box(band)[0], 0.0 * self.c[0], self.xs[0]",
+        "DAQP's stacked single-plant rows past M without the held input's response",
+        tests=("tests/programs/test_hold.py",),
+    ),
 )
 
 _IGNORE = shutil.ignore_patterns(
