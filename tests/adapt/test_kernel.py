@@ -1,0 +1,97 @@
+"""Kernel-based identification of a drive's deviation from its nominal response (issue 31, in progress)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+import optseek
+from optseek.adapt.kernel import _factor, _neg_log_likelihood, _toeplitz, estimate_response, kernel_matrix
+from optseek.errors import InputError
+from optseek.lti import filter_tf
+from optseek.population import loop_gain
+
+N = 300
+
+
+def seeks_of(true: optseek.System, count: int, sigma: float, seed: int = 0) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Steps with a decaying kick of random sign (an excitation a seek's input has), with white noise."""
+    rng = np.random.default_rng(seed)
+    k = np.arange(N)
+    out = []
+    for _ in range(count):
+        r = (k >= 3) * (1.0 + 0.3 * np.sign(rng.normal()) * np.exp(-k / 5.0))
+        out.append((r, filter_tf(true.num, true.den, r) + sigma * rng.normal(size=N)))
+    return out
+
+
+def true_deviation(true: optseek.System, nominal: optseek.System, taps: int) -> np.ndarray:
+    imp = np.zeros(taps)
+    imp[0] = 1.0
+    return filter_tf(true.num, true.den, imp) - filter_tf(nominal.num, nominal.den, imp)
+
+
+@pytest.mark.parametrize("kernel", ["tc", "dc"])
+@pytest.mark.parametrize("gain", [0.75, 1.25])
+def test_a_drive_off_the_model_is_recovered_with_its_noise_level(stw, kernel, gain):
+    """Gains outside the declared +-15 %: the deviation is found to a tenth of its size, sigma to 10 %."""
+    H = stw.system
+    true = loop_gain(H, gain)
+    est = estimate_response(H, seeks_of(true, 10, 0.01), taps=80, kernel=kernel)
+    d = true_deviation(true, H, 80)
+    assert np.linalg.norm(est.deviation - d) <= 0.1 * np.linalg.norm(d)
+    assert est.hyper["sigma"] == pytest.approx(0.01, rel=0.1)
+
+
+def test_the_posterior_narrows_with_more_seeks(stw):
+    H = stw.system
+    true = loop_gain(H, 1.2)
+    few = estimate_response(H, seeks_of(true, 2, 0.01), taps=60)
+    many = estimate_response(H, seeks_of(true, 20, 0.01), taps=60)
+    assert np.trace(many.covariance) < 0.5 * np.trace(few.covariance)
+
+
+def test_the_nominal_drive_has_a_deviation_within_its_uncertainty(stw):
+    H = stw.system
+    est = estimate_response(H, seeks_of(H, 10, 0.01), taps=60)
+    assert np.max(np.abs(est.deviation) - 3.0 * est.std) <= 0.0
+
+
+def test_the_small_likelihood_is_the_full_one(stw):
+    """The n-dimensional marginal likelihood against the N-dimensional Gaussian density, computed directly."""
+    rng = np.random.default_rng(3)
+    n, Ns = 12, 40
+    r = rng.normal(size=Ns)
+    z = rng.normal(size=Ns)
+    Phi = _toeplitz(r, n)
+    lam, sigma2, beta = 0.3, 0.05, 0.8
+    L = _factor("tc", n, beta, 0.0)
+    val, _ = _neg_log_likelihood(lam, sigma2, L, Phi.T @ Phi, Phi.T @ z, float(z @ z), Ns)
+    Sigma = sigma2 * np.eye(Ns) + lam * Phi @ (L @ L.T) @ Phi.T
+    c = sla.cho_factor(Sigma)
+    direct = 0.5 * (2 * np.sum(np.log(np.diag(c[0]))) + z @ sla.cho_solve(c, z))
+    assert val == pytest.approx(direct, rel=1e-9)
+
+
+def test_the_kernels_are_positive_semidefinite():
+    for kind, rho in (("tc", 0.0), ("dc", 0.9), ("dc", -0.5)):
+        K = kernel_matrix(kind, 50, 0.9, rho)
+        assert np.allclose(K, K.T)
+        assert np.linalg.eigvalsh(K).min() >= -1e-12
+
+
+@pytest.mark.parametrize(
+    ("seeks", "kw", "match"),
+    [
+        ([], {}, "at least one seek"),
+        ([(np.ones(5), np.ones(4))], {}, "same length"),
+        ([(np.ones(5), np.full(5, np.nan))], {}, "finite"),
+        ([(np.ones(50), np.ones(50))], {"taps": 0}, "taps"),
+        ([(np.ones(50), np.ones(50))], {"kernel": "rbf"}, "kernel"),
+        ([(np.ones(20), np.ones(20))], {"taps": 30}, "cannot estimate"),
+    ],
+)
+def test_bad_input_gets_a_clear_error(stw, seeks, kw, match):
+    with pytest.raises(InputError, match=match):
+        estimate_response(stw.system, seeks, **kw)
