@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from . import ident, ilc, inverse_law
+from . import ident, ilc, inverse_law, kernel_law
 from .drive import DEFAULT_WINDOW, Drive, Runout, drives_of, measured_ks
 from .estimation import Estimate, estimate
 from .feedforward import Feedforward, FilterInput, InputSequence, true_ks
@@ -33,6 +33,7 @@ __all__ = [
     "ident",
     "ilc",
     "inverse_law",
+    "kernel_law",
     "ks_statistic",
     "make_law",
     "measured_ks",

@@ -1,0 +1,131 @@
+"""The data-driven law: the drive's own response by kernel-based identification, then the settle program on it.
+
+Work in progress for issue 31 (registered as ``"kernel"``; not yet in the CLI's docs, the report or the README).
+
+Each step estimates the drive's deviation from the nominal closed loop from every seek so far
+(:func:`~optseek.adapt.kernel.estimate_response`: no parametric model of the drive, so a drive
+outside the population's range or model class is described as well as one inside it), turns the
+posterior mean into a loop ``H_0 + D`` (``D`` the FIR deviation), and redesigns with the settle
+program on it, with ``|r| <= r_max`` and the band narrowed by ``confidence`` posterior standard
+deviations of the predicted output after the accepted design's settle.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from ..checks import is_int, is_real
+from ..errors import InputError, OptseekError
+from ..programs import min_settle_time
+from ..systems import System
+from .feedforward import Feedforward, InputSequence, true_ks
+from .kernel import KERNELS, MAX_TAPS, ResponseEstimate, estimate_response
+from .laws import AdaptContext, AdaptLaw, SeekRecord, register_law
+
+__all__ = ["KernelLaw", "estimated_loop"]
+
+#: Standard deviations of the predicted output the redesign's band margin covers.
+CONFIDENCE = 2.0
+#: Largest band margin the uncertainty may ask for (a fraction of the band's half-width).
+MAX_KERNEL_MARGIN = 0.5
+#: Default deviation length in samples.
+TAPS = 80
+
+
+def estimated_loop(est: ResponseEstimate) -> System:
+    """``H_0(z) + sum_j d_j z^-j`` as one transfer function (over ``z^(n-1)`` times ``H_0``'s denominator).
+
+    Parameters
+    ----------
+    est : ResponseEstimate
+        The posterior.
+
+    Returns
+    -------
+    System
+        The estimated closed loop, from ``r`` to ``y``.
+    """
+    H0, d = est.nominal, est.deviation
+    shift = np.zeros(d.size)
+    shift[0] = 1.0  # z^(n-1) in descending powers, n = taps
+    num = np.polyadd(np.polymul(H0.num, shift), np.polymul(d, H0.den))
+    den = np.polymul(H0.den, shift)
+    return System(num, den, H0.dt, name=f"{H0.name} + kernel estimate")
+
+
+class KernelLaw(AdaptLaw):
+    """Data-driven adaptation: a nonparametric estimate of the drive's response, then the settle program on it.
+
+    Parameters
+    ----------
+    ctx : AdaptContext
+        What the law knows (no population needed).
+    taps : int
+        The deviation's length.
+    kernel : {"tc", "dc"}
+        The prior's stable-spline kernel.
+    confidence : float
+        Posterior standard deviations of the predicted output the band margin covers.
+    """
+
+    name = "kernel"
+
+    def __init__(
+        self, ctx: AdaptContext, *, taps: int = TAPS, kernel: str = "tc", confidence: float = CONFIDENCE
+    ) -> None:
+        super().__init__(ctx)
+        if not is_int(taps) or not 1 <= taps <= MAX_TAPS:
+            raise InputError(f"taps must be an integer in 1 .. {MAX_TAPS}, got {taps!r}")
+        if kernel not in KERNELS:
+            raise InputError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")
+        if not is_real(confidence) or not 0 <= confidence < np.inf:
+            raise InputError(f"confidence must be a non-negative number of standard deviations, got {confidence!r}")
+        self.taps, self.kernel, self.confidence = int(taps), kernel, float(confidence)
+        self.last: ResponseEstimate | None = None
+        self.designed_ks: int | None = None
+
+    def _margin(self, est: ResponseEstimate, accepted: Feedforward, system: System) -> float:
+        """The context's band margin, widened by the predicted output's spread after the accepted design settles."""
+        r = accepted.sequence(self.ctx.window)
+        _, std = est.predict(r)
+        ks = true_ks(accepted, system, self.ctx.band) or 0
+        half = min(self.ctx.band.below, self.ctx.band.above)
+        extra = self.confidence * float(np.max(std[ks:], initial=0.0)) / half
+        return float(min(self.ctx.band_margin + min(extra, MAX_KERNEL_MARGIN), 0.95))
+
+    def propose(self, history: Sequence[SeekRecord], accepted: Feedforward) -> Feedforward | None:
+        """Estimate from every seek so far, then the settle program on the estimate (``None`` if none settles)."""
+        try:
+            est = estimate_response(
+                self.ctx.problem.system, [(h.r, h.y) for h in history], taps=self.taps, kernel=self.kernel
+            )
+            self.last = est
+            system = estimated_loop(est)
+            res = min_settle_time(
+                system,
+                band=self.ctx.band,
+                r_max=self.ctx.r_max,
+                horizon=self.ctx.horizon,
+                band_margin=self._margin(est, accepted, system),
+                incumbent=self.designed_ks,
+                sensitivity_gains=None,
+                # Held after M: resting by M would pin the FIR deviation's n - 1 delay states, leaving a
+                # few free samples; the held class is the drive's own (issue 30).
+                rest="hold",
+            )
+        except OptseekError:
+            return None
+        if res.r is None:
+            return None
+        self.designed_ks = res.ks
+        return InputSequence(res.r, res.r_ss)
+
+    def info(self) -> dict[str, Any]:
+        """The last estimate's hyperparameters."""
+        return {} if self.last is None else {"kernel": self.last.kernel, "hyper": dict(self.last.hyper)}
+
+
+register_law(KernelLaw)
