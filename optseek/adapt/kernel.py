@@ -1,6 +1,6 @@
 """A drive's own response from its seeks, without a parametric model: kernel-based identification.
 
-Work in progress for issue 31 (not wired into a law yet).
+Work in progress for issue 31: the estimate behind the ``"kernel"`` law (:mod:`optseek.adapt.kernel_law`).
 
 The drive's output to a loop input ``r`` is ``y = H_0 r + d * r + e``: the nominal closed loop
 ``H_0`` (filtered exactly, so its long lightly damped response is not truncated), plus the

@@ -1,6 +1,7 @@
 """The data-driven law: the drive's own response by kernel-based identification, then the settle program on it.
 
-Work in progress for issue 31 (registered as ``"kernel"``; not yet in the CLI's docs, the report or the README).
+Work in progress for issue 31 (registered as ``"kernel"``: ``optseek adapt --law kernel``; not yet in the
+guide's tables).
 
 Each step estimates the drive's deviation from the nominal closed loop from every seek so far
 (:func:`~optseek.adapt.kernel.estimate_response`: no parametric model of the drive, so a drive
