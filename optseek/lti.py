@@ -71,6 +71,19 @@ def poly_trim(c: np.ndarray, rtol: float = POLY_TRIM_RTOL) -> np.ndarray:
     return c[int(np.argmax(a > rtol * scale)) :].copy()
 
 
+def _companion(c: np.ndarray) -> np.ndarray:
+    """The companion matrix of ``c`` (degree >= 1, ``c[0] != 0``): first row ``-c[1:] / c[0]``, ones below.
+
+    Its eigenvalues are the roots of ``c`` (:func:`poly_roots`), and it is the ``A`` of the controllable
+    canonical form (:func:`realize`), the matrix :func:`numpy.roots` and :func:`scipy.signal.tf2ss` build.
+    """
+    n = c.size - 1
+    A = np.zeros((n, n))
+    A[0] = -c[1:] / c[0]
+    A[np.arange(1, n), np.arange(n - 1)] = 1.0
+    return A
+
+
 def poly_roots(c: np.ndarray) -> np.ndarray:
     """The roots of a polynomial, as :func:`numpy.roots` finds them (eigenvalues of its companion matrix).
 
@@ -98,10 +111,7 @@ def poly_roots(c: np.ndarray) -> np.ndarray:
     n = c.size - 1
     if n < 1:
         return np.zeros(zeros_at_0, dtype=complex)
-    A = np.zeros((n, n))
-    A[0] = -c[1:] / c[0]
-    A[np.arange(1, n), np.arange(n - 1)] = 1.0
-    wr, wi, _, _, info = sla.lapack.dgeev(A, compute_vl=0, compute_vr=0)
+    wr, wi, _, _, info = sla.lapack.dgeev(_companion(c), compute_vl=0, compute_vr=0)
     if info != 0:
         return np.roots(c)  # (LAPACK did not converge: numpy's path raises the usual error)
     return np.concatenate([wr + 1j * wi, np.zeros(zeros_at_0, dtype=complex)])
@@ -198,9 +208,7 @@ def realize(num: np.ndarray, den: np.ndarray, *, balanced: bool = True, poles: n
     n = len(den) - 1
     a = den / den[0]
     b = np.concatenate([np.zeros(len(den) - len(num)), num]) / den[0]
-    A = np.zeros((n, n))
-    A[0] = -a[1:]
-    A[np.arange(1, n), np.arange(n - 1)] = 1.0
+    A = _companion(den)
     B = np.zeros((n, 1))
     B[0, 0] = 1.0
     ss = StateSpace(A, B, (b[1:] - b[0] * a[1:])[None, :], float(b[0]))
