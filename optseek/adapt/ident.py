@@ -40,7 +40,16 @@ from .estimation import REGULARIZATION, Estimate, estimate
 from .feedforward import Feedforward, FilterInput, InputSequence, true_ks
 from .laws import AdaptContext, AdaptLaw, SeekRecord, best_zero_order, register_law
 
-__all__ = ["CONFIDENCE", "MAX_CORNER_PARAMETERS", "REDESIGNS", "ROBUST", "IdentLaw"]
+__all__ = [
+    "CONFIDENCE",
+    "MAX_CORNER_PARAMETERS",
+    "MAX_MARGIN",
+    "MAX_SIZED_MARGIN",
+    "REDESIGNS",
+    "ROBUST",
+    "IdentLaw",
+    "sized_margin",
+]
 
 #: Standard deviations of the estimate the redesign is robust over.
 CONFIDENCE = 2.0
@@ -56,6 +65,37 @@ MAX_FILTER_ORDER = 40
 REDESIGNS = ("program", "inverse", "fixed_order")
 #: How the program redesign allows for the estimate's uncertainty (the first is the default).
 ROBUST = ("margin", "corners")
+
+
+def sized_margin(
+    ctx: AdaptContext, accepted: Feedforward, system: System, spread: np.ndarray, confidence: float
+) -> float:
+    """``confidence`` times the predicted output's spread after the accepted design settles, as a fraction of the band.
+
+    At most :data:`MAX_SIZED_MARGIN`; a redesign adds it to the context's band margin (the total at most
+    :data:`MAX_MARGIN`).  Shared by the model-based law and the data-driven one
+    (:mod:`optseek.adapt.kernel_law`), whose spreads come from different estimates.
+
+    Parameters
+    ----------
+    ctx : AdaptContext
+        The band and window.
+    accepted : Feedforward
+        The accepted design (its settle on ``system`` is where the spread starts to count).
+    system : System
+        The estimated loop.
+    spread : ndarray
+        The predicted output's standard deviation per sample of the seek window.
+    confidence : float
+        Standard deviations covered.
+
+    Returns
+    -------
+    float
+    """
+    ks = true_ks(accepted, system, ctx.band) or 0
+    half = min(ctx.band.below, ctx.band.above)
+    return float(min(MAX_SIZED_MARGIN, confidence * float(np.max(spread[ks:], initial=0.0)) / half))
 
 
 class IdentLaw(AdaptLaw):
@@ -172,9 +212,7 @@ class IdentLaw(AdaptLaw):
                 u[k] - est.unit[k]
             )
         spread = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", J, est.covariance, J), 0.0))
-        ks = true_ks(accepted, sys0, self.ctx.band) or 0
-        half = min(self.ctx.band.below, self.ctx.band.above)
-        return float(min(MAX_SIZED_MARGIN, self.confidence * float(np.max(spread[ks:], initial=0.0)) / half))
+        return sized_margin(self.ctx, accepted, sys0, spread, self.confidence)
 
     def _margin(self, est: Estimate, accepted: Feedforward, plants: list[System]) -> float:
         """The design's band margin: the context's, widened by the spread when no corners carry it."""

@@ -44,12 +44,13 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.optimize as so
 
+from ..checks import is_int
 from ..errors import InputError
 from ..lti import filter_tf
 from ..results import Result
 from ..systems import System
 
-__all__ = ["KERNELS", "MAX_TAPS", "ResponseEstimate", "estimate_response", "kernel_matrix"]
+__all__ = ["KERNELS", "MAX_TAPS", "ResponseEstimate", "check_options", "estimate_response", "kernel_matrix"]
 
 #: The stable-spline kernels (see the module docstring).
 KERNELS: tuple[str, ...] = ("tc", "dc")
@@ -63,6 +64,25 @@ DECAY_BOUNDS = (0.5, 0.9999)
 #: The marginal likelihood's search (Nelder-Mead on the log/logit-transformed hyperparameters):
 #: a few hundred evaluations of an ``n x n`` Cholesky factorization.
 NM_OPTIONS = {"maxiter": 400, "xatol": 1e-4, "fatol": 1e-6}
+
+
+def check_options(taps: object, kernel: object) -> None:
+    """Refuse a deviation length outside ``1 .. MAX_TAPS`` or a kernel not in :data:`KERNELS`.
+
+    Parameters
+    ----------
+    taps, kernel : object
+        As :func:`estimate_response` takes them.
+
+    Raises
+    ------
+    InputError
+        Naming the option and what it may be.
+    """
+    if kernel not in KERNELS:
+        raise InputError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")
+    if not is_int(taps) or not 1 <= int(taps) <= MAX_TAPS:  # type: ignore[call-overload]
+        raise InputError(f"taps must be an integer in 1 .. {MAX_TAPS}, got {taps!r}")
 
 
 def kernel_matrix(kind: str, taps: int, beta: float, rho: float = 0.0) -> np.ndarray:
@@ -206,10 +226,7 @@ def estimate_response(
     InputError
         For no seeks, mismatched lengths, non-finite samples, or ``taps`` out of range.
     """
-    if kernel not in KERNELS:
-        raise InputError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")
-    if not isinstance(taps, (int, np.integer)) or not 1 <= taps <= MAX_TAPS:
-        raise InputError(f"taps must be an integer in 1 .. {MAX_TAPS}, got {taps!r}")
+    check_options(taps, kernel)
     if not seeks:
         raise InputError("give at least one seek (r, y) to estimate the response from")
     n = int(taps)

@@ -18,20 +18,19 @@ from typing import Any
 
 import numpy as np
 
-from ..checks import is_int, is_real
+from ..checks import is_real
 from ..errors import InputError, OptseekError
 from ..programs import min_settle_time
 from ..systems import System
-from .feedforward import Feedforward, InputSequence, true_ks
-from .kernel import KERNELS, MAX_TAPS, ResponseEstimate, estimate_response
+from .feedforward import Feedforward, InputSequence
+from .ident import MAX_MARGIN, sized_margin
+from .kernel import ResponseEstimate, check_options, estimate_response
 from .laws import AdaptContext, AdaptLaw, SeekRecord, register_law
 
 __all__ = ["KernelLaw", "estimated_loop"]
 
 #: Standard deviations of the predicted output the redesign's band margin covers.
 CONFIDENCE = 2.0
-#: Largest band margin the uncertainty may ask for (a fraction of the band's half-width).
-MAX_KERNEL_MARGIN = 0.5
 #: Default deviation length in samples.
 TAPS = 80
 
@@ -78,10 +77,7 @@ class KernelLaw(AdaptLaw):
         self, ctx: AdaptContext, *, taps: int = TAPS, kernel: str = "tc", confidence: float = CONFIDENCE
     ) -> None:
         super().__init__(ctx)
-        if not is_int(taps) or not 1 <= taps <= MAX_TAPS:
-            raise InputError(f"taps must be an integer in 1 .. {MAX_TAPS}, got {taps!r}")
-        if kernel not in KERNELS:
-            raise InputError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")
+        check_options(taps, kernel)
         if not is_real(confidence) or not 0 <= confidence < np.inf:
             raise InputError(f"confidence must be a non-negative number of standard deviations, got {confidence!r}")
         self.taps, self.kernel, self.confidence = int(taps), kernel, float(confidence)
@@ -90,12 +86,8 @@ class KernelLaw(AdaptLaw):
 
     def _margin(self, est: ResponseEstimate, accepted: Feedforward, system: System) -> float:
         """The context's band margin, widened by the predicted output's spread after the accepted design settles."""
-        r = accepted.sequence(self.ctx.window)
-        _, std = est.predict(r)
-        ks = true_ks(accepted, system, self.ctx.band) or 0
-        half = min(self.ctx.band.below, self.ctx.band.above)
-        extra = self.confidence * float(np.max(std[ks:], initial=0.0)) / half
-        return float(min(self.ctx.band_margin + min(extra, MAX_KERNEL_MARGIN), 0.95))
+        _, std = est.predict(accepted.sequence(self.ctx.window))
+        return min(MAX_MARGIN, self.ctx.band_margin + sized_margin(self.ctx, accepted, system, std, self.confidence))
 
     def propose(self, history: Sequence[SeekRecord], accepted: Feedforward) -> Feedforward | None:
         """Estimate from every seek so far, then the settle program on the estimate (``None`` if none settles)."""
