@@ -38,7 +38,7 @@ from ..programs import min_settle_time
 from ..systems import System
 from .estimation import REGULARIZATION, Estimate, estimate
 from .feedforward import Feedforward, FilterInput, InputSequence, true_ks
-from .laws import AdaptContext, AdaptLaw, SeekRecord, best_zero_order, register_law
+from .laws import AdaptContext, AdaptLaw, SeekRecord, best_zero_order, pooled, register_law
 
 __all__ = [
     "CONFIDENCE",
@@ -169,7 +169,7 @@ class IdentLaw(AdaptLaw):
         est = estimate(
             pop,
             self.ctx.problem,
-            [(h.r, h.y) for h in history],
+            pooled(history),
             start=None if self.last is None else self.last.params,
             regularization=self.regularization,
         )
@@ -261,8 +261,8 @@ class IdentLaw(AdaptLaw):
         self.designed_ks = res.ks
         return InputSequence(res.r, res.r_ss)
 
-    def _inverse(self, system: System) -> Feedforward:
-        return best_zero_order(system, self.ctx.band)
+    def _inverse(self, system: System) -> Feedforward | None:
+        return best_zero_order(system, self.ctx.band, r_max=self.ctx.r_max)
 
     def info(self) -> dict[str, Any]:
         """The last estimate."""

@@ -101,8 +101,11 @@ class InverseLaw(IlcLaw):
             for d in (self.d - 1, self.d + 1):
                 if d >= 1 and d not in self.tried:
                     self.tried.append(d)
+                    ff = self._filter(self.theta, d)
+                    if not self.ctx.within(ff):  # a shorter trajectory may need more than r_max
+                        continue
                     self.d_by_update.append(d)
-                    return self._filter(self.theta, d)
+                    return ff
         self.d_by_update.append(self.d)
         return super().propose(history, accepted)
 

@@ -61,6 +61,9 @@ MAX_TAPS = 1000
 KERNEL_JITTER = 1e-10
 #: Bounds of the decay ``beta`` (and of ``rho``) searched by the marginal likelihood.
 DECAY_BOUNDS = (0.5, 0.9999)
+#: Half-width of the hyperparameter search box in its unconstrained coordinates (log lambda and log sigma^2 around
+#: the data's mean square; logits): noise-free data would otherwise send log sigma^2 to -infinity.
+HYPER_LOG_RANGE = 40.0
 #: The marginal likelihood's search (Nelder-Mead on the log/logit-transformed hyperparameters):
 #: a few hundred evaluations of an ``n x n`` Cholesky factorization.
 NM_OPTIONS = {"maxiter": 400, "xatol": 1e-4, "fatol": 1e-6}
@@ -246,7 +249,13 @@ def estimate_response(
     if N <= n:
         raise InputError(f"{N} samples cannot estimate {n} taps: give more or longer seeks, or fewer taps")
 
+    s2 = max(zz / N, 1e-300)
+    # The search's box: noise-free data would walk log sigma^2 to -inf (and an exp to overflow).
+    box = np.array([HYPER_LOG_RANGE, HYPER_LOG_RANGE, HYPER_LOG_RANGE, HYPER_LOG_RANGE])
+    centre = np.array([np.log(s2), np.log(s2), 0.0, 0.0])
+
     def unpack(theta: np.ndarray) -> tuple[float, float, float, float]:
+        theta = np.clip(theta, centre[: theta.size] - box[: theta.size], centre[: theta.size] + box[: theta.size])
         lam, sigma2 = float(np.exp(theta[0])), float(np.exp(theta[1]))
         lo, hi = DECAY_BOUNDS
         beta = lo + (hi - lo) / (1.0 + float(np.exp(-theta[2])))
@@ -262,7 +271,6 @@ def estimate_response(
             return float("inf")
         return val if np.isfinite(val) else float("inf")
 
-    s2 = max(zz / N, 1e-300)
     starts = [np.array([np.log(s2), np.log(s2 / 10.0), 1.0, 0.0]), np.array([np.log(s2 * 10.0), np.log(s2), 3.0, 0.0])]
     best = None
     for x0 in starts:  # (log lambda, log sigma^2, logit beta[, atanh rho]): two starts, the better kept

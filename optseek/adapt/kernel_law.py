@@ -25,7 +25,7 @@ from ..systems import System
 from .feedforward import Feedforward, InputSequence
 from .ident import MAX_MARGIN, sized_margin
 from .kernel import ResponseEstimate, check_options, estimate_response
-from .laws import AdaptContext, AdaptLaw, SeekRecord, register_law
+from .laws import AdaptContext, AdaptLaw, SeekRecord, pooled, register_law
 
 __all__ = ["KernelLaw", "estimated_loop"]
 
@@ -92,9 +92,7 @@ class KernelLaw(AdaptLaw):
     def propose(self, history: Sequence[SeekRecord], accepted: Feedforward) -> Feedforward | None:
         """Estimate from every seek so far, then the settle program on the estimate (``None`` if none settles)."""
         try:
-            est = estimate_response(
-                self.ctx.problem.system, [(h.r, h.y) for h in history], taps=self.taps, kernel=self.kernel
-            )
+            est = estimate_response(self.ctx.problem.system, pooled(history), taps=self.taps, kernel=self.kernel)
             self.last = est
             system = estimated_loop(est)
             res = min_settle_time(

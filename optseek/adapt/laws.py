@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any, ClassVar, overload
 
 import numpy as np
 
@@ -30,11 +30,14 @@ from .feedforward import Feedforward, FilterInput, true_ks
 __all__ = [
     "ADAPT_BAND_MARGIN",
     "LAWS",
+    "R_MAX_RTOL",
     "START_D_MAX",
     "AdaptContext",
     "AdaptLaw",
     "SeekRecord",
     "make_law",
+    "peak_input",
+    "pooled",
     "register_law",
     "start_design",
 ]
@@ -45,6 +48,8 @@ __all__ = [
 ADAPT_BAND_MARGIN = 0.5
 #: The nominal starting design's ``d`` is the best of ``1 .. START_D_MAX`` on the nominal loop.
 START_D_MAX = 10
+#: Relative slack on ``r_max`` a design may use (a solver's feasibility tolerance, not a design freedom).
+R_MAX_RTOL = 1e-6
 
 
 @dataclass(frozen=True)
@@ -114,10 +119,29 @@ class AdaptContext:
         Returns
         -------
         FilterInput
-            :func:`start_design` when ``start_d`` is not given.
+            :func:`start_design` when ``start_d`` is not given (the best ``d`` within ``r_max`` if
+            that one exceeds it).
+
+        Raises
+        ------
+        InputError
+            When the start exceeds ``r_max`` (no ``d`` of ``1 .. START_D_MAX`` keeps within it, or the
+            given ``start_d`` does not).
         """
         best = start_design(self.problem)
-        return best if self.start_d is None or self.start_d == best.d else FilterInput(best.inverse, int(self.start_d))
+        ff = best if self.start_d is None or self.start_d == best.d else FilterInput(best.inverse, int(self.start_d))
+        if self.start_d is None and not self.within(ff):
+            ff = best_zero_order(self.problem.system, self.band, r_max=self.r_max) or ff
+        if not self.within(ff):
+            raise InputError(
+                f"the starting zero-order design (d = {ff.d}) reaches |r| = {peak_input(ff, self.window):.4g}, above "
+                f"r_max = {self.r_max:g}: raise --r-max or choose a longer --start-d"
+            )
+        return ff
+
+    def within(self, ff: Feedforward) -> bool:
+        """Whether ``ff`` keeps ``|r| <= r_max`` over the seek window (to :data:`R_MAX_RTOL`)."""
+        return self.r_max is None or peak_input(ff, self.window) <= self.r_max * (1.0 + R_MAX_RTOL)
 
     def start_td(self) -> int:
         """The start trajectory's ``t_d`` in samples (its own settle time in the band, as Fig. 18's axis)."""
@@ -138,6 +162,8 @@ class SeekRecord:
         Its measured settle on the noise-widened band (:func:`~.safeguard.score`).
     accepted : bool
         Whether the safeguard kept it (the starting design's first seek counts as kept).
+    repeat : bool
+        Whether the seek repeats a design already sought in its step, for the safeguard.
     """
 
     ff: Feedforward
@@ -145,6 +171,34 @@ class SeekRecord:
     y: np.ndarray = field(repr=False)
     score: int
     accepted: bool
+    repeat: bool = False
+
+
+def pooled(history: Sequence[SeekRecord]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The seeks as least-squares data, repeats pooled: one ``(sqrt(n) r, sqrt(n) mean y)`` per design.
+
+    For a linear drive with white noise the mean of ``n`` seeks of one input is a sufficient
+    statistic, and scaling by ``sqrt(n)`` restores unit noise: a least-squares fit to the pooled
+    data equals the fit to every seek (less a constant), at one seek's cost per design.
+
+    Parameters
+    ----------
+    history : sequence of SeekRecord
+        The seeks.
+
+    Returns
+    -------
+    list of (ndarray, ndarray)
+        In the order each design was first sought.
+    """
+    groups: dict[int, list[SeekRecord]] = {}
+    for h in history:
+        groups.setdefault(id(h.ff), []).append(h)
+    out = []
+    for g in groups.values():
+        s = float(np.sqrt(len(g)))
+        out.append((s * g[0].r, s * np.mean([h.y for h in g], axis=0)))
+    return out
 
 
 #: The last start design, keyed by what it is computed from: the loop's coefficients and the band (an
@@ -172,7 +226,16 @@ def start_design(problem: Problem) -> FilterInput:
     return _START[key]
 
 
-def best_zero_order(system: System, band: Band) -> FilterInput:
+def peak_input(ff: Feedforward, window: int) -> float:
+    """``max |r|`` of ``ff`` over ``window`` samples (after them it holds its last value)."""
+    return float(np.max(np.abs(ff.sequence(window))))
+
+
+@overload
+def best_zero_order(system: System, band: Band) -> FilterInput: ...
+@overload
+def best_zero_order(system: System, band: Band, *, r_max: float | None) -> FilterInput | None: ...
+def best_zero_order(system: System, band: Band, *, r_max: float | None = None) -> FilterInput | None:
     """The zero-order series (Method 9) of ``system`` at the ``d`` in ``1 .. START_D_MAX`` that settles it soonest.
 
     Parameters
@@ -181,15 +244,24 @@ def best_zero_order(system: System, band: Band) -> FilterInput:
         The loop it is designed on and evaluated on.
     band : Band
         The settle band.
+    r_max : float, optional
+        Only the ``d`` whose input keeps ``|r| <= r_max`` (to :data:`R_MAX_RTOL`) compete.
 
     Returns
     -------
-    FilterInput
-        The first best ``d`` on a tie; a ``d`` that never provably settles counts as infinite.
+    FilterInput or None
+        The first best ``d`` on a tie; a ``d`` that never provably settles counts as infinite;
+        ``None`` when no ``d`` keeps within ``r_max``.
     """
     inv = zero_order(system)
-    ks = [true_ks(FilterInput(inv, d), system, band) for d in range(1, START_D_MAX + 1)]
-    return FilterInput(inv, int(np.argmin([np.inf if k is None else k for k in ks])) + 1)
+    cands = [FilterInput(inv, d) for d in range(1, START_D_MAX + 1)]
+    window = max(DEFAULT_WINDOW, 4 * START_D_MAX + len(inv.den))
+    if r_max is not None:
+        cands = [ff for ff in cands if peak_input(ff, window) <= r_max * (1.0 + R_MAX_RTOL)]
+        if not cands:
+            return None
+    ks = [true_ks(ff, system, band) for ff in cands]
+    return cands[int(np.argmin([np.inf if k is None else k for k in ks]))]
 
 
 class AdaptLaw:

@@ -1,18 +1,20 @@
-"""The adaptation loop: seek, let the law propose, try the update, keep it or revert it.
+"""The adaptation loop: seek, let the law propose, try the update, keep it only when its seeks prove it no worse.
 
-Seek 1 runs the starting design (data only).  Each later seek runs the law's proposal (or,
-after :data:`REVISIT` rejections in a row, the accepted design once more); the
-safeguard (:mod:`.safeguard`) keeps it when its measured settles, on the band widened by the
-noise and on the real band, are no later than the accepted design's, and reverts it otherwise.  After each seek the
-accepted design's *true* settle time on the drive (noise-free, tail proved) is recorded: that is
-``ks_by_seek``, starting with the starting design's.  The drive's own optimum is the certified
-minimum settle time of its true loop with the same bounds and band margin.
+Step 1 runs the starting design (data only).  Each later step runs the law's proposal (the accepted
+design once more when it has none) and asks the safeguard (:func:`~.safeguard.decide`): while the
+two designs' brackets on their true settles overlap, the one with fewer seeks is sought again
+(a *repeat*, counted in ``repeats_by_seek`` and seen by the law as data), up to
+:data:`~.safeguard.MAX_LOOKS` seeks of each; the update is kept when its bracket proves it no
+later than the accepted design, reverted otherwise.  After each step the accepted design's *true*
+settle time on the drive (noise-free, tail proved) is recorded: that is ``ks_by_seek``, starting
+with the starting design's.  The drive's own optimum is the certified minimum settle time of its
+true loop with the same bounds, inputs held after the horizon (:func:`own_optimum`).
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -24,16 +26,14 @@ from ..results import Result
 from ..systems import System
 from .drive import Drive, measured_ks
 from .feedforward import Feedforward, FilterInput, InputSequence
-from .laws import AdaptContext, AdaptLaw, SeekRecord, make_law
+from .laws import AdaptContext, AdaptLaw, SeekRecord, make_law, peak_input
 from .plots import plot_drive
-from .safeguard import Look, look, no_worse, noise_level
+from .safeguard import Evidence, Look, decide, look, noise_level, sigma_bound
 
-__all__ = ["EVALUATION_SEEKS", "MAX_SEEKS", "REVISIT", "DriveAdaptation", "adapt_drive", "check_seeks", "own_optimum"]
+__all__ = ["EVALUATION_SEEKS", "MAX_SEEKS", "DriveAdaptation", "adapt_drive", "check_seeks", "own_optimum"]
 
 #: Seeks with the starting and with the final design after adaptation, for the measured averages (Fig. 18).
 EVALUATION_SEEKS = 10
-#: Rejected updates in a row after which the next seek repeats the accepted design.
-REVISIT = 2
 #: Most seeks one adaptation may make.
 MAX_SEEKS = 10_000
 
@@ -70,6 +70,9 @@ class DriveAdaptation(Result):
         The final feedforward (``r`` and ``r_ss``, or ``num``, ``den``, ``kp`` and ``d``).
     info : dict
         What the law reports (the last estimate, the ILC's target, ...).
+    repeats_by_seek : tuple of int
+        Seeks each step spent repeating a design for the safeguard (beyond the step's first); the
+        drive's seeks in all are ``len(repeats_by_seek) + repeat_seeks``.
     time_s : float
         Wall time of the adaptation (the own optimum and evaluation seeks excluded).
     dt : float
@@ -91,6 +94,7 @@ class DriveAdaptation(Result):
     info: dict[str, Any] = field(default_factory=dict)
     time_s: float = 0.0
     dt: float = 1.0
+    repeats_by_seek: tuple[int, ...] = ()
     _exclude = frozenset({"final"})
 
     @property
@@ -110,11 +114,22 @@ class DriveAdaptation(Result):
             return None
         return self.final_ks - self.own_optimum
 
+    @property
+    def repeat_seeks(self) -> int:
+        """Seeks spent on repeats, in all."""
+        return sum(self.repeats_by_seek)
+
+    @property
+    def seeks_total(self) -> int:
+        """Every seek the adaptation made: one per step, plus the repeats."""
+        return len(self.measured_ks_by_seek) + self.repeat_seeks
+
     def _derived(self) -> dict[str, Any]:
-        return dict(self.params) | self.final.to_dict() | {"final_ks": self.final_ks, "gap": self.gap}
+        out = {"final_ks": self.final_ks, "gap": self.gap, "repeat_seeks": self.repeat_seeks}
+        return dict(self.params) | self.final.to_dict() | out | {"seeks_total": self.seeks_total}
 
     def to_pandas(self) -> Any:
-        """One row per seek: ``seek``, ``ks`` (true), ``measured_ks``, ``score``, ``accepted``."""
+        """One row per step: ``seek``, ``ks`` (true), ``measured_ks``, ``score``, ``accepted``, ``repeats``."""
         import pandas as pd
 
         n = len(self.measured_ks_by_seek)
@@ -125,13 +140,12 @@ class DriveAdaptation(Result):
                 "measured_ks": [None, *self.measured_ks_by_seek],
                 "score": [None, *self.score_by_seek],
                 "accepted": [None, *self.accepted_by_seek],
+                "repeats": [None, *self.repeats_by_seek] if self.repeats_by_seek else None,
             }
         )
 
     def plot(self, ax: Any = None, **kwargs: Any) -> Any:
         """True ``k_s`` after each seek, with the own optimum (see :func:`optseek.adapt.plots.plot_drive`)."""
-        return plot_drive(self, ax=ax, **kwargs)
-
         return plot_drive(self, ax=ax, **kwargs)
 
 
@@ -180,15 +194,23 @@ def own_optimum(ctx: AdaptContext, system: System) -> int | None:
     return int(res.ks) if res.status == "optimal" and res.ks is not None else None
 
 
-def _proposal(law: AdaptLaw, history: list[SeekRecord], accepted: Feedforward) -> Feedforward | None:
-    """``law.propose``, its answer checked: a law (a plugin's too) must return a feedforward or ``None``."""
+def _proposal(law: AdaptLaw, history: list[SeekRecord], accepted: Feedforward, ctx: AdaptContext) -> Feedforward | None:
+    """``law.propose``, its answer checked: a feedforward or ``None``, within ``r_max`` on the seek window.
+
+    A law that proposes an input beyond the bound is a defect of the law, not a design to try on
+    the drive: the loop stops with an error that names it.
+    """
     out = law.propose(history, accepted)
+    cls = type(law)
+    where = f"the adaptation law {law.name!r} ({cls.__module__}.{cls.__qualname__})"
     if out is not None and not isinstance(out, (InputSequence, FilterInput)):
-        cls = type(law)
         raise InputError(
-            f"the adaptation law {law.name!r} ({cls.__module__}.{cls.__qualname__}) returned a "
-            f"{type(out).__name__} from propose(); a law returns an InputSequence, a FilterInput or None"
+            f"{where} returned a {type(out).__name__} from propose(); a law returns an InputSequence, a FilterInput "
+            "or None"
         )
+    if out is not None and not ctx.within(out):
+        peak = peak_input(out, ctx.window)
+        raise InputError(f"{where} proposed an input with |r| = {peak:.6g} above r_max = {ctx.r_max:g}")
     return out
 
 
@@ -239,25 +261,50 @@ def adapt_drive(
     accepted: Feedforward = start
     history: list[SeekRecord] = []
     ks = [drive.true_ks(start)]
-    looks: list[Look] = []  # the accepted design's seeks, as the safeguard saw them
-    seen_by_seek: list[Look] = []
+    evidence = Evidence()  # the accepted design's seeks
+    firsts: list[Look] = []  # each step's first seek
+    repeats: list[int] = []
+    kept: list[bool] = []  # each step's verdict (True for a look at the accepted design)
+
+    def measure(ff: Feedforward) -> tuple[np.ndarray, np.ndarray, Look]:
+        r = ff.sequence(drive.window)
+        y = drive.seek(ff)
+        return r, y, look(y, ctx.band, noise_level([h.y for h in history] + [y], ctx.band))
+
     for j in range(seeks):
-        # After REVISIT rejections in a row, look at the accepted design again: one lucky look of
-        # it must not block every update (its worst look is the bar an update must clear).
-        revisit = len(history) >= REVISIT and not any(h.accepted for h in history[-REVISIT:])
-        trial = accepted if j == 0 or revisit else (_proposal(law, history, accepted) or accepted)
-        r = trial.sequence(drive.window)
-        y = drive.seek(trial)
-        seen = look(y, ctx.band, noise_level([h.y for h in history] + [y], ctx.band))
-        seen_by_seek.append(seen)
-        if trial is accepted:  # the starting design, or a repeat: one more look at it
-            keep = True
-            looks.append(seen)
-        elif keep := no_worse(seen, looks):
-            accepted, looks = trial, [seen]
+        trial = accepted if j == 0 else (_proposal(law, history, accepted, ctx) or accepted)
+        r, y, seen = measure(trial)
+        firsts.append(seen)
+        if trial is accepted:  # the starting design, or no proposal: one more look at it
+            evidence = evidence.add(y)
+            history.append(SeekRecord(trial, r, y, seen.score, True))
+            repeats.append(0)
+            kept.append(True)
+            ks.append(ks[-1])
+            continue
+        step = [SeekRecord(trial, r, y, seen.score, False)]
+        tried = Evidence().add(y)
+        while True:
+            sigma = sigma_bound([h.y for h in history] + [h.y for h in step], ctx.band)
+            verdict = decide(tried, evidence, ctx.band, sigma)
+            if verdict in ("keep", "revert"):
+                break
+            again = trial if verdict == "repeat_trial" else accepted
+            r, y, seen = measure(again)
+            step.append(SeekRecord(again, r, y, seen.score, again is accepted, repeat=True))
+            if again is trial:
+                tried = tried.add(y)
+            else:
+                evidence = evidence.add(y)
+        keep = verdict == "keep"
+        repeats.append(len(step) - 1)
+        kept.append(keep)
+        # Every seek of the trial carries the verdict (a law reads which designs the drive allowed).
+        history.extend(replace(h, accepted=True) if h.ff is trial and keep else h for h in step)
+        if keep:
+            accepted, evidence = trial, tried
         else:
             law.rejected(trial)
-        history.append(SeekRecord(trial, r, y, seen.score, keep))
         ks.append(ks[-1] if not keep else drive.true_ks(accepted))
     elapsed = time.perf_counter() - t0
 
@@ -272,10 +319,11 @@ def adapt_drive(
         params={} if m is None else dict(m.params),
         law=law.name,
         ks_by_seek=tuple(ks),
-        measured_ks_by_seek=tuple(v.raw for v in seen_by_seek),
-        score_by_seek=tuple(h.score for h in history),
-        accepted_by_seek=tuple(h.accepted for h in history),
-        reverted=sum(not h.accepted for h in history),
+        measured_ks_by_seek=tuple(v.raw for v in firsts),
+        score_by_seek=tuple(v.score for v in firsts),
+        accepted_by_seek=tuple(kept),
+        reverted=kept.count(False),
+        repeats_by_seek=tuple(repeats),
         own_optimum=own_optimum(ctx, drive.truth) if optimum else None,
         measured_before=average(start),
         measured_after=average(accepted),

@@ -1,21 +1,34 @@
-"""The safeguard every law runs under: an update that makes the measured settle worse is reverted.
+"""The safeguard every law runs under: an update is kept only when its seeks prove it no worse.
 
-A drive sees its own settle time only through noise, so the safeguard compares *measured*
-settle samples on a band widened by what the noise explains: a sample counts as outside when it
-leaves the band by more than ``z sigma``, with ``sigma`` estimated by the law from the seeks'
-tails (the samples where the output rests, :func:`noise_level`) and ``z`` the two-sided
-quantile at which a window of ``N`` samples of pure noise crosses with probability
-:data:`FALSE_ALARM` (Bonferroni: ``z = Phi^-1(1 - alpha / 2N)``, 4.06 for ``N = 200``).  An
-update is kept when its measured settle on that band is no later than that of the design it
-would replace, *and* its measured settle on the real band is no later than the worst the
-accepted design has shown there, *and* its mean squared error over the tail is not significantly
-larger (:func:`no_worse`).  The second test matters at low noise: an
-update that leaves the band by less than ``z sigma`` for a few samples (a systematic excursion,
-which repeats seek after seek) passes the widened band but not the real one; at high noise the
-real band's settle is near the window's end for every design and the test is void, never a coin toss.  So the
-accepted design's measured settle never grows: a law never leaves a drive worse than its
-starting design by more than the noise allows.  The tail energy catches what single samples
-cannot at high noise: a slow drift a few percent outside the band (an ILC learning the noise).
+A drive sees its settle time only through noise.  The safeguard keeps, per design, the average of
+its seeks (:class:`Evidence`).  Around that average the true output lies within ``z sigma / sqrt(n)``
+at every sample of the window, except with probability :data:`BRACKET_MISS` (Bonferroni over the
+window's ``N`` samples and the :data:`LOOKS` sizes at which a design's average is read:
+``z = Phi^-1(1 - alpha / 2 N L)`` with ``alpha =`` :data:`BRACKET_MISS`, 5.0 for ``N = 200``).
+So two settles bracket the design's true one (:meth:`Evidence.bounds`): the average's settle on
+the band *widened* by that slack is a lower bound, its settle on the band *narrowed* by it an
+upper bound.  ``sigma`` is the noise level the
+seeks' tails show (:func:`noise_level`), taken at an upper confidence limit (:func:`sigma_bound`).
+
+**The decision** (:func:`decide`) compares an update with the accepted design:
+
+* ``"keep"`` when the update's upper bound lies inside the window and is no later than the
+  accepted design's lower bound: then ``true k_s(update) <= true k_s(accepted)``;
+* ``"revert"`` when the update's lower bound is no earlier than the accepted design's upper bound
+  (it cannot be better), or when the evidence has reached :data:`MAX_LOOKS` seeks of each and still
+  does not prove it no worse;
+* ``"repeat_trial"`` or ``"repeat_accepted"`` otherwise: the design with fewer seeks is sought
+  again and its average refined.  The loop (:func:`optseek.adapt.adapt_drive`) counts these repeats and reports them.
+
+**The guarantee.**  Suppose the measured output is the true output plus white Gaussian noise of
+a standard deviation at most the limit taken (the drive's model in :class:`~.drive.Drive`;
+the limit falls below it with probability 0.1 %), and the seek window shows where the true output
+rests (the true settle, and every excursion after it, lie inside the window).  Then one design's
+bracket misses its true settle, at any of the sizes it is read at, with probability at most
+:data:`FALSE_ALARM`; a kept update is no worse than the design it replaces, in true ``k_s``,
+unless one of the two brackets missed; and a run that keeps ``u`` updates ends no worse than its
+starting design except with probability at most ``(u + 1) BRACKET_MISS`` (plus the noise limit's
+0.1 %).  Nothing here reads the drive's true loop: every input is a measured seek.
 """
 
 from __future__ import annotations
@@ -23,6 +36,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from statistics import NormalDist
+from typing import Literal
 
 import numpy as np
 
@@ -30,29 +44,42 @@ from ..settle import Band
 from .drive import measured_ks
 
 __all__ = [
-    "ENERGY_Z",
+    "BRACKET_MISS",
     "FALSE_ALARM",
-    "NEAR_MIN",
+    "LOOKS",
+    "MAX_LOOKS",
+    "SIGMA_Z",
     "TAIL_FRACTION",
+    "Decision",
+    "Evidence",
     "Look",
+    "decide",
     "look",
-    "no_worse",
     "noise_level",
     "noise_threshold",
     "score",
-    "tail_energy",
+    "sigma_bound",
 ]
 
-#: Probability that noise alone puts one sample of a window outside the widened band.
+#: Probability that noise alone puts one sample of a seek outside the band widened by :func:`noise_threshold`.
 FALSE_ALARM = 0.01
+#: Probability that one design's bracket misses its true settle, over every size it is read at.
+BRACKET_MISS = 1e-3
 #: The last fraction of each seek's window taken as at rest, for the noise estimate.
 TAIL_FRACTION = 0.25
-#: Standard errors by which an update's tail energy may exceed the accepted design's (one-sided 1 % over two stretches).
-ENERGY_Z = 2.58
-#: The near stretch after the accepted design's settle ``k`` is ``max(NEAR_MIN, k)`` samples long.
-NEAR_MIN = 10
+#: Most seeks of one design a decision averages (repeats included): the slack falls as ``1 / sqrt(n)``.
+MAX_LOOKS = 64
+#: The averages' sizes at which a decision may be read (``1, 2, 4, .., MAX_LOOKS``): the Bonferroni count.
+LOOKS = int(np.log2(MAX_LOOKS)) + 1
+#: Standard errors added to the noise estimate for its upper confidence limit (one-sided 0.1 %).
+SIGMA_Z = 3.09
 #: sigma from the median absolute deviation of Gaussian data.
 MAD_TO_SIGMA = 1.4826
+#: The median absolute deviation's efficiency against the sample standard deviation (Gaussian data).
+MAD_EFFICIENCY = 0.37
+
+#: What :func:`decide` answers.
+Decision = Literal["keep", "revert", "repeat_trial", "repeat_accepted"]
 
 
 def noise_level(ys: Sequence[np.ndarray], band: Band) -> float:
@@ -75,19 +102,57 @@ def noise_level(ys: Sequence[np.ndarray], band: Band) -> float:
     return float(MAD_TO_SIGMA * np.median(np.abs(dev))) if dev.size else 0.0
 
 
-def noise_threshold(window: int) -> float:
-    """``z``: ``window`` samples of white Gaussian noise leave ``+-z sigma`` with probability :data:`FALSE_ALARM`.
+def sigma_bound(ys: Sequence[np.ndarray], band: Band) -> float:
+    """An upper confidence limit of the noise level: :func:`noise_level` plus :data:`SIGMA_Z` standard errors.
+
+    The median absolute deviation of ``m`` Gaussian samples estimates ``sigma`` with relative
+    standard error ``1 / sqrt(2 MAD_EFFICIENCY m)``; the safeguard's brackets use this limit so that
+    an estimate that came out low does not make them too narrow.
 
     Parameters
     ----------
-    window : int
-        Samples per seek.
+    ys : sequence of ndarray
+        Measured outputs (every seek so far).
+    band : Band
+        The band.
 
     Returns
     -------
     float
     """
-    return float(NormalDist().inv_cdf(1.0 - FALSE_ALARM / (2.0 * max(int(window), 1))))
+    m = sum(len(y) - int(len(y) * (1 - TAIL_FRACTION)) for y in ys)
+    if m == 0:
+        return 0.0
+    return noise_level(ys, band) * (1.0 + SIGMA_Z / float(np.sqrt(2.0 * MAD_EFFICIENCY * m)))
+
+
+def noise_threshold(window: int, looks: int = 1, alpha: float = FALSE_ALARM) -> float:
+    """``z``: ``window`` samples of white Gaussian noise, read at ``looks`` sizes, leave ``+-z sigma`` w.p. ``alpha``.
+
+    Parameters
+    ----------
+    window : int
+        Samples per seek.
+    looks : int
+        How many averages of the same seeks are read (Bonferroni over them too).
+    alpha : float
+        The probability (:data:`FALSE_ALARM` for one seek, :data:`BRACKET_MISS` for a bracket).
+
+    Returns
+    -------
+    float
+    """
+    n = max(int(window), 1) * max(int(looks), 1)
+    return float(NormalDist().inv_cdf(1.0 - alpha / (2.0 * n)))
+
+
+def _settle(y: np.ndarray, band: Band, slack: float) -> int:
+    """The first sample from which ``y`` stays in the band widened by ``slack`` (narrowed, for a negative one)."""
+    lo, hi = band.target - band.below - slack, band.target + band.above + slack
+    if lo > hi:  # narrowed to nothing: nothing is proved inside
+        return int(y.size)
+    out = np.flatnonzero((y < lo) | (y > hi))
+    return 0 if out.size == 0 else int(out[-1]) + 1
 
 
 def score(y: np.ndarray, band: Band, sigma: float) -> int:
@@ -109,84 +174,98 @@ def score(y: np.ndarray, band: Band, sigma: float) -> int:
         last does not).
     """
     y = np.asarray(y, float)
-    slack = noise_threshold(y.size) * max(float(sigma), 0.0)
-    out = np.flatnonzero((y < band.target - band.below - slack) | (y > band.target + band.above + slack))
-    return 0 if out.size == 0 else int(out[-1]) + 1
+    return _settle(y, band, noise_threshold(y.size) * max(float(sigma), 0.0))
 
 
-def tail_energy(e: np.ndarray, k: int) -> tuple[float, float]:
-    """The mean of ``e^2`` from sample ``k`` on, and its standard error (from the samples' own spread).
+@dataclass(frozen=True, eq=False)
+class Evidence:
+    """The seeks of one design, averaged: its bracket on the true settle (see the module).
 
-    Parameters
+    Attributes
     ----------
-    e : ndarray
-        One seek's measured error ``y - target``.
-    k : int
-        The first sample counted.
-
-    Returns
-    -------
-    tuple of float
-        ``(mean, standard error)``.
+    ys : tuple of ndarray
+        Its measured outputs, at most :data:`MAX_LOOKS`.
     """
-    t = np.asarray(e, float)[min(max(int(k), 0), len(e) - 1) :] ** 2
-    return float(np.mean(t)), float(np.std(t) / np.sqrt(t.size))
+
+    ys: tuple[np.ndarray, ...] = ()
+
+    def add(self, y: np.ndarray) -> Evidence:
+        """This evidence with one more seek (unchanged once it holds :data:`MAX_LOOKS`)."""
+        return self if self.full else Evidence((*self.ys, np.asarray(y, float)))
+
+    @property
+    def n(self) -> int:
+        """Seeks held."""
+        return len(self.ys)
+
+    @property
+    def full(self) -> bool:
+        """Whether it holds :data:`MAX_LOOKS` seeks (more would not be averaged)."""
+        return self.n >= MAX_LOOKS
+
+    @property
+    def used(self) -> int:
+        """Seeks averaged: the largest power of two up to :attr:`n` (the sizes the Bonferroni count covers)."""
+        return 0 if self.n == 0 else 1 << (self.n.bit_length() - 1)
+
+    def bounds(self, band: Band, sigma: float) -> tuple[int, int]:
+        """``(lower, upper)`` on the true settle: the average's settles on the widened and the narrowed band.
+
+        Parameters
+        ----------
+        band : Band
+            The band.
+        sigma : float
+            The noise level (an upper limit: :func:`sigma_bound`).
+
+        Returns
+        -------
+        tuple of int
+            Samples; ``upper`` is the window's length when the average does not stay in the narrowed
+            band to its end (nothing is proved).
+        """
+        if self.n == 0:
+            raise ValueError("no seeks: nothing to bound")
+        mean = np.mean(self.ys[: self.used], axis=0)
+        slack = noise_threshold(mean.size, LOOKS, BRACKET_MISS) * max(float(sigma), 0.0) / float(np.sqrt(self.used))
+        return _settle(mean, band, slack), _settle(mean, band, -slack)
 
 
-def no_worse(trial: Look, accepted: Sequence[Look]) -> bool:
-    """The safeguard's verdict on an update: keep it unless its seek shows it worse than the accepted design.
-
-    All of these must hold:
-
-    * its settle on the noise-widened band (:func:`score`) is no later than the accepted design's
-      worst;
-    * its settle on the real band is no later than the accepted design's worst, when the accepted
-      design is seen to settle on it before the last :data:`TAIL_FRACTION` of the window (void at
-      high noise, where every seek leaves the real band to the end);
-    * its mean squared error after the accepted design's settle is not larger than the accepted
-      design's by more than :data:`ENERGY_Z` standard errors, just after the settle and to the
-      window's end: a slow drift a few percent out of the band, which no single sample shows
-      through the noise, shows in the mean over the tail; and when the settles tie, not larger
-      at all just after the settle.
+def decide(trial: Evidence, accepted: Evidence, band: Band, sigma: float) -> Decision:
+    """The safeguard's verdict on an update from the two designs' seeks (see the module).
 
     Parameters
     ----------
-    trial : Look
-        The update's seek.
-    accepted : sequence of Look
+    trial : Evidence
+        The update's seeks.
+    accepted : Evidence
         The accepted design's seeks.
+    band : Band
+        The band.
+    sigma : float
+        The noise level's upper limit (:func:`sigma_bound`).
 
     Returns
     -------
-    bool
+    {"keep", "revert", "repeat_trial", "repeat_accepted"}
+        ``keep`` only when the update is proved no worse; a repeat of the design with fewer seeks
+        while the brackets overlap and either can still grow.
     """
-    k = max(a.score for a in accepted)
-    raw = max(a.raw for a in accepted)
-    # The real band speaks only when the accepted design is seen to settle on it before the tail;
-    # otherwise the noise leaves it to the end of every seek and comparing would toss a coin.
-    informative = raw <= (1.0 - TAIL_FRACTION) * trial.error.size
-    if trial.score > k or (informative and trial.raw > raw):
-        return False
-    # The energy on two stretches: just after the settle, where a later settle shows, and to the
-    # window's end, where a slow drift shows (ENERGY_Z is one-sided 1 % over the two).
-    tie = trial.score == k and not (informative and trial.raw < raw)
-    for stop in (min(trial.error.size, k + max(NEAR_MIN, k)), trial.error.size):
-        m_t, se_t = tail_energy(trial.error[:stop], k)
-        acc = [tail_energy(a.error[:stop], k) for a in accepted]
-        m_a = float(np.mean([a[0] for a in acc]))
-        se_a = float(np.sqrt(np.sum([a[1] ** 2 for a in acc]))) / len(acc)
-        if m_t > m_a + ENERGY_Z * float(np.hypot(se_t, se_a)):
-            return False
-        # A tie on the settles must not be worse just after the settle: otherwise a law that
-        # learns noise would walk, tie after tie, to a design that settles later.
-        if tie and stop < trial.error.size and m_t > m_a:
-            return False
-    return True
+    lo_t, hi_t = trial.bounds(band, sigma)
+    lo_a, hi_a = accepted.bounds(band, sigma)
+    # An update not seen to settle inside the window is never proved (what follows the window is unseen).
+    if hi_t < trial.ys[0].size and hi_t <= lo_a:
+        return "keep"
+    if lo_t >= hi_a or (trial.full and accepted.full):
+        return "revert"
+    if accepted.full or (not trial.full and trial.n <= accepted.n):
+        return "repeat_trial"
+    return "repeat_accepted"
 
 
 @dataclass(frozen=True, eq=False)
 class Look:
-    """What one seek shows the safeguard.
+    """What one seek shows: its settles on the noise-widened and on the real band.
 
     Attributes
     ----------
@@ -204,7 +283,7 @@ class Look:
 
 
 def look(y: np.ndarray, band: Band, sigma: float) -> Look:
-    """The safeguard's view of one measured seek.
+    """One measured seek's settles (what the run reports per seek).
 
     Parameters
     ----------

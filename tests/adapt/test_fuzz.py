@@ -7,6 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from optseek.adapt import AdaptContext, Drive, adapt_drive
+from optseek.adapt.laws import R_MAX_RTOL
+from optseek.errors import InputError
 from optseek.population import LoopGainPopulation, loop_gain
 from optseek.problem import Problem
 from optseek.settle import Band
@@ -24,7 +26,7 @@ def _problem(H):
 @given(
     H=stable_nmp_systems(max_order=8, max_relative_degree=3, nmp_range=(1.1, 4.0), unity_dc=True),
     gain=st.floats(0.9, 1.1),
-    law=st.sampled_from(["ident", "ilc", "inverse"]),
+    law=st.sampled_from(["ident", "ilc", "inverse", "kernel"]),
     noise=st.sampled_from([0.0, 0.01, 0.03]),
 )
 def test_every_law_keeps_its_promises_on_random_loops(H, gain, law, noise):
@@ -34,6 +36,11 @@ def test_every_law_keeps_its_promises_on_random_loops(H, gain, law, noise):
     truth = loop_gain(H, gain)
     if not truth.is_stable:
         return
+    try:
+        ctx.start()
+    except InputError as e:  # no zero-order start within the bound: said so, before any seek
+        assert "r_max" in str(e)
+        return
     drive = Drive(truth, pb.band, noise=noise, seed=1)
     res = adapt_drive(drive, law, ctx, seeks=5, evaluation_seeks=1, optimum=False)
     assert len(res.ks_by_seek) == 6
@@ -41,8 +48,7 @@ def test_every_law_keeps_its_promises_on_random_loops(H, gain, law, noise):
     assert res.final_ks == drive.true_ks(res.final)
     r = res.final.sequence(ctx.window)
     assert np.all(np.isfinite(r))
-    if res.final.kind == "sequence":  # a law's input (the nominal start is a filter): within the bound
-        assert np.max(np.abs(r)) <= R_MAX + 1e-6
+    assert np.max(np.abs(r)) <= R_MAX * (1 + R_MAX_RTOL)  # the start and every law's input keep the bound
     if noise == 0.0 and res.start_ks is not None:
-        # Without noise a kept update is never measured worse, and measured is true: never worse.
-        assert res.final_ks is not None and res.final_ks <= max(res.start_ks, res.measured_ks_by_seek[0])
+        # Without noise the brackets are the settles themselves: a kept update is never worse in true k_s.
+        assert res.final_ks is not None and res.final_ks <= res.start_ks

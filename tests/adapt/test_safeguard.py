@@ -6,8 +6,18 @@ import numpy as np
 import pytest
 
 from optseek.adapt import AdaptLaw, Drive, InputSequence, adapt_drive, own_optimum, start_design
-from optseek.adapt.run import REVISIT
-from optseek.adapt.safeguard import FALSE_ALARM, Look, no_worse, noise_level, noise_threshold, score
+from optseek.adapt.safeguard import (
+    BRACKET_MISS,
+    FALSE_ALARM,
+    LOOKS,
+    MAX_LOOKS,
+    Evidence,
+    decide,
+    noise_level,
+    noise_threshold,
+    score,
+    sigma_bound,
+)
 from optseek.population import loop_gain
 from optseek.programs import min_settle_time
 
@@ -42,20 +52,12 @@ def test_a_planted_bad_update_is_always_reverted(stw, ctx, noise, kind):
     H = loop_gain(stw.system, 1.05)
     drive = Drive(H, stw.band, noise=noise, seed=11)
     assert drive.true_ks(bad) > drive.true_ks(start_design(stw)) + 5  # it is bad, by the core metric
-    res = adapt_drive(drive, Planted(ctx, bad), ctx, seeks=12, evaluation_seeks=0, optimum=False)
-    assert res.reverted == _proposals_when_all_rejected(12)
+    res = adapt_drive(drive, Planted(ctx, bad), ctx, seeks=6, evaluation_seeks=0, optimum=False)
+    assert res.reverted == 5 and res.accepted_by_seek == (True,) + (False,) * 5
     assert set(res.ks_by_seek) == {res.start_ks}
-
-
-def _proposals_when_all_rejected(seeks):
-    """Seek 1 is the start; after REVISIT rejections in a row one seek repeats the accepted design."""
-    proposals = streak = 0
-    for _ in range(seeks - 1):
-        if streak >= REVISIT:
-            streak = 0
-        else:
-            proposals, streak = proposals + 1, streak + 1
-    return proposals
+    # Every seek is counted: one per step, the repeats, and nothing the report does not show.
+    assert drive.count == res.seeks_total == 6 + sum(res.repeats_by_seek)
+    assert all(0 <= n <= 2 * MAX_LOOKS for n in res.repeats_by_seek)
 
 
 @pytest.mark.parametrize("noise", NOISES)
@@ -94,28 +96,68 @@ def test_the_widened_band_ignores_noise_on_a_resting_output(stw):
     assert max(score(1.0 + sigma * rng.standard_normal(200), stw.band, sigma) for _ in range(200)) <= 1
 
 
-def _look(score_: int, raw: int, n: int = 200) -> Look:
-    """A seek that leaves the band (by 0.5) until ``raw`` and rests exactly after it: no tail energy."""
-    e = np.zeros(n)
-    e[:raw] = -0.5
-    return Look(score_, raw, e)
+def _seeks(stw, ks_true, sigma, n, seed=0):
+    """``n`` seeks of an output that leaves the band by 0.3 until ``ks_true`` and rests exactly after it."""
+    y = np.ones(200)
+    y[:ks_true] = 0.7
+    rng = np.random.default_rng(seed)
+    return Evidence(tuple(y + sigma * rng.standard_normal(200) for _ in range(n)))
 
 
-@pytest.mark.parametrize("which", ["score", "raw"])
-def test_the_accepted_designs_bar_is_its_worst_look(which):
-    """Two looks at the accepted design, settling at 5 and 9: an update at 8 clears the bar (9), one at 10 does not.
+def test_an_evidence_averages_powers_of_two_up_to_max_looks(stw):
+    ev = _seeks(stw, 5, 0.01, 5)
+    assert (ev.n, ev.used, ev.full) == (5, 4, False)
+    full = _seeks(stw, 5, 0.01, MAX_LOOKS)
+    assert full.full and full.add(np.ones(200)) is full and full.used == MAX_LOOKS
+    assert LOOKS == int(np.log2(MAX_LOOKS)) + 1
+    with pytest.raises(ValueError):
+        Evidence().bounds(stw.band, 0.01)
 
-    A bar taken at the accepted design's best look (5) would revert the update at 8.
-    """
-    if which == "score":
-        accepted = [_look(5, 9), _look(9, 9)]
-        ok, bad = _look(8, 9), _look(10, 9)
-    else:
-        accepted = [_look(9, 5), _look(9, 9)]
-        ok, bad = _look(9, 8), _look(9, 10)
-    assert no_worse(ok, accepted)
-    assert not no_worse(bad, accepted)
-    assert no_worse(ok, accepted[::-1])  # the order of the looks does not matter
+
+def test_noise_free_brackets_are_the_settle_itself(stw):
+    assert _seeks(stw, 7, 0.0, 1).bounds(stw.band, 0.0) == (7, 7)
+
+
+@pytest.mark.parametrize("sigma", NOISES)
+def test_the_bracket_holds_the_true_settle_and_narrows_with_seeks(stw, sigma):
+    """Over 200 noise draws the bracket never misses (its miss rate is at most BRACKET_MISS); it narrows with n."""
+    widths = {}
+    for n in (1, 4, 16, 64):
+        out = [_seeks(stw, 9, sigma, n, seed=s).bounds(stw.band, sigma) for s in range(200)]
+        assert all(lo <= 9 <= hi for lo, hi in out)
+        widths[n] = np.mean([hi - lo for lo, hi in out])
+    assert widths[64] <= widths[1] and widths[64] <= 1.0  # at 64 seeks the 0.3 excursion is told from the band
+    assert BRACKET_MISS < FALSE_ALARM
+
+
+@pytest.mark.parametrize(
+    ("trial", "accepted", "verdict"),
+    [(4, 5, "keep"), (5, 5, "keep"), (6, 5, "revert"), (9, 5, "revert")],
+)
+def test_noise_free_decisions_follow_the_true_settles(stw, trial, accepted, verdict):
+    assert decide(_seeks(stw, trial, 0.0, 1), _seeks(stw, accepted, 0.0, 1), stw.band, 0.0) == verdict
+
+
+def test_an_ambiguous_look_is_repeated_on_the_design_with_fewer_seeks_then_reverted(stw):
+    sigma = 0.2  # the slack covers the excursion: nothing is proved from few seeks
+    t, a = _seeks(stw, 4, sigma, 1, seed=1), _seeks(stw, 5, sigma, 1, seed=2)
+    assert decide(t, a, stw.band, sigma) == "repeat_trial"
+    assert decide(_seeks(stw, 4, sigma, 2, seed=1), a, stw.band, sigma) == "repeat_accepted"
+    full_t, full_a = _seeks(stw, 4, 1.0, MAX_LOOKS, seed=1), _seeks(stw, 5, 1.0, MAX_LOOKS, seed=2)
+    assert decide(full_t, a, stw.band, 1.0) == "repeat_accepted"
+    assert decide(full_t, full_a, stw.band, 1.0) == "revert"  # never proved: the update is not kept
+
+
+def test_the_noise_limit_covers_the_estimate_and_tightens_with_data(stw):
+    rng = np.random.default_rng(3)
+    few = [1.0 + 0.01 * rng.standard_normal(200) for _ in range(2)]
+    many = few + [1.0 + 0.01 * rng.standard_normal(200) for _ in range(98)]
+    for ys in (few, many):
+        assert sigma_bound(ys, stw.band) > noise_level(ys, stw.band)
+    assert sigma_bound(many, stw.band) / noise_level(many, stw.band) < sigma_bound(few, stw.band) / noise_level(
+        few, stw.band
+    )
+    assert sigma_bound([], stw.band) == 0.0
 
 
 class _SwappedTruth(Drive):
@@ -135,7 +177,7 @@ class _SwappedTruth(Drive):
         return true_ks(ff, self._other, self.band)
 
 
-@pytest.mark.parametrize("law", ["ilc", "inverse", "ident"])
+@pytest.mark.parametrize("law", ["ilc", "inverse", "ident", "kernel"])
 def test_the_safeguard_decides_from_measured_seeks_only(stw, ctx, law):
     """The truth-swap test: the drive reports a different loop as its truth; every decision stays identical.
 
@@ -152,6 +194,7 @@ def test_the_safeguard_decides_from_measured_seeks_only(stw, ctx, law):
     assert True in a.accepted_by_seek[1:] and False in a.accepted_by_seek  # updates kept and reverted: decisions
     assert a.accepted_by_seek == b.accepted_by_seek
     assert a.score_by_seek == b.score_by_seek and a.measured_ks_by_seek == b.measured_ks_by_seek
+    assert a.repeats_by_seek == b.repeats_by_seek
     assert a.measured_before == b.measured_before and a.measured_after == b.measured_after
     assert np.array_equal(a.final.sequence(ctx.window), b.final.sequence(ctx.window))
     assert a.ks_by_seek != b.ks_by_seek  # the swap is seen where it should be: in the evaluation
