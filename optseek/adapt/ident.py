@@ -21,6 +21,12 @@ estimated loop:
 seek excites the loop gain; a mode is excited when the input has energy near it) and the model
 structure holds the drive; its spread falls as ``1 / sqrt(seeks)``, the confidence box shrinks to
 the drive, and the design tends to the drive's own optimum with the same bounds and margin.
+
+**When the model is wrong.**  After each estimate the law checks it against the seeks
+(:func:`~.model_check.check_model`: the residual against the noise level, its whiteness, the
+parameters on the declared range's edge).  The first time a check fails it hands the drive over
+to the data-driven law (:mod:`.kernel_law`), which needs no model, and says so in its report
+(``info()["handover"]``: the step and the reason).  ``model_check=False`` keeps the model to the end.
 """
 
 from __future__ import annotations
@@ -30,15 +36,28 @@ from typing import Any
 
 import numpy as np
 
-from ..checks import is_int, is_real
+from ..checks import is_int
 from ..errors import InputError, OptseekError
 from ..fixed_order import design_inverse
 from ..lti import filter_tf
 from ..programs import min_settle_time
 from ..systems import System
 from .estimation import REGULARIZATION, Estimate, estimate
-from .feedforward import Feedforward, FilterInput, InputSequence, true_ks
-from .laws import AdaptContext, AdaptLaw, SeekRecord, best_zero_order, pooled, register_law
+from .feedforward import Feedforward, FilterInput, InputSequence
+from .kernel_law import KernelLaw
+from .laws import (
+    MAX_MARGIN,
+    MAX_SIZED_MARGIN,
+    AdaptContext,
+    AdaptLaw,
+    SeekRecord,
+    best_zero_order,
+    check_confidence,
+    pooled,
+    register_law,
+    sized_margin,
+)
+from .model_check import ModelCheck, check_model
 
 __all__ = [
     "CONFIDENCE",
@@ -55,47 +74,12 @@ __all__ = [
 CONFIDENCE = 2.0
 #: Up to this many parameters, the redesign is robust over every corner of the confidence box.
 MAX_CORNER_PARAMETERS = 2
-#: Largest band margin the estimate's spread may add.
-MAX_SIZED_MARGIN = 0.5
-#: Largest band margin of a redesign (the band must keep some width).
-MAX_MARGIN = 0.95
 #: Largest order of a ``fixed_order`` redesign.
 MAX_FILTER_ORDER = 40
 #: The redesigns ``ident`` offers.
 REDESIGNS = ("program", "inverse", "fixed_order")
 #: How the program redesign allows for the estimate's uncertainty (the first is the default).
 ROBUST = ("margin", "corners")
-
-
-def sized_margin(
-    ctx: AdaptContext, accepted: Feedforward, system: System, spread: np.ndarray, confidence: float
-) -> float:
-    """``confidence`` times the predicted output's spread after the accepted design settles, as a fraction of the band.
-
-    At most :data:`MAX_SIZED_MARGIN`; a redesign adds it to the context's band margin (the total at most
-    :data:`MAX_MARGIN`).  Shared by the model-based law and the data-driven one
-    (:mod:`optseek.adapt.kernel_law`), whose spreads come from different estimates.
-
-    Parameters
-    ----------
-    ctx : AdaptContext
-        The band and window.
-    accepted : Feedforward
-        The accepted design (its settle on ``system`` is where the spread starts to count).
-    system : System
-        The estimated loop.
-    spread : ndarray
-        The predicted output's standard deviation per sample of the seek window.
-    confidence : float
-        Standard deviations covered.
-
-    Returns
-    -------
-    float
-    """
-    ks = true_ks(accepted, system, ctx.band) or 0
-    half = min(ctx.band.below, ctx.band.above)
-    return float(min(MAX_SIZED_MARGIN, confidence * float(np.max(spread[ks:], initial=0.0)) / half))
 
 
 class IdentLaw(AdaptLaw):
@@ -119,6 +103,8 @@ class IdentLaw(AdaptLaw):
         margin converged as fast as the corners and its step is about half as long (docs/guide/adaptation.md, BENCH.md).
     order : int, optional
         ``redesign="fixed_order"``: the filter's order (default: the start filter's).
+    model_check : bool
+        Check each estimate against the seeks and hand over to the ``kernel`` law when it fails.
     """
 
     name = "ident"
@@ -132,14 +118,14 @@ class IdentLaw(AdaptLaw):
         regularization: float = REGULARIZATION,
         robust: str = ROBUST[0],
         order: int | None = None,
+        model_check: bool = True,
     ) -> None:
         super().__init__(ctx)
         if ctx.population is None:
             raise InputError("the ident law needs the population's model structure (give --population)")
         if redesign not in REDESIGNS:
             raise InputError(f"redesign must be one of {', '.join(REDESIGNS)}, got {redesign!r}")
-        if not is_real(confidence) or not 0 <= confidence < np.inf:
-            raise InputError(f"confidence must be a non-negative number of standard deviations, got {confidence!r}")
+        check_confidence(confidence)
         if robust not in ROBUST:
             raise InputError(f"robust must be one of {', '.join(ROBUST)}, got {robust!r}")
         n = len(ctx.population.uncertainty.parameters)
@@ -161,9 +147,21 @@ class IdentLaw(AdaptLaw):
         self.last: Estimate | None = None
         #: The settle time of the last program redesign on its estimate (the next one's warm start).
         self.designed_ks: int | None = None
+        self.model_check = bool(model_check)
+        self.check: ModelCheck | None = None
+        #: The data-driven law the drive was handed to, and when and why.
+        self.successor: AdaptLaw | None = None
+        self.handover: dict[str, Any] | None = None
+        self.steps = 0
 
     def propose(self, history: Sequence[SeekRecord], accepted: Feedforward) -> Feedforward | None:
-        """Estimate from every seek so far, then redesign for the estimate (``None`` if no design settles)."""
+        """Estimate from every seek so far, check the model, then redesign for the estimate (``None``: none settles).
+
+        Once a model check has failed, the data-driven law proposes instead (see the module).
+        """
+        self.steps += 1
+        if self.successor is not None:
+            return self.successor.propose(history, accepted)
         pop = self.ctx.population
         assert pop is not None
         est = estimate(
@@ -174,6 +172,12 @@ class IdentLaw(AdaptLaw):
             regularization=self.regularization,
         )
         self.last = est
+        if self.model_check:
+            self.check = check_model(est, [(h.r, h.y) for h in history], self.ctx.band)
+            if not self.check.passed:
+                self.handover = {"step": self.steps, "reason": self.check.reason}
+                self.successor = KernelLaw(self.ctx)
+                return self.successor.propose(history, accepted)
         try:
             if self.redesign == "program":
                 return self._program(est, accepted)
@@ -264,9 +268,20 @@ class IdentLaw(AdaptLaw):
     def _inverse(self, system: System) -> Feedforward | None:
         return best_zero_order(system, self.ctx.band, r_max=self.ctx.r_max)
 
+    def rejected(self, ff: Feedforward) -> None:
+        """Passed on to the data-driven law once the drive is handed over."""
+        if self.successor is not None:
+            self.successor.rejected(ff)
+
     def info(self) -> dict[str, Any]:
-        """The last estimate."""
-        return {} if self.last is None else {"estimate": self.last.to_dict()}
+        """The last estimate, the last model check, and the hand-over (``None`` when the model held)."""
+        out: dict[str, Any] = {} if self.last is None else {"estimate": self.last.to_dict()}
+        if self.check is not None:
+            out["model_check"] = self.check.to_dict()
+        out["handover"] = self.handover
+        if self.successor is not None:
+            out["successor"] = {"law": self.successor.name} | self.successor.info()
+        return out
 
 
 def _filter(system: System, r: np.ndarray) -> np.ndarray:

@@ -61,12 +61,26 @@ MAX_TAPS = 1000
 KERNEL_JITTER = 1e-10
 #: Bounds of the decay ``beta`` (and of ``rho``) searched by the marginal likelihood.
 DECAY_BOUNDS = (0.5, 0.9999)
-#: Half-width of the hyperparameter search box in its unconstrained coordinates (log lambda and log sigma^2 around
-#: the data's mean square; logits): noise-free data would otherwise send log sigma^2 to -infinity.
+#: ``sigma^2`` is at least ``exp(-2 HYPER_LOG_RANGE)`` times the data's mean square: noise-free data
+#: would otherwise send it to 0 and the likelihood to infinity.
 HYPER_LOG_RANGE = 40.0
-#: The marginal likelihood's search (Nelder-Mead on the log/logit-transformed hyperparameters):
-#: a few hundred evaluations of an ``n x n`` Cholesky factorization.
-NM_OPTIONS = {"maxiter": 400, "xatol": 1e-4, "fatol": 1e-6}
+#: The ``"dc"`` kernel's search over ``(log(1 - beta), atanh rho)`` (Nelder-Mead), each point one
+#: ``n x n`` eigendecomposition (``lambda`` and ``sigma^2`` are profiled out).
+NM_OPTIONS = {"maxiter": 200, "xatol": 1e-3, "fatol": 1e-6}
+#: Points of the ``"tc"`` kernel's cold search over ``log(1 - beta)`` before Brent refines it.
+DECAY_GRID = 9
+#: Half-width, in ``log(1 - beta)``, of the warm search around the last estimate's decay (``1 - beta``
+#: within a factor 1.35 of the last: a seek or two move it by a few percent).
+WARM_BRACKET = 0.3
+#: Brent's tolerance on ``log(1 - beta)`` (a 1 % change of ``1 - beta``: the posterior moves far less than its spread).
+DECAY_OPTIONS = {"xatol": 1e-2}
+#: The ratio ``gamma = lambda / sigma^2`` searched, as ``log(gamma * max eigenvalue)``: from a prior
+#: 400 times below the data's information to 1e12 above it (no regularisation at all).
+RATIO_RANGE = (-6.0, 28.0)
+#: Grid points over :data:`RATIO_RANGE` before Brent refines the best.
+RATIO_GRID = 35
+#: Brent's tolerance on ``log gamma`` (a 1 % change of the ratio).
+RATIO_OPTIONS = {"xatol": 1e-2}
 
 
 def check_options(taps: object, kernel: object) -> None:
@@ -171,7 +185,7 @@ class ResponseEstimate(Result):
         r = np.asarray(r, dtype=float)
         Phi = _toeplitz(r, self.taps)
         mean = filter_tf(self.nominal.num, self.nominal.den, r) + Phi @ self.deviation
-        var = np.einsum("ij,jk,ik->i", Phi, self.covariance, Phi)
+        var = np.sum((Phi @ self.covariance) * Phi, axis=1)  # diag(Phi C Phi'), by BLAS
         return mean, np.sqrt(np.maximum(var, 0.0))
 
 
@@ -200,12 +214,49 @@ def _neg_log_likelihood(
     return 0.5 * (logdet + quad), C
 
 
+def _profile_ratio(ev: np.ndarray, c2: np.ndarray, zz: float, N: int, floor: float) -> tuple[float, float, float]:
+    """``-log p(z)`` over the ratio ``gamma = lambda / sigma^2``, ``sigma^2`` in closed form; its minimum.
+
+    In the eigenbasis of ``L' G L`` (eigenvalues ``ev``, ``c2`` the squared coordinates of ``L' b``),
+    ``-2 log p = N log sigma^2 + sum log(1 + gamma ev) + (z'z - gamma sum c2 / (1 + gamma ev)) / sigma^2``
+    (plus ``N log 2 pi``), minimised by ``sigma^2 = (z'z - gamma sum c2 / (1 + gamma ev)) / N``: a
+    one-dimensional search, ``O(n)`` per point.  Returns ``(value, lambda, sigma^2)``.
+    """
+    top = max(float(np.max(ev, initial=0.0)), 1e-300)
+
+    def value(lg: np.ndarray) -> np.ndarray:
+        g = np.exp(lg)[:, None]
+        sig2 = np.maximum((zz - np.sum(g * c2 / (1.0 + g * ev), axis=1, keepdims=True)) / N, floor)
+        return 0.5 * (N * np.log(sig2[:, 0]) + np.sum(np.log1p(g * ev), axis=1) + N)
+
+    grid = np.linspace(RATIO_RANGE[0], RATIO_RANGE[1], RATIO_GRID) - np.log(top)
+    vals = value(grid)
+    k = int(np.argmin(vals))
+
+    def scalar(lg: float) -> float:
+        g = float(np.exp(lg))
+        sig2 = max((zz - g * float(np.sum(c2 / (1.0 + g * ev)))) / N, floor)
+        return 0.5 * (N * float(np.log(sig2)) + float(np.sum(np.log1p(g * ev))) + N)
+
+    opt = so.minimize_scalar(
+        scalar,
+        bounds=(grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]),
+        method="bounded",
+        options=RATIO_OPTIONS,
+    )
+    lg = float(opt.x) if opt.fun <= vals[k] else float(grid[k])
+    g = float(np.exp(lg))
+    sig2 = max((zz - g * float(np.sum(c2 / (1.0 + g * ev)))) / N, floor)
+    return float(min(opt.fun, vals[k])), g * sig2, sig2
+
+
 def estimate_response(
     nominal: System,
     seeks: Sequence[tuple[np.ndarray, np.ndarray]],
     *,
     taps: int = 100,
     kernel: str = "tc",
+    start: dict[str, float] | None = None,
 ) -> ResponseEstimate:
     """The posterior of the drive's deviation from ``nominal``, hyperparameters by marginal likelihood.
 
@@ -219,6 +270,9 @@ def estimate_response(
         The deviation's length (at most :data:`MAX_TAPS`).
     kernel : {"tc", "dc"}
         The prior's kernel.
+    start : dict, optional
+        A last estimate's ``hyper``: the decay is searched near its ``beta`` (and ``rho``) only, a
+        warm start (an adapting drive's response changes little between seeks).
 
     Returns
     -------
@@ -250,41 +304,63 @@ def estimate_response(
         raise InputError(f"{N} samples cannot estimate {n} taps: give more or longer seeks, or fewer taps")
 
     s2 = max(zz / N, 1e-300)
-    # The search's box: noise-free data would walk log sigma^2 to -inf (and an exp to overflow).
-    box = np.array([HYPER_LOG_RANGE, HYPER_LOG_RANGE, HYPER_LOG_RANGE, HYPER_LOG_RANGE])
-    centre = np.array([np.log(s2), np.log(s2), 0.0, 0.0])
+    floor = s2 * float(np.exp(-2.0 * HYPER_LOG_RANGE))  # noise-free data would send sigma^2 to 0
 
-    def unpack(theta: np.ndarray) -> tuple[float, float, float, float]:
-        theta = np.clip(theta, centre[: theta.size] - box[: theta.size], centre[: theta.size] + box[: theta.size])
-        lam, sigma2 = float(np.exp(theta[0])), float(np.exp(theta[1]))
-        lo, hi = DECAY_BOUNDS
-        beta = lo + (hi - lo) / (1.0 + float(np.exp(-theta[2])))
-        rho = float(np.tanh(theta[3])) if kernel == "dc" else 0.0  # (theta has 3 entries for "tc")
-        return lam, sigma2, beta, rho
+    seen: dict[tuple[float, float], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
 
-    def objective(theta: np.ndarray) -> float:
-        lam, sigma2, beta, rho = unpack(theta)
-        try:
+    def decompose(beta: float, rho: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        if (beta, rho) not in seen:  # the search's best point is decomposed again for the posterior
             L = _factor(kernel, n, beta, rho)
-            val, _ = _neg_log_likelihood(lam, sigma2, L, G, b, zz, N)
+            ev, V = np.linalg.eigh(L.T @ G @ L)
+            seen[beta, rho] = (L, np.maximum(ev, 0.0), V, V.T @ (L.T @ b))
+        return seen[beta, rho]
+
+    def profile(beta: float, rho: float) -> float:
+        """``-log p(z)`` maximised over ``lambda`` and ``sigma^2`` for this ``beta`` (and ``rho``)."""
+        try:
+            _, ev, _, c = decompose(beta, rho)
         except np.linalg.LinAlgError:
             return float("inf")
-        return val if np.isfinite(val) else float("inf")
+        return _profile_ratio(ev, c**2, zz, N, floor)[0]
 
-    starts = [np.array([np.log(s2), np.log(s2 / 10.0), 1.0, 0.0]), np.array([np.log(s2 * 10.0), np.log(s2), 3.0, 0.0])]
-    best = None
-    for x0 in starts:  # (log lambda, log sigma^2, logit beta[, atanh rho]): two starts, the better kept
-        res = so.minimize(objective, x0 if kernel == "dc" else x0[:3], method="Nelder-Mead", options=NM_OPTIONS)
-        if best is None or res.fun < best.fun:
-            best = res
-    assert best is not None
-    lam, sigma2, beta, rho = unpack(best.x)
-    L = _factor(kernel, n, beta, rho)
-    val, C = _neg_log_likelihood(lam, sigma2, L, G, b, zz, N)
-    # E[d] = lam L S^-1 L' b, Cov = sigma^2 lam L S^-1 L' (S = C C')
-    W = sla.solve_triangular(C, L.T, lower=True)  # C^-1 L'
-    mean = lam * (W.T @ (W @ b))
-    cov = sigma2 * lam * (W.T @ W)
+    lo, hi = np.log1p(-DECAY_BOUNDS[1]), np.log1p(-DECAY_BOUNDS[0])  # t = log(1 - beta)
+    t_start = None if start is None else float(np.log1p(-np.clip(start.get("beta", 0.9), *DECAY_BOUNDS)))
+    if kernel == "tc":
+        if t_start is None:  # a coarse grid, then Brent between the best point's neighbours
+            grid = np.linspace(lo, hi, DECAY_GRID)
+            vals = [profile(-float(np.expm1(t)), 0.0) for t in grid]
+            k = int(np.argmin(vals))
+            bracket = (grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)])
+        else:  # warm: the last estimate's neighbourhood
+            bracket = (max(lo, t_start - WARM_BRACKET), min(hi, t_start + WARM_BRACKET))
+
+        def search(bracket: tuple[float, float]) -> float:
+            opt = so.minimize_scalar(
+                lambda t: profile(-float(np.expm1(t)), 0.0), bounds=bracket, method="bounded", options=DECAY_OPTIONS
+            )
+            return float(opt.x)
+
+        t = search(bracket)
+        edge = 2 * DECAY_OPTIONS["xatol"]
+        if t_start is not None and min(t - bracket[0], bracket[1] - t) < edge and lo + edge < t < hi - edge:
+            t = search((max(lo, t - 4 * WARM_BRACKET), min(hi, t + 4 * WARM_BRACKET)))  # it moved further: look wider
+        beta, rho = -float(np.expm1(t)), 0.0
+    else:
+        x0 = np.array([np.log1p(-0.9) if t_start is None else t_start, 0.0 if start is None else start.get("rho", 0.0)])
+        x0[1] = np.arctanh(np.clip(x0[1], -0.99, 0.99))
+
+        def dc(x: np.ndarray) -> float:
+            return profile(-float(np.expm1(np.clip(x[0], lo, hi))), float(np.tanh(np.clip(x[1], -10.0, 10.0))))
+
+        opt = so.minimize(dc, x0, method="Nelder-Mead", options=NM_OPTIONS)
+        beta, rho = -float(np.expm1(np.clip(opt.x[0], lo, hi))), float(np.tanh(np.clip(opt.x[1], -10.0, 10.0)))
+    L, ev, V, c = decompose(beta, rho)
+    val, lam, sigma2 = _profile_ratio(ev, c**2, zz, N, floor)
+    # In the eigenbasis: (sigma^2 I + lambda L' G L)^-1 = V diag(1 / (sigma^2 + lambda ev)) V'.
+    LV = L @ V
+    w = 1.0 / (sigma2 + lam * ev)
+    mean = lam * (LV @ (w * c))
+    cov = sigma2 * lam * ((LV * w) @ LV.T)
     hyper = {"lambda": lam, "beta": beta, "sigma": float(np.sqrt(sigma2))}
     if kernel == "dc":
         hyper["rho"] = rho

@@ -18,14 +18,13 @@ from typing import Any
 
 import numpy as np
 
-from ..checks import is_real
-from ..errors import InputError, OptseekError
+from ..errors import OptseekError
 from ..programs import min_settle_time
 from ..systems import System
+from .drive import measured_ks
 from .feedforward import Feedforward, InputSequence
-from .ident import MAX_MARGIN, sized_margin
 from .kernel import ResponseEstimate, check_options, estimate_response
-from .laws import AdaptContext, AdaptLaw, SeekRecord, pooled, register_law
+from .laws import MAX_MARGIN, AdaptContext, AdaptLaw, SeekRecord, check_confidence, pooled, register_law, sized_margin
 
 __all__ = ["KernelLaw", "estimated_loop"]
 
@@ -78,45 +77,67 @@ class KernelLaw(AdaptLaw):
     ) -> None:
         super().__init__(ctx)
         check_options(taps, kernel)
-        if not is_real(confidence) or not 0 <= confidence < np.inf:
-            raise InputError(f"confidence must be a non-negative number of standard deviations, got {confidence!r}")
+        check_confidence(confidence)
         self.taps, self.kernel, self.confidence = int(taps), kernel, float(confidence)
         self.last: ResponseEstimate | None = None
         self.designed_ks: int | None = None
+        #: The band margin of the last design.
+        self.margin: float | None = None
 
     def _margin(self, est: ResponseEstimate, accepted: Feedforward, system: System) -> float:
         """The context's band margin, widened by the predicted output's spread after the accepted design settles."""
-        _, std = est.predict(accepted.sequence(self.ctx.window))
-        return min(MAX_MARGIN, self.ctx.band_margin + sized_margin(self.ctx, accepted, system, std, self.confidence))
+        mean, std = est.predict(accepted.sequence(self.ctx.window))
+        # Where the spread starts to count: the accepted design's settle on the predicted output (what the
+        # window shows; the tail proof of a true_ks on the estimated loop would double the step's cost).
+        sized = sized_margin(self.ctx, accepted, system, std, self.confidence, settle=measured_ks(mean, self.ctx.band))
+        return min(MAX_MARGIN, self.ctx.band_margin + sized)
 
     def propose(self, history: Sequence[SeekRecord], accepted: Feedforward) -> Feedforward | None:
-        """Estimate from every seek so far, then the settle program on the estimate (``None`` if none settles)."""
+        """Estimate from every seek so far, then the settle program on the estimate (``None`` if none settles).
+
+        The band margin sized from the posterior comes first; when no input of the horizon meets it
+        (a posterior still wide after the first seeks), the context's margin alone: the safeguard,
+        not the margin, is what keeps a drive from an update that is worse.
+        """
         try:
-            est = estimate_response(self.ctx.problem.system, pooled(history), taps=self.taps, kernel=self.kernel)
-            self.last = est
-            system = estimated_loop(est)
-            res = min_settle_time(
-                system,
-                band=self.ctx.band,
-                r_max=self.ctx.r_max,
-                horizon=self.ctx.horizon,
-                band_margin=self._margin(est, accepted, system),
-                incumbent=self.designed_ks,
-                sensitivity_gains=None,
-                # Held after M: resting by M would pin the FIR deviation's n - 1 delay states, leaving a
-                # few free samples; the held class is the drive's own (issue 30).
-                rest="hold",
+            est = estimate_response(
+                self.ctx.problem.system,
+                pooled(history),
+                taps=self.taps,
+                kernel=self.kernel,
+                start=None if self.last is None else self.last.hyper,  # warm: the decay moves little per seek
             )
         except OptseekError:
             return None
-        if res.r is None:
-            return None
-        self.designed_ks = res.ks
-        return InputSequence(res.r, res.r_ss)
+        self.last = est
+        system = estimated_loop(est)
+        sized = self._margin(est, accepted, system)
+        for margin in dict.fromkeys((sized, self.ctx.band_margin)):
+            try:
+                res = min_settle_time(
+                    system,
+                    band=self.ctx.band,
+                    r_max=self.ctx.r_max,
+                    horizon=self.ctx.horizon,
+                    band_margin=margin,
+                    incumbent=self.designed_ks,
+                    sensitivity_gains=None,
+                    # Held after M: resting by M would pin the FIR deviation's n - 1 delay states, leaving a
+                    # few free samples; the held class is the drive's own (issue 30).
+                    rest="hold",
+                )
+            except OptseekError:
+                continue
+            if res.r is not None:
+                self.designed_ks, self.margin = res.ks, margin
+                return InputSequence(res.r, res.r_ss)
+        return None
 
     def info(self) -> dict[str, Any]:
         """The last estimate's hyperparameters."""
-        return {} if self.last is None else {"kernel": self.last.kernel, "hyper": dict(self.last.hyper)}
+        if self.last is None:
+            return {}
+        return {"kernel": self.last.kernel, "taps": self.taps, "hyper": dict(self.last.hyper), "margin": self.margin}
 
 
 register_law(KernelLaw)

@@ -30,15 +30,19 @@ from .feedforward import Feedforward, FilterInput, true_ks
 __all__ = [
     "ADAPT_BAND_MARGIN",
     "LAWS",
+    "MAX_MARGIN",
+    "MAX_SIZED_MARGIN",
     "R_MAX_RTOL",
     "START_D_MAX",
     "AdaptContext",
     "AdaptLaw",
     "SeekRecord",
+    "check_confidence",
     "make_law",
     "peak_input",
     "pooled",
     "register_law",
+    "sized_margin",
     "start_design",
 ]
 
@@ -48,6 +52,10 @@ __all__ = [
 ADAPT_BAND_MARGIN = 0.5
 #: The nominal starting design's ``d`` is the best of ``1 .. START_D_MAX`` on the nominal loop.
 START_D_MAX = 10
+#: Largest band margin the estimate's spread may add.
+MAX_SIZED_MARGIN = 0.5
+#: Largest band margin of a redesign (the band must keep some width).
+MAX_MARGIN = 0.95
 #: Relative slack on ``r_max`` a design may use (a solver's feasibility tolerance, not a design freedom).
 R_MAX_RTOL = 1e-6
 
@@ -262,6 +270,52 @@ def best_zero_order(system: System, band: Band, *, r_max: float | None = None) -
             return None
     ks = [true_ks(ff, system, band) for ff in cands]
     return cands[int(np.argmin([np.inf if k is None else k for k in ks]))]
+
+
+def sized_margin(
+    ctx: AdaptContext,
+    accepted: Feedforward,
+    system: System,
+    spread: np.ndarray,
+    confidence: float,
+    *,
+    settle: int | None = None,
+) -> float:
+    """``confidence`` times the predicted output's spread after the accepted design settles, as a fraction of the band.
+
+    At most :data:`MAX_SIZED_MARGIN`; a redesign adds it to the context's band margin (the total at most
+    :data:`MAX_MARGIN`).  Shared by the model-based law and the data-driven one
+    (:mod:`optseek.adapt.kernel_law`), whose spreads come from different estimates.
+
+    Parameters
+    ----------
+    ctx : AdaptContext
+        The band and window.
+    accepted : Feedforward
+        The accepted design (its settle on ``system`` is where the spread starts to count).
+    system : System
+        The estimated loop.
+    spread : ndarray
+        The predicted output's standard deviation per sample of the seek window.
+    confidence : float
+        Standard deviations covered.
+    settle : int, optional
+        Where the spread starts to count, when the caller has it (the accepted design's settle on
+        its predicted output); default its true settle on ``system`` (a simulation and a tail proof).
+
+    Returns
+    -------
+    float
+    """
+    ks = (true_ks(accepted, system, ctx.band) or 0) if settle is None else int(settle)
+    half = min(ctx.band.below, ctx.band.above)
+    return float(min(MAX_SIZED_MARGIN, confidence * float(np.max(spread[ks:], initial=0.0)) / half))
+
+
+def check_confidence(confidence: Any) -> None:
+    """Raise :class:`InputError` unless ``confidence`` is a non-negative, finite number of standard deviations."""
+    if not is_real(confidence) or not 0 <= confidence < np.inf:
+        raise InputError(f"confidence must be a non-negative number of standard deviations, got {confidence!r}")
 
 
 class AdaptLaw:

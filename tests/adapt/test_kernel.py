@@ -95,3 +95,39 @@ def test_the_kernels_are_positive_semidefinite():
 def test_bad_input_gets_a_clear_error(stw, seeks, kw, match):
     with pytest.raises(InputError, match=match):
         estimate_response(stw.system, seeks, **kw)
+
+
+def _nll(est, seeks, kernel):
+    """``-log p(z)`` at ``est``'s hyperparameters, by the n-dimensional formula from the raw seeks."""
+    n = est.taps
+    G, b, zz, N = np.zeros((n, n)), np.zeros(n), 0.0, 0
+    for r, y in seeks:
+        z = y - filter_tf(est.nominal.num, est.nominal.den, r)
+        Phi = _toeplitz(r, n)
+        G, b, zz, N = G + Phi.T @ Phi, b + Phi.T @ z, zz + float(z @ z), N + z.size
+    h = est.hyper
+    L = _factor(kernel, n, h["beta"], h.get("rho", 0.0))
+    return _neg_log_likelihood(h["lambda"], h["sigma"] ** 2, L, G, b, zz, N)[0]
+
+
+@pytest.mark.parametrize("kernel", ["tc", "dc"])
+def test_the_hyperparameters_are_a_maximum_of_the_likelihood(stw, kernel):
+    """Moving any hyperparameter by 5 % lowers the marginal likelihood: the profiled search ends at a maximum."""
+    seeks = seeks_of(loop_gain(stw.system, 1.2), 3, 0.01)
+    est = estimate_response(stw.system, seeks, taps=60, kernel=kernel)
+    best = _nll(est, seeks, kernel)
+    assert best == pytest.approx(-est.log_likelihood - 0.5 * est.samples * np.log(2 * np.pi), rel=1e-9)
+    for name in est.hyper:
+        for f in (0.95, 1.05):
+            h = dict(est.hyper)
+            h[name] = min(h[name] * f, 0.99989) if name == "beta" else h[name] * f
+            moved = type(est)(est.nominal, est.deviation, est.covariance, est.kernel, h, 0.0, est.samples)
+            assert _nll(moved, seeks, kernel) >= best - 1e-9 * abs(best), (name, f)
+
+
+def test_a_warm_start_finds_the_cold_maximum(stw):
+    seeks = seeks_of(loop_gain(stw.system, 0.8), 3, 0.01)
+    cold = estimate_response(stw.system, seeks, taps=60)
+    warm = estimate_response(stw.system, seeks, taps=60, start=dict(cold.hyper, beta=cold.hyper["beta"] * 0.99))
+    assert warm.log_likelihood == pytest.approx(cold.log_likelihood, abs=1e-3)
+    np.testing.assert_allclose(warm.deviation, cold.deviation, atol=1e-3 * np.max(np.abs(cold.deviation)))

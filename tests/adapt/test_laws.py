@@ -5,7 +5,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from optseek.adapt import LAWS, AdaptContext, AdaptLaw, Drive, adapt_drive, make_law, register_law, start_design
+from optseek.adapt import (
+    LAWS,
+    AdaptContext,
+    AdaptLaw,
+    Drive,
+    InputSequence,
+    adapt_drive,
+    make_law,
+    register_law,
+    start_design,
+)
+from optseek.adapt.laws import R_MAX_RTOL
 from optseek.errors import InputError
 from optseek.population import loop_gain
 from optseek.population_kinds import load_population
@@ -180,3 +191,48 @@ def test_a_short_window_is_named_not_the_horizon_it_clips(stw, gain_pop):
 
     with pytest.raises(LimitError, match=r"a seek window must be an integer in 16 \.\. 100000, got 3"):
         AdaptContext(stw, gain_pop, stw.band, window=3)
+
+
+class _Recording(Drive):
+    """A drive that records the largest |r| of every seek it is asked to make."""
+
+    peak = 0.0
+
+    def seek(self, ff):
+        self.peak = max(self.peak, float(np.max(np.abs(ff.sequence(self.window)))))
+        return super().seek(ff)
+
+
+@pytest.mark.parametrize(
+    ("law", "options"),
+    [
+        ("ilc", {}),
+        ("inverse", {}),
+        ("kernel", {}),
+        ("ident", {}),
+        ("ident", {"redesign": "inverse"}),
+        ("ident", {"redesign": "fixed_order"}),
+        ("ident", {"robust": "corners"}),
+        ("ident", {"model_check": False, "redesign": "inverse"}),
+    ],
+)
+@pytest.mark.parametrize("gain", [0.8, 1.2])
+def test_every_law_and_redesign_keeps_r_max_on_every_seek(stw, gain_pop, law, options, gain):
+    """A tight bound (the start needs 1.23 of it) on drives at the range's edges, where inverses ask for more."""
+    r_max = 1.3
+    ctx = AdaptContext(stw, gain_pop, stw.band, r_max=r_max)
+    drive = _Recording(loop_gain(stw.system, gain), stw.band, noise=0.01, seed=4)
+    res = adapt_drive(drive, law, ctx, seeks=5, evaluation_seeks=1, optimum=False, **options)
+    assert 0 < drive.peak <= r_max * (1 + R_MAX_RTOL)
+    assert float(np.max(np.abs(res.final.sequence(ctx.window)))) <= r_max * (1 + R_MAX_RTOL)
+
+
+def test_a_law_that_proposes_beyond_r_max_is_stopped_with_its_name(stw, ctx):
+    class Greedy(AdaptLaw):
+        name = "greedy"
+
+        def propose(self, history, accepted):
+            return InputSequence(np.full(10, 5.0), 1.0)
+
+    with pytest.raises(InputError, match=r"greedy.*\|r\| = 5 above r_max = 2"):
+        adapt_drive(Drive(stw.system, stw.band, seed=1), Greedy(ctx), ctx, seeks=2, optimum=False)

@@ -4,7 +4,9 @@ A step is what a drive's processor does between two seeks: the law's :meth:`prop
 seeks so far (``ident``: the estimate and the redesign; ``ilc``: one bounded least-squares step;
 ``inverse``: one least-squares step on the taps; ``ident(corners)``: the program robust over the
 estimate's box corners; ``ident(inverse)``: the estimate and the zero-order series of the estimated
-loop; ``ident(fixed)``: the estimate and a fixed-order filter LP).  It is timed at ``M = 200`` free input samples
+loop; ``ident(fixed)``: the estimate and a fixed-order filter LP; ``kernel``: the kernel estimate of the
+drive's response, its marginal-likelihood search, and the held-class settle program on ``H_0 + D``).
+It is timed at ``M = 200`` free input samples
 on a ``stw`` drive at +10 % loop gain, median of ``runs`` drives: a fresh law steps after each of
 three seeks as the loop runs it, and its third step (warm-started from the first two, as every step
 after the first is) is ``step_ms``, its first ``first_step_ms``; beside a cold
@@ -96,6 +98,7 @@ def adapt_bench(runs: int = 7) -> dict[str, Any]:
         ("ident(fixed)", "ident", {"redesign": "fixed_order"}),
         ("ilc", "ilc", {}),
         ("inverse", "inverse", {}),
+        ("kernel", "kernel", {}),
     ):
         times, first, law = [], [], None
         for k in range(runs):
