@@ -49,7 +49,6 @@ __all__ = [
     "ModelListPopulation",
     "NominalLike",
     "Population",
-    "extra_pole",
     "loop_gain",
     "member_rng",
 ]
@@ -97,46 +96,6 @@ def loop_gain(system: SystemLike, k: float) -> System:
     pad = np.zeros(len(H.den) - len(H.num))
     den = H.den + (k - 1.0) * np.concatenate([pad, H.num])
     return System(num, den, H.dt, name=f"{H.name}*k={k:g}" if H.name else f"k={k:g}")
-
-
-def extra_pole(system: SystemLike, pole: float) -> System:
-    """The closed loop of a loop with one more real pole at ``pole``, unity DC gain: a drive outside the model class.
-
-    With ``L = H / (1 - H)`` the nominal open loop, the perturbed one is ``L (1 - p) / (z - p)``
-    (a first-order lag, e.g. an actuator's current loop the model left out), closed again with unity feedback.
-
-    Parameters
-    ----------
-    system : System or anything :func:`~optseek.as_system` takes
-        The nominal closed loop ``H`` (unity feedback).
-    pole : float
-        The pole, in ``[0, 1)``.
-
-    Returns
-    -------
-    System
-        ``L' / (1 + L')``; it may be unstable (callers check).
-
-    Raises
-    ------
-    InputError
-        For a pole outside ``[0, 1)``.
-
-    Examples
-    --------
-    >>> H = System([0.5], [1.0, -0.5], dt=1.0)
-    >>> round(extra_pole(H, 0.3).dc_gain, 12)
-    1.0
-    """
-    if not is_real(pole) or not 0.0 <= pole < 1.0:
-        raise InputError(f"the extra pole must be a real number in [0, 1), got {pole!r}")
-    H = as_system(system)
-    p = float(pole)
-    pad = np.zeros(len(H.den) - len(H.num))
-    open_den = np.polymul(H.den - np.concatenate([pad, H.num]), [1.0, -p])
-    num = (1.0 - p) * np.asarray(H.num, float)
-    den = np.polyadd(open_den, num)
-    return System(num, den, H.dt, name=f"{H.name}+pole {p:g}" if H.name else f"pole {p:g}")
 
 
 #: Largest population (each member is a closed loop built and simulated; a million is hours of work).

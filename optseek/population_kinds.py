@@ -21,6 +21,7 @@ from typing import Any
 
 from .checks import is_int
 from .errors import InputError
+from .extra_pole import ExtraPolePopulation
 from .hdd_populations import ResonancePopulation, SpreadPopulation
 from .population import LoopGainPopulation, ModelListPopulation, Population
 from .tomlio import read_toml
@@ -33,6 +34,7 @@ POPULATIONS: dict[str, type[Population]] = {
     "resonance": ResonancePopulation,
     "spread": SpreadPopulation,
     "models": ModelListPopulation,
+    "extra_pole": ExtraPolePopulation,
 }
 
 

@@ -7,7 +7,7 @@ from .drive import DEFAULT_WINDOW, Drive, Runout, drives_of, measured_ks
 from .estimation import Estimate, estimate
 from .feedforward import Feedforward, FilterInput, InputSequence, true_ks
 from .laws import ADAPT_BAND_MARGIN, LAWS, AdaptContext, AdaptLaw, SeekRecord, make_law, register_law, start_design
-from .plots import plot_convergence, plot_drive, plot_measured, plot_measured_by_td
+from .plots import plot_convergence, plot_drive, plot_laws, plot_measured, plot_measured_by_td
 from .report import AdaptReport, adapt_population, ks_statistic
 from .run import DriveAdaptation, adapt_drive, own_optimum
 
@@ -40,6 +40,7 @@ __all__ = [
     "own_optimum",
     "plot_convergence",
     "plot_drive",
+    "plot_laws",
     "plot_measured",
     "plot_measured_by_td",
     "register_law",

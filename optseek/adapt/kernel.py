@@ -1,6 +1,6 @@
 """A drive's own response from its seeks, without a parametric model: kernel-based identification.
 
-Work in progress for issue 31: the estimate behind the ``"kernel"`` law (:mod:`optseek.adapt.kernel_law`).
+The estimate behind the ``"kernel"`` law (:mod:`optseek.adapt.kernel_law`).
 
 The drive's output to a loop input ``r`` is ``y = H_0 r + d * r + e``: the nominal closed loop
 ``H_0`` (filtered exactly, so its long lightly damped response is not truncated), plus the
@@ -13,7 +13,9 @@ kernel (Pillonetto and De Nicolao 2010; Chen, Ohlsson and Ljung 2012):
 
 both smooth and exponentially stable in the mean square, with ``beta`` the decay per sample.  The
 hyperparameters ``(lambda, beta[, rho], sigma^2)`` maximise the marginal likelihood of the seeks
-(empirical Bayes), and the posterior of ``d`` is Gaussian: its mean is the estimate and its
+(empirical Bayes: ``lambda`` and ``sigma^2`` profiled out in the eigenbasis of ``L' G L``, one
+eigendecomposition per decay tried; Chen and Ljung 2013 give the same reduction), and the
+posterior of ``d`` is Gaussian: its mean is the estimate and its
 covariance the uncertainty a redesign sizes its band margin from.
 
 With ``Phi`` the stacked Toeplitz matrices of the seeks' inputs (``N x n``), ``z = y - H_0 r`` and
@@ -33,6 +35,8 @@ T. Chen, H. Ohlsson, L. Ljung, "On the estimation of transfer functions, regular
 Gaussian processes - Revisited", Automatica 48(8), 1525-1535, 2012.
 G. Pillonetto, F. Dinuzzo, T. Chen, G. De Nicolao, L. Ljung, "Kernel methods in system
 identification, machine learning and function estimation: a survey", Automatica 50(3), 657-682, 2014.
+T. Chen, L. Ljung, "Implementation of algorithms for tuning parameters in regularized least squares
+problems in system identification", Automatica 49(7), 2213-2220, 2013.
 """
 
 from __future__ import annotations
@@ -149,6 +153,8 @@ class ResponseEstimate(Result):
         The marginal log-likelihood at ``hyper``.
     samples : int
         The seeks' samples it used.
+    evaluations : int
+        Eigendecompositions the hyperparameter search made (its cost: about ``9 n^3`` multiply-adds each).
     """
 
     nominal: System
@@ -158,6 +164,7 @@ class ResponseEstimate(Result):
     hyper: dict[str, float]
     log_likelihood: float
     samples: int
+    evaluations: int = 0
     _exclude = frozenset({"nominal", "covariance"})
     std: np.ndarray = field(init=False)
 
@@ -372,4 +379,5 @@ def estimate_response(
         hyper=hyper,
         log_likelihood=float(-val - 0.5 * N * np.log(2 * np.pi)),
         samples=N,
+        evaluations=len(seen),
     )

@@ -1,7 +1,7 @@
 """The data-driven law: the drive's own response by kernel-based identification, then the settle program on it.
 
-Work in progress for issue 31 (registered as ``"kernel"``: ``optseek adapt --law kernel``; not yet in the
-guide's tables).
+Registered as ``"kernel"`` (``optseek adapt --law kernel [--taps N] [--kernel tc|dc]``); ``ident`` hands a
+drive to it when the drive fails its model checks (:mod:`.model_check`).
 
 Each step estimates the drive's deviation from the nominal closed loop from every seek so far
 (:func:`~optseek.adapt.kernel.estimate_response`: no parametric model of the drive, so a drive
@@ -26,7 +26,7 @@ from .feedforward import Feedforward, InputSequence
 from .kernel import ResponseEstimate, check_options, estimate_response
 from .laws import MAX_MARGIN, AdaptContext, AdaptLaw, SeekRecord, check_confidence, pooled, register_law, sized_margin
 
-__all__ = ["KernelLaw", "estimated_loop"]
+__all__ = ["CONFIDENCE", "TAPS", "KernelLaw", "estimated_loop"]
 
 #: Standard deviations of the predicted output the redesign's band margin covers.
 CONFIDENCE = 2.0

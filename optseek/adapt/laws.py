@@ -235,7 +235,19 @@ def start_design(problem: Problem) -> FilterInput:
 
 
 def peak_input(ff: Feedforward, window: int) -> float:
-    """``max |r|`` of ``ff`` over ``window`` samples (after them it holds its last value)."""
+    """``max |r|`` of ``ff`` over ``window`` samples (after them it holds its last value).
+
+    Parameters
+    ----------
+    ff : InputSequence or FilterInput
+        The feedforward.
+    window : int
+        Samples.
+
+    Returns
+    -------
+    float
+    """
     return float(np.max(np.abs(ff.sequence(window))))
 
 
@@ -313,7 +325,18 @@ def sized_margin(
 
 
 def check_confidence(confidence: Any) -> None:
-    """Raise :class:`InputError` unless ``confidence`` is a non-negative, finite number of standard deviations."""
+    """Raise :class:`InputError` unless ``confidence`` is a non-negative, finite number of standard deviations.
+
+    Parameters
+    ----------
+    confidence : object
+        The option as given.
+
+    Raises
+    ------
+    InputError
+        Naming the option and what it may be.
+    """
     if not is_real(confidence) or not 0 <= confidence < np.inf:
         raise InputError(f"confidence must be a non-negative number of standard deviations, got {confidence!r}")
 

@@ -22,7 +22,7 @@ import numpy as np
 from ..errors import InputError
 from ..plotting import new_axes, style
 
-__all__ = ["measured_errorbar", "plot_convergence", "plot_drive", "plot_measured", "plot_measured_by_td"]
+__all__ = ["measured_errorbar", "plot_convergence", "plot_drive", "plot_laws", "plot_measured", "plot_measured_by_td"]
 
 
 def _ks(values: Any) -> np.ndarray:
@@ -86,6 +86,40 @@ def plot_convergence(report: Any, ax: Any = None, **kwargs: Any) -> Any:
     ax.set_title(f"{report.problem}: law {report.law}, {len(report.drives)} drives, noise {report.noise:g}")
     ax.set_xlabel("seek (0: the nominal starting design)")
     ax.set_ylabel("true $k_s$ over the drives [samples]")
+    ax.legend(fontsize=7)
+    return ax
+
+
+def plot_laws(reports: Any, ax: Any = None, *, gap: bool = True) -> Any:
+    """One convergence curve per law: the median (solid) and worst (dashed) gap to the own optimum by seek.
+
+    Parameters
+    ----------
+    reports : sequence of AdaptReport
+        The same drives adapted by different laws (one report each).
+    ax : Axes, optional
+        Where to draw.
+    gap : bool
+        Plot ``k_s - own optimum`` (default); ``False`` plots the true ``k_s`` itself.
+
+    Returns
+    -------
+    Axes
+    """
+    ax = new_axes(ax)
+    for i, rep in enumerate(reports):
+        ks = np.array([_ks(d.ks_by_seek) for d in rep.drives])
+        own = _ks(d.own_optimum for d in rep.drives)[:, None] if gap else 0.0
+        y = ks - own
+        seeks = np.arange(y.shape[1])
+        c = f"C{i % 10}"
+        ax.plot(seeks, np.nanmedian(y, axis=0), color=c, label=f"{rep.law}: median")
+        ax.plot(seeks, np.nanmax(y, axis=0), color=c, linestyle="--", label=f"{rep.law}: worst")
+    first = reports[0] if len(reports) else None
+    if first is not None:
+        ax.set_title(f"{first.problem}: {len(first.drives)} drives, noise {first.noise:g}")
+    ax.set_xlabel("seek (0: the nominal starting design)")
+    ax.set_ylabel("true $k_s$ - own optimum [samples]" if gap else "true $k_s$ [samples]")
     ax.legend(fontsize=7)
     return ax
 

@@ -140,8 +140,36 @@ class AdaptReport(Result):
         own = [d.own_optimum for d in self.drives]
         return {"median": ks_statistic(own, "median"), "worst": ks_statistic(own, "worst")}
 
+    @property
+    def gap(self) -> dict[str, float | int | None]:
+        """Median and worst gap to the drives' own optima after the last seek."""
+        gaps = [d.gap for d in self.drives]
+        return {"median": ks_statistic(gaps, "median"), "worst": ks_statistic(gaps, "worst")}
+
+    @property
+    def worse_than_start(self) -> int:
+        """Drives whose final design is worse than their start in true ``k_s`` (or does not provably settle)."""
+        return sum(d.final_ks is None or (d.start_ks is not None and d.final_ks > d.start_ks) for d in self.drives)
+
+    @property
+    def repeat_seeks(self) -> dict[str, float | int | None]:
+        """The safeguard's repeated seeks per drive: median, worst and total."""
+        reps = [d.repeat_seeks for d in self.drives]
+        return {"median": ks_statistic(reps, "median"), "worst": ks_statistic(reps, "worst"), "total": sum(reps)}
+
+    @property
+    def handovers(self) -> int:
+        """Drives the model-based law handed over to the data-driven one (its model checks failed)."""
+        return sum(bool(d.info.get("handover")) for d in self.drives)
+
     def _derived(self) -> dict[str, Any]:
-        return {"own_optimum": self.own_optimum}
+        return {
+            "own_optimum": self.own_optimum,
+            "gap": self.gap,
+            "worse_than_start": self.worse_than_start,
+            "repeat_seeks": self.repeat_seeks,
+            "handovers": self.handovers,
+        }
 
     def to_pandas(self) -> Any:
         """One row per drive: ``member``, its parameters, ``start_ks``, ``final_ks``, ``own_optimum``, ``gap``, ...."""
@@ -156,6 +184,9 @@ class AdaptReport(Result):
                     "own_optimum": d.own_optimum,
                     "gap": d.gap,
                     "reverted": d.reverted,
+                    "repeat_seeks": d.repeat_seeks,
+                    "seeks_total": d.seeks_total,
+                    "handover": bool(d.info.get("handover")),
                     "measured_before": d.measured_before,
                     "measured_after": d.measured_after,
                     "time_s": d.time_s,
@@ -174,6 +205,7 @@ class _Job:
     """What a worker needs to adapt some members (picklable)."""
 
     ctx: AdaptContext
+    drives: Population
     law: str
     options: dict[str, Any]
     seeks: int
@@ -185,8 +217,7 @@ class _Job:
 
 
 def _run(job: _Job, members: Sequence[int]) -> list[DriveAdaptation]:
-    pop = job.ctx.population
-    assert pop is not None
+    pop = job.drives
     out = []
     for i in members:
         drive = Drive.of(
@@ -233,6 +264,7 @@ def adapt_population(
     workers: int = 1,
     progress: Callable[[int], None] | None = None,
     law_options: dict[str, Any] | None = None,
+    model: Population | None = None,
 ) -> AdaptReport:
     """Adapt every drive of ``population`` from its own seeks, starting from the nominal design.
 
@@ -241,9 +273,9 @@ def adapt_population(
     problem : Problem
         The nominal problem (its band is the settle band).
     population : Population
-        The drives (each member one drive; the model-based laws see only its structure).
+        The drives (each member one drive; the model-based laws see only its structure, or ``model``'s).
     law : str
-        A key of :data:`~.laws.LAWS`: ``"ident"``, ``"ilc"`` or ``"inverse"``.
+        A key of :data:`~.laws.LAWS`: ``"ident"``, ``"ilc"``, ``"inverse"`` or ``"kernel"``.
     seeks : int
         Seeks per drive (the first runs the starting design).
     noise : float
@@ -277,6 +309,10 @@ def adapt_population(
     law_options : dict, optional
         The law's own options (``redesign``, ``confidence``, ``s``, ``rho``, ...).
 
+    model : Population, optional
+        The model structure the laws are told (its parameters and declared range; default
+        ``population``): drives drawn from a wider population than the model declares are drives
+        the model does not describe.
     Returns
     -------
     AdaptReport
@@ -316,11 +352,13 @@ def adapt_population(
     if not is_int(seed) or seed < 0:
         raise InputError(f"seed must be a non-negative integer, got {seed!r}")
     require_stable_drives(population, problem, idx)
-    ctx = AdaptContext(problem, population, problem.band, r_max, horizon, band_margin, window, start_d)
+    if model is not None and not isinstance(model, Population):
+        raise InputError(f"model must be a Population (the structure the laws are told), got {type(model).__name__}")
+    ctx = AdaptContext(problem, model or population, problem.band, r_max, horizon, band_margin, window, start_d)
     opts = dict(law_options or {})
     if isinstance(runout, (int, float)):
         runout = Runout(float(runout))
-    job = _Job(ctx, law, opts, seeks, noise, runout, seed, evaluation_seeks, optimum)
+    job = _Job(ctx, population, law, opts, seeks, noise, runout, seed, evaluation_seeks, optimum)
     # Fail fast on a bad law, option, seek count or noise: before any drive's work.
     Drive.of(population, problem, idx[0], band=problem.band, noise=noise, runout=runout, seed=seed, window=window)
     make_law(law, ctx, **opts)

@@ -7,6 +7,8 @@ from typing import Any
 
 from ..adapt import ADAPT_BAND_MARGIN, DEFAULT_WINDOW, LAWS, AdaptReport, adapt_population
 from ..adapt.ident import REDESIGNS, ROBUST
+from ..adapt.kernel import KERNELS
+from ..adapt.kernel_law import TAPS
 from ..adapt.run import EVALUATION_SEEKS
 from ..errors import InputError
 from ..jsonio import dumps
@@ -44,7 +46,7 @@ def add_parser(sub: Subparsers) -> None:
     """
     q = sub.add_parser(
         "adapt",
-        help="adapt each drive of a population from its own noisy seeks (ident, ilc or inverse)",
+        help="adapt each drive of a population from its own noisy seeks (ident, ilc, inverse or kernel)",
         description="Start every drive of a population from the nominal zero-order design and adapt it from its "
         "own noisy seeks under the safeguard; report each drive's true settle time after every seek beside its own "
         "optimum.",
@@ -52,6 +54,12 @@ def add_parser(sub: Subparsers) -> None:
     problem_flags(q, None)
     q.add_argument(
         "--population", required=True, metavar="FILE", help="a TOML file with a [population] table (as in study specs)"
+    )
+    q.add_argument(
+        "--model",
+        metavar="FILE",
+        help="the model structure the laws are told, a population file (default --population's): drives from a "
+        "wider population than it declares are drives the model does not describe",
     )
     q.add_argument("--law", choices=sorted(LAWS), default="ident", help="the adaptation law (default ident)")
     q.add_argument("--seeks", type=pos_int, default=10, metavar="N", help="seeks per drive (default 10)")
@@ -99,6 +107,13 @@ def add_parser(sub: Subparsers) -> None:
     q.add_argument(
         "--order", type=pos_int, metavar="N", help="ident --redesign fixed_order: the filter's order (the start's)"
     )
+    q.add_argument(
+        "--no-model-check",
+        action="store_true",
+        help="ident only: keep the model to the end (default: hand a drive that fails the model checks to kernel)",
+    )
+    q.add_argument("--taps", type=pos_int, metavar="N", help=f"kernel only: the deviation's length (default {TAPS})")
+    q.add_argument("--kernel", choices=KERNELS, help="kernel only: the prior's stable-spline kernel (default tc)")
     q.add_argument("--workers", type=pos_int, default=1, metavar="N", help="worker processes (default 1)")
     q.add_argument("--plot", metavar="FILE", help="write the convergence figure (PNG)")
     q.set_defaults(handler=_cmd_adapt)
@@ -108,17 +123,28 @@ def _cmd_adapt(args: argparse.Namespace) -> int:
     check_file_target(args.plot, "--plot")  # before the drives run, not after
     pb = load_problem(args.problem, normalize_dc=False if args.raw else None)
     pop = load_population(args.population)
+    model = load_population(args.model) if args.model else None
     if args.members is not None and args.count is not None:
         raise InputError("give --members or --count, not both")
     members: Any = (
         args.members if args.members is not None else (range(min(args.count, pop.count)) if args.count else None)
     )
     law_options: dict[str, Any] = {}
-    for flag in ("redesign", "robust", "order"):
+    for flag, law in (
+        ("redesign", "ident"),
+        ("robust", "ident"),
+        ("order", "ident"),
+        ("taps", "kernel"),
+        ("kernel", "kernel"),
+    ):
         if getattr(args, flag) is not None:
-            if args.law != "ident":
-                raise InputError(f"--{flag} is an option of the ident law, not of {args.law}")
+            if args.law != law:
+                raise InputError(f"--{flag} is an option of the {law} law, not of {args.law}")
             law_options[flag] = getattr(args, flag)
+    if args.no_model_check:
+        if args.law != "ident":
+            raise InputError(f"--no-model-check is an option of the ident law, not of {args.law}")
+        law_options["model_check"] = False
     n = pop.count if members is None else len(members)
     say(f"adapting {n} drives with the {args.law} law, {args.seeks} seeks each")
     rep = adapt_population(
@@ -140,6 +166,7 @@ def _cmd_adapt(args: argparse.Namespace) -> int:
         workers=args.workers,
         progress=progress(n),
         law_options=law_options,
+        model=model,
     )
     if args.json:  # the result first: a plot that fails afterwards does not lose it
         print(dumps(rep.to_dict()), flush=True)
@@ -161,6 +188,15 @@ def _print(rep: AdaptReport) -> None:
     for j, (m, w) in enumerate(zip(rep.median_ks_by_seek, rep.worst_ks_by_seek, strict=True)):
         print(f"{j:>5}{_fmt(m):>12}{_fmt(w):>11}")
     print(f"own optimum: median {_fmt(own['median'])}, worst {_fmt(own['worst'])}")
+    gap, reps = rep.gap, rep.repeat_seeks
+    print(
+        f"gap to the own optimum at the last seek: median {_fmt(gap['median'])}, worst {_fmt(gap['worst'])}; "
+        f"{rep.worse_than_start} drives worse than their start"
+    )
+    print(
+        f"the safeguard's repeated seeks per drive: median {_fmt(reps['median'])}, worst {_fmt(reps['worst'])} "
+        f"({reps['total']} in all)" + (f"; {rep.handovers} drives handed over to kernel" if rep.handovers else "")
+    )
     before = [d.measured_before for d in rep.drives if d.measured_before is not None]
     after = [d.measured_after for d in rep.drives if d.measured_after is not None]
     if before and after:

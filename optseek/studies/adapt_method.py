@@ -10,9 +10,10 @@ final design's true ``k_s``; its ``series`` column holds the per-seek record: ``
 that differ in ``start_d``).  The report's ``adapt`` entry has the median and worst
 ``k_s`` over the members after each seek.
 
-Options: ``law`` (``ident``, ``ilc``, ``inverse``), ``seeks``, ``noise``, ``runout``, ``r_max``,
-``horizon``, ``window``, ``start_d``, ``band_margin``, ``seed``, ``evaluation_seeks``, ``optimum``
-and, for ``ident``, ``redesign``, ``robust`` and ``order``.
+Options: ``law`` (``ident``, ``ilc``, ``inverse``, ``kernel``), ``seeks``, ``noise``, ``runout``,
+``r_max``, ``horizon``, ``window``, ``start_d``, ``band_margin``, ``seed``, ``evaluation_seeks``,
+``optimum``; for ``ident``, ``redesign``, ``robust``, ``order`` and ``model_check``; for ``kernel``,
+``taps`` and ``kernel``.
 """
 
 from __future__ import annotations
@@ -46,12 +47,15 @@ ADAPT_OPTIONS: dict[str, type | tuple[type, ...]] = {
     "redesign": str,
     "robust": str,
     "order": int,
+    "model_check": bool,
+    "taps": int,
+    "kernel": str,
     "window": int,
     "start_d": int,
 }
 #: Members per task.
 CHUNK = 8
-_LAW_OPTIONS = ("redesign", "robust", "order")
+_LAW_OPTIONS = ("redesign", "robust", "order", "model_check", "taps", "kernel")
 
 
 def _context(opts: Mapping[str, Any], pb: Any, spec: StudySpec, band: Any) -> AdaptContext:

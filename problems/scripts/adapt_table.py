@@ -4,6 +4,9 @@ Runs ``optseek adapt ... --json`` for each law and noise setting into ``--out`` 
 is already there is read, not redone) and prints the Markdown table.  Run from the repository root::
 
     python problems/scripts/adapt_table.py --out runs/adapt --laws ident,ilc,inverse,ident:corners
+    python problems/scripts/adapt_table.py --population problems/populations/stw-gain-wide.toml \
+        --model problems/populations/stw-gain-1000.toml --count 40 --configs n1 --laws ident,kernel,ilc --gaps \
+        --out runs/w
     python problems/scripts/adapt_table.py --count 100 --configs n1 --laws ident+fixed_order --out runs/adapt
     python problems/scripts/adapt_table.py --problem ieej_hdd \
         --population problems/populations/hdd-resonance-1000.toml \
@@ -30,7 +33,7 @@ CONFIGS = {
     "n3": ("σ = 3 %", ["--noise", "0.03"]),
     "ro": ("σ = 1 %, runout 0.02", ["--noise", "0.01", "--runout", "0.02"]),
 }
-LAWS = ("ident", "ilc", "inverse")
+LAWS = ("ident", "ilc", "inverse", "kernel")
 STW_POPULATION = """[population]
 kind = "loop_gain"
 low = 0.85
@@ -54,7 +57,7 @@ def run(out: Path, name: str, argv: list[str]) -> dict:
     return json.loads(buf.getvalue())
 
 
-def table_row(label: str, d: dict) -> str:
+def table_row(label: str, d: dict, gap_columns: bool = False) -> str:
     """One Markdown row: the statistics by seek, the gap to the own optima, the measured averages."""
     med, worst, drives, own = d["median_ks_by_seek"], d["worst_ks_by_seek"], d["drives"], d["own_optimum"]
     last = len(med) - 1
@@ -77,17 +80,30 @@ def table_row(label: str, d: dict) -> str:
     meas = f"{sum(before) / len(before):.1f} → {sum(after) / len(after):.1f}" if before and after else "–"
     t = sum(x["time_s"] for x in drives) / len(drives)
     own_s = f"{own['median']} / {own['worst']}" if own["median"] is not None else "–"
-    return (
+    row = (
         f"| {label} | {len(drives)} | "
         + " | ".join(cols)
         + f" | {own_s} | {within} | {first} | {meas} | {1e3 * t:.0f} ms |"
     )
+    if not gap_columns:
+        return row
+    gap = d.get("gap", {})
+    reps = d.get("repeat_seeks", {})
+    gap_s = f"{gap['median']:g} / {gap['worst']:g}" if gap.get("median") is not None else "–"
+    return row + f" {gap_s} | {d.get('worse_than_start', '–')} | {reps.get('median', '–')} / {reps.get('worst', '–')} |"
 
 
 HEADER = (
     "| law, noise | drives | start | seek 2 | seek 5 | seek 10 | own optimum | final within 1 of own | "
     "first seek: median ≤ own + 1, worst ≤ own + 2 | measured k_s, start → adapted | adaptation time per drive |\n"
     "|---|---|---|---|---|---|---|---|---|---|---|"
+)
+#: With ``--gaps`` (issue 31's tables): the gap to the own optimum at the last seek, the drives that end worse
+#: than their start, and the safeguard's repeated seeks per drive.
+GAP_HEADER = (
+    HEADER.split("\n")[0]
+    + " gap at seek 10, median / worst | worse than start | repeat seeks per drive, median / worst |\n"
+    + "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 )
 
 
@@ -109,6 +125,8 @@ def main_(argv: list[str] | None = None) -> int:
     p.add_argument("--no-optimum", action="store_true")
     p.add_argument("--horizon", help="free input samples (optseek adapt's default 100)")
     p.add_argument("--band-margin", help="the designs' band margin (optseek adapt's default)")
+    p.add_argument("--model", help="the model structure the laws are told (optseek adapt --model)")
+    p.add_argument("--gaps", action="store_true", help="add the gap, worse-than-start and repeat-seek columns")
     p.add_argument("--out", required=True)
     a = p.parse_args(argv)
     out = Path(a.out)
@@ -136,8 +154,9 @@ def main_(argv: list[str] | None = None) -> int:
         + (["--no-optimum"] if a.no_optimum else [])
         + (["--horizon", a.horizon] if a.horizon else [])
         + (["--band-margin", a.band_margin] if a.band_margin else [])
+        + (["--model", a.model] if a.model else [])
     )
-    print(HEADER)
+    print(GAP_HEADER if a.gaps else HEADER)
     for cfg in a.configs.split(","):
         label, flags = CONFIGS[cfg]
         for entry in a.laws.split(","):
@@ -147,7 +166,7 @@ def main_(argv: list[str] | None = None) -> int:
             extra = (["--robust", robust] if robust else []) + (["--redesign", redesign] if redesign else [])
             tags = [t for t in (robust, redesign) if t]
             d = run(out, "-".join([law, *tags, cfg]), [*base, "--law", law, *extra, *flags])
-            print(table_row(f"`{law}`{''.join(f' ({t})' for t in tags)}, {label}", d), flush=True)
+            print(table_row(f"`{law}`{''.join(f' ({t})' for t in tags)}, {label}", d, a.gaps), flush=True)
     return 0
 
 

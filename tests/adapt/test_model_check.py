@@ -8,7 +8,8 @@ import pytest
 from optseek.adapt import Drive, adapt_drive, start_design
 from optseek.adapt.estimation import estimate
 from optseek.adapt.model_check import check_model
-from optseek.population import extra_pole, loop_gain
+from optseek.extra_pole import extra_pole
+from optseek.population import loop_gain
 
 
 def _seeks(stw, H, noise, n=4, seed=0):

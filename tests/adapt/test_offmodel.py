@@ -15,7 +15,8 @@ import pytest
 
 from optseek.adapt import Drive, adapt_drive
 from optseek.adapt.laws import R_MAX_RTOL
-from optseek.population import extra_pole, loop_gain
+from optseek.extra_pole import extra_pole
+from optseek.population import loop_gain
 
 DRIVES = {
     "gain 0.7": (lambda H: loop_gain(H, 0.7), 0.01),

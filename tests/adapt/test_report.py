@@ -199,6 +199,11 @@ def test_the_cli_text_and_plot(pop_file, tmp_path, capsys):
         (["--count", "2", "--members", "1"], "not both"),
         (["--members", "5000"], "members must be"),
         (["--seeks", "0"], "positive"),
+        (["--law", "ilc", "--taps", "40"], "kernel law"),
+        (["--law", "kernel", "--kernel", "ss"], "invalid choice"),
+        (["--law", "kernel", "--taps", "5000"], "taps must be"),
+        (["--law", "kernel", "--no-model-check"], "ident law"),
+        (["--r-max", "1.005"], "r_max"),  # every zero-order start needs more (1.01 at d >= 3)
     ],
 )
 def test_cli_bad_input_is_a_clear_error(pop_file, capsys, extra, message):
@@ -252,3 +257,41 @@ def test_the_own_optimum_on_the_lightly_damped_loop_is_the_drives(hdd):
         own = own_optimum(ctx, H)
         assert own is not None and own <= 6
         assert abs(own - independent_min_ks(H, 100, 3.0)[0]) <= 1
+
+
+def test_the_cli_runs_the_kernel_law_and_reports_gaps_and_repeats(pop_file, capsys):
+    argv = ["adapt", "--problem", "stw", "--population", pop_file, "--seeks", "3", "--count", "2", "--r-max", "2"]
+    assert main([*argv, "--law", "kernel", "--taps", "40", "--kernel", "dc", "--noise", "0.02", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["law"] == "kernel" and {"median", "worst"} <= set(out["gap"]) and out["worse_than_start"] == 0
+    d = out["drives"][0]
+    assert d["info"]["kernel"] == "dc" and d["info"]["taps"] == 40
+    assert len(d["repeats_by_seek"]) == 3 and d["seeks_total"] == 3 + d["repeat_seeks"]
+    assert out["repeat_seeks"]["total"] == sum(x["repeat_seeks"] for x in out["drives"])
+    assert main([*argv, "--law", "ident", "--no-model-check"]) == 0
+    text = capsys.readouterr().out
+    assert "gap to the own optimum" in text and "repeated seeks" in text
+
+
+def test_a_model_narrower_than_the_drives_is_what_the_laws_are_told(stw, gain_pop):
+    """Drives across 0.7 .. 1.3, the model's +-15 %: ident hands the far drives over, and none end worse."""
+    wide = LoopGainPopulation(low=0.7, high=1.3, count=50, seed=3)
+    members = [i for i in range(50) if not 0.8 <= wide.member(stw, i).params["gain"] <= 1.2][:2]
+    rep = adapt_population(stw, wide, "ident", seeks=3, r_max=2.0, members=members, evaluation_seeks=0, model=gain_pop)
+    assert rep.handovers == 2 and rep.worse_than_start == 0
+    assert all(d.info["estimate"]["params"]["gain"] <= 1.15 + 1e-12 for d in rep.drives)  # the model's range
+    with pytest.raises(InputError, match="model must be a Population"):
+        adapt_population(stw, wide, "ident", members=[0], model="stw-gain.toml")
+
+
+def test_the_cli_model_flag_and_the_extra_pole_population(tmp_path, capsys):
+    drives = tmp_path / "poles.toml"
+    drives.write_text('[population]\nkind = "extra_pole"\ncount = 4\nseed = 1\npole_low = 0.3\npole_high = 0.4\n')
+    model = tmp_path / "model.toml"
+    model.write_text(POP_TOML)
+    argv = ["adapt", "--problem", "stw", "--population", str(drives), "--model", str(model), "--count", "1"]
+    assert main([*argv, "--seeks", "3", "--r-max", "2", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    d = out["drives"][0]
+    assert {"gain", "pole"} <= set(d) and 0.3 <= d["pole"] <= 0.4
+    assert out["handovers"] == 1 and d["final_ks"] < d["ks_by_seek"][0]

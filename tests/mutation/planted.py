@@ -356,6 +356,28 @@ REGRESSIONS = (
         "the safeguard's repeated seeks left out of the report",
     ),
     Regression(
+        "model_check_always_passes",
+        "optseek/adapt/model_check.py",
+        "        passed=not failed,\n",
+        "        passed=True,\n",
+        "the model checks passing every drive (a drive outside the model stays with ident)",
+    ),
+    Regression(
+        "handover_ignored",
+        "optseek/adapt/ident.py",
+        "            if not self.check.passed:\n",
+        "            if False and not self.check.passed:\n",
+        "ident keeping its model after a failed model check",
+        tests=("tests/adapt/test_model_check.py",),
+    ),
+    Regression(
+        "kernel_profile_drops_logdet",
+        "optseek/adapt/kernel.py",
+        "        return 0.5 * (N * float(np.log(sig2)) + float(np.sum(np.log1p(g * ev))) + N)\n",
+        "        return 0.5 * (N * float(np.log(sig2)) + N)\n",
+        "the kernel likelihood's refinement without its log-determinant (the search walks to no regularisation)",
+    ),
+    Regression(
         "start_cache_by_name",
         "optseek/adapt/laws.py",
         "    key = (problem.name, np.asarray(H.num).tobytes(), np.asarray(H.den).tobytes(), band.target, band.below, "

@@ -49,10 +49,11 @@ def _history(ctx: AdaptContext, drive: Drive) -> list[SeekRecord]:
     return out
 
 
-def _ops(law: str, ctx: AdaptContext, learned: int | None, taps: int) -> tuple[int | None, int | None]:
+def _ops(law: str, ctx: AdaptContext, learned: int | None, taps: int, est: Any = None) -> tuple[int | None, int | None]:
     """Multiply-adds of the dominant terms of one step (as written) and of a fixed-gain firmware step.
 
-    ``ident`` solves a QP (an active-set solver's work depends on the data): not counted.
+    ``ident`` solves a QP (an active-set solver's work depends on the data): not counted; nor is the
+    ``kernel`` law's redesign (its estimate is).
     """
     N, M = ctx.window, ctx.horizon
     if law == "ilc":
@@ -64,6 +65,13 @@ def _ops(law: str, ctx: AdaptContext, learned: int | None, taps: int) -> tuple[i
         # The taps' inputs (taps filters of the filter's order over N), G0 Phi N (N^2 p), the
         # least squares (2N p^2); firmware: z = L e (p N) and the filter's new input (taps N).
         return taps * N * 2 * order + N * N * p + 2 * N * p * p, p * N + taps * N
+    if law == "kernel" and est is not None:
+        n, k = est.taps, est.evaluations
+        # Per decay tried: the kernel's Cholesky (n^3 / 3), L' G L (2 n^3), the eigendecomposition (~9 n^3);
+        # per step: G and b from the new seek (N n^2 as a Toeplitz product; N n by its shift structure) and
+        # the posterior (2 n^3).  Firmware with the hyperparameters frozen: the posterior mean by one
+        # Cholesky solve (n^3 / 3 + 2 n^2) after the N n update.  The redesign's QP is not counted.
+        return k * (n**3 // 3 + 2 * n**3 + 9 * n**3) + N * n * n + 2 * n**3, N * n + n**3 // 3 + 2 * n * n
     return None, None
 
 
@@ -118,7 +126,7 @@ def adapt_bench(runs: int = 7) -> dict[str, Any]:
         step = statistics.median(times)
         learned = getattr(law, "learned", None)
         taps = len(getattr(law, "theta", ()))
-        ops, fixed = _ops(name, ctx, learned, taps)
+        ops, fixed = _ops(name, ctx, learned, taps, getattr(law, "last", None) if name == "kernel" else None)
         out["laws"][label] = {
             "step_ms": 1e3 * step,
             "first_step_ms": 1e3 * statistics.median(first),
@@ -150,6 +158,7 @@ def describe_adapt(b: dict[str, Any]) -> list[str]:
             "not counted (a nonlinear fit and a redesign)"
             if v["ops"] is None
             else f"{v['ops'] / 1e6:.2f} M multiply-adds as written, {v['ops_fixed'] / 1e3:.0f} k with a fixed gain"
+            + (" (the estimate; the QP redesign not counted)" if name == "kernel" else "")
         )
         lines.append(
             f"  {name:15s} {v['step_ms']:8.2f} ms ({v['ratio_to_cold']:.2f}x cold; first step "

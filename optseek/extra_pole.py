@@ -1,0 +1,124 @@
+"""Drives with a pole the model lacks: the closed loop of a loop with one more real lag, and its population.
+
+A model of the loop gain alone describes the drives of :class:`~optseek.population.LoopGainPopulation`;
+one with an unmodelled first-order lag (an actuator's current loop, a sensor's filter) is outside
+its class, whatever its gain.  :class:`ExtraPolePopulation` draws such drives (kind
+``"extra_pole"``), for tests and studies of laws on drives the model does not describe.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .checks import is_real
+from .errors import InputError
+from .population import Member, NominalLike, Population, _range, loop_gain, member_rng
+from .systems import System, SystemLike, as_system
+from .uncertainty import Parameter, Point, UncertaintySet
+
+__all__ = ["ExtraPolePopulation", "extra_pole"]
+
+
+def extra_pole(system: SystemLike, pole: float) -> System:
+    """The closed loop of a loop with one more real pole at ``pole``, unity DC gain: a drive outside the model class.
+
+    With ``L = H / (1 - H)`` the nominal open loop, the perturbed one is ``L (1 - p) / (z - p)``
+    (a first-order lag, e.g. an actuator's current loop the model left out), closed again with unity feedback.
+
+    Parameters
+    ----------
+    system : System or anything :func:`~optseek.as_system` takes
+        The nominal closed loop ``H`` (unity feedback).
+    pole : float
+        The pole, in ``[0, 1)``.
+
+    Returns
+    -------
+    System
+        ``L' / (1 + L')``; it may be unstable (callers check).
+
+    Raises
+    ------
+    InputError
+        For a pole outside ``[0, 1)``.
+
+    Examples
+    --------
+    >>> H = System([0.5], [1.0, -0.5], dt=1.0)
+    >>> round(extra_pole(H, 0.3).dc_gain, 12)
+    1.0
+    """
+    if not is_real(pole) or not 0.0 <= pole < 1.0:
+        raise InputError(f"the extra pole must be a real number in [0, 1), got {pole!r}")
+    H = as_system(system)
+    p = float(pole)
+    pad = np.zeros(len(H.den) - len(H.num))
+    open_den = np.polymul(H.den - np.concatenate([pad, H.num]), [1.0, -p])
+    num = (1.0 - p) * np.asarray(H.num, float)
+    den = np.polyadd(open_den, num)
+    return System(num, den, H.dt, name=f"{H.name}+pole {p:g}" if H.name else f"pole {p:g}")
+
+
+@dataclass(frozen=True)
+class ExtraPolePopulation(Population):
+    """Drives with loop gain ``k`` and one extra real pole ``p``: ``extra_pole(H_k, p)``, both uniform.
+
+    Parameters
+    ----------
+    count : int
+        Members.
+    seed : int
+        Member ``i`` is drawn from ``member_rng(seed, i)`` alone.
+    gain_low, gain_high : float
+        The range of ``k``.
+    pole_low, pole_high : float
+        The range of ``p``, in ``[0, 1)``.
+
+    Examples
+    --------
+    >>> import optseek
+    >>> pop = ExtraPolePopulation(count=4, seed=1, pole_low=0.2, pole_high=0.4)
+    >>> 0.2 <= pop.member(optseek.load_problem("stw"), 0).params["pole"] <= 0.4
+    True
+    """
+
+    gain_low: float = 0.9
+    gain_high: float = 1.1
+    pole_low: float = 0.2
+    pole_high: float = 0.4
+    columns: tuple[str, ...] = field(default=("gain", "pole"), init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _range("gain_", self.gain_low, self.gain_high)
+        _range("pole_", self.pole_low, self.pole_high, positive=False)
+        if not (0 <= self.pole_low and self.pole_high < 1):
+            raise InputError(
+                f"population.pole_low .. pole_high must lie in [0, 1), got {self.pole_low} .. {self.pole_high}"
+            )
+
+    @property
+    def uncertainty(self) -> UncertaintySet:
+        """``gain`` in ``[gain_low, gain_high]`` and ``pole`` in ``[pole_low, pole_high]``."""
+        g0 = float(np.clip(1.0, self.gain_low, self.gain_high))
+        return UncertaintySet(
+            "box",
+            (
+                Parameter("gain", self.gain_low, self.gain_high, g0),
+                Parameter("pole", self.pole_low, self.pole_high, self.pole_low),
+            ),
+        )
+
+    def draw(self, i: int) -> Point:
+        """``k`` and ``p`` uniform, from the member's generator."""
+        u = member_rng(self.seed, i).random(2)
+        return {
+            "gain": float(self.gain_low + (self.gain_high - self.gain_low) * u[0]),
+            "pole": float(self.pole_low + (self.pole_high - self.pole_low) * u[1]),
+        }
+
+    def build(self, nominal: NominalLike, point: Point) -> Member:
+        H = nominal.system if hasattr(nominal, "system") else as_system(nominal)
+        return Member(-1, dict(point), extra_pole(loop_gain(H, point["gain"]), point["pole"]), None)
