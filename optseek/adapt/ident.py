@@ -246,24 +246,30 @@ class IdentLaw(AdaptLaw):
 
     def _program(self, est: Estimate, accepted: Feedforward) -> Feedforward | None:
         plants = self._plants(est)
-        margin = self._margin(est, accepted, plants)
-        # Warm start: the last design's settle time is the search's first upper bracket (a hint:
-        # the search gallops up from it if the new estimate needs longer).  Re-simulating the
-        # accepted design on the new plants for a tighter bracket costs more than the probes it saves.
-        res = min_settle_time(
-            est.system,
-            plants=plants or None,
-            band=self.ctx.band,
-            r_max=self.ctx.r_max,
-            horizon=self.ctx.horizon,
-            band_margin=margin,
-            incumbent=self.designed_ks,
-            sensitivity_gains=None,
-        )
-        if res.r is None:
-            return None
-        self.designed_ks = res.ks
-        return InputSequence(res.r, res.r_ss)
+        sized = self._margin(est, accepted, plants)
+        # The sized margin first; when no input meets it (a wide spread at high noise), the context's
+        # margin alone: the safeguard, not the margin, keeps the drive from a worse update.
+        for margin in dict.fromkeys((sized, self.ctx.band_margin)):
+            # Warm start: the last design's settle time is the search's first upper bracket (a hint:
+            # the search gallops up from it if the new estimate needs longer).  Re-simulating the
+            # accepted design on the new plants for a tighter bracket costs more than the probes it saves.
+            try:
+                res = min_settle_time(
+                    est.system,
+                    plants=plants or None,
+                    band=self.ctx.band,
+                    r_max=self.ctx.r_max,
+                    horizon=self.ctx.horizon,
+                    band_margin=margin,
+                    incumbent=self.designed_ks,
+                    sensitivity_gains=None,
+                )
+            except OptseekError:
+                continue
+            if res.r is not None:
+                self.designed_ks = res.ks
+                return InputSequence(res.r, res.r_ss)
+        return None
 
     def _inverse(self, system: System) -> Feedforward | None:
         return best_zero_order(system, self.ctx.band, r_max=self.ctx.r_max)

@@ -131,3 +131,23 @@ def test_a_warm_start_finds_the_cold_maximum(stw):
     warm = estimate_response(stw.system, seeks, taps=60, start=dict(cold.hyper, beta=cold.hyper["beta"] * 0.99))
     assert warm.log_likelihood == pytest.approx(cold.log_likelihood, abs=1e-3)
     np.testing.assert_allclose(warm.deviation, cold.deviation, atol=1e-3 * np.max(np.abs(cold.deviation)))
+
+
+@pytest.mark.parametrize("which", ["gain 0.75", "gain 1.25", "extra pole 0.3"])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_the_true_response_lies_within_the_posterior(stw, which, seed):
+    """Off-model drives: the squared error of the deviation within twice the posterior's total variance.
+
+    Under the posterior, ``E ||d_hat - d||^2 = trace(Cov)``; measured over these drives and seeds the ratio is
+    0.5 - 0.95, so a factor 2 is the sampling room.  (Tap by tap the posterior is overconfident near the
+    last taps, where the deviation beyond them is not modelled: noticed, and left to the docs.)
+    """
+    from optseek.extra_pole import extra_pole
+
+    H = stw.system
+    true = {"gain 0.75": loop_gain(H, 0.75), "gain 1.25": loop_gain(H, 1.25), "extra pole 0.3": extra_pole(H, 0.3)}[
+        which
+    ]
+    est = estimate_response(H, seeks_of(true, 10, 0.01, seed=seed), taps=80)
+    e = est.deviation - true_deviation(true, H, 80)
+    assert float(e @ e) <= 2.0 * float(np.trace(est.covariance))

@@ -23,6 +23,9 @@ DRIVES = {
     "gain 1.3": (lambda H: loop_gain(H, 1.3), 0.01),
     "pole 0.4, gain 1.1": (lambda H: extra_pole(loop_gain(H, 1.1), 0.4), 0.01),
     "gain 1.1, 3 % noise": (lambda H: loop_gain(H, 1.1), 0.03),
+    # Just past the edge at 3 % noise: the model still fits, and the estimate's spread leaves no input within
+    # the sized margin (ident once proposed nothing here and stayed at 23 against an own optimum of 4).
+    "gain 0.83, 3 % noise": (lambda H: loop_gain(H, 0.83), 0.03),
 }
 
 

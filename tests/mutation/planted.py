@@ -371,6 +371,14 @@ REGRESSIONS = (
         tests=("tests/adapt/test_model_check.py",),
     ),
     Regression(
+        "ident_no_margin_fallback",
+        "optseek/adapt/ident.py",
+        "        for margin in dict.fromkeys((sized, self.ctx.band_margin)):\n",
+        "        for margin in (sized,):\n",
+        "ident proposing nothing when its sized margin leaves no input (a drive stuck at its start)",
+        tests=("tests/adapt/test_offmodel.py",),
+    ),
+    Regression(
         "kernel_profile_drops_logdet",
         "optseek/adapt/kernel.py",
         "        return 0.5 * (N * float(np.log(sig2)) + float(np.sum(np.log1p(g * ev))) + N)\n",
