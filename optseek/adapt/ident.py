@@ -40,10 +40,9 @@ from ..checks import is_int
 from ..errors import InputError, OptseekError
 from ..fixed_order import design_inverse
 from ..lti import filter_tf
-from ..programs import min_settle_time
 from ..systems import System
 from .estimation import REGULARIZATION, Estimate, estimate
-from .feedforward import Feedforward, FilterInput, InputSequence
+from .feedforward import Feedforward, FilterInput
 from .kernel_law import KernelLaw
 from .laws import (
     MAX_MARGIN,
@@ -55,6 +54,7 @@ from .laws import (
     check_confidence,
     pooled,
     register_law,
+    settle_redesign,
     sized_margin,
 )
 from .model_check import ModelCheck, check_model
@@ -246,30 +246,15 @@ class IdentLaw(AdaptLaw):
 
     def _program(self, est: Estimate, accepted: Feedforward) -> Feedforward | None:
         plants = self._plants(est)
-        sized = self._margin(est, accepted, plants)
-        # The sized margin first; when no input meets it (a wide spread at high noise), the context's
-        # margin alone: the safeguard, not the margin, keeps the drive from a worse update.
-        for margin in dict.fromkeys((sized, self.ctx.band_margin)):
-            # Warm start: the last design's settle time is the search's first upper bracket (a hint:
-            # the search gallops up from it if the new estimate needs longer).  Re-simulating the
-            # accepted design on the new plants for a tighter bracket costs more than the probes it saves.
-            try:
-                res = min_settle_time(
-                    est.system,
-                    plants=plants or None,
-                    band=self.ctx.band,
-                    r_max=self.ctx.r_max,
-                    horizon=self.ctx.horizon,
-                    band_margin=margin,
-                    incumbent=self.designed_ks,
-                    sensitivity_gains=None,
-                )
-            except OptseekError:
-                continue
-            if res.r is not None:
-                self.designed_ks = res.ks
-                return InputSequence(res.r, res.r_ss)
-        return None
+        # Warm start: the last design's settle time is the search's first upper bracket (a hint: the
+        # search gallops up from it if the new estimate needs longer).  Re-simulating the accepted design
+        # on the new plants for a tighter bracket costs more than the probes it saves.
+        margins = (self._margin(est, accepted, plants), self.ctx.band_margin)
+        out = settle_redesign(self.ctx, est.system, margins, incumbent=self.designed_ks, plants=plants)
+        if out is None:
+            return None
+        ff, self.designed_ks, _ = out
+        return ff
 
     def _inverse(self, system: System) -> Feedforward | None:
         return best_zero_order(system, self.ctx.band, r_max=self.ctx.r_max)

@@ -19,12 +19,21 @@ from typing import Any
 import numpy as np
 
 from ..errors import OptseekError
-from ..programs import min_settle_time
 from ..systems import System
 from .drive import measured_ks
-from .feedforward import Feedforward, InputSequence
+from .feedforward import Feedforward
 from .kernel import ResponseEstimate, check_options, estimate_response
-from .laws import MAX_MARGIN, AdaptContext, AdaptLaw, SeekRecord, check_confidence, pooled, register_law, sized_margin
+from .laws import (
+    MAX_MARGIN,
+    AdaptContext,
+    AdaptLaw,
+    SeekRecord,
+    check_confidence,
+    pooled,
+    register_law,
+    settle_redesign,
+    sized_margin,
+)
 
 __all__ = ["CONFIDENCE", "TAPS", "KernelLaw", "estimated_loop"]
 
@@ -111,27 +120,14 @@ class KernelLaw(AdaptLaw):
             return None
         self.last = est
         system = estimated_loop(est)
-        sized = self._margin(est, accepted, system)
-        for margin in dict.fromkeys((sized, self.ctx.band_margin)):
-            try:
-                res = min_settle_time(
-                    system,
-                    band=self.ctx.band,
-                    r_max=self.ctx.r_max,
-                    horizon=self.ctx.horizon,
-                    band_margin=margin,
-                    incumbent=self.designed_ks,
-                    sensitivity_gains=None,
-                    # Held after M: resting by M would pin the FIR deviation's n - 1 delay states, leaving a
-                    # few free samples; the held class is the drive's own (issue 30).
-                    rest="hold",
-                )
-            except OptseekError:
-                continue
-            if res.r is not None:
-                self.designed_ks, self.margin = res.ks, margin
-                return InputSequence(res.r, res.r_ss)
-        return None
+        # Held after M: resting by M would pin the FIR deviation's n - 1 delay states, leaving a few free
+        # samples; the held class is the drive's own (issue 30).
+        margins = (self._margin(est, accepted, system), self.ctx.band_margin)
+        out = settle_redesign(self.ctx, system, margins, incumbent=self.designed_ks, rest="hold")
+        if out is None:
+            return None
+        ff, self.designed_ks, self.margin = out
+        return ff
 
     def info(self) -> dict[str, Any]:
         """The last estimate's hyperparameters."""

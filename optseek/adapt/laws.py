@@ -17,15 +17,16 @@ from typing import Any, ClassVar, overload
 import numpy as np
 
 from ..checks import is_int, is_real
-from ..errors import InputError, LimitError
+from ..errors import InputError, LimitError, OptseekError
 from ..inverses import zero_order
 from ..population import Population
 from ..problem import Problem
+from ..programs import min_settle_time
 from ..settle import Band
 from ..systems import System
 from ..trajectories import bang_bang, trajectory_settle
 from .drive import DEFAULT_WINDOW, MAX_SEEK_WINDOW, MIN_SEEK_WINDOW
-from .feedforward import Feedforward, FilterInput, true_ks
+from .feedforward import Feedforward, FilterInput, InputSequence, true_ks
 
 __all__ = [
     "ADAPT_BAND_MARGIN",
@@ -42,6 +43,7 @@ __all__ = [
     "peak_input",
     "pooled",
     "register_law",
+    "settle_redesign",
     "sized_margin",
     "start_design",
 ]
@@ -322,6 +324,61 @@ def sized_margin(
     ks = (true_ks(accepted, system, ctx.band) or 0) if settle is None else int(settle)
     half = min(ctx.band.below, ctx.band.above)
     return float(min(MAX_SIZED_MARGIN, confidence * float(np.max(spread[ks:], initial=0.0)) / half))
+
+
+def settle_redesign(
+    ctx: AdaptContext,
+    system: System,
+    margins: Sequence[float],
+    *,
+    incumbent: int | None = None,
+    plants: Sequence[System] | None = None,
+    rest: str = "auto",
+) -> tuple[InputSequence, int, float] | None:
+    """The settle program on an estimated loop with the context's bounds, at the first band margin an input meets.
+
+    A redesign's margin is sized from its estimate's spread; when no input of the horizon meets it (a
+    wide spread at high noise, a posterior still wide after the first seeks), the next margin in
+    ``margins`` (the context's own): the safeguard, not the margin, keeps a drive from a worse update.
+
+    Parameters
+    ----------
+    ctx : AdaptContext
+        The band, bounds and horizon.
+    system : System
+        The estimated loop.
+    margins : sequence of float
+        Band margins to try in order (repeats are tried once).
+    incumbent : int, optional
+        The last redesign's settle time: the search's first upper bracket (a warm start).
+    plants : sequence of System, optional
+        Further loops the input must settle (robust over them).
+    rest : str
+        :func:`optseek.min_settle_time`'s ``rest``.
+
+    Returns
+    -------
+    tuple or None
+        ``(input, k_s, margin)``, or ``None`` when no margin admits an input.
+    """
+    for margin in dict.fromkeys(margins):
+        try:
+            res = min_settle_time(
+                system,
+                plants=list(plants) if plants else None,
+                band=ctx.band,
+                r_max=ctx.r_max,
+                horizon=ctx.horizon,
+                band_margin=margin,
+                incumbent=incumbent,
+                sensitivity_gains=None,
+                rest=rest,
+            )
+        except OptseekError:
+            continue
+        if res.r is not None and res.ks is not None:
+            return InputSequence(res.r, res.r_ss), int(res.ks), float(margin)
+    return None
 
 
 def check_confidence(confidence: Any) -> None:

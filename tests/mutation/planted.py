@@ -373,8 +373,8 @@ REGRESSIONS = (
     Regression(
         "ident_no_margin_fallback",
         "optseek/adapt/ident.py",
-        "        for margin in dict.fromkeys((sized, self.ctx.band_margin)):\n",
-        "        for margin in (sized,):\n",
+        "        margins = (self._margin(est, accepted, plants), self.ctx.band_margin)\n",
+        "        margins = (self._margin(est, accepted, plants),)\n",
         "ident proposing nothing when its sized margin leaves no input (a drive stuck at its start)",
         tests=("tests/adapt/test_offmodel.py",),
     ),
