@@ -100,7 +100,8 @@ def check_model(est: Estimate, seeks: Sequence[tuple[np.ndarray, np.ndarray]], b
     H = est.system
     res = [np.asarray(y, float) - filter_tf(H.num, H.den, np.asarray(r, float)) for r, y in seeks]
     ys = [np.asarray(y, float) for _, y in seeks]
-    sigma = max(noise_level(ys, band), NOISE_FLOOR * max(abs(band.target), 1e-300))
+    floor = NOISE_FLOOR * max(abs(band.target), 1e-300)
+    sigma = max(noise_level(ys, band), floor)
     n = sum(e.size for e in res)
     m = sum(y.size - int(y.size * (1 - TAIL_FRACTION)) for y in ys)
     rms = float(np.sqrt(sum(float(e @ e) for e in res) / max(n, 1)))
@@ -108,7 +109,6 @@ def check_model(est: Estimate, seeks: Sequence[tuple[np.ndarray, np.ndarray]], b
     # Relative standard errors: the RMS of n samples (1 / sqrt(2 n)), the MAD of m (1 / sqrt(2 eff m)).
     limit = 1.0 + FIT_Z * float(np.sqrt(1.0 / (2.0 * n) + 1.0 / (2.0 * MAD_EFFICIENCY * max(m, 1))))
     q = 0.0
-    floor = NOISE_FLOOR * max(abs(band.target), 1e-300)
     for e in res if rms > floor else ():  # an exact model's residual is the solver's: nothing to test
         e = e - np.mean(e)
         N = e.size
