@@ -20,9 +20,9 @@ setup: $(STAMP)
 ## install it in a fresh environment and run it from outside the checkout (CI runs this).
 test: lint check wheel-check
 
-## make check: the test suite alone.
+## make check: the test suite alone, on every core (pytest-xdist; `pytest -n 0` runs it in one process).
 check: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto
 
 lint: $(STAMP)
 	$(BIN)/ruff check optseek tests

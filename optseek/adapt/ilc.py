@@ -1,6 +1,8 @@
 """``ilc``: model-free norm-optimal iterative learning control with a settle-aware weight.
 
-Seek ``j`` measured the error ``e_j = y_ref - y_j`` (``y_ref`` the step).  The next input solves
+The accepted design's seeks, averaged (the safeguard's repeats included: ``n`` seeks carry
+``sigma / sqrt(n)``), measure its error ``e_j = y_ref - mean(y_j)`` (``y_ref`` the step).  The next
+input solves
 the QP, on the nominal lifted model ``G_0`` (the ``window x horizon`` Toeplitz matrix of the
 nominal closed loop's impulse response),
 
@@ -8,8 +10,8 @@ nominal closed loop's impulse response),
 
 ``r_{j+1} = r_j + D`` (free for ``horizon`` samples, then ``r_ss``), solved as bounded least
 squares (``scipy.optimize.lsq_linear``).  ``W`` is settle-aware: weight ``EPS_WEIGHT`` before the
-target sample ``k_t`` (the transient is free), 1 from it, and ``1 + EMPHASIS`` where the last
-seek left the band after ``k_t``.  ``k_t`` starts at the starting design's measured settle and is
+target sample ``k_t`` (the transient is free), 1 from it, and ``1 + EMPHASIS`` where the average
+left the band after ``k_t``.  ``k_t`` starts at the starting design's measured settle and is
 set one sample below what each accepted update reaches; a rejected update raises it by one.
 
 **When it converges** (:func:`contraction`): on a drive with lifted model ``G``, the
@@ -27,6 +29,7 @@ the spectral radius from about ``k = 2`` (1.9 there: the learning overshoots and
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -38,9 +41,18 @@ from ..lti import filter_tf
 from ..systems import System
 from .feedforward import Feedforward, InputSequence
 from .laws import AdaptContext, AdaptLaw, SeekRecord, register_law
-from .safeguard import noise_level
+from .safeguard import Spread, noise_level, score
 
-__all__ = ["EMPHASIS", "EPS_WEIGHT", "IlcLaw", "contraction", "lifted", "settle_weight", "spectral_radius"]
+__all__ = [
+    "EMPHASIS",
+    "EPS_WEIGHT",
+    "IlcLaw",
+    "contraction",
+    "design_spread",
+    "lifted",
+    "settle_weight",
+    "spectral_radius",
+]
 
 #: Weight of the samples before the target (free transient; positive so that ``Q`` is definite).
 EPS_WEIGHT = 1e-3
@@ -55,6 +67,30 @@ LEARNED_MIN = 16
 LEARNED_FACTOR = 3
 #: Default ``rho``: the pull of ``r`` towards ``r_ss``.
 REST_PENALTY = 1e-4
+
+
+def design_spread(history: Sequence[SeekRecord]) -> Spread:
+    """The seeks' scatter about their own design's mean (:class:`~.safeguard.Spread`): the noise, from repeats.
+
+    Parameters
+    ----------
+    history : sequence of SeekRecord
+        The seeks.
+
+    Returns
+    -------
+    Spread
+        No degrees of freedom until some design has been sought twice.
+    """
+    groups: dict[int, list[np.ndarray]] = {}
+    for h in history:
+        groups.setdefault(id(h.ff), []).append(h.y)
+    out = Spread()
+    for ys in groups.values():
+        if len(ys) > 1:
+            Y = np.asarray(ys, float)
+            out = out + Spread(float(np.sum((Y - Y.mean(axis=0)) ** 2)), (len(ys) - 1) * Y.shape[1])
+    return out
 
 
 def lifted(system: System, window: int, horizon: int) -> np.ndarray:
@@ -185,26 +221,33 @@ class IlcLaw(AdaptLaw):
         self.G0 = lifted(H, ctx.window, self._inputs())
         self.k_target: int | None = None
         self.targets: list[int] = []
+        self._accepted: Feedforward | None = None
 
     def propose(self, history: Sequence[SeekRecord], accepted: Feedforward) -> Feedforward | None:
-        """One norm-optimal step from the last seek of the accepted design (or the last accepted seek)."""
-        last = next(h for h in reversed(history) if h.accepted)
-        if self.k_target is None:
-            self.k_target = max(1, last.score - 1)
-        elif last is history[-1] and last.ff is not history[0].ff and last.score <= self.k_target:
-            # The drive allowed it: ask one sample more than the update reached.
-            self.k_target = max(1, last.score - 1)
-        self.targets.append(self.k_target)
+        """One norm-optimal step from the accepted design's seeks, averaged (repeats are data too)."""
         band = self.ctx.band
-        e = band.target - last.y
+        last = next(h for h in reversed(history) if h.accepted)
+        ys = np.array([h.y for h in history if h.ff is last.ff])
+        sigma = noise_level([h.y for h in history if not h.repeat], band, design_spread(history))
+        # The average of n seeks carries sigma / sqrt(n): the error learned is that much cleaner.
+        noise = sigma / float(np.sqrt(len(ys)))
+        mean = ys.mean(axis=0)
+        seen = replace(last, y=mean, score=score(mean, band, noise))
+        if self.k_target is None:
+            self.k_target = max(1, seen.score - 1)
+        elif accepted is not self._accepted and seen.score <= self.k_target:
+            # The drive allowed a new design: ask one sample more than it reached.
+            self.k_target = max(1, seen.score - 1)
+        self._accepted = accepted
+        self.targets.append(self.k_target)
+        e = band.target - mean
         half = min(band.below, band.above)
-        sigma = noise_level([h.y for h in history], band)
         # The noise's share of the error decides the step penalty: learning the noise into r is
-        # what makes an ILC drift at high noise, so the penalty grows with (sigma / half-width)^2.
-        self.s_eff = max(self.s, NOISE_PENALTY * (sigma / half) ** 2)
+        # what makes an ILC drift at high noise, so the penalty grows with (noise / half-width)^2.
+        self.s_eff = max(self.s, NOISE_PENALTY * (noise / half) ** 2)
         # The emphasis marks the samples outside the band tightened by the margin by more than the
-        # noise explains (2 sigma): room for the noise, and no chasing of it.
-        return self._step(last, e, settle_weight(e, self.k_target, (1.0 - self.ctx.band_margin) * half + 2.0 * sigma))
+        # noise explains (2 sigma of the average): room for the noise, and no chasing of it.
+        return self._step(seen, e, settle_weight(e, self.k_target, (1.0 - self.ctx.band_margin) * half + 2.0 * noise))
 
     def _step(self, last: SeekRecord, e: np.ndarray, w: np.ndarray) -> Feedforward | None:
         """The bounded least-squares step on the first learned samples; the input after them is kept."""

@@ -43,6 +43,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -54,7 +55,15 @@ from ..lti import filter_tf
 from ..results import Result
 from ..systems import System
 
-__all__ = ["KERNELS", "MAX_TAPS", "ResponseEstimate", "check_options", "estimate_response", "kernel_matrix"]
+__all__ = [
+    "KERNELS",
+    "MAX_TAPS",
+    "Products",
+    "ResponseEstimate",
+    "check_options",
+    "estimate_response",
+    "kernel_matrix",
+]
 
 #: The stable-spline kernels (see the module docstring).
 KERNELS: tuple[str, ...] = ("tc", "dc")
@@ -202,6 +211,22 @@ def _toeplitz(r: np.ndarray, taps: int) -> np.ndarray:
     return sla.toeplitz(col, np.zeros(taps))
 
 
+#: An input's fixed products for :func:`estimate_response`, keyed by ``(taps, r.tobytes())``.
+Products = dict[tuple[int, bytes], tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+def _products(nominal: System, r: np.ndarray, taps: int, cache: Products | None) -> tuple[np.ndarray, ...]:
+    """``(Phi, Phi' Phi, H_0 r)`` for input ``r``, from ``cache`` when it holds them."""
+    key = (taps, r.tobytes())
+    if cache is not None and key in cache:
+        return cache[key]
+    Phi = _toeplitz(r, taps)
+    out = (Phi, Phi.T @ Phi, filter_tf(nominal.num, nominal.den, r))
+    if cache is not None:
+        cache[key] = out
+    return out
+
+
 def _factor(kind: str, taps: int, beta: float, rho: float) -> np.ndarray:
     K = kernel_matrix(kind, taps, beta, rho)
     K[np.diag_indices(taps)] += KERNEL_JITTER * max(float(np.max(np.diag(K))), 1e-300)
@@ -259,11 +284,12 @@ def _profile_ratio(ev: np.ndarray, c2: np.ndarray, zz: float, N: int, floor: flo
 
 def estimate_response(
     nominal: System,
-    seeks: Sequence[tuple[np.ndarray, np.ndarray]],
+    seeks: Sequence[tuple[Any, ...]],
     *,
     taps: int = 100,
     kernel: str = "tc",
     start: dict[str, float] | None = None,
+    cache: Products | None = None,
 ) -> ResponseEstimate:
     """The posterior of the drive's deviation from ``nominal``, hyperparameters by marginal likelihood.
 
@@ -271,8 +297,9 @@ def estimate_response(
     ----------
     nominal : System
         The prior mean (the nominal closed loop, from ``r`` to ``y``).
-    seeks : sequence of (r, y)
-        Each seek's loop input and measured output, from rest, of equal lengths.
+    seeks : sequence of (r, y) or (r, y, n)
+        Each seek's loop input and measured output, from rest, of equal lengths; with ``n``, ``y``
+        is the mean of ``n`` seeks of that input (it weighs as ``n`` seeks: ``optseek.adapt.laws.grouped``).
     taps : int
         The deviation's length (at most :data:`MAX_TAPS`).
     kernel : {"tc", "dc"}
@@ -280,6 +307,10 @@ def estimate_response(
     start : dict, optional
         A last estimate's ``hyper``: the decay is searched near its ``beta`` (and ``rho``) only, a
         warm start (an adapting drive's response changes little between seeks).
+    cache : dict, optional
+        The caller's store of each input's fixed products (its Toeplitz matrix, their Gram matrix,
+        the nominal response), kept across calls with the same ``nominal`` and ``taps``: a design
+        sought again costs ``O(N taps)``, not ``O(N taps^2)``.
 
     Returns
     -------
@@ -297,15 +328,19 @@ def estimate_response(
     G = np.zeros((n, n))
     b = np.zeros(n)
     zz, N = 0.0, 0
-    for r, y in seeks:
-        r, y = np.asarray(r, dtype=float).ravel(), np.asarray(y, dtype=float).ravel()
+    for seek in seeks:
+        r, y = np.asarray(seek[0], dtype=float).ravel(), np.asarray(seek[1], dtype=float).ravel()
+        count = seek[2] if len(seek) > 2 else 1
         if r.size != y.size or not (np.all(np.isfinite(r)) and np.all(np.isfinite(y))):
             raise InputError("each seek needs finite r and y of the same length")
-        z = y - filter_tf(nominal.num, nominal.den, r)
-        Phi = _toeplitz(r, n)
-        G += Phi.T @ Phi
-        b += Phi.T @ z
-        zz += float(z @ z)
+        if not is_int(count) or count < 1:
+            raise InputError(f"a seek's count (the seeks its y averages) must be a positive integer, got {count!r}")
+        Phi, gram, h0r = _products(nominal, r, n, cache)
+        z = y - h0r
+        # The mean of `count` seeks weighs as `count` seeks (its noise is sigma / sqrt(count)).
+        G += count * gram
+        b += count * (Phi.T @ z)
+        zz += count * float(z @ z)
         N += z.size
     if N <= n:
         raise InputError(f"{N} samples cannot estimate {n} taps: give more or longer seeks, or fewer taps")

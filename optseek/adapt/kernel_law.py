@@ -22,14 +22,14 @@ from ..errors import OptseekError
 from ..systems import System
 from .drive import measured_ks
 from .feedforward import Feedforward
-from .kernel import ResponseEstimate, check_options, estimate_response
+from .kernel import Products, ResponseEstimate, check_options, estimate_response
 from .laws import (
     MAX_MARGIN,
     AdaptContext,
     AdaptLaw,
     SeekRecord,
     check_confidence,
-    pooled,
+    grouped,
     register_law,
     settle_redesign,
     sized_margin,
@@ -89,6 +89,7 @@ class KernelLaw(AdaptLaw):
         check_confidence(confidence)
         self.taps, self.kernel, self.confidence = int(taps), kernel, float(confidence)
         self.last: ResponseEstimate | None = None
+        self._products: Products = {}
         self.designed_ks: int | None = None
         #: The band margin of the last design.
         self.margin: float | None = None
@@ -111,10 +112,11 @@ class KernelLaw(AdaptLaw):
         try:
             est = estimate_response(
                 self.ctx.problem.system,
-                pooled(history),
+                grouped(history),
                 taps=self.taps,
                 kernel=self.kernel,
                 start=None if self.last is None else self.last.hyper,  # warm: the decay moves little per seek
+                cache=self._products,  # a design sought again reuses its Gram matrix
             )
         except OptseekError:
             return None

@@ -39,6 +39,7 @@ __all__ = [
     "AdaptLaw",
     "SeekRecord",
     "check_confidence",
+    "grouped",
     "make_law",
     "peak_input",
     "pooled",
@@ -184,12 +185,33 @@ class SeekRecord:
     repeat: bool = False
 
 
+def grouped(history: Sequence[SeekRecord]) -> list[tuple[np.ndarray, np.ndarray, int]]:
+    """The seeks by design: one ``(r, mean y, n)`` per design, in the order each was first sought.
+
+    For a linear drive with white noise the mean of ``n`` seeks of one input is a sufficient
+    statistic for the drive's response; its noise is ``sigma / sqrt(n)``.
+
+    Parameters
+    ----------
+    history : sequence of SeekRecord
+        The seeks.
+
+    Returns
+    -------
+    list of (ndarray, ndarray, int)
+    """
+    groups: dict[int, list[SeekRecord]] = {}
+    for h in history:
+        groups.setdefault(id(h.ff), []).append(h)
+    return [(g[0].r, np.mean([h.y for h in g], axis=0), len(g)) for g in groups.values()]
+
+
 def pooled(history: Sequence[SeekRecord]) -> list[tuple[np.ndarray, np.ndarray]]:
     """The seeks as least-squares data, repeats pooled: one ``(sqrt(n) r, sqrt(n) mean y)`` per design.
 
-    For a linear drive with white noise the mean of ``n`` seeks of one input is a sufficient
-    statistic, and scaling by ``sqrt(n)`` restores unit noise: a least-squares fit to the pooled
-    data equals the fit to every seek (less a constant), at one seek's cost per design.
+    Scaling the mean of ``n`` seeks (:func:`grouped`) by ``sqrt(n)`` restores unit noise: a
+    least-squares fit to the pooled data equals the fit to every seek (less a constant), at one
+    seek's cost per design.
 
     Parameters
     ----------
@@ -201,14 +223,7 @@ def pooled(history: Sequence[SeekRecord]) -> list[tuple[np.ndarray, np.ndarray]]
     list of (ndarray, ndarray)
         In the order each design was first sought.
     """
-    groups: dict[int, list[SeekRecord]] = {}
-    for h in history:
-        groups.setdefault(id(h.ff), []).append(h)
-    out = []
-    for g in groups.values():
-        s = float(np.sqrt(len(g)))
-        out.append((s * g[0].r, s * np.mean([h.y for h in g], axis=0)))
-    return out
+    return [(float(np.sqrt(n)) * r, float(np.sqrt(n)) * m) for r, m, n in grouped(history)]
 
 
 #: The last start design, keyed by what it is computed from: the loop's coefficients and the band (an

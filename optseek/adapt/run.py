@@ -28,7 +28,7 @@ from .drive import Drive, measured_ks
 from .feedforward import Feedforward, FilterInput, InputSequence
 from .laws import AdaptContext, AdaptLaw, SeekRecord, make_law, peak_input
 from .plots import plot_drive
-from .safeguard import Evidence, Look, decide, look, noise_level, sigma_bound
+from .safeguard import Evidence, Look, Spread, decide, look, noise_level, sigma_bound
 
 __all__ = ["EVALUATION_SEEKS", "MAX_SEEKS", "DriveAdaptation", "adapt_drive", "check_seeks", "own_optimum"]
 
@@ -262,19 +262,22 @@ def adapt_drive(
     history: list[SeekRecord] = []
     ks = [drive.true_ks(start)]
     evidence = Evidence()  # the accepted design's seeks
+    closed = Spread()  # the noise that designs no longer compared showed
     firsts: list[Look] = []  # each step's first seek
+    first_ys: list[np.ndarray] = []  # their outputs: the noise level's tails until a design is repeated
     repeats: list[int] = []
     kept: list[bool] = []  # each step's verdict (True for a look at the accepted design)
 
-    def measure(ff: Feedforward) -> tuple[np.ndarray, np.ndarray, Look]:
+    def measure(ff: Feedforward, spread: Spread) -> tuple[np.ndarray, np.ndarray, Look]:
         r = ff.sequence(drive.window)
         y = drive.seek(ff)
-        return r, y, look(y, ctx.band, noise_level([h.y for h in history] + [y], ctx.band))
+        return r, y, look(y, ctx.band, noise_level([*first_ys, y], ctx.band, spread))
 
     for j in range(seeks):
         trial = accepted if j == 0 else (_proposal(law, history, accepted, ctx) or accepted)
-        r, y, seen = measure(trial)
+        r, y, seen = measure(trial, closed + evidence.spread)
         firsts.append(seen)
+        first_ys.append(y)
         if trial is accepted:  # the starting design, or no proposal: one more look at it
             evidence = evidence.add(y)
             history.append(SeekRecord(trial, r, y, seen.score, True))
@@ -285,12 +288,12 @@ def adapt_drive(
         step = [SeekRecord(trial, r, y, seen.score, False)]
         tried = Evidence().add(y)
         while True:
-            sigma = sigma_bound([h.y for h in history] + [h.y for h in step], ctx.band)
-            verdict = decide(tried, evidence, ctx.band, sigma)
+            spread = closed + evidence.spread + tried.spread
+            verdict = decide(tried, evidence, ctx.band, sigma_bound(first_ys, ctx.band, spread))
             if verdict in ("keep", "revert"):
                 break
             again = trial if verdict == "repeat_trial" else accepted
-            r, y, seen = measure(again)
+            r, y, seen = measure(again, spread)
             step.append(SeekRecord(again, r, y, seen.score, again is accepted, repeat=True))
             if again is trial:
                 tried = tried.add(y)
@@ -302,8 +305,10 @@ def adapt_drive(
         # Every seek of the trial carries the verdict (a law reads which designs the drive allowed).
         history.extend(replace(h, accepted=True) if h.ff is trial and keep else h for h in step)
         if keep:
+            closed = closed + evidence.spread
             accepted, evidence = trial, tried
         else:
+            closed = closed + tried.spread
             law.rejected(trial)
         ks.append(ks[-1] if not keep else drive.true_ks(accepted))
     elapsed = time.perf_counter() - t0

@@ -4,11 +4,12 @@ A drive sees its settle time only through noise.  The safeguard keeps, per desig
 its seeks (:class:`Evidence`).  Around that average the true output lies within ``z sigma / sqrt(n)``
 at every sample of the window, except with probability :data:`BRACKET_MISS` (Bonferroni over the
 window's ``N`` samples and the :data:`LOOKS` sizes at which a design's average is read:
-``z = Phi^-1(1 - alpha / 2 N L)`` with ``alpha =`` :data:`BRACKET_MISS`, 5.0 for ``N = 200``).
+``z = Phi^-1(1 - alpha / 2 N L)`` with ``alpha =`` :data:`BRACKET_MISS`, 5.04 for ``N = 200``).
 So two settles bracket the design's true one (:meth:`Evidence.bounds`): the average's settle on
 the band *widened* by that slack is a lower bound, its settle on the band *narrowed* by it an
-upper bound.  ``sigma`` is the noise level the
-seeks' tails show (:func:`noise_level`), taken at an upper confidence limit (:func:`sigma_bound`).
+upper bound.  ``sigma`` is the noise level the seeks show (:func:`noise_level`): their scatter
+about their own design's mean once a design has been sought twice (:class:`Spread`, free of the
+loop's own motion), the tails' before; it is taken at an upper confidence limit (:func:`sigma_bound`).
 
 **The decision** (:func:`decide`) compares an update with the accepted design:
 
@@ -39,6 +40,7 @@ from statistics import NormalDist
 from typing import Literal
 
 import numpy as np
+from scipy.stats import chi2
 
 from ..settle import Band
 from .drive import measured_ks
@@ -48,11 +50,13 @@ __all__ = [
     "FALSE_ALARM",
     "LOOKS",
     "MAX_LOOKS",
+    "SIGMA_MISS",
     "SIGMA_Z",
     "TAIL_FRACTION",
     "Decision",
     "Evidence",
     "Look",
+    "Spread",
     "decide",
     "look",
     "noise_level",
@@ -68,10 +72,14 @@ BRACKET_MISS = 1e-3
 #: The last fraction of each seek's window taken as at rest, for the noise estimate.
 TAIL_FRACTION = 0.25
 #: Most seeks of one design a decision averages (repeats included): the slack falls as ``1 / sqrt(n)``.
-MAX_LOOKS = 64
+#: At 3 % noise 64 seeks leave a slack of 1.9 % of the step, too wide to tell apart the small steps
+#: of ``ilc`` and ``inverse``; 1024 leave 0.5 % (a single-track seek takes about a millisecond).
+MAX_LOOKS = 1024
 #: The averages' sizes at which a decision may be read (``1, 2, 4, .., MAX_LOOKS``): the Bonferroni count.
 LOOKS = int(np.log2(MAX_LOOKS)) + 1
-#: Standard errors added to the noise estimate for its upper confidence limit (one-sided 0.1 %).
+#: Probability that the noise level's upper confidence limit (:func:`sigma_bound`) falls below it.
+SIGMA_MISS = 1e-3
+#: Standard errors added to the tails' noise estimate for that limit (one-sided :data:`SIGMA_MISS`).
 SIGMA_Z = 3.09
 #: sigma from the median absolute deviation of Gaussian data.
 MAD_TO_SIGMA = 1.4826
@@ -82,44 +90,78 @@ MAD_EFFICIENCY = 0.37
 Decision = Literal["keep", "revert", "repeat_trial", "repeat_accepted"]
 
 
-def noise_level(ys: Sequence[np.ndarray], band: Band) -> float:
-    """The measurement noise's standard deviation, from the seeks' tails (robust: median absolute deviation).
+@dataclass(frozen=True)
+class Spread:
+    """The seeks' scatter about their own design's mean: pure noise, whatever the loop does.
+
+    Two seeks of one design on a linear drive differ only by their noise, so the squared
+    deviations from each design's mean, summed over samples and designs, estimate ``sigma^2``
+    with ``dof`` degrees of freedom, free of the ringing or the slow creep that a tail at rest
+    assumes away (:func:`noise_level`'s median absolute deviation reads those as noise).
+
+    Attributes
+    ----------
+    ss : float
+        Sum of squared deviations from each design's mean.
+    dof : int
+        Its degrees of freedom: ``(n - 1) N`` per design of ``n`` seeks of ``N`` samples.
+    """
+
+    ss: float = 0.0
+    dof: int = 0
+
+    def __add__(self, other: Spread) -> Spread:
+        return Spread(self.ss + other.ss, self.dof + other.dof)
+
+
+def noise_level(ys: Sequence[np.ndarray], band: Band, spread: Spread | None = None) -> float:
+    """The measurement noise's standard deviation: from repeated seeks when there are any, else the tails.
 
     Parameters
     ----------
     ys : sequence of ndarray
-        Measured outputs.
+        Measured outputs (read only when ``spread`` has no degrees of freedom).
     band : Band
         The band (its target is where the output rests).
+    spread : Spread, optional
+        The seeks' scatter about their designs' means: ``sqrt(ss / dof)`` when ``dof > 0``.
 
     Returns
     -------
     float
-        In output units.
+        In output units.  Without repeats: the median absolute deviation of the last
+        :data:`TAIL_FRACTION` of each seek (robust, but a tail that still rings reads high).
     """
+    if spread is not None and spread.dof > 0:
+        return float(np.sqrt(spread.ss / spread.dof))
     tails = [np.asarray(y, float)[int(len(y) * (1 - TAIL_FRACTION)) :] for y in ys]
     dev = np.concatenate([t - np.median(t) for t in tails if t.size]) if tails else np.zeros(0)
     return float(MAD_TO_SIGMA * np.median(np.abs(dev))) if dev.size else 0.0
 
 
-def sigma_bound(ys: Sequence[np.ndarray], band: Band) -> float:
-    """An upper confidence limit of the noise level: :func:`noise_level` plus :data:`SIGMA_Z` standard errors.
+def sigma_bound(ys: Sequence[np.ndarray], band: Band, spread: Spread | None = None) -> float:
+    """An upper confidence limit (one-sided :data:`SIGMA_MISS`) of the noise level (:func:`noise_level`).
 
-    The median absolute deviation of ``m`` Gaussian samples estimates ``sigma`` with relative
-    standard error ``1 / sqrt(2 MAD_EFFICIENCY m)``; the safeguard's brackets use this limit so that
-    an estimate that came out low does not make them too narrow.
+    From repeats, the chi-square limit ``sqrt(ss / chi2_ppf(SIGMA_MISS, dof))`` (exact for white
+    Gaussian noise).  Without, the tails' median absolute deviation of ``m`` samples plus
+    :data:`SIGMA_Z` standard errors, ``1 / sqrt(2 MAD_EFFICIENCY m)`` relative.  The safeguard's
+    brackets use this limit so that an estimate that came out low does not make them too narrow.
 
     Parameters
     ----------
     ys : sequence of ndarray
-        Measured outputs (every seek so far).
+        Measured outputs (read only when ``spread`` has no degrees of freedom).
     band : Band
         The band.
+    spread : Spread, optional
+        The seeks' scatter about their designs' means.
 
     Returns
     -------
     float
     """
+    if spread is not None and spread.dof > 0:
+        return float(np.sqrt(spread.ss / chi2.ppf(SIGMA_MISS, spread.dof)))
     m = sum(len(y) - int(len(y) * (1 - TAIL_FRACTION)) for y in ys)
     if m == 0:
         return 0.0
@@ -181,22 +223,48 @@ def score(y: np.ndarray, band: Band, sigma: float) -> int:
 class Evidence:
     """The seeks of one design, averaged: its bracket on the true settle (see the module).
 
+    Held as running sums, so a seek costs one pass over its samples however many came before
+    (a design may be sought :data:`MAX_LOOKS` times).  Build it with :meth:`of` or :meth:`add`.
+
     Attributes
     ----------
-    ys : tuple of ndarray
-        Its measured outputs, at most :data:`MAX_LOOKS`.
+    n : int
+        Seeks held, at most :data:`MAX_LOOKS`.
+    total : ndarray or None
+        Their sum, sample by sample.
+    ss : float
+        Their squared deviations from their mean, summed (Welford's update): the noise they show.
+    snapshot : ndarray or None
+        The mean of the first :attr:`used` seeks (what :meth:`bounds` reads).
     """
 
-    ys: tuple[np.ndarray, ...] = ()
+    n: int = 0
+    total: np.ndarray | None = field(default=None, repr=False)
+    ss: float = 0.0
+    snapshot: np.ndarray | None = field(default=None, repr=False)
+
+    @classmethod
+    def of(cls, ys: Sequence[np.ndarray]) -> Evidence:
+        """The evidence of these seeks (the first :data:`MAX_LOOKS`)."""
+        out = cls()
+        for y in ys:
+            out = out.add(y)
+        return out
 
     def add(self, y: np.ndarray) -> Evidence:
         """This evidence with one more seek (unchanged once it holds :data:`MAX_LOOKS`)."""
-        return self if self.full else Evidence((*self.ys, np.asarray(y, float)))
-
-    @property
-    def n(self) -> int:
-        """Seeks held."""
-        return len(self.ys)
+        if self.full:
+            return self
+        y = np.asarray(y, float)
+        if self.total is None:
+            return Evidence(1, y.copy(), 0.0, y.copy())
+        if y.shape != self.total.shape:
+            raise ValueError(f"a seek of {y.size} samples added to seeks of {self.total.size}")
+        n = self.n + 1
+        dev = y - self.total / self.n
+        total = self.total + y
+        snapshot = total / n if n & (n - 1) == 0 else self.snapshot
+        return Evidence(n, total, self.ss + float(dev @ dev) * (n - 1) / n, snapshot)
 
     @property
     def full(self) -> bool:
@@ -207,6 +275,16 @@ class Evidence:
     def used(self) -> int:
         """Seeks averaged: the largest power of two up to :attr:`n` (the sizes the Bonferroni count covers)."""
         return 0 if self.n == 0 else 1 << (self.n.bit_length() - 1)
+
+    @property
+    def window(self) -> int:
+        """Samples per seek (0 before the first)."""
+        return 0 if self.total is None else int(self.total.size)
+
+    @property
+    def spread(self) -> Spread:
+        """Its seeks' scatter about their mean (``(n - 1) N`` degrees of freedom)."""
+        return Spread(self.ss, max(self.n - 1, 0) * self.window)
 
     def bounds(self, band: Band, sigma: float) -> tuple[int, int]:
         """``(lower, upper)`` on the true settle: the average's settles on the widened and the narrowed band.
@@ -224,11 +302,15 @@ class Evidence:
             Samples; ``upper`` is the window's length when the average does not stay in the narrowed
             band to its end (nothing is proved).
         """
-        if self.n == 0:
+        if self.snapshot is None:
             raise ValueError("no seeks: nothing to bound")
-        mean = np.mean(self.ys[: self.used], axis=0)
-        slack = noise_threshold(mean.size, LOOKS, BRACKET_MISS) * max(float(sigma), 0.0) / float(np.sqrt(self.used))
-        return _settle(mean, band, slack), _settle(mean, band, -slack)
+        slack = self.slack(sigma)
+        return _settle(self.snapshot, band, slack), _settle(self.snapshot, band, -slack)
+
+    def slack(self, sigma: float, n: int | None = None) -> float:
+        """The bracket's half-width in output units: ``z sigma / sqrt(n)``, ``n`` :attr:`used` by default."""
+        n = self.used if n is None else n
+        return noise_threshold(self.window, LOOKS, BRACKET_MISS) * max(float(sigma), 0.0) / float(np.sqrt(max(n, 1)))
 
 
 def decide(trial: Evidence, accepted: Evidence, band: Band, sigma: float) -> Decision:
@@ -254,7 +336,7 @@ def decide(trial: Evidence, accepted: Evidence, band: Band, sigma: float) -> Dec
     lo_t, hi_t = trial.bounds(band, sigma)
     lo_a, hi_a = accepted.bounds(band, sigma)
     # An update not seen to settle inside the window is never proved (what follows the window is unseen).
-    if hi_t < trial.ys[0].size and hi_t <= lo_a:
+    if hi_t < trial.window and hi_t <= lo_a:
         return "keep"
     if lo_t >= hi_a or (trial.full and accepted.full):
         return "revert"

@@ -90,11 +90,30 @@ def test_the_kernels_are_positive_semidefinite():
         ([(np.ones(50), np.ones(50))], {"taps": 0}, "taps"),
         ([(np.ones(50), np.ones(50))], {"kernel": "rbf"}, "kernel"),
         ([(np.ones(20), np.ones(20))], {"taps": 30}, "cannot estimate"),
+        ([(np.ones(50), np.ones(50), 0)], {}, "count"),
+        ([(np.ones(50), np.ones(50), 1.5)], {}, "count"),
     ],
 )
 def test_bad_input_gets_a_clear_error(stw, seeks, kw, match):
     with pytest.raises(InputError, match=match):
         estimate_response(stw.system, seeks, **kw)
+
+
+def test_a_mean_of_n_seeks_weighs_as_n_seeks_and_the_cache_changes_nothing(stw):
+    """``(r, mean, n)`` is the pooled ``(sqrt(n) r, sqrt(n) mean)``; cached products give the same estimate."""
+    true = loop_gain(stw.system, 1.2)
+    (r0, _), (r1, y1) = seeks_of(true, 2, 0.01, seed=3)
+    rng = np.random.default_rng(4)
+    mean0 = np.mean([filter_tf(true.num, true.den, r0) + 0.01 * rng.normal(size=N) for _ in range(4)], axis=0)
+    designs = [(r0, mean0, 4), (r1, y1, 1)]  # four seeks of one input, one of another
+    pooled = [(np.sqrt(n) * r, np.sqrt(n) * m) for r, m, n in designs]
+    cache: dict = {}
+    ref = estimate_response(stw.system, pooled, taps=40)
+    for _ in range(2):  # the second call reads every product from the cache
+        est = estimate_response(stw.system, designs, taps=40, cache=cache)
+        np.testing.assert_allclose(est.deviation, ref.deviation, rtol=1e-7, atol=1e-9)
+        assert est.hyper == pytest.approx(ref.hyper, rel=1e-6)
+    assert len(cache) == 2
 
 
 def _nll(est, seeks, kernel):

@@ -11,7 +11,9 @@ from optseek.adapt.safeguard import (
     FALSE_ALARM,
     LOOKS,
     MAX_LOOKS,
+    SIGMA_MISS,
     Evidence,
+    Spread,
     decide,
     noise_level,
     noise_threshold,
@@ -20,6 +22,7 @@ from optseek.adapt.safeguard import (
 )
 from optseek.population import loop_gain
 from optseek.programs import min_settle_time
+from optseek.settle import Band
 
 NOISES = (0.01, 0.03)
 
@@ -101,7 +104,7 @@ def _seeks(stw, ks_true, sigma, n, seed=0):
     y = np.ones(200)
     y[:ks_true] = 0.7
     rng = np.random.default_rng(seed)
-    return Evidence(tuple(y + sigma * rng.standard_normal(200) for _ in range(n)))
+    return Evidence.of([y + sigma * rng.standard_normal(200) for _ in range(n)])
 
 
 def test_an_evidence_averages_powers_of_two_up_to_max_looks(stw):
@@ -158,6 +161,42 @@ def test_the_noise_limit_covers_the_estimate_and_tightens_with_data(stw):
         few, stw.band
     )
     assert sigma_bound([], stw.band) == 0.0
+
+
+def test_an_evidence_keeps_the_running_mean_and_scatter_of_its_seeks():
+    rng = np.random.default_rng(4)
+    Y = rng.standard_normal((37, 50)) + np.linspace(0, 1, 50)
+    ev = Evidence.of(Y)
+    assert ev.n == 37 and ev.window == 50 and ev.used == 32
+    np.testing.assert_allclose(ev.snapshot, Y[:32].mean(axis=0), rtol=0, atol=1e-12)  # the power-of-two average
+    np.testing.assert_allclose(ev.ss, np.sum((Y - Y.mean(axis=0)) ** 2), rtol=1e-12)  # Welford = the batch sum
+    assert ev.spread == Spread(ev.ss, 36 * 50)
+    with pytest.raises(ValueError, match="samples"):
+        ev.add(np.zeros(49))
+
+
+def test_repeats_read_the_noise_where_a_ringing_tail_fools_the_tails():
+    """A lightly damped output still rings in its last quarter: the tails' MAD reads it as noise, the repeats do not."""
+    band_sigma, k = 0.01, np.arange(200)
+    true = 1.0 + 0.05 * np.exp(-k / 400.0) * np.sin(0.7 * k)  # still ringing at 4 % at the end
+    rng = np.random.default_rng(6)
+    ys = [true + band_sigma * rng.standard_normal(200) for _ in range(8)]
+    band = Band(1.0, 0.05, 0.05)
+    spread = Evidence.of(ys).spread
+    assert noise_level(ys, band) > 2 * band_sigma  # the ringing counted as noise
+    assert noise_level(ys, band, spread) == pytest.approx(band_sigma, rel=0.1)  # 1400 dof: 2 % sd
+    assert band_sigma < sigma_bound(ys, band, spread) < 1.15 * band_sigma
+    assert noise_level(ys, band, Spread()) == noise_level(ys, band)  # no repeats: the tails
+
+
+def test_the_repeats_noise_limit_misses_at_its_stated_rate():
+    """The chi-square limit falls below the true sigma in SIGMA_MISS of draws (here: 2 repeats of 200 samples)."""
+    rng = np.random.default_rng(7)
+    draws, dof = 20_000, 200
+    ss = np.sum(rng.standard_normal((draws, dof)) ** 2, axis=1)
+    below = sum(sigma_bound([], None, Spread(float(v), dof)) < 1.0 for v in ss)
+    expected = draws * SIGMA_MISS
+    assert abs(below - expected) < 4 * np.sqrt(expected) + 1  # binomial: 4 standard deviations
 
 
 class _SwappedTruth(Drive):

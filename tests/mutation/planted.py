@@ -344,8 +344,8 @@ REGRESSIONS = (
     Regression(
         "keep_on_lower_bound",
         "optseek/adapt/safeguard.py",
-        "if hi_t < trial.ys[0].size and hi_t <= lo_a:",
-        "if hi_t < trial.ys[0].size and lo_t <= lo_a:",
+        "if hi_t < trial.window and hi_t <= lo_a:",
+        "if hi_t < trial.window and lo_t <= lo_a:",
         "an update kept when its lower bound, not its upper, is no later than the accepted design's",
     ),
     Regression(
@@ -384,6 +384,34 @@ REGRESSIONS = (
         "        return 0.5 * (N * float(np.log(sig2)) + float(np.sum(np.log1p(g * ev))) + N)\n",
         "        return 0.5 * (N * float(np.log(sig2)) + N)\n",
         "the kernel likelihood's refinement without its log-determinant (the search walks to no regularisation)",
+    ),
+    Regression(
+        "ilc_learns_one_seek",
+        "optseek/adapt/ilc.py",
+        "        ys = np.array([h.y for h in history if h.ff is last.ff])\n",
+        "        ys = np.array([last.y])\n",
+        "the ILC learning from the last seek alone, its repeats ignored (at 3 % noise it learns the noise)",
+    ),
+    Regression(
+        "sigma_limit_lower",
+        "optseek/adapt/safeguard.py",
+        "chi2.ppf(SIGMA_MISS, spread.dof)",
+        "chi2.ppf(1 - SIGMA_MISS, spread.dof)",
+        "the repeats' noise limit taken at its lower confidence limit (the brackets too narrow)",
+    ),
+    Regression(
+        "welford_update_dropped",
+        "optseek/adapt/safeguard.py",
+        "self.ss + float(dev @ dev) * (n - 1) / n",
+        "self.ss + float(dev @ dev)",
+        "the running scatter of a design's seeks without Welford's factor (the noise read high)",
+    ),
+    Regression(
+        "kernel_count_ignored",
+        "optseek/adapt/kernel.py",
+        "        G += count * gram\n",
+        "        G += gram\n",
+        "the kernel estimate weighing a mean of n seeks as one seek in its Gram matrix",
     ),
     Regression(
         "start_cache_by_name",

@@ -8,8 +8,9 @@ loop; ``ident(fixed)``: the estimate and a fixed-order filter LP; ``kernel``: th
 drive's response, its marginal-likelihood search, and the held-class settle program on ``H_0 + D``).
 It is timed at ``M = 200`` free input samples
 on a ``stw`` drive at +10 % loop gain, median of ``runs`` drives: a fresh law steps after each of
-three seeks as the loop runs it, and its third step (warm-started from the first two, as every step
-after the first is) is ``step_ms``, its first ``first_step_ms``; beside a cold
+three seeks as the loop runs it (each seek runs the step before's proposal, as if kept), and its
+third step (warm-started from the first two, as every step after the first is) is ``step_ms``, its
+first ``first_step_ms``; beside a cold
 :func:`optseek.min_settle_time` on the drive's true loop with the same bounds.  ``ops`` counts
 the multiply-adds of the step's linear algebra (dense, as written), and ``ops_fixed`` those of a
 firmware version that keeps the weight fixed and precomputes the update's gain (one
@@ -39,14 +40,11 @@ WINDOW = 400
 HISTORY = 3
 
 
-def _history(ctx: AdaptContext, drive: Drive) -> list[SeekRecord]:
-    ff = start_design(ctx.problem)
-    out: list[SeekRecord] = []
-    for _ in range(HISTORY):
-        y = drive.seek(ff)
-        s = look(y, ctx.band, noise_level([h.y for h in out] + [y], ctx.band)).score
-        out.append(SeekRecord(ff, ff.sequence(drive.window), y, s, True))
-    return out
+def _record(ctx: AdaptContext, drive: Drive, ff: Any, history: list[SeekRecord]) -> SeekRecord:
+    """One seek of ``ff`` as the loop records it."""
+    y = drive.seek(ff)
+    s = look(y, ctx.band, noise_level([h.y for h in history] + [y], ctx.band)).score
+    return SeekRecord(ff, ff.sequence(drive.window), y, s, True)
 
 
 def _ops(law: str, ctx: AdaptContext, learned: int | None, taps: int, est: Any = None) -> tuple[int | None, int | None]:
@@ -111,14 +109,18 @@ def adapt_bench(runs: int = 7) -> dict[str, Any]:
         times, first, law = [], [], None
         for k in range(runs):
             drive = Drive(truth, pb.band, noise=0.01, seed=k, window=WINDOW)
-            hist = _history(ctx, drive)
             law = make_law(name, ctx, **opts)
-            # The first step (a fresh law), then the law's steps after it as the loop runs them:
+            hist: list[SeekRecord] = []
+            ff: Any = start_design(pb)
+            # The first step (a fresh law), then the law's steps after it as the loop runs them, each
+            # after a seek of the last step's proposal (a new design: its products are new to the law):
             # the last one, warm-started from the steps before, is what a drive pays per seek.
             for j in range(1, HISTORY + 1):
+                hist.append(_record(ctx, drive, ff, hist))
                 t0 = time.perf_counter()
-                law.propose(hist[:j], hist[j - 1].ff)
+                proposal = law.propose(hist, ff)
                 dt = time.perf_counter() - t0
+                ff = proposal or ff
                 if j == 1:
                     first.append(dt)
                 if j == HISTORY:
