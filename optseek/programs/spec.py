@@ -504,8 +504,8 @@ class ProgramSpec:
         For ``"polytope"`` rest there is no box (``inf``): the rows are
         ``sum_k G_ik |e_ik| <= margin_i`` (:attr:`rest_weights`, :meth:`rest_margins`).
         """
-        if self.rest == "hold":  # no rest rows
-            return [np.zeros(0) for _ in self.x_ss]
+        if self.rest == "hold":  # no rest rows (and no rest state: x_ss would realize every plant)
+            return [np.zeros(0) for _ in self.plants]
         if self.rest == "exact":
             return [np.zeros(x.size) for x in self.x_ss]
         if self.rest == "polytope":

@@ -80,10 +80,10 @@ def test_bad_ilc_options_are_clear_errors(ctx):
 def test_the_ilc_learns_from_the_average_of_the_repeats(stw, ctx, gain_pop, law):
     """At 3 % noise one seek's error is mostly noise; the accepted design's averaged seeks are not.
 
-    Member 8 starts at 20 against an own optimum of 4.  Learning from the last seek alone, neither
-    law's update is ever proved better by the safeguard and the drive stays at 20; from the average
-    both end within 1 of the optimum in 10 seeks.
+    Member 16 (the README table's noise seed 5) starts at 14 against an own optimum of 4.  Learning
+    from the last seek alone, ``ilc`` ends 3 above the optimum and ``inverse`` 2; from the average
+    both end within 1 in 10 seeks.
     """
-    drive = Drive.of(gain_pop, stw, 8, band=stw.band, noise=0.03, seed=0)
+    drive = Drive.of(gain_pop, stw, 16, band=stw.band, noise=0.03, seed=5)
     res = adapt_drive(drive, law, ctx, seeks=10, evaluation_seeks=0)
-    assert res.start_ks >= 15 and res.gap is not None and res.gap <= 1
+    assert res.start_ks >= 10 and res.gap is not None and res.gap <= 1

@@ -337,8 +337,8 @@ REGRESSIONS = (
     Regression(
         "bracket_swapped",
         "optseek/adapt/safeguard.py",
-        "return _settle(mean, band, slack), _settle(mean, band, -slack)",
-        "return _settle(mean, band, -slack), _settle(mean, band, slack)",
+        "return _settle(self.snapshot, band, slack), _settle(self.snapshot, band, -slack)",
+        "return _settle(self.snapshot, band, -slack), _settle(self.snapshot, band, slack)",
         "a design's bracket upside down (the narrowed band's settle taken as the lower bound)",
     ),
     Regression(
