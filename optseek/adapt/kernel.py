@@ -58,7 +58,6 @@ from ..systems import System
 __all__ = [
     "KERNELS",
     "MAX_TAPS",
-    "Products",
     "ResponseEstimate",
     "check_options",
     "estimate_response",

@@ -414,6 +414,27 @@ REGRESSIONS = (
         "the kernel estimate weighing a mean of n seeks as one seek in its Gram matrix",
     ),
     Regression(
+        "sos_scaling_removed",
+        "optseek/embedded/sections.py",
+        "            target = FULL_SCALE / raw[j] if raw[j] > 0 else 1.0\n",
+        "            target = 1.0\n",
+        "the second-order sections left unscaled (a node may overflow the number range)",
+    ),
+    Regression(
+        "c_state_off_by_one",
+        "optseek/embedded/codegen.py",
+        "(31 - {design.post_shift}));\n        s->x2[i] = s->x1[i]; s->x1[i] = x;",
+        "(31 - {design.post_shift}));\n        s->x2[i] = x; s->x1[i] = x;",
+        "the generated Q31 C shifting its input history by one sample too many",
+    ),
+    Regression(
+        "quantized_loss_kept",
+        "optseek/embedded/verify.py",
+        "    keeps = _no_worse(ks_q, ks_float) and (population is None or _no_worse(worst, worst_f))\n",
+        "    keeps = True\n",
+        "a quantized design that loses its settle time reported as keeping it",
+    ),
+    Regression(
         "start_cache_by_name",
         "optseek/adapt/laws.py",
         "    key = (problem.name, np.asarray(H.num).tobytes(), np.asarray(H.den).tobytes(), band.target, band.below, "
