@@ -84,6 +84,17 @@ def test_the_headline_numbers_are_the_guides_tested_ones():
     closed = min(int(_cells(hdd, f"| {m} |")[-1]) for m in ("zero-order", "ZPETC", "ZMETC", "Taylor(2)", "x0_zero"))
     want = f"robust input {robust}, order-21 filter {filt}, best closed form {closed} "
     assert head["the HDD resonance population, 1000 held-out drives"].startswith(want)
+    emb = guide[guide.index("| design | format | structure | k_s nominal (float64) |") :].split("\n\n")[0]
+    m9 = [_cells(emb, f"| zero-order (Method 9) | {f} | sos |") for f in ("q31", "q15")]
+    o8 = _cells(emb, "| robust order 8 | q31 | sos |")
+    nominal = m9[0][3].split()[0]
+    worst = m9[0][4].split()[1].strip("(),")  # float64's worst, which both formats keep (the cell: "q (float),")
+    assert all(c[3].split()[0] == nominal and c[7] == "yes" for c in m9)
+    q15_worst = m9[1][4].split()[0]
+    row = _cells(readme, "| Method 9 and the robust order-8 filter on a DSP")[1]
+    want = f"Method 9 keeps its {nominal} nominal and {worst} worst in Q31 and Q15 ({q15_worst} worst in Q15; "
+    assert row.startswith(want + f"`min_bits` {m9[0][-1]});")
+    assert f"keeps {o8[3].split()[0]} / {o8[4].split()[0]} in Q31 only (`min_bits` {o8[-1]}:" in row
     ident = _cells(guide, "| `ident`, σ = 1 % | 1000 |")
     assert ident[7] == "100 %" and "within 1 sample" in head["adaptation on STW ±15 %, 1 % noise"]
     assert head[

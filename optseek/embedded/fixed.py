@@ -55,6 +55,9 @@ STRUCTURES = {"sos": ("q15", "q31", "f32"), "sos32x64": ("q31",), "fir": ("q15",
 REST_LIMIT = 400_000
 #: Most samples stepped one by one while searching for a repeated state.
 CYCLE_LIMIT = 20_000
+#: A filter run offline into a table must rest to this fraction of its peak over the window's last quarter
+#: (the table then holds the design's ``r_ss``: the jump the loop sees is in the verified sequence).
+REST_RTOL = 1e-3
 
 
 def to_fixed(values: np.ndarray, bits: int, int_bits: int = 0) -> tuple[np.ndarray, int]:
@@ -258,7 +261,9 @@ def find_hold(design: FixedPointDesign) -> FixedPointDesign:
     input has died out), then sample by sample until its state repeats (at most :data:`CYCLE_LIMIT`
     more samples): a state is finite, so on a constant input it is eventually periodic.  The hold
     starts where the cycle does and holds the cycle's middle word; for a fixed point (period 1)
-    that is the word the output keeps anyway, and nothing changes.  A table holds ``r_ss``.
+    that is the word the output keeps anyway, and nothing changes.  The hold is then moved to the
+    first sample from which the output already equals the held word (its internal state may still
+    move: the output is the same, and the DSP stops computing sooner).  A table holds ``r_ss``.
 
     When the state does not repeat within the limit (a 64-bit history may creep for long), the
     hold is placed after it, on the last word, with ``period`` 0: the verification runs exactly the
@@ -277,7 +282,7 @@ def find_hold(design: FixedPointDesign) -> FixedPointDesign:
         return replace(design, hold_at=int(design.table.size), hold=design.rest, ripple=0.0, period=1)
     n0 = design.table.size + (0 if design.sections is None else impulse_length(design.sections.sos))
     n0 = min(n0, REST_LIMIT)
-    _, st, _ = design.cascade(design.inputs(n0))
+    first, st, _ = design.cascade(design.inputs(n0))
     seen: dict[bytes, int] = {}
     outs: list[Any] = []
     rest = np.asarray([design.rest], dtype=design.table.dtype)
@@ -289,7 +294,8 @@ def find_hold(design: FixedPointDesign) -> FixedPointDesign:
             lo, hi = cycle.min(), cycle.max()
             mid = cycle[np.argmin(np.abs(cycle.astype(float) - (float(lo) + float(hi)) / 2))]
             ripple = float(design.to_float(np.asarray([hi]))[0] - design.to_float(np.asarray([lo]))[0]) / 2
-            return replace(design, hold_at=n0 + j, hold=mid, ripple=ripple, period=i - j)
+            at = _earliest(np.concatenate([first, np.asarray(outs[:j], dtype=first.dtype)]), mid)
+            return replace(design, hold_at=at, hold=mid, ripple=ripple, period=i - j)
         seen[key] = i
         w, st, _ = design.cascade(rest, st)
         outs.append(w[0])
@@ -297,7 +303,15 @@ def find_hold(design: FixedPointDesign) -> FixedPointDesign:
     # runs exactly this sequence, so the hold costs nothing in rigour; the ripple says what it cut off.
     tail = np.asarray(outs)
     ripple = float(design.to_float(np.asarray([tail.max()]))[0] - design.to_float(np.asarray([tail.min()]))[0]) / 2
-    return replace(design, hold_at=n0 + CYCLE_LIMIT, hold=tail[-1], ripple=ripple, period=0)
+    at = _earliest(np.concatenate([first, tail.astype(first.dtype)]), tail[-1])
+    return replace(design, hold_at=at, hold=tail[-1], ripple=ripple, period=0)
+
+
+def _earliest(words: np.ndarray, hold: Any) -> int:
+    """The first sample from which ``words`` (up to the hold) all equal the held word: holding from there
+    gives the same output, and the DSP stops computing sooner."""
+    diff = np.flatnonzero(words != hold)
+    return int(diff[-1]) + 1 if diff.size else 0
 
 
 def _format(fmt: str) -> int:
@@ -383,11 +397,22 @@ def quantize(
     yd = bang_bang(int(d))
     kp = int(getattr(inv, "kp", 0) or 0)
     num, den = np.asarray(inv.num, float), np.asarray(inv.den, float)
-    if structure == "fir":  # run the filter offline (float64) and keep its r
-        r = filter_tf(num, den, yd.padded(window))
+    if structure == "fir":  # run the design offline (float64, by its own route) and keep its r
+        if hasattr(inv, "apply"):
+            r = np.asarray(inv.apply(yd, window, route="tf").r, dtype=float)
+        else:
+            r = filter_tf(num, den, yd.padded(window))
         nz = np.flatnonzero(r != 0.0)
         r = r[int(nz[0]) if nz.size else 0 :]
-        r_ss = float(np.polyval(num, 1.0) / np.polyval(den, 1.0))
+        r_ss = float(np.polyval(num, 1.0) / np.polyval(den, 1.0)) if np.polyval(den, 1.0) != 0 else float(r[-1])
+        tail = r[-max(r.size // 4, 1) :]
+        if not np.all(np.isfinite(r)) or np.max(np.abs(tail - r_ss)) > REST_RTOL * max(
+            float(np.max(np.abs(r))), 1e-300
+        ):
+            raise InputError(
+                f"{name}'s loop input has not come to rest within {window} samples (an unstable filter, or a slow "
+                "one): a table cannot hold it; export a stable design, or give a longer window"
+            )
         return _table(r, r_ss, format, bits, int(d), kp, name)
     long = yd.padded(max(window, 8 * yd.samples.size))
     sections = design_sections(

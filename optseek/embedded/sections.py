@@ -117,7 +117,8 @@ def impulse_length(sos: np.ndarray) -> int:
     if radius >= 1.0:
         raise InputError(
             f"the filter has a pole of radius {radius:.6g}: an unstable or marginally stable filter has no "
-            "bounded output to scale; export a stable design"
+            "bounded output to scale; export a stable design (a bounded input computed another way, as "
+            "x0_zero's, exports as its table: structure fir)"
         )
     if radius == 0.0:
         return 2 * len(sos) + 1

@@ -8,7 +8,8 @@ Run from the repository root::
 Each row re-verifies the quantized design (every sample of its loop input as the DSP computes it)
 on the nominal loop and over the population (members, vertices, grid, search, the loop-gain proof
 where it applies), beside the float64 design; ``min_bits`` is the shortest word length whose
-saturating Q arithmetic keeps both ``k_s`` (over ``--min-bits-count`` members when given).
+saturating Q arithmetic keeps both ``k_s`` (with ``--min-bits-count N``: over the first N members and
+the vertices only, no grid or search, for the ``ieej_hdd`` designs whose held inputs run 95,000 samples).
 """
 
 from __future__ import annotations
@@ -66,7 +67,8 @@ def main() -> None:
         src = design if path is None else design.inverse
         d = getattr(design, "d", None)
         t0 = time.perf_counter()
-        mb = min_bits(pb, src, small, structure=structure, d=d)
+        quick = {} if args.min_bits_count is None else {"grid": 0, "search": False}
+        mb = min_bits(pb, src, small, structure=structure, d=d, **quick)
         ref = None
         for fmt in args.formats.split(","):
             fixed = quantize(src, format=fmt, structure=structure, d=d)
