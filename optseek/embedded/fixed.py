@@ -420,11 +420,12 @@ def quantize(
     )
     coeffs, post, clipped = _cmsis_coeffs(sections, bits, format)
     rest: float
+    samples = np.concatenate([np.zeros(sections.delay), yd.samples])  # the delay the sections do not hold
     if format == "f32":
-        table = (yd.samples * 2.0**-sections.in_shift).astype(np.float32)
+        table = (samples * 2.0**-sections.in_shift).astype(np.float32)
         rest = float(np.float32(2.0**-sections.in_shift))
     else:
-        table, c2 = to_fixed(yd.samples * 2.0**-sections.in_shift, bits)
+        table, c2 = to_fixed(samples * 2.0**-sections.in_shift, bits)
         clipped += c2
         rest = int(table[-1])
     r_ss = float(np.polyval(num, 1.0) / np.polyval(den, 1.0))

@@ -75,6 +75,9 @@ class Sections:
         The pairing rule.
     scaling : str
         ``"l1"`` or ``"peak"`` (:func:`design_sections`).
+    delay : int
+        Samples the input is delayed before the sections: the filter's excess of poles over zeros
+        (the sections hold ``z^delay`` times the filter).
     """
 
     sos: np.ndarray
@@ -84,6 +87,7 @@ class Sections:
     noise_gain: float
     pairing: str
     scaling: str = "l1"
+    delay: int = 0
 
     @property
     def count(self) -> int:
@@ -92,7 +96,8 @@ class Sections:
 
     def response(self, u: np.ndarray) -> np.ndarray:
         """The scaled cascade's output to ``u`` in float64: ``r 2^-out_shift`` for ``u = y_d 2^-in_shift``."""
-        return sig.sosfilt(self.sos, np.asarray(u, dtype=float))
+        u = np.asarray(u, dtype=float)
+        return sig.sosfilt(self.sos, np.concatenate([np.zeros(self.delay), u])[: u.size])
 
 
 def impulse_length(sos: np.ndarray) -> int:
@@ -214,6 +219,9 @@ def design_sections(
         raise InputError('scaling="peak" scales to the trajectory the filter runs on: pass trajectory=y_d samples')
     b, a = _split(num, den)
     z, p, k = sig.tf2zpk(b, a)
+    # zpk2sos pads the zeros with zeros at the origin: a filter with more poles than zeros loses its
+    # delay z^-(poles - zeros) there, and the cascade is run that many samples late instead.
+    delay = max(len(p) - len(z), 0)
     sos = sig.zpk2sos(z, p, k, pairing=pairing)
     peak_in = 2.0**-in_shift
     u = None
@@ -234,7 +242,7 @@ def design_sections(
         applied = target
     peaks = _peaks(scaled, u, peak_in)
     gains = [impulse_l2sq(scaled[j + 1 :]) for j in range(len(scaled))]
-    return Sections(scaled, int(in_shift), out_shift, tuple(peaks), float(sum(gains)), pairing, scaling)
+    return Sections(scaled, int(in_shift), out_shift, tuple(peaks), float(sum(gains)), pairing, scaling, delay)
 
 
 def impulse_l2sq(sos: np.ndarray) -> float:

@@ -81,3 +81,13 @@ def test_bad_filters_get_clear_errors(num, den, kw, match):
 def test_impulse_l1_of_a_first_order_section():
     sos = np.array([[1.0, 0.0, 0.0, 1.0, -0.5, 0.0]])
     assert impulse_l1(sos) == pytest.approx(2.0, rel=1e-9)  # sum 0.5^k
+
+
+def test_a_strictly_proper_filter_keeps_its_delay():
+    """zpk2sos pads zeros at the origin; the excess of poles over zeros comes back as a delay of the input."""
+    num, den = [0.3, 0.1], [1.0, -0.9, 0.2, -0.01]  # relative degree 2
+    s = design_sections(num, den)
+    assert s.delay == 2
+    u = np.random.default_rng(1).standard_normal(60)
+    expected = filter_tf(num, den, u) * 2.0 ** (s.in_shift - s.out_shift)
+    np.testing.assert_allclose(s.response(u), expected, rtol=0, atol=1e-12)

@@ -433,6 +433,7 @@ REGRESSIONS = (
         "    keeps = _no_worse(ks_q, ks_float) and (population is None or _no_worse(worst, worst_f))\n",
         "    keeps = True\n",
         "a quantized design that loses its settle time reported as keeping it",
+        tests=("tests/embedded/test_fixed.py",),
     ),
     Regression(
         "start_cache_by_name",
