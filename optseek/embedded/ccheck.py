@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import InputError, LimitError
 from ..results import Result
 from .codegen import C_FLAGS, emit_c, harness_c
-from .fixed import FixedPointDesign
+from .quantized import FixedPointDesign
 
 __all__ = ["COMPILE_TIMEOUT", "CCheck", "compile_check", "compiler"]
 

@@ -26,7 +26,7 @@ import re
 import numpy as np
 
 from ..errors import InputError
-from .fixed import FixedPointDesign
+from .quantized import FixedPointDesign
 
 __all__ = ["C_FLAGS", "emit_c", "harness_c"]
 

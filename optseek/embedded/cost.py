@@ -1,6 +1,6 @@
 """What a design costs on the DSP, per sample and per seek: the paper's computational argument, counted.
 
-:func:`implementation_cost` counts a quantized design (:class:`~.fixed.FixedPointDesign`) as the
+:func:`implementation_cost` counts a quantized design (:class:`~.quantized.FixedPointDesign`) as the
 generated C runs it; :func:`filter_cost` counts a filter ``num / den`` in direct form before any
 quantization (what each closed-form method needs).  Counts are of the arithmetic in the sample
 loop: a multiply-accumulate is one multiply and one add; shifts, saturation and table reads are
@@ -15,7 +15,7 @@ import numpy as np
 
 from ..lti import poly_trim
 from ..results import Result
-from .fixed import FixedPointDesign
+from .quantized import FixedPointDesign
 
 __all__ = ["Cost", "filter_cost", "implementation_cost"]
 

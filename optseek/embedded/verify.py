@@ -1,7 +1,7 @@
 """Settle time after quantization: the DSP's loop input verified as any design, against float64.
 
 :func:`check_quantized` re-simulates the quantized design's loop input (every sample as the DSP
-computes it, :meth:`~.fixed.FixedPointDesign.as_input`) on the nominal loop and, with a population,
+computes it, :meth:`~.quantized.FixedPointDesign.as_input`) on the nominal loop and, with a population,
 over its members, the uncertainty set's vertices and grid, the adversarial search and the loop-gain
 proof where it applies (:func:`optseek.verify_design`), beside the same checks of the float64
 design.  :func:`min_bits` finds the shortest word length whose design keeps the float64 ``k_s``.
@@ -23,7 +23,7 @@ from ..results import Result
 from ..simulation import simulate
 from ..trajectories import Trajectory, bang_bang
 from ..verification import VerifiedOn, verify_design
-from .fixed import FixedPointDesign, quantize
+from .quantized import FixedPointDesign, quantize
 
 __all__ = ["BITS", "MinBits", "QuantizedCheck", "check_quantized", "float_design", "min_bits"]
 
@@ -122,7 +122,7 @@ def check_quantized(
     design : Inverse, FilterInput or InputSequence
         The float64 design ``fixed`` was quantized from.
     fixed : FixedPointDesign
-        Its quantization (:func:`~.fixed.quantize`).
+        Its quantization (:func:`~.quantized.quantize`).
     population : Population, optional
         Drives to verify over (members, vertices, grid, search, the loop-gain proof).
     d : int, optional
