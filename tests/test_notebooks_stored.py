@@ -24,8 +24,8 @@ def test_stored_executed_in_order_with_a_figure_and_no_error(path):
     assert any("image/png" in o.get("data", {}) for o in outputs), "a notebook shows at least one figure"
 
 
-def test_there_are_the_six_notebooks():
-    assert len(NOTEBOOKS) == 6
+def test_there_are_the_seven_notebooks():
+    assert len(NOTEBOOKS) == 7
 
 
 #: An absolute path on a machine (a user's home, a CI work tree, a scratch directory).
