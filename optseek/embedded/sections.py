@@ -144,10 +144,7 @@ def impulse_l1(sos: np.ndarray, length: int | None = None) -> float:
     -------
     float
     """
-    n = impulse_length(sos) if length is None else int(length)
-    imp = np.zeros(n)
-    imp[0] = 1.0
-    return float(np.sum(np.abs(sig.sosfilt(sos, imp))))
+    return float(np.sum(np.abs(_impulse(sos, length))))
 
 
 def _split(num: np.ndarray, den: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -259,7 +256,11 @@ def impulse_l2sq(sos: np.ndarray) -> float:
     """
     if len(sos) == 0:
         return 1.0
-    n = impulse_length(sos)
-    imp = np.zeros(n)
+    return float(np.sum(_impulse(sos) ** 2))
+
+
+def _impulse(sos: np.ndarray, length: int | None = None) -> np.ndarray:
+    """The cascade's impulse response, ``length`` samples (by default until it has decayed: :func:`impulse_length`)."""
+    imp = np.zeros(impulse_length(sos) if length is None else int(length))
     imp[0] = 1.0
-    return float(np.sum(sig.sosfilt(sos, imp) ** 2))
+    return sig.sosfilt(sos, imp)
