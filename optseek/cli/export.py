@@ -174,9 +174,11 @@ def _print(r: dict[str, Any], out: Path) -> None:
     def ks(v: Any) -> str:
         return "never" if v is None else str(v)
 
-    print(f"{r['problem']}: {r['design']} at d = {r['d']} as {r['format']} {r['structure']} ({r['bits']} bits)")
+    at = "" if r["d"] is None else f" at d = {r['d']}"
+    print(f"{r['problem']}: {r['design']}{at} as {r['format']} {r['structure']} ({r['bits']} bits)")
+    scaling = "" if r["scaling"] is None else f", scaling {r['scaling']}"
     print(
-        f"  sections {r['sections']}, post_shift {r['post_shift']}, scaling {r['scaling']}, "
+        f"  sections {r['sections']}, post_shift {r['post_shift']}{scaling}, "
         f"out_shift {r['out_shift']}, hold at {r['hold_at']}, overflows {r['overflows']}"
     )
     line = f"  k_s nominal {ks(r['ks_nominal'])} (float64 {ks(r['ks_float'])})"
