@@ -236,3 +236,24 @@ def test_a_law_that_proposes_beyond_r_max_is_stopped_with_its_name(stw, ctx):
 
     with pytest.raises(InputError, match=r"greedy.*\|r\| = 5 above r_max = 2"):
         adapt_drive(Drive(stw.system, stw.band, seed=1), Greedy(ctx), ctx, seeks=2, optimum=False)
+
+
+def test_ident_falls_back_to_the_contexts_margin_when_its_sized_margin_leaves_no_input(stw, ctx, monkeypatch):
+    """The redesign is asked at the sized margin first and then at the context's own: when no input meets
+    the first (a wide spread), the drive is not left without a proposal (the safeguard guards the rest)."""
+    import optseek.adapt.ident as ident
+
+    asked: list[tuple[float, ...]] = []
+    real = ident.settle_redesign
+
+    def refusing_wide_margins(c, system, margins, **kw):
+        asked.append(tuple(margins))
+        narrow = [m for m in margins if m <= c.band_margin]  # as if no input met a margin above the context's
+        return real(c, system, narrow, **kw) if narrow else None
+
+    monkeypatch.setattr(ident, "settle_redesign", refusing_wide_margins)
+    drive = Drive(loop_gain(stw.system, 1.1), stw.band, noise=0.01, seed=2)
+    res = adapt_drive(drive, "ident", ctx, seeks=3, evaluation_seeks=0, optimum=False)
+    assert asked and all(m[-1] == ctx.band_margin for m in asked)  # the context's margin is always offered
+    assert any(m[0] > ctx.band_margin for m in asked)  # and the sized margin, refused here, came first
+    assert any(res.accepted_by_seek[1:]) and res.final_ks <= res.start_ks  # the fallback's update was kept

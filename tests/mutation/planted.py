@@ -376,7 +376,7 @@ REGRESSIONS = (
         "        margins = (self._margin(est, accepted, plants), self.ctx.band_margin)\n",
         "        margins = (self._margin(est, accepted, plants),)\n",
         "ident proposing nothing when its sized margin leaves no input (a drive stuck at its start)",
-        tests=("tests/adapt/test_offmodel.py",),
+        tests=("tests/adapt/test_offmodel.py", "tests/adapt/test_laws.py"),
     ),
     Regression(
         "kernel_profile_drops_logdet",
