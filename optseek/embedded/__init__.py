@@ -5,7 +5,7 @@ a :class:`FixedPointDesign` (:func:`quantize`: Q15, Q31 or float32; CMSIS-DSP's 
 cascade, its 32x64 variant, or an FIR table), whose loop input is computed bit for bit as
 CMSIS-DSP computes it (:mod:`.arith`), verified as any design is (:func:`check_quantized`,
 :func:`min_bits`), written as self-contained C99 (:func:`emit_c`) and compiled and compared
-(:func:`compile_check`).  :func:`implementation_cost` and :func:`filter_cost` count what it costs.
+(:func:`compile_check`).  :func:`implementation_cost` counts what it costs.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from __future__ import annotations
 from .arith import df1_32x64, df1_f32, df1_q15, df1_q31, df1_qn
 from .ccheck import CCheck, compile_check, compiler
 from .codegen import C_FLAGS, emit_c, harness_c
-from .cost import Cost, filter_cost, implementation_cost
+from .cost import Cost, implementation_cost
 from .quantized import FORMATS, STRUCTURES, FixedPointDesign, find_hold, quantize, to_fixed
 from .sections import PAIRINGS, SCALINGS, Sections, design_sections
 from .verify import BITS, MinBits, QuantizedCheck, check_quantized, min_bits
@@ -41,7 +41,6 @@ __all__ = [
     "df1_q31",
     "df1_qn",
     "emit_c",
-    "filter_cost",
     "find_hold",
     "harness_c",
     "implementation_cost",

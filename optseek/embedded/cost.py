@@ -1,8 +1,7 @@
 """What a design costs on the DSP, per sample and per seek: the paper's computational argument, counted.
 
 :func:`implementation_cost` counts a quantized design (:class:`~.quantized.FixedPointDesign`) as the
-generated C runs it; :func:`filter_cost` counts a filter ``num / den`` in direct form before any
-quantization (what each closed-form method needs).  Counts are of the arithmetic in the sample
+generated C runs it.  Counts are of the arithmetic in the sample
 loop: a multiply-accumulate is one multiply and one add; shifts, saturation and table reads are
 not counted as arithmetic.  After the hold sample the feedforward costs nothing.
 """
@@ -11,13 +10,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
-from ..lti import poly_trim
 from ..results import Result
 from .quantized import FixedPointDesign
 
-__all__ = ["Cost", "filter_cost", "implementation_cost"]
+__all__ = ["Cost", "implementation_cost"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -75,30 +71,3 @@ def implementation_cost(design: FixedPointDesign) -> Cost:
         None if n is None else mul * int(n),
         None if n is None else add * int(n),
     )
-
-
-def filter_cost(num: np.ndarray, den: np.ndarray, *, kp: int = 0, d: int | None = None) -> Cost:
-    """A filter's cost in direct form II (one multiply per nonzero coefficient, ``order`` state words).
-
-    Parameters
-    ----------
-    num, den : array_like
-        The filter, descending powers of ``z``.
-    kp : int
-        Its preactuation samples.
-    d : int, optional
-        The trajectory's ``d`` (its table has ``2d + 1`` words).
-
-    Returns
-    -------
-    Cost
-        ``samples`` is ``None``: an unquantized filter never reaches a fixed point by itself.
-    """
-    b, a = poly_trim(np.asarray(num, dtype=float)), poly_trim(np.asarray(den, dtype=float))
-    a = a / a[0]
-    nb = int(np.count_nonzero(b))
-    na = int(np.count_nonzero(a[1:]))
-    order = max(b.size, a.size) - 1
-    mul = nb + na  # the leading denominator coefficient normalized to 1
-    table = 0 if d is None else 2 * int(d) + 1
-    return Cost(mul, max(mul - 1, 0), order, mul, table, int(kp), None, None, None)

@@ -44,6 +44,7 @@ __all__ = [
     "FixedPointDesign",
     "find_hold",
     "quantize",
+    "resolve",
     "to_fixed",
 ]
 
@@ -314,6 +315,39 @@ def _earliest(words: np.ndarray, hold: Any) -> int:
     return int(diff[-1]) + 1 if diff.size else 0
 
 
+def resolve(design: Any, d: int | None = None) -> tuple[Any, int | None, tuple[np.ndarray, float] | None]:
+    """What a design is: ``(inverse, d, (r, r_ss))`` for an input sequence, ``(inverse, d, None)`` for a filter.
+
+    Parameters
+    ----------
+    design : Inverse, FilterInput, InputSequence or DesignFile's inverse
+        A filter (``num``, ``den``) or an input sequence (``SequenceInput``, or an object with ``r``
+        and ``r_ss``); a ``FilterInput`` carries its ``d``.
+    d : int, optional
+        A filter's trajectory ``d`` (overrides the design's).
+
+    Returns
+    -------
+    tuple
+
+    Raises
+    ------
+    InputError
+        For a filter without ``d``, or a design that is neither a filter nor an input sequence.
+    """
+    inv = getattr(design, "inverse", design)
+    d = getattr(design, "d", None) if d is None else d
+    if isinstance(inv, SequenceInput):
+        return inv, None, (np.asarray(inv.r, dtype=float), float(inv.r_final))
+    if getattr(design, "r", None) is not None and not hasattr(inv, "num"):  # an adaptation InputSequence
+        return inv, None, (np.asarray(design.r, dtype=float), float(design.r_ss))
+    if not hasattr(inv, "num") or not hasattr(inv, "den"):
+        raise InputError(f"cannot export a {type(design).__name__}: give a filter design or an input sequence")
+    if d is None:
+        raise InputError("a filter is driven by the bang-bang trajectory of some d: pass d")
+    return inv, int(d), None
+
+
 def _format(fmt: str) -> int:
     if fmt in FORMATS:
         return FORMATS[fmt]
@@ -380,20 +414,13 @@ def quantize(
         raise InputError(f"the {structure} structure runs in {', '.join(STRUCTURES[structure])}, not {format}")
     if format not in FORMATS and structure != "sos" and structure != "fir":
         raise InputError(f"q<bits> formats run the sos or table structure, not {structure}")
-    inv = getattr(design, "inverse", design)
-    d = getattr(design, "d", None) if d is None else d
+    inv, d, seq = resolve(design, d)
     name = str(getattr(inv, "name", "design"))
-    r_seq = getattr(design, "r", None)
-    if isinstance(inv, SequenceInput) or (r_seq is not None and not hasattr(inv, "num")):
-        r = np.asarray(inv.r if isinstance(inv, SequenceInput) else r_seq, dtype=float)
-        r_ss = float(inv.r_final if isinstance(inv, SequenceInput) else design.r_ss)
+    if seq is not None:
         if structure != "fir":
             raise InputError("an input sequence is exported as its table: use structure='fir'")
-        return _table(r, r_ss, format, bits, None, 0, name)
-    if not hasattr(inv, "num") or not hasattr(inv, "den"):
-        raise InputError(f"cannot export a {type(design).__name__}: give a filter design or an input sequence")
-    if d is None:
-        raise InputError("a filter is driven by the bang-bang trajectory of some d: pass d")
+        return _table(seq[0], seq[1], format, bits, None, 0, name)
+    assert d is not None  # resolve() refuses a filter without d
     yd = bang_bang(int(d))
     kp = int(getattr(inv, "kp", 0) or 0)
     num, den = np.asarray(inv.num, float), np.asarray(inv.den, float)

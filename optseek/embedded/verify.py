@@ -23,7 +23,7 @@ from ..results import Result
 from ..simulation import simulate
 from ..trajectories import Trajectory, bang_bang
 from ..verification import VerifiedOn, verify_design
-from .quantized import FixedPointDesign, quantize
+from .quantized import FixedPointDesign, quantize, resolve
 
 __all__ = ["BITS", "MinBits", "QuantizedCheck", "check_quantized", "float_design", "min_bits"]
 
@@ -81,15 +81,12 @@ def float_design(problem: Problem, design: Any, d: int | None) -> tuple[Inverse,
     tuple
         ``(inverse, trajectories)``.
     """
-    inv = getattr(design, "inverse", design)
-    d = getattr(design, "d", None) if d is None else d
-    if isinstance(inv, SequenceInput):
-        return inv, [_window(problem)]
-    if hasattr(design, "r") and not hasattr(inv, "num"):  # an adaptation InputSequence
-        return sequence_input(problem.system, design.r, r_final=design.r_ss), [_window(problem)]
-    if d is None:
-        raise InputError("a filter is driven by the bang-bang trajectory of some d: pass d")
-    return inv, [bang_bang(int(d), final=problem.band.target)]
+    inv, d, seq = resolve(design, d)
+    if seq is not None:
+        seq_inv = inv if isinstance(inv, SequenceInput) else sequence_input(problem.system, seq[0], r_final=seq[1])
+        return seq_inv, [_window(problem)]
+    assert d is not None  # resolve() refuses a filter without d
+    return inv, [bang_bang(d, final=problem.band.target)]
 
 
 def _window(problem: Problem) -> Trajectory:
