@@ -25,10 +25,13 @@ __all__ = [
     "balance",
     "dlyap",
     "filter_tf",
+    "fir",
     "fixed_point",
     "gramians",
     "input_to_state_map",
     "is_contraction",
+    "markov",
+    "parallel",
     "poly_from_roots",
     "poly_roots",
     "poly_trim",
@@ -217,6 +220,73 @@ def realize(num: np.ndarray, den: np.ndarray, *, balanced: bool = True, poles: n
         if np.all(rho < 1.0):
             ss = balance(ss)
     return ss
+
+
+def fir(taps: np.ndarray) -> StateSpace:
+    """``sum_j taps[j] z^-j`` as a shift register (the delay line an FIR filter keeps).
+
+    ``A`` shifts the last ``n - 1`` inputs down (norm 1, nilpotent: the state is gone ``n - 1``
+    samples after the input stops), ``B = e_1``, ``C = taps[1:]`` and ``D = taps[0]``: no
+    balancing needed, and no rounding beyond the products themselves.
+
+    Parameters
+    ----------
+    taps : ndarray
+        The impulse response, ``taps[0]`` at lag 0.
+
+    Returns
+    -------
+    StateSpace
+        ``len(taps) - 1`` states.
+    """
+    taps = np.asarray(taps, dtype=float).ravel()
+    if taps.size == 0:
+        raise ValueError("an FIR filter needs at least one tap")
+    n = taps.size - 1
+    B = np.zeros((n, 1))
+    if n:
+        B[0, 0] = 1.0
+    return StateSpace(np.eye(n, k=-1), B, taps[None, 1:].copy(), float(taps[0]))
+
+
+def parallel(a: StateSpace, b: StateSpace) -> StateSpace:
+    """``a + b``: the two state vectors side by side (block-diagonal ``A``), one input, outputs summed.
+
+    Parameters
+    ----------
+    a, b : StateSpace
+        The realizations.
+
+    Returns
+    -------
+    StateSpace
+        ``a.order + b.order`` states; each block keeps its own conditioning.
+    """
+    na, nb = a.order, b.order
+    A = np.zeros((na + nb, na + nb))
+    A[:na, :na], A[na:, na:] = a.A, b.A
+    return StateSpace(A, np.vstack([a.B, b.B]), np.hstack([a.C, b.C]), a.D + b.D)
+
+
+def markov(ss: StateSpace, count: int) -> np.ndarray:
+    """The impulse response ``D, C B, C A B, ...``: its first ``count`` samples.
+
+    Parameters
+    ----------
+    ss : StateSpace
+        The realization.
+    count : int
+        Samples wanted.
+
+    Returns
+    -------
+    ndarray
+        ``count`` samples.
+    """
+    if count < 1:
+        return np.zeros(0)
+    X, _ = state_trajectory(ss.A, np.zeros((count - 1, ss.order)), ss.B[:, 0])  # A^k B, k < count - 1
+    return np.concatenate([[ss.D], X @ ss.C[0]])
 
 
 #: Up to this order :func:`dlyap` solves the vectorized equation directly (as scipy's "direct" method

@@ -22,7 +22,7 @@ from .errors import (
     UnitCircleZeroError,
     UnstableSystemError,
 )
-from .lti import StateSpace, poly_from_roots, poly_roots, poly_trim, realize
+from .lti import StateSpace, filter_tf, markov, poly_from_roots, poly_roots, poly_trim, realize
 
 if TYPE_CHECKING:
     import control
@@ -31,6 +31,7 @@ if TYPE_CHECKING:
 __all__ = [
     "COEFF_RANGE",
     "DC_GAIN_RANGE",
+    "REALIZATION_RTOL",
     "STABILITY_TOL",
     "UNIT_CIRCLE_TOL",
     "Factorization",
@@ -57,6 +58,9 @@ COEFF_RANGE = 1e50
 #: input is the set-point over ``H(1)``, and the settle metric's change and route tolerances assume
 #: signals of moderate size.  A tracking loop has ``H(1)`` near 1.
 DC_GAIN_RANGE = 1e6
+#: :meth:`System.with_realization` accepts a realization whose first ``2 n + 1`` impulse-response
+#: samples match the transfer function's within this fraction of the largest (rounding in each).
+REALIZATION_RTOL = 1e-9
 
 
 def _as_coeffs(x: Any, what: str) -> np.ndarray:
@@ -368,6 +372,47 @@ class System:
     def realization(self) -> StateSpace:
         """A well-conditioned state-space realization (balanced when stable)."""
         return realize(self.num, self.den, balanced=True, poles=self.poles)
+
+    def with_realization(self, ss: StateSpace) -> System:
+        """This transfer function with a realization the caller built, checked.
+
+        For a structure the caller knows better than a balancing of the companion form, e.g. a
+        nominal loop's realization beside the shift register of an FIR deviation
+        (:func:`optseek.lti.parallel`, :func:`optseek.lti.fir`): balancing it again would cost two
+        Lyapunov solves of the whole order.
+
+        Parameters
+        ----------
+        ss : StateSpace
+            A realization of ``num/den``: its first ``2 n + 1`` impulse-response samples must match
+            (within :data:`REALIZATION_RTOL`), which for order ``n`` makes the two the same map.
+
+        Returns
+        -------
+        System
+            A new system with the same ``num``, ``den``, ``dt`` and name, whose :attr:`realization` is ``ss``.
+
+        Raises
+        ------
+        InvalidSystemError
+            When ``ss`` is not a realization of this transfer function.
+        """
+        if ss.order < self.order:
+            raise InvalidSystemError(f"a realization of order {ss.order} cannot realize this order-{self.order} system")
+        count = 2 * ss.order + 1
+        impulse = np.zeros(count)
+        impulse[0] = 1.0
+        want = filter_tf(self.num, self.den, impulse)
+        scale = max(float(np.max(np.abs(want))), 1e-300)
+        gap = float(np.max(np.abs(markov(ss, count) - want)))
+        if not gap <= REALIZATION_RTOL * scale:  # (a NaN fails too)
+            raise InvalidSystemError(
+                f"the realization's impulse response differs from this transfer function's by {gap:.3g} "
+                f"(of {scale:.3g}): it realizes another system"
+            )
+        out = System(self.num, self.den, self.dt, name=self.name)
+        object.__setattr__(out, "realization", ss)  # the cached property's slot
+        return out
 
     def to_control(self) -> Any:
         """The system as a ``control.TransferFunction``."""

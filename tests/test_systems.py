@@ -6,9 +6,14 @@ import control
 import numpy as np
 import pytest
 import scipy.signal as sig
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import optseek
 from optseek import errors
+from optseek.lti import fir, markov, parallel, simulate_ss
+
+from .strategies import stable_nmp_systems
 
 
 def test_stw_factorization_matches_section_iv(stw_raw):
@@ -117,3 +122,38 @@ def test_an_hdd_population_on_a_bare_closed_loop_says_to_pass_the_problem(hdd):
 
     with pytest.raises(InputError, match=r"pass the problem itself \(min_settle_time\(problem, verify_plants=pop\)"):
         optseek.min_settle_time(hdd.system, verify_plants=ResonancePopulation(count=3), horizon=100, r_max=3.0)
+
+
+@settings(max_examples=25, deadline=None)
+@given(H=stable_nmp_systems(max_order=8), taps=st.lists(st.floats(-1.0, 1.0), min_size=1, max_size=12))
+def test_a_system_beside_an_fir_deviation_is_realized_in_parallel(H, taps):
+    """``parallel(H.realization, fir(d))`` realizes ``H + sum d_j z^-j`` (its frequency response), and is accepted."""
+    d = np.asarray(taps)
+    shift = np.zeros(d.size)
+    shift[0] = 1.0
+    total = optseek.System(np.polyadd(np.polymul(H.num, shift), np.polymul(d, H.den)), np.polymul(H.den, shift), H.dt)
+    ss = parallel(H.realization, fir(d))
+    z = np.exp(1j * np.linspace(0.1, 3.0, 5))
+    h_ss = np.array([ss.C[0] @ np.linalg.solve(zi * np.eye(ss.order) - ss.A, ss.B[:, 0]) + ss.D for zi in z])
+    h_tf = np.polyval(total.num, z) / np.polyval(total.den, z)
+    np.testing.assert_allclose(h_ss, h_tf, rtol=1e-7, atol=1e-9)
+    assert total.with_realization(ss).realization is ss
+
+
+def test_the_markov_parameters_are_the_impulse_response(stw):
+    ss = stw.system.realization
+    impulse = np.zeros(30)
+    impulse[0] = 1.0
+    np.testing.assert_allclose(markov(ss, 30), simulate_ss(ss, impulse)[0], rtol=0, atol=1e-14)
+    assert markov(ss, 0).size == 0
+
+
+def test_a_realization_of_another_system_is_refused(stw):
+    H = stw.system
+    other = optseek.population.loop_gain(H, 1.0 + 1e-6)
+    with pytest.raises(errors.InvalidSystemError, match="realizes another system"):
+        H.with_realization(other.realization)
+    with pytest.raises(errors.InvalidSystemError, match="cannot realize"):
+        H.with_realization(fir(np.ones(2)))
+    with pytest.raises(ValueError, match="at least one tap"):
+        fir(np.zeros(0))

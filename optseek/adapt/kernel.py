@@ -41,7 +41,7 @@ problems in system identification", Automatica 49(7), 2213-2220, 2013.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -68,8 +68,9 @@ __all__ = [
 KERNELS: tuple[str, ...] = ("tc", "dc")
 #: Most taps an estimate may have (its ``n x n`` matrices are factored at every likelihood step).
 MAX_TAPS = 1000
-#: Relative jitter added to the kernel's diagonal before its Cholesky factor (the TC kernel's
-#: smallest eigenvalues fall like ``beta^n``; the jitter is far below any posterior variance).
+#: Relative jitter added to the ``"dc"`` kernel's diagonal before its Cholesky factor (its smallest
+#: eigenvalues fall like ``beta^n``; the jitter is far below any posterior variance).  The ``"tc"``
+#: kernel has an exact factor and needs none.
 KERNEL_JITTER = 1e-10
 #: Bounds of the decay ``beta`` (and of ``rho``) searched by the marginal likelihood.
 DECAY_BOUNDS = (0.5, 0.9999)
@@ -84,15 +85,20 @@ DECAY_GRID = 9
 #: Half-width, in ``log(1 - beta)``, of the warm search around the last estimate's decay (``1 - beta``
 #: within a factor 1.35 of the last: a seek or two move it by a few percent).
 WARM_BRACKET = 0.3
+#: The warm search's first step in ``log(1 - beta)``: the last decay and its two neighbours this far
+#: away, one parabola through the three (a seek moves the decay by a few percent).
+WARM_STEP = 0.1
 #: Brent's tolerance on ``log(1 - beta)`` (a 1 % change of ``1 - beta``: the posterior moves far less than its spread).
 DECAY_OPTIONS = {"xatol": 1e-2}
 #: The ratio ``gamma = lambda / sigma^2`` searched, as ``log(gamma * max eigenvalue)``: from a prior
 #: 400 times below the data's information to 1e12 above it (no regularisation at all).
 RATIO_RANGE = (-6.0, 28.0)
-#: Grid points over :data:`RATIO_RANGE` before Brent refines the best.
+#: Grid points over :data:`RATIO_RANGE` (a step of 1 in ``log gamma``) before finer grids refine the best.
 RATIO_GRID = 35
-#: Brent's tolerance on ``log gamma`` (a 1 % change of the ratio).
-RATIO_OPTIONS = {"xatol": 1e-2}
+#: Points of each finer grid, over the best point's two neighbouring steps (each step a tenth of the last).
+RATIO_REFINE = 21
+#: The last grid's step in ``log gamma`` (a 1 % change of the ratio).
+RATIO_XATOL = 1e-2
 
 
 def check_options(taps: object, kernel: object) -> None:
@@ -226,7 +232,22 @@ def _products(nominal: System, r: np.ndarray, taps: int, cache: Products | None)
     return out
 
 
+def _tc_scale(taps: int, beta: float) -> np.ndarray:
+    """``s`` with ``K_tc = U diag(s^2) U'``, ``U`` the upper triangle of ones (``U_ik = 1`` for ``i <= k``).
+
+    ``beta^max(i, j) = sum_{k >= max(i, j)} w_k`` with ``w_k = beta^k (1 - beta)`` below the last lag
+    and ``w_{n-1} = beta^(n-1)``: an exact square root, and ``L' G L = (s s') * (U' G U)`` where
+    ``U' G U`` is ``G``'s two-dimensional cumulative sum, the same for every ``beta``.
+    """
+    w = beta ** np.arange(taps, dtype=float)
+    w[:-1] *= 1.0 - beta
+    return np.sqrt(w)
+
+
 def _factor(kind: str, taps: int, beta: float, rho: float) -> np.ndarray:
+    """A square root ``L`` of the kernel, ``K = L L'``: exact for ``"tc"``, a jittered Cholesky factor for ``"dc"``."""
+    if kind == "tc":
+        return np.triu(np.ones((taps, taps))) * _tc_scale(taps, beta)
     K = kernel_matrix(kind, taps, beta, rho)
     K[np.diag_indices(taps)] += KERNEL_JITTER * max(float(np.max(np.diag(K))), 1e-300)
     return np.linalg.cholesky(K)
@@ -261,24 +282,44 @@ def _profile_ratio(ev: np.ndarray, c2: np.ndarray, zz: float, N: int, floor: flo
         return 0.5 * (N * np.log(sig2[:, 0]) + np.sum(np.log1p(g * ev), axis=1) + N)
 
     grid = np.linspace(RATIO_RANGE[0], RATIO_RANGE[1], RATIO_GRID) - np.log(top)
+    lo, hi = grid[0], grid[-1]
+    step = float(grid[1] - grid[0])
     vals = value(grid)
     k = int(np.argmin(vals))
-
-    def scalar(lg: float) -> float:
-        g = float(np.exp(lg))
-        sig2 = max((zz - g * float(np.sum(c2 / (1.0 + g * ev)))) / N, floor)
-        return 0.5 * (N * float(np.log(sig2)) + float(np.sum(np.log1p(g * ev))) + N)
-
-    opt = so.minimize_scalar(
-        scalar,
-        bounds=(grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]),
-        method="bounded",
-        options=RATIO_OPTIONS,
-    )
-    lg = float(opt.x) if opt.fun <= vals[k] else float(grid[k])
+    lg, best = float(grid[k]), float(vals[k])
+    # Finer grids around the best point (each a tenth of the last step), vectorised: a scalar
+    # search's Python overhead per point was most of this function's time.
+    while step > RATIO_XATOL * (1.0 + 1e-9):  # (a tenth of 0.1 rounds above 0.01)
+        grid = np.clip(np.linspace(lg - step, lg + step, RATIO_REFINE), lo, hi)
+        step = 2.0 * step / (RATIO_REFINE - 1)
+        vals = value(grid)
+        k = int(np.argmin(vals))
+        if vals[k] < best:
+            lg, best = float(grid[k]), float(vals[k])
     g = float(np.exp(lg))
     sig2 = max((zz - g * float(np.sum(c2 / (1.0 + g * ev)))) / N, floor)
-    return float(min(opt.fun, vals[k])), g * sig2, sig2
+    return best, g * sig2, sig2
+
+
+def _parabola_step(f: Callable[[float], float], t0: float, lo: float, hi: float) -> float | None:
+    """The warm decay search's common case: ``f`` at ``t0`` and ``t0 +- WARM_STEP``, one parabola, its vertex.
+
+    When ``t0`` is the lowest of the three, the minimum lies within ``WARM_STEP`` of it and the
+    parabola's vertex (within half a step) is the estimate, kept if ``f`` there is no higher than at
+    ``t0``: four likelihood evaluations where Brent's bracket search spent six or seven.  ``None``
+    when the minimum has moved beyond the step (or the step leaves ``[lo, hi]``): the caller searches.
+    """
+    h = WARM_STEP
+    if not (lo <= t0 - h and t0 + h <= hi):
+        return None
+    f0, f1, f2 = f(t0 - h), f(t0), f(t0 + h)
+    if not (np.isfinite(f0) and np.isfinite(f1) and np.isfinite(f2) and f1 <= min(f0, f2)):
+        return None
+    curv = f0 - 2.0 * f1 + f2
+    if curv <= 0.0:  # flat to rounding: t0 is as good as any
+        return t0
+    t = t0 + 0.5 * h * (f0 - f2) / curv
+    return t if f(t) <= f1 else t0
 
 
 def estimate_response(
@@ -347,19 +388,26 @@ def estimate_response(
     s2 = max(zz / N, 1e-300)
     floor = s2 * float(np.exp(-2.0 * HYPER_LOG_RANGE))  # noise-free data would send sigma^2 to 0
 
-    seen: dict[tuple[float, float], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
+    seen: dict[tuple[float, float], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    if kernel == "tc":  # L' G L and L' b from U' G U and U' b (see _tc_scale), formed once
+        GU, bU = np.cumsum(np.cumsum(G, axis=0), axis=1), np.cumsum(b)
 
-    def decompose(beta: float, rho: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def decompose(beta: float, rho: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if (beta, rho) not in seen:  # the search's best point is decomposed again for the posterior
-            L = _factor(kernel, n, beta, rho)
-            ev, V = np.linalg.eigh(L.T @ G @ L)
-            seen[beta, rho] = (L, np.maximum(ev, 0.0), V, V.T @ (L.T @ b))
+            if kernel == "tc":
+                s = _tc_scale(n, beta)
+                LGL, Lb = GU * np.outer(s, s), s * bU
+            else:
+                L = _factor(kernel, n, beta, rho)
+                LGL, Lb = L.T @ G @ L, L.T @ b
+            ev, V = np.linalg.eigh(LGL)
+            seen[beta, rho] = (np.maximum(ev, 0.0), V, V.T @ Lb)
         return seen[beta, rho]
 
     def profile(beta: float, rho: float) -> float:
         """``-log p(z)`` maximised over ``lambda`` and ``sigma^2`` for this ``beta`` (and ``rho``)."""
         try:
-            _, ev, _, c = decompose(beta, rho)
+            ev, _, c = decompose(beta, rho)
         except np.linalg.LinAlgError:
             return float("inf")
         return _profile_ratio(ev, c**2, zz, N, floor)[0]
@@ -375,16 +423,21 @@ def estimate_response(
         else:  # warm: the last estimate's neighbourhood
             bracket = (max(lo, t_start - WARM_BRACKET), min(hi, t_start + WARM_BRACKET))
 
+        def at(t: float) -> float:
+            return profile(-float(np.expm1(t)), 0.0)
+
         def search(bracket: tuple[float, float]) -> float:
-            opt = so.minimize_scalar(
-                lambda t: profile(-float(np.expm1(t)), 0.0), bounds=bracket, method="bounded", options=DECAY_OPTIONS
-            )
+            opt = so.minimize_scalar(at, bounds=bracket, method="bounded", options=DECAY_OPTIONS)
             return float(opt.x)
 
-        t = search(bracket)
-        edge = 2 * DECAY_OPTIONS["xatol"]
-        if t_start is not None and min(t - bracket[0], bracket[1] - t) < edge and lo + edge < t < hi - edge:
-            t = search((max(lo, t - 4 * WARM_BRACKET), min(hi, t + 4 * WARM_BRACKET)))  # it moved further: look wider
+        t_warm = None if t_start is None else _parabola_step(at, t_start, lo, hi)
+        if t_warm is not None:
+            t = t_warm
+        else:
+            t = search(bracket)
+            edge = 2 * DECAY_OPTIONS["xatol"]
+            if t_start is not None and min(t - bracket[0], bracket[1] - t) < edge and lo + edge < t < hi - edge:
+                t = search((max(lo, t - 4 * WARM_BRACKET), min(hi, t + 4 * WARM_BRACKET)))  # moved further: wider
         beta, rho = -float(np.expm1(t)), 0.0
     else:
         x0 = np.array([np.log1p(-0.9) if t_start is None else t_start, 0.0 if start is None else start.get("rho", 0.0)])
@@ -395,10 +448,10 @@ def estimate_response(
 
         opt = so.minimize(dc, x0, method="Nelder-Mead", options=NM_OPTIONS)
         beta, rho = -float(np.expm1(np.clip(opt.x[0], lo, hi))), float(np.tanh(np.clip(opt.x[1], -10.0, 10.0)))
-    L, ev, V, c = decompose(beta, rho)
+    ev, V, c = decompose(beta, rho)
     val, lam, sigma2 = _profile_ratio(ev, c**2, zz, N, floor)
     # In the eigenbasis: (sigma^2 I + lambda L' G L)^-1 = V diag(1 / (sigma^2 + lambda ev)) V'.
-    LV = L @ V
+    LV = _factor(kernel, n, beta, rho) @ V
     w = 1.0 / (sigma2 + lam * ev)
     mean = lam * (LV @ (w * c))
     cov = sigma2 * lam * ((LV * w) @ LV.T)

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import OptseekError
+from ..lti import fir, parallel
 from ..systems import System
 from .drive import measured_ks
 from .feedforward import Feedforward
@@ -61,7 +62,11 @@ def estimated_loop(est: ResponseEstimate) -> System:
     shift[0] = 1.0  # z^(n-1) in descending powers, n = taps
     num = np.polyadd(np.polymul(H0.num, shift), np.polymul(d, H0.den))
     den = np.polymul(H0.den, shift)
-    return System(num, den, H0.dt, name=f"{H0.name} + kernel estimate")
+    loop = System(num, den, H0.dt, name=f"{H0.name} + kernel estimate")
+    # H_0's balanced realization beside the deviation's delay line: what the companion form of the
+    # sum would need two Lyapunov solves of order n + deg H_0 to condition (most of a redesign's
+    # re-simulation).
+    return loop.with_realization(parallel(H0.realization, fir(d)))
 
 
 class KernelLaw(AdaptLaw):

@@ -110,7 +110,7 @@ GAP_HEADER = (
 def main_(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--problem", default="stw")
-    p.add_argument("--population", help="a population TOML (default: STW's +-15 % gain, 1000 members)")
+    p.add_argument("--population", help="a population TOML (default: STW's +-15 %% gain, 1000 members)")
     p.add_argument("--r-max", default="2")
     p.add_argument("--count", type=int, help="the first N members only")
     p.add_argument("--configs", default="n1,n3,ro")

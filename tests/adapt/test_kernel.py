@@ -74,6 +74,16 @@ def test_the_small_likelihood_is_the_full_one(stw):
     assert val == pytest.approx(direct, rel=1e-9)
 
 
+@pytest.mark.parametrize(
+    ("kind", "beta", "rho"), [("tc", 0.5, 0.0), ("tc", 0.9, 0.0), ("tc", 0.9999, 0.0), ("dc", 0.9, 0.6)]
+)
+def test_the_factor_is_a_square_root_of_the_kernel(kind, beta, rho):
+    """``L L' = K``: exactly for TC (its closed-form factor, no jitter), to the jitter for DC."""
+    K = kernel_matrix(kind, 40, beta, rho)
+    L = _factor(kind, 40, beta, rho)
+    np.testing.assert_allclose(L @ L.T, K, rtol=0, atol=1e-9 if kind == "dc" else 1e-14)
+
+
 def test_the_kernels_are_positive_semidefinite():
     for kind, rho in (("tc", 0.0), ("dc", 0.9), ("dc", -0.5)):
         K = kernel_matrix(kind, 50, 0.9, rho)

@@ -65,11 +65,14 @@ def _ops(law: str, ctx: AdaptContext, learned: int | None, taps: int, est: Any =
         return taps * N * 2 * order + N * N * p + 2 * N * p * p, p * N + taps * N
     if law == "kernel" and est is not None:
         n, k = est.taps, est.evaluations
-        # Per decay tried: the kernel's Cholesky (n^3 / 3), L' G L (2 n^3), the eigendecomposition (~9 n^3);
-        # per step: G and b from the new seek (N n^2 as a Toeplitz product; N n by its shift structure) and
-        # the posterior (2 n^3).  Firmware with the hyperparameters frozen: the posterior mean by one
-        # Cholesky solve (n^3 / 3 + 2 n^2) after the N n update.  The redesign's QP is not counted.
-        return k * (n**3 // 3 + 2 * n**3 + 9 * n**3) + N * n * n + 2 * n**3, N * n + n**3 // 3 + 2 * n * n
+        # Per decay tried: the eigendecomposition (~9 n^3) of L' G L, which for the TC kernel is G's
+        # cumulative sums (once per step) scaled (n^2) and for DC a Cholesky factor (n^3 / 3) and two
+        # products (2 n^3); per step: G and b from the new seek (N n^2 as a Toeplitz product; N n by its
+        # shift structure) and the posterior (2 n^3).  Firmware with the hyperparameters frozen: the
+        # posterior mean by one Cholesky solve (n^3 / 3 + 2 n^2) after the N n update.  The redesign's
+        # QP is not counted.
+        per_decay = 9 * n**3 + (n * n if est.kernel == "tc" else n**3 // 3 + 2 * n**3)
+        return k * per_decay + N * n * n + 2 * n**3, N * n + n**3 // 3 + 2 * n * n
     return None, None
 
 
