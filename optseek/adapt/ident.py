@@ -41,23 +41,13 @@ from ..errors import InputError, OptseekError
 from ..fixed_order import design_inverse
 from ..lti import filter_tf
 from ..systems import System
+from .cost import UpdateCost
 from .estimation import REGULARIZATION, Estimate, estimate
 from .feedforward import Feedforward, FilterInput
 from .kernel_law import KernelLaw
-from .laws import (
-    MAX_MARGIN,
-    MAX_SIZED_MARGIN,
-    AdaptContext,
-    AdaptLaw,
-    SeekRecord,
-    best_zero_order,
-    check_confidence,
-    pooled,
-    register_law,
-    settle_redesign,
-    sized_margin,
-)
+from .laws import AdaptContext, AdaptLaw, SeekRecord, best_zero_order, pooled, register_law
 from .model_check import ModelCheck, check_model
+from .redesign import MAX_MARGIN, MAX_SIZED_MARGIN, check_confidence, settle_redesign, sized_margin
 
 __all__ = [
     "CONFIDENCE",
@@ -263,6 +253,14 @@ class IdentLaw(AdaptLaw):
         """Passed on to the data-driven law once the drive is handed over."""
         if self.successor is not None:
             self.successor.rejected(ff)
+
+    def update_cost(self) -> UpdateCost:
+        """Not counted (a nonlinear fit of the model and a redesign); after a hand-over, the successor's."""
+        if self.successor is not None:
+            return self.successor.update_cost()
+        return UpdateCost(
+            self.name, None, None, None, "a nonlinear least-squares fit and a redesign: their work depends on the data"
+        )
 
     def info(self) -> dict[str, Any]:
         """The last estimate, the last model check, and the hand-over (``None`` when the model held)."""

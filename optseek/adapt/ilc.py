@@ -39,6 +39,7 @@ import scipy.optimize as so
 from ..errors import InputError
 from ..lti import filter_tf
 from ..systems import System
+from .cost import UpdateCost
 from .feedforward import Feedforward, InputSequence
 from .laws import AdaptContext, AdaptLaw, SeekRecord, register_law
 from .safeguard import Spread, noise_level, score
@@ -286,6 +287,16 @@ class IlcLaw(AdaptLaw):
     def info(self) -> dict[str, Any]:
         """The target sample at each update."""
         return {"k_target_by_update": list(self.targets)}
+
+    def update_cost(self) -> UpdateCost:
+        """One step on ``m`` learned samples of an ``N``-sample seek (``m = M`` before the first step).
+
+        As written: the weighted lifted model (``N m``) and the least-squares normal equations
+        (``(N + 2 m) m^2``).  Firmware with the weight fixed: ``D = L e``, one ``m x N`` gain times
+        the seek's error, keeping the gain, the error and the ``m`` inputs.
+        """
+        N, m = self.ctx.window, self.learned or self.ctx.horizon
+        return UpdateCost(self.name, N * m + (N + 2 * m) * m * m, m * N, m * N + N + m)
 
 
 register_law(IlcLaw)

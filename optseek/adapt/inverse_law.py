@@ -29,6 +29,7 @@ import numpy as np
 
 from ..fixed_order.result import filter_inverse
 from ..trajectories import bang_bang
+from .cost import UpdateCost
 from .feedforward import Feedforward, FilterInput
 from .ilc import IlcLaw
 from .laws import AdaptContext, SeekRecord, register_law
@@ -138,6 +139,23 @@ class InverseLaw(IlcLaw):
     def info(self) -> dict[str, Any]:
         """The target and the ``d`` at each update, the final taps."""
         return super().info() | {"d_by_update": list(self.d_by_update), "taps": [float(x) for x in self.theta]}
+
+    def update_cost(self) -> UpdateCost:
+        """One least-squares step on the filter's ``p + 1`` taps from an ``N``-sample seek.
+
+        As written: each tap's input through the filter (``2 (p + 1) p N``), the lifted model on them
+        (``N^2 p``) and the least squares (``2 N p^2``).  Firmware with the gain fixed: ``z = L e``
+        (``p N``) and the new input from the taps' responses (``(p + 1) N``), keeping the gain, those
+        responses, the error and the taps.
+        """
+        N, taps = self.ctx.window, int(self.theta.size)
+        p = taps - 1
+        return UpdateCost(
+            self.name,
+            taps * N * 2 * p + N * N * p + 2 * N * p * p,
+            p * N + taps * N,
+            p * N + taps * N + N + taps,
+        )
 
 
 def _taps(ff: FilterInput, size: int) -> np.ndarray:

@@ -21,20 +21,12 @@ import numpy as np
 from ..errors import OptseekError
 from ..lti import fir, parallel
 from ..systems import System
+from .cost import UpdateCost
 from .drive import measured_ks
 from .feedforward import Feedforward
 from .kernel import Products, ResponseEstimate, check_options, estimate_response
-from .laws import (
-    MAX_MARGIN,
-    AdaptContext,
-    AdaptLaw,
-    SeekRecord,
-    check_confidence,
-    grouped,
-    register_law,
-    settle_redesign,
-    sized_margin,
-)
+from .laws import AdaptContext, AdaptLaw, SeekRecord, grouped, register_law
+from .redesign import MAX_MARGIN, check_confidence, settle_redesign, sized_margin
 
 __all__ = ["CONFIDENCE", "TAPS", "KernelLaw", "estimated_loop"]
 
@@ -135,6 +127,32 @@ class KernelLaw(AdaptLaw):
             return None
         ff, self.designed_ks, self.margin = out
         return ff
+
+    def update_cost(self) -> UpdateCost:
+        """The last step's estimate on ``n`` taps from an ``N``-sample seek; the redesign's QP is not counted.
+
+        As written, per decay tried (``evaluations``): the eigendecomposition of ``L' G L`` (about
+        ``9 n^3``), which for the TC kernel is ``G``'s cumulative sums scaled (``n^2``) and for DC a
+        Cholesky factor and two products (``n^3 / 3 + 2 n^3``); per step: ``G`` and ``b`` from the new
+        seek (``N n^2``) and the posterior (``2 n^3``).  Firmware with the hyperparameters frozen: ``G``
+        and ``b`` updated by the seek's shift structure (``N n``) and the posterior mean by one Cholesky
+        solve (``n^3 / 3 + 2 n^2``), keeping ``G`` and its factor (``n (n + 1) / 2`` each), ``b``, the
+        deviation, the kernel's factor (``n`` words for TC) and the seek.  Before a first step: not counted.
+        """
+        est = self.last
+        qp = "the settle program on the estimate (a QP of M inputs: an active-set solver's work depends on the data)"
+        if est is None:
+            return UpdateCost(self.name, None, None, None, "counted after a first step; " + qp)
+        N, n = self.ctx.window, est.taps
+        per_decay = 9 * n**3 + (n * n if est.kernel == "tc" else n**3 // 3 + 2 * n**3)
+        factor = n if est.kernel == "tc" else n * (n + 1) // 2
+        return UpdateCost(
+            self.name,
+            est.evaluations * per_decay + N * n * n + 2 * n**3,
+            N * n + n**3 // 3 + 2 * n * n,
+            n * (n + 1) + 2 * n + factor + N,
+            qp,
+        )
 
     def info(self) -> dict[str, Any]:
         """The last estimate's hyperparameters."""

@@ -17,35 +17,30 @@ from typing import Any, ClassVar, overload
 import numpy as np
 
 from ..checks import is_int, is_real
-from ..errors import InputError, LimitError, OptseekError
+from ..errors import InputError, LimitError
 from ..inverses import zero_order
 from ..population import Population
 from ..problem import Problem
-from ..programs import min_settle_time
 from ..settle import Band
 from ..systems import System
 from ..trajectories import bang_bang, trajectory_settle
+from .cost import UpdateCost
 from .drive import DEFAULT_WINDOW, MAX_SEEK_WINDOW, MIN_SEEK_WINDOW
-from .feedforward import Feedforward, FilterInput, InputSequence, true_ks
+from .feedforward import Feedforward, FilterInput, true_ks
 
 __all__ = [
     "ADAPT_BAND_MARGIN",
     "LAWS",
-    "MAX_MARGIN",
-    "MAX_SIZED_MARGIN",
     "R_MAX_RTOL",
     "START_D_MAX",
     "AdaptContext",
     "AdaptLaw",
     "SeekRecord",
-    "check_confidence",
     "grouped",
     "make_law",
     "peak_input",
     "pooled",
     "register_law",
-    "settle_redesign",
-    "sized_margin",
     "start_design",
 ]
 
@@ -55,10 +50,6 @@ __all__ = [
 ADAPT_BAND_MARGIN = 0.5
 #: The nominal starting design's ``d`` is the best of ``1 .. START_D_MAX`` on the nominal loop.
 START_D_MAX = 10
-#: Largest band margin the estimate's spread may add.
-MAX_SIZED_MARGIN = 0.5
-#: Largest band margin of a redesign (the band must keep some width).
-MAX_MARGIN = 0.95
 #: Relative slack on ``r_max`` a design may use (a solver's feasibility tolerance, not a design freedom).
 R_MAX_RTOL = 1e-6
 
@@ -301,118 +292,6 @@ def best_zero_order(system: System, band: Band, *, r_max: float | None = None) -
     return cands[int(np.argmin([np.inf if k is None else k for k in ks]))]
 
 
-def sized_margin(
-    ctx: AdaptContext,
-    accepted: Feedforward,
-    system: System,
-    spread: np.ndarray,
-    confidence: float,
-    *,
-    settle: int | None = None,
-) -> float:
-    """``confidence`` times the predicted output's spread after the accepted design settles, as a fraction of the band.
-
-    At most :data:`MAX_SIZED_MARGIN`; a redesign adds it to the context's band margin (the total at most
-    :data:`MAX_MARGIN`).  Shared by the model-based law and the data-driven one
-    (:mod:`optseek.adapt.kernel_law`), whose spreads come from different estimates.
-
-    Parameters
-    ----------
-    ctx : AdaptContext
-        The band and window.
-    accepted : Feedforward
-        The accepted design (its settle on ``system`` is where the spread starts to count).
-    system : System
-        The estimated loop.
-    spread : ndarray
-        The predicted output's standard deviation per sample of the seek window.
-    confidence : float
-        Standard deviations covered.
-    settle : int, optional
-        Where the spread starts to count, when the caller has it (the accepted design's settle on
-        its predicted output); default its true settle on ``system`` (a simulation and a tail proof).
-
-    Returns
-    -------
-    float
-    """
-    ks = (true_ks(accepted, system, ctx.band) or 0) if settle is None else int(settle)
-    half = min(ctx.band.below, ctx.band.above)
-    return float(min(MAX_SIZED_MARGIN, confidence * float(np.max(spread[ks:], initial=0.0)) / half))
-
-
-def settle_redesign(
-    ctx: AdaptContext,
-    system: System,
-    margins: Sequence[float],
-    *,
-    incumbent: int | None = None,
-    plants: Sequence[System] | None = None,
-    rest: str = "auto",
-) -> tuple[InputSequence, int, float] | None:
-    """The settle program on an estimated loop with the context's bounds, at the first band margin an input meets.
-
-    A redesign's margin is sized from its estimate's spread; when no input of the horizon meets it (a
-    wide spread at high noise, a posterior still wide after the first seeks), the next margin in
-    ``margins`` (the context's own): the safeguard, not the margin, keeps a drive from a worse update.
-
-    Parameters
-    ----------
-    ctx : AdaptContext
-        The band, bounds and horizon.
-    system : System
-        The estimated loop.
-    margins : sequence of float
-        Band margins to try in order (repeats are tried once).
-    incumbent : int, optional
-        The last redesign's settle time: the search's first upper bracket (a warm start).
-    plants : sequence of System, optional
-        Further loops the input must settle (robust over them).
-    rest : str
-        :func:`optseek.min_settle_time`'s ``rest``.
-
-    Returns
-    -------
-    tuple or None
-        ``(input, k_s, margin)``, or ``None`` when no margin admits an input.
-    """
-    for margin in dict.fromkeys(margins):
-        try:
-            res = min_settle_time(
-                system,
-                plants=list(plants) if plants else None,
-                band=ctx.band,
-                r_max=ctx.r_max,
-                horizon=ctx.horizon,
-                band_margin=margin,
-                incumbent=incumbent,
-                sensitivity_gains=None,
-                rest=rest,
-            )
-        except OptseekError:
-            continue
-        if res.r is not None and res.ks is not None:
-            return InputSequence(res.r, res.r_ss), int(res.ks), float(margin)
-    return None
-
-
-def check_confidence(confidence: Any) -> None:
-    """Raise :class:`InputError` unless ``confidence`` is a non-negative, finite number of standard deviations.
-
-    Parameters
-    ----------
-    confidence : object
-        The option as given.
-
-    Raises
-    ------
-    InputError
-        Naming the option and what it may be.
-    """
-    if not is_real(confidence) or not 0 <= confidence < np.inf:
-        raise InputError(f"confidence must be a non-negative number of standard deviations, got {confidence!r}")
-
-
 class AdaptLaw:
     """Base of the adaptation laws: one instance per drive (it keeps that drive's state).
 
@@ -445,6 +324,10 @@ class AdaptLaw:
     def info(self) -> dict[str, Any]:
         """What the law reports about itself after the run (JSON data)."""
         return {}
+
+    def update_cost(self) -> UpdateCost:
+        """One update's arithmetic and memory (:mod:`.cost`); by default not counted."""
+        return UpdateCost(self.name, None, None, None, "not counted for this law")
 
 
 #: Law name -> its class (constructed as ``cls(ctx, **options)``).

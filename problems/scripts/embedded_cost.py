@@ -7,6 +7,8 @@ Run from the repository root::
 Every closed-form inverse at the ``d`` in 1 .. 10 that settles the nominal loop soonest, the shipped
 fixed-order filters, the robust input tables and the ``y_d`` generator, each quantized to Q31 second-order
 sections (an input as its table) and counted as the generated C runs it (:func:`optseek.embedded.implementation_cost`).
+Then each adaptation law's update between seeks (:meth:`optseek.adapt.laws.AdaptLaw.update_cost`), after
+``UPDATE_SEEKS`` seeks of a drive off the nominal model at the laws' defaults.
 """
 
 from __future__ import annotations
@@ -15,10 +17,13 @@ import warnings
 from pathlib import Path
 
 import optseek
+from optseek.adapt import AdaptContext, Drive, adapt_drive, make_law
 from optseek.designs import load_design
 from optseek.embedded import implementation_cost, quantize
 from optseek.errors import OptseekError
 from optseek.inverses import METHODS
+from optseek.population import loop_gain
+from optseek.population_kinds import load_population
 from optseek.simulation import simulate
 from optseek.trajectories import bang_bang
 
@@ -41,6 +46,18 @@ CLOSED_FORMS = (
     ("zero_order", {}),
     ("x0_zero", {}),
     ("hinf", {}),
+)
+#: The adaptation laws counted, and per problem the model they are told, the drive, its |r| bound.
+LAWS = ("ilc", "inverse", "kernel", "ident")
+DRIVES = {
+    "stw": ("problems/populations/stw-gain-1000.toml", 2.0),
+    "ieej_hdd": ("problems/populations/hdd-resonance-1000.toml", 3.0),
+}
+#: Seeks before the update is counted (the kernel law's count depends on its decay search).
+UPDATE_SEEKS = 4
+UPDATE_HEADER = (
+    "| problem | law | seek samples `N` / inputs `M` | multiply-adds per update, as written | with the gain "
+    "frozen | words kept | not counted |\n|---|---|---|---|---|---|---|"
 )
 HEADER = (
     "| problem | design | `d` | k_s (nominal, Q31) | sections | multiplies / adds per sample "
@@ -101,6 +118,34 @@ def main() -> None:
         for label, path in SHIPPED[name]:
             f = load_design(ROOT / path, pb)
             print(_row(pb, label, f.inverse, f.d if f.kind == "filter" else None), flush=True)
+    print()
+    print(UPDATE_HEADER)
+    for name in ("stw", "ieej_hdd"):
+        for row in update_rows(name):
+            print(row, flush=True)
+
+
+def update_rows(name: str) -> list[str]:
+    """Each law's update cost on a drive at +10 % loop gain (STW) or the population's first member (ieej_hdd)."""
+    pb = optseek.load_problem(name)
+    path, r_max = DRIVES[name]
+    pop = load_population(ROOT / path)
+    ctx = AdaptContext(pb, pop, pb.band, r_max=r_max)
+    true = loop_gain(pb.system, 1.1) if name == "stw" else pop.member(pb, 0).system
+    rows = []
+    for law_name in LAWS:
+        law = make_law(law_name, ctx)
+        adapt_drive(
+            Drive(true, pb.band, noise=0.01, seed=1), law, ctx, seeks=UPDATE_SEEKS, evaluation_seeks=0, optimum=False
+        )
+        c = law.update_cost()
+        cells = [str(v) if v is not None else "–" for v in (c.multiply_adds, c.multiply_adds_fixed, c.memory_words)]
+        rows.append(
+            f"| {name} | {law_name}{f' (→ {c.law})' if c.law != law_name else ''} | {ctx.window} / {ctx.horizon} | "
+            + " | ".join(cells)
+            + f" | {c.not_counted or '-'} |"
+        )
+    return rows
 
 
 if __name__ == "__main__":

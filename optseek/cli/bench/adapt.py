@@ -12,9 +12,10 @@ three seeks as the loop runs it (each seek runs the step before's proposal, as i
 third step (warm-started from the first two, as every step after the first is) is ``step_ms``, its
 first ``first_step_ms``; beside a cold
 :func:`optseek.min_settle_time` on the drive's true loop with the same bounds.  ``ops`` counts
-the multiply-adds of the step's linear algebra (dense, as written), and ``ops_fixed`` those of a
+the multiply-adds of the step's linear algebra (dense, as written), ``ops_fixed`` those of a
 firmware version that keeps the weight fixed and precomputes the update's gain (one
-matrix-vector product per seek).
+matrix-vector product per seek) and ``memory_words`` what that version keeps: each law's
+:meth:`~optseek.adapt.laws.AdaptLaw.update_cost`.
 """
 
 from __future__ import annotations
@@ -47,35 +48,6 @@ def _record(ctx: AdaptContext, drive: Drive, ff: Any, history: list[SeekRecord])
     return SeekRecord(ff, ff.sequence(drive.window), y, s, True)
 
 
-def _ops(law: str, ctx: AdaptContext, learned: int | None, taps: int, est: Any = None) -> tuple[int | None, int | None]:
-    """Multiply-adds of the dominant terms of one step (as written) and of a fixed-gain firmware step.
-
-    ``ident`` solves a QP (an active-set solver's work depends on the data): not counted; nor is the
-    ``kernel`` law's redesign (its estimate is).
-    """
-    N, M = ctx.window, ctx.horizon
-    if law == "ilc":
-        m = learned or M
-        # Weighted G0 (N m), the least-squares normal equations ((N + 2m) m^2); firmware: D = L e.
-        return N * m + (N + 2 * m) * m * m, m * N
-    if law == "inverse":
-        p, order = taps - 1, taps - 1
-        # The taps' inputs (taps filters of the filter's order over N), G0 Phi N (N^2 p), the
-        # least squares (2N p^2); firmware: z = L e (p N) and the filter's new input (taps N).
-        return taps * N * 2 * order + N * N * p + 2 * N * p * p, p * N + taps * N
-    if law == "kernel" and est is not None:
-        n, k = est.taps, est.evaluations
-        # Per decay tried: the eigendecomposition (~9 n^3) of L' G L, which for the TC kernel is G's
-        # cumulative sums (once per step) scaled (n^2) and for DC a Cholesky factor (n^3 / 3) and two
-        # products (2 n^3); per step: G and b from the new seek (N n^2 as a Toeplitz product; N n by its
-        # shift structure) and the posterior (2 n^3).  Firmware with the hyperparameters frozen: the
-        # posterior mean by one Cholesky solve (n^3 / 3 + 2 n^2) after the N n update.  The redesign's
-        # QP is not counted.
-        per_decay = 9 * n**3 + (n * n if est.kernel == "tc" else n**3 // 3 + 2 * n**3)
-        return k * per_decay + N * n * n + 2 * n**3, N * n + n**3 // 3 + 2 * n * n
-    return None, None
-
-
 def adapt_bench(runs: int = 7) -> dict[str, Any]:
     """Time one step of each law at ``M = 200`` beside a cold settle program; count its arithmetic.
 
@@ -87,7 +59,8 @@ def adapt_bench(runs: int = 7) -> dict[str, Any]:
     Returns
     -------
     dict
-        Per law ``step_ms``, ``ratio_to_cold`` and ``ops``; ``cold_ms`` of the program.
+        Per law ``step_ms``, ``first_step_ms``, ``ratio_to_cold``, ``ops``, ``ops_fixed`` and
+        ``memory_words``; ``cold_ms`` of the program.
     """
     pb = load_problem("stw")
     pop = LoopGainPopulation(low=0.85, high=1.15, count=10, seed=1)
@@ -129,15 +102,15 @@ def adapt_bench(runs: int = 7) -> dict[str, Any]:
                 if j == HISTORY:
                     times.append(dt)
         step = statistics.median(times)
-        learned = getattr(law, "learned", None)
-        taps = len(getattr(law, "theta", ()))
-        ops, fixed = _ops(name, ctx, learned, taps, getattr(law, "last", None) if name == "kernel" else None)
+        assert law is not None
+        cost = law.update_cost()
         out["laws"][label] = {
             "step_ms": 1e3 * step,
             "first_step_ms": 1e3 * statistics.median(first),
             "ratio_to_cold": step / cold_s,
-            "ops": ops,
-            "ops_fixed": fixed,
+            "ops": cost.multiply_adds,
+            "ops_fixed": cost.multiply_adds_fixed,
+            "memory_words": cost.memory_words,
         }
     return out
 
@@ -162,7 +135,8 @@ def describe_adapt(b: dict[str, Any]) -> list[str]:
         ops = (
             "not counted (a nonlinear fit and a redesign)"
             if v["ops"] is None
-            else f"{v['ops'] / 1e6:.2f} M multiply-adds as written, {v['ops_fixed'] / 1e3:.0f} k with a fixed gain"
+            else f"{v['ops'] / 1e6:.2f} M multiply-adds as written, {v['ops_fixed'] / 1e3:.0f} k with a fixed gain "
+            f"({v['memory_words'] / 1e3:.0f} k words)"
             + (" (the estimate; the QP redesign not counted)" if name == "kernel" else "")
         )
         lines.append(
