@@ -1,11 +1,14 @@
 """The README's slow numbers, recomputed and compared (CI runs this after the suite: ``make readme-check``).
 
-Two tables take minutes, too long for the test suite, so they are checked here:
+Some tables take minutes, too long for the test suite, so they are checked here:
 
 * the ``ieej_hdd`` robustness table (``optseek robustness --problem ieej_hdd --r-max 3 ...``), a few
   minutes on 2 cores;
 * the ``ieej_hdd`` resonance table of the closed-form inverses verified over the set
   (``problems/scripts/hdd_resonance_verify.py``), about 4 minutes;
+* the embedded guide's ``ieej_hdd`` quantization table (``problems/scripts/embedded_table.py --problem
+  ieej_hdd ...``, about 10 minutes), its cost tables (``problems/scripts/embedded_cost.py``) and its
+  band-margin table (``problems/scripts/embedded_margin.py``);
 * the shipped order-21 filter's row (``problems/designs/hdd-resonance-order21.json``) and the
   shipped robust input's (``problems/designs/hdd-resonance-robust-input.json``), each re-verified
   on the 1000 held-out members, the vertices, the grid and the search, about 2 minutes each.
@@ -136,11 +139,52 @@ def check_robust() -> list[str]:
     return _check_design_row(ROBUST_ROW, ROBUST_DESIGN)
 
 
+def _script(*args: str) -> tuple[str, list[str]]:
+    """A script's output, or the reason it has none."""
+    proc = subprocess.run([sys.executable, *args], capture_output=True, text=True, check=False, cwd=ROOT)
+    if proc.returncode != 0:
+        return "", [f"{' '.join(args)} failed: {proc.stderr[-2000:]}"]
+    return proc.stdout, []
+
+
+def check_embedded() -> list[str]:
+    """The embedded guide's ``ieej_hdd`` quantization table against ``embedded_table.py`` today (about 10 minutes)."""
+    from .guide import scripts_tables_differ
+
+    out, failed = _script(*EMBEDDED_HDD)
+    return failed or scripts_tables_differ(out)
+
+
+def check_margin() -> list[str]:
+    """The embedded guide's band-margin table against ``embedded_margin.py`` today (about a minute)."""
+    from .guide import scripts_tables_differ
+
+    out, failed = _script("problems/scripts/embedded_margin.py")
+    return failed or scripts_tables_differ(out)
+
+
+def check_costs() -> list[str]:
+    """The embedded guide's cost tables (the designs per sample, the laws' updates) against ``embedded_cost.py``."""
+    from .guide import scripts_tables_differ
+
+    out, failed = _script("problems/scripts/embedded_cost.py")
+    return failed or scripts_tables_differ(out)
+
+
+#: The command of the embedded guide's ``ieej_hdd`` table.
+EMBEDDED_HDD = (
+    "problems/scripts/embedded_table.py", "--problem", "ieej_hdd", "--min-bits-count", "30", "--formats", "q31,q15",
+)  # fmt: skip
+
+
 CHECKS = {
     "robustness": check_robustness,
     "resonance": check_resonance,
     "filter": check_filter,
     "robust": check_robust,
+    "embedded": check_embedded,
+    "costs": check_costs,
+    "margin": check_margin,
 }
 
 

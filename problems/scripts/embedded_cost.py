@@ -143,7 +143,7 @@ def update_rows(name: str) -> list[str]:
         rows.append(
             f"| {name} | {law_name}{f' (→ {c.law})' if c.law != law_name else ''} | {ctx.window} / {ctx.horizon} | "
             + " | ".join(cells)
-            + f" | {c.not_counted or '-'} |"
+            + f" | {c.not_counted or 'nothing'} |"
         )
     return rows
 

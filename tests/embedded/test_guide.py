@@ -1,10 +1,12 @@
-"""The embedded guide's STW table is what problems/scripts/embedded_table.py computes today."""
+"""The embedded guide's STW table is what problems/scripts/embedded_table.py computes (ieej_hdd: make readme-check)."""
 
 from __future__ import annotations
 
 import subprocess
 import sys
 from pathlib import Path
+
+from ..guide import scripts_tables_differ, tables
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -14,8 +16,5 @@ def test_the_stw_table_is_recomputed_cell_for_cell():
         [sys.executable, str(ROOT / "problems/scripts/embedded_table.py"), "--problem", "stw"],
         capture_output=True, text=True, check=True, timeout=600, cwd=ROOT,
     )  # fmt: skip
-    rows = [line for line in proc.stdout.splitlines() if line.startswith("|")]
-    guide = (ROOT / "docs/guide/embedded.md").read_text()
-    start = guide.index(rows[0])
-    block = [line for line in guide[start:].split("\n\n")[0].splitlines() if line.startswith("|")]
-    assert block == rows
+    assert tables(proc.stdout), proc.stdout
+    assert scripts_tables_differ(proc.stdout) == []
