@@ -7,7 +7,16 @@ import pytest
 import scipy.linalg as sla
 
 import optseek
-from optseek.adapt.kernel import _factor, _neg_log_likelihood, _toeplitz, estimate_response, kernel_matrix
+from optseek.adapt.kernel import (
+    DECAY_OPTIONS,
+    WARM_STEP,
+    _factor,
+    _neg_log_likelihood,
+    _parabola_step,
+    _toeplitz,
+    estimate_response,
+    kernel_matrix,
+)
 from optseek.errors import InputError
 from optseek.lti import filter_tf
 from optseek.population import loop_gain
@@ -180,3 +189,37 @@ def test_the_true_response_lies_within_the_posterior(stw, which, seed):
     est = estimate_response(H, seeks_of(true, 10, 0.01, seed=seed), taps=80)
     e = est.deviation - true_deviation(true, H, 80)
     assert float(e @ e) <= 2.0 * float(np.trace(est.covariance))
+
+
+@pytest.mark.parametrize("vertex", [-0.04, 0.0, 0.03, 0.049])
+def test_the_warm_step_lands_on_a_quadratics_vertex(vertex):
+    """Three points a step apart and one parabola: the vertex of a quadratic, in four evaluations."""
+    calls = []
+
+    def f(t):
+        calls.append(t)
+        return 2.0 * (t - vertex) ** 2 + 1.0
+
+    t = _parabola_step(f, 0.0, -10.0, 10.0)
+    assert t == pytest.approx(vertex, abs=1e-12)
+    assert len(calls) == 4
+
+
+def test_the_warm_step_hands_back_a_minimum_beyond_its_step():
+    """A minimum outside ``t0 +- WARM_STEP``: ``None`` (the caller's bracket search takes over), as at an edge."""
+    assert _parabola_step(lambda t: (t - 5 * WARM_STEP) ** 2, 0.0, -10.0, 10.0) is None
+    assert _parabola_step(lambda t: t**2, 0.0, -WARM_STEP / 2, 10.0) is None
+
+
+@pytest.mark.parametrize(("offset", "parabola"), [(0.04, True), (np.log(2.0), False)])
+def test_a_warm_start_lands_on_the_cold_decay(stw, offset, parabola):
+    """From a decay whose ``log(1 - beta)`` is ``offset`` off, the warm search ends where the cold one did.
+
+    Within the parabola's step it takes four likelihood evaluations; beyond it, the bracket search.
+    """
+    seeks = seeks_of(loop_gain(stw.system, 0.8), 3, 0.01)
+    cold = estimate_response(stw.system, seeks, taps=60)
+    t_cold = np.log1p(-cold.hyper["beta"])
+    warm = estimate_response(stw.system, seeks, taps=60, start=dict(cold.hyper, beta=-np.expm1(t_cold + offset)))
+    assert abs(np.log1p(-warm.hyper["beta"]) - t_cold) <= 2 * DECAY_OPTIONS["xatol"]
+    assert (warm.evaluations <= 4) == parabola
