@@ -326,7 +326,7 @@ class AdaptLaw:
         return {}
 
     def update_cost(self) -> UpdateCost:
-        """One update's arithmetic and memory (:mod:`.cost`); by default not counted."""
+        """One update's arithmetic and memory (:mod:`optseek.adapt.cost`); by default not counted."""
         return UpdateCost(self.name, None, None, None, "not counted for this law")
 
 
