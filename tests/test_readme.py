@@ -95,6 +95,9 @@ def test_the_headline_numbers_are_the_guides_tested_ones():
     want = f"Method 9 keeps its {nominal} nominal and {worst} worst in Q31 and Q15 ({q15_worst} worst in Q15; "
     assert row.startswith(want + f"`min_bits` {m9[0][-1]});")
     assert f"keeps {o8[3].split()[0]} / {o8[4].split()[0]} in Q31 only (`min_bits` {o8[-1]}:" in row
+    margin = _cells(guide, "| 0.1 |")  # the band-margin table: margin, float64, q31, q15, f32, min_bits
+    assert margin[4].startswith(margin[1] + ",") and "loses" not in margin[4]  # float32 keeps float64's k_s
+    assert f"with a 0.1 band margin it keeps {margin[1]} in float32 too (`min_bits` {margin[5]})" in row
     ident = _cells(guide, "| `ident`, σ = 1 % | 1000 |")
     assert ident[7] == "100 %" and "within 1 sample" in head["adaptation on STW ±15 %, 1 % noise"]
     assert head[
