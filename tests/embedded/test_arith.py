@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import platform
+
 import numpy as np
 import pytest
 from hypothesis import given
@@ -92,21 +94,70 @@ def test_single_precision_is_rounded_operation_by_operation():
     np.testing.assert_array_equal(y.view(np.uint32), sig.view(np.uint32))
 
 
-def test_cmsis_single_precision_agrees_to_rounding(cmsis):
-    """cmsisdsp's float32 cascade on x86 sums in another order (its vectorised path): equal to a few ulps only.
+#: The x86-64 wheel of cmsisdsp 1.10 is compiled with floating-point reassociation: its
+#: ``arm_biquad_cascade_df1_f32`` (read from its machine code) sums each sample's five products
+#: ``p0 .. p4`` (``b0 x, b1 x1, b2 x2, a1 y1, a2 y2``) in one of six orders, fixed by the sample's
+#: place in its block of four (the unrolled loop) or in the last ``len % 4`` (the tail).
+_WHEEL_ORDERS = {
+    ("loop", 0): lambda p: p[0] + ((p[2] + p[4]) + (p[1] + p[3])),
+    ("loop", 1): lambda p: p[3] + ((p[2] + p[4]) + (p[0] + p[1])),
+    ("loop", 2): lambda p: p[3] + ((p[2] + p[4]) + (p[0] + p[1])),
+    ("loop", 3): lambda p: p[3] + ((p[0] + p[4]) + (p[1] + p[2])),
+    ("tail", 0): lambda p: ((p[0] + p[1]) + (p[2] + p[3])) + p[4],
+    ("tail", 1): lambda p: ((p[0] + p[4]) + (p[1] + p[2])) + p[3],
+    ("tail", 2): lambda p: p[3] + ((p[0] + p[1]) + (p[2] + p[4])),
+}
 
-    The generated C is the portable scalar code, and it is compared with :func:`df1_f32` bit for bit
-    (tests/embedded/test_codegen.py); here the reference can only agree to rounding.
-    """
-    rng = np.random.default_rng(4)
-    c = (rng.normal(size=(2, 5)) * 0.4).astype(np.float32)
-    c[:, 3:] = rng.uniform(-0.45, 0.45, (2, 2))
-    x = rng.normal(size=300).astype(np.float32)
+
+def _wheel_f32(coeffs, x):
+    """:func:`df1_f32`'s cascade with the x86-64 wheel's summation orders (each sum rounded to single)."""
+    sig = [float(v) for v in np.asarray(x, dtype=np.float32)]
+    n, loop = len(sig), len(sig) - len(sig) % 4
+    for b0, b1, b2, a1, a2 in np.asarray(coeffs, dtype=np.float32).astype(float):
+        x1 = x2 = y1 = y2 = 0.0
+        out = []
+        for k, xn in enumerate(sig):
+            p = [np.float32(v) for v in (b0 * xn, b1 * x1, b2 * x2, a1 * y1, a2 * y2)]  # float32 sums below
+            yn = float(_WHEEL_ORDERS[("loop", k % 4) if k < loop else ("tail", k - loop)](p))
+            x2, x1, y2, y1 = x1, xn, y1, yn
+            out.append(yn)
+        sig = out
+    assert len(sig) == n
+    return np.asarray(sig, dtype=np.float32)
+
+
+def _cmsis_f32(cmsis, c, x):
     s = cmsis.arm_biquad_casd_df1_inst_f32()
-    cmsis.arm_biquad_cascade_df1_init_f32(s, 2, c.ravel(), np.zeros(8, np.float32))
-    ref = np.asarray(cmsis.arm_biquad_cascade_df1_f32(s, x), dtype=np.float32)
+    cmsis.arm_biquad_cascade_df1_init_f32(s, len(c), c.ravel(), np.zeros(4 * len(c), np.float32))
+    return np.asarray(cmsis.arm_biquad_cascade_df1_f32(s, x), dtype=np.float32)
+
+
+def _wheel_order_applies(cmsis) -> bool:
+    return platform.machine() == "x86_64" and cmsis.__version__.startswith("1.10.")
+
+
+@pytest.mark.parametrize("length", [300, 301, 302, 303])
+@pytest.mark.parametrize("sections", [1, 3])
+def test_cmsis_single_precision_is_the_portable_cascade_in_the_wheels_order(cmsis, length, sections):
+    """cmsisdsp's float32 cascade, bit for bit, once its build's summation order is followed.
+
+    :func:`df1_f32` sums left to right, as the portable C does (the generated C is compared with it bit for
+    bit: tests/embedded/test_codegen.py); the x86-64 wheel reassociates. Following its order, the same
+    coefficients, signs, state updates and stage chaining give CMSIS's output exactly: the structure is
+    CMSIS's, the difference is rounding order alone. On another build the orders differ: there the two
+    agree to a few ulps.
+    """
+    rng = np.random.default_rng(length + sections)
+    c = (rng.normal(size=(sections, 5)) * 0.4).astype(np.float32)
+    c[:, 3:] = rng.uniform(-0.45, 0.45, (sections, 2))
+    x = rng.normal(size=length).astype(np.float32)
+    ref = _cmsis_f32(cmsis, c, x)
     y, _, _ = df1_f32(c, x)
     np.testing.assert_allclose(y, ref, rtol=0, atol=64 * np.finfo(np.float32).eps * float(np.max(np.abs(ref))))
+    if not _wheel_order_applies(cmsis):
+        pytest.skip("bit-exactness checked against cmsisdsp 1.10's x86-64 build only (its summation order)")
+    np.testing.assert_array_equal(_wheel_f32(c, x).view(np.uint32), ref.view(np.uint32))
+    assert np.any(y != ref)  # and the left-to-right order is not it: the test tells the two apart
 
 
 def test_the_integer_helpers():
