@@ -23,22 +23,33 @@ LP_FINE, LP_WINDOW = 8, 400
 R_MAX, M = 3.0, 100
 
 
-def lp_min_ks(loop, band: float = 0.05) -> int:
-    """The smallest k with an input |r| <= R_MAX, held at 1 after M, keeping every T/8 instant of
-    [k T, LP_WINDOW T) in the band."""
+def _lp_rows(loop) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The T/8 instants, and the response at each to the M free inputs and to the input held at 1 after M."""
     _, h = brute_force(loop, np.array([1.0, 0.0]), LP_WINDOW, fine=LP_FINE)  # the response to r = delta
     n = np.arange(LP_WINDOW * LP_FINE)
     shift = n[:, None] - LP_FINE * np.arange(LP_WINDOW)[None, :]  # (instant, input sample)
     H = np.where(shift >= 0, h[np.clip(shift, 0, None)], 0.0)
-    G, held = H[:, :M], H[:, M:].sum(axis=1)  # r(i) free for i < M, r(i) = 1 after
+    return n, H[:, :M], H[:, M:].sum(axis=1)  # r(i) free for i < M, r(i) = 1 after
+
+
+def lp_settles(rows: tuple[np.ndarray, np.ndarray, np.ndarray], k: int, band: float = 0.05) -> bool:
+    """Whether an input |r| <= R_MAX, held at 1 after M, keeps every T/8 instant of [k T, LP_WINDOW T) in the band
+    (HiGHS's answer: found, or infeasible proved; anything else fails the test)."""
+    n, G, held = rows
+    keep = n >= k * LP_FINE
+    A = np.vstack([G[keep], -G[keep]])
+    b = np.concatenate([1 + band - held[keep], -(1 - band - held[keep])])
+    lp = linprog(np.zeros(M), A_ub=A, b_ub=b, bounds=[(-R_MAX, R_MAX)] * M, method="highs")
+    assert lp.status in (0, 2), lp.message
+    return bool(lp.status == 0)
+
+
+def lp_min_ks(loop, band: float = 0.05) -> int:
+    """The smallest k at which :func:`lp_settles`."""
+    rows = _lp_rows(loop)
     for k in range(1, 60):
-        rows = n >= k * LP_FINE
-        A = np.vstack([G[rows], -G[rows]])
-        b = np.concatenate([1 + band - held[rows], -(1 - band - held[rows])])
-        lp = linprog(np.zeros(M), A_ub=A, b_ub=b, bounds=[(-R_MAX, R_MAX)] * M, method="highs")
-        if lp.status == 0:
+        if lp_settles(rows, k, band):
             return k
-        assert lp.status == 2, lp.message  # infeasible, proved by HiGHS: anything else is not an answer
     raise AssertionError("the LP found no settle time below 60")
 
 
@@ -73,16 +84,22 @@ def test_samples_only_is_still_available(hdd):
     assert bare.instants == "samples"  # a closed loop alone has no plant to go between samples with
 
 
-@pytest.mark.parametrize("i", [0, 1, 2])
+#: Members of the HDD resonance population the nominal design was not tuned on (the issue asks for 30).
+MEMBERS = 30
+
+
+@pytest.mark.parametrize("i", range(MEMBERS))
 def test_members_match_an_independent_lp(hdd, i):
-    """Members the design was not tuned on: each continuous k_s within 1 of the test's LP (a lower bound), and
-    proved on the brute force."""
+    """Members the design was not tuned on: each continuous k_s within 1 of the test's LP, and proved on the brute
+    force.  The LP's rows are necessary conditions, so it must settle by optseek's k_s; and it must not settle by
+    k_s - 2, or optseek's answer would be more than 1 above it."""
     pop = load_population("problems/populations/hdd-resonance-1000.toml")
     m = pop.member(hdd, i)
     res = optseek.min_settle_time(m, r_max=R_MAX, horizon=M, sensitivity_gains=None)
-    assert res.instants == "continuous" and res.between is not None
-    k_lp = lp_min_ks(m.sampled)
-    assert k_lp <= res.ks <= k_lp + 1
+    assert res.instants == "continuous" and res.between is not None and res.ks is not None
+    rows = _lp_rows(m.sampled)
+    assert lp_settles(rows, res.ks), "the LP finds no input settling by optseek's k_s: optseek's proof is wrong"
+    assert not lp_settles(rows, res.ks - 2), "the LP settles 2 sooner than optseek's k_s"
     assert res.lower_bound is not None and res.lower_bound <= res.ks
     assert check_on_brute_force(m.sampled, res) <= 0.05
 
