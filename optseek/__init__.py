@@ -43,7 +43,7 @@ from .family import Sweep, sweep
 from .fixed_order import FixedOrderDesign, design_inverse
 from .loops import Loop, margins
 from .problem import Problem, list_problems, load_problem
-from .programs import InfeasibilityCertificate, SettleBound, SettleProgram, min_settle_time
+from .programs import InfeasibilityCertificate, SettleBound, SettleProgram, min_settle_time, multirate_settle_time
 from .programs.search import SettleSearch as _SettleSearch
 from .settle import Band, TailCertificate
 from .simulation import SeekResult, simulate
@@ -103,6 +103,7 @@ __all__ = [
     "margins",
     "min_energy_transfer",
     "min_settle_time",
+    "multirate_settle_time",
     "population",
     "programs",
     "save_design",

@@ -37,6 +37,7 @@ from .checks import is_int
 from .defaults import get
 from .errors import InputError, SettleNotCertifiedError
 from .lti import dlyap, spectral_norm, state_trajectory
+from .multirate import check_rate, multirate_grid, multirate_lift
 from .plotting import band_lines, new_axes
 from .sampled import Lifting, SampledLoop, as_sampled
 from .settle import BAND_ATOL, Band, first_change, settle_sample
@@ -93,6 +94,8 @@ class BetweenSamples:
     outside_by_offset : ndarray of int
         For each offset, the last sample (from the first change) whose grid value or stretch after it
         was not proved inside the band (-1 if none): where rows between samples are needed.
+    outside : ndarray of bool, (tail_start, offsets)
+        Per sample (absolute) and offset: the stretch from that instant to the next was not proved inside.
     """
 
     ks: int
@@ -112,6 +115,7 @@ class BetweenSamples:
     y: np.ndarray = field(repr=False)
     outside_by_offset: np.ndarray = field(repr=False)
     gap_by_sample: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
+    outside: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 0), dtype=bool))
 
     @property
     def claim(self) -> str:
@@ -192,7 +196,7 @@ class _Bounds:
     Bz: np.ndarray  # R B
     Cz: np.ndarray  # (m, N): C R^{-1}
     Wz: np.ndarray  # (m n, N): Q^{-1} W[i] R^{-1}, stacked
-    Vz: np.ndarray  # (m n, 2): Q^{-1} V[i], stacked
+    Vz: np.ndarray  # (m n, 1 + rate): Q^{-1} V[i], stacked
     row_norm: float  # max_i ||Cz[i]||
     gap_tail: float  # max_i gap_coef[i] ||Q^{-1} W[i] R^{-1}||
 
@@ -262,8 +266,8 @@ def _contraction_basis(A: np.ndarray) -> np.ndarray:
 
 
 @lru_cache(maxsize=256)
-def _bounds(loop: SampledLoop, points: int) -> _Bounds:
-    lift = loop.lift(loop.grid(points))
+def _bounds(loop: SampledLoop, points: int, rate: int = 1) -> _Bounds:
+    lift = loop.lift(loop.grid(points)) if rate == 1 else multirate_lift(loop, rate, multirate_grid(loop, points, rate))
     s = lift.offsets
     h = np.diff(np.concatenate([s, [loop.dt]]))
     Q, Ah = _gap_basis(loop.plant.A)
@@ -272,13 +276,14 @@ def _bounds(loop: SampledLoop, points: int) -> _Bounds:
     gap_coef = h**2 / 8 * c_hat * np.exp(max(mu, 0.0) * h) * (1 + GAP_RTOL)
     m, n, N = lift.W.shape
     Qinv_W = np.linalg.solve(Q, lift.W.transpose(1, 0, 2).reshape(n, m * N)).reshape(n, m, N).transpose(1, 0, 2)
-    Qinv_V = np.linalg.solve(Q, lift.V.transpose(1, 0, 2).reshape(n, m * 2)).reshape(n, m, 2).transpose(1, 0, 2)
+    nv = lift.V.shape[2]  # the loop's inputs: r and u_ff (rate of them per period)
+    Qinv_V = np.linalg.solve(Q, lift.V.transpose(1, 0, 2).reshape(n, m * nv)).reshape(n, m, nv).transpose(1, 0, 2)
     R = _contraction_basis(lift.A)
     Az = _times_inverse(R @ lift.A, R)
     Cz = _times_inverse(lift.C, R)
     Wz = _times_inverse(Qinv_W.reshape(m * n, N), R)
     row_norm, gap_tail = _tail_norms(Cz, Wz, gap_coef)
-    return _Bounds(lift, h, gap_coef, R, Az, R @ lift.B, Cz, Wz, Qinv_V.reshape(m * n, 2), row_norm, gap_tail)
+    return _Bounds(lift, h, gap_coef, R, Az, R @ lift.B, Cz, Wz, Qinv_V.reshape(m * n, nv), row_norm, gap_tail)
 
 
 class _Generator:
@@ -324,17 +329,19 @@ class _AugmentedTail:
         return float(np.linalg.norm(self.R @ np.concatenate([ez, eg]))) * (self.row_norm + self.gap_tail)
 
 
-def _inputs(r: Any, u_ff: Any) -> np.ndarray:
+def _inputs(r: Any, u_ff: Any, rate: int = 1) -> np.ndarray:
+    """``v(k) = [r(k), u_ff(k, 0 .. rate-1)]`` per row, from ``r`` and the feedforward at its own rate."""
     try:
         rr = np.asarray(r, dtype=float).reshape(-1)
-        uu = np.zeros_like(rr) if u_ff is None else np.asarray(u_ff, dtype=float).reshape(-1)
+        uu = np.zeros(rr.size * rate) if u_ff is None else np.asarray(u_ff, dtype=float).reshape(-1)
     except (TypeError, ValueError) as e:
         raise InputError(f"r and u_ff must be arrays of numbers ({e})") from None
-    if rr.size == 0 or (u_ff is not None and uu.size != rr.size):
-        raise InputError(f"r must be non-empty and u_ff as long as r; got {rr.size} and {uu.size}")
+    if rr.size == 0 or uu.size != rr.size * rate:
+        each = "as long as r" if rate == 1 else f"{rate} values per sample of r ({rate} * {rr.size})"
+        raise InputError(f"r must be non-empty and u_ff {each}; got {rr.size} and {uu.size}")
     if not (np.all(np.isfinite(rr)) and np.all(np.isfinite(uu))):
         raise InputError("r and u_ff must be finite")
-    return np.column_stack([rr, uu])
+    return np.column_stack([rr, uu.reshape(rr.size, rate)])
 
 
 def settle_between(
@@ -346,6 +353,7 @@ def settle_between(
     points: int = DEFAULT_POINTS,
     max_window: int | None = None,
     tail: TailGenerator | None = None,
+    rate: int = 1,
 ) -> BetweenSamples:
     """The settle time of the head at the samples and, proved, between them.
 
@@ -355,7 +363,8 @@ def settle_between(
         The loop with its continuous plant.
     r, u_ff : array_like
         The loop inputs at the samples ``k = 0, 1, ...`` (from rest), each held at its last value
-        for ever after; ``u_ff`` defaults to zero.
+        for ever after; ``u_ff`` defaults to zero.  With ``rate > 1``, ``u_ff`` has ``rate`` values
+        per sample of ``r`` (its sub-periods in order, :mod:`optseek.multirate`).
     band : Band or float, optional
         The band (a half-width fraction of a unit step; default +/-5 %).
     points : int
@@ -366,6 +375,9 @@ def settle_between(
         What generates the inputs after the last sample of ``r`` (an inverse's
         :attr:`~optseek.signals.LoopInput.tail`: a filter's output keeps changing after any window); by
         default they are held.  The tail proof then covers the loop and the generator together.
+    rate : int
+        Feedforward changes per sample period (:mod:`optseek.multirate`); the grid gets the
+        feedforward's breaks.  With ``rate > 1`` the inputs after the last sample are held (no ``tail``).
 
     Returns
     -------
@@ -398,12 +410,15 @@ def settle_between(
     if not is_int(points) or not 1 <= points <= 1024:
         raise InputError(f"points must be an integer in [1, 1024] per sample period, got {points!r}")
     bd = Band.coerce(band)
-    v = _inputs(r, u_ff)
-    k0 = first_change(v[:, 0], v[:, 1])
+    rate = check_rate(rate)
+    if rate > 1 and tail is not None:
+        raise InputError("a tail generator drives r and u_ff at the servo rate: with rate > 1 the inputs are held")
+    v = _inputs(r, u_ff, rate)
+    k0 = first_change(v[:, 0], np.max(np.abs(v[:, 1:]), axis=1))
     if k0 is None:
         raise SettleNotCertifiedError("the inputs never change: there is no seek to settle")
     window_cap = int(get("simulation.max_window")) if max_window is None else int(max_window)
-    b = _bounds(loop, int(points))
+    b = _bounds(loop, int(points), rate)
     L = b.lift
     gen = _Generator(tail, v) if tail is not None and tail.A.size else None
     v_ss = v[-1] if gen is None else gen.v_ss
@@ -503,5 +518,6 @@ def settle_between(
         t=t,
         y=y,
         outside_by_offset=per_offset,
+        outside=bad,
         gap_by_sample=gaps.max(axis=1),
     )

@@ -29,9 +29,9 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.optimize as so
 
 from ..defaults import FACTORY, get
+from ..highs_lp import LP_METHODS, solve_lp
 from ..lti import simulate_ss
 from ..results import Result
 from .design_set import DesignSet
@@ -44,10 +44,6 @@ BAND_SHRINK = 1e-4
 COEF_MAX = 1e4
 #: Time limit of one LP (s): the factory value; ``optseek.defaults.get("fixed_order.lp_time_limit")`` is in force.
 LP_TIME_LIMIT = FACTORY["fixed_order.lp_time_limit"].value
-#: HiGHS methods tried in turn while SciPy reports a numerical failure (the dual simplex first: fastest here).
-LP_METHODS = ("highs", "highs-ipm")
-#: SciPy's ``linprog`` status of a numerical failure.
-NUMERICAL_FAILURE = 4
 #: Relative floating-point safety of the certificate inequality.
 CHECK_RTOL = 1e-9
 
@@ -156,7 +152,7 @@ def fixed_denominator(
             A_ub += [np.hstack([V, np.zeros((V.shape[0], 1))]), np.hstack([-V, np.zeros((V.shape[0], 1))])]
             b_ub += [vhi, -vlo]
     a, c = ds.dc_row(den)
-    res, it = _linprog(
+    res, it = solve_lp(
         np.r_[np.zeros(taps), 1.0],
         A_ub=np.vstack(A_ub),
         b_ub=np.concatenate(b_ub),
@@ -174,25 +170,6 @@ def fixed_denominator(
     # On a tightened band an infeasible target says nothing about the real one: no certificate is sought.
     certified = ds.band_margin == 0 and _certify(ds, den, k_target, r_max, (G, L, U), time_limit)
     return LPAnswer(k_target, "infeasible", None, None, certified, time.perf_counter() - t0, it)
-
-
-def _linprog(cost: np.ndarray, *, time_limit: float, **rows: object) -> tuple[so.OptimizeResult, int]:
-    """HiGHS through SciPy, each of :data:`LP_METHODS` in turn while the answer is a numerical failure.
-
-    Returns the last answer and the iterations of all attempts.  The dual simplex sometimes stops
-    with "HiGHS Status 0: Not Set" (SciPy status 4) on these rows where the interior point method
-    answers; a failure must not pass for a missed target.
-    """
-    t0, iterations = time.perf_counter(), 0
-    for method in LP_METHODS:
-        left = time_limit - (time.perf_counter() - t0)
-        if left <= 0:
-            break
-        res = so.linprog(cost, method=method, options={"time_limit": left}, **rows)
-        iterations += int(getattr(res, "nit", 0) or 0)
-        if res.status != NUMERICAL_FAILURE:
-            break
-    return res, iterations
 
 
 def _certify(
@@ -217,7 +194,7 @@ def _certify(
     )
     b_ub = np.r_[np.zeros(2 * taps), 1.0]
     cost = -np.r_[L, -U, -COEF_MAX * np.ones(taps)]
-    res, _ = _linprog(cost, A_ub=A_ub, b_ub=b_ub, bounds=(0, None), time_limit=time_limit)
+    res, _ = solve_lp(cost, A_ub=A_ub, b_ub=b_ub, bounds=(0, None), time_limit=time_limit)
     if res.status != 0 or -res.fun <= 0:
         return False
     mu = res.x[:m] - res.x[m : 2 * m]

@@ -4,11 +4,13 @@
 a re-simulated input and a checked infeasibility certificate for
 ``k_s - 1``.  :class:`SettleProgram` is the same program compiled once, then probed with
 new bounds and bands (the one compiled-program object; :class:`SettleSearch`
-is its engine, one spec's probes and verification).  :func:`available_solvers` lists the installed backends.
+is its engine, one spec's probes and verification).  :func:`multirate_settle_time` optimizes a feedforward
+that changes several times per sample period.  :func:`available_solvers` lists the installed backends.
 """
 
 from .backends import SolverNotFound, available_solvers
 from .certificates import InfeasibilityCertificate
+from .multirate import MultirateSettle, multirate_settle_time
 from .params import ProbeParams
 from .program import SettleProgram, sensitivity
 from .result import Decision, Probe, Sensitivity, SettleBound
@@ -21,6 +23,7 @@ __all__ = [
     "OBJECTIVES",
     "Decision",
     "InfeasibilityCertificate",
+    "MultirateSettle",
     "Probe",
     "ProbeParams",
     "ProgramError",
@@ -33,6 +36,7 @@ __all__ = [
     "Verification",
     "available_solvers",
     "min_settle_time",
+    "multirate_settle_time",
     "robust_settle_time",
     "sensitivity",
 ]

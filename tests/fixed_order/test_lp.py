@@ -132,7 +132,7 @@ def test_a_band_margin_must_be_a_fraction(stw, margin):
 
 
 def test_a_numerical_failure_of_the_simplex_is_retried_not_taken_for_a_miss(design, monkeypatch):
-    import optseek.fixed_order.lp as lp
+    import optseek.highs_lp as lp
 
     ds, den = design
     real = lp.so.linprog

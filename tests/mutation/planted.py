@@ -751,6 +751,30 @@ REGRESSIONS = (
         "the every-instant program never adds its rows between samples (only tightens the samples')",
         tests=("tests/programs/test_between.py",),
     ),
+    Regression(
+        "feedforward_phase_swapped",
+        "optseek/multirate.py",
+        "            row[N + 1 + q] += 1.0\n",
+        "            row[N + 1 + (rate - 1 - q)] += 1.0\n",
+        "the multirate lifting feeds the feedforward's sub-periods in reverse order",
+        tests=("tests/test_multirate.py",),
+    ),
+    Regression(
+        "feedforward_delay_off",
+        "optseek/multirate.py",
+        "    t = sigma - tau\n",
+        "    t = sigma - tau * 1.01\n",
+        "the multirate lifting's delay 1 % long (the feedforward's breaks in the wrong place)",
+        tests=("tests/test_multirate.py",),
+    ),
+    Regression(
+        "multirate_certificate_reach_dropped",
+        "optseek/programs/multirate.py",
+        "    psi = lam_b + reach\n",
+        "    psi = lam_b\n",
+        "the multirate certificate ignores how far the inputs' bounds reach (any multipliers prove anything)",
+        tests=("tests/test_multirate.py",),
+    ),
 )
 
 _IGNORE = shutil.ignore_patterns(
