@@ -13,7 +13,8 @@ Some tables take minutes, too long for the test suite, so they are checked here:
   shipped robust input's (``problems/designs/hdd-resonance-robust-input.json``), each re-verified
   on the 1000 held-out members, the vertices, the grid and the search, about 2 minutes each;
 * the intersample guide's tables (``problems/scripts/intersample_table.py``: 20 drives at the samples and
-  for every instant, the shipped designs between samples on 1000 members), a few minutes.
+  for every instant, the shipped designs between samples on 1000 members), a few minutes, and its
+  multirate table (``problems/scripts/multirate_table.py``), about a minute.
 
 Run from the repository root::
 
@@ -181,6 +182,14 @@ def check_intersample() -> list[str]:
     return failed or scripts_tables_differ(out)
 
 
+def check_multirate() -> list[str]:
+    """The intersample guide's multirate table (``ieej_hdd`` at 1, 2 and 4 feedforward changes per period)."""
+    from .guide import scripts_tables_differ
+
+    out, failed = _script("problems/scripts/multirate_table.py")
+    return failed or scripts_tables_differ(out)
+
+
 #: The command of the embedded guide's ``ieej_hdd`` table.
 EMBEDDED_HDD = (
     "problems/scripts/embedded_table.py", "--problem", "ieej_hdd", "--min-bits-count", "30", "--formats", "q31,q15",
@@ -196,12 +205,13 @@ CHECKS = {
     "costs": check_costs,
     "margin": check_margin,
     "intersample": check_intersample,
+    "multirate": check_multirate,
 }
 
 
 #: Checks that only run scripts in subprocesses (no in-process CLI with redirected stdout), so that one of them
 #: can run on the second core beside the others: the ieej_hdd quantization table is most of the time.
-BESIDE = ("embedded", "intersample")
+BESIDE = ("embedded", "intersample", "multirate")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -95,6 +95,10 @@ EXAMPLES: dict[str, tuple[str, ...]] = {
         "optseek adapt --problem stw --population problems/populations/stw-gain.toml --law ident --seeks 10 --count 5",
     ),
     "schema": ("optseek schema min-ks", "optseek schema study status"),
+    "multirate": (
+        "optseek multirate --problem ieej_hdd --r-max 3 --u-max 0.03",
+        "optseek multirate --problem ieej_hdd --r-max 3 --u-max 0.03 --rates 2 --intersample off --json",
+    ),
     "export": (
         "optseek export --problem stw --method zero_order --format q15 --check",
         "optseek export --problem stw --design design.json --format q31 --out c/",

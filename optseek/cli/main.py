@@ -19,7 +19,7 @@ from typing import Any
 from .._version import __version__
 from ..errors import OptseekError, UnboundedInputWarning
 from ..plugins import load_plugins
-from . import adapt, bench, design, export, inverse, output, programs, study, verify
+from . import adapt, bench, design, export, inverse, multirate, output, programs, study, verify
 from .args import EXIT_ERROR, EXIT_INTERNAL, EXIT_OK, EXIT_USAGE
 from .helptext import HelpFormatter, Parser, examples_epilog
 
@@ -29,7 +29,7 @@ __all__ = ["EXIT_ERROR", "EXIT_INTERNAL", "EXIT_OK", "EXIT_USAGE", "build_parser
 REPORT = "please report it with the command line and this message to the optseek maintainers"
 
 #: The command groups in the order ``optseek --help`` lists them; each has ``add_parser(sub)``.
-GROUPS = (inverse, programs, bench, study, design, verify, adapt, export, output)
+GROUPS = (inverse, programs, multirate, bench, study, design, verify, adapt, export, output)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -31,6 +31,7 @@ SCHEMAS = (
     "export",
     "inverse",
     "min-ks",
+    "multirate",
     "reproduce",
     "robustness",
     "study report",

@@ -28,6 +28,8 @@ CASES = [
     ("min-ks", ["min-ks", "--problem", "stw", "--r-max", "2", "--json"]),
     ("min-ks", ["min-ks", "--problem", "stw", "--r-max", "1.5", "--horizon", "60", "--band-margin", "0.9", "--json"]),
     ("min-ks", ["min-ks", "--problem", "stw", "--population", SMOKE, "--r-max", "2", "--horizon", "100", "--json"]),
+    ("multirate", ["multirate", "--problem", "ieej_hdd", "--r-max", "3", "--u-max", "0.03", "--horizon", "30",
+                   "--rates", "2", "--json"]),
     ("robustness", ["robustness", "--problem", "stw", "--r-max", "2", "--sensitivity", "0.01", "--json"]),
     ("tradeoff", ["tradeoff", "--problem", "stw", "--json"]),
     ("verify", ["verify", "--problem", "stw", "--population", GAIN, "--design", "{input}", "--json", "--grid", "8"]),
