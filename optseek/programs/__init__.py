@@ -15,6 +15,7 @@ from .params import ProbeParams
 from .program import SettleProgram, sensitivity
 from .result import Decision, Probe, Sensitivity, SettleBound
 from .robust import Verification, robust_settle_time
+from .robust_continuous import RobustBetween, robust_between
 from .search import SettleSearch
 from .settle_time import min_settle_time
 from .spec import OBJECTIVES, ProgramError, ProgramSpec
@@ -28,6 +29,7 @@ __all__ = [
     "ProbeParams",
     "ProgramError",
     "ProgramSpec",
+    "RobustBetween",
     "Sensitivity",
     "SettleBound",
     "SettleProgram",
@@ -37,6 +39,7 @@ __all__ = [
     "available_solvers",
     "min_settle_time",
     "multirate_settle_time",
+    "robust_between",
     "robust_settle_time",
     "sensitivity",
 ]

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Sequence
 from functools import lru_cache
 
 import numpy as np
@@ -72,8 +73,10 @@ def _full_input(res: SettleBound) -> np.ndarray:
     return np.concatenate([res.r, [res.r_ss]])
 
 
-def continuous_settle_time(problem: SettleProblem, loop: SampledLoop, points: int) -> SettleBound:
-    """:func:`~optseek.programs.min_settle_time` with the claim in continuous time on ``loop``.
+def continuous_settle_time(
+    problem: SettleProblem, loop: SampledLoop | Sequence[SampledLoop], points: int
+) -> SettleBound:
+    """:func:`~optseek.programs.min_settle_time` with the claim in continuous time on ``loop`` (or several).
 
     Round 1 solves at the samples: its certificate for ``k_s - 1`` is already a bound in continuous time.
     Later rounds add rows at instants (and, once every offending instant has its rows, tighten them to
@@ -84,21 +87,27 @@ def continuous_settle_time(problem: SettleProblem, loop: SampledLoop, points: in
     Parameters
     ----------
     problem : SettleProblem
-        The question at the samples (its ``system`` is ``loop``'s closed loop).
-    loop : SampledLoop
-        The nominal loop with its continuous plant.
+        The question at the samples (its ``system`` is the first loop's closed loop, its ``plants``
+        begin with the further loops' closed loops, in order).
+    loop : SampledLoop or sequence of SampledLoop
+        The nominal loop with its continuous plant, or the design set's loops (the nominal first): the
+        input must settle each for every instant, and each gets its own rows between samples.
     points : int
         Grid points per period of the proof (and the offsets rows may be added at).
 
     Returns
     -------
     SettleBound
-        ``instants == "continuous"``: ``ks`` is the input's settle time proved for every instant,
-        ``lower_bound`` the certified minimum over rows at the samples and the instants added (valid
-        in continuous time), ``between`` the proof, ``status`` ``"optimal"`` when they meet.
+        ``instants == "continuous"``: ``ks`` is the input's settle time proved for every instant (the worst
+        over the loops), ``lower_bound`` the certified minimum over rows at the samples and the instants
+        added (valid in continuous time), ``between`` the nominal loop's proof, ``status`` ``"optimal"``
+        when they meet.
     """
     t0 = time.perf_counter()
-    grid = loop.grid(points)
+    loops = (loop,) if isinstance(loop, SampledLoop) else tuple(loop)
+    if not loops or len(loops) - 1 > len(problem.plants):
+        raise ProgramError("continuous_settle_time needs one loop per design plant, the nominal first")
+    grids = [lp.grid(points) for lp in loops]
     first = res = set_settle_time(problem)
     lower = first.lower_bound  # rows at the samples are a subset of the instants': a bound in continuous time
     if res.r is None or res.ks is None:
@@ -115,48 +124,59 @@ def continuous_settle_time(problem: SettleProblem, loop: SampledLoop, points: in
         known_lower=lower or None,
         resimulate_plants=1 + len(problem.plants),
     )
-    used: list[float] = []
+    used: list[list[float]] = [[] for _ in loops]
     margin = 0.0
     rounds = 1
+
+    def rows_between() -> tuple[System, ...]:
+        return tuple(s for lp, u in zip(loops, used, strict=True) if u for s in _instants(lp, tuple(u)))
+
     while True:
         assert res.r is not None
-        chk = settle_between(loop, _full_input(res), band=problem.band, points=points, max_window=problem.max_window)
+        checks = [
+            settle_between(lp, _full_input(res), band=problem.band, points=points, max_window=problem.max_window)
+            for lp in loops
+        ]
         target = int(res.ks or 0)
-        settled = chk.first_change + chk.ks
+        settled = max(c.first_change + c.ks for c in checks)
         if settled <= target or rounds >= MAX_ROUNDS:
             break
-        new = set()
-        for i in np.nonzero(chk.outside_by_offset + chk.first_change >= target)[0]:
-            for j in (i, (i + 1) % grid.size):  # both ends of the stretch not proved inside
-                if j and float(grid[j]) not in used:
-                    new.add(float(grid[j]))
+        fresh = False
+        room = 0.0
+        for chk, grid, u in zip(checks, grids, used, strict=True):
+            new = set()
+            for i in np.nonzero(chk.outside_by_offset + chk.first_change >= target)[0]:
+                for j in (i, (i + 1) % grid.size):  # both ends of the stretch not proved inside
+                    if j and float(grid[j]) not in u:
+                        new.add(float(grid[j]))
+            if new:
+                u[:] = sorted([*u, *new])
+                fresh = True
+            room = max(room, float(np.max(chk.gap_by_sample[chk.first_change + target :], initial=0.0)))
         # Rows at instants sit on the band's edge, and the output between them leaves it by up to the proved gap:
         # tighten them by twice the largest gap proved from the target on (from the first rows on, which saves a
         # round), and double that while every offending instant has its rows and the output still leaves.
-        room = float(np.max(chk.gap_by_sample[chk.first_change + target :], initial=0.0))
         need = 2 * room / min(problem.band.below, problem.band.above)
-        if new:
-            used = sorted([*used, *new])
+        if fresh:
             margin = margin or need
         else:
             margin = max(2 * margin, need) if margin else need
         if problem.band_margin + margin > MAX_MARGIN:
             break
         nxt = set_settle_time(
-            later.with_(
-                plants=(*problem.plants, *_instants(loop, tuple(used))), band_margin=problem.band_margin + margin
-            )
+            later.with_(plants=(*problem.plants, *rows_between()), band_margin=problem.band_margin + margin)
         )
         rounds += 1
         if nxt.r is None:
             break  # rows tightened past feasibility: keep the last proved input
         res = nxt
-    ks = chk.ks
+    chk = checks[0]
+    ks = max(c.first_change + c.ks for c in checks) - chk.first_change
     proof = first
     if lower is None or chk.first_change + ks > lower:
         # Above round 1's bound: certify the rows' own bound on the real band (no margin), which may be higher.
         proof = set_settle_time(
-            later.with_(plants=(*problem.plants, *_instants(loop, tuple(used))), band_margin=problem.band_margin,
+            later.with_(plants=(*problem.plants, *rows_between()), band_margin=problem.band_margin,
                         incumbent=chk.first_change + ks, certify_real_band=True)
         )  # fmt: skip
         rounds += 1
@@ -169,6 +189,7 @@ def continuous_settle_time(problem: SettleProblem, loop: SampledLoop, points: in
     else:
         status = "unverified"
     cert = first.bound_certificate if proof is first else proof.bound_certificate
+    flat = sorted({x for u in used for x in u})
     return dataclasses.replace(
         res,
         ks=ks,
@@ -178,15 +199,17 @@ def continuous_settle_time(problem: SettleProblem, loop: SampledLoop, points: in
         real_lower_bound=lower,
         between=chk,
         instants="continuous",
-        intersample_offsets=tuple(used),
+        intersample_offsets=tuple(flat),
         continuous_lower_bound=lower,
-        note=_join(first.note, _note(points, used, rounds, margin)),
+        note=_join(first.note, _note(points, flat, rounds, margin, len(loops))),
         timings=res.timings | {"total_s": time.perf_counter() - t0, "rounds": float(rounds)},
     )
 
 
-def _note(points: int, used: list[float], rounds: int, margin: float = 0.0) -> str:
+def _note(points: int, used: list[float], rounds: int, margin: float = 0.0, loops: int = 1) -> str:
     found = f"with band rows at the samples and {len(used)} instants between them" if used else "at the samples"
+    if loops > 1:
+        found += f", on each of the {loops} loops of the design set"
     tight = f", those rows tightened by {margin:.3g} to leave room for the proved gaps" if margin else ""
     return (
         f"claims in continuous time (the problem has a continuous plant): the input was found {found}{tight} "

@@ -9,7 +9,7 @@ inputs: ``|r| <= r_max`` and ``|u_ff| <= u_max``, free for the first ``M = horiz
 Each probe "does an input settle by sample ``k``?" is one linear program over
 ``theta = [r(0..M-1), u_ff(0..rate M - 1)]`` that *maximizes the room* ``t`` left in the band by
 every row (a row per instant ``(j, s)`` with ``k <= j < K``, at the samples and at offsets ``s``
-added between them):
+added between them)::
 
     max t   s.t.   lower + t <= y(j T + s; theta) <= upper - t,   |theta| <= bounds.
 

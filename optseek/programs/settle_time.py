@@ -130,9 +130,10 @@ def min_settle_time(
         the input is proved between samples on a grid of this many points per period (``True``:
         :data:`~optseek.intersample.DEFAULT_POINTS`) and rows at the instants where it leaves the band
         are added until the certified bound and the proved settle time meet.  It needs the continuous
-        plant: ``system`` a problem or member that carries one (``ieej_hdd``).  ``None`` (default):
-        continuous time when ``system`` carries a plant (the note says so) and the program is over one
-        design set, else the samples; ``False``: the samples.  ``res.instants`` says which.
+        plant: ``system`` a problem or member that carries one (``ieej_hdd``), and with ``plants`` each
+        of them a member that carries its own (every loop gets rows between samples).  ``None`` (default):
+        continuous time when ``system`` and every plant carry theirs (the note says so) and there is no
+        ``verify_plants``, else the samples; ``False``: the samples.  ``res.instants`` says which.
 
     Returns
     -------
@@ -160,14 +161,25 @@ def min_settle_time(
     loop = as_sampled(system)
     explicit = intersample is not None and intersample is not False
     require_plant(loop, explicit)
-    if explicit and (verify_plants is not None or plants):
+    if explicit and verify_plants is not None:
         raise ProgramError(
-            "intersample with plants or verify_plants is not available yet: the robust program's claims are at the "
-            "samples (give intersample=None or False), and settle_between checks its input between samples"
+            "intersample with verify_plants is not available yet: the robust program's claims are at the samples "
+            "(give intersample=None or False); optseek.programs.robust_between designs for every instant over a "
+            "population's members"
         )
     if verify_plants is not None:
         return robust_settle_time(system, verify_plants, plants=plants, **kw)
     problem = SettleProblem.create(system, plants=plants, **kw)
-    if intersample is False or loop is None or plants:
+    if intersample is False or loop is None:
         return set_settle_time(problem)
-    return continuous_settle_time(problem, loop, check_points(True if intersample is None else intersample))
+    loops = [as_sampled(p) for p in plants or ()]
+    if any(lp is None for lp in loops):
+        if explicit:
+            missing = [i for i, lp in enumerate(loops) if lp is None]
+            raise ProgramError(
+                f"intersample needs every plant's continuous plant, and plants {missing} carry none (closed loops "
+                "alone): give population members that carry theirs (pop.member(problem, i)), or intersample=False"
+            )
+        return set_settle_time(problem)  # by default: the samples, as the design set's plants are
+    found = [lp for lp in loops if lp is not None]
+    return continuous_settle_time(problem, [loop, *found], check_points(True if intersample is None else intersample))

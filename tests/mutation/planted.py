@@ -745,9 +745,8 @@ REGRESSIONS = (
     Regression(
         "instant_rows_dropped",
         "optseek/programs/between.py",
-        "                plants=(*problem.plants, *_instants(loop, tuple(used))), "
-        "band_margin=problem.band_margin + margin",
-        "                plants=problem.plants, band_margin=problem.band_margin + margin",
+        "            later.with_(plants=(*problem.plants, *rows_between()), band_margin=problem.band_margin + margin)",
+        "            later.with_(plants=problem.plants, band_margin=problem.band_margin + margin)",
         "the every-instant program never adds its rows between samples (only tightens the samples')",
         tests=("tests/programs/test_between.py",),
     ),

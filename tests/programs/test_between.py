@@ -109,8 +109,10 @@ def test_intersample_needs_a_plant(stw, hdd):
         optseek.min_settle_time(stw, r_max=2, intersample=True)
     with pytest.raises(ProgramError, match="intersample must be"):
         optseek.min_settle_time(hdd, r_max=3, horizon=M, intersample=1)
-    with pytest.raises(ProgramError, match="not available yet"):
+    with pytest.raises(ProgramError, match="carry none"):
         optseek.min_settle_time(hdd, r_max=3, horizon=M, intersample=True, plants=[hdd.system])
+    with pytest.raises(ProgramError, match="not available yet"):
+        optseek.min_settle_time(hdd, r_max=3, horizon=M, intersample=True, verify_plants=[hdd.system])
 
 
 def test_a_certificate_wrong_on_the_rows_between_samples_is_refused(hdd):

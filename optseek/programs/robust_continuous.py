@@ -1,0 +1,251 @@
+"""One input for a population's members, its settle time proved for every instant: :func:`robust_between`.
+
+The cutting planes of :func:`~optseek.programs.robust.robust_settle_time`, with both sets in
+continuous time.  The **design set** is the nominal loop and a few members, each with its own
+continuous plant (:attr:`Member.sampled <optseek.population.Member>`); the program over it is
+:func:`~optseek.programs.min_settle_time` with ``plants`` and ``intersample`` (rows at the samples and
+between them on every loop, the input proved on each).  The **verification set** is the members
+checked: the input is proved on each by :func:`~optseek.intersample.settle_between`, and the worst are
+added to the design set until the worst verified settle time equals the program's.
+
+What each number is about:
+
+* ``lower_bound`` is certified on the design set's rows at the samples and at instants between them,
+  necessary conditions of settling every design loop for every instant: no input of the class settles
+  all of them sooner, hence none settles any set that contains them sooner;
+* ``worst_ks`` is proved on each member of the verification set, for every instant: a statement about
+  those members, a sample of the population, not about every drive it could hold.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ..errors import InputError, SettleNotCertifiedError
+from ..intersample import DEFAULT_POINTS, settle_between
+from ..population import Population
+from ..results import Result
+from ..sampled import as_sampled
+from ..settle import Band
+from .between import check_points
+from .result import SettleBound
+from .settle_time import min_settle_time
+
+__all__ = ["ADD_PER_ROUND", "MAX_ROUNDS", "RobustBetween", "robust_between"]
+
+#: Cutting-plane rounds before the loop reports what it has.
+MAX_ROUNDS = 8
+#: Worst verified members added to the design set per round.
+ADD_PER_ROUND = 3
+
+
+@dataclass(frozen=True, eq=False)
+class RobustBetween(Result):
+    """The input designed for every instant over a design set of members, verified on more.
+
+    Attributes
+    ----------
+    bound : SettleBound
+        The last round's program over the design set (``instants == "continuous"``).
+    design : tuple of int
+        The members in the design set (the nominal loop comes on top).
+    verified : tuple of int
+        The members the input was proved on.
+    ks_members, ks_samples_members : tuple of int or None
+        Per verified member, for every instant and at the samples (``None``: not settled, or unstable).
+    rounds : int
+    agree : bool
+        The worst verified settle time equals the program's (the cutting planes converged).
+    band : Band
+    points : int
+    timings : dict
+    """
+
+    bound: SettleBound
+    design: tuple[int, ...]
+    verified: tuple[int, ...]
+    ks_members: tuple[int | None, ...]
+    ks_samples_members: tuple[int | None, ...]
+    rounds: int
+    agree: bool
+    band: Band
+    points: int
+    timings: dict[str, float] = field(default_factory=dict)
+    _exclude: ClassVar[frozenset[str]] = frozenset({"bound", "band"})
+
+    @property
+    def ks(self) -> int | None:
+        """The program's settle time over the design set, for every instant."""
+        return self.bound.ks
+
+    @property
+    def lower_bound(self) -> int | None:
+        """Certified on the design set's rows (samples and instants): no input settles it sooner."""
+        return self.bound.lower_bound
+
+    @property
+    def worst_ks(self) -> int | None:
+        """The worst over the verified members, for every instant (``None``: one never settles)."""
+        return _worst(self.ks_members)
+
+    @property
+    def worst_ks_samples(self) -> int | None:
+        """The worst over the verified members at the samples."""
+        return _worst(self.ks_samples_members)
+
+    @property
+    def median_ks(self) -> float | None:
+        """The median over the verified members, for every instant."""
+        return None if self.worst_ks is None else float(np.median([k for k in self.ks_members if k is not None]))
+
+    @property
+    def claim(self) -> str:
+        """What the numbers state: the band, the instants and the sets."""
+        w = "never" if self.worst_ks is None else str(self.worst_ks)
+        return (
+            f"one input, k_s {self.ks} for every instant on the design set (the nominal loop and {len(self.design)} "
+            f"members), no input sooner there (lower bound {self.lower_bound}, {self.bound.status}); proved on each of "
+            f"the {len(self.verified)} members verified: worst {w} for every instant, {self.worst_ks_samples} at the "
+            f"samples, in the band {self.band.describe()}; a sample of the population, not a bound over it"
+        )
+
+    def _derived(self) -> dict[str, Any]:
+        return {
+            "ks": self.ks,
+            "lower_bound": self.lower_bound,
+            "status": self.bound.status,
+            "worst_ks": self.worst_ks,
+            "median_ks": self.median_ks,
+            "worst_ks_samples": self.worst_ks_samples,
+            "claim": self.claim,
+            "r": self.bound.r,
+            "r_ss": self.bound.r_ss,
+        }
+
+
+def _worst(ks: tuple[int | None, ...]) -> int | None:
+    return None if any(k is None for k in ks) else max(int(k) for k in ks if k is not None)
+
+
+def robust_between(
+    nominal: Any,
+    population: Population,
+    *,
+    r_max: float,
+    horizon: int = 100,
+    band: Band | float | None = None,
+    points: int = DEFAULT_POINTS,
+    verify: Sequence[int] | None = None,
+    start: Sequence[int] = (),
+    add_per_round: int = ADD_PER_ROUND,
+    max_rounds: int = MAX_ROUNDS,
+    **program: Any,
+) -> RobustBetween:
+    """One input for the members of ``population``, designed and proved for every instant.
+
+    Parameters
+    ----------
+    nominal : Problem
+        The nominal problem with its continuous plant (``ieej_hdd``).
+    population : Population
+        A population whose members carry their continuous plants (the HDD populations).
+    r_max : float
+        Bound on ``|r|``.
+    horizon : int
+        ``M``: the input is free for ``M`` samples, then held at ``r_ss``.
+    band : Band or float, optional
+        The band (default the problem's).
+    points : int
+        Grid points per period of every proof.
+    verify : sequence of int, optional
+        The members the input is proved on each round (default all).
+    start : sequence of int
+        Members in the design set from the first round (default none: the nominal loop alone).
+    add_per_round : int
+        Worst verified members added per round.
+    max_rounds : int
+        Rounds before the loop returns what it has (``agree`` False).
+    **program
+        Further keywords of :func:`~optseek.programs.min_settle_time` (``time_limit``, ``solver``, ...).
+
+    Returns
+    -------
+    RobustBetween
+
+    Raises
+    ------
+    InputError
+        When the nominal problem or a member carries no continuous plant, or for bad counts.
+
+    Examples
+    --------
+    >>> import optseek
+    >>> from optseek.population_kinds import load_population
+    >>> from optseek.programs.robust_continuous import robust_between
+    >>> pb = optseek.load_problem("ieej_hdd")
+    >>> pop = load_population("problems/populations/hdd-resonance-1000.toml")
+    >>> res = robust_between(pb, pop, r_max=3, verify=range(6))
+    >>> res.worst_ks <= res.ks + 2
+    True
+    """
+    t0 = time.perf_counter()
+    if as_sampled(nominal) is None:
+        raise InputError("robust_between needs the nominal problem's continuous plant (e.g. load_problem('ieej_hdd'))")
+    pts = check_points(points)
+    for name, v in (("add_per_round", add_per_round), ("max_rounds", max_rounds)):
+        if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+            raise InputError(f"{name} must be an integer >= 1, got {v!r}")
+    idx = list(range(population.count)) if verify is None else [int(i) for i in verify]
+    members = {i: population.member(nominal, i) for i in {*idx, *(int(j) for j in start)}}
+    for i, m in members.items():
+        if m.sampled is None and m.loop is not None:
+            raise InputError(
+                f"member {i} carries no continuous plant: use an HDD population (kind 'resonance' or 'spread') of a "
+                "problem with one"
+            )
+    bd = Band.coerce(nominal.band if band is None else band)
+    design = [int(j) for j in start]
+    rounds = 0
+    while True:
+        rounds += 1
+        res = min_settle_time(
+            nominal, plants=[members[j] for j in design], r_max=r_max, horizon=horizon, band=bd, intersample=pts,
+            sensitivity_gains=None, **program,
+        )  # fmt: skip
+        if res.r is None or res.ks is None:
+            return RobustBetween(res, tuple(design), (), (), (), rounds, False, bd, pts, _t(t0))
+        r = np.concatenate([res.r, [res.r_ss]])
+        ks: list[int | None] = []
+        ks_s: list[int | None] = []
+        for i in idx:
+            m = members[i]
+            if m.sampled is None:  # a drive the nominal compensator does not stabilize
+                ks.append(None)
+                ks_s.append(None)
+                continue
+            try:
+                chk = settle_between(m, r, band=bd, points=pts)
+            except SettleNotCertifiedError:
+                ks.append(None)
+                ks_s.append(None)
+                continue
+            ks.append(chk.ks)
+            ks_s.append(chk.ks_samples)
+        worst = _worst(tuple(ks))
+        agree = worst is not None and worst <= res.ks
+        never = 10**9  # a member that never settles is the worst
+        score = [never if k is None else k for k in ks]
+        order = sorted(range(len(idx)), key=lambda a: -score[a])  # worst first
+        new = [idx[a] for a in order if idx[a] not in design and score[a] > res.ks][:add_per_round]
+        if agree or not new or rounds >= max_rounds:
+            return RobustBetween(res, tuple(design), tuple(idx), tuple(ks), tuple(ks_s), rounds, agree, bd, pts, _t(t0))
+        design.extend(new)
+
+
+def _t(t0: float) -> dict[str, float]:
+    return {"total_s": time.perf_counter() - t0}

@@ -1,0 +1,71 @@
+"""The robust program for every instant over members (:func:`robust_between`), checked apart from its own proofs.
+
+Each verified member's settle time is re-checked on the brute-force simulation of
+:mod:`tests.test_intersample` (``T/64`` sub-steps, the loop closed by the compensator's difference
+equation), and the design set's lower bound by its checked certificate.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import optseek
+from optseek.errors import InputError
+from optseek.population_kinds import load_population
+from optseek.programs.robust_continuous import robust_between
+from tests.test_intersample import brute_force
+
+POP = "problems/populations/hdd-resonance-1000.toml"
+VERIFY = range(10)
+
+
+@pytest.fixture(scope="module")
+def robust(hdd):
+    return robust_between(hdd, load_population(POP), r_max=3, horizon=100, verify=VERIFY)
+
+
+def test_every_verified_member_settles_as_claimed_on_the_brute_force(hdd, robust):
+    pop = load_population(POP)
+    r = np.concatenate([robust.bound.r, [robust.bound.r_ss]])
+    assert robust.worst_ks is not None and len(robust.ks_members) == len(VERIFY)
+    for i, k in zip(robust.verified, robust.ks_members, strict=True):
+        m = pop.member(hdd, i)
+        t, y = brute_force(m.sampled, r, k + 200)
+        assert np.max(np.abs(y[t >= k * hdd.dt - 1e-15] - 1.0)) <= 0.05, f"member {i} leaves the band after {k}"
+
+
+def test_the_design_set_is_settled_and_its_bound_certified(hdd, robust):
+    res = robust
+    assert res.bound.instants == "continuous" and res.ks is not None
+    assert res.lower_bound is not None and res.lower_bound <= res.ks
+    cert = res.bound.bound_certificate
+    assert cert is not None and cert.checked and cert.ks == res.lower_bound - 1
+    assert cert.plants >= 1 + len(res.design)  # the design set's loops, and rows between samples on top
+    if res.agree:
+        assert res.worst_ks == res.ks
+    by_member = dict(zip(res.verified, res.ks_members, strict=True))
+    assert all(by_member[j] <= res.ks for j in res.design if j in by_member)  # design members are settled
+    assert "every instant" in res.claim and "not a bound over it" in res.claim
+
+
+def test_robust_between_needs_continuous_plants(stw, hdd):
+    with pytest.raises(InputError, match="continuous plant"):
+        robust_between(stw, load_population("problems/populations/stw-gain.toml"), r_max=2)
+    with pytest.raises(InputError, match="max_rounds"):
+        robust_between(hdd, load_population(POP), r_max=3, max_rounds=0)
+
+
+def test_min_settle_time_with_members_as_plants_claims_every_instant(hdd):
+    pop = load_population(POP)
+    ms = [pop.member(hdd, i) for i in (2, 9)]
+    res = optseek.min_settle_time(hdd, plants=ms, r_max=3, horizon=100, sensitivity_gains=None)
+    assert res.instants == "continuous" and res.status == "optimal"
+    r = np.concatenate([res.r, [res.r_ss]])
+    for loop in (hdd.sampled, *(m.sampled for m in ms)):
+        t, y = brute_force(loop, r, res.ks + 200)
+        assert np.max(np.abs(y[t >= res.ks * hdd.dt - 1e-15] - 1.0)) <= 0.05
+    bare = optseek.min_settle_time(hdd, plants=[m.system for m in ms], r_max=3, horizon=100, sensitivity_gains=None)
+    assert bare.instants == "samples"  # closed loops alone: at the samples, as before
+    with pytest.raises(optseek.OptseekError, match="carry none"):
+        optseek.min_settle_time(hdd, plants=[ms[0].system], r_max=3, horizon=100, intersample=True)
