@@ -751,6 +751,22 @@ REGRESSIONS = (
         tests=("tests/programs/test_between.py",),
     ),
     Regression(
+        "design_set_proved_on_the_nominal_loop_only",
+        "optseek/programs/between.py",
+        "            for lp in loops\n        ]",
+        "            for lp in (loops[0],) * len(loops)\n        ]",
+        "the every-instant program over several drives proves its input on the nominal drive alone",
+        tests=("tests/programs/test_robust_continuous.py",),
+    ),
+    Regression(
+        "robust_between_adds_no_member",
+        "optseek/programs/robust_continuous.py",
+        "        if agree or not new or rounds >= max_rounds:",
+        "        if True:",
+        "the continuous-time cutting planes stop after the first round, whatever the members say",
+        tests=("tests/programs/test_robust_continuous.py",),
+    ),
+    Regression(
         "feedforward_phase_swapped",
         "optseek/multirate.py",
         "            row[N + 1 + q] += 1.0\n",

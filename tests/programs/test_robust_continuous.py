@@ -42,8 +42,8 @@ def test_the_design_set_is_settled_and_its_bound_certified(hdd, robust):
     cert = res.bound.bound_certificate
     assert cert is not None and cert.checked and cert.ks == res.lower_bound - 1
     assert cert.plants >= 1 + len(res.design)  # the design set's loops, and rows between samples on top
-    if res.agree:
-        assert res.worst_ks == res.ks
+    # On these ten members the cutting planes converge (four rounds): the worst verified member is the program's k_s.
+    assert res.agree and res.worst_ks == res.ks and res.rounds > 1 and res.design
     by_member = dict(zip(res.verified, res.ks_members, strict=True))
     assert all(by_member[j] <= res.ks for j in res.design if j in by_member)  # design members are settled
     assert "every instant" in res.claim and "not a bound over it" in res.claim
