@@ -79,6 +79,8 @@ EXAMPLES: dict[str, tuple[str, ...]] = {
         "optseek min-ks --problem ieej_hdd --r-max 3 --horizon 100 --json",
         "optseek min-ks --problem stw --r-max 2 --objective energy --band-margin 0.5 --plot seek.png",
         "optseek min-ks --problem stw --population problems/populations/stw-gain.toml --r-max 2 --horizon 200",
+        "optseek min-ks --problem ieej_hdd --population problems/populations/hdd-resonance-12.toml --r-max 3 "
+        "--intersample 16",
     ),
     "robustness": ("optseek robustness --problem stw --r-max 2 --sensitivity 0.001,0.01,0.05",),
     "tradeoff": ("optseek tradeoff --problem stw --plot tradeoff.png",),

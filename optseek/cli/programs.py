@@ -14,7 +14,7 @@ from typing import Any
 from ..errors import InputError
 from ..population_kinds import load_population
 from ..problem import load_problem
-from ..programs import min_settle_time, robust_settle_time
+from ..programs import min_settle_time, robust_between, robust_settle_time
 from ..programs.backends import BACKENDS
 from ..programs.robustness import robustness_table
 from ..programs.spec import OBJECTIVES, PLANT_OBJECTIVES, RESTS
@@ -105,7 +105,9 @@ def add_parser(sub: Subparsers) -> None:
         metavar="auto|off|POINTS",
         help="where k_s is claimed: 'auto' (default): for every instant when the problem has a continuous plant "
         "(ieej_hdd: rows between samples, settling proved on 16 points per period and between them), else at the "
-        "samples; 'off': at the samples; a number: every instant, proved on that many points per period",
+        "samples, and at the samples with --population; 'off': at the samples; a number: every instant, proved on "
+        "that many points per period (with --population: the cutting planes over its members, every one proved "
+        "for every instant)",
     )
     verification_flags(m)
     m.add_argument("--plot", metavar="FILE", help="write the input and every plant's output with the band (PNG)")
@@ -167,10 +169,7 @@ def _cmd_min_ks(args: argparse.Namespace) -> int:
             system, pop, nominal=pb, progress=say, **verification_options(args), **kw
         )
     if pop is not None and args.intersample not in ("auto", "off"):
-        raise InputError(
-            "--intersample with --population: the robust program's claims are at the samples for now; drop "
-            "--intersample (or give --intersample off)"
-        )
+        return _robust_between(args, pb, pop)
     extra: dict[str, Any] = {}
     target: Any = pb.system
     if pop is None:
@@ -224,6 +223,40 @@ def _cmd_min_ks(args: argparse.Namespace) -> int:
         _print_min_ks(res, pb)
     if args.plot and res.r is not None:  # after the result: a figure that fails does not lose it
         title = f"{pb.name}: minimum k_s = {res.ks} ({res.status})"
+        write_figure(args.plot, lambda ax: res.plot(ax=ax), panels=2, title=title)
+    return code
+
+
+def _robust_between(args: argparse.Namespace, pb: Any, pop: Any) -> int:
+    """``min-ks --population FILE --intersample POINTS``: the cutting planes for every instant over the members."""
+    if pb.sampled is None:
+        raise InputError(
+            f"--intersample {args.intersample} needs the problem's continuous plant, and {pb.name!r} has none; drop "
+            "--intersample (the robust program at the samples) or use a problem with one (ieej_hdd)"
+        )
+    given = [f for f, v in (("--objective", args.objective), ("--band-margin", args.band_margin),
+                            ("--slew-max", args.slew_max)) if v is not None]  # fmt: skip
+    if given:
+        raise InputError(
+            f"{', '.join(given)} with --population and --intersample POINTS: the every-instant cutting planes take "
+            "--r-max, --horizon, --band, --solver and --time-limit only; drop the others"
+        )
+    say(f"every-instant cutting planes over the {pop.count} members of {args.population}")
+    rb = robust_between(
+        pb, pop, r_max=args.r_max, horizon=args.horizon or 100, band=_band_of(pb, args.band),
+        points=args.intersample, solver=args.solver, time_limit=args.time_limit,
+    )  # fmt: skip
+    res = rb.bound
+    code = EXIT_OK if res.status != "unverified" else EXIT_ERROR
+    if args.json:
+        print_json("min-ks", res.to_dict() | {"problem": pb.name, "dt": pb.dt, "robust_between": rb.to_dict()})
+    else:
+        _print_min_ks(res, pb)
+        print(rb.claim)
+        if not rb.agree:
+            print(f"the cutting planes stopped after {rb.rounds} rounds without agreement")
+    if args.plot and res.r is not None:
+        title = f"{pb.name}: k_s = {res.ks} for every instant on the design set ({res.status})"
         write_figure(args.plot, lambda ax: res.plot(ax=ax), panels=2, title=title)
     return code
 

@@ -21,6 +21,7 @@ jsonschema = pytest.importorskip("jsonschema", reason="the schema tests need jso
 ROOT = Path(__file__).resolve().parents[2]
 SMOKE = str(ROOT / "problems/studies/smoke.toml")
 GAIN = str(ROOT / "problems/populations/stw-gain.toml")
+HDD12 = str(ROOT / "problems/populations/hdd-resonance-12.toml")
 
 #: (schema, argv) per case; ``{tmp}`` is a temporary folder, ``{input}`` a saved min-ks design.
 CASES = [
@@ -28,6 +29,8 @@ CASES = [
     ("min-ks", ["min-ks", "--problem", "stw", "--r-max", "2", "--json"]),
     ("min-ks", ["min-ks", "--problem", "stw", "--r-max", "1.5", "--horizon", "60", "--band-margin", "0.9", "--json"]),
     ("min-ks", ["min-ks", "--problem", "stw", "--population", SMOKE, "--r-max", "2", "--horizon", "100", "--json"]),
+    ("min-ks", ["min-ks", "--problem", "ieej_hdd", "--population", HDD12, "--r-max", "3", "--intersample", "16",
+                "--json"]),
     ("multirate", ["multirate", "--problem", "ieej_hdd", "--r-max", "3", "--u-max", "0.03", "--horizon", "30",
                    "--rates", "2", "--json"]),
     ("robustness", ["robustness", "--problem", "stw", "--r-max", "2", "--sensitivity", "0.01", "--json"]),
