@@ -188,7 +188,10 @@ def run(args: argparse.Namespace) -> int:
         "ks_nominal": chk.ks_nominal,
         "ks_float_worst": chk.worst_float,
         "ks_worst": chk.worst,
+        "ks_float_between": chk.ks_float_between,
+        "ks_nominal_between": chk.ks_nominal_between,
         "keeps_ks": chk.keeps,
+        "keeps_ks_between": chk.keeps_between,
         "overflows": chk.overflows,
         "population": args.population,
         "guarantee": None if chk.verified is None else chk.verified.guarantee,
@@ -202,9 +205,15 @@ def run(args: argparse.Namespace) -> int:
         print(dumps(report), flush=True)
     else:
         _print(report, out)
-    failed = not chk.keeps or (ccheck is not None and not ccheck.passed)
+    lost_between = chk.keeps_between is False
+    failed = not chk.keeps or lost_between or (ccheck is not None and not ccheck.passed)
     if failed:
-        why = "the quantized design loses k_s against float64" if not chk.keeps else "the C differs from the model"
+        if not chk.keeps:
+            why = "the quantized design loses k_s against float64 at the samples"
+        elif lost_between:
+            why = "the quantized design loses k_s against float64 between samples (for every instant)"
+        else:
+            why = "the C differs from the model"
         print(f"optseek: error: {why}", file=sys.stderr)
     return 1 if failed else 0
 
@@ -220,7 +229,11 @@ def _print(r: dict[str, Any], out: Path) -> None:
         f"  sections {r['sections']}, post_shift {r['post_shift']}{scaling}, "
         f"out_shift {r['out_shift']}, hold at {r['hold_at']}, overflows {r['overflows']}"
     )
-    line = f"  k_s nominal {ks(r['ks_nominal'])} (float64 {ks(r['ks_float'])})"
+    line = f"  k_s nominal {ks(r['ks_nominal'])} (float64 {ks(r['ks_float'])}) at the samples"
+    if r["ks_nominal_between"] is not None or r["ks_float_between"] is not None:
+        line += f"; for every instant {ks(r['ks_nominal_between'])} (float64 {ks(r['ks_float_between'])})"
+        if r["keeps_ks_between"] is False:
+            line += "  -- LOSES k_s between samples"
     if r["population"]:
         line += f"; worst over the population {ks(r['ks_worst'])} (float64 {ks(r['ks_float_worst'])}), {r['guarantee']}"
     print(line + ("" if r["keeps_ks"] else "  -- LOSES k_s"))

@@ -48,9 +48,15 @@ class QuantizedCheck(Result):
     overflows : int
         Section outputs that saturated or wrapped during the seek (0 for a sound scaling).
     keeps : bool
-        Whether the quantized ``k_s`` are no worse than float64's, nominal and worst.
+        Whether the quantized ``k_s`` are no worse than float64's, nominal and worst, at the samples.
     verified, verified_float : VerifiedOn or None
         The population checks (members, vertices, grid, search, proof).
+    ks_float_between, ks_nominal_between : int or None
+        On a problem with a continuous plant (``ieej_hdd``): ``k_s`` for every instant on the nominal
+        loop, float64 and quantized (:func:`~optseek.intersample.settle_between`); ``None`` without a
+        plant or when it never settles.
+    keeps_between : bool or None
+        Whether ``ks_nominal_between`` is no later than ``ks_float_between`` (None without a plant).
     """
 
     implementation: dict[str, Any]
@@ -62,6 +68,9 @@ class QuantizedCheck(Result):
     keeps: bool
     verified: VerifiedOn | None = field(default=None, repr=False)
     verified_float: VerifiedOn | None = field(default=None, repr=False)
+    ks_float_between: int | None = None
+    ks_nominal_between: int | None = None
+    keeps_between: bool | None = None
     _exclude = frozenset({"verified", "verified_float"})
 
 
@@ -99,6 +108,17 @@ def _ks(problem: Problem, inv: Inverse, trajs: Sequence[Trajectory]) -> int | No
         return int(max(simulate(problem.system, inv, t, band=problem.band, allow_mismatch=True).ks for t in trajs))
     except SettleError:  # it never provably settles: no k_s
         return None
+
+
+def _ks_between(problem: Problem, inv: Inverse, trajs: Sequence[Trajectory]) -> int | None:
+    """``k_s`` for every instant on the nominal loop's continuous plant (None without one, or never settled)."""
+    if problem.sampled is None:
+        return None
+    try:
+        runs = [simulate(problem, inv, t, band=problem.band, allow_mismatch=True, intersample=True) for t in trajs]
+    except SettleError:  # SettleNotCertifiedError included: a tail that cannot be proved
+        return None
+    return int(max(r.between.ks for r in runs))
 
 
 def check_quantized(
@@ -151,8 +171,14 @@ def check_quantized(
             von_f = verify_design(problem, population, inv, trajs, band=problem.band, **verify)
         von = verify_design(problem, population, q_inv, window, band=problem.band, **verify)
         worst, worst_f = von.worst_ks, von_f.worst_ks
+    between_f = _ks_between(problem, inv, trajs) if reference is None else reference.ks_float_between
+    between_q = _ks_between(problem, q_inv, window)
     keeps = _no_worse(ks_q, ks_float) and (population is None or _no_worse(worst, worst_f))
-    return QuantizedCheck(fixed.to_dict(), ks_float, ks_q, worst_f, worst, int(overflows), keeps, von, von_f)
+    keeps_between = None if problem.sampled is None else _no_worse(between_q, between_f)
+    return QuantizedCheck(
+        fixed.to_dict(), ks_float, ks_q, worst_f, worst, int(overflows), keeps, von, von_f, between_f, between_q,
+        keeps_between,
+    )  # fmt: skip
 
 
 def _no_worse(k: int | None, ref: int | None) -> bool:

@@ -192,3 +192,23 @@ def test_a_coefficient_just_below_one_gets_a_post_shift_not_saturation(bits):
         np.testing.assert_allclose(ints[0, 0] * 2.0 ** (post - (bits - 1)), c, atol=2.0 ** (post - bits))
     ints, post, clipped = _cmsis_coeffs(SimpleNamespace(sos=np.array([[0.5, 0.1, 0, 1, -0.5, 0]])), bits, "q15")
     assert post == 0 and clipped == 0  # one that fits needs no shift
+
+
+def test_the_check_claims_every_instant_where_the_problem_has_a_plant(stw, zero_order, hdd, hdd_input):
+    """On ieej_hdd the check proves the quantized design between samples too (the brute force of the
+    intersample tests agrees); on STW, with no continuous plant, it has nothing to claim there."""
+    from optseek.trajectories import Trajectory
+    from tests.test_intersample import brute_force
+
+    assert check_quantized(stw, zero_order, quantize(zero_order, format="q15")).ks_nominal_between is None
+    q = quantize(hdd_input, format="q15", structure="fir")
+    chk = check_quantized(hdd, hdd_input, q)
+    assert chk.ks_nominal_between is not None and chk.ks_float_between is not None
+    assert chk.ks_nominal_between >= chk.ks_nominal
+    assert chk.keeps == (chk.ks_nominal <= chk.ks_float)
+    assert chk.keeps_between == (chk.ks_nominal_between <= chk.ks_float_between)
+    n = int(q.hold_at or 0) + 200
+    inp = q.as_input(hdd.system).apply(Trajectory(np.array([0.0, 1.0])), n)
+    t, y = brute_force(hdd.sampled, inp.r, n)
+    k0 = int(np.nonzero(np.abs(inp.r) > 0)[0][0])
+    assert np.max(np.abs(y[t >= (k0 + chk.ks_nominal_between) * hdd.dt - 1e-15] - 1.0)) <= 0.05
