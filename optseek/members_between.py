@@ -24,7 +24,7 @@ from .settle import Band
 from .trajectories import Trajectory
 from .verification import as_trajectories
 
-__all__ = ["BetweenOnMembers", "verify_between"]
+__all__ = ["WINDOW_MARGIN", "BetweenOnMembers", "verify_between"]
 
 #: Samples past the trajectory's last change that the design's loop input is written out to before its
 #: tail generator takes over (the proof extends the window itself).

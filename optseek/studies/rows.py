@@ -16,8 +16,10 @@ from typing import Any
 import numpy as np
 
 from ..batch import evaluate
-from ..errors import OptseekError, UnboundedInputWarning
+from ..errors import OptseekError, SettleError, UnboundedInputWarning
+from ..intersample import settle_between
 from ..inverses import METHODS
+from ..members_between import WINDOW_MARGIN
 from ..population import Member, NominalLike, Population
 from ..problem import Problem, load_problem
 from ..settle import Band
@@ -119,6 +121,11 @@ def prepare(spec: StudySpec) -> Prepared:
     band = pb.band if spec.band is None else Band.fraction(spec.band, step=pb.band.target)
     if spec.architecture != "ffcli" and pb.loop is None:
         raise StudyError(f"architecture = {spec.architecture!r} needs a problem with a [loop]; {pb.name} has H_CL only")
+    if spec.intersample and pb.sampled is None:
+        raise StudyError(
+            f"intersample = {spec.intersample} needs the problem's continuous plant, and {pb.name} has none; drop "
+            "intersample or use a problem with one (ieej_hdd)"
+        )
     # What the closed-form methods invert: H_CL for FFCLI, the nominal plant for FFPI/FFMPI.
     base = pb.system if pb.loop is None or spec.architecture == "ffcli" else pb.loop.plant
     trajs = tuple(bang_bang(d, final=band.target) for d in spec.d)
@@ -253,23 +260,46 @@ def evaluated_rows(prep: Prepared, everyone: list[Any], designs: list[tuple[int,
     res = evaluate(
         plants, [d for _, _, d in designs], list(prep.trajectories), band=prep.band, architecture=spec.architecture
     )
+    inputs = _loop_inputs(designs, prep.trajectories) if spec.intersample else None
     for p, m in enumerate(members):
         for jj, (j, label, design) in enumerate(designs):
             for k, d in enumerate(spec.d):
                 ks = int(res.ks[p, jj, k])
                 peak = float(res.peak_r[p, jj, k])
                 status = "ok" if ks >= 0 else "failed: " + res.reasons.get((p, jj, k), "no settle time")
-                rows.append(
-                    row(
-                        prep,
-                        m,
-                        j,
-                        d,
-                        label,
-                        ks if ks >= 0 else None,
-                        status,
-                        kp=design.kp,
-                        peak_r=peak if np.isfinite(peak) else None,
-                    )
+                out = row(
+                    prep,
+                    m,
+                    j,
+                    d,
+                    label,
+                    ks if ks >= 0 else None,
+                    status,
+                    kp=design.kp,
+                    peak_r=peak if np.isfinite(peak) else None,
                 )
+                if inputs is not None:
+                    out["ks_between"] = _ks_between(m, inputs[jj][k], prep.band, spec.intersample)
+                rows.append(out)
     return rows
+
+
+def _loop_inputs(designs: list[tuple[int, str, Any]], trajectories: Any) -> list[list[Any]]:
+    """Each design's loop input on each trajectory, written out to past its last change (its tail generator after)."""
+    return [
+        [design.apply(t, max(t.last_change, design.min_length) + WINDOW_MARGIN) for t in trajectories]
+        for _, _, design in designs
+    ]
+
+
+def _ks_between(member: Any, inp: Any, band: Any, points: int) -> int | None:
+    """A row's settle time for every instant on the member's continuous plant (None: none, or never proved)."""
+    if member.sampled is None:
+        raise StudyError(
+            "intersample needs each member's continuous plant, and this population's members carry none: use an HDD "
+            "population (kind 'resonance' or 'spread') of a problem with a plant, or drop intersample"
+        )
+    try:
+        return int(settle_between(member, inp.r, inp.u_ff, band=band, points=points, tail=inp.tail).ks)
+    except SettleError:
+        return None

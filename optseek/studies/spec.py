@@ -9,6 +9,8 @@ starts, and every message names the field::
     problem = "stw"                  # a shipped name or a path
     design = "nominal"
     architecture = "ffcli"           # or "ffpi" / "ffmpi": plant inverses, the member's plant inside the loop
+    intersample = 16                 # optional: each row's k_s also proved for every instant (column ks_between),
+                                     # points per period; needs members that carry their continuous plants
     [population]
     kind = "loop_gain"               # H_k = k H / (1 + (k - 1) H), k uniform in [low, high]
     low = 0.85
@@ -37,6 +39,7 @@ from typing import Any
 from ..architectures import ARCHITECTURES
 from ..checks import is_int, is_real
 from ..errors import InputError, OptseekError
+from ..intersample import DEFAULT_POINTS
 from ..inverses import METHODS
 from ..population import ModelListPopulation, Population
 from ..population_kinds import kind_of, population_from_table
@@ -82,7 +85,10 @@ FIXED_ORDER_OPTIONS: dict[str, type | tuple[type, ...]] = {
     "design_members": int,
     "max_rounds": int,
 }
-_TOP = {"name", "problem", "design", "architecture", "band", "chunk", "population", "trajectories", "methods"}
+_TOP = {
+    "name", "problem", "design", "architecture", "band", "chunk", "population", "trajectories", "methods",
+    "intersample",
+}  # fmt: skip
 
 
 class StudyError(InputError):
@@ -153,6 +159,9 @@ class StudySpec:
         The band half-width (None: the problem's).
     chunk : int
         Members per task.
+    intersample : int
+        Grid points per period of each row's settle time for every instant (column ``ks_between``,
+        :func:`~optseek.intersample.settle_between`); 0 (default): at the samples only.
     """
 
     name: str
@@ -164,6 +173,7 @@ class StudySpec:
     architecture: str = "ffcli"
     band: float | None = None
     chunk: int = 50
+    intersample: int = 0
     raw: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
@@ -202,7 +212,16 @@ class StudySpec:
             raise StudyError(
                 f"architecture = {architecture!r} needs plants in a loop; a models population lists closed loops"
             )
-        return cls(name, problem, population, d, methods, design, architecture, band, int(chunk), raw=data)
+        inter = data.get("intersample", False)
+        if inter is True:
+            inter = DEFAULT_POINTS
+        elif inter is False:
+            inter = 0
+        elif not is_int(inter) or not 2 <= inter <= 256:
+            raise StudyError(
+                f"intersample must be true, false or the grid points per sample period in [2, 256], got {inter!r}"
+            )
+        return cls(name, problem, population, d, methods, design, architecture, band, int(chunk), int(inter), raw=data)
 
     def to_dict(self) -> dict[str, Any]:
         """The spec as a TOML-shaped dict (what :meth:`from_dict` reads back)."""
@@ -219,6 +238,8 @@ class StudySpec:
         }
         if self.band is not None:
             out["band"] = self.band
+        if self.intersample:  # only when set: a spec without it keeps the dict (and the fingerprint) it had
+            out["intersample"] = self.intersample
         return out
 
 

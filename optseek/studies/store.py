@@ -37,12 +37,14 @@ COLUMNS = (
     "eval_s",
 )
 #: Columns added after the first release: a store made before them gains them when opened for
-#: writing, and reads without them (``series``: a row's per-seek record as JSON, e.g. ``adapt``'s).
-OPTIONAL_COLUMNS = ("series",)
+#: writing, and reads without them (``series``: a row's per-seek record as JSON, e.g. ``adapt``'s;
+#: ``ks_between``: the row's settle time for every instant, with the spec's ``intersample``).
+OPTIONAL_COLUMNS = ("series", "ks_between")
 _TYPES = {
     "member": "INTEGER",
     "d": "INTEGER",
     "ks": "INTEGER",
+    "ks_between": "INTEGER",
     "kp": "INTEGER",
     "ts_ms": "REAL",
     "peak_r": "REAL",

@@ -274,3 +274,36 @@ def test_a_fixed_order_filter_is_designed_once_and_run_on_every_member(tmp_path,
         assert row.ks == optseek.simulate(member, Q, optseek.bang_bang(int(row.d)), allow_mismatch=True).ks
     assert rows[rows.d == 1].ks.max() == info["worst_verified_ks"]
     assert study.run()["computed"] == 0  # resumed: nothing to redo
+
+
+def test_intersample_adds_each_rows_settle_time_for_every_instant(tmp_path, hdd):
+    """On HDD members, ks_between is each row's settle time for every instant, as settle_between proves it (and
+    the brute force of the intersample tests holds the band from there); a spec without it keeps its rows."""
+    from optseek.intersample import settle_between
+    from tests.test_intersample import brute_force
+
+    spec = {
+        "name": "hdd-between",
+        "problem": "ieej_hdd",
+        "population": {"kind": "resonance", "count": 3, "seed": 11},
+        "trajectories": {"d": [4, 8]},
+        "methods": [{"name": "zpetc"}],
+        "intersample": 16,
+    }
+    study = Study.create(spec, tmp_path / "s")
+    study.run()
+    df = study.to_pandas()
+    assert len(df) == 6 and df.ks_between.notna().all() and (df.ks_between >= df.ks).all()
+    design = inv.zpetc(hdd.system)
+    pop = load_spec(spec).population
+    row = df[(df.member == 1) & (df.d == 8)].iloc[0]
+    m = pop.member(hdd, 1)
+    inp = design.apply(optseek.bang_bang(8), 8 + design.min_length + 64)
+    assert row.ks_between == settle_between(m, inp.r, inp.u_ff, tail=inp.tail).ks
+    assert load_spec({k: v for k, v in spec.items() if k != "intersample"}).to_dict().get("intersample") is None
+    with pytest.raises(StudyError, match="intersample must be"):
+        load_spec(spec | {"intersample": 1})
+    n = inp.r.size + 200  # ZPETC is a finite filter: its input is held after the window, as the brute force holds it
+    t, y = brute_force(m.sampled, inp.r, n)
+    k0 = int(np.nonzero(np.abs(inp.r) > 0)[0][0])  # k_s counts from the first change of the input
+    assert np.max(np.abs(y[t >= (k0 + row.ks_between) * hdd.dt - 1e-15] - 1.0)) <= 0.05
