@@ -24,7 +24,7 @@ from .settle import Band
 from .trajectories import Trajectory
 from .verification import as_trajectories
 
-__all__ = ["WINDOW_MARGIN", "BetweenOnMembers", "verify_between"]
+__all__ = ["WINDOW_MARGIN", "BetweenOnMembers", "median_ks_of", "verify_between", "worst_ks_of"]
 
 #: Samples past the trajectory's last change that the design's loop input is written out to before its
 #: tail generator takes over (the proof extends the window itself).
@@ -56,22 +56,22 @@ class BetweenOnMembers(Result):
     @property
     def worst_ks(self) -> int | None:
         """The largest settle time for every instant (``None`` when a member never settles)."""
-        return _worst(self.ks)
+        return worst_ks_of(self.ks)
 
     @property
     def worst_ks_samples(self) -> int | None:
         """The largest at the samples."""
-        return _worst(self.ks_samples)
+        return worst_ks_of(self.ks_samples)
 
     @property
     def median_ks(self) -> float | None:
         """The median for every instant (``None`` when a member never settles)."""
-        return _median(self.ks)
+        return median_ks_of(self.ks)
 
     @property
     def median_ks_samples(self) -> float | None:
         """The median at the samples."""
-        return _median(self.ks_samples)
+        return median_ks_of(self.ks_samples)
 
     @property
     def claim(self) -> str:
@@ -93,11 +93,33 @@ class BetweenOnMembers(Result):
         }
 
 
-def _worst(ks: tuple[int | None, ...]) -> int | None:
+def worst_ks_of(ks: Sequence[int | None]) -> int | None:
+    """The largest settle time of a set (``None`` when one of them never settles).
+
+    Parameters
+    ----------
+    ks : sequence of int or None
+        Per member.
+
+    Returns
+    -------
+    int or None
+    """
     return None if any(k is None for k in ks) else max(int(k) for k in ks if k is not None)
 
 
-def _median(ks: tuple[int | None, ...]) -> float | None:
+def median_ks_of(ks: Sequence[int | None]) -> float | None:
+    """The median settle time of a set (``None`` when one of them never settles).
+
+    Parameters
+    ----------
+    ks : sequence of int or None
+        Per member.
+
+    Returns
+    -------
+    float or None
+    """
     return None if any(k is None for k in ks) else float(np.median([k for k in ks if k is not None]))
 
 

@@ -28,6 +28,7 @@ import numpy as np
 
 from ..errors import InputError, SettleNotCertifiedError
 from ..intersample import DEFAULT_POINTS, settle_between
+from ..members_between import median_ks_of, worst_ks_of
 from ..population import Population
 from ..results import Result
 from ..sampled import as_sampled
@@ -91,17 +92,17 @@ class RobustBetween(Result):
     @property
     def worst_ks(self) -> int | None:
         """The worst over the verified members, for every instant (``None``: one never settles)."""
-        return _worst(self.ks_members)
+        return worst_ks_of(self.ks_members)
 
     @property
     def worst_ks_samples(self) -> int | None:
         """The worst over the verified members at the samples."""
-        return _worst(self.ks_samples_members)
+        return worst_ks_of(self.ks_samples_members)
 
     @property
     def median_ks(self) -> float | None:
         """The median over the verified members, for every instant."""
-        return None if self.worst_ks is None else float(np.median([k for k in self.ks_members if k is not None]))
+        return median_ks_of(self.ks_members)
 
     @property
     def claim(self) -> str:
@@ -126,10 +127,6 @@ class RobustBetween(Result):
             "r": self.bound.r,
             "r_ss": self.bound.r_ss,
         }
-
-
-def _worst(ks: tuple[int | None, ...]) -> int | None:
-    return None if any(k is None for k in ks) else max(int(k) for k in ks if k is not None)
 
 
 def robust_between(
@@ -236,7 +233,7 @@ def robust_between(
                 continue
             ks.append(chk.ks)
             ks_s.append(chk.ks_samples)
-        worst = _worst(tuple(ks))
+        worst = worst_ks_of(tuple(ks))
         agree = worst is not None and worst <= res.ks
         never = 10**9  # a member that never settles is the worst
         score = [never if k is None else k for k in ks]
