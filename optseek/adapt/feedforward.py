@@ -21,7 +21,7 @@ from ..simulation import SeekResult, simulate
 from ..systems import System
 from ..trajectories import Trajectory, bang_bang
 
-__all__ = ["Feedforward", "FilterInput", "InputSequence", "true_ks"]
+__all__ = ["Feedforward", "FilterInput", "InputSequence", "true_ks", "true_ks_between"]
 
 
 def _step(band: Band) -> Trajectory:
@@ -78,7 +78,7 @@ class InputSequence:
         r = _from_first_change(np.concatenate([self.r, np.full(length - self.r.size + 1, self.r_ss)]))
         return r[:length]
 
-    def seek_on(self, system: System, band: Band, *, max_window: int | None = None) -> SeekResult:
+    def seek_on(self, system: System, band: Band, *, max_window: int | None = None, plant: Any = None) -> SeekResult:
         """The noise-free seek on ``system``, its settle time proved by the tail certificate.
 
         Parameters
@@ -89,13 +89,16 @@ class InputSequence:
             The settle band.
         max_window : int, optional
             Longest window for the proof.
+        plant : Member or SampledLoop, optional
+            What carries ``system``'s continuous plant: the seek's ``between`` is then proved for every instant.
 
         Returns
         -------
         SeekResult
         """
         inv = sequence_input(system, self.r, r_final=self.r_ss, name="adapted")
-        return simulate(system, inv, _step(band), band=band, max_window=max_window)
+        target = system if plant is None else plant
+        return simulate(target, inv, _step(band), band=band, max_window=max_window, intersample=plant is not None)
 
     def to_dict(self) -> dict[str, Any]:
         """``{"kind": "sequence", "r": [...], "r_ss": ...}``."""
@@ -137,7 +140,7 @@ class FilterInput:
         inp = self.inverse.apply(bang_bang(self.d), length + 2 * self.d + 2, route="tf")
         return _from_first_change(np.asarray(inp.r, dtype=float))[:length]
 
-    def seek_on(self, system: System, band: Band, *, max_window: int | None = None) -> SeekResult:
+    def seek_on(self, system: System, band: Band, *, max_window: int | None = None, plant: Any = None) -> SeekResult:
         """The noise-free seek on ``system`` (the filter was designed on another model), tail proved.
 
         Parameters
@@ -148,13 +151,19 @@ class FilterInput:
             The settle band.
         max_window : int, optional
             Longest window for the proof.
+        plant : Member or SampledLoop, optional
+            What carries ``system``'s continuous plant: the seek's ``between`` is then proved for every instant.
 
         Returns
         -------
         SeekResult
         """
         yd = bang_bang(self.d, final=band.target)
-        return simulate(system, self.inverse, yd, band=band, max_window=max_window, allow_mismatch=True)
+        target = system if plant is None else plant
+        return simulate(
+            target, self.inverse, yd, band=band, max_window=max_window, allow_mismatch=True,
+            intersample=plant is not None,
+        )  # fmt: skip
 
     def to_dict(self) -> dict[str, Any]:
         """``{"kind": "filter", "num": [...], "den": [...], "kp": ..., "d": ...}``."""
@@ -195,5 +204,32 @@ def true_ks(ff: Feedforward, system: System, band: Band, *, max_window: int | No
         return None
     try:
         return int(ff.seek_on(system, band, max_window=max_window).ks)
+    except SettleError:
+        return None
+
+
+def true_ks_between(ff: Feedforward, member: Any, band: Band, *, max_window: int | None = None) -> int | None:
+    """The settle time of ``ff`` for every instant on a drive that carries its continuous plant (else ``None``).
+
+    Parameters
+    ----------
+    ff : InputSequence or FilterInput
+        The feedforward.
+    member : Member
+        The drive (its ``system`` and ``sampled``).
+    band : Band
+        The settle band.
+    max_window : int, optional
+        Longest window for the tail proof.
+
+    Returns
+    -------
+    int or None
+        ``None`` without a continuous plant, or when it never provably settles.
+    """
+    if member is None or getattr(member, "sampled", None) is None or not member.system.is_stable:
+        return None
+    try:
+        return int(ff.seek_on(member.system, band, max_window=max_window, plant=member).between.ks)
     except SettleError:
         return None

@@ -147,6 +147,14 @@ class AdaptReport(Result):
         return {"median": ks_statistic(gaps, "median"), "worst": ks_statistic(gaps, "worst")}
 
     @property
+    def gap_between(self) -> dict[str, float | int | None]:
+        """Median and worst gap for every instant (drives that carry their continuous plants; else None)."""
+        gaps = [d.gap_between for d in self.drives]
+        if all(g is None for g in gaps):
+            return {"median": None, "worst": None}
+        return {"median": ks_statistic(gaps, "median"), "worst": ks_statistic(gaps, "worst")}
+
+    @property
     def worse_than_start(self) -> int:
         """Drives whose final design is worse than their start in true ``k_s`` (or does not provably settle)."""
         return sum(d.final_ks is None or (d.start_ks is not None and d.final_ks > d.start_ks) for d in self.drives)
@@ -166,6 +174,7 @@ class AdaptReport(Result):
         return {
             "own_optimum": self.own_optimum,
             "gap": self.gap,
+            "gap_between": self.gap_between,
             "worse_than_start": self.worse_than_start,
             "repeat_seeks": self.repeat_seeks,
             "handovers": self.handovers,
@@ -183,6 +192,9 @@ class AdaptReport(Result):
                     "final_ks": d.final_ks,
                     "own_optimum": d.own_optimum,
                     "gap": d.gap,
+                    "final_ks_between": d.final_ks_between,
+                    "own_optimum_between": d.own_optimum_between,
+                    "gap_between": d.gap_between,
                     "reverted": d.reverted,
                     "repeat_seeks": d.repeat_seeks,
                     "seeks_total": d.seeks_total,

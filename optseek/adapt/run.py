@@ -25,12 +25,20 @@ from ..programs import min_settle_time
 from ..results import Result
 from ..systems import System
 from .drive import Drive, measured_ks
-from .feedforward import Feedforward, FilterInput, InputSequence
+from .feedforward import Feedforward, FilterInput, InputSequence, true_ks_between
 from .laws import AdaptContext, AdaptLaw, SeekRecord, make_law, peak_input
 from .plots import plot_drive
 from .safeguard import Evidence, Look, Spread, decide, look, noise_level, sigma_bound
 
-__all__ = ["EVALUATION_SEEKS", "MAX_SEEKS", "DriveAdaptation", "adapt_drive", "check_seeks", "own_optimum"]
+__all__ = [
+    "EVALUATION_SEEKS",
+    "MAX_SEEKS",
+    "DriveAdaptation",
+    "adapt_drive",
+    "check_seeks",
+    "own_optimum",
+    "own_optimum_between",
+]
 
 #: Seeks with the starting and with the final design after adaptation, for the measured averages (Fig. 18).
 EVALUATION_SEEKS = 10
@@ -62,7 +70,8 @@ class DriveAdaptation(Result):
     reverted : int
         Updates the safeguard reverted.
     own_optimum : int or None
-        The certified minimum ``k_s`` of the drive's true loop, same bounds, no margin.
+        The certified minimum ``k_s`` of the drive's true loop, same bounds, no margin (at the samples:
+        what the drive measures).
     measured_before, measured_after : float or None
         The average measured ``k_s`` over :data:`EVALUATION_SEEKS` seeks with the starting and the
         final design (paper Fig. 18's average ``t_s``, in samples).
@@ -77,6 +86,10 @@ class DriveAdaptation(Result):
         Wall time of the adaptation (the own optimum and evaluation seeks excluded).
     dt : float
         Sample period.
+    final_ks_between, own_optimum_between : int or None
+        On a drive that carries its continuous plant (the HDD populations): the final design's ``k_s``
+        for every instant, and the certified minimum for every instant (``min_settle_time`` on the
+        member); ``None`` otherwise.  The laws learn from seeks at the samples: these say where the head is.
     """
 
     member: int
@@ -95,6 +108,8 @@ class DriveAdaptation(Result):
     time_s: float = 0.0
     dt: float = 1.0
     repeats_by_seek: tuple[int, ...] = ()
+    final_ks_between: int | None = None
+    own_optimum_between: int | None = None
     _exclude = frozenset({"final"})
 
     @property
@@ -115,6 +130,13 @@ class DriveAdaptation(Result):
         return self.final_ks - self.own_optimum
 
     @property
+    def gap_between(self) -> int | None:
+        """``final_ks_between - own_optimum_between``: the same gap for every instant (None when unknown)."""
+        if self.final_ks_between is None or self.own_optimum_between is None:
+            return None
+        return self.final_ks_between - self.own_optimum_between
+
+    @property
     def repeat_seeks(self) -> int:
         """Seeks spent on repeats, in all."""
         return sum(self.repeats_by_seek)
@@ -125,7 +147,8 @@ class DriveAdaptation(Result):
         return len(self.measured_ks_by_seek) + self.repeat_seeks
 
     def _derived(self) -> dict[str, Any]:
-        out = {"final_ks": self.final_ks, "gap": self.gap, "repeat_seeks": self.repeat_seeks}
+        out = {"final_ks": self.final_ks, "gap": self.gap, "gap_between": self.gap_between,
+               "repeat_seeks": self.repeat_seeks}  # fmt: skip
         return dict(self.params) | self.final.to_dict() | out | {"seeks_total": self.seeks_total}
 
     def to_pandas(self) -> Any:
@@ -188,6 +211,31 @@ def own_optimum(ctx: AdaptContext, system: System) -> int | None:
             r_max=ctx.r_max,
             horizon=ctx.horizon,
             sensitivity_gains=None,
+        )
+    except OptseekError:
+        return None
+    return int(res.ks) if res.status == "optimal" and res.ks is not None else None
+
+
+def own_optimum_between(ctx: AdaptContext, member: Any) -> int | None:
+    """The certified minimum ``k_s`` for every instant of a drive that carries its continuous plant (else None).
+
+    Parameters
+    ----------
+    ctx : AdaptContext
+        The bounds and horizon.
+    member : Member or None
+        The drive.
+
+    Returns
+    -------
+    int or None
+    """
+    if member is None or getattr(member, "sampled", None) is None or not member.system.is_stable:
+        return None
+    try:
+        res = min_settle_time(
+            member, band=ctx.band, r_max=ctx.r_max, horizon=ctx.horizon, sensitivity_gains=None, intersample=True
         )
     except OptseekError:
         return None
@@ -336,4 +384,6 @@ def adapt_drive(
         info=law.info(),
         time_s=elapsed,
         dt=ctx.problem.dt,
+        final_ks_between=true_ks_between(accepted, m, ctx.band),
+        own_optimum_between=own_optimum_between(ctx, m) if optimum else None,
     )

@@ -191,8 +191,14 @@ def _print(rep: AdaptReport) -> None:
     gap, reps = rep.gap, rep.repeat_seeks
     print(
         f"gap to the own optimum at the last seek: median {_fmt(gap['median'])}, worst {_fmt(gap['worst'])}; "
-        f"{rep.worse_than_start} drives worse than their start"
+        f"{rep.worse_than_start} drives worse than their start (at the samples)"
     )
+    gb = rep.gap_between
+    if gb["worst"] is not None or gb["median"] is not None:
+        print(
+            f"gap to the own optimum for every instant (the head between samples): median {_fmt(gb['median'])}, "
+            f"worst {_fmt(gb['worst'])}"
+        )
     print(
         f"the safeguard's repeated seeks per drive: median {_fmt(reps['median'])}, worst {_fmt(reps['worst'])} "
         f"({reps['total']} in all)" + (f"; {rep.handovers} drives handed over to kernel" if rep.handovers else "")

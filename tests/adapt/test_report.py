@@ -295,3 +295,26 @@ def test_the_cli_model_flag_and_the_extra_pole_population(tmp_path, capsys):
     d = out["drives"][0]
     assert {"gain", "pole"} <= set(d) and 0.3 <= d["pole"] <= 0.4
     assert out["handovers"] == 1 and d["final_ks"] < d["ks_by_seek"][0]
+
+
+def test_hdd_drives_report_the_head_between_samples(hdd):
+    """On drives that carry their continuous plants the report says where the head is: the final design and the own
+    optimum for every instant, each at least the samples' (the samples are instants), the final design's on the
+    brute force of the intersample tests."""
+    from optseek.population_kinds import load_population
+    from tests.test_intersample import brute_force
+
+    pop = load_population("problems/populations/hdd-resonance-1000.toml")
+    rep = adapt_population(hdd, pop, "kernel", seeks=10, r_max=3.0, horizon=100, members=[0, 1], evaluation_seeks=0)
+    for d in rep.drives:
+        assert d.final_ks_between is not None and d.own_optimum_between is not None
+        assert d.final_ks_between >= d.final_ks and d.own_optimum_between >= d.own_optimum
+        assert d.gap_between == d.final_ks_between - d.own_optimum_between
+        m = pop.member(hdd, d.member)
+        assert hasattr(d.final, "r")  # ten seeks: the kernel law's own input sequence, held after its window
+        r = np.concatenate([d.final.r, [d.final.r_ss]])
+        t, y = brute_force(m.sampled, r, r.size + 200)
+        k0 = int(np.nonzero(np.abs(r) > 0)[0][0])
+        assert np.max(np.abs(y[t >= (k0 + d.final_ks_between) * hdd.dt - 1e-15] - 1.0)) <= 0.05
+    assert rep.gap_between["worst"] == max(d.gap_between for d in rep.drives)
+    assert "gap_between" in rep.to_dict() and "final_ks_between" in rep.to_pandas()
