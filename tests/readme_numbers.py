@@ -211,7 +211,7 @@ CHECKS = {
 
 #: Checks that only run scripts in subprocesses (no in-process CLI with redirected stdout), so that one of them
 #: can run on the second core beside the others: the ieej_hdd quantization table is most of the time.
-BESIDE = ("embedded", "intersample", "multirate")
+BESIDE = ("embedded", "intersample")
 
 
 def main(argv: list[str] | None = None) -> int:

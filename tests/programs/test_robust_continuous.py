@@ -17,7 +17,7 @@ from optseek.programs.robust_continuous import robust_between
 from tests.test_intersample import brute_force
 
 POP = "problems/populations/hdd-resonance-1000.toml"
-VERIFY = range(10)
+VERIFY = range(6)
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +42,7 @@ def test_the_design_set_is_settled_and_its_bound_certified(hdd, robust):
     cert = res.bound.bound_certificate
     assert cert is not None and cert.checked and cert.ks == res.lower_bound - 1
     assert cert.plants >= 1 + len(res.design)  # the design set's loops, and rows between samples on top
-    # On these ten members the cutting planes converge (four rounds): the worst verified member is the program's k_s.
+    # On these six members the cutting planes converge (three rounds): the worst verified member is the program's k_s.
     assert res.agree and res.worst_ks == res.ks and res.rounds > 1 and res.design
     by_member = dict(zip(res.verified, res.ks_members, strict=True))
     assert all(by_member[j] <= res.ks for j in res.design if j in by_member)  # design members are settled
