@@ -9,7 +9,7 @@ loop after its window): a statement about the members checked, not about the unc
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -18,13 +18,22 @@ import numpy as np
 from .errors import InputError, SettleNotCertifiedError
 from .intersample import DEFAULT_POINTS, settle_between
 from .inverses.base import Inverse
-from .population import NominalLike, Population
+from .population import Member, NominalLike, Population
 from .results import Result
 from .settle import Band
+from .signals import LoopInput
 from .trajectories import Trajectory
 from .verification import as_trajectories
 
-__all__ = ["WINDOW_MARGIN", "BetweenOnMembers", "median_ks_of", "verify_between", "worst_ks_of"]
+__all__ = [
+    "WINDOW_MARGIN",
+    "BetweenOnMembers",
+    "between_on_members",
+    "design_inputs",
+    "median_ks_of",
+    "verify_between",
+    "worst_ks_of",
+]
 
 #: Samples past the trajectory's last change that the design's loop input is written out to before its
 #: tail generator takes over (the proof extends the window itself).
@@ -165,12 +174,60 @@ def verify_between(
     if not isinstance(design, Inverse):
         raise InputError(f"design must be an optseek Inverse, got {type(design).__name__}")
     idx = list(range(population.count)) if indices is None else [int(i) for i in indices]
-    inputs = [design.apply(t, max(t.last_change, design.min_length) + WINDOW_MARGIN) for t in trajs]
     bands = [Band.coerce(band, step=t.final) for t in trajs]
+    members = (population.member(nominal, i) for i in idx)
+    ks, ks_s = between_on_members(members, design_inputs(design, trajs), bands, points)
+    return BetweenOnMembers(tuple(idx), tuple(ks), tuple(ks_s), int(points), bands[0])
+
+
+def design_inputs(design: Inverse, trajectories: Sequence[Trajectory]) -> list[LoopInput]:
+    """``design``'s loop input on each trajectory, written out :data:`WINDOW_MARGIN` samples past its last change.
+
+    Parameters
+    ----------
+    design : Inverse
+        A filter or an input sequence.
+    trajectories : sequence of Trajectory
+        The trajectories.
+
+    Returns
+    -------
+    list of LoopInput
+        Each with its tail generator for what comes after the window.
+    """
+    return [design.apply(t, max(t.last_change, design.min_length) + WINDOW_MARGIN) for t in trajectories]
+
+
+def between_on_members(
+    members: Iterable[Member], inputs: Sequence[LoopInput], bands: Sequence[Band], points: int
+) -> tuple[list[int | None], list[int | None]]:
+    """Each member's settle time for every instant and at the samples, the worst over ``inputs``.
+
+    Parameters
+    ----------
+    members : iterable of Member
+        Members that carry their continuous plants (``sampled`` None: a loop the nominal compensator does
+        not stabilize, which never settles).
+    inputs : sequence of LoopInput
+        The loop inputs (:func:`design_inputs`).
+    bands : sequence of Band
+        One per input.
+    points : int
+        Grid points per period.
+
+    Returns
+    -------
+    tuple of list
+        ``(ks, ks_samples)`` per member; ``None`` where it never provably settles.
+
+    Raises
+    ------
+    InputError
+        When a stable member carries no continuous plant.
+    """
     ks: list[int | None] = []
     ks_s: list[int | None] = []
-    for i in idx:
-        m = population.member(nominal, i)
+    for m in members:
         if m.sampled is None and m.loop is not None:
             raise InputError(
                 "settling between samples needs each member's continuous plant, and this population's members carry "
@@ -192,4 +249,4 @@ def verify_between(
             worst_s = max(worst_s or 0, res.ks_samples)
         ks.append(worst)
         ks_s.append(worst_s)
-    return BetweenOnMembers(tuple(idx), tuple(ks), tuple(ks_s), int(points), bands[0])
+    return ks, ks_s

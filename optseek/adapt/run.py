@@ -202,19 +202,7 @@ def own_optimum(ctx: AdaptContext, system: System) -> int | None:
     -------
     int or None
     """
-    if not system.is_stable:
-        return None
-    try:
-        res = min_settle_time(
-            system,
-            band=ctx.band,
-            r_max=ctx.r_max,
-            horizon=ctx.horizon,
-            sensitivity_gains=None,
-        )
-    except OptseekError:
-        return None
-    return int(res.ks) if res.status == "optimal" and res.ks is not None else None
+    return _certified_minimum(ctx, system, system, intersample=None)
 
 
 def own_optimum_between(ctx: AdaptContext, member: Any) -> int | None:
@@ -231,11 +219,18 @@ def own_optimum_between(ctx: AdaptContext, member: Any) -> int | None:
     -------
     int or None
     """
-    if member is None or getattr(member, "sampled", None) is None or not member.system.is_stable:
+    if member is None or getattr(member, "sampled", None) is None:
+        return None
+    return _certified_minimum(ctx, member, member.system, intersample=True)
+
+
+def _certified_minimum(ctx: AdaptContext, target: Any, system: System, *, intersample: bool | None) -> int | None:
+    """``min_settle_time`` on ``target`` with the context's bounds: its ``k_s`` when optimal, else None."""
+    if not system.is_stable:
         return None
     try:
         res = min_settle_time(
-            member, band=ctx.band, r_max=ctx.r_max, horizon=ctx.horizon, sensitivity_gains=None, intersample=True
+            target, band=ctx.band, r_max=ctx.r_max, horizon=ctx.horizon, sensitivity_gains=None, intersample=intersample
         )
     except OptseekError:
         return None

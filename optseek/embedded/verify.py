@@ -103,22 +103,20 @@ def _window(problem: Problem) -> Trajectory:
     return Trajectory(np.array([0.0, problem.band.target]))
 
 
-def _ks(problem: Problem, inv: Inverse, trajs: Sequence[Trajectory]) -> int | None:
+def _ks(problem: Problem, inv: Inverse, trajs: Sequence[Trajectory], *, between: bool = False) -> int | None:
+    """The worst ``k_s`` over ``trajs`` on the nominal loop: at the samples, or with ``between`` for every instant
+    on its continuous plant (None without one); None when it never provably settles."""
+    if between and problem.sampled is None:
+        return None
+    target = problem if between else problem.system
     try:
-        return int(max(simulate(problem.system, inv, t, band=problem.band, allow_mismatch=True).ks for t in trajs))
-    except SettleError:  # it never provably settles: no k_s
+        runs = [
+            simulate(target, inv, t, band=problem.band, allow_mismatch=True, intersample=True if between else None)
+            for t in trajs
+        ]
+    except SettleError:  # it never provably settles (a tail that cannot be proved included): no k_s
         return None
-
-
-def _ks_between(problem: Problem, inv: Inverse, trajs: Sequence[Trajectory]) -> int | None:
-    """``k_s`` for every instant on the nominal loop's continuous plant (None without one, or never settled)."""
-    if problem.sampled is None:
-        return None
-    try:
-        runs = [simulate(problem, inv, t, band=problem.band, allow_mismatch=True, intersample=True) for t in trajs]
-    except SettleError:  # SettleNotCertifiedError included: a tail that cannot be proved
-        return None
-    return int(max(r.between.ks for r in runs))
+    return int(max(r.between.ks if between else r.ks for r in runs))
 
 
 def check_quantized(
@@ -171,8 +169,8 @@ def check_quantized(
             von_f = verify_design(problem, population, inv, trajs, band=problem.band, **verify)
         von = verify_design(problem, population, q_inv, window, band=problem.band, **verify)
         worst, worst_f = von.worst_ks, von_f.worst_ks
-    between_f = _ks_between(problem, inv, trajs) if reference is None else reference.ks_float_between
-    between_q = _ks_between(problem, q_inv, window)
+    between_f = _ks(problem, inv, trajs, between=True) if reference is None else reference.ks_float_between
+    between_q = _ks(problem, q_inv, window, between=True)
     keeps = _no_worse(ks_q, ks_float) and (population is None or _no_worse(worst, worst_f))
     keeps_between = None if problem.sampled is None else _no_worse(between_q, between_f)
     return QuantizedCheck(

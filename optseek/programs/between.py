@@ -133,9 +133,9 @@ def continuous_settle_time(
 
     while True:
         assert res.r is not None
+        r = _full_input(res)
         checks = [
-            settle_between(lp, _full_input(res), band=problem.band, points=points, max_window=problem.max_window)
-            for lp in loops
+            settle_between(lp, r, band=problem.band, points=points, max_window=problem.max_window) for lp in loops
         ]
         target = int(res.ks or 0)
         settled = max(c.first_change + c.ks for c in checks)

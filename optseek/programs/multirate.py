@@ -192,7 +192,10 @@ class _Rows:
 
     lift: Lifting  # at the grid (offset 0 first)
     H: np.ndarray  # (K, m, 1 + rate): the response at j T + s_i to a unit input at sample 0
+    step: np.ndarray  # (K, m): the response to r = 1 from sample 0 on
     r_ss: float
+    r_max: float
+    u_max: float
     bounds: np.ndarray  # |theta| <= bounds
     M: int
     K: int
@@ -203,16 +206,22 @@ def _rows(
     loop: SampledLoop, rate: int, points: int, M: int, K: int, r_max: float, u_max: float, target: float
 ) -> _Rows:
     lift = multirate_lift(loop, rate, multirate_grid(loop, points, rate))
-    N = lift.A.shape[0]
     H = np.empty((K, lift.C.shape[0], 1 + rate))
     H[0] = lift.D
     X = lift.B.copy()
     for j in range(1, K):  # C A^{j-1} B: the stable loop's forward response (no inverse)
         H[j] = lift.C @ X
         X = lift.A @ X
-    dc = float(lift.C[0] @ np.linalg.solve(np.eye(N) - lift.A, lift.B[:, 0]) + lift.D[0, 0])
     bounds = np.concatenate([np.full(M, r_max), np.full(M * rate, u_max)])
-    return _Rows(lift, H, target / dc, bounds, M, K, rate)
+    step = np.cumsum(H[:, :, 0], axis=0)
+    return _Rows(lift, H, step, _held_r(lift, target), r_max, u_max, bounds, M, K, rate)
+
+
+def _held_r(lift: Lifting, target: float) -> float:
+    """``r_ss``: the held reference whose steady state at the samples is ``target`` (``u_ff = 0`` after ``M``)."""
+    N = lift.A.shape[0]
+    dc = float(lift.C[0] @ np.linalg.solve(np.eye(N) - lift.A, lift.B[:, 0]) + lift.D[0, 0])
+    return target / dc
 
 
 def _matrix(d: _Rows, jj: np.ndarray, ii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -223,8 +232,7 @@ def _matrix(d: _Rows, jj: np.ndarray, ii: np.ndarray) -> tuple[np.ndarray, np.nd
     h = d.H[lg, ii[:, None], :]  # (rows, M, 1 + rate)
     Gr = np.where(ok, h[:, :, 0], 0.0)
     Gu = np.where(ok[:, :, None], h[:, :, 1:], 0.0).reshape(jj.size, d.M * d.rate)
-    step = np.cumsum(d.H[:, :, 0], axis=0)  # (K, m): the response to r = 1 from sample 0 on
-    c = d.r_ss * np.where(jj >= d.M, step[np.clip(jj - d.M, 0, None), ii], 0.0)
+    c = d.r_ss * np.where(jj >= d.M, d.step[np.clip(jj - d.M, 0, None), ii], 0.0)
     return np.hstack([Gr, Gu]), c
 
 
@@ -295,8 +303,7 @@ def check_certificate(
         p = lift.A.T @ p + lift.C.T @ w_y[j]
     g = np.concatenate([grad[:M, 0], grad[:M, 1:].reshape(-1)])
     # The held input's response by the state recursion, and lambda' b.
-    dc = float(lift.C[0] @ np.linalg.solve(np.eye(N) - lift.A, lift.B[:, 0]) + lift.D[0, 0])
-    r_ss = band.target / dc
+    r_ss = _held_r(lift, band.target)  # the class's held input (its response below is by the state recursion)
     x = np.zeros(N)
     c = np.zeros((K, lift.C.shape[0]))
     v = np.zeros(1 + rate)
@@ -519,8 +526,8 @@ def _result(
         between=chk,
         certificate=cert,
         band=band,
-        r_max=float(d.bounds[0]) if d.M else 0.0,
-        u_max=float(d.bounds[-1]) if d.M * rate else 0.0,
+        r_max=d.r_max,
+        u_max=d.u_max,
         horizon=d.M,
         offsets=offsets,
         note=note,

@@ -26,13 +26,15 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..errors import InputError, SettleNotCertifiedError
-from ..intersample import DEFAULT_POINTS, settle_between
-from ..members_between import median_ks_of, worst_ks_of
+from ..errors import InputError
+from ..intersample import DEFAULT_POINTS
+from ..inverses.base import sequence_input
+from ..members_between import between_on_members, design_inputs, median_ks_of, worst_ks_of
 from ..population import Population
 from ..results import Result
 from ..sampled import as_sampled
 from ..settle import Band
+from ..trajectories import Trajectory
 from .between import check_points
 from .result import SettleBound
 from .settle_time import min_settle_time
@@ -206,6 +208,7 @@ def robust_between(
                 "problem with one"
             )
     bd = Band.coerce(nominal.band if band is None else band)
+    step = Trajectory(np.array([0.0, bd.target]))
     design = [int(j) for j in start]
     rounds = 0
     while True:
@@ -216,23 +219,8 @@ def robust_between(
         )  # fmt: skip
         if res.r is None or res.ks is None:
             return RobustBetween(res, tuple(design), (), (), (), rounds, False, bd, pts, _t(t0))
-        r = np.concatenate([res.r, [res.r_ss]])
-        ks: list[int | None] = []
-        ks_s: list[int | None] = []
-        for i in idx:
-            m = members[i]
-            if m.sampled is None:  # a drive the nominal compensator does not stabilize
-                ks.append(None)
-                ks_s.append(None)
-                continue
-            try:
-                chk = settle_between(m, r, band=bd, points=pts)
-            except SettleNotCertifiedError:
-                ks.append(None)
-                ks_s.append(None)
-                continue
-            ks.append(chk.ks)
-            ks_s.append(chk.ks_samples)
+        held = sequence_input(nominal.system, res.r, r_final=res.r_ss, name="robust_between")
+        ks, ks_s = between_on_members([members[i] for i in idx], design_inputs(held, [step]), [bd], pts)
         worst = worst_ks_of(tuple(ks))
         agree = worst is not None and worst <= res.ks
         never = 10**9  # a member that never settles is the worst

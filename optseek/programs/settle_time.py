@@ -173,7 +173,8 @@ def min_settle_time(
     if intersample is False or loop is None:
         return set_settle_time(problem)
     loops = [as_sampled(p) for p in plants or ()]
-    if any(lp is None for lp in loops):
+    found = [lp for lp in loops if lp is not None]
+    if len(found) < len(loops):
         if explicit:
             missing = [i for i, lp in enumerate(loops) if lp is None]
             raise ProgramError(
@@ -181,5 +182,4 @@ def min_settle_time(
                 "alone): give population members that carry theirs (pop.member(problem, i)), or intersample=False"
             )
         return set_settle_time(problem)  # by default: the samples, as the design set's plants are
-    found = [lp for lp in loops if lp is not None]
     return continuous_settle_time(problem, [loop, *found], check_points(True if intersample is None else intersample))

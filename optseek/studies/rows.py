@@ -19,7 +19,7 @@ from ..batch import evaluate
 from ..errors import OptseekError, SettleError, UnboundedInputWarning
 from ..intersample import settle_between
 from ..inverses import METHODS
-from ..members_between import WINDOW_MARGIN
+from ..members_between import design_inputs
 from ..population import Member, NominalLike, Population
 from ..problem import Problem, load_problem
 from ..settle import Band
@@ -260,7 +260,7 @@ def evaluated_rows(prep: Prepared, everyone: list[Any], designs: list[tuple[int,
     res = evaluate(
         plants, [d for _, _, d in designs], list(prep.trajectories), band=prep.band, architecture=spec.architecture
     )
-    inputs = _loop_inputs(designs, prep.trajectories) if spec.intersample else None
+    inputs = [design_inputs(design, prep.trajectories) for _, _, design in designs] if spec.intersample else None
     for p, m in enumerate(members):
         for jj, (j, label, design) in enumerate(designs):
             for k, d in enumerate(spec.d):
@@ -282,14 +282,6 @@ def evaluated_rows(prep: Prepared, everyone: list[Any], designs: list[tuple[int,
                     out["ks_between"] = _ks_between(m, inputs[jj][k], prep.band, spec.intersample)
                 rows.append(out)
     return rows
-
-
-def _loop_inputs(designs: list[tuple[int, str, Any]], trajectories: Any) -> list[list[Any]]:
-    """Each design's loop input on each trajectory, written out to past its last change (its tail generator after)."""
-    return [
-        [design.apply(t, max(t.last_change, design.min_length) + WINDOW_MARGIN) for t in trajectories]
-        for _, _, design in designs
-    ]
 
 
 def _ks_between(member: Any, inp: Any, band: Any, points: int) -> int | None:

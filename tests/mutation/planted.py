@@ -753,8 +753,8 @@ REGRESSIONS = (
     Regression(
         "design_set_proved_on_the_nominal_loop_only",
         "optseek/programs/between.py",
-        "            for lp in loops\n        ]",
-        "            for lp in (loops[0],) * len(loops)\n        ]",
+        "max_window=problem.max_window) for lp in loops\n",
+        "max_window=problem.max_window) for lp in (loops[0],) * len(loops)\n",
         "the every-instant program over several drives proves its input on the nominal drive alone",
         tests=("tests/programs/test_robust_continuous.py",),
     ),
