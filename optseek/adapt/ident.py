@@ -9,8 +9,12 @@ estimated loop:
   spread after the settle (``confidence`` standard deviations of the estimate, as a fraction of
   the band; ``robust="margin"``, default) or, for up to :data:`MAX_CORNER_PARAMETERS`
   parameters, robust over the corners of ``estimate +- confidence * std`` as well
-  (``robust="corners"``); warm-started with the last redesign's settle time as the search's
-  first upper bracket;
+  (``robust="corners"``), or along the estimate covariance's widest principal axes
+  (``robust="axes"``); warm-started with the last redesign's settle time as the search's
+  first upper bracket.  On a population whose members carry their continuous plants the program
+  claims for every instant on the member at the estimate (``intersample``, its default there);
+  the samples cannot see the head between them, so the law tells the safeguard which of two designs
+  tied at the samples its model prefers (:meth:`IdentLaw.prefers`);
 * ``redesign="inverse"``: the zero-order series (Method 9) of the estimated loop at its best ``d``;
 * ``redesign="fixed_order"``: a fixed-order filter ``V`` for the accepted design's trajectory
   (:func:`optseek.fixed_order.design_inverse`, the LP over the zero-order denominator), of the start
@@ -43,13 +47,14 @@ from ..lti import filter_tf
 from ..systems import System
 from .cost import UpdateCost
 from .estimation import REGULARIZATION, Estimate, estimate
-from .feedforward import Feedforward, FilterInput
+from .feedforward import Feedforward, FilterInput, true_ks_between
 from .kernel_law import KernelLaw
 from .laws import AdaptContext, AdaptLaw, SeekRecord, best_zero_order, pooled, register_law
 from .model_check import ModelCheck, check_model
 from .redesign import MAX_MARGIN, MAX_SIZED_MARGIN, check_confidence, settle_redesign, sized_margin
 
 __all__ = [
+    "AXES",
     "CONFIDENCE",
     "MAX_CORNER_PARAMETERS",
     "MAX_MARGIN",
@@ -66,10 +71,12 @@ CONFIDENCE = 2.0
 MAX_CORNER_PARAMETERS = 2
 #: Largest order of a ``fixed_order`` redesign.
 MAX_FILTER_ORDER = 40
+#: ``robust="axes"``: the principal axes of the estimate's covariance the redesign is robust along (two plants each).
+AXES = 2
 #: The redesigns ``ident`` offers.
 REDESIGNS = ("program", "inverse", "fixed_order")
 #: How the program redesign allows for the estimate's uncertainty (the first is the default).
-ROBUST = ("margin", "corners")
+ROBUST = ("margin", "corners", "axes")
 
 
 class IdentLaw(AdaptLaw):
@@ -85,16 +92,27 @@ class IdentLaw(AdaptLaw):
         Standard deviations the redesign is robust over.
     regularization : float
         The estimate's pull towards the nominal parameters.
-    robust : {"margin", "corners"}
+    robust : {"margin", "corners", "axes"}
         How the program redesign allows for the estimate's spread: ``"margin"`` (default), on the
         estimated loop alone with the band margin widened by the predicted output's spread after the
         settle (one plant); ``"corners"``, robust over the confidence box's corners as well (``2^p + 1``
-        plants, up to :data:`MAX_CORNER_PARAMETERS` parameters).  On ``stw`` at +-15 % gain the
+        plants, up to :data:`MAX_CORNER_PARAMETERS` parameters); ``"axes"``, robust over
+        ``estimate +- confidence sqrt(lambda) v`` along the estimate covariance's :data:`AXES` widest
+        principal axes (``2 AXES + 1`` plants, any number of parameters).  On ``stw`` at +-15 % gain the
         margin converged as fast as the corners and its step is about half as long (docs/guide/adaptation.md, BENCH.md).
+        For every instant on the HDD resonance drives (21 parameters) ``"axes"`` keeps the redesigns
+        from ringing between samples where the seeks have not pinned a mode down (docs/guide/intersample.md).
     order : int, optional
         ``redesign="fixed_order"``: the filter's order (default: the start filter's).
     model_check : bool
         Check each estimate against the seeks and hand over to the ``kernel`` law when it fails.
+    intersample : bool, optional
+        Where the program redesign's claim is: ``None`` (default) for every instant when the
+        population's members carry their continuous plants (the HDD populations), else at the
+        samples; ``True`` asks for every instant (an error without plants); ``False`` the samples.
+        For every instant the redesign is :func:`optseek.min_settle_time` on the member at the
+        estimate, and the law :meth:`prefers` an update the estimate proves sooner for every instant,
+        so that the safeguard seeks a tie at the samples again instead of reverting it.
     """
 
     name = "ident"
@@ -109,6 +127,7 @@ class IdentLaw(AdaptLaw):
         robust: str = ROBUST[0],
         order: int | None = None,
         model_check: bool = True,
+        intersample: bool | None = None,
     ) -> None:
         super().__init__(ctx)
         if ctx.population is None:
@@ -128,6 +147,16 @@ class IdentLaw(AdaptLaw):
             raise InputError(f"order must be an integer in 1 .. {MAX_FILTER_ORDER}, got {order!r}")
         if order is not None and redesign != "fixed_order":
             raise InputError("order is an option of redesign='fixed_order'")
+        if intersample is not None and not isinstance(intersample, bool):
+            raise InputError(f"intersample must be True, False or None (automatic), got {intersample!r}")
+        carries = ctx.population.member_at(ctx.problem, ctx.population.uncertainty.nominal).sampled is not None
+        if intersample and not carries:
+            raise InputError(
+                "intersample=True needs members that carry their continuous plants (an HDD population); this "
+                "population's members are closed loops alone: give intersample=False"
+            )
+        #: Whether the program redesign claims for every instant (on the member at the estimate).
+        self.intersample = carries if intersample is None else bool(intersample)
         self.redesign = redesign
         self.robust = robust
         start = ctx.start().inverse
@@ -177,18 +206,22 @@ class IdentLaw(AdaptLaw):
         except OptseekError:
             return None
 
-    def _plants(self, est: Estimate) -> list[System]:
+    def _plants(self, est: Estimate) -> list[Any]:
         pop = self.ctx.population
         assert pop is not None
         U = pop.uncertainty
         if self.robust == "margin":
             return []
         corners: list[dict[str, float]] = [{}]
-        for p in U.parameters:
-            lo = max(p.low, est.params[p.name] - self.confidence * est.std[p.name])
-            hi = min(p.high, est.params[p.name] + self.confidence * est.std[p.name])
-            corners = [c | {p.name: v} for c in corners for v in sorted({lo, hi})]
-        return [pop.member_at(self.ctx.problem, c, origin="point").system for c in corners]
+        if self.robust == "axes":
+            corners = _axis_points(est, U, self.confidence)
+        else:
+            for p in U.parameters:
+                lo = max(p.low, est.params[p.name] - self.confidence * est.std[p.name])
+                hi = min(p.high, est.params[p.name] + self.confidence * est.std[p.name])
+                corners = [c | {p.name: v} for c in corners for v in sorted({lo, hi})]
+        members = [pop.member_at(self.ctx.problem, c, origin="point") for c in corners]
+        return members if self.intersample and self.redesign == "program" else [m.system for m in members]
 
     def _sized_margin(self, est: Estimate, accepted: Feedforward) -> float:
         """The predicted output's spread after the accepted design's settle, as a fraction of the band."""
@@ -240,11 +273,30 @@ class IdentLaw(AdaptLaw):
         # search gallops up from it if the new estimate needs longer).  Re-simulating the accepted design
         # on the new plants for a tighter bracket costs more than the probes it saves.
         margins = (self._margin(est, accepted, plants), self.ctx.band_margin)
-        out = settle_redesign(self.ctx, est.system, margins, incumbent=self.designed_ks, plants=plants)
+        target = self._member(est) if self.intersample else None
+        out = settle_redesign(self.ctx, est.system, margins, incumbent=self.designed_ks, plants=plants, target=target)
         if out is None:
             return None
         ff, self.designed_ks, _ = out
         return ff
+
+    def _member(self, est: Estimate) -> Any:
+        pop = self.ctx.population
+        assert pop is not None
+        return pop.member_at(self.ctx.problem, est.params, origin="point")
+
+    def prefers(self, trial: Feedforward, accepted: Feedforward) -> bool:
+        """On the last estimate's continuous plant, whether ``trial`` settles sooner for every instant.
+
+        ``False`` at the samples (``intersample`` off), before an estimate, after a hand-over to the
+        data-driven law (which sees only the samples), and when the trial never provably settles.
+        """
+        if not self.intersample or self.last is None or self.successor is not None:
+            return False
+        member = self._member(self.last)
+        ks_t = true_ks_between(trial, member, self.ctx.band)
+        ks_a = true_ks_between(accepted, member, self.ctx.band)
+        return ks_t is not None and (ks_a is None or ks_t < ks_a)
 
     def _inverse(self, system: System) -> Feedforward | None:
         return best_zero_order(system, self.ctx.band, r_max=self.ctx.r_max)
@@ -271,6 +323,21 @@ class IdentLaw(AdaptLaw):
         if self.successor is not None:
             out["successor"] = {"law": self.successor.name} | self.successor.info()
         return out
+
+
+def _axis_points(est: Estimate, U: Any, confidence: float) -> list[dict[str, float]]:
+    """``estimate +- confidence sqrt(lambda_i) v_i`` along the covariance's :data:`AXES` widest principal axes.
+
+    In unit coordinates, clipped to the declared box: the directions the seeks have pinned down least,
+    whatever the parameters' count (the corners' ``2^p`` is out of reach at the HDD populations' 21).
+    """
+    w, V = np.linalg.eigh(est.covariance)  # symmetric: eigh, ascending
+    out = []
+    for i in np.argsort(w)[::-1][:AXES]:
+        step = confidence * float(np.sqrt(max(w[i], 0.0))) * V[:, i]
+        for sign in (-1.0, 1.0):
+            out.append(U.from_unit(np.clip(est.unit + sign * step, 0.0, 1.0)))
+    return out
 
 
 def _filter(system: System, r: np.ndarray) -> np.ndarray:

@@ -321,6 +321,26 @@ class AdaptLaw:
     def rejected(self, ff: Feedforward) -> None:
         """The safeguard reverted ``ff`` (a law may back off)."""
 
+    def prefers(self, trial: Feedforward, accepted: Feedforward) -> bool:
+        """Whether the law's model says ``trial`` settles sooner than ``accepted`` for every instant.
+
+        Asked only when the samples cannot tell the two apart (:func:`~.safeguard.tied`): a ``True``
+        has the safeguard seek the update again instead of reverting it; keeping it still needs the
+        samples' proof.  By default ``False`` (a law that sees only the samples has no say).
+
+        Parameters
+        ----------
+        trial : Feedforward
+            The update.
+        accepted : Feedforward
+            The accepted design.
+
+        Returns
+        -------
+        bool
+        """
+        return False
+
     def info(self) -> dict[str, Any]:
         """What the law reports about itself after the run (JSON data)."""
         return {}

@@ -73,8 +73,9 @@ def settle_redesign(
     margins: Sequence[float],
     *,
     incumbent: int | None = None,
-    plants: Sequence[System] | None = None,
+    plants: Sequence[Any] | None = None,
     rest: str = "auto",
+    target: Any = None,
 ) -> tuple[InputSequence, int, float] | None:
     """The settle program on an estimated loop with the context's bounds, at the first band margin an input meets.
 
@@ -92,10 +93,15 @@ def settle_redesign(
         Band margins to try in order (repeats are tried once).
     incumbent : int, optional
         The last redesign's settle time: the search's first upper bracket (a warm start).
-    plants : sequence of System, optional
-        Further loops the input must settle (robust over them).
+    plants : sequence of System or Member, optional
+        Further loops the input must settle (robust over them; members that carry their continuous
+        plants with ``target``).
     rest : str
         :func:`optseek.min_settle_time`'s ``rest``.
+    target : Member, optional
+        What carries the estimated loop's continuous plant (a member at the estimate): the program then
+        claims for every instant on it (and on ``plants``), its default on a continuous plant.  Without
+        it the claim is at the samples of ``system``.
 
     Returns
     -------
@@ -105,7 +111,7 @@ def settle_redesign(
     for margin in dict.fromkeys(margins):
         try:
             res = min_settle_time(
-                system,
+                system if target is None else target,
                 plants=list(plants) if plants else None,
                 band=ctx.band,
                 r_max=ctx.r_max,

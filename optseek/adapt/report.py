@@ -166,6 +166,11 @@ class AdaptReport(Result):
         return {"median": ks_statistic(reps, "median"), "worst": ks_statistic(reps, "worst"), "total": sum(reps)}
 
     @property
+    def refined_ties(self) -> int:
+        """Steps, over all drives, whose tie at the samples the law's model had sought again (``refined_by_seek``)."""
+        return sum(sum(d.refined_by_seek) for d in self.drives)
+
+    @property
     def handovers(self) -> int:
         """Drives the model-based law handed over to the data-driven one (its model checks failed)."""
         return sum(bool(d.info.get("handover")) for d in self.drives)
@@ -177,6 +182,7 @@ class AdaptReport(Result):
             "gap_between": self.gap_between,
             "worse_than_start": self.worse_than_start,
             "repeat_seeks": self.repeat_seeks,
+            "refined_ties": self.refined_ties,
             "handovers": self.handovers,
         }
 

@@ -28,7 +28,7 @@ from .drive import Drive, measured_ks
 from .feedforward import Feedforward, FilterInput, InputSequence, true_ks_between
 from .laws import AdaptContext, AdaptLaw, SeekRecord, make_law, peak_input
 from .plots import plot_drive
-from .safeguard import Evidence, Look, Spread, decide, look, noise_level, sigma_bound
+from .safeguard import Evidence, Look, Spread, decide, look, noise_level, sigma_bound, tied
 
 __all__ = [
     "EVALUATION_SEEKS",
@@ -90,6 +90,10 @@ class DriveAdaptation(Result):
         On a drive that carries its continuous plant (the HDD populations): the final design's ``k_s``
         for every instant, and the certified minimum for every instant (``min_settle_time`` on the
         member); ``None`` otherwise.  The laws learn from seeks at the samples: these say where the head is.
+    refined_by_seek : tuple of bool
+        Whether each step's update tied the accepted design at the samples and was sought again because
+        the law's model prefers it for every instant (:meth:`~.laws.AdaptLaw.prefers`; the keep still
+        needs the samples' proof).  Its repeats are in ``repeats_by_seek``.
     """
 
     member: int
@@ -110,6 +114,7 @@ class DriveAdaptation(Result):
     repeats_by_seek: tuple[int, ...] = ()
     final_ks_between: int | None = None
     own_optimum_between: int | None = None
+    refined_by_seek: tuple[bool, ...] = ()
     _exclude = frozenset({"final"})
 
     @property
@@ -309,6 +314,7 @@ def adapt_drive(
     firsts: list[Look] = []  # each step's first seek
     first_ys: list[np.ndarray] = []  # their outputs: the noise level's tails until a design is repeated
     repeats: list[int] = []
+    refined: list[bool] = []  # each update step: a tie at the samples sought again on the law's model
     kept: list[bool] = []  # each step's verdict (True for a look at the accepted design)
 
     def measure(ff: Feedforward, spread: Spread) -> tuple[np.ndarray, np.ndarray, Look]:
@@ -325,14 +331,19 @@ def adapt_drive(
             evidence = evidence.add(y)
             history.append(SeekRecord(trial, r, y, seen.score, True))
             repeats.append(0)
+            refined.append(False)
             kept.append(True)
             ks.append(ks[-1])
             continue
         step = [SeekRecord(trial, r, y, seen.score, False)]
         tried = Evidence().add(y)
+        prefers: bool | None = None  # the law's model on the two designs for every instant, asked once a step
         while True:
             spread = closed + evidence.spread + tried.spread
-            verdict = decide(tried, evidence, ctx.band, sigma_bound(first_ys, ctx.band, spread))
+            sigma = sigma_bound(first_ys, ctx.band, spread)
+            if prefers is None and tied(tried, evidence, ctx.band, sigma):
+                prefers = bool(law.prefers(trial, accepted))
+            verdict = decide(tried, evidence, ctx.band, sigma, refine_ties=bool(prefers))
             if verdict in ("keep", "revert"):
                 break
             again = trial if verdict == "repeat_trial" else accepted
@@ -343,6 +354,7 @@ def adapt_drive(
             else:
                 evidence = evidence.add(y)
         keep = verdict == "keep"
+        refined.append(bool(prefers))
         repeats.append(len(step) - 1)
         kept.append(keep)
         # Every seek of the trial carries the verdict (a law reads which designs the drive allowed).
@@ -381,4 +393,5 @@ def adapt_drive(
         dt=ctx.problem.dt,
         final_ks_between=true_ks_between(accepted, m, ctx.band),
         own_optimum_between=own_optimum_between(ctx, m) if optimum else None,
+        refined_by_seek=tuple(refined),
     )

@@ -19,7 +19,11 @@ loop's own motion), the tails' before; it is taken at an upper confidence limit 
   (it cannot be better), or when the evidence has reached :data:`MAX_LOOKS` seeks of each and still
   does not prove it no worse;
 * ``"repeat_trial"`` or ``"repeat_accepted"`` otherwise: the design with fewer seeks is sought
-  again and its average refined.  The loop (:func:`optseek.adapt.adapt_drive`) counts these repeats and reports them.
+  again and its average refined.  A *tie* (:func:`tied`: the update's lower bound is the accepted
+  design's upper bound, so it cannot be better at the samples but may be as good) is reverted,
+  unless the law's model prefers the update for every instant, which the samples cannot see
+  (``refine_ties``, :meth:`optseek.adapt.AdaptLaw.prefers`): then it is sought again, and kept only
+  on the same proof.  The loop (:func:`optseek.adapt.adapt_drive`) counts these repeats and reports them.
 
 **The guarantee.**  Suppose the measured output is the true output plus white Gaussian noise of
 a standard deviation at most the limit taken (the drive's model in :class:`~.drive.Drive`;
@@ -63,6 +67,7 @@ __all__ = [
     "noise_threshold",
     "score",
     "sigma_bound",
+    "tied",
 ]
 
 #: Probability that noise alone puts one sample of a seek outside the band widened by :func:`noise_threshold`.
@@ -313,7 +318,7 @@ class Evidence:
         return noise_threshold(self.window, LOOKS, BRACKET_MISS) * max(float(sigma), 0.0) / float(np.sqrt(max(n, 1)))
 
 
-def decide(trial: Evidence, accepted: Evidence, band: Band, sigma: float) -> Decision:
+def decide(trial: Evidence, accepted: Evidence, band: Band, sigma: float, *, refine_ties: bool = False) -> Decision:
     """The safeguard's verdict on an update from the two designs' seeks (see the module).
 
     Parameters
@@ -326,6 +331,11 @@ def decide(trial: Evidence, accepted: Evidence, band: Band, sigma: float) -> Dec
         The band.
     sigma : float
         The noise level's upper limit (:func:`sigma_bound`).
+    refine_ties : bool
+        When the update's lower bound equals the accepted design's upper bound (:func:`tied`: it
+        cannot be better at the samples, but may be as good), seek it again rather than revert.  The
+        loop sets it when the law's model prefers the update for every instant (what the samples
+        cannot see, :meth:`~optseek.adapt.AdaptLaw.prefers`); ``keep`` still needs the proof.
 
     Returns
     -------
@@ -338,11 +348,41 @@ def decide(trial: Evidence, accepted: Evidence, band: Band, sigma: float) -> Dec
     # An update not seen to settle inside the window is never proved (what follows the window is unseen).
     if hi_t < trial.window and hi_t <= lo_a:
         return "keep"
-    if lo_t >= hi_a or (trial.full and accepted.full):
+    if trial.full and accepted.full:
+        return "revert"
+    if lo_t > hi_a or (lo_t == hi_a and not refine_ties):
         return "revert"
     if accepted.full or (not trial.full and trial.n <= accepted.n):
         return "repeat_trial"
     return "repeat_accepted"
+
+
+def tied(trial: Evidence, accepted: Evidence, band: Band, sigma: float) -> bool:
+    """Whether the samples cannot tell the update from the accepted design yet, though it cannot be better there.
+
+    The update is not proved no worse, its lower bound equals the accepted design's upper bound, and
+    not both have their full :data:`MAX_LOOKS` seeks: :func:`decide` reverts it unless told to
+    ``refine_ties``.
+
+    Parameters
+    ----------
+    trial, accepted : Evidence
+        The two designs' seeks.
+    band : Band
+        The band.
+    sigma : float
+        The noise level's upper limit.
+
+    Returns
+    -------
+    bool
+    """
+    if trial.full and accepted.full:
+        return False
+    lo_t, hi_t = trial.bounds(band, sigma)
+    lo_a, hi_a = accepted.bounds(band, sigma)
+    proved = hi_t < trial.window and hi_t <= lo_a  # decide keeps it: no tie to break
+    return not proved and lo_t == hi_a
 
 
 @dataclass(frozen=True, eq=False)

@@ -102,7 +102,8 @@ def add_parser(sub: Subparsers) -> None:
     q.add_argument(
         "--robust",
         choices=ROBUST,
-        help="ident only: allow for the estimate's spread by a wider band margin (default) or over its box's corners",
+        help="ident only: allow for the estimate's spread by a wider band margin (default), over its box's corners, "
+        "or along its widest principal axes",
     )
     q.add_argument(
         "--order", type=pos_int, metavar="N", help="ident --redesign fixed_order: the filter's order (the start's)"
@@ -111,6 +112,12 @@ def add_parser(sub: Subparsers) -> None:
         "--no-model-check",
         action="store_true",
         help="ident only: keep the model to the end (default: hand a drive that fails the model checks to kernel)",
+    )
+    q.add_argument(
+        "--intersample",
+        choices=("auto", "off"),
+        help="ident only: where the program redesign claims k_s: 'auto' (default) for every instant on a population "
+        "whose members carry their continuous plants (the HDD populations), 'off' at the samples",
     )
     q.add_argument("--taps", type=pos_int, metavar="N", help=f"kernel only: the deviation's length (default {TAPS})")
     q.add_argument("--kernel", choices=KERNELS, help="kernel only: the prior's stable-spline kernel (default tc)")
@@ -141,6 +148,10 @@ def _cmd_adapt(args: argparse.Namespace) -> int:
             if args.law != law:
                 raise InputError(f"--{flag} is an option of the {law} law, not of {args.law}")
             law_options[flag] = getattr(args, flag)
+    if args.intersample is not None:
+        if args.law != "ident":
+            raise InputError(f"--intersample is an option of the ident law, not of {args.law}")
+        law_options["intersample"] = None if args.intersample == "auto" else False
     if args.no_model_check:
         if args.law != "ident":
             raise InputError(f"--no-model-check is an option of the ident law, not of {args.law}")
@@ -201,7 +212,9 @@ def _print(rep: AdaptReport) -> None:
         )
     print(
         f"the safeguard's repeated seeks per drive: median {_fmt(reps['median'])}, worst {_fmt(reps['worst'])} "
-        f"({reps['total']} in all)" + (f"; {rep.handovers} drives handed over to kernel" if rep.handovers else "")
+        f"({reps['total']} in all)"
+        + (f"; {rep.handovers} drives handed over to kernel" if rep.handovers else "")
+        + (f"; {rep.refined_ties} ties at the samples sought again on the law's model" if rep.refined_ties else "")
     )
     before = [d.measured_before for d in rep.drives if d.measured_before is not None]
     after = [d.measured_after for d in rep.drives if d.measured_after is not None]

@@ -30,6 +30,7 @@ from ..sampled import SampledLoop
 from ..systems import System
 from .minimum import set_settle_time
 from .problem import SettleProblem
+from .program import MAX_BAND_MARGIN
 from .result import SettleBound
 
 __all__ = ["MAX_ROUNDS", "check_points", "continuous_settle_time"]
@@ -161,7 +162,9 @@ def continuous_settle_time(
             margin = margin or need
         else:
             margin = max(2 * margin, need) if margin else need
-        if problem.band_margin + margin > MAX_MARGIN:
+        # MAX_MARGIN bounds the tightening itself: a problem's own band margin (an adaptive redesign's 0.5 and
+        # more) leaves it whole, up to the program's limit on the total.
+        if margin > MAX_MARGIN or problem.band_margin + margin > MAX_BAND_MARGIN:
             break
         nxt = set_settle_time(
             later.with_(plants=(*problem.plants, *rows_between()), band_margin=problem.band_margin + margin)

@@ -13,8 +13,12 @@ What each number is about:
 * ``lower_bound`` is certified on the design set's rows at the samples and at instants between them,
   necessary conditions of settling every design loop for every instant: no input of the class settles
   all of them sooner, hence none settles any set that contains them sooner;
-* ``worst_ks`` is proved on each member of the verification set, for every instant: a statement about
-  those members, a sample of the population, not about every drive it could hold.
+* ``worst_ks`` is proved on each point of the verification set, for every instant: the members checked
+  and, when asked (``vertices``, ``grid``), the uncertainty set's vertices and a space-filling grid of it
+  (:meth:`~optseek.population.Population.vertices`, :meth:`~optseek.population.Population.grid`, each
+  point with its own continuous plant).  A statement about those points, not about every drive the set
+  could hold: the adversarial search between them of the robust program at the samples
+  (:func:`~optseek.programs.robust.robust_settle_time`) is not here.
 """
 
 from __future__ import annotations
@@ -55,12 +59,13 @@ class RobustBetween(Result):
     ----------
     bound : SettleBound
         The last round's program over the design set (``instants == "continuous"``).
-    design : tuple of int
-        The members in the design set (the nominal loop comes on top).
-    verified : tuple of int
-        The members the input was proved on.
+    design : tuple of int or str
+        The points in the design set (the nominal loop comes on top): member indices, and labels such as
+        ``"vertex 3"`` or ``"grid 7"`` for the uncertainty set's points.
+    verified : tuple of int or str
+        The points the input was proved on (the same keys).
     ks_members, ks_samples_members : tuple of int or None
-        Per verified member, for every instant and at the samples (``None``: not settled, or unstable).
+        Per verified point, for every instant and at the samples (``None``: not settled, or unstable).
     rounds : int
     agree : bool
         The worst verified settle time equals the program's (the cutting planes converged).
@@ -70,8 +75,8 @@ class RobustBetween(Result):
     """
 
     bound: SettleBound
-    design: tuple[int, ...]
-    verified: tuple[int, ...]
+    design: tuple[int | str, ...]
+    verified: tuple[int | str, ...]
     ks_members: tuple[int | None, ...]
     ks_samples_members: tuple[int | None, ...]
     rounds: int
@@ -110,12 +115,23 @@ class RobustBetween(Result):
     def claim(self) -> str:
         """What the numbers state: the band, the instants and the sets."""
         w = "never" if self.worst_ks is None else str(self.worst_ks)
+        members = sum(isinstance(k, int) for k in self.verified)
+        kinds = [f"{members} members"] + [
+            f"{n} {name} of the uncertainty set"
+            for kind, name in (("vertex", "vertices"), ("grid", "grid points"))
+            if (n := sum(isinstance(k, str) and k.startswith(kind) for k in self.verified))
+        ]
+        what = (
+            "a sample of the population, not a bound over it"
+            if members == len(self.verified)
+            else ("points of the population and its set, not a bound over the set (no search between them)")
+        )
         return (
             f"one input, k_s {self.ks} for every instant on the design set (the nominal loop and {len(self.design)} "
-            f"members), no input sooner there (lower bound {self.lower_bound}, {self.bound.status}); proved on each of "
-            f"the {len(self.verified)} members verified: worst {w} for every instant, {self.worst_ks_samples} at the "
-            f"samples, in the band {self.band.describe()}; a sample of the population, not a bound over it"
-        )
+            f"points), no input sooner there (lower bound {self.lower_bound}, {self.bound.status}); proved on each of "
+            f"the {' and '.join(kinds)} verified: worst {w} for every instant, {self.worst_ks_samples} at the "
+            f"samples, in the band {self.band.describe()}; {what}"
+        )  # fmt: skip
 
     def _derived(self) -> dict[str, Any]:
         return {
@@ -143,6 +159,8 @@ def robust_between(
     start: Sequence[int] = (),
     add_per_round: int = ADD_PER_ROUND,
     max_rounds: int = MAX_ROUNDS,
+    vertices: bool = False,
+    grid: int = 0,
     **program: Any,
 ) -> RobustBetween:
     """One input for the members of ``population``, designed and proved for every instant.
@@ -169,6 +187,12 @@ def robust_between(
         Worst verified members added per round.
     max_rounds : int
         Rounds before the loop returns what it has (``agree`` False).
+    vertices : bool
+        Also prove the input on the uncertainty set's vertices (``"vertex k"``), candidates for the design
+        set like the members.
+    grid : int
+        Also prove it on a space-filling grid of the set with this many points inside the box
+        (``"grid k"``; the vertices come with any grid, as in the robust program at the samples).
     **program
         Further keywords of :func:`~optseek.programs.min_settle_time` (``time_limit``, ``solver``, ...).
 
@@ -199,17 +223,23 @@ def robust_between(
     for name, v in (("add_per_round", add_per_round), ("max_rounds", max_rounds)):
         if not isinstance(v, int) or isinstance(v, bool) or v < 1:
             raise InputError(f"{name} must be an integer >= 1, got {v!r}")
-    idx = list(range(population.count)) if verify is None else [int(i) for i in verify]
-    members = {i: population.member(nominal, i) for i in {*idx, *(int(j) for j in start)}}
+    if not isinstance(vertices, bool):
+        raise InputError(f"vertices must be True or False, got {vertices!r}")
+    if not isinstance(grid, int) or isinstance(grid, bool) or grid < 0:
+        raise InputError(f"grid must be an integer >= 0 (points inside the uncertainty set), got {grid!r}")
+    chosen = list(range(population.count)) if verify is None else [int(i) for i in verify]
+    members: dict[int | str, Any] = {i: population.member(nominal, i) for i in {*chosen, *(int(j) for j in start)}}
+    members |= _set_points(nominal, population, vertices, grid)
+    idx: list[int | str] = [*chosen, *(k for k in members if isinstance(k, str))]
     for i, m in members.items():
         if m.sampled is None and m.loop is not None:
             raise InputError(
-                f"member {i} carries no continuous plant: use an HDD population (kind 'resonance' or 'spread') of a "
-                "problem with one"
+                f"{'member ' if isinstance(i, int) else ''}{i} carries no continuous plant: use an HDD population "
+                "(kind 'resonance' or 'spread') of a problem with one"
             )
     bd = Band.coerce(nominal.band if band is None else band)
     step = Trajectory(np.array([0.0, bd.target]))
-    design = [int(j) for j in start]
+    design: list[int | str] = [int(j) for j in start]
     rounds = 0
     while True:
         rounds += 1
@@ -230,6 +260,17 @@ def robust_between(
         if agree or not new or rounds >= max_rounds:
             return RobustBetween(res, tuple(design), tuple(idx), tuple(ks), tuple(ks_s), rounds, agree, bd, pts, _t(t0))
         design.extend(new)
+
+
+def _set_points(nominal: Any, population: Population, vertices: bool, grid: int) -> dict[int | str, Any]:
+    """The uncertainty set's vertices and grid points as members (each with its plant), keyed by label."""
+    out: dict[int | str, Any] = {}
+    if vertices or grid:
+        out |= {f"vertex {k}": m for k, m in enumerate(population.vertices(nominal))}
+    if grid:
+        inside = population.grid(nominal, grid)[len(out) :]  # the grid repeats the vertices first
+        out |= {f"grid {k}": m for k, m in enumerate(inside)}
+    return out
 
 
 def _t(t0: float) -> dict[str, float]:

@@ -165,7 +165,7 @@ def min_settle_time(
         raise ProgramError(
             "intersample with verify_plants is not available yet: the robust program's claims are at the samples "
             "(give intersample=None or False); optseek.programs.robust_between designs for every instant over a "
-            "population's members"
+            "population's members, and its vertices and a grid of its set (vertices=True, grid=N)"
         )
     if verify_plants is not None:
         return robust_settle_time(system, verify_plants, plants=plants, **kw)

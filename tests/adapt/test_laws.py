@@ -116,7 +116,7 @@ def test_make_law_names_the_choices(ctx):
         make_law("ident", ctx, order=4)
     with pytest.raises(InputError, match="order must be"):
         make_law("ident", ctx, redesign="fixed_order", order=0)
-    with pytest.raises(InputError, match="margin, corners"):
+    with pytest.raises(InputError, match="margin, corners, axes"):
         make_law("ident", ctx, robust="box")
     with pytest.raises(InputError, match="confidence"):
         make_law("ident", ctx, confidence="2")
@@ -128,6 +128,40 @@ def test_ident_corners_need_few_parameters(hdd):
     with pytest.raises(InputError, match="robust='margin'"):
         make_law("ident", AdaptContext(hdd, pop, hdd.band), robust="corners")
     assert make_law("ident", AdaptContext(hdd, pop, hdd.band)).robust == "margin"
+
+
+def test_ident_claims_for_every_instant_where_the_members_carry_their_plants(hdd, ctx):
+    """``intersample`` follows the population by default, refuses True without plants; ``axes`` gives 2 AXES plants
+    at ``estimate +- confidence sqrt(lambda) v``, the members themselves (with their plants) when designing for every
+    instant; ``prefers`` has no say at the samples or before an estimate."""
+    from optseek.adapt import ident
+    from optseek.adapt.estimation import Estimate
+
+    pop = load_population("problems/populations/hdd-resonance-1000.toml")
+    hctx = AdaptContext(hdd, pop, hdd.band, r_max=3.0)
+    law = make_law("ident", hctx, robust="axes")
+    assert law.intersample and not make_law("ident", hctx, intersample=False).intersample
+    assert not make_law("ident", ctx).intersample  # STW gain: closed loops alone
+    with pytest.raises(InputError, match="continuous plants"):
+        make_law("ident", ctx, intersample=True)
+    with pytest.raises(InputError, match="True, False or None"):
+        make_law("ident", hctx, intersample=16)
+    start = hctx.start()
+    assert not law.prefers(start, start)  # no estimate yet
+    U = pop.uncertainty
+    n = len(U.parameters)
+    cov = np.diag(np.linspace(1e-6, 1e-3, n))  # the widest axes: the last two parameters
+    unit = U.to_unit(U.nominal)
+    loop = pop.member_at(hdd, U.nominal).system
+    est = Estimate(dict(U.nominal), dict.fromkeys(U.names, 0.0), 0.01, 0.01, 1, 1, True, loop, unit, cov)
+    plants = law._plants(est)
+    assert len(plants) == 2 * ident.AXES and all(p.sampled is not None for p in plants)
+    moved = [np.flatnonzero(np.abs(U.to_unit(p.params) - unit) > 1e-12) for p in plants]
+    assert [list(m) for m in moved] == [[n - 1], [n - 1], [n - 2], [n - 2]]
+    step = abs(U.to_unit(plants[0].params)[n - 1] - unit[n - 1])
+    assert step == pytest.approx(min(ident.CONFIDENCE * np.sqrt(1e-3), unit[n - 1], 1 - unit[n - 1]))
+    samples = make_law("ident", hctx, robust="axes", intersample=False)
+    assert all(not hasattr(p, "sampled") for p in samples._plants(est))  # closed loops at the samples
 
 
 def test_ident_redesigns_from_its_last_settle_time(stw, ctx):

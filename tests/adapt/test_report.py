@@ -318,3 +318,29 @@ def test_hdd_drives_report_the_head_between_samples(hdd):
         assert np.max(np.abs(y[t >= (k0 + d.final_ks_between) * hdd.dt - 1e-15] - 1.0)) <= 0.05
     assert rep.gap_between["worst"] == max(d.gap_between for d in rep.drives)
     assert "gap_between" in rep.to_dict() and "final_ks_between" in rep.to_pandas()
+
+
+def test_ident_for_every_instant_ends_within_one_of_each_hdd_drives_own_optimum_there(hdd):
+    """The issue's adaptation claim on two resonance drives: ``ident`` redesigning for every instant on the member at
+    its estimate, robust along the covariance's widest axes, ends within 1 sample of each drive's certified minimum
+    for every instant; the final design re-simulated on the T/64 brute force settles there.  At the samples the
+    same law leaves member 5 ringing between them far longer (11 against 5 when measured)."""
+    from optseek.population_kinds import load_population
+    from tests.test_intersample import brute_force
+
+    pop = load_population("problems/populations/hdd-resonance-1000.toml")
+    kw = {"seeks": 6, "r_max": 3.0, "horizon": 100, "evaluation_seeks": 0}
+    opts = {"model_check": False, "robust": "axes"}
+    rep = adapt_population(hdd, pop, "ident", members=[5, 8], law_options=opts, **kw)
+    for d in rep.drives:
+        assert d.own_optimum_between is not None and d.final_ks_between is not None
+        assert d.gap_between <= 1, (d.member, d.final_ks_between, d.own_optimum_between)
+        m = pop.member(hdd, d.member)
+        r = np.concatenate([d.final.r, [d.final.r_ss]])
+        t, y = brute_force(m.sampled, r, r.size + 200)
+        k0 = int(np.nonzero(np.abs(r) > 0)[0][0])
+        assert np.max(np.abs(y[t >= (k0 + d.final_ks_between) * hdd.dt - 1e-15] - 1.0)) <= 0.05
+    at_samples = adapt_population(
+        hdd, pop, "ident", members=[5], law_options={"model_check": False, "intersample": False}, **kw
+    ).drives[0]
+    assert at_samples.gap_between is not None and at_samples.gap_between > 1

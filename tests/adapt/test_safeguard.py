@@ -19,6 +19,7 @@ from optseek.adapt.safeguard import (
     noise_threshold,
     score,
     sigma_bound,
+    tied,
 )
 from optseek.population import loop_gain
 from optseek.programs import min_settle_time
@@ -139,6 +140,57 @@ def test_the_bracket_holds_the_true_settle_and_narrows_with_seeks(stw, sigma):
 )
 def test_noise_free_decisions_follow_the_true_settles(stw, trial, accepted, verdict):
     assert decide(_seeks(stw, trial, 0.0, 1), _seeks(stw, accepted, 0.0, 1), stw.band, 0.0) == verdict
+
+
+def test_a_tie_at_the_samples_is_sought_again_only_when_asked_and_kept_only_when_proved(stw):
+    """An update whose lower bound is the accepted design's upper bound cannot be better at the samples: reverted,
+    unless the law's model prefers it for every instant (``refine_ties``), which buys seeks, never a keep."""
+    sigma = 0.002  # one seek's slack 0.01, wider than the 0.005 between sample 5 and the band's edge
+    near = np.ones(200)
+    near[:5] = 0.7
+    near[5] = 1.045  # inside the band, within the slack of one seek of its edge: bracket (5, 6)
+    trial, accepted = Evidence.of([near]), _seeks(stw, 5, 0.0, 1)
+    assert trial.bounds(stw.band, sigma) == (5, 6) and accepted.bounds(stw.band, sigma) == (5, 5)
+    assert tied(trial, accepted, stw.band, sigma)
+    assert decide(trial, accepted, stw.band, sigma) == "revert"
+    assert decide(trial, accepted, stw.band, sigma, refine_ties=True) == "repeat_trial"
+    # A clearly worse update is reverted whatever the model says; a tie with every seek spent is reverted.
+    worse = _seeks(stw, 7, sigma, 1)
+    assert not tied(worse, accepted, stw.band, sigma)
+    assert decide(worse, accepted, stw.band, sigma, refine_ties=True) == "revert"
+    # Sought again, the update's bracket narrows to (5, 5): kept by the samples' proof, as any other.
+    many = Evidence.of([near] * 16)
+    assert many.bounds(stw.band, sigma) == (5, 5) and not tied(many, accepted, stw.band, sigma)
+    assert decide(many, accepted, stw.band, sigma) == "keep"
+
+
+def test_the_loop_asks_the_law_once_a_step_on_a_tie_and_passes_its_answer_to_the_safeguard(stw, ctx, monkeypatch):
+    """The wiring of the tie-break: on a tie the loop asks ``law.prefers`` (once a step), hands its answer to
+    ``decide`` as ``refine_ties`` and reports the step in ``refined_by_seek``; a law that never prefers changes
+    nothing."""
+    from optseek.adapt import make_law, run
+
+    seen: list[bool] = []
+    real = run.decide
+
+    def recording(trial, accepted, band, sigma, *, refine_ties=False):
+        seen.append(refine_ties)
+        return real(trial, accepted, band, sigma, refine_ties=refine_ties)
+
+    monkeypatch.setattr(run, "tied", lambda *a: True)  # every look a tie
+    monkeypatch.setattr(run, "decide", recording)
+    drive = Drive(loop_gain(stw.system, 1.1), stw.band, noise=0.01, seed=3)
+    asked: list[int] = []
+    law = make_law("inverse", ctx)
+    monkeypatch.setattr(law, "prefers", lambda t, a: asked.append(1) or True)
+    out = adapt_drive(drive, law, ctx, seeks=4, evaluation_seeks=0, optimum=False)
+    assert seen and all(seen) and len(asked) == sum(out.refined_by_seek) >= 1
+    assert len(out.refined_by_seek) == 4 and not out.refined_by_seek[0]  # the first seek runs the start
+    seen.clear()
+    plain = make_law("inverse", ctx)  # the default prefers: False
+    out = adapt_drive(Drive(loop_gain(stw.system, 1.1), stw.band, noise=0.01, seed=3), plain, ctx, seeks=4,
+                      evaluation_seeks=0, optimum=False)  # fmt: skip
+    assert seen and not any(seen) and not any(out.refined_by_seek)
 
 
 def test_an_ambiguous_look_is_repeated_on_the_design_with_fewer_seeks_then_reverted(stw):

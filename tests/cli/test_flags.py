@@ -70,3 +70,32 @@ def test_workers_far_above_the_work_start_no_idle_processes(stw, monkeypatch):
         stw, pop, "ilc", seeks=1, members=[0, 1], evaluation_seeks=0, optimum=False, workers=64, r_max=2.0
     )
     assert len(out.drives) == 2 and sizes == [2]
+
+
+HDD12 = "problems/populations/hdd-resonance-12.toml"
+
+
+@pytest.mark.parametrize(
+    ("flags", "expected"),
+    [([], (False, 0)), (["--vertices"], (True, 0)), (["--grid", "5"], (False, 5)), (["--no-vertices"], (False, 0))],
+)
+def test_every_instant_cutting_planes_take_the_vertices_and_grid_flags(capsys, monkeypatch, flags, expected):
+    """``min-ks --population --intersample POINTS`` hands --vertices and --grid to robust_between (they were
+    ignored before), and refuses --search, which it does not run."""
+    import optseek.cli.programs as cp
+    from optseek.errors import InputError
+
+    seen = {}
+
+    def fake(*a, **kw):  # records what it was asked, then stops the command with an optseek error
+        seen.update(kw)
+        raise InputError("stopped by the test")
+
+    monkeypatch.setattr(cp, "robust_between", fake)
+    code, _, err = _run(capsys, "min-ks", "--problem", "ieej_hdd", "--population", HDD12, "--r-max", "3",
+                        "--intersample", "16", *flags)  # fmt: skip
+    assert code == 1 and "stopped by the test" in err
+    assert (seen["vertices"], seen["grid"]) == expected
+    code, _, err = _run(capsys, "min-ks", "--problem", "ieej_hdd", "--population", HDD12, "--r-max", "3",
+                        "--intersample", "16", "--search")  # fmt: skip
+    assert code == 1 and "--search" in err and "drop --search" in err

@@ -77,6 +77,15 @@ def test_nominal_is_optimal_in_continuous_time(hdd, nominal):
     assert lp_min_ks(hdd.sampled) <= res.ks <= lp_min_ks(hdd.sampled) + 1
 
 
+def test_a_problem_band_margin_still_leaves_room_to_tighten_the_rows_between_samples(hdd):
+    """An adaptive redesign asks for a band margin of 0.5 and more: the rows between samples are still tightened
+    for the proved gaps (the limit is on the tightening, not the total), so a margin of 0.3 keeps the optimum 5 for
+    every instant (the rows stopped at round 1 settled at 15 when measured), on the real band's brute force."""
+    res = optseek.min_settle_time(hdd, r_max=R_MAX, horizon=M, band_margin=0.3, sensitivity_gains=None)
+    assert res.instants == "continuous" and res.status == "optimal" and res.ks == 5
+    assert check_on_brute_force(hdd.sampled, res) <= 0.05
+
+
 def test_samples_only_is_still_available(hdd):
     res = optseek.min_settle_time(hdd, r_max=R_MAX, horizon=M, intersample=False, sensitivity_gains=None)
     assert res.instants == "samples" and res.between is None and res.ks == 5

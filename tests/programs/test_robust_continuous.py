@@ -49,11 +49,38 @@ def test_the_design_set_is_settled_and_its_bound_certified(hdd, robust):
     assert "every instant" in res.claim and "not a bound over it" in res.claim
 
 
+def test_the_uncertainty_sets_vertices_and_grid_are_verified_and_may_join_the_design_set(hdd):
+    """``vertices`` and ``grid`` put the set's points, each with its own plant, in the verification set: every
+    one is proved (and re-checked here on the brute force where it is worst), the worst may join the design set,
+    and the claim names them; the grid's inside points are Halton points past the vertices."""
+    pop = load_population(POP)
+    res = robust_between(hdd, pop, r_max=3, horizon=100, verify=[0], vertices=True, grid=2, max_rounds=2)
+    verts = pop.vertices(hdd)
+    labels = [k for k in res.verified if isinstance(k, str)]
+    assert labels == [f"vertex {k}" for k in range(len(verts))] + ["grid 0", "grid 1"]
+    assert len(res.ks_members) == 1 + len(labels) and all(k is not None for k in res.ks_members)
+    assert any(isinstance(k, str) for k in res.design)  # a vertex or grid point was worst: it joined
+    assert f"{len(verts)} vertices of the uncertainty set" in res.claim and "2 grid points" in res.claim
+    pts = {f"vertex {k}": m for k, m in enumerate(verts)} | {
+        f"grid {k}": m for k, m in enumerate(pop.grid(hdd, 2)[len(verts) :])
+    }
+    worst = max(range(1, len(res.verified)), key=lambda a: res.ks_members[a])
+    m, k = pts[res.verified[worst]], res.ks_members[worst]
+    assert m.params == pop.grid(hdd, 2)[worst - 1].params  # the labels follow the grid's order
+    r = np.concatenate([res.bound.r, [res.bound.r_ss]])
+    t, y = brute_force(m.sampled, r, k + 200)
+    assert np.max(np.abs(y[t >= k * hdd.dt - 1e-15] - 1.0)) <= 0.05
+
+
 def test_robust_between_needs_continuous_plants(stw, hdd):
     with pytest.raises(InputError, match="continuous plant"):
         robust_between(stw, load_population("problems/populations/stw-gain.toml"), r_max=2)
     with pytest.raises(InputError, match="max_rounds"):
         robust_between(hdd, load_population(POP), r_max=3, max_rounds=0)
+    with pytest.raises(InputError, match="grid must be"):
+        robust_between(hdd, load_population(POP), r_max=3, grid=-1)
+    with pytest.raises(InputError, match="vertices must be"):
+        robust_between(hdd, load_population(POP), r_max=3, vertices="yes")
 
 
 def test_min_settle_time_with_members_as_plants_claims_every_instant(hdd):
