@@ -36,7 +36,7 @@ from .settle import Band
 from .simulation import simulate
 from .trajectories import Trajectory
 
-__all__ = ["SEARCH_EVALS", "SEARCH_STARTS", "Evaluated", "violation", "worst_points"]
+__all__ = ["SEARCH_EVALS", "SEARCH_STARTS", "Evaluated", "search_worst", "violation", "worst_points"]
 
 #: Worst sampled points the search starts from.
 SEARCH_STARTS = 3
@@ -150,6 +150,45 @@ def worst_points(
     list
         Points, worst first.
     """
+
+    def score(m: Member, K: int) -> tuple[int, float]:
+        return violation(m, design, trajectories, bands, K, architecture)
+
+    return search_worst(population, nominal, sampled, score, starts=starts, evals=evals)
+
+
+def search_worst(
+    population: Population,
+    nominal: object,
+    sampled: Sequence[tuple[Member, int]],
+    score: Callable[[Member, int], tuple[int, float]],
+    *,
+    starts: int = SEARCH_STARTS,
+    evals: int = SEARCH_EVALS,
+) -> list[Evaluated]:
+    """:func:`worst_points` with the measure given: ``score(member, K)`` is ``(k_s, v)`` (``k_s = -1``: never).
+
+    The search is the same whatever the instants: :func:`violation` at the samples,
+    :func:`optseek.members_between.violation_between` for every instant.
+
+    Parameters
+    ----------
+    population : Population
+        The set searched.
+    nominal : NominalLike
+        What it perturbs.
+    sampled : sequence of tuple
+        The points checked so far, with their settle times (the starts).
+    score : callable
+        ``(member, K) -> (k_s, v)``, ``v > 0`` where the design leaves the band after ``K``.
+    starts, evals : int
+        Searches and evaluations per search.
+
+    Returns
+    -------
+    list
+        Every point evaluated (unstable ones with ``k_s = -1``).
+    """
     space = population.uncertainty
     if space.kind == "finite" or not sampled or evals < 1 or starts < 1:
         return []
@@ -160,14 +199,14 @@ def worst_points(
     key = [never if k < 0 else k for _, k in sampled]
     K = max(key) if max(key) < never else max([k for k in key if k < never], default=0)
     out: list[Evaluated] = []
-    order = _starts(population, design, trajectories, bands, sampled, key, K, starts, architecture)
+    order = _starts(sampled, key, K, starts, score)
 
     def f(u: np.ndarray) -> float:
         m = population.member_at(nominal, space.from_unit(u), origin="search")
         if not m.system.is_stable:
             out.append(Evaluated(m, -1, NEVER_SETTLES))
             return NEVER_SETTLES
-        ks, v = violation(m, design, trajectories, bands, K, architecture)
+        ks, v = score(m, K)
         out.append(Evaluated(m, ks, v))
         return v
 
@@ -188,15 +227,11 @@ def worst_points(
 
 
 def _starts(
-    population: Population,
-    design: Inverse,
-    trajectories: Sequence[Trajectory],
-    bands: Sequence[Band],
     sampled: Sequence[tuple[Member, int]],
     key: list[int],
     K: int,
     starts: int,
-    architecture: str,
+    score: Callable[[Member, int], tuple[int, float]],
 ) -> np.ndarray:
     """Indices of the sampled points to start from: the latest to settle, ties broken by the band margin.
 
@@ -210,7 +245,7 @@ def _starts(
     tied = order[ks[order] == ks[order[0]]][:TIE_SIMULATIONS]
     if tied.size <= starts:
         return order[:starts]
-    v = [violation(sampled[int(i)][0], design, trajectories, bands, K, architecture)[1] for i in tied]
+    v = [score(sampled[int(i)][0], K)[1] for i in tied]
     return tied[np.argsort(-np.asarray(v), kind="stable")[:starts]]
 
 

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from .adversarial import NEVER_SETTLES
 from .errors import InputError, SettleNotCertifiedError
 from .intersample import DEFAULT_POINTS, settle_between
 from .inverses.base import Inverse
@@ -32,6 +33,7 @@ __all__ = [
     "design_inputs",
     "median_ks_of",
     "verify_between",
+    "violation_between",
     "worst_ks_of",
 ]
 
@@ -250,3 +252,51 @@ def between_on_members(
         ks.append(worst)
         ks_s.append(worst_s)
     return ks, ks_s
+
+
+def violation_between(
+    member: Member, inputs: Sequence[LoopInput], bands: Sequence[Band], points: int, K: int
+) -> tuple[int, float]:
+    """``(k_s, v)`` for every instant: the worst proved settle time over ``inputs`` and the band-violation margin.
+
+    The continuous-time counterpart of :func:`optseek.adversarial.violation`, for the adversarial search:
+    ``v`` is the largest, over the grid instants from ``K`` samples after the first change on, of
+    ``(y + gap - upper) / above`` and ``(lower - y + gap) / below``, ``gap`` the proved bound between
+    grid points in that period.  ``v <= 0`` means the output is proved in the band from ``K`` on (its
+    tail after the window is proved by :func:`~optseek.intersample.settle_between` itself); ``v`` is an
+    upper bound on the true excursion, continuous in the member's parameters.
+
+    Parameters
+    ----------
+    member : Member
+        The point, with its continuous plant.
+    inputs : sequence of LoopInput
+        The loop inputs (:func:`design_inputs`).
+    bands : sequence of Band
+        One per input.
+    points : int
+        Grid points per period.
+    K : int
+        The settle target (samples from the first change).
+
+    Returns
+    -------
+    tuple
+        ``(k_s, v)``; ``(-1, NEVER_SETTLES)`` for a member that is unstable, carries no plant, or whose
+        tail cannot be proved.
+    """
+    if member.sampled is None or not member.system.is_stable:
+        return -1, NEVER_SETTLES
+    worst, v = 0, -np.inf
+    for inp, b in zip(inputs, bands, strict=True):
+        try:
+            res = settle_between(member, inp.r, inp.u_ff, band=b, points=points, tail=inp.tail)
+        except SettleNotCertifiedError:
+            return -1, NEVER_SETTLES
+        worst = max(worst, res.ks)
+        Y = res.y.reshape(-1, res.offsets.size)[res.first_change + K :]
+        g = res.gap_by_sample[res.first_change + K : res.first_change + K + Y.shape[0], None]
+        if Y.size:
+            up, lo = b.target + b.above, b.target - b.below
+            v = max(v, float(np.max(np.maximum((Y + g - up) / b.above, (lo - Y + g) / b.below))))
+    return worst, float(v)

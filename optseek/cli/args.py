@@ -449,8 +449,8 @@ def verification_flags(q: argparse.ArgumentParser) -> None:
         "--search",
         action=argparse.BooleanOptionalAction,
         default=None,
-        help="search the set between the checked points for a later settle time (default on; not with min-ks "
-        "--intersample POINTS)",
+        help="search the set between the checked points for a later settle time (default on; with min-ks "
+        "--intersample POINTS: off unless given)",
     )
     q.add_argument(
         "--vertices",

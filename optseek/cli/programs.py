@@ -241,18 +241,16 @@ def _robust_between(args: argparse.Namespace, pb: Any, pop: Any) -> int:
             f"{', '.join(given)} with --population and --intersample POINTS: the every-instant cutting planes take "
             "--r-max, --horizon, --band, --solver and --time-limit only; drop the others"
         )
-    if getattr(args, "search", None):
-        raise InputError(
-            "--search with --intersample POINTS: the every-instant cutting planes verify on the members, the "
-            "vertices (--vertices) and a grid (--grid N), not by a search between them yet; drop --search"
-        )
     vertices, grid = bool(getattr(args, "vertices", None)), int(getattr(args, "grid", None) or 0)
+    search = bool(getattr(args, "search", None))
     on = " and the set's vertices" if vertices or grid else ""
     on += f" and {grid} grid points" if grid else ""
+    on += ", searching between them" if search else ""
     say(f"every-instant cutting planes over the {pop.count} members of {args.population}{on}")
     rb = robust_between(
         pb, pop, r_max=args.r_max, horizon=args.horizon or 100, band=_band_of(pb, args.band),
         points=args.intersample, solver=args.solver, time_limit=args.time_limit, vertices=vertices, grid=grid,
+        search=search,
     )  # fmt: skip
     res = rb.bound
     code = EXIT_OK if res.status != "unverified" else EXIT_ERROR

@@ -30,10 +30,11 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ..adversarial import search_worst
 from ..errors import InputError
 from ..intersample import DEFAULT_POINTS
 from ..inverses.base import sequence_input
-from ..members_between import between_on_members, design_inputs, median_ks_of, worst_ks_of
+from ..members_between import between_on_members, design_inputs, median_ks_of, violation_between, worst_ks_of
 from ..population import Population
 from ..results import Result
 from ..sampled import as_sampled
@@ -72,6 +73,11 @@ class RobustBetween(Result):
     band : Band
     points : int
     timings : dict
+    search : bool
+        Whether each round searched the set between the verified points (``"search k"`` the points found).
+    set_points : dict
+        Each labelled point's parameters (vertices, grid and searched points): ``pop.member_at(problem,
+        set_points[label])`` rebuilds it.
     """
 
     bound: SettleBound
@@ -84,6 +90,8 @@ class RobustBetween(Result):
     band: Band
     points: int
     timings: dict[str, float] = field(default_factory=dict)
+    search: bool = False
+    set_points: dict[str, dict[str, float]] = field(default_factory=dict)
     _exclude: ClassVar[frozenset[str]] = frozenset({"bound", "band"})
 
     @property
@@ -118,14 +126,15 @@ class RobustBetween(Result):
         members = sum(isinstance(k, int) for k in self.verified)
         kinds = [f"{members} members"] + [
             f"{n} {name} of the uncertainty set"
-            for kind, name in (("vertex", "vertices"), ("grid", "grid points"))
+            for kind, name in (("vertex", "vertices"), ("grid", "grid points"), ("search", "searched points"))
             if (n := sum(isinstance(k, str) and k.startswith(kind) for k in self.verified))
         ]
-        what = (
-            "a sample of the population, not a bound over it"
-            if members == len(self.verified)
-            else ("points of the population and its set, not a bound over the set (no search between them)")
-        )
+        if members == len(self.verified) and not self.search:
+            what = "a sample of the population, not a bound over it"
+        elif self.search:
+            what = "points of the population and its set and a search between them, not a bound over the set"
+        else:
+            what = "points of the population and its set, not a bound over the set (no search between them)"
         return (
             f"one input, k_s {self.ks} for every instant on the design set (the nominal loop and {len(self.design)} "
             f"points), no input sooner there (lower bound {self.lower_bound}, {self.bound.status}); proved on each of "
@@ -161,6 +170,7 @@ def robust_between(
     max_rounds: int = MAX_ROUNDS,
     vertices: bool = False,
     grid: int = 0,
+    search: bool = False,
     **program: Any,
 ) -> RobustBetween:
     """One input for the members of ``population``, designed and proved for every instant.
@@ -193,6 +203,11 @@ def robust_between(
     grid : int
         Also prove it on a space-filling grid of the set with this many points inside the box
         (``"grid k"``; the vertices come with any grid, as in the robust program at the samples).
+    search : bool
+        Each round, also search the set between the verified points for one the input settles later
+        (:func:`optseek.adversarial.search_worst` on the violation for every instant,
+        :func:`optseek.members_between.violation_between`); the worst found (``"search k"``) join the
+        verification set, and so may join the design set.
     **program
         Further keywords of :func:`~optseek.programs.min_settle_time` (``time_limit``, ``solver``, ...).
 
@@ -248,9 +263,21 @@ def robust_between(
             sensitivity_gains=None, **program,
         )  # fmt: skip
         if res.r is None or res.ks is None:
-            return RobustBetween(res, tuple(design), (), (), (), rounds, False, bd, pts, _t(t0))
+            return RobustBetween(
+                res, tuple(design), (), (), (), rounds, False, bd, pts, _t(t0), search, _params(members)
+            )
         held = sequence_input(nominal.system, res.r, r_final=res.r_ss, name="robust_between")
-        ks, ks_s = between_on_members([members[i] for i in idx], design_inputs(held, [step]), [bd], pts)
+        inputs = design_inputs(held, [step])
+        ks, ks_s = between_on_members([members[i] for i in idx], inputs, [bd], pts)
+        if search:
+            found = _searched(nominal, population, [members[i] for i in idx], ks, inputs, bd, pts, res.ks)
+            found = found[:add_per_round]
+            more, more_s = between_on_members(found, inputs, [bd], pts)
+            for m in found:
+                label = f"search {sum(isinstance(k, str) and k.startswith('search') for k in members)}"
+                members[label] = m
+                idx.append(label)
+            ks, ks_s = [*ks, *more], [*ks_s, *more_s]
         worst = worst_ks_of(tuple(ks))
         agree = worst is not None and worst <= res.ks
         never = 10**9  # a member that never settles is the worst
@@ -258,8 +285,46 @@ def robust_between(
         order = sorted(range(len(idx)), key=lambda a: -score[a])  # worst first
         new = [idx[a] for a in order if idx[a] not in design and score[a] > res.ks][:add_per_round]
         if agree or not new or rounds >= max_rounds:
-            return RobustBetween(res, tuple(design), tuple(idx), tuple(ks), tuple(ks_s), rounds, agree, bd, pts, _t(t0))
+            return RobustBetween(
+                res,
+                tuple(design),
+                tuple(idx),
+                tuple(ks),
+                tuple(ks_s),
+                rounds,
+                agree,
+                bd,
+                pts,
+                _t(t0),
+                search,
+                _params(members),
+            )
         design.extend(new)
+
+
+def _searched(
+    nominal: Any,
+    population: Population,
+    points: list[Any],
+    ks: Sequence[int | None],
+    inputs: Sequence[Any],
+    band: Band,
+    pts: int,
+    target: int,
+) -> list[Any]:
+    """Points of the set the search finds the input settles later than ``target`` for every instant, worst first."""
+
+    def score(m: Any, K: int) -> tuple[int, float]:
+        return violation_between(m, inputs, [band], pts, K)
+
+    sampled = [(m, -1 if k is None else k) for m, k in zip(points, ks, strict=True)]
+    found = [e for e in search_worst(population, nominal, sampled, score) if e.ks < 0 or e.ks > target]
+    found.sort(key=lambda e: (e.ks >= 0, -e.ks, -e.violation))  # never first, then the latest, then the farthest out
+    return [e.member for e in found]
+
+
+def _params(members: dict[int | str, Any]) -> dict[str, dict[str, float]]:
+    return {k: {n: float(v) for n, v in m.params.items()} for k, m in members.items() if isinstance(k, str)}
 
 
 def _set_points(nominal: Any, population: Population, vertices: bool, grid: int) -> dict[int | str, Any]:

@@ -77,11 +77,17 @@ HDD12 = "problems/populations/hdd-resonance-12.toml"
 
 @pytest.mark.parametrize(
     ("flags", "expected"),
-    [([], (False, 0)), (["--vertices"], (True, 0)), (["--grid", "5"], (False, 5)), (["--no-vertices"], (False, 0))],
+    [
+        ([], (False, 0, False)),
+        (["--vertices"], (True, 0, False)),
+        (["--grid", "5"], (False, 5, False)),
+        (["--no-vertices"], (False, 0, False)),
+        (["--search"], (False, 0, True)),
+    ],
 )
 def test_every_instant_cutting_planes_take_the_vertices_and_grid_flags(capsys, monkeypatch, flags, expected):
-    """``min-ks --population --intersample POINTS`` hands --vertices and --grid to robust_between (they were
-    ignored before), and refuses --search, which it does not run."""
+    """``min-ks --population --intersample POINTS`` hands --vertices, --grid and --search to robust_between (they
+    were ignored before); none is on unless given."""
     import optseek.cli.programs as cp
     from optseek.errors import InputError
 
@@ -95,7 +101,4 @@ def test_every_instant_cutting_planes_take_the_vertices_and_grid_flags(capsys, m
     code, _, err = _run(capsys, "min-ks", "--problem", "ieej_hdd", "--population", HDD12, "--r-max", "3",
                         "--intersample", "16", *flags)  # fmt: skip
     assert code == 1 and "stopped by the test" in err
-    assert (seen["vertices"], seen["grid"]) == expected
-    code, _, err = _run(capsys, "min-ks", "--problem", "ieej_hdd", "--population", HDD12, "--r-max", "3",
-                        "--intersample", "16", "--search")  # fmt: skip
-    assert code == 1 and "--search" in err and "drop --search" in err
+    assert (seen["vertices"], seen["grid"], seen["search"]) == expected

@@ -72,6 +72,50 @@ def test_the_uncertainty_sets_vertices_and_grid_are_verified_and_may_join_the_de
     assert np.max(np.abs(y[t >= k * hdd.dt - 1e-15] - 1.0)) <= 0.05
 
 
+@pytest.mark.parametrize("member", [0, 7])
+def test_the_violation_for_every_instant_bounds_the_brute_force(hdd, member):
+    """``violation_between`` is an upper bound on the band excursion the T/64 brute force shows from ``K`` on, and
+    ``v <= 0`` exactly when the proof settles by ``K``: the search's measure is what the proof says."""
+    from optseek.inverses.base import sequence_input
+    from optseek.members_between import design_inputs, violation_between
+    from optseek.trajectories import Trajectory
+
+    pop = load_population(POP)
+    m = pop.member(hdd, member)
+    base = optseek.min_settle_time(hdd, r_max=3, horizon=100, intersample=False, sensitivity_gains=None)
+    held = sequence_input(hdd.system, base.r, r_final=base.r_ss, name="t")
+    inputs = design_inputs(held, [Trajectory(np.array([0.0, hdd.band.target]))])
+    r = np.concatenate([base.r, [base.r_ss]])
+    t, y = brute_force(m.sampled, r, r.size + 200)
+    k0 = int(np.nonzero(np.abs(r) > 0)[0][0])
+    b = hdd.band
+    for K in (3, 5, 12, 40):
+        ks, v = violation_between(m, inputs, [b], 16, K)
+        after = y[t >= (k0 + K) * hdd.dt - 1e-15]
+        seen = float(np.max(np.maximum((after - b.target - b.above) / b.above, (b.target - b.below - after) / b.below)))
+        assert v >= seen - 1e-9, (K, v, seen)
+        assert (v <= 0) == (ks <= K), (K, ks, v)
+
+
+def test_the_search_between_points_finds_where_the_input_settles_later(hdd):
+    """One round from one member: the search's points are proved, labelled, each later than the program's k_s (that
+    is what it keeps), and the latest settles as claimed on the brute force."""
+    pop = load_population(POP)
+    res = robust_between(hdd, pop, r_max=3, horizon=100, verify=[0], search=True, max_rounds=1)
+    found = [(k, ks) for k, ks in zip(res.verified, res.ks_members, strict=True) if isinstance(k, str)]
+    assert res.search and found and all(k.startswith("search ") for k, _ in found)
+    assert all(ks is None or ks > res.ks for _, ks in found)
+    assert "search between them" in res.claim and "searched points" in res.claim
+    label, k = max(found, key=lambda f: -1 if f[1] is None else f[1])
+    m = pop.member_at(hdd, res.set_points[label])
+    r = np.concatenate([res.bound.r, [res.bound.r_ss]])
+    t, y = brute_force(m.sampled, r, k + 200)
+    assert np.max(np.abs(y[t >= k * hdd.dt - 1e-15] - 1.0)) <= 0.05
+    assert (
+        np.max(np.abs(y[t >= res.ks * hdd.dt - 1e-15] - 1.0)) > 0.05
+    )  # later than the design set: the brute force too
+
+
 def test_robust_between_needs_continuous_plants(stw, hdd):
     with pytest.raises(InputError, match="continuous plant"):
         robust_between(stw, load_population("problems/populations/stw-gain.toml"), r_max=2)
