@@ -678,6 +678,14 @@ REGRESSIONS = (
         tests=("tests/programs/test_robust_continuous.py",),
     ),
     Regression(
+        "violation_between_drops_the_gaps",
+        "optseek/members_between.py",
+        "np.maximum((Y + g - up) / b.above, (lo - Y + g) / b.below)",
+        "np.maximum((Y - up) / b.above, (lo - Y) / b.below)",
+        "the search's measure for every instant forgets the proved bound between grid points",
+        tests=("tests/programs/test_robust_continuous.py",),
+    ),
+    Regression(
         "kernel_margin_forgets_context",
         "optseek/adapt/kernel_law.py",
         "return min(MAX_MARGIN, self.ctx.band_margin + sized)",
