@@ -20,7 +20,7 @@ from ..programs.program import DEFAULT_HORIZON, margin_band
 from ..programs.robust import MAX_ROUNDS, robust_settle_time
 from .fixed import fixed_order_rows
 from .registry import StudyMethod, register_study_method
-from .rows import UNSTABLE, Prepared, Task, modes_limit, row
+from .rows import UNSTABLE, Prepared, Task, modes_limit, require_member_plant, row
 from .spec import FIXED_ORDER_OPTIONS, PROGRAM_OPTIONS, StudySpec
 
 __all__ = ["DEFAULT_DESIGN_MEMBERS", "FIXED_ORDER", "MIN_KS", "ROBUST"]
@@ -79,10 +79,29 @@ def _program(prep: Prepared, task: Task) -> list[dict[str, Any]]:
     for m in spec.population.members(prep.problem, task.members):
         try:
             res = min_settle_time(m.system, **_program_kw(prep, j))
-            rows.append(row(prep, m, j, None, "min_ks", res.ks, res.status, peak_r=res.peak_r))
+            out = row(prep, m, j, None, "min_ks", res.ks, res.status, peak_r=res.peak_r)
         except OptseekError as e:
-            rows.append(row(prep, m, j, None, "min_ks", None, f"failed: {e}"))
+            out = row(prep, m, j, None, "min_ks", None, f"failed: {e}")
+        if spec.intersample:
+            out["ks_between"] = _min_ks_between(prep, m, j)
+        rows.append(out)
     return rows
+
+
+def _min_ks_between(prep: Prepared, member: Any, j: int) -> int | None:
+    """The member's own minimum for every instant (``min_settle_time`` on its continuous plant), when proved.
+
+    The program's input is proved for every instant either way (``optimal`` or ``feasible``); an unproved
+    or failed one gives ``None``, as a design whose tail cannot be proved does.
+    """
+    if not member.system.is_stable:
+        return None  # its row says so (UNSTABLE or the program's failure); nothing settles it
+    require_member_plant(member)
+    try:
+        res = min_settle_time(member, **_program_kw(prep, j), intersample=prep.spec.intersample)
+    except OptseekError:
+        return None
+    return int(res.ks) if res.ks is not None and res.status in ("optimal", "feasible") else None
 
 
 def _robust(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], dict[str, Any]]:

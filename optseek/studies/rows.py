@@ -29,7 +29,7 @@ from .registry import STUDY_METHODS
 from .spec import StudyError, StudySpec
 from .store import row_key
 
-__all__ = ["UNSTABLE", "Prepared", "Task", "evaluated_rows", "modes_limit", "prepare", "row"]
+__all__ = ["UNSTABLE", "Prepared", "Task", "evaluated_rows", "modes_limit", "prepare", "require_member_plant", "row"]
 
 #: The status of a member whose loop is unstable (it cannot run any input).
 UNSTABLE = "failed: the member's loop is unstable"
@@ -284,13 +284,24 @@ def evaluated_rows(prep: Prepared, everyone: list[Any], designs: list[tuple[int,
     return rows
 
 
-def _ks_between(member: Any, inp: Any, band: Any, points: int) -> int | None:
-    """A row's settle time for every instant on the member's continuous plant (None: none, or never proved)."""
+def require_member_plant(member: Any) -> None:
+    """Raise :class:`StudyError` for a member without its continuous plant (a study with ``intersample``).
+
+    Parameters
+    ----------
+    member : Member
+        The member.
+    """
     if member.sampled is None:
         raise StudyError(
             "intersample needs each member's continuous plant, and this population's members carry none: use an HDD "
             "population (kind 'resonance' or 'spread') of a problem with a plant, or drop intersample"
         )
+
+
+def _ks_between(member: Any, inp: Any, band: Any, points: int) -> int | None:
+    """A row's settle time for every instant on the member's continuous plant (None: none, or never proved)."""
+    require_member_plant(member)
     try:
         return int(settle_between(member, inp.r, inp.u_ff, band=band, points=points, tail=inp.tail).ks)
     except SettleError:

@@ -161,7 +161,9 @@ class StudySpec:
         Members per task.
     intersample : int
         Grid points per period of each row's settle time for every instant (column ``ks_between``,
-        :func:`~optseek.intersample.settle_between`); 0 (default): at the samples only.
+        :func:`~optseek.intersample.settle_between`; a ``min_ks`` row's is the member's own minimum for
+        every instant, :func:`~optseek.programs.min_settle_time` on its continuous plant); 0 (default): at
+        the samples only.
     """
 
     name: str

@@ -1,8 +1,11 @@
 """One input for the ieej_hdd resonance population, designed for every instant, on the 1000 held-out members.
 
 The design's cutting planes verify on the first ``--verify`` members (``robust_between``, |r| <= 3,
-M = 100); the input is then proved for every instant and at the samples on each of the population's
-1000 members.  Run: ``python problems/scripts/robust_between_table.py --verify 100`` (a few minutes).
+M = 100), and with ``--vertices`` on the uncertainty set's 64 vertices as well, with ``--search`` on
+the points an adversarial search between them finds; the input is then proved for every instant and at
+the samples on each of the population's 1000 members.  Run:
+``python problems/scripts/robust_between_table.py --verify 100`` (a few minutes), or
+``python problems/scripts/robust_between_table.py --verify 10 --vertices --search`` (about 5 minutes).
 """
 
 from __future__ import annotations
@@ -23,10 +26,13 @@ POP = "problems/populations/hdd-resonance-1000.toml"
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--verify", type=int, default=100, help="members 0 .. N-1 verified each round (default 100)")
-    n = ap.parse_args().verify
+    ap.add_argument("--vertices", action="store_true", help="verify on the uncertainty set's vertices too")
+    ap.add_argument("--search", action="store_true", help="and search the set between the verified points")
+    a_ = ap.parse_args()
+    n = a_.verify
     pb = optseek.load_problem("ieej_hdd")
     pop = load_population(POP)
-    res = robust_between(pb, pop, r_max=3.0, horizon=100, verify=range(n))
+    res = robust_between(pb, pop, r_max=3.0, horizon=100, verify=range(n), vertices=a_.vertices, search=a_.search)
     r = np.concatenate([res.bound.r, [res.bound.r_ss]])
     ks, kss = [], []
     for i in range(pop.count):
@@ -40,13 +46,15 @@ def main() -> None:
         ks.append(chk.ks)
         kss.append(chk.ks_samples)
     a, b = np.array(ks), np.array(kss)
-    print(f"design: k_s {res.ks} for every instant on the nominal loop and {len(res.design)} members (lower bound "
-          f"{res.lower_bound}, {res.bound.status}), {res.rounds} rounds, verified on members 0-{n - 1}: worst "
+    print(f"design: k_s {res.ks} for every instant on the nominal loop and {len(res.design)} points (lower bound "
+          f"{res.lower_bound}, {res.bound.status}), {res.rounds} rounds, verified on {len(res.verified)} points: worst "
           f"{res.worst_ks} (agree: {res.agree}), {res.timings['total_s']:.0f} s")  # fmt: skip
+    print(res.claim)
     print(f"worst member for every instant: {int(np.argmax(a))}")
     print("| verified on | members | worst k_s at the samples | median | worst k_s for every instant | median |")
     print("|---|---|---|---|---|---|")
-    print(f"| members 0-{n - 1} | {pop.count} | {b.max()} | {np.median(b):g} | {a.max()} | {np.median(a):g} |")
+    on = f"members 0-{n - 1}" + (", the vertices" if a_.vertices else "") + (", a search" if a_.search else "")
+    print(f"| {on} | {pop.count} | {b.max()} | {np.median(b):g} | {a.max()} | {np.median(a):g} |")
 
 
 if __name__ == "__main__":

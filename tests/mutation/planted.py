@@ -686,6 +686,14 @@ REGRESSIONS = (
         tests=("tests/programs/test_robust_continuous.py",),
     ),
     Regression(
+        "study_min_ks_between_at_the_samples",
+        "optseek/studies/methods.py",
+        "res = min_settle_time(member, **_program_kw(prep, j), intersample=prep.spec.intersample)",
+        "res = min_settle_time(member.system, **_program_kw(prep, j))",
+        "a study's min_ks rows report the samples' minimum as the one for every instant",
+        tests=("tests/studies/test_study.py",),
+    ),
+    Regression(
         "kernel_margin_forgets_context",
         "optseek/adapt/kernel_law.py",
         "return min(MAX_MARGIN, self.ctx.band_margin + sized)",

@@ -307,3 +307,36 @@ def test_intersample_adds_each_rows_settle_time_for_every_instant(tmp_path, hdd)
     t, y = brute_force(m.sampled, inp.r, n)
     k0 = int(np.nonzero(np.abs(inp.r) > 0)[0][0])  # k_s counts from the first change of the input
     assert np.max(np.abs(y[t >= (k0 + row.ks_between) * hdd.dt - 1e-15] - 1.0)) <= 0.05
+
+
+def test_min_ks_rows_carry_each_members_own_minimum_for_every_instant(tmp_path, hdd):
+    """With ``intersample``, a min_ks row's ks_between is the member's own minimum for every instant: the program on
+    the member's continuous plant, at least the samples' minimum (the samples are instants), its input on the brute
+    force in the band from there."""
+    from tests.test_intersample import brute_force
+
+    spec = {
+        "name": "hdd-min-between",
+        "problem": "ieej_hdd",
+        "population": {"kind": "resonance", "count": 3, "seed": 11},
+        "trajectories": {"d": [4]},
+        "methods": [{"name": "min_ks", "r_max": 3.0, "horizon": 100}],
+        "intersample": 16,
+    }
+    study = Study.create(spec, tmp_path / "s")
+    study.run()
+    df = study.to_pandas()
+    rows = df[df.method == "min_ks"]
+    assert len(rows) == 3 and rows.ks_between.notna().all() and (rows.ks_between >= rows.ks).all()
+    assert (rows.ks_between > rows.ks).any()  # member 2: 5 at the samples, 6 for every instant
+    pop = load_spec(spec).population
+    for _, row in rows.iterrows():
+        m = pop.member(hdd, int(row.member))
+        res = optseek.min_settle_time(m, r_max=3.0, horizon=100, sensitivity_gains=None)
+        assert res.instants == "continuous" and res.ks == row.ks_between
+        r = np.concatenate([res.r, [res.r_ss]])
+        t, y = brute_force(m.sampled, r, r.size + 200)
+        assert np.max(np.abs(y[t >= res.ks * hdd.dt - 1e-15] - 1.0)) <= 0.05
+    plain = Study.create({k: v for k, v in spec.items() if k != "intersample"} | {"name": "p"}, tmp_path / "p")
+    plain.run()
+    assert "ks_between" not in plain.to_pandas() or plain.to_pandas().ks_between.isna().all()
