@@ -168,3 +168,16 @@ def test_the_between_samples_headline_is_the_intersample_guides():
         f"{nominal[3]} samples, where the samples' optimum leaves the band between samples until sample {nominal[2]}; "
         f"{cont[0]}–{cont[-1]} on 20 resonance drives"
     )
+
+
+def test_the_every_instant_adaptation_headline_is_the_intersample_guides():
+    """The README's every-instant adaptation row against the guide's table (problems/scripts/adapt_between_table.py
+    prints it): the drives within 1 for every instant with the axes and with kernel."""
+    readme = (ROOT / "README.md").read_text()
+    guide = (ROOT / "docs" / "guide" / "intersample.md").read_text()
+    table = guide[guide.index("| law | drives | gap at the samples: median / worst |") :].split("\n\n")[0]
+    axes = _cells(table, "| `ident`, no model check, every instant, robust along 2 axes |")
+    kernel = _cells(table, "| `kernel` (learns and redesigns at the samples) |")
+    row = _cells(readme, "| adaptation for every instant on 30 `ieej_hdd` resonance drives")[1]
+    assert axes[1] == kernel[1] == "30"
+    assert f"for every instant on {axes[4]} drives; `kernel`, which sees only the samples, on {kernel[4]} " in row
