@@ -18,6 +18,7 @@ from typing import Any
 from ..checks import is_real
 from ..defaults import get
 from ..errors import ProgramError
+from ..sampled import as_sampled
 from ..settle import Band
 from ..systems import System, as_system
 from ..vibration import VibrationLimit
@@ -129,6 +130,8 @@ class SettleProgram:
         self.fallback, self.time_limit = fallback, time_limit
         self.max_window: int = get("simulation.max_window") if max_window is None else max_window
         self.resimulate = resimulate
+        #: The system given carries a continuous plant: the claims here are at its samples, and say so.
+        self.has_plant = as_sampled(system) is not None
         self.search = self._compile()
 
     def _compile(self) -> SettleSearch:
@@ -190,8 +193,16 @@ class SettleProgram:
         res = self.search.run(
             band=solve, r_max=p.r_max, slew_max=p.slew_max, upper=upper, objective=self.spec.objective, lower=lower
         )
+        note = res.note
+        if self.has_plant:
+            at = (
+                "claims at the samples: SettleProgram compiles the discrete loop; min_settle_time(problem) proves "
+                "k_s for every instant on its continuous plant"
+            )
+            note = f"{note}; {at}" if note else at
         return dataclasses.replace(
             res,
+            note=note,
             sensitivity_gains=gains,
             max_window=self.max_window,
             band_margin=float(band_margin),

@@ -86,6 +86,15 @@ def test_a_problem_band_margin_still_leaves_room_to_tighten_the_rows_between_sam
     assert check_on_brute_force(hdd.sampled, res) <= 0.05
 
 
+def test_a_compiled_program_on_a_problem_with_a_plant_says_it_claims_at_the_samples(hdd):
+    """SettleProgram compiles the discrete loop: on ieej_hdd its answer is at the samples and its note says so,
+    naming the call that proves every instant; on a closed loop alone there is nothing to say."""
+    res = optseek.SettleProgram(hdd, horizon=M).min_ks(r_max=R_MAX, sensitivity_gains=None)
+    assert res.instants == "samples" and "claims at the samples" in res.note and "min_settle_time" in res.note
+    bare = optseek.SettleProgram(hdd.system, horizon=M).min_ks(r_max=R_MAX, sensitivity_gains=None)
+    assert "claims at the samples" not in bare.note and bare.ks == res.ks
+
+
 def test_samples_only_is_still_available(hdd):
     res = optseek.min_settle_time(hdd, r_max=R_MAX, horizon=M, intersample=False, sensitivity_gains=None)
     assert res.instants == "samples" and res.between is None and res.ks == 5
