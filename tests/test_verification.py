@@ -161,6 +161,7 @@ def test_the_search_starts_from_the_tied_points_closest_to_the_band_edge(stw, pl
     margins = {i: violation(members[i], planted[0], [STEP], [stw.band], K)[1] for i in tied}
     best = max(tied, key=margins.__getitem__)
     assert len(tied) > 1 and best != tied[0]  # drawn order would start elsewhere
+
     def score(m, k):
         return violation(m, planted[0], [STEP], [stw.band], k)
 

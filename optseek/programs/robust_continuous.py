@@ -78,6 +78,10 @@ class RobustBetween(Result):
     set_points : dict
         Each labelled point's parameters (vertices, grid and searched points): ``pop.member_at(problem,
         set_points[label])`` rebuilds it.
+    round : int
+        The round whose input is returned: the last when the cutting planes agree, else the best verified
+        round (the least worst settle time), checked again on every point verified up to the last round
+        (``bound``, ``design``, ``ks_members`` are that round's input's).
     """
 
     bound: SettleBound
@@ -92,6 +96,7 @@ class RobustBetween(Result):
     timings: dict[str, float] = field(default_factory=dict)
     search: bool = False
     set_points: dict[str, dict[str, float]] = field(default_factory=dict)
+    round: int = 0
     _exclude: ClassVar[frozenset[str]] = frozenset({"bound", "band"})
 
     @property
@@ -256,6 +261,7 @@ def robust_between(
     step = Trajectory(np.array([0.0, bd.target]))
     design: list[int | str] = [int(j) for j in start]
     rounds = 0
+    tried: list[tuple[int, int, SettleBound, Any, tuple[int | str, ...]]] = []  # worst, round, program, inputs, set
     while True:
         rounds += 1
         res = min_settle_time(
@@ -264,7 +270,7 @@ def robust_between(
         )  # fmt: skip
         if res.r is None or res.ks is None:
             return RobustBetween(
-                res, tuple(design), (), (), (), rounds, False, bd, pts, _t(t0), search, _params(members)
+                res, tuple(design), (), (), (), rounds, False, bd, pts, _t(t0), search, _params(members), rounds
             )
         held = sequence_input(nominal.system, res.r, r_final=res.r_ss, name="robust_between")
         inputs = design_inputs(held, [step])
@@ -284,10 +290,18 @@ def robust_between(
         score = [never if k is None else k for k in ks]
         order = sorted(range(len(idx)), key=lambda a: -score[a])  # worst first
         new = [idx[a] for a in order if idx[a] not in design and score[a] > res.ks][:add_per_round]
+        tried.append((max(score), rounds, res, inputs, tuple(design)))
         if agree or not new or rounds >= max_rounds:
+            out_res, out_design, ks, ks_s, best = res, tuple(design), list(ks), list(ks_s), rounds
+            if not agree:  # the best verified round's input, checked again on every point verified since
+                cand = min(tried, key=lambda t: (t[0], -t[1]))
+                if cand[1] != rounds:
+                    cks, cks_s = between_on_members([members[i] for i in idx], cand[3], [bd], pts)
+                    if max(never if k is None else k for k in cks) < max(score):
+                        out_res, out_design, ks, ks_s, best = cand[2], cand[4], cks, cks_s, cand[1]
             return RobustBetween(
-                res,
-                tuple(design),
+                out_res,
+                out_design,
                 tuple(idx),
                 tuple(ks),
                 tuple(ks_s),
@@ -298,6 +312,7 @@ def robust_between(
                 _t(t0),
                 search,
                 _params(members),
+                best,
             )
         design.extend(new)
 

@@ -48,7 +48,8 @@ def main() -> None:
     a, b = np.array(ks), np.array(kss)
     print(f"design: k_s {res.ks} for every instant on the nominal loop and {len(res.design)} points (lower bound "
           f"{res.lower_bound}, {res.bound.status}), {res.rounds} rounds, verified on {len(res.verified)} points: worst "
-          f"{res.worst_ks} (agree: {res.agree}), {res.timings['total_s']:.0f} s")  # fmt: skip
+          f"{res.worst_ks} (agree: {res.agree}), the input of round {res.round}, "
+          f"{res.timings['total_s']:.0f} s")  # fmt: skip
     print(res.claim)
     print(f"worst member for every instant: {int(np.argmax(a))}")
     print("| verified on | members | worst k_s at the samples | median | worst k_s for every instant | median |")

@@ -694,6 +694,14 @@ REGRESSIONS = (
         tests=("tests/studies/test_study.py",),
     ),
     Regression(
+        "robust_between_keeps_the_last_round",
+        "optseek/programs/robust_continuous.py",
+        "                if cand[1] != rounds:",
+        "                if cand[1] != rounds and False:",
+        "the every-instant cutting planes return the last round's input when an earlier one verified better",
+        tests=("tests/programs/test_robust_continuous.py",),
+    ),
+    Regression(
         "kernel_margin_forgets_context",
         "optseek/adapt/kernel_law.py",
         "return min(MAX_MARGIN, self.ctx.band_margin + sized)",

@@ -116,6 +116,32 @@ def test_the_search_between_points_finds_where_the_input_settles_later(hdd):
     )  # later than the design set: the brute force too
 
 
+@pytest.mark.parametrize(("again", "returned"), [((9, 12, 9), 2), ((40, 12, 9), 3)])
+def test_without_agreement_the_best_verified_round_is_returned_once_checked_again(hdd, monkeypatch, again, returned):
+    """Scripted proofs (the programs are real): round 2's input is the best verified (worst 12 against 20 and 30);
+    it is returned when, proved again on every point, it stays better than the last round (30), else the last is."""
+    import optseek.programs.robust_continuous as rc
+
+    script = iter([(20, 9, 9), (9, 12, 9), (9, 9, 30), again])
+    calls = []
+
+    def scripted(members, inputs, bands, points):
+        ks = list(next(script))
+        calls.append(inputs[0].r.copy())
+        return ks, ks
+
+    monkeypatch.setattr(rc, "between_on_members", scripted)
+    res = robust_between(
+        hdd, load_population(POP), r_max=3, horizon=100, verify=[0, 1, 2], max_rounds=3, add_per_round=1
+    )
+    assert res.rounds == 3 and not res.agree and res.round == returned
+    assert res.ks_members == (again if returned == 2 else (9, 9, 30))
+    assert res.design == ((0,) if returned == 2 else (0, 1))  # the design set of the round returned
+    assert np.array_equal(calls[3], calls[1])  # the check again is round 2's input
+    held = np.concatenate([res.bound.r, [res.bound.r_ss]])
+    assert np.allclose(held[: calls[returned - 1].size], calls[returned - 1][: held.size])
+
+
 def test_robust_between_needs_continuous_plants(stw, hdd):
     with pytest.raises(InputError, match="continuous plant"):
         robust_between(stw, load_population("problems/populations/stw-gain.toml"), r_max=2)
