@@ -442,22 +442,22 @@ def verification_flags(q: argparse.ArgumentParser) -> None:
         type=grid_size,
         default=None,
         metavar="N",
-        help=f"grid points of the population's uncertainty set checked, vertices included (default {DEFAULT_GRID}; "
-        "with min-ks --intersample POINTS: none unless given)",
+        help=f"grid points of the population's uncertainty set checked, vertices included (default {DEFAULT_GRID}); "
+        "with min-ks --intersample POINTS none unless given",
     )
     q.add_argument(
         "--search",
         action=argparse.BooleanOptionalAction,
         default=None,
-        help="search the set between the checked points for a later settle time (default on; with min-ks "
-        "--intersample POINTS: off unless given)",
+        help="search the set between the checked points for a later settle time (default on); with min-ks "
+        "--intersample POINTS it is off unless given",
     )
     q.add_argument(
         "--vertices",
         action=argparse.BooleanOptionalAction,
         default=None,
-        help="start the design set from the set's vertices and check them (default on; with min-ks --intersample "
-        "POINTS: checked, and added where worst, when given)",
+        help="start the design set from the set's vertices and check them (default on); with min-ks --intersample "
+        "POINTS they are checked, and added where worst, only when given",
     )
 
 
