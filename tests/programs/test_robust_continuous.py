@@ -53,9 +53,13 @@ def test_the_uncertainty_sets_vertices_and_grid_are_verified_and_may_join_the_de
     """``vertices`` and ``grid`` put the set's points, each with its own plant, in the verification set: every
     one is proved (and re-checked here on the brute force where it is worst), the worst may join the design set,
     and the claim names them; the grid's inside points are Halton points past the vertices."""
+    import optseek.programs.robust_continuous as rc
+
     pop = load_population(POP)
-    res = robust_between(hdd, pop, r_max=3, horizon=100, verify=[0], vertices=True, grid=2, max_rounds=2)
     verts = pop.vertices(hdd)
+    alone = rc._set_points(hdd, pop, True, 0)  # vertices without a grid
+    assert list(alone) == [f"vertex {k}" for k in range(len(verts))] and not rc._set_points(hdd, pop, False, 0)
+    res = robust_between(hdd, pop, r_max=3, horizon=100, verify=[0], vertices=True, grid=2, max_rounds=2)
     labels = [k for k in res.verified if isinstance(k, str)]
     assert labels == [f"vertex {k}" for k in range(len(verts))] + ["grid 0", "grid 1"]
     assert len(res.ks_members) == 1 + len(labels) and all(k is not None for k in res.ks_members)
