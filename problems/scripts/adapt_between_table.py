@@ -15,12 +15,9 @@ certified by ``min_settle_time`` on each member.
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
-import json
 from pathlib import Path
 
-from optseek.cli import main
+from adapt_table import run  # the same folder (a script's own is on sys.path): one optseek adapt --json run, cached
 
 #: Setting name -> (label, the law's flags).
 SETTINGS = {
@@ -42,20 +39,6 @@ HEADER = (
     "| law | drives | gap at the samples: median / worst | gap for every instant: median / worst "
     "| within 1 for every instant | physical seeks per drive: median / worst |\n|---|---|---|---|---|---|"
 )
-
-
-def run(out: Path, name: str, argv: list[str]) -> dict:
-    """The JSON of one ``optseek adapt`` run (read from ``out/name.json`` when it is there)."""
-    path = out / f"{name}.json"
-    if path.is_file() and path.stat().st_size:
-        return json.loads(path.read_text())
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        code = main(["adapt", *argv, "--json"])
-    if code != 0:
-        raise SystemExit(f"optseek adapt {' '.join(argv)} exited with {code}")
-    path.write_text(buf.getvalue())
-    return json.loads(buf.getvalue())
 
 
 def _median(v: list[int]) -> float:
