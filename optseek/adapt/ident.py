@@ -164,6 +164,7 @@ class IdentLaw(AdaptLaw):
         self.confidence = float(confidence)
         self.regularization = float(regularization)
         self.last: Estimate | None = None
+        self._at: tuple[Estimate, Any] | None = None  # the last estimate and the member at it
         #: The settle time of the last program redesign on its estimate (the next one's warm start).
         self.designed_ks: int | None = None
         self.model_check = bool(model_check)
@@ -281,9 +282,13 @@ class IdentLaw(AdaptLaw):
         return ff
 
     def _member(self, est: Estimate) -> Any:
-        pop = self.ctx.population
-        assert pop is not None
-        return pop.member_at(self.ctx.problem, est.params, origin="point")
+        """The member at ``est``, built once per estimate (the redesign and :meth:`prefers` share it, and its loop's
+        lifting with it)."""
+        if self._at is None or self._at[0] is not est:
+            pop = self.ctx.population
+            assert pop is not None
+            self._at = (est, pop.member_at(self.ctx.problem, est.params, origin="point"))
+        return self._at[1]
 
     def prefers(self, trial: Feedforward, accepted: Feedforward) -> bool:
         """On the last estimate's continuous plant, whether ``trial`` settles sooner for every instant.

@@ -345,8 +345,7 @@ def decide(trial: Evidence, accepted: Evidence, band: Band, sigma: float, *, ref
     """
     lo_t, hi_t = trial.bounds(band, sigma)
     lo_a, hi_a = accepted.bounds(band, sigma)
-    # An update not seen to settle inside the window is never proved (what follows the window is unseen).
-    if hi_t < trial.window and hi_t <= lo_a:
+    if _proved(trial, (lo_t, hi_t), (lo_a, hi_a)):
         return "keep"
     if trial.full and accepted.full:
         return "revert"
@@ -381,8 +380,16 @@ def tied(trial: Evidence, accepted: Evidence, band: Band, sigma: float) -> bool:
         return False
     lo_t, hi_t = trial.bounds(band, sigma)
     lo_a, hi_a = accepted.bounds(band, sigma)
-    proved = hi_t < trial.window and hi_t <= lo_a  # decide keeps it: no tie to break
-    return not proved and lo_t == hi_a
+    return not _proved(trial, (lo_t, hi_t), (lo_a, hi_a)) and lo_t == hi_a  # a proved update is kept: no tie
+
+
+def _proved(trial: Evidence, bounds: tuple[int, int], accepted: tuple[int, int]) -> bool:
+    """The update is proved no worse: its upper bound inside the window and no later than the accepted's lower.
+
+    An update not seen to settle inside the window is never proved (what follows the window is unseen).
+    """
+    hi_t, lo_a = bounds[1], accepted[0]
+    return hi_t < trial.window and hi_t <= lo_a
 
 
 @dataclass(frozen=True, eq=False)

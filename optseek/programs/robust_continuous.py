@@ -279,10 +279,10 @@ def robust_between(
             found = _searched(nominal, population, [members[i] for i in idx], ks, inputs, bd, pts, res.ks)
             found = found[:add_per_round]
             more, more_s = between_on_members(found, inputs, [bd], pts)
-            for m in found:
-                label = f"search {sum(isinstance(k, str) and k.startswith('search') for k in members)}"
-                members[label] = m
-                idx.append(label)
+            searched = sum(isinstance(k, str) and k.startswith("search") for k in members)
+            for n, m in enumerate(found, start=searched):
+                members[f"search {n}"] = m
+                idx.append(f"search {n}")
             ks, ks_s = [*ks, *more], [*ks_s, *more_s]
         worst = worst_ks_of(tuple(ks))
         agree = worst is not None and worst <= res.ks

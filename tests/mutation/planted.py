@@ -344,8 +344,8 @@ REGRESSIONS = (
     Regression(
         "keep_on_lower_bound",
         "optseek/adapt/safeguard.py",
-        "if hi_t < trial.window and hi_t <= lo_a:",
-        "if hi_t < trial.window and lo_t <= lo_a:",
+        "return hi_t < trial.window and hi_t <= lo_a",
+        "return hi_t < trial.window and bounds[0] <= lo_a",
         "an update kept when its lower bound, not its upper, is no later than the accepted design's",
     ),
     Regression(
