@@ -35,7 +35,7 @@ import scipy.linalg as sla
 
 from .checks import is_int
 from .defaults import get
-from .errors import InputError, SettleNotCertifiedError
+from .errors import InputError, ProgramError, SettleNotCertifiedError
 from .lti import dlyap, spectral_norm, state_trajectory
 from .multirate import check_rate, multirate_grid, multirate_lift
 from .plotting import band_lines, new_axes
@@ -43,7 +43,7 @@ from .sampled import Lifting, SampledLoop, as_sampled
 from .settle import BAND_ATOL, Band, first_change, settle_sample
 from .signals import TailGenerator
 
-__all__ = ["DEFAULT_POINTS", "GAP_RTOL", "BetweenSamples", "settle_between"]
+__all__ = ["DEFAULT_POINTS", "GAP_RTOL", "BetweenSamples", "check_points", "settle_between"]
 
 #: Grid points per sample period (the delay instant is added to them).
 DEFAULT_POINTS = 16
@@ -342,6 +342,28 @@ def _inputs(r: Any, u_ff: Any, rate: int = 1) -> np.ndarray:
     if not (np.all(np.isfinite(rr)) and np.all(np.isfinite(uu))):
         raise InputError("r and u_ff must be finite")
     return np.column_stack([rr, uu.reshape(rr.size, rate)])
+
+
+def check_points(points: object) -> int:
+    """Grid points per period for the continuous-time claim, checked (``True`` is :data:`DEFAULT_POINTS`).
+
+    Parameters
+    ----------
+    points : bool or int
+        ``True`` or an integer in ``[2, 256]``.
+
+    Returns
+    -------
+    int
+    """
+    if points is True:
+        return DEFAULT_POINTS
+    if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or not 2 <= int(points) <= 256:
+        raise ProgramError(
+            f"intersample must be True, False, None (automatic) or the points per sample period in [2, 256], "
+            f"got {points!r}"
+        )
+    return int(points)
 
 
 def settle_between(

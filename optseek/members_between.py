@@ -17,7 +17,7 @@ import numpy as np
 
 from .adversarial import NEVER_SETTLES
 from .errors import InputError, SettleNotCertifiedError
-from .intersample import DEFAULT_POINTS, settle_between
+from .intersample import DEFAULT_POINTS, check_points, settle_between
 from .inverses.base import Inverse
 from .population import Member, NominalLike, Population
 from .results import Result
@@ -30,6 +30,7 @@ __all__ = [
     "WINDOW_MARGIN",
     "BetweenOnMembers",
     "between_on_members",
+    "between_points",
     "design_inputs",
     "median_ks_of",
     "verify_between",
@@ -52,7 +53,8 @@ class BetweenOnMembers(Result):
         The members' indices.
     ks, ks_samples : tuple of int or None
         Per member, the worst over the trajectories: for every instant (proved) and at the samples
-        (``None``: the member's loop is unstable, or its output never settles).
+        (``None``: the member's loop is unstable, or the proof's tail was not reached within
+        ``simulation.max_window``, e.g. a filter whose poles near the unit circle ring past it).
     points : int
         Grid points per period of the proofs.
     band : Band
@@ -87,8 +89,9 @@ class BetweenOnMembers(Result):
     @property
     def claim(self) -> str:
         """What the worst case states: over the members checked, for every instant."""
-        w = "never" if self.worst_ks is None else f"{self.worst_ks} samples"
-        s = "never" if self.worst_ks_samples is None else f"{self.worst_ks_samples}"
+        # None is a member the design does not provably settle: unstable, or its tail not proved in the window.
+        w = "not proved" if self.worst_ks is None else f"{self.worst_ks} samples"
+        s = "not proved" if self.worst_ks_samples is None else f"{self.worst_ks_samples}"
         return (
             f"worst k_s {w} for every instant (proved on each member, {self.points} points per period and between "
             f"them) over the {len(self.members)} members checked, a sample of the set; at the samples {s}"
@@ -102,6 +105,59 @@ class BetweenOnMembers(Result):
             "median_ks_samples": self.median_ks_samples,
             "claim": self.claim,
         }
+
+
+def between_points(nominal: Any, population: Population | None, intersample: bool | int | None) -> int | None:
+    """The grid points per period a design's claim over ``population``'s members is proved with, or ``None``.
+
+    The rule every population path shares: ``None`` (automatic) proves for every instant when the nominal
+    problem and the population's members carry their continuous plants, and claims at the samples otherwise;
+    ``False`` keeps the samples; ``True`` or a count of points asks for every instant and refuses members
+    without their plants.
+
+    Parameters
+    ----------
+    nominal : Problem or System
+        What the population perturbs.
+    population : Population or None
+        The members (``None``: a list of closed loops, which have no plants).
+    intersample : bool, int or None
+        The caller's option.
+
+    Returns
+    -------
+    int or None
+        The points per period (:data:`~optseek.intersample.DEFAULT_POINTS` for ``True`` and automatic), or
+        ``None`` for the claim at the samples.
+
+    Raises
+    ------
+    InputError
+        When every instant is asked for and the nominal or the members carry no continuous plant.
+    """
+    if intersample is False:
+        return None
+    carry = (
+        getattr(nominal, "sampled", None) is not None and population is not None and _members_carry(nominal, population)
+    )
+    if intersample is None:
+        return DEFAULT_POINTS if carry else None
+    points = check_points(intersample)
+    if not carry:
+        raise InputError(
+            "intersample needs the problem's continuous plant and each member's: use a problem with one (ieej_hdd) "
+            "and an HDD population (kind 'resonance' or 'spread'), or intersample=False for the claim at the samples"
+        )
+    return points
+
+
+def _members_carry(nominal: Any, population: Population) -> bool:
+    """Whether the population's members carry their continuous plants (the first stable member says)."""
+    for i in range(population.count):
+        m = population.member(nominal, i)
+        if m.sampled is not None or m.loop is not None:  # loop None, sampled None: unstable, says nothing
+            return m.sampled is not None
+    return False
 
 
 def worst_ks_of(ks: Sequence[int | None]) -> int | None:

@@ -294,3 +294,26 @@ def test_verify_proves_a_design_between_samples_on_each_member(tmp_path, capsys,
     assert main(["verify", "--problem", "stw", "--population", "problems/populations/stw-gain.toml", "--design",
                  "problems/designs/stw-robust-order8.json", "--intersample"]) != 0  # fmt: skip
     assert "continuous plant" in capsys.readouterr().err
+
+
+def test_verify_and_design_inverse_prove_every_instant_by_default_on_plants(tmp_path, capsys):
+    """Without --intersample, a problem and population with plants get the claim for every instant."""
+    import json
+
+    from optseek.cli import main
+
+    pop = tmp_path / "pop.toml"
+    pop.write_text('[population]\nkind = "resonance"\ncount = 2\nseed = 11\n')
+    design = "problems/designs/hdd-resonance-robust-input.json"
+    base = ["verify", "--problem", "ieej_hdd", "--population", str(pop), "--design", design, "--no-search", "--grid", "2"]
+    assert main([*base, "--json"]) == 0
+    assert len(json.loads(capsys.readouterr().out)["between"]["ks"]) == 2
+    assert main([*base, "--json", "--no-intersample"]) == 0
+    assert "between" not in json.loads(capsys.readouterr().out)
+    fo = ["design-inverse", "--problem", "ieej_hdd", "--population", str(pop), "--order", "12", "--d", "4",
+          "--method", "lp", "--max-rounds", "1", "--no-search", "--grid", "2", "--no-vertices"]  # fmt: skip
+    main(fo)  # exit 0 or 1 (no agreement is a warning): the report is what is checked
+    out = capsys.readouterr().out
+    assert "at the samples on 2 members" in out and "for every instant (proved on each of the 2 members" in out
+    main([*fo, "--no-intersample"])
+    assert "for every instant" not in capsys.readouterr().out

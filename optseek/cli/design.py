@@ -91,6 +91,14 @@ def add_parser(sub: Subparsers) -> None:
     q.add_argument("--worst-case", action="store_true", help="NLP: minimize the worst plant's violation (epigraph)")
     q.add_argument("--compare-starts", action="store_true", help="NLP: report cold and warm starts side by side")
     q.add_argument("--program-bound", action="store_true", help="also compute the robust settle program's worst case")
+    q.add_argument(
+        "--intersample",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="also prove the filter's settle time for every instant on each member (about 0.1 s a member); "
+        "default: on when the problem and the population's members carry continuous plants (ieej_hdd and an HDD "
+        "population); the design and its worst k_s stay at the samples",
+    )
     q.add_argument("--plot", metavar="FILE", help="write the k_s distribution (PNG)")
     q.add_argument("--json", action="store_true", help="print JSON instead of text")
     verification_flags(q)
@@ -129,7 +137,7 @@ def run(args: argparse.Namespace) -> int:
     kw: dict[str, Any] = {"max_rounds": args.max_rounds} if args.max_rounds is not None else {}
     kw |= {"kp": args.kp, "rho": args.rho, "k_target": args.k_target, "design_members": args.design_members}
     kw |= {"simulation": args.simulation or "recursion", "worst_case": args.worst_case, "band_margin": args.band_margin}
-    kw |= verification_options(args)
+    kw |= verification_options(args) | {"intersample": args.intersample}
     if args.vibration_level is not None:
         kw["vibration"] = _vibration(args, pb, pop)
     if args.orders:
@@ -195,12 +203,16 @@ def _table(args: argparse.Namespace, pb: Any, pop: Any, kw: dict[str, Any]) -> i
 
 def _print_table(tab: Any, pb: Any, args: argparse.Namespace, methods: tuple[str, ...]) -> None:
     bound = "" if tab.r_max is None else f", |r| <= {tab.r_max:g}"
-    print(f"{pb.name}: best verified worst k_s over {tab.members} members at d = {tab.d}{bound}")
+    print(f"{pb.name}: best verified worst k_s at the samples over {tab.members} members at d = {tab.d}{bound}")
     print(f"{'order':>6}" + "".join(f"{m:>8}" for m in methods) + "   (kp, design set, rounds, time)")
     for o in args.orders:
         rows = [r for r in tab.rows if r.order == o]
         cells = "".join(f"{'-' if r.worst_ks is None else r.worst_ks:>8}" for r in rows)
-        info = "; ".join(f"{r.method}: kp {r.kp}, {r.design_size}, {r.rounds}, {r.time_s:.1f} s" for r in rows)
+        info = "; ".join(
+            f"{r.method}: kp {r.kp}, {r.design_size}, {r.rounds}, {r.time_s:.1f} s"
+            + ("" if r.worst_ks_between is None else f", every instant {r.worst_ks_between}")
+            for r in rows
+        )
         print(f"{o:>6}{cells}   ({info})")
     _print_comparisons(tab, "")
 
@@ -224,11 +236,22 @@ def _print(res: Any, name: str, count: int) -> None:
         print(f"  failed: {res.note} ({res.solver.status})")
         return
     print(
-        f"  worst k_s {res.worst_ks} on {count} members; design set of {res.design_size} plants after "
+        f"  worst k_s {res.worst_ks} at the samples on {count} members; design set of {res.design_size} plants after "
         f"{res.rounds} round(s), target {res.k_target}"
         + (f"; certified: none over this denominator settles the design set in {res.certified_lower - 1}"
            if res.certified_lower is not None else "")
     )  # fmt: skip
+    b = res.between
+    if b is not None:
+        head = f"  for every instant (proved on each of the {len(b.members)} members, {b.points} points per period): "
+        if b.worst_ks is not None:
+            body = f"median {b.median_ks}, worst {b.worst_ks}"
+        else:
+            body = (
+                f"not proved on {sum(k is None for k in b.ks)} of them (unstable, or the tail not reached within the "
+                "proof's window: see optseek.members_between.BetweenOnMembers)"
+            )
+        print(head + body + "; the worst k_s above is at the samples")
     _print_comparisons(res, "  ")
     if res.verified_on is not None:
         print_verified(res.verified_on)

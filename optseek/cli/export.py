@@ -76,6 +76,14 @@ def add_parser(sub: Subparsers) -> None:
     q.add_argument("--scaling", default="l1", choices=SCALINGS, help="the sections' overflow scaling (default l1)")
     q.add_argument("--pairing", default="nearest", choices=PAIRINGS, help="zpk2sos's pole-zero pairing")
     q.add_argument("--population", metavar="FILE", help="verify k_s over this population (TOML) too")
+    q.add_argument(
+        "--intersample",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="with --population, also prove k_s for every instant on each member, float64 and quantized (about "
+        "0.2 s a member); default: on when the problem and the members carry continuous plants (ieej_hdd and an "
+        "HDD population); the nominal loop is proved for every instant whenever the problem has a plant",
+    )
     q.add_argument("--out", default=".", metavar="DIR", help="where the C files and the report go (default .)")
     q.add_argument("--name", default="optseek_ff", metavar="C_NAME", help="the C prefix (default optseek_ff)")
     q.add_argument("--check", action="store_true", help="compile the C (cc) and compare it with the Python model")
@@ -157,6 +165,11 @@ def run(args: argparse.Namespace) -> int:
     pop = load_population(args.population) if args.population else None
     if pop is None:
         refuse_verification_flags(args)
+        if args.intersample is not None:
+            raise InputError(
+                "--intersample applies to the check over --population (the nominal loop is proved for every "
+                "instant whenever the problem has a plant): add --population or drop it"
+            )
     if args.check and compiler() is None:
         raise InputError("--check compiles the C, and no C compiler (cc, gcc or clang) is on PATH: install one")
     out = Path(args.out)
@@ -169,7 +182,8 @@ def run(args: argparse.Namespace) -> int:
     sources = emit_c(fixed, args.name)  # a bad --name is refused here, before anything is written
     what = "the nominal loop" + ("" if pop is None else f" and {pop.count} members, the vertices, a grid, a search")
     with step(f"verifying k_s after quantization on {what}"):
-        chk = check_quantized(pb, design, fixed, pop, d=d, **(verification_options(args) if pop is not None else {}))
+        opts = {} if pop is None else verification_options(args) | {"intersample": args.intersample}
+        chk = check_quantized(pb, design, fixed, pop, d=d, **opts)
     if chk.ks_float is None:
         raise InputError(
             f"{label} never settles on {pb.name}'s nominal loop even in float64 (within the simulation window): "
@@ -190,6 +204,9 @@ def run(args: argparse.Namespace) -> int:
         "ks_worst": chk.worst,
         "ks_float_between": chk.ks_float_between,
         "ks_nominal_between": chk.ks_nominal_between,
+        "ks_float_worst_between": chk.worst_float_between,
+        "ks_worst_between": chk.worst_between,
+        "members_between": None if chk.between is None else len(chk.between.members),
         "keeps_ks": chk.keeps,
         "keeps_ks_between": chk.keeps_between,
         "overflows": chk.overflows,
@@ -222,6 +239,9 @@ def _print(r: dict[str, Any], out: Path) -> None:
     def ks(v: Any) -> str:
         return "never" if v is None else str(v)
 
+    def prove(v: Any) -> str:  # a worst over members proved for every instant: None is a member not proved
+        return "not proved" if v is None else str(v)
+
     at = "" if r["d"] is None else f" at d = {r['d']}"
     print(f"{r['problem']}: {r['design']}{at} as {r['format']} {r['structure']} ({r['bits']} bits)")
     scaling = "" if r["scaling"] is None else f", scaling {r['scaling']}"
@@ -235,7 +255,15 @@ def _print(r: dict[str, Any], out: Path) -> None:
         if r["keeps_ks_between"] is False:
             line += "  -- LOSES k_s between samples"
     if r["population"]:
-        line += f"; worst over the population {ks(r['ks_worst'])} (float64 {ks(r['ks_float_worst'])}), {r['guarantee']}"
+        line += (
+            f"; worst over the population at the samples {ks(r['ks_worst'])} (float64 {ks(r['ks_float_worst'])}), "
+            f"{r['guarantee']}"
+        )
+        if r["members_between"] is not None:
+            line += (
+                f"; over its {r['members_between']} members for every instant {prove(r['ks_worst_between'])} "
+                f"(float64 {prove(r['ks_float_worst_between'])})"
+            )
     print(line + ("" if r["keeps_ks"] else "  -- LOSES k_s"))
     c = r["cost"]
     print(

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..designs import load_design
 from ..errors import InputError
-from ..members_between import verify_between
+from ..members_between import between_points, verify_between
 from ..plotting import outside_legend, seek_end
 from ..population import LoopGainPopulation
 from ..population_kinds import load_population
@@ -62,9 +62,11 @@ def add_parser(sub: Subparsers) -> None:
     )
     q.add_argument(
         "--intersample",
-        action="store_true",
-        help="also prove the design's settle time for every instant on each member (a problem and population "
-        "with continuous plants, e.g. ieej_hdd and an HDD population; about 0.1 s a member)",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="also prove the design's settle time for every instant on each member (about 0.1 s a member); "
+        "default: on when the problem and the population's members carry continuous plants (ieej_hdd and an HDD "
+        "population), off otherwise; --no-intersample keeps the claims at the samples",
     )
     q.set_defaults(handler=run)
     q.add_argument("--json", action="store_true", help="print JSON instead of text")
@@ -125,15 +127,16 @@ def run(args: argparse.Namespace) -> int:
             f"--intersample needs a problem with a continuous plant; {pb.name} has only its closed loop at the "
             "samples (ieej_hdd has one, or a problem file with a [loop] of builder 'sampled')"
         )
+    points = between_points(pb, pop, args.intersample)
     opts = verification_options(args)
     what = f"{pop.count} members, the vertices, {opts['grid']} grid points" + (", a search" if opts["search"] else "")
     proof = " and proving the loop-gain interval" if isinstance(pop, LoopGainPopulation) else ""
     with step(f"verifying the {f.kind} on {what}{proof}"):
         von = verify_design(pb, pop, f.inverse, trajs, band=pb.band, **opts)
     between = None
-    if args.intersample:
+    if points is not None:
         with step(f"proving the {f.kind} between samples on the {pop.count} members"):
-            between = verify_between(pb, pop, f.inverse, trajs, band=pb.band)
+            between = verify_between(pb, pop, f.inverse, trajs, band=pb.band, points=points)
     if args.json:
         extra = {} if between is None else {"between": between.to_dict()}
         print_json("verify", von.to_dict() | {"problem": pb.name, "design": f.kind, "d": ds or None} | extra)

@@ -18,6 +18,7 @@ import numpy as np
 from ..checks import is_int
 from ..errors import InputError, SettleError
 from ..inverses.base import Inverse, SequenceInput, sequence_input
+from ..members_between import BetweenOnMembers, between_points, verify_between
 from ..population import Population
 from ..problem import Problem
 from ..results import Result
@@ -56,7 +57,16 @@ class QuantizedCheck(Result):
         loop, float64 and quantized (:func:`~optseek.intersample.settle_between`); ``None`` without a
         plant or when it never settles.
     keeps_between : bool or None
-        Whether ``ks_nominal_between`` is no later than ``ks_float_between`` (None without a plant).
+        Whether ``ks_nominal_between`` is no later than ``ks_float_between``, and with a population whose
+        members carry their plants ``worst_between`` no later than ``worst_float_between`` (None without a
+        plant).
+    worst_float_between, worst_between : int or None
+        With a population whose members carry continuous plants (an HDD population): the worst ``k_s``
+        for every instant over its members, float64 and quantized, proved on each
+        (:func:`~optseek.members_between.verify_between`; the members checked, a sample of the set);
+        ``None`` otherwise or when a member is not proved.
+    between, between_float : BetweenOnMembers or None
+        Those proofs, member by member.
     """
 
     implementation: dict[str, Any]
@@ -71,7 +81,11 @@ class QuantizedCheck(Result):
     ks_float_between: int | None = None
     ks_nominal_between: int | None = None
     keeps_between: bool | None = None
-    _exclude = frozenset({"verified", "verified_float"})
+    worst_float_between: int | None = None
+    worst_between: int | None = None
+    between: BetweenOnMembers | None = field(default=None, repr=False)
+    between_float: BetweenOnMembers | None = field(default=None, repr=False)
+    _exclude = frozenset({"verified", "verified_float", "between", "between_float"})
 
 
 def float_design(problem: Problem, design: Any, d: int | None) -> tuple[Inverse, list[Trajectory]]:
@@ -127,6 +141,7 @@ def check_quantized(
     *,
     d: int | None = None,
     reference: QuantizedCheck | None = None,
+    intersample: bool | int | None = None,
     **verify: Any,
 ) -> QuantizedCheck:
     """``fixed``'s settle times, nominal and over ``population``, beside ``design``'s in float64.
@@ -146,6 +161,11 @@ def check_quantized(
     reference : QuantizedCheck, optional
         An earlier check of the same design, population and options: its float64 results are
         reused (the float64 verification is the same for every format).
+    intersample : bool, int or None
+        Over ``population``'s members, also prove both designs for every instant (``worst_between``):
+        ``None`` (default) when the problem and the members carry continuous plants, ``False`` never,
+        ``True`` or the grid points per period to insist.  The nominal loop is proved for every instant
+        whenever the problem has a plant.
     **verify
         :func:`optseek.verify_design`'s options (``members``, ``vertices``, ``grid``, ``search``,
         ``certify``).
@@ -154,6 +174,7 @@ def check_quantized(
     -------
     QuantizedCheck
     """
+    points = None if population is None else between_points(problem, population, intersample)
     inv, trajs = float_design(problem, design, fixed.d if d is None else d)
     q_inv = fixed.as_input(problem.system)
     window = [_window(problem)]
@@ -172,10 +193,21 @@ def check_quantized(
     between_f = _ks(problem, inv, trajs, between=True) if reference is None else reference.ks_float_between
     between_q = _ks(problem, q_inv, window, between=True)
     keeps = _no_worse(ks_q, ks_float) and (population is None or _no_worse(worst, worst_f))
-    keeps_between = None if problem.sampled is None else _no_worse(between_q, between_f)
+    members_f = members_q = None
+    if points is not None and population is not None:
+        members_f = reference.between_float if reference is not None else None
+        if members_f is None or members_f.points != points:
+            members_f = verify_between(problem, population, inv, trajs, band=problem.band, points=points)
+        members_q = verify_between(problem, population, q_inv, window, band=problem.band, points=points)
+    keeps_between = None
+    if problem.sampled is not None:
+        keeps_between = _no_worse(between_q, between_f) and (
+            members_q is None or members_f is None or _no_worse(members_q.worst_ks, members_f.worst_ks)
+        )
     return QuantizedCheck(
         fixed.to_dict(), ks_float, ks_q, worst_f, worst, int(overflows), keeps, von, von_f, between_f, between_q,
-        keeps_between,
+        keeps_between, None if members_f is None else members_f.worst_ks,
+        None if members_q is None else members_q.worst_ks, members_q, members_f,
     )  # fmt: skip
 
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..batch import evaluate
 from ..errors import InputError
+from ..members_between import BetweenOnMembers, verify_between
 from ..population import NominalLike, Population
 from ..programs.robust import robust_settle_time
 from ..systems import System, SystemLike, as_system
@@ -25,7 +26,7 @@ from .design_set import DesignSet
 from .result import filter_inverse
 from .search import NEVER, Candidate, worst
 
-__all__ = ["PopulationCheck", "closed_form_worst", "members_of", "program_bound_of"]
+__all__ = ["PopulationCheck", "between_of", "closed_form_worst", "members_of", "program_bound_of"]
 
 
 def members_of(
@@ -105,6 +106,38 @@ class PopulationCheck:
         von = self.verified(cand)
         w = NEVER if von.worst_ks is None else von.worst_ks
         return w, np.asarray(von.member_ks), [m.system for m in von.worst_members if m.system.is_stable]
+
+
+def between_of(
+    nominal: NominalLike, pop: Population | None, cand: Candidate, H: System, kp: int, ds: DesignSet, points: int | None
+) -> BetweenOnMembers | None:
+    """The filter ``cand`` proved for every instant on each of ``pop``'s members (``None`` for the samples alone).
+
+    Parameters
+    ----------
+    nominal : Problem
+        The nominal problem (with its continuous plant).
+    pop : Population or None
+        The population (``points`` is ``None`` without one).
+    cand : Candidate
+        The design.
+    H : System
+        The nominal closed loop the filter inverts.
+    kp : int
+        Poles at the origin.
+    ds : DesignSet
+        Its trajectories and band.
+    points : int or None
+        Grid points per period (:func:`optseek.members_between.between_points`).
+
+    Returns
+    -------
+    BetweenOnMembers or None
+    """
+    if points is None or pop is None:
+        return None
+    inv = filter_inverse(H, cand.num, cand.den, kp=kp, options={})
+    return verify_between(nominal, pop, inv, list(ds.trajectories), band=ds.band, points=points)
 
 
 def closed_form_worst(

@@ -18,13 +18,14 @@ import numpy as np
 
 from ..errors import InputError, LimitError, OptseekError
 from ..inverses import METHODS as INVERSES
+from ..members_between import between_points
 from ..population import NominalLike, Population
 from ..programs.robust import ADD_PER_ROUND, MAX_ROUNDS
 from ..settle import Band
 from ..systems import System, SystemLike
 from ..verification import DEFAULT_GRID, VerifiedOn, points_of, require_stable_loops
 from ..vibration import VibrationLimit
-from .checking import PopulationCheck, closed_form_worst, members_of, program_bound_of
+from .checking import PopulationCheck, between_of, closed_form_worst, members_of, program_bound_of
 from .design_set import DesignSet, as_ds, horizon_for
 from .lp import LPAnswer
 from .nlp import CompiledNLP, NLPAnswer, cold_start
@@ -85,6 +86,7 @@ def design_inverse(
     vibration: VibrationLimit | None = None,
     band_margin: float = 0.0,
     compare: bool = True,
+    intersample: bool | int | None = None,
 ) -> FixedOrderDesign:
     """A fixed-order inverse ``r = Q(z) y_d`` for every member of a population, verified on all of them.
 
@@ -150,6 +152,12 @@ def design_inverse(
         Design the closed-form inverses too and report their worst case on the same members
         (``closed_form_worst``, default).  Off for a caller that redesigns often (adaptation): an
         LP design then builds none of them (the NLP still fits them as starts).
+    intersample : bool, int or None
+        Also prove the filter's settle time for every instant on each of the population's members
+        (``between``, :func:`optseek.members_between.verify_between`; about 0.1 s a member): ``None``
+        (default) when the nominal problem and the members carry continuous plants (``ieej_hdd`` and an HDD
+        population), ``False`` never, ``True`` or the grid points per period to insist (an error without
+        plants).  The design itself and ``worst_ks`` stay at the samples.
 
     Returns
     -------
@@ -179,6 +187,7 @@ def design_inverse(
         horizon=horizon, grid=grid, search=search, vertices=vertices, vibration=vibration, band_margin=band_margin,
     )  # fmt: skip
     H, verify, pop = members_of(nominal, members)
+    points = between_points(nominal, pop, intersample)  # refused here, before any program runs
     H.require_stable("nominal closed loop")
     m = H.factor().bm_with_gain.size - 1
     kp = max(0, order - m) if kp is None else int(kp)
@@ -281,6 +290,7 @@ def design_inverse(
         design_ks, len(ds.plants), rounds, cand.certified_lower, closed, bound, solver, tuple(starts), note, H, dt,
         program_design_ks=bound_design, agree=agree, guarantee=von.guarantee if von is not None else "sampled",
         verified_on=von, band_margin=ds0.band_margin,
+        between=between_of(nominal, pop, cand, H, kp, ds0, points) if success else None,
     )  # fmt: skip
 
 

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import InverseError
 from ..inverses.base import FilterInverse
+from ..members_between import BetweenOnMembers
 from ..results import Result
 from ..systems import System
 from ..verification import VerifiedOn
@@ -165,6 +166,9 @@ class FixedOrderDesign(Result):
     band_margin : float
         The fraction of each band half-width removed while designing (verification uses the
         real band); with a margin, ``certified_lower`` is not sought.
+    between : BetweenOnMembers or None
+        On a problem and population with continuous plants: the filter's settle time for every instant,
+        proved on each member (``worst_ks`` and ``ks_by_member`` are at the samples); ``None`` otherwise.
     """
 
     method: str
@@ -194,6 +198,7 @@ class FixedOrderDesign(Result):
     guarantee: str = "sampled"
     verified_on: VerifiedOn | None = None
     band_margin: float = 0.0
+    between: BetweenOnMembers | None = None
 
     _exclude = frozenset({"system"})
 

@@ -26,11 +26,14 @@ class OrderRow(Result):
     order, method, kp : int, str, int
         The design.
     worst_ks : int or None
-        Verified on every member.
+        Verified on every member, at the samples.
     k_target, design_size, rounds, certified_lower
         The cutting planes' record.
     iterations, time_s, status
         The solver's.
+    worst_ks_between : int or None
+        The worst over the members for every instant, proved, where they carry continuous plants
+        (:attr:`FixedOrderDesign.between`); ``None`` otherwise or when a member's tail is not proved.
     """
 
     order: int
@@ -44,6 +47,7 @@ class OrderRow(Result):
     iterations: int
     time_s: float
     status: str
+    worst_ks_between: int | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -148,6 +152,7 @@ def order_table(
         row = OrderRow(
             o, m, res.kp, res.worst_ks, res.k_target, res.design_size, res.rounds,
             res.certified_lower, s.iterations, time.perf_counter() - t0, s.status,
+            None if res.between is None else res.between.worst_ks,
         )  # fmt: skip
         rows.append(row)
         designs.append(res)

@@ -25,7 +25,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..errors import ProgramError
-from ..intersample import DEFAULT_POINTS, settle_between
+from ..intersample import check_points, settle_between
 from ..sampled import SampledLoop
 from ..systems import System
 from .minimum import set_settle_time
@@ -39,28 +39,6 @@ __all__ = ["MAX_ROUNDS", "check_points", "continuous_settle_time"]
 MAX_ROUNDS = 8
 #: Largest band margin the rows at instants are tightened by to leave room for the proved gaps between them.
 MAX_MARGIN = 0.1
-
-
-def check_points(points: object) -> int:
-    """Grid points per period for the continuous-time claim, checked (``True`` is :data:`DEFAULT_POINTS`).
-
-    Parameters
-    ----------
-    points : bool or int
-        ``True`` or an integer in ``[2, 256]``.
-
-    Returns
-    -------
-    int
-    """
-    if points is True:
-        return DEFAULT_POINTS
-    if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or not 2 <= int(points) <= 256:
-        raise ProgramError(
-            f"intersample must be True, False, None (automatic) or the points per sample period in [2, 256], "
-            f"got {points!r}"
-        )
-    return int(points)
 
 
 @lru_cache(maxsize=512)

@@ -37,7 +37,8 @@ def fixed_order_rows(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], 
     """
 
     spec, j = prep.spec, task.method
-    o = dict(spec.methods[j].options)
+    # The study proves its rows for every instant itself (its own intersample option), not the design.
+    o: dict[str, Any] = {"intersample": False} | dict(spec.methods[j].options)
     everyone = spec.population.members(prep.problem, task.members)
     members = [m for m in everyone if m.system.is_stable]
     d_design = o.pop("d", spec.d[0])

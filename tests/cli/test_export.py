@@ -128,7 +128,7 @@ def ex_args(out, **over):
 
     base = dict(problem="stw", population=None, check=False, design=None, method="zero_order", d=2, format="q31",
                 structure="sos", scaling="l1", pairing="nearest", out=str(out), name="optseek_ff", json=True,
-                grid=None, search=None, vertices=None)  # fmt: skip
+                grid=None, search=None, vertices=None, intersample=None)  # fmt: skip
     return argparse.Namespace(**(base | over))
 
 
@@ -175,3 +175,62 @@ def test_check_leaves_nothing_in_the_working_directory(capsys, tmp_path, monkeyp
     monkeypatch.chdir(work)
     code, _, _ = _run(capsys, "export", "--problem", "stw", "--method", "zero_order", "--check", "--out", "o")
     assert code == 0 and _listing(work) == ["o", "o/optseek_ff.c", "o/optseek_ff.h", "o/optseek_ff.json"]
+
+
+HDD3 = '[population]\nkind = "resonance"\ncount = 3\nseed = 11\n'
+ORDER21 = "problems/designs/hdd-resonance-order21.json"
+
+
+def test_the_check_over_an_hdd_population_is_for_every_instant_too(capsys, tmp_path, hdd):
+    """On members with plants the export proves both designs for every instant on each (the default)."""
+    from optseek.designs import load_design
+    from optseek.hdd_populations import ResonancePopulation
+    from optseek.members_between import verify_between
+
+    p = tmp_path / "hdd.toml"
+    p.write_text(HDD3)
+    base = ["export", "--problem", "ieej_hdd", "--design", ORDER21, "--population", str(p), "--no-search", "--grid",
+            "2", "--out", str(tmp_path / "c"), "--json"]  # fmt: skip
+    code, text, _ = _run(capsys, *base)
+    r = json.loads(text)
+    assert code == 0 and r["members_between"] == 3 and r["keeps_ks_between"] is True
+    f = load_design(ORDER21, hdd)
+    ref = verify_between(hdd, ResonancePopulation(count=3, seed=11), f.inverse, optseek.bang_bang(4, final=1.0))
+    assert r["ks_float_worst_between"] == ref.worst_ks and ref.worst_ks is not None
+    assert r["ks_worst_between"] <= r["ks_float_worst_between"]  # q31 keeps it (keeps_ks_between above)
+    code, text, _ = _run(capsys, *base, "--no-intersample")
+    r = json.loads(text)
+    assert code == 0 and r["members_between"] is None and r["ks_worst_between"] is None
+    assert r["ks_nominal_between"] is not None  # the nominal loop is proved for every instant regardless
+
+
+def test_intersample_needs_a_population_with_plants(capsys, tmp_path, pop):
+    code, _, err = _run(capsys, "export", "--problem", "stw", "--method", "zpetc", "--d", "3", "--intersample",
+                        "--out", str(tmp_path / "a"))  # fmt: skip
+    assert code == 1 and "--population" in err and "Traceback" not in err
+    code, _, err = _run(capsys, "export", "--problem", "stw", "--method", "zpetc", "--d", "3", "--intersample",
+                        "--population", str(pop), "--out", str(tmp_path / "b"))  # fmt: skip
+    assert code == 1 and "continuous plant" in err and "Traceback" not in err
+
+
+def test_losing_ks_between_samples_on_a_member_fails_the_keep(monkeypatch, hdd):
+    """keeps_between weighs the members: a quantized worst later than float64's over them keeps nothing."""
+    import optseek.embedded.verify as ev
+    from optseek.designs import load_design
+    from optseek.embedded import quantize
+    from optseek.hdd_populations import ResonancePopulation
+    from optseek.members_between import BetweenOnMembers
+
+    calls = []
+
+    def fake(problem, population, design, trajectories, *, band=None, points=16, indices=None):
+        calls.append(design)
+        k = 21 if len(calls) == 1 else 30  # float64 first, then the quantized design
+        return BetweenOnMembers((0,), (k,), (k,), points, hdd.band)
+
+    monkeypatch.setattr(ev, "verify_between", fake)
+    f = load_design(ORDER21, hdd)
+    fixed = quantize(f.inverse, format="q31", structure="sos", d=4)
+    chk = ev.check_quantized(hdd, f.inverse, fixed, ResonancePopulation(count=1, seed=11), d=4, search=False, grid=2)
+    assert (chk.worst_float_between, chk.worst_between) == (21, 30) and chk.keeps_between is False
+    assert chk.ks_nominal_between <= chk.ks_float_between  # the nominal loop alone would have kept it
