@@ -31,9 +31,11 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.signal as sig
 
+from .basis import output_in_basis
 from .checks import is_real
 from .errors import ContinuousTimeError, InvalidSystemError
 from .loops import Loop
+from .lti import StateSpace
 from .systems import System, as_system
 
 __all__ = ["Lifting", "SampledLoop", "SampledPlant", "as_sampled", "zoh_with_delay"]
@@ -336,7 +338,9 @@ class SampledLoop:
             s = np.union1d(s, [self.plant.delay])
         return np.unique(s)
 
-    def instant_systems(self, offsets: Sequence[float] | np.ndarray, *, input: str = "r") -> tuple[System, ...]:
+    def instant_systems(
+        self, offsets: Sequence[float] | np.ndarray, *, input: str = "r", like: System | None = None
+    ) -> tuple[System, ...]:
         """The discrete transfer function from ``r`` (or ``u_ff``) to ``y(kT + s)``, one per offset.
 
         ``Y_s(z) = P_s(z) C(z) / (1 + P(z) C(z))`` with ``P_s`` the plant from ``u(k)`` to ``y(kT + s)``
@@ -348,6 +352,13 @@ class SampledLoop:
             Offsets in ``[0, T)``.
         input : {"r", "u_ff"}
             The loop input.
+        like : System, optional
+            A realization of this loop's closed loop from ``r`` (a program's plant, e.g. the problem's
+            ``system``).  Each system returned then shares its realization's ``A`` and ``B`` (the same
+            arrays) with an output row of its own (:func:`optseek.basis.output_in_basis`, checked against
+            the transfer function), so a program reads the instant from the states it has
+            (:class:`optseek.programs.formulation.SparseProgram`).  An offset whose row does not check
+            keeps a realization of its own.
 
         Returns
         -------
@@ -356,6 +367,8 @@ class SampledLoop:
         """
         if input not in ("r", "u_ff"):
             raise InvalidSystemError(f"input must be 'r' or 'u_ff', got {input!r}")
+        if like is not None and input != "r":
+            raise InvalidSystemError("like realizes the loop from r: the systems from u_ff cannot share its state")
         Ad, Bd, _ = self.plant.augmented
         X, Xu, _, s = self.plant.offset_maps(offsets)
         P, Cz = self.loop.plant, self.compensator
@@ -368,6 +381,19 @@ class SampledLoop:
             num, _ = sig.ss2tf(Ad, Bd[:, None], Cs[None, :], np.array([[Ds]]))
             Ps = System(num[0], P.den, self.dt)  # the same state, so the same denominator
             out.append(System(np.polymul(other, Ps.num), den, self.dt, name=f"y(kT+{si:.3g})"))
+        return tuple(out) if like is None else self._sharing(out, s, like)
+
+    def _sharing(self, systems: list[System], offsets: np.ndarray, like: System) -> tuple[System, ...]:
+        """``systems`` realized on ``like``'s state (its ``A`` and ``B`` arrays), each checked; else its own."""
+        base = like.realization
+        lift = self.lift(offsets)
+        rows = output_in_basis(base, lift.A, lift.B[:, 0], lift.C)
+        out = []
+        for sys_i, c, d in zip(systems, rows, lift.D[:, 0], strict=True):
+            try:
+                out.append(sys_i.with_realization(StateSpace(base.A, base.B, c[None, :], float(d))))
+            except InvalidSystemError:  # the fit is not this system's realization: a state block of its own
+                out.append(sys_i)
         return tuple(out)
 
     def lift(self, offsets: Sequence[float] | np.ndarray) -> Lifting:

@@ -42,8 +42,9 @@ MAX_MARGIN = 0.1
 
 
 @lru_cache(maxsize=512)
-def _instants(loop: SampledLoop, offsets: tuple[float, ...]) -> tuple[System, ...]:
-    return loop.instant_systems(offsets)
+def _instants(loop: SampledLoop, like: System, offsets: tuple[float, ...]) -> tuple[System, ...]:
+    # On the program's own plant for this loop: the rows at instants read its states (formulation.owners).
+    return loop.instant_systems(offsets, like=like)
 
 
 def _full_input(res: SettleBound) -> np.ndarray:
@@ -107,8 +108,12 @@ def continuous_settle_time(
     margin = 0.0
     rounds = 1
 
+    likes = (problem.system, *problem.plants[: len(loops) - 1])  # each loop's closed loop in the program
+
     def rows_between() -> tuple[System, ...]:
-        return tuple(s for lp, u in zip(loops, used, strict=True) if u for s in _instants(lp, tuple(u)))
+        return tuple(
+            s for lp, like, u in zip(loops, likes, used, strict=True) if u for s in _instants(lp, like, tuple(u))
+        )
 
     while True:
         assert res.r is not None

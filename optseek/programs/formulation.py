@@ -18,7 +18,7 @@ from .params import ProbeParams
 from .rows import condensed_rows, slew_limits, slew_matrix
 from .spec import VIBRATION_REG, ProgramSpec
 
-__all__ = ["BAND_SHRINK", "SparseProgram"]
+__all__ = ["BAND_SHRINK", "SparseProgram", "owners"]
 
 #: Solvers see the band shrunk by this fraction of its width, so that their
 #: feasibility tolerance cannot push a returned output outside the true band.
@@ -49,6 +49,39 @@ class Layout:
     #: each plant (``n`` rows ``x(M) + s >= x_ss``, then ``G's <= margin``; the rest rows hold ``x(M) - s``)
     aux: tuple[int, ...] = ()
     poly: tuple[int, ...] = ()
+    #: The plant whose states each plant's rows read: itself, or (``"hold"`` rest) an earlier plant whose
+    #: realization has the same ``A`` and ``B`` arrays (:func:`owners`), which then has no states, dynamics
+    #: or rest rows of its own.
+    owner: tuple[int, ...] = ()
+
+
+def owners(spec: ProgramSpec) -> tuple[int, ...]:
+    """For each plant, the plant whose states its rows read (itself unless it shares an earlier one's).
+
+    A plant shares when its realization's ``A`` and ``B`` are the very arrays of an earlier plant's (an
+    instant's output on the loop's state: :meth:`optseek.sampled.SampledLoop.instant_systems` with
+    ``like``) and the rest is ``"hold"``: its band rows are then ``C_i x(k) + D_i r(k)`` on the owner's
+    states, exactly the rows a copy of those states would give, and the copy's dynamics, which repeat the
+    owner's, are left out.  Other rests keep a state block per plant (their rest rows are per plant).
+
+    Parameters
+    ----------
+    spec : ProgramSpec
+        The program.
+
+    Returns
+    -------
+    tuple of int
+    """
+    out: list[int] = []
+    seen: dict[tuple[int, int], int] = {}
+    for i, p in enumerate(spec.plants):
+        ss = p.realization
+        key = (id(ss.A), id(ss.B))
+        j = seen.get(key) if spec.rest == "hold" else None
+        out.append(i if j is None else j)
+        seen.setdefault(key, i)
+    return tuple(out)
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,7 +92,9 @@ class SparseProgram:
     is the peak variable of the ``"peak"`` objective, then for ``"polytope"``
     rest ``s^1, ..., s^P`` with ``s^i >= |x^i(M) - x_ss,i|``; the vibration
     rows (:mod:`optseek.vibration`), dense in ``r``, come after the plants'
-    rows, the polytope rows last.  For ``"hold"`` rest a plant has no rest
+    rows, the polytope rows last.  A plant that shares an earlier plant's
+    realization (:func:`owners`: an instant between samples on its loop's
+    state) has band rows on that plant's states and no states of its own.  For ``"hold"`` rest a plant has no rest
     rows and ``M + W`` band rows, the last ``W`` dense on ``x(M)`` (``C A^j``).
 
     Parameters
@@ -78,9 +113,11 @@ class SparseProgram:
         col = M + (1 if s.objective == "peak" else 0)
         xcols, row = [], 0
         dyn, term, band = [], [], []
-        for p in s.plants:
-            n = p.realization.order
-            xcols.append(col)
+        owner = owners(s)
+        for i, p in enumerate(s.plants):
+            own = owner[i] == i
+            n = p.realization.order if own else 0  # a sharing plant reads its owner's states
+            xcols.append(col if own else xcols[owner[i]])
             col += n * M
             dyn.append(row)
             row += n * M
@@ -117,6 +154,7 @@ class SparseProgram:
             nvib=nvib,
             aux=tuple(aux),
             poly=tuple(poly),
+            owner=owner,
         )
 
     @cached_property
@@ -135,12 +173,13 @@ class SparseProgram:
             ss = p.realization
             n, A, B, C, D = ss.order, ss.A, ss.B[:, 0], ss.C[0], ss.D
             x0, d0, b0 = L.xcols[i], L.dyn[i], L.band[i]
-            # x_{k+1} - A x_k - B r_k = 0 for k = 0 .. M-1, all samples at once (a Python loop over k was
-            # half of a cold M = 1000 call): row d0 + k n + a holds x_{k+1}[a], -A[a, :] on x_k, -B[a] on r_k.
             j, k1 = np.arange(n), np.arange(1, M)[:, None]
-            put(d0 + np.arange(M * n), x0 + np.arange(M * n), np.ones(M * n))
-            put(d0 + k1 * n + np.repeat(j, n), x0 + (k1 - 1) * n + np.tile(j, n), np.tile(-A.ravel(), (M - 1, 1)))
-            put(d0 + np.arange(M)[:, None] * n + j, np.repeat(np.arange(M), n), np.tile(-B, M))
+            if L.owner[i] == i:
+                # x_{k+1} - A x_k - B r_k = 0 for k = 0 .. M-1, all samples at once (a Python loop over k was
+                # half of a cold M = 1000 call): row d0 + k n + a holds x_{k+1}[a], -A[a, :] on x_k, -B[a] on r_k.
+                put(d0 + np.arange(M * n), x0 + np.arange(M * n), np.ones(M * n))
+                put(d0 + k1 * n + np.repeat(j, n), x0 + (k1 - 1) * n + np.tile(j, n), np.tile(-A.ravel(), (M - 1, 1)))
+                put(d0 + np.arange(M)[:, None] * n + j, np.repeat(np.arange(M), n), np.tile(-B, M))
             xM = x0 + (M - 1) * n + np.arange(n)
             if s.rest == "hold":  # y(M + j) = C A^j x(M) + offset: W dense rows on x(M), no rest rows
                 W = s.hold_window
@@ -211,8 +250,9 @@ class SparseProgram:
         for i, p in enumerate(s.plants):
             n = p.realization.order
             d0 = L.dyn[i]
-            lo[d0 : d0 + n * M] = 0.0
-            hi[d0 : d0 + n * M] = 0.0
+            if L.owner[i] == i:  # a sharing plant has no dynamics rows
+                lo[d0 : d0 + n * M] = 0.0
+                hi[d0 : d0 + n * M] = 0.0
             t0 = L.term[i]
             b0 = L.band[i]
             if s.rest == "hold":  # rows past M carry the held input's response (hold_offsets)

@@ -154,3 +154,47 @@ def test_a_certificate_wrong_on_the_rows_between_samples_is_refused(hdd):
     assert not check_multipliers(samples_only, p, mu, None).checked
     half = m.sampled.instant_systems([s / 2 for s in res.intersample_offsets])
     assert not check_multipliers(spec.with_(plants=(spec.plants[0], *half)), p, mu, None).checked
+
+
+def test_rows_at_instants_on_the_loops_state_are_the_rows_of_their_own_states(hdd):
+    """Sharing the closed loop's states changes the program's size, not its answer (each read the same output)."""
+    from optseek.programs.formulation import SparseProgram, owners
+
+    loop = hdd.sampled
+    offs = tuple(loop.grid(16)[1:9])
+    shared = loop.instant_systems(offs, like=hdd.system)
+    own = loop.instant_systems(offs)
+    assert all(s.realization.A is hdd.system.realization.A for s in shared)
+    runs = [
+        optseek.min_settle_time(hdd, plants=list(p), r_max=3, horizon=100, intersample=False) for p in (shared, own)
+    ]
+    assert [(r.ks, r.lower_bound, r.status) for r in runs] == [(runs[1].ks, runs[1].lower_bound, "optimal")] * 2
+    np.testing.assert_allclose(runs[0].r, runs[1].r, atol=1e-6)  # the least-energy input is unique
+    assert owners(runs[0].spec) == (0,) * 9 and owners(runs[1].spec) == tuple(range(9))
+    big, small = (SparseProgram(r.spec).layout for r in runs[::-1])
+    assert small.ncol < big.ncol / 5 and small.nrow < big.nrow / 3
+    # Only the hold rest shares: other rests keep their rest rows per plant.
+    exact = runs[0].spec.with_(rest="exact", horizon=200)
+    assert owners(exact) == tuple(range(9))
+
+
+def test_the_peak_objective_is_solved_for_every_instant(hdd):
+    """With the rows at instants on the loop's states the peak LP solves (it hit a 30 s limit on 17 state blocks);
+    its peak is no lower than the smallest an independent LP allows at T/8 instants (necessary conditions)."""
+    res = optseek.min_settle_time(hdd, r_max=R_MAX, horizon=M, objective="peak")
+    assert res.instants == "continuous" and res.status == "optimal" and res.objective_status == "optimal"
+    assert res.ks == 5 and res.between.ks == res.ks
+    assert check_on_brute_force(hdd.sampled, res) <= 0.05
+    n, G, held = _lp_rows(hdd.sampled)
+    keep = n >= res.ks * LP_FINE
+    A = np.vstack([np.hstack([G[keep], np.zeros((keep.sum(), 1))]), np.hstack([-G[keep], np.zeros((keep.sum(), 1))])])
+    b = np.concatenate([1.05 - held[keep], -(0.95 - held[keep])])
+    eye = np.eye(M)
+    A = np.vstack([A, np.hstack([eye, -np.ones((M, 1))]), np.hstack([-eye, -np.ones((M, 1))])])
+    b = np.concatenate([b, np.zeros(2 * M)])
+    lp = linprog(np.r_[np.zeros(M), 1.0], A_ub=A, b_ub=b, bounds=[(-R_MAX, R_MAX)] * M + [(1.0, R_MAX)], method="highs")
+    assert lp.status == 0, lp.message
+    peak = float(np.max(np.abs(res.r)))
+    # No lower than the relaxation, and near it: optseek's rows at instants are tightened to leave room for the
+    # proved gaps (about 6 % of the band here), which costs a little peak (0.6 % when written).
+    assert lp.fun - 1e-6 <= peak <= 1.03 * lp.fun
