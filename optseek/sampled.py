@@ -224,6 +224,7 @@ class SampledPlant:
         n, tau = self.order, self.delay
         X = np.zeros((s.size, n, n + 1))
         Xu = np.zeros((s.size, n))
+        self._chain([tau, *s, *(s[s > tau] - tau)])
         _, G_tau = self._exp(tau)
         for i, si in enumerate(s):
             if si <= tau:
@@ -234,6 +235,31 @@ class SampledPlant:
                 E2, G2 = self._exp(float(si - tau))
                 X[i, :, :n], X[i, :, n], Xu[i] = E, (E2 @ G_tau)[:, 0], G2[:, 0]
         return X, Xu, s < tau, s
+
+    def _chain(self, durations: Sequence[float]) -> None:
+        """Put every duration's :meth:`_exp` in the cache from a few exponentials: ``e^{M(a + b)} = e^{Ma} e^{Mb}``.
+
+        The offsets of a grid are multiples of its step and of the pieces the delay cuts, so walking the
+        sorted durations needs an exponential per distinct increment (three on ``ieej_hdd``'s grid, where each
+        offset's own took 27 per drive); the products add a rounding per step, far below the lifting's
+        tolerance against the brute force.
+        """
+        cache: dict[float, tuple[np.ndarray, np.ndarray]] = self.__dict__.setdefault("_exp_cache", {})
+        steps: dict[float, tuple[np.ndarray, np.ndarray]] = self.__dict__.setdefault("_step_cache", {})
+        todo = sorted({float(h) for h in durations if float(h) > 0.0 and float(h) not in cache})
+        prev, E, G = 0.0, np.eye(self.order), np.zeros(self.order)
+        for h in sorted({*todo, *(x for x in cache if todo and x < todo[-1])}):
+            if h in cache:  # a known point of the chain: walk on from it
+                prev, (E, Gm) = h, cache[h]
+                G = Gm[:, 0]
+                continue
+            key = float(np.round((h - prev) / self.dt, 12))  # the same increment, whatever its last bits
+            if key not in steps:
+                steps[key] = _exp_pair(self.A, self.B[:, None], h - prev)
+            Ei, Gi = steps[key]
+            E, G = E @ Ei, E @ Gi[:, 0] + G  # e^{M(prev + inc)} = e^{M prev} e^{M inc}
+            cache[h] = (E, G[:, None])
+            prev = h
 
     def _exp(self, h: float) -> tuple[np.ndarray, np.ndarray]:
         """:func:`_exp_pair` of this plant, kept per duration (the lifting and the instant systems share offsets)."""
