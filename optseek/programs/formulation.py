@@ -111,7 +111,8 @@ class SparseProgram:
         s = self.spec
         M = s.horizon
         col = M + (1 if s.objective == "peak" else 0)
-        xcols, row = [], 0
+        xcols: list[int] = []
+        row = 0
         dyn, term, band = [], [], []
         owner = owners(s)
         for i, p in enumerate(s.plants):
