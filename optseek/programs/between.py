@@ -54,7 +54,11 @@ def _full_input(res: SettleBound) -> np.ndarray:
 
 
 def continuous_settle_time(
-    problem: SettleProblem, loop: SampledLoop | Sequence[SampledLoop], points: int
+    problem: SettleProblem,
+    loop: SampledLoop | Sequence[SampledLoop],
+    points: int,
+    *,
+    first: SettleBound | None = None,
 ) -> SettleBound:
     """:func:`~optseek.programs.min_settle_time` with the claim in continuous time on ``loop`` (or several).
 
@@ -74,6 +78,9 @@ def continuous_settle_time(
         input must settle each for every instant, and each gets its own rows between samples.
     points : int
         Grid points per period of the proof (and the offsets rows may be added at).
+    first : SettleBound, optional
+        Round 1's answer at the samples when the caller has it (a compiled
+        :class:`~optseek.programs.SettleProgram`'s), for ``problem`` itself.
 
     Returns
     -------
@@ -88,7 +95,7 @@ def continuous_settle_time(
     if not loops or len(loops) - 1 > len(problem.plants):
         raise ProgramError("continuous_settle_time needs one loop per design plant, the nominal first")
     grids = [lp.grid(points) for lp in loops]
-    first = res = set_settle_time(problem)
+    first = res = set_settle_time(problem) if first is None else first
     lower = first.lower_bound  # rows at the samples are a subset of the instants': a bound in continuous time
     if res.r is None or res.ks is None:
         return dataclasses.replace(

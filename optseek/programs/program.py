@@ -130,8 +130,10 @@ class SettleProgram:
         self.fallback, self.time_limit = fallback, time_limit
         self.max_window: int = get("simulation.max_window") if max_window is None else max_window
         self.resimulate = resimulate
-        #: The system given carries a continuous plant: the claims here are at its samples, and say so.
+        #: The system given carries a continuous plant: :meth:`min_ks` claims for every instant by default.
         self.has_plant = as_sampled(system) is not None
+        self._loops = (as_sampled(system), *(as_sampled(p) for p in plants or ()))
+        self._plants = tuple(as_system(p) for p in plants or ())
         self.search = self._compile()
 
     def _compile(self) -> SettleSearch:
@@ -179,11 +181,64 @@ class SettleProgram:
         band_margin: float = 0.0,
         sensitivity_gains: Sequence[float] | None = DEFAULT_SENSITIVITY,
         lower: int | None = None,
+        intersample: bool | int | None = None,
     ) -> SettleBound:
         """The certified minimum settle time under these bounds (see :func:`~optseek.programs.min_settle_time`).
 
         ``lower``: a lower bound proved by the caller (see :meth:`~optseek.programs.search.SettleSearch.run`).
+
+        ``intersample``: on a system with a continuous plant (a problem such as ``ieej_hdd``, and plants
+        that carry theirs) the claim is for every instant by default, as ``min_settle_time``'s: this
+        compiled program answers at the samples (round 1, warm), and the rounds with rows between samples
+        compile their own (:func:`~optseek.programs.between.continuous_settle_time`).  ``True`` or the grid
+        points per period insist; ``False`` claims at the samples and says so.
         """
+        loops = [lp for lp in self._loops if lp is not None]
+        continuous = intersample is not False and self.has_plant and len(loops) == len(self._loops)
+        if intersample not in (None, False) and not continuous:
+            raise ProgramError(
+                "intersample needs the continuous plant of the system and of every plant: compile the program "
+                "on a problem that carries one (SettleProgram(load_problem('ieej_hdd'))) and members that carry "
+                "theirs, or intersample=False"
+            )
+        why = ""
+        if self.has_plant and not continuous:
+            missing = [i for i, lp in enumerate(self._loops[1:]) if lp is None]
+            why = (
+                "claims at the samples (intersample=False): min_ks() without it, or min_settle_time(problem), "
+                "proves k_s for every instant on the continuous plant"
+                if intersample is False
+                else f"claims at the samples: plants {missing} carry no continuous plant (closed loops alone); give "
+                "members that carry theirs (pop.member(problem, i)) for the claim for every instant"
+            )
+        res = self._min_ks(band, r_max, slew_max, upper, band_margin, sensitivity_gains, lower, note_samples=why)
+        if not continuous:
+            return res
+        from .between import check_points, continuous_settle_time  # between (and problem) build on this module
+        from .problem import SettleProblem
+
+        p = self.probe(self.spec.horizon, band, r_max, slew_max)  # validated, as round 1's
+        problem = SettleProblem.create(
+            self.system, plants=list(self._plants), band=p.band, r_max=p.r_max, slew_max=p.slew_max,
+            horizon=self.spec.horizon, objective=self.spec.objective, rest=self.spec.rest, solver=self.solver,
+            fallback=self.fallback, time_limit=self.time_limit, max_window=self.max_window, band_margin=band_margin,
+            sensitivity_gains=sensitivity_gains, vibration=self.spec.vibration,
+        )  # fmt: skip
+        points = check_points(True if intersample is None else intersample)
+        return continuous_settle_time(problem, loops, points, first=res)
+
+    def _min_ks(
+        self,
+        band: Band | float | None,
+        r_max: float | None,
+        slew_max: float | None,
+        upper: int | None,
+        band_margin: float,
+        sensitivity_gains: Sequence[float] | None,
+        lower: int | None,
+        *,
+        note_samples: str,
+    ) -> SettleBound:
         t0 = time.perf_counter()
         gains = gain_changes(sensitivity_gains)
         p = self.probe(self.spec.horizon, band, r_max, slew_max)
@@ -194,12 +249,8 @@ class SettleProgram:
             band=solve, r_max=p.r_max, slew_max=p.slew_max, upper=upper, objective=self.spec.objective, lower=lower
         )
         note = res.note
-        if self.has_plant:
-            at = (
-                "claims at the samples: SettleProgram compiles the discrete loop; min_settle_time(problem) proves "
-                "k_s for every instant on its continuous plant"
-            )
-            note = f"{note}; {at}" if note else at
+        if note_samples:
+            note = f"{note}; {note_samples}" if note else note_samples
         return dataclasses.replace(
             res,
             note=note,

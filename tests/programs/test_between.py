@@ -86,13 +86,27 @@ def test_a_problem_band_margin_still_leaves_room_to_tighten_the_rows_between_sam
     assert check_on_brute_force(hdd.sampled, res) <= 0.05
 
 
-def test_a_compiled_program_on_a_problem_with_a_plant_says_it_claims_at_the_samples(hdd):
-    """SettleProgram compiles the discrete loop: on ieej_hdd its answer is at the samples and its note says so,
-    naming the call that proves every instant; on a closed loop alone there is nothing to say."""
-    res = optseek.SettleProgram(hdd, horizon=M).min_ks(r_max=R_MAX, sensitivity_gains=None)
-    assert res.instants == "samples" and "claims at the samples" in res.note and "min_settle_time" in res.note
-    bare = optseek.SettleProgram(hdd.system, horizon=M).min_ks(r_max=R_MAX, sensitivity_gains=None)
-    assert "claims at the samples" not in bare.note and bare.ks == res.ks
+def test_a_compiled_program_on_a_problem_with_a_plant_claims_for_every_instant(hdd, nominal):
+    """SettleProgram on ieej_hdd: round 1 from the compiled program, the rounds between samples after it, the
+    same answer as min_settle_time; intersample=False claims at the samples and says so; a closed loop alone has
+    nothing to say and refuses an explicit intersample."""
+    prog = optseek.SettleProgram(hdd, horizon=M)
+    res = prog.min_ks(r_max=R_MAX, sensitivity_gains=None)
+    assert res.instants == "continuous" and (res.ks, res.lower_bound, res.status) == (5, 5, "optimal")
+    assert res.between.ks == 5 and check_on_brute_force(hdd.sampled, res) <= 0.05
+    np.testing.assert_allclose(res.r, nominal.r, atol=1e-6)  # the least-energy input: min_settle_time's
+    at = prog.min_ks(r_max=R_MAX, sensitivity_gains=None, intersample=False)
+    assert at.instants == "samples" and "claims at the samples" in at.note and "min_ks()" in at.note
+    bare = optseek.SettleProgram(hdd.system, horizon=M)
+    b = bare.min_ks(r_max=R_MAX, sensitivity_gains=None)
+    assert "claims at the samples" not in b.note and b.ks == at.ks and b.instants == "samples"
+    with pytest.raises(ProgramError, match="continuous plant"):
+        bare.min_ks(r_max=R_MAX, intersample=True)
+    with pytest.raises(ProgramError, match="intersample must be"):
+        prog.min_ks(r_max=R_MAX, intersample=1)
+    member = load_population("problems/populations/hdd-resonance-12.toml").member(hdd, 0)
+    loops = optseek.SettleProgram(hdd, plants=[member.system], horizon=M).min_ks(r_max=R_MAX, sensitivity_gains=None)
+    assert loops.instants == "samples" and "plants [0] carry no continuous plant" in loops.note
 
 
 def test_samples_only_is_still_available(hdd):
