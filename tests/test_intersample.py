@@ -305,7 +305,18 @@ def test_verify_and_design_inverse_prove_every_instant_by_default_on_plants(tmp_
     pop = tmp_path / "pop.toml"
     pop.write_text('[population]\nkind = "resonance"\ncount = 2\nseed = 11\n')
     design = "problems/designs/hdd-resonance-robust-input.json"
-    base = ["verify", "--problem", "ieej_hdd", "--population", str(pop), "--design", design, "--no-search", "--grid", "2"]
+    base = [
+        "verify",
+        "--problem",
+        "ieej_hdd",
+        "--population",
+        str(pop),
+        "--design",
+        design,
+        "--no-search",
+        "--grid",
+        "2",
+    ]
     assert main([*base, "--json"]) == 0
     assert len(json.loads(capsys.readouterr().out)["between"]["ks"]) == 2
     assert main([*base, "--json", "--no-intersample"]) == 0

@@ -10,9 +10,10 @@ that changes several times per sample period.  :func:`available_solvers` lists t
 
 from .backends import SolverNotFound, available_solvers
 from .certificates import InfeasibilityCertificate
+from .compiled import SettleProgram
 from .multirate import MultirateSettle, multirate_settle_time
 from .params import ProbeParams
-from .program import SettleProgram, sensitivity
+from .program import sensitivity
 from .result import Decision, Probe, Sensitivity, SettleBound
 from .robust import Verification, robust_settle_time
 from .robust_continuous import RobustBetween, robust_between

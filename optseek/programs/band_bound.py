@@ -59,7 +59,7 @@ def certify_real_band(res: SettleBound, program: Any) -> SettleBound:
     ----------
     res : SettleBound
         The answer of a program solved on ``res.solve_band`` (``res.band_margin > 0``).
-    program : SettleProgram
+    program : SamplesProgram
         The same program (plants, horizon, rest, objective, solvers) to search on the real band.
 
     Returns

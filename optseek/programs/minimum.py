@@ -27,7 +27,7 @@ from ..systems import System
 from ..trajectories import bang_bang
 from .band_bound import certify_real_band
 from .problem import SettleProblem
-from .program import DEFAULT_HORIZON, SettleProgram
+from .program import DEFAULT_HORIZON, SamplesProgram
 from .result import SettleBound
 from .spec import min_horizon
 
@@ -112,8 +112,8 @@ def set_settle_time(problem: SettleProblem) -> SettleBound:
     gains = problem.sensitivity_gains
     M = max(DEFAULT_HORIZON, min_horizon(allp)) if horizon is None else horizon
 
-    def compile_at(M: int) -> SettleProgram:
-        return SettleProgram(
+    def compile_at(M: int) -> SamplesProgram:
+        return SamplesProgram(
             H,
             horizon=M,
             plants=list(allp[1:]),

@@ -1,11 +1,13 @@
-"""The compiled settle program: build once, then ask with new bounds, bands and margins.
+"""The compiled settle program at the samples: build once, then ask with new bounds, bands and margins.
 
-In the idiom of cvxportfolio, :class:`SettleProgram` compiles the program
-for a system, horizon, plant set and objective once; :meth:`~SettleProgram.min_ks`
-and :meth:`~SettleProgram.feasible` only update bounds, so a study that asks
+In the idiom of cvxportfolio, :class:`SamplesProgram` compiles the program
+for a system, horizon, plant set and objective once; :meth:`~SamplesProgram.min_ks`
+and :meth:`~SamplesProgram.feasible` only update bounds, so a study that asks
 the same system many questions pays the compilation once.
 :func:`~optseek.programs.min_settle_time` is a thin wrapper that adds the
-closed-form incumbent and the automatic horizon.
+closed-form incumbent and the automatic horizon.  The public
+:class:`~optseek.programs.SettleProgram` (:mod:`.compiled`) is this program with the claim for
+every instant on a system that carries its continuous plant.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ __all__ = [
     "DEFAULT_HORIZON",
     "DEFAULT_SENSITIVITY",
     "MAX_BAND_MARGIN",
-    "SettleProgram",
+    "SamplesProgram",
     "gain_changes",
     "margin_band",
     "sensitivity",
@@ -69,8 +71,11 @@ def margin_band(band: Band, band_margin: float) -> Band:
     return Band(band.target, band.below * (1 - band_margin), band.above * (1 - band_margin))
 
 
-class SettleProgram:
-    """A settle-constrained program compiled once for a system, horizon, plant set and objective.
+class SamplesProgram:
+    """A settle-constrained program compiled once for a system, horizon, plant set and objective, at the samples.
+
+    The engine of :class:`~optseek.programs.SettleProgram` (which adds the claim for every instant on a
+    system with a continuous plant) and of every program this package compiles.
 
     Parameters
     ----------
@@ -97,7 +102,8 @@ class SettleProgram:
     Examples
     --------
     >>> import optseek
-    >>> prog = optseek.SettleProgram(optseek.load_problem("stw").system, horizon=100)
+    >>> from optseek.programs.program import SamplesProgram
+    >>> prog = SamplesProgram(optseek.load_problem("stw").system, horizon=100)
     >>> prog.min_ks(r_max=2.0).ks
     4
     >>> prog.feasible(3, r_max=2.0).verdict
@@ -130,10 +136,10 @@ class SettleProgram:
         self.fallback, self.time_limit = fallback, time_limit
         self.max_window: int = get("simulation.max_window") if max_window is None else max_window
         self.resimulate = resimulate
-        #: The system given carries a continuous plant: :meth:`min_ks` claims for every instant by default.
-        self.has_plant = as_sampled(system) is not None
-        self._loops = (as_sampled(system), *(as_sampled(p) for p in plants or ()))
-        self._plants = tuple(as_system(p) for p in plants or ())
+        #: The continuous plants the system and each plant carry (None for a closed loop alone).
+        self.loops = (as_sampled(system), *(as_sampled(p) for p in plants or ()))
+        self.has_plant = self.loops[0] is not None
+        self.plants = tuple(as_system(p) for p in plants or ())
         self.search = self._compile()
 
     def _compile(self) -> SettleSearch:
@@ -181,51 +187,12 @@ class SettleProgram:
         band_margin: float = 0.0,
         sensitivity_gains: Sequence[float] | None = DEFAULT_SENSITIVITY,
         lower: int | None = None,
-        intersample: bool | int | None = None,
     ) -> SettleBound:
-        """The certified minimum settle time under these bounds (see :func:`~optseek.programs.min_settle_time`).
+        """The certified minimum settle time at the samples (see :func:`~optseek.programs.min_settle_time`).
 
         ``lower``: a lower bound proved by the caller (see :meth:`~optseek.programs.search.SettleSearch.run`).
-
-        ``intersample``: on a system with a continuous plant (a problem such as ``ieej_hdd``, and plants
-        that carry theirs) the claim is for every instant by default, as ``min_settle_time``'s: this
-        compiled program answers at the samples (round 1, warm), and the rounds with rows between samples
-        compile their own (:func:`~optseek.programs.between.continuous_settle_time`).  ``True`` or the grid
-        points per period insist; ``False`` claims at the samples and says so.
         """
-        loops = [lp for lp in self._loops if lp is not None]
-        continuous = intersample is not False and self.has_plant and len(loops) == len(self._loops)
-        if intersample not in (None, False) and not continuous:
-            raise ProgramError(
-                "intersample needs the continuous plant of the system and of every plant: compile the program "
-                "on a problem that carries one (SettleProgram(load_problem('ieej_hdd'))) and members that carry "
-                "theirs, or intersample=False"
-            )
-        why = ""
-        if self.has_plant and not continuous:
-            missing = [i for i, lp in enumerate(self._loops[1:]) if lp is None]
-            why = (
-                "claims at the samples (intersample=False): min_ks() without it, or min_settle_time(problem), "
-                "proves k_s for every instant on the continuous plant"
-                if intersample is False
-                else f"claims at the samples: plants {missing} carry no continuous plant (closed loops alone); give "
-                "members that carry theirs (pop.member(problem, i)) for the claim for every instant"
-            )
-        res = self._min_ks(band, r_max, slew_max, upper, band_margin, sensitivity_gains, lower, note_samples=why)
-        if not continuous:
-            return res
-        from .between import check_points, continuous_settle_time  # between (and problem) build on this module
-        from .problem import SettleProblem
-
-        p = self.probe(self.spec.horizon, band, r_max, slew_max)  # validated, as round 1's
-        problem = SettleProblem.create(
-            self.system, plants=list(self._plants), band=p.band, r_max=p.r_max, slew_max=p.slew_max,
-            horizon=self.spec.horizon, objective=self.spec.objective, rest=self.spec.rest, solver=self.solver,
-            fallback=self.fallback, time_limit=self.time_limit, max_window=self.max_window, band_margin=band_margin,
-            sensitivity_gains=sensitivity_gains, vibration=self.spec.vibration,
-        )  # fmt: skip
-        points = check_points(True if intersample is None else intersample)
-        return continuous_settle_time(problem, loops, points, first=res)
+        return self._min_ks(band, r_max, slew_max, upper, band_margin, sensitivity_gains, lower, note_samples="")
 
     def _min_ks(
         self,

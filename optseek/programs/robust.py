@@ -39,7 +39,7 @@ from ..vibration import VibrationLimit
 from .band_bound import certify_real_band
 from .minimum import set_settle_time
 from .problem import SettleProblem
-from .program import SettleProgram
+from .program import SamplesProgram
 from .result import SettleBound, Verification
 from .spec import plant_key
 from .stall import STALL_POINTS, diagnose, label, violations
@@ -342,14 +342,14 @@ def _verification(
 
 
 def _program(plants: Sequence[System], res: SettleBound, problem: SettleProblem, **over: Any) -> Any:
-    """A :class:`~.program.SettleProgram` like the one that gave ``res`` (its spec), over ``plants``."""
+    """A :class:`~.program.SamplesProgram` like the one that gave ``res`` (its spec), over ``plants``."""
 
     spec = res.spec
     opts: dict[str, Any] = dict(
         plants=list(plants), horizon=spec.horizon, objective=spec.objective, rest=spec.rest, band=problem.band,
         solver=problem.solver, fallback=None, time_limit=problem.time_limit, vibration=spec.vibration,
     )  # fmt: skip
-    return SettleProgram(spec.plants[0], **(opts | over))
+    return SamplesProgram(spec.plants[0], **(opts | over))
 
 
 def _certify(res: SettleBound, fallback: str | None, problem: SettleProblem) -> SettleBound:

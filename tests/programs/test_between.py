@@ -212,3 +212,17 @@ def test_the_peak_objective_is_solved_for_every_instant(hdd):
     # No lower than the relaxation, and near it: optseek's rows at instants are tightened to leave room for the
     # proved gaps (about 6 % of the band here), which costs a little peak (0.6 % when written).
     assert lp.fun - 1e-6 <= peak <= 1.03 * lp.fun
+
+
+def test_a_members_instants_read_the_members_states(hdd):
+    """In a design set, each loop's instants share that loop's plant, not the nominal's (formulation.owners)."""
+    from optseek.programs.formulation import owners
+
+    member = load_population("problems/populations/hdd-resonance-12.toml").member(hdd, 2)
+    offs = tuple(member.sampled.grid(16)[1:9])
+    shared = [member.system, *member.sampled.instant_systems(offs, like=member.system)]
+    own = [member.system, *member.sampled.instant_systems(offs)]
+    runs = [optseek.min_settle_time(hdd, plants=p, r_max=3, horizon=100, intersample=False) for p in (shared, own)]
+    assert owners(runs[0].spec) == (0, *(1,) * 9)
+    assert [(r.ks, r.lower_bound, r.status) for r in runs] == [(runs[1].ks, runs[1].lower_bound, "optimal")] * 2
+    np.testing.assert_allclose(runs[0].r, runs[1].r, atol=1e-6)

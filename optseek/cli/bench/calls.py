@@ -47,9 +47,9 @@ from ...errors import OptseekError
 from ...inverses import METHODS
 from ...population import loop_gain
 from ...problem import load_problem
+from ...programs import SettleProgram
 from ...programs.backends import get_backend
 from ...programs.formulation import SparseProgram
-from ...programs.program import SettleProgram
 from ...programs.search import SettleSearch
 from ...programs.settle_time import min_settle_time
 from ...programs.spec import ProgramSpec
