@@ -884,7 +884,7 @@ REGRESSIONS = (
         "xcols.append(col if own else xcols[owner[i]])",
         "xcols.append(col if own else xcols[0])",
         "a design-set member's rows at instants read the nominal loop's states",
-        tests=("tests/programs/test_between.py",),
+        tests=("tests/programs/test_between.py::test_a_members_instants_read_the_members_states",),
     ),
     Regression(
         "instants_share_any_rest",
@@ -892,14 +892,16 @@ REGRESSIONS = (
         '        j = seen.get(key) if spec.rest == "hold" else None',
         "        j = seen.get(key)",
         "plants share states under a rest whose rows are per plant",
-        tests=("tests/programs/test_between.py",),
+        tests=(
+            "tests/programs/test_between.py::test_rows_at_instants_on_the_loops_state_are_the_rows_of_their_own_states",
+        ),
     ),
     Regression(
-        "basis_fit_drops_the_imaginary_part",
+        "basis_fit_on_the_transposed_state",
         "optseek/basis.py",
-        "    lhs = np.vstack([G.real, G.imag])",
-        "    lhs = np.vstack([G.real, 0 * G.imag])",
-        "the rows on the program's states are fitted on half the frequency response",
+        "    G = np.array([np.linalg.solve(zj * eye_n - like.A, b) for zj in z])  # (points, n)",
+        "    G = np.array([np.linalg.solve(zj * eye_n - like.A.T, b) for zj in z])  # (points, n)",
+        "the rows on the program's states are fitted on another realization's response",
         tests=("tests/test_basis.py",),
     ),
     Regression(
@@ -916,7 +918,9 @@ REGRESSIONS = (
         "        continuous = intersample is not False and self.has_plant and len(loops) == len(self.loops)",
         "        continuous = False",
         "SettleProgram on a problem with a plant claims at the samples by default",
-        tests=("tests/programs/test_between.py",),
+        tests=(
+            "tests/programs/test_between.py::test_a_compiled_program_on_a_problem_with_a_plant_claims_for_every_instant",
+        ),
     ),
     Regression(
         "verify_defaults_to_the_samples",

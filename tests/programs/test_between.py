@@ -214,15 +214,43 @@ def test_the_peak_objective_is_solved_for_every_instant(hdd):
     assert lp.fun - 1e-6 <= peak <= 1.03 * lp.fun
 
 
-def test_a_members_instants_read_the_members_states(hdd):
-    """In a design set, each loop's instants share that loop's plant, not the nominal's (formulation.owners)."""
+def _states_for(program, r):
+    """The variable vector of ``program`` for the input ``r``: each state block simulated from its own plant."""
     from optseek.programs.formulation import owners
+
+    spec, L = program.spec, program.layout
+    M = spec.horizon
+    z = np.zeros(L.ncol)
+    z[:M] = r
+    for i, p in enumerate(spec.plants):
+        if owners(spec)[i] != i:
+            continue
+        ss = p.realization
+        x = np.zeros(ss.order)
+        for k in range(M):
+            x = ss.A @ x + ss.B[:, 0] * r[k]
+            z[L.xcols[i] + k * ss.order : L.xcols[i] + (k + 1) * ss.order] = x
+    return z
+
+
+def test_a_members_instants_read_the_members_states(hdd):
+    """In a design set, each loop's instants share that loop's plant, not the nominal's (formulation.owners): the
+    sparse rows of the shared program give every plant's band rows the values a state block of its own gives."""
+    from optseek.programs.formulation import SparseProgram, owners
 
     member = load_population("problems/populations/hdd-resonance-12.toml").member(hdd, 2)
     offs = tuple(member.sampled.grid(16)[1:9])
-    shared = [member.system, *member.sampled.instant_systems(offs, like=member.system)]
-    own = [member.system, *member.sampled.instant_systems(offs)]
-    runs = [optseek.min_settle_time(hdd, plants=p, r_max=3, horizon=100, intersample=False) for p in (shared, own)]
-    assert owners(runs[0].spec) == (0, *(1,) * 9)
-    assert [(r.ks, r.lower_bound, r.status) for r in runs] == [(runs[1].ks, runs[1].lower_bound, "optimal")] * 2
-    np.testing.assert_allclose(runs[0].r, runs[1].r, atol=1e-6)
+    shared = (hdd.system, member.system, *member.sampled.instant_systems(offs, like=member.system))
+    own = (hdd.system, member.system, *member.sampled.instant_systems(offs))
+    spec = optseek.min_settle_time(hdd, plants=[member.system], r_max=3, horizon=100, intersample=False).spec
+    progs = [SparseProgram(spec.with_(plants=p)) for p in (shared, own)]
+    assert owners(progs[0].spec) == (0, 1, *(1,) * 8) and owners(progs[1].spec) == tuple(range(10))
+    r = np.random.default_rng(3).uniform(-3, 3, spec.horizon)
+    rows = []
+    for prog in progs:
+        L = prog.layout
+        v = prog.matrix @ _states_for(prog, r)
+        n0 = spec.plants[0].realization.order
+        assert np.allclose(v[L.dyn[0] : L.dyn[0] + n0 * spec.horizon], 0.0, atol=1e-9)  # the dynamics hold
+        rows.append(np.concatenate([v[b : b + spec.band_rows] for b in L.band]))
+    assert np.max(np.abs(rows[0] - rows[1])) <= 1e-9 * np.max(np.abs(rows[1]))
