@@ -97,7 +97,11 @@ FILTER_ROW = "| **order-21 LP filter**"
 FILTER_DESIGN = "problems/designs/hdd-resonance-order21.json"
 ROBUST_ROW = "| **robust input, defaults**"
 ROBUST_DESIGN = "problems/designs/hdd-resonance-robust-input.json"
-VERIFY = "optseek verify --problem ieej_hdd --population problems/populations/hdd-resonance-1000.toml --json --design"
+#: At the samples, as the README's rows (the intersample guide's tables check every instant on the same members).
+VERIFY = (
+    "optseek verify --problem ieej_hdd --population problems/populations/hdd-resonance-1000.toml --json "
+    "--no-intersample --design"
+)
 
 
 def _check_design_row(row: str, path: str) -> list[str]:

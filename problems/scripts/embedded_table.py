@@ -72,7 +72,9 @@ def main() -> None:
         ref = None
         for fmt in args.formats.split(","):
             fixed = quantize(src, format=fmt, structure=structure, d=d)
-            chk = check_quantized(pb, src, fixed, pop, d=d, reference=ref)
+            # The table's columns are at the samples (export --population proves every member for every instant;
+            # on 1000 HDD members, twice per format, that is minutes more): intersample off.
+            chk = check_quantized(pb, src, fixed, pop, d=d, reference=ref, intersample=False)
             ref = ref or chk
             sets = " / ".join(_ks(s.worst_ks) for s in chk.verified.checked_sets.values())
             cost = implementation_cost(fixed)
