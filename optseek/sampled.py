@@ -240,7 +240,7 @@ class SampledPlant:
         """Put every duration's :meth:`_exp` in the cache from a few exponentials: ``e^{M(a + b)} = e^{Ma} e^{Mb}``.
 
         The offsets of a grid are multiples of its step and of the pieces the delay cuts, so walking the
-        sorted durations needs an exponential per distinct increment (three on ``ieej_hdd``'s grid, where each
+        sorted durations needs an exponential per distinct increment (four on ``ieej_hdd``'s grid, where each
         offset's own took 27 per drive); the products add a rounding per step, far below the lifting's
         tolerance against the brute force.
         """

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..batch import evaluate
 from ..errors import InputError
+from ..inverses.base import Inverse
 from ..members_between import BetweenOnMembers, verify_between
 from ..population import NominalLike, Population
 from ..programs.robust import robust_settle_time
@@ -109,9 +110,9 @@ class PopulationCheck:
 
 
 def between_of(
-    nominal: NominalLike, pop: Population | None, cand: Candidate, H: System, kp: int, ds: DesignSet, points: int | None
+    nominal: NominalLike, pop: Population | None, design: Inverse, ds: DesignSet, points: int | None
 ) -> BetweenOnMembers | None:
-    """The filter ``cand`` proved for every instant on each of ``pop``'s members (``None`` for the samples alone).
+    """``design`` proved for every instant on each of ``pop``'s members (``None`` for the samples alone).
 
     Parameters
     ----------
@@ -119,12 +120,8 @@ def between_of(
         The nominal problem (with its continuous plant).
     pop : Population or None
         The population (``points`` is ``None`` without one).
-    cand : Candidate
-        The design.
-    H : System
-        The nominal closed loop the filter inverts.
-    kp : int
-        Poles at the origin.
+    design : Inverse
+        The filter (:attr:`~.result.FixedOrderDesign.inverse`).
     ds : DesignSet
         Its trajectories and band.
     points : int or None
@@ -136,8 +133,7 @@ def between_of(
     """
     if points is None or pop is None:
         return None
-    inv = filter_inverse(H, cand.num, cand.den, kp=kp, options={})
-    return verify_between(nominal, pop, inv, list(ds.trajectories), band=ds.band, points=points)
+    return verify_between(nominal, pop, design, list(ds.trajectories), band=ds.band, points=points)
 
 
 def closed_form_worst(

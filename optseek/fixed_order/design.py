@@ -10,6 +10,7 @@ cases on the same members and, optionally, the robust settle program's.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -285,13 +286,14 @@ def design_inverse(
     note = "" if agree else f"the design set and the verification set disagree after {rounds} rounds"
     if von is not None and w == NEVER:  # not a disagreement to fix with rounds: points no input settles
         note = f"{_never_settled(von)} never settle (unstable loops?): narrow the population's ranges"
-    return FixedOrderDesign(
+    out = FixedOrderDesign(
         chosen, success, cand.num, cand.den, kp, order, d_out, rho, w if success else None, ks, cand.k_target,
         design_ks, len(ds.plants), rounds, cand.certified_lower, closed, bound, solver, tuple(starts), note, H, dt,
         program_design_ks=bound_design, agree=agree, guarantee=von.guarantee if von is not None else "sampled",
         verified_on=von, band_margin=ds0.band_margin,
-        between=between_of(nominal, pop, cand, H, kp, ds0, points) if success else None,
     )  # fmt: skip
+    # The filter for every instant is the result's own inverse, proved on the members (the samples' claim above).
+    return dataclasses.replace(out, between=between_of(nominal, pop, out.inverse, ds0, points)) if success else out
 
 
 def _never_settled(von: VerifiedOn) -> str:

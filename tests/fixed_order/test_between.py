@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from types import SimpleNamespace
-
 import numpy as np
 import pytest
 
@@ -62,8 +60,8 @@ def test_between_of_proves_the_shipped_filter_as_verify_between_does(hdd, pop2):
     f = load_design("problems/designs/hdd-resonance-order21.json", hdd)
     inv = f.inverse
     ds = DesignSet((hdd.system,), (4,), 200, hdd.band, None, 0.0)
-    got = between_of(hdd, pop2, SimpleNamespace(num=inv.num, den=inv.den), hdd.system, inv.kp, ds, 8)
+    got = between_of(hdd, pop2, inv, ds, 8)
     ref = verify_between(hdd, pop2, inv, optseek.bang_bang(4), band=hdd.band, points=8)
     assert got is not None and got.ks == ref.ks and got.ks_samples == ref.ks_samples
     assert all(k is not None and k >= s for k, s in zip(got.ks, got.ks_samples, strict=True))
-    assert between_of(hdd, pop2, SimpleNamespace(num=inv.num, den=inv.den), hdd.system, inv.kp, ds, None) is None
+    assert between_of(hdd, pop2, inv, ds, None) is None

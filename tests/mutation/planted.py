@@ -865,8 +865,8 @@ REGRESSIONS = (
     Regression(
         "design_between_dropped",
         "optseek/fixed_order/design.py",
-        "between=between_of(nominal, pop, cand, H, kp, ds0, points) if success else None,",
-        "between=None,",
+        "between=between_of(nominal, pop, out.inverse, ds0, points)) if success else out",
+        "between=None) if success else out",
         "a fixed-order design on members with plants is evaluated at the samples alone",
         tests=("tests/fixed_order/test_between.py",),
     ),
