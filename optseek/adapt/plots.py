@@ -31,7 +31,10 @@ def _ks(values: Any) -> np.ndarray:
 
 
 def plot_drive(result: Any, ax: Any = None, **kwargs: Any) -> Any:
-    """One drive: true ``k_s`` after each seek, measured ``k_s`` of each seek, own optimum.
+    """One drive: true ``k_s`` against the physical seeks made, each step's measured ``k_s``, own optimum.
+
+    The x axis counts physical seeks (repeats included) when the result records them
+    (``seeks_by_step``), else steps.
 
     Parameters
     ----------
@@ -47,20 +50,23 @@ def plot_drive(result: Any, ax: Any = None, **kwargs: Any) -> Any:
     Axes
     """
     ax = new_axes(ax)
-    seeks = np.arange(len(result.ks_by_seek))
+    by_step = tuple(getattr(result, "seeks_by_step", ()))
+    physical = len(by_step) == len(result.measured_ks_by_seek) > 0
+    seeks = np.array([0, *by_step]) if physical else np.arange(len(result.ks_by_seek))
     ax.plot(seeks, _ks(result.ks_by_seek), drawstyle="steps-post", **(style(0) | kwargs), label="true $k_s$ (accepted)")
-    ax.plot(seeks[1:], result.measured_ks_by_seek, linestyle="none", marker="x", color="C1", label="measured $k_s$")
+    firsts = np.array([0, *by_step[:-1]]) + 1 if physical else seeks[1:]  # each step's first seek
+    ax.plot(firsts, result.measured_ks_by_seek, linestyle="none", marker="x", color="C1", label="measured $k_s$")
     if result.own_optimum is not None:
         ax.axhline(result.own_optimum, color="C2", linestyle=":", label=f"own optimum {result.own_optimum}")
     ax.set_title(f"drive {result.member}, law {result.law}")
-    ax.set_xlabel("seek")
+    ax.set_xlabel("physical seeks (repeats included)" if physical else "step")
     ax.set_ylabel("$k_s$ [samples]")
     ax.legend(fontsize=7)
     return ax
 
 
 def plot_convergence(report: Any, ax: Any = None, **kwargs: Any) -> Any:
-    """Median and worst true ``k_s`` over the drives after each seek, with the own optima's.
+    """Median and worst true ``k_s`` over the drives after each step, with the own optima (seeks in the title).
 
     Parameters
     ----------
@@ -83,8 +89,10 @@ def plot_convergence(report: Any, ax: Any = None, **kwargs: Any) -> Any:
     if np.any(np.isfinite(own)):
         ax.axhline(float(np.nanmedian(own)), color="C0", linestyle=":", label="median own optimum")
         ax.axhline(float(np.nanmax(own)), color="C1", linestyle=":", label="worst own optimum")
-    ax.set_title(f"{report.problem}: law {report.law}, {len(report.drives)} drives, noise {report.noise:g}")
-    ax.set_xlabel("seek (0: the nominal starting design)")
+    phys = getattr(report, "physical_seeks", {}).get("median")
+    spent = "" if phys is None else f", {phys:g} physical seeks per drive (median)"
+    ax.set_title(f"{report.problem}: law {report.law}, {len(report.drives)} drives, noise {report.noise:g}{spent}")
+    ax.set_xlabel("step (0: the nominal starting design; each step one proposal and its repeats)")
     ax.set_ylabel("true $k_s$ over the drives [samples]")
     ax.legend(fontsize=7)
     return ax
@@ -118,7 +126,7 @@ def plot_laws(reports: Any, ax: Any = None, *, gap: bool = True) -> Any:
     first = reports[0] if len(reports) else None
     if first is not None:
         ax.set_title(f"{first.problem}: {len(first.drives)} drives, noise {first.noise:g}")
-    ax.set_xlabel("seek (0: the nominal starting design)")
+    ax.set_xlabel("step (0: the nominal starting design)")
     ax.set_ylabel("true $k_s$ - own optimum [samples]" if gap else "true $k_s$ [samples]")
     ax.legend(fontsize=7)
     return ax

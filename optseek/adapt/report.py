@@ -22,10 +22,11 @@ from ..errors import InputError, UnstableSystemError
 from ..population import NominalLike, Population
 from ..problem import Problem
 from ..results import Result
+from .budget import DEFAULT_MAX_SEEKS, check_budget
 from .drive import DEFAULT_WINDOW, Drive, Runout
 from .laws import ADAPT_BAND_MARGIN, AdaptContext, make_law
 from .plots import plot_convergence
-from .run import EVALUATION_SEEKS, DriveAdaptation, adapt_drive, check_seeks
+from .run import EVALUATION_SEEKS, DriveAdaptation, adapt_drive, check_seeks, resolve_steps
 
 __all__ = ["AdaptReport", "adapt_population", "ks_statistic", "require_stable_drives"]
 
@@ -119,6 +120,14 @@ class AdaptReport(Result):
         Sample period.
     start_d, start_td : int or None
         The starting design's trajectory ``d`` and its ``t_d`` in samples (its own settle time).
+    max_seeks : int or None
+        The budget of physical seeks per drive (``None``: none).
+
+    Notes
+    -----
+    ``seeks`` and the ``*_by_seek`` names count *steps* (one proposal judged each; the names are
+    kept); :attr:`physical_seeks` counts what the drives paid for.  A drive whose budget ended before
+    its last step keeps its design for the steps it did not make.
     """
 
     problem: str
@@ -133,6 +142,23 @@ class AdaptReport(Result):
     dt: float = 1.0
     start_d: int | None = None
     start_td: int | None = None
+    max_seeks: int | None = None
+
+    @property
+    def steps(self) -> int:
+        """Steps asked of each drive (the same as :attr:`seeks`, its former name)."""
+        return self.seeks
+
+    @property
+    def physical_seeks(self) -> dict[str, float | int | None]:
+        """The physical seeks per drive (steps, repeats and evaluation seeks): median, worst and total."""
+        n = [d.physical_seeks for d in self.drives]
+        return {"median": ks_statistic(n, "median"), "worst": ks_statistic(n, "worst"), "total": sum(n)}
+
+    @property
+    def budget_exhausted(self) -> int:
+        """Drives whose budget stopped a step or cut a proof short."""
+        return sum(d.budget_exhausted for d in self.drives)
 
     @property
     def own_optimum(self) -> dict[str, float | int | None]:
@@ -184,6 +210,9 @@ class AdaptReport(Result):
             "repeat_seeks": self.repeat_seeks,
             "refined_ties": self.refined_ties,
             "handovers": self.handovers,
+            "steps": self.steps,
+            "physical_seeks": self.physical_seeks,
+            "budget_exhausted": self.budget_exhausted,
         }
 
     def to_pandas(self) -> Any:
@@ -204,6 +233,8 @@ class AdaptReport(Result):
                     "reverted": d.reverted,
                     "repeat_seeks": d.repeat_seeks,
                     "seeks_total": d.seeks_total,
+                    "physical_seeks": d.physical_seeks,
+                    "steps": d.steps,
                     "handover": bool(d.info.get("handover")),
                     "measured_before": d.measured_before,
                     "measured_after": d.measured_after,
@@ -232,6 +263,7 @@ class _Job:
     seed: int
     evaluation_seeks: int
     optimum: bool
+    max_seeks: int | None = DEFAULT_MAX_SEEKS
 
 
 def _run(job: _Job, members: Sequence[int]) -> list[DriveAdaptation]:
@@ -255,6 +287,7 @@ def _run(job: _Job, members: Sequence[int]) -> list[DriveAdaptation]:
                 job.ctx,
                 seeks=job.seeks,
                 evaluation_seeks=job.evaluation_seeks,
+                max_seeks=job.max_seeks,
                 optimum=job.optimum,
                 **job.options,
             )
@@ -267,7 +300,7 @@ def adapt_population(
     population: Population,
     law: str = "ident",
     *,
-    seeks: int = 10,
+    seeks: int | None = None,
     noise: float = 0.01,
     runout: Runout | float | None = None,
     r_max: float | None = None,
@@ -283,6 +316,8 @@ def adapt_population(
     progress: Callable[[int], None] | None = None,
     law_options: dict[str, Any] | None = None,
     model: Population | None = None,
+    steps: int | None = None,
+    max_seeks: int | None = DEFAULT_MAX_SEEKS,
 ) -> AdaptReport:
     """Adapt every drive of ``population`` from its own seeks, starting from the nominal design.
 
@@ -294,8 +329,8 @@ def adapt_population(
         The drives (each member one drive; the model-based laws see only its structure, or ``model``'s).
     law : str
         A key of :data:`~.laws.LAWS`: ``"ident"``, ``"ilc"``, ``"inverse"`` or ``"kernel"``.
-    seeks : int
-        Seeks per drive (the first runs the starting design).
+    seeks : int, optional
+        The former name of ``steps``.
     noise : float
         Measurement noise, a fraction of the step.
     runout : Runout or float, optional
@@ -331,6 +366,12 @@ def adapt_population(
         The model structure the laws are told (its parameters and declared range; default
         ``population``): drives drawn from a wider population than the model declares are drives
         the model does not describe.
+    steps : int, optional
+        Steps per drive, each one proposal judged (the first runs the starting design); default 10.
+    max_seeks : int or None
+        The budget of physical seeks per drive, repeats and evaluation seeks included (default
+        :data:`~.budget.DEFAULT_MAX_SEEKS`; ``None``: none): :func:`~.run.adapt_drive`.
+
     Returns
     -------
     AdaptReport
@@ -376,11 +417,13 @@ def adapt_population(
     opts = dict(law_options or {})
     if isinstance(runout, (int, float)):
         runout = Runout(float(runout))
-    job = _Job(ctx, population, law, opts, seeks, noise, runout, seed, evaluation_seeks, optimum)
+    seeks = resolve_steps(seeks, steps)
+    check_seeks(seeks, evaluation_seeks)
+    check_budget(max_seeks, evaluation_seeks)
+    job = _Job(ctx, population, law, opts, seeks, noise, runout, seed, evaluation_seeks, optimum, max_seeks)
     # Fail fast on a bad law, option, seek count or noise: before any drive's work.
     Drive.of(population, problem, idx[0], band=problem.band, noise=noise, runout=runout, seed=seed, window=window)
     make_law(law, ctx, **opts)
-    check_seeks(seeks, evaluation_seeks)
     size = max(1, min(CHUNK, -(-len(idx) // workers)))  # every worker gets work, even for a few members
     chunks = [idx[k : k + size] for k in range(0, len(idx), size)]
     results: list[DriveAdaptation] = []
@@ -403,10 +446,11 @@ def adapt_population(
         noise=float(noise),
         runout=0.0 if runout is None else float(runout.amplitude),
         r_max=r_max,
-        median_ks_by_seek=tuple(ks_statistic([d.ks_by_seek[j] for d in results], "median") for j in range(n)),
-        worst_ks_by_seek=tuple(ks_statistic([d.ks_by_seek[j] for d in results], "worst") for j in range(n)),
+        median_ks_by_seek=tuple(ks_statistic([d.ks_after_step(j) for d in results], "median") for j in range(n)),
+        worst_ks_by_seek=tuple(ks_statistic([d.ks_after_step(j) for d in results], "worst") for j in range(n)),
         drives=tuple(results),
         dt=problem.dt,
         start_d=ctx.start().d,
         start_td=ctx.start_td(),
+        max_seeks=max_seeks,
     )

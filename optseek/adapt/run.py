@@ -1,33 +1,36 @@
 """The adaptation loop: seek, let the law propose, try the update, keep it only when its seeks prove it no worse.
 
-Step 1 runs the starting design (data only).  Each later step runs the law's proposal (the accepted
-design once more when it has none) and asks the safeguard (:func:`~.safeguard.decide`): while the
-two designs' brackets on their true settles overlap, the one with fewer seeks is sought again
-(a *repeat*, counted in ``repeats_by_seek`` and seen by the law as data), up to
-:data:`~.safeguard.MAX_LOOKS` seeks of each; the update is kept when its bracket proves it no
-later than the accepted design, reverted otherwise.  After each step the accepted design's *true*
-settle time on the drive (noise-free, tail proved) is recorded: that is ``ks_by_seek``, starting
-with the starting design's.  The drive's own optimum is the certified minimum settle time of its
-true loop with the same bounds, inputs held after the horizon (:func:`own_optimum`).
+A *step* is one proposal judged; a *physical seek* is one call to :meth:`~.drive.Drive.seek`, what
+the drive pays for.  Step 1 runs the starting design (data only).  Each later step runs the law's
+proposal (the accepted design once more when it has none) and asks the safeguard
+(:func:`~.safeguard.decide`): while the two designs' brackets on their true settles overlap, one is
+sought again (a *repeat*, counted in ``repeats_by_seek`` and seen by the law as data; the design
+whose bracket is still open, :func:`~.budget.choose`), up to :data:`~.safeguard.MAX_LOOKS` seeks of
+each; the update is kept when its bracket proves it no later than the accepted design, reverted
+otherwise.  Every seek is drawn from the budget ``max_seeks`` (:mod:`.budget`): a step starts only
+while a seek is left, and an update whose proof the seeks left cannot buy is reverted.  After each
+step the accepted design's *true* settle time on the drive (noise-free, tail proved) is recorded:
+that is ``ks_by_seek``, starting with the starting design's, and ``seeks_by_step`` is the physical
+seeks made by then.  The drive's own optimum is the certified minimum settle time of its true loop
+with the same bounds, inputs held after the horizon (:func:`~.optimum.own_optimum`).
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from ..checks import is_int
-from ..errors import InputError, OptseekError
-from ..programs import min_settle_time
-from ..results import Result
-from ..systems import System
+from ..errors import InputError
+from .adaptation import DriveAdaptation
+from .budget import DEFAULT_MAX_SEEKS, SeekBudget, check_budget, choose
 from .drive import Drive, measured_ks
 from .feedforward import Feedforward, FilterInput, InputSequence, true_ks_between
 from .laws import AdaptContext, AdaptLaw, SeekRecord, make_law, peak_input
-from .plots import plot_drive
+from .optimum import own_optimum, own_optimum_between
 from .safeguard import Evidence, Look, Spread, decide, look, noise_level, sigma_bound, tied
 
 __all__ = [
@@ -38,143 +41,13 @@ __all__ = [
     "check_seeks",
     "own_optimum",
     "own_optimum_between",
+    "resolve_steps",
 ]
 
 #: Seeks with the starting and with the final design after adaptation, for the measured averages (Fig. 18).
 EVALUATION_SEEKS = 10
-#: Most seeks one adaptation may make.
+#: Most steps one adaptation may make (the name predates the budget of physical seeks, ``max_seeks``).
 MAX_SEEKS = 10_000
-
-
-@dataclass(frozen=True, eq=False)
-class DriveAdaptation(Result):
-    """One drive's adaptation, seek by seek.
-
-    Attributes
-    ----------
-    member : int
-        The drive's member index (-1 for a drive that is not a drawn member).
-    params : dict
-        Its true parameters (for evaluation; the law never saw them).
-    law : str
-        The law.
-    ks_by_seek : tuple of int or None
-        The accepted design's true ``k_s`` before the first seek and after each (``None``: it
-        does not provably settle).
-    measured_ks_by_seek : tuple of int
-        Each seek's measured settle sample, raw band, noise and all (what the firmware records).
-    score_by_seek : tuple of int
-        Each seek's measured settle on the noise-widened band (what the safeguard compares).
-    accepted_by_seek : tuple of bool
-        Whether each seek's design was kept.
-    reverted : int
-        Updates the safeguard reverted.
-    own_optimum : int or None
-        The certified minimum ``k_s`` of the drive's true loop, same bounds, no margin (at the samples:
-        what the drive measures).
-    measured_before, measured_after : float or None
-        The average measured ``k_s`` over :data:`EVALUATION_SEEKS` seeks with the starting and the
-        final design (paper Fig. 18's average ``t_s``, in samples).
-    final : InputSequence or FilterInput
-        The final feedforward (``r`` and ``r_ss``, or ``num``, ``den``, ``kp`` and ``d``).
-    info : dict
-        What the law reports (the last estimate, the ILC's target, ...).
-    repeats_by_seek : tuple of int
-        Seeks each step spent repeating a design for the safeguard (beyond the step's first); the
-        drive's seeks in all are ``len(repeats_by_seek) + repeat_seeks``.
-    time_s : float
-        Wall time of the adaptation (the own optimum and evaluation seeks excluded).
-    dt : float
-        Sample period.
-    final_ks_between, own_optimum_between : int or None
-        On a drive that carries its continuous plant (the HDD populations): the final design's ``k_s``
-        for every instant, and the certified minimum for every instant (``min_settle_time`` on the
-        member); ``None`` otherwise.  The laws learn from seeks at the samples: these say where the head is.
-    refined_by_seek : tuple of bool
-        Whether each step's update tied the accepted design at the samples and was sought again because
-        the law's model prefers it for every instant (:meth:`~.laws.AdaptLaw.prefers`; the keep still
-        needs the samples' proof).  Its repeats are in ``repeats_by_seek``.
-    """
-
-    member: int
-    params: dict[str, float]
-    law: str
-    ks_by_seek: tuple[int | None, ...]
-    measured_ks_by_seek: tuple[int, ...]
-    score_by_seek: tuple[int, ...]
-    accepted_by_seek: tuple[bool, ...]
-    reverted: int
-    own_optimum: int | None
-    measured_before: float | None
-    measured_after: float | None
-    final: Feedforward
-    info: dict[str, Any] = field(default_factory=dict)
-    time_s: float = 0.0
-    dt: float = 1.0
-    repeats_by_seek: tuple[int, ...] = ()
-    final_ks_between: int | None = None
-    own_optimum_between: int | None = None
-    refined_by_seek: tuple[bool, ...] = ()
-    _exclude = frozenset({"final"})
-
-    @property
-    def start_ks(self) -> int | None:
-        """The starting design's true ``k_s``."""
-        return self.ks_by_seek[0]
-
-    @property
-    def final_ks(self) -> int | None:
-        """The final design's true ``k_s``."""
-        return self.ks_by_seek[-1]
-
-    @property
-    def gap(self) -> int | None:
-        """``final_ks - own_optimum`` (None when either is unknown)."""
-        if self.final_ks is None or self.own_optimum is None:
-            return None
-        return self.final_ks - self.own_optimum
-
-    @property
-    def gap_between(self) -> int | None:
-        """``final_ks_between - own_optimum_between``: the same gap for every instant (None when unknown)."""
-        if self.final_ks_between is None or self.own_optimum_between is None:
-            return None
-        return self.final_ks_between - self.own_optimum_between
-
-    @property
-    def repeat_seeks(self) -> int:
-        """Seeks spent on repeats, in all."""
-        return sum(self.repeats_by_seek)
-
-    @property
-    def seeks_total(self) -> int:
-        """Every seek the adaptation made: one per step, plus the repeats."""
-        return len(self.measured_ks_by_seek) + self.repeat_seeks
-
-    def _derived(self) -> dict[str, Any]:
-        out = {"final_ks": self.final_ks, "gap": self.gap, "gap_between": self.gap_between,
-               "repeat_seeks": self.repeat_seeks}  # fmt: skip
-        return dict(self.params) | self.final.to_dict() | out | {"seeks_total": self.seeks_total}
-
-    def to_pandas(self) -> Any:
-        """One row per step: ``seek``, ``ks`` (true), ``measured_ks``, ``score``, ``accepted``, ``repeats``."""
-        import pandas as pd
-
-        n = len(self.measured_ks_by_seek)
-        return pd.DataFrame(
-            {
-                "seek": np.arange(n + 1),
-                "ks": list(self.ks_by_seek),
-                "measured_ks": [None, *self.measured_ks_by_seek],
-                "score": [None, *self.score_by_seek],
-                "accepted": [None, *self.accepted_by_seek],
-                "repeats": [None, *self.repeats_by_seek] if self.repeats_by_seek else None,
-            }
-        )
-
-    def plot(self, ax: Any = None, **kwargs: Any) -> Any:
-        """True ``k_s`` after each seek, with the own optimum (see :func:`optseek.adapt.plots.plot_drive`)."""
-        return plot_drive(self, ax=ax, **kwargs)
 
 
 def check_seeks(seeks: Any, evaluation_seeks: Any) -> None:
@@ -191,55 +64,22 @@ def check_seeks(seeks: Any, evaluation_seeks: Any) -> None:
         raise InputError(f"evaluation_seeks must be an integer in 0 .. {MAX_SEEKS}, got {evaluation_seeks!r}")
 
 
-def own_optimum(ctx: AdaptContext, system: System) -> int | None:
-    """The certified minimum ``k_s`` of ``system`` with the context's bounds, no band margin (None if not certified).
-
-    What any input within the bounds can reach on that loop: the target of every law.
+def resolve_steps(seeks: Any, steps: Any) -> int:
+    """The step count from ``steps`` or its former name ``seeks`` (default 10); both given is an error.
 
     Parameters
     ----------
-    ctx : AdaptContext
-        The bounds and horizon.
-    system : System
-        The drive's true loop.
+    seeks, steps : int or None
+        The counts as given.
 
     Returns
     -------
-    int or None
+    int
     """
-    return _certified_minimum(ctx, system, system, intersample=None)
-
-
-def own_optimum_between(ctx: AdaptContext, member: Any) -> int | None:
-    """The certified minimum ``k_s`` for every instant of a drive that carries its continuous plant (else None).
-
-    Parameters
-    ----------
-    ctx : AdaptContext
-        The bounds and horizon.
-    member : Member or None
-        The drive.
-
-    Returns
-    -------
-    int or None
-    """
-    if member is None or getattr(member, "sampled", None) is None:
-        return None
-    return _certified_minimum(ctx, member, member.system, intersample=True)
-
-
-def _certified_minimum(ctx: AdaptContext, target: Any, system: System, *, intersample: bool | None) -> int | None:
-    """``min_settle_time`` on ``target`` with the context's bounds: its ``k_s`` when optimal, else None."""
-    if not system.is_stable:
-        return None
-    try:
-        res = min_settle_time(
-            target, band=ctx.band, r_max=ctx.r_max, horizon=ctx.horizon, sensitivity_gains=None, intersample=intersample
-        )
-    except OptseekError:
-        return None
-    return int(res.ks) if res.status == "optimal" and res.ks is not None else None
+    if seeks is not None and steps is not None:
+        raise InputError("give steps or seeks (its former name), not both")
+    out = steps if steps is not None else seeks
+    return 10 if out is None else out
 
 
 def _proposal(law: AdaptLaw, history: list[SeekRecord], accepted: Feedforward, ctx: AdaptContext) -> Feedforward | None:
@@ -267,12 +107,14 @@ def adapt_drive(
     law: AdaptLaw | str,
     ctx: AdaptContext,
     *,
-    seeks: int = 10,
+    seeks: int | None = None,
     evaluation_seeks: int = EVALUATION_SEEKS,
     optimum: bool = True,
+    steps: int | None = None,
+    max_seeks: int | None = DEFAULT_MAX_SEEKS,
     **options: Any,
 ) -> DriveAdaptation:
-    """Adapt one drive from its own seeks under the safeguard.
+    """Adapt one drive from its own seeks under the safeguard, within a budget of physical seeks.
 
     Parameters
     ----------
@@ -282,12 +124,19 @@ def adapt_drive(
         A law instance for this drive, or a name of :data:`~.laws.LAWS` (with ``options``).
     ctx : AdaptContext
         What the law knows.
-    seeks : int
-        Seeks to adapt over (the first runs the starting design).
+    seeks : int, optional
+        The former name of ``steps`` (kept: it counts steps, not physical seeks).
     evaluation_seeks : int
-        Seeks with the starting and the final design afterwards, for the measured averages.
+        Seeks with the starting and the final design afterwards, for the measured averages (drawn
+        from ``max_seeks``: ``2 * evaluation_seeks`` are set aside first).
     optimum : bool
         Compute the drive's own optimum (a certified program on its true loop).
+    steps : int, optional
+        Steps to adapt over, each one proposal judged (the first runs the starting design); default 10.
+    max_seeks : int or None
+        The budget: physical seeks the whole call may make, repeats and evaluation seeks included
+        (default :data:`~.budget.DEFAULT_MAX_SEEKS`: none); ``None`` for none.  Steps stop when it
+        runs out, and an update whose proof the seeks left cannot buy is reverted (:mod:`.budget`).
     **options
         The law's options when ``law`` is a name.
 
@@ -298,9 +147,12 @@ def adapt_drive(
     Raises
     ------
     InputError
-        For a seek count outside ``1 .. MAX_SEEKS``, an unknown law or option.
+        For a step count outside ``1 .. MAX_SEEKS``, both ``seeks`` and ``steps``, a budget that
+        leaves no seek after the evaluation seeks, an unknown law or option.
     """
-    check_seeks(seeks, evaluation_seeks)
+    steps = resolve_steps(seeks, steps)
+    check_seeks(steps, evaluation_seeks)
+    check_budget(max_seeks, evaluation_seeks)
     if drive.window != ctx.window:
         raise InputError(f"the drive measures {drive.window} samples per seek and the context says {ctx.window}")
     law = make_law(law, ctx, **options) if isinstance(law, str) else law
@@ -316,13 +168,21 @@ def adapt_drive(
     repeats: list[int] = []
     refined: list[bool] = []  # each update step: a tie at the samples sought again on the law's model
     kept: list[bool] = []  # each step's verdict (True for a look at the accepted design)
+    # The evaluation seeks are set aside first: what is left is the adaptation's.
+    budget = SeekBudget(None if max_seeks is None else max_seeks - 2 * evaluation_seeks)
+    by_step: list[int] = []  # physical seeks made by the end of each step
+    cut = 0  # updates the budget reverted
+    count0 = drive.count
 
     def measure(ff: Feedforward, spread: Spread) -> tuple[np.ndarray, np.ndarray, Look]:
+        budget.take()
         r = ff.sequence(drive.window)
         y = drive.seek(ff)
         return r, y, look(y, ctx.band, noise_level([*first_ys, y], ctx.band, spread))
 
-    for j in range(seeks):
+    for j in range(steps):
+        if budget.remaining < 1:  # no seek left for a step: the accepted design stays
+            break
         trial = accepted if j == 0 else (_proposal(law, history, accepted, ctx) or accepted)
         r, y, seen = measure(trial, closed + evidence.spread)
         firsts.append(seen)
@@ -334,6 +194,7 @@ def adapt_drive(
             refined.append(False)
             kept.append(True)
             ks.append(ks[-1])
+            by_step.append(budget.used)
             continue
         step = [SeekRecord(trial, r, y, seen.score, False)]
         tried = Evidence().add(y)
@@ -343,8 +204,12 @@ def adapt_drive(
             sigma = sigma_bound(first_ys, ctx.band, spread)
             if prefers is None and tied(tried, evidence, ctx.band, sigma):
                 prefers = bool(law.prefers(trial, accepted))
-            verdict = decide(tried, evidence, ctx.band, sigma, refine_ties=bool(prefers))
+            verdict, why = choose(
+                decide(tried, evidence, ctx.band, sigma, refine_ties=bool(prefers)),
+                tried, evidence, ctx.band, sigma, budget.remaining,
+            )  # fmt: skip
             if verdict in ("keep", "revert"):
+                cut += bool(why)
                 break
             again = trial if verdict == "repeat_trial" else accepted
             r, y, seen = measure(again, spread)
@@ -366,6 +231,7 @@ def adapt_drive(
             closed = closed + tried.spread
             law.rejected(trial)
         ks.append(ks[-1] if not keep else drive.true_ks(accepted))
+        by_step.append(budget.used)
     elapsed = time.perf_counter() - t0
 
     def average(ff: Feedforward) -> float | None:
@@ -373,6 +239,7 @@ def adapt_drive(
             return None
         return float(np.mean([measured_ks(drive.seek(ff), ctx.band) for _ in range(evaluation_seeks)]))
 
+    before, after = average(start), average(accepted)
     m = drive.member
     return DriveAdaptation(
         member=-1 if m is None else m.index,
@@ -385,8 +252,8 @@ def adapt_drive(
         reverted=kept.count(False),
         repeats_by_seek=tuple(repeats),
         own_optimum=own_optimum(ctx, drive.truth) if optimum else None,
-        measured_before=average(start),
-        measured_after=average(accepted),
+        measured_before=before,
+        measured_after=after,
         final=accepted,
         info=law.info(),
         time_s=elapsed,
@@ -394,4 +261,9 @@ def adapt_drive(
         final_ks_between=true_ks_between(accepted, m, ctx.band),
         own_optimum_between=own_optimum_between(ctx, m) if optimum else None,
         refined_by_seek=tuple(refined),
+        seeks_by_step=tuple(by_step),
+        physical_seeks=drive.count - count0,  # the drive's own count: what it was asked for
+        max_seeks=max_seeks,
+        steps_asked=steps,
+        budget_reverts=cut,
     )

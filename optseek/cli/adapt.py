@@ -6,6 +6,7 @@ import argparse
 from typing import Any
 
 from ..adapt import ADAPT_BAND_MARGIN, DEFAULT_WINDOW, LAWS, AdaptReport, adapt_population
+from ..adapt.budget import DEFAULT_MAX_SEEKS, MAX_BUDGET
 from ..adapt.ident import REDESIGNS, ROBUST
 from ..adapt.kernel import KERNELS
 from ..adapt.kernel_law import TAPS
@@ -29,6 +30,18 @@ def _fraction(text: str) -> float:
         v = float("nan")
     if not 0 <= v < 1:  # nan fails too
         raise argparse.ArgumentTypeError(f"expected a fraction in [0, 1), got {text!r}")
+    return v
+
+
+def _budget(text: str) -> int | None:
+    if text.strip().lower() == "none":
+        return None
+    try:
+        v = int(text)
+    except ValueError:
+        v = 0
+    if not 1 <= v <= MAX_BUDGET:
+        raise argparse.ArgumentTypeError(f"expected a number of seeks in 1 .. {MAX_BUDGET} or 'none', got {text!r}")
     return v
 
 
@@ -62,7 +75,23 @@ def add_parser(sub: Subparsers) -> None:
         "wider population than it declares are drives the model does not describe",
     )
     q.add_argument("--law", choices=sorted(LAWS), default="ident", help="the adaptation law (default ident)")
-    q.add_argument("--seeks", type=pos_int, default=10, metavar="N", help="seeks per drive (default 10)")
+    q.add_argument(
+        "--steps",
+        "--seeks",
+        dest="seeks",
+        type=pos_int,
+        default=10,
+        metavar="N",
+        help="steps per drive, each one proposal judged with its repeats (default 10; --seeks is its former name)",
+    )
+    q.add_argument(
+        "--max-seeks",
+        type=_budget,
+        default=DEFAULT_MAX_SEEKS,
+        metavar="N",
+        help=f"the budget: physical seeks per drive, repeats and evaluation seeks included (default "
+        f"{str(DEFAULT_MAX_SEEKS).lower()}; a single-track seek takes about a millisecond)",
+    )
     q.add_argument("--noise", type=_fraction, default=0.01, metavar="SIGMA", help="noise, fraction of the step (0.01)")
     q.add_argument("--runout", type=_fraction, default=0.0, metavar="A", help="runout amplitude, fraction of the step")
     q.add_argument("--r-max", type=pos_float, metavar="R", help="bound on |r| for every design")
@@ -157,7 +186,8 @@ def _cmd_adapt(args: argparse.Namespace) -> int:
             raise InputError(f"--no-model-check is an option of the ident law, not of {args.law}")
         law_options["model_check"] = False
     n = pop.count if members is None else len(members)
-    say(f"adapting {n} drives with the {args.law} law, {args.seeks} seeks each")
+    budget = "no budget" if args.max_seeks is None else f"at most {args.max_seeks} physical seeks"
+    say(f"adapting {n} drives with the {args.law} law, {args.seeks} steps each, {budget}")
     rep = adapt_population(
         pb,
         pop,
@@ -178,6 +208,7 @@ def _cmd_adapt(args: argparse.Namespace) -> int:
         progress=progress(n, enabled=enabled()),
         law_options=law_options,
         model=model,
+        max_seeks=args.max_seeks,
     )
     if args.json:  # the result first: a plot that fails afterwards does not lose it
         print_json("adapt", rep.to_dict())
@@ -191,17 +222,18 @@ def _cmd_adapt(args: argparse.Namespace) -> int:
 def _print(rep: AdaptReport) -> None:
     own = rep.own_optimum
     print(
-        f"{rep.problem}: law {rep.law}, {len(rep.drives)} drives, {rep.seeks} seeks, noise {rep.noise:g}"
+        f"{rep.problem}: law {rep.law}, {len(rep.drives)} drives, {rep.seeks} steps, noise {rep.noise:g}"
+        + (", no budget" if rep.max_seeks is None else f", at most {rep.max_seeks} physical seeks per drive")
         + (f", runout {rep.runout:g}" if rep.runout else "")
         + (f", |r| <= {rep.r_max:g}" if rep.r_max is not None else "")
     )
-    print(f"{'seek':>5}{'median k_s':>12}{'worst k_s':>11}")
+    print(f"{'step':>5}{'median k_s':>12}{'worst k_s':>11}")
     for j, (m, w) in enumerate(zip(rep.median_ks_by_seek, rep.worst_ks_by_seek, strict=True)):
         print(f"{j:>5}{_fmt(m):>12}{_fmt(w):>11}")
     print(f"own optimum: median {_fmt(own['median'])}, worst {_fmt(own['worst'])}")
     gap, reps = rep.gap, rep.repeat_seeks
     print(
-        f"gap to the own optimum at the last seek: median {_fmt(gap['median'])}, worst {_fmt(gap['worst'])}; "
+        f"gap to the own optimum at the last step: median {_fmt(gap['median'])}, worst {_fmt(gap['worst'])}; "
         f"{rep.worse_than_start} drives worse than their start (at the samples)"
     )
     gb = rep.gap_between
@@ -210,6 +242,12 @@ def _print(rep: AdaptReport) -> None:
             f"gap to the own optimum for every instant (the head between samples): median {_fmt(gb['median'])}, "
             f"worst {_fmt(gb['worst'])}"
         )
+    phys = rep.physical_seeks
+    print(
+        f"physical seeks per drive (steps, repeats and evaluation seeks): median {_fmt(phys['median'])}, worst "
+        f"{_fmt(phys['worst'])} ({phys['total']} in all)"
+        + (f"; the budget ended {rep.budget_exhausted} drives' adaptation early" if rep.budget_exhausted else "")
+    )
     print(
         f"the safeguard's repeated seeks per drive: median {_fmt(reps['median'])}, worst {_fmt(reps['worst'])} "
         f"({reps['total']} in all)"

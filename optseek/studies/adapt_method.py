@@ -12,8 +12,9 @@ that differ in ``start_d``).  The report's ``adapt`` entry has the median and wo
 
 Options: ``law`` (``ident``, ``ilc``, ``inverse``, ``kernel``), ``seeks``, ``noise``, ``runout``,
 ``r_max``, ``horizon``, ``window``, ``start_d``, ``band_margin``, ``seed``, ``evaluation_seeks``,
-``optimum``; for ``ident``, ``redesign``, ``robust``, ``order`` and ``model_check``; for ``kernel``,
-``taps`` and ``kernel``.
+``optimum``, ``steps`` (``seeks``' newer name) and ``max_seeks`` (the budget of physical seeks, default
+:data:`~optseek.adapt.budget.DEFAULT_MAX_SEEKS`); for ``ident``, ``redesign``, ``robust``, ``order``
+and ``model_check``; for ``kernel``, ``taps`` and ``kernel``.
 """
 
 from __future__ import annotations
@@ -25,7 +26,8 @@ from typing import Any
 import numpy as np
 
 from ..adapt import ADAPT_BAND_MARGIN, DEFAULT_WINDOW, AdaptContext, Drive, adapt_drive, ks_statistic, make_law
-from ..adapt.run import EVALUATION_SEEKS, check_seeks
+from ..adapt.budget import DEFAULT_MAX_SEEKS, check_budget
+from ..adapt.run import EVALUATION_SEEKS, check_seeks, resolve_steps
 from .registry import StudyMethod, register_study_method
 from .rows import UNSTABLE, Prepared, Task, row
 from .spec import StudySpec
@@ -52,6 +54,8 @@ ADAPT_OPTIONS: dict[str, type | tuple[type, ...]] = {
     "kernel": str,
     "window": int,
     "start_d": int,
+    "steps": int,
+    "max_seeks": int,
 }
 #: Members per task.
 CHUNK = 8
@@ -88,7 +92,9 @@ def _check(opts: Mapping[str, Any], pb: Any, spec: StudySpec) -> None:
     """Every value, checked by the functions that take it, before any drive seeks."""
     ctx = _context(opts, pb, spec, pb.band)
     make_law(opts.get("law", "ident"), ctx, **{k: opts[k] for k in _LAW_OPTIONS if k in opts})
-    check_seeks(opts.get("seeks", 10), opts.get("evaluation_seeks", EVALUATION_SEEKS))
+    steps = resolve_steps(opts.get("seeks"), opts.get("steps"))
+    check_seeks(steps, opts.get("evaluation_seeks", EVALUATION_SEEKS))
+    check_budget(opts.get("max_seeks", DEFAULT_MAX_SEEKS), opts.get("evaluation_seeks", EVALUATION_SEEKS))
     # The drive's own options (noise, runout, seed, window) on the nominal loop: a member may be unstable.
     Drive(pb.system, pb.band, noise=opts.get("noise", 0.01), runout=opts.get("runout") or None,
           seed=opts.get("seed", 0), window=opts.get("window", DEFAULT_WINDOW))  # fmt: skip
@@ -116,14 +122,18 @@ def _run(prep: Prepared, task: Task) -> tuple[list[dict[str, Any]], dict[str, An
             drive,
             law,
             ctx,
-            seeks=opts.get("seeks", 10),
+            steps=resolve_steps(opts.get("seeks"), opts.get("steps")),
             evaluation_seeks=opts.get("evaluation_seeks", EVALUATION_SEEKS),
             optimum=opts.get("optimum", True),
+            max_seeks=opts.get("max_seeks", DEFAULT_MAX_SEEKS),
             **law_kw,
         )
         series = {
-            "ks_by_seek": list(res.ks_by_seek),
+            # A step the budget did not allow keeps the design: every member has one entry per step asked.
+            "ks_by_seek": [res.ks_after_step(k) for k in range(res.steps_asked + 1)],
             "measured_ks_by_seek": list(res.measured_ks_by_seek),
+            "seeks_by_step": list(res.seeks_by_step),
+            "physical_seeks": res.physical_seeks,
             "accepted_by_seek": list(res.accepted_by_seek),
             "own_optimum": res.own_optimum,
             "measured_before": res.measured_before,

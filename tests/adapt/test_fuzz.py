@@ -42,8 +42,10 @@ def test_every_law_keeps_its_promises_on_random_loops(H, gain, law, noise):
         assert "r_max" in str(e)
         return
     drive = Drive(truth, pb.band, noise=noise, seed=1)
-    res = adapt_drive(drive, law, ctx, seeks=5, evaluation_seeks=1, optimum=False)
-    assert len(res.ks_by_seek) == 6
+    res = adapt_drive(drive, law, ctx, seeks=5, evaluation_seeks=1, optimum=False, max_seeks=300)
+    # Every step asked for is made unless the budget ran out, and the drive never seeks beyond it.
+    assert len(res.ks_by_seek) == res.steps + 1 and (res.steps == 5 or res.seeks_total == 300 - 2)
+    assert drive.count == res.physical_seeks == res.seeks_total + 2 <= 300
     # What the drive keeps is what its true loop gives (re-simulated here by the core metric).
     assert res.final_ks == drive.true_ks(res.final)
     r = res.final.sequence(ctx.window)

@@ -267,7 +267,9 @@ def test_the_cli_runs_the_kernel_law_and_reports_gaps_and_repeats(pop_file, caps
     d = out["drives"][0]
     assert d["info"]["kernel"] == "dc" and d["info"]["taps"] == 40
     assert len(d["repeats_by_seek"]) == 3 and d["seeks_total"] == 3 + d["repeat_seeks"]
+    assert d["physical_seeks"] == d["seeks_total"] + 2 * 10 and out["max_seeks"] is None  # 10 evaluation seeks each
     assert out["repeat_seeks"]["total"] == sum(x["repeat_seeks"] for x in out["drives"])
+    assert out["physical_seeks"]["total"] == sum(x["physical_seeks"] for x in out["drives"])
     assert main([*argv, "--law", "ident", "--no-model-check"]) == 0
     text = capsys.readouterr().out
     assert "gap to the own optimum" in text and "repeated seeks" in text

@@ -930,6 +930,14 @@ REGRESSIONS = (
         "optseek verify claims at the samples unless asked, on members that carry their plants",
         tests=("tests/test_intersample.py",),
     ),
+    Regression(
+        "repeat_not_drawn_from_the_budget",
+        "optseek/adapt/run.py",
+        "        budget.take()\n        r = ff.sequence(drive.window)",
+        "        budget.take() if budget.used == 0 else None\n        r = ff.sequence(drive.window)",
+        "every seek of the adaptation, repeats included, is drawn from the budget of physical seeks",
+        tests=("tests/adapt/test_budget.py",),
+    ),
 )
 
 _IGNORE = shutil.ignore_patterns(

@@ -1,0 +1,230 @@
+"""The physical seeks a drive spends on its adaptation: the budget, and how a step spends it.
+
+A *step* is one proposal of a law judged by the safeguard; a *physical seek* is one call to
+:meth:`~.drive.Drive.seek`, what the drive pays for (about a millisecond for a single-track seek).
+A step costs one seek and every repeat the safeguard asks for (:func:`~.safeguard.decide`), and
+:func:`~.run.adapt_drive` adds its evaluation seeks.  The budget (``max_seeks``) caps them all:
+
+* the evaluation seeks are set aside first (``2 * evaluation_seeks``: the start's and the final
+  design's averages);
+* a step starts only while a seek is left, and its repeats stop when none is left: the update is
+  then reverted, since it is not proved;
+* a step also stops when the cheapest proof that keeps the update would need more seeks than are
+  left (:func:`keep_cost`, at the seeks' means moved towards the proof by the window's typical
+  largest noise excursion): reverting what cannot be proved within the budget spares the seeks
+  for the next steps.
+
+Reverting never breaks the safeguard's guarantee (a kept update is still a proved one); it may only
+leave an improvement unproved, which a later step can propose again with more data.
+
+:func:`choose` also never seeks again a design whose bracket has closed (lower bound equal to
+upper bound) while the other's is open, since more of its seeks cannot move the decision.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..checks import is_int
+from ..errors import InputError
+from ..settle import Band
+from .safeguard import BRACKET_MISS, LOOKS, MAX_LOOKS, Decision, Evidence, noise_threshold
+
+__all__ = [
+    "DEFAULT_MAX_SEEKS",
+    "EXCURSION_LEVEL",
+    "MAX_BUDGET",
+    "SeekBudget",
+    "check_budget",
+    "choose",
+    "keep_cost",
+    "proof_cost",
+]
+
+#: The physical seeks an adaptation may make unless told otherwise: none yet.  A self-test's budget (about
+#: 1000 seeks, a second of single-track seeks) still cuts proofs a drive needs at 3 % noise (``stw`` at
+#: gain 1.1 ends 3 above its own optimum at 1000 where it reaches it at about 2000), so the budget is the
+#: caller's to set until the decisions spend seeks more sparingly.
+DEFAULT_MAX_SEEKS: int | None = None
+#: :func:`keep_cost` moves a mean's distance to the band towards the proof by the median of the largest
+#: magnitude among a window's Gaussian noise samples, ``Phi^-1(1 - EXCURSION_LEVEL / 2 N)`` standard
+#: errors (3.02 for ``N = 200``).
+EXCURSION_LEVEL = 0.5
+#: The largest budget accepted.
+MAX_BUDGET = 10_000_000
+
+
+def check_budget(max_seeks: object, evaluation_seeks: int) -> None:
+    """Raise :class:`InputError` unless ``max_seeks`` is ``None`` or leaves a seek after the evaluation seeks.
+
+    Parameters
+    ----------
+    max_seeks : int or None
+        The budget of physical seeks (``None``: no budget).
+    evaluation_seeks : int
+        The evaluation seeks per design (two designs: ``2 * evaluation_seeks`` are set aside).
+    """
+    if max_seeks is None:
+        return
+    if not is_int(max_seeks) or not 1 <= max_seeks <= MAX_BUDGET:  # type: ignore[operator]
+        raise InputError(f"max_seeks must be an integer in 1 .. {MAX_BUDGET} or None, got {max_seeks!r}")
+    if int(max_seeks) <= 2 * int(evaluation_seeks):  # type: ignore[call-overload]
+        raise InputError(
+            f"max_seeks = {max_seeks} leaves no seek for the adaptation after its 2 x {evaluation_seeks} evaluation "
+            f"seeks; raise --max-seeks above {2 * int(evaluation_seeks)} or lower --evaluation-seeks"
+        )
+
+
+@dataclass
+class SeekBudget:
+    """The physical seeks left to an adaptation (mutable: it counts them as they are made).
+
+    Attributes
+    ----------
+    limit : int or None
+        Seeks the adaptation may make (``None``: no limit).
+    used : int
+        Seeks made so far.
+    """
+
+    limit: int | None
+    used: int = 0
+
+    @property
+    def remaining(self) -> float:
+        """Seeks left (``inf`` without a limit)."""
+        return float("inf") if self.limit is None else float(self.limit - self.used)
+
+    def take(self) -> None:
+        """Count one seek; a seek beyond the limit is a defect of the caller, so it raises."""
+        if self.remaining < 1:
+            raise RuntimeError(f"a seek beyond the budget of {self.limit} seeks")  # a defect: callers check first
+        self.used += 1
+
+
+def _pow2_at_least(x: np.ndarray) -> np.ndarray:
+    """The least power of two no smaller than each ``x`` (1 for ``x <= 1``; ``inf`` stays ``inf``)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(np.isfinite(x), 2.0 ** np.ceil(np.log2(np.maximum(x, 1.0))), np.inf)
+
+
+def proof_cost(inside: Evidence, outside: Evidence, band: Band, sigma: float) -> tuple[float, int, int]:
+    """The cheapest proof that ``inside`` settles no later than ``outside``, at the current means: its seeks and sizes.
+
+    The proof at sample ``k`` needs ``inside``'s average in the band narrowed by its slack from ``k``
+    on, and ``outside``'s outside the band widened by its slack at some sample from ``k - 1`` on
+    (:meth:`~.safeguard.Evidence.bounds`).  Taking each mean as it is, the slack ``z sigma / sqrt(n)``
+    must fall below those distances: ``n >= (z sigma / distance)^2``, read at the next power of two
+    (the sizes the brackets are read at) and at most :data:`MAX_LOOKS`.  Each distance is first
+    moved towards the proof by ``noise_threshold(N, 1, EXCURSION_LEVEL)`` standard errors
+    ``sigma / sqrt(n)``: a distance read as the least over many samples is biased by the noise's
+    largest excursion among them, and one seek's mean would otherwise read a good update as
+    unprovable.  With ``inside`` the update it costs keeping it (:func:`keep_cost`); with ``inside``
+    the accepted design, reverting it.
+
+    Parameters
+    ----------
+    inside, outside : Evidence
+        The design proved to settle no later, and the other.
+    band : Band
+        The band.
+    sigma : float
+        The noise level's upper limit.
+
+    Returns
+    -------
+    tuple
+        ``(seeks, n_inside, n_outside)``: the seeks beyond those made (``inf`` when no ``k`` can be
+        proved within :data:`MAX_LOOKS` seeks of each) and the two designs' sizes that proof needs.
+    """
+    if inside.total is None or outside.total is None:
+        raise ValueError("no seeks: nothing to cost")
+    lo, hi = band.target - band.below, band.target + band.above
+    m_i, m_o = inside.total / inside.n, outside.total / outside.n
+    sigma = max(float(sigma), 0.0)
+    q = noise_threshold(inside.window, 1, EXCURSION_LEVEL)
+    dist_in = np.minimum(hi - m_i, m_i - lo)  # > 0 inside the band
+    dist_out = np.maximum(m_o - hi, lo - m_o)  # > 0 outside it
+    d_i = np.minimum.accumulate(dist_in[::-1])[::-1] + q * sigma / np.sqrt(inside.n)  # from k on
+    e_o = np.maximum.accumulate(dist_out[::-1])[::-1] + q * sigma / np.sqrt(outside.n)  # from k - 1 on
+    c = noise_threshold(inside.window, LOOKS, BRACKET_MISS) * sigma
+    k = np.arange(1, inside.window)
+    n_i = _needed(c, d_i[k])
+    n_o = _needed(c, e_o[k - 1])
+    ok = (n_i <= MAX_LOOKS) & (n_o <= MAX_LOOKS)
+    if not ok.any():
+        return float("inf"), MAX_LOOKS, MAX_LOOKS
+    cost = np.where(ok, np.maximum(n_i - inside.n, 0.0) + np.maximum(n_o - outside.n, 0.0), np.inf)
+    j = int(np.argmin(cost))
+    return float(cost[j]), int(n_i[j]), int(n_o[j])
+
+
+def _needed(c: float, distance: np.ndarray) -> np.ndarray:
+    """Seeks whose slack ``c / sqrt(n)`` is below each positive ``distance``, at the next power of two (else inf)."""
+    with np.errstate(divide="ignore"):
+        n = np.where(distance > 0, (c / np.where(distance > 0, distance, 1.0)) ** 2, np.inf)
+    return _pow2_at_least(n)
+
+
+def keep_cost(trial: Evidence, accepted: Evidence, band: Band, sigma: float) -> float:
+    """The fewest more seeks (of both designs) after which the update would be proved no worse, at the current means.
+
+    :func:`proof_cost` with the update inside.
+
+    Parameters
+    ----------
+    trial, accepted : Evidence
+        The two designs' seeks.
+    band : Band
+        The band.
+    sigma : float
+        The noise level's upper limit.
+
+    Returns
+    -------
+    float
+        Seeks beyond those made; ``inf`` when no ``k`` can be proved within :data:`MAX_LOOKS` seeks of each.
+    """
+    return proof_cost(trial, accepted, band, sigma)[0]
+
+
+def choose(
+    verdict: Decision, trial: Evidence, accepted: Evidence, band: Band, sigma: float, remaining: float
+) -> tuple[Decision, str]:
+    """The safeguard's verdict spent within the budget: which design to seek again, or revert.
+
+    Parameters
+    ----------
+    verdict : {"keep", "revert", "repeat_trial", "repeat_accepted"}
+        :func:`~.safeguard.decide`'s answer.
+    trial, accepted : Evidence
+        The two designs' seeks.
+    band : Band
+        The band.
+    sigma : float
+        The noise level's upper limit.
+    remaining : float
+        Physical seeks left.
+
+    Returns
+    -------
+    tuple
+        The verdict to act on and why it changed (``""``, ``"budget"``: no seek left, or
+        ``"unprovable"``: the keep proof needs more seeks than are left, at the current means).
+    """
+    if verdict in ("keep", "revert"):
+        return verdict, ""
+    if remaining < 1:
+        return "revert", "budget"
+    if remaining < float("inf") and keep_cost(trial, accepted, band, sigma) > remaining:
+        return "revert", "unprovable"
+    # Not a design whose bracket has closed: more of its seeks cannot move the decision.
+    lo_t, hi_t = trial.bounds(band, sigma)
+    lo_a, hi_a = accepted.bounds(band, sigma)
+    if verdict == "repeat_accepted" and lo_a == hi_a and not trial.full:
+        return "repeat_trial", ""
+    if verdict == "repeat_trial" and lo_t == hi_t and not accepted.full:
+        return "repeat_accepted", ""
+    return verdict, ""
