@@ -17,8 +17,9 @@ A step costs one seek and every repeat the safeguard asks for (:func:`~.safeguar
 Reverting never breaks the safeguard's guarantee (a kept update is still a proved one); it may only
 leave an improvement unproved, which a later step can propose again with more data.
 
-:func:`choose` also never seeks again a design whose bracket has closed (lower bound equal to
-upper bound) while the other's is open, since more of its seeks cannot move the decision.
+Under a budget, :func:`choose` also never seeks again a design whose bracket has closed (lower
+bound equal to upper bound) while the other's is open, since more of its seeks cannot move the
+decision.  Without one the safeguard's own order stands (the tables of the guide were run so).
 """
 
 from __future__ import annotations
@@ -218,7 +219,9 @@ def choose(
         return verdict, ""
     if remaining < 1:
         return "revert", "budget"
-    if remaining < float("inf") and keep_cost(trial, accepted, band, sigma) > remaining:
+    if remaining == float("inf"):  # no budget: the safeguard's own order, as before budgets existed
+        return verdict, ""
+    if keep_cost(trial, accepted, band, sigma) > remaining:
         return "revert", "unprovable"
     # Not a design whose bracket has closed: more of its seeks cannot move the decision.
     lo_t, hi_t = trial.bounds(band, sigma)

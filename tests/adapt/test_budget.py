@@ -132,4 +132,6 @@ def test_choose_reverts_what_the_budget_cannot_prove_and_never_reseeks_a_closed_
     closed = np.full(200, 1.0)
     closed[:6] = 0.0
     assert _evidence(closed, 4).bounds(BAND, sigma)[0] == _evidence(closed, 4).bounds(BAND, sigma)[1] == 6
-    assert choose("repeat_accepted", t, _evidence(closed, 4), BAND, sigma, float("inf")) == ("repeat_trial", "")
+    assert choose("repeat_accepted", t, _evidence(closed, 4), BAND, sigma, 10_000) == ("repeat_trial", "")
+    # Without a budget the safeguard's own order stands (the guide's tables were run so).
+    assert choose("repeat_accepted", t, _evidence(closed, 4), BAND, sigma, float("inf")) == ("repeat_accepted", "")

@@ -482,8 +482,8 @@ REGRESSIONS = (
     Regression(
         "measured_after_is_start",
         "optseek/adapt/run.py",
-        "measured_after=average(accepted),",
-        "measured_after=average(start),",
+        "before, after = average(start), average(accepted)",
+        "before, after = average(start), average(start)",
         "the measured average after adaptation taken on the starting design",
         tests=(
             "tests/studies/test_adapt_method.py",
