@@ -37,11 +37,15 @@ __all__ = [
     "DEFAULT_MAX_SEEKS",
     "EXCURSION_LEVEL",
     "MAX_BUDGET",
+    "MIN_PROOF_MARGIN",
+    "STEP_PROOFS",
+    "STEP_SHARE",
     "SeekBudget",
     "check_budget",
     "choose",
     "keep_cost",
     "proof_cost",
+    "step_cap",
 ]
 
 #: The physical seeks an adaptation may make unless told otherwise: none yet.  A self-test's budget (about
@@ -53,6 +57,13 @@ DEFAULT_MAX_SEEKS: int | None = None
 #: magnitude among a window's Gaussian noise samples, ``Phi^-1(1 - EXCURSION_LEVEL / 2 N)`` standard
 #: errors (3.02 for ``N = 200``).
 EXCURSION_LEVEL = 0.5
+#: The share of the seeks left that one step may spend: a proof that would take more is cut (its update
+#: reverted) so that later steps, with more data, keep seeks to propose and prove theirs.
+STEP_SHARE = 0.5
+#: Proofs at the designs' own margin one step may spend under a budget (:func:`step_cap`).
+STEP_PROOFS = 8
+#: The least margin :func:`step_cap` sizes a proof at (a design with no margin would allow no cap).
+MIN_PROOF_MARGIN = 0.25
 #: The largest budget accepted.
 MAX_BUDGET = 10_000_000
 
@@ -92,17 +103,67 @@ class SeekBudget:
 
     limit: int | None
     used: int = 0
+    step_start: int = 0
+    step_end: float = float("inf")
 
     @property
     def remaining(self) -> float:
         """Seeks left (``inf`` without a limit)."""
         return float("inf") if self.limit is None else float(self.limit - self.used)
 
+    def open_step(self) -> None:
+        """Start a step: it may spend at most :data:`STEP_SHARE` of the seeks left (at least one)."""
+        left = self.remaining
+        self.step_start = self.used
+        self.step_end = left if left == float("inf") else self.used + max(1.0, float(np.floor(STEP_SHARE * left)))
+
+    def step_remaining(self, cap: float = float("inf")) -> float:
+        """Seeks the open step may still spend: its share of the budget, and at most ``cap`` in all (``inf``: none).
+
+        Parameters
+        ----------
+        cap : float
+            Most seeks the step may make (:func:`step_cap`); only under a limit.
+        """
+        if self.limit is None:
+            return float("inf")
+        return min(self.remaining, self.step_end - self.used, self.step_start + cap - self.used)
+
     def take(self) -> None:
         """Count one seek; a seek beyond the limit is a defect of the caller, so it raises."""
         if self.remaining < 1:
             raise RuntimeError(f"a seek beyond the budget of {self.limit} seeks")  # a defect: callers check first
         self.used += 1
+
+
+def step_cap(band: Band, sigma: float, window: int, margin: float) -> float:
+    """Most seeks one step may spend under a budget: :data:`STEP_PROOFS` proofs at the designs' own margin.
+
+    A proof whose two designs sit ``margin`` of the band's half-width inside and outside its edges
+    needs ``n = (z sigma / (margin w))^2`` seeks of each (at the next power of two); a step that has
+    spent :data:`STEP_PROOFS` times that is riding an edge the noise hides.  Its update is reverted
+    and the law, with those seeks as data, proposes again: on ``stw`` with an unmodelled series pole
+    at 0.45 and 1 % noise, a proof stuck for 512 seeks is cut at 93 and the next proposal is proved in 7.
+
+    Parameters
+    ----------
+    band : Band
+        The band.
+    sigma : float
+        The noise level's upper limit.
+    window : int
+        Samples per seek.
+    margin : float
+        The designs' band margin, a fraction of the half-width (:data:`~.laws.ADAPT_BAND_MARGIN`).
+
+    Returns
+    -------
+    float
+    """
+    w = min(band.below, band.above) * max(float(margin), MIN_PROOF_MARGIN)
+    c = noise_threshold(window, LOOKS, BRACKET_MISS) * max(float(sigma), 0.0)
+    n = float(_pow2_at_least(np.array([(c / w) ** 2]))[0])
+    return float(STEP_PROOFS * 2 * min(n, MAX_LOOKS))
 
 
 def _pow2_at_least(x: np.ndarray) -> np.ndarray:

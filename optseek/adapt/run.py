@@ -26,7 +26,7 @@ import numpy as np
 from ..checks import is_int
 from ..errors import InputError
 from .adaptation import DriveAdaptation
-from .budget import DEFAULT_MAX_SEEKS, SeekBudget, check_budget, choose
+from .budget import DEFAULT_MAX_SEEKS, SeekBudget, check_budget, choose, step_cap
 from .drive import Drive, measured_ks
 from .feedforward import Feedforward, FilterInput, InputSequence, true_ks_between
 from .laws import AdaptContext, AdaptLaw, SeekRecord, make_law, peak_input
@@ -183,6 +183,7 @@ def adapt_drive(
     for j in range(steps):
         if budget.remaining < 1:  # no seek left for a step: the accepted design stays
             break
+        budget.open_step()
         trial = accepted if j == 0 else (_proposal(law, history, accepted, ctx) or accepted)
         r, y, seen = measure(trial, closed + evidence.spread)
         firsts.append(seen)
@@ -206,7 +207,8 @@ def adapt_drive(
                 prefers = bool(law.prefers(trial, accepted))
             verdict, why = choose(
                 decide(tried, evidence, ctx.band, sigma, refine_ties=bool(prefers)),
-                tried, evidence, ctx.band, sigma, budget.remaining,
+                tried, evidence, ctx.band, sigma,
+                budget.step_remaining(step_cap(ctx.band, sigma, ctx.window, ctx.band_margin)),
             )  # fmt: skip
             if verdict in ("keep", "revert"):
                 cut += bool(why)
