@@ -14,6 +14,10 @@ A step costs one seek and every repeat the safeguard asks for (:func:`~.safeguar
   largest noise excursion): reverting what cannot be proved within the budget spares the seeks
   for the next steps.
 
+A step may also spend at most :data:`STEP_SHARE` of the seeks left and :func:`step_cap` in all:
+a proof stuck on an edge the noise hides is cut, and the law proposes again with those seeks as data.
+Without a budget (``max_seeks=None``) none of this applies and the safeguard's own order stands.
+
 Reverting never breaks the safeguard's guarantee (a kept update is still a proved one); it may only
 leave an improvement unproved, which a later step can propose again with more data.
 
@@ -48,11 +52,9 @@ __all__ = [
     "step_cap",
 ]
 
-#: The physical seeks an adaptation may make unless told otherwise: none yet.  A self-test's budget (about
-#: 1000 seeks, a second of single-track seeks) still cuts proofs a drive needs at 3 % noise (``stw`` at
-#: gain 1.1 ends 3 above its own optimum at 1000 where it reaches it at about 2000), so the budget is the
-#: caller's to set until the decisions spend seeks more sparingly.
-DEFAULT_MAX_SEEKS: int | None = None
+#: The physical seeks an adaptation may make unless told otherwise, evaluation seeks included: about a
+#: second of single-track seeks (about a millisecond each), small enough for a drive's self-test.
+DEFAULT_MAX_SEEKS: int | None = 1000
 #: :func:`keep_cost` moves a mean's distance to the band towards the proof by the median of the largest
 #: magnitude among a window's Gaussian noise samples, ``Phi^-1(1 - EXCURSION_LEVEL / 2 N)`` standard
 #: errors (3.02 for ``N = 200``).

@@ -266,8 +266,11 @@ def test_the_cli_runs_the_kernel_law_and_reports_gaps_and_repeats(pop_file, caps
     assert out["law"] == "kernel" and {"median", "worst"} <= set(out["gap"]) and out["worse_than_start"] == 0
     d = out["drives"][0]
     assert d["info"]["kernel"] == "dc" and d["info"]["taps"] == 40
-    assert len(d["repeats_by_seek"]) == 3 and d["seeks_total"] == 3 + d["repeat_seeks"]
-    assert d["physical_seeks"] == d["seeks_total"] + 2 * 10 and out["max_seeks"] is None  # 10 evaluation seeks each
+    # The default budget of 1000 physical seeks (20 set aside for the evaluation) may end a drive before step 3.
+    steps = len(d["measured_ks_by_seek"])
+    assert len(d["repeats_by_seek"]) == steps and d["seeks_total"] == steps + d["repeat_seeks"]
+    assert d["physical_seeks"] == d["seeks_total"] + 2 * 10 <= out["max_seeks"] == 1000
+    assert steps == 3 or d["seeks_total"] == 1000 - 20  # a step not made: no seek was left for it
     assert out["repeat_seeks"]["total"] == sum(x["repeat_seeks"] for x in out["drives"])
     assert out["physical_seeks"]["total"] == sum(x["physical_seeks"] for x in out["drives"])
     assert main([*argv, "--law", "ident", "--no-model-check"]) == 0

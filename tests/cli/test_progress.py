@@ -51,7 +51,7 @@ def _argv(name, design):
     ("name", "lines"),
     [
         ("verify", ["verifying the filter on 20 members, the vertices, 4 grid points, a search and proving"]),
-        ("adapt", ["adapting 2 drives with the ilc law, 1 steps each, no budget"]),
+        ("adapt", ["adapting 2 drives with the ilc law, 1 steps each, at most 1000 physical seeks"]),
         (
             "orders",
             ["order 2, lp (1 of 2)", "order 3, lp (2 of 2)", "designing filters of orders 2, 3 over 20 members:"],
