@@ -127,6 +127,11 @@ def main_(argv: list[str] | None = None) -> int:
     p.add_argument("--band-margin", help="the designs' band margin (optseek adapt's default)")
     p.add_argument("--model", help="the model structure the laws are told (optseek adapt --model)")
     p.add_argument("--gaps", action="store_true", help="add the gap, worse-than-start and repeat-seek columns")
+    p.add_argument(
+        "--max-seeks",
+        default="none",
+        help="the budget of physical seeks per drive (default none: the guide's tables before issue 42 were run so)",
+    )
     p.add_argument("--out", required=True)
     a = p.parse_args(argv)
     out = Path(a.out)
@@ -149,6 +154,8 @@ def main_(argv: list[str] | None = None) -> int:
             a.seed,
             "--workers",
             a.workers,
+            "--max-seeks",
+            a.max_seeks,
         ]
         + (["--count", str(a.count)] if a.count else [])
         + (["--no-optimum"] if a.no_optimum else [])
