@@ -1,4 +1,4 @@
-"""Drives with a pole the model lacks: the closed loop of a loop with one more real lag, and its population.
+"""Drives the model does not describe: one more real lag in the loop or after it, an added mode, and a population.
 
 A model of the loop gain alone describes the drives of :class:`~optseek.population.LoopGainPopulation`;
 one with an unmodelled first-order lag (an actuator's current loop, a sensor's filter) is outside
@@ -18,7 +18,7 @@ from .population import Member, NominalLike, Population, _range, loop_gain, memb
 from .systems import System, SystemLike, as_system
 from .uncertainty import Parameter, Point, UncertaintySet
 
-__all__ = ["ExtraPolePopulation", "extra_pole"]
+__all__ = ["ExtraPolePopulation", "added_resonance", "extra_pole", "series_pole"]
 
 
 def extra_pole(system: SystemLike, pole: float) -> System:
@@ -59,6 +59,84 @@ def extra_pole(system: SystemLike, pole: float) -> System:
     num = (1.0 - p) * np.asarray(H.num, float)
     den = np.polyadd(open_den, num)
     return System(num, den, H.dt, name=f"{H.name}+pole {p:g}" if H.name else f"pole {p:g}")
+
+
+def series_pole(system: SystemLike, pole: float) -> System:
+    """The closed loop in series with one more real lag ``(1 - p) / (z - p)``, unity DC gain (a sensor's filter).
+
+    Unlike :func:`extra_pole` the lag sits outside the loop, so the loop's own poles stay.
+
+    Parameters
+    ----------
+    system : System or anything :func:`~optseek.as_system` takes
+        The closed loop ``H``.
+    pole : float
+        The pole, in ``[0, 1)``.
+
+    Returns
+    -------
+    System
+        ``H (1 - p) / (z - p)``.
+
+    Raises
+    ------
+    InputError
+        For a pole outside ``[0, 1)``.
+
+    Examples
+    --------
+    >>> H = System([0.5], [1.0, -0.5], dt=1.0)
+    >>> round(series_pole(H, 0.4).dc_gain, 12)
+    1.0
+    """
+    if not is_real(pole) or not 0.0 <= pole < 1.0:
+        raise InputError(f"the series pole must be a real number in [0, 1), got {pole!r}")
+    H = as_system(system)
+    p = float(pole)
+    name = f"{H.name}*pole {p:g}" if H.name else f"series pole {p:g}"
+    return System(np.polymul(H.num, [1.0 - p]), np.polymul(H.den, [1.0, -p]), H.dt, name=name)
+
+
+def added_resonance(system: SystemLike, hz: float, zeta: float = 0.02) -> System:
+    """The closed loop in series with a lightly damped resonance at ``hz``, unity DC gain (a mode the model lacks).
+
+    The resonance is ``w^2 / (s^2 + 2 zeta w s + w^2)`` mapped by its poles, ``z = exp(s T)``, with
+    the numerator that keeps the DC gain 1.
+
+    Parameters
+    ----------
+    system : System or anything :func:`~optseek.as_system` takes
+        The closed loop ``H``.
+    hz : float
+        The resonance's frequency, below Nyquist.
+    zeta : float
+        Its damping ratio, in ``(0, 1)``.
+
+    Returns
+    -------
+    System
+
+    Raises
+    ------
+    InputError
+        For a frequency at or above Nyquist, or a damping outside ``(0, 1)``.
+
+    Examples
+    --------
+    >>> H = System([0.5], [1.0, -0.5], dt=1e-4)
+    >>> round(added_resonance(H, 2000.0).dc_gain, 12)
+    1.0
+    """
+    H = as_system(system)
+    if not is_real(hz) or not 0.0 < hz < 0.5 / H.dt:
+        raise InputError(f"the resonance must lie in (0, {0.5 / H.dt:g}) Hz, below Nyquist, got {hz!r}")
+    if not is_real(zeta) or not 0.0 < zeta < 1.0:
+        raise InputError(f"the damping ratio must be in (0, 1), got {zeta!r}")
+    w = 2.0 * np.pi * float(hz) * H.dt
+    radius = float(np.exp(-zeta * w))
+    den = np.array([1.0, -2.0 * radius * np.cos(w * np.sqrt(1.0 - zeta**2)), radius**2])
+    name = f"{H.name}*mode {hz:g} Hz" if H.name else f"mode {hz:g} Hz"
+    return System(np.polymul(H.num, [float(np.sum(den))]), np.polymul(H.den, den), H.dt, name=name)
 
 
 @dataclass(frozen=True)

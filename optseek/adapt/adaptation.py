@@ -75,8 +75,10 @@ class DriveAdaptation(Result):
     steps_asked : int
         Steps asked for; fewer are made when the budget runs out (:attr:`steps`).
     budget_reverts : int
-        Updates reverted because the seeks left could not prove them (the budget, not the evidence,
-        decided; a later step may propose them again).
+        Updates reverted because the seeks left, or the step's share of them, could not prove them
+        (the budget, not the evidence, decided; a later step may propose them again).
+    budget_exhausted : bool
+        Whether the whole budget ran out: a step not made, or a proof stopped with no seek left.
     """
 
     member: int
@@ -103,6 +105,7 @@ class DriveAdaptation(Result):
     max_seeks: int | None = None
     steps_asked: int = 0
     budget_reverts: int = 0
+    budget_exhausted: bool = False
     _exclude = frozenset({"final"})
 
     @property
@@ -144,11 +147,6 @@ class DriveAdaptation(Result):
         """Steps made (``steps_asked`` unless the budget ran out)."""
         return len(self.measured_ks_by_seek)
 
-    @property
-    def budget_exhausted(self) -> bool:
-        """Whether the budget stopped the adaptation: fewer steps made than asked, or a proof cut short."""
-        return self.max_seeks is not None and (self.steps < self.steps_asked or self.budget_reverts > 0)
-
     def ks_after_step(self, j: int) -> int | None:
         """The accepted design's true ``k_s`` after step ``j`` (a step the budget did not allow keeps the last)."""
         return self.ks_by_seek[min(int(j), len(self.ks_by_seek) - 1)]
@@ -163,8 +161,7 @@ class DriveAdaptation(Result):
 
     def _derived(self) -> dict[str, Any]:
         out = {"final_ks": self.final_ks, "gap": self.gap, "gap_between": self.gap_between,
-               "repeat_seeks": self.repeat_seeks, "steps": self.steps,
-               "budget_exhausted": self.budget_exhausted}  # fmt: skip
+               "repeat_seeks": self.repeat_seeks, "steps": self.steps}  # fmt: skip
         return dict(self.params) | self.final.to_dict() | out | {"seeks_total": self.seeks_total}
 
     def to_pandas(self) -> Any:

@@ -172,6 +172,7 @@ def adapt_drive(
     budget = SeekBudget(None if max_seeks is None else max_seeks - 2 * evaluation_seeks)
     by_step: list[int] = []  # physical seeks made by the end of each step
     cut = 0  # updates the budget reverted
+    exhausted = False  # the whole budget ran out
     count0 = drive.count
 
     def measure(ff: Feedforward, spread: Spread) -> tuple[np.ndarray, np.ndarray, Look]:
@@ -182,6 +183,7 @@ def adapt_drive(
 
     for j in range(steps):
         if budget.remaining < 1:  # no seek left for a step: the accepted design stays
+            exhausted = True
             break
         budget.open_step()
         trial = accepted if j == 0 else (_proposal(law, history, accepted, ctx) or accepted)
@@ -212,6 +214,7 @@ def adapt_drive(
             )  # fmt: skip
             if verdict in ("keep", "revert"):
                 cut += bool(why)
+                exhausted = exhausted or budget.remaining < 1
                 break
             again = trial if verdict == "repeat_trial" else accepted
             r, y, seen = measure(again, spread)
@@ -268,4 +271,5 @@ def adapt_drive(
         max_seeks=max_seeks,
         steps_asked=steps,
         budget_reverts=cut,
+        budget_exhausted=exhausted,
     )

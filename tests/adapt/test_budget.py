@@ -38,7 +38,9 @@ def test_no_law_seeks_beyond_its_budget(stw, ctx, law, budget):
     assert list(res.seeks_by_step) == sorted(res.seeks_by_step) and res.seeks_by_step[-1] == res.seeks_total
     assert len(res.ks_by_seek) == res.steps + 1 and res.steps <= 10
     if res.steps < 10:  # a step not made: no seek was left for it
-        assert res.seeks_total == budget - 4 and res.budget_exhausted
+        assert res.budget_exhausted
+    # Exhausted means every seek of the budget was spent.
+    assert not res.budget_exhausted or res.seeks_total == budget - 4
     # What the report reads at a budget is the design accepted by then.
     assert res.ks_at_seeks(0) == res.start_ks and res.ks_at_seeks(budget) == res.final_ks
 
