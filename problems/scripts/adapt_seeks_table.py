@@ -1,4 +1,4 @@
-"""The adaptation guide's tables in physical seeks (issue 42): the gap to each drive's own optimum within a budget.
+"""The adaptation guide's tables in physical seeks (issue 42): each drive's gap to its own optimum within a budget.
 
 Every drive is adapted by ``adapt_drive`` under the budget (``--max-seeks``, default the library's), its
 physical seeks counted by the drive itself, and its final design re-simulated on its true loop.  The STW
