@@ -938,6 +938,14 @@ REGRESSIONS = (
         "every seek of the adaptation, repeats included, is drawn from the budget of physical seeks",
         tests=("tests/adapt/test_budget.py",),
     ),
+    Regression(
+        "step_spends_the_whole_budget",
+        "optseek/adapt/run.py",
+        "budget.step_remaining(step_cap(ctx.band, sigma, ctx.window, ctx.band_margin))",
+        "budget.remaining",
+        "a step's proof is cut at its share of the budget and its cap, so later steps keep seeks",
+        tests=("tests/adapt/test_seeks.py",),
+    ),
 )
 
 _IGNORE = shutil.ignore_patterns(
