@@ -99,7 +99,11 @@ def test_the_headline_numbers_are_the_guides_tested_ones():
     assert margin[4].startswith(margin[1] + ",") and "loses" not in margin[4]  # float32 keeps float64's k_s
     assert f"with a 0.1 band margin it keeps {margin[1]} in float32 too (`min_bits` {margin[5]})" in row
     ident = _cells(guide, "| `ident`, σ = 1 % | 1000 |")
-    assert ident[7] == "100 %" and "within 1 sample" in head["adaptation on STW ±15 %, 1 % noise"]
+    assert ident[7] == "100 %" and "within 1 sample" in head["adaptation on STW ±15 %, 1 % noise, 10 steps"]
+    in_model = _cells(guide, "| `ident`, σ = 1 % | 40 | 6 / 20 |")  # the 40 drives' repeats: 10 steps beyond
+    reps = [int(v) for v in in_model[-1].split(" / ")]
+    seeks = f"on 40 of the drives {10 + reps[0]} physical seeks at the median, {10 + reps[1]} at the worst"
+    assert seeks in head["adaptation on STW ±15 %, 1 % noise, 10 steps"]
     assert head[
         "least settle time on STW with `\\|r\\| <= 2`, over inputs of 100 free samples that rest by then, proved"
     ].startswith("4 samples")
@@ -180,4 +184,23 @@ def test_the_every_instant_adaptation_headline_is_the_intersample_guides():
     kernel = _cells(table, "| `kernel` (learns and redesigns at the samples) |")
     row = _cells(readme, "| adaptation for every instant on 30 `ieej_hdd` resonance drives")[1]
     assert axes[1] == kernel[1] == "30"
-    assert f"for every instant on {axes[4]} drives; `kernel`, which sees only the samples, on {kernel[4]} " in row
+    med, worst = axes[5].split(" / ")
+    assert (
+        f"for every instant on {axes[4]} drives, in {med} physical seeks at the median and {worst} at the worst "
+        f"(run without a budget); `kernel`, which sees only the samples, on {kernel[4]} "
+    ) in row
+
+
+def test_the_seek_budget_headline_is_the_adaptation_guides():
+    """The README's off-model adaptation row against the guide's physical-seek table (adapt_seeks_table.py)."""
+    readme, guide = (ROOT / "README.md").read_text(), text()
+    table = guide[guide.index("| drives, law, noise, budget | drives | gap, median / worst |") :].split("\n\n")[0]
+    one = _cells(table, "| STW off the model, `kernel` and `ident`, σ = 1 %, 1000 seeks |")
+    three = _cells(table, "| STW off the model, `kernel` and `ident`, σ = 3 %, 1000 seeks |")
+    hdd = _cells(table, "| `ieej_hdd` resonance, `kernel`, σ = 1 %, 1000 seeks |")
+    row = _cells(readme, "| adaptation on drives the model does not describe")[1]
+    assert one[2] == "0 / 0" and three[2].split(" / ")[1] == "1" and hdd[2].split(" / ")[1] == "1"
+    m1, w1 = one[4].split(" / ")
+    assert f"at 1 % noise in {m1} physical seeks at the median and {w1} at the worst" in row
+    assert f"(within 1 at 3 %: {three[4]} seeks)" in row and f"at the samples ({hdd[4]} seeks)" in row
+    assert one[5] == three[5] == hdd[5] == "0" and "no drive ends worse than its start" in row

@@ -65,6 +65,9 @@ def main_(argv: list[str] | None = None) -> int:
     p.add_argument("--count", default="30", help="the first N drives of the resonance population")
     p.add_argument("--settings", default=",".join(SETTINGS), help="comma-separated keys of SETTINGS")
     p.add_argument("--workers", default="2")
+    p.add_argument(
+        "--max-seeks", default="none", help="the budget of physical seeks per drive (default none: the table's run)"
+    )
     p.add_argument("--out", required=True)
     a = p.parse_args(argv)
     out = Path(a.out)
@@ -72,7 +75,7 @@ def main_(argv: list[str] | None = None) -> int:
     base = [
         "--problem", "ieej_hdd", "--population", "problems/populations/hdd-resonance-1000.toml",
         "--r-max", "3", "--count", a.count, "--seeks", "10", "--noise", "0.01", "--seed", "5",
-        "--evaluation-seeks", "0", "--workers", a.workers,
+        "--evaluation-seeks", "0", "--workers", a.workers, "--max-seeks", a.max_seeks,
     ]  # fmt: skip
     print(HEADER)
     for key in a.settings.split(","):

@@ -4,11 +4,13 @@ Every drive is adapted by ``adapt_drive`` under the budget (``--max-seeks``, def
 physical seeks counted by the drive itself, and its final design re-simulated on its true loop.  The STW
 drives are off the model the laws are told (loop gain +-15 %): loop gains across 0.65 .. 1.35, one
 unmodelled real pole of 0.3 .. 0.65 in the open loop (``extra_pole``) or after the closed loop
-(``series_pole``), and a lightly damped mode at 2 or 3 kHz (``added_resonance``).  Run from the
+(``series_pole``), and a lightly damped mode at 2 or 3 kHz (``added_resonance``); ``--set far`` the two
+open-loop poles of 0.6 and 0.65, whose loops ring past the window.  Run from the
 repository root::
 
     python problems/scripts/adapt_seeks_table.py --set stw --noise 0.01 --laws kernel,ident
     python problems/scripts/adapt_seeks_table.py --set stw --noise 0.01 --laws kernel --budgets 20,50,100
+    python problems/scripts/adapt_seeks_table.py --set far --noise 0.01 --laws kernel
     python problems/scripts/adapt_seeks_table.py --set hdd --count 30 --laws kernel
 
 It prints one Markdown row per law (and budget) and, with ``--drives``, one line per drive.
@@ -31,10 +33,13 @@ from optseek.population_kinds import load_population
 #: The STW drives off the model: name -> how its loop is made from the nominal one.
 STW_DRIVES: dict[str, Any] = {
     **{f"gain {g}": (lambda H, g=g: loop_gain(H, g)) for g in (0.65, 0.8, 1.2, 1.35)},
-    **{f"open-loop pole {a}": (lambda H, a=a: extra_pole(H, a)) for a in (0.3, 0.45, 0.6, 0.65)},
+    **{f"open-loop pole {a}": (lambda H, a=a: extra_pole(H, a)) for a in (0.3, 0.45)},
     **{f"series pole {a}": (lambda H, a=a: series_pole(H, a)) for a in (0.3, 0.45, 0.6, 0.65)},
     **{f"mode {f} Hz": (lambda H, f=f: added_resonance(H, f, 0.02)) for f in (2000.0, 3000.0)},
 }
+#: The drives far from the model: an open-loop pole of 0.6 or 0.65 puts a closed-loop pair at radius 0.984
+#: or 0.993, whose start rings past the 200-sample window (issue 42's item 4).
+FAR_DRIVES: dict[str, Any] = {f"open-loop pole {a}": (lambda H, a=a: extra_pole(H, a)) for a in (0.6, 0.65)}
 HEADER = (
     "| drives, law, noise, budget | drives | gap, median / worst | gap for every instant, median / worst "
     "| physical seeks, median / worst | worse than start | budget ended early |\n|---|---|---|---|---|---|---|"
@@ -45,7 +50,7 @@ def _stw(job: tuple[str, str, float, int | None, int]) -> dict[str, Any]:
     name, law, noise, budget, seed = job
     stw = optseek.load_problem("stw")
     ctx = AdaptContext(stw, LoopGainPopulation(low=0.85, high=1.15, count=1000, seed=1), stw.band, r_max=2.0)
-    drive = Drive(STW_DRIVES[name](stw.system), stw.band, noise=noise, seed=seed)
+    drive = Drive({**STW_DRIVES, **FAR_DRIVES}[name](stw.system), stw.band, noise=noise, seed=seed)
     res = adapt_drive(drive, law, ctx, steps=10, evaluation_seeks=0, max_seeks=budget)
     return _row(name, res, drive)
 
@@ -81,7 +86,7 @@ def _stat(values: list[Any]) -> str:
 
 def main_(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--set", choices=("stw", "hdd"), default="stw")
+    p.add_argument("--set", choices=("stw", "far", "hdd"), default="stw")
     p.add_argument("--noise", type=float, default=0.01)
     p.add_argument("--laws", default="kernel,ident")
     p.add_argument("--budgets", default="default", help="comma-separated budgets; 'default' or 'none' allowed")
@@ -90,19 +95,18 @@ def main_(argv: list[str] | None = None) -> int:
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--drives", action="store_true", help="print one line per drive too")
     a = p.parse_args(argv)
-    budgets = [
-        DEFAULT_MAX_SEEKS if b == "default" else None if b == "none" else int(b) for b in a.budgets.split(",")
-    ]
+    budgets = [DEFAULT_MAX_SEEKS if b == "default" else None if b == "none" else int(b) for b in a.budgets.split(",")]
     print(HEADER)
     with ProcessPoolExecutor(a.workers) as pool:
         for law in a.laws.split(","):
             for budget in budgets:
-                if a.set == "stw":
-                    jobs: list[Any] = [(n, law, a.noise, budget, a.seed) for n in STW_DRIVES]
+                if a.set in ("stw", "far"):
+                    names = STW_DRIVES if a.set == "stw" else FAR_DRIVES
+                    jobs: list[Any] = [(n, law, a.noise, budget, a.seed) for n in names]
                     rows = list(pool.map(_stw, jobs))
                 else:
                     rows = list(pool.map(_hdd, [(i, law, a.noise, budget, a.seed) for i in range(a.count)]))
-                label = "STW off the model" if a.set == "stw" else "`ieej_hdd` resonance"
+                label = {"stw": "STW off the model", "far": "STW far from it", "hdd": "`ieej_hdd` resonance"}[a.set]
                 worse = sum(r["final"] is None or (r["start"] is not None and r["final"] > r["start"]) for r in rows)
                 print(
                     f"| {label}, `{law}`, σ = {a.noise * 100:g} %, {budget or 'no'} seeks | {len(rows)} | "
