@@ -137,3 +137,36 @@ def test_choose_reverts_what_the_budget_cannot_prove_and_never_reseeks_a_closed_
     assert choose("repeat_accepted", t, _evidence(closed, 4), BAND, sigma, 10_000) == ("repeat_trial", "")
     # Without a budget the safeguard's own order stands (the guide's tables were run so).
     assert choose("repeat_accepted", t, _evidence(closed, 4), BAND, sigma, float("inf")) == ("repeat_accepted", "")
+
+
+@pytest.mark.parametrize(
+    ("flag", "says"),
+    [("0", "expected a number of seeks"), ("ten", "expected a number of seeks"), ("20", "leaves no seek")],
+)
+def test_the_cli_refuses_a_bad_budget_with_what_to_do(capsys, flag, says):
+    from optseek.cli import main
+
+    argv = ["adapt", "--problem", "stw", "--population", "problems/populations/stw-gain.toml", "--count", "1"]
+    code = None
+    try:
+        code = main([*argv, "--max-seeks", flag, "--evaluation-seeks", "10"])
+    except SystemExit as e:  # argparse's own refusal
+        code = e.code
+    err = capsys.readouterr().err
+    assert code in (1, 2) and says in err and "Traceback" not in err
+
+
+def test_the_cli_runs_without_a_budget_and_within_one(capsys):
+    import json
+
+    from optseek.cli import main
+
+    argv = ["adapt", "--problem", "stw", "--population", "problems/populations/stw-gain.toml", "--count", "1"]
+    argv += ["--law", "ilc", "--steps", "3", "--evaluation-seeks", "0", "--no-optimum", "--json"]
+    assert main([*argv, "--max-seeks", "none"]) == 0
+    free = json.loads(capsys.readouterr().out)
+    assert free["max_seeks"] is None and free["steps"] == 3
+    assert main([*argv, "--max-seeks", "5"]) == 0
+    cut = json.loads(capsys.readouterr().out)
+    assert cut["max_seeks"] == 5 and cut["physical_seeks"]["worst"] <= 5
+    assert free["drives"][0]["physical_seeks"] == free["drives"][0]["seeks_total"]

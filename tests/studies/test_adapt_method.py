@@ -118,6 +118,9 @@ def test_methods_at_several_start_d_are_one_fig_18_curve(tmp_path):
         {"window": 50},
         {"band_margin": 1.5},
         {"seed": -1},
+        {"max_seeks": 0},
+        {"max_seeks": 20, "evaluation_seeks": 10},
+        {"seeks": 3, "steps": 3},
     ],
 )
 def test_bad_options_are_refused_before_any_work(tmp_path, bad):
