@@ -183,12 +183,16 @@ def test_the_every_instant_adaptation_headline_is_the_intersample_guides():
     axes = _cells(table, "| `ident`, no model check, every instant, robust along 2 axes |")
     kernel = _cells(table, "| `kernel` (learns and redesigns at the samples) |")
     row = _cells(readme, "| adaptation for every instant on 30 `ieej_hdd` resonance drives")[1]
-    assert axes[1] == kernel[1] == "30"
+    seeks_table = text()
+    budgeted = _cells(seeks_table, "| `ieej_hdd` resonance, `ident` redesigning for every instant, robust along 2 axes")
+    assert axes[1] == kernel[1] == budgeted[1] == "30"
     med, worst = axes[5].split(" / ")
     assert (
         f"for every instant on {axes[4]} drives, in {med} physical seeks at the median and {worst} at the worst "
-        f"(run without a budget); `kernel`, which sees only the samples, on {kernel[4]} "
+        f"(run without a budget; {budgeted[4]} within the default budget of 1000); `kernel`, which sees only the "
+        f"samples, on {kernel[4]} "
     ) in row
+    assert budgeted[2] == budgeted[3] == "0 / 1"  # within 1 at the samples and for every instant, under the budget
 
 
 def test_the_seek_budget_headline_is_the_adaptation_guides():
