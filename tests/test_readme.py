@@ -205,6 +205,7 @@ def test_the_seek_budget_headline_is_the_adaptation_guides():
     row = _cells(readme, "| adaptation on drives the model does not describe")[1]
     assert one[2] == "0 / 0" and three[2].split(" / ")[1] == "1" and hdd[2].split(" / ")[1] == "1"
     m1, w1 = one[4].split(" / ")
-    assert f"at 1 % noise in {m1} physical seeks at the median and {w1} at the worst" in row
-    assert f"(within 1 at 3 %: {three[4]} seeks)" in row and f"at the samples ({hdd[4]} seeks)" in row
+    free = _cells(table, "| STW off the model, `kernel`, σ = 1 %, no budget |")[4].split(" / ")[1]
+    assert f"at 1 % noise in {m1} physical seeks at the median and {w1} at the worst ({free} at the worst" in row
+    assert f"within 1 at 3 %: {three[4]} seeks)" in row and f"at the samples ({hdd[4]} seeks)" in row
     assert one[5] == three[5] == hdd[5] == "0" and "no drive ends worse than its start" in row

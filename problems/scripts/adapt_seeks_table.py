@@ -108,8 +108,9 @@ def main_(argv: list[str] | None = None) -> int:
                     rows = list(pool.map(_hdd, [(i, law, a.noise, budget, a.seed) for i in range(a.count)]))
                 label = {"stw": "STW off the model", "far": "STW far from it", "hdd": "`ieej_hdd` resonance"}[a.set]
                 worse = sum(r["final"] is None or (r["start"] is not None and r["final"] > r["start"]) for r in rows)
+                spend = "no budget" if budget is None else f"{budget} seeks"
                 print(
-                    f"| {label}, `{law}`, σ = {a.noise * 100:g} %, {budget or 'no'} seeks | {len(rows)} | "
+                    f"| {label}, `{law}`, σ = {a.noise * 100:g} %, {spend} | {len(rows)} | "
                     f"{_stat([r['gap'] for r in rows])} | {_stat([r['gap_between'] for r in rows])} | "
                     f"{_stat([r['seeks'] for r in rows])} | {worse} | {sum(r['exhausted'] for r in rows)} |",
                     flush=True,
