@@ -90,7 +90,7 @@ def add_parser(sub: Subparsers) -> None:
         default=DEFAULT_MAX_SEEKS,
         metavar="N",
         help=f"the budget: physical seeks per drive, repeats and evaluation seeks included (default "
-        f"{str(DEFAULT_MAX_SEEKS).lower()}; a single-track seek takes about a millisecond)",
+        f"{str(DEFAULT_MAX_SEEKS).lower()}; 'none' for no budget; a single-track seek takes about a millisecond)",
     )
     q.add_argument("--noise", type=_fraction, default=0.01, metavar="SIGMA", help="noise, fraction of the step (0.01)")
     q.add_argument("--runout", type=_fraction, default=0.0, metavar="A", help="runout amplitude, fraction of the step")
