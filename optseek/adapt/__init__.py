@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from . import ident, ilc, inverse_law, kernel_law
+from .budget import DEFAULT_MAX_SEEKS
 from .drive import DEFAULT_WINDOW, Drive, Runout, drives_of, measured_ks
 from .estimation import Estimate, estimate
 from .feedforward import Feedforward, FilterInput, InputSequence, true_ks
@@ -13,6 +14,7 @@ from .run import DriveAdaptation, adapt_drive, own_optimum
 
 __all__ = [
     "ADAPT_BAND_MARGIN",
+    "DEFAULT_MAX_SEEKS",
     "DEFAULT_WINDOW",
     "LAWS",
     "AdaptContext",
