@@ -53,7 +53,7 @@ DRIVES = {
     "stw": ("problems/populations/stw-gain-1000.toml", 2.0),
     "ieej_hdd": ("problems/populations/hdd-resonance-1000.toml", 3.0),
 }
-#: Seeks before the update is counted (the kernel law's count depends on its decay search).
+#: Steps before the update is counted, within the default budget (the kernel law's count depends on its decay search).
 UPDATE_SEEKS = 4
 UPDATE_HEADER = (
     "| problem | law | seek samples `N` / inputs `M` | multiply-adds per update, as written | with the gain "
