@@ -21,6 +21,13 @@ from .uncertainty import Parameter, Point, UncertaintySet
 __all__ = ["ExtraPolePopulation", "added_resonance", "extra_pole", "series_pole"]
 
 
+def _lag_pole(which: str, pole: object) -> float:
+    """A first-order lag's pole, checked: a real number in ``[0, 1)``."""
+    if not is_real(pole) or not 0.0 <= pole < 1.0:  # type: ignore[operator]
+        raise InputError(f"the {which} pole must be a real number in [0, 1), got {pole!r}")
+    return float(pole)  # type: ignore[arg-type]
+
+
 def extra_pole(system: SystemLike, pole: float) -> System:
     """The closed loop of a loop with one more real pole at ``pole``, unity DC gain: a drive outside the model class.
 
@@ -50,10 +57,8 @@ def extra_pole(system: SystemLike, pole: float) -> System:
     >>> round(extra_pole(H, 0.3).dc_gain, 12)
     1.0
     """
-    if not is_real(pole) or not 0.0 <= pole < 1.0:
-        raise InputError(f"the extra pole must be a real number in [0, 1), got {pole!r}")
+    p = _lag_pole("extra", pole)
     H = as_system(system)
-    p = float(pole)
     pad = np.zeros(len(H.den) - len(H.num))
     open_den = np.polymul(H.den - np.concatenate([pad, H.num]), [1.0, -p])
     num = (1.0 - p) * np.asarray(H.num, float)
@@ -89,10 +94,8 @@ def series_pole(system: SystemLike, pole: float) -> System:
     >>> round(series_pole(H, 0.4).dc_gain, 12)
     1.0
     """
-    if not is_real(pole) or not 0.0 <= pole < 1.0:
-        raise InputError(f"the series pole must be a real number in [0, 1), got {pole!r}")
+    p = _lag_pole("series", pole)
     H = as_system(system)
-    p = float(pole)
     name = f"{H.name}*pole {p:g}" if H.name else f"series pole {p:g}"
     return System(np.polymul(H.num, [1.0 - p]), np.polymul(H.den, [1.0, -p]), H.dt, name=name)
 

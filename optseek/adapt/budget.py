@@ -48,7 +48,6 @@ __all__ = [
     "check_budget",
     "choose",
     "keep_cost",
-    "proof_cost",
     "step_cap",
 ]
 
@@ -164,7 +163,7 @@ def step_cap(band: Band, sigma: float, window: int, margin: float) -> float:
     """
     w = min(band.below, band.above) * max(float(margin), MIN_PROOF_MARGIN)
     c = noise_threshold(window, LOOKS, BRACKET_MISS) * max(float(sigma), 0.0)
-    n = float(_pow2_at_least(np.array([(c / w) ** 2]))[0])
+    n = float(_needed(c, np.array([w]))[0])
     return float(STEP_PROOFS * 2 * min(n, MAX_LOOKS))
 
 
@@ -172,57 +171,6 @@ def _pow2_at_least(x: np.ndarray) -> np.ndarray:
     """The least power of two no smaller than each ``x`` (1 for ``x <= 1``; ``inf`` stays ``inf``)."""
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(np.isfinite(x), 2.0 ** np.ceil(np.log2(np.maximum(x, 1.0))), np.inf)
-
-
-def proof_cost(inside: Evidence, outside: Evidence, band: Band, sigma: float) -> tuple[float, int, int]:
-    """The cheapest proof that ``inside`` settles no later than ``outside``, at the current means: its seeks and sizes.
-
-    The proof at sample ``k`` needs ``inside``'s average in the band narrowed by its slack from ``k``
-    on, and ``outside``'s outside the band widened by its slack at some sample from ``k - 1`` on
-    (:meth:`~.safeguard.Evidence.bounds`).  Taking each mean as it is, the slack ``z sigma / sqrt(n)``
-    must fall below those distances: ``n >= (z sigma / distance)^2``, read at the next power of two
-    (the sizes the brackets are read at) and at most :data:`MAX_LOOKS`.  Each distance is first
-    moved towards the proof by ``noise_threshold(N, 1, EXCURSION_LEVEL)`` standard errors
-    ``sigma / sqrt(n)``: a distance read as the least over many samples is biased by the noise's
-    largest excursion among them, and one seek's mean would otherwise read a good update as
-    unprovable.  With ``inside`` the update it costs keeping it (:func:`keep_cost`); with ``inside``
-    the accepted design, reverting it.
-
-    Parameters
-    ----------
-    inside, outside : Evidence
-        The design proved to settle no later, and the other.
-    band : Band
-        The band.
-    sigma : float
-        The noise level's upper limit.
-
-    Returns
-    -------
-    tuple
-        ``(seeks, n_inside, n_outside)``: the seeks beyond those made (``inf`` when no ``k`` can be
-        proved within :data:`MAX_LOOKS` seeks of each) and the two designs' sizes that proof needs.
-    """
-    if inside.total is None or outside.total is None:
-        raise ValueError("no seeks: nothing to cost")
-    lo, hi = band.target - band.below, band.target + band.above
-    m_i, m_o = inside.total / inside.n, outside.total / outside.n
-    sigma = max(float(sigma), 0.0)
-    q = noise_threshold(inside.window, 1, EXCURSION_LEVEL)
-    dist_in = np.minimum(hi - m_i, m_i - lo)  # > 0 inside the band
-    dist_out = np.maximum(m_o - hi, lo - m_o)  # > 0 outside it
-    d_i = np.minimum.accumulate(dist_in[::-1])[::-1] + q * sigma / np.sqrt(inside.n)  # from k on
-    e_o = np.maximum.accumulate(dist_out[::-1])[::-1] + q * sigma / np.sqrt(outside.n)  # from k - 1 on
-    c = noise_threshold(inside.window, LOOKS, BRACKET_MISS) * sigma
-    k = np.arange(1, inside.window)
-    n_i = _needed(c, d_i[k])
-    n_o = _needed(c, e_o[k - 1])
-    ok = (n_i <= MAX_LOOKS) & (n_o <= MAX_LOOKS)
-    if not ok.any():
-        return float("inf"), MAX_LOOKS, MAX_LOOKS
-    cost = np.where(ok, np.maximum(n_i - inside.n, 0.0) + np.maximum(n_o - outside.n, 0.0), np.inf)
-    j = int(np.argmin(cost))
-    return float(cost[j]), int(n_i[j]), int(n_o[j])
 
 
 def _needed(c: float, distance: np.ndarray) -> np.ndarray:
@@ -235,7 +183,15 @@ def _needed(c: float, distance: np.ndarray) -> np.ndarray:
 def keep_cost(trial: Evidence, accepted: Evidence, band: Band, sigma: float) -> float:
     """The fewest more seeks (of both designs) after which the update would be proved no worse, at the current means.
 
-    :func:`proof_cost` with the update inside.
+    The keep proof at sample ``k`` needs the update's average in the band narrowed by its slack from
+    ``k`` on, and the accepted design's outside the band widened by its slack at some sample from
+    ``k - 1`` on (:meth:`~.safeguard.Evidence.bounds`).  Taking each mean as it is, the slack
+    ``z sigma / sqrt(n)`` must fall below those distances: ``n >= (z sigma / distance)^2``, read at
+    the next power of two (the sizes the brackets are read at) and at most :data:`MAX_LOOKS`.  Each
+    distance is first moved towards the proof by ``noise_threshold(N, 1, EXCURSION_LEVEL)`` standard
+    errors ``sigma / sqrt(n)``: a distance read as the least over many samples is biased by the
+    noise's largest excursion among them, and one seek's mean would otherwise read a good update as
+    unprovable.
 
     Parameters
     ----------
@@ -251,7 +207,24 @@ def keep_cost(trial: Evidence, accepted: Evidence, band: Band, sigma: float) -> 
     float
         Seeks beyond those made; ``inf`` when no ``k`` can be proved within :data:`MAX_LOOKS` seeks of each.
     """
-    return proof_cost(trial, accepted, band, sigma)[0]
+    if trial.total is None or accepted.total is None:
+        raise ValueError("no seeks: nothing to cost")
+    lo, hi = band.target - band.below, band.target + band.above
+    m_t, m_a = trial.total / trial.n, accepted.total / accepted.n
+    sigma = max(float(sigma), 0.0)
+    q = noise_threshold(trial.window, 1, EXCURSION_LEVEL)
+    inside = np.minimum(hi - m_t, m_t - lo)  # > 0 inside the band
+    outside = np.maximum(m_a - hi, lo - m_a)  # > 0 outside it
+    d_t = np.minimum.accumulate(inside[::-1])[::-1] + q * sigma / np.sqrt(trial.n)  # from k on
+    e_a = np.maximum.accumulate(outside[::-1])[::-1] + q * sigma / np.sqrt(accepted.n)  # from k - 1 on
+    c = noise_threshold(trial.window, LOOKS, BRACKET_MISS) * sigma
+    k = np.arange(1, trial.window)
+    n_t, n_a = _needed(c, d_t[k]), _needed(c, e_a[k - 1])
+    ok = (n_t <= MAX_LOOKS) & (n_a <= MAX_LOOKS)
+    if not ok.any():
+        return float("inf")
+    cost = np.maximum(n_t - trial.n, 0.0) + np.maximum(n_a - accepted.n, 0.0)
+    return float(np.min(cost[ok]))
 
 
 def choose(

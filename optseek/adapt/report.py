@@ -93,6 +93,11 @@ def require_stable_drives(population: Population, nominal: NominalLike, members:
     )
 
 
+def _per_drive(counts: list[int]) -> dict[str, float | int | None]:
+    """Seek counts, one per drive: their median, worst and total."""
+    return {"median": ks_statistic(counts, "median"), "worst": ks_statistic(counts, "worst"), "total": sum(counts)}
+
+
 @dataclass(frozen=True, eq=False)
 class AdaptReport(Result):
     """The adaptation of every drive of a population.
@@ -152,8 +157,7 @@ class AdaptReport(Result):
     @property
     def physical_seeks(self) -> dict[str, float | int | None]:
         """The physical seeks per drive (steps, repeats and evaluation seeks): median, worst and total."""
-        n = [d.physical_seeks for d in self.drives]
-        return {"median": ks_statistic(n, "median"), "worst": ks_statistic(n, "worst"), "total": sum(n)}
+        return _per_drive([d.physical_seeks for d in self.drives])
 
     @property
     def budget_exhausted(self) -> int:
@@ -188,8 +192,7 @@ class AdaptReport(Result):
     @property
     def repeat_seeks(self) -> dict[str, float | int | None]:
         """The safeguard's repeated seeks per drive: median, worst and total."""
-        reps = [d.repeat_seeks for d in self.drives]
-        return {"median": ks_statistic(reps, "median"), "worst": ks_statistic(reps, "worst"), "total": sum(reps)}
+        return _per_drive([d.repeat_seeks for d in self.drives])
 
     @property
     def refined_ties(self) -> int:

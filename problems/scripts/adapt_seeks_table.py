@@ -19,12 +19,11 @@ It prints one Markdown row per law (and budget) and, with ``--drives``, one line
 from __future__ import annotations
 
 import argparse
-import statistics
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import optseek
-from optseek.adapt import AdaptContext, Drive, adapt_drive
+from optseek.adapt import AdaptContext, Drive, adapt_drive, ks_statistic
 from optseek.adapt.budget import DEFAULT_MAX_SEEKS
 from optseek.extra_pole import added_resonance, extra_pole, series_pole
 from optseek.population import LoopGainPopulation, loop_gain
@@ -76,12 +75,11 @@ def _row(name: str, res: Any, drive: Drive) -> dict[str, Any]:
 
 
 def _stat(values: list[Any]) -> str:
-    v = [float("inf") if x is None else x for x in values]
+    """Median / worst, a None (no proved settle, no gap known) counting as infinite (``ks_statistic``)."""
     if all(x is None for x in values):
         return "–"
-    med, worst = statistics.median(v), max(v)
-    fmt = lambda x: "none" if x == float("inf") else f"{x:g}"  # noqa: E731
-    return f"{fmt(med)} / {fmt(worst)}"
+    fmt = lambda x: "none" if x is None else f"{x:g}"  # noqa: E731
+    return f"{fmt(ks_statistic(values, 'median'))} / {fmt(ks_statistic(values, 'worst'))}"
 
 
 def main_(argv: list[str] | None = None) -> int:
