@@ -54,6 +54,7 @@ from ..errors import InputError
 from ..lti import filter_tf
 from ..results import Result
 from ..systems import System
+from .tail import profile_fixed, regressors, tail_posterior
 
 __all__ = [
     "KERNELS",
@@ -170,6 +171,11 @@ class ResponseEstimate(Result):
         The seeks' samples it used.
     evaluations : int
         Eigendecompositions the hyperparameter search made (its cost: about ``9 n^3`` multiply-adds each).
+    tail_den, tail_gain : ndarray or None
+        With a slow mode beside the taps (:mod:`optseek.adapt.tail`): its denominator ``A(z)`` and gains
+        ``c``; the deviation is then ``sum_j d_j z^-j + (c_1 z^-1 + c_2 z^-2) / A(z)``.
+    joint_covariance : ndarray or None
+        With a mode: the posterior covariance over ``(d, c)``; ``covariance`` is its taps' block.
     """
 
     nominal: System
@@ -180,7 +186,10 @@ class ResponseEstimate(Result):
     log_likelihood: float
     samples: int
     evaluations: int = 0
-    _exclude = frozenset({"nominal", "covariance"})
+    tail_den: np.ndarray | None = None
+    tail_gain: np.ndarray | None = None
+    joint_covariance: np.ndarray | None = None
+    _exclude = frozenset({"nominal", "covariance", "joint_covariance"})
     std: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
@@ -207,7 +216,13 @@ class ResponseEstimate(Result):
         r = np.asarray(r, dtype=float)
         Phi = _toeplitz(r, self.taps)
         mean = filter_tf(self.nominal.num, self.nominal.den, r) + Phi @ self.deviation
-        var = np.sum((Phi @ self.covariance) * Phi, axis=1)  # diag(Phi C Phi'), by BLAS
+        if self.tail_den is not None and self.tail_gain is not None and self.joint_covariance is not None:
+            Psi = regressors(self.tail_den, r)
+            mean = mean + Psi @ self.tail_gain
+            Phi, C = np.hstack([Phi, Psi]), self.joint_covariance
+        else:
+            C = self.covariance
+        var = np.sum((Phi @ C) * Phi, axis=1)  # diag(Phi C Phi'), by BLAS
         return mean, np.sqrt(np.maximum(var, 0.0))
 
 
@@ -267,20 +282,27 @@ def _neg_log_likelihood(
     return 0.5 * (logdet + quad), C
 
 
-def _profile_ratio(ev: np.ndarray, c2: np.ndarray, zz: float, N: int, floor: float) -> tuple[float, float, float]:
+def _profile_ratio(
+    ev: np.ndarray, c2: np.ndarray, zz: float, N: int, floor: float, fixed: tuple[np.ndarray, ...] | None = None
+) -> tuple[float, float, float]:
     """``-log p(z)`` over the ratio ``gamma = lambda / sigma^2``, ``sigma^2`` in closed form; its minimum.
 
     In the eigenbasis of ``L' G L`` (eigenvalues ``ev``, ``c2`` the squared coordinates of ``L' b``),
     ``-2 log p = N log sigma^2 + sum log(1 + gamma ev) + (z'z - gamma sum c2 / (1 + gamma ev)) / sigma^2``
     (plus ``N log 2 pi``), minimised by ``sigma^2 = (z'z - gamma sum c2 / (1 + gamma ev)) / N``: a
-    one-dimensional search, ``O(n)`` per point.  Returns ``(value, lambda, sigma^2)``.
+    one-dimensional search, ``O(n)`` per point.  With ``fixed = (cb, cp, Psi'Psi, Psi'z)`` a slow mode's
+    gains are profiled out as well (:func:`~optseek.adapt.tail.profile_fixed`).  Returns ``(value, lambda, sigma^2)``.
     """
     top = max(float(np.max(ev, initial=0.0)), 1e-300)
 
+    def residual(g: np.ndarray) -> np.ndarray:
+        q = zz - np.sum(g * c2 / (1.0 + g * ev), axis=1)
+        return q if fixed is None else q - profile_fixed(g, ev, *fixed)
+
     def value(lg: np.ndarray) -> np.ndarray:
         g = np.exp(lg)[:, None]
-        sig2 = np.maximum((zz - np.sum(g * c2 / (1.0 + g * ev), axis=1, keepdims=True)) / N, floor)
-        return 0.5 * (N * np.log(sig2[:, 0]) + np.sum(np.log1p(g * ev), axis=1) + N)
+        sig2 = np.maximum(residual(g) / N, floor)
+        return 0.5 * (N * np.log(sig2) + np.sum(np.log1p(g * ev), axis=1) + N)
 
     grid = np.linspace(RATIO_RANGE[0], RATIO_RANGE[1], RATIO_GRID) - np.log(top)
     lo, hi = grid[0], grid[-1]
@@ -298,7 +320,10 @@ def _profile_ratio(ev: np.ndarray, c2: np.ndarray, zz: float, N: int, floor: flo
         if vals[k] < best:
             lg, best = float(grid[k]), float(vals[k])
     g = float(np.exp(lg))
-    sig2 = max((zz - g * float(np.sum(c2 / (1.0 + g * ev)))) / N, floor)
+    if fixed is None:  # (the scalar form, as before the tail: the same rounding)
+        sig2 = max((zz - g * float(np.sum(c2 / (1.0 + g * ev)))) / N, floor)
+    else:
+        sig2 = max(float(residual(np.array([[g]]))[0]) / N, floor)
     return best, g * sig2, sig2
 
 
@@ -359,6 +384,7 @@ def estimate_response(
     kernel: str = "tc",
     start: dict[str, float] | None = None,
     cache: Products | None = None,
+    tail: np.ndarray | None = None,
 ) -> ResponseEstimate:
     """The posterior of the drive's deviation from ``nominal``, hyperparameters by marginal likelihood.
 
@@ -380,6 +406,10 @@ def estimate_response(
         The caller's store of each input's fixed products (its Toeplitz matrix, their Gram matrix,
         the nominal response), kept across calls with the same ``nominal`` and ``taps``: a design
         sought again costs ``O(N taps)``, not ``O(N taps^2)``.
+    tail : ndarray, optional
+        A slow mode's denominator ``A(z)`` (:func:`~optseek.adapt.tail.mode_den`): the deviation is then
+        the taps plus ``(c_1 z^-1 + c_2 z^-2) / A(z)``, its gains ``c`` a fixed effect profiled out of the
+        likelihood (:mod:`optseek.adapt.tail`).
 
     Returns
     -------
@@ -398,6 +428,7 @@ def estimate_response(
     G = np.zeros((n, n))
     b = np.zeros(n)
     zz, N = 0.0, 0
+    P, PP, pz = np.zeros((n, 2)), np.zeros((2, 2)), np.zeros(2)  # the mode's products, with a tail
     for seek in seeks:
         r, y = np.asarray(seek[0], dtype=float).ravel(), np.asarray(seek[1], dtype=float).ravel()
         count = seek[2] if len(seek) > 2 else 1
@@ -412,6 +443,11 @@ def estimate_response(
         b += count * (Phi.T @ z)
         zz += count * float(z @ z)
         N += z.size
+        if tail is not None:
+            Psi = regressors(tail, r)
+            P += count * (Phi.T @ Psi)
+            PP += count * (Psi.T @ Psi)
+            pz += count * (Psi.T @ z)
     if N <= n:
         raise InputError(f"{N} samples cannot estimate {n} taps: give more or longer seeks, or fewer taps")
 
@@ -420,29 +456,33 @@ def estimate_response(
     # the floor itself below the smallest normal float, to 0, and the likelihood's log to -inf
     floor = max(s2 * float(np.exp(-2.0 * HYPER_LOG_RANGE)), float(np.finfo(float).tiny))
 
-    seen: dict[tuple[float, float], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    seen: dict[tuple[float, float], tuple[np.ndarray, ...]] = {}
     if kernel == "tc":  # L' G L and L' b from U' G U and U' b (see _tc_scale), formed once
-        GU, bU = np.cumsum(np.cumsum(G, axis=0), axis=1), np.cumsum(b)
+        GU, bU, PU = np.cumsum(np.cumsum(G, axis=0), axis=1), np.cumsum(b), np.cumsum(P, axis=0)
 
-    def decompose(beta: float, rho: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def decompose(beta: float, rho: float) -> tuple[np.ndarray, ...]:
+        """``(ev, V, V' L' b, V' L' P)`` for this decay (the last only with a tail)."""
         if (beta, rho) not in seen:  # the search's best point is decomposed again for the posterior
             if kernel == "tc":
                 s = _tc_scale(n, beta)
-                LGL, Lb = GU * np.outer(s, s), s * bU
+                LGL, Lb, LP = GU * np.outer(s, s), s * bU, s[:, None] * PU
             else:
                 L = _factor(kernel, n, beta, rho)
-                LGL, Lb = L.T @ G @ L, L.T @ b
+                LGL, Lb, LP = L.T @ G @ L, L.T @ b, L.T @ P
             ev, V = np.linalg.eigh(LGL)
-            seen[beta, rho] = (np.maximum(ev, 0.0), V, V.T @ Lb)
+            seen[beta, rho] = (np.maximum(ev, 0.0), V, V.T @ Lb, V.T @ LP)
         return seen[beta, rho]
+
+    def fixed(c: np.ndarray, cp: np.ndarray) -> tuple[np.ndarray, ...] | None:
+        return None if tail is None else (c, cp, PP, pz)
 
     def profile(beta: float, rho: float) -> float:
         """``-log p(z)`` maximised over ``lambda`` and ``sigma^2`` for this ``beta`` (and ``rho``)."""
         try:
-            ev, _, c = decompose(beta, rho)
+            ev, _, c, cp = decompose(beta, rho)
         except np.linalg.LinAlgError:
             return float("inf")
-        return _profile_ratio(ev, c**2, zz, N, floor)[0]
+        return _profile_ratio(ev, c**2, zz, N, floor, fixed(c, cp))[0]
 
     lo, hi = np.log1p(-DECAY_BOUNDS[1]), np.log1p(-DECAY_BOUNDS[0])  # t = log(1 - beta)
     t_start = None if start is None else float(np.log1p(-np.clip(start.get("beta", 0.9), *DECAY_BOUNDS)))
@@ -480,13 +520,18 @@ def estimate_response(
 
         opt = so.minimize(dc, x0, method="Nelder-Mead", options=NM_OPTIONS)
         beta, rho = -float(np.expm1(np.clip(opt.x[0], lo, hi))), float(np.tanh(np.clip(opt.x[1], -10.0, 10.0)))
-    ev, V, c = decompose(beta, rho)
-    val, lam, sigma2 = _profile_ratio(ev, c**2, zz, N, floor)
-    # In the eigenbasis: (sigma^2 I + lambda L' G L)^-1 = V diag(1 / (sigma^2 + lambda ev)) V'.
+    ev, V, c, cp = decompose(beta, rho)
+    val, lam, sigma2 = _profile_ratio(ev, c**2, zz, N, floor, fixed(c, cp))
     LV = _factor(kernel, n, beta, rho) @ V
-    w = 1.0 / (sigma2 + lam * ev)
-    mean = lam * (LV @ (w * c))
-    cov = sigma2 * lam * ((LV * w) @ LV.T)
+    joint = gain = None
+    if tail is None:
+        # In the eigenbasis: (sigma^2 I + lambda L' G L)^-1 = V diag(1 / (sigma^2 + lambda ev)) V'.
+        w = 1.0 / (sigma2 + lam * ev)
+        mean = lam * (LV @ (w * c))
+        cov = sigma2 * lam * ((LV * w) @ LV.T)
+    else:
+        mean, gain, joint = tail_posterior(LV, ev, c, cp, PP, pz, lam, sigma2)
+        cov = joint[:n, :n]
     hyper = {"lambda": lam, "beta": beta, "sigma": float(np.sqrt(sigma2))}
     if kernel == "dc":
         hyper["rho"] = rho
@@ -499,4 +544,7 @@ def estimate_response(
         log_likelihood=float(-val - 0.5 * N * np.log(2 * np.pi)),
         samples=N,
         evaluations=len(seen),
+        tail_den=None if tail is None else np.asarray(tail, dtype=float),
+        tail_gain=gain,
+        joint_covariance=joint,
     )

@@ -27,6 +27,7 @@ from .feedforward import Feedforward
 from .kernel import Products, ResponseEstimate, check_options, estimate_response
 from .laws import AdaptContext, AdaptLaw, SeekRecord, grouped, register_law
 from .redesign import MAX_MARGIN, check_confidence, settle_redesign, sized_margin
+from .tail import TAIL_EVIDENCE, mode_den, search_pole, tail_start, truncated
 
 __all__ = ["CONFIDENCE", "TAPS", "KernelLaw", "estimated_loop"]
 
@@ -47,18 +48,23 @@ def estimated_loop(est: ResponseEstimate) -> System:
     Returns
     -------
     System
-        The estimated closed loop, from ``r`` to ``y``.
+        The estimated closed loop, from ``r`` to ``y``, with the estimate's slow mode if it has one.
     """
     H0, d = est.nominal, est.deviation
     shift = np.zeros(d.size)
     shift[0] = 1.0  # z^(n-1) in descending powers, n = taps
     num = np.polyadd(np.polymul(H0.num, shift), np.polymul(d, H0.den))
     den = np.polymul(H0.den, shift)
-    loop = System(num, den, H0.dt, name=f"{H0.name} + kernel estimate")
     # H_0's balanced realization beside the deviation's delay line: what the companion form of the
     # sum would need two Lyapunov solves of order n + deg H_0 to condition (most of a redesign's
     # re-simulation).
-    return loop.with_realization(parallel(H0.realization, fir(d)))
+    real = parallel(H0.realization, fir(d))
+    if est.tail_den is not None and est.tail_gain is not None:  # the slow mode beside them
+        mode = System(np.concatenate([[0.0], est.tail_gain]), est.tail_den, H0.dt)
+        num = np.polyadd(np.polymul(num, mode.den), np.polymul(mode.num, den))
+        den = np.polymul(den, mode.den)
+        real = parallel(real, mode.realization)
+    return System(num, den, H0.dt, name=f"{H0.name} + kernel estimate").with_realization(real)
 
 
 class KernelLaw(AdaptLaw):
@@ -93,6 +99,8 @@ class KernelLaw(AdaptLaw):
         self.last: ResponseEstimate | None = None
         self._products: Products = {}
         self.designed_ks: int | None = None
+        #: The slow mode's pole pair ``(radius, angle)`` while the estimate keeps one (:mod:`.tail`).
+        self._pole: tuple[float, float] | None = None
         #: The band margin of the last design.
         self.margin: float | None = None
 
@@ -112,14 +120,7 @@ class KernelLaw(AdaptLaw):
         not the margin, is what keeps a drive from an update that is worse.
         """
         try:
-            est = estimate_response(
-                self.ctx.problem.system,
-                grouped(history),
-                taps=self.taps,
-                kernel=self.kernel,
-                start=None if self.last is None else self.last.hyper,  # warm: the decay moves little per seek
-                cache=self._products,  # a design sought again reuses its Gram matrix
-            )
+            est = self._estimate(grouped(history))
         except OptseekError:
             return None
         self.last = est
@@ -132,6 +133,37 @@ class KernelLaw(AdaptLaw):
             return None
         ff, self.designed_ks, self.margin = out
         return ff
+
+    def _estimate(self, seeks: list[tuple[np.ndarray, np.ndarray, int]]) -> ResponseEstimate:
+        """The taps' posterior, with a slow mode beside them once the taps show a tail they cannot hold.
+
+        The mode is sought (from the last one, or from an AR(2) fit to the taps) when the taps have not
+        decayed by their end (:func:`~optseek.adapt.tail.truncated`) or a mode was kept before, and kept
+        when the marginal likelihood rises by more than ``TAIL_EVIDENCE log N`` (:mod:`.tail`).
+        """
+
+        def at(tail: np.ndarray | None) -> ResponseEstimate:
+            return estimate_response(
+                self.ctx.problem.system,
+                seeks,
+                taps=self.taps,
+                kernel=self.kernel,
+                start=None if self.last is None else self.last.hyper,  # warm: the decay moves little per seek
+                cache=self._products,  # a design sought again reuses its Gram matrix
+                tail=tail,
+            )
+
+        est = at(None)
+        if self._pole is None and not truncated(est.deviation, est.std):
+            return est
+        radius, angle = self._pole if self._pole is not None else tail_start(est.deviation)
+        fit = search_pole(lambda den: -at(den).log_likelihood, radius, angle, warm=self._pole is not None)
+        with_tail = at(mode_den(fit.radius, fit.angle))
+        if with_tail.log_likelihood - est.log_likelihood <= TAIL_EVIDENCE * np.log(est.samples):
+            self._pole = None
+            return est
+        self._pole = (fit.radius, fit.angle)
+        return with_tail
 
     def update_cost(self) -> UpdateCost:
         """The last step's estimate on ``n`` taps from an ``N``-sample seek; the redesign's QP is not counted.

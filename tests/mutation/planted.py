@@ -381,8 +381,8 @@ REGRESSIONS = (
     Regression(
         "kernel_profile_drops_logdet",
         "optseek/adapt/kernel.py",
-        "        return 0.5 * (N * np.log(sig2[:, 0]) + np.sum(np.log1p(g * ev), axis=1) + N)\n",
-        "        return 0.5 * (N * np.log(sig2[:, 0]) + N)\n",
+        "        return 0.5 * (N * np.log(sig2) + np.sum(np.log1p(g * ev), axis=1) + N)\n",
+        "        return 0.5 * (N * np.log(sig2) + N)\n",
         "the kernel likelihood's refinement without its log-determinant (the search walks to no regularisation)",
     ),
     Regression(
@@ -945,6 +945,22 @@ REGRESSIONS = (
         "budget.remaining",
         "a step's proof is cut at its share of the budget and its cap, so later steps keep seeks",
         tests=("tests/adapt/test_seeks.py",),
+    ),
+    Regression(
+        "mode_fit_ignores_the_taps",
+        "optseek/adapt/tail.py",
+        "    c = np.linalg.solve(S, pz - Dcp.T @ cb)",
+        "    c = np.linalg.solve(S, pz)",
+        "the slow mode's gains are fitted jointly with the taps (generalised least squares), not alone",
+        tests=("tests/adapt/test_tail.py",),
+    ),
+    Regression(
+        "mode_left_out_of_the_estimated_loop",
+        "optseek/adapt/kernel_law.py",
+        "        real = parallel(real, mode.realization)",
+        "        pass",
+        "the loop a redesign proves its settle on carries the estimate's slow mode",
+        tests=("tests/adapt/test_tail.py",),
     ),
 )
 
