@@ -35,7 +35,7 @@ import numpy as np
 from ..checks import is_int
 from ..errors import InputError
 from ..settle import Band
-from .safeguard import BRACKET_MISS, LOOKS, MAX_LOOKS, Decision, Evidence, noise_threshold
+from .safeguard import BRACKET_MISS, LOOKS, MAX_LOOKS, Decision, Evidence, look_at_least, noise_threshold
 
 __all__ = [
     "DEFAULT_MAX_SEEKS",
@@ -141,8 +141,8 @@ def step_cap(band: Band, sigma: float, window: int, margin: float) -> float:
     """Most seeks one step may spend under a budget: :data:`STEP_PROOFS` proofs at the designs' own margin.
 
     A proof whose two designs sit ``margin`` of the band's half-width inside and outside its edges
-    needs ``n = (z sigma / (margin w))^2`` seeks of each (at the next power of two); a step that has
-    spent :data:`STEP_PROOFS` times that is riding an edge the noise hides.  Its update is reverted
+    needs ``n = (z sigma / (margin w))^2`` seeks of each (at the next of :data:`~.safeguard.LOOK_SIZES`);
+    a step that has spent :data:`STEP_PROOFS` times that is riding an edge the noise hides.  Its update is reverted
     and the law, with those seeks as data, proposes again: on ``stw`` with an unmodelled series pole
     at 0.45 and 1 % noise, a proof stuck for 512 seeks is cut at 93 and the next proposal is proved in 7.
 
@@ -167,17 +167,11 @@ def step_cap(band: Band, sigma: float, window: int, margin: float) -> float:
     return float(STEP_PROOFS * 2 * min(n, MAX_LOOKS))
 
 
-def _pow2_at_least(x: np.ndarray) -> np.ndarray:
-    """The least power of two no smaller than each ``x`` (1 for ``x <= 1``; ``inf`` stays ``inf``)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(np.isfinite(x), 2.0 ** np.ceil(np.log2(np.maximum(x, 1.0))), np.inf)
-
-
 def _needed(c: float, distance: np.ndarray) -> np.ndarray:
-    """Seeks whose slack ``c / sqrt(n)`` is below each positive ``distance``, at the next power of two (else inf)."""
+    """Seeks whose slack ``c / sqrt(n)`` is below each positive ``distance``, at the next look size (else inf)."""
     with np.errstate(divide="ignore"):
         n = np.where(distance > 0, (c / np.where(distance > 0, distance, 1.0)) ** 2, np.inf)
-    return _pow2_at_least(n)
+    return look_at_least(n)
 
 
 def keep_cost(trial: Evidence, accepted: Evidence, band: Band, sigma: float) -> float:
@@ -187,7 +181,7 @@ def keep_cost(trial: Evidence, accepted: Evidence, band: Band, sigma: float) -> 
     ``k`` on, and the accepted design's outside the band widened by its slack at some sample from
     ``k - 1`` on (:meth:`~.safeguard.Evidence.bounds`).  Taking each mean as it is, the slack
     ``z sigma / sqrt(n)`` must fall below those distances: ``n >= (z sigma / distance)^2``, read at
-    the next power of two (the sizes the brackets are read at) and at most :data:`MAX_LOOKS`.  Each
+    the next of :data:`~.safeguard.LOOK_SIZES` (the sizes the brackets are read at) and at most :data:`MAX_LOOKS`.  Each
     distance is first moved towards the proof by ``noise_threshold(N, 1, EXCURSION_LEVEL)`` standard
     errors ``sigma / sqrt(n)``: a distance read as the least over many samples is biased by the
     noise's largest excursion among them, and one seek's mean would otherwise read a good update as

@@ -4,7 +4,8 @@ A drive sees its settle time only through noise.  The safeguard keeps, per desig
 its seeks (:class:`Evidence`).  Around that average the true output lies within ``z sigma / sqrt(n)``
 at every sample of the window, except with probability :data:`BRACKET_MISS` (Bonferroni over the
 window's ``N`` samples and the :data:`LOOKS` sizes at which a design's average is read:
-``z = Phi^-1(1 - alpha / 2 N L)`` with ``alpha =`` :data:`BRACKET_MISS`, 5.04 for ``N = 200``).
+``z = Phi^-1(1 - alpha / 2 N L)`` with ``alpha =`` :data:`BRACKET_MISS`, 5.22 for ``N = 200`` and
+the 28 sizes of :data:`LOOK_SIZES`).
 So two settles bracket the design's true one (:meth:`Evidence.bounds`): the average's settle on
 the band *widened* by that slack is a lower bound, its settle on the band *narrowed* by it an
 upper bound.  ``sigma`` is the noise level the seeks show (:func:`noise_level`): their scatter
@@ -53,6 +54,8 @@ __all__ = [
     "BRACKET_MISS",
     "FALSE_ALARM",
     "LOOKS",
+    "LOOKS_PER_OCTAVE",
+    "LOOK_SIZES",
     "MAX_LOOKS",
     "SIGMA_MISS",
     "SIGMA_Z",
@@ -63,6 +66,8 @@ __all__ = [
     "Spread",
     "decide",
     "look",
+    "look_at_least",
+    "look_at_most",
     "noise_level",
     "noise_threshold",
     "score",
@@ -80,8 +85,18 @@ TAIL_FRACTION = 0.25
 #: At 3 % noise 64 seeks leave a slack of 1.9 % of the step, too wide to tell apart the small steps
 #: of ``ilc`` and ``inverse``; 1024 leave 0.5 % (a single-track seek takes about a millisecond).
 MAX_LOOKS = 1024
-#: The averages' sizes at which a decision may be read (``1, 2, 4, .., MAX_LOOKS``): the Bonferroni count.
-LOOKS = int(np.log2(MAX_LOOKS)) + 1
+#: Sizes per doubling at which a design's average may be read (issue 42).  Read only at powers of two,
+#: a decision that needed 5 seeks of a design paid 8 (1.45 times what it needed, averaged over needs
+#: spread evenly in log); three per doubling pay 1.25 times, the 28 sizes' Bonferroni ``z`` included
+#: (5.22 against 5.04 for 11 sizes, 200 samples).
+LOOKS_PER_OCTAVE = 3
+#: The averages' sizes at which a decision may be read: ``round(2^(k / 3))`` up to :data:`MAX_LOOKS`
+#: (``1, 2, 3, 4, 5, 6, 8, 10, 13, 16, 20, ..``).
+LOOK_SIZES: tuple[int, ...] = tuple(
+    sorted({round(2.0 ** (k / LOOKS_PER_OCTAVE)) for k in range(round(np.log2(MAX_LOOKS)) * LOOKS_PER_OCTAVE + 1)})
+)
+#: Their number: the Bonferroni count of every bracket.
+LOOKS = len(LOOK_SIZES)
 #: Probability that the noise level's upper confidence limit (:func:`sigma_bound`) falls below it.
 SIGMA_MISS = 1e-3
 #: Standard errors added to the tails' noise estimate for that limit (one-sided :data:`SIGMA_MISS`).
@@ -93,6 +108,42 @@ MAD_EFFICIENCY = 0.37
 
 #: What :func:`decide` answers.
 Decision = Literal["keep", "revert", "repeat_trial", "repeat_accepted"]
+_LOOK_SET = frozenset(LOOK_SIZES)
+
+
+def look_at_most(n: int) -> int:
+    """The largest of :data:`LOOK_SIZES` no larger than ``n`` (0 for ``n < 1``): what ``n`` seeks are read as.
+
+    Parameters
+    ----------
+    n : int
+        Seeks made of one design.
+
+    Returns
+    -------
+    int
+    """
+    i = int(np.searchsorted(LOOK_SIZES, n, side="right"))
+    return 0 if i == 0 else LOOK_SIZES[i - 1]
+
+
+def look_at_least(x: np.ndarray) -> np.ndarray:
+    """The least of :data:`LOOK_SIZES` no smaller than each ``x`` (1 for ``x <= 1``; ``inf`` past :data:`MAX_LOOKS`).
+
+    Parameters
+    ----------
+    x : ndarray
+        Seeks a proof needs (real, ``inf`` allowed).
+
+    Returns
+    -------
+    ndarray
+        Float, ``x``'s shape.
+    """
+    x = np.asarray(x, dtype=float)
+    sizes = np.append(np.asarray(LOOK_SIZES, dtype=float), np.inf)
+    finite = np.where(np.isfinite(x), x, np.inf)
+    return sizes[np.searchsorted(sizes[:-1], np.ceil(np.maximum(finite, 1.0)), side="left")]
 
 
 @dataclass(frozen=True)
@@ -268,7 +319,7 @@ class Evidence:
         n = self.n + 1
         dev = y - self.total / self.n
         total = self.total + y
-        snapshot = total / n if n & (n - 1) == 0 else self.snapshot
+        snapshot = total / n if n in _LOOK_SET else self.snapshot
         return Evidence(n, total, self.ss + float(dev @ dev) * (n - 1) / n, snapshot)
 
     @property
@@ -278,8 +329,8 @@ class Evidence:
 
     @property
     def used(self) -> int:
-        """Seeks averaged: the largest power of two up to :attr:`n` (the sizes the Bonferroni count covers)."""
-        return 0 if self.n == 0 else 1 << (self.n.bit_length() - 1)
+        """Seeks averaged: the largest of :data:`LOOK_SIZES` up to :attr:`n` (the sizes the Bonferroni count covers)."""
+        return look_at_most(self.n)
 
     @property
     def window(self) -> int:

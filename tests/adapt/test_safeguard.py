@@ -9,12 +9,15 @@ from optseek.adapt import AdaptLaw, Drive, InputSequence, adapt_drive, own_optim
 from optseek.adapt.safeguard import (
     BRACKET_MISS,
     FALSE_ALARM,
+    LOOK_SIZES,
     LOOKS,
     MAX_LOOKS,
     SIGMA_MISS,
     Evidence,
     Spread,
     decide,
+    look_at_least,
+    look_at_most,
     noise_level,
     noise_threshold,
     score,
@@ -108,14 +111,30 @@ def _seeks(stw, ks_true, sigma, n, seed=0):
     return Evidence.of([y + sigma * rng.standard_normal(200) for _ in range(n)])
 
 
-def test_an_evidence_averages_powers_of_two_up_to_max_looks(stw):
-    ev = _seeks(stw, 5, 0.01, 5)
-    assert (ev.n, ev.used, ev.full) == (5, 4, False)
+def test_an_evidence_averages_the_look_sizes_up_to_max_looks(stw):
+    # round(2^(k/3)): three sizes per doubling, written out here
+    assert LOOK_SIZES[:12] == (1, 2, 3, 4, 5, 6, 8, 10, 13, 16, 20, 25) and LOOK_SIZES[-1] == MAX_LOOKS
+    assert LOOKS == len(LOOK_SIZES) == len(set(LOOK_SIZES)) == 28
+    for n, used in ((5, 5), (7, 6), (9, 8), (12, 10)):
+        ev = _seeks(stw, 5, 0.01, n)
+        assert (ev.n, ev.used, ev.full) == (n, used, False)
+        # the average read is the first `used` seeks' (what the Bonferroni count covers), not all n
+        first = _seeks(stw, 5, 0.01, used)
+        np.testing.assert_array_equal(ev.snapshot, first.total / used)
     full = _seeks(stw, 5, 0.01, MAX_LOOKS)
     assert full.full and full.add(np.ones(200)) is full and full.used == MAX_LOOKS
-    assert LOOKS == int(np.log2(MAX_LOOKS)) + 1
     with pytest.raises(ValueError):
         Evidence().bounds(stw.band, 0.01)
+
+
+def test_look_at_least_and_at_most_bracket_every_need():
+    for x in (0.0, 0.5, 1.0, 1.2, 4.0, 4.01, 7.0, 99.5, 1000.0, 1024.0):
+        up = look_at_least(np.array([x]))[0]
+        assert up in LOOK_SIZES and up >= x and not any(x <= s < up for s in LOOK_SIZES)
+    assert look_at_least(np.array([1024.5, np.inf]))[0] == np.inf and look_at_least(np.array([np.inf]))[0] == np.inf
+    for n in range(0, 1100, 7):
+        low = look_at_most(n)
+        assert (low == 0) if n == 0 else (low in LOOK_SIZES and low <= n and not any(low < s <= n for s in LOOK_SIZES))
 
 
 def test_noise_free_brackets_are_the_settle_itself(stw):
@@ -289,3 +308,9 @@ def test_the_safeguard_decides_from_measured_seeks_only(stw, ctx, law):
     assert a.measured_before == b.measured_before and a.measured_after == b.measured_after
     assert np.array_equal(a.final.sequence(ctx.window), b.final.sequence(ctx.window))
     assert a.ks_by_seek != b.ks_by_seek  # the swap is seen where it should be: in the evaluation
+
+
+def test_the_documented_bracket_z_is_the_bonferroni_quantile():
+    """The guide's z = 5.22 (200 samples, 28 sizes) and the 5.04 of the 11 powers of two it replaced."""
+    assert noise_threshold(200, LOOKS, BRACKET_MISS) == pytest.approx(5.22, abs=0.005)
+    assert noise_threshold(200, 11, BRACKET_MISS) == pytest.approx(5.04, abs=0.005)
