@@ -101,6 +101,9 @@ class KernelLaw(AdaptLaw):
         self.designed_ks: int | None = None
         #: The slow mode's pole pair ``(radius, angle)`` while the estimate keeps one (:mod:`.tail`).
         self._pole: tuple[float, float] | None = None
+        #: The last step's work for :meth:`update_cost`: decays tried over all its estimates, and the
+        #: estimates with a mode (each forms the mode's products with every design sought).
+        self._work: tuple[int, int, int] = (0, 0, 0)
         #: The band margin of the last design.
         self.margin: float | None = None
 
@@ -142,8 +145,10 @@ class KernelLaw(AdaptLaw):
         when the marginal likelihood rises by more than ``TAIL_EVIDENCE log N`` (:mod:`.tail`).
         """
 
+        work = [0, 0]  # decays tried, estimates with a mode
+
         def at(tail: np.ndarray | None) -> ResponseEstimate:
-            return estimate_response(
+            est = estimate_response(
                 self.ctx.problem.system,
                 seeks,
                 taps=self.taps,
@@ -152,18 +157,24 @@ class KernelLaw(AdaptLaw):
                 cache=self._products,  # a design sought again reuses its Gram matrix
                 tail=tail,
             )
+            work[0] += est.evaluations
+            work[1] += tail is not None
+            return est
 
         est = at(None)
-        if self._pole is None and not truncated(est.deviation, est.std):
-            return est
-        radius, angle = self._pole if self._pole is not None else tail_start(est.deviation)
-        fit = search_pole(lambda den: -at(den).log_likelihood, radius, angle, warm=self._pole is not None)
-        with_tail = at(mode_den(fit.radius, fit.angle))
-        if with_tail.log_likelihood - est.log_likelihood <= TAIL_EVIDENCE * np.log(est.samples):
-            self._pole = None
-            return est
-        self._pole = (fit.radius, fit.angle)
-        return with_tail
+        try:
+            if self._pole is None and not truncated(est.deviation, est.std):
+                return est
+            radius, angle = self._pole if self._pole is not None else tail_start(est.deviation)
+            fit = search_pole(lambda den: -at(den).log_likelihood, radius, angle, warm=self._pole is not None)
+            with_tail = at(mode_den(fit.radius, fit.angle))
+            if with_tail.log_likelihood - est.log_likelihood <= TAIL_EVIDENCE * np.log(est.samples):
+                self._pole = None
+                return est
+            self._pole = (fit.radius, fit.angle)
+            return with_tail
+        finally:
+            self._work = (work[0], work[1], len(seeks))
 
     def update_cost(self) -> UpdateCost:
         """The last step's estimate on ``n`` taps from an ``N``-sample seek; the redesign's QP is not counted.
@@ -171,7 +182,10 @@ class KernelLaw(AdaptLaw):
         As written, per decay tried (``evaluations``): the eigendecomposition of ``L' G L`` (about
         ``9 n^3``), which for the TC kernel is ``G``'s cumulative sums scaled (``n^2``) and for DC a
         Cholesky factor and two products (``n^3 / 3 + 2 n^3``); per step: ``G`` and ``b`` from the new
-        seek (``N n^2``) and the posterior (``2 n^3``).  Firmware with the hyperparameters frozen: ``G``
+        seek (``N n^2``) and the posterior (``2 n^3``).  A step that sought a slow mode (:mod:`.tail`)
+        counts every decay its estimates tried, and per estimate with a mode its products with each
+        design sought (``2 N n + 2 N``, the mode's two regressors filtered and correlated with the seek)
+        and its posterior again.  Firmware with the hyperparameters frozen: ``G``
         and ``b`` updated by the seek's shift structure (``N n``) and the posterior mean by one Cholesky
         solve (``n^3 / 3 + 2 n^2``), keeping ``G`` and its factor (``n (n + 1) / 2`` each), ``b``, the
         deviation, the kernel's factor (``n`` words for TC) and the seek.  Before a first step: not counted.
@@ -183,9 +197,11 @@ class KernelLaw(AdaptLaw):
         N, n = self.ctx.window, est.taps
         per_decay = 9 * n**3 + (n * n if est.kernel == "tc" else n**3 // 3 + 2 * n**3)
         factor = n if est.kernel == "tc" else n * (n + 1) // 2
+        decays, moded, designs = self._work
+        mode = moded * (designs * (2 * N * n + 2 * N) + 2 * n**3)
         return UpdateCost(
             self.name,
-            est.evaluations * per_decay + N * n * n + 2 * n**3,
+            decays * per_decay + N * n * n + 2 * n**3 + mode,
             N * n + n**3 // 3 + 2 * n * n,
             n * (n + 1) + 2 * n + factor + N,
             qp,

@@ -13,7 +13,7 @@ import pytest
 import scipy.linalg as sla
 import scipy.signal as ss
 
-from optseek.adapt import Drive, adapt_drive
+from optseek.adapt import Drive, adapt_drive, make_law
 from optseek.adapt.kernel import estimate_response
 from optseek.adapt.kernel_law import estimated_loop
 from optseek.adapt.tail import (
@@ -198,3 +198,38 @@ def test_a_drive_far_from_the_model_reaches_its_own_optimum(stw, ctx, pole, law)
     assert drive.count == res.physical_seeks <= WORST_SEEKS[0.01]
     if law == "ident":
         assert res.info.get("handover")  # ident's model check fails and hands the drive to kernel
+
+
+def test_a_step_that_sought_a_mode_counts_every_estimate_of_its_search(stw, ctx, monkeypatch):
+    """The update's multiply-adds sum the decays of all the search's estimates, counted here by a spy."""
+    import optseek.adapt.kernel_law as kernel_law
+
+    calls = []
+
+    def spy(*args, **kwargs):
+        est = estimate_response(*args, **kwargs)
+        calls.append((est.evaluations, kwargs.get("tail") is not None, len(args[1])))
+        return est
+
+    step = kernel_law.KernelLaw._estimate
+
+    def each_step(self, seeks):
+        calls.clear()  # what the last step's estimates cost, alone
+        return step(self, seeks)
+
+    monkeypatch.setattr(kernel_law, "estimate_response", spy)
+    monkeypatch.setattr(kernel_law.KernelLaw, "_estimate", each_step)
+    law = make_law("kernel", ctx)
+    drive = Drive(extra_pole(stw.system, 0.6), stw.band, noise=0.01, seed=101, window=ctx.window)
+    adapt_drive(drive, law, ctx, steps=3, evaluation_seeks=0, optimum=False)
+    assert law.last.tail_den is not None  # the step kept a mode
+    n, N = law.last.taps, ctx.window
+    last = list(calls)
+    assert len(last) > 10  # the plain estimate, the pole search's, the kept one
+    decays = sum(c[0] for c in last)
+    moded = sum(c[1] for c in last)
+    expected = (
+        decays * (9 * n**3 + n * n) + N * n * n + 2 * n**3 + moded * (last[0][2] * (2 * N * n + 2 * N) + 2 * n**3)
+    )
+    assert law.update_cost().multiply_adds == expected
+    assert expected > 10 * (law.last.evaluations * (9 * n**3 + n * n))  # far more than one estimate's
