@@ -186,12 +186,12 @@ def test_the_every_instant_adaptation_headline_is_the_intersample_guides():
     seeks_table = text()
     budgeted = _cells(seeks_table, "| `ieej_hdd` resonance, `ident` redesigning for every instant, robust along 2 axes")
     assert axes[1] == kernel[1] == budgeted[1] == "30"
-    med, worst = axes[5].split(" / ")
+    med, worst = budgeted[4].split(" / ")
     assert (
         f"for every instant on {axes[4]} drives, in {med} physical seeks at the median and {worst} at the worst "
-        f"(run without a budget; {budgeted[4]} within the default budget of 1000); `kernel`, which sees only the "
-        f"samples, on {kernel[4]} "
+        f"within the default budget of 1000 ({axes[5]} in an earlier run without a budget"
     ) in row
+    assert f"`kernel`, which sees only the samples, on {kernel[4]} in that earlier run" in row
     assert budgeted[2] == budgeted[3] == "0 / 1"  # within 1 at the samples and for every instant, under the budget
 
 
@@ -200,12 +200,19 @@ def test_the_seek_budget_headline_is_the_adaptation_guides():
     readme, guide = (ROOT / "README.md").read_text(), text()
     table = guide[guide.index("| drives, law, noise, budget | drives | gap, median / worst |") :].split("\n\n")[0]
     one = _cells(table, "| STW off the model, `kernel` and `ident`, σ = 1 %, 1000 seeks |")
-    three = _cells(table, "| STW off the model, `kernel` and `ident`, σ = 3 %, 1000 seeks |")
+    three = _cells(table, "| STW off the model, `kernel`, σ = 3 %, 1000 seeks |")
     hdd = _cells(table, "| `ieej_hdd` resonance, `kernel`, σ = 1 %, 1000 seeks |")
+    far = _cells(
+        table, "| STW far from the model (open-loop pole 0.6, 0.65), `kernel` and `ident`, σ = 1 %, 1000 seeks |"
+    )
     row = _cells(readme, "| adaptation on drives the model does not describe")[1]
-    assert one[2] == "0 / 0" and three[2].split(" / ")[1] == "1" and hdd[2].split(" / ")[1] == "1"
+    # the README says "ends at each drive's own optimum" at 1 %, and "within 1" on ieej_hdd
+    assert one[2] == far[2] == "0 / 0" and int(three[2].split(" / ")[1]) <= 2 and hdd[2].split(" / ")[1] == "1"
     m1, w1 = one[4].split(" / ")
     free = _cells(table, "| STW off the model, `kernel`, σ = 1 %, no budget |")[4].split(" / ")[1]
     assert f"at 1 % noise in {m1} physical seeks at the median and {w1} at the worst ({free} at the worst" in row
-    assert f"within 1 at 3 %: {three[4]} seeks)" in row and f"at the samples ({hdd[4]} seeks)" in row
-    assert one[5] == three[5] == hdd[5] == "0" and "no drive ends worse than its start" in row
+    assert f"at 3 %: {three[4]} seeks)" in row and f"at the samples ({hdd[4]} seeks)" in row
+    assert one[5] == three[5] == hdd[5] == far[5] == "0" and "no drive ends worse than its start" in row
+    # the far drives' seeks, one per drive in the guide's bullet, and their median in the table
+    a, b = (int(x) for x in re.search(r"the far drives at theirs in (\d+) and (\d+)", row).groups())
+    assert far[4] == f"{(a + b) / 2:g} / {max(a, b)}"

@@ -144,7 +144,8 @@ def step_cap(band: Band, sigma: float, window: int, margin: float) -> float:
     needs ``n = (z sigma / (margin w))^2`` seeks of each (at the next of :data:`~.safeguard.LOOK_SIZES`);
     a step that has spent :data:`STEP_PROOFS` times that is riding an edge the noise hides.  Its update is reverted
     and the law, with those seeks as data, proposes again: on ``stw`` with an unmodelled series pole
-    at 0.45 and 1 % noise, a proof stuck for 512 seeks is cut at 93 and the next proposal is proved in 7.
+    at 0.45 and 1 % noise, a proof that takes 640 repeats without a budget is cut at 50 and the next
+    proposal is proved in 7.
 
     Parameters
     ----------
