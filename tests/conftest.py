@@ -2,6 +2,16 @@
 
 from __future__ import annotations
 
+import os
+import sys
+
+# One BLAS thread per pytest-xdist worker: OpenBLAS starts a thread per core in each process, and two
+# workers on two cores then fight over them (the two far-drive tests of tests/adapt/test_tail.py took
+# 37 s and 36 s side by side, 4.4 s and 18 s with one thread each).  Set before numpy loads.
+if os.environ.get("PYTEST_XDIST_WORKER") and "numpy" not in sys.modules:
+    for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(_var, "1")
+
 import warnings
 
 import pytest

@@ -999,7 +999,10 @@ def run(reg: Regression, pytest_args: list[str]) -> tuple[Regression, bool, floa
     with tempfile.TemporaryDirectory(prefix=f"planted-{reg.name}-") as tmp:
         dest = Path(tmp) / "repo"
         plant(reg, dest)
-        env = os.environ | {"PYTHONPATH": str(dest), "PYTHONDONTWRITEBYTECODE": "1"}
+        # One BLAS thread per suite: the suites run side by side on the cores (as tests/conftest.py does for
+        # pytest-xdist's workers), unless the caller chose a count.
+        threads = {v: os.environ.get(v, "1") for v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+        env = os.environ | threads | {"PYTHONPATH": str(dest), "PYTHONDONTWRITEBYTECODE": "1"}
         check = subprocess.run(
             [sys.executable, "-c", "import optseek; print(optseek.__file__)"],
             cwd=dest,
