@@ -54,7 +54,9 @@ from ..errors import InputError
 from ..lti import filter_tf
 from ..results import Result
 from ..systems import System
-from .tail import profile_fixed, regressors, tail_posterior
+from .kernel_likelihood import _profile_ratio
+from .kernel_prior import KERNELS, _factor, _tc_scale, kernel_matrix
+from .tail import regressors, tail_posterior
 
 __all__ = [
     "KERNELS",
@@ -66,14 +68,8 @@ __all__ = [
     "kernel_matrix",
 ]
 
-#: The stable-spline kernels (see the module docstring).
-KERNELS: tuple[str, ...] = ("tc", "dc")
 #: Most taps an estimate may have (its ``n x n`` matrices are factored at every likelihood step).
 MAX_TAPS = 1000
-#: Relative jitter added to the ``"dc"`` kernel's diagonal before its Cholesky factor (its smallest
-#: eigenvalues fall like ``beta^n``; the jitter is far below any posterior variance).  The ``"tc"``
-#: kernel has an exact factor and needs none.
-KERNEL_JITTER = 1e-10
 #: Bounds of the decay ``beta`` (and of ``rho``) searched by the marginal likelihood.
 DECAY_BOUNDS = (0.5, 0.9999)
 #: ``sigma^2`` is at least ``exp(-2 HYPER_LOG_RANGE)`` times the data's mean square: noise-free data
@@ -92,15 +88,6 @@ WARM_BRACKET = 0.3
 WARM_STEP = 0.1
 #: Brent's tolerance on ``log(1 - beta)`` (a 1 % change of ``1 - beta``: the posterior moves far less than its spread).
 DECAY_OPTIONS = {"xatol": 1e-2}
-#: The ratio ``gamma = lambda / sigma^2`` searched, as ``log(gamma * max eigenvalue)``: from a prior
-#: 400 times below the data's information to 1e12 above it (no regularisation at all).
-RATIO_RANGE = (-6.0, 28.0)
-#: Grid points over :data:`RATIO_RANGE` (a step of 1 in ``log gamma``) before finer grids refine the best.
-RATIO_GRID = 35
-#: Points of each finer grid, over the best point's two neighbouring steps (each step a tenth of the last).
-RATIO_REFINE = 21
-#: The last grid's step in ``log gamma`` (a 1 % change of the ratio).
-RATIO_XATOL = 1e-2
 
 
 def check_options(taps: object, kernel: object) -> None:
@@ -120,33 +107,6 @@ def check_options(taps: object, kernel: object) -> None:
         raise InputError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")
     if not is_int(taps) or not 1 <= int(taps) <= MAX_TAPS:  # type: ignore[call-overload]
         raise InputError(f"taps must be an integer in 1 .. {MAX_TAPS}, got {taps!r}")
-
-
-def kernel_matrix(kind: str, taps: int, beta: float, rho: float = 0.0) -> np.ndarray:
-    """The stable-spline kernel ``K`` on ``taps`` lags (see the module docstring).
-
-    Parameters
-    ----------
-    kind : {"tc", "dc"}
-        The kernel.
-    taps : int
-        Its size.
-    beta : float
-        The decay per sample, in ``(0, 1)``.
-    rho : float
-        ``"dc"`` only: the correlation between neighbouring lags, in ``(-1, 1)``.
-
-    Returns
-    -------
-    ndarray
-        ``taps x taps``, symmetric positive semidefinite.
-    """
-    if kind not in KERNELS:
-        raise InputError(f"kernel must be one of {', '.join(KERNELS)}, got {kind!r}")
-    i = np.arange(taps)
-    if kind == "tc":
-        return beta ** np.maximum.outer(i, i).astype(float)
-    return beta ** (np.add.outer(i, i) / 2.0) * rho ** np.abs(np.subtract.outer(i, i)).astype(float)
 
 
 @dataclass(frozen=True, eq=False)
@@ -246,85 +206,6 @@ def _products(nominal: System, r: np.ndarray, taps: int, cache: Products | None)
     if cache is not None:
         cache[key] = out
     return out
-
-
-def _tc_scale(taps: int, beta: float) -> np.ndarray:
-    """``s`` with ``K_tc = U diag(s^2) U'``, ``U`` the upper triangle of ones (``U_ik = 1`` for ``i <= k``).
-
-    ``beta^max(i, j) = sum_{k >= max(i, j)} w_k`` with ``w_k = beta^k (1 - beta)`` below the last lag
-    and ``w_{n-1} = beta^(n-1)``: an exact square root, and ``L' G L = (s s') * (U' G U)`` where
-    ``U' G U`` is ``G``'s two-dimensional cumulative sum, the same for every ``beta``.
-    """
-    w = beta ** np.arange(taps, dtype=float)
-    w[:-1] *= 1.0 - beta
-    return np.sqrt(w)
-
-
-def _factor(kind: str, taps: int, beta: float, rho: float) -> np.ndarray:
-    """A square root ``L`` of the kernel, ``K = L L'``: exact for ``"tc"``, a jittered Cholesky factor for ``"dc"``."""
-    if kind == "tc":
-        return np.triu(np.ones((taps, taps))) * _tc_scale(taps, beta)
-    K = kernel_matrix(kind, taps, beta, rho)
-    K[np.diag_indices(taps)] += KERNEL_JITTER * max(float(np.max(np.diag(K))), 1e-300)
-    return np.linalg.cholesky(K)
-
-
-def _neg_log_likelihood(
-    lam: float, sigma2: float, L: np.ndarray, G: np.ndarray, b: np.ndarray, zz: float, N: int
-) -> tuple[float, np.ndarray]:
-    """``-log p(z)`` up to ``N log 2 pi / 2``, and the Cholesky factor of ``sigma^2 I + lambda L' G L``."""
-    n = L.shape[0]
-    S = sigma2 * np.eye(n) + lam * (L.T @ G @ L)
-    C = np.linalg.cholesky((S + S.T) / 2)
-    w = sla.solve_triangular(C, L.T @ b, lower=True)
-    quad = (zz - lam * float(w @ w)) / sigma2
-    logdet = (N - n) * np.log(sigma2) + 2.0 * float(np.sum(np.log(np.diag(C))))
-    return 0.5 * (logdet + quad), C
-
-
-def _profile_ratio(
-    ev: np.ndarray, c2: np.ndarray, zz: float, N: int, floor: float, fixed: tuple[np.ndarray, ...] | None = None
-) -> tuple[float, float, float]:
-    """``-log p(z)`` over the ratio ``gamma = lambda / sigma^2``, ``sigma^2`` in closed form; its minimum.
-
-    In the eigenbasis of ``L' G L`` (eigenvalues ``ev``, ``c2`` the squared coordinates of ``L' b``),
-    ``-2 log p = N log sigma^2 + sum log(1 + gamma ev) + (z'z - gamma sum c2 / (1 + gamma ev)) / sigma^2``
-    (plus ``N log 2 pi``), minimised by ``sigma^2 = (z'z - gamma sum c2 / (1 + gamma ev)) / N``: a
-    one-dimensional search, ``O(n)`` per point.  With ``fixed = (cb, cp, Psi'Psi, Psi'z)`` a slow mode's
-    gains are profiled out as well (:func:`~optseek.adapt.tail.profile_fixed`).  Returns ``(value, lambda, sigma^2)``.
-    """
-    top = max(float(np.max(ev, initial=0.0)), 1e-300)
-
-    def residual(g: np.ndarray) -> np.ndarray:
-        q = zz - np.sum(g * c2 / (1.0 + g * ev), axis=1)
-        return q if fixed is None else q - profile_fixed(g, ev, *fixed)
-
-    def value(lg: np.ndarray) -> np.ndarray:
-        g = np.exp(lg)[:, None]
-        sig2 = np.maximum(residual(g) / N, floor)
-        return 0.5 * (N * np.log(sig2) + np.sum(np.log1p(g * ev), axis=1) + N)
-
-    grid = np.linspace(RATIO_RANGE[0], RATIO_RANGE[1], RATIO_GRID) - np.log(top)
-    lo, hi = grid[0], grid[-1]
-    step = float(grid[1] - grid[0])
-    vals = value(grid)
-    k = int(np.argmin(vals))
-    lg, best = float(grid[k]), float(vals[k])
-    # Finer grids around the best point (each a tenth of the last step), vectorised: a scalar
-    # search's Python overhead per point was most of this function's time.
-    while step > RATIO_XATOL * (1.0 + 1e-9):  # (a tenth of 0.1 rounds above 0.01)
-        grid = np.clip(np.linspace(lg - step, lg + step, RATIO_REFINE), lo, hi)
-        step = 2.0 * step / (RATIO_REFINE - 1)
-        vals = value(grid)
-        k = int(np.argmin(vals))
-        if vals[k] < best:
-            lg, best = float(grid[k]), float(vals[k])
-    g = float(np.exp(lg))
-    if fixed is None:  # (the scalar form, as before the tail: the same rounding)
-        sig2 = max((zz - g * float(np.sum(c2 / (1.0 + g * ev)))) / N, floor)
-    else:
-        sig2 = max(float(residual(np.array([[g]]))[0]) / N, floor)
-    return best, g * sig2, sig2
 
 
 def _parabola_step(f: Callable[[float], float], t0: float, lo: float, hi: float) -> float | None:

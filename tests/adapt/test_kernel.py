@@ -10,13 +10,13 @@ import optseek
 from optseek.adapt.kernel import (
     DECAY_OPTIONS,
     WARM_STEP,
-    _factor,
-    _neg_log_likelihood,
     _parabola_step,
     _toeplitz,
     estimate_response,
     kernel_matrix,
 )
+from optseek.adapt.kernel_likelihood import _neg_log_likelihood
+from optseek.adapt.kernel_prior import _factor
 from optseek.errors import InputError
 from optseek.lti import filter_tf
 from optseek.population import loop_gain

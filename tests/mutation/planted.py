@@ -380,17 +380,19 @@ REGRESSIONS = (
     ),
     Regression(
         "kernel_profile_drops_logdet",
-        "optseek/adapt/kernel.py",
+        "optseek/adapt/kernel_likelihood.py",
         "        return 0.5 * (N * np.log(sig2) + np.sum(np.log1p(g * ev), axis=1) + N)\n",
         "        return 0.5 * (N * np.log(sig2) + N)\n",
         "the kernel likelihood's refinement without its log-determinant (the search walks to no regularisation)",
+        tests=("tests/adapt/test_kernel.py",),
     ),
     Regression(
         "tc_factor_last_weight",
-        "optseek/adapt/kernel.py",
+        "optseek/adapt/kernel_prior.py",
         "    w[:-1] *= 1.0 - beta\n",
         "    w *= 1.0 - beta\n",
         "the TC kernel's closed-form factor with its last lag's weight wrong (L L' is not the kernel)",
+        tests=("tests/adapt/test_kernel.py",),
     ),
     Regression(
         "warm_parabola_wrong_way",
