@@ -146,9 +146,15 @@ class KernelLaw(AdaptLaw):
         """
 
         work = [0, 0]  # decays tried, estimates with a mode
+        # Each estimate by its mode's denominator: the kept pair is the search's best vertex, already
+        # estimated there (the same floats: search_pole maps its result as it maps each point).
+        seen: dict[bytes, ResponseEstimate] = {}
 
         def at(tail: np.ndarray | None) -> ResponseEstimate:
-            est = estimate_response(
+            key = b"" if tail is None else np.asarray(tail, dtype=float).tobytes()
+            if key in seen:
+                return seen[key]
+            est = seen[key] = estimate_response(
                 self.ctx.problem.system,
                 seeks,
                 taps=self.taps,
