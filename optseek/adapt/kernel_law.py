@@ -1,6 +1,6 @@
 """The data-driven law: the drive's own response by kernel-based identification, then the settle program on it.
 
-Registered as ``"kernel"`` (``optseek adapt --law kernel [--taps N] [--kernel tc|dc]``); ``ident`` hands a
+Registered as ``"kernel"`` (``optseek adapt --law kernel [--taps N] [--kernel tc|dc] [--probe F]``); ``ident`` hands a
 drive to it when the drive fails its model checks (:mod:`.model_check`).
 
 Each step estimates the drive's deviation from the nominal closed loop from every seek so far
@@ -26,6 +26,7 @@ from .drive import measured_ks
 from .feedforward import Feedforward
 from .kernel import Products, ResponseEstimate, check_options, estimate_response
 from .laws import AdaptContext, AdaptLaw, SeekRecord, grouped, register_law
+from .probe import check_probe, probed
 from .redesign import MAX_MARGIN, check_confidence, settle_redesign, sized_margin
 from .tail import TAIL_EVIDENCE, mode_den, search_pole, tail_start, truncated
 
@@ -80,16 +81,32 @@ class KernelLaw(AdaptLaw):
         The prior's stable-spline kernel.
     confidence : float
         Posterior standard deviations of the predicted output the band margin covers.
+    probe : float
+        A probing perturbation's peak, as a fraction of ``r_max``, added to each design's samples before
+        its settle where it teaches most and kept when the design still settles by its ``k_s`` on the
+        estimate (:mod:`.probe`); 0 (the default): none.
     """
 
     name = "kernel"
 
     def __init__(
-        self, ctx: AdaptContext, *, taps: int = TAPS, kernel: str = "tc", confidence: float = CONFIDENCE
+        self,
+        ctx: AdaptContext,
+        *,
+        taps: int = TAPS,
+        kernel: str = "tc",
+        confidence: float = CONFIDENCE,
+        probe: float = 0.0,
     ) -> None:
         super().__init__(ctx)
         check_options(taps, kernel)
         check_confidence(confidence)
+        check_probe(probe)
+        if probe and ctx.r_max is None:
+            raise InputError("a probe is sized as a fraction of r_max: give r_max (--r-max on the command line), or probe = 0")
+        self.probe = float(probe)
+        #: Each proposal's probe peak (a fraction of ``r_max``; 0: sought without one).
+        self.probes: list[float] = []
         if int(taps) > ctx.window:  # a tap past the seek's last sample is never seen in any measurement
             raise InputError(
                 f"taps = {taps} is longer than the seek window of {ctx.window} samples: the deviation's later "
@@ -135,6 +152,11 @@ class KernelLaw(AdaptLaw):
         if out is None:
             return None
         ff, self.designed_ks, self.margin = out
+        if self.probe:
+            with_probe = probed(self.ctx, est, system, ff, self.designed_ks, self.margin, self.probe)
+            self.probes.append(0.0 if with_probe is None else with_probe[1])
+            if with_probe is not None:
+                ff = with_probe[0]
         return ff
 
     def _estimate(self, seeks: list[tuple[np.ndarray, np.ndarray, int]]) -> ResponseEstimate:
@@ -217,7 +239,8 @@ class KernelLaw(AdaptLaw):
         """The last estimate's hyperparameters."""
         if self.last is None:
             return {}
-        return {"kernel": self.last.kernel, "taps": self.taps, "hyper": dict(self.last.hyper), "margin": self.margin}
+        out = {"kernel": self.last.kernel, "taps": self.taps, "hyper": dict(self.last.hyper), "margin": self.margin}
+        return out | ({"probe_by_step": list(self.probes)} if self.probe else {})
 
 
 register_law(KernelLaw)

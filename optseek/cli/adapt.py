@@ -150,6 +150,13 @@ def add_parser(sub: Subparsers) -> None:
     )
     q.add_argument("--taps", type=pos_int, metavar="N", help=f"kernel only: the deviation's length (default {TAPS})")
     q.add_argument("--kernel", choices=KERNELS, help="kernel only: the prior's stable-spline kernel (default tc)")
+    q.add_argument(
+        "--probe",
+        type=float,
+        metavar="F",
+        help="kernel only: add to each design a probing step of peak at most F * r_max, where the posterior is "
+        "widest, kept only when the design still settles by its k_s on the estimate (default 0: none)",
+    )
     q.add_argument("--workers", type=pos_int, default=1, metavar="N", help="worker processes (default 1)")
     q.add_argument("--plot", metavar="FILE", help="write the convergence figure (PNG)")
     q.set_defaults(handler=_cmd_adapt)
@@ -172,6 +179,7 @@ def _cmd_adapt(args: argparse.Namespace) -> int:
         ("order", "ident"),
         ("taps", "kernel"),
         ("kernel", "kernel"),
+        ("probe", "kernel"),
     ):
         if getattr(args, flag) is not None:
             if args.law != law:

@@ -52,6 +52,7 @@ ADAPT_OPTIONS: dict[str, type | tuple[type, ...]] = {
     "model_check": bool,
     "taps": int,
     "kernel": str,
+    "probe": (int, float),
     "window": int,
     "start_d": int,
     "steps": int,
@@ -59,7 +60,7 @@ ADAPT_OPTIONS: dict[str, type | tuple[type, ...]] = {
 }
 #: Members per task.
 CHUNK = 8
-_LAW_OPTIONS = ("redesign", "robust", "order", "model_check", "taps", "kernel")
+_LAW_OPTIONS = ("redesign", "robust", "order", "model_check", "taps", "kernel", "probe")
 
 
 def _context(opts: Mapping[str, Any], pb: Any, spec: StudySpec, band: Any) -> AdaptContext:

@@ -12,6 +12,7 @@ repository root::
     python problems/scripts/adapt_seeks_table.py --set stw --noise 0.01 --laws kernel --budgets 20,50,100
     python problems/scripts/adapt_seeks_table.py --set far --noise 0.01 --laws kernel
     python problems/scripts/adapt_seeks_table.py --set hdd --count 30 --laws kernel
+    python problems/scripts/adapt_seeks_table.py --set stw --noise 0.03 --laws kernel --probe 0.05
 
 It prints one Markdown row per law (and budget) and, with ``--drives``, one line per drive.
 """
@@ -45,22 +46,26 @@ HEADER = (
 )
 
 
-def _stw(job: tuple[str, str, float, int | None, int]) -> dict[str, Any]:
-    name, law, noise, budget, seed = job
+def _options(law: str, probe: float) -> dict[str, Any]:
+    return {"probe": probe} if probe else {}
+
+
+def _stw(job: tuple[str, str, float, int | None, int, float]) -> dict[str, Any]:
+    name, law, noise, budget, seed, probe = job
     stw = optseek.load_problem("stw")
     ctx = AdaptContext(stw, LoopGainPopulation(low=0.85, high=1.15, count=1000, seed=1), stw.band, r_max=2.0)
     drive = Drive({**STW_DRIVES, **FAR_DRIVES}[name](stw.system), stw.band, noise=noise, seed=seed)
-    res = adapt_drive(drive, law, ctx, steps=10, evaluation_seeks=0, max_seeks=budget)
+    res = adapt_drive(drive, law, ctx, steps=10, evaluation_seeks=0, max_seeks=budget, **_options(law, probe))
     return _row(name, res, drive)
 
 
-def _hdd(job: tuple[int, str, float, int | None, int]) -> dict[str, Any]:
-    i, law, noise, budget, seed = job
+def _hdd(job: tuple[int, str, float, int | None, int, float]) -> dict[str, Any]:
+    i, law, noise, budget, seed, probe = job
     pb = optseek.load_problem("ieej_hdd")
     pop = load_population("problems/populations/hdd-resonance-1000.toml")
     ctx = AdaptContext(pb, pop, pb.band, r_max=3.0)
     drive = Drive.of(pop, pb, i, band=pb.band, noise=noise, seed=seed)
-    res = adapt_drive(drive, law, ctx, steps=10, evaluation_seeks=0, max_seeks=budget)
+    res = adapt_drive(drive, law, ctx, steps=10, evaluation_seeks=0, max_seeks=budget, **_options(law, probe))
     return _row(f"member {i}", res, drive)
 
 
@@ -92,6 +97,7 @@ def main_(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=101)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--drives", action="store_true", help="print one line per drive too")
+    p.add_argument("--probe", type=float, default=0.0, help="kernel: the probe's peak over r_max (default 0: none)")
     a = p.parse_args(argv)
     budgets = [DEFAULT_MAX_SEEKS if b == "default" else None if b == "none" else int(b) for b in a.budgets.split(",")]
     print(HEADER)
@@ -100,13 +106,14 @@ def main_(argv: list[str] | None = None) -> int:
             for budget in budgets:
                 if a.set in ("stw", "far"):
                     names = STW_DRIVES if a.set == "stw" else FAR_DRIVES
-                    jobs: list[Any] = [(n, law, a.noise, budget, a.seed) for n in names]
+                    jobs: list[Any] = [(n, law, a.noise, budget, a.seed, a.probe) for n in names]
                     rows = list(pool.map(_stw, jobs))
                 else:
-                    rows = list(pool.map(_hdd, [(i, law, a.noise, budget, a.seed) for i in range(a.count)]))
+                    rows = list(pool.map(_hdd, [(i, law, a.noise, budget, a.seed, a.probe) for i in range(a.count)]))
                 label = {"stw": "STW off the model", "far": "STW far from it", "hdd": "`ieej_hdd` resonance"}[a.set]
                 worse = sum(r["final"] is None or (r["start"] is not None and r["final"] > r["start"]) for r in rows)
                 spend = "no budget" if budget is None else f"{budget} seeks"
+                spend += f", probe {a.probe:g} r_max" if a.probe else ""
                 print(
                     f"| {label}, `{law}`, σ = {a.noise * 100:g} %, {spend} | {len(rows)} | "
                     f"{_stat([r['gap'] for r in rows])} | {_stat([r['gap_between'] for r in rows])} | "

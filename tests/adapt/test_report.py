@@ -203,6 +203,9 @@ def test_the_cli_text_and_plot(pop_file, tmp_path, capsys):
         (["--law", "kernel", "--kernel", "ss"], "invalid choice"),
         (["--law", "kernel", "--taps", "5000"], "taps must be"),
         (["--law", "kernel", "--no-model-check"], "ident law"),
+        (["--law", "ident", "--probe", "0.1"], "kernel law"),
+        (["--law", "kernel", "--probe", "1.5"], "probe must be"),
+        (["--law", "kernel", "--probe", "nan"], "probe must be"),
         (["--r-max", "1.005"], "r_max"),  # every zero-order start needs more (1.01 at d >= 3)
     ],
 )
@@ -257,6 +260,14 @@ def test_the_own_optimum_on_the_lightly_damped_loop_is_the_drives(hdd):
         own = own_optimum(ctx, H)
         assert own is not None and own <= 6
         assert abs(own - independent_min_ks(H, 100, 3.0)[0]) <= 1
+
+
+def test_the_cli_passes_the_probe_to_the_kernel_law(pop_file, capsys):
+    argv = ["adapt", "--problem", "stw", "--population", pop_file, "--seeks", "3", "--count", "1", "--r-max", "2"]
+    assert main([*argv, "--law", "kernel", "--probe", "0.2", "--no-optimum", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)["drives"][0]
+    probes = d["info"]["probe_by_step"]  # one per proposal, each a fraction of r_max no larger than asked
+    assert len(probes) == len(d["measured_ks_by_seek"]) - 1 and all(0 <= p <= 0.2 for p in probes)
 
 
 def test_the_cli_runs_the_kernel_law_and_reports_gaps_and_repeats(pop_file, capsys):

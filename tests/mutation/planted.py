@@ -964,6 +964,22 @@ REGRESSIONS = (
         "the loop a redesign proves its settle on carries the estimate's slow mode",
         tests=("tests/adapt/test_tail.py",),
     ),
+    Regression(
+        "probe_takes_the_whole_room",
+        "optseek/adapt/probe.py",
+        "    lo, hi = PROBE_ROOM * (band.lower - base[ks:]), PROBE_ROOM * (band.upper - base[ks:])",
+        "    lo, hi = band.lower - base[ks:], band.upper - base[ks:]",
+        "a probe's output keeps half the design's room to each band edge after its settle",
+        tests=("tests/adapt/test_probe.py",),
+    ),
+    Regression(
+        "probe_step_ignores_the_band",
+        "optseek/adapt/probe.py",
+        "        A_ub=np.vstack([rows, -rows]),",
+        "        A_ub=0 * np.vstack([rows, -rows]),",
+        "a probe keeps the design's settle on the estimate",
+        tests=("tests/adapt/test_probe.py",),
+    ),
 )
 
 _IGNORE = shutil.ignore_patterns(
