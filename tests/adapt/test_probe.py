@@ -2,7 +2,7 @@
 
 The probed design's settle on the estimate is re-checked by the estimate's own prediction (the
 nominal filter plus the taps' convolution: not the estimated loop's realization the LP used), over
-three windows, and what it teaches by a convolution written here.
+the window and three times its length, and what it teaches by a convolution written here.
 """
 
 from __future__ import annotations
