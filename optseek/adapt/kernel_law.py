@@ -103,7 +103,9 @@ class KernelLaw(AdaptLaw):
         check_confidence(confidence)
         check_probe(probe)
         if probe and ctx.r_max is None:
-            raise InputError("a probe is sized as a fraction of r_max: give r_max (--r-max on the command line), or probe = 0")
+            raise InputError(
+                "a probe is sized as a fraction of r_max: give r_max (--r-max on the command line), or probe = 0"
+            )
         self.probe = float(probe)
         #: Each proposal's probe peak (a fraction of ``r_max``; 0: sought without one).
         self.probes: list[float] = []
