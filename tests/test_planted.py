@@ -16,3 +16,27 @@ def test_each_planted_regression_finds_its_text_once(reg):
     found = (ROOT / reg.path).read_text().count(reg.old)
     assert found == 1, f"{reg.name}: found {found} times; update its text in tests/mutation/planted.py"
     assert reg.old != reg.new
+
+
+def test_a_regressions_own_tests_run_first():
+    """The suite stops at its first failure: the file written to catch a regression runs before the others."""
+    from tests.mutation.planted import Regression, tests_for
+
+    reg = Regression(
+        "x", "optseek/adapt/probe.py", "", "", "", tests=("tests/test_planted.py", "tests/adapt/test_tail.py")
+    )
+    got = tests_for(reg)
+    assert got[:2] == ["tests/test_planted.py", "tests/adapt/test_tail.py"]
+    assert "tests/adapt/test_probe.py" in got[2:] and got[2:] == sorted(got[2:])  # the module's own, after them
+    assert len(got) == len(set(got))
+
+
+def test_a_copy_that_does_not_import_is_not_caught():
+    """A planted break that stops ``import optseek`` fails every test, but it is not a regression the tests caught."""
+    from tests.mutation.planted import Regression, run
+
+    text = (ROOT / "optseek/__init__.py").read_text()
+    first = next(line for line in text.splitlines() if line.startswith(("from ", "import ")))
+    reg = Regression("no_import", "optseek/__init__.py", first, "raise ImportError('planted')", "", tests=())
+    _, caught, _, detail = run(reg, ["tests/test_planted.py"])
+    assert not caught and "not imported" in detail and "planted" in detail

@@ -29,6 +29,23 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 #: Seconds one mutated suite may run before it counts as "not caught" (a hang is not a failure).
 SUITE_TIMEOUT = 900
+#: The exit status of a suite whose copy of optseek was not the one imported, or did not import.
+NOT_IMPORTED = 97
+#: The suite's interpreter: optseek from the copy (``argv[1]``), then pytest on the rest of ``argv``.
+_SUITE = (
+    "import sys\n"
+    "try:\n"
+    "    import optseek\n"
+    "    where = optseek.__file__\n"
+    "except BaseException as e:\n"
+    "    print(f'import failed: {e!r}')\n"
+    f"    sys.exit({NOT_IMPORTED})\n"
+    "if not where.startswith(sys.argv[1]):\n"
+    "    print(where)\n"
+    f"    sys.exit({NOT_IMPORTED})\n"
+    "import pytest\n"
+    "sys.exit(pytest.main(sys.argv[2:]))\n"
+)
 
 
 @dataclass(frozen=True)
@@ -52,6 +69,9 @@ def tests_for(reg: Regression, root: Path = ROOT) -> list[str]:
     A file names ``optseek/adapt/run.py`` when it is ``test_run*.py``, contains ``optseek.adapt.run``, or
     imports ``run`` from ``optseek.adapt`` on one line.  Running only these keeps ``make planted`` within
     CI's time on two cores; a regression they miss names the file that catches it in ``tests``.
+
+    The regression's own ``tests`` come first, in the order given, then the rest sorted: the suite stops at
+    its first failure (``-x``), and the file written to catch the regression is the likeliest to fail first.
     """
     mod = reg.path.removesuffix(".py").replace("/", ".")
     pkg, _, stem = mod.rpartition(".")
@@ -65,12 +85,13 @@ def tests_for(reg: Regression, root: Path = ROOT) -> list[str]:
         ),
         re.M,
     )
-    found = set(reg.tests)
+    found = set()
     for f in sorted((root / "tests").rglob("test_*.py")):
         rel = f.relative_to(root).as_posix()
         if f.stem.startswith(f"test_{stem}") or named.search(f.read_text()):
             found.add(rel)
-    return sorted(found)
+    own = list(dict.fromkeys(reg.tests))
+    return own + sorted(found - set(own))
 
 
 REGRESSIONS = (
@@ -969,7 +990,7 @@ REGRESSIONS = (
         "optseek/adapt/probe.py",
         "    lo, hi = PROBE_ROOM * (band.lower - base[ks:]), PROBE_ROOM * (band.upper - base[ks:])",
         "    lo, hi = band.lower - base[ks:], band.upper - base[ks:]",
-        "a probe's output keeps half the design's room to each band edge after its settle",
+        "a probe's output keeps to PROBE_ROOM of the design's room to each band edge after its settle",
         tests=("tests/adapt/test_probe.py",),
     ),
     Regression(
@@ -1021,28 +1042,25 @@ def run(reg: Regression, pytest_args: list[str]) -> tuple[Regression, bool, floa
         # pytest-xdist's workers), unless the caller chose a count.
         threads = {v: os.environ.get(v, "1") for v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
         env = os.environ | threads | {"PYTHONPATH": str(dest), "PYTHONDONTWRITEBYTECODE": "1"}
-        check = subprocess.run(
-            [sys.executable, "-c", "import optseek; print(optseek.__file__)"],
-            cwd=dest,
-            env=env,
-            capture_output=True,
-            text=True,
-            check=False,
-        )
-        if not check.stdout.strip().startswith(str(dest)):
-            return reg, False, 0.0, f"the mutated copy was not imported ({check.stdout.strip()} {check.stderr[-200:]})"
+        # One interpreter for the import check and the suite (a second start and import of optseek cost about
+        # a second per regression): the copy's optseek must be the one imported, and a copy that does not
+        # import is not caught, it is broken (exit NOT_IMPORTED, not pytest's 1).
         try:
             proc = subprocess.run(
-                [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests_for(reg), *pytest_args],
+                [sys.executable, "-c", _SUITE, str(dest), "-x", "-q", "-p", "no:cacheprovider", *tests_for(reg),
+                 *pytest_args],
                 cwd=dest,
                 env=env,
                 capture_output=True,
                 text=True,
                 timeout=SUITE_TIMEOUT,
                 check=False,
-            )
+            )  # fmt: skip
         except subprocess.TimeoutExpired:
             return reg, False, time.perf_counter() - t0, "timed out"
+        if proc.returncode == NOT_IMPORTED:
+            why = (proc.stdout.strip().splitlines() or [""])[-1]
+            return reg, False, 0.0, f"the mutated copy was not imported ({why} {proc.stderr[-200:]})"
     tail = [ln for ln in proc.stdout.splitlines() if ln.startswith(("FAILED", "ERROR"))]
     # pytest exit 1: tests failed (caught); 0: survived; anything else: the run itself broke.
     caught = proc.returncode == 1
