@@ -29,6 +29,9 @@ def test_a_regressions_own_tests_run_first():
     assert got[:2] == ["tests/test_planted.py", "tests/adapt/test_tail.py"]
     assert "tests/adapt/test_probe.py" in got[2:] and got[2:] == sorted(got[2:])  # the module's own, after them
     assert len(got) == len(set(got))
+    node = "tests/adapt/test_tail.py::test_the_joint_posterior_and_likelihood_are_the_dense_gls_fit"
+    got = tests_for(Regression("y", "optseek/adapt/tail.py", "", "", "", tests=(node,)))
+    assert got[:2] == [node, "tests/adapt/test_tail.py"]  # pytest runs a whole file where it stands
 
 
 def test_a_copy_that_does_not_import_is_not_caught():
@@ -40,3 +43,14 @@ def test_a_copy_that_does_not_import_is_not_caught():
     reg = Regression("no_import", "optseek/__init__.py", first, "raise ImportError('planted')", "", tests=())
     _, caught, _, detail = run(reg, ["tests/test_planted.py"])
     assert not caught and "not imported" in detail and "planted" in detail
+
+
+@pytest.mark.parametrize("reg", [r for r in REGRESSIONS if any("::" in t for t in r.tests)], ids=lambda r: r.name)
+def test_each_named_test_exists(reg):
+    """A regression's own tests may name one test (run first, so the suite stops there): it must still exist."""
+    for node in reg.tests:
+        path, _, name = node.partition("::")
+        assert (ROOT / path).is_file(), f"{reg.name}: {path} is gone; update its tests in tests/mutation/planted.py"
+        if name:
+            func = name.split("[")[0]
+            assert f"def {func}(" in (ROOT / path).read_text(), f"{reg.name}: {node} is gone; update its tests"

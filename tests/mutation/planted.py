@@ -70,8 +70,9 @@ def tests_for(reg: Regression, root: Path = ROOT) -> list[str]:
     imports ``run`` from ``optseek.adapt`` on one line.  Running only these keeps ``make planted`` within
     CI's time on two cores; a regression they miss names the file that catches it in ``tests``.
 
-    The regression's own ``tests`` come first, in the order given, then the rest sorted: the suite stops at
-    its first failure (``-x``), and the file written to catch the regression is the likeliest to fail first.
+    The regression's own ``tests`` come first, in the order given (the files of the single tests named there
+    right after them), then the rest sorted: the suite stops at its first failure (``-x``), and the test
+    written to catch the regression is the likeliest to fail first.
     """
     mod = reg.path.removesuffix(".py").replace("/", ".")
     pkg, _, stem = mod.rpartition(".")
@@ -91,7 +92,11 @@ def tests_for(reg: Regression, root: Path = ROOT) -> list[str]:
         if f.stem.startswith(f"test_{stem}") or named.search(f.read_text()):
             found.add(rel)
     own = list(dict.fromkeys(reg.tests))
-    return own + sorted(found - set(own))
+    # pytest runs a file given whole where the file stands among its arguments, a test of it named before
+    # included: a named test's file follows it at once, so that the named test runs among the first.
+    nodes = [t.partition("::")[0] for t in own if "::" in t]
+    after = [f for f in dict.fromkeys(nodes) if f in found and f not in own]
+    return own + after + sorted(found - set(own) - set(after))
 
 
 REGRESSIONS = (
@@ -109,6 +114,7 @@ REGRESSIONS = (
         "margin_l = phi_l - CHECK_RTOL * (scale + float(np.sum(np.abs(lam_all))))",
         "margin_l = phi_l + CHECK_RTOL * (scale + float(np.sum(np.abs(lam_all))))",
         "the Farkas check's tolerance with its sign flipped (a combination with no margin accepted)",
+        tests=("tests/programs/test_certificates.py::test_a_combination_with_no_margin_proves_nothing",),
     ),
     Regression(
         "json_allow_nan",
@@ -123,6 +129,7 @@ REGRESSIONS = (
         "w = worst(ks) if von is None else (NEVER if von.worst_ks is None else von.worst_ks)",
         "w = design_ks",
         "a design's worst case taken over the design set instead of the whole verification set",
+        tests=("tests/fixed_order/test_design.py::test_an_unstable_vertex_is_named_not_dropped",),
     ),
     Regression(
         "tail_dropped",
@@ -142,6 +149,9 @@ REGRESSIONS = (
         "win = np.maximum.accumulate(norms[::-1])[::-1][: N - J0 + 1]",
         "win = norms[: norms.size - J0 + 1]",
         "the tail bound taken at one future sample instead of the maximum over the remaining horizon",
+        tests=(
+            "tests/test_tail.py::test_tail_certificate_finds_the_last_exit_of_a_non_normal_tail[50.0-0.995-0.05-0.002]",
+        ),
     ),
     Regression(
         "taylor_reversed",
@@ -175,6 +185,7 @@ REGRESSIONS = (
         "return self.band.target",
         "the programs' steady-state input ignoring the DC gain",
         tests=(
+            "tests/programs/test_settle_time.py::test_steady_state_input_follows_the_dc_gain",
             "tests/programs/test_settle_time.py",
             "tests/programs/test_search.py",
         ),
@@ -185,6 +196,7 @@ REGRESSIONS = (
         "out.append(float(np.sqrt(ss.order) * np.max(",
         "out.append(float(np.max(",
         "the tail rest box sized as if |e|_2 <= |e|_inf (the sqrt(n) dropped)",
+        tests=("tests/programs/test_rest.py::test_the_tail_box_keeps_every_free_response_in_the_band",),
     ),
     Regression(
         "upper_edge",
@@ -192,6 +204,7 @@ REGRESSIONS = (
         "(y <= self.target + self.above + BAND_ATOL)",
         "(y <= self.target + self.below + BAND_ATOL)",
         "the upper band edge using the lower half-width",
+        tests=("tests/test_settle.py::test_band_edges[band0-1.08-True]",),
     ),
     Regression(
         "strict_edges",
@@ -199,6 +212,7 @@ REGRESSIONS = (
         "(y >= self.target - self.below - BAND_ATOL) & (y <= self.target + self.above + BAND_ATOL)",
         "(y > self.target - self.below) & (y < self.target + self.above)",
         "band edges strict instead of inclusive, the tolerance removed",
+        tests=("tests/test_settle.py::test_band_edges[band1-1.1-True]",),
     ),
     Regression(
         "beyond_energy",
@@ -236,6 +250,7 @@ REGRESSIONS = (
         "return C[:, :M] - C[:, 1:], C[:, M] * r_ss",
         "return C[:, :M] - C[:, 1:], -C[:, M] * r_ss",
         "the vibration rows' offset from the final increment with its sign flipped (the wrong spectrum bounded)",
+        tests=("tests/fixed_order/test_lp.py::test_vibration_rows_bound_the_filters_output_spectrum",),
     ),
     Regression(
         "spectral_increment_sign",
@@ -243,6 +258,7 @@ REGRESSIONS = (
         "return C[:, :M] - C[:, 1:], C[:, M] * r_ss",
         "return C[:, 1:] - C[:, :M], C[:, M] * r_ss",
         "the vibration rows built on -dr(k) for the input's part (a sign error in the spectral rows)",
+        tests=("tests/fixed_order/test_lp.py::test_vibration_rows_bound_the_filters_output_spectrum",),
     ),
     Regression(
         "vibration_multipliers_dropped",
@@ -251,6 +267,7 @@ REGRESSIONS = (
         "",
         "the vibration rows' multipliers left out of the Farkas check (a valid certificate lost)",
         tests=(
+            "tests/test_vibration.py::test_infeasibility_with_vibration_rows_is_certified[daqp]",
             "tests/programs/test_robust.py",
             "tests/test_vibration.py",
         ),
@@ -282,6 +299,7 @@ REGRESSIONS = (
         'guarantee = "certified" if cert is not None and cert.proved else "sampled"',
         'guarantee = "certified" if cert is not None and cert.status != "refuted" else "sampled"',
         "an undecided loop-gain proof reported as certified (anything not refuted taken as proved)",
+        tests=("tests/test_verification.py::test_an_undecided_proof_is_never_reported_as_certified",),
     ),
     Regression(
         "search_minimises_1d",
@@ -338,7 +356,10 @@ REGRESSIONS = (
         "agree = w <= cand.k_target",
         "agree = w < cand.k_target",
         "a fixed-order design whose verified worst case equals its target reported as disagreeing",
-        tests=("tests/test_verification.py",),
+        tests=(
+            "tests/test_verification.py::test_the_order_8_filter_holds_on_every_gain[None-7]",
+            "tests/test_verification.py",
+        ),
     ),
     Regression(
         "noise_dof",
@@ -485,7 +506,10 @@ REGRESSIONS = (
         "    keeps = _no_worse(ks_q, ks_float) and (population is None or _no_worse(worst, worst_f))\n",
         "    keeps = True\n",
         "a quantized design that loses its settle time reported as keeping it",
-        tests=("tests/embedded/test_fixed.py",),
+        tests=(
+            "tests/embedded/test_fixed.py::test_a_design_that_loses_its_settle_time_is_reported_so",
+            "tests/embedded/test_fixed.py",
+        ),
     ),
     Regression(
         "start_cache_by_name",
@@ -494,6 +518,7 @@ REGRESSIONS = (
         "band.above)\n",
         "    key = (problem.name,)\n",
         "the start design's cache keyed by the problem's name alone (a variant gets the first loop's design)",
+        tests=("tests/adapt/test_laws.py::test_the_start_designs_cache_key_includes_the_system",),
     ),
     Regression(
         "own_optimum_worst_median",
@@ -509,6 +534,7 @@ REGRESSIONS = (
         "before, after = average(start), average(start)",
         "the measured average after adaptation taken on the starting design",
         tests=(
+            "tests/studies/test_adapt_method.py::test_the_measured_series_are_the_start_and_the_final_design",
             "tests/studies/test_adapt_method.py",
             "tests/adapt/test_report.py",
         ),
@@ -548,7 +574,10 @@ REGRESSIONS = (
         "offs = condensed_offsets(spec) if nb > M else [np.zeros(nb)] * len(Ss)",
         "offs = [np.zeros(nb)] * len(Ss)",
         "the certificate check ignores the held input's response on the rows past M",
-        tests=("tests/programs/test_hold.py",),
+        tests=(
+            "tests/programs/test_hold.py::test_a_planted_certificate_wrong_on_the_window_is_refused",
+            "tests/programs/test_hold.py",
+        ),
     ),
     Regression(
         "hold_sparse_offsets_dropped",
@@ -556,7 +585,10 @@ REGRESSIONS = (
         "                c = s.hold_offsets[i][ks:]",
         "                c = 0.0 * s.hold_offsets[i][ks:]",
         "the sparse hold rows without the held input's response",
-        tests=("tests/programs/test_hold.py",),
+        tests=(
+            "tests/programs/test_between.py::test_the_peak_objective_is_solved_for_every_instant",
+            "tests/programs/test_hold.py",
+        ),
     ),
     Regression(
         "hold_window_never_grows",
@@ -564,7 +596,10 @@ REGRESSIONS = (
         'if self.spec.rest != "hold" or W >= MAX_HOLD_WINDOW:',
         "if True:",
         "a hold answer that leaves the band after the window is not asked again on a longer one",
-        tests=("tests/programs/test_hold.py",),
+        tests=(
+            "tests/programs/test_hold.py::test_the_window_grows_until_the_tail_is_proved",
+            "tests/programs/test_hold.py",
+        ),
     ),
     Regression(
         "tail_quick_drops_output_norm",
@@ -572,6 +607,7 @@ REGRESSIONS = (
         "quick = enorm * float(np.linalg.norm(C)) * (1.0 + CERT_RTOL) + CERT_RTOL",
         "quick = enorm * (1.0 + CERT_RTOL) + CERT_RTOL",
         "the contraction shortcut of the tail certificate bounds |y - y_ss| by ||e|| without the output map",
+        tests=("tests/test_tail.py::test_a_contraction_is_certified_from_its_output_map_norm_and_by_brute_force[0]",),
     ),
     Regression(
         "tail_quick_not_contractive",
@@ -579,6 +615,9 @@ REGRESSIONS = (
         "if quick <= margin and _contractive_power(A) == 1:",
         "if quick <= margin:",
         "the tail certificate's ||e|| ||C|| shortcut is taken for a tail that is not a contraction",
+        tests=(
+            "tests/test_tail.py::test_tail_certificate_finds_the_last_exit_of_a_non_normal_tail[50.0-0.995-0.05-0.002]",
+        ),
     ),
     Regression(
         "least_energy_no_dual_check",
@@ -593,7 +632,10 @@ REGRESSIONS = (
         "box = MIN_RADIUS * max(1.0, abs(self.spec.r_ss)) * (1.0 + BOX_ROOM)",
         "box = 1e3 * max(1.0, abs(self.spec.r_ss))",
         "an unbounded probe is certified through a box smaller than the radius its certificate must reach",
-        tests=("tests/programs/test_hold.py",),
+        tests=(
+            "tests/programs/test_hold.py::test_without_r_max_the_bound_is_proved_through_a_boxed_probe",
+            "tests/programs/test_hold.py",
+        ),
     ),
     Regression(
         "verify_ignores_late_exit",
@@ -601,7 +643,10 @@ REGRESSIONS = (
         "bad = [sk.ks for sk in seeks if sk.ks > params.ks]",
         "bad = []",
         "a re-simulated input that leaves the band after the program's window is still verified",
-        tests=("tests/programs/test_hold.py",),
+        tests=(
+            "tests/programs/test_hold.py::test_a_planted_tail_that_leaves_the_band_after_the_window_is_caught",
+            "tests/programs/test_hold.py",
+        ),
     ),
     Regression(
         "hold_daqp_offsets_dropped",
@@ -666,7 +711,10 @@ REGRESSIONS = (
         "target = self._member(est) if self.intersample else None",
         "target = None",
         "the ident law's program redesign claims at the samples though its drives carry their plants",
-        tests=("tests/adapt/test_report.py",),
+        tests=(
+            "tests/adapt/test_report.py::test_ident_for_every_instant_ends_within_one_of_each_hdd_drives_own_optimum_there",
+            "tests/adapt/test_report.py",
+        ),
     ),
     Regression(
         "tie_break_not_passed_on",
@@ -706,7 +754,10 @@ REGRESSIONS = (
         "np.maximum((Y + g - up) / b.above, (lo - Y + g) / b.below)",
         "np.maximum((Y - up) / b.above, (lo - Y) / b.below)",
         "the search's measure for every instant forgets the proved bound between grid points",
-        tests=("tests/programs/test_robust_continuous.py",),
+        tests=(
+            "tests/programs/test_robust_continuous.py::test_the_violation_for_every_instant_bounds_the_brute_force[0]",
+            "tests/programs/test_robust_continuous.py",
+        ),
     ),
     Regression(
         "study_min_ks_between_at_the_samples",
@@ -714,7 +765,10 @@ REGRESSIONS = (
         "res = min_settle_time(member, **_program_kw(prep, j), intersample=prep.spec.intersample)",
         "res = min_settle_time(member.system, **_program_kw(prep, j))",
         "a study's min_ks rows report the samples' minimum as the one for every instant",
-        tests=("tests/studies/test_study.py",),
+        tests=(
+            "tests/studies/test_study.py::test_min_ks_rows_carry_each_members_own_minimum_for_every_instant",
+            "tests/studies/test_study.py",
+        ),
     ),
     Regression(
         "robust_between_keeps_the_last_round",
@@ -746,7 +800,10 @@ REGRESSIONS = (
         "    while m <= N:",
         "    while m < N:",
         "the prefix scan misses A^N x0 in x(N) when N is a power of two",
-        tests=("tests/test_simulation.py",),
+        tests=(
+            "tests/test_simulation.py::test_the_state_scan_is_the_recursion_with_the_initial_state[16]",
+            "tests/test_simulation.py",
+        ),
     ),
     Regression(
         "auto_hold_needs_every_plant",
@@ -754,7 +811,10 @@ REGRESSIONS = (
         "radius = max((float(np.max(np.abs(p.poles), initial=0.0)) for p in plants), default=0.0)",
         "radius = min((float(np.max(np.abs(p.poles), initial=0.0)) for p in plants), default=0.0)",
         'rest="auto" chooses the hold condition only when every plant rings past M',
-        tests=("tests/programs/test_rest.py",),
+        tests=(
+            "tests/programs/test_rest.py::test_auto_holds_when_any_plant_rings_past_m",
+            "tests/programs/test_rest.py",
+        ),
     ),
     # Issue 40's own lines: the real band's bound, the certificates' band, the word min_bits builds, export's refusals.
     Regression(
@@ -803,7 +863,10 @@ REGRESSIONS = (
         "    _refuse_typos(data, where)",
         "    pass",
         "a misspelled key in a design file (k_p, nmu) is silently ignored",
-        tests=("tests/test_edge_cases.py",),
+        tests=(
+            "tests/test_edge_cases.py::test_a_misspelled_key_in_a_design_file_is_refused[nmu-num]",
+            "tests/test_edge_cases.py",
+        ),
     ),
     Regression(
         "gap_dropped",
@@ -811,7 +874,10 @@ REGRESSIONS = (
         "    gap_coef = h**2 / 8 * c_hat",
         "    gap_coef = 0 * h**2 / 8 * c_hat",
         "the bound between grid points dropped: the head's settle time claimed from the grid alone",
-        tests=("tests/test_intersample.py",),
+        tests=(
+            "tests/studies/test_study.py::test_min_ks_rows_carry_each_members_own_minimum_for_every_instant",
+            "tests/test_intersample.py",
+        ),
     ),
     Regression(
         "gap_too_small",
@@ -819,7 +885,10 @@ REGRESSIONS = (
         "    gap_coef = h**2 / 8 * c_hat",
         "    gap_coef = h**2 / 800 * c_hat",
         "the bound between grid points a hundred times too small",
-        tests=("tests/test_intersample.py",),
+        tests=(
+            "tests/studies/test_study.py::test_min_ks_rows_carry_each_members_own_minimum_for_every_instant",
+            "tests/test_intersample.py",
+        ),
     ),
     Regression(
         "delay_off_by_substep",
@@ -843,7 +912,10 @@ REGRESSIONS = (
         "max_window=problem.max_window) for lp in loops\n",
         "max_window=problem.max_window) for lp in (loops[0],) * len(loops)\n",
         "the every-instant program over several drives proves its input on the nominal drive alone",
-        tests=("tests/programs/test_robust_continuous.py",),
+        tests=(
+            "tests/programs/test_robust_continuous.py::test_the_design_set_is_settled_and_its_bound_certified",
+            "tests/programs/test_robust_continuous.py",
+        ),
     ),
     Regression(
         "robust_between_adds_no_member",
@@ -967,7 +1039,10 @@ REGRESSIONS = (
         "budget.step_remaining(step_cap(ctx.band, sigma, ctx.window, ctx.band_margin))",
         "budget.remaining",
         "a step's proof is cut at its share of the budget and its cap, so later steps keep seeks",
-        tests=("tests/adapt/test_seeks.py",),
+        tests=(
+            "tests/adapt/test_seeks.py::test_each_drive_ends_within_one_of_its_own_optimum_within_its_seeks",
+            "tests/adapt/test_seeks.py",
+        ),
     ),
     Regression(
         "mode_fit_ignores_the_taps",
@@ -1044,7 +1119,8 @@ def run(reg: Regression, pytest_args: list[str]) -> tuple[Regression, bool, floa
         env = os.environ | threads | {"PYTHONPATH": str(dest), "PYTHONDONTWRITEBYTECODE": "1"}
         # One interpreter for the import check and the suite (a second start and import of optseek cost about
         # a second per regression): the copy's optseek must be the one imported, and a copy that does not
-        # import is not caught, it is broken (exit NOT_IMPORTED, not pytest's 1).
+        # import is not caught, it is broken (exit NOT_IMPORTED, not pytest's 1).  In the order of
+        # :func:`tests_for`: the regression's own tests first, and ``-x`` stops at the first failure.
         try:
             proc = subprocess.run(
                 [sys.executable, "-c", _SUITE, str(dest), "-x", "-q", "-p", "no:cacheprovider", *tests_for(reg),
