@@ -98,11 +98,8 @@ def probe_direction(est: ResponseEstimate, r: np.ndarray, settle: int) -> np.nda
     return None if peak == 0 else grad / peak
 
 
-def _step(
-    ctx: AdaptContext, system: System, design: InputSequence, ks: int, band: Band, grad: np.ndarray, size: float
-) -> np.ndarray | None:
-    """The LP's step ``delta`` of the design's free samples (``None`` when it fails or does not move)."""
-    assert ctx.r_max is not None
+def _rows(ctx: AdaptContext, system: System, design: InputSequence, ks: int, band: Band) -> tuple[np.ndarray, ...]:
+    """The LP's output rows after the settle and their bounds, the same for every size tried."""
     m, n = design.r.size, ctx.window
     h = markov(system.realization, n)
     full = sla.toeplitz(h, np.zeros(n))  # y = full @ r on the window, from rest
@@ -111,10 +108,17 @@ def _step(
     # Only part of the design's room to each edge: a step to the edge itself leaves outputs that graze
     # the band on a drive whose loop the estimate has come close to (the routes then disagree on k_s).
     lo, hi = PROBE_ROOM * (band.lower - base[ks:]), PROBE_ROOM * (band.upper - base[ks:])
-    bound = size * ctx.r_max
-    bounds = [(max(-bound, -ctx.r_max - x), min(bound, ctx.r_max - x)) for x in design.r]
+    return rows, lo, hi
+
+
+def _step(
+    r_max: float, design: InputSequence, rows: np.ndarray, lo: np.ndarray, hi: np.ndarray, grad: np.ndarray, size: float
+) -> np.ndarray | None:
+    """The LP's step ``delta`` of the design's free samples (``None`` when it fails or does not move)."""
+    bound = size * r_max
+    bounds = [(max(-bound, -r_max - x), min(bound, r_max - x)) for x in design.r]
     res, _ = solve_lp(
-        -grad[:m],
+        -grad[: design.r.size],
         time_limit=PROBE_TIME_LIMIT,
         A_ub=np.vstack([rows, -rows]),
         b_ub=np.concatenate([hi, -lo]),
@@ -164,9 +168,10 @@ def probed(
     if grad is None:
         return None
     band = margin_band(ctx.band, margin)
+    rows, lo, hi = _rows(ctx, system, design, ks, band)
     size = float(probe)
     for _ in range(PROBE_HALVINGS + 1):
-        delta = _step(ctx, system, design, ks, band, grad, size)
+        delta = _step(ctx.r_max, design, rows, lo, hi, grad, size)
         if delta is not None:
             trial = InputSequence(design.r + delta, design.r_ss)
             settled = true_ks(trial, system, band)
