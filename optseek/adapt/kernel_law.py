@@ -82,9 +82,9 @@ class KernelLaw(AdaptLaw):
     confidence : float
         Posterior standard deviations of the predicted output the band margin covers.
     probe : float
-        A probing perturbation's peak, as a fraction of ``r_max``, added to each design's samples before
-        its settle where it teaches most and kept when the design still settles by its ``k_s`` on the
-        estimate (:mod:`.probe`); 0 (the default): none.
+        A probing step's largest peak, as a fraction of ``r_max``, added to each design's free samples
+        where it teaches most and kept when the design still settles by its ``k_s`` on the estimate
+        (:mod:`.probe`); 0 (the default): none.
     """
 
     name = "kernel"
